@@ -1,0 +1,17 @@
+add_executable(craft_cli
+  main.cpp
+  cli.cpp
+  cmd_demo.cpp
+  cmd_eval.cpp
+  cmd_export.cpp
+  cmd_generate.cpp
+  cmd_info.cpp
+  cmd_inspect.cpp
+  cmd_rollout.cpp
+  cmd_signal.cpp
+  cmd_sweep.cpp
+  cmd_train.cpp
+  cmd_transform.cpp)
+set_target_properties(craft_cli PROPERTIES OUTPUT_NAME craft)
+target_link_libraries(craft_cli PRIVATE craft CLI11::CLI11)
+craft_set_warnings(craft_cli)

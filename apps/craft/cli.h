@@ -1,0 +1,56 @@
+#pragma once
+// The `craft` command line: each subcommand lives in its own cmd_<name>.cpp, parses its
+// flags with CLI11 and calls the library. Errors reach main() as exceptions and leave as
+// "craft <cmd>: error: <message>" with exit 1 (failure) or 2 (usage, not implemented).
+
+#include <CLI/CLI.hpp>
+#include <functional>
+#include <string>
+#include <vector>
+
+namespace craft::cli {
+
+/// Flags every subcommand shares.
+struct GlobalOptions {
+  int threads = 0;  ///< libtorch intra-op threads; 0 = CRAFT_NUM_THREADS or every core
+  bool quiet = false;
+};
+
+using CommandRun = std::function<int()>;
+
+class CommandTable {
+ public:
+  /// Registers `run` for subcommand `app`; returns `app` for chaining.
+  CLI::App* add(CLI::App* app, CommandRun run);
+  /// The subcommand for a command-line word, or nullptr.
+  CLI::App* find(const std::string& name) const;
+  /// Runs whichever subcommand was parsed.
+  int run_parsed() const;
+  const GlobalOptions& globals() const { return globals_; }
+  GlobalOptions& globals() { return globals_; }
+
+ private:
+  std::vector<std::pair<CLI::App*, CommandRun>> commands_;
+  GlobalOptions globals_;
+};
+
+/// A subcommand that is not built yet: it accepts any flags, says so and exits 2.
+void add_not_implemented(CLI::App& root, CommandTable& table, const std::string& name,
+                         const std::string& description);
+
+void register_demo(CLI::App& root, CommandTable& table);
+void register_eval(CLI::App& root, CommandTable& table);
+void register_export(CLI::App& root, CommandTable& table);
+void register_generate(CLI::App& root, CommandTable& table);
+void register_info(CLI::App& root, CommandTable& table);
+void register_inspect(CLI::App& root, CommandTable& table);
+void register_rollout(CLI::App& root, CommandTable& table);
+void register_signal(CLI::App& root, CommandTable& table);
+void register_sweep(CLI::App& root, CommandTable& table);
+void register_train(CLI::App& root, CommandTable& table);
+void register_transform(CLI::App& root, CommandTable& table);
+
+/// Parses and runs; the whole of main().
+int run(int argc, char** argv);
+
+}  // namespace craft::cli

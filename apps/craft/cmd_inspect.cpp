@@ -1,0 +1,43 @@
+// craft inspect PATH [--json]: validates episode files and summarises a dataset.
+
+#include <cstdio>
+#include <iostream>
+
+#include "cli.h"
+#include "datasets/episode.h"
+#include "datasets/inspect_report.h"
+
+namespace craft::cli {
+
+void register_inspect(CLI::App& root, CommandTable& table) {
+  struct Args {
+    std::string path;
+    bool json = false;
+  };
+  auto args = std::make_shared<Args>();
+  CLI::App* app = root.add_subcommand(
+      "inspect", "Validate episode files (a file or a dataset folder) and print a summary");
+  app->add_option("path", args->path, "an episode file (.hdf5/.h5) or a dataset folder")
+      ->required();
+  app->add_flag("--json", args->json, "print a machine-readable JSON summary on stdout");
+  table.add(app, [args]() {
+    const auto files = list_episode_files(args->path);
+    std::vector<EpisodeSummary> summaries;
+    summaries.reserve(files.size());
+    for (const auto& file : files) summaries.push_back(inspect_episode(file));
+    const DatasetReport report = summarize_dataset(args->path, summaries);
+    if (args->json) {
+      std::cout << dataset_report_json(report).dump(2) << "\n";
+    } else {
+      std::cout << dataset_report_text(report);
+    }
+    for (const auto& s : summaries) {
+      for (const auto& problem : s.problems) {
+        std::fprintf(stderr, "craft inspect: error: %s\n", format_problem(s.path, problem).c_str());
+      }
+    }
+    return report.num_invalid == 0 ? 0 : 1;
+  });
+}
+
+}  // namespace craft::cli

@@ -1,0 +1,7 @@
+add_executable(craft_bench
+  bench_main.cpp
+  bench_signals.cpp
+  bench_sim.cpp
+  bench_models.cpp)
+target_link_libraries(craft_bench PRIVATE craft benchmark::benchmark)
+craft_set_warnings(craft_bench)

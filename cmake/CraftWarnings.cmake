@@ -1,0 +1,8 @@
+function(craft_set_warnings target)
+  if(CRAFT_ALL_WARNINGS)
+    target_compile_options(${target} PRIVATE -Wall -Wextra)
+  endif()
+  if(CRAFT_FATAL_WARNINGS)
+    target_compile_options(${target} PRIVATE -Werror)
+  endif()
+endfunction()

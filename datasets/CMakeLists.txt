@@ -1,0 +1,4 @@
+target_sources(craft PRIVATE
+  episode.cpp
+  hdf5_util.cpp
+  inspect_report.cpp)

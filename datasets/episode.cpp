@@ -1,0 +1,694 @@
+#include "datasets/episode.h"
+
+#include <sys/stat.h>
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <set>
+#include <sstream>
+
+#include "core/fs.h"
+#include "core/text.h"
+#include "datasets/hdf5_util.h"
+
+namespace craft {
+
+namespace {
+
+namespace fs = std::filesystem;
+
+const char* const kQpos = "/observations/qpos";
+const char* const kQvel = "/observations/qvel";
+const char* const kImages = "/observations/images";
+const char* const kTactile = "/observations/tactile";
+const char* const kLayout = "/observations/tactile_layout_mm";
+const char* const kTimes = "/observations/t";
+const char* const kTactileTimes = "/observations/tactile_t";
+const char* const kAction = "/action";
+const char* const kLabels = "/labels/affordance";
+
+std::string number_text(double v) {
+  std::ostringstream out;
+  out << v;
+  return out.str();
+}
+
+std::string index_text(int64_t flat, const std::vector<int64_t>& shape) {
+  std::vector<int64_t> index(shape.size());
+  for (size_t i = shape.size(); i-- > 0;) {
+    index[i] = shape[i] ? flat % shape[i] : 0;
+    flat = shape[i] ? flat / shape[i] : 0;
+  }
+  return shape_string(index);
+}
+
+/// Adds a problem for the first non-finite value, if any.
+template <typename T>
+void check_finite(const std::vector<T>& data, const std::vector<int64_t>& shape,
+                  const char* object, std::vector<EpisodeProblem>& problems) {
+  for (size_t i = 0; i < data.size(); ++i) {
+    if (!std::isfinite(static_cast<double>(data[i]))) {
+      problems.push_back({object, "finite values",
+                          number_text(static_cast<double>(data[i])) + " at " +
+                              index_text(static_cast<int64_t>(i), shape)});
+      return;
+    }
+  }
+}
+
+void check_increasing(const std::vector<double>& times, const char* object,
+                      std::vector<EpisodeProblem>& problems) {
+  for (size_t i = 1; i < times.size(); ++i) {
+    if (!(times[i] > times[i - 1])) {
+      problems.push_back({object, "strictly increasing times",
+                          number_text(times[i]) + " s at [" + std::to_string(i) + "] after " +
+                              number_text(times[i - 1]) + " s"});
+      return;
+    }
+  }
+}
+
+double median_interval(const std::vector<double>& times) {
+  std::vector<double> d;
+  for (size_t i = 1; i < times.size(); ++i) d.push_back(times[i] - times[i - 1]);
+  if (d.empty()) return 0.0;
+  std::nth_element(d.begin(), d.begin() + static_cast<long>(d.size() / 2), d.end());
+  return d[d.size() / 2];
+}
+
+/// Real sensors jitter, so a timestamped stream only has to agree with its declared rate to
+/// within 25 % (median interval).
+void check_rate_matches(const std::vector<double>& times, double rate_hz, const char* object,
+                        const char* rate_name, std::vector<EpisodeProblem>& problems) {
+  if (times.size() < 3 || !(rate_hz > 0)) return;
+  const double measured_hz = 1.0 / median_interval(times);
+  if (std::abs(measured_hz - rate_hz) > 0.25 * rate_hz) {
+    problems.push_back({object,
+                        std::string("a median rate within 25% of ") + rate_name + " = " +
+                            number_text(rate_hz) + " Hz",
+                        number_text(measured_hz) + " Hz"});
+  }
+}
+
+bool valid_rate(double hz) { return std::isfinite(hz) && hz > 0; }
+
+std::vector<EpisodeProblem> validate_impl(const Episode& ep, const std::set<std::string>& broken) {
+  std::vector<EpisodeProblem> problems;
+  auto ok = [&](const char* object) { return broken.count(object) == 0; };
+
+  if (ep.craft_format != 0 && ep.craft_format != kCraftFormatVersion) {
+    problems.push_back({"attribute craft_format", "1 (or absent for a plain ACT file)",
+                        std::to_string(ep.craft_format)});
+  }
+  if (!valid_rate(ep.control_rate_hz)) {
+    problems.push_back({"attribute control_rate_hz", "a positive rate in Hz",
+                        number_text(ep.control_rate_hz)});
+  }
+  if (!ep.torque_condition.empty() && ep.torque_condition != "sufficient" &&
+      ep.torque_condition != "insufficient") {
+    problems.push_back({"attribute torque_condition", "\"sufficient\" or \"insufficient\"",
+                        "\"" + ep.torque_condition + "\""});
+  }
+
+  // The step count comes from qpos's shape even when its dtype is wrong, so that the other
+  // lengths are still checked against it.
+  const bool qpos_shape_ok = ep.qpos.rank() == 2 && ep.qpos.dim(0) >= 1 && ep.qpos.dim(1) >= 1;
+  const int64_t steps = qpos_shape_ok ? ep.qpos.dim(0) : -1;
+  if (ok(kQpos)) {
+    if (!qpos_shape_ok) {
+      problems.push_back({kQpos, "float32 [T, D] with T >= 1", shape_string(ep.qpos.shape)});
+    } else {
+      check_finite(ep.qpos.data, ep.qpos.shape, kQpos, problems);
+    }
+  }
+  if (ok(kQvel)) {
+    if (ep.qvel.rank() != 2) {
+      problems.push_back({kQvel, "float32 [T, D]", shape_string(ep.qvel.shape)});
+    } else {
+      if (steps >= 0 && ep.qvel.shape != ep.qpos.shape) {
+        problems.push_back({kQvel, "the shape of /observations/qpos " + shape_string(ep.qpos.shape),
+                            shape_string(ep.qvel.shape)});
+      }
+      check_finite(ep.qvel.data, ep.qvel.shape, kQvel, problems);
+    }
+  }
+  if (ok(kAction)) {
+    if (ep.action.rank() != 2 || ep.action.dim(1) < 1) {
+      problems.push_back({kAction, "float32 [T, A]", shape_string(ep.action.shape)});
+    } else {
+      if (steps >= 0 && ep.action.dim(0) != steps) {
+        problems.push_back({kAction, std::to_string(steps) + " steps (as /observations/qpos)",
+                            std::to_string(ep.action.dim(0)) + " steps"});
+      }
+      check_finite(ep.action.data, ep.action.shape, kAction, problems);
+    }
+  }
+  for (const auto& [camera, frames] : ep.images) {
+    const std::string object = std::string(kImages) + "/" + camera;
+    if (!ok(object.c_str())) continue;
+    if (frames.rank() != 4 || frames.dim(3) != 3 || frames.dim(1) < 1 || frames.dim(2) < 1) {
+      problems.push_back({object, "uint8 [T, H, W, 3] RGB", shape_string(frames.shape)});
+    } else if (steps >= 0 && frames.dim(0) != steps) {
+      problems.push_back({object, std::to_string(steps) + " frames (as /observations/qpos)",
+                          std::to_string(frames.dim(0)) + " frames"});
+    }
+  }
+  if (ok(kLabels) && !ep.labels.empty()) {
+    if (steps >= 0 && static_cast<int64_t>(ep.labels.size()) != steps) {
+      problems.push_back({kLabels, std::to_string(steps) + " labels (as /observations/qpos)",
+                          std::to_string(ep.labels.size()) + " labels"});
+    }
+    for (size_t i = 0; i < ep.labels.size(); ++i) {
+      if (ep.labels[i] >= kNumAffordances) {
+        problems.push_back({kLabels, "labels 0 (no-contact), 1 (success) or 2 (failure)",
+                            std::to_string(ep.labels[i]) + " at [" + std::to_string(i) + "]"});
+        break;
+      }
+    }
+  }
+  if (ok(kTimes) && !ep.t.empty()) {
+    if (steps >= 0 && static_cast<int64_t>(ep.t.size()) != steps) {
+      problems.push_back({kTimes, std::to_string(steps) + " times (as /observations/qpos)",
+                          std::to_string(ep.t.size()) + " times"});
+    }
+    check_finite(ep.t, {static_cast<int64_t>(ep.t.size())}, kTimes, problems);
+    check_increasing(ep.t, kTimes, problems);
+    check_rate_matches(ep.t, ep.control_rate_hz, kTimes, "control_rate_hz", problems);
+  }
+  if (ok(kLayout) && !ep.tactile_layout_mm.empty()) {
+    if (ep.tactile_layout_mm.shape != std::vector<int64_t>{kMagnetometersPerSensor, 2}) {
+      problems.push_back({kLayout, "float32 [5, 2] (x, y in mm)",
+                          shape_string(ep.tactile_layout_mm.shape)});
+    } else {
+      check_finite(ep.tactile_layout_mm.data, ep.tactile_layout_mm.shape, kLayout, problems);
+    }
+  }
+
+  if (!ep.has_tactile()) {
+    if (ok(kTactileTimes) && !ep.tactile_t.empty()) {
+      problems.push_back({kTactileTimes, "only together with /observations/tactile",
+                          "tactile times without tactile data"});
+    }
+    return problems;
+  }
+  if (!ok(kTactile)) return problems;
+  const std::vector<int64_t> tactile_shape = {ep.tactile.dim(0), kTactileSensors,
+                                              kMagnetometersPerSensor};
+  if (ep.tactile.rank() != 3 || ep.tactile.shape != tactile_shape || ep.tactile.dim(0) < 1) {
+    problems.push_back({kTactile, "float32 [N, 2, 5] (or [N, 2, 5, 3] field vectors)",
+                        shape_string(ep.tactile.shape)});
+    return problems;
+  }
+  check_finite(ep.tactile.data, ep.tactile.shape, kTactile, problems);
+  if (!ok("attribute tactile_rate_hz")) return problems;
+  if (!valid_rate(ep.tactile_rate_hz)) {
+    problems.push_back({"attribute tactile_rate_hz",
+                        "a positive rate in Hz (required with /observations/tactile)",
+                        ep.tactile_rate_hz == 0.0 ? std::string("missing")
+                                                  : number_text(ep.tactile_rate_hz)});
+    return problems;
+  }
+  const int64_t samples = ep.tactile.dim(0);
+  if (!ep.tactile_t.empty()) {
+    if (!ok(kTactileTimes)) return problems;
+    if (static_cast<int64_t>(ep.tactile_t.size()) != samples) {
+      problems.push_back({kTactileTimes, std::to_string(samples) + " times (as /observations/tactile)",
+                          std::to_string(ep.tactile_t.size()) + " times"});
+    }
+    if (ep.t.empty() && ok(kTimes)) {
+      problems.push_back({kTimes, "control-step times alongside /observations/tactile_t",
+                          "missing"});
+    }
+    check_finite(ep.tactile_t, {static_cast<int64_t>(ep.tactile_t.size())}, kTactileTimes,
+                 problems);
+    check_increasing(ep.tactile_t, kTactileTimes, problems);
+    check_rate_matches(ep.tactile_t, ep.tactile_rate_hz, kTactileTimes, "tactile_rate_hz",
+                       problems);
+    return problems;
+  }
+  if (!valid_rate(ep.control_rate_hz) || steps < 0) return problems;
+  const double ratio = ep.tactile_rate_hz / ep.control_rate_hz;
+  const double whole = std::round(ratio);
+  if (whole < 1 || std::abs(ratio - whole) > 1e-6 * ratio) {
+    problems.push_back({"attribute tactile_rate_hz",
+                        "an integer multiple of control_rate_hz = " +
+                            number_text(ep.control_rate_hz) +
+                            " Hz (or timestamps /observations/t and /observations/tactile_t)",
+                        number_text(ep.tactile_rate_hz) + " Hz (ratio " + number_text(ratio) + ")"});
+  } else if (samples != steps * static_cast<int64_t>(whole)) {
+    problems.push_back({kTactile,
+                        std::to_string(steps * static_cast<int64_t>(whole)) + " samples (" +
+                            std::to_string(steps) + " steps x " + number_text(whole) +
+                            " samples per step)",
+                        std::to_string(samples) + " samples"});
+  }
+  return problems;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Reading.
+
+struct Loaded {
+  EpisodeSummary summary;
+  Episode episode;
+};
+
+/// Structural checks of one dataset. Returns whether it exists with the right type and rank;
+/// adds a problem (and marks it broken) when it exists but is wrong, or is required and absent.
+bool check_dataset(hid_t file, const std::string& path, bool required, H5T_class_t cls,
+                   size_t size, bool is_signed, const std::vector<int>& ranks,
+                   const std::string& expected, hdf5::DatasetInfo& info, Loaded& out,
+                   std::set<std::string>& broken) {
+  info = hdf5::dataset_info(file, path);
+  if (!info.exists) {
+    if (required) {
+      out.summary.problems.push_back({path, expected, "nothing (missing)"});
+      broken.insert(path);
+    }
+    return false;
+  }
+  const bool type_ok = info.type_class == cls && info.type_size == size &&
+                       (cls != H5T_INTEGER || info.is_signed == is_signed);
+  const bool rank_ok =
+      std::find(ranks.begin(), ranks.end(), static_cast<int>(info.shape.size())) != ranks.end();
+  if (!type_ok || !rank_ok) {
+    out.summary.problems.push_back({path, expected, info.type_name + " " + shape_string(info.shape)});
+    broken.insert(path);
+    return false;
+  }
+  return true;
+}
+
+template <typename T>
+bool read_array(hid_t file, const std::string& path, hid_t mem_type,
+                const std::vector<int64_t>& shape, std::vector<T>& data, Loaded& out,
+                std::set<std::string>& broken) {
+  data.assign(static_cast<size_t>(NdArray<T>::count(shape)), T{});
+  if (data.empty()) return true;
+  const std::string error = hdf5::read_dataset(file, path, mem_type, data.data());
+  if (!error.empty()) {
+    out.summary.problems.push_back({path, "readable data", error});
+    broken.insert(path);
+    data.clear();
+    return false;
+  }
+  return true;
+}
+
+std::vector<std::string> group_members(hid_t file, const char* path) {
+  std::vector<std::string> names;
+  if (!hdf5::link_exists(file, path)) return names;
+  hdf5::Handle group(H5Gopen2(file, path, H5P_DEFAULT), H5Gclose);
+  if (!group.valid()) return names;
+  H5G_info_t info;
+  if (H5Gget_info(group.get(), &info) < 0) return names;
+  for (hsize_t i = 0; i < info.nlinks; ++i) {
+    const ssize_t length = H5Lget_name_by_idx(group.get(), ".", H5_INDEX_NAME, H5_ITER_INC, i,
+                                              nullptr, 0, H5P_DEFAULT);
+    if (length <= 0) continue;
+    std::string name(static_cast<size_t>(length) + 1, '\0');
+    H5Lget_name_by_idx(group.get(), ".", H5_INDEX_NAME, H5_ITER_INC, i, name.data(), name.size(),
+                       H5P_DEFAULT);
+    name.resize(static_cast<size_t>(length));
+    names.push_back(name);
+  }
+  return names;
+}
+
+void read_root_attributes(hid_t file, Loaded& out, std::set<std::string>& broken) {
+  auto& problems = out.summary.problems;
+  Episode& ep = out.episode;
+  auto attribute = [&](const char* name) {
+    hdf5::AttributeValue v = hdf5::read_attribute(file, name);
+    if (v.exists && !v.error.empty()) {
+      problems.push_back({std::string("attribute ") + name, "a readable scalar", v.error});
+      v.exists = false;
+    } else if (v.exists && !v.scalar) {
+      problems.push_back({std::string("attribute ") + name, "a scalar", "an array"});
+      v.exists = false;
+    }
+    return v;
+  };
+  auto number = [&](const char* name, const char* expected, double& target) {
+    const hdf5::AttributeValue v = attribute(name);
+    if (!v.exists) return false;
+    if (!v.is_number) {
+      problems.push_back({std::string("attribute ") + name, expected, v.type_name + " \"" + v.text + "\""});
+      return false;
+    }
+    target = v.number;
+    return true;
+  };
+  auto text = [&](const char* name, std::string& target) {
+    const hdf5::AttributeValue v = attribute(name);
+    if (!v.exists) return;
+    if (!v.is_string) {
+      problems.push_back({std::string("attribute ") + name, "a string", v.type_name});
+      return;
+    }
+    target = v.text;
+  };
+
+  double sim = 0.0;
+  if (number("sim", "a bool", sim)) {
+    if (sim != 0.0 && sim != 1.0) {
+      problems.push_back({"attribute sim", "a bool (true/false or 0/1)", number_text(sim)});
+    }
+    ep.sim = sim != 0.0;
+  }
+  double format = 0.0;
+  ep.craft_format = 0;
+  if (number("craft_format", "an integer (1)", format)) {
+    if (format != std::floor(format)) {
+      problems.push_back({"attribute craft_format", "an integer (1)", number_text(format)});
+    } else {
+      ep.craft_format = static_cast<int>(format);
+    }
+  }
+  number("control_rate_hz", "a number (Hz)", ep.control_rate_hz);
+  if (number("tactile_rate_hz", "a number (Hz)", ep.tactile_rate_hz) &&
+      !valid_rate(ep.tactile_rate_hz)) {
+    problems.push_back({"attribute tactile_rate_hz", "a positive rate in Hz",
+                        number_text(ep.tactile_rate_hz)});
+    broken.insert("attribute tactile_rate_hz");
+  }
+  text("torque_condition", ep.torque_condition);
+  text("task", ep.task);
+}
+
+void load_file(const std::string& path, const EpisodeReadOptions& options, Loaded& out) {
+  out.summary.path = path;
+  auto& problems = out.summary.problems;
+  struct stat st;
+  if (::stat(path.c_str(), &st) != 0) {
+    problems.push_back({"file", "an existing episode file", "no such file"});
+    return;
+  }
+  if (!S_ISREG(st.st_mode)) {
+    problems.push_back({"file", "a regular file", "a folder or special file"});
+    return;
+  }
+  if (st.st_size == 0) {
+    problems.push_back({"file", "an HDF5 episode file", "an empty file (0 bytes)"});
+    return;
+  }
+  hdf5::silence_errors();
+  if (H5Fis_hdf5(path.c_str()) <= 0) {
+    H5Eclear2(H5E_DEFAULT);
+    problems.push_back({"file", "an HDF5 file", "no HDF5 signature (not an HDF5 file)"});
+    return;
+  }
+  hdf5::Handle file(H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), H5Fclose);
+  if (!file.valid()) {
+    problems.push_back({"file", "a readable HDF5 file",
+                        "an unreadable one (truncated or corrupt): " + hdf5::error_stack_message()});
+    return;
+  }
+  const hid_t f = file.get();
+  Episode& ep = out.episode;
+  std::set<std::string> broken;
+  read_root_attributes(f, out, broken);
+
+  hdf5::DatasetInfo info;
+  const bool qpos_ok = check_dataset(f, kQpos, true, H5T_FLOAT, 4, true, {2}, "float32 [T, D]",
+                                     info, out, broken);
+  if (qpos_ok) {
+    ep.qpos.shape = info.shape;
+    read_array(f, kQpos, H5T_NATIVE_FLOAT, info.shape, ep.qpos.data, out, broken);
+  } else if (info.shape.size() == 2) {
+    ep.qpos.shape = info.shape;
+  }
+  if (check_dataset(f, kQvel, true, H5T_FLOAT, 4, true, {2}, "float32 [T, D]", info, out,
+                    broken)) {
+    ep.qvel.shape = info.shape;
+    read_array(f, kQvel, H5T_NATIVE_FLOAT, info.shape, ep.qvel.data, out, broken);
+  }
+  if (check_dataset(f, kAction, true, H5T_FLOAT, 4, true, {2}, "float32 [T, A]", info, out,
+                    broken)) {
+    ep.action.shape = info.shape;
+    read_array(f, kAction, H5T_NATIVE_FLOAT, info.shape, ep.action.data, out, broken);
+  }
+  for (const auto& camera : group_members(f, kImages)) {
+    const std::string object = std::string(kImages) + "/" + camera;
+    if (!check_dataset(f, object, true, H5T_INTEGER, 1, false, {4}, "uint8 [T, H, W, 3] RGB",
+                       info, out, broken)) {
+      continue;
+    }
+    NdArray<uint8_t>& frames = ep.images[camera];
+    frames.shape = info.shape;
+    out.summary.cameras.push_back({camera, info.shape[1], info.shape[2]});
+    const bool wanted = options.images &&
+                        (options.cameras.empty() ||
+                         std::find(options.cameras.begin(), options.cameras.end(), camera) !=
+                             options.cameras.end());
+    if (wanted) read_array(f, object, H5T_NATIVE_UINT8, info.shape, frames.data, out, broken);
+  }
+  for (const auto& camera : options.cameras) {
+    if (!ep.images.count(camera) && !broken.count(std::string(kImages) + "/" + camera)) {
+      std::vector<std::string> names;
+      for (const auto& c : out.summary.cameras) names.push_back(c.name);
+      problems.push_back({std::string(kImages) + "/" + camera, "a camera requested by the reader",
+                          "nothing (cameras here: " + join(names) + ")" + did_you_mean(camera, names)});
+    }
+  }
+  if (check_dataset(f, kTactile, false, H5T_FLOAT, 4, true, {3, 4},
+                    "float32 [N, 2, 5] magnitudes or [N, 2, 5, 3] field vectors", info, out,
+                    broken)) {
+    out.summary.tactile_shape = info.shape;
+    std::vector<float> raw;
+    if (read_array(f, kTactile, H5T_NATIVE_FLOAT, info.shape, raw, out, broken)) {
+      if (info.shape.size() == 4 && info.shape[3] == 3) {
+        ep.tactile.shape = {info.shape[0], info.shape[1], info.shape[2]};
+        ep.tactile.data.resize(raw.size() / 3);
+        for (size_t i = 0; i < ep.tactile.data.size(); ++i) {
+          const float x = raw[3 * i], y = raw[3 * i + 1], z = raw[3 * i + 2];
+          ep.tactile.data[i] = std::sqrt(x * x + y * y + z * z);
+        }
+      } else {
+        ep.tactile.shape = info.shape;
+        ep.tactile.data = std::move(raw);
+      }
+    }
+  }
+  if (check_dataset(f, kLayout, false, H5T_FLOAT, 4, true, {2}, "float32 [5, 2]", info, out,
+                    broken)) {
+    ep.tactile_layout_mm.shape = info.shape;
+    read_array(f, kLayout, H5T_NATIVE_FLOAT, info.shape, ep.tactile_layout_mm.data, out, broken);
+  }
+  if (check_dataset(f, kTimes, false, H5T_FLOAT, 8, true, {1}, "float64 [T] (s)", info, out,
+                    broken)) {
+    read_array(f, kTimes, H5T_NATIVE_DOUBLE, info.shape, ep.t, out, broken);
+  }
+  if (check_dataset(f, kTactileTimes, false, H5T_FLOAT, 8, true, {1}, "float64 [N] (s)", info,
+                    out, broken)) {
+    read_array(f, kTactileTimes, H5T_NATIVE_DOUBLE, info.shape, ep.tactile_t, out, broken);
+  }
+  if (check_dataset(f, kLabels, false, H5T_INTEGER, 1, false, {1}, "uint8 [T]", info, out,
+                    broken)) {
+    read_array(f, kLabels, H5T_NATIVE_UINT8, info.shape, ep.labels, out, broken);
+    out.summary.has_labels = true;
+  }
+
+  for (auto& p : validate_impl(ep, broken)) problems.push_back(std::move(p));
+
+  EpisodeSummary& s = out.summary;
+  s.sim = ep.sim;
+  s.craft_format = ep.craft_format;
+  s.control_rate_hz = ep.control_rate_hz;
+  s.tactile_rate_hz = ep.tactile_rate_hz;
+  s.torque_condition = ep.torque_condition;
+  s.task = ep.task;
+  s.num_steps = ep.num_steps();
+  s.qpos_dim = ep.qpos.rank() == 2 ? ep.qpos.dim(1) : 0;
+  s.action_dim = ep.action.rank() == 2 ? ep.action.dim(1) : 0;
+  s.num_tactile_samples = ep.num_tactile_samples();
+  s.has_timestamps = !ep.t.empty();
+  for (uint8_t label : ep.labels) {
+    if (label < kNumAffordances) ++s.label_counts[label];
+  }
+}
+
+}  // namespace
+
+const char* affordance_name(int label) {
+  switch (label) {
+    case 0:
+      return "no-contact";
+    case 1:
+      return "success";
+    case 2:
+      return "failure";
+    default:
+      return "unknown";
+  }
+}
+
+const std::vector<std::string>& affordance_names() {
+  static const std::vector<std::string> names = {"no-contact", "success", "failure"};
+  return names;
+}
+
+const std::array<std::array<float, 2>, kMagnetometersPerSensor>& default_tactile_layout_mm() {
+  // A plus: centre, then -x, +x, -y, +y, 5 mm apart (a 5-chip ReSkin/AnySkin-style pad).
+  static const std::array<std::array<float, 2>, kMagnetometersPerSensor> layout = {
+      {{0.f, 0.f}, {-5.f, 0.f}, {5.f, 0.f}, {0.f, -5.f}, {0.f, 5.f}}};
+  return layout;
+}
+
+std::string format_problem(const std::string& file, const EpisodeProblem& p) {
+  return file + ": " + p.object + ": expected " + p.expected + ", found " + p.found;
+}
+
+namespace {
+
+std::string episode_error_message(const std::string& file,
+                                  const std::vector<EpisodeProblem>& problems) {
+  std::string message = file + ": " + std::to_string(problems.size()) + " problem" +
+                        (problems.size() == 1 ? "" : "s") + " in the episode file";
+  for (const auto& p : problems) message += "\n  " + format_problem(file, p);
+  return message;
+}
+
+}  // namespace
+
+EpisodeError::EpisodeError(std::string file, std::vector<EpisodeProblem> problems)
+    : Error(episode_error_message(file, problems)),
+      file_(std::move(file)),
+      problems_(std::move(problems)) {}
+
+std::vector<EpisodeProblem> validate_episode(const Episode& episode) {
+  return validate_impl(episode, {});
+}
+
+std::vector<int64_t> tactile_step_ends(const Episode& ep) {
+  const int64_t steps = ep.num_steps();
+  std::vector<int64_t> ends(static_cast<size_t>(steps), 0);
+  if (!ep.has_tactile()) return ends;
+  if (!ep.tactile_t.empty() && !ep.t.empty()) {
+    for (int64_t k = 0; k < steps; ++k) {
+      ends[k] = std::upper_bound(ep.tactile_t.begin(), ep.tactile_t.end(), ep.t[k]) -
+                ep.tactile_t.begin();
+    }
+    return ends;
+  }
+  const auto per_step = static_cast<int64_t>(std::llround(ep.tactile_rate_hz / ep.control_rate_hz));
+  for (int64_t k = 0; k < steps; ++k) ends[k] = (k + 1) * per_step;
+  return ends;
+}
+
+void write_episode(const std::string& path, const Episode& ep, const EpisodeWriteOptions& options) {
+  auto problems = validate_episode(ep);
+  for (const auto& [camera, frames] : ep.images) {
+    if (static_cast<int64_t>(frames.data.size()) != NdArray<uint8_t>::count(frames.shape)) {
+      problems.push_back({std::string(kImages) + "/" + camera,
+                          std::to_string(NdArray<uint8_t>::count(frames.shape)) + " bytes of pixels",
+                          std::to_string(frames.data.size())});
+    }
+  }
+  if (!problems.empty()) throw EpisodeError(path, problems);
+  if (options.image_gzip_level < 0 || options.image_gzip_level > 9) {
+    throw Error(path + ": image_gzip_level: expected 0-9, found " +
+                std::to_string(options.image_gzip_level));
+  }
+  hdf5::silence_errors();
+  AtomicOutput out(path);
+  {
+    hdf5::Handle file(H5Fcreate(out.temp_path().c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT),
+                      H5Fclose);
+    if (!file.valid()) {
+      throw Error(path + ": cannot create HDF5 file: " + hdf5::error_stack_message());
+    }
+    const hid_t f = file.get();
+    hdf5::write_attribute_bool(f, "sim", ep.sim, path);
+    if (ep.craft_format > 0) hdf5::write_attribute_int(f, "craft_format", ep.craft_format, path);
+    if (ep.craft_format > 0 || ep.control_rate_hz != kDefaultControlRateHz) {
+      hdf5::write_attribute_double(f, "control_rate_hz", ep.control_rate_hz, path);
+    }
+    if (ep.has_tactile()) hdf5::write_attribute_double(f, "tactile_rate_hz", ep.tactile_rate_hz, path);
+    if (!ep.torque_condition.empty()) {
+      hdf5::write_attribute_string(f, "torque_condition", ep.torque_condition, path);
+    }
+    if (!ep.task.empty()) hdf5::write_attribute_string(f, "task", ep.task, path);
+
+    hdf5::Handle obs = hdf5::create_group(f, "observations", path);
+    hdf5::write_dataset(obs.get(), "qpos", H5T_NATIVE_FLOAT, H5T_IEEE_F32LE, ep.qpos.shape,
+                        ep.qpos.data.data(), path);
+    hdf5::write_dataset(obs.get(), "qvel", H5T_NATIVE_FLOAT, H5T_IEEE_F32LE, ep.qvel.shape,
+                        ep.qvel.data.data(), path);
+    hdf5::Handle images = hdf5::create_group(obs.get(), "images", path);
+    for (const auto& [camera, frames] : ep.images) {
+      hdf5::write_dataset(images.get(), camera, H5T_NATIVE_UINT8, H5T_STD_U8LE, frames.shape,
+                          frames.data.data(), path, options.image_gzip_level, true);
+    }
+    if (ep.has_tactile()) {
+      hdf5::write_dataset(obs.get(), "tactile", H5T_NATIVE_FLOAT, H5T_IEEE_F32LE, ep.tactile.shape,
+                          ep.tactile.data.data(), path);
+    }
+    if (!ep.tactile_layout_mm.empty()) {
+      hdf5::write_dataset(obs.get(), "tactile_layout_mm", H5T_NATIVE_FLOAT, H5T_IEEE_F32LE,
+                          ep.tactile_layout_mm.shape, ep.tactile_layout_mm.data.data(), path);
+    }
+    if (!ep.t.empty()) {
+      hdf5::write_dataset(obs.get(), "t", H5T_NATIVE_DOUBLE, H5T_IEEE_F64LE,
+                          {static_cast<int64_t>(ep.t.size())}, ep.t.data(), path);
+    }
+    if (!ep.tactile_t.empty()) {
+      hdf5::write_dataset(obs.get(), "tactile_t", H5T_NATIVE_DOUBLE, H5T_IEEE_F64LE,
+                          {static_cast<int64_t>(ep.tactile_t.size())}, ep.tactile_t.data(), path);
+    }
+    hdf5::write_dataset(f, "action", H5T_NATIVE_FLOAT, H5T_IEEE_F32LE, ep.action.shape,
+                        ep.action.data.data(), path);
+    if (!ep.labels.empty()) {
+      hdf5::Handle labels = hdf5::create_group(f, "labels", path);
+      hdf5::write_dataset(labels.get(), "affordance", H5T_NATIVE_UINT8, H5T_STD_U8LE,
+                          {static_cast<int64_t>(ep.labels.size())}, ep.labels.data(), path);
+    }
+    obs.reset();
+    images.reset();
+    if (H5Fflush(f, H5F_SCOPE_GLOBAL) < 0) {
+      throw Error(path + ": cannot flush HDF5 file: " + hdf5::error_stack_message());
+    }
+  }
+  out.commit();
+}
+
+Episode read_episode(const std::string& path, const EpisodeReadOptions& options) {
+  Loaded loaded;
+  load_file(path, options, loaded);
+  if (!loaded.summary.problems.empty()) throw EpisodeError(path, loaded.summary.problems);
+  if (!options.images) loaded.episode.images.clear();
+  for (auto it = loaded.episode.images.begin(); it != loaded.episode.images.end();) {
+    it = it->second.data.empty() ? loaded.episode.images.erase(it) : std::next(it);
+  }
+  return std::move(loaded.episode);
+}
+
+EpisodeSummary inspect_episode(const std::string& path) {
+  Loaded loaded;
+  EpisodeReadOptions options;
+  options.images = false;
+  load_file(path, options, loaded);
+  return std::move(loaded.summary);
+}
+
+std::vector<std::string> list_episode_files(const std::string& path) {
+  std::error_code ec;
+  const fs::file_status status = fs::status(path, ec);
+  if (ec || !fs::exists(status)) throw Error(path + ": no such file or folder");
+  if (!fs::is_directory(status)) return {path};
+  std::vector<std::string> files;
+  for (const auto& entry : fs::directory_iterator(path, ec)) {
+    const std::string ext = entry.path().extension().string();
+    if (entry.is_regular_file() && (ext == ".hdf5" || ext == ".h5") &&
+        entry.path().filename().string()[0] != '.') {
+      files.push_back(entry.path().string());
+    }
+  }
+  if (ec) throw Error(path + ": cannot list folder: " + ec.message());
+  if (files.empty()) throw Error(path + ": expected episode files (*.hdf5, *.h5), found none");
+  std::sort(files.begin(), files.end());
+  return files;
+}
+
+}  // namespace craft

@@ -1,0 +1,189 @@
+#include "datasets/inspect_report.h"
+
+#include <algorithm>
+#include <cstdio>
+#include <filesystem>
+#include <sstream>
+
+#include "core/text.h"
+
+namespace craft {
+
+namespace {
+
+std::string format_of(const EpisodeSummary& s) {
+  return s.craft_format > 0 ? "craft v" + std::to_string(s.craft_format) : "ACT/ALOHA";
+}
+
+std::string tactile_form(const EpisodeSummary& s) {
+  if (s.tactile_shape.empty()) return "none";
+  std::vector<int64_t> form = s.tactile_shape;
+  std::string text = "[N";
+  for (size_t i = 1; i < form.size(); ++i) text += ", " + std::to_string(form[i]);
+  return text + "]" + (form.size() == 4 ? " field vectors" : " magnitudes");
+}
+
+std::string rate_text(double hz) {
+  char buffer[32];
+  std::snprintf(buffer, sizeof buffer, "%g Hz", hz);
+  return buffer;
+}
+
+}  // namespace
+
+DatasetReport summarize_dataset(const std::string& path, std::vector<EpisodeSummary> episodes) {
+  DatasetReport r;
+  r.path = path;
+  r.episodes = std::move(episodes);
+  bool first = true;
+  for (const auto& s : r.episodes) {
+    if (!s.valid()) {
+      ++r.num_invalid;
+      continue;
+    }
+    ++r.num_valid;
+    r.total_steps += s.num_steps;
+    const double d = s.duration_s();
+    r.total_duration_s += d;
+    r.min_duration_s = first ? d : std::min(r.min_duration_s, d);
+    r.max_duration_s = first ? d : std::max(r.max_duration_s, d);
+    first = false;
+    ++r.formats[format_of(s)];
+    ++r.control_rates_hz[s.control_rate_hz];
+    if (s.num_tactile_samples > 0) ++r.tactile_rates_hz[s.tactile_rate_hz];
+    for (const auto& c : s.cameras) {
+      const std::string size = std::to_string(c.height) + "x" + std::to_string(c.width);
+      auto [it, inserted] = r.cameras.emplace(c.name, size);
+      if (!inserted && it->second != size) it->second = "mixed";
+    }
+    ++r.tactile_shapes[tactile_form(s)];
+    if (s.has_labels) {
+      ++r.episodes_with_labels;
+      for (int k = 0; k < kNumAffordances; ++k) r.label_counts[k] += s.label_counts[k];
+    }
+    ++r.torque_conditions[s.torque_condition.empty() ? "unspecified" : s.torque_condition];
+  }
+  return r;
+}
+
+std::string dataset_report_text(const DatasetReport& r) {
+  std::ostringstream out;
+  char line[256];
+  out << r.path << ": " << r.episodes.size() << " episode file" << (r.episodes.size() == 1 ? "" : "s")
+      << ", " << r.num_valid << " valid, " << r.num_invalid << " invalid\n";
+  if (r.num_valid > 0) {
+    std::snprintf(line, sizeof line, "  duration   %s total, %.2f-%.2f s per episode, %lld steps\n",
+                  format_duration(r.total_duration_s).c_str(), r.min_duration_s, r.max_duration_s,
+                  static_cast<long long>(r.total_steps));
+    out << line;
+    std::vector<std::string> items;
+    for (const auto& [name, n] : r.formats) items.push_back(name + " (" + std::to_string(n) + ")");
+    out << "  format     " << join(items) << "\n";
+    items.clear();
+    for (const auto& [hz, n] : r.control_rates_hz) items.push_back(rate_text(hz) + " (" + std::to_string(n) + ")");
+    out << "  control    " << join(items) << "\n";
+    items.clear();
+    for (const auto& [hz, n] : r.tactile_rates_hz) items.push_back(rate_text(hz) + " (" + std::to_string(n) + ")");
+    out << "  tactile    " << (items.empty() ? "none" : join(items));
+    items.clear();
+    for (const auto& [form, n] : r.tactile_shapes) {
+      if (form != "none" || r.tactile_shapes.size() > 1) items.push_back(form + " (" + std::to_string(n) + ")");
+    }
+    out << (items.empty() ? "" : "; " + join(items)) << "\n";
+    items.clear();
+    for (const auto& [name, size] : r.cameras) items.push_back(name + " " + size);
+    out << "  cameras    " << (items.empty() ? "none" : join(items)) << "\n";
+    if (r.episodes_with_labels > 0) {
+      const int64_t total = r.label_counts[0] + r.label_counts[1] + r.label_counts[2];
+      out << "  labels     ";
+      for (int k = 0; k < kNumAffordances; ++k) {
+        std::snprintf(line, sizeof line, "%s%s %lld (%.1f%%)", k ? ", " : "", affordance_name(k),
+                      static_cast<long long>(r.label_counts[k]),
+                      total ? 100.0 * static_cast<double>(r.label_counts[k]) / static_cast<double>(total) : 0.0);
+        out << line;
+      }
+      out << " in " << r.episodes_with_labels << " episodes\n";
+    } else {
+      out << "  labels     none\n";
+    }
+    items.clear();
+    for (const auto& [name, n] : r.torque_conditions) items.push_back(name + " (" + std::to_string(n) + ")");
+    out << "  torque     " << join(items) << "\n";
+  }
+  if (r.episodes.size() > 1 || r.num_invalid > 0) {
+    out << "  episodes:\n";
+    for (const auto& s : r.episodes) {
+      const std::string name = std::filesystem::path(s.path).filename().string();
+      if (!s.valid()) {
+        out << "    " << name << "  INVALID (" << s.problems.size() << " problem"
+            << (s.problems.size() == 1 ? "" : "s") << ")\n";
+        continue;
+      }
+      std::snprintf(line, sizeof line, "    %s  %6.2f s  %5lld steps  %-12s", name.c_str(),
+                    s.duration_s(), static_cast<long long>(s.num_steps),
+                    s.torque_condition.empty() ? "-" : s.torque_condition.c_str());
+      out << line;
+      if (s.has_labels) {
+        out << "  labels " << s.label_counts[0] << "/" << s.label_counts[1] << "/" << s.label_counts[2];
+      }
+      out << "\n";
+    }
+  }
+  return out.str();
+}
+
+Json dataset_report_json(const DatasetReport& r) {
+  Json episodes = Json::array();
+  for (const auto& s : r.episodes) {
+    Json problems = Json::array();
+    for (const auto& p : s.problems) {
+      problems.push_back({{"object", p.object}, {"expected", p.expected}, {"found", p.found}});
+    }
+    Json cameras = Json::object();
+    for (const auto& c : s.cameras) cameras[c.name] = {{"height", c.height}, {"width", c.width}};
+    episodes.push_back({{"path", s.path},
+                        {"valid", s.valid()},
+                        {"problems", problems},
+                        {"format", format_of(s)},
+                        {"sim", s.sim},
+                        {"num_steps", s.num_steps},
+                        {"duration_s", s.duration_s()},
+                        {"control_rate_hz", s.control_rate_hz},
+                        {"tactile_rate_hz", s.tactile_rate_hz},
+                        {"tactile_shape", s.tactile_shape},
+                        {"num_tactile_samples", s.num_tactile_samples},
+                        {"has_timestamps", s.has_timestamps},
+                        {"qpos_dim", s.qpos_dim},
+                        {"action_dim", s.action_dim},
+                        {"cameras", cameras},
+                        {"labels", s.has_labels ? Json{{"no-contact", s.label_counts[0]},
+                                                      {"success", s.label_counts[1]},
+                                                      {"failure", s.label_counts[2]}}
+                                                : Json()},
+                        {"torque_condition", s.torque_condition},
+                        {"task", s.task}});
+  }
+  Json control = Json::object(), tactile = Json::object();
+  for (const auto& [hz, n] : r.control_rates_hz) control[rate_text(hz)] = n;
+  for (const auto& [hz, n] : r.tactile_rates_hz) tactile[rate_text(hz)] = n;
+  return {{"path", r.path},
+          {"num_episodes", r.episodes.size()},
+          {"num_valid", r.num_valid},
+          {"num_invalid", r.num_invalid},
+          {"total_steps", r.total_steps},
+          {"total_duration_s", r.total_duration_s},
+          {"min_duration_s", r.min_duration_s},
+          {"max_duration_s", r.max_duration_s},
+          {"formats", r.formats},
+          {"control_rates", control},
+          {"tactile_rates", tactile},
+          {"cameras", r.cameras},
+          {"tactile_shapes", r.tactile_shapes},
+          {"label_counts", {{"no-contact", r.label_counts[0]}, {"success", r.label_counts[1]},
+                            {"failure", r.label_counts[2]}}},
+          {"episodes_with_labels", r.episodes_with_labels},
+          {"torque_conditions", r.torque_conditions},
+          {"episodes", episodes}};
+}
+
+}  // namespace craft

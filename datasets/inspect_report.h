@@ -1,0 +1,37 @@
+#pragma once
+// The dataset summary `craft inspect` prints: per-episode facts rolled up into counts,
+// durations, rates, cameras, tactile shapes, label counts and torque conditions.
+
+#include <map>
+#include <string>
+#include <vector>
+
+#include "core/config.h"
+#include "datasets/episode.h"
+
+namespace craft {
+
+struct DatasetReport {
+  std::string path;
+  std::vector<EpisodeSummary> episodes;
+  int64_t num_valid = 0;
+  int64_t num_invalid = 0;
+  int64_t total_steps = 0;
+  double total_duration_s = 0.0;
+  double min_duration_s = 0.0;
+  double max_duration_s = 0.0;
+  std::map<std::string, int64_t> formats;            ///< "craft v1" / "ACT/ALOHA" -> episodes
+  std::map<double, int64_t> control_rates_hz;        ///< rate -> episodes
+  std::map<double, int64_t> tactile_rates_hz;        ///< rate -> episodes with tactile
+  std::map<std::string, std::string> cameras;        ///< name -> "HxW" (or "mixed")
+  std::map<std::string, int64_t> tactile_shapes;     ///< "[N, 2, 5]" form -> episodes
+  std::array<int64_t, kNumAffordances> label_counts{};
+  int64_t episodes_with_labels = 0;
+  std::map<std::string, int64_t> torque_conditions;  ///< condition ("unspecified") -> episodes
+};
+
+DatasetReport summarize_dataset(const std::string& path, std::vector<EpisodeSummary> episodes);
+std::string dataset_report_text(const DatasetReport& report);
+Json dataset_report_json(const DatasetReport& report);
+
+}  // namespace craft

@@ -1,0 +1,6 @@
+add_subdirectory(core)
+add_subdirectory(signals)
+add_subdirectory(sim)
+add_subdirectory(policy)
+add_subdirectory(train)
+add_subdirectory(estimator)

@@ -1,0 +1,264 @@
+#include "core/config.h"
+
+#include <fstream>
+#include <sstream>
+#include <thread>
+
+#include "core/text.h"
+
+namespace craft {
+
+namespace {
+
+std::string describe(const Json& value) {
+  std::string text = value.dump();
+  if (text.size() > 60) text = text.substr(0, 57) + "...";
+  return text;
+}
+
+std::string prefix(const std::string& source) { return source.empty() ? "" : source + ": "; }
+
+}  // namespace
+
+JsonFields::JsonFields(const Json& object, std::string where, std::string source)
+    : object_(object), where_(std::move(where)), source_(std::move(source)) {
+  if (object_.is_null()) object_ = Json::object();
+  if (!object_.is_object()) {
+    throw Error(prefix(source_) + (where_.empty() ? "config" : where_) +
+                ": expected a JSON object, found " + describe(object_));
+  }
+}
+
+std::string JsonFields::path_of(const char* key) const {
+  return where_.empty() ? std::string(key) : where_ + "." + key;
+}
+
+const Json* JsonFields::find(const char* key) {
+  known_.insert(key);
+  auto it = object_.find(key);
+  return it == object_.end() ? nullptr : &*it;
+}
+
+void JsonFields::type_error(const char* key, const char* expected) const {
+  config_value_error(source_, path_of(key), expected, describe(object_.at(key)));
+}
+
+void JsonFields::get(const char* key, bool& out) {
+  if (const Json* v = find(key)) {
+    if (!v->is_boolean()) type_error(key, "true or false");
+    out = v->get<bool>();
+  }
+}
+
+void JsonFields::get(const char* key, int& out) {
+  int64_t wide = out;
+  get(key, wide);
+  if (wide < INT32_MIN || wide > INT32_MAX) type_error(key, "a 32-bit integer");
+  out = static_cast<int>(wide);
+}
+
+void JsonFields::get(const char* key, int64_t& out) {
+  if (const Json* v = find(key)) {
+    if (!v->is_number_integer()) type_error(key, "an integer");
+    out = v->get<int64_t>();
+  }
+}
+
+void JsonFields::get(const char* key, uint64_t& out) {
+  if (const Json* v = find(key)) {
+    if (!v->is_number_unsigned()) type_error(key, "a non-negative integer");
+    out = v->get<uint64_t>();
+  }
+}
+
+void JsonFields::get(const char* key, double& out) {
+  if (const Json* v = find(key)) {
+    if (!v->is_number()) type_error(key, "a number");
+    out = v->get<double>();
+  }
+}
+
+void JsonFields::get(const char* key, std::string& out) {
+  if (const Json* v = find(key)) {
+    if (!v->is_string()) type_error(key, "a string");
+    out = v->get<std::string>();
+  }
+}
+
+void JsonFields::get(const char* key, std::vector<double>& out) {
+  if (const Json* v = find(key)) {
+    if (!v->is_array()) type_error(key, "an array of numbers");
+    std::vector<double> values;
+    for (const auto& item : *v) {
+      if (!item.is_number()) type_error(key, "an array of numbers");
+      values.push_back(item.get<double>());
+    }
+    out = std::move(values);
+  }
+}
+
+void JsonFields::get(const char* key, std::vector<int64_t>& out) {
+  if (const Json* v = find(key)) {
+    if (!v->is_array()) type_error(key, "an array of integers");
+    std::vector<int64_t> values;
+    for (const auto& item : *v) {
+      if (!item.is_number_integer()) type_error(key, "an array of integers");
+      values.push_back(item.get<int64_t>());
+    }
+    out = std::move(values);
+  }
+}
+
+void JsonFields::get(const char* key, std::vector<std::string>& out) {
+  if (const Json* v = find(key)) {
+    if (!v->is_array()) type_error(key, "an array of strings");
+    std::vector<std::string> values;
+    for (const auto& item : *v) {
+      if (!item.is_string()) type_error(key, "an array of strings");
+      values.push_back(item.get<std::string>());
+    }
+    out = std::move(values);
+  }
+}
+
+JsonFields JsonFields::object(const char* key) {
+  const Json* v = find(key);
+  return JsonFields(v ? *v : Json::object(), path_of(key), source_);
+}
+
+bool JsonFields::has(const char* key) { return find(key) != nullptr; }
+
+const Json& JsonFields::raw(const char* key) {
+  static const Json null_value;
+  const Json* v = find(key);
+  return v ? *v : null_value;
+}
+
+void JsonFields::finish() const {
+  const std::vector<std::string> known(known_.begin(), known_.end());
+  for (auto it = object_.begin(); it != object_.end(); ++it) {
+    if (known_.count(it.key())) continue;
+    throw Error(prefix(source_) + "unknown key '" + path_of(it.key().c_str()) + "'" +
+                did_you_mean(it.key(), known) + "; known keys here: " + join(known));
+  }
+}
+
+void config_value_error(const std::string& source, const std::string& path,
+                        const std::string& expected, const std::string& found) {
+  throw Error(prefix(source) + path + ": expected " + expected + ", found " + found);
+}
+
+Json load_json_file(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw Error(path + ": cannot open config file");
+  std::stringstream buffer;
+  buffer << in.rdbuf();
+  try {
+    return Json::parse(buffer.str());
+  } catch (const Json::parse_error& e) {
+    throw Error(path + ": invalid JSON: " + e.what());
+  }
+}
+
+void apply_override(Json& config, const std::string& assignment) {
+  const size_t eq = assignment.find('=');
+  if (eq == std::string::npos || eq == 0) {
+    throw UsageError("--set " + assignment + ": expected key.path=value");
+  }
+  const std::string key = assignment.substr(0, eq);
+  const std::string text = assignment.substr(eq + 1);
+  Json value;
+  try {
+    value = Json::parse(text);
+  } catch (const Json::parse_error&) {
+    value = text;
+  }
+  Json* node = &config;
+  const auto parts = split(key, '.');
+  for (size_t i = 0; i < parts.size(); ++i) {
+    if (parts[i].empty()) throw UsageError("--set " + assignment + ": empty key component");
+    if (!node->is_object()) {
+      throw UsageError("--set " + assignment + ": '" + join({parts.begin(), parts.begin() + i}, ".") +
+                       "' is not an object");
+    }
+    if (i + 1 == parts.size()) {
+      (*node)[parts[i]] = value;
+    } else {
+      node = &(*node)[parts[i]];
+      if (node->is_null()) *node = Json::object();
+    }
+  }
+}
+
+void apply_overrides(Json& config, const std::vector<std::string>& assignments) {
+  for (const auto& a : assignments) apply_override(config, a);
+}
+
+Json load_config(const std::string& path, const std::vector<std::string>& overrides) {
+  Json config = path.empty() ? Json::object() : load_json_file(path);
+  if (!config.is_object()) throw Error(path + ": expected a JSON object at the top level");
+  apply_overrides(config, overrides);
+  return config;
+}
+
+void ComputeConfig::validate(const std::string& source) const {
+  if (threads < 0) config_value_error(source, "compute.threads", ">= 0 (0 = every core)",
+                                      std::to_string(threads));
+  if (device != "cpu" && device != "cuda" && device != "auto") {
+    config_value_error(source, "compute.device", "one of cpu, cuda, auto", "'" + device + "'");
+  }
+}
+
+ComputeConfig compute_config_from_json(JsonFields fields) {
+  ComputeConfig c;
+  fields.get("threads", c.threads);
+  fields.get("device", c.device);
+  fields.finish();
+  c.validate(fields.source());
+  return c;
+}
+
+Json to_json(const ComputeConfig& c) { return {{"threads", c.threads}, {"device", c.device}}; }
+
+void TrainConfig::validate(const std::string& source) const {
+  if (steps <= 0 && epochs <= 0) {
+    config_value_error(source, "train.steps", "> 0 (or train.epochs > 0)", std::to_string(steps));
+  }
+  if (epochs < 0) config_value_error(source, "train.epochs", ">= 0", std::to_string(epochs));
+  if (batch_size <= 0) config_value_error(source, "train.batch_size", "> 0", std::to_string(batch_size));
+  if (log_every <= 0) config_value_error(source, "train.log_every", "> 0", std::to_string(log_every));
+  if (eval_every < 0) config_value_error(source, "train.eval_every", ">= 0", std::to_string(eval_every));
+  if (!(lr > 0)) config_value_error(source, "train.lr", "> 0", std::to_string(lr));
+  if (!(weight_decay >= 0)) {
+    config_value_error(source, "train.weight_decay", ">= 0", std::to_string(weight_decay));
+  }
+  if (!(grad_clip_norm >= 0)) {
+    config_value_error(source, "train.grad_clip_norm", ">= 0", std::to_string(grad_clip_norm));
+  }
+}
+
+TrainConfig train_config_from_json(JsonFields fields) {
+  TrainConfig c;
+  fields.get("steps", c.steps);
+  fields.get("epochs", c.epochs);
+  fields.get("batch_size", c.batch_size);
+  fields.get("log_every", c.log_every);
+  fields.get("eval_every", c.eval_every);
+  fields.get("lr", c.lr);
+  fields.get("weight_decay", c.weight_decay);
+  fields.get("grad_clip_norm", c.grad_clip_norm);
+  fields.get("seed", c.seed);
+  fields.finish();
+  c.validate(fields.source());
+  return c;
+}
+
+Json to_json(const TrainConfig& c) {
+  return {{"steps", c.steps},           {"epochs", c.epochs},
+          {"batch_size", c.batch_size}, {"log_every", c.log_every},
+          {"eval_every", c.eval_every}, {"lr", c.lr},
+          {"weight_decay", c.weight_decay}, {"grad_clip_norm", c.grad_clip_norm},
+          {"seed", c.seed}};
+}
+
+}  // namespace craft

@@ -1,0 +1,38 @@
+#pragma once
+// Error tiers (after Drake's): user input and I/O throw these; invariants use CRAFT_DEMAND.
+// The CLI maps them to exit codes: Error -> 1, UsageError and NotImplementedError -> 2.
+
+#include <stdexcept>
+#include <string>
+
+namespace craft {
+
+/// Bad input or a failed operation: the message names the file, the field, what was expected
+/// and what was found.
+class Error : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+/// A command line that cannot be acted on (unknown flag, bad value, missing argument).
+class UsageError : public Error {
+ public:
+  using Error::Error;
+};
+
+/// A feature that is not built yet. It says so instead of printing fake output.
+class NotImplementedError : public Error {
+ public:
+  explicit NotImplementedError(const std::string& what) : Error(what + ": not implemented yet") {}
+};
+
+[[noreturn]] void demand_failed(const char* condition, const char* file, int line,
+                                const std::string& message);
+
+}  // namespace craft
+
+/// Always-on invariant check for programming errors (never for user input).
+#define CRAFT_DEMAND(condition, message)                                         \
+  do {                                                                           \
+    if (!(condition)) ::craft::demand_failed(#condition, __FILE__, __LINE__, message); \
+  } while (0)

@@ -1,0 +1,89 @@
+#include "core/fs.h"
+
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <cerrno>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+namespace craft {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+std::atomic<int> temp_counter{0};
+
+void fsync_path(const std::string& path, bool directory) {
+  const int fd = ::open(path.c_str(), directory ? O_RDONLY | O_DIRECTORY : O_RDONLY);
+  if (fd < 0) return;
+  ::fsync(fd);
+  ::close(fd);
+}
+
+}  // namespace
+
+AtomicOutput::AtomicOutput(std::string destination) : destination_(std::move(destination)) {
+  const fs::path dest(destination_);
+  const fs::path dir = dest.has_parent_path() ? dest.parent_path() : fs::path(".");
+  if (!fs::is_directory(dir)) {
+    throw Error(destination_ + ": cannot write: folder '" + dir.string() + "' does not exist");
+  }
+  temp_path_ = (dir / ("." + dest.filename().string() + ".tmp." + std::to_string(::getpid()) +
+                       "." + std::to_string(temp_counter++)))
+                   .string();
+}
+
+AtomicOutput::~AtomicOutput() {
+  if (!committed_) ::unlink(temp_path_.c_str());
+}
+
+void AtomicOutput::commit() {
+  fsync_path(temp_path_, false);
+  if (::rename(temp_path_.c_str(), destination_.c_str()) != 0) {
+    throw Error(destination_ + ": cannot rename temporary file into place: " + std::strerror(errno));
+  }
+  committed_ = true;
+  const fs::path dir = fs::path(destination_).parent_path();
+  fsync_path(dir.empty() ? "." : dir.string(), true);
+}
+
+void write_file_atomic(const std::string& path, const std::string& bytes) {
+  AtomicOutput out(path);
+  {
+    std::ofstream file(out.temp_path(), std::ios::binary);
+    file.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
+    file.close();
+    if (!file) throw Error(path + ": write failed: " + std::strerror(errno));
+  }
+  out.commit();
+}
+
+void write_json_atomic(const std::string& path, const Json& value) {
+  write_file_atomic(path, value.dump(2) + "\n");
+}
+
+std::string read_file(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw Error(path + ": cannot open: " + std::strerror(errno));
+  std::stringstream buffer;
+  buffer << in.rdbuf();
+  return buffer.str();
+}
+
+void make_dirs(const std::string& dir) {
+  std::error_code ec;
+  fs::create_directories(dir, ec);
+  if (ec || !fs::is_directory(dir)) {
+    throw Error(dir + ": cannot create folder: " + (ec ? ec.message() : "not a folder"));
+  }
+}
+
+bool path_exists(const std::string& path) { return fs::exists(path); }
+bool is_directory(const std::string& path) { return fs::is_directory(path); }
+
+}  // namespace craft

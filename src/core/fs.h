@@ -1,0 +1,41 @@
+#pragma once
+// Atomic outputs: every file the toolkit writes goes to a temporary name in the same folder
+// and is renamed over the destination only once complete, so a crash or an error never leaves
+// a partial file behind.
+
+#include <string>
+
+#include "core/config.h"
+
+namespace craft {
+
+/// A temporary sibling of `destination`; commit() fsyncs and renames it into place, and the
+/// destructor removes it when commit() was never reached.
+class AtomicOutput {
+ public:
+  explicit AtomicOutput(std::string destination);
+  ~AtomicOutput();
+  AtomicOutput(const AtomicOutput&) = delete;
+  AtomicOutput& operator=(const AtomicOutput&) = delete;
+
+  /// Where to write: "<dir>/.<name>.tmp.<pid>.<n>".
+  const std::string& temp_path() const { return temp_path_; }
+  const std::string& destination() const { return destination_; }
+  void commit();
+
+ private:
+  std::string destination_;
+  std::string temp_path_;
+  bool committed_ = false;
+};
+
+void write_file_atomic(const std::string& path, const std::string& bytes);
+void write_json_atomic(const std::string& path, const Json& value);
+std::string read_file(const std::string& path);
+
+/// Creates `dir` and its parents; Error naming the folder when that fails.
+void make_dirs(const std::string& dir);
+bool path_exists(const std::string& path);
+bool is_directory(const std::string& path);
+
+}  // namespace craft

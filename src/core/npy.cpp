@@ -1,0 +1,1 @@
+// .npy reader/writer (owned by the signals work).

@@ -1,0 +1,40 @@
+#pragma once
+// Progress for long work: a redrawn bar with rate and ETA on a terminal, plain periodic lines
+// otherwise (CI logs, Slurm), written to stderr so stdout stays machine-readable.
+
+#include <chrono>
+#include <cstdint>
+#include <cstdio>
+#include <string>
+
+namespace craft {
+
+class Progress {
+ public:
+  /// `total` units of work named `unit` ("step", "episode"). Quiet when `enabled` is false.
+  Progress(std::string label, int64_t total, std::string unit = "it", bool enabled = true);
+  ~Progress();
+
+  /// Marks `done` units complete; `note` is shown after the bar ("loss 0.231").
+  void update(int64_t done, const std::string& note = "");
+  /// Final line with the elapsed time.
+  void finish(const std::string& note = "");
+
+  double elapsed_s() const;
+
+ private:
+  void draw(bool final_line);
+
+  std::string label_;
+  std::string unit_;
+  int64_t total_;
+  int64_t done_ = 0;
+  std::string note_;
+  bool enabled_;
+  bool tty_;
+  bool finished_ = false;
+  std::chrono::steady_clock::time_point start_;
+  std::chrono::steady_clock::time_point last_draw_;
+};
+
+}  // namespace craft

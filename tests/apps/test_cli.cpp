@@ -1,0 +1,106 @@
+// The craft CLI's contract: exit codes, error format, help, and `craft inspect`.
+
+#include <gtest/gtest.h>
+
+#include <fstream>
+
+#include "core/config.h"
+#include "datasets/episode.h"
+#include "test_util.h"
+
+namespace craft {
+namespace {
+
+using test::run_craft;
+using test::TempDir;
+
+bool contains(const std::string& text, const std::string& part) {
+  return text.find(part) != std::string::npos;
+}
+
+TEST(Cli, HelpListsEverySubcommand) {
+  const auto r = run_craft("--help");
+  EXPECT_EQ(r.exit_code, 0);
+  for (const char* command : {"generate", "inspect", "train", "eval", "sweep", "export", "rollout",
+                              "demo", "transform", "signal", "info"}) {
+    EXPECT_TRUE(contains(r.out, command)) << command;
+  }
+  EXPECT_TRUE(contains(r.out, "--threads INT:NONNEGATIVE=0")) << "defaults are shown";
+}
+
+TEST(Cli, UnknownFlagIsAUsageError) {
+  const auto r = run_craft("inspect --frobnicate x");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_TRUE(contains(r.err, "craft inspect: error:")) << r.err;
+}
+
+TEST(Cli, MissingSubcommandIsAUsageError) {
+  const auto r = run_craft("");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_TRUE(contains(r.err, "craft: error:")) << r.err;
+}
+
+TEST(Cli, BadThreadsEnvironmentIsAUsageError) {
+  const auto r = test::run_command("CRAFT_NUM_THREADS=zero " + std::string(CRAFT_CLI_PATH) + " info");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_TRUE(contains(r.err, "CRAFT_NUM_THREADS")) << r.err;
+}
+
+TEST(Cli, InfoReportsBlasAndThreads) {
+  const auto r = run_craft("--threads 1 info");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const Json info = Json::parse(r.out);
+  EXPECT_EQ(info["intra_op_threads"], 1);
+  EXPECT_FALSE(info["blas"]["name"].get<std::string>().empty());
+  EXPECT_EQ(contains(r.err, "reference BLAS"), info["blas"]["reference"].get<bool>());
+}
+
+TEST(CliInspect, SummarisesAValidDataset) {
+  TempDir dir;
+  write_episode(dir.file("episode_0.hdf5"), test::make_episode(50, 1000.0));
+  Episode failure = test::make_episode(100, 1000.0);
+  failure.torque_condition = "insufficient";
+  write_episode(dir.file("episode_1.hdf5"), failure);
+  const auto r = run_craft("inspect " + dir.path());
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_TRUE(contains(r.out, "2 episode files, 2 valid, 0 invalid")) << r.out;
+  EXPECT_TRUE(contains(r.out, "1000 Hz")) << r.out;
+  EXPECT_TRUE(contains(r.out, "global 8x10")) << r.out;
+  EXPECT_TRUE(contains(r.out, "insufficient (1)")) << r.out;
+
+  const auto j = run_craft("inspect --json " + dir.path());
+  ASSERT_EQ(j.exit_code, 0);
+  const Json report = Json::parse(j.out);
+  EXPECT_EQ(report["num_valid"], 2);
+  EXPECT_EQ(report["total_steps"], 150);
+  EXPECT_DOUBLE_EQ(report["total_duration_s"].get<double>(), 3.0);
+  const auto& labels = report["label_counts"];
+  EXPECT_EQ(labels["no-contact"].get<int>() + labels["success"].get<int>() +
+                labels["failure"].get<int>(),
+            150);
+  EXPECT_EQ(report["episodes"][0]["tactile_shape"], Json::parse("[1000, 2, 5]"));
+}
+
+TEST(CliInspect, RefusesABadFileNamingTheDataset) {
+  TempDir dir;
+  write_episode(dir.file("episode_0.hdf5"), test::make_episode(10, 1000.0));
+  std::ofstream(dir.file("episode_1.hdf5")) << "not hdf5";
+  const auto r = run_craft("inspect " + dir.path());
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_TRUE(contains(r.out, "1 valid, 1 invalid")) << r.out;
+  EXPECT_TRUE(contains(r.err, "craft inspect: error: " + dir.file("episode_1.hdf5") +
+                                  ": file: expected an HDF5 file"))
+      << r.err;
+  const auto j = run_craft("inspect --json " + dir.file("episode_1.hdf5"));
+  EXPECT_EQ(j.exit_code, 1);
+  EXPECT_EQ(Json::parse(j.out)["episodes"][0]["valid"], false);
+}
+
+TEST(CliInspect, MissingPathFails) {
+  const auto r = run_craft("inspect /no/such/dataset");
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_TRUE(contains(r.err, "craft inspect: error: /no/such/dataset: no such file")) << r.err;
+}
+
+}  // namespace
+}  // namespace craft

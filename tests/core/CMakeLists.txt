@@ -1,0 +1,1 @@
+craft_add_test(test_core SOURCES test_config.cpp test_fs.cpp test_text.cpp test_compute.cpp LABELS unit)

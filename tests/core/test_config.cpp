@@ -1,0 +1,135 @@
+#include <gtest/gtest.h>
+
+#include <fstream>
+
+#include "core/config.h"
+#include "test_util.h"
+
+namespace craft {
+namespace {
+
+TEST(JsonFields, ReadsTypedFieldsAndKeepsDefaults) {
+  const Json j = Json::parse(R"({"steps": 12, "lr": 0.5, "seed": 7})");
+  TrainConfig c = train_config_from_json(JsonFields(j, "train", "cfg.json"));
+  EXPECT_EQ(c.steps, 12);
+  EXPECT_DOUBLE_EQ(c.lr, 0.5);
+  EXPECT_EQ(c.seed, 7u);
+  EXPECT_EQ(c.batch_size, TrainConfig{}.batch_size);
+}
+
+TEST(JsonFields, UnknownKeyIsNamedWithSuggestion) {
+  const Json j = Json::parse(R"({"stpes": 12})");
+  try {
+    train_config_from_json(JsonFields(j, "train", "cfg.json"));
+    FAIL() << "expected an error";
+  } catch (const Error& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("cfg.json"), std::string::npos) << what;
+    EXPECT_NE(what.find("unknown key 'train.stpes'"), std::string::npos) << what;
+    EXPECT_NE(what.find("did you mean 'steps'"), std::string::npos) << what;
+  }
+}
+
+TEST(JsonFields, WrongTypeNamesPathExpectedAndFound) {
+  const Json j = Json::parse(R"({"steps": "many"})");
+  try {
+    train_config_from_json(JsonFields(j, "train", "cfg.json"));
+    FAIL() << "expected an error";
+  } catch (const Error& e) {
+    EXPECT_STREQ(e.what(), "cfg.json: train.steps: expected an integer, found \"many\"");
+  }
+}
+
+TEST(JsonFields, NonObjectIsRefused) {
+  EXPECT_THROW(JsonFields(Json::parse("[1, 2]"), "train", "x.json"), Error);
+}
+
+TEST(TrainConfig, ValidateNamesFieldAndValue) {
+  const Json j = Json::parse(R"({"batch_size": 0})");
+  try {
+    train_config_from_json(JsonFields(j, "train", "cfg.json"));
+    FAIL() << "expected an error";
+  } catch (const Error& e) {
+    EXPECT_STREQ(e.what(), "cfg.json: train.batch_size: expected > 0, found 0");
+  }
+}
+
+TEST(TrainConfig, RoundTripsThroughJson) {
+  TrainConfig c;
+  c.steps = 99;
+  c.lr = 3e-4;
+  c.seed = 42;
+  const TrainConfig back = train_config_from_json(JsonFields(to_json(c), "train"));
+  EXPECT_EQ(back.steps, 99);
+  EXPECT_DOUBLE_EQ(back.lr, 3e-4);
+  EXPECT_EQ(back.seed, 42u);
+}
+
+TEST(ComputeConfig, RefusesUnknownDevice) {
+  const Json j = Json::parse(R"({"device": "tpu"})");
+  try {
+    compute_config_from_json(JsonFields(j, "compute", "c.json"));
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_STREQ(e.what(), "c.json: compute.device: expected one of cpu, cuda, auto, found 'tpu'");
+  }
+}
+
+TEST(Overrides, SetsNestedValuesWithJsonTypes) {
+  Json j = Json::parse(R"({"train": {"steps": 10}})");
+  apply_overrides(j, {"train.steps=25", "train.lr=1e-4", "model.type=cwt_cnn", "train.flag=true",
+                      "model.sizes=[1,2]"});
+  EXPECT_EQ(j["train"]["steps"], 25);
+  EXPECT_DOUBLE_EQ(j["train"]["lr"].get<double>(), 1e-4);
+  EXPECT_EQ(j["model"]["type"], "cwt_cnn");
+  EXPECT_EQ(j["train"]["flag"], true);
+  EXPECT_EQ(j["model"]["sizes"], Json::parse("[1,2]"));
+}
+
+TEST(Overrides, MalformedAssignmentsAreUsageErrors) {
+  Json j = Json::parse(R"({"train": 5})");
+  EXPECT_THROW(apply_override(j, "train.steps"), UsageError);
+  EXPECT_THROW(apply_override(j, "=3"), UsageError);
+  EXPECT_THROW(apply_override(j, "train..x=3"), UsageError);
+  try {
+    apply_override(j, "train.steps=3");
+    FAIL();
+  } catch (const UsageError& e) {
+    EXPECT_NE(std::string(e.what()).find("'train' is not an object"), std::string::npos);
+  }
+}
+
+TEST(Overrides, UnknownKeyFromSetIsCaughtByTheParser) {
+  Json j = Json::object();
+  apply_override(j, "train.log_evry=5");
+  try {
+    train_config_from_json(JsonFields(j["train"], "train", "--set"));
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("did you mean 'log_every'"), std::string::npos);
+  }
+}
+
+TEST(LoadConfig, ReportsSyntaxErrorsWithTheFile) {
+  test::TempDir dir;
+  const std::string path = dir.file("bad.json");
+  std::ofstream(path) << "{\"train\": {\"steps\": 3,}}";
+  try {
+    load_config(path, {});
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find(path + ": invalid JSON"), std::string::npos) << e.what();
+  }
+  EXPECT_THROW(load_config(dir.file("missing.json"), {}), Error);
+}
+
+TEST(LoadConfig, AppliesOverridesOnTopOfTheFile) {
+  test::TempDir dir;
+  const std::string path = dir.file("ok.json");
+  std::ofstream(path) << R"({"train": {"steps": 3}})";
+  const Json j = load_config(path, {"train.steps=9"});
+  EXPECT_EQ(j["train"]["steps"], 9);
+}
+
+}  // namespace
+}  // namespace craft

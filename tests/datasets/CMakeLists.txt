@@ -1,0 +1,2 @@
+craft_add_test(test_episode SOURCES test_episode.cpp LABELS unit)
+craft_add_test(test_episode_python SOURCES test_episode_python.cpp LABELS python)

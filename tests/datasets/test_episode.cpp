@@ -1,0 +1,401 @@
+#include <gtest/gtest.h>
+#include <hdf5.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <limits>
+
+#include "core/fs.h"
+#include "datasets/episode.h"
+#include "datasets/hdf5_util.h"
+#include "test_util.h"
+
+namespace craft {
+namespace {
+
+using test::make_episode;
+using test::TempDir;
+
+/// Opens a written episode for in-place tampering.
+class Tamper {
+ public:
+  explicit Tamper(const std::string& path) {
+    hdf5::silence_errors();
+    file_ = H5Fopen(path.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
+    EXPECT_GE(file_, 0);
+  }
+  ~Tamper() { H5Fclose(file_); }
+  void remove(const char* path) { EXPECT_GE(H5Ldelete(file_, path, H5P_DEFAULT), 0); }
+  void replace_float64(const char* path, const std::vector<int64_t>& shape, double fill) {
+    if (H5Lexists(file_, path, H5P_DEFAULT) > 0) remove(path);
+    std::vector<double> data(static_cast<size_t>(NdArray<double>::count(shape)), fill);
+    hdf5::write_dataset(file_, path, H5T_NATIVE_DOUBLE, H5T_IEEE_F64LE, shape, data.data(), "t");
+  }
+  void replace_float32(const char* path, const std::vector<int64_t>& shape,
+                       const std::vector<float>& data) {
+    if (H5Lexists(file_, path, H5P_DEFAULT) > 0) remove(path);
+    hdf5::write_dataset(file_, path, H5T_NATIVE_FLOAT, H5T_IEEE_F32LE, shape, data.data(), "t");
+  }
+  void set_double(const char* name, double v) { hdf5::write_attribute_double(file_, name, v, "t"); }
+  void set_string(const char* name, const std::string& v) {
+    hdf5::write_attribute_string(file_, name, v, "t");
+  }
+  void remove_attribute(const char* name) { EXPECT_GE(H5Adelete(file_, name), 0); }
+
+ private:
+  hid_t file_ = -1;
+};
+
+std::vector<EpisodeProblem> problems_of(const std::string& path) {
+  return inspect_episode(path).problems;
+}
+
+/// Asserts exactly one problem naming `object` whose text mentions `expected_fragment` and
+/// `found_fragment`.
+void expect_single_problem(const std::string& path, const std::string& object,
+                           const std::string& expected_fragment,
+                           const std::string& found_fragment) {
+  const auto problems = problems_of(path);
+  ASSERT_EQ(problems.size(), 1u) << (problems.empty() ? "no problem" : format_problem(path, problems[0]));
+  EXPECT_EQ(problems[0].object, object);
+  EXPECT_NE(problems[0].expected.find(expected_fragment), std::string::npos) << problems[0].expected;
+  EXPECT_NE(problems[0].found.find(found_fragment), std::string::npos) << problems[0].found;
+  try {
+    read_episode(path);
+    FAIL() << "read_episode accepted a bad file";
+  } catch (const EpisodeError& e) {
+    EXPECT_NE(std::string(e.what()).find(path + ": " + object + ": expected"), std::string::npos)
+        << e.what();
+  }
+}
+
+std::string write_valid(const TempDir& dir, const Episode& ep, const std::string& name = "ep.hdf5") {
+  const std::string path = dir.file(name);
+  write_episode(path, ep);
+  return path;
+}
+
+TEST(Episode, RoundTripKeepsEveryField) {
+  TempDir dir;
+  Episode ep = make_episode(12, 500.0);
+  ep.tactile_layout_mm = NdArray<float>({5, 2}, 1.5f);
+  ep.images["left_wrist"] = ep.images["global"];
+  const std::string path = write_valid(dir, ep);
+  const Episode back = read_episode(path);
+  EXPECT_EQ(back.sim, ep.sim);
+  EXPECT_EQ(back.craft_format, 1);
+  EXPECT_DOUBLE_EQ(back.control_rate_hz, 50.0);
+  EXPECT_DOUBLE_EQ(back.tactile_rate_hz, 500.0);
+  EXPECT_EQ(back.torque_condition, "sufficient");
+  EXPECT_EQ(back.task, "unscrew");
+  EXPECT_EQ(back.qpos.shape, ep.qpos.shape);
+  EXPECT_EQ(back.qpos.data, ep.qpos.data);
+  EXPECT_EQ(back.qvel.data, ep.qvel.data);
+  EXPECT_EQ(back.action.data, ep.action.data);
+  EXPECT_EQ(back.tactile.shape, (std::vector<int64_t>{120, 2, 5}));
+  EXPECT_EQ(back.tactile.data, ep.tactile.data);
+  EXPECT_EQ(back.tactile_layout_mm.data, ep.tactile_layout_mm.data);
+  EXPECT_EQ(back.labels, ep.labels);
+  ASSERT_EQ(back.images.size(), 2u);
+  EXPECT_EQ(back.images.at("global").data, ep.images.at("global").data);
+  EXPECT_EQ(back.images.at("left_wrist").shape, (std::vector<int64_t>{12, 8, 10, 3}));
+}
+
+TEST(Episode, ReadOptionsSelectCameras) {
+  TempDir dir;
+  Episode ep = make_episode(5, 0.0);
+  ep.images["right_wrist"] = ep.images["global"];
+  const std::string path = write_valid(dir, ep);
+  EpisodeReadOptions only;
+  only.cameras = {"right_wrist"};
+  EXPECT_EQ(read_episode(path, only).images.size(), 1u);
+  EpisodeReadOptions none;
+  none.images = false;
+  EXPECT_TRUE(read_episode(path, none).images.empty());
+  EpisodeReadOptions typo;
+  typo.cameras = {"right_wirst"};
+  try {
+    read_episode(path, typo);
+    FAIL();
+  } catch (const EpisodeError& e) {
+    EXPECT_NE(std::string(e.what()).find("did you mean 'right_wrist'"), std::string::npos);
+  }
+}
+
+TEST(Episode, TimestampsRoundTripAndAlignJitteredSamples) {
+  TempDir dir;
+  Episode ep = make_episode(4, 0.0, false);
+  ep.control_rate_hz = 50.0;
+  ep.t = {0.02, 0.04, 0.06, 0.08};
+  // A 430 Hz sensor with jitter: not a multiple of 50 Hz, so only timestamps can align it.
+  ep.tactile_rate_hz = 430.0;
+  for (int i = 0; i < 34; ++i) ep.tactile_t.push_back(0.001 + i / 430.0 + (i % 3) * 1e-4);
+  ep.tactile = NdArray<float>({34, 2, 5}, 45.0f);
+  const std::string path = write_valid(dir, ep);
+  const Episode back = read_episode(path);
+  ASSERT_EQ(back.tactile_t.size(), 34u);
+  const auto ends = tactile_step_ends(back);
+  ASSERT_EQ(ends.size(), 4u);
+  for (size_t k = 0; k < 4; ++k) {
+    int64_t expected = 0;
+    for (double s : ep.tactile_t) expected += s <= ep.t[k];
+    EXPECT_EQ(ends[k], expected);
+  }
+  EXPECT_GT(ends[3], ends[0]);
+}
+
+TEST(Episode, StepEndsWithoutTimestampsUseTheRateRatio) {
+  const Episode ep = make_episode(3, 1000.0, false);
+  EXPECT_EQ(tactile_step_ends(ep), (std::vector<int64_t>{20, 40, 60}));
+}
+
+TEST(Episode, FieldVectorsAreReducedToMagnitudes) {
+  TempDir dir;
+  Episode ep = make_episode(2, 100.0, false);
+  const std::string path = write_valid(dir, ep);
+  std::vector<float> vectors(4 * 10 * 3);
+  for (size_t i = 0; i < 40; ++i) {
+    vectors[3 * i] = 3.0f;
+    vectors[3 * i + 1] = 4.0f;
+    vectors[3 * i + 2] = static_cast<float>(i);
+  }
+  Tamper(path).replace_float32("/observations/tactile", {4, 2, 5, 3}, vectors);
+  const Episode back = read_episode(path);
+  EXPECT_EQ(back.tactile.shape, (std::vector<int64_t>{4, 2, 5}));
+  EXPECT_FLOAT_EQ(back.tactile.data[0], 5.0f);
+  EXPECT_FLOAT_EQ(back.tactile.data[12], std::sqrt(25.0f + 144.0f));
+  EXPECT_EQ(inspect_episode(path).tactile_shape, (std::vector<int64_t>{4, 2, 5, 3}));
+}
+
+TEST(Episode, PlainActFileLoads) {
+  TempDir dir;
+  Episode ep = make_episode(6, 0.0);
+  ep.craft_format = 0;
+  ep.labels.clear();
+  ep.torque_condition.clear();
+  const std::string path = write_valid(dir, ep);
+  const EpisodeSummary s = inspect_episode(path);
+  EXPECT_TRUE(s.valid());
+  EXPECT_EQ(s.craft_format, 0);
+  EXPECT_DOUBLE_EQ(s.control_rate_hz, 50.0);
+  EXPECT_FALSE(s.has_labels);
+}
+
+TEST(EpisodeValidation, MissingDataset) {
+  TempDir dir;
+  const std::string path = write_valid(dir, make_episode());
+  Tamper(path).remove("/action");
+  expect_single_problem(path, "/action", "float32 [T, A]", "missing");
+}
+
+TEST(EpisodeValidation, WrongDtype) {
+  TempDir dir;
+  const std::string path = write_valid(dir, make_episode(20));
+  Tamper(path).replace_float64("/observations/qpos", {20, 16}, 0.0);
+  expect_single_problem(path, "/observations/qpos", "float32 [T, D]", "float64 [20, 16]");
+}
+
+TEST(EpisodeValidation, WrongRank) {
+  TempDir dir;
+  const std::string path = write_valid(dir, make_episode(20));
+  Tamper(path).replace_float32("/action", {20, 4, 4}, std::vector<float>(320));
+  expect_single_problem(path, "/action", "float32 [T, A]", "float32 [20, 4, 4]");
+}
+
+TEST(EpisodeValidation, LengthsThatDisagree) {
+  TempDir dir;
+  Episode ep = make_episode(20);
+  const std::string path = write_valid(dir, ep);
+  Tamper(path).replace_float32("/observations/qvel", {19, 16}, std::vector<float>(19 * 16));
+  expect_single_problem(path, "/observations/qvel", "[20, 16]", "[19, 16]");
+
+  ep.action = NdArray<float>({18, 16});
+  EXPECT_THROW(write_episode(dir.file("bad.hdf5"), ep), EpisodeError);
+  EXPECT_FALSE(path_exists(dir.file("bad.hdf5"))) << "a refused write must leave no file";
+}
+
+TEST(EpisodeValidation, LabelsOutOfRangeAndWrongLength) {
+  Episode ep = make_episode(10);
+  ep.labels[4] = 3;
+  auto problems = validate_episode(ep);
+  ASSERT_EQ(problems.size(), 1u);
+  EXPECT_EQ(problems[0].object, "/labels/affordance");
+  EXPECT_EQ(problems[0].found, "3 at [4]");
+  ep.labels.resize(9, 0);
+  ep.labels[4] = 0;
+  problems = validate_episode(ep);
+  ASSERT_EQ(problems.size(), 1u);
+  EXPECT_EQ(problems[0].found, "9 labels");
+}
+
+TEST(EpisodeValidation, NonFiniteValuesAreLocated) {
+  TempDir dir;
+  Episode ep = make_episode(10);
+  ep.qpos.data[3 * 16 + 5] = std::numeric_limits<float>::quiet_NaN();
+  ep.tactile.data[7 * 10 + 2] = std::numeric_limits<float>::infinity();
+  const auto problems = validate_episode(ep);
+  ASSERT_EQ(problems.size(), 2u);
+  EXPECT_EQ(problems[0].object, "/observations/qpos");
+  EXPECT_EQ(problems[0].found, "nan at [3, 5]");
+  EXPECT_EQ(problems[1].object, "/observations/tactile");
+  EXPECT_EQ(problems[1].found, "inf at [7, 0, 2]");
+
+  const std::string path = write_valid(dir, make_episode(10));
+  std::vector<float> bad(10 * 16, 0.0f);
+  bad[17] = -std::numeric_limits<float>::infinity();
+  Tamper(path).replace_float32("/action", {10, 16}, bad);
+  expect_single_problem(path, "/action", "finite", "-inf at [1, 1]");
+}
+
+TEST(EpisodeValidation, EveryProblemIsReportedAtOnce) {
+  TempDir dir;
+  const std::string path = write_valid(dir, make_episode(20));
+  {
+    Tamper t(path);
+    t.remove("/observations/qvel");
+    t.set_double("control_rate_hz", -5.0);
+    t.set_string("torque_condition", "medium");
+  }
+  const auto problems = problems_of(path);
+  std::vector<std::string> objects;
+  for (const auto& p : problems) objects.push_back(p.object);
+  EXPECT_NE(std::find(objects.begin(), objects.end(), "/observations/qvel"), objects.end());
+  EXPECT_NE(std::find(objects.begin(), objects.end(), "attribute control_rate_hz"), objects.end());
+  EXPECT_NE(std::find(objects.begin(), objects.end(), "attribute torque_condition"), objects.end());
+}
+
+TEST(EpisodeValidation, NonPositiveOrMissingTactileRate) {
+  TempDir dir;
+  const std::string path = write_valid(dir, make_episode(10));
+  Tamper(path).set_double("tactile_rate_hz", 0.0);
+  expect_single_problem(path, "attribute tactile_rate_hz", "positive", "0");
+  Tamper(path).remove_attribute("tactile_rate_hz");
+  expect_single_problem(path, "attribute tactile_rate_hz", "required", "missing");
+}
+
+TEST(EpisodeValidation, InconsistentRatesWithoutTimestamps) {
+  TempDir dir;
+  const std::string path = write_valid(dir, make_episode(10, 1000.0));
+  Tamper(path).set_double("tactile_rate_hz", 1010.0);
+  expect_single_problem(path, "attribute tactile_rate_hz", "integer multiple", "1010 Hz");
+  Tamper(path).set_double("tactile_rate_hz", 500.0);
+  expect_single_problem(path, "/observations/tactile", "100 samples", "200 samples");
+}
+
+TEST(EpisodeValidation, TimestampsNotIncreasing) {
+  Episode ep = make_episode(4, 0.0, false);
+  ep.t = {0.02, 0.04, 0.04, 0.08};
+  auto problems = validate_episode(ep);
+  ASSERT_EQ(problems.size(), 1u);
+  EXPECT_EQ(problems[0].object, "/observations/t");
+  EXPECT_NE(problems[0].found.find("at [2]"), std::string::npos);
+
+  ep.t = {0.02, 0.04, 0.06, 0.08};
+  ep.tactile_rate_hz = 100.0;
+  ep.tactile = NdArray<float>({8, 2, 5}, 40.0f);
+  ep.tactile_t = {0.01, 0.02, 0.03, 0.025, 0.05, 0.06, 0.07, 0.08};
+  problems = validate_episode(ep);
+  ASSERT_EQ(problems.size(), 1u);
+  EXPECT_EQ(problems[0].object, "/observations/tactile_t");
+}
+
+TEST(EpisodeValidation, TimestampRateMustMatchTheDeclaredRate) {
+  Episode ep = make_episode(6, 0.0, false);
+  ep.t = {0.1, 0.2, 0.3, 0.4, 0.5, 0.6};  // 10 Hz against a declared 50 Hz
+  const auto problems = validate_episode(ep);
+  ASSERT_EQ(problems.size(), 1u);
+  EXPECT_NE(problems[0].expected.find("control_rate_hz = 50 Hz"), std::string::npos);
+}
+
+TEST(EpisodeValidation, TactileTimesNeedControlTimes) {
+  Episode ep = make_episode(2, 0.0, false);
+  ep.tactile_rate_hz = 100.0;
+  ep.tactile = NdArray<float>({4, 2, 5}, 40.0f);
+  ep.tactile_t = {0.01, 0.02, 0.03, 0.04};
+  const auto problems = validate_episode(ep);
+  ASSERT_EQ(problems.size(), 1u);
+  EXPECT_EQ(problems[0].object, "/observations/t");
+}
+
+TEST(EpisodeValidation, WrongTactileAndImageShapes) {
+  TempDir dir;
+  const std::string path = write_valid(dir, make_episode(10));
+  Tamper(path).replace_float32("/observations/tactile", {200, 2, 4}, std::vector<float>(1600));
+  expect_single_problem(path, "/observations/tactile", "[N, 2, 5]", "[200, 2, 4]");
+
+  Episode ep = make_episode(10);
+  ep.images["global"] = NdArray<uint8_t>({9, 8, 10, 3});
+  auto problems = validate_episode(ep);
+  ASSERT_EQ(problems.size(), 1u);
+  EXPECT_EQ(problems[0].object, "/observations/images/global");
+  EXPECT_EQ(problems[0].found, "9 frames");
+  ep.images["global"] = NdArray<uint8_t>({10, 8, 10, 4});
+  problems = validate_episode(ep);
+  ASSERT_EQ(problems.size(), 1u);
+  EXPECT_NE(problems[0].expected.find("RGB"), std::string::npos);
+}
+
+TEST(EpisodeValidation, BadAttributes) {
+  TempDir dir;
+  const std::string path = write_valid(dir, make_episode());
+  Tamper(path).set_string("torque_condition", "medium");
+  expect_single_problem(path, "attribute torque_condition", "sufficient", "\"medium\"");
+  Tamper(path).set_string("torque_condition", "insufficient");
+  Tamper(path).set_double("craft_format", 2.0);
+  expect_single_problem(path, "attribute craft_format", "1", "2");
+  Tamper(path).set_double("craft_format", 1.0);
+  Tamper(path).set_string("control_rate_hz", "fast");
+  expect_single_problem(path, "attribute control_rate_hz", "number", "string");
+}
+
+TEST(EpisodeValidation, EmptyFile) {
+  TempDir dir;
+  const std::string path = dir.file("empty.hdf5");
+  std::ofstream(path).close();
+  expect_single_problem(path, "file", "HDF5", "empty file (0 bytes)");
+}
+
+TEST(EpisodeValidation, NotAnHdf5File) {
+  TempDir dir;
+  const std::string path = dir.file("notes.hdf5");
+  std::ofstream(path) << "this is a text file, not HDF5\n";
+  expect_single_problem(path, "file", "an HDF5 file", "not an HDF5 file");
+}
+
+TEST(EpisodeValidation, TruncatedFile) {
+  TempDir dir;
+  const std::string path = write_valid(dir, make_episode(40));
+  const std::string bytes = read_file(path);
+  write_file_atomic(path, bytes.substr(0, bytes.size() / 2));
+  const auto problems = problems_of(path);
+  ASSERT_FALSE(problems.empty());
+  const std::string all = format_problem(path, problems[0]);
+  EXPECT_TRUE(all.find("truncated") != std::string::npos ||
+              all.find("readable data") != std::string::npos)
+      << all;
+  EXPECT_THROW(read_episode(path), EpisodeError);
+}
+
+TEST(EpisodeValidation, MissingFile) {
+  TempDir dir;
+  expect_single_problem(dir.file("nope.hdf5"), "file", "existing", "no such file");
+}
+
+TEST(EpisodeFiles, ListsSortedEpisodesOfAFolder) {
+  TempDir dir;
+  const Episode ep = make_episode(3, 0.0, false);
+  write_episode(dir.file("episode_2.hdf5"), ep);
+  write_episode(dir.file("episode_1.h5"), ep);
+  std::ofstream(dir.file("notes.txt")) << "x";
+  const auto files = list_episode_files(dir.path());
+  ASSERT_EQ(files.size(), 2u);
+  EXPECT_EQ(std::filesystem::path(files[0]).filename(), "episode_1.h5");
+  EXPECT_EQ(list_episode_files(files[1]), std::vector<std::string>{files[1]});
+  TempDir empty;
+  EXPECT_THROW(list_episode_files(empty.path()), Error);
+  EXPECT_THROW(list_episode_files(empty.file("missing")), Error);
+}
+
+}  // namespace
+}  // namespace craft

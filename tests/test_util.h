@@ -1,0 +1,44 @@
+#pragma once
+// Shared test helpers: temporary folders, running the built `craft` binary, and small valid
+// episodes to start fixtures from.
+
+#include <string>
+
+#include "datasets/episode.h"
+
+namespace craft::test {
+
+/// A fresh folder under /tmp, removed with its contents on destruction.
+class TempDir {
+ public:
+  TempDir();
+  ~TempDir();
+  TempDir(const TempDir&) = delete;
+  TempDir& operator=(const TempDir&) = delete;
+  const std::string& path() const { return path_; }
+  std::string file(const std::string& name) const { return path_ + "/" + name; }
+
+ private:
+  std::string path_;
+};
+
+struct CommandResult {
+  int exit_code = -1;
+  std::string out;  ///< stdout
+  std::string err;  ///< stderr
+};
+
+/// Runs `command` through /bin/sh, capturing stdout and stderr separately.
+CommandResult run_command(const std::string& command);
+
+/// Runs the built craft binary with `args` (already shell-quoted where needed).
+CommandResult run_craft(const std::string& args);
+
+/// A valid craft-format episode: T steps at 50 Hz, 16-dim qpos/action, tactile at
+/// `tactile_rate_hz` (0 = none), one 8x10 camera "global" (when `with_images`), labels.
+Episode make_episode(int64_t steps = 20, double tactile_rate_hz = 1000.0, bool with_images = true);
+
+/// Whether /usr/bin/python3 can import every module in `modules` ("numpy scipy").
+bool python_has(const std::string& modules);
+
+}  // namespace craft::test
