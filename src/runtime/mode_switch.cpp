@@ -1,0 +1,75 @@
+#include "runtime/mode_switch.h"
+
+#include "datasets/episode.h"
+
+namespace craft::runtime {
+
+const char* mode_name(Mode mode) {
+  switch (mode) {
+    case Mode::kPolicy:
+      return "policy";
+    case Mode::kRecovery:
+      return "recovery";
+    case Mode::kAwaitReset:
+      return "await_reset";
+  }
+  return "unknown";
+}
+
+void ModeSwitchConfig::validate(const std::string& source) const {
+  if (resume_grace_steps < 0) {
+    config_value_error(source, "runtime.resume_grace_steps", ">= 0",
+                       std::to_string(resume_grace_steps));
+  }
+}
+
+ModeSwitchConfig mode_switch_config_from_json(JsonFields fields) {
+  ModeSwitchConfig c;
+  fields.get("recovery_enabled", c.recovery_enabled);
+  fields.get("resume_grace_steps", c.resume_grace_steps);
+  fields.finish();
+  c.validate(fields.source());
+  return c;
+}
+
+Json to_json(const ModeSwitchConfig& c) {
+  return {{"recovery_enabled", c.recovery_enabled}, {"resume_grace_steps", c.resume_grace_steps}};
+}
+
+ModeSwitch::ModeSwitch(ModeSwitchConfig config) : config_(config) {}
+
+void ModeSwitch::reset() {
+  mode_ = Mode::kPolicy;
+  recoveries_ = 0;
+  grace_left_ = 0;
+}
+
+ModeTransition ModeSwitch::update(int confirmed_affordance, bool recovery_done, bool torque_reset) {
+  ModeTransition t;
+  switch (mode_) {
+    case Mode::kPolicy:
+      if (grace_left_ > 0) {
+        --grace_left_;
+      } else if (config_.recovery_enabled &&
+                 confirmed_affordance == static_cast<int>(Affordance::kFailure)) {
+        mode_ = Mode::kRecovery;
+        ++recoveries_;
+        t.entered_recovery = true;
+      }
+      break;
+    case Mode::kRecovery:
+      if (recovery_done) mode_ = Mode::kAwaitReset;
+      break;
+    case Mode::kAwaitReset:
+      if (torque_reset) {
+        mode_ = Mode::kPolicy;
+        grace_left_ = config_.resume_grace_steps;
+        t.resumed = true;
+      }
+      break;
+  }
+  t.mode = mode_;
+  return t;
+}
+
+}  // namespace craft::runtime
