@@ -30,7 +30,8 @@ include(cmake/CraftWarnings.cmake)
 
 # The toolkit: one library, thin apps on top.
 add_library(craft STATIC)
-target_include_directories(craft PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src ${CMAKE_CURRENT_SOURCE_DIR})
+target_include_directories(craft PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src ${CMAKE_CURRENT_SOURCE_DIR}
+                                        ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_compile_definitions(craft PUBLIC CRAFT_VERSION="${PROJECT_VERSION}"
                                         CRAFT_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
 target_link_libraries(craft

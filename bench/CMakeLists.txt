@@ -1,5 +1,6 @@
 add_executable(craft_bench
   bench_main.cpp
+  bench_estimator.cpp
   bench_signals.cpp
   bench_sim.cpp
   bench_models.cpp)

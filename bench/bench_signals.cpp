@@ -1,1 +1,157 @@
+// Benchmarks of src/signals (Google Benchmark), registered with BENCHMARK().
+// bench/reference_signals.py times the PyWavelets/scipy equivalents in the same run and prints
+// the ratios (docs/benchmarks.md, "Signals").
 
+#include <benchmark/benchmark.h>
+
+#include <cmath>
+#include <random>
+#include <vector>
+
+#include "signals/butterworth.h"
+#include "signals/cwt.h"
+#include "signals/kde.h"
+#include "signals/tactile.h"
+
+namespace craft::signals {
+namespace {
+
+std::vector<float> noise_signal(int64_t n, uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  std::normal_distribution<float> noise;
+  std::vector<float> x(static_cast<size_t>(n));
+  for (int64_t i = 0; i < n; ++i) {
+    x[static_cast<size_t>(i)] = std::sin(0.25f * static_cast<float>(i)) + 0.3f * noise(rng);
+  }
+  return x;
+}
+
+/// One N-sample signal, S log-spaced scales over 5-150 Hz at fs 1000, |W| [S, N] out.
+void BM_Cwt(benchmark::State& state) {
+  const int64_t n = state.range(0);
+  const int s = static_cast<int>(state.range(1));
+  Cwt cwt({1000.0, 5.0, 150.0, s, 6.0}, n);
+  const auto x = noise_signal(n, 1);
+  std::vector<float> out(static_cast<size_t>(n * s));
+  for (auto _ : state) {
+    cwt.magnitude(x.data(), out.data());
+    benchmark::DoNotOptimize(out.data());
+  }
+  state.SetItemsProcessed(state.iterations() * n * s);
+}
+BENCHMARK(BM_Cwt)->Args({1024, 64})->Args({512, 32})->Args({4096, 128});
+
+/// The textbook FFT method: full-length multiply and inverse per scale (the baseline).
+void BM_CwtPlainFft(benchmark::State& state) {
+  const int64_t n = state.range(0);
+  const int s = static_cast<int>(state.range(1));
+  CwtPlainFft cwt({1000.0, 5.0, 150.0, s, 6.0}, n);
+  const auto x = noise_signal(n, 1);
+  std::vector<float> out(static_cast<size_t>(n * s));
+  for (auto _ : state) {
+    cwt.magnitude(x.data(), out.data());
+    benchmark::DoNotOptimize(out.data());
+  }
+  state.SetItemsProcessed(state.iterations() * n * s);
+}
+BENCHMARK(BM_CwtPlainFft)->Args({1024, 64})->Args({512, 32})->Args({4096, 128});
+
+/// The tactile frame's CWT: 1024-sample window, 64 scales, only the last frame's 64 columns.
+void BM_CwtFrameColumns(benchmark::State& state) {
+  Cwt cwt({1000.0, 5.0, 150.0, 64, 6.0}, 1024, {768 + 1.5, 4, 64});
+  const auto x = noise_signal(1024, 2);
+  std::vector<float> out(64 * 64);
+  for (auto _ : state) {
+    cwt.magnitude(x.data(), out.data());
+    benchmark::DoNotOptimize(out.data());
+  }
+}
+BENCHMARK(BM_CwtFrameColumns);
+
+/// Zero-phase RA1 band-pass (4 sections, sosfiltfilt) of N samples.
+void BM_Bandpass(benchmark::State& state) {
+  const Sos sos = butter_bandpass(4, 5.0, 150.0, 1000.0);
+  const auto xf = noise_signal(state.range(0), 3);
+  const std::vector<double> x(xf.begin(), xf.end());
+  for (auto _ : state) benchmark::DoNotOptimize(sosfiltfilt(sos, x));
+}
+BENCHMARK(BM_Bandpass)->Arg(1024);
+
+/// Causal RA1 band-pass (sosfilt from zero state) of N samples.
+void BM_BandpassCausal(benchmark::State& state) {
+  const Sos sos = butter_bandpass(4, 5.0, 150.0, 1000.0);
+  const auto xf = noise_signal(state.range(0), 3);
+  const std::vector<double> x(xf.begin(), xf.end());
+  for (auto _ : state) benchmark::DoNotOptimize(sosfilt(sos, x));
+}
+BENCHMARK(BM_BandpassCausal)->Arg(1024);
+
+/// One SA image: 5 magnetometers onto an N x N grid.
+void BM_Kde(benchmark::State& state) {
+  const int64_t g = state.range(0);
+  const std::vector<float> positions = {0, 0, 4, 0, -4, 0, 0, 4, 0, -4};
+  KdeImager imager(positions, {g, g, -10, 10, -10, 10, 3.0});
+  const float values[5] = {1.0f, 0.5f, 0.25f, 2.0f, -0.3f};
+  std::vector<float> out(static_cast<size_t>(g * g));
+  for (auto _ : state) {
+    imager.image(values, out.data());
+    benchmark::DoNotOptimize(out.data());
+  }
+}
+BENCHMARK(BM_Kde)->Arg(32)->Arg(64);
+
+std::vector<float> tactile_samples(int64_t n) {
+  std::mt19937_64 rng(4);
+  std::normal_distribution<float> noise;
+  std::vector<float> x(static_cast<size_t>(n * 10));
+  for (int64_t i = 0; i < n; ++i) {
+    for (int c = 0; c < 10; ++c) {
+      x[static_cast<size_t>(i * 10 + c)] = 40.0f + static_cast<float>(c) +
+                                           std::sin(0.377f * static_cast<float>(i + c)) +
+                                           0.05f * noise(rng);
+    }
+  }
+  return x;
+}
+
+/// One control step of the streaming path at 1 kHz / 50 Hz: 20 new samples [20, 2, 5] in, the
+/// RA1/RA2 4-frame stacks, band-passed series and SA images of both sensors out. A frame
+/// completes every 256 samples, i.e. on about 1 step in 13; this is the mean over steps.
+void BM_TactileStep(benchmark::State& state) {
+  const int64_t per_step = 20;
+  const int64_t total = 1 << 16;
+  const auto x = tactile_samples(total);
+  TactileStream stream(TactileTransformConfig{}, 1000.0);
+  TactileStepOutput out;
+  int64_t pos = 0;
+  for (auto _ : state) {
+    if (pos + per_step > total) pos = 0;
+    stream.push(x.data() + pos * 10, per_step);
+    stream.outputs(out);
+    benchmark::DoNotOptimize(out.scalograms.data.data());
+    pos += per_step;
+  }
+}
+BENCHMARK(BM_TactileStep);
+
+/// The worst-case step: one whose samples complete a frame (20 CWTs of 64 scales: 2 sensors x
+/// 5 magnetometers x 2 bands). Each iteration pushes a whole frame (256 samples).
+void BM_TactileStepFrame(benchmark::State& state) {
+  const int64_t per_step = 256;
+  const int64_t total = 1 << 16;
+  const auto x = tactile_samples(total);
+  TactileStream stream(TactileTransformConfig{}, 1000.0);
+  TactileStepOutput out;
+  int64_t pos = 0;
+  for (auto _ : state) {
+    if (pos + per_step > total) pos = 0;
+    stream.push(x.data() + pos * 10, per_step);
+    stream.outputs(out);
+    benchmark::DoNotOptimize(out.scalograms.data.data());
+    pos += per_step;
+  }
+}
+BENCHMARK(BM_TactileStepFrame);
+
+}  // namespace
+}  // namespace craft::signals

@@ -12,13 +12,13 @@ function(craft_add_test name)
   add_executable(${name} ${ARG_SOURCES})
   target_link_libraries(${name} PRIVATE craft_test_util craft GTest::gtest GTest::gtest_main)
   target_include_directories(${name} PRIVATE ${CMAKE_SOURCE_DIR}/tests)
-  target_compile_definitions(${name} PRIVATE
-    CRAFT_CLI_PATH="$<TARGET_FILE:craft_cli>"
-    CRAFT_TEST_PYTHON="/usr/bin/python3")
   add_dependencies(${name} craft_cli)
   craft_set_warnings(${name})
+  # PROPERTIES takes key/value pairs: a label list must travel as one escaped value.
+  string(REPLACE ";" "\\;" labels "${ARG_LABELS}")
   gtest_discover_tests(${name}
     DISCOVERY_MODE PRE_TEST
-    PROPERTIES LABELS "${ARG_LABELS}" TIMEOUT ${ARG_TIMEOUT}
-               ENVIRONMENT "OMP_NUM_THREADS=1;OPENBLAS_NUM_THREADS=1")
+    DISCOVERY_TIMEOUT 120
+    PROPERTIES LABELS "${labels}" TIMEOUT ${ARG_TIMEOUT}
+               ENVIRONMENT "OMP_NUM_THREADS=1\\;OPENBLAS_NUM_THREADS=1")
 endfunction()

@@ -45,8 +45,8 @@ std::string index_text(int64_t flat, const std::vector<int64_t>& shape) {
 
 /// Adds a problem for the first non-finite value, if any.
 template <typename T>
-void check_finite(const std::vector<T>& data, const std::vector<int64_t>& shape,
-                  const char* object, std::vector<EpisodeProblem>& problems) {
+void check_finite(const std::vector<T>& data, const std::vector<int64_t>& shape, const char* object,
+                  std::vector<EpisodeProblem>& problems) {
   for (size_t i = 0; i < data.size(); ++i) {
     if (!std::isfinite(static_cast<double>(data[i]))) {
       problems.push_back({object, "finite values",
@@ -91,7 +91,9 @@ void check_rate_matches(const std::vector<double>& times, double rate_hz, const 
   }
 }
 
-bool valid_rate(double hz) { return std::isfinite(hz) && hz > 0; }
+bool valid_rate(double hz) {
+  return std::isfinite(hz) && hz > 0;
+}
 
 std::vector<EpisodeProblem> validate_impl(const Episode& ep, const std::set<std::string>& broken) {
   std::vector<EpisodeProblem> problems;
@@ -102,8 +104,8 @@ std::vector<EpisodeProblem> validate_impl(const Episode& ep, const std::set<std:
                         std::to_string(ep.craft_format)});
   }
   if (!valid_rate(ep.control_rate_hz)) {
-    problems.push_back({"attribute control_rate_hz", "a positive rate in Hz",
-                        number_text(ep.control_rate_hz)});
+    problems.push_back(
+        {"attribute control_rate_hz", "a positive rate in Hz", number_text(ep.control_rate_hz)});
   }
   if (!ep.torque_condition.empty() && ep.torque_condition != "sufficient" &&
       ep.torque_condition != "insufficient") {
@@ -178,8 +180,8 @@ std::vector<EpisodeProblem> validate_impl(const Episode& ep, const std::set<std:
   }
   if (ok(kLayout) && !ep.tactile_layout_mm.empty()) {
     if (ep.tactile_layout_mm.shape != std::vector<int64_t>{kMagnetometersPerSensor, 2}) {
-      problems.push_back({kLayout, "float32 [5, 2] (x, y in mm)",
-                          shape_string(ep.tactile_layout_mm.shape)});
+      problems.push_back(
+          {kLayout, "float32 [5, 2] (x, y in mm)", shape_string(ep.tactile_layout_mm.shape)});
     } else {
       check_finite(ep.tactile_layout_mm.data, ep.tactile_layout_mm.shape, kLayout, problems);
     }
@@ -203,22 +205,22 @@ std::vector<EpisodeProblem> validate_impl(const Episode& ep, const std::set<std:
   check_finite(ep.tactile.data, ep.tactile.shape, kTactile, problems);
   if (!ok("attribute tactile_rate_hz")) return problems;
   if (!valid_rate(ep.tactile_rate_hz)) {
-    problems.push_back({"attribute tactile_rate_hz",
-                        "a positive rate in Hz (required with /observations/tactile)",
-                        ep.tactile_rate_hz == 0.0 ? std::string("missing")
-                                                  : number_text(ep.tactile_rate_hz)});
+    problems.push_back(
+        {"attribute tactile_rate_hz", "a positive rate in Hz (required with /observations/tactile)",
+         ep.tactile_rate_hz == 0.0 ? std::string("missing") : number_text(ep.tactile_rate_hz)});
     return problems;
   }
   const int64_t samples = ep.tactile.dim(0);
   if (!ep.tactile_t.empty()) {
     if (!ok(kTactileTimes)) return problems;
     if (static_cast<int64_t>(ep.tactile_t.size()) != samples) {
-      problems.push_back({kTactileTimes, std::to_string(samples) + " times (as /observations/tactile)",
+      problems.push_back({kTactileTimes,
+                          std::to_string(samples) + " times (as /observations/tactile)",
                           std::to_string(ep.tactile_t.size()) + " times"});
     }
     if (ep.t.empty() && ok(kTimes)) {
-      problems.push_back({kTimes, "control-step times alongside /observations/tactile_t",
-                          "missing"});
+      problems.push_back(
+          {kTimes, "control-step times alongside /observations/tactile_t", "missing"});
     }
     check_finite(ep.tactile_t, {static_cast<int64_t>(ep.tactile_t.size())}, kTactileTimes,
                  problems);
@@ -231,11 +233,11 @@ std::vector<EpisodeProblem> validate_impl(const Episode& ep, const std::set<std:
   const double ratio = ep.tactile_rate_hz / ep.control_rate_hz;
   const double whole = std::round(ratio);
   if (whole < 1 || std::abs(ratio - whole) > 1e-6 * ratio) {
-    problems.push_back({"attribute tactile_rate_hz",
-                        "an integer multiple of control_rate_hz = " +
-                            number_text(ep.control_rate_hz) +
-                            " Hz (or timestamps /observations/t and /observations/tactile_t)",
-                        number_text(ep.tactile_rate_hz) + " Hz (ratio " + number_text(ratio) + ")"});
+    problems.push_back(
+        {"attribute tactile_rate_hz",
+         "an integer multiple of control_rate_hz = " + number_text(ep.control_rate_hz) +
+             " Hz (or timestamps /observations/t and /observations/tactile_t)",
+         number_text(ep.tactile_rate_hz) + " Hz (ratio " + number_text(ratio) + ")"});
   } else if (samples != steps * static_cast<int64_t>(whole)) {
     problems.push_back({kTactile,
                         std::to_string(steps * static_cast<int64_t>(whole)) + " samples (" +
@@ -256,10 +258,9 @@ struct Loaded {
 
 /// Structural checks of one dataset. Returns whether it exists with the right type and rank;
 /// adds a problem (and marks it broken) when it exists but is wrong, or is required and absent.
-bool check_dataset(hid_t file, const std::string& path, bool required, H5T_class_t cls,
-                   size_t size, bool is_signed, const std::vector<int>& ranks,
-                   const std::string& expected, hdf5::DatasetInfo& info, Loaded& out,
-                   std::set<std::string>& broken) {
+bool check_dataset(hid_t file, const std::string& path, bool required, H5T_class_t cls, size_t size,
+                   bool is_signed, const std::vector<int>& ranks, const std::string& expected,
+                   hdf5::DatasetInfo& info, Loaded& out, std::set<std::string>& broken) {
   info = hdf5::dataset_info(file, path);
   if (!info.exists) {
     if (required) {
@@ -273,7 +274,8 @@ bool check_dataset(hid_t file, const std::string& path, bool required, H5T_class
   const bool rank_ok =
       std::find(ranks.begin(), ranks.end(), static_cast<int>(info.shape.size())) != ranks.end();
   if (!type_ok || !rank_ok) {
-    out.summary.problems.push_back({path, expected, info.type_name + " " + shape_string(info.shape)});
+    out.summary.problems.push_back(
+        {path, expected, info.type_name + " " + shape_string(info.shape)});
     broken.insert(path);
     return false;
   }
@@ -334,7 +336,8 @@ void read_root_attributes(hid_t file, Loaded& out, std::set<std::string>& broken
     const hdf5::AttributeValue v = attribute(name);
     if (!v.exists) return false;
     if (!v.is_number) {
-      problems.push_back({std::string("attribute ") + name, expected, v.type_name + " \"" + v.text + "\""});
+      problems.push_back(
+          {std::string("attribute ") + name, expected, v.type_name + " \"" + v.text + "\""});
       return false;
     }
     target = v.number;
@@ -369,8 +372,8 @@ void read_root_attributes(hid_t file, Loaded& out, std::set<std::string>& broken
   number("control_rate_hz", "a number (Hz)", ep.control_rate_hz);
   if (number("tactile_rate_hz", "a number (Hz)", ep.tactile_rate_hz) &&
       !valid_rate(ep.tactile_rate_hz)) {
-    problems.push_back({"attribute tactile_rate_hz", "a positive rate in Hz",
-                        number_text(ep.tactile_rate_hz)});
+    problems.push_back(
+        {"attribute tactile_rate_hz", "a positive rate in Hz", number_text(ep.tactile_rate_hz)});
     broken.insert("attribute tactile_rate_hz");
   }
   text("torque_condition", ep.torque_condition);
@@ -401,8 +404,9 @@ void load_file(const std::string& path, const EpisodeReadOptions& options, Loade
   }
   hdf5::Handle file(H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), H5Fclose);
   if (!file.valid()) {
-    problems.push_back({"file", "a readable HDF5 file",
-                        "an unreadable one (truncated or corrupt): " + hdf5::error_stack_message()});
+    problems.push_back(
+        {"file", "a readable HDF5 file",
+         "an unreadable one (truncated or corrupt): " + hdf5::error_stack_message()});
     return;
   }
   const hid_t f = file.get();
@@ -411,16 +415,15 @@ void load_file(const std::string& path, const EpisodeReadOptions& options, Loade
   read_root_attributes(f, out, broken);
 
   hdf5::DatasetInfo info;
-  const bool qpos_ok = check_dataset(f, kQpos, true, H5T_FLOAT, 4, true, {2}, "float32 [T, D]",
-                                     info, out, broken);
+  const bool qpos_ok =
+      check_dataset(f, kQpos, true, H5T_FLOAT, 4, true, {2}, "float32 [T, D]", info, out, broken);
   if (qpos_ok) {
     ep.qpos.shape = info.shape;
     read_array(f, kQpos, H5T_NATIVE_FLOAT, info.shape, ep.qpos.data, out, broken);
   } else if (info.shape.size() == 2) {
     ep.qpos.shape = info.shape;
   }
-  if (check_dataset(f, kQvel, true, H5T_FLOAT, 4, true, {2}, "float32 [T, D]", info, out,
-                    broken)) {
+  if (check_dataset(f, kQvel, true, H5T_FLOAT, 4, true, {2}, "float32 [T, D]", info, out, broken)) {
     ep.qvel.shape = info.shape;
     read_array(f, kQvel, H5T_NATIVE_FLOAT, info.shape, ep.qvel.data, out, broken);
   }
@@ -431,25 +434,25 @@ void load_file(const std::string& path, const EpisodeReadOptions& options, Loade
   }
   for (const auto& camera : group_members(f, kImages)) {
     const std::string object = std::string(kImages) + "/" + camera;
-    if (!check_dataset(f, object, true, H5T_INTEGER, 1, false, {4}, "uint8 [T, H, W, 3] RGB",
-                       info, out, broken)) {
+    if (!check_dataset(f, object, true, H5T_INTEGER, 1, false, {4}, "uint8 [T, H, W, 3] RGB", info,
+                       out, broken)) {
       continue;
     }
     NdArray<uint8_t>& frames = ep.images[camera];
     frames.shape = info.shape;
     out.summary.cameras.push_back({camera, info.shape[1], info.shape[2]});
-    const bool wanted = options.images &&
-                        (options.cameras.empty() ||
-                         std::find(options.cameras.begin(), options.cameras.end(), camera) !=
-                             options.cameras.end());
+    const bool wanted = options.images && (options.cameras.empty() ||
+                                           std::find(options.cameras.begin(), options.cameras.end(),
+                                                     camera) != options.cameras.end());
     if (wanted) read_array(f, object, H5T_NATIVE_UINT8, info.shape, frames.data, out, broken);
   }
   for (const auto& camera : options.cameras) {
     if (!ep.images.count(camera) && !broken.count(std::string(kImages) + "/" + camera)) {
       std::vector<std::string> names;
       for (const auto& c : out.summary.cameras) names.push_back(c.name);
-      problems.push_back({std::string(kImages) + "/" + camera, "a camera requested by the reader",
-                          "nothing (cameras here: " + join(names) + ")" + did_you_mean(camera, names)});
+      problems.push_back(
+          {std::string(kImages) + "/" + camera, "a camera requested by the reader",
+           "nothing (cameras here: " + join(names) + ")" + did_you_mean(camera, names)});
     }
   }
   if (check_dataset(f, kTactile, false, H5T_FLOAT, 4, true, {3, 4},
@@ -480,8 +483,8 @@ void load_file(const std::string& path, const EpisodeReadOptions& options, Loade
                     broken)) {
     read_array(f, kTimes, H5T_NATIVE_DOUBLE, info.shape, ep.t, out, broken);
   }
-  if (check_dataset(f, kTactileTimes, false, H5T_FLOAT, 8, true, {1}, "float64 [N] (s)", info,
-                    out, broken)) {
+  if (check_dataset(f, kTactileTimes, false, H5T_FLOAT, 8, true, {1}, "float64 [N] (s)", info, out,
+                    broken)) {
     read_array(f, kTactileTimes, H5T_NATIVE_DOUBLE, info.shape, ep.tactile_t, out, broken);
   }
   if (check_dataset(f, kLabels, false, H5T_INTEGER, 1, false, {1}, "uint8 [T]", info, out,
@@ -581,9 +584,10 @@ void write_episode(const std::string& path, const Episode& ep, const EpisodeWrit
   auto problems = validate_episode(ep);
   for (const auto& [camera, frames] : ep.images) {
     if (static_cast<int64_t>(frames.data.size()) != NdArray<uint8_t>::count(frames.shape)) {
-      problems.push_back({std::string(kImages) + "/" + camera,
-                          std::to_string(NdArray<uint8_t>::count(frames.shape)) + " bytes of pixels",
-                          std::to_string(frames.data.size())});
+      problems.push_back(
+          {std::string(kImages) + "/" + camera,
+           std::to_string(NdArray<uint8_t>::count(frames.shape)) + " bytes of pixels",
+           std::to_string(frames.data.size())});
     }
   }
   if (!problems.empty()) throw EpisodeError(path, problems);
@@ -605,7 +609,8 @@ void write_episode(const std::string& path, const Episode& ep, const EpisodeWrit
     if (ep.craft_format > 0 || ep.control_rate_hz != kDefaultControlRateHz) {
       hdf5::write_attribute_double(f, "control_rate_hz", ep.control_rate_hz, path);
     }
-    if (ep.has_tactile()) hdf5::write_attribute_double(f, "tactile_rate_hz", ep.tactile_rate_hz, path);
+    if (ep.has_tactile())
+      hdf5::write_attribute_double(f, "tactile_rate_hz", ep.tactile_rate_hz, path);
     if (!ep.torque_condition.empty()) {
       hdf5::write_attribute_string(f, "torque_condition", ep.torque_condition, path);
     }

@@ -41,15 +41,15 @@ struct Episode {
   std::string torque_condition;  ///< "", "sufficient" or "insufficient"
   std::string task;
 
-  NdArray<float> qpos;    ///< [T, D] joint angles, rad, ALOHA order
-  NdArray<float> qvel;    ///< [T, D] rad/s
-  NdArray<float> action;  ///< [T, A] joint targets
+  NdArray<float> qpos;                             ///< [T, D] joint angles, rad, ALOHA order
+  NdArray<float> qvel;                             ///< [T, D] rad/s
+  NdArray<float> action;                           ///< [T, A] joint targets
   std::map<std::string, NdArray<uint8_t>> images;  ///< camera -> [T, H, W, 3] RGB
-  NdArray<float> tactile;            ///< [N, 2, 5] field magnitude, µT (empty: none)
-  NdArray<float> tactile_layout_mm;  ///< [5, 2] (empty: default layout)
-  std::vector<double> t;             ///< [T] control-step times, s (empty: none)
-  std::vector<double> tactile_t;     ///< [N] tactile sample times, s, same clock (empty: none)
-  std::vector<uint8_t> labels;       ///< [T] affordance per step (empty: none)
+  NdArray<float> tactile;                          ///< [N, 2, 5] field magnitude, µT (empty: none)
+  NdArray<float> tactile_layout_mm;                ///< [5, 2] (empty: default layout)
+  std::vector<double> t;                           ///< [T] control-step times, s (empty: none)
+  std::vector<double> tactile_t;  ///< [N] tactile sample times, s, same clock (empty: none)
+  std::vector<uint8_t> labels;    ///< [T] affordance per step (empty: none)
 
   int64_t num_steps() const { return qpos.empty() ? 0 : qpos.dim(0); }
   int64_t num_tactile_samples() const { return tactile.empty() ? 0 : tactile.dim(0); }

@@ -217,8 +217,7 @@ void write_scalar_attribute(hid_t object, const char* name, hid_t file_type, hid
                             const void* value, const std::string& where) {
   Handle space(H5Screate(H5S_SCALAR), H5Sclose);
   if (H5Aexists(object, name) > 0) H5Adelete(object, name);
-  Handle attr(H5Acreate2(object, name, file_type, space.get(), H5P_DEFAULT, H5P_DEFAULT),
-              H5Aclose);
+  Handle attr(H5Acreate2(object, name, file_type, space.get(), H5P_DEFAULT, H5P_DEFAULT), H5Aclose);
   if (!attr.valid() || H5Awrite(attr.get(), mem_type, value) < 0) {
     write_failed(where, std::string("attribute ") + name);
   }

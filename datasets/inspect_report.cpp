@@ -69,8 +69,9 @@ DatasetReport summarize_dataset(const std::string& path, std::vector<EpisodeSumm
 std::string dataset_report_text(const DatasetReport& r) {
   std::ostringstream out;
   char line[256];
-  out << r.path << ": " << r.episodes.size() << " episode file" << (r.episodes.size() == 1 ? "" : "s")
-      << ", " << r.num_valid << " valid, " << r.num_invalid << " invalid\n";
+  out << r.path << ": " << r.episodes.size() << " episode file"
+      << (r.episodes.size() == 1 ? "" : "s") << ", " << r.num_valid << " valid, " << r.num_invalid
+      << " invalid\n";
   if (r.num_valid > 0) {
     std::snprintf(line, sizeof line, "  duration   %s total, %.2f-%.2f s per episode, %lld steps\n",
                   format_duration(r.total_duration_s).c_str(), r.min_duration_s, r.max_duration_s,
@@ -80,14 +81,17 @@ std::string dataset_report_text(const DatasetReport& r) {
     for (const auto& [name, n] : r.formats) items.push_back(name + " (" + std::to_string(n) + ")");
     out << "  format     " << join(items) << "\n";
     items.clear();
-    for (const auto& [hz, n] : r.control_rates_hz) items.push_back(rate_text(hz) + " (" + std::to_string(n) + ")");
+    for (const auto& [hz, n] : r.control_rates_hz)
+      items.push_back(rate_text(hz) + " (" + std::to_string(n) + ")");
     out << "  control    " << join(items) << "\n";
     items.clear();
-    for (const auto& [hz, n] : r.tactile_rates_hz) items.push_back(rate_text(hz) + " (" + std::to_string(n) + ")");
+    for (const auto& [hz, n] : r.tactile_rates_hz)
+      items.push_back(rate_text(hz) + " (" + std::to_string(n) + ")");
     out << "  tactile    " << (items.empty() ? "none" : join(items));
     items.clear();
     for (const auto& [form, n] : r.tactile_shapes) {
-      if (form != "none" || r.tactile_shapes.size() > 1) items.push_back(form + " (" + std::to_string(n) + ")");
+      if (form != "none" || r.tactile_shapes.size() > 1)
+        items.push_back(form + " (" + std::to_string(n) + ")");
     }
     out << (items.empty() ? "" : "; " + join(items)) << "\n";
     items.clear();
@@ -97,9 +101,11 @@ std::string dataset_report_text(const DatasetReport& r) {
       const int64_t total = r.label_counts[0] + r.label_counts[1] + r.label_counts[2];
       out << "  labels     ";
       for (int k = 0; k < kNumAffordances; ++k) {
-        std::snprintf(line, sizeof line, "%s%s %lld (%.1f%%)", k ? ", " : "", affordance_name(k),
-                      static_cast<long long>(r.label_counts[k]),
-                      total ? 100.0 * static_cast<double>(r.label_counts[k]) / static_cast<double>(total) : 0.0);
+        std::snprintf(
+            line, sizeof line, "%s%s %lld (%.1f%%)", k ? ", " : "", affordance_name(k),
+            static_cast<long long>(r.label_counts[k]),
+            total ? 100.0 * static_cast<double>(r.label_counts[k]) / static_cast<double>(total)
+                  : 0.0);
         out << line;
       }
       out << " in " << r.episodes_with_labels << " episodes\n";
@@ -107,7 +113,8 @@ std::string dataset_report_text(const DatasetReport& r) {
       out << "  labels     none\n";
     }
     items.clear();
-    for (const auto& [name, n] : r.torque_conditions) items.push_back(name + " (" + std::to_string(n) + ")");
+    for (const auto& [name, n] : r.torque_conditions)
+      items.push_back(name + " (" + std::to_string(n) + ")");
     out << "  torque     " << join(items) << "\n";
   }
   if (r.episodes.size() > 1 || r.num_invalid > 0) {
@@ -124,7 +131,8 @@ std::string dataset_report_text(const DatasetReport& r) {
                     s.torque_condition.empty() ? "-" : s.torque_condition.c_str());
       out << line;
       if (s.has_labels) {
-        out << "  labels " << s.label_counts[0] << "/" << s.label_counts[1] << "/" << s.label_counts[2];
+        out << "  labels " << s.label_counts[0] << "/" << s.label_counts[1] << "/"
+            << s.label_counts[2];
       }
       out << "\n";
     }
@@ -157,8 +165,8 @@ Json dataset_report_json(const DatasetReport& r) {
                         {"action_dim", s.action_dim},
                         {"cameras", cameras},
                         {"labels", s.has_labels ? Json{{"no-contact", s.label_counts[0]},
-                                                      {"success", s.label_counts[1]},
-                                                      {"failure", s.label_counts[2]}}
+                                                       {"success", s.label_counts[1]},
+                                                       {"failure", s.label_counts[2]}}
                                                 : Json()},
                         {"torque_condition", s.torque_condition},
                         {"task", s.task}});
@@ -179,8 +187,10 @@ Json dataset_report_json(const DatasetReport& r) {
           {"tactile_rates", tactile},
           {"cameras", r.cameras},
           {"tactile_shapes", r.tactile_shapes},
-          {"label_counts", {{"no-contact", r.label_counts[0]}, {"success", r.label_counts[1]},
-                            {"failure", r.label_counts[2]}}},
+          {"label_counts",
+           {{"no-contact", r.label_counts[0]},
+            {"success", r.label_counts[1]},
+            {"failure", r.label_counts[2]}}},
           {"episodes_with_labels", r.episodes_with_labels},
           {"torque_conditions", r.torque_conditions},
           {"episodes", episodes}};

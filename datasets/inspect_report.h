@@ -20,11 +20,11 @@ struct DatasetReport {
   double total_duration_s = 0.0;
   double min_duration_s = 0.0;
   double max_duration_s = 0.0;
-  std::map<std::string, int64_t> formats;            ///< "craft v1" / "ACT/ALOHA" -> episodes
-  std::map<double, int64_t> control_rates_hz;        ///< rate -> episodes
-  std::map<double, int64_t> tactile_rates_hz;        ///< rate -> episodes with tactile
-  std::map<std::string, std::string> cameras;        ///< name -> "HxW" (or "mixed")
-  std::map<std::string, int64_t> tactile_shapes;     ///< "[N, 2, 5]" form -> episodes
+  std::map<std::string, int64_t> formats;         ///< "craft v1" / "ACT/ALOHA" -> episodes
+  std::map<double, int64_t> control_rates_hz;     ///< rate -> episodes
+  std::map<double, int64_t> tactile_rates_hz;     ///< rate -> episodes with tactile
+  std::map<std::string, std::string> cameras;     ///< name -> "HxW" (or "mixed")
+  std::map<std::string, int64_t> tactile_shapes;  ///< "[N, 2, 5]" form -> episodes
   std::array<int64_t, kNumAffordances> label_counts{};
   int64_t episodes_with_labels = 0;
   std::map<std::string, int64_t> torque_conditions;  ///< condition ("unspecified") -> episodes

@@ -2,7 +2,8 @@
 add_library(craft_test_util STATIC test_util.cpp)
 target_link_libraries(craft_test_util PUBLIC craft)
 target_include_directories(craft_test_util PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_compile_definitions(craft_test_util PUBLIC CRAFT_CLI_PATH="$<TARGET_FILE:craft_cli>")
+target_compile_definitions(craft_test_util PUBLIC CRAFT_CLI_PATH="$<TARGET_FILE:craft_cli>"
+                                                  CRAFT_TEST_PYTHON="/usr/bin/python3")
 add_dependencies(craft_test_util craft_cli)
 craft_set_warnings(craft_test_util)
 

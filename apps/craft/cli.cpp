@@ -50,10 +50,11 @@ std::string prefix_for(const std::string& command) {
 }  // namespace
 
 int run(int argc, char** argv) {
-  CLI::App root("CRAFT: mechanoreceptor-inspired tactile perception for contact-rich bimanual "
-                "manipulation. Train, evaluate and export tactile affordance estimators and "
-                "CACT policies; simulate the unscrewing task.",
-                "craft");
+  CLI::App root(
+      "CRAFT: mechanoreceptor-inspired tactile perception for contact-rich bimanual "
+      "manipulation. Train, evaluate and export tactile affordance estimators and "
+      "CACT policies; simulate the unscrewing task.",
+      "craft");
   root.option_defaults()->always_capture_default();
   root.require_subcommand(1);
   root.set_version_flag("--version", CRAFT_VERSION);

@@ -1,4 +1,41 @@
+// craft export: a trained estimator (+ policy) as a bundle for the robot runtime.
+
+#include <iostream>
+
 #include "cli.h"
+#include "runtime/export.h"
+
 namespace craft::cli {
-void register_export(CLI::App& root, CommandTable& table) { add_not_implemented(root, table, "export", "export"); }
+
+void register_export(CLI::App& root, CommandTable& table) {
+  auto options = std::make_shared<runtime::ExportOptions>();
+  auto no_recovery = std::make_shared<bool>(false);
+  CLI::App* app = root.add_subcommand(
+      "export", "Export a trained estimator and a policy as a bundle for the robot runtime");
+  app->add_option("--estimator", options->estimator_run, "estimator run folder (craft train)")
+      ->required();
+  app->add_option("--policy", options->policy,
+                  "'scripted' (an external controller: the simulator's scripted expert) or a "
+                  "policy run folder");
+  app->add_option("--recovery", options->recovery_file,
+                  "recovery trajectory JSON (default: assets/recovery_left_arm.json)");
+  app->add_option("--checkpoint", options->checkpoint, "estimator checkpoint (default: best.pt)");
+  app->add_option("--tactile-rate-hz", options->tactile_rate_hz,
+                  "the robot's tactile rate (0 = the training data's)")
+      ->check(CLI::NonNegativeNumber);
+  app->add_flag("--no-recovery", *no_recovery,
+                "bundle with the recovery switch off (failures are only reported)");
+  app->add_option("--out", options->out_dir, "bundle folder to create")->required();
+  table.add(app, [options, no_recovery]() {
+    options->recovery_enabled = !*no_recovery;
+    const Json manifest = runtime::export_bundle(*options);
+    std::cout << "bundle " << options->out_dir << ": estimator "
+              << manifest["models"]["estimator"]["type"].get<std::string>() << " ("
+              << manifest["models"]["estimator"]["num_params"] << " params), policy "
+              << manifest["models"]["policy"]["type"].get<std::string>() << ", "
+              << manifest["files"].size() << " files checksummed in manifest.json\n";
+    return 0;
+  });
+}
+
 }  // namespace craft::cli

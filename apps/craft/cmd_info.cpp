@@ -1,32 +1,58 @@
-// craft info: the toolkit's build and compute environment, and (with --config) model sizes.
+// craft info: the toolkit's build and compute environment, or (with --config) a model config's
+// trainable parameters with a per-module breakdown.
 
 #include <iostream>
 
 #include "cli.h"
 #include "core/compute.h"
 #include "core/config.h"
-#include "core/error.h"
 #include "core/torch_info.h"
+#include "estimator/estimator_config.h"
+#include "estimator/estimator_run.h"
+#include "policy/policy_config.h"
 
 namespace craft::cli {
 
+namespace {
+
+Json environment_report() {
+  const BlasInfo blas = detect_blas();
+  return {{"craft_version", CRAFT_VERSION},
+          {"torch_version", torch_version()},
+          {"blas",
+           {{"name", blas.name}, {"library", blas.library_path}, {"reference", blas.reference}}},
+          {"intra_op_threads", torch_num_threads()},
+          {"hardware_threads", hardware_threads()},
+          {"cuda_available", cuda_available()},
+          {"default_device", resolve_device("auto")}};
+}
+
+Json model_report(const std::string& path, const std::vector<std::string>& overrides) {
+  const Json config = load_config(path, overrides);
+  const std::string kind = config_kind(config, path);
+  if (kind == "estimator") return estimator_parameter_report(config, path);
+  if (kind == "policy") return policy::policy_parameter_report(config);
+  throw Error(path + ": kind: expected \"estimator\" or \"policy\" (a model config), found \"" +
+              kind + "\"");
+}
+
+}  // namespace
+
 void register_info(CLI::App& root, CommandTable& table) {
-  auto config_path = std::make_shared<std::string>();
+  struct Args {
+    std::string config;
+    std::vector<std::string> overrides;
+  };
+  auto args = std::make_shared<Args>();
   CLI::App* app = root.add_subcommand(
       "info", "Print the environment (BLAS, threads, device) or a model config's parameters");
-  app->add_option("--config", *config_path, "a model config: print its parameter counts");
-  table.add(app, [config_path]() {
-    if (!config_path->empty()) throw NotImplementedError("craft info --config");
-    const BlasInfo blas = detect_blas();
-    Json info = {{"craft_version", CRAFT_VERSION},
-                 {"torch_version", torch_version()},
-                 {"blas", {{"name", blas.name}, {"library", blas.library_path},
-                           {"reference", blas.reference}}},
-                 {"intra_op_threads", torch_num_threads()},
-                 {"hardware_threads", hardware_threads()},
-                 {"cuda_available", cuda_available()},
-                 {"default_device", resolve_device("auto")}};
-    std::cout << info.dump(2) << "\n";
+  app->add_option("--config", args->config,
+                  "a model config: print its trainable parameters per module as JSON");
+  app->add_option("--set", args->overrides, "override a config key: a.b=value (repeatable)");
+  table.add(app, [args]() {
+    const Json report =
+        args->config.empty() ? environment_report() : model_report(args->config, args->overrides);
+    std::cout << report.dump(2) << "\n";
     return 0;
   });
 }

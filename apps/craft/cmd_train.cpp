@@ -1,4 +1,87 @@
+// craft train --config FILE --data DIR --out RUN [--set k=v ...] [--resume]: trains the model
+// a config describes: an affordance estimator ("kind": "estimator") or a policy ("policy").
+
+#include <iostream>
+
 #include "cli.h"
+#include "core/config.h"
+#include "core/error.h"
+#include "core/fs.h"
+#include "estimator/estimator_config.h"
+#include "estimator/estimator_run.h"
+#include "policy/policy_run.h"
+#include "train/run_folder.h"
+
 namespace craft::cli {
-void register_train(CLI::App& root, CommandTable& table) { add_not_implemented(root, table, "train", "train"); }
+
+void register_train(CLI::App& root, CommandTable& table) {
+  struct Args {
+    std::string config;
+    std::string data;
+    std::string out;
+    std::vector<std::string> set;
+    bool resume = false;
+    int64_t stop_after = 0;
+  };
+  auto args = std::make_shared<Args>();
+  CLI::App* app = root.add_subcommand(
+      "train", "Train an estimator (or a policy) from a config into a run folder");
+  app->add_option("--config", args->config,
+                  "run config (configs/estimator_cwt_cnn.json, ...); with --resume the run's "
+                  "config.json is used when omitted");
+  app->add_option("--data", args->data,
+                  "dataset folder of episode files (with --resume: the run's when omitted)");
+  app->add_option("--out", args->out, "run folder: must be new or empty unless --resume")
+      ->required();
+  app->add_option("--set", args->set, "override a config value, e.g. --set train.steps=200")
+      ->take_all();
+  app->add_flag("--resume", args->resume,
+                "continue the interrupted run in --out from last.pt (model, optimizer, RNG)");
+  app->add_option("--stop-after", args->stop_after,
+                  "stop after this optimizer step (last.pt saved; continue with --resume); "
+                  "0 = train to the end")
+      ->capture_default_str();
+  table.add(app, [args, &table]() {
+    if (args->config.empty() && !args->resume) {
+      throw UsageError("--config: expected a config file (required without --resume)");
+    }
+    std::string source = args->config;
+    Json config;
+    if (!args->config.empty()) {
+      config = load_config(args->config, args->set);
+    } else if (!args->set.empty()) {
+      source = run_file(args->out, kRunConfigFile);
+      config = load_config(source, args->set);
+    }
+    const std::string kind = config.is_null()
+                                 ? config_kind(load_json_file(run_file(args->out, kRunConfigFile)),
+                                               run_file(args->out, kRunConfigFile))
+                                 : config_kind(config, source);
+    if (kind == "policy") {
+      policy::PolicyTrainOptions options;
+      options.data_dir = args->data;
+      options.out_dir = args->out;
+      options.resume = args->resume;
+      options.progress = !table.globals().quiet;
+      options.cli_threads = table.globals().threads;
+      options.stop_at_step = args->stop_after;
+      std::cout << policy::train_policy_run(config, source, options).dump(2) << "\n";
+      return 0;
+    }
+    if (kind != "estimator") {
+      throw Error(source + ": kind: expected \"estimator\" or \"policy\", found \"" + kind + "\"");
+    }
+    EstimatorTrainOptions options;
+    options.data_dir = args->data;
+    options.out_dir = args->out;
+    options.resume = args->resume;
+    options.progress = !table.globals().quiet;
+    options.cli_threads = table.globals().threads;
+    options.stop_at_step = args->stop_after;
+    const Json run = train_estimator_run(config, source, options);
+    std::cout << run.dump(2) << "\n";
+    return 0;
+  });
+}
+
 }  // namespace craft::cli

@@ -2,9 +2,9 @@
 
 #include <ATen/Parallel.h>
 #include <ATen/Version.h>
-#include <torch/version.h>
 #include <link.h>
 #include <torch/cuda.h>
+#include <torch/version.h>
 #include <unistd.h>
 
 #include <cstdlib>
@@ -101,23 +101,30 @@ int configure_threads(int requested) {
   return at::get_num_threads();
 }
 
-bool cuda_available() { return torch::cuda::is_available(); }
+bool cuda_available() {
+  return torch::cuda::is_available();
+}
 
 std::string resolve_device(const std::string& requested) {
   if (requested == "cpu") return "cpu";
   if (requested == "auto") return cuda_available() ? "cuda" : "cpu";
   if (requested == "cuda") {
     if (!cuda_available()) {
-      throw Error("compute.device: expected a CUDA device, found none (the linked libtorch has "
-                  "no CUDA or no GPU is visible); use 'cpu' or 'auto'");
+      throw Error(
+          "compute.device: expected a CUDA device, found none (the linked libtorch has "
+          "no CUDA or no GPU is visible); use 'cpu' or 'auto'");
     }
     return "cuda";
   }
   throw Error("compute.device: expected one of cpu, cuda, auto, found '" + requested + "'");
 }
 
-std::string torch_version() { return TORCH_VERSION; }
+std::string torch_version() {
+  return TORCH_VERSION;
+}
 
-int torch_num_threads() { return at::get_num_threads(); }
+int torch_num_threads() {
+  return at::get_num_threads();
+}
 
 }  // namespace craft

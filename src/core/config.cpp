@@ -16,7 +16,9 @@ std::string describe(const Json& value) {
   return text;
 }
 
-std::string prefix(const std::string& source) { return source.empty() ? "" : source + ": "; }
+std::string prefix(const std::string& source) {
+  return source.empty() ? "" : source + ": ";
+}
 
 }  // namespace
 
@@ -66,7 +68,10 @@ void JsonFields::get(const char* key, int64_t& out) {
 
 void JsonFields::get(const char* key, uint64_t& out) {
   if (const Json* v = find(key)) {
-    if (!v->is_number_unsigned()) type_error(key, "a non-negative integer");
+    // A value built in code is a signed integer even when non-negative; files give unsigned.
+    const bool non_negative =
+        v->is_number_unsigned() || (v->is_number_integer() && v->get<int64_t>() >= 0);
+    if (!non_negative) type_error(key, "a non-negative integer");
     out = v->get<uint64_t>();
   }
 }
@@ -126,7 +131,9 @@ JsonFields JsonFields::object(const char* key) {
   return JsonFields(v ? *v : Json::object(), path_of(key), source_);
 }
 
-bool JsonFields::has(const char* key) { return find(key) != nullptr; }
+bool JsonFields::has(const char* key) {
+  return find(key) != nullptr;
+}
 
 const Json& JsonFields::raw(const char* key) {
   static const Json null_value;
@@ -178,8 +185,8 @@ void apply_override(Json& config, const std::string& assignment) {
   for (size_t i = 0; i < parts.size(); ++i) {
     if (parts[i].empty()) throw UsageError("--set " + assignment + ": empty key component");
     if (!node->is_object()) {
-      throw UsageError("--set " + assignment + ": '" + join({parts.begin(), parts.begin() + i}, ".") +
-                       "' is not an object");
+      throw UsageError("--set " + assignment + ": '" +
+                       join({parts.begin(), parts.begin() + i}, ".") + "' is not an object");
     }
     if (i + 1 == parts.size()) {
       (*node)[parts[i]] = value;
@@ -202,8 +209,8 @@ Json load_config(const std::string& path, const std::vector<std::string>& overri
 }
 
 void ComputeConfig::validate(const std::string& source) const {
-  if (threads < 0) config_value_error(source, "compute.threads", ">= 0 (0 = every core)",
-                                      std::to_string(threads));
+  if (threads < 0)
+    config_value_error(source, "compute.threads", ">= 0 (0 = every core)", std::to_string(threads));
   if (device != "cpu" && device != "cuda" && device != "auto") {
     config_value_error(source, "compute.device", "one of cpu, cuda, auto", "'" + device + "'");
   }
@@ -218,16 +225,21 @@ ComputeConfig compute_config_from_json(JsonFields fields) {
   return c;
 }
 
-Json to_json(const ComputeConfig& c) { return {{"threads", c.threads}, {"device", c.device}}; }
+Json to_json(const ComputeConfig& c) {
+  return {{"threads", c.threads}, {"device", c.device}};
+}
 
 void TrainConfig::validate(const std::string& source) const {
   if (steps <= 0 && epochs <= 0) {
     config_value_error(source, "train.steps", "> 0 (or train.epochs > 0)", std::to_string(steps));
   }
   if (epochs < 0) config_value_error(source, "train.epochs", ">= 0", std::to_string(epochs));
-  if (batch_size <= 0) config_value_error(source, "train.batch_size", "> 0", std::to_string(batch_size));
-  if (log_every <= 0) config_value_error(source, "train.log_every", "> 0", std::to_string(log_every));
-  if (eval_every < 0) config_value_error(source, "train.eval_every", ">= 0", std::to_string(eval_every));
+  if (batch_size <= 0)
+    config_value_error(source, "train.batch_size", "> 0", std::to_string(batch_size));
+  if (log_every <= 0)
+    config_value_error(source, "train.log_every", "> 0", std::to_string(log_every));
+  if (eval_every < 0)
+    config_value_error(source, "train.eval_every", ">= 0", std::to_string(eval_every));
   if (!(lr > 0)) config_value_error(source, "train.lr", "> 0", std::to_string(lr));
   if (!(weight_decay >= 0)) {
     config_value_error(source, "train.weight_decay", ">= 0", std::to_string(weight_decay));
@@ -254,10 +266,14 @@ TrainConfig train_config_from_json(JsonFields fields) {
 }
 
 Json to_json(const TrainConfig& c) {
-  return {{"steps", c.steps},           {"epochs", c.epochs},
-          {"batch_size", c.batch_size}, {"log_every", c.log_every},
-          {"eval_every", c.eval_every}, {"lr", c.lr},
-          {"weight_decay", c.weight_decay}, {"grad_clip_norm", c.grad_clip_norm},
+  return {{"steps", c.steps},
+          {"epochs", c.epochs},
+          {"batch_size", c.batch_size},
+          {"log_every", c.log_every},
+          {"eval_every", c.eval_every},
+          {"lr", c.lr},
+          {"weight_decay", c.weight_decay},
+          {"grad_clip_norm", c.grad_clip_norm},
           {"seed", c.seed}};
 }
 

@@ -84,11 +84,11 @@ Json to_json(const ComputeConfig& config);
 
 /// The optimisation loop settings shared by every trainer.
 struct TrainConfig {
-  int64_t steps = 1000;        ///< optimizer steps (used when epochs == 0)
-  int64_t epochs = 0;          ///< passes over the training set; > 0 overrides steps
+  int64_t steps = 1000;  ///< optimizer steps (used when epochs == 0)
+  int64_t epochs = 0;    ///< passes over the training set; > 0 overrides steps
   int64_t batch_size = 32;
-  int64_t log_every = 50;      ///< steps between metrics.jsonl lines
-  int64_t eval_every = 0;      ///< steps between validations; 0 = once per epoch
+  int64_t log_every = 50;  ///< steps between metrics.jsonl lines
+  int64_t eval_every = 0;  ///< steps between validations; 0 = once per epoch
   double lr = 1e-3;
   double weight_decay = 1e-4;
   double grad_clip_norm = 10.0;  ///< 0 disables clipping

@@ -32,7 +32,7 @@ class NotImplementedError : public Error {
 }  // namespace craft
 
 /// Always-on invariant check for programming errors (never for user input).
-#define CRAFT_DEMAND(condition, message)                                         \
-  do {                                                                           \
+#define CRAFT_DEMAND(condition, message)                                               \
+  do {                                                                                 \
     if (!(condition)) ::craft::demand_failed(#condition, __FILE__, __LINE__, message); \
   } while (0)

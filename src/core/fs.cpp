@@ -33,8 +33,8 @@ AtomicOutput::AtomicOutput(std::string destination) : destination_(std::move(des
   if (!fs::is_directory(dir)) {
     throw Error(destination_ + ": cannot write: folder '" + dir.string() + "' does not exist");
   }
-  temp_path_ = (dir / ("." + dest.filename().string() + ".tmp." + std::to_string(::getpid()) +
-                       "." + std::to_string(temp_counter++)))
+  temp_path_ = (dir / ("." + dest.filename().string() + ".tmp." + std::to_string(::getpid()) + "." +
+                       std::to_string(temp_counter++)))
                    .string();
 }
 
@@ -45,7 +45,8 @@ AtomicOutput::~AtomicOutput() {
 void AtomicOutput::commit() {
   fsync_path(temp_path_, false);
   if (::rename(temp_path_.c_str(), destination_.c_str()) != 0) {
-    throw Error(destination_ + ": cannot rename temporary file into place: " + std::strerror(errno));
+    throw Error(destination_ +
+                ": cannot rename temporary file into place: " + std::strerror(errno));
   }
   committed_ = true;
   const fs::path dir = fs::path(destination_).parent_path();
@@ -83,7 +84,11 @@ void make_dirs(const std::string& dir) {
   }
 }
 
-bool path_exists(const std::string& path) { return fs::exists(path); }
-bool is_directory(const std::string& path) { return fs::is_directory(path); }
+bool path_exists(const std::string& path) {
+  return fs::exists(path);
+}
+bool is_directory(const std::string& path) {
+  return fs::is_directory(path);
+}
 
 }  // namespace craft

@@ -51,8 +51,8 @@ void Progress::draw(bool final_line) {
   const double eta = rate > 0 ? static_cast<double>(total_ - done_) / rate : -1.0;
   char stats[160];
   std::snprintf(stats, sizeof stats, "%lld/%lld %s  %.1f %s/s  %s %s",
-                static_cast<long long>(done_), static_cast<long long>(total_), unit_.c_str(),
-                rate, unit_.c_str(), final_line ? "elapsed" : "ETA",
+                static_cast<long long>(done_), static_cast<long long>(total_), unit_.c_str(), rate,
+                unit_.c_str(), final_line ? "elapsed" : "ETA",
                 format_duration(final_line ? elapsed : eta).c_str());
   if (tty_) {
     constexpr int kWidth = 28;

@@ -114,8 +114,9 @@ Json verify_bundle(const std::string& dir) {
     if (!it.value().is_string()) throw Error(path + ": files." + it.key() + ": expected a sha256");
     const std::string actual = sha256_file(file);
     if (actual != it.value().get<std::string>()) {
-      throw Error(file + ": sha256: expected " + it.value().get<std::string>() + " (manifest), found " +
-                  actual + "; the file was modified or corrupted after export");
+      throw Error(file + ": sha256: expected " + it.value().get<std::string>() +
+                  " (manifest), found " + actual +
+                  "; the file was modified or corrupted after export");
     }
   }
   return manifest;
@@ -160,8 +161,8 @@ void check_tensor_shapes(const TensorShapes& expected, const TensorShapes& found
     }
   }
   if (problems.empty()) return;
-  std::string message = file + ": " + std::to_string(problems.size()) +
-                        " tensor(s) differ from the manifest";
+  std::string message =
+      file + ": " + std::to_string(problems.size()) + " tensor(s) differ from the manifest";
   for (const auto& p : problems) message += "\n  " + file + ": " + p;
   throw Error(message);
 }

@@ -9,15 +9,9 @@
 #include <string>
 
 #include "core/config.h"
+#include "craft/runtime.h"
 
 namespace craft::runtime {
-
-enum class Mode : uint8_t {
-  kPolicy = 0,       ///< the policy (CACT or a scripted controller) drives
-  kRecovery = 1,     ///< replaying the recovery trajectory
-  kAwaitReset = 2,   ///< holding the safe pose until the torque reset signal
-};
-const char* mode_name(Mode mode);
 
 struct ModeSwitchConfig {
   bool recovery_enabled = true;  ///< false: failures are reported but the policy keeps driving

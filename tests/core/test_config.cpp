@@ -40,6 +40,12 @@ TEST(JsonFields, WrongTypeNamesPathExpectedAndFound) {
   }
 }
 
+TEST(JsonFields, UnsignedAcceptsNonNegativeIntegersBuiltInCode) {
+  TrainConfig c = train_config_from_json(JsonFields(Json{{"seed", 3}}, "train"));
+  EXPECT_EQ(c.seed, 3u);
+  EXPECT_THROW(train_config_from_json(JsonFields(Json{{"seed", -3}}, "train")), Error);
+}
+
 TEST(JsonFields, NonObjectIsRefused) {
   EXPECT_THROW(JsonFields(Json::parse("[1, 2]"), "train", "x.json"), Error);
 }

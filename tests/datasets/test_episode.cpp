@@ -57,9 +57,11 @@ void expect_single_problem(const std::string& path, const std::string& object,
                            const std::string& expected_fragment,
                            const std::string& found_fragment) {
   const auto problems = problems_of(path);
-  ASSERT_EQ(problems.size(), 1u) << (problems.empty() ? "no problem" : format_problem(path, problems[0]));
+  ASSERT_EQ(problems.size(), 1u) << (problems.empty() ? "no problem"
+                                                      : format_problem(path, problems[0]));
   EXPECT_EQ(problems[0].object, object);
-  EXPECT_NE(problems[0].expected.find(expected_fragment), std::string::npos) << problems[0].expected;
+  EXPECT_NE(problems[0].expected.find(expected_fragment), std::string::npos)
+      << problems[0].expected;
   EXPECT_NE(problems[0].found.find(found_fragment), std::string::npos) << problems[0].found;
   try {
     read_episode(path);
@@ -70,7 +72,8 @@ void expect_single_problem(const std::string& path, const std::string& object,
   }
 }
 
-std::string write_valid(const TempDir& dir, const Episode& ep, const std::string& name = "ep.hdf5") {
+std::string write_valid(const TempDir& dir, const Episode& ep,
+                        const std::string& name = "ep.hdf5") {
   const std::string path = dir.file(name);
   write_episode(path, ep);
   return path;

@@ -32,7 +32,8 @@ TEST_F(EpisodePython, ReadsAnActFileWrittenByH5py) {
   const auto r = python(dir, R"(
 import h5py, numpy as np
 T = 7
-with h5py.File(')" + dir.file("episode_0.hdf5") + R"(', 'w', rdcc_nbytes=1024**2*2) as root:
+with h5py.File(')" + dir.file("episode_0.hdf5") +
+                                 R"(', 'w', rdcc_nbytes=1024**2*2) as root:
     root.attrs['sim'] = True
     obs = root.create_group('observations')
     image = obs.create_group('images')

@@ -22,7 +22,8 @@ std::string error_of(const std::function<void()>& f) {
 
 TEST(Sha256, MatchesKnownVectorsAndCoreutils) {
   EXPECT_EQ(sha256_bytes(""), "e3b0c44298fc1c149afbf4c8996fb92427ae41e4649b934ca495991b7852b855");
-  EXPECT_EQ(sha256_bytes("abc"), "ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad");
+  EXPECT_EQ(sha256_bytes("abc"),
+            "ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad");
   TempDir dir;
   std::string bytes(200000, '\0');
   for (size_t i = 0; i < bytes.size(); ++i) bytes[i] = static_cast<char>(i * 31 + 7);
@@ -80,14 +81,18 @@ TEST_F(Bundle, PathsOutsideTheBundleAreRefused) {
   Json m = load_json_file(dir_.file("manifest.json"));
   m["files"]["../etc/passwd"] = "00";
   write_json_atomic(dir_.file("manifest.json"), m);
-  EXPECT_NE(error_of([&] { verify_bundle(dir_.path()); }).find("inside the bundle"), std::string::npos);
+  EXPECT_NE(error_of([&] { verify_bundle(dir_.path()); }).find("inside the bundle"),
+            std::string::npos);
 }
 
 TEST(BundleFolder, MissingManifestOrFolder) {
   TempDir dir;
-  EXPECT_NE(error_of([&] { verify_bundle(dir.path()); }).find("manifest.json: expected the bundle's manifest"),
+  EXPECT_NE(error_of([&] {
+              verify_bundle(dir.path());
+            }).find("manifest.json: expected the bundle's manifest"),
             std::string::npos);
-  EXPECT_NE(error_of([&] { verify_bundle(dir.file("nope")); }).find("no such folder"), std::string::npos);
+  EXPECT_NE(error_of([&] { verify_bundle(dir.file("nope")); }).find("no such folder"),
+            std::string::npos);
 }
 
 TEST(TensorShapes, EveryDifferenceIsListed) {

@@ -1,0 +1,238 @@
+#include "datasets/policy_dataset.h"
+
+#include <torch/torch.h>
+
+#include <algorithm>
+#include <cstring>
+
+#include "core/error.h"
+#include "datasets/episode.h"
+#include "policy/act_policy.h"
+
+namespace craft {
+namespace {
+
+void demand_width(const std::string& path, const char* object, const NdArray<float>& a,
+                  int64_t width, int64_t steps) {
+  if (a.rank() != 2 || a.dim(0) != steps || a.dim(1) != width) {
+    throw Error(path + ": " + object + ": expected [" + std::to_string(steps) + ", " +
+                std::to_string(width) + "] for the model, found " + shape_string(a.shape));
+  }
+}
+
+}  // namespace
+
+int64_t PolicyEpisode::bytes() const {
+  return static_cast<int64_t>(images.size() + labels.size() +
+                              4 * (qpos.size() + qvel.size() + action.size() + sa.size()));
+}
+
+PolicyEpisode load_policy_episode(const std::string& path, const models::ActOptions& m,
+                                  const signals::TactileTransformConfig& tactile,
+                                  bool with_images) {
+  EpisodeReadOptions read;
+  read.images = with_images && m.num_cameras() > 0;
+  read.cameras = m.cameras;
+  Episode ep = read_episode(path, read);
+  PolicyEpisode out;
+  out.path = path;
+  const int64_t T = ep.num_steps();
+  out.num_steps = T;
+  demand_width(path, "/observations/qpos", ep.qpos, m.qpos_dim, T);
+  demand_width(path, "/action", ep.action, m.action_dim, T);
+  out.qpos = ep.qpos.data;
+  out.action = ep.action.data;
+  if (m.qvel_dim > 0) {
+    demand_width(path, "/observations/qvel", ep.qvel, m.qvel_dim, T);
+    out.qvel = ep.qvel.data;
+  }
+  if (read.images) {
+    const int64_t h = m.image_height, w = m.image_width, frame = h * w * 3;
+    const int64_t ncam = m.num_cameras();
+    out.images.resize(static_cast<size_t>(T * ncam * frame));
+    for (int64_t c = 0; c < ncam; ++c) {
+      const auto it = ep.images.find(m.cameras[c]);
+      if (it == ep.images.end()) {
+        throw Error(path + ": /observations/images/" + m.cameras[c] +
+                    ": expected the camera (model.cameras), found none");
+      }
+      const NdArray<uint8_t>& frames = it->second;
+      for (int64_t t = 0; t < T; ++t) {
+        policy::resize_rgb(frames.row(t), frames.dim(1), frames.dim(2),
+                           out.images.data() + (t * ncam + c) * frame, h, w);
+      }
+    }
+  }
+  if (m.sa_sensors > 0) {
+    if (m.sa_sensors != kTactileSensors || m.sa_channels != 1) {
+      throw Error(path + ": model.sa_sensors/sa_channels: expected " +
+                  std::to_string(kTactileSensors) + " sensors of 1 channel for episode SA " +
+                  "images, found " + std::to_string(m.sa_sensors) + " x " +
+                  std::to_string(m.sa_channels));
+    }
+    if (!ep.has_tactile()) {
+      throw Error(path +
+                  ": /observations/tactile: expected tactile data (model.sa_sensors > 0), "
+                  "found none");
+    }
+    const signals::TactileEpisodeTransform transform(ep, tactile);
+    signals::TactileStepOutput step;
+    const int64_t image = m.sa_height * m.sa_width * m.sa_sensors;
+    out.sa.resize(static_cast<size_t>(T * image));
+    for (int64_t t = 0; t < T; ++t) {
+      transform.step(t, step);
+      if (step.sa_images.size() != image) {
+        throw Error(path + ": SA images: expected " + std::to_string(m.sa_sensors) + " x " +
+                    std::to_string(m.sa_height) + " x " + std::to_string(m.sa_width) +
+                    " (model.sa_*), found " + shape_string(step.sa_images.shape) +
+                    " (data.tactile.sa_height/sa_width)");
+      }
+      std::memcpy(out.sa.data() + t * image, step.sa_images.data.data(),
+                  static_cast<size_t>(image) * sizeof(float));
+    }
+  }
+  if (m.affordance_token) {
+    if (ep.labels.empty()) {
+      throw Error(path +
+                  ": /labels: expected per-step affordance labels (model."
+                  "affordance_token), found none");
+    }
+    out.labels = ep.labels;
+  }
+  return out;
+}
+
+PolicyDataset::PolicyDataset(std::vector<std::string> files, const models::ActOptions& model,
+                             const policy::PolicyDataConfig& data)
+    : files_(std::move(files)), model_(model), data_(data) {
+  tactile_ = signals::tactile_transform_config_from_json(
+      JsonFields(data_.tactile, "data.tactile", "config"));
+  starts_.push_back(0);
+  for (const auto& file : files_) {
+    const EpisodeSummary summary = inspect_episode(file);
+    if (!summary.valid()) throw EpisodeError(file, summary.problems);
+    total_steps_ += summary.num_steps;
+    starts_.push_back(total_steps_);
+  }
+}
+
+std::pair<int64_t, int64_t> PolicyDataset::locate(int64_t sample) const {
+  CRAFT_DEMAND(sample >= 0 && sample < total_steps_, "PolicyDataset: sample out of range");
+  const auto it = std::upper_bound(starts_.begin(), starts_.end(), sample);
+  const int64_t e = static_cast<int64_t>(it - starts_.begin()) - 1;
+  return {e, sample - starts_[e]};
+}
+
+policy::NormStats PolicyDataset::compute_stats() const {
+  const models::ActOptions& m = model_;
+  policy::StatsAccumulator qpos(m.qpos_dim), qvel(m.qvel_dim), action(m.action_dim);
+  std::vector<policy::StatsAccumulator> sa(static_cast<size_t>(m.sa_sensors),
+                                           policy::StatsAccumulator(1));
+  for (const auto& file : files_) {
+    const PolicyEpisode ep = load_policy_episode(file, m, tactile_, /*with_images=*/false);
+    qpos.add(ep.qpos.data(), ep.num_steps);
+    action.add(ep.action.data(), ep.num_steps);
+    if (m.qvel_dim > 0) qvel.add(ep.qvel.data(), ep.num_steps);
+    const int64_t pixels = m.sa_height * m.sa_width;
+    for (int64_t t = 0; t < ep.num_steps && m.sa_sensors > 0; ++t) {
+      for (int64_t s = 0; s < m.sa_sensors; ++s) {
+        sa[s].add(ep.sa.data() + (t * m.sa_sensors + s) * pixels, pixels);
+      }
+    }
+  }
+  policy::NormStats stats;
+  stats.qpos = qpos.finish("qpos");
+  stats.action = action.finish("action");
+  if (m.qvel_dim > 0) stats.qvel = qvel.finish("qvel");
+  for (int64_t s = 0; s < m.sa_sensors; ++s) {
+    const policy::FeatureStats one = sa[s].finish("sa");
+    stats.sa.mean.push_back(one.mean[0]);
+    stats.sa.std.push_back(one.std[0]);
+  }
+  return stats;
+}
+
+const PolicyEpisode& PolicyDataset::episode(int64_t index) {
+  const auto hit = cache_.find(index);
+  if (hit != cache_.end()) {
+    lru_.remove(index);
+    lru_.push_front(index);
+    return *hit->second;
+  }
+  if (uncached_ && uncached_->path == files_[index]) return *uncached_;
+  auto ep = std::make_shared<PolicyEpisode>(
+      load_policy_episode(files_[index], model_, tactile_, /*with_images=*/true));
+  const int64_t limit = data_.cache_mb * 1024 * 1024;
+  if (ep->bytes() > limit) {
+    uncached_ = ep;
+    return *uncached_;
+  }
+  while (cached_bytes_ + ep->bytes() > limit && !lru_.empty()) {
+    const int64_t victim = lru_.back();
+    lru_.pop_back();
+    cached_bytes_ -= cache_.at(victim)->bytes();
+    cache_.erase(victim);
+  }
+  cached_bytes_ += ep->bytes();
+  lru_.push_front(index);
+  return *(cache_[index] = ep);
+}
+
+models::ActInputs PolicyDataset::batch(const std::vector<int64_t>& indices,
+                                       const policy::NormStats& stats,
+                                       const torch::Device& device) {
+  const models::ActOptions& m = model_;
+  const int64_t B = static_cast<int64_t>(indices.size());
+  const int64_t k = m.chunk_size, A = m.action_dim;
+  const int64_t ncam = m.num_cameras(), frame = m.image_height * m.image_width * 3;
+  const int64_t sa_size = m.sa_sensors * m.sa_height * m.sa_width;
+  torch::Tensor images = torch::empty({B, ncam, m.image_height, m.image_width, 3}, torch::kUInt8);
+  torch::Tensor qpos = torch::empty({B, m.qpos_dim});
+  torch::Tensor qvel = torch::empty({B, m.qvel_dim});
+  torch::Tensor sa = torch::empty({B, m.sa_sensors, m.sa_channels, m.sa_height, m.sa_width});
+  torch::Tensor z = torch::zeros({B, models::kAffordanceClasses});
+  torch::Tensor actions = torch::zeros({B, k, A});  // raw zeros past the end, as ACT
+  torch::Tensor is_pad = torch::zeros({B, k}, torch::kBool);
+  for (int64_t b = 0; b < B; ++b) {
+    const auto [e, t] = locate(indices[b]);
+    const PolicyEpisode& ep = episode(e);
+    const int64_t T = ep.num_steps;
+    if (ncam > 0) {
+      std::memcpy(images[b].data_ptr<uint8_t>(), ep.images.data() + t * ncam * frame,
+                  static_cast<size_t>(ncam * frame));
+    }
+    std::memcpy(qpos[b].data_ptr<float>(), ep.qpos.data() + t * m.qpos_dim,
+                sizeof(float) * m.qpos_dim);
+    if (m.qvel_dim > 0) {
+      std::memcpy(qvel[b].data_ptr<float>(), ep.qvel.data() + t * m.qvel_dim,
+                  sizeof(float) * m.qvel_dim);
+    }
+    if (sa_size > 0) {
+      std::memcpy(sa[b].data_ptr<float>(), ep.sa.data() + t * sa_size, sizeof(float) * sa_size);
+    }
+    if (m.affordance_token) z[b][ep.labels[t]] = 1.0f;
+    const int64_t valid = std::min(k, T - t);
+    std::memcpy(actions[b].data_ptr<float>(), ep.action.data() + t * A, sizeof(float) * valid * A);
+    is_pad[b].slice(0, valid).fill_(true);
+  }
+  auto vec = [&](const std::vector<double>& v) {
+    return torch::tensor(v, torch::kFloat64).to(torch::kFloat32);
+  };
+  models::ActInputs in;
+  if (ncam > 0) {
+    in.images = policy::preprocess_images(images, m.image_height, m.image_width).to(device);
+  }
+  in.qpos = ((qpos - vec(stats.qpos.mean)) / vec(stats.qpos.std)).to(device);
+  if (m.qvel_dim > 0) in.qvel = ((qvel - vec(stats.qvel.mean)) / vec(stats.qvel.std)).to(device);
+  if (sa_size > 0) {
+    in.sa = ((sa - vec(stats.sa.mean).view({1, -1, 1, 1, 1})) /
+             vec(stats.sa.std).view({1, -1, 1, 1, 1}))
+                .to(device);
+  }
+  if (m.affordance_token) in.affordance = z.to(device);
+  in.actions = ((actions - vec(stats.action.mean)) / vec(stats.action.std)).to(device);
+  in.is_pad = is_pad.to(device);
+  return in;
+}
+
+}  // namespace craft

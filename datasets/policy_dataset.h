@@ -1,0 +1,80 @@
+#pragma once
+// The policy's training samples: for control step t of an episode, the camera frames (resized
+// to the model's size), qpos, qvel, both sensors' SA pressure images, the affordance label as
+// one-hot z, and the action chunk a_t..a_{t+k-1}. As ACT (act/utils.py), steps past the
+// episode end are padded with raw zeros and flagged in is_pad; every frame is a sample
+// (LeRobot's sampling; ACT draws one random frame per episode per "epoch").
+//
+// Decoded episodes stay in memory while they fit in data.cache_mb (least recently used ones
+// are dropped beyond it), so an epoch reads each file once when the set fits.
+
+#include <cstdint>
+#include <list>
+#include <map>
+#include <memory>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "models/act.h"
+#include "policy/normalization.h"
+#include "policy/policy_config.h"
+#include "signals/tactile.h"
+
+namespace craft {
+
+/// One decoded episode, laid out for sampling.
+struct PolicyEpisode {
+  std::string path;
+  int64_t num_steps = 0;
+  std::vector<uint8_t> images;  ///< [T, cameras, H, W, 3] RGB at the model's size
+  std::vector<float> qpos;      ///< [T, qpos_dim]
+  std::vector<float> qvel;      ///< [T, qvel_dim] (qvel_dim > 0)
+  std::vector<float> action;    ///< [T, action_dim]
+  std::vector<float> sa;        ///< [T, sa_sensors, Hs, Ws] (sa_sensors > 0)
+  std::vector<uint8_t> labels;  ///< [T] affordance (affordance_token)
+  int64_t bytes() const;
+};
+
+/// Reads `path` and prepares what `model` consumes. Error names the file and what is
+/// missing or mis-sized (a camera, qpos width, tactile data, labels).
+PolicyEpisode load_policy_episode(const std::string& path, const models::ActOptions& model,
+                                  const signals::TactileTransformConfig& tactile,
+                                  bool with_images = true);
+
+class PolicyDataset {
+ public:
+  /// `files`: episode paths (one side of the split). Lengths are read up front (no images).
+  PolicyDataset(std::vector<std::string> files, const models::ActOptions& model,
+                const policy::PolicyDataConfig& data);
+
+  int64_t num_samples() const { return total_steps_; }
+  int64_t num_episodes() const { return static_cast<int64_t>(files_.size()); }
+  /// (episode index, step) of sample i.
+  std::pair<int64_t, int64_t> locate(int64_t sample) const;
+
+  /// ACT's statistics over every frame of these episodes (images are not read).
+  policy::NormStats compute_stats() const;
+
+  /// Normalised network inputs for samples `indices`, with actions and is_pad, on `device`.
+  models::ActInputs batch(const std::vector<int64_t>& indices, const policy::NormStats& stats,
+                          const torch::Device& device = torch::kCPU);
+
+  /// The decoded episode, from the cache when it is there.
+  const PolicyEpisode& episode(int64_t index);
+  int64_t cached_bytes() const { return cached_bytes_; }
+
+ private:
+  std::vector<std::string> files_;
+  models::ActOptions model_;
+  policy::PolicyDataConfig data_;
+  signals::TactileTransformConfig tactile_;
+  std::vector<int64_t> starts_;  ///< first sample index of each episode, plus the total
+  int64_t total_steps_ = 0;
+  std::map<int64_t, std::shared_ptr<PolicyEpisode>> cache_;
+  std::list<int64_t> lru_;  ///< most recent first
+  int64_t cached_bytes_ = 0;
+  std::shared_ptr<PolicyEpisode> uncached_;  ///< the last episode read when it did not fit
+};
+
+}  // namespace craft

@@ -1,0 +1,128 @@
+#pragma once
+// CRAFT robot runtime: the one header a robot's control process includes.
+//
+// Load an exported bundle (`craft export`), call reset() at the start of an episode, then
+// step() once per control period with what the robot sensed since the last step. step()
+// returns the joint targets to command and the perception state: the affordance estimator's
+// probabilities, the filtered affordance z and the hierarchical mode (policy, recovery,
+// awaiting the torque reset).
+//
+// Guarantees:
+// - No exception crosses this API; every call returns a Status with a message.
+// - Bad input never crashes: a non-finite observation, missing tactile samples or a
+//   non-finite network output make step() hold the last command (or keep replaying the
+//   recovery) and report it in StepResult::flags.
+// - The thread count is fixed at load (RuntimeOptions::threads). After the first steps,
+//   step() does no file I/O and keeps its buffers; libtorch's own operator temporaries are
+//   the only allocations.
+//
+// Joint order is the bundle's (manifest "io.joint_names"; ALOHA order for the simulator).
+
+#include <array>
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace craft::runtime {
+
+enum class StatusCode : int {
+  kOk = 0,
+  kInvalidArgument,  ///< a call's arguments are malformed (sizes, null pointers)
+  kNotFound,         ///< a bundle file is missing
+  kCorrupt,          ///< a checksum, version, name or shape does not match the manifest
+  kNotImplemented,   ///< the bundle asks for something this build cannot run yet
+  kInternal,         ///< anything else; the message says what
+};
+
+struct Status {
+  StatusCode code = StatusCode::kOk;
+  std::string message;
+  bool ok() const { return code == StatusCode::kOk; }
+};
+
+/// What the robot sensed during the last control period. Pointers must stay valid for the
+/// duration of step(); nothing is retained.
+struct Observation {
+  double time_s = 0.0;          ///< this control step's time (monotonic clock)
+  const float* qpos = nullptr;  ///< [action_dim] joint angles, rad
+  const float* qvel = nullptr;  ///< [action_dim] rad/s (may be null)
+  /// The tactile samples received since the previous step, [n, 2, 5] field magnitude (µT),
+  /// oldest first. n = 0 means none arrived (a late or missing packet).
+  const float* tactile = nullptr;
+  int64_t tactile_samples = 0;
+  /// For bundles whose policy is "external" (a scripted or other controller outside the
+  /// bundle): that controller's command for this step [action_dim]. Ignored otherwise.
+  const float* nominal_action = nullptr;
+  /// The operator's or plant's signal that the driver's torque has been reset; read only
+  /// while the runtime awaits it.
+  bool torque_reset = false;
+};
+
+enum class Mode : uint8_t { kPolicy = 0, kRecovery = 1, kAwaitReset = 2 };
+
+/// Bits of StepResult::flags.
+enum StepFlag : uint32_t {
+  kHeld = 1u << 0,             ///< the command was held at the previous one
+  kTactileMissing = 1u << 1,   ///< no tactile samples this step; z kept its last value
+  kNonFiniteInput = 1u << 2,   ///< NaN/Inf in qpos, qvel, tactile or the nominal action
+  kNonFiniteOutput = 1u << 3,  ///< the estimator or policy produced NaN/Inf; ignored
+  kDeadlineMiss = 1u << 4,     ///< step() took longer than RuntimeOptions::deadline_ms
+};
+
+struct StepResult {
+  std::vector<float> action;  ///< [action_dim] joint targets (sized by load, reused)
+  Mode mode = Mode::kPolicy;
+  std::array<float, 3> z_probabilities{};  ///< estimator softmax: no-contact, success, failure
+  std::array<float, 3> z_smoothed{};       ///< after the EMA
+  int z = 0;                               ///< confirmed affordance after the duration filter
+  uint32_t flags = 0;
+  double latency_ms = 0.0;  ///< wall time of this step()
+  int64_t recoveries = 0;   ///< recoveries started since reset()
+};
+
+struct RuntimeOptions {
+  int threads = 1;               ///< libtorch intra-op threads for this process
+  double deadline_ms = 20.0;     ///< a step slower than this counts as a deadline miss
+  bool recovery_enabled = true;  ///< false: failures are reported, the policy keeps driving
+};
+
+struct RuntimeInfo {
+  std::string bundle_dir;
+  int64_t action_dim = 0;
+  double control_rate_hz = 0.0;
+  double tactile_rate_hz = 0.0;
+  std::string estimator;  ///< "cwt_cnn" or "seq_mlp"
+  std::string policy;     ///< "external", ...
+  std::vector<std::string> joint_names;
+  std::vector<std::string> class_names;
+};
+
+class Runtime {
+ public:
+  /// Verifies and loads `bundle_dir` into *out.
+  static Status load(const std::string& bundle_dir, const RuntimeOptions& options,
+                     std::unique_ptr<Runtime>* out);
+  ~Runtime();
+  Runtime(const Runtime&) = delete;
+  Runtime& operator=(const Runtime&) = delete;
+
+  /// A new episode: clears the tactile history, the filter, the mode and the policy queue.
+  Status reset();
+  /// One control step; `result` must come from make_result() (or have action sized).
+  Status step(const Observation& observation, StepResult* result);
+  /// A StepResult with its buffers sized for this bundle.
+  StepResult make_result() const;
+
+  const RuntimeInfo& info() const;
+  int64_t deadline_misses() const;
+
+ private:
+  struct Impl;
+  explicit Runtime(std::unique_ptr<Impl> impl);
+  std::unique_ptr<Impl> impl_;
+};
+
+const char* mode_name(Mode mode);
+
+}  // namespace craft::runtime

@@ -1,0 +1,146 @@
+#include "models/act_options.h"
+
+namespace craft::models {
+namespace {
+
+void demand_positive(const std::string& source, const char* field, int64_t value) {
+  if (value <= 0) {
+    config_value_error(source, std::string("model.") + field, "> 0", std::to_string(value));
+  }
+}
+
+}  // namespace
+
+void ActOptions::validate(const std::string& source) const {
+  demand_positive(source, "image_height", image_height);
+  demand_positive(source, "image_width", image_width);
+  demand_positive(source, "qpos_dim", qpos_dim);
+  demand_positive(source, "action_dim", action_dim);
+  demand_positive(source, "chunk_size", chunk_size);
+  demand_positive(source, "d_model", d_model);
+  demand_positive(source, "dim_feedforward", dim_feedforward);
+  demand_positive(source, "nheads", nheads);
+  demand_positive(source, "enc_layers", enc_layers);
+  demand_positive(source, "dec_layers", dec_layers);
+  demand_positive(source, "latent_dim", latent_dim);
+  if (qvel_dim < 0) config_value_error(source, "model.qvel_dim", ">= 0", std::to_string(qvel_dim));
+  if (sa_sensors < 0) {
+    config_value_error(source, "model.sa_sensors", ">= 0", std::to_string(sa_sensors));
+  }
+  if (sa_sensors > 0) {
+    demand_positive(source, "sa_channels", sa_channels);
+    demand_positive(source, "sa_height", sa_height);
+    demand_positive(source, "sa_width", sa_width);
+  }
+  if (use_vae) demand_positive(source, "vae_enc_layers", vae_enc_layers);
+  // The 2-D sine embedding gives d/2 channels to y and d/2 to x, each interleaving sin/cos.
+  if (d_model % 4 != 0) {
+    config_value_error(source, "model.d_model", "a multiple of 4", std::to_string(d_model));
+  }
+  if (d_model % nheads != 0) {
+    config_value_error(source, "model.nheads",
+                       "a divisor of d_model (" + std::to_string(d_model) + ")",
+                       std::to_string(nheads));
+  }
+  if (!(dropout >= 0.0 && dropout < 1.0)) {
+    config_value_error(source, "model.dropout", "in [0, 1)", std::to_string(dropout));
+  }
+  if (!(kl_weight >= 0.0)) {
+    config_value_error(source, "model.kl_weight", ">= 0", std::to_string(kl_weight));
+  }
+  if (!(lr_backbone >= 0.0)) {
+    config_value_error(source, "model.lr_backbone", ">= 0", std::to_string(lr_backbone));
+  }
+  if (loss_reduction != "act_mean" && loss_reduction != "valid_mean") {
+    config_value_error(source, "model.loss_reduction", "\"act_mean\" or \"valid_mean\"",
+                       "\"" + loss_reduction + "\"");
+  }
+  for (size_t i = 0; i < cameras.size(); ++i) {
+    if (cameras[i].empty()) {
+      config_value_error(source, "model.cameras[" + std::to_string(i) + "]", "a camera name",
+                         "\"\"");
+    }
+    for (size_t j = 0; j < i; ++j) {
+      if (cameras[i] == cameras[j]) {
+        config_value_error(source, "model.cameras", "distinct names",
+                           "\"" + cameras[i] + "\" twice");
+      }
+    }
+  }
+  if (cameras.empty() && sa_sensors == 0) {
+    config_value_error(source, "model.cameras", "at least one camera or model.sa_sensors > 0",
+                       "no image input");
+  }
+  if (!backbone_weights.empty() && cameras.empty()) {
+    config_value_error(source, "model.backbone_weights", "\"\" when there are no cameras",
+                       "\"" + backbone_weights + "\"");
+  }
+}
+
+ActOptions act_options_from_json(JsonFields f) {
+  ActOptions o;
+  std::string type = "act";
+  f.get("type", type);
+  if (type != "act") config_value_error(f.source(), f.path_of("type"), "\"act\"", type);
+  f.get("cameras", o.cameras);
+  f.get("image_height", o.image_height);
+  f.get("image_width", o.image_width);
+  f.get("qpos_dim", o.qpos_dim);
+  f.get("qvel_dim", o.qvel_dim);
+  f.get("action_dim", o.action_dim);
+  f.get("sa_sensors", o.sa_sensors);
+  f.get("sa_channels", o.sa_channels);
+  f.get("sa_height", o.sa_height);
+  f.get("sa_width", o.sa_width);
+  f.get("affordance_token", o.affordance_token);
+  f.get("chunk_size", o.chunk_size);
+  f.get("d_model", o.d_model);
+  f.get("dim_feedforward", o.dim_feedforward);
+  f.get("nheads", o.nheads);
+  f.get("enc_layers", o.enc_layers);
+  f.get("vae_enc_layers", o.vae_enc_layers);
+  f.get("dec_layers", o.dec_layers);
+  f.get("latent_dim", o.latent_dim);
+  f.get("dropout", o.dropout);
+  f.get("use_vae", o.use_vae);
+  f.get("frozen_bn", o.frozen_bn);
+  f.get("backbone_weights", o.backbone_weights);
+  f.get("kl_weight", o.kl_weight);
+  f.get("loss_reduction", o.loss_reduction);
+  f.get("lr_backbone", o.lr_backbone);
+  f.finish();
+  o.validate(f.source());
+  return o;
+}
+
+Json to_json(const ActOptions& o) {
+  return Json{{"type", "act"},
+              {"cameras", o.cameras},
+              {"image_height", o.image_height},
+              {"image_width", o.image_width},
+              {"qpos_dim", o.qpos_dim},
+              {"qvel_dim", o.qvel_dim},
+              {"action_dim", o.action_dim},
+              {"sa_sensors", o.sa_sensors},
+              {"sa_channels", o.sa_channels},
+              {"sa_height", o.sa_height},
+              {"sa_width", o.sa_width},
+              {"affordance_token", o.affordance_token},
+              {"chunk_size", o.chunk_size},
+              {"d_model", o.d_model},
+              {"dim_feedforward", o.dim_feedforward},
+              {"nheads", o.nheads},
+              {"enc_layers", o.enc_layers},
+              {"vae_enc_layers", o.vae_enc_layers},
+              {"dec_layers", o.dec_layers},
+              {"latent_dim", o.latent_dim},
+              {"dropout", o.dropout},
+              {"use_vae", o.use_vae},
+              {"frozen_bn", o.frozen_bn},
+              {"backbone_weights", o.backbone_weights},
+              {"kl_weight", o.kl_weight},
+              {"loss_reduction", o.loss_reduction},
+              {"lr_backbone", o.lr_backbone}};
+}
+
+}  // namespace craft::models

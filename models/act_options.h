@@ -1,0 +1,70 @@
+#pragma once
+// The ACT / CACT network's settings: the "model" section of a policy config ({"type": "act"}).
+// Torch-free, so that configs can be read and checked without compiling libtorch headers.
+//
+// Defaults are ACT's (tonyzhaozh/act, detr/main.py and imitate_episodes.py): chunk 100, d 512,
+// ff 3200, 8 heads, 4 encoder layers, 4 CVAE encoder layers, 1 decoder layer (the only one
+// ACT's output depends on), latent 32, dropout 0.1, kl_weight 10, frozen-BN ResNet18.
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "core/config.h"
+
+namespace craft::models {
+
+inline constexpr int64_t kAffordanceClasses = 3;  ///< no-contact, success, failure
+
+struct ActOptions {
+  // Inputs. ACT: one RGB camera and qpos. CACT(SA): + SA images and qvel. CACT(SA+RA): + z.
+  std::vector<std::string> cameras{"top"};  ///< camera names, in token order
+  int64_t image_height = 480;               ///< network input size, px (images are resized)
+  int64_t image_width = 640;
+  int64_t qpos_dim = 14;    ///< joint angles in the proprio token (and the CVAE encoder)
+  int64_t qvel_dim = 0;     ///< joint velocities appended to the proprio token; 0 = none (ACT)
+  int64_t action_dim = 14;  ///< joint targets per chunk step
+  int64_t sa_sensors = 0;   ///< SA pressure images (one per tactile sensor); 0 = none (ACT)
+  int64_t sa_channels = 1;  ///< channels of one SA image
+  int64_t sa_height = 32;   ///< SA image size, px (signals/tactile.h default)
+  int64_t sa_width = 32;
+  bool affordance_token = false;  ///< the task affordance z [3] as one more token
+
+  // Architecture.
+  int64_t chunk_size = 100;  ///< k: actions predicted per query
+  int64_t d_model = 512;
+  int64_t dim_feedforward = 3200;
+  int64_t nheads = 8;
+  int64_t enc_layers = 4;      ///< main transformer encoder
+  int64_t vae_enc_layers = 4;  ///< CVAE encoder (ACT shares enc_layers)
+  int64_t dec_layers = 1;      ///< decoder layers, all used, then a LayerNorm
+  int64_t latent_dim = 32;
+  double dropout = 0.1;
+  bool use_vae = true;    ///< false: no CVAE encoder, z = 0 always (LeRobot's use_vae)
+  bool frozen_bn = true;  ///< FrozenBatchNorm2d in the ResNet18s, as ACT
+  /// torchvision ImageNet ResNet18 weights for the camera backbone (docs/policy.md); "" =
+  /// random init.
+  std::string backbone_weights;
+
+  // Loss and optimisation.
+  double kl_weight = 10.0;
+  /// "act_mean": ACT's mean over all B*k*A elements with padded ones zeroed;
+  /// "valid_mean": mean over the valid (unpadded) elements only (LeRobot >= 0.6).
+  std::string loss_reduction = "act_mean";
+  double lr_backbone = 1e-5;  ///< AdamW lr of the ResNet18 parameters (ACT's lr_backbone)
+
+  int64_t num_cameras() const { return static_cast<int64_t>(cameras.size()); }
+  /// Size of the proprio token's input: qpos_dim + qvel_dim.
+  int64_t proprio_dim() const { return qpos_dim + qvel_dim; }
+  /// 1-D tokens before the image tokens: latent, proprio and (optionally) affordance.
+  int64_t num_1d_tokens() const { return affordance_token ? 3 : 2; }
+
+  /// Error naming the field, the constraint and the value.
+  void validate(const std::string& source = "") const;
+};
+
+/// Reads the "model" object; "type" must be "act".
+ActOptions act_options_from_json(JsonFields fields);
+Json to_json(const ActOptions& options);
+
+}  // namespace craft::models

@@ -1,0 +1,132 @@
+#include "estimator/estimator_model.h"
+
+#include <torch/torch.h>
+
+#include "core/fs.h"
+#include "models/cwt_cnn.h"
+#include "models/seq_mlp.h"
+#include "train/run_folder.h"
+#include "train/trainer.h"
+
+namespace craft {
+
+namespace {
+
+// Standard deviation floor: a channel that never varies (a dead magnetometer, a band above
+// the sensor's content) must not blow up the standardised input.
+constexpr double kStdFloor = 1e-4;
+
+}  // namespace
+
+EstimatorInput estimator_input_for(const EstimatorModelConfig& config) {
+  return config.uses_scalograms() ? EstimatorInput::kScalograms : EstimatorInput::kBandpassed;
+}
+
+EstimatorNet make_estimator_net(const EstimatorModelConfig& config,
+                                const std::vector<int64_t>& sample_shape) {
+  EstimatorNet net;
+  net.sample_shape = sample_shape;
+  net.input = estimator_input_for(config);
+  if (config.uses_scalograms()) {
+    CRAFT_DEMAND(sample_shape.size() == 3, "scalogram samples are [C, F, W]");
+    CwtCnnOptions o;
+    o.in_channels = sample_shape[0];
+    o.in_height = sample_shape[1];
+    o.channels = config.channels;
+    o.dropout = config.dropout;
+    CwtCnn model(o);
+    net.module = model.ptr();
+    net.forward = [model](const torch::Tensor& x) mutable { return model->forward(x); };
+    net.fit_normalization = [model](const torch::Tensor& x) mutable {
+      // Per (channel, frequency row) over samples and time columns: spectra fall with
+      // frequency, so a single per-channel scale would drown the high rows.
+      const auto mean = x.mean(torch::IntArrayRef{0, 3}).unsqueeze(-1);
+      const auto std = x.std(torch::IntArrayRef{0, 3}, /*unbiased=*/false).clamp_min(kStdFloor).unsqueeze(-1);
+      model->set_input_normalization(mean, std);
+    };
+  } else {
+    CRAFT_DEMAND(sample_shape.size() == 2, "band-passed samples are [C, L]");
+    SeqMlpOptions o;
+    o.in_channels = sample_shape[0];
+    o.in_samples = sample_shape[1];
+    o.hidden = config.hidden;
+    o.dropout = config.dropout;
+    SeqMlp model(o);
+    net.module = model.ptr();
+    net.forward = [model](const torch::Tensor& x) mutable { return model->forward(x); };
+    net.fit_normalization = [model](const torch::Tensor& x) mutable {
+      const auto mean = x.mean(torch::IntArrayRef{0, 2}).unsqueeze(-1);
+      const auto std = x.std(torch::IntArrayRef{0, 2}, /*unbiased=*/false).clamp_min(kStdFloor).unsqueeze(-1);
+      model->set_input_normalization(mean, std);
+    };
+  }
+  return net;
+}
+
+std::vector<std::array<float, kNumAffordances>> estimator_probabilities(
+    EstimatorNet& net, const EstimatorSamples& samples, int64_t batch_size) {
+  torch::NoGradGuard no_grad;
+  net.module->eval();
+  const auto parameters = net.module->parameters();
+  const torch::Device device = parameters.empty() ? torch::Device(torch::kCPU)
+                                                  : parameters.front().device();
+  std::vector<int64_t> shape = {samples.size()};
+  shape.insert(shape.end(), samples.sample_shape.begin(), samples.sample_shape.end());
+  const torch::Tensor all =
+      torch::from_blob(const_cast<float*>(samples.data.data()), shape, torch::kFloat);
+  std::vector<std::array<float, kNumAffordances>> out(static_cast<size_t>(samples.size()));
+  for (int64_t begin = 0; begin < samples.size(); begin += batch_size) {
+    const int64_t end = std::min(samples.size(), begin + batch_size);
+    const torch::Tensor probs =
+        torch::softmax(net.forward(all.slice(0, begin, end).to(device)), 1).to(torch::kCPU).contiguous();
+    const float* p = probs.data_ptr<float>();
+    for (int64_t i = begin; i < end; ++i) {
+      for (int k = 0; k < kNumAffordances; ++k) {
+        out[static_cast<size_t>(i)][static_cast<size_t>(k)] = p[(i - begin) * kNumAffordances + k];
+      }
+    }
+  }
+  return out;
+}
+
+OnlineEstimator::OnlineEstimator(const std::string& run_dir, double tactile_rate_hz,
+                                 const std::string& checkpoint)
+    : config_(estimator_config_from_json(load_json_file(run_file(run_dir, kRunConfigFile)),
+                                         run_file(run_dir, kRunConfigFile))),
+      stream_(config_.signals, tactile_rate_hz),
+      filter_(config_.online) {
+  const Json run = load_json_file(run_file(run_dir, kRunInfoFile));
+  const auto trained_shape = run.at("sample_shape").get<std::vector<int64_t>>();
+  const auto shape = estimator_sample_shape(config_.signals, tactile_rate_hz,
+                                            estimator_input_for(config_.model));
+  if (shape != trained_shape) {
+    throw Error(run_dir + ": the estimator was trained on inputs " + shape_string(trained_shape) +
+                ", a sensor at " + std::to_string(tactile_rate_hz) + " Hz gives " +
+                shape_string(shape));
+  }
+  net_ = make_estimator_net(config_.model, shape);
+  load_checkpoint_weights(*net_.module,
+                          checkpoint.empty() ? run_file(run_dir, kRunBestCheckpoint) : checkpoint);
+  net_.module->eval();
+}
+
+void OnlineEstimator::reset() {
+  stream_.reset();
+  filter_.reset();
+}
+
+int OnlineEstimator::step(const NdArray<float>& new_samples, double time_s) {
+  stream_.push(new_samples);
+  stream_.outputs(out_);
+  const NdArray<float>& x = net_.input == EstimatorInput::kScalograms ? out_.scalograms : out_.bandpassed;
+  std::vector<int64_t> shape = {1};
+  shape.insert(shape.end(), net_.sample_shape.begin(), net_.sample_shape.end());
+  torch::NoGradGuard no_grad;
+  const torch::Tensor probs = torch::softmax(
+      net_.forward(torch::from_blob(const_cast<float*>(x.data.data()), shape, torch::kFloat)), 1);
+  const float* p = probs.data_ptr<float>();
+  for (int k = 0; k < kNumAffordances; ++k) probabilities_[static_cast<size_t>(k)] = p[k];
+  return filter_.update(probabilities_, time_s);
+}
+
+}  // namespace craft

@@ -1,0 +1,48 @@
+#pragma once
+// `craft train` / `craft eval` / `craft info --config` for estimator configs. Torch-free
+// header: the CLI and the sweep call these without compiling torch.
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "core/config.h"
+
+namespace craft {
+
+struct EstimatorTrainOptions {
+  std::string data_dir;
+  std::string out_dir;
+  bool resume = false;
+  bool progress = true;
+  /// The CLI's --threads (0 = not given: compute.threads applies when > 0).
+  int cli_threads = 0;
+  /// Stop after this step (last.pt saved); 0 = train to the end (train/trainer.h).
+  int64_t stop_at_step = 0;
+};
+
+/// Trains an estimator from a loaded config (overrides already applied; `source` names it).
+/// On --resume the run's config.json is the base and `config` may only change train.steps,
+/// train.epochs, train.log_every or compute.* (Error listing other differences); pass null to
+/// take config.json as is. Writes config.json, run.json, split.json, metrics.jsonl, last.pt and
+/// best.pt into out_dir; returns run.json's content.
+Json train_estimator_run(const Json& config, const std::string& source,
+                         const EstimatorTrainOptions& options);
+
+struct EstimatorEvalOptions {
+  std::string run_dir;
+  std::string data_dir;  ///< "" = the data folder the run trained on (run.json)
+  bool online = true;    ///< also run the EMA + duration filter over every held-out step
+  bool progress = true;
+};
+
+/// Evaluates best.pt on the run's held-out episodes (split.json): writes eval.json and
+/// confusion.png into the run folder and returns eval.json's content. `table` (optional)
+/// receives the confusion matrix laid out like the paper's Table 1.
+Json evaluate_estimator_run(const EstimatorEvalOptions& options, std::string* table = nullptr);
+
+/// {"num_params", "modules": {...}, "model", "input_shape", "assumed_tactile_rate_hz"} of an
+/// estimator config (signals.tactile_rate_hz, else 1000 Hz, sizes the seq_mlp input).
+Json estimator_parameter_report(const Json& config, const std::string& source = "");
+
+}  // namespace craft

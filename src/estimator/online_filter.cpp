@@ -1,0 +1,170 @@
+#include "estimator/online_filter.h"
+
+#include <algorithm>
+#include <cmath>
+
+namespace craft {
+
+namespace {
+
+constexpr int kFailure = static_cast<int>(Affordance::kFailure);
+
+// Linear interpolation between order statistics (numpy's default "linear" method).
+double percentile(std::vector<double> values, double q) {
+  if (values.empty()) return 0.0;
+  std::sort(values.begin(), values.end());
+  const double position = q / 100.0 * static_cast<double>(values.size() - 1);
+  const size_t lower = static_cast<size_t>(std::floor(position));
+  const size_t upper = std::min(values.size() - 1, lower + 1);
+  const double fraction = position - static_cast<double>(lower);
+  return values[lower] + fraction * (values[upper] - values[lower]);
+}
+
+}  // namespace
+
+void OnlineFilterConfig::validate(const std::string& source) const {
+  if (!(ema_alpha > 0.0 && ema_alpha <= 1.0)) {
+    config_value_error(source, "online.ema_alpha", "a value in (0, 1]", std::to_string(ema_alpha));
+  }
+  if (!(duration_ms >= 0.0) || !std::isfinite(duration_ms)) {
+    config_value_error(source, "online.duration_ms", ">= 0", std::to_string(duration_ms));
+  }
+}
+
+OnlineFilterConfig online_filter_config_from_json(JsonFields fields) {
+  OnlineFilterConfig c;
+  fields.get("ema_alpha", c.ema_alpha);
+  fields.get("duration_ms", c.duration_ms);
+  fields.finish();
+  c.validate(fields.source());
+  return c;
+}
+
+Json to_json(const OnlineFilterConfig& c) {
+  return {{"ema_alpha", c.ema_alpha}, {"duration_ms", c.duration_ms}};
+}
+
+AffordanceFilter::AffordanceFilter(OnlineFilterConfig config) : config_(config) {
+  config_.validate();
+  reset();
+}
+
+void AffordanceFilter::reset() {
+  smoothed_.fill(0.0);
+  started_ = false;
+  state_ = static_cast<int>(Affordance::kNoContact);
+  candidate_ = state_;
+  candidate_since_s_ = 0.0;
+}
+
+int AffordanceFilter::update(const std::array<float, kNumAffordances>& probabilities,
+                             double time_s) {
+  for (int k = 0; k < kNumAffordances; ++k) {
+    const double p = probabilities[static_cast<size_t>(k)];
+    smoothed_[static_cast<size_t>(k)] =
+        started_ ? config_.ema_alpha * p + (1.0 - config_.ema_alpha) * smoothed_[static_cast<size_t>(k)]
+                 : p;
+  }
+  const int leader = static_cast<int>(
+      std::max_element(smoothed_.begin(), smoothed_.end()) - smoothed_.begin());
+  if (!started_ || leader != candidate_) {
+    candidate_ = leader;
+    candidate_since_s_ = time_s;
+  }
+  started_ = true;
+  // A small tolerance so that a duration equal to a whole number of steps confirms on time
+  // despite rounding in the timestamps.
+  if (candidate_ != state_ && (time_s - candidate_since_s_) * 1000.0 >= config_.duration_ms - 1e-6) {
+    state_ = candidate_;
+  }
+  return state_;
+}
+
+std::vector<int> filter_sequence(const OnlineFilterConfig& config,
+                                 const std::vector<std::array<float, kNumAffordances>>& probabilities,
+                                 const std::vector<double>& times_s) {
+  CRAFT_DEMAND(probabilities.size() == times_s.size(), "one time per probability vector");
+  AffordanceFilter filter(config);
+  std::vector<int> states;
+  states.reserve(probabilities.size());
+  for (size_t t = 0; t < probabilities.size(); ++t) {
+    states.push_back(filter.update(probabilities[t], times_s[t]));
+  }
+  return states;
+}
+
+Json online_metrics(const std::vector<OnlineEpisode>& episodes, const OnlineFilterConfig& config) {
+  std::vector<double> latencies_ms;
+  int64_t onsets = 0;
+  int64_t episodes_with_failure = 0;
+  int64_t episodes_detected = 0;
+  int64_t false_alarms = 0;
+  int64_t false_alarms_success = 0;
+  int64_t success_episodes = 0;
+  double non_failure_s = 0.0;
+  for (const auto& e : episodes) {
+    CRAFT_DEMAND(e.times_s.size() == e.truth.size() && e.truth.size() == e.states.size(),
+                 "one truth and state per step");
+    const size_t n = e.truth.size();
+    const bool success_episode = e.torque_condition == "sufficient";
+    if (success_episode) ++success_episodes;
+    bool has_failure = false;
+    bool detected_any = false;
+    for (size_t t = 0; t < n; ++t) {
+      // A step owns the time until the next step (the last one a median step).
+      const double dt = t + 1 < n ? e.times_s[t + 1] - e.times_s[t]
+                                  : (n > 1 ? (e.times_s[n - 1] - e.times_s[0]) / (n - 1) : 0.0);
+      if (e.truth[t] != kFailure) non_failure_s += dt;
+      const bool entered_failure = e.states[t] == kFailure && (t == 0 || e.states[t - 1] != kFailure);
+      if (entered_failure && e.truth[t] != kFailure) {
+        ++false_alarms;
+        if (success_episode) ++false_alarms_success;
+      }
+      if (e.truth[t] == kFailure && (t == 0 || e.truth[t - 1] != kFailure)) {
+        has_failure = true;
+        ++onsets;
+        for (size_t u = t; u < n && e.truth[u] == kFailure; ++u) {
+          if (e.states[u] == kFailure) {
+            latencies_ms.push_back(1000.0 * (e.times_s[u] - e.times_s[t]));
+            detected_any = true;
+            break;
+          }
+        }
+      }
+    }
+    if (has_failure) {
+      ++episodes_with_failure;
+      if (detected_any) ++episodes_detected;
+    }
+  }
+  const double minutes = non_failure_s / 60.0;
+  Json latency = Json::object();
+  if (!latencies_ms.empty()) {
+    double sum = 0.0;
+    for (const double v : latencies_ms) sum += v;
+    latency = {{"median", percentile(latencies_ms, 50.0)},
+               {"p95", percentile(latencies_ms, 95.0)},
+               {"mean", sum / static_cast<double>(latencies_ms.size())},
+               {"max", *std::max_element(latencies_ms.begin(), latencies_ms.end())}};
+  } else {
+    latency = {{"median", nullptr}, {"p95", nullptr}, {"mean", nullptr}, {"max", nullptr}};
+  }
+  return {{"filter", to_json(config)},
+          {"num_episodes", episodes.size()},
+          {"failure_latency_ms", latency},
+          {"num_failure_onsets", onsets},
+          {"onsets_detected", static_cast<int64_t>(latencies_ms.size())},
+          {"episodes_with_failure", episodes_with_failure},
+          {"failure_detection_rate",
+           episodes_with_failure > 0
+               ? Json(static_cast<double>(episodes_detected) / episodes_with_failure)
+               : Json(nullptr)},
+          {"false_failure_alarms", false_alarms},
+          {"non_failure_minutes", minutes},
+          {"false_failure_alarms_per_min",
+           minutes > 0 ? Json(static_cast<double>(false_alarms) / minutes) : Json(nullptr)},
+          {"success_episodes", success_episodes},
+          {"false_failure_alarms_success_episodes", false_alarms_success}};
+}
+
+}  // namespace craft

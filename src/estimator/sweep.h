@@ -1,0 +1,64 @@
+#pragma once
+// `craft sweep`: estimator variants x seeds on one shared split (data.seed is fixed, only
+// train.seed varies), each run trained and evaluated in <out>/runs/<variant>-seed<s>/, then
+// summarised side by side (summary.json, summary.md). --shard i/n runs every n-th run so that
+// a job array can split the work; --merge (or the end of any shard) joins the results.
+//
+// Sweep config: {"variants": [{"name", "config": path relative to the sweep file,
+// "set": ["a.b=v", ...]}], "seeds": [0, 1, 2], "set": [applied to every variant]}.
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "core/config.h"
+
+namespace craft {
+
+struct SweepVariant {
+  std::string name;
+  std::string config;  ///< resolved path
+  std::vector<std::string> set;
+};
+
+struct SweepConfig {
+  std::vector<SweepVariant> variants;
+  std::vector<int64_t> seeds = {0, 1, 2};
+  std::vector<std::string> set;
+  void validate(const std::string& source = "") const;
+};
+/// `base_dir` resolves relative variant config paths.
+SweepConfig sweep_config_from_json(const Json& json, const std::string& source,
+                                   const std::string& base_dir);
+SweepConfig load_sweep_config(const std::string& path);
+
+struct SweepRun {
+  std::string id;  ///< "<variant>-seed<s>"
+  size_t variant = 0;
+  int64_t seed = 0;
+};
+/// Every run in a fixed order; shard i of n takes runs whose index % n == i.
+std::vector<SweepRun> sweep_runs(const SweepConfig& config);
+
+struct SweepOptions {
+  std::string data_dir;
+  std::string out_dir;
+  int shard_index = 0;
+  int shard_count = 1;
+  bool merge_only = false;
+  bool progress = true;
+  int cli_threads = 0;
+  std::vector<std::string> overrides;  ///< the CLI's --set, after the sweep's own
+};
+
+/// Parses "i/n" (0 <= i < n); UsageError otherwise.
+std::pair<int, int> parse_shard(const std::string& text);
+
+/// Runs this shard's runs that have no eval.json yet (resuming interrupted ones), then
+/// writes summary.json and summary.md from every finished run. Returns summary.json.
+Json run_sweep(const SweepConfig& config, const SweepOptions& options);
+
+/// Reads every finished run of the sweep and writes summary.json / summary.md.
+Json merge_sweep(const SweepConfig& config, const std::string& out_dir);
+
+}  // namespace craft

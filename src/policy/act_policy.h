@@ -1,0 +1,114 @@
+#pragma once
+// The policy around the ACT network (LeRobot's ACTPolicy / ACT split): normalisation in and
+// out, image preprocessing, and select_action() with an action queue or ACT's temporal
+// ensembling. The network (models/act.h) sees normalised tensors only.
+
+#include <torch/nn/module.h>
+#include <torch/nn/pimpl.h>
+
+#include <deque>
+#include <string>
+#include <vector>
+
+#include "models/act.h"
+#include "policy/normalization.h"
+#include "policy/policy_config.h"
+
+namespace craft::policy {
+
+/// ACT's temporal ensembling, computed online as LeRobot's ACTTemporalEnsembler: after n
+/// queries, step t's action is sum_i w_i * a_i / sum_i w_i over the chunks that cover t,
+/// i = 0 for the oldest, w_i = exp(-coeff * i). Unlike ACT's offline version, predictions
+/// with a component exactly 0 are kept. The counts are shared across the batch, so every
+/// batch element must start its episode together.
+class TemporalEnsembler {
+ public:
+  TemporalEnsembler(double coeff, int64_t chunk_size);
+  void reset();
+  /// chunk [B, k, A], predicted at this step -> this step's action [B, A].
+  torch::Tensor update(const torch::Tensor& chunk);
+
+ private:
+  int64_t chunk_size_;
+  torch::Tensor weights_;         ///< [k] exp(-coeff * i), double
+  torch::Tensor weights_cumsum_;  ///< [k]
+  torch::Tensor ensembled_;       ///< [B, k', A] running averages of the steps ahead
+  torch::Tensor counts_;          ///< [k'] int64: chunks averaged into each step
+};
+
+/// The statistics as buffers, so that they travel in every checkpoint with the weights.
+class PolicyNormalizerImpl : public torch::nn::Module {
+ public:
+  explicit PolicyNormalizerImpl(const models::ActOptions& options);
+  void set_stats(const NormStats& stats);
+  NormStats stats() const;
+  torch::Tensor qpos_mean, qpos_std, qvel_mean, qvel_std, action_mean, action_std;
+  torch::Tensor sa_mean, sa_std;  ///< [sa_sensors]
+};
+TORCH_MODULE(PolicyNormalizer);
+
+/// What a checkpoint holds: the network ("model.*") and its statistics ("normalizer.*").
+class ActPolicyModuleImpl : public torch::nn::Module {
+ public:
+  explicit ActPolicyModuleImpl(const models::ActOptions& options);
+  models::Act model{nullptr};
+  PolicyNormalizer normalizer{nullptr};
+};
+TORCH_MODULE(ActPolicyModule);
+
+/// One time step as the robot or the simulator gives it (raw units, batch of one).
+struct PolicyObservation {
+  /// Per camera, in model.cameras order: uint8 RGB [H0, W0, 3], any size (resized).
+  std::vector<torch::Tensor> images;
+  torch::Tensor qpos;        ///< [qpos_dim] rad
+  torch::Tensor qvel;        ///< [qvel_dim] rad/s (when model.qvel_dim > 0)
+  torch::Tensor sa;          ///< [sa_sensors, Hs, Ws] SA pressure images, uT/mm^2 (when used)
+  torch::Tensor affordance;  ///< [3] estimator probabilities (when model.affordance_token)
+};
+
+/// uint8 [..., H0, W0, 3] RGB -> float [..., 3, H, W], resized (normalization.h resize_rgb),
+/// /255, ImageNet mean/std.
+torch::Tensor preprocess_images(const torch::Tensor& images_u8, int64_t height, int64_t width);
+
+/// raw -> (raw - mean) / std along the last dimension.
+torch::Tensor normalize_features(const torch::Tensor& raw, const torch::Tensor& mean,
+                                 const torch::Tensor& std);
+
+class ActPolicy {
+ public:
+  /// `device`: "cpu" or "cuda" (resolve_device first).
+  ActPolicy(const models::ActOptions& model, const PolicyConfig& config,
+            const std::string& device = "cpu");
+
+  /// Forgets the action queue and the ensembler (call at every episode start).
+  void reset();
+  /// The action to execute now, [action_dim] raw units (CPU float).
+  torch::Tensor select_action(const PolicyObservation& observation);
+  /// One query: the chunk for the steps from now, [k, action_dim] raw units (CPU float).
+  torch::Tensor predict_chunk(const PolicyObservation& observation);
+  /// The network's normalised inputs for one observation (batch of one, on the device).
+  models::ActInputs make_inputs(const PolicyObservation& observation) const;
+
+  void set_stats(const NormStats& stats) { module_->normalizer->set_stats(stats); }
+  NormStats stats() const { return module_->normalizer->stats(); }
+  ActPolicyModule& module() { return module_; }
+  models::Act& network() { return module_->model; }
+  const models::ActOptions& model_options() const { return module_->model->options; }
+  const PolicyConfig& config() const { return config_; }
+
+  /// Weights and statistics as one named-tensor file (models/state_dict.h).
+  void save(const std::string& path) const;
+  void load(const std::string& path);
+
+ private:
+  torch::Tensor normalized_chunk(const PolicyObservation& observation);  ///< [1, k, A]
+  torch::Tensor unnormalize_actions(const torch::Tensor& actions) const;
+
+  PolicyConfig config_;
+  torch::Device device_;
+  ActPolicyModule module_{nullptr};
+  TemporalEnsembler ensembler_;
+  std::deque<torch::Tensor> queue_;  ///< normalised [A] actions still to execute
+};
+
+}  // namespace craft::policy

@@ -1,0 +1,111 @@
+#include "policy/policy_config.h"
+
+#include "models/act.h"
+#include "signals/tactile.h"
+#include "train/trainer.h"
+
+namespace craft::policy {
+
+void PolicyConfig::validate(const models::ActOptions& model, const std::string& source) const {
+  if (n_action_steps < 0 || n_action_steps > model.chunk_size) {
+    config_value_error(
+        source, "policy.n_action_steps",
+        "in [0, model.chunk_size = " + std::to_string(model.chunk_size) + "] (0 = the whole chunk)",
+        std::to_string(n_action_steps));
+  }
+  if (temporal_ensemble && n_action_steps > 1) {
+    config_value_error(source, "policy.n_action_steps",
+                       "0 or 1 with policy.temporal_ensemble (the model is queried every step)",
+                       std::to_string(n_action_steps));
+  }
+  if (!(temporal_ensemble_coeff >= 0.0)) {
+    config_value_error(source, "policy.temporal_ensemble_coeff", ">= 0",
+                       std::to_string(temporal_ensemble_coeff));
+  }
+  if (affordance_input != "probabilities" && affordance_input != "one_hot") {
+    config_value_error(source, "policy.affordance_input", "\"probabilities\" or \"one_hot\"",
+                       "\"" + affordance_input + "\"");
+  }
+}
+
+PolicyConfig policy_config_from_json(JsonFields f) {
+  PolicyConfig c;
+  f.get("n_action_steps", c.n_action_steps);
+  f.get("temporal_ensemble", c.temporal_ensemble);
+  f.get("temporal_ensemble_coeff", c.temporal_ensemble_coeff);
+  f.get("affordance_input", c.affordance_input);
+  f.finish();
+  return c;
+}
+
+Json to_json(const PolicyConfig& c) {
+  return {{"n_action_steps", c.n_action_steps},
+          {"temporal_ensemble", c.temporal_ensemble},
+          {"temporal_ensemble_coeff", c.temporal_ensemble_coeff},
+          {"affordance_input", c.affordance_input}};
+}
+
+void PolicyDataConfig::validate(const std::string& source) const {
+  if (!(val_fraction >= 0.0 && val_fraction < 1.0)) {
+    config_value_error(source, "data.val_fraction", "in [0, 1)", std::to_string(val_fraction));
+  }
+  if (cache_mb < 0) config_value_error(source, "data.cache_mb", ">= 0", std::to_string(cache_mb));
+  signals::tactile_transform_config_from_json(JsonFields(tactile, "data.tactile", source))
+      .validate(source);
+}
+
+PolicyDataConfig policy_data_config_from_json(JsonFields f) {
+  PolicyDataConfig c;
+  f.get("dir", c.dir);
+  f.get("val_fraction", c.val_fraction);
+  f.get("cache_mb", c.cache_mb);
+  if (f.has("tactile")) c.tactile = f.raw("tactile");
+  f.finish();
+  return c;
+}
+
+Json to_json(const PolicyDataConfig& c) {
+  return {{"dir", c.dir},
+          {"val_fraction", c.val_fraction},
+          {"cache_mb", c.cache_mb},
+          {"tactile", c.tactile}};
+}
+
+PolicyRunConfig policy_run_config_from_json(const Json& config, const std::string& source) {
+  JsonFields f(config, "", source);
+  std::string kind;
+  f.get("kind", kind);
+  if (kind != "policy") config_value_error(source, "kind", "\"policy\"", "\"" + kind + "\"");
+  PolicyRunConfig c;
+  f.get("description", c.description);
+  c.model = models::act_options_from_json(f.object("model"));
+  c.policy = policy_config_from_json(f.object("policy"));
+  c.policy.validate(c.model, source);
+  c.data = policy_data_config_from_json(f.object("data"));
+  c.data.validate(source);
+  const Json& train = f.raw("train");
+  c.train = to_json(trainer_config_from_json(train.is_null() ? Json::object() : train, source));
+  c.compute = compute_config_from_json(f.object("compute"));
+  c.compute.validate(source);
+  f.finish();
+  return c;
+}
+
+Json to_json(const PolicyRunConfig& c) {
+  return {{"kind", "policy"},
+          {"description", c.description},
+          {"model", models::to_json(c.model)},
+          {"policy", to_json(c.policy)},
+          {"data", to_json(c.data)},
+          {"train", c.train},
+          {"compute", to_json(c.compute)}};
+}
+
+Json policy_parameter_report(const Json& config) {
+  PolicyRunConfig run = policy_run_config_from_json(config, "config");
+  run.model.backbone_weights.clear();  // the counts do not depend on the values
+  const models::Act net(run.model);
+  return parameter_report(*net);
+}
+
+}  // namespace craft::policy

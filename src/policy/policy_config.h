@@ -1,0 +1,68 @@
+#pragma once
+// A policy config file: {"kind": "policy", "model": ActOptions, "policy": PolicyConfig,
+// "data": PolicyDataConfig, "train": TrainerConfig, "compute": ComputeConfig}. The same
+// top-level layout as the estimator's, so `craft train` and `craft info` read both.
+
+#include <cstdint>
+#include <string>
+
+#include "core/config.h"
+#include "models/act_options.h"
+
+namespace craft::policy {
+
+/// Inference settings ("policy"): how select_action() turns chunks into actions.
+struct PolicyConfig {
+  /// Actions executed from each predicted chunk before the next query (an action queue);
+  /// 0 = the whole chunk (model.chunk_size); at most model.chunk_size; 0 or 1 with temporal
+  /// ensembling (the model is then queried every step).
+  int64_t n_action_steps = 0;
+  /// n_action_steps with 0 resolved to `chunk_size`.
+  int64_t action_steps(int64_t chunk_size) const {
+    return n_action_steps == 0 ? chunk_size : n_action_steps;
+  }
+  /// ACT's temporal ensembling: query every step, average every chunk's prediction for the
+  /// step with weights exp(-m * i), i = 0 for the oldest.
+  bool temporal_ensemble = false;
+  double temporal_ensemble_coeff = 0.01;  ///< m
+  /// How the affordance z enters the model at inference: "probabilities" (the estimator's
+  /// 3 probabilities) or "one_hot" (of their argmax, as the training labels are).
+  std::string affordance_input = "one_hot";
+  void validate(const models::ActOptions& model, const std::string& source = "") const;
+};
+PolicyConfig policy_config_from_json(JsonFields fields);
+Json to_json(const PolicyConfig& config);
+
+/// Training data settings ("data").
+struct PolicyDataConfig {
+  std::string dir;            ///< episode folder (`craft train --data` overrides)
+  double val_fraction = 0.2;  ///< episodes held out for validation (ACT: 0.2)
+  /// Decoded episodes are kept in memory while their total stays under this many MiB;
+  /// the rest are read from disk per sample. 0 = never cache.
+  int64_t cache_mb = 4096;
+  /// The tactile transform (signals/tactile.h TactileTransformConfig) as JSON; {} = defaults.
+  Json tactile = Json::object();
+  void validate(const std::string& source = "") const;
+};
+PolicyDataConfig policy_data_config_from_json(JsonFields fields);
+Json to_json(const PolicyDataConfig& config);
+
+struct PolicyRunConfig {
+  std::string description;  ///< free text, kept as read
+  models::ActOptions model;
+  PolicyConfig policy;
+  PolicyDataConfig data;
+  Json train = Json::object();  ///< TrainerConfig (train/trainer.h) as read and validated
+  ComputeConfig compute;
+};
+
+/// Parses and validates a whole policy config; "kind" must be "policy". `source` names the
+/// file in messages.
+PolicyRunConfig policy_run_config_from_json(const Json& config, const std::string& source = "");
+Json to_json(const PolicyRunConfig& config);
+
+/// {"num_params": trainable count, "modules": {name: count}} of the config's network (built
+/// on the CPU with random weights). act_reference.json gives 51,614,095.
+Json policy_parameter_report(const Json& config);
+
+}  // namespace craft::policy

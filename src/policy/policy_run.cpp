@@ -1,0 +1,228 @@
+#include "policy/policy_run.h"
+
+#include <torch/torch.h>
+
+#include <algorithm>
+#include <chrono>
+#include <filesystem>
+
+#include "core/compute.h"
+#include "core/fs.h"
+#include "core/torch_info.h"
+#include "datasets/episode.h"
+#include "datasets/policy_dataset.h"
+#include "policy/act_policy.h"
+#include "policy/policy_config.h"
+#include "train/run_folder.h"
+#include "train/split.h"
+#include "train/trainer.h"
+
+namespace craft::policy {
+namespace {
+
+constexpr int64_t kValBatch = 16;
+constexpr const char* kStatsFile = "stats.json";
+
+std::vector<int64_t> to_indices(const torch::Tensor& t) {
+  const torch::Tensor c = t.to(torch::kCPU, torch::kLong).contiguous();
+  return std::vector<int64_t>(c.data_ptr<int64_t>(), c.data_ptr<int64_t>() + c.numel());
+}
+
+class PolicyTask : public TrainTask {
+ public:
+  PolicyTask(ActPolicyModule module, PolicyDataset& train, PolicyDataset& val, NormStats stats,
+             int64_t max_val_samples)
+      : module_(std::move(module)), train_(train), val_(val), stats_(std::move(stats)) {
+    const int64_t n = val_.num_samples();
+    const int64_t count = std::min(n, std::max<int64_t>(1, max_val_samples));
+    for (int64_t i = 0; i < count; ++i) val_indices_.push_back(i * n / count);
+  }
+
+  torch::nn::Module& module() override { return *module_; }
+  int64_t num_train_samples() const override { return train_.num_samples(); }
+
+  torch::Tensor train_loss(const torch::Tensor& indices, const torch::Device& device) override {
+    const models::ActInputs in = train_.batch(to_indices(indices), stats_, device);
+    return module_->model->loss(module_->model->forward(in), in).loss;
+  }
+
+  Validation validate(const torch::Device& device) override {
+    // As ACT: the posterior z on validation; l1_prior is the z = 0 error that inference sees.
+    double loss = 0.0, l1 = 0.0, kl = 0.0, l1_prior = 0.0;
+    int64_t seen = 0;
+    for (size_t begin = 0; begin < val_indices_.size(); begin += kValBatch) {
+      const size_t end = std::min(val_indices_.size(), begin + kValBatch);
+      const std::vector<int64_t> idx(val_indices_.begin() + begin, val_indices_.begin() + end);
+      const models::ActInputs in = val_.batch(idx, stats_, device);
+      const auto parts = module_->model->loss(module_->model->forward(in), in);
+      models::ActInputs prior_in = in;
+      prior_in.actions = torch::Tensor();
+      models::ActOutputs prior = module_->model->forward(prior_in);
+      prior.mu = torch::Tensor();
+      const double w = static_cast<double>(idx.size());
+      loss += w * parts.loss.item<double>();
+      l1 += w * parts.l1.item<double>();
+      kl += w * parts.kl.item<double>();
+      l1_prior += w * module_->model->loss(prior, in).l1.item<double>();
+      seen += static_cast<int64_t>(idx.size());
+    }
+    Validation v;
+    const double n = static_cast<double>(std::max<int64_t>(1, seen));
+    v.loss = loss / n;
+    v.score = -v.loss;  // ACT keeps the lowest validation loss
+    v.metrics = {{"l1", l1 / n}, {"kl", kl / n}, {"l1_prior", l1_prior / n}};
+    return v;
+  }
+
+ private:
+  ActPolicyModule module_;
+  PolicyDataset& train_;
+  PolicyDataset& val_;
+  NormStats stats_;
+  std::vector<int64_t> val_indices_;
+};
+
+const std::vector<std::string> kResumeChangeable = {"train.steps", "train.epochs",
+                                                    "train.log_every"};
+
+bool resume_may_change(const std::string& key) {
+  if (key.rfind("compute.", 0) == 0) return true;
+  return std::find(kResumeChangeable.begin(), kResumeChangeable.end(), key) !=
+         kResumeChangeable.end();
+}
+
+std::string file_name(const std::string& path) {
+  return std::filesystem::path(path).filename().string();
+}
+
+}  // namespace
+
+Json train_policy_run(const Json& config, const std::string& source,
+                      const PolicyTrainOptions& options) {
+  const std::string run_dir = prepare_run_folder(options.out_dir, options.resume);
+  const std::string config_path = run_file(run_dir, kRunConfigFile);
+  PolicyRunConfig c;
+  Json previous_run = Json::object();
+  if (options.resume) {
+    const PolicyRunConfig saved =
+        policy_run_config_from_json(load_json_file(config_path), config_path);
+    c = config.is_null() ? saved : policy_run_config_from_json(config, source);
+    std::string refused;
+    for (const auto& key : config_differences(to_json(saved), to_json(c))) {
+      if (!resume_may_change(key)) refused += (refused.empty() ? "" : ", ") + key;
+    }
+    if (!refused.empty()) {
+      throw Error(source + ": --resume: expected the settings of " + config_path +
+                  " (only train.steps, train.epochs, train.log_every and compute.* may " +
+                  "change), found changes to " + refused);
+    }
+    if (path_exists(run_file(run_dir, kRunInfoFile))) {
+      previous_run = load_json_file(run_file(run_dir, kRunInfoFile));
+    }
+  } else {
+    c = policy_run_config_from_json(config, source);
+  }
+  const TrainerConfig trainer_config = trainer_config_from_json(c.train, source);
+  if (options.cli_threads == 0 && c.compute.threads > 0) configure_threads(c.compute.threads);
+  const std::string device = resolve_device(c.compute.device);
+  std::string data_dir = options.data_dir;
+  if (data_dir.empty()) data_dir = previous_run.value("data_dir", c.data.dir);
+  if (data_dir.empty()) {
+    throw UsageError("--data: expected a dataset folder (or data.dir in the config), found none");
+  }
+  write_json_atomic(config_path, to_json(c));
+
+  const auto data_start = std::chrono::steady_clock::now();
+  const std::vector<std::string> files = list_episode_files(data_dir);
+  std::map<std::string, std::string> by_name;
+  std::vector<std::string> names, strata;
+  for (const auto& file : files) {
+    by_name[file_name(file)] = file;
+    names.push_back(file_name(file));
+    strata.push_back(inspect_episode(file).torque_condition);
+  }
+  const std::string split_path = run_file(run_dir, kRunSplitFile);
+  EpisodeSplit split;
+  if (options.resume && path_exists(split_path)) {
+    split = read_split(split_path);
+  } else {
+    split = split_episodes(names, strata, c.data.val_fraction, trainer_config.base.seed);
+    write_split(split_path, split);
+  }
+  if (split.train.empty() || split.val.empty()) {
+    throw Error(data_dir + ": expected episodes on both sides of the split (" +
+                std::to_string(files.size()) + " episodes, data.val_fraction " +
+                std::to_string(c.data.val_fraction) + "), found " +
+                std::to_string(split.train.size()) + " train and " +
+                std::to_string(split.val.size()) + " validation");
+  }
+  auto paths = [&](const std::vector<std::string>& list) {
+    std::vector<std::string> out;
+    for (const auto& name : list) {
+      const auto it = by_name.find(name);
+      if (it == by_name.end()) {
+        throw Error(split_path + ": " + name + ": expected the episode in " + data_dir +
+                    ", found none");
+      }
+      out.push_back(it->second);
+    }
+    return out;
+  };
+  // The cache budget is shared: training episodes first, validation gets what a fraction
+  // of it needs.
+  PolicyDataConfig val_data = c.data;
+  val_data.cache_mb = static_cast<int64_t>(c.data.cache_mb * c.data.val_fraction);
+  PolicyDataConfig train_data = c.data;
+  train_data.cache_mb = c.data.cache_mb - val_data.cache_mb;
+  PolicyDataset train(paths(split.train), c.model, train_data);
+  PolicyDataset val(paths(split.val), c.model, val_data);
+  // ACT computes the statistics over every episode, validation included.
+  const NormStats stats = PolicyDataset(files, c.model, c.data).compute_stats();
+  write_json_atomic(run_file(run_dir, kStatsFile), to_json(stats));
+  const double data_time_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - data_start).count();
+
+  torch::manual_seed(trainer_config.base.seed);
+  ActPolicyModule module(c.model);
+  module->normalizer->set_stats(stats);
+  Json run = {{"kind", "policy"},
+              {"model", "act"},
+              {"seed", trainer_config.base.seed},
+              {"threads", torch_num_threads()},
+              {"device", device},
+              {"data_dir", data_dir},
+              {"craft_version", CRAFT_VERSION},
+              {"torch_version", torch_version()},
+              {"num_params", count_parameters(*module->model)},
+              {"num_train", train.num_samples()},
+              {"num_val", val.num_samples()},
+              {"train_episodes", split.train.size()},
+              {"val_episodes", split.val.size()},
+              {"dataset_time_s", data_time_s},
+              {"status", "running"}};
+  const std::string run_path = run_file(run_dir, kRunInfoFile);
+  write_json_atomic(run_path, run);
+
+  PolicyTask task(module, train, val, stats, options.max_val_samples);
+  TrainerOptions trainer;
+  trainer.run_dir = run_dir;
+  trainer.resume = options.resume;
+  trainer.device = device;
+  trainer.progress = options.progress;
+  trainer.stop_at_step = options.stop_at_step;
+  const TrainSummary summary = run_training(task, trainer_config, trainer);
+  run["status"] = summary.finished ? "finished" : "stopped";
+  run["steps"] = summary.steps;
+  run["total_steps"] = summary.total_steps;
+  run["steps_per_epoch"] = summary.steps_per_epoch;
+  run["best_step"] = summary.best_step;
+  run["best_val_loss"] = -summary.best_score;
+  run["train_time_s"] = summary.train_time_s;
+  run["train_cache_mb"] = static_cast<double>(train.cached_bytes()) / (1024.0 * 1024.0);
+  run["last_validation"] = {{"loss", summary.last_validation.loss},
+                            {"metrics", summary.last_validation.metrics}};
+  write_json_atomic(run_path, run);
+  return run;
+}
+
+}  // namespace craft::policy

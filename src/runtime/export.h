@@ -1,0 +1,28 @@
+#pragma once
+// `craft export`: turns a trained estimator run (and a policy) into a runtime bundle
+// (runtime/bundle.h): manifest.json, the estimator's resolved config and weights as a named-
+// tensor file (Python's torch.load reads it as a dict), and the recovery trajectory.
+
+#include <string>
+
+#include "core/config.h"
+
+namespace craft::runtime {
+
+struct ExportOptions {
+  std::string estimator_run;  ///< a `craft train` estimator run folder
+  std::string checkpoint;     ///< "" = best.pt of the run
+  /// "scripted": the bundle's policy is external (the simulator's scripted expert, or any
+  /// controller of the user's) and the runtime adds perception and recovery to it.
+  std::string policy = "scripted";
+  std::string recovery_file;     ///< "" = the simulator's assets/recovery_left_arm.json
+  std::string out_dir;           ///< refused when it exists and is not empty
+  double tactile_rate_hz = 0.0;  ///< 0 = the rate of the run's training data
+  bool recovery_enabled = true;  ///< written as the bundle's mode_switch.recovery_enabled
+};
+
+/// Writes the bundle into a temporary sibling folder and renames it into place; returns the
+/// manifest.
+Json export_bundle(const ExportOptions& options);
+
+}  // namespace craft::runtime

@@ -1,0 +1,299 @@
+// The robot runtime behind include/craft/runtime.h: the streaming tactile transform (the same
+// code as training), the affordance estimator, the EMA + duration filter, the hierarchical
+// mode switch and the recovery replay. The one torch translation unit of the runtime.
+
+#include "craft/runtime.h"
+
+#include <torch/torch.h>
+
+#include <chrono>
+#include <cmath>
+#include <optional>
+
+#include "core/compute.h"
+#include "core/error.h"
+#include "estimator/estimator_config.h"
+#include "estimator/estimator_model.h"
+#include "estimator/online_filter.h"
+#include "models/state_dict.h"
+#include "runtime/bundle.h"
+#include "runtime/mode_switch.h"
+#include "runtime/recovery.h"
+#include "signals/tactile.h"
+
+namespace craft::runtime {
+
+namespace {
+
+constexpr int64_t kTactileValuesPerSample = kTactileSensors * kMagnetometersPerSensor;
+
+bool all_finite(const float* values, int64_t n) {
+  for (int64_t i = 0; i < n; ++i) {
+    if (!std::isfinite(values[i])) return false;
+  }
+  return true;
+}
+
+Status status_from_exception(const std::exception& e, StatusCode code) {
+  return Status{code, e.what()};
+}
+
+TensorShapes shapes_of(const models::NamedTensors& tensors) {
+  TensorShapes shapes;
+  for (const auto& [name, tensor] : tensors) shapes[name] = tensor.sizes().vec();
+  return shapes;
+}
+
+}  // namespace
+
+struct Runtime::Impl {
+  RuntimeInfo info;
+  RuntimeOptions options;
+  EstimatorConfig estimator_config;
+  EstimatorNet net;
+  std::optional<signals::TactileStream> stream;
+  signals::TactileStepOutput features;
+  std::vector<int64_t> input_shape;  ///< [1, sample...]
+  AffordanceFilter filter;
+  ModeSwitch modes;
+  RecoveryTrajectory recovery;
+  RecoveryPlayer player;
+  std::vector<float> last_action;
+  bool has_last_action = false;
+  int64_t deadline_misses = 0;
+  std::array<float, kNumAffordances> probabilities{};
+  bool have_probabilities = false;
+
+  void load(const std::string& dir);
+  void reset();
+  void step(const Observation& obs, StepResult& result);
+  /// Runs the estimator on the samples pushed so far; false when its output is not finite.
+  bool estimate();
+};
+
+void Runtime::Impl::load(const std::string& dir) {
+  const Json manifest = verify_bundle(dir);
+  const std::string manifest_path = dir + "/" + kManifestName;
+  const Json& io = manifest.at("io");
+  info.bundle_dir = dir;
+  info.action_dim = io.at("action_dim").get<int64_t>();
+  info.control_rate_hz = io.at("control_rate_hz").get<double>();
+  info.tactile_rate_hz = io.at("tactile_rate_hz").get<double>();
+  info.joint_names = io.at("joint_names").get<std::vector<std::string>>();
+  info.class_names = io.at("classes").get<std::vector<std::string>>();
+  if (static_cast<int64_t>(info.joint_names.size()) != info.action_dim) {
+    throw Error(manifest_path + ": io.joint_names: expected " + std::to_string(info.action_dim) +
+                " names (io.action_dim), found " + std::to_string(info.joint_names.size()));
+  }
+
+  const Json& policy = manifest.at("models").at("policy");
+  info.policy = policy.at("type").get<std::string>();
+  if (info.policy != "external") {
+    throw NotImplementedError(manifest_path + ": models.policy.type \"" + info.policy +
+                              "\" in the runtime");
+  }
+
+  const Json& estimator = manifest.at("models").at("estimator");
+  const std::string config_path = dir + "/" + estimator.at("config").get<std::string>();
+  estimator_config = estimator_config_from_json(load_json_file(config_path), config_path);
+  info.estimator = estimator_config.model.type;
+  const auto sample_shape = estimator.at("input").at("shape").get<std::vector<int64_t>>();
+  const auto expected_shape = estimator_sample_shape(estimator_config.signals, info.tactile_rate_hz,
+                                                     estimator_input_for(estimator_config.model));
+  if (expected_shape != sample_shape) {
+    throw Error(manifest_path + ": models.estimator.input.shape: expected " +
+                shape_string(expected_shape) + " (the transform at " +
+                std::to_string(info.tactile_rate_hz) + " Hz), found " + shape_string(sample_shape));
+  }
+  net = make_estimator_net(estimator_config.model, sample_shape);
+  const std::string weights_path = dir + "/" + estimator.at("weights").get<std::string>();
+  const models::NamedTensors weights = models::load_named_tensors(weights_path);
+  check_tensor_shapes(tensor_shapes_from_json(estimator.at("tensors"), "models.estimator.tensors"),
+                      shapes_of(weights), weights_path);
+  models::load_module_state(*net.module, weights, weights_path);
+  net.module->eval();
+  input_shape = {1};
+  input_shape.insert(input_shape.end(), sample_shape.begin(), sample_shape.end());
+
+  stream.emplace(estimator_config.signals, info.tactile_rate_hz);
+  filter = AffordanceFilter(
+      online_filter_config_from_json(JsonFields(manifest.at("filter"), "filter", manifest_path)));
+  ModeSwitchConfig mode_config = mode_switch_config_from_json(
+      JsonFields(manifest.at("mode_switch"), "mode_switch", manifest_path));
+  mode_config.recovery_enabled = mode_config.recovery_enabled && options.recovery_enabled;
+  modes = ModeSwitch(mode_config);
+  recovery = load_recovery_trajectory(
+      dir + "/" + manifest.at("recovery").at("file").get<std::string>(), info.action_dim);
+  player = RecoveryPlayer(&recovery, info.action_dim);
+  last_action.assign(static_cast<size_t>(info.action_dim), 0.0f);
+}
+
+void Runtime::Impl::reset() {
+  stream->reset();
+  filter.reset();
+  modes.reset();
+  has_last_action = false;
+  have_probabilities = false;
+  probabilities = {};
+}
+
+bool Runtime::Impl::estimate() {
+  stream->outputs(features);
+  const NdArray<float>& x =
+      net.input == EstimatorInput::kScalograms ? features.scalograms : features.bandpassed;
+  c10::InferenceMode inference;
+  const torch::Tensor probs = torch::softmax(
+      net.forward(torch::from_blob(const_cast<float*>(x.data.data()), input_shape, torch::kFloat)),
+      1);
+  const float* p = probs.data_ptr<float>();
+  if (!all_finite(p, kNumAffordances)) return false;
+  for (int k = 0; k < kNumAffordances; ++k) probabilities[static_cast<size_t>(k)] = p[k];
+  have_probabilities = true;
+  return true;
+}
+
+void Runtime::Impl::step(const Observation& obs, StepResult& result) {
+  const auto start = std::chrono::steady_clock::now();
+  const int64_t dim = info.action_dim;
+  result.flags = 0;
+  bool hold = false;
+  if (!all_finite(obs.qpos, dim) || (obs.qvel && !all_finite(obs.qvel, dim)) ||
+      (obs.nominal_action && !all_finite(obs.nominal_action, dim))) {
+    result.flags |= kNonFiniteInput;
+    hold = true;
+  }
+
+  if (obs.tactile_samples == 0) {
+    result.flags |= kTactileMissing;
+  } else if (!all_finite(obs.tactile, obs.tactile_samples * kTactileValuesPerSample)) {
+    // A corrupt packet is dropped whole: the history must stay finite for later frames.
+    result.flags |= kNonFiniteInput | kTactileMissing;
+  } else {
+    stream->push(obs.tactile, obs.tactile_samples);
+    if (!estimate()) result.flags |= kNonFiniteOutput;
+  }
+  if (have_probabilities && !(result.flags & (kTactileMissing | kNonFiniteOutput))) {
+    filter.update(probabilities, obs.time_s);
+  }
+
+  if (!has_last_action) {
+    // Before any command exists, holding means holding where the robot is.
+    if (!all_finite(obs.qpos, dim)) {
+      throw Error("no finite qpos yet: there is no command to hold; check the joint encoders");
+    }
+    std::copy(obs.qpos, obs.qpos + dim, last_action.begin());
+    has_last_action = true;
+  }
+  const ModeTransition transition = modes.update(filter.state(), player.done(), obs.torque_reset);
+  if (transition.entered_recovery) player.start(last_action.data());
+  if (transition.resumed) {
+    filter.reset();
+    stream->reset();
+    have_probabilities = false;
+  }
+
+  float* action = result.action.data();
+  if (transition.mode == Mode::kPolicy) {
+    if (hold || !obs.nominal_action) {
+      std::copy(last_action.begin(), last_action.end(), action);
+      result.flags |= kHeld;
+    } else {
+      std::copy(obs.nominal_action, obs.nominal_action + dim, action);
+    }
+  } else {
+    // The replay runs on even through bad inputs: it is the safe behaviour.
+    player.next(action);
+  }
+  std::copy(action, action + dim, last_action.begin());
+
+  result.mode = transition.mode;
+  result.z_probabilities = probabilities;
+  for (int k = 0; k < kNumAffordances; ++k) {
+    result.z_smoothed[static_cast<size_t>(k)] =
+        static_cast<float>(filter.smoothed()[static_cast<size_t>(k)]);
+  }
+  result.z = filter.state();
+  result.recoveries = modes.recoveries();
+  result.latency_ms =
+      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+  if (result.latency_ms > options.deadline_ms) {
+    result.flags |= kDeadlineMiss;
+    ++deadline_misses;
+  }
+}
+
+Runtime::Runtime(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
+Runtime::~Runtime() = default;
+
+Status Runtime::load(const std::string& bundle_dir, const RuntimeOptions& options,
+                     std::unique_ptr<Runtime>* out) {
+  if (!out) return {StatusCode::kInvalidArgument, "Runtime::load: out is null"};
+  if (options.threads < 1) {
+    return {StatusCode::kInvalidArgument,
+            "RuntimeOptions::threads: expected >= 1, found " + std::to_string(options.threads)};
+  }
+  try {
+    configure_threads(options.threads);
+    auto impl = std::make_unique<Impl>();
+    impl->options = options;
+    impl->load(bundle_dir);
+    out->reset(new Runtime(std::move(impl)));
+    return {};
+  } catch (const NotImplementedError& e) {
+    return status_from_exception(e, StatusCode::kNotImplemented);
+  } catch (const Error& e) {
+    const std::string what = e.what();
+    const bool missing =
+        what.find("missing") != std::string::npos || what.find("no such") != std::string::npos;
+    return status_from_exception(e, missing ? StatusCode::kNotFound : StatusCode::kCorrupt);
+  } catch (const std::exception& e) {
+    return status_from_exception(e, StatusCode::kCorrupt);
+  }
+}
+
+Status Runtime::reset() {
+  try {
+    impl_->reset();
+    return {};
+  } catch (const std::exception& e) {
+    return status_from_exception(e, StatusCode::kInternal);
+  }
+}
+
+StepResult Runtime::make_result() const {
+  StepResult r;
+  r.action.assign(static_cast<size_t>(impl_->info.action_dim), 0.0f);
+  return r;
+}
+
+Status Runtime::step(const Observation& observation, StepResult* result) {
+  if (!result || static_cast<int64_t>(result->action.size()) != impl_->info.action_dim) {
+    return {StatusCode::kInvalidArgument,
+            "Runtime::step: result must come from make_result() (action of " +
+                std::to_string(impl_->info.action_dim) + " values)"};
+  }
+  if (!observation.qpos) return {StatusCode::kInvalidArgument, "Runtime::step: qpos is null"};
+  if (observation.tactile_samples < 0 ||
+      (observation.tactile_samples > 0 && !observation.tactile)) {
+    return {StatusCode::kInvalidArgument, "Runtime::step: tactile is null with " +
+                                              std::to_string(observation.tactile_samples) +
+                                              " samples"};
+  }
+  try {
+    impl_->step(observation, *result);
+    return {};
+  } catch (const Error& e) {
+    return status_from_exception(e, StatusCode::kInvalidArgument);
+  } catch (const std::exception& e) {
+    return status_from_exception(e, StatusCode::kInternal);
+  }
+}
+
+const RuntimeInfo& Runtime::info() const {
+  return impl_->info;
+}
+int64_t Runtime::deadline_misses() const {
+  return impl_->deadline_misses;
+}
+
+}  // namespace craft::runtime

@@ -1,0 +1,186 @@
+#pragma once
+// The mechanoreceptor transform of the paper's Sec. 2.3, per control step: RA1/RA2 scalogram
+// frames (estimator input), band-passed RA1/RA2 series (seq-MLP input) and SA pressure images
+// (policy input) for both tactile sensors. docs/signals.md is the contract.
+//
+// Two paths, one result (the train/serve contract, tested to 1e-6):
+//   - TactileStream: online. Each control step, push() the step's new samples [n, 2, 5] and
+//     read the step's outputs. Ring buffers keep the history; a scalogram frame is computed
+//     once, when its last sample arrives, and reused by the next k-1 steps' stacks.
+//   - TactileEpisodeTransform: offline. Computes an episode's frames, series and images once,
+//     then gives any step's outputs (aligned with datasets/episode.h tactile_step_ends).
+//
+// Samples are taken as uniform at tactile_rate_hz (the sensor's nominal rate; timestamps
+// only align samples to control steps).
+
+#include <array>
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "core/config.h"
+#include "core/ndarray.h"
+#include "datasets/episode.h"
+
+namespace craft::signals {
+
+inline constexpr int kTactileBands = 2;  ///< RA1, RA2
+
+/// Every setting of the transform. Lengths are in seconds and become samples at the tactile
+/// rate (rounded as documented per field), so one config serves 1 kHz simulation and
+/// 400-600 Hz real sensors alike.
+struct TactileTransformConfig {
+  /// Sensor rate. 0: take it from the episode (offline) or the caller (stream); a positive
+  /// value must then match.
+  double tactile_rate_hz = 0.0;
+
+  // RA bands (paper Sec. 2.3): both the CWT frequency range and the band-pass edges.
+  double ra1_low_hz = 5.0;
+  double ra1_high_hz = 150.0;
+  double ra2_low_hz = 20.0;
+  double ra2_high_hz = 200.0;
+
+  // Scalograms.
+  int num_scales = 64;  ///< CWT scales per band, log-spaced, ascending
+  double omega0 = 6.0;  ///< Morlet centre frequency
+  /// Frame length k_s: round(frame_length_s * rate) rounded to a multiple of image_width
+  /// (256 samples at 1 kHz with the defaults).
+  double frame_length_s = 0.256;
+  /// Frame hop: 0 = frame_length_s (frames do not overlap). Rounded like the frame length.
+  double frame_hop_s = 0.0;
+  int num_frames = 4;  ///< k frames stacked along channels
+  /// CWT window per frame: the samples ending at the frame's end (zero before the stream's
+  /// first sample and after the frame's end). Rounded to samples; must be >= k_s and >= the
+  /// wavelet's need at each band's low edge (2 * s(f_low)).
+  double cwt_window_s = 1.024;
+  int image_height = 64;  ///< F: frequency rows (resampled linearly from num_scales)
+  int image_width = 64;   ///< W: columns per frame; column j is |W| at the centre of its span
+  /// How the 5 magnetometers' |W| combine per sensor: "mean" | "max" | "rms".
+  std::string aggregation = "mean";
+  /// Compression: c = log1p(|W|_agg / scalogram_log_ref), then normalisation:
+  /// "fixed": (c - scalogram_mean) / scalogram_std; "per_frame": z-score over each F x W
+  /// image (std floored at 1e-6). Missing frames (stream start) are the normalised zero image.
+  double scalogram_log_ref = 1.0;
+  std::string normalization = "fixed";
+  double scalogram_mean = 0.0;
+  double scalogram_std = 1.0;
+
+  // Band-passed series (seq-MLP): causal Butterworth of the magnetometer mean, started in the
+  // steady state of the first sample, over the last num_frames * k_s samples.
+  int bandpass_order = 4;  ///< per band edge; the cascade has this many sections
+
+  // SA images.
+  int sa_height = 32;
+  int sa_width = 32;
+  std::vector<double> sa_extent_mm = {-10.0, 10.0, -10.0, 10.0};  ///< xmin, xmax, ymin, ymax
+  double sa_sigma_mm = 3.0;
+  /// 10 numbers (x, y per magnetometer) used for both sensors; empty: the episode's layout,
+  /// else datasets/episode.h default_tactile_layout_mm().
+  std::vector<double> sa_layout_mm;
+  /// v_m = (mean of the last sa_window_s of samples, >= 1 sample) - baseline_m.
+  double sa_window_s = 0.02;
+  /// No-contact baseline: the mean of each magnetometer over the first baseline_window_s of the
+  /// stream (until that many samples exist: the mean of those seen so far), unless
+  /// baseline_ut gives 10 calibration values (sensor-major [2, 5], uT).
+  double baseline_window_s = 0.1;
+  std::vector<double> baseline_ut;
+
+  /// Throws Error "<source>: tactile.<field>: expected ..., found ..." for any bad value,
+  /// including band edges at or above Nyquist once the rate is known.
+  void validate(const std::string& source = "") const;
+
+  /// A copy with tactile_rate_hz = source_rate_hz (when 0), validated; Error when a positive
+  /// configured rate differs from the source's.
+  TactileTransformConfig resolved(double source_rate_hz, const std::string& source = "") const;
+
+  // Derived sizes (valid on a resolved config).
+  int64_t frame_samples() const;      ///< k_s
+  int64_t frame_hop_samples() const;  ///< hop between frame ends
+  int64_t cwt_window_samples() const;
+  int64_t history_samples() const;  ///< L = num_frames * k_s (band-passed series length)
+  int64_t baseline_samples() const;
+  int64_t sa_window_samples() const;
+  /// Channels of TactileStepOutput::scalograms: 2 sensors * 2 bands * num_frames.
+  int64_t scalogram_channels() const;
+};
+
+TactileTransformConfig tactile_transform_config_from_json(JsonFields fields);
+Json to_json(const TactileTransformConfig& config);
+
+/// One control step's outputs.
+///   scalograms [2 * 2 * k, F, W]: channel = (sensor * 2 + band) * k + frame, band 0 = RA1,
+///              frame 0 = oldest of the k most recent completed frames, row 0 = low frequency.
+///   bandpassed [2, 2, L]: sensor, band (RA1, RA2), the last L samples oldest first (zeros
+///              before the stream's first sample).
+///   sa_images  [2, H, W]: per sensor, row 0 = ymin.
+struct TactileStepOutput {
+  NdArray<float> scalograms;
+  NdArray<float> bandpassed;
+  NdArray<float> sa_images;
+};
+
+/// The online path. Not thread-safe; one per robot.
+class TactileStream {
+ public:
+  /// `config` is resolved against `tactile_rate_hz` (> 0). layout_mm: [5, 2] (x, y) or empty
+  /// (config's sa_layout_mm, else the default layout).
+  TactileStream(const TactileTransformConfig& config, double tactile_rate_hz,
+                const NdArray<float>& layout_mm = {});
+  ~TactileStream();
+  TactileStream(TactileStream&&) noexcept;
+  TactileStream& operator=(TactileStream&&) noexcept;
+
+  /// Appends n >= 0 new samples, [n, 2, 5] row-major (field magnitude, uT). Completes and
+  /// caches any scalogram frame whose last sample arrives.
+  void push(const float* samples, int64_t n);
+  /// samples: [n, 2, 5] (Error for another shape).
+  void push(const NdArray<float>& samples);
+  /// The outputs after everything pushed so far (allocates `out` on first use only).
+  void outputs(TactileStepOutput& out) const;
+  /// push() then outputs(): one control step.
+  TactileStepOutput step(const NdArray<float>& new_samples);
+
+  /// Forgets all history (a new episode).
+  void reset();
+  int64_t samples_seen() const;
+  /// Scalogram frames completed so far.
+  int64_t frames_completed() const;
+  const TactileTransformConfig& config() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+/// The offline path for one episode (training). Thread-safe to read after construction.
+class TactileEpisodeTransform {
+ public:
+  /// Error when the episode has no tactile data or its rate conflicts with the config.
+  TactileEpisodeTransform(const Episode& episode, const TactileTransformConfig& config);
+  ~TactileEpisodeTransform();
+  TactileEpisodeTransform(TactileEpisodeTransform&&) noexcept;
+
+  int64_t num_steps() const;
+  const TactileTransformConfig& config() const;
+  /// Outputs of control step t (0 <= t < num_steps()): identical to a TactileStream fed the
+  /// episode step by step with tactile_step_ends(episode).
+  void step(int64_t t, TactileStepOutput& out) const;
+  TactileStepOutput step(int64_t t) const;
+
+  /// Every scalogram frame of the episode, in order: frame i ends at sample
+  /// k_s + i * hop (exclusive) and is [2 sensors, 2 bands, F, W] (normalised, as stacked).
+  int64_t num_frames() const;
+  int64_t frame_end_sample(int64_t i) const;
+  NdArray<float> frame(int64_t i) const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+/// The layout used for an episode: config's sa_layout_mm, else the episode's, else the default.
+/// [5, 2] (x, y) in mm.
+NdArray<float> tactile_layout_for(const Episode& episode, const TactileTransformConfig& config);
+
+}  // namespace craft::signals

@@ -1,0 +1,278 @@
+#include "sim/generate.h"
+
+#include <mujoco/mujoco.h>
+#include <sys/stat.h>
+
+#include <atomic>
+#include <chrono>
+#include <cstdio>
+#include <exception>
+#include <mutex>
+#include <thread>
+
+#include "core/fs.h"
+#include "core/progress.h"
+#include "sim/scripted_expert.h"
+
+namespace craft::sim {
+namespace {
+
+std::string episode_name(int64_t index) {
+  char buf[64];
+  std::snprintf(buf, sizeof(buf), "episode_%06lld.hdf5", static_cast<long long>(index));
+  return buf;
+}
+
+int64_t file_size(const std::string& path) {
+  struct stat st {};
+  return ::stat(path.c_str(), &st) == 0 ? static_cast<int64_t>(st.st_size) : 0;
+}
+
+Json randomization_json(const EpisodeRandomization& r) {
+  return Json{{"seed", r.seed},
+              {"torque", torque_condition_name(r.condition)},
+              {"breakaway_nm", r.breakaway_nm},
+              {"clutch_nm", r.clutch_nm},
+              {"running_nm", r.running_nm},
+              {"motor_rpm", r.motor_rpm},
+              {"friction_scale", r.friction_scale},
+              {"screw_offset_mm", {r.screw_offset_mm[0], r.screw_offset_mm[1]}},
+              {"screw_yaw_deg", r.screw_yaw_deg},
+              {"light_scale", r.light_scale}};
+}
+
+/// Runs `count` jobs on `workers` threads, each thread with its own simulator; job i goes to
+/// whichever thread is free, and its result depends only on i.
+template <typename Job>
+void run_parallel(const SimConfig& config, int64_t count, int workers, Progress& progress,
+                  const std::string& unit_note, Job job) {
+  std::atomic<int64_t> next{0};
+  std::atomic<int64_t> done{0};
+  std::mutex error_mutex;
+  std::exception_ptr error;
+  const int threads = static_cast<int>(std::max<int64_t>(1, std::min<int64_t>(workers, count)));
+  std::vector<std::thread> pool;
+  for (int w = 0; w < threads; ++w) {
+    pool.emplace_back([&] {
+      try {
+        UnscrewSim sim(config);
+        for (int64_t i = next++; i < count; i = next++) {
+          {
+            std::lock_guard<std::mutex> lock(error_mutex);
+            if (error) return;
+          }
+          job(sim, i);
+          ++done;
+        }
+      } catch (...) {
+        std::lock_guard<std::mutex> lock(error_mutex);
+        if (!error) error = std::current_exception();
+      }
+    });
+  }
+  while (done.load() < count) {
+    {
+      std::lock_guard<std::mutex> lock(error_mutex);
+      if (error) break;
+    }
+    progress.update(done.load(), unit_note);
+    std::this_thread::sleep_for(std::chrono::milliseconds(200));
+  }
+  for (auto& t : pool) t.join();
+  if (error) std::rethrow_exception(error);
+  progress.finish(unit_note);
+}
+
+}  // namespace
+
+std::string mujoco_version() {
+  const int v = mj_version();
+  return std::to_string(v / 100) + "." + std::to_string((v / 10) % 10) + "." +
+         std::to_string(v % 10);
+}
+
+Json to_json(const DemoRecord& r) {
+  Json j{{"index", r.index},
+         {"success", r.success},
+         {"screw_out", r.screw_out},
+         {"screw_in_place", r.screw_in_place},
+         {"duration_s", r.duration_s},
+         {"clutch_slip_s", r.clutch_slip_s},
+         {"label_counts",
+          {{"no-contact", r.label_counts[0]},
+           {"success", r.label_counts[1]},
+           {"failure", r.label_counts[2]}}},
+         {"randomization", randomization_json(r.randomization)}};
+  if (!r.file.empty()) j["file"] = r.file;
+  return j;
+}
+
+TorqueCondition condition_for_episode(const std::string& torque, int64_t index) {
+  if (torque == "both") {
+    return index % 2 == 0 ? TorqueCondition::kSufficient : TorqueCondition::kInsufficient;
+  }
+  return parse_torque_condition(torque, "--torque");
+}
+
+DemoRecord run_scripted_episode(UnscrewSim& sim, uint64_t seed, TorqueCondition condition,
+                                Episode* episode) {
+  const SimConfig& cfg = sim.config();
+  const int64_t steps = cfg.episode_steps();
+  const Observation* obs = &sim.reset(seed, condition);
+  ScriptedExpert expert(sim, derive_seed(seed, 7));
+  DemoRecord rec;
+  rec.randomization = sim.randomization();
+  if (episode) {
+    Episode& ep = *episode;
+    ep = Episode{};
+    ep.sim = true;
+    ep.control_rate_hz = cfg.control_rate_hz;
+    ep.tactile_rate_hz = cfg.tactile.rate_hz;
+    ep.torque_condition = torque_condition_name(condition);
+    ep.task = "unscrew";
+    ep.qpos = NdArray<float>({steps, kActionDim});
+    ep.qvel = NdArray<float>({steps, kActionDim});
+    ep.action = NdArray<float>({steps, kActionDim});
+    for (const auto& [name, image] : obs->images) {
+      ep.images[name] = NdArray<uint8_t>({steps, image.dim(0), image.dim(1), 3});
+    }
+    ep.tactile_layout_mm = NdArray<float>({kMagnetometersPerSensor, 2});
+    for (int i = 0; i < kMagnetometersPerSensor; ++i) {
+      ep.tactile_layout_mm.data[2 * i] = default_tactile_layout_mm()[i][0];
+      ep.tactile_layout_mm.data[2 * i + 1] = default_tactile_layout_mm()[i][1];
+    }
+    ep.t.resize(steps);
+    ep.labels.resize(steps);
+    ep.tactile.data.reserve(static_cast<size_t>((cfg.episode_s * cfg.tactile.rate_hz + 2) *
+                                                kTactileSensors * kMagnetometersPerSensor));
+  }
+  for (int64_t k = 0; k < steps; ++k) {
+    const Action action = expert.act(sim);
+    const int label = static_cast<int>(k == 0 ? Affordance::kNoContact : sim.truth().label);
+    ++rec.label_counts[label];
+    if (episode) {
+      Episode& ep = *episode;
+      std::copy(obs->qpos.begin(), obs->qpos.end(), ep.qpos.row(k));
+      std::copy(obs->qvel.begin(), obs->qvel.end(), ep.qvel.row(k));
+      std::copy(action.begin(), action.end(), ep.action.row(k));
+      for (const auto& [name, image] : obs->images) {
+        std::copy(image.data.begin(), image.data.end(), ep.images[name].row(k));
+      }
+      ep.tactile.data.insert(ep.tactile.data.end(), obs->tactile.begin(), obs->tactile.end());
+      ep.tactile_t.insert(ep.tactile_t.end(), obs->tactile_t.begin(), obs->tactile_t.end());
+      ep.t[k] = static_cast<double>(k) / cfg.control_rate_hz;
+      ep.labels[k] = static_cast<uint8_t>(label);
+    }
+    if (k + 1 < steps) obs = &sim.step(action);
+  }
+  if (episode) {
+    episode->tactile.shape = {static_cast<int64_t>(episode->tactile_t.size()), kTactileSensors,
+                              kMagnetometersPerSensor};
+  }
+  rec.duration_s = static_cast<double>(steps) / cfg.control_rate_hz;
+  rec.screw_out = sim.screw_out();
+  rec.screw_in_place = sim.screw_in_place();
+  rec.success = sim.task_success();
+  rec.clutch_slip_s = sim.truth().clutch_slip_s;
+  return rec;
+}
+
+GenerateSummary generate_dataset(const SimConfig& config, const GenerateOptions& options) {
+  if (options.episodes < 1) {
+    throw UsageError("--episodes: expected a count >= 1, found " +
+                     std::to_string(options.episodes));
+  }
+  if (options.workers < 1) {
+    throw UsageError("--workers: expected >= 1, found " + std::to_string(options.workers));
+  }
+  if (options.torque != "both") parse_torque_condition(options.torque, "--torque");
+  make_dirs(options.out_dir);
+  GenerateSummary summary;
+  summary.records.resize(static_cast<size_t>(options.episodes));
+  Progress progress("generate", options.episodes, "episode", options.progress);
+  const auto start = std::chrono::steady_clock::now();
+  EpisodeWriteOptions write_options;
+  write_options.image_gzip_level = options.image_gzip_level;
+  run_parallel(config, options.episodes, options.workers, progress, "",
+               [&](UnscrewSim& sim, int64_t i) {
+                 Episode episode;
+                 const TorqueCondition condition = condition_for_episode(options.torque, i);
+                 DemoRecord rec = run_scripted_episode(
+                     sim, derive_seed(options.seed, static_cast<uint64_t>(i)), condition, &episode);
+                 rec.index = i;
+                 rec.file = episode_name(i);
+                 write_episode(options.out_dir + "/" + rec.file, episode, write_options);
+                 summary.records[static_cast<size_t>(i)] = rec;
+               });
+  summary.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  int64_t counts[2] = {0, 0};
+  int64_t successes[2] = {0, 0};
+  Json files = Json::array();
+  for (const auto& rec : summary.records) {
+    const int c = static_cast<int>(rec.randomization.condition);
+    ++counts[c];
+    successes[c] += rec.success ? 1 : 0;
+    summary.simulated_s += rec.duration_s;
+    summary.bytes_on_disk += file_size(options.out_dir + "/" + rec.file);
+    files.push_back(to_json(rec));
+  }
+  Json dataset{{"format", "craft-sim-dataset"},
+               {"version", 1},
+               {"task", "unscrew"},
+               {"seed", options.seed},
+               {"episodes", options.episodes},
+               {"torque", options.torque},
+               {"counts", {{"sufficient", counts[0]}, {"insufficient", counts[1]}}},
+               {"task_successes", {{"sufficient", successes[0]}, {"insufficient", successes[1]}}},
+               {"images", config.render},
+               {"image_gzip_level", options.image_gzip_level},
+               {"config_source", options.config_source},
+               {"config", to_json(config)},
+               {"versions",
+                {{"craft", CRAFT_VERSION},
+                 {"mujoco", mujoco_version()},
+                 {"craft_format", kCraftFormatVersion}}},
+               {"simulated_s", summary.simulated_s},
+               {"bytes_on_disk", summary.bytes_on_disk},
+               {"episodes_detail", files}};
+  write_json_atomic(options.out_dir + "/dataset.json", dataset);
+  return summary;
+}
+
+Json run_scripted_rollouts(const SimConfig& config, const RolloutOptions& options) {
+  if (options.rollouts < 1) {
+    throw UsageError("--rollouts: expected a count >= 1, found " +
+                     std::to_string(options.rollouts));
+  }
+  make_dirs(options.out_dir);
+  std::vector<DemoRecord> records(static_cast<size_t>(options.rollouts));
+  Progress progress("rollout", options.rollouts, "rollout", options.progress);
+  run_parallel(
+      config, options.rollouts, options.workers, progress, "", [&](UnscrewSim& sim, int64_t i) {
+        DemoRecord rec = run_scripted_episode(
+            sim, derive_seed(options.seed, static_cast<uint64_t>(i)), options.torque, nullptr);
+        rec.index = i;
+        records[static_cast<size_t>(i)] = rec;
+      });
+  int64_t successes = 0, out = 0;
+  Json list = Json::array();
+  for (const auto& rec : records) {
+    successes += rec.success ? 1 : 0;
+    out += rec.screw_out ? 1 : 0;
+    list.push_back(to_json(rec));
+  }
+  const double n = static_cast<double>(options.rollouts);
+  Json summary{{"policy", "scripted"},
+               {"torque", torque_condition_name(options.torque)},
+               {"rollouts", options.rollouts},
+               {"seed", options.seed},
+               {"success_rate", static_cast<double>(successes) / n},
+               {"screw_out_rate", static_cast<double>(out) / n},
+               {"config", to_json(config)},
+               {"versions", {{"craft", CRAFT_VERSION}, {"mujoco", mujoco_version()}}},
+               {"records", list}};
+  write_json_atomic(options.out_dir + "/summary.json", summary);
+  return summary;
+}
+
+}  // namespace craft::sim

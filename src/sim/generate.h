@@ -1,0 +1,77 @@
+#pragma once
+// Scripted demonstrations and rollouts in the unscrew simulator: what `craft generate` and
+// `craft rollout --policy scripted` run.
+
+#include <array>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "core/config.h"
+#include "datasets/episode.h"
+#include "sim/sim_config.h"
+#include "sim/unscrew_sim.h"
+
+namespace craft::sim {
+
+/// The outcome of one scripted episode.
+struct DemoRecord {
+  int64_t index = 0;
+  std::string file;  ///< episode file name (generation only)
+  EpisodeRandomization randomization;
+  bool success = false;  ///< screw out and in the tray at the end
+  bool screw_out = false;
+  bool screw_in_place = false;
+  double duration_s = 0.0;
+  double clutch_slip_s = 0.0;
+  std::array<int64_t, kNumAffordances> label_counts{};
+};
+Json to_json(const DemoRecord& record);
+
+/// Runs the scripted expert for one episode of config.episode_s. With `episode` it also fills the
+/// recording (qpos, qvel, action, images, tactile with timestamps and layout, labels).
+DemoRecord run_scripted_episode(UnscrewSim& sim, uint64_t seed, TorqueCondition condition,
+                                Episode* episode);
+
+/// "sufficient", "insufficient" or "both" (alternating, starting with sufficient).
+TorqueCondition condition_for_episode(const std::string& torque, int64_t index);
+
+struct GenerateOptions {
+  std::string out_dir;
+  int64_t episodes = 0;
+  std::string torque = "both";
+  uint64_t seed = 0;
+  int workers = 1;
+  int image_gzip_level = 1;
+  bool progress = true;
+  std::string config_source;  ///< for dataset.json
+};
+
+struct GenerateSummary {
+  std::vector<DemoRecord> records;
+  double wall_s = 0.0;
+  double simulated_s = 0.0;
+  int64_t bytes_on_disk = 0;
+};
+
+/// Writes DIR/episode_000000.hdf5 ... and DIR/dataset.json. Episode i uses derive_seed(seed, i),
+/// so the files do not depend on the worker count.
+GenerateSummary generate_dataset(const SimConfig& config, const GenerateOptions& options);
+
+struct RolloutOptions {
+  std::string out_dir;
+  int64_t rollouts = 1;
+  TorqueCondition torque = TorqueCondition::kSufficient;
+  uint64_t seed = 0;
+  int workers = 1;
+  bool progress = true;
+};
+
+/// Scripted-expert rollouts; writes DIR/summary.json ({"success_rate", "rollouts": [...]}) and
+/// returns it.
+Json run_scripted_rollouts(const SimConfig& config, const RolloutOptions& options);
+
+/// MuJoCo's version string ("2.2.2").
+std::string mujoco_version();
+
+}  // namespace craft::sim

@@ -1,0 +1,193 @@
+#include "sim/scripted_expert.h"
+
+#include <algorithm>
+#include <cmath>
+#include <random>
+
+namespace craft::sim {
+namespace {
+
+const Pose& tool_down(Arm arm) {
+  static const Pose left = [] {
+    Pose p;
+    p.rot = {-1, 0, 0, 0, 1, 0, 0, 0, -1};
+    return p;
+  }();
+  static const Pose right = [] {
+    Pose p;
+    p.rot = {1, 0, 0, 0, -1, 0, 0, 0, -1};
+    return p;
+  }();
+  return arm == Arm::kLeft ? left : right;
+}
+
+double min_jerk(double s) {
+  s = std::clamp(s, 0.0, 1.0);
+  return s * s * s * (10.0 - 15.0 * s + 6.0 * s * s);
+}
+
+constexpr double kAbove_m = 0.06;  // approach height over the head
+constexpr double kNear_m = 0.012;  // align height before the final descent
+constexpr double kLift_m = 0.10;
+constexpr double kHeadHalf_m = 0.003;        // head top to head centre
+constexpr double kShankBelowHead_m = 0.025;  // head centre to shank tip
+constexpr double kRightOpen_m = 0.03;
+constexpr double kRightClosed_m = 0.002;
+
+}  // namespace
+
+std::array<double, 3> left_safe_position() {
+  return {-0.16, 0.07, 0.30};
+}
+
+std::array<double, 3> ScriptedExpert::Segment::at(double t_s) const {
+  const double s = min_jerk((t_s - start_s) / duration_s);
+  return {from[0] + s * (to[0] - from[0]), from[1] + s * (to[1] - from[1]),
+          from[2] + s * (to[2] - from[2])};
+}
+
+ScriptedExpert::ScriptedExpert(const UnscrewSim& sim, uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> uni(0.0, 1.0);
+  start_delay_s_ = 0.2 + 0.3 * uni(rng);
+  approach_s_ = 1.4 + 0.4 * uni(rng);
+  press_m_ = 0.004 + 0.002 * uni(rng);
+  const Range& span = sim.config().slip_span_s;
+  slip_span_s_ = span.lo + (span.hi - span.lo) * uni(rng);
+  const Action& home = sim.home_action();
+  for (int j = 0; j < kArmJoints; ++j) {
+    q_left_[j] = home[j];
+    q_right_[j] = home[8 + j];
+  }
+  gripper_left_ = home[7];
+  gripper_right_ = home[15];
+  const auto left_now = sim.tcp_pose(Arm::kLeft).pos;
+  const auto right_now = sim.tcp_pose(Arm::kRight).pos;
+  left_ = {left_now, left_now, 0.0, start_delay_s_};
+  right_ = {right_now, right_now, 0.0, 1.0};
+}
+
+void ScriptedExpert::left_to(const std::string& phase, const std::array<double, 3>& to, double t_s,
+                             double duration_s) {
+  left_ = {left_.at(t_s), to, t_s, duration_s};
+  left_phase_ = phase;
+}
+
+void ScriptedExpert::right_to(const std::string& phase, const std::array<double, 3>& to, double t_s,
+                              double duration_s) {
+  right_ = {right_.at(t_s), to, t_s, duration_s};
+  right_phase_ = phase;
+}
+
+Action ScriptedExpert::act(const UnscrewSim& sim) {
+  const double t = sim.time_s();
+  const SimTruth& truth = sim.truth();
+  const auto head = sim.screw_head_pose().pos;
+  const auto above = [&](double dz) {
+    return std::array<double, 3>{head[0], head[1], head[2] + dz};
+  };
+
+  // Left arm: driver.
+  if (left_phase_ == "hold" && left_.done(t)) {
+    left_to("approach", above(kAbove_m), t, approach_s_);
+  } else if (left_phase_ == "approach" && left_.done(t)) {
+    left_to("align", above(kNear_m), t, 0.6);
+  } else if (left_phase_ == "align" && left_.done(t)) {
+    left_to("engage", above(-press_m_), t, 0.5);
+    drive_start_s_ = t;
+  } else if (left_phase_ == "engage" || left_phase_ == "drive") {
+    if (left_phase_ == "engage" && left_.done(t)) left_phase_ = "drive";
+    if (left_phase_ == "drive") left_ = {above(-press_m_), above(-press_m_), t, 1e-3};
+    if (truth.screw_released && released_at_s_ < 0.0) released_at_s_ = t;
+    const bool out_and_settled = released_at_s_ >= 0.0 && t - released_at_s_ > 0.1;
+    const bool slipped_enough = truth.clutch_slip_s >= slip_span_s_;
+    const bool timed_out = t - drive_start_s_ > 8.0;
+    if (out_and_settled || slipped_enough || timed_out) {
+      left_to("lift", above(kLift_m), t, 0.8);
+    }
+  } else if (left_phase_ == "lift" && left_.done(t)) {
+    if (truth.screw_released) {
+      left_to("park", {-0.24, 0.12, 0.26}, t, 1.0);
+    } else {
+      left_to("safe", left_safe_position(), t, 1.0);
+    }
+  }
+
+  // Right arm: take the loose screw to the tray.
+  const auto tray = sim.tray_center();
+  if (right_phase_ == "wait" && (left_phase_ == "park")) {
+    grasp_ = {head[0], head[1], head[2] - kHeadHalf_m + 0.002};
+    right_to("approach", {grasp_[0], grasp_[1], grasp_[2] + kAbove_m}, t, 1.4);
+  } else if (right_phase_ == "approach" && right_.done(t)) {
+    right_to("descend", grasp_, t, 0.7);
+  } else if (right_phase_ == "descend" && right_.done(t)) {
+    right_phase_ = "close";
+    gripper_from_ = gripper_right_;
+    gripper_to_ = kRightClosed_m;
+    gripper_start_s_ = t;
+    gripper_duration_s_ = 0.4;
+    right_ = {right_.at(t), right_.at(t), t, 0.6};
+  } else if (right_phase_ == "close" && right_.done(t)) {
+    right_to("lift", {grasp_[0], grasp_[1], grasp_[2] + 0.07}, t, 0.8);
+  } else if (right_phase_ == "lift" && right_.done(t)) {
+    const double place_z = tray[2] + 0.008 + kShankBelowHead_m + 0.002;
+    right_to("transport", {tray[0], tray[1], place_z + 0.04}, t, 1.4);
+  } else if (right_phase_ == "transport" && right_.done(t)) {
+    const double place_z = tray[2] + 0.008 + kShankBelowHead_m + 0.002;
+    right_to("lower", {tray[0], tray[1], place_z}, t, 0.6);
+  } else if (right_phase_ == "lower" && right_.done(t)) {
+    right_phase_ = "open";
+    gripper_from_ = gripper_right_;
+    gripper_to_ = kRightOpen_m;
+    gripper_start_s_ = t;
+    gripper_duration_s_ = 0.3;
+    right_ = {right_.at(t), right_.at(t), t, 0.4};
+  } else if (right_phase_ == "open" && right_.done(t)) {
+    const auto p = right_.at(t);
+    right_to("retreat", {p[0], p[1], p[2] + 0.08}, t, 0.7);
+  }
+  if (right_phase_ == "close" || right_phase_ == "open") {
+    const double s = min_jerk((t - gripper_start_s_) / gripper_duration_s_);
+    gripper_right_ = gripper_from_ + s * (gripper_to_ - gripper_from_);
+  }
+
+  // Look one control period ahead: the position loop lags the target by about that much.
+  const double dt = 1.0 / sim.config().control_rate_hz;
+  const bool at_screw = left_phase_ == "align" || left_phase_ == "engage" || left_phase_ == "drive";
+  const auto tcp = sim.tcp_pose(Arm::kLeft).pos;
+  for (int i = 0; i < 2; ++i) {
+    if (at_screw) {
+      lateral_fix_[i] = std::clamp(lateral_fix_[i] + 0.3 * (head[i] - tcp[i]), -0.01, 0.01);
+    } else {
+      lateral_fix_[i] *= 0.9;
+    }
+  }
+  Pose left_target = tool_down(Arm::kLeft);
+  left_target.pos = left_.at(t + dt);
+  for (int i = 0; i < 2; ++i) left_target.pos[i] += lateral_fix_[i];
+  // The right arm homes in on where the loose screw actually stands until its fingers close.
+  const bool tracking = right_phase_ == "approach" || right_phase_ == "descend";
+  for (int i = 0; i < 2; ++i) {
+    if (tracking) {
+      right_fix_[i] += 0.3 * ((head[i] - grasp_[i]) - right_fix_[i]);
+    } else if (right_phase_ == "transport" || right_phase_ == "retreat") {
+      right_fix_[i] *= 0.95;
+    }
+  }
+  Pose right_target = tool_down(Arm::kRight);
+  right_target.pos = right_.at(t + dt);
+  for (int i = 0; i < 2; ++i) right_target.pos[i] += right_fix_[i];
+  q_left_ = sim.solve_ik(Arm::kLeft, left_target, q_left_, 3);
+  q_right_ = sim.solve_ik(Arm::kRight, right_target, q_right_, 3);
+
+  Action a{};
+  for (int j = 0; j < kArmJoints; ++j) {
+    a[j] = q_left_[j];
+    a[8 + j] = q_right_[j];
+  }
+  a[7] = static_cast<float>(gripper_left_);
+  a[15] = static_cast<float>(gripper_right_);
+  return a;
+}
+
+}  // namespace craft::sim

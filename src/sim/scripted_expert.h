@@ -1,0 +1,75 @@
+#pragma once
+// The scripted expert that records the demonstrations (ACT's scripted policies play this role in
+// its sim tasks). It reads the simulator's ground truth (screw pose, screw out, clutch slipping),
+// plans tool-frame waypoints with minimum-jerk timing and turns them into joint targets with
+// damped-least-squares IK on MuJoCo Jacobians (UnscrewSim::solve_ik).
+//
+// Left arm: approach above the screw, align, engage (press the bit into the head, which starts
+// the push-to-start driver), drive while following the screw's rise, lift. Sufficient torque: the
+// screw comes out; the right arm grasps it by the head and places it in the tray. Insufficient
+// torque: the clutch slips for a drawn span (failure vibration), then the left arm lifts to the
+// safe pose and the episode ends without the screw.
+
+#include <array>
+#include <cstdint>
+#include <string>
+
+#include "sim/unscrew_sim.h"
+
+namespace craft::sim {
+
+class ScriptedExpert {
+ public:
+  /// Call right after sim.reset(); `seed` draws the expert's own timing and press depth.
+  ScriptedExpert(const UnscrewSim& sim, uint64_t seed);
+
+  /// The action for the next step, given the state after the last one.
+  Action act(const UnscrewSim& sim);
+
+  const std::string& left_phase() const { return left_phase_; }
+  const std::string& right_phase() const { return right_phase_; }
+
+ private:
+  struct Segment {
+    std::array<double, 3> from{};
+    std::array<double, 3> to{};
+    double start_s = 0.0;
+    double duration_s = 1.0;
+    std::array<double, 3> at(double t_s) const;
+    bool done(double t_s) const { return t_s >= start_s + duration_s; }
+  };
+  void left_to(const std::string& phase, const std::array<double, 3>& to, double t_s,
+               double duration_s);
+  void right_to(const std::string& phase, const std::array<double, 3>& to, double t_s,
+                double duration_s);
+
+  Segment left_;
+  Segment right_;
+  std::string left_phase_ = "hold";
+  std::string right_phase_ = "wait";
+  std::array<float, kArmJoints> q_left_{};
+  std::array<float, kArmJoints> q_right_{};
+  double gripper_right_ = 0.03;
+  double gripper_from_ = 0.03;
+  double gripper_to_ = 0.03;
+  double gripper_start_s_ = 0.0;
+  double gripper_duration_s_ = 0.4;
+  double gripper_left_ = 0.0125;
+  double start_delay_s_ = 0.3;
+  double approach_s_ = 1.6;
+  double press_m_ = 0.005;
+  double slip_span_s_ = 2.0;
+  double drive_start_s_ = 0.0;
+  double released_at_s_ = -1.0;
+  std::array<double, 3> grasp_{};
+  /// Integral correction of the bit's lateral offset from the head (the arm yields under the
+  /// press force, as a real arm's joint servos do).
+  std::array<double, 2> lateral_fix_{};
+  std::array<double, 2> right_fix_{};
+};
+
+/// The left arm's safe pose (bit tip position) that both the insufficient demonstrations and the
+/// recovery trajectory end at.
+std::array<double, 3> left_safe_position();
+
+}  // namespace craft::sim

@@ -1,0 +1,79 @@
+#pragma once
+// Settings of the MuJoCo unscrew simulator (configs/sim_unscrew.json is the default mapping).
+// docs/simulator.md explains every field and where its value comes from.
+
+#include <array>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "core/config.h"
+
+namespace craft::sim {
+
+/// A closed interval [lo, hi] sampled uniformly per episode.
+struct Range {
+  double lo = 0.0;
+  double hi = 0.0;
+};
+
+/// The magnetometer model (docs/simulator.md, "Tactile model").
+struct TactileConfig {
+  double rate_hz = 1000.0;           ///< sample rate; >= 400 Hz
+  Range baseline_ut = {30.0, 80.0};  ///< per-magnetometer offset range, µT
+  double sa_gain_ut_per_n = 6.0;     ///< pad normal force to field change at the kernel peak
+  double sa_kernel_mm = 3.5;         ///< Gaussian spread of a contact over the pad
+  double sa_saturation_ut = 400.0;   ///< soft saturation of the SA response
+  double shear_gain_ut_per_n = 1.5;  ///< bit axial load and reaction torque to pad shear
+  double vibration_gain_ut = 6.0;    ///< RA level at unit grip coupling
+  double coupling_sigma = 0.35;      ///< lognormal spread of the per-episode grip coupling
+  double noise_ut = 0.6;             ///< white noise, µT RMS (MLX90393 at a mid filter)
+  double drift_ut = 0.8;             ///< stationary std of the thermal drift, µT
+  double drift_tau_s = 4.0;          ///< drift correlation time
+  double lsb_ut = 0.15;              ///< quantisation step (MLX90393 gain 5, res 0)
+  double bandwidth_hz = 250.0;       ///< pad + sensor low-pass corner
+};
+
+struct SimConfig {
+  std::string scene;                  ///< MJCF path; empty = assets/unscrew.xml of the source tree
+  double physics_timestep_s = 0.001;  ///< <= 0.001 (1 kHz or finer)
+  double control_rate_hz = 50.0;      ///< action, image and label rate
+  double episode_s = 15.0;            ///< demonstration length
+  int image_height = 120;
+  int image_width = 160;
+  std::vector<std::string> cameras = {"global", "left_wrist", "right_wrist"};
+  bool render = true;  ///< false: no images (fast generation)
+
+  // Screwdriver and screw (torques at the spindle, N·m).
+  Range breakaway_nm = {0.45, 0.75};
+  Range sufficient_ratio = {1.25, 1.9};    ///< clutch setting / breakaway, sufficient torque
+  Range insufficient_ratio = {0.45, 0.8};  ///< clutch setting / breakaway, insufficient torque
+  Range running_ratio = {0.25, 0.4};       ///< thread running torque / breakaway
+  Range motor_speed_rpm = {300.0, 450.0};  ///< no-load spindle speed
+  double stall_torque_nm = 2.5;            ///< motor + gearbox stall torque at the spindle
+  double thread_pitch_mm = 1.0;            ///< M6 coarse
+  double thread_length_mm = 8.0;           ///< engaged thread; the screw is out after this rise
+  Range friction_scale = {0.8, 1.2};       ///< scales contact friction of pads, screw and bit
+  Range slip_span_s = {1.8, 3.0};          ///< insufficient demos: how long the clutch slips
+  double screw_jitter_mm = 2.0;            ///< fixture position jitter (uniform, each axis)
+  double screw_yaw_jitter_deg = 30.0;
+  double lighting_jitter = 0.15;  ///< relative jitter of light intensity
+  double texture_jitter = 0.08;   ///< relative jitter of table / fixture colours
+
+  TactileConfig tactile;
+
+  /// Error "<source>: sim.<field>: expected ..., found ..." for the first bad field.
+  void validate(const std::string& source = "") const;
+  /// Physics steps per control step (an integer; validate() checks it).
+  int substeps() const;
+  int64_t episode_steps() const;
+  /// The scene file actually loaded.
+  std::string scene_path() const;
+};
+
+SimConfig sim_config_from_json(JsonFields fields);
+Json to_json(const SimConfig& config);
+/// Reads a SimConfig JSON file (the whole file is the mapping); empty path = defaults.
+SimConfig load_sim_config(const std::string& path, const std::vector<std::string>& overrides = {});
+
+}  // namespace craft::sim

@@ -1,0 +1,151 @@
+#include "sim/tactile_model.h"
+
+#include <algorithm>
+#include <cmath>
+
+namespace craft::sim {
+namespace {
+constexpr double kTwoPi = 6.283185307179586;
+constexpr double kPadTau_s = 0.02;           // elastomer relaxation of the SA response
+constexpr double kShearTorqueArm_m = 0.016;  // handle radius: reaction torque -> pad shear force
+
+// Impulse gains per event type (µT per N·m released, before the vibration gain).
+double impulse_gain(DriverEventType type) {
+  switch (type) {
+    case DriverEventType::kDetent:
+      return 2.4;
+    case DriverEventType::kBreakaway:
+      return 6.0;
+    case DriverEventType::kCamOut:
+      return 5.0;
+    case DriverEventType::kStickSlip:
+      return 6.0;
+    case DriverEventType::kRelease:
+      return 2.0;
+  }
+  return 0.0;
+}
+}  // namespace
+
+TactileModel::TactileModel(const TactileConfig& config,
+                           const std::array<std::array<float, 2>, 5>& layout_mm, uint64_t seed)
+    : config_(config), layout_mm_(layout_mm), rng_(seed) {
+  std::uniform_real_distribution<double> uni(0.0, 1.0);
+  const auto between = [&](double lo, double hi) { return lo + (hi - lo) * uni(rng_); };
+  for (int i = 0; i < kPads * kMagsPerPad; ++i) {
+    ep_.baseline_ut[i] = between(config.baseline_ut.lo, config.baseline_ut.hi);
+    ep_.sa_gain[i] = between(0.8, 1.2);
+    ep_.tonal_coupling[i] = between(0.5, 1.5);
+    ep_.impulse_coupling[i] = between(0.5, 1.5);
+  }
+  ep_.grip_coupling = std::exp(config.coupling_sigma * normal_(rng_));
+  ep_.mesh_ratio = 0.42 * between(0.95, 1.05);
+  ep_.mode_hz = {between(80.0, 110.0), between(140.0, 185.0)};
+  ep_.mode_zeta = {between(0.03, 0.06), between(0.04, 0.08)};
+  const double angle = between(0.0, kTwoPi);
+  ep_.shear_dir = {std::cos(angle), std::sin(angle)};
+  const double dt = 1.0 / config.rate_hz;
+  for (int m = 0; m < 2; ++m) {
+    const double w = kTwoPi * std::min(ep_.mode_hz[m], 0.45 * config.rate_hz);
+    const double r = std::exp(-ep_.mode_zeta[m] * w * dt);
+    modes_[m].a1 = 2.0 * r * std::cos(w * dt);
+    modes_[m].a2 = r * r;
+    mode_norm_[m] = std::sin(w * dt);  // unit peak ringing whatever the sample rate
+  }
+  for (int i = 0; i < kPads * kMagsPerPad; ++i) drift_[i] = config.drift_ut * normal_(rng_);
+}
+
+void TactileModel::advance(double t0_s, double t1_s, const TactileDrive& drive,
+                           const std::vector<DriverEvent>& events, std::vector<float>& samples,
+                           std::vector<double>& times) {
+  const double rate = config_.rate_hz;
+  const double dt = 1.0 / rate;
+  const DriverState& d = drive.driver;
+  const double vib = config_.vibration_gain_ut * ep_.grip_coupling;
+  const double lp_alpha = 1.0 - std::exp(-kTwoPi * config_.bandwidth_hz * dt);
+  const double pad_alpha = 1.0 - std::exp(-dt / kPadTau_s);
+  const double drift_decay = std::exp(-dt / config_.drift_tau_s);
+  const double drift_kick = config_.drift_ut * std::sqrt(1.0 - drift_decay * drift_decay);
+  // Thread rumble band: one-pole high-pass at 20 Hz after a one-pole low-pass at 60 Hz.
+  const double rumble_lp = 1.0 - std::exp(-kTwoPi * 60.0 * dt);
+  const double rumble_hp = 1.0 - std::exp(-kTwoPi * 20.0 * dt);
+  const double kernel_den = 2.0 * config_.sa_kernel_mm * config_.sa_kernel_mm;
+
+  // SA targets are constant over the physics step: contact force and shear do not change within.
+  std::array<double, kPads * kMagsPerPad> sa_target{};
+  const double shear_n = 0.5 * drive.bit_axial_n + std::abs(d.torque_nm) / kShearTorqueArm_m * 0.05;
+  for (int p = 0; p < kPads; ++p) {
+    for (int i = 0; i < kMagsPerPad; ++i) {
+      const double mx = layout_mm_[i][0];
+      const double my = layout_mm_[i][1];
+      double pressure_n = 0.0;
+      for (const PadContact& c : drive.pads[p]) {
+        const double dx = c.x_mm - mx;
+        const double dy = c.y_mm - my;
+        pressure_n += c.normal_n * std::exp(-(dx * dx + dy * dy) / kernel_den);
+      }
+      const int ch = p * kMagsPerPad + i;
+      const double sa =
+          config_.sa_saturation_ut * std::tanh(config_.sa_gain_ut_per_n * ep_.sa_gain[ch] *
+                                               pressure_n / config_.sa_saturation_ut);
+      // Shear moves the magnet sideways: channels on one side rise, the other side falls.
+      const double side = (ep_.shear_dir[0] * mx + ep_.shear_dir[1] * my) / 5.0;
+      sa_target[ch] = sa + config_.shear_gain_ut_per_n * shear_n * (p == 0 ? side : -side);
+    }
+  }
+
+  const double motor_hz = d.motor_on ? drive.gear_ratio * d.spindle_rad_s / kTwoPi : 0.0;
+  const double load = d.load_fraction;
+  const bool driving = d.clutch == ClutchState::kDriving;
+  size_t next_event = 0;
+  for (;;) {
+    const double t = static_cast<double>(next_sample_) * dt;
+    if (t > t1_s + 1e-12) break;
+    const bool first = next_sample_ == 0 && t0_s < 0.0;
+    if (t <= t0_s + 1e-12 && !first) {
+      ++next_sample_;
+      continue;
+    }
+    // Motor and gear-mesh tones; the mesh grows with load and is modulated once per screw turn.
+    motor_phase_ += kTwoPi * motor_hz * dt;
+    mesh_phase_ += kTwoPi * motor_hz * ep_.mesh_ratio * dt;
+    second_phase_ += kTwoPi * 2.0 * motor_hz * dt;
+    double tonal = 0.0;
+    if (d.motor_on) {
+      const double motor_amp = 0.45 * (1.0 + 0.5 * load);
+      const double mesh_amp = 0.15 + 2.2 * load;
+      tonal = motor_amp * (std::sin(motor_phase_) + 0.3 * std::sin(second_phase_ + 1.1)) +
+              mesh_amp * std::sin(mesh_phase_) * (1.0 + 0.25 * std::sin(d.screw_angle_rad));
+    }
+    // Thread rumble: band-limited noise whose level follows the running torque.
+    band_state_[0] += rumble_lp * (normal_(rng_) - band_state_[0]);
+    const double before_hp = band_state_[1];
+    band_state_[1] += rumble_hp * (band_state_[0] - band_state_[1]);
+    const double rumble = driving ? 14.0 * d.torque_nm * (band_state_[0] - before_hp) : 0.0;
+    // Impulses (detents, breakaway, cam-out, stick-slip) ring the driver's structural modes.
+    double kick = 0.0;
+    while (next_event < events.size() && events[next_event].t_s <= t + 1e-12) {
+      kick += impulse_gain(events[next_event].type) * events[next_event].magnitude_nm;
+      ++next_event;
+    }
+    const double ring0 = modes_[0].step(kick * mode_norm_[0]);
+    const double ring1 = modes_[1].step(kick * mode_norm_[1]);
+    const double structural = ring0 + 0.6 * ring1;
+
+    for (int ch = 0; ch < kPads * kMagsPerPad; ++ch) {
+      sa_state_[ch] += pad_alpha * (sa_target[ch] - sa_state_[ch]);
+      const double ra =
+          vib * (ep_.tonal_coupling[ch] * (tonal + rumble) + ep_.impulse_coupling[ch] * structural);
+      lowpass_[ch] += lp_alpha * (ra - lowpass_[ch]);
+      drift_[ch] = drift_decay * drift_[ch] + drift_kick * normal_(rng_);
+      double b = ep_.baseline_ut[ch] + sa_state_[ch] + lowpass_[ch] + drift_[ch] +
+                 config_.noise_ut * normal_(rng_);
+      if (config_.lsb_ut > 0.0) b = std::round(b / config_.lsb_ut) * config_.lsb_ut;
+      samples.push_back(static_cast<float>(std::max(0.0, b)));
+    }
+    times.push_back(t);
+    ++next_sample_;
+  }
+}
+
+}  // namespace craft::sim

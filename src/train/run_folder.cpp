@@ -1,0 +1,123 @@
+#include "train/run_folder.h"
+
+#include <dirent.h>
+
+#include <algorithm>
+#include <sstream>
+
+#include "core/fs.h"
+
+namespace craft {
+
+namespace {
+
+bool folder_is_empty(const std::string& dir) {
+  DIR* d = opendir(dir.c_str());
+  if (d == nullptr) throw Error(dir + ": cannot open folder");
+  bool empty = true;
+  while (dirent* entry = readdir(d)) {
+    const std::string name = entry->d_name;
+    if (name != "." && name != "..") {
+      empty = false;
+      break;
+    }
+  }
+  closedir(d);
+  return empty;
+}
+
+void collect_differences(const Json& a, const Json& b, const std::string& prefix,
+                         std::vector<std::string>& out) {
+  if (a.is_object() && b.is_object()) {
+    for (auto it = a.begin(); it != a.end(); ++it) {
+      const std::string path = prefix.empty() ? it.key() : prefix + "." + it.key();
+      if (!b.contains(it.key())) {
+        out.push_back(path);
+      } else {
+        collect_differences(it.value(), b.at(it.key()), path, out);
+      }
+    }
+    for (auto it = b.begin(); it != b.end(); ++it) {
+      if (!a.contains(it.key())) out.push_back(prefix.empty() ? it.key() : prefix + "." + it.key());
+    }
+    return;
+  }
+  if (a != b) out.push_back(prefix.empty() ? "(root)" : prefix);
+}
+
+}  // namespace
+
+std::string run_file(const std::string& dir, const std::string& name) {
+  return dir.empty() || dir.back() == '/' ? dir + name : dir + "/" + name;
+}
+
+std::string prepare_run_folder(const std::string& dir, bool resume) {
+  if (dir.empty()) throw UsageError("--out: expected a run folder, found an empty path");
+  if (resume) {
+    for (const char* needed : {kRunConfigFile, kRunLastCheckpoint}) {
+      if (!path_exists(run_file(dir, needed))) {
+        throw Error(dir + ": --resume expects an interrupted run folder with " + needed +
+                    ", found none");
+      }
+    }
+    return dir;
+  }
+  if (path_exists(dir)) {
+    if (!is_directory(dir)) throw Error(dir + ": expected a run folder, found a file");
+    if (!folder_is_empty(dir)) {
+      throw Error(dir + ": expected a new or empty run folder, found existing files (use " +
+                  "--resume to continue that run, or choose another --out)");
+    }
+  }
+  make_dirs(dir);
+  return dir;
+}
+
+std::vector<std::string> config_differences(const Json& a, const Json& b) {
+  std::vector<std::string> out;
+  collect_differences(a, b, "", out);
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
+MetricsLog::MetricsLog(std::string path, int64_t keep_through_step) : path_(std::move(path)) {
+  if (keep_through_step >= 0 && path_exists(path_)) {
+    for (auto& record : read_metrics(path_)) {
+      if (record.value("step", int64_t{0}) <= keep_through_step) records_.push_back(record);
+    }
+  }
+  flush();
+}
+
+void MetricsLog::append(const Json& record) {
+  CRAFT_DEMAND(record.contains("step") && record.contains("epoch") && record.contains("loss"),
+               "a metrics record needs step, epoch and loss");
+  records_.push_back(record);
+  flush();
+}
+
+void MetricsLog::flush() const {
+  std::string text;
+  for (const auto& record : records_) text += record.dump() + "\n";
+  write_file_atomic(path_, text);
+}
+
+std::vector<Json> read_metrics(const std::string& path) {
+  std::istringstream lines(read_file(path));
+  std::vector<Json> out;
+  std::string line;
+  int64_t number = 0;
+  while (std::getline(lines, line)) {
+    ++number;
+    if (line.empty()) continue;
+    try {
+      out.push_back(Json::parse(line));
+    } catch (const Json::exception& e) {
+      throw Error(path + ": line " + std::to_string(number) + ": expected a JSON object, found '" +
+                  line.substr(0, 60) + "'");
+    }
+  }
+  return out;
+}
+
+}  // namespace craft

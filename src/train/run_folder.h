@@ -1,0 +1,52 @@
+#pragma once
+// A training run's folder: config.json (the resolved config), run.json (seed, threads,
+// device, versions, timing), split.json, metrics.jsonl, last.pt / best.pt checkpoints.
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "core/config.h"
+
+namespace craft {
+
+inline constexpr const char* kRunConfigFile = "config.json";
+inline constexpr const char* kRunInfoFile = "run.json";
+inline constexpr const char* kRunSplitFile = "split.json";
+inline constexpr const char* kRunMetricsFile = "metrics.jsonl";
+inline constexpr const char* kRunLastCheckpoint = "last.pt";
+inline constexpr const char* kRunBestCheckpoint = "best.pt";
+
+/// Creates `dir` for a new run, or checks it for a resumed one. A new run refuses an
+/// existing non-empty folder (Error suggesting --resume); a resumed one needs config.json
+/// and last.pt there. Returns the folder path.
+std::string prepare_run_folder(const std::string& dir, bool resume);
+
+/// "<dir>/<name>".
+std::string run_file(const std::string& dir, const std::string& name);
+
+/// The keys (dotted paths) whose values differ between two configs, sorted.
+std::vector<std::string> config_differences(const Json& a, const Json& b);
+
+/// One JSON object per line. Each append rewrites the file atomically, so a crash never
+/// leaves a torn line; runs log at most a few thousand lines.
+class MetricsLog {
+ public:
+  /// Opens `path`; with `keep_through_step` >= 0 keeps the existing lines whose "step" is at
+  /// most that (a resume drops what the interrupted session logged after its checkpoint);
+  /// otherwise starts empty.
+  MetricsLog(std::string path, int64_t keep_through_step = -1);
+  /// `record` must hold "step", "epoch" and "loss".
+  void append(const Json& record);
+  const std::vector<Json>& records() const { return records_; }
+
+ private:
+  void flush() const;
+  std::string path_;
+  std::vector<Json> records_;
+};
+
+/// Reads every line of a metrics.jsonl file.
+std::vector<Json> read_metrics(const std::string& path);
+
+}  // namespace craft

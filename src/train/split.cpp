@@ -1,0 +1,95 @@
+#include "train/split.h"
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+#include <random>
+#include <set>
+
+#include "core/fs.h"
+
+namespace craft {
+
+namespace {
+
+// std::shuffle's result depends on the standard library; this Fisher-Yates does not.
+void seeded_shuffle(std::vector<std::string>& items, std::mt19937_64& rng) {
+  for (size_t i = items.size(); i > 1; --i) {
+    const size_t j = static_cast<size_t>(rng() % i);
+    std::swap(items[i - 1], items[j]);
+  }
+}
+
+}  // namespace
+
+EpisodeSplit split_episodes(const std::vector<std::string>& names,
+                            const std::vector<std::string>& strata, double val_fraction,
+                            uint64_t seed) {
+  CRAFT_DEMAND(names.size() == strata.size(), "one stratum per episode");
+  if (!(val_fraction >= 0.0 && val_fraction < 1.0)) {
+    throw Error("data.val_fraction: expected a value in [0, 1), found " +
+                std::to_string(val_fraction));
+  }
+  std::map<std::string, std::vector<std::string>> groups;
+  for (size_t i = 0; i < names.size(); ++i) groups[strata[i]].push_back(names[i]);
+  EpisodeSplit split;
+  split.seed = seed;
+  split.val_fraction = val_fraction;
+  std::mt19937_64 rng(seed);
+  for (auto& [stratum, members] : groups) {
+    std::sort(members.begin(), members.end());
+    seeded_shuffle(members, rng);
+    const int64_t n = static_cast<int64_t>(members.size());
+    int64_t n_val = static_cast<int64_t>(std::llround(static_cast<double>(n) * val_fraction));
+    if (n >= 2) n_val = std::min(n_val, n - 1);
+    if (n == 1) n_val = 0;
+    for (int64_t i = 0; i < n; ++i) {
+      (i < n_val ? split.val : split.train).push_back(members[static_cast<size_t>(i)]);
+    }
+  }
+  std::sort(split.train.begin(), split.train.end());
+  std::sort(split.val.begin(), split.val.end());
+  check_split_disjoint(split);
+  return split;
+}
+
+void check_split_disjoint(const EpisodeSplit& split, const std::string& source) {
+  std::set<std::string> seen;
+  for (const auto* side : {&split.train, &split.val}) {
+    for (const auto& name : *side) {
+      if (!seen.insert(name).second) {
+        throw Error(source + ": episode '" + name +
+                    "' appears twice (expected each episode on one side of the split only)");
+      }
+    }
+  }
+}
+
+Json to_json(const EpisodeSplit& split) {
+  return {{"seed", split.seed},
+          {"val_fraction", split.val_fraction},
+          {"train", split.train},
+          {"val", split.val}};
+}
+
+EpisodeSplit split_from_json(const Json& json, const std::string& source) {
+  EpisodeSplit split;
+  JsonFields f(json, "", source);
+  f.get("seed", split.seed);
+  f.get("val_fraction", split.val_fraction);
+  f.get("train", split.train);
+  f.get("val", split.val);
+  f.finish();
+  check_split_disjoint(split, source);
+  return split;
+}
+
+void write_split(const std::string& path, const EpisodeSplit& split) {
+  write_json_atomic(path, to_json(split));
+}
+
+EpisodeSplit read_split(const std::string& path) {
+  return split_from_json(load_json_file(path), path);
+}
+
+}  // namespace craft

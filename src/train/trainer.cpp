@@ -1,0 +1,387 @@
+#include "train/trainer.h"
+
+#include <ATen/CPUGeneratorImpl.h>
+#include <torch/torch.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <limits>
+#include <map>
+#include <mutex>
+
+#include "core/fs.h"
+#include "core/ndarray.h"
+#include "core/progress.h"
+#include "train/run_folder.h"
+
+namespace craft {
+
+namespace {
+
+const char* const kTrainerKeys[] = {"schedule", "warmup_steps", "save_every"};
+
+using ShapeMap = std::map<std::string, std::vector<int64_t>>;
+
+ShapeMap state_shapes(const torch::nn::Module& module) {
+  ShapeMap shapes;
+  for (const auto& p : module.named_parameters()) shapes[p.key()] = p.value().sizes().vec();
+  for (const auto& b : module.named_buffers()) shapes[b.key()] = b.value().sizes().vec();
+  return shapes;
+}
+
+// torch::load accepts a tensor of another shape without a word, so compare after loading.
+void check_shapes(const ShapeMap& before, const torch::nn::Module& module, const std::string& path) {
+  for (const auto& [name, shape] : state_shapes(module)) {
+    const auto it = before.find(name);
+    if (it != before.end() && it->second != shape) {
+      throw Error(path + ": tensor '" + name + "': expected shape " + shape_string(it->second) +
+                  " (from the config), found " + shape_string(shape) +
+                  " (the checkpoint was trained with another model config)");
+    }
+  }
+}
+
+// A fresh generator per epoch: shuffling needs no saved state, so a resume mid-epoch sees
+// the same order as an uninterrupted run.
+torch::Tensor epoch_permutation(uint64_t seed, int64_t epoch, int64_t n) {
+  const uint64_t mixed = seed * 0x9E3779B97F4A7C15ULL + static_cast<uint64_t>(epoch) + 1;
+  auto generator = at::detail::createCPUGenerator(mixed);
+  return torch::randperm(n, generator, torch::TensorOptions().dtype(torch::kLong));
+}
+
+double learning_rate(const TrainerConfig& config, int64_t step, int64_t total) {
+  const double lr = config.base.lr;
+  if (step < config.warmup_steps) {
+    return lr * static_cast<double>(step + 1) / static_cast<double>(config.warmup_steps);
+  }
+  if (config.schedule == "constant") return lr;
+  const int64_t span = std::max<int64_t>(1, total - config.warmup_steps);
+  const double progress =
+      std::min(1.0, static_cast<double>(step - config.warmup_steps) / static_cast<double>(span));
+  return lr * 0.5 * (1.0 + std::cos(M_PI * progress));
+}
+
+struct LoopState {
+  int64_t step = 0;
+  double best_score = -std::numeric_limits<double>::infinity();
+  int64_t best_step = 0;
+  double log_loss_sum = 0.0;
+  int64_t log_count = 0;
+  double val_loss_sum = 0.0;
+  int64_t val_count = 0;
+  double elapsed_s = 0.0;  ///< loop time summed over sessions
+};
+
+Json to_json(const LoopState& s) {
+  return {{"step", s.step},
+          {"best_score", std::isfinite(s.best_score) ? Json(s.best_score) : Json(nullptr)},
+          {"best_step", s.best_step},
+          {"log_loss_sum", s.log_loss_sum},
+          {"log_count", s.log_count},
+          {"val_loss_sum", s.val_loss_sum},
+          {"val_count", s.val_count},
+          {"elapsed_s", s.elapsed_s}};
+}
+
+LoopState loop_state_from_json(const Json& j) {
+  LoopState s;
+  s.step = j.at("step").get<int64_t>();
+  if (!j.at("best_score").is_null()) s.best_score = j.at("best_score").get<double>();
+  s.best_step = j.at("best_step").get<int64_t>();
+  s.log_loss_sum = j.at("log_loss_sum").get<double>();
+  s.log_count = j.at("log_count").get<int64_t>();
+  s.val_loss_sum = j.at("val_loss_sum").get<double>();
+  s.val_count = j.at("val_count").get<int64_t>();
+  s.elapsed_s = j.at("elapsed_s").get<double>();
+  return s;
+}
+
+void save_checkpoint(const std::string& path, torch::nn::Module& module,
+                     torch::optim::Optimizer& optimizer, const LoopState& state) {
+  torch::serialize::OutputArchive archive;
+  torch::serialize::OutputArchive model_archive;
+  module.save(model_archive);
+  archive.write("model", model_archive);
+  torch::serialize::OutputArchive optimizer_archive;
+  optimizer.save(optimizer_archive);
+  archive.write("optimizer", optimizer_archive);
+  at::Generator generator = at::detail::getDefaultCPUGenerator();
+  {
+    std::lock_guard<std::mutex> lock(generator.mutex());
+    archive.write("rng_state", generator.get_state());
+  }
+  archive.write("meta", c10::IValue(to_json(state).dump()));
+  AtomicOutput out(path);
+  archive.save_to(out.temp_path());
+  out.commit();
+}
+
+torch::serialize::InputArchive open_checkpoint(const std::string& path,
+                                               const torch::Device& device) {
+  if (!path_exists(path)) throw Error(path + ": checkpoint not found");
+  torch::serialize::InputArchive archive;
+  try {
+    archive.load_from(path, device);
+  } catch (const c10::Error& e) {
+    throw Error(path + ": expected a CRAFT checkpoint, found an unreadable file (" +
+                std::string(e.what_without_backtrace()) + ")");
+  }
+  return archive;
+}
+
+void load_model_part(torch::serialize::InputArchive& archive, torch::nn::Module& module,
+                     const std::string& path) {
+  const ShapeMap before = state_shapes(module);
+  torch::serialize::InputArchive model_archive;
+  try {
+    archive.read("model", model_archive);
+    module.load(model_archive);
+  } catch (const c10::Error& e) {
+    throw Error(path + ": model tensors do not match the config (" +
+                std::string(e.what_without_backtrace()) + ")");
+  }
+  check_shapes(before, module, path);
+}
+
+}  // namespace
+
+void TrainerConfig::validate(const std::string& source) const {
+  base.validate(source);
+  if (schedule != "constant" && schedule != "cosine") {
+    config_value_error(source, "train.schedule", "one of constant, cosine", "'" + schedule + "'");
+  }
+  if (warmup_steps < 0) {
+    config_value_error(source, "train.warmup_steps", ">= 0", std::to_string(warmup_steps));
+  }
+  if (save_every < 0) config_value_error(source, "train.save_every", ">= 0", std::to_string(save_every));
+}
+
+TrainerConfig trainer_config_from_json(const Json& train, const std::string& source) {
+  // TrainConfig's parser refuses keys it does not know, so the trainer's own keys are taken
+  // out first and read by a second JsonFields.
+  Json base = train.is_null() ? Json::object() : train;
+  Json extra = Json::object();
+  if (base.is_object()) {
+    for (const char* key : kTrainerKeys) {
+      if (base.contains(key)) {
+        extra[key] = base.at(key);
+        base.erase(key);
+      }
+    }
+  }
+  TrainerConfig config;
+  config.base = train_config_from_json(JsonFields(base, "train", source));
+  JsonFields f(extra, "train", source);
+  f.get("schedule", config.schedule);
+  f.get("warmup_steps", config.warmup_steps);
+  f.get("save_every", config.save_every);
+  f.finish();
+  config.validate(source);
+  return config;
+}
+
+Json to_json(const TrainerConfig& config) {
+  Json j = to_json(config.base);
+  j["schedule"] = config.schedule;
+  j["warmup_steps"] = config.warmup_steps;
+  j["save_every"] = config.save_every;
+  return j;
+}
+
+TrainSummary run_training(TrainTask& task, const TrainerConfig& config,
+                          const TrainerOptions& options) {
+  const TrainConfig& tc = config.base;
+  const torch::Device device(options.device);
+  torch::nn::Module& module = task.module();
+  module.to(device);
+  const int64_t n = task.num_train_samples();
+  if (n <= 0) throw Error("train: the training set is empty (no samples to train on)");
+  const int64_t batch = std::min(tc.batch_size, n);
+  TrainSummary summary;
+  summary.steps_per_epoch = std::max<int64_t>(1, n / batch);
+  summary.total_steps = tc.epochs > 0 ? tc.epochs * summary.steps_per_epoch : tc.steps;
+  const int64_t spe = summary.steps_per_epoch;
+  const int64_t total = summary.total_steps;
+
+  torch::optim::AdamW optimizer(
+      module.parameters(), torch::optim::AdamWOptions(tc.lr).weight_decay(tc.weight_decay));
+  torch::manual_seed(tc.seed);
+  LoopState state;
+  const std::string last_path = run_file(options.run_dir, kRunLastCheckpoint);
+  const std::string best_path = run_file(options.run_dir, kRunBestCheckpoint);
+  if (options.resume) {
+    auto archive = open_checkpoint(last_path, device);
+    load_model_part(archive, module, last_path);
+    torch::serialize::InputArchive optimizer_archive;
+    archive.read("optimizer", optimizer_archive);
+    optimizer.load(optimizer_archive);
+    torch::Tensor rng;
+    archive.read("rng_state", rng);
+    at::Generator generator = at::detail::getDefaultCPUGenerator();
+    std::lock_guard<std::mutex> lock(generator.mutex());
+    generator.set_state(rng.to(torch::kCPU));
+    c10::IValue meta;
+    archive.read("meta", meta);
+    state = loop_state_from_json(Json::parse(meta.toStringRef()));
+  }
+  MetricsLog log(run_file(options.run_dir, kRunMetricsFile), options.resume ? state.step : -1);
+
+  Progress progress("train", total, "step", options.progress);
+  progress.update(state.step);
+  const auto session_start = std::chrono::steady_clock::now();
+  auto interval_start = session_start;
+  const double elapsed_before = state.elapsed_s;
+  auto elapsed_now = [&] {
+    return elapsed_before +
+           std::chrono::duration<double>(std::chrono::steady_clock::now() - session_start).count();
+  };
+  torch::Tensor permutation;
+  int64_t permutation_epoch = -1;
+  double last_grad_norm = 0.0;
+  double last_lr = tc.lr;
+
+  while (state.step < total) {
+    const int64_t epoch = state.step / spe;
+    const int64_t position = state.step % spe;
+    if (permutation_epoch != epoch) {
+      permutation = epoch_permutation(tc.seed, epoch, n);
+      permutation_epoch = epoch;
+    }
+    const torch::Tensor indices = permutation.slice(0, position * batch, (position + 1) * batch);
+    last_lr = learning_rate(config, state.step, total);
+    for (auto& group : optimizer.param_groups()) {
+      static_cast<torch::optim::AdamWOptions&>(group.options()).lr(last_lr);
+    }
+    module.train();
+    optimizer.zero_grad();
+    torch::Tensor loss = task.train_loss(indices, device);
+    const double loss_value = loss.item<double>();
+    if (!std::isfinite(loss_value)) {
+      throw Error("train: the loss became non-finite (" + std::to_string(loss_value) +
+                  ") at step " + std::to_string(state.step + 1) + " (epoch " +
+                  std::to_string(epoch + 1) + "); training stopped. " + last_path +
+                  " keeps the last good save; lower train.lr or check the data for NaN/Inf");
+    }
+    loss.backward();
+    std::vector<torch::Tensor> parameters = module.parameters();
+    const double clip = tc.grad_clip_norm > 0 ? tc.grad_clip_norm
+                                              : std::numeric_limits<double>::infinity();
+    last_grad_norm = torch::nn::utils::clip_grad_norm_(parameters, clip);
+    if (!std::isfinite(last_grad_norm)) {
+      throw Error("train: the gradient norm became non-finite at step " +
+                  std::to_string(state.step + 1) + "; training stopped. " + last_path +
+                  " keeps the last good save; lower train.lr");
+    }
+    optimizer.step();
+    ++state.step;
+    state.log_loss_sum += loss_value;
+    ++state.log_count;
+    state.val_loss_sum += loss_value;
+    ++state.val_count;
+    const int64_t epoch_number = (state.step - 1) / spe + 1;
+
+    if (state.step % tc.log_every == 0 || state.step == total) {
+      const auto now = std::chrono::steady_clock::now();
+      const double interval_s = std::chrono::duration<double>(now - interval_start).count();
+      interval_start = now;
+      log.append({{"step", state.step},
+                  {"epoch", epoch_number},
+                  {"loss", state.log_loss_sum / static_cast<double>(state.log_count)},
+                  {"lr", last_lr},
+                  {"grad_norm", last_grad_norm},
+                  {"samples_per_s", interval_s > 0 ? static_cast<double>(state.log_count * batch) /
+                                                         interval_s
+                                                   : 0.0},
+                  {"elapsed_s", elapsed_now()}});
+      state.log_loss_sum = 0.0;
+      state.log_count = 0;
+    }
+
+    const bool validate_now = tc.eval_every > 0 ? state.step % tc.eval_every == 0
+                                                : state.step % spe == 0;
+    bool saved_last = false;
+    if (validate_now || state.step == total) {
+      module.eval();
+      Validation v;
+      {
+        torch::NoGradGuard no_grad;
+        v = task.validate(device);
+      }
+      Json record = {{"step", state.step},
+                     {"epoch", epoch_number},
+                     {"loss", state.val_loss_sum / static_cast<double>(std::max<int64_t>(1, state.val_count))},
+                     {"val_loss", v.loss},
+                     {"val_score", v.score},
+                     {"elapsed_s", elapsed_now()}};
+      for (auto it = v.metrics.begin(); it != v.metrics.end(); ++it) {
+        record["val_" + it.key()] = it.value();
+      }
+      log.append(record);
+      state.val_loss_sum = 0.0;
+      state.val_count = 0;
+      summary.last_validation = v;
+      state.elapsed_s = elapsed_now();
+      if (v.score > state.best_score) {
+        state.best_score = v.score;
+        state.best_step = state.step;
+        save_checkpoint(best_path, module, optimizer, state);
+      }
+      if (config.save_every == 0) {
+        save_checkpoint(last_path, module, optimizer, state);
+        saved_last = true;
+      }
+    }
+    const bool stop = options.stop_at_step > 0 && state.step >= options.stop_at_step;
+    if (!saved_last && (state.step == total || stop ||
+                        (config.save_every > 0 && state.step % config.save_every == 0))) {
+      state.elapsed_s = elapsed_now();
+      save_checkpoint(last_path, module, optimizer, state);
+    }
+    char note[64];
+    std::snprintf(note, sizeof note, "loss %.4f", loss_value);
+    progress.update(state.step, note);
+    if (stop) break;
+  }
+  progress.finish();
+  summary.steps = state.step;
+  summary.best_score = state.best_score;
+  summary.best_step = state.best_step;
+  summary.finished = state.step >= total;
+  summary.train_time_s = state.elapsed_s;
+  return summary;
+}
+
+int64_t load_checkpoint_weights(torch::nn::Module& module, const std::string& path) {
+  torch::Device device(torch::kCPU);
+  const auto parameters = module.parameters();
+  if (!parameters.empty()) device = parameters.front().device();
+  auto archive = open_checkpoint(path, device);
+  load_model_part(archive, module, path);
+  c10::IValue meta;
+  archive.read("meta", meta);
+  return Json::parse(meta.toStringRef()).at("step").get<int64_t>();
+}
+
+int64_t count_parameters(const torch::nn::Module& module) {
+  int64_t count = 0;
+  for (const auto& p : module.parameters()) {
+    if (p.requires_grad()) count += p.numel();
+  }
+  return count;
+}
+
+Json parameter_report(const torch::nn::Module& module) {
+  Json modules = Json::object();
+  for (const auto& child : module.named_children()) {
+    modules[child.key()] = count_parameters(*child.value());
+  }
+  int64_t own = 0;
+  for (const auto& p : module.named_parameters(/*recurse=*/false)) {
+    if (p.value().requires_grad()) own += p.value().numel();
+  }
+  if (own > 0) modules["(own)"] = own;
+  return {{"num_params", count_parameters(module)}, {"modules", modules}};
+}
+
+}  // namespace craft

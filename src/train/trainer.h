@@ -1,0 +1,89 @@
+#pragma once
+// The generic optimisation loop every CRAFT model trains with (estimators and policies):
+// AdamW, seeded shuffling, gradient clipping, a non-finite-loss stop, metrics.jsonl, a
+// progress bar with ETA, validation every epoch (or every eval_every steps), and atomic
+// best/last checkpoints carrying model, optimizer, RNG state and step, so that a resumed run
+// ends bit-identical to an uninterrupted one on the CPU (same seed and thread count).
+//
+// A model plugs in by implementing TrainTask: it owns the module and the data and says how
+// to compute a batch's loss and how to validate.
+
+#include <torch/nn/module.h>
+#include <torch/types.h>
+
+#include <cstdint>
+#include <string>
+
+#include "core/config.h"
+
+namespace craft {
+
+/// TrainConfig (core/config.h) plus the loop settings only the trainer reads.
+struct TrainerConfig {
+  TrainConfig base;
+  std::string schedule = "cosine";  ///< learning rate: "constant" or "cosine" (to 0 at the end)
+  int64_t warmup_steps = 0;          ///< linear warm-up from 0 before the schedule
+  int64_t save_every = 0;            ///< steps between last.pt saves; 0 = at each validation
+  void validate(const std::string& source = "") const;
+};
+/// Parses the "train" object: TrainConfig's keys plus schedule, warmup_steps, save_every.
+TrainerConfig trainer_config_from_json(const Json& train, const std::string& source = "");
+Json to_json(const TrainerConfig& config);
+
+/// One validation pass. `score` picks best.pt (higher is better).
+struct Validation {
+  double loss = 0.0;
+  double score = 0.0;
+  Json metrics = Json::object();  ///< logged with a "val_" prefix
+};
+
+class TrainTask {
+ public:
+  virtual ~TrainTask() = default;
+  /// The module being trained (its parameters go to the optimizer; it moves to the device).
+  virtual torch::nn::Module& module() = 0;
+  virtual int64_t num_train_samples() const = 0;
+  /// The scalar loss of a batch of training sample indices [B] (int64, CPU), with the module
+  /// in train mode, on `device`.
+  virtual torch::Tensor train_loss(const torch::Tensor& indices, const torch::Device& device) = 0;
+  /// A validation pass (the module is put in eval mode, under no-grad, by the trainer).
+  virtual Validation validate(const torch::Device& device) = 0;
+};
+
+struct TrainerOptions {
+  std::string run_dir;       ///< prepared run folder (train/run_folder.h)
+  bool resume = false;       ///< continue from run_dir/last.pt
+  std::string device = "cpu";  ///< resolved device ("cpu" or "cuda")
+  bool progress = true;      ///< draw the progress bar
+  /// Stop (after saving last.pt) once this step is reached; 0 = run to the end. Simulates an
+  /// interruption in tests and lets a job array cut a run into time slices.
+  int64_t stop_at_step = 0;
+};
+
+struct TrainSummary {
+  int64_t steps = 0;         ///< optimizer steps done in total
+  int64_t total_steps = 0;   ///< steps the config asks for
+  int64_t steps_per_epoch = 0;
+  double best_score = 0.0;
+  int64_t best_step = 0;
+  double train_time_s = 0.0;  ///< this session's wall time in the loop
+  bool finished = false;      ///< reached total_steps
+  Validation last_validation;
+};
+
+/// Trains `task` under `config`. Error when the loss or gradient turns non-finite (naming
+/// the step; last.pt from the previous save is kept) or when a resume checkpoint does not
+/// match the module.
+TrainSummary run_training(TrainTask& task, const TrainerConfig& config,
+                          const TrainerOptions& options);
+
+/// Loads the model part of a checkpoint written by run_training into `module`, checking
+/// every parameter's and buffer's shape. Returns the checkpoint's step.
+int64_t load_checkpoint_weights(torch::nn::Module& module, const std::string& path);
+
+/// Trainable parameter count.
+int64_t count_parameters(const torch::nn::Module& module);
+/// {"num_params", "modules": {child name: trainable count}}.
+Json parameter_report(const torch::nn::Module& module);
+
+}  // namespace craft

@@ -1,0 +1,48 @@
+// `craft demo` end to end at a tiny size: the real simulator, real training, real rollouts.
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+
+#include "core/config.h"
+#include "core/fs.h"
+#include "test_util.h"
+
+namespace craft {
+namespace {
+
+TEST(CliDemo, RunsThePipelineEndToEnd) {
+  test::TempDir dir;
+  const std::string out = dir.file("demo");
+  const auto r = test::run_craft("-q demo --out " + out +
+                                 " --episodes 10 --epochs 1 --windows-per-class 16 --rollouts 1");
+  ASSERT_EQ(r.exit_code, 0) << r.out << r.err;
+  for (const char* heading : {"[1/5]", "[3/5]", "Table 1", "[5/5]", "Pictures:"}) {
+    EXPECT_NE(r.out.find(heading), std::string::npos) << heading << "\n" << r.out;
+  }
+  const Json summary = load_json_file(out + "/demo.json");
+  EXPECT_EQ(summary["dataset"]["episodes"], 10);
+  for (const char* model : {"cwt_cnn", "seq_mlp"}) {
+    const Json& e = summary["estimators"][model];
+    EXPECT_EQ(e["confusion"].size(), 3u) << model;
+    EXPECT_GT(e["num_params"].get<int64_t>(), 0) << model;
+  }
+  EXPECT_TRUE(summary["rollouts"]["sufficient"].contains("success_rate"));
+  ASSERT_FALSE(summary["pictures"].empty());
+  for (const auto& picture : summary["pictures"]) {
+    EXPECT_GT(std::filesystem::file_size(picture.get<std::string>()), 1000u) << picture;
+  }
+}
+
+TEST(CliDemo, RefusesANonEmptyFolder) {
+  test::TempDir dir;
+  write_file_atomic(dir.file("x"), "x");
+  const auto r = test::run_craft("demo --out " + dir.path());
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("craft demo: error: " + dir.path() + ": expected a new or empty folder"),
+            std::string::npos)
+      << r.err;
+}
+
+}  // namespace
+}  // namespace craft

@@ -1,0 +1,208 @@
+// Policy dataset (ACT's chunk padding, statistics, cache) and the policy training run
+// (run folder, checkpoints with statistics, resume) on small synthetic episodes.
+
+#include <gtest/gtest.h>
+#include <torch/torch.h>
+
+#include <cmath>
+#include <random>
+#include <string>
+
+#include "core/fs.h"
+#include "datasets/episode.h"
+#include "datasets/policy_dataset.h"
+#include "policy/act_policy.h"
+#include "policy/policy_config.h"
+#include "policy/policy_run.h"
+#include "train/run_folder.h"
+#include "train/trainer.h"
+
+namespace craft {
+namespace {
+
+std::string temp_dir() {
+  std::string pattern = ::testing::TempDir() + "craft-policy-data-XXXXXX";
+  EXPECT_NE(mkdtemp(pattern.data()), nullptr);
+  return pattern;
+}
+
+/// T steps at 50 Hz, 3 cameras 24x32, 14-dim qpos/qvel/action, 1 kHz tactile, labels.
+Episode synthetic_episode(int64_t steps, uint64_t seed, const std::string& torque) {
+  std::mt19937_64 rng(seed);
+  std::normal_distribution<float> normal(0.0f, 1.0f);
+  Episode ep;
+  ep.sim = true;
+  ep.torque_condition = torque;
+  ep.task = "unscrew";
+  ep.tactile_rate_hz = 1000.0;
+  ep.qpos = NdArray<float>({steps, 14});
+  ep.qvel = NdArray<float>({steps, 14});
+  ep.action = NdArray<float>({steps, 14});
+  for (int64_t t = 0; t < steps; ++t) {
+    for (int64_t j = 0; j < 14; ++j) {
+      const float phase = 0.1f * static_cast<float>(t) + 0.3f * static_cast<float>(j);
+      ep.qpos.row(t)[j] = std::sin(phase) + 0.01f * normal(rng);
+      ep.qvel.row(t)[j] = std::cos(phase);
+      ep.action.row(t)[j] = std::sin(phase + 0.1f);
+    }
+  }
+  for (const char* cam : {"global", "left_wrist", "right_wrist"}) {
+    NdArray<uint8_t> frames({steps, 24, 32, 3});
+    for (auto& v : frames.data) v = static_cast<uint8_t>(rng() % 256);
+    ep.images[cam] = frames;
+  }
+  const int64_t samples = steps * 20;
+  ep.tactile = NdArray<float>({samples, 2, 5});
+  for (int64_t i = 0; i < samples; ++i) {
+    for (int64_t m = 0; m < 10; ++m) {
+      ep.tactile.row(i)[m] = 50.0f + (i > samples / 2 ? 30.0f : 0.0f) + 0.5f * normal(rng);
+    }
+  }
+  ep.labels.resize(static_cast<size_t>(steps));
+  for (int64_t t = 0; t < steps; ++t) ep.labels[t] = static_cast<uint8_t>(t * 3 / steps);
+  return ep;
+}
+
+models::ActOptions tiny_model(bool tactile) {
+  models::ActOptions o;
+  o.cameras = {"global", "left_wrist", "right_wrist"};
+  o.image_height = 32;
+  o.image_width = 32;
+  o.chunk_size = 8;
+  o.d_model = 32;
+  o.dim_feedforward = 64;
+  o.nheads = 2;
+  o.enc_layers = 1;
+  o.vae_enc_layers = 1;
+  o.latent_dim = 4;
+  if (tactile) {
+    o.qvel_dim = 14;
+    o.sa_sensors = 2;
+    o.sa_height = 16;
+    o.sa_width = 16;
+    o.affordance_token = true;
+  }
+  return o;
+}
+
+policy::PolicyDataConfig tiny_data() {
+  policy::PolicyDataConfig d;
+  d.tactile = {{"sa_height", 16}, {"sa_width", 16}};
+  return d;
+}
+
+TEST(PolicyDataset, ChunksArePaddedAsAct) {
+  const std::string dir = temp_dir();
+  write_episode(dir + "/ep0.hdf5", synthetic_episode(20, 1, "sufficient"));
+  write_episode(dir + "/ep1.hdf5", synthetic_episode(12, 2, "sufficient"));
+  const models::ActOptions o = tiny_model(true);
+  PolicyDataset data({dir + "/ep0.hdf5", dir + "/ep1.hdf5"}, o, tiny_data());
+  ASSERT_EQ(data.num_samples(), 32);
+  EXPECT_EQ(data.locate(19), (std::pair<int64_t, int64_t>{0, 19}));
+  EXPECT_EQ(data.locate(25), (std::pair<int64_t, int64_t>{1, 5}));
+  const policy::NormStats stats = data.compute_stats();
+  ASSERT_EQ(stats.sa.size(), 2);
+  const models::ActInputs in = data.batch({25, 3}, stats, torch::kCPU);
+  // Sample 25 = episode 1 step 5 of 12: 7 valid chunk steps, 1 padded.
+  EXPECT_EQ(in.is_pad[0].sum().item<int64_t>(), 1);
+  EXPECT_TRUE(in.is_pad[0][7].item<bool>());
+  EXPECT_EQ(in.is_pad[1].sum().item<int64_t>(), 0);
+  const Episode ep1 = read_episode(dir + "/ep1.hdf5", {false, {}});
+  for (int64_t j = 0; j < 8; ++j) {
+    // Valid steps are a_{t+j}; the padded one is raw zero, i.e. -mean/std after normalising.
+    const float raw = j < 7 ? ep1.action.row(5 + j)[3] : 0.0f;
+    const float want = static_cast<float>((raw - stats.action.mean[3]) / stats.action.std[3]);
+    EXPECT_NEAR(in.actions[0][j][3].item<float>(), want, 1e-5) << j;
+  }
+  EXPECT_EQ(in.images.sizes(), (std::vector<int64_t>{2, 3, 3, 32, 32}));
+  EXPECT_EQ(in.sa.sizes(), (std::vector<int64_t>{2, 2, 1, 16, 16}));
+  EXPECT_EQ(in.affordance[0][ep1.labels[5]].item<float>(), 1.0f);
+  EXPECT_NEAR(in.qpos[0][2].item<float>(),
+              (ep1.qpos.row(5)[2] - stats.qpos.mean[2]) / stats.qpos.std[2], 1e-5);
+}
+
+TEST(PolicyDataset, StatisticsAreActsClippedUnbiasedStd) {
+  const std::string dir = temp_dir();
+  Episode ep = synthetic_episode(10, 3, "sufficient");
+  for (int64_t t = 0; t < 10; ++t) ep.qpos.row(t)[0] = 2.0f;  // constant: std clips to 0.01
+  write_episode(dir + "/ep.hdf5", ep);
+  PolicyDataset data({dir + "/ep.hdf5"}, tiny_model(false), tiny_data());
+  const policy::NormStats s = data.compute_stats();
+  EXPECT_NEAR(s.qpos.mean[0], 2.0, 1e-6);
+  EXPECT_DOUBLE_EQ(s.qpos.std[0], 0.01);
+  double mean = 0, m2 = 0;
+  for (int64_t t = 0; t < 10; ++t) mean += ep.action.row(t)[5] / 10.0;
+  for (int64_t t = 0; t < 10; ++t) m2 += std::pow(ep.action.row(t)[5] - mean, 2);
+  EXPECT_NEAR(s.action.std[5], std::sqrt(m2 / 9.0), 1e-6);
+}
+
+TEST(PolicyDataset, CacheKeepsEpisodesWithinBudget) {
+  const std::string dir = temp_dir();
+  for (int i = 0; i < 3; ++i) {
+    write_episode(dir + "/ep" + std::to_string(i) + ".hdf5", synthetic_episode(10, 10 + i, ""));
+  }
+  const models::ActOptions o = tiny_model(false);
+  policy::PolicyDataConfig d = tiny_data();
+  d.cache_mb = 1;  // one episode is ~0.1 MiB: all three fit
+  PolicyDataset data({dir + "/ep0.hdf5", dir + "/ep1.hdf5", dir + "/ep2.hdf5"}, o, d);
+  const int64_t one = data.episode(0).bytes();
+  data.episode(1);
+  data.episode(2);
+  EXPECT_EQ(data.cached_bytes(), 3 * one);
+  d.cache_mb = 0;  // nothing fits: only the episode in use is held
+  PolicyDataset uncached({dir + "/ep0.hdf5", dir + "/ep1.hdf5"}, o, d);
+  EXPECT_EQ(uncached.episode(1).num_steps, 10);
+  EXPECT_EQ(uncached.cached_bytes(), 0);
+}
+
+TEST(PolicyRun, TrainsSavesStatsAndResumes) {
+  const std::string data = temp_dir();
+  for (int i = 0; i < 5; ++i) {
+    write_episode(data + "/ep" + std::to_string(i) + ".hdf5",
+                  synthetic_episode(16, 20 + i, i % 2 ? "sufficient" : "insufficient"));
+  }
+  Json config = {{"kind", "policy"},
+                 {"model", models::to_json(tiny_model(true))},
+                 {"policy", {{"n_action_steps", 1}, {"temporal_ensemble", true}}},
+                 {"data", policy::to_json(tiny_data())},
+                 {"train",
+                  {{"steps", 12},
+                   {"batch_size", 4},
+                   {"lr", 1e-3},
+                   {"log_every", 4},
+                   {"eval_every", 6},
+                   {"seed", 3u}}},
+                 {"compute", {{"threads", 1}, {"device", "cpu"}}}};
+  const std::string out = temp_dir() + "/run";
+  policy::PolicyTrainOptions options;
+  options.data_dir = data;
+  options.out_dir = out;
+  options.progress = false;
+  options.stop_at_step = 6;
+  Json run = policy::train_policy_run(config, "test", options);
+  EXPECT_EQ(run.at("status"), "stopped");
+  for (const char* f : {"config.json", "run.json", "split.json", "stats.json", "metrics.jsonl",
+                        "last.pt", "best.pt"}) {
+    EXPECT_TRUE(path_exists(run_file(out, f))) << f;
+  }
+  options.resume = true;
+  options.stop_at_step = 0;
+  run = policy::train_policy_run(Json(), "test", options);
+  EXPECT_EQ(run.at("status"), "finished");
+  EXPECT_EQ(run.at("steps"), 12);
+  const auto metrics = read_metrics(run_file(out, "metrics.jsonl"));
+  bool saw_val = false;
+  for (const auto& m : metrics) saw_val |= m.contains("val_l1") && m.contains("val_kl");
+  EXPECT_TRUE(saw_val);
+
+  // The checkpoint carries the statistics: a fresh policy loading best.pt gets them.
+  const policy::NormStats saved =
+      policy::norm_stats_from_json(load_json_file(run_file(out, "stats.json")), "stats.json");
+  policy::ActPolicy pol(tiny_model(true), {});
+  load_checkpoint_weights(*pol.module(), run_file(out, "best.pt"));
+  EXPECT_NEAR(pol.stats().action.mean[4], saved.action.mean[4], 1e-6);
+  EXPECT_NEAR(pol.stats().sa.std[1], saved.sa.std[1], 1e-5);
+}
+
+}  // namespace
+}  // namespace craft

@@ -1,0 +1,234 @@
+// Export and the robot runtime on a real (tiny) trained estimator: bundle round trip, refusal
+// of tampered bundles, train/serve parity, the mode switch in the loop and bad-input handling.
+
+#include <gtest/gtest.h>
+#include <torch/torch.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <limits>
+
+#include "core/config.h"
+#include "core/fs.h"
+#include "craft/runtime.h"
+#include "estimator/estimator_config.h"
+#include "estimator/estimator_model.h"
+#include "models/state_dict.h"
+#include "runtime/bundle.h"
+#include "runtime/export.h"
+#include "signals/tactile.h"
+#include "test_util.h"
+
+namespace craft::runtime {
+namespace {
+
+namespace fs = std::filesystem;
+
+/// One trained estimator run and its bundle, shared by the tests of this file (training is the
+/// slow part).
+class RuntimeBundle : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    root_ = new test::TempDir();
+    const std::string data = root_->file("data");
+    make_dirs(data);
+    for (int i = 0; i < 5; ++i) {
+      Episode ep = test::make_episode(200, 1000.0, false);
+      ep.torque_condition = i % 2 ? "insufficient" : "sufficient";
+      // Class-dependent tones so the tiny network has something to see.
+      const auto ends = tactile_step_ends(ep);
+      for (int64_t t = 0, s = 0; t < ep.num_steps(); ++t) {
+        const double f = 30.0 + 60.0 * ep.labels[t];
+        for (; s < ends[t]; ++s) {
+          for (int c = 0; c < 10; ++c) {
+            ep.tactile.data[s * 10 + c] +=
+                3.0f * static_cast<float>(std::sin(2 * M_PI * f * s / 1000.0));
+          }
+        }
+      }
+      write_episode(data + "/episode_" + std::to_string(i) + ".hdf5", ep);
+    }
+    std::ofstream(root_->file("recovery.json")) << R"({"format": "craft-recovery-trajectory",
+      "version": 1, "control_rate_hz": 50, "arm": "left",
+      "joints": ["j1","j2","j3","j4","j5","j6","j7","gripper"],
+      "waypoints": [[0,0,0,0,0,0,0,0.01],[0.1,0,0,0,0,0,0,0.01],[0.2,0,0,0,0,0,0,0.01],
+                    [0.3,0,0,0,0,0,0,0.01]]})";
+    const std::string config = std::string(CRAFT_SOURCE_DIR) + "/configs/estimator_cwt_cnn.json";
+    const auto train = test::run_craft("-q --threads 1 train --config " + config + " --data " +
+                                       data + " --out " + root_->file("run") +
+                                       " --set train.epochs=1 --set data.windows_per_class=8");
+    ASSERT_EQ(train.exit_code, 0) << train.err;
+    const auto exported =
+        test::run_craft("export --estimator " + root_->file("run") + " --recovery " +
+                        root_->file("recovery.json") + " --out " + root_->file("bundle"));
+    ASSERT_EQ(exported.exit_code, 0) << exported.err;
+  }
+  static void TearDownTestSuite() { delete root_; }
+
+  /// A copy of the bundle to tamper with.
+  std::string copy_bundle() {
+    const std::string copy = scratch_.file("bundle" + std::to_string(copies_++));
+    fs::copy(root_->file("bundle"), copy, fs::copy_options::recursive);
+    return copy;
+  }
+
+  static test::TempDir* root_;
+  test::TempDir scratch_;
+  int copies_ = 0;
+};
+
+test::TempDir* RuntimeBundle::root_ = nullptr;
+
+TEST_F(RuntimeBundle, ManifestDescribesEverything) {
+  const Json m = verify_bundle(root_->file("bundle"));
+  EXPECT_EQ(m["models"]["estimator"]["type"], "cwt_cnn");
+  EXPECT_EQ(m["io"]["action_dim"], 16);
+  EXPECT_EQ(m["io"]["joint_names"].size(), 16u);
+  EXPECT_EQ(m["io"]["tactile_rate_hz"], 1000.0);
+  EXPECT_EQ(m["io"]["classes"], Json::parse(R"(["no-contact","success","failure"])"));
+  EXPECT_TRUE(m["filter"].contains("ema_alpha"));
+  EXPECT_EQ(m["files"].size(), 3u);
+  EXPECT_EQ(m["library_version"], CRAFT_VERSION);
+}
+
+TEST_F(RuntimeBundle, WeightsReadInPythonTorch) {
+  if (!test::python_has("torch")) GTEST_SKIP() << "no python3-torch";
+  const auto r = test::run_command(
+      "/usr/bin/python3 -c \"import torch; d = torch.load('" + root_->file("bundle") +
+      "/estimator/weights.pt'); print(len(d), sum(v.numel() for v in d.values()))\"");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const models::NamedTensors w =
+      models::load_named_tensors(root_->file("bundle") + "/estimator/weights.pt");
+  int64_t numel = 0;
+  for (const auto& [name, t] : w) numel += t.numel();
+  EXPECT_EQ(r.out, std::to_string(w.size()) + " " + std::to_string(numel) + "\n");
+}
+
+TEST_F(RuntimeBundle, TamperedMissingOrMismatchedBundlesAreRefused) {
+  std::unique_ptr<Runtime> rt;
+  {
+    const std::string b = copy_bundle();
+    std::fstream f(b + "/estimator/weights.pt", std::ios::in | std::ios::out | std::ios::binary);
+    f.seekp(200);
+    f.put('\x7f');
+    f.close();
+    const Status s = Runtime::load(b, {}, &rt);
+    EXPECT_EQ(s.code, StatusCode::kCorrupt) << s.message;
+    EXPECT_NE(s.message.find("weights.pt: sha256: expected"), std::string::npos) << s.message;
+  }
+  {
+    const std::string b = copy_bundle();
+    fs::remove(b + "/recovery.json");
+    const Status s = Runtime::load(b, {}, &rt);
+    EXPECT_EQ(s.code, StatusCode::kNotFound) << s.message;
+  }
+  {
+    // A manifest edited consistently (checksums recomputed) but whose tensor shapes lie.
+    const std::string b = copy_bundle();
+    Json m = load_json_file(b + "/manifest.json");
+    auto& tensors = m["models"]["estimator"]["tensors"];
+    const std::string first = tensors.begin().key();
+    tensors[first] = Json::array({7, 7});
+    m.erase("files");
+    write_manifest(b, m, {"estimator/config.json", "estimator/weights.pt", "recovery.json"});
+    const Status s = Runtime::load(b, {}, &rt);
+    EXPECT_EQ(s.code, StatusCode::kCorrupt) << s.message;
+    EXPECT_NE(s.message.find(first + ": expected [7, 7]"), std::string::npos) << s.message;
+  }
+  {
+    const Status s = Runtime::load(scratch_.file("nothing"), {}, &rt);
+    EXPECT_FALSE(s.ok());
+    EXPECT_FALSE(s.message.empty());
+  }
+}
+
+TEST_F(RuntimeBundle, StepMatchesTheOfflineModel) {
+  std::unique_ptr<Runtime> rt;
+  const Status s = Runtime::load(root_->file("bundle"), {}, &rt);
+  ASSERT_TRUE(s.ok()) << s.message;
+  const Episode ep = read_episode(root_->file("data") + "/episode_1.hdf5");
+  const auto ends = tactile_step_ends(ep);
+
+  // Offline: the dataset path's transform and the exported weights.
+  const std::string b = root_->file("bundle");
+  const EstimatorConfig config =
+      estimator_config_from_json(load_json_file(b + "/estimator/config.json"), "config");
+  const signals::TactileEpisodeTransform offline(ep, config.signals);
+  const Json manifest = load_json_file(b + "/manifest.json");
+  const auto shape = manifest["models"]["estimator"]["input"]["shape"].get<std::vector<int64_t>>();
+  EstimatorNet net = make_estimator_net(config.model, shape);
+  models::load_module_state(*net.module, models::load_named_tensors(b + "/estimator/weights.pt"),
+                            "w");
+  net.module->eval();
+
+  StepResult result = rt->make_result();
+  std::vector<float> nominal(16, 0.25f);
+  double max_error = 0.0;
+  for (int64_t t = 0; t < ep.num_steps(); ++t) {
+    Observation obs;
+    obs.time_s = (t + 1) / 50.0;
+    obs.qpos = ep.qpos.row(t);
+    obs.qvel = ep.qvel.row(t);
+    const int64_t first = t == 0 ? 0 : ends[t - 1];
+    obs.tactile = ep.tactile.data.data() + first * 10;
+    obs.tactile_samples = ends[t] - first;
+    obs.nominal_action = nominal.data();
+    ASSERT_TRUE(rt->step(obs, &result).ok());
+    if (t % 25 != 0) continue;
+    const signals::TactileStepOutput out = offline.step(t);
+    std::vector<int64_t> batch = {1};
+    batch.insert(batch.end(), shape.begin(), shape.end());
+    torch::NoGradGuard no_grad;
+    const torch::Tensor p = torch::softmax(
+        net.forward(torch::from_blob(const_cast<float*>(out.scalograms.data.data()), batch)), 1);
+    for (int k = 0; k < 3; ++k) {
+      max_error = std::max(max_error, std::abs(static_cast<double>(p[0][k].item<float>()) -
+                                               result.z_probabilities[static_cast<size_t>(k)]));
+    }
+  }
+  EXPECT_LT(max_error, 1e-5);
+}
+
+TEST_F(RuntimeBundle, BadInputsHoldAndAreReported) {
+  std::unique_ptr<Runtime> rt;
+  ASSERT_TRUE(Runtime::load(root_->file("bundle"), {}, &rt).ok());
+  StepResult r = rt->make_result();
+  std::vector<float> qpos(16, 0.1f), nominal(16, 0.5f), tactile(20 * 10, 40.0f);
+  Observation obs;
+  obs.qpos = qpos.data();
+  obs.nominal_action = nominal.data();
+  obs.tactile = tactile.data();
+  obs.tactile_samples = 20;
+  obs.time_s = 0.02;
+  ASSERT_TRUE(rt->step(obs, &r).ok());
+  EXPECT_EQ(r.flags, 0u);
+  EXPECT_FLOAT_EQ(r.action[3], 0.5f);
+
+  nominal[3] = std::numeric_limits<float>::quiet_NaN();
+  obs.time_s = 0.04;
+  ASSERT_TRUE(rt->step(obs, &r).ok());
+  EXPECT_TRUE(r.flags & kNonFiniteInput);
+  EXPECT_TRUE(r.flags & kHeld);
+  EXPECT_FLOAT_EQ(r.action[3], 0.5f) << "holds the previous command";
+
+  nominal[3] = 0.6f;
+  tactile[7] = std::numeric_limits<float>::infinity();
+  obs.time_s = 0.06;
+  ASSERT_TRUE(rt->step(obs, &r).ok());
+  EXPECT_TRUE(r.flags & kTactileMissing);
+  EXPECT_FALSE(r.flags & kHeld) << "a corrupt tactile packet does not stop the policy";
+
+  obs.tactile_samples = 0;
+  obs.time_s = 0.08;
+  ASSERT_TRUE(rt->step(obs, &r).ok());
+  EXPECT_TRUE(r.flags & kTactileMissing);
+
+  Observation null_qpos;
+  EXPECT_EQ(rt->step(null_qpos, &r).code, StatusCode::kInvalidArgument);
+  StepResult wrong;
+  EXPECT_EQ(rt->step(obs, &wrong).code, StatusCode::kInvalidArgument);
+}
+
+}  // namespace
+}  // namespace craft::runtime

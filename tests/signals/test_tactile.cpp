@@ -1,0 +1,325 @@
+// The per-step tactile transform: streaming == offline (the train/serve contract), frame reuse,
+// each output against its definition, config JSON and every refusal.
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+
+#include "core/error.h"
+#include "signals/butterworth.h"
+#include "signals/cwt.h"
+#include "signals/kde.h"
+#include "signals/tactile.h"
+#include "test_util.h"
+
+namespace craft::signals {
+namespace {
+
+/// An episode whose tactile signals have a DC level per magnetometer, a press, a 60 Hz and a
+/// 170 Hz vibration burst and noise.
+Episode vibrating_episode(int64_t steps, double rate, uint64_t seed = 5) {
+  Episode ep = test::make_episode(steps, rate, false);
+  std::mt19937_64 rng(seed);
+  std::normal_distribution<double> noise;
+  const int64_t n = ep.num_tactile_samples();
+  for (int64_t i = 0; i < n; ++i) {
+    const double t = static_cast<double>(i) / rate;
+    for (int c = 0; c < 10; ++c) {
+      double v = 40.0 + 2.0 * c + 0.05 * noise(rng);
+      if (t > 0.5) v += 3.0 * (1 + c % 5) / 5.0;
+      if (t > 0.7 && t < 1.2) v += 0.8 * std::sin(2 * M_PI * 60 * t + c);
+      if (t > 1.0 && t < 1.5) v += 0.4 * std::sin(2 * M_PI * 170 * t * (rate / 1000.0) * 0.5 + c);
+      ep.tactile.data[static_cast<size_t>(i * 10 + c)] = static_cast<float>(v);
+    }
+  }
+  return ep;
+}
+
+double max_abs_diff(const NdArray<float>& a, const NdArray<float>& b) {
+  EXPECT_EQ(a.shape, b.shape);
+  double worst = 0;
+  for (size_t i = 0; i < std::min(a.data.size(), b.data.size()); ++i) {
+    worst = std::max(worst, static_cast<double>(std::abs(a.data[i] - b.data[i])));
+  }
+  return worst;
+}
+
+void expect_stream_equals_offline(const Episode& ep, const TactileTransformConfig& config) {
+  TactileEpisodeTransform offline(ep, config);
+  TactileStream stream(config, ep.tactile_rate_hz, ep.tactile_layout_mm);
+  const auto ends = tactile_step_ends(ep);
+  ASSERT_EQ(offline.num_steps(), static_cast<int64_t>(ends.size()));
+  TactileStepOutput online, batch;
+  int64_t start = 0;
+  for (int64_t t = 0; t < offline.num_steps(); ++t) {
+    const int64_t end = ends[static_cast<size_t>(t)];
+    stream.push(ep.tactile.data.data() + start * 10, end - start);
+    start = end;
+    stream.outputs(online);
+    offline.step(t, batch);
+    ASSERT_LE(max_abs_diff(online.scalograms, batch.scalograms), 1e-6) << "step " << t;
+    ASSERT_LE(max_abs_diff(online.bandpassed, batch.bandpassed), 1e-6) << "step " << t;
+    ASSERT_LE(max_abs_diff(online.sa_images, batch.sa_images), 1e-6) << "step " << t;
+  }
+  EXPECT_GT(stream.frames_completed(), config.num_frames);
+}
+
+TEST(TactileTransform, StreamEqualsOfflineWithDefaults) {
+  const Episode ep = vibrating_episode(100, 1000.0);
+  expect_stream_equals_offline(ep, TactileTransformConfig{});
+}
+
+TEST(TactileTransform, StreamEqualsOfflineWithOverlapMaxAndPerFrameNormalisation) {
+  const Episode ep = vibrating_episode(80, 1000.0);
+  TactileTransformConfig c;
+  c.frame_hop_s = 0.128;
+  c.aggregation = "max";
+  c.normalization = "per_frame";
+  c.num_scales = 40;  // resampled to 64 rows
+  c.baseline_ut = std::vector<double>(10, 41.0);
+  expect_stream_equals_offline(ep, c);
+}
+
+TEST(TactileTransform, StreamEqualsOfflineAt500HzWithTimestamps) {
+  Episode ep = vibrating_episode(80, 500.0);
+  ep.t.clear();
+  for (int64_t t = 0; t < ep.num_steps(); ++t)
+    ep.t.push_back(0.02 * static_cast<double>(t) + 0.0195);
+  for (int64_t i = 0; i < ep.num_tactile_samples(); ++i) {
+    ep.tactile_t.push_back(static_cast<double>(i) / 500.0);
+  }
+  TactileTransformConfig c;
+  c.ra2_high_hz = 200.0;  // below Nyquist 250
+  c.aggregation = "rms";
+  expect_stream_equals_offline(ep, c);
+  EXPECT_EQ(c.resolved(500.0).frame_samples(), 128);
+}
+
+TEST(TactileTransform, ShapesAndChannelOrderFollowTheDocs) {
+  const Episode ep = vibrating_episode(70, 1000.0);
+  TactileTransformConfig c;
+  TactileEpisodeTransform offline(ep, c);
+  const auto out = offline.step(69);
+  EXPECT_EQ(out.scalograms.shape, (std::vector<int64_t>{16, 64, 64}));
+  EXPECT_EQ(out.bandpassed.shape, (std::vector<int64_t>{2, 2, 1024}));
+  EXPECT_EQ(out.sa_images.shape, (std::vector<int64_t>{2, 32, 32}));
+  EXPECT_EQ(offline.config().frame_samples(), 256);
+  EXPECT_EQ(offline.config().scalogram_channels(), 16);
+}
+
+/// The newest frame of (sensor, band) recomputed from the definition: each magnetometer's
+/// window minus its mean, |W| at the column centres, aggregated, log1p, fixed normalisation.
+TEST(TactileTransform, NewestFrameMatchesItsDefinition) {
+  const Episode ep = vibrating_episode(60, 1000.0);  // 1200 samples: 4 frames, newest ends 1024
+  TactileTransformConfig c = TactileTransformConfig{}.resolved(1000.0);
+  TactileEpisodeTransform offline(ep, c);
+  const auto out = offline.step(59);
+  const int64_t end = 1024, lw = c.cwt_window_samples();
+  for (int sensor = 0; sensor < 2; ++sensor) {
+    for (int band = 0; band < 2; ++band) {
+      CwtSpec spec{1000.0, band == 0 ? 5.0 : 20.0, band == 0 ? 150.0 : 200.0, 64, 6.0};
+      Cwt cwt(spec, lw, {static_cast<double>(lw - 256) + 1.5, 4, 64});
+      std::vector<float> agg(64 * 64, 0.0f), mag(64 * 64);
+      for (int m = 0; m < 5; ++m) {
+        std::vector<float> x(static_cast<size_t>(lw));
+        double mean = 0;
+        for (int64_t i = 0; i < lw; ++i) {
+          x[static_cast<size_t>(i)] =
+              ep.tactile.data[static_cast<size_t>((end - lw + i) * 10 + sensor * 5 + m)];
+          mean += x[static_cast<size_t>(i)];
+        }
+        mean /= static_cast<double>(lw);
+        for (float& v : x) v -= static_cast<float>(mean);
+        cwt.magnitude(x.data(), mag.data());
+        for (size_t i = 0; i < agg.size(); ++i) agg[i] += mag[i] / 5.0f;
+      }
+      const float* got = out.scalograms.data.data() + ((sensor * 2 + band) * 4 + 3) * 64 * 64;
+      double worst = 0;
+      for (size_t i = 0; i < agg.size(); ++i) {
+        worst = std::max(worst, std::abs(std::log1p(static_cast<double>(agg[i])) - got[i]));
+      }
+      EXPECT_LE(worst, 1e-5) << "sensor " << sensor << " band " << band;
+    }
+  }
+}
+
+TEST(TactileTransform, FramesAreReusedAndShiftThroughTheStack) {
+  const Episode ep = vibrating_episode(80, 1000.0);
+  TactileStream stream(TactileTransformConfig{}, 1000.0);
+  TactileStepOutput before, after;
+  const float zero = 0.0f;  // log1p(0) with fixed mean 0, std 1
+  stream.push(ep.tactile.data.data(), 255);
+  stream.outputs(before);
+  EXPECT_EQ(stream.frames_completed(), 0);
+  for (float v : before.scalograms.data) ASSERT_EQ(v, zero);
+  stream.push(ep.tactile.data.data() + 255 * 10, 1);
+  EXPECT_EQ(stream.frames_completed(), 1);
+  stream.push(ep.tactile.data.data() + 256 * 10, 256);
+  stream.outputs(before);
+  EXPECT_EQ(stream.frames_completed(), 2);
+  stream.push(ep.tactile.data.data() + 512 * 10, 256);
+  stream.outputs(after);
+  const int64_t fw = 64 * 64;
+  for (int sb = 0; sb < 4; ++sb) {
+    // Old slot 3 (newest) is new slot 2, bit for bit.
+    const float* newest_before = before.scalograms.data.data() + (sb * 4 + 3) * fw;
+    const float* same_after = after.scalograms.data.data() + (sb * 4 + 2) * fw;
+    for (int64_t i = 0; i < fw; ++i) ASSERT_EQ(newest_before[i], same_after[i]);
+  }
+  // Pushing no samples changes nothing.
+  stream.push(ep.tactile.data.data(), 0);
+  TactileStepOutput again;
+  stream.outputs(again);
+  EXPECT_EQ(max_abs_diff(again.scalograms, after.scalograms), 0.0);
+  stream.reset();
+  EXPECT_EQ(stream.samples_seen(), 0);
+  EXPECT_EQ(stream.frames_completed(), 0);
+}
+
+TEST(TactileTransform, BandpassedSeriesIsTheCausalFilterOfTheMagnetometerMean) {
+  const Episode ep = vibrating_episode(70, 1000.0);
+  TactileEpisodeTransform offline(ep, TactileTransformConfig{});
+  const auto out = offline.step(69);  // 1400 samples seen, last 1024 returned
+  for (int sensor = 0; sensor < 2; ++sensor) {
+    for (int band = 0; band < 2; ++band) {
+      SosFilter filter(
+          butter_bandpass(4, band == 0 ? 5.0 : 20.0, band == 0 ? 150.0 : 200.0, 1000.0));
+      std::vector<double> y;
+      for (int64_t i = 0; i < 1400; ++i) {
+        double mean = 0;
+        for (int m = 0; m < 5; ++m)
+          mean += ep.tactile.data[static_cast<size_t>(i * 10 + sensor * 5 + m)];
+        mean /= 5;
+        if (i == 0) filter.reset_steady(mean);
+        y.push_back(filter.process_one(mean));
+      }
+      const float* got = out.bandpassed.data.data() + (sensor * 2 + band) * 1024;
+      for (int64_t i = 0; i < 1024; ++i) ASSERT_NEAR(got[i], y[static_cast<size_t>(376 + i)], 1e-5);
+    }
+  }
+  // Early steps are zero-padded in front.
+  const auto early = offline.step(2);  // 60 samples
+  EXPECT_EQ(early.bandpassed.data[0], 0.0f);
+  EXPECT_EQ(early.bandpassed.data[1024 - 61], 0.0f);
+}
+
+TEST(TactileTransform, SaImageIsTheKdeOfRecentMeanMinusBaseline) {
+  const Episode ep = vibrating_episode(50, 1000.0);
+  TactileTransformConfig c;
+  TactileEpisodeTransform offline(ep, c);
+  const auto out = offline.step(49);  // 1000 samples seen
+  const auto& layout = default_tactile_layout_mm();
+  std::vector<float> positions;
+  for (const auto& p : layout) positions.insert(positions.end(), {p[0], p[1]});
+  KdeImager imager(positions, {32, 32, -10, 10, -10, 10, 3.0});
+  for (int sensor = 0; sensor < 2; ++sensor) {
+    float v[5];
+    for (int m = 0; m < 5; ++m) {
+      const int ch = sensor * 5 + m;
+      double recent = 0, base = 0;
+      for (int i = 980; i < 1000; ++i) recent += ep.tactile.data[static_cast<size_t>(i * 10 + ch)];
+      for (int i = 0; i < 100; ++i) base += ep.tactile.data[static_cast<size_t>(i * 10 + ch)];
+      v[m] = static_cast<float>(recent / 20 - base / 100);
+    }
+    std::vector<float> img(32 * 32);
+    imager.image(v, img.data());
+    for (size_t i = 0; i < img.size(); ++i) {
+      ASSERT_NEAR(out.sa_images.data[static_cast<size_t>(sensor) * 1024 + i], img[i], 1e-5);
+    }
+  }
+}
+
+TEST(TactileTransform, ConfigJsonRoundTripsAndRefusesUnknownKeys) {
+  TactileTransformConfig c;
+  c.num_scales = 32;
+  c.aggregation = "rms";
+  c.sa_layout_mm = {0, 0, 1, 1, 2, 2, 3, 3, 4, 4};
+  const Json j = to_json(c);
+  const auto back = tactile_transform_config_from_json(JsonFields(j, "tactile", "cfg.json"));
+  EXPECT_EQ(to_json(back), j);
+  Json bad = j;
+  bad["num_scale"] = 3;
+  try {
+    tactile_transform_config_from_json(JsonFields(bad, "tactile", "cfg.json"));
+    ADD_FAILURE() << "unknown key accepted";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("num_scale"), std::string::npos) << e.what();
+  }
+}
+
+template <typename F>
+void expect_error(F&& f, const std::vector<std::string>& fragments) {
+  try {
+    f();
+    ADD_FAILURE() << "no error; expected one mentioning " << fragments.front();
+  } catch (const Error& e) {
+    for (const auto& fragment : fragments) {
+      EXPECT_NE(std::string(e.what()).find(fragment), std::string::npos)
+          << "'" << e.what() << "' lacks '" << fragment << "'";
+    }
+  }
+}
+
+TEST(TactileTransformErrors, NameTheSettingAndValue) {
+  auto with = [](auto edit) {
+    TactileTransformConfig c;
+    edit(c);
+    return c;
+  };
+  auto check = [&](auto edit, std::vector<std::string> fragments, double rate = 1000.0) {
+    const TactileTransformConfig c = with(edit);
+    expect_error([&] { c.resolved(rate, "cfg.json"); }, fragments);
+  };
+  check([](auto& c) { c.ra2_high_hz = 500; },
+        {"cfg.json", "tactile.ra2_high_hz", "Nyquist", "500"});
+  check([](auto&) {}, {"tactile.ra2_high_hz", "Nyquist", "200"}, 400.0);
+  check([](auto& c) { c.ra1_low_hz = 150; }, {"tactile.ra1_low_hz", "150"});
+  check([](auto& c) { c.ra2_low_hz = 0; }, {"tactile.ra2_low_hz", "0"});
+  check([](auto& c) { c.tactile_rate_hz = -5; }, {"tactile.tactile_rate_hz", "-5"});
+  check([](auto& c) { c.tactile_rate_hz = 500; }, {"tactile.tactile_rate_hz", "1000", "500"});
+  check([](auto&) {}, {"tactile.tactile_rate_hz", "0"}, 0.0);
+  check([](auto& c) { c.cwt_window_s = 0.256; }, {"tactile.cwt_window_s", "382 samples", "0.256"});
+  check([](auto& c) { c.frame_length_s = 0; }, {"tactile.frame_length_s", "0"});
+  check([](auto& c) { c.frame_hop_s = -1; }, {"tactile.frame_hop_s", "-1"});
+  check([](auto& c) { c.num_frames = 0; }, {"tactile.num_frames", "0"});
+  check([](auto& c) { c.num_scales = 0; }, {"tactile.num_scales", "0"});
+  check([](auto& c) { c.omega0 = 0; }, {"tactile.omega0", "0"});
+  check([](auto& c) { c.image_height = 0; }, {"tactile.image_height", "0"});
+  check([](auto& c) { c.image_width = 0; }, {"tactile.image_width", "0"});
+  check([](auto& c) { c.image_width = 37; }, {"tactile.image_width", "37"});
+  check([](auto& c) { c.aggregation = "median"; }, {"tactile.aggregation", "median"});
+  check([](auto& c) { c.normalization = "minmax"; }, {"tactile.normalization", "minmax"});
+  check([](auto& c) { c.scalogram_log_ref = 0; }, {"tactile.scalogram_log_ref", "0"});
+  check([](auto& c) { c.scalogram_std = 0; }, {"tactile.scalogram_std", "0"});
+  check([](auto& c) { c.bandpass_order = 0; }, {"tactile.bandpass_order", "0"});
+  check([](auto& c) { c.sa_height = 0; }, {"tactile.sa_height", "0"});
+  check([](auto& c) { c.sa_width = -2; }, {"tactile.sa_width", "-2"});
+  check([](auto& c) { c.sa_extent_mm = {1, 2, 3}; }, {"tactile.sa_extent_mm", "3 numbers"});
+  check([](auto& c) { c.sa_extent_mm = {2, 1, 0, 1}; }, {"tactile.sa_extent_mm", "xmin < xmax"});
+  check([](auto& c) { c.sa_extent_mm = {0, 1, 5, 1}; }, {"tactile.sa_extent_mm", "ymin < ymax"});
+  check([](auto& c) { c.sa_sigma_mm = 0; }, {"tactile.sa_sigma_mm", "0"});
+  check([](auto& c) { c.sa_layout_mm = {1, 2}; }, {"tactile.sa_layout_mm", "2 numbers"});
+  check([](auto& c) { c.sa_window_s = 0; }, {"tactile.sa_window_s", "0"});
+  check([](auto& c) { c.baseline_window_s = 0; }, {"tactile.baseline_window_s", "0"});
+  check([](auto& c) { c.baseline_ut = {1, 2, 3}; }, {"tactile.baseline_ut", "3 values"});
+  check([](auto& c) { c.cwt_window_s = 0.1; }, {"tactile.cwt_window_s", "frame_length_s"});
+
+  Episode no_tactile = test::make_episode(10, 0.0, false);
+  expect_error([&] { TactileEpisodeTransform(no_tactile, TactileTransformConfig{}); },
+               {"tactile", "none"});
+  const Episode ep = vibrating_episode(10, 1000.0);
+  TactileEpisodeTransform offline(ep, TactileTransformConfig{});
+  expect_error([&] { offline.step(10); }, {"step", "10"});
+  expect_error([&] { offline.step(-1); }, {"step", "-1"});
+  TactileStream stream(TactileTransformConfig{}, 1000.0);
+  expect_error([&] { stream.push(NdArray<float>({3, 5, 2})); }, {"[n, 2, 5]", "[3, 5, 2]"});
+  expect_error(
+      [&] {
+        TactileStream(TactileTransformConfig{}, 1000.0, NdArray<float>({4, 2}));
+      },
+      {"layout", "[4, 2]"});
+}
+
+}  // namespace
+}  // namespace craft::signals

@@ -1,0 +1,274 @@
+// Whole-episode checks of the simulator with the scripted expert: label sequences, task outcome
+// per torque condition, rendered images, deterministic generation, and the tactile property the
+// estimator relies on (success and failure differ in spectrum, not in energy).
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <complex>
+#include <numeric>
+
+#include "datasets/episode.h"
+#include "sim/generate.h"
+#include "sim/unscrew_sim.h"
+#include "test_util.h"
+
+namespace craft::sim {
+namespace {
+
+SimConfig fast_config(double episode_s) {
+  SimConfig c;
+  c.render = false;
+  c.episode_s = episode_s;
+  return c;
+}
+
+/// Runs of equal labels, with runs shorter than `min_run` steps (transients at contact changes)
+/// dropped and equal neighbours merged.
+std::vector<int> label_runs(const std::vector<uint8_t>& labels, size_t min_run) {
+  std::vector<std::pair<int, size_t>> runs;
+  for (uint8_t l : labels) {
+    if (!runs.empty() && runs.back().first == l) {
+      ++runs.back().second;
+    } else {
+      runs.push_back({l, 1});
+    }
+  }
+  std::vector<int> out;
+  for (const auto& [label, length] : runs) {
+    if (length < min_run) continue;
+    if (out.empty() || out.back() != label) out.push_back(label);
+  }
+  return out;
+}
+
+TEST(SimEpisode, LabelSequenceFollowsTheContactState) {
+  UnscrewSim sim(fast_config(7.5));
+  Episode ep;
+  const DemoRecord good =
+      run_scripted_episode(sim, derive_seed(11, 0), TorqueCondition::kSufficient, &ep);
+  // No-contact, then turning; a brief loss of seat (cam-out, re-centring) may split the turning.
+  const std::vector<int> runs = label_runs(ep.labels, 3);
+  ASSERT_GE(runs.size(), 3u);
+  EXPECT_EQ(runs.front(), 0);
+  EXPECT_EQ(runs[1], 1);
+  EXPECT_EQ(runs.back(), 0);
+  for (int r : runs) EXPECT_NE(r, 2);
+  EXPECT_GT(good.label_counts[1], 40);  // >= 0.8 s of turning
+  EXPECT_LE(good.label_counts[2], 3);
+  EXPECT_TRUE(good.screw_out);
+  EXPECT_TRUE(validate_episode(ep).empty());
+  EXPECT_EQ(ep.num_tactile_samples(), static_cast<int64_t>(7.5 * 1000) - 20 + 1);
+
+  const DemoRecord bad =
+      run_scripted_episode(sim, derive_seed(11, 1), TorqueCondition::kInsufficient, &ep);
+  EXPECT_EQ(label_runs(ep.labels, 3), (std::vector<int>{0, 2, 0}));
+  EXPECT_EQ(bad.label_counts[1], 0);
+  // The clutch slips for the drawn span (1.8-3 s) before the expert lifts.
+  EXPECT_GE(bad.clutch_slip_s, 1.7);
+  EXPECT_LE(bad.clutch_slip_s, 3.2);
+  EXPECT_FALSE(bad.screw_out);
+}
+
+TEST(SimEpisode, SufficientDemosSucceedInsufficientOnesFail) {
+  UnscrewSim sim(fast_config(15.0));
+  for (uint64_t i = 0; i < 2; ++i) {
+    const DemoRecord ok =
+        run_scripted_episode(sim, derive_seed(3, 2 * i), TorqueCondition::kSufficient, nullptr);
+    EXPECT_TRUE(ok.success) << "seed index " << 2 * i;
+    const DemoRecord fail = run_scripted_episode(sim, derive_seed(3, 2 * i + 1),
+                                                 TorqueCondition::kInsufficient, nullptr);
+    EXPECT_FALSE(fail.screw_out);
+    EXPECT_FALSE(fail.success);
+  }
+}
+
+TEST(SimEpisode, ImagesAreNotBlank) {
+  SimConfig c;
+  c.episode_s = 1.0;
+  UnscrewSim sim(c);
+  const Observation& obs = sim.reset(2, TorqueCondition::kSufficient);
+  ASSERT_EQ(obs.images.size(), 3u);
+  std::vector<double> means;
+  for (const auto& [name, image] : obs.images) {
+    ASSERT_EQ(image.shape, (std::vector<int64_t>{120, 160, 3})) << name;
+    const double n = static_cast<double>(image.data.size());
+    const double mean = std::accumulate(image.data.begin(), image.data.end(), 0.0) / n;
+    double var = 0.0;
+    for (uint8_t v : image.data) var += (v - mean) * (v - mean);
+    EXPECT_GT(std::sqrt(var / n), 15.0) << name << " is nearly uniform";
+    EXPECT_GT(mean, 20.0) << name;
+    EXPECT_LT(mean, 235.0) << name;
+    means.push_back(mean);
+  }
+  EXPECT_NE(obs.images.at("global").data, obs.images.at("left_wrist").data);
+  EXPECT_NE(obs.images.at("left_wrist").data, obs.images.at("right_wrist").data);
+  // A moving arm changes its wrist view.
+  const auto before = obs.images.at("left_wrist").data;
+  Action a = sim.home_action();
+  a[0] += 0.3f;
+  for (int k = 0; k < 15; ++k) sim.step(a);
+  EXPECT_NE(sim.observation().images.at("left_wrist").data, before);
+}
+
+TEST(SimEpisode, GenerationIsDeterministicAcrossWorkerCounts) {
+  test::TempDir dir;
+  const std::string common = " --episodes 2 --seed 9 --set episode_s=1.2";
+  const auto one = test::run_craft("-q generate --out " + dir.file("a") + " --workers 1" + common);
+  ASSERT_EQ(one.exit_code, 0) << one.err;
+  const auto two = test::run_craft("-q generate --out " + dir.file("b") + " --workers 2" + common);
+  ASSERT_EQ(two.exit_code, 0) << two.err;
+  for (const char* name : {"episode_000000.hdf5", "episode_000001.hdf5"}) {
+    const Episode a = read_episode(dir.file("a") + "/" + name);
+    const Episode b = read_episode(dir.file("b") + "/" + name);
+    EXPECT_EQ(a.qpos.data, b.qpos.data) << name;
+    EXPECT_EQ(a.action.data, b.action.data) << name;
+    EXPECT_EQ(a.tactile.data, b.tactile.data) << name;
+    EXPECT_EQ(a.labels, b.labels) << name;
+    ASSERT_EQ(a.images.size(), 3u);
+    for (const auto& [cam, img] : a.images) EXPECT_EQ(img.data, b.images.at(cam).data) << cam;
+  }
+  const Episode first = read_episode(dir.file("a") + "/episode_000000.hdf5");
+  const Episode second = read_episode(dir.file("a") + "/episode_000001.hdf5");
+  EXPECT_EQ(first.torque_condition, "sufficient");
+  EXPECT_EQ(second.torque_condition, "insufficient");
+  EXPECT_NE(first.tactile.data, second.tactile.data);
+  const Json meta = load_json_file(dir.file("a") + "/dataset.json");
+  EXPECT_EQ(meta["counts"]["sufficient"], 1);
+  EXPECT_EQ(meta["counts"]["insufficient"], 1);
+  EXPECT_EQ(meta["seed"], 9);
+  EXPECT_EQ(meta["versions"]["mujoco"], mujoco_version());
+  EXPECT_EQ(meta["config"]["episode_s"], 1.2);
+}
+
+// ---- Tactile: energy does not separate success from failure, spectra do. ----
+
+struct Windows {
+  std::vector<std::vector<double>> rms;       // [windows][10]
+  std::vector<std::vector<double>> spectrum;  // [windows][bands]
+  std::vector<int> label;                     // 1 success, 2 failure
+  std::vector<int> episode;
+};
+
+constexpr int kWindow = 200;  // 0.2 s at 1 kHz
+const std::vector<std::pair<double, double>> kBands = {
+    {5, 25}, {25, 45}, {45, 70}, {70, 95}, {95, 120}, {120, 150}, {150, 200}, {200, 300}};
+
+void add_windows(const Episode& ep, int episode_index, Windows& out) {
+  const auto ends = tactile_step_ends(ep);
+  std::vector<int> sample_label(static_cast<size_t>(ep.num_tactile_samples()), 0);
+  int64_t begin = 0;
+  for (size_t t = 0; t < ends.size(); ++t) {
+    for (int64_t i = begin; i < ends[t]; ++i) sample_label[i] = ep.labels[t];
+    begin = ends[t];
+  }
+  const int channels = 10;
+  for (int64_t start = 0; start + kWindow <= ep.num_tactile_samples(); start += kWindow) {
+    const int l = sample_label[start];
+    if (l == 0) continue;
+    bool pure = true;
+    for (int64_t i = start; i < start + kWindow; ++i) pure &= sample_label[i] == l;
+    if (!pure) continue;
+    std::vector<double> rms(channels), bands(kBands.size(), 0.0);
+    for (int ch = 0; ch < channels; ++ch) {
+      std::vector<double> x(kWindow);
+      for (int i = 0; i < kWindow; ++i) x[i] = ep.tactile.data[(start + i) * channels + ch];
+      const double mean = std::accumulate(x.begin(), x.end(), 0.0) / kWindow;
+      double ss = 0.0;
+      for (double& v : x) {
+        v -= mean;
+        ss += v * v;
+      }
+      rms[ch] = std::sqrt(ss / kWindow);
+      // Hann-windowed periodogram, summed into bands.
+      for (int k = 1; k < kWindow / 2; ++k) {
+        std::complex<double> acc = 0.0;
+        for (int i = 0; i < kWindow; ++i) {
+          const double w = 0.5 - 0.5 * std::cos(2 * M_PI * i / (kWindow - 1));
+          acc += w * x[i] * std::polar(1.0, -2 * M_PI * k * i / kWindow);
+        }
+        const double f = k * 1000.0 / kWindow;
+        for (size_t b = 0; b < kBands.size(); ++b) {
+          if (f >= kBands[b].first && f < kBands[b].second) bands[b] += std::norm(acc);
+        }
+      }
+    }
+    const double total = std::accumulate(bands.begin(), bands.end(), 0.0);
+    for (double& b : bands) b = std::log(b / total + 1e-9);  // spectral shape, energy removed
+    for (double& r : rms) r = std::log(r);
+    out.rms.push_back(rms);
+    out.spectrum.push_back(bands);
+    out.label.push_back(l);
+    out.episode.push_back(episode_index);
+  }
+}
+
+/// Logistic regression trained on even episodes, tested on odd ones, with classes balanced by
+/// subsampling; returns the test accuracy.
+double logistic_accuracy(const std::vector<std::vector<double>>& x, const std::vector<int>& label,
+                         const std::vector<int>& episode) {
+  std::vector<size_t> train[2], test[2];
+  for (size_t i = 0; i < x.size(); ++i) {
+    (episode[i] % 2 == 0 ? train : test)[label[i] == 1 ? 0 : 1].push_back(i);
+  }
+  const auto balance = [](std::vector<size_t>* sets) {
+    const size_t n = std::min(sets[0].size(), sets[1].size());
+    std::vector<size_t> out(sets[0].begin(), sets[0].begin() + n);
+    out.insert(out.end(), sets[1].begin(), sets[1].begin() + n);
+    return out;
+  };
+  const std::vector<size_t> tr = balance(train), te = balance(test);
+  EXPECT_GE(tr.size(), 40u);
+  EXPECT_GE(te.size(), 40u);
+  const size_t d = x[0].size();
+  std::vector<double> mean(d, 0.0), sd(d, 0.0);
+  for (size_t i : tr)
+    for (size_t j = 0; j < d; ++j) mean[j] += x[i][j] / tr.size();
+  for (size_t i : tr)
+    for (size_t j = 0; j < d; ++j) sd[j] += std::pow(x[i][j] - mean[j], 2) / tr.size();
+  for (double& s : sd) s = std::sqrt(s) + 1e-9;
+  std::vector<double> w(d, 0.0);
+  double bias = 0.0;
+  for (int it = 0; it < 3000; ++it) {
+    std::vector<double> grad(d, 0.0);
+    double gb = 0.0;
+    for (size_t i : tr) {
+      double z = bias;
+      for (size_t j = 0; j < d; ++j) z += w[j] * (x[i][j] - mean[j]) / sd[j];
+      const double err = 1.0 / (1.0 + std::exp(-z)) - (label[i] == 2 ? 1.0 : 0.0);
+      for (size_t j = 0; j < d; ++j) grad[j] += err * (x[i][j] - mean[j]) / sd[j] / tr.size();
+      gb += err / tr.size();
+    }
+    for (size_t j = 0; j < d; ++j) w[j] -= 0.5 * (grad[j] + 1e-3 * w[j]);
+    bias -= 0.5 * gb;
+  }
+  int correct = 0;
+  for (size_t i : te) {
+    double z = bias;
+    for (size_t j = 0; j < d; ++j) z += w[j] * (x[i][j] - mean[j]) / sd[j];
+    correct += ((z > 0) == (label[i] == 2)) ? 1 : 0;
+  }
+  return static_cast<double>(correct) / te.size();
+}
+
+TEST(SimTactile, SpectraDifferWhileRmsDoesNotSeparate) {
+  UnscrewSim sim(fast_config(7.5));
+  Windows windows;
+  for (int i = 0; i < 24; ++i) {
+    Episode ep;
+    const auto condition =
+        i % 2 == 0 ? TorqueCondition::kSufficient : TorqueCondition::kInsufficient;
+    run_scripted_episode(sim, derive_seed(2024, i), condition, &ep);
+    add_windows(ep, i / 2, windows);
+  }
+  const double rms_acc = logistic_accuracy(windows.rms, windows.label, windows.episode);
+  const double spec_acc = logistic_accuracy(windows.spectrum, windows.label, windows.episode);
+  std::printf("windows %zu: RMS logistic accuracy %.3f, spectral-shape accuracy %.3f\n",
+              windows.label.size(), rms_acc, spec_acc);
+  EXPECT_LE(rms_acc, 0.75);
+  EXPECT_GE(spec_acc, 0.8);
+}
+
+}  // namespace
+}  // namespace craft::sim

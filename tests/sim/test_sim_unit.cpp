@@ -1,0 +1,187 @@
+// Fast checks of the simulator's parts: config, driver/clutch model, tactile model, scene
+// loading and the recovery trajectory file.
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "core/error.h"
+#include "sim/driver_model.h"
+#include "sim/recovery.h"
+#include "sim/sim_config.h"
+#include "sim/tactile_model.h"
+#include "sim/unscrew_sim.h"
+
+namespace craft::sim {
+namespace {
+
+SimConfig no_render() {
+  SimConfig c;
+  c.render = false;
+  return c;
+}
+
+TEST(SimConfig, JsonRoundTripAndValidation) {
+  SimConfig c;
+  c.episode_s = 12.0;
+  c.tactile.rate_hz = 800.0;
+  const Json j = to_json(c);
+  const SimConfig back = sim_config_from_json(JsonFields(j, "sim"));
+  EXPECT_EQ(to_json(back), j);
+  Json low = j;
+  low["tactile"]["rate_hz"] = 300.0;
+  EXPECT_THROW(sim_config_from_json(JsonFields(low, "sim")), Error);
+  Json unknown = j;
+  unknown["episode_seconds"] = 3;
+  EXPECT_THROW(sim_config_from_json(JsonFields(unknown, "sim")), Error);
+  Json coarse = j;
+  coarse["physics_timestep_s"] = 0.002;
+  EXPECT_THROW(sim_config_from_json(JsonFields(coarse, "sim")), Error);
+}
+
+TEST(SimConfig, ShippedConfigLoads) {
+  const SimConfig c = load_sim_config(std::string(CRAFT_SOURCE_DIR) + "/configs/sim_unscrew.json");
+  EXPECT_EQ(c.substeps(), 20);
+  EXPECT_EQ(c.image_height, 120);
+  EXPECT_EQ(c.image_width, 160);
+}
+
+DriverParams params(double clutch) {
+  DriverParams p;
+  p.clutch_nm = clutch;
+  p.breakaway_nm = 0.6;
+  p.running_nm = 0.2;
+  return p;
+}
+
+TEST(DriverModel, SufficientTorqueBreaksAwayAndClimbsThePitch) {
+  DriverModel d(params(0.9), 1);
+  const double dt = 0.001;
+  for (int k = 0; k < 5000 && !d.state().released; ++k) d.step(k * dt, dt, true, 15.0);
+  EXPECT_TRUE(d.state().loose);
+  EXPECT_TRUE(d.state().released);
+  EXPECT_NEAR(d.state().screw_angle_rad / (2 * M_PI), 8.0, 0.05);  // 8 mm at 1 mm pitch
+  bool breakaway = false;
+  for (const auto& e : d.take_events()) breakaway |= e.type == DriverEventType::kBreakaway;
+  EXPECT_TRUE(breakaway);
+}
+
+TEST(DriverModel, InsufficientTorqueSlipsWithDetentImpulses) {
+  DriverModel d(params(0.4), 2);
+  const double dt = 0.001;
+  for (int k = 0; k < 2000; ++k) d.step(k * dt, dt, true, 15.0);
+  EXPECT_FALSE(d.state().loose);
+  EXPECT_EQ(d.state().screw_angle_rad, 0.0);
+  EXPECT_EQ(d.state().clutch, ClutchState::kSlipping);
+  int detents = 0;
+  for (const auto& e : d.take_events()) detents += e.type == DriverEventType::kDetent;
+  // About 6 detents per clutch turn at the loaded spindle speed (~5 rev/s) for ~2 s.
+  EXPECT_GT(detents, 30);
+  EXPECT_LT(detents, 120);
+}
+
+TEST(DriverModel, PushToStartNeedsAxialForce) {
+  DriverModel d(params(0.9), 3);
+  for (int k = 0; k < 500; ++k) d.step(k * 0.001, 0.001, true, 1.0);
+  EXPECT_FALSE(d.state().motor_on);
+  EXPECT_FALSE(d.engaged());
+  d.step(0.5, 0.001, true, 5.0);
+  EXPECT_TRUE(d.state().motor_on);
+  EXPECT_TRUE(d.engaged());
+}
+
+TEST(TactileModel, SampleTimesBaselineAndPressure) {
+  TactileConfig c;
+  c.rate_hz = 1000.0;
+  std::array<std::array<float, 2>, 5> layout = {
+      {{0.f, 0.f}, {-5.f, 0.f}, {5.f, 0.f}, {0.f, -5.f}, {0.f, 5.f}}};
+  TactileModel m(c, layout, 7);
+  TactileDrive drive;
+  std::vector<float> samples;
+  std::vector<double> times;
+  m.advance(-1.0, 0.0, drive, {}, samples, times);
+  ASSERT_EQ(times.size(), 1u);
+  for (int k = 0; k < 100; ++k) m.advance(k * 0.001, (k + 1) * 0.001, drive, {}, samples, times);
+  ASSERT_EQ(times.size(), 101u);
+  ASSERT_EQ(samples.size(), 1010u);
+  EXPECT_DOUBLE_EQ(times[20], 0.02);
+  for (int ch = 0; ch < 10; ++ch) {
+    EXPECT_GE(samples[1000 + ch], c.baseline_ut.lo - 5.0);
+    EXPECT_LE(samples[1000 + ch], c.baseline_ut.hi + 5.0);
+  }
+  // A 10 N press at the pad centre raises the centre magnetometer far more than the others.
+  const std::vector<float> before(samples.end() - 10, samples.end());
+  drive.pads[0].push_back({0.0, 0.0, 10.0});
+  for (int k = 100; k < 300; ++k) m.advance(k * 0.001, (k + 1) * 0.001, drive, {}, samples, times);
+  const std::vector<float> after(samples.end() - 10, samples.end());
+  EXPECT_GT(after[0] - before[0], 40.0);
+  EXPECT_LT(std::abs(after[5] - before[5]), 5.0);  // the other pad is untouched
+  for (int i = 1; i < 5; ++i) EXPECT_GT(after[0] - before[0], 2.0 * (after[i] - before[i]));
+  // Quantised to the LSB.
+  for (float v : after) EXPECT_NEAR(std::remainder(v, c.lsb_ut), 0.0, 1e-3);
+}
+
+TEST(UnscrewSim, SceneLoadsAndHoldsStill) {
+  UnscrewSim sim(no_render());
+  const Observation& obs = sim.reset(5, TorqueCondition::kSufficient);
+  EXPECT_EQ(obs.t_s, 0.0);
+  EXPECT_EQ(obs.tactile.size(), 10u);
+  EXPECT_TRUE(obs.images.empty());
+  EXPECT_EQ(UnscrewSim::action_names().size(), 16u);
+  EXPECT_EQ(UnscrewSim::action_names()[7], "left_gripper");
+  const auto tcp0 = sim.tcp_pose(Arm::kLeft).pos;
+  for (int k = 0; k < 25; ++k) sim.step(sim.home_action());
+  EXPECT_NEAR(sim.time_s(), 0.5, 1e-9);
+  EXPECT_EQ(sim.observation().tactile.size(), 20u * 10u);
+  const auto tcp1 = sim.tcp_pose(Arm::kLeft).pos;
+  for (int i = 0; i < 3; ++i) EXPECT_NEAR(tcp0[i], tcp1[i], 2e-3);
+  for (int i = 0; i < 16; ++i) EXPECT_NEAR(sim.observation().qpos[i], sim.home_action()[i], 0.02);
+  EXPECT_EQ(sim.truth().label, Affordance::kNoContact);
+  EXPECT_FALSE(sim.screw_out());
+  EXPECT_FALSE(sim.task_success());
+  // The left gripper squeezes the driver handle: the pads read a pressure above baseline.
+  Action bad = sim.home_action();
+  bad[3] = std::nanf("");
+  EXPECT_THROW(sim.step(bad), Error);
+}
+
+TEST(UnscrewSim, IkReachesAToolDownPose) {
+  UnscrewSim sim(no_render());
+  sim.reset(1, TorqueCondition::kSufficient);
+  Pose target;
+  target.rot = {-1, 0, 0, 0, 1, 0, 0, 0, -1};
+  const auto head = sim.screw_head_pose().pos;
+  target.pos = {head[0], head[1], head[2] + 0.05};
+  std::array<float, kArmJoints> q{};
+  for (int j = 0; j < kArmJoints; ++j) q[j] = sim.home_action()[j];
+  q = sim.solve_ik(Arm::kLeft, target, q, 100);
+  Action a = sim.home_action();
+  for (int j = 0; j < kArmJoints; ++j) a[j] = q[j];
+  for (int k = 0; k < 50; ++k) sim.step(a);
+  const Pose p = sim.tcp_pose(Arm::kLeft);
+  for (int i = 0; i < 3; ++i) EXPECT_NEAR(p.pos[i], target.pos[i], 1.5e-3);
+  EXPECT_LT(p.rot[8], -0.99);  // tool z points down
+}
+
+TEST(Recovery, ShippedFileMatchesTheRecorderAndReplays) {
+  const RecoveryTrajectory file = load_recovery_trajectory(default_recovery_path());
+  const RecoveryTrajectory fresh = record_recovery_trajectory(no_render());
+  ASSERT_EQ(file.waypoints.size(), fresh.waypoints.size());
+  for (size_t k = 0; k < file.waypoints.size(); ++k) {
+    for (int i = 0; i < 8; ++i) EXPECT_NEAR(file.waypoints[k][i], fresh.waypoints[k][i], 1e-3);
+  }
+  Action current{};
+  for (int i = 0; i < 16; ++i) current[i] = 0.1f * static_cast<float>(i);
+  RecoveryPlayer player(file, current);
+  const Action first = player.next();
+  for (int i = 0; i < 8; ++i) EXPECT_NEAR(first[i], current[i], 0.05);
+  for (int i = 8; i < 16; ++i) EXPECT_EQ(first[i], current[i]);
+  Action last = first;
+  while (!player.done()) last = player.next();
+  for (int i = 0; i < 8; ++i) EXPECT_NEAR(last[i], file.waypoints.back()[i], 1e-5);
+  EXPECT_THROW(
+      load_recovery_trajectory(std::string(CRAFT_SOURCE_DIR) + "/configs/sim_unscrew.json"), Error);
+}
+
+}  // namespace
+}  // namespace craft::sim

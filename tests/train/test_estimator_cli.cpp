@@ -1,0 +1,200 @@
+// craft train / eval / sweep end to end on synthetic HDF5 episodes (real files, real
+// transforms, real training loop), plus the error paths a user meets first.
+
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include <cstdio>
+#include <set>
+
+#include "core/fs.h"
+#include "estimator_fixtures.h"
+#include "train/run_folder.h"
+
+namespace craft {
+namespace {
+
+struct CliResult {
+  int code = -1;
+  std::string output;
+};
+
+CliResult run_cli(const std::string& args) {
+  const std::string command = std::string(CRAFT_CLI_PATH) + " -q " + args + " 2>&1";
+  CliResult r;
+  FILE* pipe = popen(command.c_str(), "r");
+  if (pipe == nullptr) return r;
+  char buffer[4096];
+  size_t n = 0;
+  while ((n = fread(buffer, 1, sizeof buffer, pipe)) > 0) r.output.append(buffer, n);
+  const int status = pclose(pipe);
+  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return r;
+}
+
+class EstimatorCli : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    root_ = test::make_temp_dir("estimator-cli");
+    test::write_synthetic_dataset(root_ + "/data", 6);
+    for (const char* model : {"cwt_cnn", "seq_mlp"}) {
+      write_file_atomic(root_ + "/" + model + ".json", test::tiny_estimator_config(model));
+    }
+  }
+  static std::string root_;
+};
+std::string EstimatorCli::root_;
+
+TEST_F(EstimatorCli, CwtCnnTrainsAndEvaluates) {
+  const std::string run = root_ + "/run-cnn";
+  const CliResult train = run_cli("train --config " + root_ + "/cwt_cnn.json --data " + root_ +
+                                  "/data --out " + run);
+  ASSERT_EQ(train.code, 0) << train.output;
+  for (const char* f : {"config.json", "run.json", "split.json", "metrics.jsonl", "last.pt", "best.pt"}) {
+    EXPECT_TRUE(path_exists(run + "/" + f)) << f;
+  }
+  // The resolved config carries every default, so it alone reproduces the run.
+  const Json config = load_json_file(run + "/config.json");
+  EXPECT_EQ(config.at("train").at("seed").get<int64_t>(), 5);
+  EXPECT_TRUE(config.at("signals").contains("aggregation"));
+  // No episode on both sides, and both torque conditions held out.
+  const Json split = load_json_file(run + "/split.json");
+  std::set<std::string> train_set;
+  for (const auto& name : split.at("train")) train_set.insert(name.get<std::string>());
+  EXPECT_EQ(split.at("val").size(), 4u);  // round(6 * 0.25) = 2 per condition
+  int odd = 0;
+  for (const auto& name : split.at("val")) {
+    EXPECT_EQ(train_set.count(name.get<std::string>()), 0u);
+    odd += std::stoi(name.get<std::string>().substr(8, 3)) % 2;
+  }
+  EXPECT_EQ(odd, 2);
+  const auto metrics = read_metrics(run + "/metrics.jsonl");
+  ASSERT_FALSE(metrics.empty());
+  bool saw_validation = false;
+  for (const auto& m : metrics) {
+    EXPECT_TRUE(m.contains("step") && m.contains("epoch") && m.contains("loss")) << m.dump();
+    saw_validation |= m.contains("val_accuracy");
+  }
+  EXPECT_TRUE(saw_validation);
+
+  const CliResult eval = run_cli("eval --run " + run);
+  ASSERT_EQ(eval.code, 0) << eval.output;
+  EXPECT_NE(eval.output.find("True \\ Pred"), std::string::npos) << eval.output;
+  const Json e = load_json_file(run + "/eval.json");
+  EXPECT_EQ(e.at("model").get<std::string>(), "cwt_cnn");
+  EXPECT_EQ(e.at("labels"), Json({"no-contact", "success", "failure"}));
+  EXPECT_EQ(e.at("confusion").size(), 3u);
+  EXPECT_GT(e.at("accuracy").get<double>(), 0.8) << e.dump(2);  // chance is 1/3
+  EXPECT_GT(e.at("recall").at("failure").get<double>(), 0.8) << e.dump(2);
+  EXPECT_GT(e.at("num_samples").get<int64_t>(), 50);
+  EXPECT_GT(e.at("num_params").get<int64_t>(), 1000);
+  EXPECT_TRUE(path_exists(run + "/confusion.png"));
+  const Json& online = e.at("online");
+  EXPECT_EQ(online.at("num_failure_onsets").get<int64_t>(), 2);
+  EXPECT_GT(online.at("failure_detection_rate").get<double>(), 0.99) << online.dump(2);
+  EXPECT_TRUE(online.contains("false_failure_alarms_per_min"));
+}
+
+TEST_F(EstimatorCli, SeqMlpTrainsAboveChance) {
+  const std::string run = root_ + "/run-mlp";
+  const CliResult train = run_cli("train --config " + root_ + "/seq_mlp.json --data " + root_ +
+                                  "/data --out " + run + " --set train.epochs=10");
+  ASSERT_EQ(train.code, 0) << train.output;
+  EXPECT_EQ(load_json_file(run + "/config.json").at("train").at("epochs").get<int64_t>(), 10);
+  const CliResult eval = run_cli("eval --run " + run + " --no-online");
+  ASSERT_EQ(eval.code, 0) << eval.output;
+  const Json e = load_json_file(run + "/eval.json");
+  EXPECT_EQ(e.at("model").get<std::string>(), "seq_mlp");
+  EXPECT_GT(e.at("accuracy").get<double>(), 0.6) << e.dump(2);
+  EXPECT_FALSE(e.contains("online"));
+}
+
+TEST_F(EstimatorCli, OtherTactileRateWithTimestamps) {
+  // A "real robot": 500 Hz tactile with timestamps; every length in the config is in seconds.
+  test::SyntheticEpisodeSpec spec;
+  spec.tactile_rate_hz = 500.0;
+  spec.timestamps = true;
+  const std::string data = root_ + "/data-500hz";
+  test::write_synthetic_dataset(data, 4, spec);
+  const std::string run = root_ + "/run-500hz";
+  const CliResult train = run_cli("train --config " + root_ + "/cwt_cnn.json --data " + data +
+                                  " --out " + run + " --set data.val_fraction=0.25");
+  ASSERT_EQ(train.code, 0) << train.output;
+  const CliResult eval = run_cli("eval --run " + run);
+  ASSERT_EQ(eval.code, 0) << eval.output;
+  EXPECT_GT(load_json_file(run + "/eval.json").at("accuracy").get<double>(), 0.7);
+}
+
+TEST_F(EstimatorCli, RefusesExistingRunWithoutResume) {
+  const std::string run = root_ + "/run-exists";
+  make_dirs(run);
+  write_file_atomic(run + "/notes.txt", "mine");
+  const CliResult r = run_cli("train --config " + root_ + "/cwt_cnn.json --data " + root_ +
+                              "/data --out " + run);
+  EXPECT_EQ(r.code, 1) << r.output;
+  EXPECT_NE(r.output.find("--resume"), std::string::npos) << r.output;
+}
+
+TEST_F(EstimatorCli, UnknownConfigKeyIsAnError) {
+  const CliResult r = run_cli("train --config " + root_ + "/cwt_cnn.json --data " + root_ +
+                              "/data --out " + root_ + "/run-bad --set train.stepz=3");
+  EXPECT_EQ(r.code, 1) << r.output;
+  EXPECT_NE(r.output.find("stepz"), std::string::npos) << r.output;
+  const CliResult m = run_cli("train --config " + root_ + "/cwt_cnn.json --data " + root_ +
+                              "/data --out " + root_ + "/run-bad2 --set model.hidden=[3]");
+  EXPECT_EQ(m.code, 1) << m.output;  // hidden belongs to seq_mlp
+  EXPECT_NE(m.output.find("hidden"), std::string::npos) << m.output;
+}
+
+TEST_F(EstimatorCli, MissingDataIsAnError) {
+  const CliResult r = run_cli("train --config " + root_ + "/cwt_cnn.json --data " + root_ +
+                              "/no-such-folder --out " + root_ + "/run-nodata");
+  EXPECT_EQ(r.code, 1) << r.output;
+  EXPECT_NE(r.output.find("no-such-folder"), std::string::npos) << r.output;
+  const CliResult e = run_cli("eval --run " + root_ + "/no-such-run");
+  EXPECT_EQ(e.code, 1) << e.output;
+}
+
+TEST_F(EstimatorCli, PolicyKindGoesToThePolicyTrainer) {
+  // The policy trainer's own parser answers: proof of the dispatch without training an ACT.
+  write_file_atomic(root_ + "/policy.json",
+                    R"({"kind": "policy", "model": {"type": "act", "chunk_sise": 10}})");
+  const CliResult r = run_cli("train --config " + root_ + "/policy.json --data " + root_ +
+                              "/data --out " + root_ + "/run-policy");
+  EXPECT_EQ(r.code, 1) << r.output;
+  EXPECT_NE(r.output.find("chunk_sise"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("chunk_size"), std::string::npos) << r.output;
+}
+
+TEST_F(EstimatorCli, SweepShardsAndMerge) {
+  const std::string sweep = root_ + "/sweep.json";
+  write_file_atomic(sweep, R"({
+    "variants": [{"name": "cnn", "config": "cwt_cnn.json"},
+                 {"name": "mlp", "config": "seq_mlp.json", "set": ["train.epochs=4"]}],
+    "seeds": [0, 1],
+    "set": ["train.epochs=3"]
+  })");
+  const std::string out = root_ + "/sweep-out";
+  for (const char* shard : {"0/2", "1/2"}) {
+    const CliResult r = run_cli("sweep --config " + sweep + " --data " + root_ + "/data --out " +
+                                out + " --shard " + shard);
+    ASSERT_EQ(r.code, 0) << r.output;
+  }
+  const CliResult merge = run_cli("sweep --config " + sweep + " --out " + out + " --merge");
+  ASSERT_EQ(merge.code, 0) << merge.output;
+  const Json summary = load_json_file(out + "/summary.json");
+  EXPECT_TRUE(summary.at("missing").empty()) << summary.dump(2);
+  EXPECT_TRUE(summary.at("same_split").get<bool>());
+  ASSERT_EQ(summary.at("variants").size(), 2u);
+  for (const auto& v : summary.at("variants")) {
+    EXPECT_EQ(v.at("seeds").size(), 2u);
+    EXPECT_GT(v.at("accuracy").at("mean").get<double>(), 0.5) << v.dump(2);
+  }
+  EXPECT_EQ(load_json_file(out + "/runs/mlp-seed1/config.json").at("train").at("epochs").get<int64_t>(), 4);
+  EXPECT_NE(read_file(out + "/summary.md").find("| cnn |"), std::string::npos);
+  const CliResult bad = run_cli("sweep --config " + sweep + " --out " + out + " --shard 2/2 --data x");
+  EXPECT_EQ(bad.code, 2) << bad.output;
+}
+
+}  // namespace
+}  // namespace craft

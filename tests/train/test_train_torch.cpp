@@ -1,0 +1,178 @@
+// Estimator networks (shapes, parameter counts) and the generic trainer (resume equals an
+// uninterrupted run, a non-finite loss stops training).
+
+#include <gtest/gtest.h>
+#include <torch/torch.h>
+
+#include "core/fs.h"
+#include "estimator/estimator_model.h"
+#include "estimator/estimator_run.h"
+#include "estimator_fixtures.h"
+#include "models/cwt_cnn.h"
+#include "models/seq_mlp.h"
+#include "train/run_folder.h"
+#include "train/trainer.h"
+
+namespace craft {
+namespace {
+
+TEST(CwtCnn, DefaultSizeAndShapes) {
+  torch::manual_seed(0);
+  CwtCnn model;
+  const int64_t params = count_parameters(*model);
+  EXPECT_NEAR(static_cast<double>(params), 245e3, 24.5e3) << params;
+  model->eval();
+  EXPECT_EQ(model->forward(torch::randn({2, 16, 32, 32})).sizes(), (std::vector<int64_t>{2, 3}));
+  EXPECT_EQ(model->forward(torch::randn({1, 16, 32, 64})).sizes(), (std::vector<int64_t>{1, 3}));
+  EXPECT_THROW(model->forward(torch::randn({1, 8, 32, 32})), c10::Error);
+}
+
+TEST(SeqMlp, DefaultSizeAndShapes) {
+  torch::manual_seed(0);
+  SeqMlp model;
+  const int64_t params = count_parameters(*model);
+  EXPECT_NEAR(static_cast<double>(params), 2.1e6, 0.21e6) << params;
+  model->eval();
+  EXPECT_EQ(model->forward(torch::randn({3, 4, 1024})).sizes(), (std::vector<int64_t>{3, 3}));
+  EXPECT_THROW(model->forward(torch::randn({3, 4, 512})), c10::Error);
+}
+
+TEST(EstimatorConfigs, ShippedConfigsHaveThePaperSizes) {
+  const std::string dir = std::string(CRAFT_SOURCE_DIR) + "/configs/";
+  const Json cnn = estimator_parameter_report(load_json_file(dir + "estimator_cwt_cnn.json"));
+  EXPECT_NEAR(cnn.at("num_params").get<double>(), 245e3, 24.5e3) << cnn.dump();
+  EXPECT_EQ(cnn.at("input_shape"), Json({16, 32, 16}));
+  int64_t sum = 0;
+  for (const auto& [name, count] : cnn.at("modules").items()) sum += count.get<int64_t>();
+  EXPECT_EQ(sum, cnn.at("num_params").get<int64_t>());
+  const Json mlp = estimator_parameter_report(load_json_file(dir + "estimator_seq_mlp.json"));
+  EXPECT_NEAR(mlp.at("num_params").get<double>(), 2.1e6, 0.21e6) << mlp.dump();
+  EXPECT_EQ(mlp.at("input_shape"), Json({4, 1024}));
+}
+
+TEST(EstimatorNet, NormalizationIsPerChannelAndRow) {
+  EstimatorModelConfig config;
+  EstimatorNet net = make_estimator_net(config, {16, 8, 4});
+  const torch::Tensor x = torch::randn({10, 16, 8, 4}) * 3 + 7;
+  net.fit_normalization(x);
+  const auto buffers = net.module->named_buffers();
+  const torch::Tensor mean = *buffers.find("input_mean");
+  EXPECT_EQ(mean.sizes(), (std::vector<int64_t>{16, 8, 1}));
+  EXPECT_TRUE(torch::allclose(mean, x.mean(torch::IntArrayRef{0, 3}).unsqueeze(-1)));
+}
+
+std::map<std::string, torch::Tensor> checkpoint_state(const std::string& config_json,
+                                                      const std::string& path) {
+  const Json config = Json::parse(config_json);
+  EstimatorNet net = make_estimator_net(estimator_config_from_json(config).model,
+                                        config.at("model").at("type") == "cwt_cnn"
+                                            ? std::vector<int64_t>{16, 16, 16}
+                                            : std::vector<int64_t>{4, 512});
+  load_checkpoint_weights(*net.module, path);
+  std::map<std::string, torch::Tensor> state;
+  for (const auto& p : net.module->named_parameters()) state[p.key()] = p.value().clone();
+  for (const auto& b : net.module->named_buffers()) state[b.key()] = b.value().clone();
+  return state;
+}
+
+TEST(Trainer, ResumedRunEqualsUninterruptedRun) {
+  const std::string root = test::make_temp_dir("resume");
+  test::write_synthetic_dataset(root + "/data", 3);
+  // Dropout on, so the saved RNG state matters too.
+  Json config = Json::parse(test::tiny_estimator_config("cwt_cnn"));
+  config["model"]["dropout"] = 0.3;
+  config["train"]["epochs"] = 3;
+  config["train"]["log_every"] = 2;
+  EstimatorTrainOptions options;
+  options.data_dir = root + "/data";
+  options.progress = false;
+
+  options.out_dir = root + "/full";
+  const Json full = train_estimator_run(config, "test", options);
+  ASSERT_EQ(full.at("status"), "finished");
+  const int64_t total = full.at("total_steps").get<int64_t>();
+  ASSERT_GT(total, 6);
+
+  options.out_dir = root + "/split";
+  options.stop_at_step = total / 2 + 1;  // mid-epoch
+  const Json first = train_estimator_run(config, "test", options);
+  EXPECT_EQ(first.at("status"), "stopped");
+  EXPECT_EQ(first.at("steps").get<int64_t>(), total / 2 + 1);
+  options.stop_at_step = 0;
+  options.resume = true;
+  const Json second = train_estimator_run(Json(), "test", options);
+  EXPECT_EQ(second.at("status"), "finished");
+  EXPECT_EQ(second.at("steps").get<int64_t>(), total);
+
+  const auto a = checkpoint_state(config.dump(), root + "/full/last.pt");
+  const auto b = checkpoint_state(config.dump(), root + "/split/last.pt");
+  ASSERT_EQ(a.size(), b.size());
+  for (const auto& [name, tensor] : a) {
+    EXPECT_TRUE(torch::equal(tensor, b.at(name))) << name << " differs after resume";
+  }
+  EXPECT_EQ(full.at("best_step"), second.at("best_step"));
+  const auto ma = read_metrics(root + "/full/metrics.jsonl");
+  const auto mb = read_metrics(root + "/split/metrics.jsonl");
+  ASSERT_EQ(ma.size(), mb.size());
+  for (size_t i = 0; i < ma.size(); ++i) {
+    EXPECT_EQ(ma[i].at("step"), mb[i].at("step"));
+    EXPECT_DOUBLE_EQ(ma[i].at("loss").get<double>(), mb[i].at("loss").get<double>()) << i;
+  }
+
+  // A resume may extend the run but not change what it trains.
+  Json changed = config;
+  changed["model"]["channels"] = {8, 32};
+  EXPECT_THROW(train_estimator_run(changed, "test", options), Error);
+}
+
+class NanTask : public TrainTask {
+ public:
+  NanTask() : linear_(torch::nn::Linear(2, 1)) {}
+  torch::nn::Module& module() override { return *linear_; }
+  int64_t num_train_samples() const override { return 8; }
+  torch::Tensor train_loss(const torch::Tensor& indices, const torch::Device&) override {
+    const torch::Tensor loss = linear_->forward(torch::ones({indices.size(0), 2})).mean();
+    return ++calls_ >= 3 ? loss * std::numeric_limits<float>::quiet_NaN() : loss;
+  }
+  Validation validate(const torch::Device&) override { return {}; }
+
+ private:
+  torch::nn::Linear linear_;
+  int calls_ = 0;
+};
+
+TEST(Trainer, NonFiniteLossStopsWithAClearError) {
+  const std::string dir = test::make_temp_dir("nan");
+  NanTask task;
+  TrainerConfig config;
+  config.base.steps = 10;
+  config.base.batch_size = 4;
+  TrainerOptions options;
+  options.run_dir = dir;
+  options.progress = false;
+  try {
+    run_training(task, config, options);
+    FAIL() << "a NaN loss did not stop training";
+  } catch (const Error& e) {
+    const std::string message = e.what();
+    EXPECT_NE(message.find("non-finite"), std::string::npos) << message;
+    EXPECT_NE(message.find("step 3"), std::string::npos) << message;
+  }
+}
+
+TEST(Trainer, CheckpointOfAnotherShapeIsRefused) {
+  const std::string dir = test::make_temp_dir("shape");
+  NanTask task;  // only to write a checkpoint through the trainer
+  TrainerConfig config;
+  config.base.steps = 2;
+  config.base.batch_size = 4;
+  TrainerOptions options;
+  options.run_dir = dir;
+  options.progress = false;
+  run_training(task, config, options);
+  torch::nn::Linear other(3, 1);
+  EXPECT_THROW(load_checkpoint_weights(*other, dir + "/last.pt"), Error);
+}
+
+}  // namespace
+}  // namespace craft
