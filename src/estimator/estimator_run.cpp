@@ -72,14 +72,16 @@ class EstimatorTask : public TrainTask {
       const int64_t end = std::min(x_val_.size(0), begin + kEvalBatch);
       const torch::Tensor logits = net_.forward(x_val_.slice(0, begin, end).to(device));
       const torch::Tensor y = y_val_.slice(0, begin, end).to(device);
-      loss_sum += torch::nn::functional::cross_entropy(
-                      logits, y, torch::nn::functional::CrossEntropyFuncOptions().reduction(torch::kSum))
-                      .item<double>();
+      loss_sum +=
+          torch::nn::functional::cross_entropy(
+              logits, y, torch::nn::functional::CrossEntropyFuncOptions().reduction(torch::kSum))
+              .item<double>();
       const torch::Tensor p = torch::softmax(logits, 1).to(torch::kCPU).contiguous();
       const float* data = p.data_ptr<float>();
       for (int64_t i = begin; i < end; ++i) {
         for (int k = 0; k < kNumAffordances; ++k) {
-          probs[static_cast<size_t>(i)][static_cast<size_t>(k)] = data[(i - begin) * kNumAffordances + k];
+          probs[static_cast<size_t>(i)][static_cast<size_t>(k)] =
+              data[(i - begin) * kNumAffordances + k];
         }
       }
     }
@@ -121,14 +123,6 @@ Json counts_json(const EstimatorSamples& s) {
   return j;
 }
 
-const std::vector<std::string> kResumeChangeable = {"train.steps", "train.epochs",
-                                                    "train.log_every"};
-
-bool resume_may_change(const std::string& key) {
-  if (key.rfind("compute.", 0) == 0) return true;
-  return std::find(kResumeChangeable.begin(), kResumeChangeable.end(), key) != kResumeChangeable.end();
-}
-
 }  // namespace
 
 Json train_estimator_run(const Json& config, const std::string& source,
@@ -138,19 +132,10 @@ Json train_estimator_run(const Json& config, const std::string& source,
   EstimatorConfig c;
   Json previous_run = Json::object();
   if (options.resume) {
-    const EstimatorConfig saved = estimator_config_from_json(load_json_file(config_path), config_path);
+    const EstimatorConfig saved =
+        estimator_config_from_json(load_json_file(config_path), config_path);
     c = config.is_null() ? saved : estimator_config_from_json(config, source);
-    std::vector<std::string> refused;
-    for (const auto& key : config_differences(to_json(saved), to_json(c))) {
-      if (!resume_may_change(key)) refused.push_back(key);
-    }
-    if (!refused.empty()) {
-      std::string list;
-      for (const auto& k : refused) list += (list.empty() ? "" : ", ") + k;
-      throw Error(source + ": --resume: expected the settings of " + config_path +
-                  " (only train.steps, train.epochs, train.log_every and compute.* may change), " +
-                  "found changes to " + list);
-    }
+    check_resume_changes(to_json(saved), to_json(c), source, config_path);
     if (path_exists(run_file(run_dir, kRunInfoFile))) {
       previous_run = load_json_file(run_file(run_dir, kRunInfoFile));
     }
@@ -261,9 +246,8 @@ Json evaluate_estimator_run(const EstimatorEvalOptions& options, std::string* ta
       options.data_dir.empty() ? run.value("data_dir", std::string()) : options.data_dir;
   const auto infos = scan_estimator_episodes(data_dir, split.val);
   const EstimatorInput input = estimator_input_for(c.model);
-  const EstimatorSamples val =
-      build_estimator_samples(infos, split.val, c.signals, input, false,
-                              sampling_for(c, options.progress), "val");
+  const EstimatorSamples val = build_estimator_samples(infos, split.val, c.signals, input, false,
+                                                       sampling_for(c, options.progress), "val");
   const auto trained_shape = run.at("sample_shape").get<std::vector<int64_t>>();
   if (val.sample_shape != trained_shape) {
     throw Error(data_dir + ": expected samples " + shape_string(trained_shape) +
@@ -286,7 +270,8 @@ Json evaluate_estimator_run(const EstimatorEvalOptions& options, std::string* ta
 
   if (options.online) {
     std::vector<OnlineEpisode> episodes;
-    Progress progress("online eval", static_cast<int64_t>(infos.size()), "episode", options.progress);
+    Progress progress("online eval", static_cast<int64_t>(infos.size()), "episode",
+                      options.progress);
     for (const auto& info : infos) {
       const EstimatorSamples steps = episode_step_samples(info, c.signals, input);
       OnlineEpisode e;
@@ -294,7 +279,8 @@ Json evaluate_estimator_run(const EstimatorEvalOptions& options, std::string* ta
       e.torque_condition = info.torque_condition;
       e.times_s = info.times_s;
       e.truth = info.labels;
-      e.states = filter_sequence(c.online, estimator_probabilities(net, steps, kEvalBatch), info.times_s);
+      e.states =
+          filter_sequence(c.online, estimator_probabilities(net, steps, kEvalBatch), info.times_s);
       episodes.push_back(std::move(e));
       progress.update(static_cast<int64_t>(episodes.size()));
     }

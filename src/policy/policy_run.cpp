@@ -82,15 +82,6 @@ class PolicyTask : public TrainTask {
   std::vector<int64_t> val_indices_;
 };
 
-const std::vector<std::string> kResumeChangeable = {"train.steps", "train.epochs",
-                                                    "train.log_every"};
-
-bool resume_may_change(const std::string& key) {
-  if (key.rfind("compute.", 0) == 0) return true;
-  return std::find(kResumeChangeable.begin(), kResumeChangeable.end(), key) !=
-         kResumeChangeable.end();
-}
-
 std::string file_name(const std::string& path) {
   return std::filesystem::path(path).filename().string();
 }
@@ -107,15 +98,7 @@ Json train_policy_run(const Json& config, const std::string& source,
     const PolicyRunConfig saved =
         policy_run_config_from_json(load_json_file(config_path), config_path);
     c = config.is_null() ? saved : policy_run_config_from_json(config, source);
-    std::string refused;
-    for (const auto& key : config_differences(to_json(saved), to_json(c))) {
-      if (!resume_may_change(key)) refused += (refused.empty() ? "" : ", ") + key;
-    }
-    if (!refused.empty()) {
-      throw Error(source + ": --resume: expected the settings of " + config_path +
-                  " (only train.steps, train.epochs, train.log_every and compute.* may " +
-                  "change), found changes to " + refused);
-    }
+    check_resume_changes(to_json(saved), to_json(c), source, config_path);
     if (path_exists(run_file(run_dir, kRunInfoFile))) {
       previous_run = load_json_file(run_file(run_dir, kRunInfoFile));
     }

@@ -120,4 +120,22 @@ std::vector<Json> read_metrics(const std::string& path) {
   return out;
 }
 
+void check_resume_changes(const Json& saved, const Json& requested, const std::string& source,
+                          const std::string& config_path) {
+  static const std::vector<std::string> kChangeable = {"train.steps", "train.epochs",
+                                                       "train.log_every"};
+  std::string refused;
+  for (const auto& key : config_differences(saved, requested)) {
+    const bool allowed =
+        key.rfind("compute.", 0) == 0 ||
+        std::find(kChangeable.begin(), kChangeable.end(), key) != kChangeable.end();
+    if (!allowed) refused += (refused.empty() ? "" : ", ") + key;
+  }
+  if (!refused.empty()) {
+    throw Error(source + ": --resume: expected the settings of " + config_path +
+                " (only train.steps, train.epochs, train.log_every and compute.* may change), " +
+                "found changes to " + refused);
+  }
+}
+
 }  // namespace craft

@@ -28,6 +28,12 @@ std::string run_file(const std::string& dir, const std::string& name);
 /// The keys (dotted paths) whose values differ between two configs, sorted.
 std::vector<std::string> config_differences(const Json& a, const Json& b);
 
+/// A resumed run may change only train.steps, train.epochs, train.log_every and compute.*:
+/// Error naming `source`, the run's `config_path` and every other key that differs between
+/// the saved and the requested config.
+void check_resume_changes(const Json& saved, const Json& requested, const std::string& source,
+                          const std::string& config_path);
+
 /// One JSON object per line. Each append rewrites the file atomically, so a crash never
 /// leaves a torn line; runs log at most a few thousand lines.
 class MetricsLog {

@@ -132,3 +132,30 @@ TEST(Classification, EmptyClassesScoreZero) {
 
 }  // namespace
 }  // namespace craft
+
+namespace craft {
+namespace {
+
+TEST(ResumeChanges, OnlyLoopLengthsAndComputeMayChange) {
+  const Json saved =
+      Json::parse(R"({"train": {"steps": 10, "lr": 0.1}, "compute": {"threads": 1}})");
+  Json more = saved;
+  more["train"]["steps"] = 20;
+  more["compute"]["threads"] = 2;
+  EXPECT_NO_THROW(check_resume_changes(saved, more, "c.json", "run/config.json"));
+  Json other = saved;
+  other["train"]["lr"] = 0.2;
+  try {
+    check_resume_changes(saved, other, "c.json", "run/config.json");
+    FAIL() << "a changed learning rate was accepted on resume";
+  } catch (const Error& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("c.json: --resume: expected the settings of run/config.json"),
+              std::string::npos)
+        << what;
+    EXPECT_NE(what.find("found changes to train.lr"), std::string::npos) << what;
+  }
+}
+
+}  // namespace
+}  // namespace craft
