@@ -28,18 +28,28 @@ find_package(Threads REQUIRED)
 
 include(cmake/CraftWarnings.cmake)
 
-# The toolkit: one library, thin apps on top.
+# The robot runtime (include/craft/runtime.h) and only what it needs: the transforms, the
+# estimator, the policy and bundles. No simulator, no rendering, no CLI, no training runs; a
+# robot's control process links this alone.
+add_library(craft_runtime STATIC)
+target_include_directories(craft_runtime PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src
+                                                ${CMAKE_CURRENT_SOURCE_DIR}
+                                                ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_compile_definitions(craft_runtime PUBLIC CRAFT_VERSION="${PROJECT_VERSION}"
+                                                CRAFT_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
+target_link_libraries(craft_runtime
+  PUBLIC ${TORCH_LIBRARIES} Eigen3::Eigen nlohmann_json::nlohmann_json ${HDF5_C_LIBRARIES}
+  PRIVATE opencv_core opencv_imgproc PkgConfig::FFTW3F Threads::Threads ${CMAKE_DL_LIBS})
+target_include_directories(craft_runtime SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
+target_include_directories(craft_runtime SYSTEM PUBLIC ${HDF5_INCLUDE_DIRS})
+craft_set_warnings(craft_runtime)
+
+# The toolkit: one library (over the runtime), thin apps on top.
 add_library(craft STATIC)
-target_include_directories(craft PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src ${CMAKE_CURRENT_SOURCE_DIR}
-                                        ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_compile_definitions(craft PUBLIC CRAFT_VERSION="${PROJECT_VERSION}"
-                                        CRAFT_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
 target_link_libraries(craft
-  PUBLIC ${TORCH_LIBRARIES} Eigen3::Eigen nlohmann_json::nlohmann_json
+  PUBLIC craft_runtime
   PRIVATE ${OpenCV_LIBS} PkgConfig::FFTW3F Threads::Threads ${CMAKE_DL_LIBS})
 target_include_directories(craft SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
-target_include_directories(craft SYSTEM PUBLIC ${HDF5_INCLUDE_DIRS})
-target_link_libraries(craft PUBLIC ${HDF5_C_LIBRARIES})
 craft_set_warnings(craft)
 
 add_subdirectory(src)

@@ -1,1 +1,2 @@
 add_subdirectory(craft)
+add_subdirectory(runtime_replay)

@@ -3,6 +3,7 @@ add_executable(craft_bench
   bench_estimator.cpp
   bench_signals.cpp
   bench_sim.cpp
-  bench_models.cpp)
+  bench_models.cpp
+  bench_runtime.cpp)
 target_link_libraries(craft_bench PRIVATE craft benchmark::benchmark)
 craft_set_warnings(craft_bench)

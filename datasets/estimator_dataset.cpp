@@ -164,11 +164,18 @@ std::vector<EstimatorEpisodeInfo> scan_estimator_episodes(const std::string& dat
   return infos;
 }
 
+int64_t complete_history_samples(const signals::TactileTransformConfig& config,
+                                 double tactile_rate_hz) {
+  const auto c = config.resolved(tactile_rate_hz);
+  return std::max(c.frame_samples() + (c.num_frames - 1) * c.frame_hop_samples(),
+                  c.history_samples());
+}
+
 int64_t first_complete_step(const EstimatorEpisodeInfo& info,
                             const signals::TactileTransformConfig& config) {
-  const auto c = config.resolved(info.tactile_rate_hz, info.path);
-  const int64_t need = std::max(c.frame_samples() + (c.num_frames - 1) * c.frame_hop_samples(),
-                                c.history_samples());
+  // Resolving with the path first names the episode when its rate conflicts with the config.
+  config.resolved(info.tactile_rate_hz, info.path);
+  const int64_t need = complete_history_samples(config, info.tactile_rate_hz);
   const auto it = std::lower_bound(info.step_ends.begin(), info.step_ends.end(), need);
   return static_cast<int64_t>(it - info.step_ends.begin());
 }

@@ -62,6 +62,13 @@ struct EstimatorEpisodeInfo {
 std::vector<EstimatorEpisodeInfo> scan_estimator_episodes(const std::string& data_dir,
                                                           const std::vector<std::string>& only = {});
 
+/// Tactile samples a sensor at `tactile_rate_hz` must have delivered before both estimators'
+/// inputs (scalogram stack and band-passed history) are complete. Before that the streaming
+/// input is partly zero-filled, unlike anything the networks were trained on, so the online
+/// path gives no estimate (OnlineEstimator, online evaluation).
+int64_t complete_history_samples(const signals::TactileTransformConfig& config,
+                                 double tactile_rate_hz);
+
 /// The first control step whose scalogram stack and band-passed history are complete (both
 /// estimators use the same steps, so they are scored on the same samples).
 int64_t first_complete_step(const EstimatorEpisodeInfo& info,

@@ -1,5 +1,5 @@
-# Torch modules, one per header/source pair: target_sources(craft PRIVATE ...).
-target_sources(craft PRIVATE
+# Torch modules, one per header/source pair.
+target_sources(craft_runtime PRIVATE
   act.cpp
   act_options.cpp
   cwt_cnn.cpp

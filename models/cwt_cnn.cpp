@@ -11,13 +11,17 @@ void CwtCnnImpl::reset() {
               options_.in_channels);
   TORCH_CHECK(options_.in_height > 0, "cwt_cnn: in_height must be > 0, got ", options_.in_height);
   TORCH_CHECK(!options_.channels.empty(), "cwt_cnn: channels must not be empty");
+  TORCH_CHECK(options_.stem_stride >= 1, "cwt_cnn: stem_stride must be >= 1, got ",
+              options_.stem_stride);
   namespace nn = torch::nn;
   features_ = nn::Sequential();
   int64_t in = options_.in_channels;
   for (size_t i = 0; i < options_.channels.size(); ++i) {
     const int64_t out = options_.channels[i];
     // No conv bias: the batch norm that follows has its own shift.
-    features_->push_back(nn::Conv2d(nn::Conv2dOptions(in, out, 3).padding(1).bias(false)));
+    const int64_t stride = i == 0 ? options_.stem_stride : 1;
+    features_->push_back(
+        nn::Conv2d(nn::Conv2dOptions(in, out, 3).stride(stride).padding(1).bias(false)));
     features_->push_back(nn::BatchNorm2d(out));
     features_->push_back(nn::ReLU());
     // Pooling after every stage keeps the per-step cost low (the estimator runs at the

@@ -21,6 +21,10 @@ struct CwtCnnOptions {
   int64_t num_classes = 3;
   /// Output channels of the conv stages (3x3 conv, batch norm, ReLU, 2x2 max pool each).
   std::vector<int64_t> channels = {32, 64, 128, 128};
+  /// Stride of the first conv. 2 (the default) quarters the full-resolution work, where most
+  /// multiply-adds were: [16, 32, 16] in -> 16 x 8 -> pooled 8 x 4 before the second stage,
+  /// about 2.1 M multiply-adds per step instead of 8.3 M, with the same parameters.
+  int64_t stem_stride = 2;
   double dropout = 0.2;
 };
 

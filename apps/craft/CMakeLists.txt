@@ -1,6 +1,7 @@
 add_executable(craft_cli
   main.cpp
   cli.cpp
+  cmd_chart.cpp
   cmd_demo.cpp
   cmd_eval.cpp
   cmd_export.cpp

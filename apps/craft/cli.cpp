@@ -74,6 +74,7 @@ int run(int argc, char** argv) {
   register_info(root, table);
   register_export(root, table);
   register_rollout(root, table);
+  register_chart(root, table);
   register_demo(root, table);
 
   const std::string command = command_word(argc, argv, table);

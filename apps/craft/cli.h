@@ -38,6 +38,7 @@ class CommandTable {
 void add_not_implemented(CLI::App& root, CommandTable& table, const std::string& name,
                          const std::string& description);
 
+void register_chart(CLI::App& root, CommandTable& table);
 void register_demo(CLI::App& root, CommandTable& table);
 void register_eval(CLI::App& root, CommandTable& table);
 void register_export(CLI::App& root, CommandTable& table);

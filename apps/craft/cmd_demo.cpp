@@ -10,7 +10,8 @@ void register_demo(CLI::App& root, CommandTable& table) {
   CLI::App* app = root.add_subcommand(
       "demo",
       "Run the pipeline end to end on the simulator: generate, transform, train and "
-      "evaluate both estimators, scripted rollouts");
+      "evaluate both estimators, export a bundle, closed-loop rollouts with and without "
+      "recovery");
   app->add_option("--out", options->out_dir, "output folder (new or empty)");
   app->add_option("--episodes", options->episodes, "demonstrations to generate (half per torque)")
       ->check(CLI::PositiveNumber);
@@ -19,7 +20,7 @@ void register_demo(CLI::App& root, CommandTable& table) {
   app->add_option("--windows-per-class", options->windows_per_class,
                   "training windows drawn per label")
       ->check(CLI::PositiveNumber);
-  app->add_option("--rollouts", options->rollouts, "scripted rollouts per torque setting")
+  app->add_option("--rollouts", options->rollouts, "closed-loop rollouts per torque and recovery setting")
       ->check(CLI::PositiveNumber);
   app->add_option("--seed", options->seed, "seed of the whole demo");
   app->add_option("--workers", options->workers, "simulator workers (0 = every core)")

@@ -20,6 +20,8 @@ void register_export(CLI::App& root, CommandTable& table) {
   app->add_option("--recovery", options->recovery_file,
                   "recovery trajectory JSON (default: assets/recovery_left_arm.json)");
   app->add_option("--checkpoint", options->checkpoint, "estimator checkpoint (default: best.pt)");
+  app->add_option("--policy-checkpoint", options->policy_checkpoint,
+                  "policy checkpoint (default: best.pt of the policy run)");
   app->add_option("--tactile-rate-hz", options->tactile_rate_hz,
                   "the robot's tactile rate (0 = the training data's)")
       ->check(CLI::NonNegativeNumber);

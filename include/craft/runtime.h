@@ -41,6 +41,13 @@ struct Status {
   bool ok() const { return code == StatusCode::kOk; }
 };
 
+/// One camera frame, RGB [height, width, 3] uint8, row-major (any size: the policy resizes).
+struct CameraImage {
+  const uint8_t* rgb = nullptr;
+  int64_t height = 0;
+  int64_t width = 0;
+};
+
 /// What the robot sensed during the last control period. Pointers must stay valid for the
 /// duration of step(); nothing is retained.
 struct Observation {
@@ -51,6 +58,10 @@ struct Observation {
   /// oldest first. n = 0 means none arrived (a late or missing packet).
   const float* tactile = nullptr;
   int64_t tactile_samples = 0;
+  /// For bundles with a learned policy: one frame per camera, in RuntimeInfo::cameras order.
+  /// A null or empty frame holds the command (kImageMissing).
+  const CameraImage* images = nullptr;
+  int64_t num_images = 0;
   /// For bundles whose policy is "external" (a scripted or other controller outside the
   /// bundle): that controller's command for this step [action_dim]. Ignored otherwise.
   const float* nominal_action = nullptr;
@@ -68,6 +79,10 @@ enum StepFlag : uint32_t {
   kNonFiniteInput = 1u << 2,   ///< NaN/Inf in qpos, qvel, tactile or the nominal action
   kNonFiniteOutput = 1u << 3,  ///< the estimator or policy produced NaN/Inf; ignored
   kDeadlineMiss = 1u << 4,     ///< step() took longer than RuntimeOptions::deadline_ms
+  kImageMissing = 1u << 5,     ///< a camera frame the policy needs was missing
+  /// The tactile history is shorter than the estimator's window (the first num_frames frames
+  /// after reset() or a resume): z holds no-contact, the policy continues.
+  kWarmingUp = 1u << 6,
 };
 
 struct StepResult {
@@ -77,7 +92,9 @@ struct StepResult {
   std::array<float, 3> z_smoothed{};       ///< after the EMA
   int z = 0;                               ///< confirmed affordance after the duration filter
   uint32_t flags = 0;
-  double latency_ms = 0.0;  ///< wall time of this step()
+  double latency_ms = 0.0;     ///< wall time of this step()
+  double perception_ms = 0.0;  ///< of which the tactile transform, estimator and filter
+  double policy_ms = 0.0;      ///< of which the learned policy (0 for external policies)
   int64_t recoveries = 0;   ///< recoveries started since reset()
 };
 
@@ -93,7 +110,8 @@ struct RuntimeInfo {
   double control_rate_hz = 0.0;
   double tactile_rate_hz = 0.0;
   std::string estimator;  ///< "cwt_cnn" or "seq_mlp"
-  std::string policy;     ///< "external", ...
+  std::string policy;     ///< "external" or "act"
+  std::vector<std::string> cameras;  ///< the images a learned policy needs, in order
   std::vector<std::string> joint_names;
   std::vector<std::string> class_names;
 };

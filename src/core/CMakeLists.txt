@@ -1,7 +1,8 @@
-target_sources(craft PRIVATE
+target_sources(craft_runtime PRIVATE
   compute.cpp
   config.cpp
   fs.cpp
   npy.cpp
   progress.cpp
+  stats.cpp
   text.cpp)

@@ -11,6 +11,8 @@
 #include "datasets/episode.h"
 #include "datasets/inspect_report.h"
 #include "estimator/estimator_run.h"
+#include "rollout/closed_loop.h"
+#include "runtime/export.h"
 #include "signals/render.h"
 #include "sim/generate.h"
 #include "sim/sim_config.h"
@@ -104,7 +106,7 @@ Json run_demo(const DemoOptions& options) {
   const int workers = options.workers > 0 ? options.workers : hardware_threads();
   const std::string data_dir = options.out_dir + "/data";
   const std::string pictures_dir = options.out_dir + "/pictures";
-  constexpr int kStages = 5;
+  constexpr int kStages = 6;
   Json summary = {{"out_dir", options.out_dir}, {"seed", options.seed}};
   std::vector<std::string> pictures;
 
@@ -166,38 +168,67 @@ Json run_demo(const DemoOptions& options) {
     print_table1(cnn, mlp);
   }
   summary["estimators"] = {{"cwt_cnn", cnn}, {"seq_mlp", mlp}};
+  std::string bundle_dir = options.out_dir + "/bundle";
   {
-    Stage stage(5, kStages, "Scripted rollouts in the simulator under both torque settings");
-    sim::SimConfig config = sim::load_sim_config(source_path("configs/sim_unscrew.json"));
-    config.render = false;
+    Stage stage(5, kStages, "Export a runtime bundle: the CWT+CNN estimator + scripted policy");
+    runtime::ExportOptions exporting;
+    exporting.estimator_run = options.out_dir + "/runs/cwt_cnn";
+    exporting.policy = "scripted";
+    exporting.out_dir = bundle_dir;
+    const Json manifest = runtime::export_bundle(exporting);
+    std::printf("  %s: estimator %s, policy %s (the scripted expert drives through the runtime)\n",
+                bundle_dir.c_str(), manifest["models"]["estimator"].value("type", "?").c_str(),
+                manifest["models"]["policy"].value("type", "?").c_str());
+    summary["bundle"] = bundle_dir;
+  }
+  {
+    Stage stage(6, kStages,
+                "Closed-loop rollouts through the runtime, both torques, with and without "
+                "recovery");
+    const sim::SimConfig config = sim::load_sim_config(source_path("configs/sim_unscrew.json"));
     Json rollouts = Json::object();
-    std::printf("  %-14s %-22s %s\n", "torque", "policy", "task success");
-    for (const auto* torque : {"sufficient", "insufficient"}) {
-      sim::RolloutOptions rollout;
-      rollout.out_dir = options.out_dir + "/rollouts/scripted_" + torque;
-      make_dirs(rollout.out_dir);
-      rollout.rollouts = options.rollouts;
-      rollout.torque = sim::parse_torque_condition(torque, "torque");
-      rollout.seed = options.seed + 1000;
-      rollout.workers = workers;
-      rollout.progress = options.progress;
-      const Json result = sim::run_scripted_rollouts(config, rollout);
-      std::printf("  %-14s %-22s %s of %lld\n", torque, "scripted, open loop",
-                  percent(result.value("success_rate", 0.0)).c_str(),
-                  static_cast<long long>(options.rollouts));
-      rollouts[torque] = result;
+    std::vector<std::string> rows;
+    for (const bool recovery : {true, false}) {
+      for (const auto* torque : {"sufficient", "insufficient"}) {
+        const std::string name =
+            std::string(torque) + (recovery ? "_recovery" : "_no_recovery");
+        rollout::ClosedLoopOptions closed;
+        closed.bundle_dir = bundle_dir;
+        closed.out_dir = options.out_dir + "/rollouts/" + name;
+        closed.rollouts = options.rollouts;
+        closed.torque = sim::parse_torque_condition(torque, "torque");
+        closed.seed = options.seed + 1000;
+        closed.workers = workers;
+        closed.recovery = recovery;
+        closed.progress = options.progress;
+        const Json result = rollout::run_closed_loop_rollouts(config, closed);
+        char row[256];
+        std::snprintf(row, sizeof row, "  %-14s %-10s %8s of %-4lld %10lld %12lld %9.2f ms",
+                      torque, recovery ? "on" : "off",
+                      percent(result.value("success_rate", 0.0)).c_str(),
+                      static_cast<long long>(options.rollouts),
+                      static_cast<long long>(result.value("recoveries", int64_t{0})),
+                      static_cast<long long>(result.value("false_alarms", int64_t{0})),
+                      result["latency_ms"].value("p99", 0.0));
+        rows.push_back(row);
+        rollouts[name] = result;
+        for (const auto& r : result["rollouts"]) {
+          if (r.contains("timeline") && r.value("index", int64_t{-1}) == 0) {
+            pictures.push_back(r["timeline"].get<std::string>());
+          }
+        }
+      }
     }
-    std::printf("  %-14s %-22s %s\n", "insufficient", "scripted + recovery",
-                "not implemented yet (closed-loop runtime with failure recovery)");
+    std::printf("\nTask success, scripted policy through the runtime:\n");
+    std::printf("  %-14s %-10s %16s %10s %12s %12s\n", "torque", "recovery", "task success",
+                "recoveries", "false alarms", "step p99");
+    for (const auto& row : rows) std::printf("%s\n", row.c_str());
     summary["rollouts"] = rollouts;
   }
-
   const double total_s =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - demo_start).count();
   summary["wall_s"] = total_s;
   summary["pictures"] = pictures;
-  summary["not_implemented_yet"] = {"export of a runtime bundle",
-                                    "closed-loop rollouts with failure recovery"};
   write_json_atomic(options.out_dir + "/demo.json", summary);
   std::printf("\nPictures:\n");
   for (const auto& p : pictures) std::printf("  %s\n", p.c_str());

@@ -12,6 +12,9 @@ void EstimatorModelConfig::validate(const std::string& source) const {
   for (const int64_t w : widths) {
     if (w <= 0) config_value_error(source, key, "positive widths", std::to_string(w));
   }
+  if (type == "cwt_cnn" && stem_stride < 1) {
+    config_value_error(source, "model.stem_stride", ">= 1", std::to_string(stem_stride));
+  }
   if (!(dropout >= 0.0 && dropout < 1.0)) {
     config_value_error(source, "model.dropout", "a value in [0, 1)", std::to_string(dropout));
   }
@@ -20,7 +23,10 @@ void EstimatorModelConfig::validate(const std::string& source) const {
 EstimatorModelConfig estimator_model_config_from_json(JsonFields fields) {
   EstimatorModelConfig c;
   fields.get("type", c.type);
-  if (c.type == "cwt_cnn") fields.get("channels", c.channels);
+  if (c.type == "cwt_cnn") {
+    fields.get("channels", c.channels);
+    fields.get("stem_stride", c.stem_stride);
+  }
   if (c.type == "seq_mlp") fields.get("hidden", c.hidden);
   fields.get("dropout", c.dropout);
   c.validate(fields.source());
@@ -30,7 +36,10 @@ EstimatorModelConfig estimator_model_config_from_json(JsonFields fields) {
 
 Json to_json(const EstimatorModelConfig& c) {
   Json j = {{"type", c.type}, {"dropout", c.dropout}};
-  if (c.type == "cwt_cnn") j["channels"] = c.channels;
+  if (c.type == "cwt_cnn") {
+    j["channels"] = c.channels;
+    j["stem_stride"] = c.stem_stride;
+  }
   if (c.type == "seq_mlp") j["hidden"] = c.hidden;
   return j;
 }

@@ -33,6 +33,7 @@ EstimatorNet make_estimator_net(const EstimatorModelConfig& config,
     o.in_channels = sample_shape[0];
     o.in_height = sample_shape[1];
     o.channels = config.channels;
+    o.stem_stride = config.stem_stride;
     o.dropout = config.dropout;
     CwtCnn model(o);
     net.module = model.ptr();
@@ -94,7 +95,8 @@ OnlineEstimator::OnlineEstimator(const std::string& run_dir, double tactile_rate
     : config_(estimator_config_from_json(load_json_file(run_file(run_dir, kRunConfigFile)),
                                          run_file(run_dir, kRunConfigFile))),
       stream_(config_.signals, tactile_rate_hz),
-      filter_(config_.online) {
+      filter_(config_.online),
+      warmup_samples_(complete_history_samples(config_.signals, tactile_rate_hz)) {
   const Json run = load_json_file(run_file(run_dir, kRunInfoFile));
   const auto trained_shape = run.at("sample_shape").get<std::vector<int64_t>>();
   const auto shape = estimator_sample_shape(config_.signals, tactile_rate_hz,
@@ -113,10 +115,16 @@ OnlineEstimator::OnlineEstimator(const std::string& run_dir, double tactile_rate
 void OnlineEstimator::reset() {
   stream_.reset();
   filter_.reset();
+  probabilities_.fill(0.0f);
 }
 
 int OnlineEstimator::step(const NdArray<float>& new_samples, double time_s) {
   stream_.push(new_samples);
+  if (stream_.samples_seen() < warmup_samples_) {
+    probabilities_.fill(0.0f);
+    probabilities_[static_cast<size_t>(Affordance::kNoContact)] = 1.0f;
+    return filter_.state();
+  }
   stream_.outputs(out_);
   const NdArray<float>& x = net_.input == EstimatorInput::kScalograms ? out_.scalograms : out_.bandpassed;
   std::vector<int64_t> shape = {1};

@@ -51,7 +51,9 @@ class OnlineEstimator {
   /// A new episode: clears the tactile history and the filter.
   void reset();
   /// new_samples: [n, 2, 5] field magnitude (µT); time_s: this control step's time.
-  /// Returns the confirmed affordance.
+  /// Returns the confirmed affordance. Until the tactile history is complete
+  /// (complete_history_samples) there is no estimate: the network and the filter do not run,
+  /// the state stays no-contact and probabilities() is no-contact.
   int step(const NdArray<float>& new_samples, double time_s);
   /// The raw (unfiltered) probabilities of the last step.
   const std::array<float, kNumAffordances>& probabilities() const { return probabilities_; }
@@ -63,6 +65,7 @@ class OnlineEstimator {
   signals::TactileStream stream_;
   AffordanceFilter filter_;
   signals::TactileStepOutput out_;
+  int64_t warmup_samples_ = 0;
   std::array<float, kNumAffordances> probabilities_{};
 };
 

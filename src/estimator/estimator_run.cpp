@@ -2,6 +2,7 @@
 
 #include <torch/torch.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 
@@ -270,21 +271,42 @@ Json evaluate_estimator_run(const EstimatorEvalOptions& options, std::string* ta
 
   if (options.online) {
     std::vector<OnlineEpisode> episodes;
+    // The unfiltered per-step probabilities go to online_steps.jsonl (one held-out episode per
+    // line), so filter settings can be studied without running the network again.
+    std::string steps_jsonl;
     Progress progress("online eval", static_cast<int64_t>(infos.size()), "episode",
                       options.progress);
     for (const auto& info : infos) {
       const EstimatorSamples steps = episode_step_samples(info, c.signals, input);
+      const auto step_probs = estimator_probabilities(net, steps, kEvalBatch);
       OnlineEpisode e;
       e.name = info.name;
       e.torque_condition = info.torque_condition;
       e.times_s = info.times_s;
       e.truth = info.labels;
-      e.states =
-          filter_sequence(c.online, estimator_probabilities(net, steps, kEvalBatch), info.times_s);
+      // No estimate before the input history is complete (as OnlineEstimator): the state is
+      // no-contact there and the filter starts at the first complete step.
+      const size_t first = std::min(step_probs.size(),
+                                    static_cast<size_t>(first_complete_step(info, c.signals)));
+      e.states.assign(first, static_cast<int>(Affordance::kNoContact));
+      const std::vector<int> filtered = filter_sequence(
+          c.online, {step_probs.begin() + first, step_probs.end()},
+          {info.times_s.begin() + first, info.times_s.end()});
+      e.states.insert(e.states.end(), filtered.begin(), filtered.end());
+      steps_jsonl += Json{{"name", e.name},
+                          {"torque_condition", e.torque_condition},
+                          {"t_s", e.times_s},
+                          {"truth", e.truth},
+                          {"first_complete_step", first},
+                          {"probabilities", step_probs},
+                          {"states", e.states}}
+                         .dump() +
+                     "\n";
       episodes.push_back(std::move(e));
       progress.update(static_cast<int64_t>(episodes.size()));
     }
     progress.finish();
+    write_file_atomic(run_file(run_dir, "online_steps.jsonl"), steps_jsonl);
     eval["online"] = online_metrics(episodes, c.online);
   }
   write_json_atomic(run_file(run_dir, "eval.json"), eval);

@@ -18,7 +18,7 @@ struct OnlineFilterConfig {
   /// Weight of the newest probabilities: s <- alpha * p + (1 - alpha) * s. 1 = no smoothing.
   double ema_alpha = 0.3;
   /// A class must lead the smoothed probabilities this long before the state switches.
-  double duration_ms = 100.0;
+  double duration_ms = 120.0;
   void validate(const std::string& source = "") const;
 };
 OnlineFilterConfig online_filter_config_from_json(JsonFields fields);

@@ -1,5 +1,5 @@
-target_sources(craft PRIVATE
+target_sources(craft_runtime PRIVATE
   act_policy.cpp
   normalization.cpp
-  policy_config.cpp
-  policy_run.cpp)
+  policy_config.cpp)
+target_sources(craft PRIVATE policy_run.cpp)

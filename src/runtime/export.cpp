@@ -10,6 +10,8 @@
 #include "estimator/estimator_config.h"
 #include "estimator/estimator_model.h"
 #include "models/state_dict.h"
+#include "policy/act_policy.h"
+#include "policy/policy_config.h"
 #include "runtime/bundle.h"
 #include "runtime/mode_switch.h"
 #include "runtime/recovery.h"
@@ -42,6 +44,91 @@ double training_tactile_rate(const Json& run, const EstimatorConfig& config,
   return first.tactile_rate_hz;
 }
 
+/// The SA images the runtime computes come from the estimator's transform; a policy trained on
+/// other SA settings would see other images, so those settings must agree.
+void check_sa_settings(const signals::TactileTransformConfig& policy,
+                       const signals::TactileTransformConfig& estimator,
+                       const std::string& policy_source) {
+  const Json p = signals::to_json(policy);
+  const Json e = signals::to_json(estimator);
+  for (const char* key : {"sa_height", "sa_width", "sa_extent_mm", "sa_sigma_mm", "sa_layout_mm",
+                          "sa_window_s", "baseline_window_s", "baseline_ut"}) {
+    if (p.value(key, Json()) != e.value(key, Json())) {
+      throw Error(policy_source + ": data.tactile." + key + ": expected the estimator's " +
+                  e.value(key, Json()).dump() + " (the runtime computes one SA image for both), " +
+                  "found " + p.value(key, Json()).dump());
+    }
+  }
+}
+
+struct PolicyExport {
+  Json entry;
+  Json config;
+  models::NamedTensors weights;
+};
+
+PolicyExport export_policy(const std::string& run_dir, const std::string& checkpoint_override,
+                           const EstimatorConfig& estimator, double rate_hz, int64_t action_dim) {
+  const std::string config_path = run_file(run_dir, kRunConfigFile);
+  if (!fs::exists(config_path)) {
+    throw Error(run_dir + ": expected a policy run folder (config.json) or \"scripted\", found " +
+                (fs::exists(run_dir) ? "a folder without config.json" : "nothing"));
+  }
+  PolicyExport out;
+  out.config = load_json_file(config_path);
+  const policy::PolicyRunConfig config = policy::policy_run_config_from_json(out.config, config_path);
+  const models::ActOptions& model = config.model;
+  if (model.action_dim != action_dim || model.qpos_dim != action_dim) {
+    throw Error(config_path + ": model.action_dim/qpos_dim: expected " +
+                std::to_string(action_dim) + " (the joints of the bundle), found " +
+                std::to_string(model.action_dim) + "/" + std::to_string(model.qpos_dim));
+  }
+  if (model.sa_sensors > 0) {
+    const auto policy_tactile = signals::tactile_transform_config_from_json(
+        JsonFields(config.data.tactile, "data.tactile", config_path));
+    check_sa_settings(policy_tactile.resolved(rate_hz, config_path),
+                      estimator.signals.resolved(rate_hz), config_path);
+  }
+  policy::ActPolicyModule module(model);
+  const std::string checkpoint =
+      checkpoint_override.empty() ? run_file(run_dir, kRunBestCheckpoint) : checkpoint_override;
+  load_checkpoint_weights(*module, checkpoint);
+  out.weights = models::module_state(*module);
+  TensorShapes shapes;
+  for (const auto& [name, tensor] : out.weights) shapes[name] = tensor.sizes().vec();
+  Json inputs = Json::array();
+  for (const auto& camera : model.cameras) {
+    inputs.push_back({{"name", "images/" + camera},
+                      {"shape", {-1, -1, 3}},
+                      {"resized_to", {model.image_height, model.image_width}}});
+  }
+  inputs.push_back({{"name", "qpos"}, {"shape", {model.qpos_dim}}});
+  if (model.qvel_dim > 0) inputs.push_back({{"name", "qvel"}, {"shape", {model.qvel_dim}}});
+  if (model.sa_sensors > 0) {
+    inputs.push_back(
+        {{"name", "sa"}, {"shape", {model.sa_sensors, model.sa_height, model.sa_width}}});
+  }
+  if (model.affordance_token) {
+    inputs.push_back({{"name", "affordance"},
+                      {"shape", {kNumAffordances}},
+                      {"from", config.policy.affordance_input}});
+  }
+  out.entry = {{"type", "act"},
+               {"config", "policy/config.json"},
+               {"weights", "policy/weights.pt"},
+               {"checkpoint", checkpoint},
+               {"num_params", count_parameters(*module)},
+               {"cameras", model.cameras},
+               {"inputs", inputs},
+               {"output", {{"name", "action"}, {"shape", {model.action_dim}}}},
+               {"chunk_size", model.chunk_size},
+               {"temporal_ensemble", config.policy.temporal_ensemble},
+               {"n_action_steps", config.policy.action_steps(model.chunk_size)},
+               {"tensors", to_json(shapes)},
+               {"run", run_dir}};
+  return out;
+}
+
 /// Removes a half-written bundle folder unless committed.
 struct TempFolder {
   std::string path;
@@ -59,10 +146,6 @@ Json export_bundle(const ExportOptions& options) {
   if (fs::exists(options.out_dir) && !fs::is_empty(options.out_dir)) {
     throw Error(options.out_dir +
                 ": expected a new or empty folder for the bundle, found one with files");
-  }
-  if (options.policy != "scripted") {
-    throw NotImplementedError("craft export --policy " + options.policy +
-                              " (learned policies in a bundle)");
   }
   const std::string& run_dir = options.estimator_run;
   const std::string config_path = run_file(run_dir, kRunConfigFile);
@@ -94,6 +177,18 @@ Json export_bundle(const ExportOptions& options) {
   const std::string recovery_source =
       options.recovery_file.empty() ? sim::default_recovery_path() : options.recovery_file;
   load_recovery_trajectory(recovery_source, static_cast<int64_t>(joint_names.size()));
+  const bool learned = options.policy != "scripted";
+  PolicyExport policy;
+  if (learned) {
+    policy = export_policy(options.policy, options.policy_checkpoint, config, rate_hz,
+                           static_cast<int64_t>(joint_names.size()));
+  } else {
+    policy.entry = {{"type", "external"},
+                    {"description",
+                     "commands come from a controller outside the bundle (the simulator's "
+                     "scripted expert in `craft rollout`); the runtime adds perception, "
+                     "the mode switch and recovery"}};
+  }
 
   const fs::path out(options.out_dir);
   const fs::path parent = out.has_parent_path() ? out.parent_path() : fs::path(".");
@@ -105,6 +200,15 @@ Json export_bundle(const ExportOptions& options) {
   write_json_atomic(temp.path + "/estimator/config.json", run_config);
   models::save_named_tensors(temp.path + "/estimator/weights.pt", weights);
   fs::copy_file(recovery_source, temp.path + "/recovery.json");
+  std::vector<std::string> files = {"estimator/config.json", "estimator/weights.pt",
+                                    "recovery.json"};
+  if (learned) {
+    make_dirs(temp.path + "/policy");
+    write_json_atomic(temp.path + "/policy/config.json", policy.config);
+    models::save_named_tensors(temp.path + "/policy/weights.pt", policy.weights);
+    files.push_back("policy/config.json");
+    files.push_back("policy/weights.pt");
+  }
 
   TensorShapes shapes;
   for (const auto& [name, tensor] : weights) shapes[name] = tensor.sizes().vec();
@@ -122,12 +226,7 @@ Json export_bundle(const ExportOptions& options) {
                          {"shape", sample_shape}}},
                        {"output", {{"name", "logits"}, {"shape", {kNumAffordances}}}},
                        {"tensors", to_json(shapes)}}},
-                     {"policy",
-                      {{"type", "external"},
-                       {"description",
-                        "commands come from a controller outside the bundle (the simulator's "
-                        "scripted expert in `craft rollout`); the runtime adds perception, "
-                        "the mode switch and recovery"}}}}},
+                     {"policy", policy.entry}}},
                    {"io",
                     {{"action_dim", joint_names.size()},
                      {"joint_names", joint_names},
@@ -144,8 +243,7 @@ Json export_bundle(const ExportOptions& options) {
                    {"mode_switch", to_json(mode_switch)},
                    {"recovery", {{"file", "recovery.json"}, {"source", recovery_source}}},
                    {"source", {{"estimator_run", run_dir}, {"run", run}}}};
-  write_manifest(temp.path, manifest,
-                 {"estimator/config.json", "estimator/weights.pt", "recovery.json"});
+  write_manifest(temp.path, manifest, files);
 
   std::error_code ec;
   if (fs::exists(out)) fs::remove(out, ec);  // an empty folder, checked above

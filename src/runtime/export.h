@@ -1,7 +1,8 @@
 #pragma once
 // `craft export`: turns a trained estimator run (and a policy) into a runtime bundle
 // (runtime/bundle.h): manifest.json, the estimator's resolved config and weights as a named-
-// tensor file (Python's torch.load reads it as a dict), and the recovery trajectory.
+// tensor file (Python's torch.load reads it as a dict), the policy's (for learned policies),
+// and the recovery trajectory.
 
 #include <string>
 
@@ -13,8 +14,10 @@ struct ExportOptions {
   std::string estimator_run;  ///< a `craft train` estimator run folder
   std::string checkpoint;     ///< "" = best.pt of the run
   /// "scripted": the bundle's policy is external (the simulator's scripted expert, or any
-  /// controller of the user's) and the runtime adds perception and recovery to it.
+  /// controller of the user's) and the runtime adds perception and recovery to it. Otherwise a
+  /// `craft train` policy run folder (ACT / CACT), whose SA settings must match the estimator's.
   std::string policy = "scripted";
+  std::string policy_checkpoint;  ///< "" = best.pt of the policy run
   std::string recovery_file;     ///< "" = the simulator's assets/recovery_left_arm.json
   std::string out_dir;           ///< refused when it exists and is not empty
   double tactile_rate_hz = 0.0;  ///< 0 = the rate of the run's training data

@@ -1,6 +1,7 @@
 // The robot runtime behind include/craft/runtime.h: the streaming tactile transform (the same
 // code as training), the affordance estimator, the EMA + duration filter, the hierarchical
-// mode switch and the recovery replay. The one torch translation unit of the runtime.
+// mode switch, the recovery replay and, for learned-policy bundles, the ACT/CACT policy with its
+// chunk queue or temporal ensemble. The one torch translation unit of the runtime.
 
 #include "craft/runtime.h"
 
@@ -12,10 +13,13 @@
 
 #include "core/compute.h"
 #include "core/error.h"
+#include "datasets/estimator_dataset.h"
 #include "estimator/estimator_config.h"
 #include "estimator/estimator_model.h"
 #include "estimator/online_filter.h"
 #include "models/state_dict.h"
+#include "policy/act_policy.h"
+#include "policy/policy_config.h"
 #include "runtime/bundle.h"
 #include "runtime/mode_switch.h"
 #include "runtime/recovery.h"
@@ -63,13 +67,111 @@ struct Runtime::Impl {
   int64_t deadline_misses = 0;
   std::array<float, kNumAffordances> probabilities{};
   bool have_probabilities = false;
+  std::optional<policy::ActPolicy> policy;  ///< learned-policy bundles only
+  int64_t complete_history_samples = 0;     ///< samples before the estimator's input is whole
 
   void load(const std::string& dir);
   void reset();
   void step(const Observation& obs, StepResult& result);
-  /// Runs the estimator on the samples pushed so far; false when its output is not finite.
+  /// Runs the estimator on `features`; false when its output is not finite.
   bool estimate();
+  void load_policy(const Json& entry, const std::string& dir);
+  /// The learned policy's action for this step into `action`; false (and flags set) when it
+  /// must hold instead.
+  bool run_policy(const Observation& obs, float* action, uint32_t& flags);
 };
+
+void Runtime::Impl::load_policy(const Json& entry, const std::string& dir) {
+  const std::string config_path = dir + "/" + entry.at("config").get<std::string>();
+  const policy::PolicyRunConfig config =
+      policy::policy_run_config_from_json(load_json_file(config_path), config_path);
+  const models::ActOptions& model = config.model;
+  if (model.action_dim != info.action_dim || model.qpos_dim != info.action_dim ||
+      (model.qvel_dim != 0 && model.qvel_dim != info.action_dim)) {
+    throw Error(config_path + ": model.action_dim/qpos_dim/qvel_dim: expected " +
+                std::to_string(info.action_dim) + " (io.action_dim), found " +
+                std::to_string(model.action_dim) + "/" + std::to_string(model.qpos_dim) + "/" +
+                std::to_string(model.qvel_dim));
+  }
+  if (model.sa_sensors != 0 && model.sa_sensors != kTactileSensors) {
+    throw Error(config_path + ": model.sa_sensors: expected 0 or " +
+                std::to_string(kTactileSensors) + ", found " + std::to_string(model.sa_sensors));
+  }
+  if (model.sa_sensors > 0 && (model.sa_height != estimator_config.signals.sa_height ||
+                               model.sa_width != estimator_config.signals.sa_width)) {
+    throw Error(config_path + ": model.sa_height/sa_width: expected the transform's " +
+                std::to_string(estimator_config.signals.sa_height) + "x" +
+                std::to_string(estimator_config.signals.sa_width) + ", found " +
+                std::to_string(model.sa_height) + "x" + std::to_string(model.sa_width));
+  }
+  policy.emplace(model, config.policy, "cpu");
+  const std::string weights_path = dir + "/" + entry.at("weights").get<std::string>();
+  const models::NamedTensors weights = models::load_named_tensors(weights_path);
+  check_tensor_shapes(tensor_shapes_from_json(entry.at("tensors"), "models.policy.tensors"),
+                      shapes_of(weights), weights_path);
+  models::load_module_state(*policy->module(), weights, weights_path);
+  policy->module()->eval();
+  policy->reset();
+  info.cameras = model.cameras;
+}
+
+bool Runtime::Impl::run_policy(const Observation& obs, float* action, uint32_t& flags) {
+  const models::ActOptions& model = policy->model_options();
+  policy::PolicyObservation in;
+  const auto cameras = static_cast<int64_t>(model.cameras.size());
+  if (obs.num_images < cameras || (cameras > 0 && !obs.images)) {
+    flags |= kImageMissing;
+    return false;
+  }
+  for (int64_t c = 0; c < cameras; ++c) {
+    const CameraImage& image = obs.images[c];
+    if (!image.rgb || image.height <= 0 || image.width <= 0) {
+      flags |= kImageMissing;
+      return false;
+    }
+    in.images.push_back(torch::from_blob(const_cast<uint8_t*>(image.rgb),
+                                         {image.height, image.width, 3}, torch::kUInt8));
+  }
+  const int64_t dim = info.action_dim;
+  in.qpos = torch::from_blob(const_cast<float*>(obs.qpos), {dim}, torch::kFloat);
+  if (model.qvel_dim > 0) {
+    if (!obs.qvel) {
+      flags |= kNonFiniteInput;
+      return false;
+    }
+    in.qvel = torch::from_blob(const_cast<float*>(obs.qvel), {dim}, torch::kFloat);
+  }
+  if (model.sa_sensors > 0) {
+    if (features.sa_images.data.empty()) {
+      flags |= kTactileMissing;
+      return false;
+    }
+    in.sa = torch::from_blob(features.sa_images.data.data(), features.sa_images.shape,
+                             torch::kFloat);
+  }
+  if (model.affordance_token) {
+    // The confirmed z (after the EMA and duration filter) as one-hot, or the smoothed
+    // probabilities; the policy config says which its training matched.
+    torch::Tensor z = torch::zeros({kNumAffordances});
+    if (policy->config().affordance_input == "one_hot") {
+      z[filter.state()] = 1.0f;
+    } else {
+      for (int k = 0; k < kNumAffordances; ++k) {
+        z[k] = static_cast<float>(filter.smoothed()[static_cast<size_t>(k)]);
+      }
+    }
+    in.affordance = z;
+  }
+  c10::InferenceMode inference;
+  const torch::Tensor out = policy->select_action(in).contiguous();
+  const float* a = out.data_ptr<float>();
+  if (!all_finite(a, dim)) {
+    flags |= kNonFiniteOutput;
+    return false;
+  }
+  std::copy(a, a + dim, action);
+  return true;
+}
 
 void Runtime::Impl::load(const std::string& dir) {
   const Json manifest = verify_bundle(dir);
@@ -88,9 +190,9 @@ void Runtime::Impl::load(const std::string& dir) {
 
   const Json& policy = manifest.at("models").at("policy");
   info.policy = policy.at("type").get<std::string>();
-  if (info.policy != "external") {
+  if (info.policy != "external" && info.policy != "act") {
     throw NotImplementedError(manifest_path + ": models.policy.type \"" + info.policy +
-                              "\" in the runtime");
+                              "\" in the runtime (known: external, act)");
   }
 
   const Json& estimator = manifest.at("models").at("estimator");
@@ -116,6 +218,8 @@ void Runtime::Impl::load(const std::string& dir) {
   input_shape.insert(input_shape.end(), sample_shape.begin(), sample_shape.end());
 
   stream.emplace(estimator_config.signals, info.tactile_rate_hz);
+  complete_history_samples =
+      craft::complete_history_samples(estimator_config.signals, info.tactile_rate_hz);
   filter = AffordanceFilter(
       online_filter_config_from_json(JsonFields(manifest.at("filter"), "filter", manifest_path)));
   ModeSwitchConfig mode_config = mode_switch_config_from_json(
@@ -126,6 +230,7 @@ void Runtime::Impl::load(const std::string& dir) {
       dir + "/" + manifest.at("recovery").at("file").get<std::string>(), info.action_dim);
   player = RecoveryPlayer(&recovery, info.action_dim);
   last_action.assign(static_cast<size_t>(info.action_dim), 0.0f);
+  if (info.policy == "act") load_policy(policy, dir);
 }
 
 void Runtime::Impl::reset() {
@@ -135,10 +240,10 @@ void Runtime::Impl::reset() {
   has_last_action = false;
   have_probabilities = false;
   probabilities = {};
+  if (policy) policy->reset();
 }
 
 bool Runtime::Impl::estimate() {
-  stream->outputs(features);
   const NdArray<float>& x =
       net.input == EstimatorInput::kScalograms ? features.scalograms : features.bandpassed;
   c10::InferenceMode inference;
@@ -170,11 +275,21 @@ void Runtime::Impl::step(const Observation& obs, StepResult& result) {
     result.flags |= kNonFiniteInput | kTactileMissing;
   } else {
     stream->push(obs.tactile, obs.tactile_samples);
-    if (!estimate()) result.flags |= kNonFiniteOutput;
+    stream->outputs(features);
+    // The estimator was trained on full histories only; a partial one (after reset or a
+    // resume) is out of its distribution and reads as spurious failures.
+    if (stream->samples_seen() < complete_history_samples) {
+      result.flags |= kWarmingUp;
+    } else if (!estimate()) {
+      result.flags |= kNonFiniteOutput;
+    }
   }
   if (have_probabilities && !(result.flags & (kTactileMissing | kNonFiniteOutput))) {
     filter.update(probabilities, obs.time_s);
   }
+  const auto perceived = std::chrono::steady_clock::now();
+  result.perception_ms = std::chrono::duration<double, std::milli>(perceived - start).count();
+  result.policy_ms = 0.0;
 
   if (!has_last_action) {
     // Before any command exists, holding means holding where the robot is.
@@ -190,15 +305,25 @@ void Runtime::Impl::step(const Observation& obs, StepResult& result) {
     filter.reset();
     stream->reset();
     have_probabilities = false;
+    if (policy) policy->reset();
   }
 
   float* action = result.action.data();
   if (transition.mode == Mode::kPolicy) {
-    if (hold || !obs.nominal_action) {
+    bool commanded = false;
+    if (!hold && policy) {
+      const auto policy_start = std::chrono::steady_clock::now();
+      commanded = run_policy(obs, action, result.flags);
+      result.policy_ms = std::chrono::duration<double, std::milli>(
+                             std::chrono::steady_clock::now() - policy_start)
+                             .count();
+    } else if (!hold && obs.nominal_action) {
+      std::copy(obs.nominal_action, obs.nominal_action + dim, action);
+      commanded = true;
+    }
+    if (!commanded) {
       std::copy(last_action.begin(), last_action.end(), action);
       result.flags |= kHeld;
-    } else {
-      std::copy(obs.nominal_action, obs.nominal_action + dim, action);
     }
   } else {
     // The replay runs on even through bad inputs: it is the safe behaviour.

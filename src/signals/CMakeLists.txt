@@ -1,6 +1,6 @@
-target_sources(craft PRIVATE
+target_sources(craft_runtime PRIVATE
   butterworth.cpp
   cwt.cpp
   kde.cpp
-  render.cpp
   tactile.cpp)
+target_sources(craft PRIVATE render.cpp)

@@ -6,6 +6,11 @@
 #include <cmath>
 #include <cstring>
 #include <mutex>
+#include <numeric>
+
+#if defined(__x86_64__)
+#include <immintrin.h>
+#endif
 
 #include "core/error.h"
 #include "signals/checks.h"
@@ -41,18 +46,35 @@ bool is_smooth(int64_t n) {
   return n == 1;
 }
 
-/// The smallest 2^a * {1, 3, 5, 9, 15} >= need that `hop` divides, with a smooth quotient.
+/// The FFT size for `need` samples that `hop` divides: the cheapest 2^a * base (base in
+/// {1, 3, 5, 9, 15}, times the odd part of `hop` where it does not divide it already), by
+/// m * (FFTW's relative cost per point for that base). FFTW's single-precision codelets are
+/// fastest for 2^a and 5 * 2^a; 9 * 2^a and 15 * 2^a ran 1.2-1.3x slower per point on the
+/// build machine (1152 took 0.93 us against 0.76 us for 1280, 1920 1.66 us against 1.37 us for
+/// 2048), so the smallest size is not always the fastest. 3 * 2^a is in between.
 int64_t choose_fft_size(int64_t need, int64_t hop) {
-  int64_t best = 0;
-  for (int64_t base : {1, 3, 5, 9, 15}) {
-    int64_t m = base;
-    while (m < need || m % hop != 0) m *= 2;
-    if (!is_smooth(m / hop)) continue;
-    if (best == 0 || m < best) best = m;
-  }
-  if (best == 0) {
+  if (!is_smooth(hop)) {
     throw Error("cwt: column hop: expected a hop with prime factors 2, 3 and 5 only, found " +
                 std::to_string(hop));
+  }
+  int64_t odd = hop;
+  while (odd % 2 == 0) odd /= 2;
+  struct Base {
+    int64_t base;
+    double cost_per_point;
+  };
+  constexpr Base kBases[] = {{1, 1.0}, {3, 1.2}, {5, 1.05}, {9, 1.3}, {15, 1.3}};
+  int64_t best = 0;
+  double best_cost = 0.0;
+  for (const Base& b : kBases) {
+    const bool divides = b.base % odd == 0;
+    int64_t m = divides ? b.base : std::lcm(b.base, odd);
+    while (m < need || m % hop != 0) m *= 2;
+    const double cost = static_cast<double>(m) * (divides ? b.cost_per_point : 1.3);
+    if (best == 0 || cost < best_cost) {
+      best = m;
+      best_cost = cost;
+    }
   }
   return best;
 }
@@ -127,12 +149,55 @@ double kernel_gain(double s, double omega0, int64_t k, int64_t m) {
 #define CRAFT_SIMD_CLONES
 #endif
 
-/// |z| without hypot's overflow guard (values here are far from overflow).
-CRAFT_SIMD_CLONES void magnitudes(const cfloat* z, float* out, int64_t n) {
+/// |z| for n values. A plain sqrt loop is not vectorized (sqrtf must set errno, so GCC keeps a
+/// scalar sqrtss with a branch) and was a quarter of the CWT's time; this packs re^2 + im^2 of 8
+/// (AVX2) or 4 (SSE, baseline x86-64) values and takes one vector sqrt. No hypot overflow guard:
+/// the values here are far from overflow.
+#if defined(__x86_64__)
+__attribute__((target("avx2"))) void magnitudes_avx2(const cfloat* z, float* out, int64_t n) {
+  const float* p = reinterpret_cast<const float*>(z);
+  int64_t j = 0;
+  for (; j + 8 <= n; j += 8) {
+    const __m256 a = _mm256_loadu_ps(p + 2 * j);      // re0 im0 re1 im1 | re2 im2 re3 im3
+    const __m256 b = _mm256_loadu_ps(p + 2 * j + 8);  // re4 im4 re5 im5 | re6 im6 re7 im7
+    const __m256 a2 = _mm256_mul_ps(a, a), b2 = _mm256_mul_ps(b, b);
+    // Per 128-bit lane: |0|^2 |1|^2 |4|^2 |5|^2 | |2|^2 |3|^2 |6|^2 |7|^2; then reorder lanes.
+    const __m256 sum = _mm256_hadd_ps(a2, b2);
+    const __m256 ordered =
+        _mm256_castpd_ps(_mm256_permute4x64_pd(_mm256_castps_pd(sum), _MM_SHUFFLE(3, 1, 2, 0)));
+    _mm256_storeu_ps(out + j, _mm256_sqrt_ps(ordered));
+  }
+  for (; j < n; ++j) out[j] = std::sqrt(p[2 * j] * p[2 * j] + p[2 * j + 1] * p[2 * j + 1]);
+}
+
+void magnitudes_sse(const cfloat* z, float* out, int64_t n) {
+  const float* p = reinterpret_cast<const float*>(z);
+  int64_t j = 0;
+  for (; j + 4 <= n; j += 4) {
+    const __m128 a = _mm_loadu_ps(p + 2 * j), b = _mm_loadu_ps(p + 2 * j + 4);
+    const __m128 a2 = _mm_mul_ps(a, a), b2 = _mm_mul_ps(b, b);
+    const __m128 re2 = _mm_shuffle_ps(a2, b2, _MM_SHUFFLE(2, 0, 2, 0));
+    const __m128 im2 = _mm_shuffle_ps(a2, b2, _MM_SHUFFLE(3, 1, 3, 1));
+    _mm_storeu_ps(out + j, _mm_sqrt_ps(_mm_add_ps(re2, im2)));
+  }
+  for (; j < n; ++j) out[j] = std::sqrt(p[2 * j] * p[2 * j] + p[2 * j + 1] * p[2 * j + 1]);
+}
+
+void magnitudes(const cfloat* z, float* out, int64_t n) {
+  static const bool has_avx2 = __builtin_cpu_supports("avx2");
+  if (has_avx2) {
+    magnitudes_avx2(z, out, n);
+  } else {
+    magnitudes_sse(z, out, n);
+  }
+}
+#else
+void magnitudes(const cfloat* z, float* out, int64_t n) {
   const float* p = reinterpret_cast<const float*>(z);
   for (int64_t j = 0; j < n; ++j)
     out[j] = std::sqrt(p[2 * j] * p[2 * j] + p[2 * j + 1] * p[2 * j + 1]);
 }
+#endif
 
 /// z[i] += x[i] * g[i].
 CRAFT_SIMD_CLONES void multiply_add(const cfloat* x, const cfloat* g, cfloat* z, int64_t n) {

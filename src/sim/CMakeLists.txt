@@ -10,6 +10,7 @@ target_sources(craft PRIVATE
   driver_model.cpp
   generate.cpp
   mujoco_renderer.cpp
+  parallel.cpp
   recovery.cpp
   scripted_expert.cpp
   sim_config.cpp

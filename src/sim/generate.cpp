@@ -3,15 +3,12 @@
 #include <mujoco/mujoco.h>
 #include <sys/stat.h>
 
-#include <atomic>
 #include <chrono>
 #include <cstdio>
-#include <exception>
-#include <mutex>
-#include <thread>
 
 #include "core/fs.h"
 #include "core/progress.h"
+#include "sim/parallel.h"
 #include "sim/scripted_expert.h"
 
 namespace craft::sim {
@@ -39,48 +36,6 @@ Json randomization_json(const EpisodeRandomization& r) {
               {"screw_offset_mm", {r.screw_offset_mm[0], r.screw_offset_mm[1]}},
               {"screw_yaw_deg", r.screw_yaw_deg},
               {"light_scale", r.light_scale}};
-}
-
-/// Runs `count` jobs on `workers` threads, each thread with its own simulator; job i goes to
-/// whichever thread is free, and its result depends only on i.
-template <typename Job>
-void run_parallel(const SimConfig& config, int64_t count, int workers, Progress& progress,
-                  const std::string& unit_note, Job job) {
-  std::atomic<int64_t> next{0};
-  std::atomic<int64_t> done{0};
-  std::mutex error_mutex;
-  std::exception_ptr error;
-  const int threads = static_cast<int>(std::max<int64_t>(1, std::min<int64_t>(workers, count)));
-  std::vector<std::thread> pool;
-  for (int w = 0; w < threads; ++w) {
-    pool.emplace_back([&] {
-      try {
-        UnscrewSim sim(config);
-        for (int64_t i = next++; i < count; i = next++) {
-          {
-            std::lock_guard<std::mutex> lock(error_mutex);
-            if (error) return;
-          }
-          job(sim, i);
-          ++done;
-        }
-      } catch (...) {
-        std::lock_guard<std::mutex> lock(error_mutex);
-        if (!error) error = std::current_exception();
-      }
-    });
-  }
-  while (done.load() < count) {
-    {
-      std::lock_guard<std::mutex> lock(error_mutex);
-      if (error) break;
-    }
-    progress.update(done.load(), unit_note);
-    std::this_thread::sleep_for(std::chrono::milliseconds(200));
-  }
-  for (auto& t : pool) t.join();
-  if (error) std::rethrow_exception(error);
-  progress.finish(unit_note);
 }
 
 }  // namespace
@@ -193,8 +148,8 @@ GenerateSummary generate_dataset(const SimConfig& config, const GenerateOptions&
   const auto start = std::chrono::steady_clock::now();
   EpisodeWriteOptions write_options;
   write_options.image_gzip_level = options.image_gzip_level;
-  run_parallel(config, options.episodes, options.workers, progress, "",
-               [&](UnscrewSim& sim, int64_t i) {
+  run_parallel(config, options.episodes, options.workers, progress,
+               [&](UnscrewSim& sim, int, int64_t i) {
                  Episode episode;
                  const TorqueCondition condition = condition_for_episode(options.torque, i);
                  DemoRecord rec = run_scripted_episode(
@@ -248,7 +203,7 @@ Json run_scripted_rollouts(const SimConfig& config, const RolloutOptions& option
   std::vector<DemoRecord> records(static_cast<size_t>(options.rollouts));
   Progress progress("rollout", options.rollouts, "rollout", options.progress);
   run_parallel(
-      config, options.rollouts, options.workers, progress, "", [&](UnscrewSim& sim, int64_t i) {
+      config, options.rollouts, options.workers, progress, [&](UnscrewSim& sim, int, int64_t i) {
         DemoRecord rec = run_scripted_episode(
             sim, derive_seed(options.seed, static_cast<uint64_t>(i)), options.torque, nullptr);
         rec.index = i;

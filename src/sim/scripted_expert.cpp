@@ -46,7 +46,8 @@ std::array<double, 3> ScriptedExpert::Segment::at(double t_s) const {
           from[2] + s * (to[2] - from[2])};
 }
 
-ScriptedExpert::ScriptedExpert(const UnscrewSim& sim, uint64_t seed) {
+ScriptedExpert::ScriptedExpert(const UnscrewSim& sim, uint64_t seed, ExpertMode mode)
+    : mode_(mode) {
   std::mt19937_64 rng(seed);
   std::uniform_real_distribution<double> uni(0.0, 1.0);
   start_delay_s_ = 0.2 + 0.3 * uni(rng);
@@ -65,6 +66,17 @@ ScriptedExpert::ScriptedExpert(const UnscrewSim& sim, uint64_t seed) {
   const auto right_now = sim.tcp_pose(Arm::kRight).pos;
   left_ = {left_now, left_now, 0.0, start_delay_s_};
   right_ = {right_now, right_now, 0.0, 1.0};
+}
+
+void ScriptedExpert::restart(const UnscrewSim& sim) {
+  const auto now = sim.tcp_pose(Arm::kLeft).pos;
+  left_ = {now, now, sim.time_s(), 0.3};
+  left_phase_ = "hold";
+  released_at_s_ = -1.0;
+  lateral_fix_ = {};
+  // The recovery moved the arm without the expert: seed the IK from where the joints are.
+  const auto& qpos = sim.observation().qpos;
+  for (int j = 0; j < kArmJoints; ++j) q_left_[j] = qpos[j];
 }
 
 void ScriptedExpert::left_to(const std::string& phase, const std::array<double, 3>& to, double t_s,
@@ -100,8 +112,9 @@ Action ScriptedExpert::act(const UnscrewSim& sim) {
     if (left_phase_ == "drive") left_ = {above(-press_m_), above(-press_m_), t, 1e-3};
     if (truth.screw_released && released_at_s_ < 0.0) released_at_s_ = t;
     const bool out_and_settled = released_at_s_ >= 0.0 && t - released_at_s_ > 0.1;
-    const bool slipped_enough = truth.clutch_slip_s >= slip_span_s_;
-    const bool timed_out = t - drive_start_s_ > 8.0;
+    const bool slipped_enough =
+        mode_ == ExpertMode::kDemonstration && truth.clutch_slip_s >= slip_span_s_;
+    const bool timed_out = t - drive_start_s_ > max_drive_s_;
     if (out_and_settled || slipped_enough || timed_out) {
       left_to("lift", above(kLift_m), t, 0.8);
     }

@@ -9,6 +9,11 @@
 // screw comes out; the right arm grasps it by the head and places it in the tray. Insufficient
 // torque: the clutch slips for a drawn span (failure vibration), then the left arm lifts to the
 // safe pose and the episode ends without the screw.
+//
+// In closed loop (ExpertMode::kClosedLoop) the expert is the external policy of a runtime bundle
+// and knows nothing of the clutch: it drives until the screw comes out (it sees the screw rise)
+// or its drive time runs out. Detecting the failure is the runtime's job; after the recovery and
+// the torque reset, restart() makes the expert try again from wherever the arm is.
 
 #include <array>
 #include <cstdint>
@@ -18,10 +23,19 @@
 
 namespace craft::sim {
 
+enum class ExpertMode : uint8_t {
+  kDemonstration,  ///< reads the clutch's slip time to end insufficient demonstrations
+  kClosedLoop,     ///< no clutch ground truth; drives until the screw is out or time runs out
+};
+
 class ScriptedExpert {
  public:
   /// Call right after sim.reset(); `seed` draws the expert's own timing and press depth.
-  ScriptedExpert(const UnscrewSim& sim, uint64_t seed);
+  ScriptedExpert(const UnscrewSim& sim, uint64_t seed,
+                 ExpertMode mode = ExpertMode::kDemonstration);
+
+  /// Starts the left arm's attempt again from its current pose (after a recovery).
+  void restart(const UnscrewSim& sim);
 
   /// The action for the next step, given the state after the last one.
   Action act(const UnscrewSim& sim);
@@ -43,6 +57,7 @@ class ScriptedExpert {
   void right_to(const std::string& phase, const std::array<double, 3>& to, double t_s,
                 double duration_s);
 
+  ExpertMode mode_ = ExpertMode::kDemonstration;
   Segment left_;
   Segment right_;
   std::string left_phase_ = "hold";
@@ -59,6 +74,7 @@ class ScriptedExpert {
   double approach_s_ = 1.6;
   double press_m_ = 0.005;
   double slip_span_s_ = 2.0;
+  double max_drive_s_ = 8.0;
   double drive_start_s_ = 0.0;
   double released_at_s_ = -1.0;
   std::array<double, 3> grasp_{};

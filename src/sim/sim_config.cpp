@@ -100,6 +100,10 @@ void SimConfig::validate(const std::string& source) const {
                        std::to_string(control_rate_hz));
   }
   demand_positive(source, "sim.episode_s", episode_s);
+  if (render_every_steps < 1) {
+    config_value_error(source, "sim.render_every_steps", "an integer >= 1",
+                       std::to_string(render_every_steps));
+  }
   if (image_height < 8 || image_width < 8 || image_height > 2048 || image_width > 2048) {
     config_value_error(source, "sim.image_height/image_width", "8..2048 pixels",
                        std::to_string(image_height) + "x" + std::to_string(image_width));
@@ -161,6 +165,7 @@ SimConfig sim_config_from_json(JsonFields f) {
   f.get("image_width", c.image_width);
   f.get("cameras", c.cameras);
   f.get("render", c.render);
+  f.get("render_every_steps", c.render_every_steps);
   get_range(f, "breakaway_nm", c.breakaway_nm);
   get_range(f, "sufficient_ratio", c.sufficient_ratio);
   get_range(f, "insufficient_ratio", c.insufficient_ratio);
@@ -190,6 +195,7 @@ Json to_json(const SimConfig& c) {
               {"image_width", c.image_width},
               {"cameras", c.cameras},
               {"render", c.render},
+              {"render_every_steps", c.render_every_steps},
               {"breakaway_nm", range_json(c.breakaway_nm)},
               {"sufficient_ratio", range_json(c.sufficient_ratio)},
               {"insufficient_ratio", range_json(c.insufficient_ratio)},

@@ -43,6 +43,9 @@ struct SimConfig {
   int image_width = 160;
   std::vector<std::string> cameras = {"global", "left_wrist", "right_wrist"};
   bool render = true;  ///< false: no images (fast generation)
+  /// Render every k-th control step only; images keep the last frame in between (rollout
+  /// timelines need a few frames, not 50 per second).
+  int64_t render_every_steps = 1;
 
   // Screwdriver and screw (torques at the spindle, N·m).
   Range breakaway_nm = {0.45, 0.75};

@@ -53,6 +53,28 @@ Pose pose_from(const mjtNum* pos, const mjtNum* mat) {
   return p;
 }
 
+/// The affordance of one physics step, from the driver's mechanical state (docs/simulator.md,
+/// "Labels"). Failure means what the paper means: the driver runs against the seized screw but
+/// its torque limit is below the breakaway torque, so the clutch ratchets and the screw cannot
+/// turn. The torque ramp and cam-outs are labelled by where they lead rather than by whether the
+/// screw moved during that millisecond, so a sufficient setting never reads as failure while the
+/// motor winds up to breakaway or the bit briefly rides out of the recess.
+Affordance substep_affordance(const DriverModel& driver) {
+  if (!driver.engaged()) return Affordance::kNoContact;
+  const DriverState& ds = driver.state();
+  const DriverParams& p = driver.params();
+  const bool can_break_away = std::min(p.clutch_nm, p.stall_nm) >= p.breakaway_nm;
+  switch (ds.clutch) {
+    case ClutchState::kSlipping:
+      return Affordance::kFailure;
+    case ClutchState::kWindup:
+    case ClutchState::kCamOut:
+      return ds.loose || can_break_away ? Affordance::kSuccess : Affordance::kFailure;
+    default:  // driving, or running free once the screw is out of the thread
+      return Affordance::kSuccess;
+  }
+}
+
 }  // namespace
 
 const char* torque_condition_name(TorqueCondition condition) {
@@ -462,7 +484,6 @@ const Observation& UnscrewSim::step(const Action& action) {
   double axial = truth_.bit_axial_n;
   for (int k = 0; k < substeps; ++k) {
     const double t0 = d->time;
-    const double angle_before = s.driver->state().screw_angle_rad;
     s.driver->step(t0, dt, seated, axial);
     const DriverState& ds = s.driver->state();
     if (!ds.released) {
@@ -482,12 +503,7 @@ const Observation& UnscrewSim::step(const Action& action) {
     s.tactile->advance(t0, d->time, drive, s.driver->take_events(), observation_.tactile,
                        observation_.tactile_t);
 
-    const bool engaged = s.driver->engaged();
-    const bool turned = ds.screw_angle_rad > angle_before;
-    Affordance label = Affordance::kNoContact;
-    if (engaged) {
-      label = (turned || ds.released) ? Affordance::kSuccess : Affordance::kFailure;
-    }
+    const Affordance label = substep_affordance(*s.driver);
     ++votes[static_cast<int>(label)];
     if (ds.clutch == ClutchState::kSlipping) truth_.clutch_slip_s += dt;
   }
@@ -508,7 +524,7 @@ const Observation& UnscrewSim::step(const Action& action) {
     observation_.qpos[i] = static_cast<float>(d->qpos[s.qpos_adr[i]]);
     observation_.qvel[i] = static_cast<float>(d->qvel[s.dof_adr[i]]);
   }
-  if (s.renderer) {
+  if (s.renderer && step_index_ % config_.render_every_steps == 0) {
     for (size_t c = 0; c < s.camera_ids.size(); ++c) {
       s.renderer->render(m, d, s.camera_ids[c],
                          observation_.images[config_.cameras[c]].data.data());

@@ -1,6 +1,8 @@
-# Sources of src/train are added to the craft library here (target_sources(craft PRIVATE ...)).
+# The trainer's configs and checkpoints are part of the runtime (bundles hold trained weights);
+# the metrics and splits of training runs are not.
+target_sources(craft_runtime PRIVATE
+  run_folder.cpp
+  trainer.cpp)
 target_sources(craft PRIVATE
   classification.cpp
-  run_folder.cpp
-  split.cpp
-  trainer.cpp)
+  split.cpp)

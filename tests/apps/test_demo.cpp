@@ -1,4 +1,5 @@
-// `craft demo` end to end at a tiny size: the real simulator, real training, real rollouts.
+// `craft demo` end to end at a tiny size: the real simulator, real training, a real bundle and
+// real closed-loop rollouts.
 
 #include <gtest/gtest.h>
 
@@ -17,7 +18,8 @@ TEST(CliDemo, RunsThePipelineEndToEnd) {
   const auto r = test::run_craft("-q demo --out " + out +
                                  " --episodes 10 --epochs 1 --windows-per-class 16 --rollouts 1");
   ASSERT_EQ(r.exit_code, 0) << r.out << r.err;
-  for (const char* heading : {"[1/5]", "[3/5]", "Table 1", "[5/5]", "Pictures:"}) {
+  for (const char* heading : {"[1/6]", "[3/6]", "Table 1", "[5/6]", "[6/6]",
+                              "Task success, scripted policy through the runtime", "Pictures:"}) {
     EXPECT_NE(r.out.find(heading), std::string::npos) << heading << "\n" << r.out;
   }
   const Json summary = load_json_file(out + "/demo.json");
@@ -27,7 +29,13 @@ TEST(CliDemo, RunsThePipelineEndToEnd) {
     EXPECT_EQ(e["confusion"].size(), 3u) << model;
     EXPECT_GT(e["num_params"].get<int64_t>(), 0) << model;
   }
-  EXPECT_TRUE(summary["rollouts"]["sufficient"].contains("success_rate"));
+  for (const char* cell : {"sufficient_recovery", "insufficient_recovery",
+                           "sufficient_no_recovery", "insufficient_no_recovery"}) {
+    EXPECT_TRUE(summary["rollouts"][cell].contains("success_rate")) << cell;
+  }
+  // Without recovery the insufficient torque cannot loosen the screw, whatever the estimator.
+  EXPECT_EQ(summary["rollouts"]["insufficient_no_recovery"]["success_rate"].get<double>(), 0.0);
+  EXPECT_TRUE(std::filesystem::exists(out + "/bundle/manifest.json"));
   ASSERT_FALSE(summary["pictures"].empty());
   for (const auto& picture : summary["pictures"]) {
     EXPECT_GT(std::filesystem::file_size(picture.get<std::string>()), 1000u) << picture;

@@ -383,8 +383,10 @@ TEST(Act, OverfitsASmallSyntheticDataset) {
   ActOptions o = test::small_act_options();
   o.image_height = 32;
   o.image_width = 32;
-  Act net(o);
+  // libtorch seeds its default generator from the OS: without this the initial weights, and so
+  // the result, change from run to run.
   torch::manual_seed(21);
+  Act net(o);
   const int64_t n = 8;
   ActInputs data = test::random_inputs(o, n, 21, 0);
   const torch::Tensor mix = torch::randn({o.qpos_dim, o.action_dim});

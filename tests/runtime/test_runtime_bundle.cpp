@@ -165,6 +165,7 @@ TEST_F(RuntimeBundle, StepMatchesTheOfflineModel) {
   StepResult result = rt->make_result();
   std::vector<float> nominal(16, 0.25f);
   double max_error = 0.0;
+  int64_t compared = 0;
   for (int64_t t = 0; t < ep.num_steps(); ++t) {
     Observation obs;
     obs.time_s = (t + 1) / 50.0;
@@ -175,7 +176,12 @@ TEST_F(RuntimeBundle, StepMatchesTheOfflineModel) {
     obs.tactile_samples = ends[t] - first;
     obs.nominal_action = nominal.data();
     ASSERT_TRUE(rt->step(obs, &result).ok());
+    if (result.flags & kWarmingUp) {
+      EXPECT_EQ(result.z, 0) << "z holds no-contact until the window is full";
+      continue;
+    }
     if (t % 25 != 0) continue;
+    ++compared;
     const signals::TactileStepOutput out = offline.step(t);
     std::vector<int64_t> batch = {1};
     batch.insert(batch.end(), shape.begin(), shape.end());
@@ -187,6 +193,7 @@ TEST_F(RuntimeBundle, StepMatchesTheOfflineModel) {
                                                result.z_probabilities[static_cast<size_t>(k)]));
     }
   }
+  EXPECT_GE(compared, 4);
   EXPECT_LT(max_error, 1e-5);
 }
 
@@ -202,7 +209,7 @@ TEST_F(RuntimeBundle, BadInputsHoldAndAreReported) {
   obs.tactile_samples = 20;
   obs.time_s = 0.02;
   ASSERT_TRUE(rt->step(obs, &r).ok());
-  EXPECT_EQ(r.flags, 0u);
+  EXPECT_EQ(r.flags, kWarmingUp);
   EXPECT_FLOAT_EQ(r.action[3], 0.5f);
 
   nominal[3] = std::numeric_limits<float>::quiet_NaN();

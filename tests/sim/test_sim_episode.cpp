@@ -56,7 +56,7 @@ TEST(SimEpisode, LabelSequenceFollowsTheContactState) {
   EXPECT_EQ(runs.back(), 0);
   for (int r : runs) EXPECT_NE(r, 2);
   EXPECT_GT(good.label_counts[1], 40);  // >= 0.8 s of turning
-  EXPECT_LE(good.label_counts[2], 3);
+  EXPECT_EQ(good.label_counts[2], 0);
   EXPECT_TRUE(good.screw_out);
   EXPECT_TRUE(validate_episode(ep).empty());
   EXPECT_EQ(ep.num_tactile_samples(), static_cast<int64_t>(7.5 * 1000) - 20 + 1);
@@ -69,6 +69,24 @@ TEST(SimEpisode, LabelSequenceFollowsTheContactState) {
   EXPECT_GE(bad.clutch_slip_s, 1.7);
   EXPECT_LE(bad.clutch_slip_s, 3.2);
   EXPECT_FALSE(bad.screw_out);
+}
+
+// Failure means the clutch slips below the breakaway torque (docs/simulator.md, "Labels"): the
+// windup to breakaway, cam-outs and stick-slip of a sufficient setting never count as failure,
+// and an insufficient setting never shows success.
+TEST(SimEpisode, FailureLabelsOnlyWhereTheTorqueIsInsufficient) {
+  UnscrewSim sim(fast_config(7.5));
+  Episode ep;
+  for (uint64_t i = 0; i < 4; ++i) {
+    const DemoRecord good =
+        run_scripted_episode(sim, derive_seed(23, 2 * i), TorqueCondition::kSufficient, &ep);
+    EXPECT_EQ(good.label_counts[2], 0) << "sufficient episode " << i;
+    EXPECT_GT(good.label_counts[1], 40) << "sufficient episode " << i;
+    const DemoRecord bad =
+        run_scripted_episode(sim, derive_seed(23, 2 * i + 1), TorqueCondition::kInsufficient, &ep);
+    EXPECT_EQ(bad.label_counts[1], 0) << "insufficient episode " << i;
+    EXPECT_GE(bad.label_counts[2], 50) << "insufficient episode " << i;  // >= 1 s of slipping
+  }
 }
 
 TEST(SimEpisode, SufficientDemosSucceedInsufficientOnesFail) {

@@ -2,6 +2,9 @@
 
 #include <gtest/gtest.h>
 
+#include "core/config.h"
+#include "datasets/estimator_dataset.h"
+#include "estimator/estimator_config.h"
 #include "estimator/online_filter.h"
 
 namespace craft {
@@ -152,6 +155,20 @@ TEST(OnlineMetrics, FilterSequenceMatchesStepwiseUpdates) {
   AffordanceFilter filter(config);
   for (size_t t = 0; t < probs.size(); ++t) EXPECT_EQ(states[t], filter.update(probs[t], times[t]));
   EXPECT_EQ(states.back(), 2);
+}
+
+// The online path gives no estimate until the longest input window is full: at 1 kHz the
+// shipped config's band-passed history (4 frames x 256 samples) is the longest, and the same
+// 1.024 s holds at another tactile rate.
+TEST(OnlineWarmup, HistoryIsCompleteAfterTheLongestWindowAtAnyRate) {
+  const std::string path = std::string(CRAFT_SOURCE_DIR) + "/configs/estimator_cwt_cnn.json";
+  const EstimatorConfig config = estimator_config_from_json(load_json_file(path), path);
+  EXPECT_EQ(complete_history_samples(config.signals, 1000.0), 1024);
+  EXPECT_EQ(complete_history_samples(config.signals, 500.0), 512);
+  EstimatorEpisodeInfo info;
+  info.tactile_rate_hz = 1000.0;
+  for (int64_t k = 0; k < 100; ++k) info.step_ends.push_back(20 * k + 1);  // 50 Hz steps
+  EXPECT_EQ(first_complete_step(info, config.signals), 52);  // 20 * 52 + 1 = 1041 >= 1024
 }
 
 }  // namespace

@@ -1,0 +1,37 @@
+// craft chart: the Fig. 3 bar chart of task success from `craft rollout --bundle` summaries.
+
+#include <cstdio>
+
+#include "cli.h"
+#include "rollout/success_chart.h"
+
+namespace craft::cli {
+
+void register_chart(CLI::App& root, CommandTable& table) {
+  struct Args {
+    std::vector<std::string> summaries;
+    std::string title = "Task success in the simulator";
+    std::string out;
+  };
+  auto args = std::make_shared<Args>();
+  CLI::App* app = root.add_subcommand(
+      "chart", "Bar chart of task success (the paper's Fig. 3) from rollout summaries");
+  app->add_option("--summary", args->summaries,
+                  "LABEL=DIR/summary.json of a `craft rollout --bundle` run (repeatable; bars "
+                  "are grouped by LABEL, coloured by torque)")
+      ->required();
+  app->add_option("--title", args->title, "chart title");
+  app->add_option("--out", args->out, "PNG to write")->required();
+  table.add(app, [args]() {
+    const auto bars = rollout::success_bars_from_summaries(args->summaries);
+    rollout::render_success_chart(bars, args->title, args->out);
+    for (const auto& b : bars) {
+      std::printf("%-16s %-28s %5.1f%% of %lld\n", b.group.c_str(), b.series.c_str(),
+                  100.0 * b.success_rate, static_cast<long long>(b.rollouts));
+    }
+    std::printf("%s\n", args->out.c_str());
+    return 0;
+  });
+}
+
+}  // namespace craft::cli

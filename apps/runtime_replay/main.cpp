@@ -1,0 +1,159 @@
+// craft_runtime_replay: feeds a recorded episode through the robot runtime, step by step, as a
+// robot's control process would, and reports the affordance timeline and step latencies. It links
+// craft_runtime alone: the example of what a robot integration needs.
+//
+//   craft_runtime_replay BUNDLE EPISODE.hdf5 [--threads N] [--reset-after S]
+//
+// The recording does not react to the runtime's commands (open loop): this measures perception
+// and timing on real data, not task success. The episode's recorded actions stand in for an
+// external controller's commands; a learned policy gets the recorded camera frames.
+
+#include <algorithm>
+#include <cstdio>
+#include <cstdlib>
+#include <string>
+#include <vector>
+
+#include "core/error.h"
+#include "core/stats.h"
+#include "craft/runtime.h"
+#include "datasets/episode.h"
+
+namespace {
+
+using namespace craft;
+
+int usage(const char* message) {
+  std::fprintf(stderr,
+               "craft_runtime_replay: %s\n"
+               "usage: craft_runtime_replay BUNDLE EPISODE.hdf5 [--threads N] [--reset-after S]\n",
+               message);
+  return 2;
+}
+
+struct Args {
+  std::string bundle;
+  std::string episode;
+  int threads = 1;
+  double reset_after_s = 1.0;  ///< simulated operator: torque reset this long after the hold
+};
+
+int replay(const Args& args) {
+  runtime::RuntimeOptions options;
+  options.threads = args.threads;
+  std::unique_ptr<runtime::Runtime> rt;
+  const runtime::Status loaded = runtime::Runtime::load(args.bundle, options, &rt);
+  if (!loaded.ok()) {
+    std::fprintf(stderr, "craft_runtime_replay: %s\n", loaded.message.c_str());
+    return loaded.code == runtime::StatusCode::kNotImplemented ? 2 : 1;
+  }
+  const Episode ep = read_episode(args.episode);
+  if (!ep.has_tactile()) throw Error(args.episode + ": /observations/tactile: expected tactile data");
+  if (ep.action.dim(1) != rt->info().action_dim) {
+    throw Error(args.episode + ": /action: expected " + std::to_string(rt->info().action_dim) +
+                " joints (the bundle's), found " + std::to_string(ep.action.dim(1)));
+  }
+  const auto ends = tactile_step_ends(ep);
+  const int64_t values_per_sample = kTactileSensors * kMagnetometersPerSensor;
+  std::vector<runtime::CameraImage> images;
+  for (const auto& camera : rt->info().cameras) {
+    if (ep.images.find(camera) == ep.images.end()) {
+      throw Error(args.episode + ": /observations/images/" + camera +
+                  ": expected the camera the bundle's policy needs, found none");
+    }
+  }
+  runtime::StepResult result = rt->make_result();
+  std::vector<double> step_ms, perception_ms, policy_ms;
+  std::vector<int64_t> steps_in_z(kNumAffordances, 0);
+  double await_since_s = -1.0;
+  int64_t flagged = 0;
+  for (int64_t t = 0; t < ep.num_steps(); ++t) {
+    runtime::Observation obs;
+    obs.time_s = ep.t.empty() ? static_cast<double>(t) / ep.control_rate_hz : ep.t[t];
+    obs.qpos = ep.qpos.row(t);
+    obs.qvel = ep.qvel.empty() ? nullptr : ep.qvel.row(t);
+    const int64_t first = t == 0 ? 0 : ends[t - 1];
+    obs.tactile = ep.tactile.data.data() + first * values_per_sample;
+    obs.tactile_samples = ends[t] - first;
+    obs.nominal_action = ep.action.row(t);
+    images.clear();
+    for (const auto& camera : rt->info().cameras) {
+      const NdArray<uint8_t>& frames = ep.images.at(camera);
+      images.push_back({frames.row(t), frames.dim(1), frames.dim(2)});
+    }
+    obs.images = images.data();
+    obs.num_images = static_cast<int64_t>(images.size());
+    if (result.mode == runtime::Mode::kAwaitReset) {
+      if (await_since_s < 0.0) await_since_s = obs.time_s;
+      obs.torque_reset = obs.time_s - await_since_s >= args.reset_after_s;
+    } else {
+      await_since_s = -1.0;
+    }
+    const runtime::Status status = rt->step(obs, &result);
+    if (!status.ok()) throw Error(args.episode + ": step " + std::to_string(t) + ": " + status.message);
+    step_ms.push_back(result.latency_ms);
+    perception_ms.push_back(result.perception_ms);
+    if (result.policy_ms > 0.0) policy_ms.push_back(result.policy_ms);
+    ++steps_in_z[static_cast<size_t>(result.z)];
+    flagged += result.flags & ~runtime::kWarmingUp ? 1 : 0;
+  }
+  const auto report = [](const char* what, const std::vector<double>& ms) {
+    if (ms.empty()) return;
+    std::printf("  %-22s p50 %7.3f ms   p99 %7.3f ms   max %7.3f ms   (%zu steps)\n", what,
+                percentile(ms, 50.0), percentile(ms, 99.0),
+                *std::max_element(ms.begin(), ms.end()), ms.size());
+  };
+  const runtime::RuntimeInfo& info = rt->info();
+  std::printf("%s: %lld steps through %s (estimator %s, policy %s, %d thread%s)\n",
+              args.episode.c_str(), static_cast<long long>(ep.num_steps()), args.bundle.c_str(),
+              info.estimator.c_str(), info.policy.c_str(), args.threads,
+              args.threads == 1 ? "" : "s");
+  for (int k = 0; k < kNumAffordances; ++k) {
+    std::printf("  z = %-12s %6lld steps\n", info.class_names[static_cast<size_t>(k)].c_str(),
+                static_cast<long long>(steps_in_z[static_cast<size_t>(k)]));
+  }
+  std::printf("  recoveries %lld, flagged steps %lld, deadline misses %lld\n",
+              static_cast<long long>(result.recoveries), static_cast<long long>(flagged),
+              static_cast<long long>(rt->deadline_misses()));
+  report("step()", step_ms);
+  report("perception", perception_ms);
+  report("policy", policy_ms);
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  Args args;
+  std::vector<std::string> positional;
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    if ((a == "--threads" || a == "--reset-after") && i + 1 < argc) {
+      char* end = nullptr;
+      const double v = std::strtod(argv[++i], &end);
+      if (*end != '\0') return usage(("bad value for " + a).c_str());
+      if (a == "--threads") {
+        if (v < 1 || v != static_cast<int>(v)) return usage("--threads: expected an integer >= 1");
+        args.threads = static_cast<int>(v);
+      } else {
+        if (v < 0) return usage("--reset-after: expected seconds >= 0");
+        args.reset_after_s = v;
+      }
+    } else if (a == "-h" || a == "--help") {
+      return usage("replays a recorded episode through the robot runtime");
+    } else if (!a.empty() && a[0] == '-') {
+      return usage(("unknown option " + a).c_str());
+    } else {
+      positional.push_back(a);
+    }
+  }
+  if (positional.size() != 2) return usage("expected BUNDLE and EPISODE");
+  args.bundle = positional[0];
+  args.episode = positional[1];
+  try {
+    return replay(args);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "craft_runtime_replay: error: %s\n", e.what());
+    return 1;
+  }
+}

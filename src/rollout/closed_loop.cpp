@@ -1,0 +1,348 @@
+#include "rollout/closed_loop.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <memory>
+#include <mutex>
+#include <vector>
+
+#include "core/error.h"
+#include "core/fs.h"
+#include "core/progress.h"
+#include "core/stats.h"
+#include "craft/runtime.h"
+#include "estimator/estimator_config.h"
+#include "rollout/rollout_timeline.h"
+#include "sim/parallel.h"
+#include "sim/scripted_expert.h"
+
+namespace craft::rollout {
+
+namespace {
+
+using runtime::Mode;
+
+std::string runtime_error(const std::string& what, const runtime::Status& status) {
+  return what + ": " + status.message;
+}
+
+std::unique_ptr<runtime::Runtime> load_runtime(const ClosedLoopOptions& options) {
+  runtime::RuntimeOptions runtime_options;
+  runtime_options.threads = 1;
+  runtime_options.deadline_ms = options.deadline_ms;
+  runtime_options.recovery_enabled = options.recovery;
+  std::unique_ptr<runtime::Runtime> rt;
+  const runtime::Status status = runtime::Runtime::load(options.bundle_dir, runtime_options, &rt);
+  if (status.code == runtime::StatusCode::kNotImplemented) {
+    throw NotImplementedError(runtime_error("craft rollout --bundle " + options.bundle_dir, status));
+  }
+  if (!status.ok()) throw Error(runtime_error(options.bundle_dir, status));
+  return rt;
+}
+
+struct BundleSettings {
+  signals::TactileTransformConfig transform;  ///< the estimator's, for the timeline pictures
+  bool recovery_enabled = true;               ///< the bundle's own mode-switch setting
+};
+
+BundleSettings bundle_settings(const std::string& bundle_dir) {
+  const Json manifest = load_json_file(bundle_dir + "/manifest.json");
+  const std::string config_path =
+      bundle_dir + "/" + manifest.at("models").at("estimator").at("config").get<std::string>();
+  BundleSettings settings;
+  settings.transform = estimator_config_from_json(load_json_file(config_path), config_path).signals;
+  settings.recovery_enabled = manifest.at("mode_switch").value("recovery_enabled", true);
+  return settings;
+}
+
+Episode empty_trace_episode(const sim::SimConfig& config, sim::TorqueCondition torque) {
+  Episode ep;
+  ep.sim = true;
+  ep.control_rate_hz = config.control_rate_hz;
+  ep.tactile_rate_hz = config.tactile.rate_hz;
+  ep.torque_condition = sim::torque_condition_name(torque);
+  ep.task = "unscrew";
+  ep.tactile_layout_mm = NdArray<float>({kMagnetometersPerSensor, 2});
+  for (int i = 0; i < kMagnetometersPerSensor; ++i) {
+    ep.tactile_layout_mm.data[2 * i] = default_tactile_layout_mm()[i][0];
+    ep.tactile_layout_mm.data[2 * i + 1] = default_tactile_layout_mm()[i][1];
+  }
+  return ep;
+}
+
+/// One rollout: the plant, the scripted expert as the external policy, the runtime, and the
+/// simulated operator.
+RolloutTrace run_one(sim::UnscrewSim& plant, runtime::Runtime& rt, const ClosedLoopOptions& options,
+                     int64_t index, bool keep_trace) {
+  const std::vector<std::string>& cameras = rt.info().cameras;
+  const bool learned = rt.info().policy != "external";
+  std::vector<runtime::CameraImage> images(cameras.size());
+  const sim::SimConfig& config = plant.config();
+  RolloutTrace trace;
+  trace.index = index;
+  trace.seed = sim::derive_seed(options.seed, static_cast<uint64_t>(index));
+  trace.episode = empty_trace_episode(config, options.torque);
+  const sim::Observation* obs = &plant.reset(trace.seed, options.torque);
+  sim::ScriptedExpert expert(plant, sim::derive_seed(trace.seed, 7), sim::ExpertMode::kClosedLoop);
+  const runtime::Status reset = rt.reset();
+  if (!reset.ok()) throw Error(runtime_error("runtime reset", reset));
+  runtime::StepResult result = rt.make_result();
+
+  sim::TorqueCondition torque = options.torque;
+  const double dt = 1.0 / config.control_rate_hz;
+  // Two timeline frames a second are plenty, whatever the render rate.
+  const int64_t frame_stride =
+      std::max<int64_t>(config.render_every_steps, std::lround(config.control_rate_hz / 2.0));
+  const auto max_steps = static_cast<int64_t>(std::ceil(options.max_duration_s / dt));
+  double await_since_s = -1.0;
+  double success_since_s = -1.0;
+  Mode previous = Mode::kPolicy;
+  for (int64_t k = 0; k < max_steps; ++k) {
+    const double t = obs->t_s;
+    // The operator resets the torque once the arm has waited at the safe pose long enough,
+    // and the expert starts over when the runtime hands control back.
+    bool torque_reset = false;
+    if (previous == Mode::kAwaitReset) {
+      if (await_since_s < 0.0) await_since_s = t;
+      if (t - await_since_s >= options.reset_delay_s) {
+        plant.set_torque_condition(sim::TorqueCondition::kSufficient);
+        torque = sim::TorqueCondition::kSufficient;
+        torque_reset = true;
+        await_since_s = -1.0;
+        if (!learned) expert.restart(plant);
+        ++trace.torque_resets;
+      }
+    }
+    sim::Action nominal{};
+    if (!learned) nominal = expert.act(plant);
+    for (size_t c = 0; c < cameras.size(); ++c) {
+      const auto found = obs->images.find(cameras[c]);
+      if (found == obs->images.end()) continue;
+      images[c] = {found->second.data.data(), found->second.dim(0), found->second.dim(1)};
+    }
+
+    runtime::Observation in;
+    in.time_s = t;
+    in.qpos = obs->qpos.data();
+    in.qvel = obs->qvel.data();
+    in.tactile = obs->tactile.data();
+    in.tactile_samples =
+        static_cast<int64_t>(obs->tactile.size()) / (kTactileSensors * kMagnetometersPerSensor);
+    in.nominal_action = learned ? nullptr : nominal.data();
+    in.images = images.data();
+    in.num_images = static_cast<int64_t>(images.size());
+    in.torque_reset = torque_reset;
+    const runtime::Status status = rt.step(in, &result);
+    if (!status.ok()) throw Error(runtime_error("runtime step " + std::to_string(k), status));
+    if (result.mode == Mode::kRecovery && previous == Mode::kPolicy) {
+      ++trace.recoveries;
+      // A recovery while the torque can loosen the screw is a false alarm.
+      if (torque == sim::TorqueCondition::kSufficient) ++trace.false_alarms;
+    }
+    previous = result.mode;
+
+    StepTrace s;
+    s.t_s = t;
+    s.mode = static_cast<uint8_t>(result.mode);
+    s.z = static_cast<uint8_t>(result.z);
+    s.probabilities = result.z_probabilities;
+    s.smoothed = result.z_smoothed;
+    s.label = static_cast<uint8_t>(k == 0 ? Affordance::kNoContact : plant.truth().label);
+    s.flags = result.flags;
+    s.latency_ms = static_cast<float>(result.latency_ms);
+    s.perception_ms = static_cast<float>(result.perception_ms);
+    s.policy_ms = static_cast<float>(result.policy_ms);
+    s.sufficient = torque == sim::TorqueCondition::kSufficient;
+    trace.steps.push_back(s);
+    if (keep_trace) {
+      Episode& ep = trace.episode;
+      ep.tactile.data.insert(ep.tactile.data.end(), obs->tactile.begin(), obs->tactile.end());
+      ep.tactile_t.insert(ep.tactile_t.end(), obs->tactile_t.begin(), obs->tactile_t.end());
+      ep.t.push_back(t);
+      ep.labels.push_back(s.label);
+      ep.qpos.data.insert(ep.qpos.data.end(), obs->qpos.begin(), obs->qpos.end());
+      ep.action.data.insert(ep.action.data.end(), result.action.begin(), result.action.end());
+      const auto camera = obs->images.find(kTimelineCamera);
+      if (camera != obs->images.end() && k % frame_stride == 0) {
+        trace.frames.push_back({t, camera->second});
+      }
+    }
+
+    std::array<float, sim::kActionDim> action{};
+    std::copy(result.action.begin(), result.action.end(), action.begin());
+    obs = &plant.step(action);
+    if (plant.task_success()) {
+      if (success_since_s < 0.0) success_since_s = obs->t_s;
+      if (obs->t_s - success_since_s >= options.success_hold_s) break;
+    } else {
+      success_since_s = -1.0;
+    }
+  }
+  trace.randomization = plant.randomization();
+  trace.duration_s = obs->t_s;
+  trace.success = plant.task_success();
+  trace.screw_out = plant.screw_out();
+  trace.deadline_misses = 0;
+  for (const auto& s : trace.steps) {
+    trace.deadline_misses += (s.flags & runtime::kDeadlineMiss) ? 1 : 0;
+  }
+  const auto recorded = static_cast<int64_t>(trace.episode.t.size());
+  trace.episode.qpos.shape = {recorded, sim::kActionDim};
+  trace.episode.action.shape = {recorded, sim::kActionDim};
+  trace.episode.tactile.shape = {static_cast<int64_t>(trace.episode.tactile_t.size()),
+                                 kTactileSensors, kMagnetometersPerSensor};
+  return trace;
+}
+
+Json to_json(const RolloutTrace& t) {
+  return Json{{"index", t.index},
+              {"seed", t.seed},
+              {"success", t.success},
+              {"screw_out", t.screw_out},
+              {"recoveries", t.recoveries},
+              {"false_alarms", t.false_alarms},
+              {"torque_resets", t.torque_resets},
+              {"duration_s", t.duration_s},
+              {"deadline_misses", t.deadline_misses},
+              {"breakaway_nm", t.randomization.breakaway_nm},
+              {"clutch_nm", t.randomization.clutch_nm}};
+}
+
+}  // namespace
+
+void ClosedLoopOptions::validate() const {
+  if (bundle_dir.empty()) throw UsageError("--bundle: a bundle folder is required");
+  if (out_dir.empty()) throw UsageError("--out: an output folder is required");
+  if (rollouts < 1) {
+    throw UsageError("--rollouts: expected a count >= 1, found " + std::to_string(rollouts));
+  }
+  if (workers < 1) throw UsageError("--workers: expected >= 1, found " + std::to_string(workers));
+  if (!(reset_delay_s >= 0.0)) {
+    throw UsageError("--reset-delay: expected seconds >= 0, found " + std::to_string(reset_delay_s));
+  }
+  if (!(max_duration_s > 0.0)) {
+    throw UsageError("--max-duration: expected seconds > 0, found " +
+                     std::to_string(max_duration_s));
+  }
+}
+
+Json run_closed_loop_rollouts(const sim::SimConfig& base_config, const ClosedLoopOptions& options) {
+  options.validate();
+  // Load once up front so that a bad bundle fails before any simulation starts.
+  std::vector<std::unique_ptr<runtime::Runtime>> runtimes;
+  runtimes.push_back(load_runtime(options));
+  const int workers = sim::parallel_workers(options.workers, options.rollouts);
+  while (static_cast<int>(runtimes.size()) < workers) runtimes.push_back(load_runtime(options));
+  const runtime::RuntimeInfo info = runtimes.front()->info();
+  if (options.require_external_policy && info.policy != "external") {
+    throw UsageError("--policy scripted: the bundle " + options.bundle_dir + " has the learned " +
+                     "policy '" + info.policy + "'; export one with --policy scripted");
+  }
+  const BundleSettings bundle = bundle_settings(options.bundle_dir);
+  const signals::TactileTransformConfig& transform = bundle.transform;
+
+  sim::SimConfig config = base_config;
+  if (info.control_rate_hz != config.control_rate_hz ||
+      info.tactile_rate_hz != config.tactile.rate_hz) {
+    throw Error(options.bundle_dir + "/manifest.json: io rates: expected the simulator's " +
+                std::to_string(config.control_rate_hz) + " Hz control and " +
+                std::to_string(config.tactile.rate_hz) + " Hz tactile, found " +
+                std::to_string(info.control_rate_hz) + " Hz and " +
+                std::to_string(info.tactile_rate_hz) + " Hz");
+  }
+  // A learned policy sees every camera at every step; the external scripted policy needs no
+  // images, and the timeline wants a few global-camera frames.
+  const bool learned = info.policy != "external";
+  config.cameras = info.cameras;
+  if (options.timeline &&
+      std::find(config.cameras.begin(), config.cameras.end(), kTimelineCamera) ==
+          config.cameras.end()) {
+    config.cameras.push_back(kTimelineCamera);
+  }
+  config.render = learned || options.timeline;
+  config.render_every_steps =
+      learned ? 1 : static_cast<int64_t>(std::lround(config.control_rate_hz / 2.0));
+
+  make_dirs(options.out_dir);
+  std::vector<Json> records(static_cast<size_t>(options.rollouts));
+  std::vector<std::vector<double>> latencies(static_cast<size_t>(options.rollouts));
+  std::vector<std::vector<double>> perception(static_cast<size_t>(options.rollouts));
+  std::vector<std::vector<double>> policy_queries(static_cast<size_t>(options.rollouts));
+  std::vector<std::string> timelines(static_cast<size_t>(options.rollouts));
+  Progress progress("rollout", options.rollouts, "rollout", options.progress);
+  sim::run_parallel(config, options.rollouts, workers, progress,
+                    [&](sim::UnscrewSim& plant, int worker, int64_t i) {
+                      const RolloutTrace trace =
+                          run_one(plant, *runtimes[static_cast<size_t>(worker)], options, i,
+                                  options.timeline);
+                      auto& lat = latencies[static_cast<size_t>(i)];
+                      for (const auto& s : trace.steps) {
+                        lat.push_back(s.latency_ms);
+                        perception[static_cast<size_t>(i)].push_back(s.perception_ms);
+                        if (s.policy_ms > 0.0f) {
+                          policy_queries[static_cast<size_t>(i)].push_back(s.policy_ms);
+                        }
+                      }
+                      records[static_cast<size_t>(i)] = to_json(trace);
+                      if (options.timeline) {
+                        char name[64];
+                        std::snprintf(name, sizeof name, "rollout_%03lld_timeline.png",
+                                      static_cast<long long>(i));
+                        timelines[static_cast<size_t>(i)] = options.out_dir + "/" + name;
+                        render_rollout_timeline(trace, transform,
+                                                timelines[static_cast<size_t>(i)]);
+                      }
+                    });
+
+  int64_t successes = 0, recoveries = 0, false_alarms = 0, deadline_misses = 0;
+  std::vector<double> all_latencies, all_perception, all_policy;
+  Json list = Json::array();
+  for (size_t i = 0; i < records.size(); ++i) {
+    successes += records[i]["success"].get<bool>() ? 1 : 0;
+    recoveries += records[i]["recoveries"].get<int64_t>();
+    false_alarms += records[i]["false_alarms"].get<int64_t>();
+    deadline_misses += records[i]["deadline_misses"].get<int64_t>();
+    all_latencies.insert(all_latencies.end(), latencies[i].begin(), latencies[i].end());
+    all_perception.insert(all_perception.end(), perception[i].begin(), perception[i].end());
+    all_policy.insert(all_policy.end(), policy_queries[i].begin(), policy_queries[i].end());
+    if (options.timeline) records[i]["timeline"] = timelines[i];
+    list.push_back(records[i]);
+  }
+  const double max_latency =
+      all_latencies.empty() ? 0.0 : *std::max_element(all_latencies.begin(), all_latencies.end());
+  Json summary{
+      {"policy", info.policy == "external" ? "scripted (external, through the runtime)" : info.policy},
+      {"bundle", options.bundle_dir},
+      {"estimator", info.estimator},
+      {"torque", sim::torque_condition_name(options.torque)},
+      {"recovery", options.recovery && bundle.recovery_enabled},
+      {"num_rollouts", options.rollouts},
+      {"seed", options.seed},
+      {"success_rate", static_cast<double>(successes) / static_cast<double>(options.rollouts)},
+      {"recoveries", recoveries},
+      {"false_alarms", false_alarms},
+      {"latency_ms",
+       {{"p50", percentile(all_latencies, 50.0)},
+        {"p99", percentile(all_latencies, 99.0)},
+        {"max", max_latency}}},
+      {"latency_note", "wall time of runtime step() on 1 thread: perception (tactile transform, "
+                       "estimator, filter) + mode switch + the learned policy if any"},
+      {"perception_latency_ms",
+       {{"p50", percentile(all_perception, 50.0)}, {"p99", percentile(all_perception, 99.0)}}},
+      {"policy_latency_ms",
+       {{"p50", percentile(all_policy, 50.0)},
+        {"p99", percentile(all_policy, 99.0)},
+        {"steps", all_policy.size()}}},
+      {"deadline_ms", options.deadline_ms},
+      {"deadline_misses", deadline_misses},
+      {"operator_reset_delay_s", options.reset_delay_s},
+      {"max_duration_s", options.max_duration_s},
+      {"versions", {{"craft", CRAFT_VERSION}}},
+      {"sim_config", sim::to_json(config)},
+      {"rollouts", list}};
+  write_json_atomic(options.out_dir + "/summary.json", summary);
+  return summary;
+}
+
+}  // namespace craft::rollout

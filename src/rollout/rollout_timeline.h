@@ -1,0 +1,62 @@
+#pragma once
+// What a closed-loop rollout records, and its Fig. 4-style timeline picture: camera frames,
+// SA maps, the RA1/RA2 strips, and the estimator's z over time with the runtime's mode.
+
+#include <array>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "core/ndarray.h"
+#include "datasets/episode.h"
+#include "signals/tactile.h"
+#include "sim/unscrew_sim.h"
+
+namespace craft::rollout {
+
+inline constexpr const char* kTimelineCamera = "global";
+
+/// One control step as the runtime saw it.
+struct StepTrace {
+  double t_s = 0.0;
+  uint8_t mode = 0;  ///< runtime::Mode
+  uint8_t z = 0;     ///< confirmed affordance
+  std::array<float, kNumAffordances> probabilities{};
+  std::array<float, kNumAffordances> smoothed{};
+  uint8_t label = 0;  ///< the simulator's ground-truth affordance
+  uint32_t flags = 0;
+  float latency_ms = 0.0f;
+  float perception_ms = 0.0f;
+  float policy_ms = 0.0f;
+  bool sufficient = true;  ///< the driver's torque setting at this step
+};
+
+struct CameraFrame {
+  double t_s = 0.0;
+  NdArray<uint8_t> rgb;  ///< [H, W, 3]
+};
+
+struct RolloutTrace {
+  int64_t index = 0;
+  uint64_t seed = 0;
+  sim::EpisodeRandomization randomization;
+  bool success = false;
+  bool screw_out = false;
+  int64_t recoveries = 0;
+  int64_t false_alarms = 0;
+  int64_t torque_resets = 0;
+  int64_t deadline_misses = 0;
+  double duration_s = 0.0;
+  std::vector<StepTrace> steps;
+  /// The tactile stream, step times and labels in the episode format, so that the pictures
+  /// come from the same transform code as training.
+  Episode episode;
+  std::vector<CameraFrame> frames;
+};
+
+/// Writes the timeline PNG atomically.
+void render_rollout_timeline(const RolloutTrace& trace,
+                             const signals::TactileTransformConfig& transform,
+                             const std::string& path);
+
+}  // namespace craft::rollout

@@ -1,0 +1,1 @@
+target_sources(craft PRIVATE plot.cpp)

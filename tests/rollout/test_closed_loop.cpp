@@ -1,0 +1,97 @@
+// Closed-loop rollouts through the robot runtime in the MuJoCo simulator, with an estimator
+// trained here on simulator data: the recovery path end to end, --no-recovery, the summary's
+// schema, the timeline pictures, and the refusals of bad arguments.
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+
+#include "core/config.h"
+#include "test_util.h"
+
+namespace craft {
+namespace {
+
+namespace fs = std::filesystem;
+
+bool is_png(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  char magic[8] = {};
+  in.read(magic, 8);
+  return in && std::string(magic + 1, 3) == "PNG" && fs::file_size(path) > 1000;
+}
+
+Json rollout(const std::string& bundle, const std::string& torque, const std::string& out,
+             const std::string& extra = "") {
+  const auto r = test::run_craft("-q rollout --bundle " + bundle + " --torque " + torque +
+                                 " --rollouts 2 --workers 2 --seed 5 --out " + out + " " + extra);
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  return load_json_file(out + "/summary.json");
+}
+
+TEST(ClosedLoop, ScriptedPolicyRecoversThroughTheRuntime) {
+  test::TempDir dir;
+  const auto generated = test::run_craft("-q generate --out " + dir.file("data") +
+                                         " --episodes 10 --no-images --seed 3 --workers 2");
+  ASSERT_EQ(generated.exit_code, 0) << generated.err;
+  const std::string config = std::string(CRAFT_SOURCE_DIR) + "/configs/estimator_cwt_cnn.json";
+  const auto trained = test::run_craft(
+      "-q --threads 2 train --config " + config + " --data " + dir.file("data") + " --out " +
+      dir.file("run") + " --set train.epochs=4 --set data.windows_per_class=150");
+  ASSERT_EQ(trained.exit_code, 0) << trained.err;
+  const auto exported =
+      test::run_craft("export --estimator " + dir.file("run") + " --out " + dir.file("bundle"));
+  ASSERT_EQ(exported.exit_code, 0) << exported.err;
+
+  // Insufficient torque: the runtime detects the slip, replays the recovery, the operator
+  // resets the torque and the expert's second attempt takes the screw out.
+  const Json with = rollout(dir.file("bundle"), "insufficient", dir.file("with"));
+  EXPECT_EQ(with["success_rate"].get<double>(), 1.0) << with.dump(1);
+  ASSERT_EQ(with["rollouts"].size(), 2u);
+  for (const auto& r : with["rollouts"]) {
+    EXPECT_GE(r["recoveries"].get<int64_t>(), 1);
+    EXPECT_EQ(r["torque_resets"].get<int64_t>(), r["recoveries"].get<int64_t>());
+    EXPECT_EQ(r["false_alarms"].get<int64_t>(), 0);
+    EXPECT_GT(r["duration_s"].get<double>(), 5.0);
+    EXPECT_TRUE(is_png(r["timeline"].get<std::string>())) << r["timeline"];
+  }
+  for (const char* key : {"p50", "p99", "max"}) {
+    EXPECT_GT(with["latency_ms"][key].get<double>(), 0.0) << key;
+  }
+  EXPECT_LE(with["latency_ms"]["p50"].get<double>(), with["latency_ms"]["p99"].get<double>());
+  EXPECT_TRUE(with.contains("deadline_misses"));
+
+  // Without recovery the clutch keeps slipping: the screw stays in.
+  const Json without =
+      rollout(dir.file("bundle"), "insufficient", dir.file("without"), "--no-recovery --no-timeline");
+  EXPECT_EQ(without["success_rate"].get<double>(), 0.0);
+  EXPECT_EQ(without["recoveries"].get<int64_t>(), 0);
+  EXPECT_FALSE(fs::exists(dir.file("without/rollout_000_timeline.png")));
+
+  // Sufficient torque: success with no false recovery.
+  const Json sufficient = rollout(dir.file("bundle"), "sufficient", dir.file("sufficient"));
+  EXPECT_EQ(sufficient["success_rate"].get<double>(), 1.0) << sufficient.dump(1);
+  EXPECT_EQ(sufficient["false_alarms"].get<int64_t>(), 0);
+}
+
+TEST(ClosedLoop, BadArgumentsAreRefused) {
+  test::TempDir dir;
+  auto r = test::run_craft("rollout --no-recovery --out " + dir.file("x"));
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  EXPECT_NE(r.err.find("--bundle"), std::string::npos) << r.err;
+  r = test::run_craft("rollout --bundle " + dir.file("missing") + " --out " + dir.file("x"));
+  EXPECT_EQ(r.exit_code, 1) << r.err;
+  EXPECT_NE(r.err.find(dir.file("missing")), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(dir.file("x/summary.json")));
+  r = test::run_craft("rollout --video --out " + dir.file("x"));
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  EXPECT_NE(r.err.find("not implemented yet"), std::string::npos) << r.err;
+  r = test::run_craft("rollout --bundle " + dir.file("missing") + " --reset-delay -1 --out " +
+                      dir.file("x"));
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  EXPECT_NE(r.err.find("--reset-delay"), std::string::npos) << r.err;
+}
+
+}  // namespace
+}  // namespace craft

@@ -1,0 +1,62 @@
+// `craft chart`: the Fig. 3 bar chart from rollout summaries, and its refusals.
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+
+#include "core/config.h"
+#include "core/fs.h"
+#include "rollout/success_chart.h"
+#include "test_util.h"
+
+namespace craft {
+namespace {
+
+namespace fs = std::filesystem;
+
+std::string summary(const test::TempDir& dir, const std::string& name, const std::string& torque,
+                    double rate, bool recovery) {
+  const std::string path = dir.file(name + ".json");
+  write_json_atomic(path, Json{{"torque", torque},
+                               {"success_rate", rate},
+                               {"num_rollouts", 10},
+                               {"recovery", recovery}});
+  return path;
+}
+
+TEST(SuccessChart, BarsFollowTheSummaries) {
+  test::TempDir dir;
+  const auto bars = rollout::success_bars_from_summaries(
+      {"ACT=" + summary(dir, "a", "sufficient", 0.9, false),
+       "ACT=" + summary(dir, "b", "insufficient", 0.0, false),
+       "CACT(SA+RA)=" + summary(dir, "c", "insufficient", 0.8, true)});
+  ASSERT_EQ(bars.size(), 3u);
+  EXPECT_EQ(bars[0].group, "ACT");
+  EXPECT_EQ(bars[0].series, "sufficient, no recovery");
+  EXPECT_EQ(bars[2].series, "insufficient");
+  EXPECT_DOUBLE_EQ(bars[2].success_rate, 0.8);
+  EXPECT_EQ(bars[2].rollouts, 10);
+}
+
+TEST(SuccessChart, CliWritesThePngAndRefusesBadInput) {
+  test::TempDir dir;
+  const std::string a = summary(dir, "a", "sufficient", 1.0, true);
+  const std::string b = summary(dir, "b", "insufficient", 0.5, true);
+  auto r = test::run_craft("chart --summary scripted=" + a + " --summary scripted=" + b +
+                           " --out " + dir.file("fig3.png"));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("50.0%"), std::string::npos) << r.out;
+  EXPECT_GT(fs::file_size(dir.file("fig3.png")), 1000u);
+
+  r = test::run_craft("chart --summary " + a + " --out " + dir.file("x.png"));
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  EXPECT_NE(r.err.find("LABEL=PATH"), std::string::npos) << r.err;
+  write_json_atomic(dir.file("bad.json"), Json{{"torque", "sufficient"}});
+  r = test::run_craft("chart --summary x=" + dir.file("bad.json") + " --out " + dir.file("x.png"));
+  EXPECT_EQ(r.exit_code, 1) << r.err;
+  EXPECT_NE(r.err.find(dir.file("bad.json") + ": success_rate"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(dir.file("x.png")));
+}
+
+}  // namespace
+}  // namespace craft

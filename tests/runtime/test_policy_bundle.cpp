@@ -1,0 +1,218 @@
+// Learned-policy bundles: a tiny CACT(SA+RA) and estimator trained here, exported together; the
+// runtime's actions equal the offline policy's on the same inputs, missing camera frames hold
+// the command, SA settings that differ from the estimator's are refused at export, and the
+// bundle drives the simulator through `craft rollout --bundle`.
+
+#include <gtest/gtest.h>
+#include <torch/torch.h>
+
+#include <cmath>
+
+#include "core/config.h"
+#include "core/fs.h"
+#include "craft/runtime.h"
+#include "estimator/estimator_config.h"
+#include "models/state_dict.h"
+#include "policy/act_policy.h"
+#include "policy/policy_config.h"
+#include "signals/tactile.h"
+#include "test_util.h"
+#include "train/trainer.h"
+
+namespace craft::runtime {
+namespace {
+
+Json tiny_policy_config(const Json& tactile) {
+  return Json{{"kind", "policy"},
+              {"model",
+               {{"type", "act"},
+                {"cameras", {"global"}},
+                {"image_height", 32},
+                {"image_width", 32},
+                {"qpos_dim", 16},
+                {"qvel_dim", 16},
+                {"action_dim", 16},
+                {"sa_sensors", 2},
+                {"sa_height", 32},
+                {"sa_width", 32},
+                {"affordance_token", true},
+                {"chunk_size", 5},
+                {"d_model", 32},
+                {"dim_feedforward", 64},
+                {"nheads", 2},
+                {"enc_layers", 1},
+                {"vae_enc_layers", 1},
+                {"dec_layers", 1},
+                {"latent_dim", 4}}},
+              {"policy", {{"n_action_steps", 1}, {"temporal_ensemble", true}}},
+              {"data", {{"tactile", tactile}}},
+              {"train", {{"steps", 4}, {"batch_size", 2}, {"lr", 1e-3}, {"log_every", 2},
+                         {"eval_every", 4}, {"seed", 1}}},
+              {"compute", {{"threads", 1}, {"device", "cpu"}}}};
+}
+
+class PolicyBundle : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    root_ = new test::TempDir();
+    const std::string data = root_->file("data");
+    make_dirs(data);
+    // 5 per torque setting: the stratified 8:2 split holds out one of each.
+    for (int i = 0; i < 10; ++i) {
+      Episode ep = test::make_episode(60, 1000.0, true);
+      ep.torque_condition = i % 2 ? "insufficient" : "sufficient";
+      write_episode(data + "/episode_" + std::to_string(i) + ".hdf5", ep);
+    }
+    const std::string estimator = std::string(CRAFT_SOURCE_DIR) + "/configs/estimator_cwt_cnn.json";
+    auto r = test::run_craft("-q --threads 1 train --config " + estimator + " --data " + data +
+                             " --out " + root_->file("estimator") +
+                             " --set train.epochs=1 --set data.windows_per_class=8");
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    write_json_atomic(root_->file("policy.json"), tiny_policy_config(Json::object()));
+    r = test::run_craft("-q train --config " + root_->file("policy.json") + " --data " + data +
+                        " --out " + root_->file("policy"));
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    r = test::run_craft("export --estimator " + root_->file("estimator") + " --policy " +
+                        root_->file("policy") + " --out " + root_->file("bundle"));
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+  }
+  static void TearDownTestSuite() { delete root_; }
+  static test::TempDir* root_;
+};
+
+test::TempDir* PolicyBundle::root_ = nullptr;
+
+TEST_F(PolicyBundle, ManifestDescribesThePolicy) {
+  const Json manifest = load_json_file(root_->file("bundle/manifest.json"));
+  const Json& policy = manifest["models"]["policy"];
+  EXPECT_EQ(policy["type"], "act");
+  EXPECT_EQ(policy["cameras"], Json::array({"global"}));
+  EXPECT_EQ(policy["chunk_size"], 5);
+  EXPECT_TRUE(policy["temporal_ensemble"].get<bool>());
+  EXPECT_GT(policy["num_params"].get<int64_t>(), 0);
+  EXPECT_TRUE(policy["tensors"].contains("normalizer.action_mean"));
+  EXPECT_TRUE(manifest["files"].contains("policy/weights.pt")) << manifest["files"].dump();
+  EXPECT_TRUE(manifest["files"].contains("policy/config.json")) << manifest["files"].dump();
+}
+
+TEST_F(PolicyBundle, StepMatchesTheOfflinePolicy) {
+  std::unique_ptr<Runtime> rt;
+  const Status s = Runtime::load(root_->file("bundle"), {}, &rt);
+  ASSERT_TRUE(s.ok()) << s.message;
+  ASSERT_EQ(rt->info().policy, "act");
+  ASSERT_EQ(rt->info().cameras, std::vector<std::string>{"global"});
+
+  // Offline: the policy as trained, and the transform's SA images from the same samples.
+  const std::string b = root_->file("bundle");
+  const policy::PolicyRunConfig config = policy::policy_run_config_from_json(
+      load_json_file(b + "/policy/config.json"), "policy config");
+  policy::ActPolicy offline(config.model, config.policy);
+  load_checkpoint_weights(*offline.module(), root_->file("policy/best.pt"));
+  offline.module()->eval();
+  offline.reset();
+  const EstimatorConfig estimator =
+      estimator_config_from_json(load_json_file(b + "/estimator/config.json"), "estimator");
+  signals::TactileStream stream(estimator.signals, 1000.0);
+  signals::TactileStepOutput features;
+
+  const Episode ep = read_episode(root_->file("data") + "/episode_1.hdf5");
+  const auto ends = tactile_step_ends(ep);
+  const NdArray<uint8_t>& frames = ep.images.at("global");
+  StepResult result = rt->make_result();
+  double max_error = 0.0;
+  for (int64_t t = 0; t < ep.num_steps(); ++t) {
+    const int64_t first = t == 0 ? 0 : ends[t - 1];
+    CameraImage image{frames.row(t), frames.dim(1), frames.dim(2)};
+    Observation obs;
+    obs.time_s = (t + 1) / 50.0;
+    obs.qpos = ep.qpos.row(t);
+    obs.qvel = ep.qvel.row(t);
+    obs.tactile = ep.tactile.data.data() + first * 10;
+    obs.tactile_samples = ends[t] - first;
+    obs.images = &image;
+    obs.num_images = 1;
+    ASSERT_TRUE(rt->step(obs, &result).ok());
+    ASSERT_EQ(result.flags & kHeld, 0u) << "t=" << t;
+    EXPECT_GT(result.policy_ms, 0.0);
+
+    stream.push(obs.tactile, obs.tactile_samples);
+    stream.outputs(features);
+    policy::PolicyObservation in;
+    in.images = {torch::from_blob(const_cast<uint8_t*>(frames.row(t)),
+                                  {frames.dim(1), frames.dim(2), 3}, torch::kUInt8)};
+    in.qpos = torch::from_blob(const_cast<float*>(ep.qpos.row(t)), {16});
+    in.qvel = torch::from_blob(const_cast<float*>(ep.qvel.row(t)), {16});
+    in.sa = torch::from_blob(features.sa_images.data.data(), features.sa_images.shape);
+    in.affordance = torch::zeros({3});
+    in.affordance[result.z] = 1.0f;
+    torch::NoGradGuard no_grad;
+    const torch::Tensor want = offline.select_action(in);
+    for (int64_t j = 0; j < 16; ++j) {
+      max_error = std::max(max_error, std::abs(static_cast<double>(want[j].item<float>()) -
+                                               result.action[static_cast<size_t>(j)]));
+    }
+  }
+  EXPECT_LT(max_error, 1e-5);
+}
+
+TEST_F(PolicyBundle, MissingCameraFrameHoldsTheCommand) {
+  std::unique_ptr<Runtime> rt;
+  ASSERT_TRUE(Runtime::load(root_->file("bundle"), {}, &rt).ok());
+  StepResult r = rt->make_result();
+  std::vector<float> qpos(16, 0.1f), qvel(16, 0.0f), tactile(20 * 10, 40.0f);
+  std::vector<uint8_t> pixels(24 * 32 * 3, 128);
+  CameraImage image{pixels.data(), 24, 32};
+  Observation obs;
+  obs.qpos = qpos.data();
+  obs.qvel = qvel.data();
+  obs.tactile = tactile.data();
+  obs.tactile_samples = 20;
+  obs.images = &image;
+  obs.num_images = 1;
+  obs.time_s = 0.02;
+  ASSERT_TRUE(rt->step(obs, &r).ok());
+  EXPECT_EQ(r.flags & kHeld, 0u);
+  const std::vector<float> commanded = r.action;
+
+  obs.num_images = 0;
+  obs.time_s = 0.04;
+  ASSERT_TRUE(rt->step(obs, &r).ok());
+  EXPECT_TRUE(r.flags & kImageMissing);
+  EXPECT_TRUE(r.flags & kHeld);
+  EXPECT_EQ(r.action, commanded);
+}
+
+TEST_F(PolicyBundle, OtherSaSettingsThanTheEstimatorsAreRefused) {
+  write_json_atomic(root_->file("policy_sa16.json"),
+                    tiny_policy_config({{"sa_height", 16}, {"sa_width", 16}}));
+  Json config = load_json_file(root_->file("policy_sa16.json"));
+  config["model"]["sa_height"] = 16;
+  config["model"]["sa_width"] = 16;
+  write_json_atomic(root_->file("policy_sa16.json"), config);
+  auto r = test::run_craft("-q train --config " + root_->file("policy_sa16.json") + " --data " +
+                           root_->file("data") + " --out " + root_->file("policy16"));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  r = test::run_craft("export --estimator " + root_->file("estimator") + " --policy " +
+                      root_->file("policy16") + " --out " + root_->file("bundle16"));
+  EXPECT_EQ(r.exit_code, 1) << r.err;
+  EXPECT_NE(r.err.find("data.tactile.sa_height"), std::string::npos) << r.err;
+  EXPECT_FALSE(path_exists(root_->file("bundle16")));
+}
+
+TEST_F(PolicyBundle, DrivesTheSimulatorThroughTheRuntime) {
+  const auto r = test::run_craft("-q rollout --bundle " + root_->file("bundle") +
+                                 " --rollouts 1 --max-duration 0.6 --out " + root_->file("sim"));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const Json summary = load_json_file(root_->file("sim/summary.json"));
+  EXPECT_EQ(summary["policy"], "act");
+  EXPECT_GE(summary["policy_latency_ms"]["steps"].get<int64_t>(), 25);
+  EXPECT_GT(summary["policy_latency_ms"]["p50"].get<double>(), 0.0);
+  EXPECT_LE(summary["perception_latency_ms"]["p50"].get<double>(),
+            summary["latency_ms"]["p50"].get<double>());
+  const auto scripted = test::run_craft("rollout --bundle " + root_->file("bundle") +
+                                        " --policy scripted --out " + root_->file("sim2"));
+  EXPECT_EQ(scripted.exit_code, 2) << scripted.err;
+}
+
+}  // namespace
+}  // namespace craft::runtime
