@@ -2,6 +2,7 @@
 
 #include <ATen/Parallel.h>
 #include <ATen/Version.h>
+#include <dlfcn.h>
 #include <link.h>
 #include <torch/cuda.h>
 #include <torch/version.h>
@@ -95,8 +96,16 @@ int resolve_thread_count(int requested) {
 
 int configure_threads(int requested) {
   const int threads = resolve_thread_count(requested);
-  // libtorch parallelises with OpenMP; a multi-threaded BLAS underneath would oversubscribe.
+  // libtorch parallelises with OpenMP; a multi-threaded BLAS underneath would oversubscribe,
+  // and its thread pool costs more than it gives on the small GEMMs of a control step.
+  // OpenBLAS reads OPENBLAS_NUM_THREADS when it is loaded, before main(): too late for the
+  // environment, so ask it directly when it is the BLAS in the process.
   ::setenv("OPENBLAS_NUM_THREADS", "1", 0);
+  using SetThreads = void (*)(int);
+  if (auto* set_blas_threads =
+          reinterpret_cast<SetThreads>(::dlsym(RTLD_DEFAULT, "openblas_set_num_threads"))) {
+    set_blas_threads(1);
+  }
   at::set_num_threads(threads);
   return at::get_num_threads();
 }
