@@ -118,6 +118,19 @@ TEST(Cwt, FoldedColumnsMatchDirectSumAtFractionalPositions) {
   EXPECT_LE(worst_row_error(cwt, make_signal("noise", 1024, 1000.0, 2), columns, 1), 1e-3);
 }
 
+TEST(Cwt, ColumnHopsWithOddFactorsMatchDirectSum) {
+  // Hops with factors 3 and 5 once sent the FFT-size search into an endless loop; the tactile
+  // config accepts any hop.
+  CwtSpec spec{1000.0, 5.0, 150.0, 8, 6.0};
+  for (int64_t hop : {3, 5, 6, 15, 25}) {
+    const CwtColumns columns{100.0, hop, 700 / hop};
+    Cwt cwt(spec, 1024, columns);
+    EXPECT_EQ(cwt.num_columns(), 700 / hop);
+    EXPECT_LE(worst_row_error(cwt, make_signal("noise", 1024, 1000.0, 4), columns, 1), 1e-3)
+        << "hop " << hop;
+  }
+}
+
 TEST(Cwt, ComplexOutputIsTheConjugateCorrelation) {
   CwtSpec spec{1000.0, 10.0, 100.0, 4, 6.0};
   Cwt cwt(spec, 600);
