@@ -63,7 +63,8 @@ struct Pick {
 
 template <typename T>
 void write_raw(std::ofstream& out, const std::vector<T>& v) {
-  out.write(reinterpret_cast<const char*>(v.data()), static_cast<std::streamsize>(v.size() * sizeof(T)));
+  out.write(reinterpret_cast<const char*>(v.data()),
+            static_cast<std::streamsize>(v.size() * sizeof(T)));
 }
 
 template <typename T>
@@ -76,7 +77,9 @@ void save_cache(const std::string& path, const EstimatorSamples& s, const Json& 
   AtomicOutput output(path);
   {
     std::ofstream out(output.temp_path(), std::ios::binary);
-    const Json header = {{"key", key}, {"sample_shape", s.sample_shape}, {"size", s.size()},
+    const Json header = {{"key", key},
+                         {"sample_shape", s.sample_shape},
+                         {"size", s.size()},
                          {"episode_names", s.episode_names}};
     out << kCacheMagic << "\n" << header.dump() << "\n";
     write_raw(out, s.labels);
@@ -116,7 +119,8 @@ bool load_cache(const std::string& path, const Json& key, EstimatorSamples& s) {
 
 void copy_output(const signals::TactileStepOutput& out, EstimatorInput input,
                  const std::vector<int64_t>& shape, float* dst, const std::string& file) {
-  const NdArray<float>& src = input == EstimatorInput::kScalograms ? out.scalograms : out.bandpassed;
+  const NdArray<float>& src =
+      input == EstimatorInput::kScalograms ? out.scalograms : out.bandpassed;
   const int64_t expected = NdArray<float>::count(shape);
   if (src.size() != expected) {
     throw Error(file + ": the tactile transform gives " + shape_string(src.shape) +
@@ -128,7 +132,9 @@ void copy_output(const signals::TactileStepOutput& out, EstimatorInput input,
 
 }  // namespace
 
-int64_t EstimatorSamples::sample_size() const { return NdArray<float>::count(sample_shape); }
+int64_t EstimatorSamples::sample_size() const {
+  return NdArray<float>::count(sample_shape);
+}
 
 std::vector<int64_t> EstimatorSamples::label_counts() const {
   std::vector<int64_t> counts(kNumAffordances, 0);
@@ -144,8 +150,10 @@ std::vector<EstimatorEpisodeInfo> scan_estimator_episodes(const std::string& dat
       continue;
     }
     const Episode e = read_tactile_episode(path);
-    if (!e.has_tactile()) throw Error(path + ": /observations/tactile: expected tactile data, found none");
-    if (e.labels.empty()) throw Error(path + ": /labels: expected per-step affordance labels, found none");
+    if (!e.has_tactile())
+      throw Error(path + ": /observations/tactile: expected tactile data, found none");
+    if (e.labels.empty())
+      throw Error(path + ": /labels: expected per-step affordance labels, found none");
     EstimatorEpisodeInfo info;
     info.name = base_name(path);
     info.path = path;
@@ -213,7 +221,8 @@ EstimatorSamples build_estimator_samples(const std::vector<EstimatorEpisodeInfo>
     std::vector<std::vector<Pick>> candidates(kNumAffordances);
     for (size_t e = 0; e < chosen.size(); ++e) {
       const auto& info = *chosen[e];
-      for (int64_t t = first_complete_step(info, config); t < static_cast<int64_t>(info.labels.size()); ++t) {
+      for (int64_t t = first_complete_step(info, config);
+           t < static_cast<int64_t>(info.labels.size()); ++t) {
         candidates[info.labels[static_cast<size_t>(t)]].push_back(
             {static_cast<int32_t>(e), static_cast<int32_t>(t)});
       }
@@ -234,7 +243,8 @@ EstimatorSamples build_estimator_samples(const std::vector<EstimatorEpisodeInfo>
     for (size_t e = 0; e < chosen.size(); ++e) {
       const auto& info = *chosen[e];
       double next_s = -1e300;
-      for (int64_t t = first_complete_step(info, config); t < static_cast<int64_t>(info.labels.size()); ++t) {
+      for (int64_t t = first_complete_step(info, config);
+           t < static_cast<int64_t>(info.labels.size()); ++t) {
         const double time = info.times_s[static_cast<size_t>(t)];
         if (time >= next_s - 1e-9) {
           picks.push_back({static_cast<int32_t>(e), static_cast<int32_t>(t)});
@@ -313,8 +323,8 @@ EstimatorSamples build_estimator_samples(const std::vector<EstimatorEpisodeInfo>
         const signals::TactileEpisodeTransform transform(episode, config);
         for (size_t i = begin; i < end; ++i) {
           transform.step(picks[i].step, out);
-          copy_output(out, input, s.sample_shape, s.data.data() + i * static_cast<size_t>(sample_size),
-                      info->path);
+          copy_output(out, input, s.sample_shape,
+                      s.data.data() + i * static_cast<size_t>(sample_size), info->path);
         }
       } catch (const std::exception& e) {
         std::lock_guard<std::mutex> lock(error_mutex);

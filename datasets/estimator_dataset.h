@@ -53,14 +53,14 @@ struct EstimatorEpisodeInfo {
   std::string torque_condition;
   double tactile_rate_hz = 0.0;
   std::vector<uint8_t> labels;
-  std::vector<double> times_s;  ///< per control step
+  std::vector<double> times_s;     ///< per control step
   std::vector<int64_t> step_ends;  ///< tactile_step_ends
 };
 
 /// Reads the episodes of `data_dir` (list_episode_files; only those named in `only` when it is
 /// not empty) and checks each has tactile data and labels (Error naming the file otherwise).
-std::vector<EstimatorEpisodeInfo> scan_estimator_episodes(const std::string& data_dir,
-                                                          const std::vector<std::string>& only = {});
+std::vector<EstimatorEpisodeInfo> scan_estimator_episodes(
+    const std::string& data_dir, const std::vector<std::string>& only = {});
 
 /// Tactile samples a sensor at `tactile_rate_hz` must have delivered before both estimators'
 /// inputs (scalogram stack and band-passed history) are complete. Before that the streaming

@@ -4,7 +4,9 @@
 
 namespace craft {
 
-CwtCnnImpl::CwtCnnImpl(CwtCnnOptions options) : options_(std::move(options)) { reset(); }
+CwtCnnImpl::CwtCnnImpl(CwtCnnOptions options) : options_(std::move(options)) {
+  reset();
+}
 
 void CwtCnnImpl::reset() {
   TORCH_CHECK(options_.in_channels > 0, "cwt_cnn: in_channels must be > 0, got ",
@@ -29,15 +31,14 @@ void CwtCnnImpl::reset() {
     features_->push_back(nn::MaxPool2d(nn::MaxPool2dOptions(2).ceil_mode(true)));
     in = out;
   }
-  head_ = nn::Sequential(nn::AdaptiveAvgPool2d(nn::AdaptiveAvgPool2dOptions({1, 1})),
-                         nn::Flatten(), nn::Dropout(options_.dropout),
-                         nn::Linear(in, options_.num_classes));
+  head_ = nn::Sequential(nn::AdaptiveAvgPool2d(nn::AdaptiveAvgPool2dOptions({1, 1})), nn::Flatten(),
+                         nn::Dropout(options_.dropout), nn::Linear(in, options_.num_classes));
   register_module("features", features_);
   register_module("head", head_);
-  input_mean_ = register_buffer("input_mean",
-                                torch::zeros({options_.in_channels, options_.in_height, 1}));
-  input_std_ = register_buffer("input_std",
-                               torch::ones({options_.in_channels, options_.in_height, 1}));
+  input_mean_ =
+      register_buffer("input_mean", torch::zeros({options_.in_channels, options_.in_height, 1}));
+  input_std_ =
+      register_buffer("input_std", torch::ones({options_.in_channels, options_.in_height, 1}));
 }
 
 void CwtCnnImpl::set_input_normalization(const torch::Tensor& mean, const torch::Tensor& std) {
@@ -50,8 +51,7 @@ void CwtCnnImpl::set_input_normalization(const torch::Tensor& mean, const torch:
 }
 
 torch::Tensor CwtCnnImpl::forward(const torch::Tensor& x) {
-  TORCH_CHECK(x.dim() == 4 && x.size(1) == options_.in_channels &&
-                  x.size(2) == options_.in_height,
+  TORCH_CHECK(x.dim() == 4 && x.size(1) == options_.in_channels && x.size(2) == options_.in_height,
               "cwt_cnn: expected input [B, ", options_.in_channels, ", ", options_.in_height,
               ", W], got ", x.sizes());
   return head_->forward(features_->forward((x - input_mean_) / input_std_));

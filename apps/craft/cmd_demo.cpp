@@ -20,7 +20,8 @@ void register_demo(CLI::App& root, CommandTable& table) {
   app->add_option("--windows-per-class", options->windows_per_class,
                   "training windows drawn per label")
       ->check(CLI::PositiveNumber);
-  app->add_option("--rollouts", options->rollouts, "closed-loop rollouts per torque and recovery setting")
+  app->add_option("--rollouts", options->rollouts,
+                  "closed-loop rollouts per torque and recovery setting")
       ->check(CLI::PositiveNumber);
   app->add_option("--seed", options->seed, "seed of the whole demo");
   app->add_option("--workers", options->workers, "simulator workers (0 = every core)")

@@ -93,8 +93,7 @@ void register_rollout(CLI::App& root, CommandTable& table) {
     }
     if (args->no_recovery) throw UsageError("--no-recovery needs --bundle (the closed loop)");
     if (!args->policy.empty() && args->policy != "scripted") {
-      throw NotImplementedError("craft rollout --policy " + args->policy +
-                                " (learned policies)");
+      throw NotImplementedError("craft rollout --policy " + args->policy + " (learned policies)");
     }
     sim::SimConfig config = sim::load_sim_config(args->config, args->overrides);
     config.render = false;  // the scripted expert reads ground truth, not images

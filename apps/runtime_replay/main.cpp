@@ -48,7 +48,8 @@ int replay(const Args& args) {
     return loaded.code == runtime::StatusCode::kNotImplemented ? 2 : 1;
   }
   const Episode ep = read_episode(args.episode);
-  if (!ep.has_tactile()) throw Error(args.episode + ": /observations/tactile: expected tactile data");
+  if (!ep.has_tactile())
+    throw Error(args.episode + ": /observations/tactile: expected tactile data");
   if (ep.action.dim(1) != rt->info().action_dim) {
     throw Error(args.episode + ": /action: expected " + std::to_string(rt->info().action_dim) +
                 " joints (the bundle's), found " + std::to_string(ep.action.dim(1)));
@@ -90,7 +91,8 @@ int replay(const Args& args) {
       await_since_s = -1.0;
     }
     const runtime::Status status = rt->step(obs, &result);
-    if (!status.ok()) throw Error(args.episode + ": step " + std::to_string(t) + ": " + status.message);
+    if (!status.ok())
+      throw Error(args.episode + ": step " + std::to_string(t) + ": " + status.message);
     step_ms.push_back(result.latency_ms);
     perception_ms.push_back(result.perception_ms);
     if (result.policy_ms > 0.0) policy_ms.push_back(result.policy_ms);
@@ -100,8 +102,8 @@ int replay(const Args& args) {
   const auto report = [](const char* what, const std::vector<double>& ms) {
     if (ms.empty()) return;
     std::printf("  %-22s p50 %7.3f ms   p99 %7.3f ms   max %7.3f ms   (%zu steps)\n", what,
-                percentile(ms, 50.0), percentile(ms, 99.0),
-                *std::max_element(ms.begin(), ms.end()), ms.size());
+                percentile(ms, 50.0), percentile(ms, 99.0), *std::max_element(ms.begin(), ms.end()),
+                ms.size());
   };
   const runtime::RuntimeInfo& info = rt->info();
   std::printf("%s: %lld steps through %s (estimator %s, policy %s, %d thread%s)\n",

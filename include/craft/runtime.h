@@ -95,7 +95,7 @@ struct StepResult {
   double latency_ms = 0.0;     ///< wall time of this step()
   double perception_ms = 0.0;  ///< of which the tactile transform, estimator and filter
   double policy_ms = 0.0;      ///< of which the learned policy (0 for external policies)
-  int64_t recoveries = 0;   ///< recoveries started since reset()
+  int64_t recoveries = 0;      ///< recoveries started since reset()
 };
 
 struct RuntimeOptions {
@@ -109,8 +109,8 @@ struct RuntimeInfo {
   int64_t action_dim = 0;
   double control_rate_hz = 0.0;
   double tactile_rate_hz = 0.0;
-  std::string estimator;  ///< "cwt_cnn" or "seq_mlp"
-  std::string policy;     ///< "external" or "act"
+  std::string estimator;             ///< "cwt_cnn" or "seq_mlp"
+  std::string policy;                ///< "external" or "act"
   std::vector<std::string> cameras;  ///< the images a learned policy needs, in order
   std::vector<std::string> joint_names;
   std::vector<std::string> class_names;

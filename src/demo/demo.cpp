@@ -190,8 +190,7 @@ Json run_demo(const DemoOptions& options) {
     std::vector<std::string> rows;
     for (const bool recovery : {true, false}) {
       for (const auto* torque : {"sufficient", "insufficient"}) {
-        const std::string name =
-            std::string(torque) + (recovery ? "_recovery" : "_no_recovery");
+        const std::string name = std::string(torque) + (recovery ? "_recovery" : "_no_recovery");
         rollout::ClosedLoopOptions closed;
         closed.bundle_dir = bundle_dir;
         closed.out_dir = options.out_dir + "/rollouts/" + name;
@@ -203,9 +202,8 @@ Json run_demo(const DemoOptions& options) {
         closed.progress = options.progress;
         const Json result = rollout::run_closed_loop_rollouts(config, closed);
         char row[256];
-        std::snprintf(row, sizeof row, "  %-14s %-10s %8s of %-4lld %10lld %12lld %9.2f ms",
-                      torque, recovery ? "on" : "off",
-                      percent(result.value("success_rate", 0.0)).c_str(),
+        std::snprintf(row, sizeof row, "  %-14s %-10s %8s of %-4lld %10lld %12lld %9.2f ms", torque,
+                      recovery ? "on" : "off", percent(result.value("success_rate", 0.0)).c_str(),
                       static_cast<long long>(options.rollouts),
                       static_cast<long long>(result.value("recoveries", int64_t{0})),
                       static_cast<long long>(result.value("false_alarms", int64_t{0})),

@@ -8,7 +8,8 @@ void EstimatorModelConfig::validate(const std::string& source) const {
   }
   const auto& widths = type == "cwt_cnn" ? channels : hidden;
   const char* key = type == "cwt_cnn" ? "model.channels" : "model.hidden";
-  if (type == "cwt_cnn" && widths.empty()) config_value_error(source, key, "a non-empty list", "[]");
+  if (type == "cwt_cnn" && widths.empty())
+    config_value_error(source, key, "a non-empty list", "[]");
   for (const int64_t w : widths) {
     if (w <= 0) config_value_error(source, key, "positive widths", std::to_string(w));
   }
@@ -46,7 +47,8 @@ Json to_json(const EstimatorModelConfig& c) {
 
 void EstimatorDataConfig::validate(const std::string& source) const {
   if (!(val_fraction > 0.0 && val_fraction < 1.0)) {
-    config_value_error(source, "data.val_fraction", "a value in (0, 1)", std::to_string(val_fraction));
+    config_value_error(source, "data.val_fraction", "a value in (0, 1)",
+                       std::to_string(val_fraction));
   }
   if (windows_per_class <= 0) {
     config_value_error(source, "data.windows_per_class", "> 0", std::to_string(windows_per_class));
@@ -71,9 +73,12 @@ EstimatorDataConfig estimator_data_config_from_json(JsonFields fields) {
 }
 
 Json to_json(const EstimatorDataConfig& c) {
-  return {{"val_fraction", c.val_fraction}, {"seed", c.seed},
-          {"windows_per_class", c.windows_per_class}, {"val_stride_s", c.val_stride_s},
-          {"cache_dir", c.cache_dir}, {"workers", c.workers}};
+  return {{"val_fraction", c.val_fraction},
+          {"seed", c.seed},
+          {"windows_per_class", c.windows_per_class},
+          {"val_stride_s", c.val_stride_s},
+          {"cache_dir", c.cache_dir},
+          {"workers", c.workers}};
 }
 
 std::string config_kind(const Json& config, const std::string& source) {
@@ -106,7 +111,7 @@ EstimatorConfig estimator_config_from_json(const Json& config, const std::string
 }
 
 Json to_json(const EstimatorConfig& c) {
-  return {{"kind", "estimator"},       {"model", to_json(c.model)},
+  return {{"kind", "estimator"},           {"model", to_json(c.model)},
           {"signals", to_json(c.signals)}, {"data", to_json(c.data)},
           {"train", to_json(c.train)},     {"compute", to_json(c.compute)},
           {"online", to_json(c.online)}};

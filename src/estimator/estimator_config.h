@@ -18,7 +18,7 @@ struct EstimatorModelConfig {
   std::string type = "cwt_cnn";
   std::vector<int64_t> channels = {32, 64, 128, 128};  ///< cwt_cnn conv stages
   int64_t stem_stride = 2;  ///< cwt_cnn first-conv stride (1 = the pre-2026-12-13 network)
-  std::vector<int64_t> hidden = {512, 128};            ///< seq_mlp hidden widths
+  std::vector<int64_t> hidden = {512, 128};  ///< seq_mlp hidden widths
   double dropout = 0.2;
   bool uses_scalograms() const { return type == "cwt_cnn"; }
   void validate(const std::string& source = "") const;

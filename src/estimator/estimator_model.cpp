@@ -42,7 +42,8 @@ EstimatorNet make_estimator_net(const EstimatorModelConfig& config,
       // Per (channel, frequency row) over samples and time columns: spectra fall with
       // frequency, so a single per-channel scale would drown the high rows.
       const auto mean = x.mean(torch::IntArrayRef{0, 3}).unsqueeze(-1);
-      const auto std = x.std(torch::IntArrayRef{0, 3}, /*unbiased=*/false).clamp_min(kStdFloor).unsqueeze(-1);
+      const auto std =
+          x.std(torch::IntArrayRef{0, 3}, /*unbiased=*/false).clamp_min(kStdFloor).unsqueeze(-1);
       model->set_input_normalization(mean, std);
     };
   } else {
@@ -57,7 +58,8 @@ EstimatorNet make_estimator_net(const EstimatorModelConfig& config,
     net.forward = [model](const torch::Tensor& x) mutable { return model->forward(x); };
     net.fit_normalization = [model](const torch::Tensor& x) mutable {
       const auto mean = x.mean(torch::IntArrayRef{0, 2}).unsqueeze(-1);
-      const auto std = x.std(torch::IntArrayRef{0, 2}, /*unbiased=*/false).clamp_min(kStdFloor).unsqueeze(-1);
+      const auto std =
+          x.std(torch::IntArrayRef{0, 2}, /*unbiased=*/false).clamp_min(kStdFloor).unsqueeze(-1);
       model->set_input_normalization(mean, std);
     };
   }
@@ -69,8 +71,8 @@ std::vector<std::array<float, kNumAffordances>> estimator_probabilities(
   torch::NoGradGuard no_grad;
   net.module->eval();
   const auto parameters = net.module->parameters();
-  const torch::Device device = parameters.empty() ? torch::Device(torch::kCPU)
-                                                  : parameters.front().device();
+  const torch::Device device =
+      parameters.empty() ? torch::Device(torch::kCPU) : parameters.front().device();
   std::vector<int64_t> shape = {samples.size()};
   shape.insert(shape.end(), samples.sample_shape.begin(), samples.sample_shape.end());
   const torch::Tensor all =
@@ -78,8 +80,9 @@ std::vector<std::array<float, kNumAffordances>> estimator_probabilities(
   std::vector<std::array<float, kNumAffordances>> out(static_cast<size_t>(samples.size()));
   for (int64_t begin = 0; begin < samples.size(); begin += batch_size) {
     const int64_t end = std::min(samples.size(), begin + batch_size);
-    const torch::Tensor probs =
-        torch::softmax(net.forward(all.slice(0, begin, end).to(device)), 1).to(torch::kCPU).contiguous();
+    const torch::Tensor probs = torch::softmax(net.forward(all.slice(0, begin, end).to(device)), 1)
+                                    .to(torch::kCPU)
+                                    .contiguous();
     const float* p = probs.data_ptr<float>();
     for (int64_t i = begin; i < end; ++i) {
       for (int k = 0; k < kNumAffordances; ++k) {
@@ -99,8 +102,8 @@ OnlineEstimator::OnlineEstimator(const std::string& run_dir, double tactile_rate
       warmup_samples_(complete_history_samples(config_.signals, tactile_rate_hz)) {
   const Json run = load_json_file(run_file(run_dir, kRunInfoFile));
   const auto trained_shape = run.at("sample_shape").get<std::vector<int64_t>>();
-  const auto shape = estimator_sample_shape(config_.signals, tactile_rate_hz,
-                                            estimator_input_for(config_.model));
+  const auto shape =
+      estimator_sample_shape(config_.signals, tactile_rate_hz, estimator_input_for(config_.model));
   if (shape != trained_shape) {
     throw Error(run_dir + ": the estimator was trained on inputs " + shape_string(trained_shape) +
                 ", a sensor at " + std::to_string(tactile_rate_hz) + " Hz gives " +
@@ -126,7 +129,8 @@ int OnlineEstimator::step(const NdArray<float>& new_samples, double time_s) {
     return filter_.state();
   }
   stream_.outputs(out_);
-  const NdArray<float>& x = net_.input == EstimatorInput::kScalograms ? out_.scalograms : out_.bandpassed;
+  const NdArray<float>& x =
+      net_.input == EstimatorInput::kScalograms ? out_.scalograms : out_.bandpassed;
   std::vector<int64_t> shape = {1};
   shape.insert(shape.end(), net_.sample_shape.begin(), net_.sample_shape.end());
   torch::NoGradGuard no_grad;

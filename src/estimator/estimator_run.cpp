@@ -286,12 +286,12 @@ Json evaluate_estimator_run(const EstimatorEvalOptions& options, std::string* ta
       e.truth = info.labels;
       // No estimate before the input history is complete (as OnlineEstimator): the state is
       // no-contact there and the filter starts at the first complete step.
-      const size_t first = std::min(step_probs.size(),
-                                    static_cast<size_t>(first_complete_step(info, c.signals)));
+      const size_t first =
+          std::min(step_probs.size(), static_cast<size_t>(first_complete_step(info, c.signals)));
       e.states.assign(first, static_cast<int>(Affordance::kNoContact));
-      const std::vector<int> filtered = filter_sequence(
-          c.online, {step_probs.begin() + first, step_probs.end()},
-          {info.times_s.begin() + first, info.times_s.end()});
+      const std::vector<int> filtered =
+          filter_sequence(c.online, {step_probs.begin() + first, step_probs.end()},
+                          {info.times_s.begin() + first, info.times_s.end()});
       e.states.insert(e.states.end(), filtered.begin(), filtered.end());
       steps_jsonl += Json{{"name", e.name},
                           {"torque_condition", e.torque_condition},

@@ -53,11 +53,12 @@ int AffordanceFilter::update(const std::array<float, kNumAffordances>& probabili
   for (int k = 0; k < kNumAffordances; ++k) {
     const double p = probabilities[static_cast<size_t>(k)];
     smoothed_[static_cast<size_t>(k)] =
-        started_ ? config_.ema_alpha * p + (1.0 - config_.ema_alpha) * smoothed_[static_cast<size_t>(k)]
-                 : p;
+        started_
+            ? config_.ema_alpha * p + (1.0 - config_.ema_alpha) * smoothed_[static_cast<size_t>(k)]
+            : p;
   }
-  const int leader = static_cast<int>(
-      std::max_element(smoothed_.begin(), smoothed_.end()) - smoothed_.begin());
+  const int leader =
+      static_cast<int>(std::max_element(smoothed_.begin(), smoothed_.end()) - smoothed_.begin());
   if (!started_ || leader != candidate_) {
     candidate_ = leader;
     candidate_since_s_ = time_s;
@@ -65,15 +66,17 @@ int AffordanceFilter::update(const std::array<float, kNumAffordances>& probabili
   started_ = true;
   // A small tolerance so that a duration equal to a whole number of steps confirms on time
   // despite rounding in the timestamps.
-  if (candidate_ != state_ && (time_s - candidate_since_s_) * 1000.0 >= config_.duration_ms - 1e-6) {
+  if (candidate_ != state_ &&
+      (time_s - candidate_since_s_) * 1000.0 >= config_.duration_ms - 1e-6) {
     state_ = candidate_;
   }
   return state_;
 }
 
-std::vector<int> filter_sequence(const OnlineFilterConfig& config,
-                                 const std::vector<std::array<float, kNumAffordances>>& probabilities,
-                                 const std::vector<double>& times_s) {
+std::vector<int> filter_sequence(
+    const OnlineFilterConfig& config,
+    const std::vector<std::array<float, kNumAffordances>>& probabilities,
+    const std::vector<double>& times_s) {
   CRAFT_DEMAND(probabilities.size() == times_s.size(), "one time per probability vector");
   AffordanceFilter filter(config);
   std::vector<int> states;
@@ -106,7 +109,8 @@ Json online_metrics(const std::vector<OnlineEpisode>& episodes, const OnlineFilt
       const double dt = t + 1 < n ? e.times_s[t + 1] - e.times_s[t]
                                   : (n > 1 ? (e.times_s[n - 1] - e.times_s[0]) / (n - 1) : 0.0);
       if (e.truth[t] != kFailure) non_failure_s += dt;
-      const bool entered_failure = e.states[t] == kFailure && (t == 0 || e.states[t - 1] != kFailure);
+      const bool entered_failure =
+          e.states[t] == kFailure && (t == 0 || e.states[t - 1] != kFailure);
       if (entered_failure && e.truth[t] != kFailure) {
         ++false_alarms;
         if (success_episode) ++false_alarms_success;

@@ -50,17 +50,18 @@ class AffordanceFilter {
 
 /// Runs a fresh filter over one episode's per-step probabilities [T][3] at times [T];
 /// returns the confirmed state per step.
-std::vector<int> filter_sequence(const OnlineFilterConfig& config,
-                                 const std::vector<std::array<float, kNumAffordances>>& probabilities,
-                                 const std::vector<double>& times_s);
+std::vector<int> filter_sequence(
+    const OnlineFilterConfig& config,
+    const std::vector<std::array<float, kNumAffordances>>& probabilities,
+    const std::vector<double>& times_s);
 
 /// One held-out episode as the online evaluation sees it.
 struct OnlineEpisode {
   std::string name;
   std::string torque_condition;
-  std::vector<double> times_s;    ///< [T] step times
-  std::vector<uint8_t> truth;     ///< [T] labelled affordance
-  std::vector<int> states;        ///< [T] filtered estimator state
+  std::vector<double> times_s;  ///< [T] step times
+  std::vector<uint8_t> truth;   ///< [T] labelled affordance
+  std::vector<int> states;      ///< [T] filtered estimator state
 };
 
 /// Sequence metrics over held-out episodes:

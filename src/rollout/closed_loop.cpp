@@ -35,7 +35,8 @@ std::unique_ptr<runtime::Runtime> load_runtime(const ClosedLoopOptions& options)
   std::unique_ptr<runtime::Runtime> rt;
   const runtime::Status status = runtime::Runtime::load(options.bundle_dir, runtime_options, &rt);
   if (status.code == runtime::StatusCode::kNotImplemented) {
-    throw NotImplementedError(runtime_error("craft rollout --bundle " + options.bundle_dir, status));
+    throw NotImplementedError(
+        runtime_error("craft rollout --bundle " + options.bundle_dir, status));
   }
   if (!status.ok()) throw Error(runtime_error(options.bundle_dir, status));
   return rt;
@@ -219,7 +220,8 @@ void ClosedLoopOptions::validate() const {
   }
   if (workers < 1) throw UsageError("--workers: expected >= 1, found " + std::to_string(workers));
   if (!(reset_delay_s >= 0.0)) {
-    throw UsageError("--reset-delay: expected seconds >= 0, found " + std::to_string(reset_delay_s));
+    throw UsageError("--reset-delay: expected seconds >= 0, found " +
+                     std::to_string(reset_delay_s));
   }
   if (!(max_duration_s > 0.0)) {
     throw UsageError("--max-duration: expected seconds > 0, found " +
@@ -255,9 +257,8 @@ Json run_closed_loop_rollouts(const sim::SimConfig& base_config, const ClosedLoo
   // images, and the timeline wants a few global-camera frames.
   const bool learned = info.policy != "external";
   config.cameras = info.cameras;
-  if (options.timeline &&
-      std::find(config.cameras.begin(), config.cameras.end(), kTimelineCamera) ==
-          config.cameras.end()) {
+  if (options.timeline && std::find(config.cameras.begin(), config.cameras.end(),
+                                    kTimelineCamera) == config.cameras.end()) {
     config.cameras.push_back(kTimelineCamera);
   }
   config.render = learned || options.timeline;
@@ -271,29 +272,28 @@ Json run_closed_loop_rollouts(const sim::SimConfig& base_config, const ClosedLoo
   std::vector<std::vector<double>> policy_queries(static_cast<size_t>(options.rollouts));
   std::vector<std::string> timelines(static_cast<size_t>(options.rollouts));
   Progress progress("rollout", options.rollouts, "rollout", options.progress);
-  sim::run_parallel(config, options.rollouts, workers, progress,
-                    [&](sim::UnscrewSim& plant, int worker, int64_t i) {
-                      const RolloutTrace trace =
-                          run_one(plant, *runtimes[static_cast<size_t>(worker)], options, i,
-                                  options.timeline);
-                      auto& lat = latencies[static_cast<size_t>(i)];
-                      for (const auto& s : trace.steps) {
-                        lat.push_back(s.latency_ms);
-                        perception[static_cast<size_t>(i)].push_back(s.perception_ms);
-                        if (s.policy_ms > 0.0f) {
-                          policy_queries[static_cast<size_t>(i)].push_back(s.policy_ms);
-                        }
-                      }
-                      records[static_cast<size_t>(i)] = to_json(trace);
-                      if (options.timeline) {
-                        char name[64];
-                        std::snprintf(name, sizeof name, "rollout_%03lld_timeline.png",
-                                      static_cast<long long>(i));
-                        timelines[static_cast<size_t>(i)] = options.out_dir + "/" + name;
-                        render_rollout_timeline(trace, transform,
-                                                timelines[static_cast<size_t>(i)]);
-                      }
-                    });
+  sim::run_parallel(
+      config, options.rollouts, workers, progress,
+      [&](sim::UnscrewSim& plant, int worker, int64_t i) {
+        const RolloutTrace trace =
+            run_one(plant, *runtimes[static_cast<size_t>(worker)], options, i, options.timeline);
+        auto& lat = latencies[static_cast<size_t>(i)];
+        for (const auto& s : trace.steps) {
+          lat.push_back(s.latency_ms);
+          perception[static_cast<size_t>(i)].push_back(s.perception_ms);
+          if (s.policy_ms > 0.0f) {
+            policy_queries[static_cast<size_t>(i)].push_back(s.policy_ms);
+          }
+        }
+        records[static_cast<size_t>(i)] = to_json(trace);
+        if (options.timeline) {
+          char name[64];
+          std::snprintf(name, sizeof name, "rollout_%03lld_timeline.png",
+                        static_cast<long long>(i));
+          timelines[static_cast<size_t>(i)] = options.out_dir + "/" + name;
+          render_rollout_timeline(trace, transform, timelines[static_cast<size_t>(i)]);
+        }
+      });
 
   int64_t successes = 0, recoveries = 0, false_alarms = 0, deadline_misses = 0;
   std::vector<double> all_latencies, all_perception, all_policy;
@@ -312,7 +312,8 @@ Json run_closed_loop_rollouts(const sim::SimConfig& base_config, const ClosedLoo
   const double max_latency =
       all_latencies.empty() ? 0.0 : *std::max_element(all_latencies.begin(), all_latencies.end());
   Json summary{
-      {"policy", info.policy == "external" ? "scripted (external, through the runtime)" : info.policy},
+      {"policy",
+       info.policy == "external" ? "scripted (external, through the runtime)" : info.policy},
       {"bundle", options.bundle_dir},
       {"estimator", info.estimator},
       {"torque", sim::torque_condition_name(options.torque)},
@@ -326,8 +327,9 @@ Json run_closed_loop_rollouts(const sim::SimConfig& base_config, const ClosedLoo
        {{"p50", percentile(all_latencies, 50.0)},
         {"p99", percentile(all_latencies, 99.0)},
         {"max", max_latency}}},
-      {"latency_note", "wall time of runtime step() on 1 thread: perception (tactile transform, "
-                       "estimator, filter) + mode switch + the learned policy if any"},
+      {"latency_note",
+       "wall time of runtime step() on 1 thread: perception (tactile transform, "
+       "estimator, filter) + mode switch + the learned policy if any"},
       {"perception_latency_ms",
        {{"p50", percentile(all_perception, 50.0)}, {"p99", percentile(all_perception, 99.0)}}},
       {"policy_latency_ms",

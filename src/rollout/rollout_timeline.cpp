@@ -63,10 +63,11 @@ void render_rollout_timeline(const RolloutTrace& trace,
   };
   const bool success = trace.success;
   text(canvas,
-       "Closed-loop rollout " + std::to_string(trace.index) + ": " + trace.episode.torque_condition +
-           " torque, " + (success ? "task success" : "task failed") + ", " +
-           std::to_string(trace.recoveries) + " recover" + (trace.recoveries == 1 ? "y" : "ies") +
-           ", " + std::to_string(trace.false_alarms) + " false alarm" +
+       "Closed-loop rollout " + std::to_string(trace.index) + ": " +
+           trace.episode.torque_condition + " torque, " +
+           (success ? "task success" : "task failed") + ", " + std::to_string(trace.recoveries) +
+           " recover" + (trace.recoveries == 1 ? "y" : "ies") + ", " +
+           std::to_string(trace.false_alarms) + " false alarm" +
            (trace.false_alarms == 1 ? "" : "s"),
        {left, 24}, 0.58, success ? cv::Scalar(40, 130, 30) : cv::Scalar(30, 30, 190), 1);
 

@@ -65,8 +65,7 @@ void render_success_chart(const std::vector<SuccessBar>& bars, const std::string
   const int group_w = static_cast<int>(series.size()) * (bar_w + bar_gap) - bar_gap;
   const int plot_w = static_cast<int>(groups.size()) * (group_w + group_gap) + group_gap;
   const int legend_h = 30 * static_cast<int>(series.size());
-  cv::Mat canvas(top + plot_h + 60 + legend_h, left + std::max(plot_w, 420) + 40, CV_8UC3,
-                 kWhite);
+  cv::Mat canvas(top + plot_h + 60 + legend_h, left + std::max(plot_w, 420) + 40, CV_8UC3, kWhite);
   text(canvas, title, {left, 30}, 0.6);
   const cv::Rect plot(left, top, plot_w, plot_h);
   for (int pct = 0; pct <= 100; pct += 20) {
@@ -83,8 +82,8 @@ void render_success_chart(const std::vector<SuccessBar>& bars, const std::string
     const int h = static_cast<int>(std::lround(std::clamp(b.success_rate, 0.0, 1.0) * plot_h));
     const cv::Rect r(x, plot.y + plot.height - h, bar_w, std::max(h, 1));
     cv::rectangle(canvas, r, kSeriesColors[s % 4], cv::FILLED);
-    text_aligned(canvas, fmt(100.0 * b.success_rate, "%.0f") + "%", {x + bar_w / 2, r.y - 18},
-                 0, 0.4);
+    text_aligned(canvas, fmt(100.0 * b.success_rate, "%.0f") + "%", {x + bar_w / 2, r.y - 18}, 0,
+                 0.4);
     text_aligned(canvas, "n=" + std::to_string(b.rollouts), {x + bar_w / 2, r.y - 5}, 0, 0.34);
   }
   for (size_t g = 0; g < groups.size(); ++g) {

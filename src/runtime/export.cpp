@@ -76,7 +76,8 @@ PolicyExport export_policy(const std::string& run_dir, const std::string& checkp
   }
   PolicyExport out;
   out.config = load_json_file(config_path);
-  const policy::PolicyRunConfig config = policy::policy_run_config_from_json(out.config, config_path);
+  const policy::PolicyRunConfig config =
+      policy::policy_run_config_from_json(out.config, config_path);
   const models::ActOptions& model = config.model;
   if (model.action_dim != action_dim || model.qpos_dim != action_dim) {
     throw Error(config_path + ": model.action_dim/qpos_dim: expected " +

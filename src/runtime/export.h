@@ -18,10 +18,10 @@ struct ExportOptions {
   /// `craft train` policy run folder (ACT / CACT), whose SA settings must match the estimator's.
   std::string policy = "scripted";
   std::string policy_checkpoint;  ///< "" = best.pt of the policy run
-  std::string recovery_file;     ///< "" = the simulator's assets/recovery_left_arm.json
-  std::string out_dir;           ///< refused when it exists and is not empty
-  double tactile_rate_hz = 0.0;  ///< 0 = the rate of the run's training data
-  bool recovery_enabled = true;  ///< written as the bundle's mode_switch.recovery_enabled
+  std::string recovery_file;      ///< "" = the simulator's assets/recovery_left_arm.json
+  std::string out_dir;            ///< refused when it exists and is not empty
+  double tactile_rate_hz = 0.0;   ///< 0 = the rate of the run's training data
+  bool recovery_enabled = true;   ///< written as the bundle's mode_switch.recovery_enabled
 };
 
 /// Writes the bundle into a temporary sibling folder and renames it into place; returns the

@@ -146,8 +146,8 @@ bool Runtime::Impl::run_policy(const Observation& obs, float* action, uint32_t& 
       flags |= kTactileMissing;
       return false;
     }
-    in.sa = torch::from_blob(features.sa_images.data.data(), features.sa_images.shape,
-                             torch::kFloat);
+    in.sa =
+        torch::from_blob(features.sa_images.data.data(), features.sa_images.shape, torch::kFloat);
   }
   if (model.affordance_token) {
     // The confirmed z (after the EMA and duration filter) as one-hot, or the smoothed
@@ -314,9 +314,9 @@ void Runtime::Impl::step(const Observation& obs, StepResult& result) {
     if (!hold && policy) {
       const auto policy_start = std::chrono::steady_clock::now();
       commanded = run_policy(obs, action, result.flags);
-      result.policy_ms = std::chrono::duration<double, std::milli>(
-                             std::chrono::steady_clock::now() - policy_start)
-                             .count();
+      result.policy_ms =
+          std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - policy_start)
+              .count();
     } else if (!hold && obs.nominal_action) {
       std::copy(obs.nominal_action, obs.nominal_action + dim, action);
       commanded = true;

@@ -22,15 +22,14 @@ const cv::Scalar kWhite(255, 255, 255);
 const cv::Scalar kAffordanceColors[kNumAffordances] = {
     cv::Scalar(170, 170, 170), cv::Scalar(80, 175, 60), cv::Scalar(60, 60, 220)};
 
-
 std::string fmt(double v, const char* spec) {
   char buffer[32];
   std::snprintf(buffer, sizeof buffer, spec, v);
   return buffer;
 }
 
-void text(cv::Mat& img, const std::string& s, cv::Point at, double scale,
-          const cv::Scalar& color, int thickness) {
+void text(cv::Mat& img, const std::string& s, cv::Point at, double scale, const cv::Scalar& color,
+          int thickness) {
   cv::putText(img, s, at, kFont, scale, color, thickness, cv::LINE_AA);
 }
 
@@ -110,7 +109,6 @@ void save_png(const std::string& path, const cv::Mat& image) {
   write_file_atomic(path, std::string(bytes.begin(), bytes.end()));
 }
 
-
 void draw_magnitudes(cv::Mat& canvas, const cv::Rect& r, const Episode& episode,
                      double duration_s) {
   cv::rectangle(canvas, r, kInk, 1);
@@ -128,9 +126,8 @@ void draw_magnitudes(cv::Mat& canvas, const cv::Rect& r, const Episode& episode,
       const double t = duration_s * px / r.width;
       const auto i = std::min<int64_t>(n - 1, static_cast<int64_t>(t * rate));
       const double v = episode.tactile.data[static_cast<size_t>(i * kChannels + ch)];
-      points.emplace_back(r.x + px,
-                          r.y + r.height - static_cast<int>((v - lo) / (hi - lo) * (r.height - 4)) -
-                              2);
+      points.emplace_back(
+          r.x + px, r.y + r.height - static_cast<int>((v - lo) / (hi - lo) * (r.height - 4)) - 2);
     }
     cv::polylines(canvas, points, false, color, 1, cv::LINE_AA);
   }

@@ -22,8 +22,7 @@ std::string fmt(double v, const char* spec = "%.3g");
 void text(cv::Mat& img, const std::string& s, cv::Point at, double scale = 0.42,
           const cv::Scalar& color = kInk, int thickness = 1);
 /// Text whose right edge (align 1) or centre (align 0) is at `at`.
-void text_aligned(cv::Mat& img, const std::string& s, cv::Point at, int align,
-                  double scale = 0.42);
+void text_aligned(cv::Mat& img, const std::string& s, cv::Point at, int align, double scale = 0.42);
 /// data [h, w] -> BGR [h, w] (viridis), row 0 drawn at the bottom when `flip` (frequency / y).
 cv::Mat colorize(const float* data, int h, int w, double vmin, double vmax, bool flip);
 /// Nearest-neighbour resize of `image` into r, with a frame.
@@ -40,8 +39,7 @@ void time_axis(cv::Mat& canvas, const cv::Rect& r, double t0, double t1, int tic
 void save_png(const std::string& path, const cv::Mat& image);
 
 /// The 10 magnetometer magnitudes of `episode` over [0, duration_s], in r.
-void draw_magnitudes(cv::Mat& canvas, const cv::Rect& r, const Episode& episode,
-                     double duration_s);
+void draw_magnitudes(cv::Mat& canvas, const cv::Rect& r, const Episode& episode, double duration_s);
 /// One sensor's RA band (0 = RA1, 1 = RA2) as every frame of the transform at its time span,
 /// with frequency ticks and a colour bar at colorbar_x.
 void draw_scalogram_strip(cv::Mat& canvas, const cv::Rect& r,

@@ -29,8 +29,8 @@ TEST(CliDemo, RunsThePipelineEndToEnd) {
     EXPECT_EQ(e["confusion"].size(), 3u) << model;
     EXPECT_GT(e["num_params"].get<int64_t>(), 0) << model;
   }
-  for (const char* cell : {"sufficient_recovery", "insufficient_recovery",
-                           "sufficient_no_recovery", "insufficient_no_recovery"}) {
+  for (const char* cell : {"sufficient_recovery", "insufficient_recovery", "sufficient_no_recovery",
+                           "insufficient_no_recovery"}) {
     EXPECT_TRUE(summary["rollouts"][cell].contains("success_rate")) << cell;
   }
   // Without recovery the insufficient torque cannot loosen the screw, whatever the estimator.

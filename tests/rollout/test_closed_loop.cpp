@@ -36,9 +36,9 @@ TEST(ClosedLoop, ScriptedPolicyRecoversThroughTheRuntime) {
                                          " --episodes 10 --no-images --seed 3 --workers 2");
   ASSERT_EQ(generated.exit_code, 0) << generated.err;
   const std::string config = std::string(CRAFT_SOURCE_DIR) + "/configs/estimator_cwt_cnn.json";
-  const auto trained = test::run_craft(
-      "-q --threads 2 train --config " + config + " --data " + dir.file("data") + " --out " +
-      dir.file("run") + " --set train.epochs=4 --set data.windows_per_class=150");
+  const auto trained = test::run_craft("-q --threads 2 train --config " + config + " --data " +
+                                       dir.file("data") + " --out " + dir.file("run") +
+                                       " --set train.epochs=4 --set data.windows_per_class=150");
   ASSERT_EQ(trained.exit_code, 0) << trained.err;
   const auto exported =
       test::run_craft("export --estimator " + dir.file("run") + " --out " + dir.file("bundle"));
@@ -63,8 +63,8 @@ TEST(ClosedLoop, ScriptedPolicyRecoversThroughTheRuntime) {
   EXPECT_TRUE(with.contains("deadline_misses"));
 
   // Without recovery the clutch keeps slipping: the screw stays in.
-  const Json without =
-      rollout(dir.file("bundle"), "insufficient", dir.file("without"), "--no-recovery --no-timeline");
+  const Json without = rollout(dir.file("bundle"), "insufficient", dir.file("without"),
+                               "--no-recovery --no-timeline");
   EXPECT_EQ(without["success_rate"].get<double>(), 0.0);
   EXPECT_EQ(without["recoveries"].get<int64_t>(), 0);
   EXPECT_FALSE(fs::exists(dir.file("without/rollout_000_timeline.png")));

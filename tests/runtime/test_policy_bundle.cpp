@@ -46,8 +46,13 @@ Json tiny_policy_config(const Json& tactile) {
                 {"latent_dim", 4}}},
               {"policy", {{"n_action_steps", 1}, {"temporal_ensemble", true}}},
               {"data", {{"tactile", tactile}}},
-              {"train", {{"steps", 4}, {"batch_size", 2}, {"lr", 1e-3}, {"log_every", 2},
-                         {"eval_every", 4}, {"seed", 1}}},
+              {"train",
+               {{"steps", 4},
+                {"batch_size", 2},
+                {"lr", 1e-3},
+                {"log_every", 2},
+                {"eval_every", 4},
+                {"seed", 1}}},
               {"compute", {{"threads", 1}, {"device", "cpu"}}}};
 }
 
