@@ -6,26 +6,35 @@
 # Writes OUT/fig3.png (the bar chart) and OUT/fig3.txt (the numbers).
 #
 # Usage: scripts/reproduce_fig3.sh OUT [--episodes N] [--rollouts N] [--size cpu|full]
-#                                      [--set key=value]...   (--set goes to every policy config)
-# The CPU configs train in about 2 h each on 2 cores; the full-size ones are for a GPU.
+#          [--set key=value]...       (goes to every policy config)
+#          [--sim-set key=value]...   (SimConfig overrides for generate and rollout; the first
+#                                      replaces the default screw_jitter_mm=1.0)
+# The three CPU trainings take about 75 min side by side on 2 cores; full size is for a GPU.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 if [[ $# -lt 1 || $1 == -* ]]; then
-  sed -n '2,11p' "$0" >&2
+  sed -n '2,13p' "$0" >&2
   exit 2
 fi
 out=$1
 shift
-episodes=50
+episodes=100
 rollouts=10
 size=cpu
 sets=()
+# The screw sits in a fixture: 1 mm of position jitter instead of the simulator's default 2 mm,
+# because the bit seats within 1.5 mm and a CPU-sized policy sees the head at 64x80 pixels.
+sim_sets=(--set screw_jitter_mm=1.0)
+sim_default=1
 while [[ $# -gt 0 ]]; do
   case $1 in
     --episodes) episodes=$2; shift 2 ;;
     --rollouts) rollouts=$2; shift 2 ;;
     --size) size=$2; shift 2 ;;
     --set) sets+=(--set "$2"); shift 2 ;;
+    --sim-set)
+      if [[ $sim_default == 1 ]]; then sim_sets=(); sim_default=0; fi
+      sim_sets+=(--set "$2"); shift 2 ;;
     *) echo "reproduce_fig3.sh: unknown argument '$1'" >&2; exit 2 ;;
   esac
 done
@@ -39,10 +48,24 @@ export EGL_PLATFORM=surfaceless
 mkdir -p "$out"
 
 [[ -f $out/data/dataset.json ]] ||
-  "$craft" generate --out "$out/data" --episodes "$episodes" --seed 0 --workers "$(nproc)"
+  "$craft" generate --out "$out/data" --episodes "$episodes" --seed 0 --workers "$(nproc)" \
+    "${sim_sets[@]}"
 [[ -f $out/runs/estimator/best.pt ]] ||
   "$craft" train --config configs/estimator_cwt_cnn.json --data "$out/data" \
     --out "$out/runs/estimator"
+
+# The three trainings run side by side, one intra-op thread each (compute.threads in the
+# *_cpu configs): on 2 cores that beats running them one after another.
+pids=()
+for variant in act cact_sa cact_sa_ra; do
+  run=$out/runs/$variant
+  if [[ ! -f $run/best.pt ]]; then
+    "$craft" train --config "configs/$variant$suffix.json" --data "$out/data" --out "$run" \
+      "${sets[@]}" > "$out/train_$variant.log" 2>&1 &
+    pids+=($!)
+  fi
+done
+for pid in "${pids[@]}"; do wait "$pid"; done
 
 chart=()
 for variant in act cact_sa cact_sa_ra; do
@@ -52,9 +75,6 @@ for variant in act cact_sa cact_sa_ra; do
     cact_sa_ra) label="CACT(SA+RA)" recovery=() ;;
   esac
   run=$out/runs/$variant
-  [[ -f $run/best.pt ]] ||
-    "$craft" train --config "configs/$variant$suffix.json" --data "$out/data" --out "$run" \
-      "${sets[@]}"
   bundle=$out/bundles/$variant
   [[ -f $bundle/manifest.json ]] ||
     "$craft" export --estimator "$out/runs/estimator" --policy "$run" "${recovery[@]}" \
@@ -63,7 +83,7 @@ for variant in act cact_sa cact_sa_ra; do
     dir=$out/rollouts/$variant/$torque
     [[ -f $dir/summary.json ]] ||
       "$craft" rollout --bundle "$bundle" --torque "$torque" --rollouts "$rollouts" --seed 100 \
-        --workers "$(nproc)" --out "$dir"
+        --workers "$(nproc)" --out "$dir" "${sim_sets[@]}"
     chart+=(--summary "$label=$dir/summary.json")
   done
 done

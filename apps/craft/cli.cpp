@@ -96,6 +96,7 @@ int run(int argc, char** argv) {
     const std::string warning = blas_warning(detect_blas());
     if (!warning.empty()) std::fprintf(stderr, "%s\n", warning.c_str());
     configure_threads(table.globals().threads);
+    configure_allocator();
     return table.run_parsed();
   } catch (const NotImplementedError& e) {
     std::fprintf(stderr, "%s\n", e.what());

@@ -102,6 +102,10 @@ struct RuntimeOptions {
   int threads = 1;               ///< libtorch intra-op threads for this process
   double deadline_ms = 20.0;     ///< a step slower than this counts as a deadline miss
   bool recovery_enabled = true;  ///< false: failures are reported, the policy keeps driving
+  /// Keep freed memory in the process (glibc mallopt, process-wide): a step then reuses the
+  /// last step's buffers instead of page-faulting fresh ones. Off when the host process
+  /// manages its allocator itself.
+  bool tune_allocator = true;
 };
 
 struct RuntimeInfo {

@@ -4,10 +4,12 @@
 #include <ATen/Version.h>
 #include <dlfcn.h>
 #include <link.h>
+#include <malloc.h>
 #include <torch/cuda.h>
 #include <torch/version.h>
 #include <unistd.h>
 
+#include <climits>
 #include <cstdlib>
 #include <filesystem>
 #include <string>
@@ -108,6 +110,20 @@ int configure_threads(int requested) {
   }
   at::set_num_threads(threads);
   return at::get_num_threads();
+}
+
+bool configure_allocator() {
+#ifdef __GLIBC__
+  if (std::getenv("MALLOC_MMAP_THRESHOLD_") || std::getenv("MALLOC_TRIM_THRESHOLD_")) {
+    return false;
+  }
+  // Fixing the mmap threshold also stops glibc's dynamic adjustment of both thresholds.
+  const bool mmap_set = ::mallopt(M_MMAP_THRESHOLD, 32 * 1024 * 1024) == 1;
+  const bool trim_set = ::mallopt(M_TRIM_THRESHOLD, INT_MAX) == 1;
+  return mmap_set && trim_set;
+#else
+  return false;
+#endif
 }
 
 bool cuda_available() {

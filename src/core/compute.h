@@ -25,6 +25,15 @@ int resolve_thread_count(int requested);
 /// Returns the count in force.
 int configure_threads(int requested);
 
+/// Keeps freed memory in the process rather than handing it back to the kernel at every free.
+/// With glibc's defaults, each training step or policy query returns its activation buffers
+/// and page-faults them back in on the next one: that was 30 % of a CPU training step here
+/// (docs/benchmarks.md). Sets glibc's mmap threshold to its 32 MiB maximum and the trim
+/// threshold to 2 GiB, unless MALLOC_MMAP_THRESHOLD_ / MALLOC_TRIM_THRESHOLD_ are set in the
+/// environment (the user's choice wins). Returns whether it changed anything; a no-op
+/// elsewhere than glibc.
+bool configure_allocator();
+
 /// Number of online cores.
 int hardware_threads();
 

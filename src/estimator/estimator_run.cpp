@@ -128,51 +128,27 @@ Json counts_json(const EstimatorSamples& s) {
 
 Json train_estimator_run(const Json& config, const std::string& source,
                          const EstimatorTrainOptions& options) {
-  const std::string run_dir = prepare_run_folder(options.out_dir, options.resume);
-  const std::string config_path = run_file(run_dir, kRunConfigFile);
-  EstimatorConfig c;
-  Json previous_run = Json::object();
-  if (options.resume) {
-    const EstimatorConfig saved =
-        estimator_config_from_json(load_json_file(config_path), config_path);
-    c = config.is_null() ? saved : estimator_config_from_json(config, source);
-    check_resume_changes(to_json(saved), to_json(c), source, config_path);
-    if (path_exists(run_file(run_dir, kRunInfoFile))) {
-      previous_run = load_json_file(run_file(run_dir, kRunInfoFile));
-    }
-  } else {
-    c = estimator_config_from_json(config, source);
-  }
+  const RunStart start = open_run(options.out_dir, options.resume);
+  const std::string& run_dir = start.dir;
+  const EstimatorConfig c = resolve_run_config<EstimatorConfig>(
+      config, source, options.resume, start,
+      [](const Json& j, const std::string& src) { return estimator_config_from_json(j, src); });
   if (options.cli_threads == 0 && c.compute.threads > 0) configure_threads(c.compute.threads);
   const std::string device = resolve_device(c.compute.device);
   std::string data_dir = options.data_dir;
-  if (data_dir.empty()) data_dir = previous_run.value("data_dir", std::string());
+  if (data_dir.empty()) data_dir = start.previous_run.value("data_dir", std::string());
   if (data_dir.empty()) throw UsageError("--data: expected a dataset folder, found none");
-  write_json_atomic(config_path, to_json(c));
+  write_json_atomic(start.config_path, to_json(c));
 
   const auto data_start = std::chrono::steady_clock::now();
   const auto infos = scan_estimator_episodes(data_dir);
-  const std::string split_path = run_file(run_dir, kRunSplitFile);
-  EpisodeSplit split;
-  if (options.resume && path_exists(split_path)) {
-    split = read_split(split_path);
-  } else {
-    std::vector<std::string> names;
-    std::vector<std::string> strata;
-    for (const auto& info : infos) {
-      names.push_back(info.name);
-      strata.push_back(info.torque_condition);
-    }
-    split = split_episodes(names, strata, c.data.val_fraction, c.data.seed);
-    write_split(split_path, split);
+  std::vector<std::string> names, strata;
+  for (const auto& info : infos) {
+    names.push_back(info.name);
+    strata.push_back(info.torque_condition);
   }
-  if (split.train.empty() || split.val.empty()) {
-    throw Error(data_dir + ": expected episodes on both sides of the split (" +
-                std::to_string(infos.size()) + " episodes, data.val_fraction " +
-                std::to_string(c.data.val_fraction) + "), found " +
-                std::to_string(split.train.size()) + " train and " +
-                std::to_string(split.val.size()) + " validation");
-  }
+  const EpisodeSplit split = run_episode_split(run_dir, options.resume, names, strata,
+                                               c.data.val_fraction, c.data.seed, data_dir);
   const EstimatorInput input = estimator_input_for(c.model);
   const EstimatorSampling sampling = sampling_for(c, options.progress);
   const EstimatorSamples train =

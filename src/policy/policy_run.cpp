@@ -41,10 +41,21 @@ class PolicyTask : public TrainTask {
   torch::nn::Module& module() override { return *module_; }
   int64_t num_train_samples() const override { return train_.num_samples(); }
 
+  // ACT's two learning rates: lr for the transformer and heads, lr_backbone for the ResNet18s.
+  std::vector<ParameterGroup> parameter_groups() override {
+    return {
+        ParameterGroup{module_->model->non_backbone_parameters(), -1.0},
+        ParameterGroup{module_->model->backbone_parameters(), module_->model->options.lr_backbone}};
+  }
+
   torch::Tensor train_loss(const torch::Tensor& indices, const torch::Device& device) override {
     const models::ActInputs in = train_.batch(to_indices(indices), stats_, device);
-    return module_->model->loss(module_->model->forward(in), in).loss;
+    const models::ActLoss parts = module_->model->loss(module_->model->forward(in), in);
+    last_parts_ = {{"l1", parts.l1.item<double>()}, {"kl", parts.kl.item<double>()}};
+    return parts.loss;
   }
+
+  std::map<std::string, double> last_loss_parts() const override { return last_parts_; }
 
   Validation validate(const torch::Device& device) override {
     // As ACT: the posterior z on validation; l1_prior is the z = 0 error that inference sees.
@@ -80,6 +91,7 @@ class PolicyTask : public TrainTask {
   PolicyDataset& val_;
   NormStats stats_;
   std::vector<int64_t> val_indices_;
+  std::map<std::string, double> last_parts_;
 };
 
 std::string file_name(const std::string& path) {
@@ -90,30 +102,20 @@ std::string file_name(const std::string& path) {
 
 Json train_policy_run(const Json& config, const std::string& source,
                       const PolicyTrainOptions& options) {
-  const std::string run_dir = prepare_run_folder(options.out_dir, options.resume);
-  const std::string config_path = run_file(run_dir, kRunConfigFile);
-  PolicyRunConfig c;
-  Json previous_run = Json::object();
-  if (options.resume) {
-    const PolicyRunConfig saved =
-        policy_run_config_from_json(load_json_file(config_path), config_path);
-    c = config.is_null() ? saved : policy_run_config_from_json(config, source);
-    check_resume_changes(to_json(saved), to_json(c), source, config_path);
-    if (path_exists(run_file(run_dir, kRunInfoFile))) {
-      previous_run = load_json_file(run_file(run_dir, kRunInfoFile));
-    }
-  } else {
-    c = policy_run_config_from_json(config, source);
-  }
+  const RunStart start = open_run(options.out_dir, options.resume);
+  const std::string& run_dir = start.dir;
+  const PolicyRunConfig c = resolve_run_config<PolicyRunConfig>(
+      config, source, options.resume, start,
+      [](const Json& j, const std::string& src) { return policy_run_config_from_json(j, src); });
   const TrainerConfig trainer_config = trainer_config_from_json(c.train, source);
   if (options.cli_threads == 0 && c.compute.threads > 0) configure_threads(c.compute.threads);
   const std::string device = resolve_device(c.compute.device);
   std::string data_dir = options.data_dir;
-  if (data_dir.empty()) data_dir = previous_run.value("data_dir", c.data.dir);
+  if (data_dir.empty()) data_dir = start.previous_run.value("data_dir", c.data.dir);
   if (data_dir.empty()) {
     throw UsageError("--data: expected a dataset folder (or data.dir in the config), found none");
   }
-  write_json_atomic(config_path, to_json(c));
+  write_json_atomic(start.config_path, to_json(c));
 
   const auto data_start = std::chrono::steady_clock::now();
   const std::vector<std::string> files = list_episode_files(data_dir);
@@ -124,28 +126,16 @@ Json train_policy_run(const Json& config, const std::string& source,
     names.push_back(file_name(file));
     strata.push_back(inspect_episode(file).torque_condition);
   }
-  const std::string split_path = run_file(run_dir, kRunSplitFile);
-  EpisodeSplit split;
-  if (options.resume && path_exists(split_path)) {
-    split = read_split(split_path);
-  } else {
-    split = split_episodes(names, strata, c.data.val_fraction, trainer_config.base.seed);
-    write_split(split_path, split);
-  }
-  if (split.train.empty() || split.val.empty()) {
-    throw Error(data_dir + ": expected episodes on both sides of the split (" +
-                std::to_string(files.size()) + " episodes, data.val_fraction " +
-                std::to_string(c.data.val_fraction) + "), found " +
-                std::to_string(split.train.size()) + " train and " +
-                std::to_string(split.val.size()) + " validation");
-  }
+  const EpisodeSplit split =
+      run_episode_split(run_dir, options.resume, names, strata, c.data.val_fraction,
+                        trainer_config.base.seed, data_dir);
   auto paths = [&](const std::vector<std::string>& list) {
     std::vector<std::string> out;
     for (const auto& name : list) {
       const auto it = by_name.find(name);
       if (it == by_name.end()) {
-        throw Error(split_path + ": " + name + ": expected the episode in " + data_dir +
-                    ", found none");
+        throw Error(run_file(run_dir, kRunSplitFile) + ": " + name + ": expected the episode in " +
+                    data_dir + ", found none");
       }
       out.push_back(it->second);
     }

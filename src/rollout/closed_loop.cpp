@@ -14,6 +14,7 @@
 #include "craft/runtime.h"
 #include "estimator/estimator_config.h"
 #include "rollout/rollout_timeline.h"
+#include "sim/generate.h"
 #include "sim/parallel.h"
 #include "sim/scripted_expert.h"
 
@@ -57,21 +58,6 @@ BundleSettings bundle_settings(const std::string& bundle_dir) {
   return settings;
 }
 
-Episode empty_trace_episode(const sim::SimConfig& config, sim::TorqueCondition torque) {
-  Episode ep;
-  ep.sim = true;
-  ep.control_rate_hz = config.control_rate_hz;
-  ep.tactile_rate_hz = config.tactile.rate_hz;
-  ep.torque_condition = sim::torque_condition_name(torque);
-  ep.task = "unscrew";
-  ep.tactile_layout_mm = NdArray<float>({kMagnetometersPerSensor, 2});
-  for (int i = 0; i < kMagnetometersPerSensor; ++i) {
-    ep.tactile_layout_mm.data[2 * i] = default_tactile_layout_mm()[i][0];
-    ep.tactile_layout_mm.data[2 * i + 1] = default_tactile_layout_mm()[i][1];
-  }
-  return ep;
-}
-
 /// One rollout: the plant, the scripted expert as the external policy, the runtime, and the
 /// simulated operator.
 RolloutTrace run_one(sim::UnscrewSim& plant, runtime::Runtime& rt, const ClosedLoopOptions& options,
@@ -83,7 +69,7 @@ RolloutTrace run_one(sim::UnscrewSim& plant, runtime::Runtime& rt, const ClosedL
   RolloutTrace trace;
   trace.index = index;
   trace.seed = sim::derive_seed(options.seed, static_cast<uint64_t>(index));
-  trace.episode = empty_trace_episode(config, options.torque);
+  trace.episode = sim::sim_episode_header(config, options.torque);
   const sim::Observation* obs = &plant.reset(trace.seed, options.torque);
   sim::ScriptedExpert expert(plant, sim::derive_seed(trace.seed, 7), sim::ExpertMode::kClosedLoop);
   const runtime::Status reset = rt.reset();

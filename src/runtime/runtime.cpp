@@ -359,6 +359,7 @@ Status Runtime::load(const std::string& bundle_dir, const RuntimeOptions& option
   }
   try {
     configure_threads(options.threads);
+    if (options.tune_allocator) configure_allocator();
     auto impl = std::make_unique<Impl>();
     impl->options = options;
     impl->load(bundle_dir);

@@ -69,6 +69,21 @@ TorqueCondition condition_for_episode(const std::string& torque, int64_t index) 
   return parse_torque_condition(torque, "--torque");
 }
 
+Episode sim_episode_header(const SimConfig& config, TorqueCondition condition) {
+  Episode ep;
+  ep.sim = true;
+  ep.control_rate_hz = config.control_rate_hz;
+  ep.tactile_rate_hz = config.tactile.rate_hz;
+  ep.torque_condition = torque_condition_name(condition);
+  ep.task = "unscrew";
+  ep.tactile_layout_mm = NdArray<float>({kMagnetometersPerSensor, 2});
+  for (int i = 0; i < kMagnetometersPerSensor; ++i) {
+    ep.tactile_layout_mm.data[2 * i] = default_tactile_layout_mm()[i][0];
+    ep.tactile_layout_mm.data[2 * i + 1] = default_tactile_layout_mm()[i][1];
+  }
+  return ep;
+}
+
 DemoRecord run_scripted_episode(UnscrewSim& sim, uint64_t seed, TorqueCondition condition,
                                 Episode* episode) {
   const SimConfig& cfg = sim.config();
@@ -79,22 +94,12 @@ DemoRecord run_scripted_episode(UnscrewSim& sim, uint64_t seed, TorqueCondition 
   rec.randomization = sim.randomization();
   if (episode) {
     Episode& ep = *episode;
-    ep = Episode{};
-    ep.sim = true;
-    ep.control_rate_hz = cfg.control_rate_hz;
-    ep.tactile_rate_hz = cfg.tactile.rate_hz;
-    ep.torque_condition = torque_condition_name(condition);
-    ep.task = "unscrew";
+    ep = sim_episode_header(cfg, condition);
     ep.qpos = NdArray<float>({steps, kActionDim});
     ep.qvel = NdArray<float>({steps, kActionDim});
     ep.action = NdArray<float>({steps, kActionDim});
     for (const auto& [name, image] : obs->images) {
       ep.images[name] = NdArray<uint8_t>({steps, image.dim(0), image.dim(1), 3});
-    }
-    ep.tactile_layout_mm = NdArray<float>({kMagnetometersPerSensor, 2});
-    for (int i = 0; i < kMagnetometersPerSensor; ++i) {
-      ep.tactile_layout_mm.data[2 * i] = default_tactile_layout_mm()[i][0];
-      ep.tactile_layout_mm.data[2 * i + 1] = default_tactile_layout_mm()[i][1];
     }
     ep.t.resize(steps);
     ep.labels.resize(steps);

@@ -28,6 +28,10 @@ struct DemoRecord {
 };
 Json to_json(const DemoRecord& record);
 
+/// An episode holding only what every simulator recording shares: the root attributes
+/// (sim, rates, torque condition, task) and the default tactile layout.
+Episode sim_episode_header(const SimConfig& config, TorqueCondition condition);
+
 /// Runs the scripted expert for one episode of config.episode_s. With `episode` it also fills the
 /// recording (qpos, qvel, action, images, tactile with timestamps and layout, labels).
 DemoRecord run_scripted_episode(UnscrewSim& sim, uint64_t seed, TorqueCondition condition,

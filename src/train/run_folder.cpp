@@ -47,6 +47,15 @@ void collect_differences(const Json& a, const Json& b, const std::string& prefix
 
 }  // namespace
 
+RunStart open_run(const std::string& out_dir, bool resume) {
+  RunStart run;
+  run.dir = prepare_run_folder(out_dir, resume);
+  run.config_path = run_file(run.dir, kRunConfigFile);
+  const std::string info = run_file(run.dir, kRunInfoFile);
+  if (resume && path_exists(info)) run.previous_run = load_json_file(info);
+  return run;
+}
+
 std::string run_file(const std::string& dir, const std::string& name) {
   return dir.empty() || dir.back() == '/' ? dir + name : dir + "/" + name;
 }

@@ -34,6 +34,29 @@ std::vector<std::string> config_differences(const Json& a, const Json& b);
 void check_resume_changes(const Json& saved, const Json& requested, const std::string& source,
                           const std::string& config_path);
 
+/// A run folder opened for a training session.
+struct RunStart {
+  std::string dir;
+  std::string config_path;             ///< dir/config.json
+  Json previous_run = Json::object();  ///< run.json of the session a resume continues
+};
+
+/// prepare_run_folder(out_dir, resume), and for a resume the earlier session's run.json.
+RunStart open_run(const std::string& out_dir, bool resume);
+
+/// The config a session trains with. New run: `config` parsed. Resume: the saved
+/// config.json, or `config` when given, which may change only what check_resume_changes
+/// allows. `parse(json, source)` builds the config struct; `to_json` must be found for it.
+template <class Config, class Parse>
+Config resolve_run_config(const Json& config, const std::string& source, bool resume,
+                          const RunStart& run, Parse parse) {
+  if (!resume) return parse(config, source);
+  const Config saved = parse(load_json_file(run.config_path), run.config_path);
+  Config resolved = config.is_null() ? saved : parse(config, source);
+  check_resume_changes(to_json(saved), to_json(resolved), source, run.config_path);
+  return resolved;
+}
+
 /// One JSON object per line. Each append rewrites the file atomically, so a crash never
 /// leaves a torn line; runs log at most a few thousand lines.
 class MetricsLog {

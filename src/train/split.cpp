@@ -7,6 +7,7 @@
 #include <set>
 
 #include "core/fs.h"
+#include "train/run_folder.h"
 
 namespace craft {
 
@@ -90,6 +91,27 @@ void write_split(const std::string& path, const EpisodeSplit& split) {
 
 EpisodeSplit read_split(const std::string& path) {
   return split_from_json(load_json_file(path), path);
+}
+
+EpisodeSplit run_episode_split(const std::string& run_dir, bool resume,
+                               const std::vector<std::string>& names,
+                               const std::vector<std::string>& strata, double val_fraction,
+                               uint64_t seed, const std::string& data_dir) {
+  const std::string path = run_file(run_dir, kRunSplitFile);
+  EpisodeSplit split;
+  if (resume && path_exists(path)) {
+    split = read_split(path);
+  } else {
+    split = split_episodes(names, strata, val_fraction, seed);
+    write_split(path, split);
+  }
+  if (split.train.empty() || split.val.empty()) {
+    throw Error(data_dir + ": expected episodes on both sides of the split (" +
+                std::to_string(names.size()) + " episodes, data.val_fraction " +
+                std::to_string(val_fraction) + "), found " + std::to_string(split.train.size()) +
+                " train and " + std::to_string(split.val.size()) + " validation");
+  }
+  return split;
 }
 
 }  // namespace craft

@@ -34,4 +34,12 @@ EpisodeSplit split_from_json(const Json& json, const std::string& source);
 void write_split(const std::string& path, const EpisodeSplit& split);
 EpisodeSplit read_split(const std::string& path);
 
+/// The run's episode split: split.json of a resumed run, else a new split_episodes(names,
+/// strata, val_fraction, seed) written there. Error naming `data_dir` when either side is
+/// empty.
+EpisodeSplit run_episode_split(const std::string& run_dir, bool resume,
+                               const std::vector<std::string>& names,
+                               const std::vector<std::string>& strata, double val_fraction,
+                               uint64_t seed, const std::string& data_dir);
+
 }  // namespace craft

@@ -31,7 +31,8 @@ ShapeMap state_shapes(const torch::nn::Module& module) {
 }
 
 // torch::load accepts a tensor of another shape without a word, so compare after loading.
-void check_shapes(const ShapeMap& before, const torch::nn::Module& module, const std::string& path) {
+void check_shapes(const ShapeMap& before, const torch::nn::Module& module,
+                  const std::string& path) {
   for (const auto& [name, shape] : state_shapes(module)) {
     const auto it = before.find(name);
     if (it != before.end() && it->second != shape) {
@@ -67,6 +68,7 @@ struct LoopState {
   double best_score = -std::numeric_limits<double>::infinity();
   int64_t best_step = 0;
   double log_loss_sum = 0.0;
+  std::map<std::string, double> log_part_sums;  ///< TrainTask::last_loss_parts over the interval
   int64_t log_count = 0;
   double val_loss_sum = 0.0;
   int64_t val_count = 0;
@@ -78,6 +80,7 @@ Json to_json(const LoopState& s) {
           {"best_score", std::isfinite(s.best_score) ? Json(s.best_score) : Json(nullptr)},
           {"best_step", s.best_step},
           {"log_loss_sum", s.log_loss_sum},
+          {"log_part_sums", s.log_part_sums},
           {"log_count", s.log_count},
           {"val_loss_sum", s.val_loss_sum},
           {"val_count", s.val_count},
@@ -90,6 +93,8 @@ LoopState loop_state_from_json(const Json& j) {
   if (!j.at("best_score").is_null()) s.best_score = j.at("best_score").get<double>();
   s.best_step = j.at("best_step").get<int64_t>();
   s.log_loss_sum = j.at("log_loss_sum").get<double>();
+  // Absent in checkpoints written before per-step loss parts were logged.
+  s.log_part_sums = j.value("log_part_sums", std::map<std::string, double>{});
   s.log_count = j.at("log_count").get<int64_t>();
   s.val_loss_sum = j.at("val_loss_sum").get<double>();
   s.val_count = j.at("val_count").get<int64_t>();
@@ -144,7 +149,37 @@ void load_model_part(torch::serialize::InputArchive& archive, torch::nn::Module&
   check_shapes(before, module, path);
 }
 
+// AdamW groups from the task's, checking that they cover every trainable parameter once:
+// a parameter left out would silently never train.
+std::vector<torch::optim::OptimizerParamGroup> optimizer_groups(TrainTask& task,
+                                                                const TrainConfig& tc,
+                                                                std::vector<double>& base_lrs) {
+  std::map<const void*, int> seen;
+  std::vector<torch::optim::OptimizerParamGroup> groups;
+  for (const ParameterGroup& group : task.parameter_groups()) {
+    if (group.parameters.empty()) continue;
+    for (const auto& p : group.parameters) ++seen[p.unsafeGetTensorImpl()];
+    const double lr = group.lr < 0 ? tc.lr : group.lr;
+    base_lrs.push_back(lr);
+    groups.emplace_back(group.parameters,
+                        std::make_unique<torch::optim::AdamWOptions>(
+                            torch::optim::AdamWOptions(lr).weight_decay(tc.weight_decay)));
+  }
+  for (const auto& p : task.module().named_parameters()) {
+    if (!p.value().requires_grad()) continue;
+    const auto it = seen.find(p.value().unsafeGetTensorImpl());
+    const int count = it == seen.end() ? 0 : it->second;
+    CRAFT_DEMAND(count == 1, "train: parameter '" + p.key() + "' is in " + std::to_string(count) +
+                                 " optimizer groups, expected 1");
+  }
+  return groups;
+}
+
 }  // namespace
+
+std::vector<ParameterGroup> TrainTask::parameter_groups() {
+  return {ParameterGroup{module().parameters(), -1.0}};
+}
 
 void TrainerConfig::validate(const std::string& source) const {
   base.validate(source);
@@ -154,7 +189,8 @@ void TrainerConfig::validate(const std::string& source) const {
   if (warmup_steps < 0) {
     config_value_error(source, "train.warmup_steps", ">= 0", std::to_string(warmup_steps));
   }
-  if (save_every < 0) config_value_error(source, "train.save_every", ">= 0", std::to_string(save_every));
+  if (save_every < 0)
+    config_value_error(source, "train.save_every", ">= 0", std::to_string(save_every));
 }
 
 TrainerConfig trainer_config_from_json(const Json& train, const std::string& source) {
@@ -204,8 +240,9 @@ TrainSummary run_training(TrainTask& task, const TrainerConfig& config,
   const int64_t spe = summary.steps_per_epoch;
   const int64_t total = summary.total_steps;
 
-  torch::optim::AdamW optimizer(
-      module.parameters(), torch::optim::AdamWOptions(tc.lr).weight_decay(tc.weight_decay));
+  std::vector<double> base_lrs;
+  torch::optim::AdamW optimizer(optimizer_groups(task, tc, base_lrs),
+                                torch::optim::AdamWOptions(tc.lr).weight_decay(tc.weight_decay));
   torch::manual_seed(tc.seed);
   LoopState state;
   const std::string last_path = run_file(options.run_dir, kRunLastCheckpoint);
@@ -250,8 +287,10 @@ TrainSummary run_training(TrainTask& task, const TrainerConfig& config,
     }
     const torch::Tensor indices = permutation.slice(0, position * batch, (position + 1) * batch);
     last_lr = learning_rate(config, state.step, total);
-    for (auto& group : optimizer.param_groups()) {
-      static_cast<torch::optim::AdamWOptions&>(group.options()).lr(last_lr);
+    const double lr_scale = last_lr / tc.lr;
+    for (size_t g = 0; g < optimizer.param_groups().size(); ++g) {
+      static_cast<torch::optim::AdamWOptions&>(optimizer.param_groups()[g].options())
+          .lr(base_lrs[g] * lr_scale);
     }
     module.train();
     optimizer.zero_grad();
@@ -265,8 +304,8 @@ TrainSummary run_training(TrainTask& task, const TrainerConfig& config,
     }
     loss.backward();
     std::vector<torch::Tensor> parameters = module.parameters();
-    const double clip = tc.grad_clip_norm > 0 ? tc.grad_clip_norm
-                                              : std::numeric_limits<double>::infinity();
+    const double clip =
+        tc.grad_clip_norm > 0 ? tc.grad_clip_norm : std::numeric_limits<double>::infinity();
     last_grad_norm = torch::nn::utils::clip_grad_norm_(parameters, clip);
     if (!std::isfinite(last_grad_norm)) {
       throw Error("train: the gradient norm became non-finite at step " +
@@ -276,6 +315,7 @@ TrainSummary run_training(TrainTask& task, const TrainerConfig& config,
     optimizer.step();
     ++state.step;
     state.log_loss_sum += loss_value;
+    for (const auto& [name, value] : task.last_loss_parts()) state.log_part_sums[name] += value;
     ++state.log_count;
     state.val_loss_sum += loss_value;
     ++state.val_count;
@@ -285,21 +325,23 @@ TrainSummary run_training(TrainTask& task, const TrainerConfig& config,
       const auto now = std::chrono::steady_clock::now();
       const double interval_s = std::chrono::duration<double>(now - interval_start).count();
       interval_start = now;
-      log.append({{"step", state.step},
-                  {"epoch", epoch_number},
-                  {"loss", state.log_loss_sum / static_cast<double>(state.log_count)},
-                  {"lr", last_lr},
-                  {"grad_norm", last_grad_norm},
-                  {"samples_per_s", interval_s > 0 ? static_cast<double>(state.log_count * batch) /
-                                                         interval_s
-                                                   : 0.0},
-                  {"elapsed_s", elapsed_now()}});
+      const double count = static_cast<double>(state.log_count);
+      Json line = {
+          {"step", state.step}, {"epoch", epoch_number}, {"loss", state.log_loss_sum / count}};
+      for (const auto& [name, sum] : state.log_part_sums) line[name] = sum / count;
+      line["lr"] = last_lr;
+      line["grad_norm"] = last_grad_norm;
+      line["samples_per_s"] =
+          interval_s > 0 ? static_cast<double>(state.log_count * batch) / interval_s : 0.0;
+      line["elapsed_s"] = elapsed_now();
+      log.append(line);
       state.log_loss_sum = 0.0;
+      state.log_part_sums.clear();
       state.log_count = 0;
     }
 
-    const bool validate_now = tc.eval_every > 0 ? state.step % tc.eval_every == 0
-                                                : state.step % spe == 0;
+    const bool validate_now =
+        tc.eval_every > 0 ? state.step % tc.eval_every == 0 : state.step % spe == 0;
     bool saved_last = false;
     if (validate_now || state.step == total) {
       module.eval();
@@ -308,12 +350,13 @@ TrainSummary run_training(TrainTask& task, const TrainerConfig& config,
         torch::NoGradGuard no_grad;
         v = task.validate(device);
       }
-      Json record = {{"step", state.step},
-                     {"epoch", epoch_number},
-                     {"loss", state.val_loss_sum / static_cast<double>(std::max<int64_t>(1, state.val_count))},
-                     {"val_loss", v.loss},
-                     {"val_score", v.score},
-                     {"elapsed_s", elapsed_now()}};
+      Json record = {
+          {"step", state.step},
+          {"epoch", epoch_number},
+          {"loss", state.val_loss_sum / static_cast<double>(std::max<int64_t>(1, state.val_count))},
+          {"val_loss", v.loss},
+          {"val_score", v.score},
+          {"elapsed_s", elapsed_now()}};
       for (auto it = v.metrics.begin(); it != v.metrics.end(); ++it) {
         record["val_" + it.key()] = it.value();
       }

@@ -12,7 +12,9 @@
 #include <torch/types.h>
 
 #include <cstdint>
+#include <map>
 #include <string>
+#include <vector>
 
 #include "core/config.h"
 
@@ -22,8 +24,8 @@ namespace craft {
 struct TrainerConfig {
   TrainConfig base;
   std::string schedule = "cosine";  ///< learning rate: "constant" or "cosine" (to 0 at the end)
-  int64_t warmup_steps = 0;          ///< linear warm-up from 0 before the schedule
-  int64_t save_every = 0;            ///< steps between last.pt saves; 0 = at each validation
+  int64_t warmup_steps = 0;         ///< linear warm-up from 0 before the schedule
+  int64_t save_every = 0;           ///< steps between last.pt saves; 0 = at each validation
   void validate(const std::string& source = "") const;
 };
 /// Parses the "train" object: TrainConfig's keys plus schedule, warmup_steps, save_every.
@@ -37,11 +39,23 @@ struct Validation {
   Json metrics = Json::object();  ///< logged with a "val_" prefix
 };
 
+/// Parameters that share one base learning rate; the schedule scales every group alike.
+struct ParameterGroup {
+  std::vector<torch::Tensor> parameters;
+  double lr = -1.0;  ///< < 0: train.lr
+};
+
 class TrainTask {
  public:
   virtual ~TrainTask() = default;
-  /// The module being trained (its parameters go to the optimizer; it moves to the device).
+  /// The module being trained (it moves to the device).
   virtual torch::nn::Module& module() = 0;
+  /// The optimizer's groups; every trainable parameter of module() must be in exactly one.
+  /// Default: one group at train.lr.
+  virtual std::vector<ParameterGroup> parameter_groups();
+  /// Named scalar parts of the last train_loss (e.g. {"l1", "kl"}), averaged over each
+  /// logging interval into the training lines of metrics.jsonl.
+  virtual std::map<std::string, double> last_loss_parts() const { return {}; }
   virtual int64_t num_train_samples() const = 0;
   /// The scalar loss of a batch of training sample indices [B] (int64, CPU), with the module
   /// in train mode, on `device`.
@@ -51,18 +65,18 @@ class TrainTask {
 };
 
 struct TrainerOptions {
-  std::string run_dir;       ///< prepared run folder (train/run_folder.h)
-  bool resume = false;       ///< continue from run_dir/last.pt
+  std::string run_dir;         ///< prepared run folder (train/run_folder.h)
+  bool resume = false;         ///< continue from run_dir/last.pt
   std::string device = "cpu";  ///< resolved device ("cpu" or "cuda")
-  bool progress = true;      ///< draw the progress bar
+  bool progress = true;        ///< draw the progress bar
   /// Stop (after saving last.pt) once this step is reached; 0 = run to the end. Simulates an
   /// interruption in tests and lets a job array cut a run into time slices.
   int64_t stop_at_step = 0;
 };
 
 struct TrainSummary {
-  int64_t steps = 0;         ///< optimizer steps done in total
-  int64_t total_steps = 0;   ///< steps the config asks for
+  int64_t steps = 0;        ///< optimizer steps done in total
+  int64_t total_steps = 0;  ///< steps the config asks for
   int64_t steps_per_epoch = 0;
   double best_score = 0.0;
   int64_t best_step = 0;

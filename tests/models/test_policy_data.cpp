@@ -192,8 +192,19 @@ TEST(PolicyRun, TrainsSavesStatsAndResumes) {
   EXPECT_EQ(run.at("steps"), 12);
   const auto metrics = read_metrics(run_file(out, "metrics.jsonl"));
   bool saw_val = false;
-  for (const auto& m : metrics) saw_val |= m.contains("val_l1") && m.contains("val_kl");
+  int train_lines = 0;
+  const double kl_weight = tiny_model(true).kl_weight;
+  for (const auto& m : metrics) {
+    saw_val |= m.contains("val_l1") && m.contains("val_kl");
+    if (m.contains("val_loss")) continue;
+    ++train_lines;
+    ASSERT_TRUE(m.contains("l1") && m.contains("kl")) << m.dump();
+    EXPECT_NEAR(m.at("loss").get<double>(),
+                m.at("l1").get<double>() + kl_weight * m.at("kl").get<double>(), 1e-4)
+        << m.dump();
+  }
   EXPECT_TRUE(saw_val);
+  EXPECT_EQ(train_lines, 3);
 
   // The checkpoint carries the statistics: a fresh policy loading best.pt gets them.
   const policy::NormStats saved =

@@ -1,5 +1,5 @@
 // Estimator networks (shapes, parameter counts) and the generic trainer (resume equals an
-// uninterrupted run, a non-finite loss stops training).
+// uninterrupted run, a non-finite loss stops training, parameter groups and loss parts).
 
 #include <gtest/gtest.h>
 #include <torch/torch.h>
@@ -125,6 +125,20 @@ TEST(Trainer, ResumedRunEqualsUninterruptedRun) {
   EXPECT_THROW(train_estimator_run(changed, "test", options), Error);
 }
 
+TrainerConfig tiny_trainer_config(int64_t steps) {
+  TrainerConfig config;
+  config.base.steps = steps;
+  config.base.batch_size = 4;
+  return config;
+}
+
+TrainerOptions quiet_options(const std::string& run_dir) {
+  TrainerOptions options;
+  options.run_dir = run_dir;
+  options.progress = false;
+  return options;
+}
+
 class NanTask : public TrainTask {
  public:
   NanTask() : linear_(torch::nn::Linear(2, 1)) {}
@@ -144,12 +158,8 @@ class NanTask : public TrainTask {
 TEST(Trainer, NonFiniteLossStopsWithAClearError) {
   const std::string dir = test::make_temp_dir("nan");
   NanTask task;
-  TrainerConfig config;
-  config.base.steps = 10;
-  config.base.batch_size = 4;
-  TrainerOptions options;
-  options.run_dir = dir;
-  options.progress = false;
+  TrainerConfig config = tiny_trainer_config(10);
+  const TrainerOptions options = quiet_options(dir);
   try {
     run_training(task, config, options);
     FAIL() << "a NaN loss did not stop training";
@@ -163,15 +173,71 @@ TEST(Trainer, NonFiniteLossStopsWithAClearError) {
 TEST(Trainer, CheckpointOfAnotherShapeIsRefused) {
   const std::string dir = test::make_temp_dir("shape");
   NanTask task;  // only to write a checkpoint through the trainer
-  TrainerConfig config;
-  config.base.steps = 2;
-  config.base.batch_size = 4;
-  TrainerOptions options;
-  options.run_dir = dir;
-  options.progress = false;
+  TrainerConfig config = tiny_trainer_config(2);
+  const TrainerOptions options = quiet_options(dir);
   run_training(task, config, options);
   torch::nn::Linear other(3, 1);
   EXPECT_THROW(load_checkpoint_weights(*other, dir + "/last.pt"), Error);
+}
+
+// Weight and bias in their own groups; the weight's lr is 0, so only the bias may move.
+class GroupTask : public TrainTask {
+ public:
+  explicit GroupTask(bool cover_bias = true)
+      : linear_(torch::nn::Linear(2, 1)), cover_bias_(cover_bias) {}
+  torch::nn::Module& module() override { return *linear_; }
+  std::vector<ParameterGroup> parameter_groups() override {
+    std::vector<ParameterGroup> groups = {{{linear_->weight}, 0.0}};
+    if (cover_bias_) groups.push_back({{linear_->bias}, -1.0});
+    return groups;
+  }
+  int64_t num_train_samples() const override { return 8; }
+  torch::Tensor train_loss(const torch::Tensor& indices, const torch::Device&) override {
+    const torch::Tensor loss = linear_->forward(torch::ones({indices.size(0), 2})).pow(2).mean();
+    parts_ = {{"half", 0.5 * loss.item<double>()}};
+    return loss;
+  }
+  std::map<std::string, double> last_loss_parts() const override { return parts_; }
+  Validation validate(const torch::Device&) override { return {}; }
+
+  torch::nn::Linear linear_;
+
+ private:
+  bool cover_bias_;
+  std::map<std::string, double> parts_;
+};
+
+TEST(Trainer, GroupsKeepTheirLearningRatesAndLossPartsAreLogged) {
+  const std::string dir = test::make_temp_dir("groups");
+  torch::manual_seed(0);
+  GroupTask task;
+  const torch::Tensor weight = task.linear_->weight.detach().clone();
+  const torch::Tensor bias = task.linear_->bias.detach().clone();
+  TrainerConfig config = tiny_trainer_config(6);
+  config.base.lr = 0.05;
+  config.base.log_every = 3;
+  const TrainerOptions options = quiet_options(dir);
+  run_training(task, config, options);
+  EXPECT_TRUE(torch::equal(task.linear_->weight.detach(), weight));
+  EXPECT_FALSE(torch::allclose(task.linear_->bias.detach(), bias));
+  int lines = 0;
+  for (const auto& m : read_metrics(dir + "/metrics.jsonl")) {
+    if (m.contains("val_loss")) continue;
+    ASSERT_TRUE(m.contains("half")) << m.dump();
+    EXPECT_NEAR(m.at("half").get<double>(), 0.5 * m.at("loss").get<double>(), 1e-9);
+    ++lines;
+  }
+  EXPECT_EQ(lines, 2);
+}
+
+// A task that leaves a parameter out is a programming error: an invariant failure.
+TEST(TrainerDeathTest, ParameterOutsideEveryGroupIsRefused) {
+  ::testing::FLAGS_gtest_death_test_style = "threadsafe";
+  const std::string dir = test::make_temp_dir("ungrouped");
+  GroupTask task(/*cover_bias=*/false);
+  TrainerConfig config = tiny_trainer_config(2);
+  const TrainerOptions options = quiet_options(dir);
+  EXPECT_DEATH(run_training(task, config, options), "'bias' is in 0 optimizer groups");
 }
 
 }  // namespace
