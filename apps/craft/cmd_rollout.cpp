@@ -46,7 +46,8 @@ void register_rollout(CLI::App& root, CommandTable& table) {
                   "with --bundle: seconds before a rollout is stopped and scored");
   app->add_flag("--no-timeline", args->no_timeline,
                 "with --bundle: skip the per-rollout timeline PNGs");
-  app->add_flag("--video", args->video, "also write an MP4 per rollout");
+  app->add_flag("--video", args->video,
+                "with --bundle: also write rollout_<i>.mp4 (every camera at the control rate)");
   app->add_option("--torque", args->torque, "driver torque condition")
       ->check(CLI::IsMember({"sufficient", "insufficient"}));
   app->add_option("--rollouts", args->rollouts, "number of rollouts")->check(CLI::PositiveNumber);
@@ -57,7 +58,11 @@ void register_rollout(CLI::App& root, CommandTable& table) {
   app->add_option("--config", args->config, "a SimConfig JSON file (configs/sim_unscrew.json)");
   app->add_option("--set", args->overrides, "override a SimConfig field: key=value (repeatable)");
   table.add(app, [args, &table]() {
-    if (args->video) throw NotImplementedError("craft rollout --video (MP4 output)");
+    if (args->video && args->bundle.empty()) {
+      throw NotImplementedError(
+          "craft rollout --video without --bundle (MP4 of the plain "
+          "scripted rollouts)");
+    }
     if (!args->bundle.empty()) {
       if (!args->policy.empty() && args->policy != "scripted") {
         throw UsageError("--policy: expected scripted (or none: the bundle's policy), found " +
@@ -66,6 +71,7 @@ void register_rollout(CLI::App& root, CommandTable& table) {
       rollout::ClosedLoopOptions options;
       options.bundle_dir = args->bundle;
       options.out_dir = args->out;
+      options.video = args->video;
       options.rollouts = args->rollouts;
       options.torque = sim::parse_torque_condition(args->torque, "--torque");
       options.seed = args->seed;

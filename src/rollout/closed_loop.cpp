@@ -14,6 +14,7 @@
 #include "craft/runtime.h"
 #include "estimator/estimator_config.h"
 #include "rollout/rollout_timeline.h"
+#include "rollout/rollout_video.h"
 #include "sim/generate.h"
 #include "sim/parallel.h"
 #include "sim/scripted_expert.h"
@@ -76,6 +77,16 @@ RolloutTrace run_one(sim::UnscrewSim& plant, runtime::Runtime& rt, const ClosedL
   if (!reset.ok()) throw Error(runtime_error("runtime reset", reset));
   runtime::StepResult result = rt.make_result();
 
+  std::unique_ptr<RolloutVideo> video;
+  std::vector<const NdArray<uint8_t>*> video_frames(config.cameras.size());
+  if (options.video) {
+    char name[64];
+    std::snprintf(name, sizeof name, "rollout_%03lld.mp4", static_cast<long long>(index));
+    video = std::make_unique<RolloutVideo>(
+        options.out_dir + "/" + name, static_cast<int>(config.cameras.size()), config.image_height,
+        config.image_width, config.control_rate_hz);
+  }
+
   sim::TorqueCondition torque = options.torque;
   const double dt = 1.0 / config.control_rate_hz;
   // Two timeline frames a second are plenty, whatever the render rate.
@@ -128,6 +139,13 @@ RolloutTrace run_one(sim::UnscrewSim& plant, runtime::Runtime& rt, const ClosedL
       if (torque == sim::TorqueCondition::kSufficient) ++trace.false_alarms;
     }
     previous = result.mode;
+    if (video) {
+      for (size_t c = 0; c < config.cameras.size(); ++c) {
+        const auto found = obs->images.find(config.cameras[c]);
+        video_frames[c] = found == obs->images.end() ? nullptr : &found->second;
+      }
+      video->add(video_frames, t, static_cast<int>(result.z), static_cast<int>(result.mode));
+    }
 
     StepTrace s;
     s.t_s = t;
@@ -166,6 +184,7 @@ RolloutTrace run_one(sim::UnscrewSim& plant, runtime::Runtime& rt, const ClosedL
       success_since_s = -1.0;
     }
   }
+  if (video) video->finish();
   trace.randomization = plant.randomization();
   trace.duration_s = obs->t_s;
   trace.success = plant.task_success();
@@ -247,9 +266,17 @@ Json run_closed_loop_rollouts(const sim::SimConfig& base_config, const ClosedLoo
                                     kTimelineCamera) == config.cameras.end()) {
     config.cameras.push_back(kTimelineCamera);
   }
-  config.render = learned || options.timeline;
-  config.render_every_steps =
-      learned ? 1 : static_cast<int64_t>(std::lround(config.control_rate_hz / 2.0));
+  if (options.video) {
+    for (const auto& camera : base_config.cameras) {
+      if (std::find(config.cameras.begin(), config.cameras.end(), camera) == config.cameras.end()) {
+        config.cameras.push_back(camera);
+      }
+    }
+  }
+  config.render = learned || options.timeline || options.video;
+  config.render_every_steps = learned || options.video
+                                  ? 1
+                                  : static_cast<int64_t>(std::lround(config.control_rate_hz / 2.0));
 
   make_dirs(options.out_dir);
   std::vector<Json> records(static_cast<size_t>(options.rollouts));
@@ -293,6 +320,11 @@ Json run_closed_loop_rollouts(const sim::SimConfig& base_config, const ClosedLoo
     all_perception.insert(all_perception.end(), perception[i].begin(), perception[i].end());
     all_policy.insert(all_policy.end(), policy_queries[i].begin(), policy_queries[i].end());
     if (options.timeline) records[i]["timeline"] = timelines[i];
+    if (options.video) {
+      char name[64];
+      std::snprintf(name, sizeof name, "rollout_%03lld.mp4", static_cast<long long>(i));
+      records[i]["video"] = options.out_dir + "/" + name;
+    }
     list.push_back(records[i]);
   }
   const double max_latency =

@@ -24,6 +24,7 @@ struct ClosedLoopOptions {
   int workers = 1;
   bool recovery = true;        ///< false: failures are reported, the policy keeps driving
   bool timeline = true;        ///< write rollout_<i>_timeline.png
+  bool video = false;          ///< write rollout_<i>.mp4: every camera at the control rate
   double reset_delay_s = 1.0;  ///< operator: time at the safe pose before the torque reset
   double max_duration_s = 30.0;
   /// A rollout ends early once the task has stayed successful this long.

@@ -1,6 +1,6 @@
 // Closed-loop rollouts through the robot runtime in the MuJoCo simulator, with an estimator
 // trained here on simulator data: the recovery path end to end, --no-recovery, the summary's
-// schema, the timeline pictures, and the refusals of bad arguments.
+// schema, the timeline pictures, the MP4s, and the refusals of bad arguments.
 
 #include <gtest/gtest.h>
 
@@ -20,6 +20,14 @@ bool is_png(const std::string& path) {
   char magic[8] = {};
   in.read(magic, 8);
   return in && std::string(magic + 1, 3) == "PNG" && fs::file_size(path) > 1000;
+}
+
+// An ISO base-media file: the first box is "ftyp".
+bool is_mp4(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  char head[8] = {};
+  in.read(head, 8);
+  return in && std::string(head + 4, 4) == "ftyp" && fs::file_size(path) > 10000;
 }
 
 Json rollout(const std::string& bundle, const std::string& torque, const std::string& out,
@@ -69,10 +77,14 @@ TEST(ClosedLoop, ScriptedPolicyRecoversThroughTheRuntime) {
   EXPECT_EQ(without["recoveries"].get<int64_t>(), 0);
   EXPECT_FALSE(fs::exists(dir.file("without/rollout_000_timeline.png")));
 
-  // Sufficient torque: success with no false recovery.
-  const Json sufficient = rollout(dir.file("bundle"), "sufficient", dir.file("sufficient"));
+  // Sufficient torque: success with no false recovery; --video adds an MP4 per rollout.
+  const Json sufficient =
+      rollout(dir.file("bundle"), "sufficient", dir.file("sufficient"), "--video");
   EXPECT_EQ(sufficient["success_rate"].get<double>(), 1.0) << sufficient.dump(1);
   EXPECT_EQ(sufficient["false_alarms"].get<int64_t>(), 0);
+  for (const auto& r : sufficient["rollouts"]) {
+    EXPECT_TRUE(is_mp4(r["video"].get<std::string>())) << r["video"];
+  }
 }
 
 TEST(ClosedLoop, BadArgumentsAreRefused) {
