@@ -6,6 +6,9 @@ target_compile_definitions(craft_test_util PUBLIC CRAFT_CLI_PATH="$<TARGET_FILE:
                                                   CRAFT_TEST_PYTHON="/usr/bin/python3")
 add_dependencies(craft_test_util craft_cli)
 craft_set_warnings(craft_test_util)
+add_library(craft_test_main STATIC test_main.cpp)
+target_link_libraries(craft_test_main PUBLIC craft GTest::gtest)
+craft_set_warnings(craft_test_main)
 
 add_subdirectory(core)
 add_subdirectory(datasets)
