@@ -6,9 +6,12 @@
 //
 // The recording does not react to the runtime's commands (open loop): this measures perception
 // and timing on real data, not task success. The episode's recorded actions stand in for an
-// external controller's commands; a learned policy gets the recorded camera frames.
+// external controller's commands; a learned policy gets the recorded camera frames, and its
+// commands are compared with the recorded ones (on its own demonstrations this is the
+// policy's open-loop error; a large one points at a train/deploy mismatch).
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <string>
@@ -68,6 +71,10 @@ int replay(const Args& args) {
   std::vector<int64_t> steps_in_z(kNumAffordances, 0);
   double await_since_s = -1.0;
   int64_t flagged = 0;
+  const bool learned = rt->info().policy != "external";
+  const int64_t action_dim = rt->info().action_dim;
+  std::vector<double> action_error(static_cast<size_t>(action_dim), 0.0);
+  int64_t compared = 0;
   for (int64_t t = 0; t < ep.num_steps(); ++t) {
     runtime::Observation obs;
     obs.time_s = ep.t.empty() ? static_cast<double>(t) / ep.control_rate_hz : ep.t[t];
@@ -93,6 +100,13 @@ int replay(const Args& args) {
     const runtime::Status status = rt->step(obs, &result);
     if (!status.ok())
       throw Error(args.episode + ": step " + std::to_string(t) + ": " + status.message);
+    if (learned && result.mode == runtime::Mode::kPolicy) {
+      for (int64_t j = 0; j < action_dim; ++j) {
+        action_error[static_cast<size_t>(j)] +=
+            std::abs(result.action[static_cast<size_t>(j)] - ep.action.row(t)[j]);
+      }
+      ++compared;
+    }
     step_ms.push_back(result.latency_ms);
     perception_ms.push_back(result.perception_ms);
     if (result.policy_ms > 0.0) policy_ms.push_back(result.policy_ms);
@@ -117,6 +131,24 @@ int replay(const Args& args) {
   std::printf("  recoveries %lld, flagged steps %lld, deadline misses %lld\n",
               static_cast<long long>(result.recoveries), static_cast<long long>(flagged),
               static_cast<long long>(rt->deadline_misses()));
+  if (compared > 0) {
+    double sum = 0.0, worst = 0.0;
+    int64_t worst_joint = 0;
+    for (int64_t j = 0; j < action_dim; ++j) {
+      const double mean = action_error[static_cast<size_t>(j)] / static_cast<double>(compared);
+      sum += mean;
+      if (mean > worst) {
+        worst = mean;
+        worst_joint = j;
+      }
+    }
+    std::printf(
+        "  policy vs recorded action: mean |error| %.4f (worst joint %s: %.4f) over %lld "
+        "policy steps\n",
+        sum / static_cast<double>(action_dim),
+        info.joint_names[static_cast<size_t>(worst_joint)].c_str(), worst,
+        static_cast<long long>(compared));
+  }
   report("step()", step_ms);
   report("perception", perception_ms);
   report("policy", policy_ms);
