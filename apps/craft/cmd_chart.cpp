@@ -26,7 +26,7 @@ void register_chart(CLI::App& root, CommandTable& table) {
     const auto bars = rollout::success_bars_from_summaries(args->summaries);
     rollout::render_success_chart(bars, args->title, args->out);
     for (const auto& b : bars) {
-      std::printf("%-16s %-28s %5.1f%% of %lld\n", b.group.c_str(), b.series.c_str(),
+      std::printf("%-16s %-34s %5.1f%% of %lld\n", b.group.c_str(), b.series.c_str(),
                   100.0 * b.success_rate, static_cast<long long>(b.rollouts));
     }
     std::printf("%s\n", args->out.c_str());

@@ -59,6 +59,13 @@ BundleSettings bundle_settings(const std::string& bundle_dir) {
   return settings;
 }
 
+/// "<out_dir>/rollout_<index, 3 digits><suffix>": a rollout's picture or video.
+std::string rollout_file(const std::string& out_dir, int64_t index, const char* suffix) {
+  char name[64];
+  std::snprintf(name, sizeof name, "rollout_%03lld%s", static_cast<long long>(index), suffix);
+  return out_dir + "/" + name;
+}
+
 /// One rollout: the plant, the scripted expert as the external policy, the runtime, and the
 /// simulated operator.
 RolloutTrace run_one(sim::UnscrewSim& plant, runtime::Runtime& rt, const ClosedLoopOptions& options,
@@ -80,11 +87,9 @@ RolloutTrace run_one(sim::UnscrewSim& plant, runtime::Runtime& rt, const ClosedL
   std::unique_ptr<RolloutVideo> video;
   std::vector<const NdArray<uint8_t>*> video_frames(config.cameras.size());
   if (options.video) {
-    char name[64];
-    std::snprintf(name, sizeof name, "rollout_%03lld.mp4", static_cast<long long>(index));
     video = std::make_unique<RolloutVideo>(
-        options.out_dir + "/" + name, static_cast<int>(config.cameras.size()), config.image_height,
-        config.image_width, config.control_rate_hz);
+        rollout_file(options.out_dir, index, ".mp4"), static_cast<int>(config.cameras.size()),
+        config.image_height, config.image_width, config.control_rate_hz);
   }
 
   sim::TorqueCondition torque = options.torque;
@@ -300,10 +305,7 @@ Json run_closed_loop_rollouts(const sim::SimConfig& base_config, const ClosedLoo
         }
         records[static_cast<size_t>(i)] = to_json(trace);
         if (options.timeline) {
-          char name[64];
-          std::snprintf(name, sizeof name, "rollout_%03lld_timeline.png",
-                        static_cast<long long>(i));
-          timelines[static_cast<size_t>(i)] = options.out_dir + "/" + name;
+          timelines[static_cast<size_t>(i)] = rollout_file(options.out_dir, i, "_timeline.png");
           render_rollout_timeline(trace, transform, timelines[static_cast<size_t>(i)]);
         }
       });
@@ -321,9 +323,7 @@ Json run_closed_loop_rollouts(const sim::SimConfig& base_config, const ClosedLoo
     all_policy.insert(all_policy.end(), policy_queries[i].begin(), policy_queries[i].end());
     if (options.timeline) records[i]["timeline"] = timelines[i];
     if (options.video) {
-      char name[64];
-      std::snprintf(name, sizeof name, "rollout_%03lld.mp4", static_cast<long long>(i));
-      records[i]["video"] = options.out_dir + "/" + name;
+      records[i]["video"] = rollout_file(options.out_dir, static_cast<int64_t>(i), ".mp4");
     }
     list.push_back(records[i]);
   }

@@ -44,7 +44,7 @@ std::vector<SuccessBar> success_bars_from_summaries(const std::vector<std::strin
     }
     SuccessBar bar;
     bar.group = spec.substr(0, eq);
-    bar.series = summary["torque"].get<std::string>();
+    bar.series = summary["torque"].get<std::string>() + " torque";
     if (!summary.value("recovery", true)) bar.series += ", no recovery";
     bar.success_rate = summary["success_rate"].get<double>();
     bar.rollouts = summary["num_rollouts"].get<int64_t>();
@@ -93,7 +93,7 @@ void render_success_chart(const std::vector<SuccessBar>& bars, const std::string
   for (size_t s = 0; s < series.size(); ++s) {
     const int y = plot.y + plot.height + 44 + 30 * static_cast<int>(s);
     cv::rectangle(canvas, cv::Rect(left, y, 16, 16), kSeriesColors[s % 4], cv::FILLED);
-    text(canvas, series[s] + " torque", {left + 24, y + 13}, 0.45);
+    text(canvas, series[s], {left + 24, y + 13}, 0.45);
   }
   save_png(path, canvas);
 }

@@ -9,8 +9,9 @@
 namespace craft::rollout {
 
 struct SuccessBar {
-  std::string group;   ///< the policy ("ACT", "CACT(SA)", ...)
-  std::string series;  ///< the condition ("sufficient", "insufficient", ...)
+  std::string group;  ///< the policy ("ACT", "CACT(SA)", ...)
+  std::string
+      series;  ///< the condition ("sufficient torque", "insufficient torque, no recovery", ...)
   double success_rate = 0.0;
   int64_t rollouts = 0;
 };

@@ -32,8 +32,8 @@ TEST(SuccessChart, BarsFollowTheSummaries) {
        "CACT(SA+RA)=" + summary(dir, "c", "insufficient", 0.8, true)});
   ASSERT_EQ(bars.size(), 3u);
   EXPECT_EQ(bars[0].group, "ACT");
-  EXPECT_EQ(bars[0].series, "sufficient, no recovery");
-  EXPECT_EQ(bars[2].series, "insufficient");
+  EXPECT_EQ(bars[0].series, "sufficient torque, no recovery");
+  EXPECT_EQ(bars[2].series, "insufficient torque");
   EXPECT_DOUBLE_EQ(bars[2].success_rate, 0.8);
   EXPECT_EQ(bars[2].rollouts, 10);
 }
