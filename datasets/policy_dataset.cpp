@@ -3,6 +3,7 @@
 #include <torch/torch.h>
 
 #include <algorithm>
+#include <cstdio>
 #include <cstring>
 
 #include "core/error.h"
@@ -163,6 +164,20 @@ const PolicyEpisode& PolicyDataset::episode(int64_t index) {
   auto ep = std::make_shared<PolicyEpisode>(
       load_policy_episode(files_[index], model_, tactile_, /*with_images=*/true));
   const int64_t limit = data_.cache_mb * 1024 * 1024;
+  if (data_.cache_mb > 0 && !warned_cache_full_ &&
+      (ep->bytes() > limit || cached_bytes_ + ep->bytes() > limit)) {
+    // Random sampling over a cache smaller than the split decodes episodes again and again;
+    // training still works, several times slower, so say so once instead of failing.
+    warned_cache_full_ = true;
+    const double episode_mb = static_cast<double>(ep->bytes()) / (1024.0 * 1024.0);
+    std::fprintf(stderr,
+                 "craft: warning: this split's share of data.cache_mb (%lld MB) holds fewer than "
+                 "its %zu episodes (%s: %.0f MB), so evicted episodes are read and decoded "
+                 "again, which slows training. The split needs about %.0f MB: raise "
+                 "data.cache_mb.\n",
+                 static_cast<long long>(data_.cache_mb), files_.size(), files_[index].c_str(),
+                 episode_mb, episode_mb * static_cast<double>(files_.size()));
+  }
   if (ep->bytes() > limit) {
     uncached_ = ep;
     return *uncached_;

@@ -75,6 +75,7 @@ class PolicyDataset {
   std::list<int64_t> lru_;  ///< most recent first
   int64_t cached_bytes_ = 0;
   std::shared_ptr<PolicyEpisode> uncached_;  ///< the last episode read when it did not fit
+  bool warned_cache_full_ = false;
 };
 
 }  // namespace craft

@@ -8,7 +8,7 @@
 # Usage: scripts/reproduce_fig3.sh OUT [--episodes N] [--rollouts N] [--size cpu|full]
 #          [--set key=value]...       (goes to every policy config)
 #          [--sim-set key=value]...   (SimConfig overrides for generate and rollout; the first
-#                                      replaces the default screw_jitter_mm=1.0)
+#                                      replaces the defaults below)
 # The three CPU trainings take about 75 min side by side on 2 cores; full size is for a GPU.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -24,7 +24,10 @@ size=cpu
 sets=()
 # The screw sits in a fixture: 1 mm of position jitter instead of the simulator's default 2 mm,
 # because the bit seats within 1.5 mm and a CPU-sized policy sees the head at 64x80 pixels.
-sim_sets=(--set screw_jitter_mm=1.0)
+# The demonstrations carry DART-style perturbations of the approach, so that the policies see how
+# to re-centre, and the insufficient ones retry after the torque reset, so that a policy resumed
+# after a recovery knows what to do from the safe pose (docs/results.md, "Learned policies").
+sim_sets=(--set screw_jitter_mm=1.0 --set demo.perturbation_mm=2.0 --set demo.retry=true)
 sim_default=1
 while [[ $# -gt 0 ]]; do
   case $1 in

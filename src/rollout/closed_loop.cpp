@@ -66,6 +66,24 @@ std::string rollout_file(const std::string& out_dir, int64_t index, const char* 
   return out_dir + "/" + name;
 }
 
+/// Updates the trace's seat milestones from the plant's truth after a step.
+void track_seat(const sim::UnscrewSim& plant, double dt_s, RolloutTrace& trace) {
+  constexpr double kNearHead_m = 0.005;
+  if (plant.truth().seated) trace.seated_s += dt_s;
+  trace.max_screw_rise_mm = std::max(trace.max_screw_rise_mm, 1000.0 * plant.truth().screw_rise_m);
+  const auto tip = plant.tcp_pose(sim::Arm::kLeft).pos;
+  const sim::Pose head = plant.screw_head_pose();
+  const std::array<double, 3> axis{head.rot[2], head.rot[5], head.rot[8]};
+  std::array<double, 3> rel{};
+  for (int i = 0; i < 3; ++i) rel[i] = tip[i] - head.pos[i];
+  const double along = rel[0] * axis[0] + rel[1] * axis[1] + rel[2] * axis[2];
+  if (along > kNearHead_m) return;
+  double lateral2 = 0.0;
+  for (int i = 0; i < 3; ++i) lateral2 += std::pow(rel[i] - along * axis[i], 2);
+  const double offset_mm = 1000.0 * std::sqrt(lateral2);
+  if (!(trace.closest_bit_offset_mm <= offset_mm)) trace.closest_bit_offset_mm = offset_mm;
+}
+
 /// One rollout: the plant, the scripted expert as the external policy, the runtime, and the
 /// simulated operator.
 RolloutTrace run_one(sim::UnscrewSim& plant, runtime::Runtime& rt, const ClosedLoopOptions& options,
@@ -182,6 +200,7 @@ RolloutTrace run_one(sim::UnscrewSim& plant, runtime::Runtime& rt, const ClosedL
     std::array<float, sim::kActionDim> action{};
     std::copy(result.action.begin(), result.action.end(), action.begin());
     obs = &plant.step(action);
+    track_seat(plant, dt, trace);
     if (plant.task_success()) {
       if (success_since_s < 0.0) success_since_s = obs->t_s;
       if (obs->t_s - success_since_s >= options.success_hold_s) break;
@@ -211,6 +230,10 @@ Json to_json(const RolloutTrace& t) {
               {"seed", t.seed},
               {"success", t.success},
               {"screw_out", t.screw_out},
+              {"seated_s", t.seated_s},
+              {"max_screw_rise_mm", t.max_screw_rise_mm},
+              {"closest_bit_offset_mm",
+               std::isnan(t.closest_bit_offset_mm) ? Json(nullptr) : Json(t.closest_bit_offset_mm)},
               {"recoveries", t.recoveries},
               {"false_alarms", t.false_alarms},
               {"torque_resets", t.torque_resets},

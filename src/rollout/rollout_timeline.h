@@ -4,6 +4,7 @@
 
 #include <array>
 #include <cstdint>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -42,6 +43,12 @@ struct RolloutTrace {
   sim::EpisodeRandomization randomization;
   bool success = false;
   bool screw_out = false;
+  double seated_s = 0.0;           ///< time the bit sat in the recess
+  double max_screw_rise_mm = 0.0;  ///< how far the screw came up its thread
+  /// Closest the bit tip came to the screw axis while within 5 mm of the head top; NaN when it
+  /// never got that low. Says whether a learned policy that never seats is off by a little or
+  /// by a lot.
+  double closest_bit_offset_mm = std::numeric_limits<double>::quiet_NaN();
   int64_t recoveries = 0;
   int64_t false_alarms = 0;
   int64_t torque_resets = 0;

@@ -59,6 +59,7 @@ Json to_json(const DemoRecord& r) {
            {"failure", r.label_counts[2]}}},
          {"randomization", randomization_json(r.randomization)}};
   if (!r.file.empty()) j["file"] = r.file;
+  if (r.torque_reset_s >= 0.0) j["torque_reset_s"] = r.torque_reset_s;
   return j;
 }
 
@@ -87,7 +88,9 @@ Episode sim_episode_header(const SimConfig& config, TorqueCondition condition) {
 DemoRecord run_scripted_episode(UnscrewSim& sim, uint64_t seed, TorqueCondition condition,
                                 Episode* episode) {
   const SimConfig& cfg = sim.config();
-  const int64_t steps = cfg.episode_steps();
+  const int64_t steps = cfg.episode_steps(condition);
+  const bool retry = cfg.demo.retry && condition == TorqueCondition::kInsufficient;
+  double safe_since_s = -1.0;
   const Observation* obs = &sim.reset(seed, condition);
   ScriptedExpert expert(sim, derive_seed(seed, 7));
   DemoRecord rec;
@@ -103,10 +106,21 @@ DemoRecord run_scripted_episode(UnscrewSim& sim, uint64_t seed, TorqueCondition 
     }
     ep.t.resize(steps);
     ep.labels.resize(steps);
-    ep.tactile.data.reserve(static_cast<size_t>((cfg.episode_s * cfg.tactile.rate_hz + 2) *
+    const double episode_s = static_cast<double>(steps) / cfg.control_rate_hz;
+    ep.tactile.data.reserve(static_cast<size_t>((episode_s * cfg.tactile.rate_hz + 2) *
                                                 kTactileSensors * kMagnetometersPerSensor));
   }
   for (int64_t k = 0; k < steps; ++k) {
+    // The operator of a retrying demonstration resets the torque once the arm has held the
+    // safe pose for the reset delay (as the closed loop's operator does after a recovery).
+    if (retry && rec.torque_reset_s < 0.0 && expert.holding_safe_pose(obs->t_s)) {
+      if (safe_since_s < 0.0) safe_since_s = obs->t_s;
+      if (obs->t_s - safe_since_s >= cfg.demo.reset_delay_s) {
+        sim.set_torque_condition(TorqueCondition::kSufficient);
+        expert.restart(sim);
+        rec.torque_reset_s = obs->t_s;
+      }
+    }
     const Action action = expert.act(sim);
     const int label = static_cast<int>(k == 0 ? Affordance::kNoContact : sim.truth().label);
     ++rec.label_counts[label];
@@ -123,7 +137,7 @@ DemoRecord run_scripted_episode(UnscrewSim& sim, uint64_t seed, TorqueCondition 
       ep.t[k] = static_cast<double>(k) / cfg.control_rate_hz;
       ep.labels[k] = static_cast<uint8_t>(label);
     }
-    if (k + 1 < steps) obs = &sim.step(action);
+    if (k + 1 < steps) obs = &sim.step(expert.executed());
   }
   if (episode) {
     episode->tactile.shape = {static_cast<int64_t>(episode->tactile_t.size()), kTactileSensors,

@@ -24,6 +24,7 @@ struct DemoRecord {
   bool screw_in_place = false;
   double duration_s = 0.0;
   double clutch_slip_s = 0.0;
+  double torque_reset_s = -1.0;  ///< when the operator reset the torque (retry); -1: never
   std::array<int64_t, kNumAffordances> label_counts{};
 };
 Json to_json(const DemoRecord& record);
@@ -32,8 +33,10 @@ Json to_json(const DemoRecord& record);
 /// (sim, rates, torque condition, task) and the default tactile layout.
 Episode sim_episode_header(const SimConfig& config, TorqueCondition condition);
 
-/// Runs the scripted expert for one episode of config.episode_s. With `episode` it also fills the
-/// recording (qpos, qvel, action, images, tactile with timestamps and layout, labels).
+/// Runs the scripted expert for one episode of config.episode_steps(condition). With `episode` it
+/// also fills the recording (qpos, qvel, action, images, tactile with timestamps and layout,
+/// labels). The recorded action is the expert's command; the plant gets its executed() action
+/// (the two differ only with config.demo.perturbation_mm).
 DemoRecord run_scripted_episode(UnscrewSim& sim, uint64_t seed, TorqueCondition condition,
                                 Episode* episode);
 

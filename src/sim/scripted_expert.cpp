@@ -60,6 +60,13 @@ ScriptedExpert::ScriptedExpert(const UnscrewSim& sim, uint64_t seed, ExpertMode 
     q_left_[j] = home[j];
     q_right_[j] = home[8 + j];
   }
+  if (mode == ExpertMode::kDemonstration) {
+    perturbation_m_ = 1e-3 * sim.config().demo.perturbation_mm;
+    perturbation_tau_s_ = sim.config().demo.perturbation_tau_s;
+  }
+  perturbation_rng_.seed(derive_seed(seed, 3));
+  q_left_executed_ = q_left_;
+  q_right_executed_ = q_right_;
   gripper_left_ = home[7];
   gripper_right_ = home[15];
   const auto left_now = sim.tcp_pose(Arm::kLeft).pos;
@@ -73,10 +80,12 @@ void ScriptedExpert::restart(const UnscrewSim& sim) {
   left_ = {now, now, sim.time_s(), 0.3};
   left_phase_ = "hold";
   released_at_s_ = -1.0;
+  left_applied_ = {};
   lateral_fix_ = {};
   // The recovery moved the arm without the expert: seed the IK from where the joints are.
   const auto& qpos = sim.observation().qpos;
   for (int j = 0; j < kArmJoints; ++j) q_left_[j] = qpos[j];
+  q_left_executed_ = q_left_;
 }
 
 void ScriptedExpert::left_to(const std::string& phase, const std::array<double, 3>& to, double t_s,
@@ -107,13 +116,14 @@ Action ScriptedExpert::act(const UnscrewSim& sim) {
   } else if (left_phase_ == "align" && left_.done(t)) {
     left_to("engage", above(-press_m_), t, 0.5);
     drive_start_s_ = t;
+    slip_at_drive_start_s_ = truth.clutch_slip_s;
   } else if (left_phase_ == "engage" || left_phase_ == "drive") {
     if (left_phase_ == "engage" && left_.done(t)) left_phase_ = "drive";
     if (left_phase_ == "drive") left_ = {above(-press_m_), above(-press_m_), t, 1e-3};
     if (truth.screw_released && released_at_s_ < 0.0) released_at_s_ = t;
     const bool out_and_settled = released_at_s_ >= 0.0 && t - released_at_s_ > 0.1;
-    const bool slipped_enough =
-        mode_ == ExpertMode::kDemonstration && truth.clutch_slip_s >= slip_span_s_;
+    const bool slipped_enough = mode_ == ExpertMode::kDemonstration &&
+                                truth.clutch_slip_s - slip_at_drive_start_s_ >= slip_span_s_;
     const bool timed_out = t - drive_start_s_ > max_drive_s_;
     if (out_and_settled || slipped_enough || timed_out) {
       left_to("lift", above(kLift_m), t, 0.8);
@@ -170,7 +180,8 @@ Action ScriptedExpert::act(const UnscrewSim& sim) {
   const auto tcp = sim.tcp_pose(Arm::kLeft).pos;
   for (int i = 0; i < 2; ++i) {
     if (at_screw) {
-      lateral_fix_[i] = std::clamp(lateral_fix_[i] + 0.3 * (head[i] - tcp[i]), -0.01, 0.01);
+      const double error = head[i] - (tcp[i] - left_applied_[i]);
+      lateral_fix_[i] = std::clamp(lateral_fix_[i] + 0.3 * error, -0.01, 0.01);
     } else {
       lateral_fix_[i] *= 0.9;
     }
@@ -200,7 +211,35 @@ Action ScriptedExpert::act(const UnscrewSim& sim) {
   }
   a[7] = static_cast<float>(gripper_left_);
   a[15] = static_cast<float>(gripper_right_);
+  executed_ = a;
+  if (perturbation_m_ > 0.0) perturb(sim, dt, left_target, right_target);
   return a;
+}
+
+void ScriptedExpert::perturb(const UnscrewSim& sim, double dt_s, Pose left_target,
+                             Pose right_target) {
+  // Only while an arm travels to its target: the final descent (engage, descend) and
+  // everything after it run clean, so every demonstration still seats and grasps, after
+  // re-centring from wherever the perturbation left the arm.
+  const bool left_on = left_phase_ == "approach" || left_phase_ == "align";
+  const bool right_on = right_phase_ == "approach";
+  const double decay = std::exp(-dt_s / perturbation_tau_s_);
+  const double kick = perturbation_m_ * std::sqrt(1.0 - decay * decay);
+  std::normal_distribution<double> normal(0.0, 1.0);
+  for (int i = 0; i < 2; ++i) {
+    left_offset_[i] = decay * left_offset_[i] + kick * normal(perturbation_rng_);
+    right_offset_[i] = decay * right_offset_[i] + kick * normal(perturbation_rng_);
+    left_applied_[i] = left_on ? left_offset_[i] : 0.0;
+    left_target.pos[i] += left_applied_[i];
+    if (right_on) right_target.pos[i] += right_offset_[i];
+  }
+  q_left_executed_ = left_on ? sim.solve_ik(Arm::kLeft, left_target, q_left_executed_, 3) : q_left_;
+  q_right_executed_ =
+      right_on ? sim.solve_ik(Arm::kRight, right_target, q_right_executed_, 3) : q_right_;
+  for (int j = 0; j < kArmJoints; ++j) {
+    executed_[j] = q_left_executed_[j];
+    executed_[8 + j] = q_right_executed_[j];
+  }
 }
 
 }  // namespace craft::sim

@@ -17,6 +17,7 @@
 
 #include <array>
 #include <cstdint>
+#include <random>
 #include <string>
 
 #include "sim/unscrew_sim.h"
@@ -37,8 +38,14 @@ class ScriptedExpert {
   /// Starts the left arm's attempt again from its current pose (after a recovery).
   void restart(const UnscrewSim& sim);
 
-  /// The action for the next step, given the state after the last one.
+  /// The action for the next step, given the state after the last one: the expert's command,
+  /// which demonstrations record.
   Action act(const UnscrewSim& sim);
+  /// The action to apply after act(): act()'s command plus the demonstration perturbation
+  /// (sim.demo.perturbation_mm; none in closed loop).
+  const Action& executed() const { return executed_; }
+  /// The left arm has reached the safe pose and holds there (insufficient demonstrations).
+  bool holding_safe_pose(double t_s) const { return left_phase_ == "safe" && left_.done(t_s); }
 
   const std::string& left_phase() const { return left_phase_; }
   const std::string& right_phase() const { return right_phase_; }
@@ -56,6 +63,9 @@ class ScriptedExpert {
                double duration_s);
   void right_to(const std::string& phase, const std::array<double, 3>& to, double t_s,
                 double duration_s);
+
+  /// Sets executed_ to act()'s command with the arms' targets offset (DemoConfig).
+  void perturb(const UnscrewSim& sim, double dt_s, Pose left_target, Pose right_target);
 
   ExpertMode mode_ = ExpertMode::kDemonstration;
   Segment left_;
@@ -77,7 +87,19 @@ class ScriptedExpert {
   double max_drive_s_ = 8.0;
   double drive_start_s_ = 0.0;
   double released_at_s_ = -1.0;
+  double slip_at_drive_start_s_ = 0.0;
   std::array<double, 3> grasp_{};
+  double perturbation_m_ = 0.0;
+  double perturbation_tau_s_ = 0.3;
+  std::mt19937_64 perturbation_rng_;
+  /// Ornstein-Uhlenbeck offsets of each arm's executed target, x and y.
+  std::array<double, 2> left_offset_{};
+  std::array<double, 2> right_offset_{};
+  /// The offset the plant followed last step: the lateral correction must not undo it.
+  std::array<double, 2> left_applied_{};
+  std::array<float, kArmJoints> q_left_executed_{};
+  std::array<float, kArmJoints> q_right_executed_{};
+  Action executed_{};
   /// Integral correction of the bit's lateral offset from the head (the arm yields under the
   /// press force, as a real arm's joint servos do).
   std::array<double, 2> lateral_fix_{};

@@ -73,14 +73,35 @@ Json tactile_json(const TactileConfig& c) {
               {"bandwidth_hz", c.bandwidth_hz}};
 }
 
+DemoConfig demo_from_json(JsonFields f) {
+  DemoConfig c;
+  f.get("perturbation_mm", c.perturbation_mm);
+  f.get("perturbation_tau_s", c.perturbation_tau_s);
+  f.get("retry", c.retry);
+  f.get("reset_delay_s", c.reset_delay_s);
+  f.get("retry_episode_s", c.retry_episode_s);
+  f.finish();
+  return c;
+}
+
+Json demo_json(const DemoConfig& c) {
+  return Json{{"perturbation_mm", c.perturbation_mm},
+              {"perturbation_tau_s", c.perturbation_tau_s},
+              {"retry", c.retry},
+              {"reset_delay_s", c.reset_delay_s},
+              {"retry_episode_s", c.retry_episode_s}};
+}
+
 }  // namespace
 
 int SimConfig::substeps() const {
   return static_cast<int>(std::lround(1.0 / (control_rate_hz * physics_timestep_s)));
 }
 
-int64_t SimConfig::episode_steps() const {
-  return static_cast<int64_t>(std::lround(episode_s * control_rate_hz));
+int64_t SimConfig::episode_steps(TorqueCondition condition) const {
+  const bool retries = demo.retry && condition == TorqueCondition::kInsufficient;
+  return static_cast<int64_t>(
+      std::lround((retries ? demo.retry_episode_s : episode_s) * control_rate_hz));
 }
 
 std::string SimConfig::scene_path() const {
@@ -137,6 +158,16 @@ void SimConfig::validate(const std::string& source) const {
   if (screw_jitter_mm < 0 || screw_jitter_mm > 5.0) {
     config_value_error(source, "sim.screw_jitter_mm", "0..5", std::to_string(screw_jitter_mm));
   }
+  if (demo.perturbation_mm < 0 || demo.perturbation_mm > 10.0) {
+    config_value_error(source, "sim.demo.perturbation_mm", "0..10",
+                       std::to_string(demo.perturbation_mm));
+  }
+  demand_positive(source, "sim.demo.perturbation_tau_s", demo.perturbation_tau_s);
+  if (demo.reset_delay_s < 0) {
+    config_value_error(source, "sim.demo.reset_delay_s", ">= 0",
+                       std::to_string(demo.reset_delay_s));
+  }
+  demand_positive(source, "sim.demo.retry_episode_s", demo.retry_episode_s);
   if (tactile.rate_hz < 400.0 || tactile.rate_hz > 20000.0) {
     config_value_error(source, "sim.tactile.rate_hz", "400..20000 Hz (>= 400 Hz is required)",
                        std::to_string(tactile.rate_hz));
@@ -181,6 +212,7 @@ SimConfig sim_config_from_json(JsonFields f) {
   f.get("lighting_jitter", c.lighting_jitter);
   f.get("texture_jitter", c.texture_jitter);
   if (f.has("tactile")) c.tactile = tactile_from_json(f.object("tactile"));
+  if (f.has("demo")) c.demo = demo_from_json(f.object("demo"));
   f.finish();
   c.validate(f.source());
   return c;
@@ -210,7 +242,8 @@ Json to_json(const SimConfig& c) {
               {"screw_yaw_jitter_deg", c.screw_yaw_jitter_deg},
               {"lighting_jitter", c.lighting_jitter},
               {"texture_jitter", c.texture_jitter},
-              {"tactile", tactile_json(c.tactile)}};
+              {"tactile", tactile_json(c.tactile)},
+              {"demo", demo_json(c.demo)}};
 }
 
 SimConfig load_sim_config(const std::string& path, const std::vector<std::string>& overrides) {

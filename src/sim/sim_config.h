@@ -11,6 +11,8 @@
 
 namespace craft::sim {
 
+enum class TorqueCondition : uint8_t { kSufficient, kInsufficient };
+
 /// A closed interval [lo, hi] sampled uniformly per episode.
 struct Range {
   double lo = 0.0;
@@ -32,6 +34,23 @@ struct TactileConfig {
   double drift_tau_s = 4.0;          ///< drift correlation time
   double lsb_ut = 0.15;              ///< quantisation step (MLX90393 gain 5, res 0)
   double bandwidth_hz = 250.0;       ///< pad + sensor low-pass corner
+};
+
+/// How the scripted expert records demonstrations (craft generate).
+struct DemoConfig {
+  /// DART-style noise (Laskey et al. 2017): while an arm approaches its target, the executed
+  /// Cartesian target wanders by an Ornstein-Uhlenbeck offset of this standard deviation per
+  /// horizontal axis, and the recorded action is the expert's command from the perturbed state.
+  /// The demonstrations then show how to re-centre on the screw, which a policy that imitates
+  /// only clean demonstrations never sees. 0 = clean demonstrations.
+  double perturbation_mm = 0.0;
+  double perturbation_tau_s = 0.3;  ///< correlation time of the offset
+  /// Insufficient-torque demonstrations go on after the safe pose: the operator resets the
+  /// torque reset_delay_s later and the expert tries again, as after a recovery. Policies
+  /// resumed after a recovery learn the retry from these.
+  bool retry = false;
+  double reset_delay_s = 1.0;
+  double retry_episode_s = 25.0;  ///< length of the demonstrations that retry
 };
 
 struct SimConfig {
@@ -64,12 +83,14 @@ struct SimConfig {
   double texture_jitter = 0.08;   ///< relative jitter of table / fixture colours
 
   TactileConfig tactile;
+  DemoConfig demo;
 
   /// Error "<source>: sim.<field>: expected ..., found ..." for the first bad field.
   void validate(const std::string& source = "") const;
   /// Physics steps per control step (an integer; validate() checks it).
   int substeps() const;
-  int64_t episode_steps() const;
+  /// Control steps of a demonstration under `condition` (retrying ones run longer).
+  int64_t episode_steps(TorqueCondition condition = TorqueCondition::kSufficient) const;
   /// The scene file actually loaded.
   std::string scene_path() const;
 };

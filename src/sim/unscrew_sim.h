@@ -24,7 +24,6 @@ inline constexpr int kActionDim = 16;
 inline constexpr int kArmJoints = 7;
 using Action = std::array<float, kActionDim>;
 
-enum class TorqueCondition : uint8_t { kSufficient, kInsufficient };
 const char* torque_condition_name(TorqueCondition condition);
 /// "sufficient" or "insufficient"; UsageError otherwise (names `what`).
 TorqueCondition parse_torque_condition(const std::string& text, const std::string& what);

@@ -145,14 +145,39 @@ TEST(PolicyDataset, CacheKeepsEpisodesWithinBudget) {
   policy::PolicyDataConfig d = tiny_data();
   d.cache_mb = 1;  // one episode is ~0.1 MiB: all three fit
   PolicyDataset data({dir + "/ep0.hdf5", dir + "/ep1.hdf5", dir + "/ep2.hdf5"}, o, d);
+  testing::internal::CaptureStderr();
   const int64_t one = data.episode(0).bytes();
   data.episode(1);
   data.episode(2);
+  EXPECT_EQ(testing::internal::GetCapturedStderr(), "");
   EXPECT_EQ(data.cached_bytes(), 3 * one);
   d.cache_mb = 0;  // nothing fits: only the episode in use is held
   PolicyDataset uncached({dir + "/ep0.hdf5", dir + "/ep1.hdf5"}, o, d);
+  testing::internal::CaptureStderr();
   EXPECT_EQ(uncached.episode(1).num_steps, 10);
+  EXPECT_EQ(testing::internal::GetCapturedStderr(), "");  // caching was switched off
   EXPECT_EQ(uncached.cached_bytes(), 0);
+}
+
+TEST(PolicyDataset, WarnsOnceWhenTheSplitOutgrowsTheCache) {
+  const std::string dir = temp_dir();
+  std::vector<std::string> files;
+  for (int i = 0; i < 3; ++i) {
+    files.push_back(dir + "/ep" + std::to_string(i) + ".hdf5");
+    write_episode(files.back(), synthetic_episode(40, 10 + i, ""));  // ~0.4 MiB each
+  }
+  policy::PolicyDataConfig d = tiny_data();
+  d.cache_mb = 1;
+  PolicyDataset data(files, tiny_model(false), d);
+  testing::internal::CaptureStderr();
+  for (int round = 0; round < 2; ++round) {
+    for (int64_t i = 0; i < 3; ++i) EXPECT_EQ(data.episode(i).num_steps, 40);
+  }
+  const std::string warning = testing::internal::GetCapturedStderr();
+  EXPECT_NE(warning.find("data.cache_mb (1 MB) holds fewer than its 3 episodes"), std::string::npos)
+      << warning;
+  EXPECT_EQ(warning.find("warning", warning.find("warning") + 1), std::string::npos) << warning;
+  EXPECT_LE(data.cached_bytes(), 1024 * 1024);
 }
 
 TEST(PolicyRun, TrainsSavesStatsAndResumes) {

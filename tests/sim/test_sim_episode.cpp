@@ -102,6 +102,63 @@ TEST(SimEpisode, SufficientDemosSucceedInsufficientOnesFail) {
   }
 }
 
+/// Mean absolute difference of the left arm's joints in `field` over steps [from, to).
+double left_arm_gap(const NdArray<float>& a, const NdArray<float>& b, int64_t from, int64_t to) {
+  double sum = 0.0;
+  for (int64_t k = from; k < to; ++k) {
+    for (int j = 0; j < kArmJoints; ++j) sum += std::abs(a.row(k)[j] - b.row(k)[j]);
+  }
+  return sum / static_cast<double>((to - from) * kArmJoints);
+}
+
+// DART-style demonstrations: the plant follows a perturbed command while the recording keeps the
+// expert's correction, and the final descent runs clean so that the demonstration still succeeds.
+TEST(SimEpisode, PerturbedDemosRecordTheCorrectionAndStillSucceed) {
+  SimConfig clean_config = fast_config(15.0);
+  SimConfig noisy_config = clean_config;
+  noisy_config.demo.perturbation_mm = 2.0;
+  UnscrewSim clean_sim(clean_config);
+  UnscrewSim noisy_sim(noisy_config);
+  Episode clean, noisy;
+  const uint64_t seed = derive_seed(5, 0);
+  EXPECT_TRUE(run_scripted_episode(clean_sim, seed, TorqueCondition::kSufficient, &clean).success);
+  EXPECT_TRUE(run_scripted_episode(noisy_sim, seed, TorqueCondition::kSufficient, &noisy).success);
+  // During the approach (0.6-2 s) both record the same command, while the perturbed arm strays
+  // by about 2 mm at half a metre's reach (4 mrad).
+  EXPECT_LT(left_arm_gap(noisy.action, clean.action, 30, 100), 1e-4);
+  EXPECT_GT(left_arm_gap(noisy.qpos, clean.qpos, 30, 100), 1e-3);
+  EXPECT_TRUE(validate_episode(noisy).empty());
+}
+
+// Retrying demonstrations: slip, lift to the safe pose, the operator's torque reset, and a
+// second attempt that takes the screw out, all in one recording.
+TEST(SimEpisode, InsufficientDemosRetryAfterTheTorqueReset) {
+  SimConfig config = fast_config(15.0);
+  config.demo.retry = true;
+  UnscrewSim sim(config);
+  Episode ep;
+  const DemoRecord rec =
+      run_scripted_episode(sim, derive_seed(3, 1), TorqueCondition::kInsufficient, &ep);
+  EXPECT_EQ(static_cast<int64_t>(ep.t.size()),
+            config.episode_steps(TorqueCondition::kInsufficient));
+  EXPECT_EQ(static_cast<int64_t>(ep.t.size()), std::lround(config.demo.retry_episode_s * 50.0));
+  ASSERT_GT(rec.torque_reset_s, 0.0);
+  EXPECT_EQ(ep.torque_condition, "insufficient");
+  const auto reset_step = static_cast<size_t>(std::lround(rec.torque_reset_s * 50.0));
+  const std::vector<uint8_t> before(ep.labels.begin(), ep.labels.begin() + reset_step);
+  const std::vector<uint8_t> after(ep.labels.begin() + reset_step, ep.labels.end());
+  EXPECT_EQ(label_runs(before, 3), (std::vector<int>{0, 2, 0}));
+  EXPECT_EQ(std::count(after.begin(), after.end(), 2), 0);
+  EXPECT_GT(std::count(after.begin(), after.end(), 1), 40);
+  EXPECT_TRUE(rec.success);
+  EXPECT_TRUE(validate_episode(ep).empty());
+  // Sufficient demonstrations keep their length and never retry.
+  const DemoRecord good =
+      run_scripted_episode(sim, derive_seed(3, 0), TorqueCondition::kSufficient, &ep);
+  EXPECT_EQ(static_cast<int64_t>(ep.t.size()), config.episode_steps());
+  EXPECT_LT(good.torque_reset_s, 0.0);
+}
+
 TEST(SimEpisode, ImagesAreNotBlank) {
   SimConfig c;
   c.episode_s = 1.0;

@@ -37,6 +37,21 @@ TEST(SimConfig, JsonRoundTripAndValidation) {
   Json coarse = j;
   coarse["physics_timestep_s"] = 0.002;
   EXPECT_THROW(sim_config_from_json(JsonFields(coarse, "sim")), Error);
+  const auto error_of = [](const Json& json) -> std::string {
+    try {
+      sim_config_from_json(JsonFields(json, "sim"));
+    } catch (const Error& e) {
+      return e.what();
+    }
+    return "";
+  };
+  Json demo_typo = j;
+  demo_typo["demo"]["perturbation"] = 2.0;
+  EXPECT_NE(error_of(demo_typo).find("perturbation"), std::string::npos) << error_of(demo_typo);
+  Json demo_bad = j;
+  demo_bad["demo"]["perturbation_mm"] = -1.0;
+  EXPECT_NE(error_of(demo_bad).find("sim.demo.perturbation_mm"), std::string::npos)
+      << error_of(demo_bad);
 }
 
 TEST(SimConfig, ShippedConfigLoads) {
