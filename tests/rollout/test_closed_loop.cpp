@@ -76,6 +76,11 @@ TEST(ClosedLoop, ScriptedPolicyRecoversThroughTheRuntime) {
   EXPECT_EQ(without["success_rate"].get<double>(), 0.0);
   EXPECT_EQ(without["recoveries"].get<int64_t>(), 0);
   EXPECT_FALSE(fs::exists(dir.file("without/rollout_000_timeline.png")));
+  for (const auto& r : without["rollouts"]) {
+    // Seated and driving, but the clutch slips: the screw does not climb.
+    EXPECT_GT(r["seated_s"].get<double>(), 0.5);
+    EXPECT_LT(r["max_screw_rise_mm"].get<double>(), 1.0);
+  }
 
   // Sufficient torque: success with no false recovery; --video adds an MP4 per rollout.
   const Json sufficient =
@@ -84,6 +89,9 @@ TEST(ClosedLoop, ScriptedPolicyRecoversThroughTheRuntime) {
   EXPECT_EQ(sufficient["false_alarms"].get<int64_t>(), 0);
   for (const auto& r : sufficient["rollouts"]) {
     EXPECT_TRUE(is_mp4(r["video"].get<std::string>())) << r["video"];
+    EXPECT_GT(r["seated_s"].get<double>(), 0.5);
+    EXPECT_DOUBLE_EQ(r["max_screw_rise_mm"].get<double>(), 8.0);
+    EXPECT_LT(r["closest_bit_offset_mm"].get<double>(), 0.1);
   }
 }
 
