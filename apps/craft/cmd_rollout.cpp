@@ -90,7 +90,8 @@ void register_rollout(CLI::App& root, CommandTable& table) {
           "alarms; runtime step p50 %.2f ms, p99 %.2f ms, %lld deadline misses; "
           "%s/summary.json\n",
           args->torque.c_str(), static_cast<long long>(args->rollouts),
-          options.recovery ? "on" : "off", summary["success_rate"].get<double>(),
+          // The bundle's own switch can turn recovery off too (export --no-recovery).
+          summary["recovery"].get<bool>() ? "on" : "off", summary["success_rate"].get<double>(),
           static_cast<long long>(summary["recoveries"].get<int64_t>()),
           static_cast<long long>(summary["false_alarms"].get<int64_t>()),
           latency["p50"].get<double>(), latency["p99"].get<double>(),

@@ -31,10 +31,11 @@ bool is_mp4(const std::string& path) {
 }
 
 Json rollout(const std::string& bundle, const std::string& torque, const std::string& out,
-             const std::string& extra = "") {
+             const std::string& extra = "", std::string* printed = nullptr) {
   const auto r = test::run_craft("-q rollout --bundle " + bundle + " --torque " + torque +
                                  " --rollouts 2 --workers 2 --seed 5 --out " + out + " " + extra);
   EXPECT_EQ(r.exit_code, 0) << r.err;
+  if (printed != nullptr) *printed = r.out;
   return load_json_file(out + "/summary.json");
 }
 
@@ -81,6 +82,18 @@ TEST(ClosedLoop, ScriptedPolicyRecoversThroughTheRuntime) {
     EXPECT_GT(r["seated_s"].get<double>(), 0.5);
     EXPECT_LT(r["max_screw_rise_mm"].get<double>(), 1.0);
   }
+
+  // A bundle exported without the switch behaves the same, and the report says so.
+  const auto exported_off = test::run_craft("export --estimator " + dir.file("run") +
+                                            " --no-recovery --out " + dir.file("bundle_off"));
+  ASSERT_EQ(exported_off.exit_code, 0) << exported_off.err;
+  std::string printed;
+  const Json off = rollout(dir.file("bundle_off"), "insufficient", dir.file("off"),
+                           "--no-timeline --max-duration 8", &printed);
+  EXPECT_FALSE(off["recovery"].get<bool>());
+  EXPECT_EQ(off["recoveries"].get<int64_t>(), 0);
+  EXPECT_EQ(off["success_rate"].get<double>(), 0.0);
+  EXPECT_NE(printed.find("recovery off"), std::string::npos) << printed;
 
   // Sufficient torque: success with no false recovery; --video adds an MP4 per rollout.
   const Json sufficient =
