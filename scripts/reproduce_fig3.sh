@@ -9,7 +9,8 @@
 #          [--set key=value]...       (goes to every policy config)
 #          [--sim-set key=value]...   (SimConfig overrides for generate and rollout; the first
 #                                      replaces the defaults below)
-# The three CPU trainings take about 75 min side by side on 2 cores; full size is for a GPU.
+# The three CPU trainings of 3200 steps took 64 min (ACT) and 81 min (each CACT) side by side on
+# 2 cores (docs/results.md); the configs' 4500 steps take about 40 % longer. Full size is for a GPU.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 if [[ $# -lt 1 || $1 == -* ]]; then
@@ -77,6 +78,10 @@ for variant in act cact_sa cact_sa_ra; do
     cact_sa) label="CACT(SA)" recovery=(--no-recovery) ;;
     cact_sa_ra) label="CACT(SA+RA)" recovery=() ;;
   esac
+  # Without the switch the torque is never reset, so the screw cannot come out: 15 s (the
+  # expert's whole task takes about 11 s) settles those rollouts at half the cost.
+  limit=()
+  [[ ${#recovery[@]} -gt 0 ]] && limit=(--max-duration 15)
   run=$out/runs/$variant
   bundle=$out/bundles/$variant
   [[ -f $bundle/manifest.json ]] ||
@@ -84,9 +89,11 @@ for variant in act cact_sa cact_sa_ra; do
       --out "$bundle"
   for torque in sufficient insufficient; do
     dir=$out/rollouts/$variant/$torque
+    duration=()
+    [[ $torque == insufficient ]] && duration=("${limit[@]}")
     [[ -f $dir/summary.json ]] ||
       "$craft" rollout --bundle "$bundle" --torque "$torque" --rollouts "$rollouts" --seed 100 \
-        --workers "$(nproc)" --out "$dir" "${sim_sets[@]}"
+        --workers "$(nproc)" --out "$dir" "${sim_sets[@]}" "${duration[@]}"
     chart+=(--summary "$label=$dir/summary.json")
   done
 done
