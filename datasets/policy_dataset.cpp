@@ -23,6 +23,18 @@ void demand_width(const std::string& path, const char* object, const NdArray<flo
 
 }  // namespace
 
+void PolicyDataset::relative_chunk(const PolicyEpisode& ep, int64_t t,
+                                   std::vector<float>& out) const {
+  const int64_t A = model_.action_dim;
+  const int64_t valid = std::min(model_.chunk_size, ep.num_steps - t);
+  out.resize(static_cast<size_t>(valid * A));
+  const float* q = ep.qpos.data() + t * model_.qpos_dim;
+  for (int64_t j = 0; j < valid; ++j) {
+    const float* a = ep.action.data() + (t + j) * A;
+    for (int64_t i = 0; i < A; ++i) out[j * A + i] = a[i] - q[i];
+  }
+}
+
 int64_t PolicyEpisode::bytes() const {
   return static_cast<int64_t>(images.size() + labels.size() +
                               4 * (qpos.size() + qvel.size() + action.size() + sa.size()));
@@ -104,8 +116,10 @@ PolicyEpisode load_policy_episode(const std::string& path, const models::ActOpti
 }
 
 PolicyDataset::PolicyDataset(std::vector<std::string> files, const models::ActOptions& model,
-                             const policy::PolicyDataConfig& data)
-    : files_(std::move(files)), model_(model), data_(data) {
+                             const policy::PolicyDataConfig& data, bool relative_actions)
+    : files_(std::move(files)), model_(model), data_(data), relative_actions_(relative_actions) {
+  CRAFT_DEMAND(!relative_actions || model.action_dim == model.qpos_dim,
+               "PolicyDataset: relative actions need action_dim == qpos_dim");
   tactile_ = signals::tactile_transform_config_from_json(
       JsonFields(data_.tactile, "data.tactile", "config"));
   starts_.push_back(0);
@@ -132,7 +146,15 @@ policy::NormStats PolicyDataset::compute_stats() const {
   for (const auto& file : files_) {
     const PolicyEpisode ep = load_policy_episode(file, m, tactile_, /*with_images=*/false);
     qpos.add(ep.qpos.data(), ep.num_steps);
-    action.add(ep.action.data(), ep.num_steps);
+    if (relative_actions_) {
+      std::vector<float> deltas;
+      for (int64_t t = 0; t < ep.num_steps; ++t) {
+        relative_chunk(ep, t, deltas);
+        action.add(deltas.data(), static_cast<int64_t>(deltas.size()) / m.action_dim);
+      }
+    } else {
+      action.add(ep.action.data(), ep.num_steps);
+    }
     if (m.qvel_dim > 0) qvel.add(ep.qvel.data(), ep.num_steps);
     const int64_t pixels = m.sa_height * m.sa_width;
     for (int64_t t = 0; t < ep.num_steps && m.sa_sensors > 0; ++t) {
@@ -227,7 +249,14 @@ models::ActInputs PolicyDataset::batch(const std::vector<int64_t>& indices,
     }
     if (m.affordance_token) z[b][ep.labels[t]] = 1.0f;
     const int64_t valid = std::min(k, T - t);
-    std::memcpy(actions[b].data_ptr<float>(), ep.action.data() + t * A, sizeof(float) * valid * A);
+    if (relative_actions_) {
+      std::vector<float> deltas;
+      relative_chunk(ep, t, deltas);
+      std::memcpy(actions[b].data_ptr<float>(), deltas.data(), sizeof(float) * valid * A);
+    } else {
+      std::memcpy(actions[b].data_ptr<float>(), ep.action.data() + t * A,
+                  sizeof(float) * valid * A);
+    }
     is_pad[b].slice(0, valid).fill_(true);
   }
   auto vec = [&](const std::vector<double>& v) {

@@ -45,15 +45,17 @@ PolicyEpisode load_policy_episode(const std::string& path, const models::ActOpti
 class PolicyDataset {
  public:
   /// `files`: episode paths (one side of the split). Lengths are read up front (no images).
+  /// `relative_actions` (policy.action_frame "relative"): chunk targets a_{t+j} - q_t.
   PolicyDataset(std::vector<std::string> files, const models::ActOptions& model,
-                const policy::PolicyDataConfig& data);
+                const policy::PolicyDataConfig& data, bool relative_actions = false);
 
   int64_t num_samples() const { return total_steps_; }
   int64_t num_episodes() const { return static_cast<int64_t>(files_.size()); }
   /// (episode index, step) of sample i.
   std::pair<int64_t, int64_t> locate(int64_t sample) const;
 
-  /// ACT's statistics over every frame of these episodes (images are not read).
+  /// ACT's statistics over every frame of these episodes (images are not read). Relative
+  /// actions: over every valid (t, j) chunk target a_{t+j} - q_t.
   policy::NormStats compute_stats() const;
 
   /// Normalised network inputs for samples `indices`, with actions and is_pad, on `device`.
@@ -65,9 +67,13 @@ class PolicyDataset {
   int64_t cached_bytes() const { return cached_bytes_; }
 
  private:
+  /// The valid steps of step t's chunk as a_{t+j} - q_t, [min(k, T - t), action_dim].
+  void relative_chunk(const PolicyEpisode& ep, int64_t t, std::vector<float>& out) const;
+
   std::vector<std::string> files_;
   models::ActOptions model_;
   policy::PolicyDataConfig data_;
+  bool relative_actions_ = false;
   signals::TactileTransformConfig tactile_;
   std::vector<int64_t> starts_;  ///< first sample index of each episode, plus the total
   int64_t total_steps_ = 0;

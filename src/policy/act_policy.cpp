@@ -208,27 +208,32 @@ torch::Tensor ActPolicy::normalized_chunk(const PolicyObservation& obs) {
   return module_->model->forward(make_inputs(obs)).actions;  // z = 0: no actions given
 }
 
-torch::Tensor ActPolicy::unnormalize_actions(const torch::Tensor& actions) const {
+torch::Tensor ActPolicy::absolute_actions(const torch::Tensor& actions,
+                                          const PolicyObservation& obs) const {
   const PolicyNormalizer& norm = module_->normalizer;
-  return (actions.to(device_) * norm->action_std + norm->action_mean).to(torch::kCPU);
+  torch::Tensor raw = actions.to(device_) * norm->action_std + norm->action_mean;
+  if (config_.relative_actions()) raw = raw + obs.qpos.to(device_, torch::kFloat32);
+  return raw.to(torch::kCPU);
 }
 
 torch::Tensor ActPolicy::predict_chunk(const PolicyObservation& obs) {
-  return unnormalize_actions(normalized_chunk(obs)[0]);
+  return absolute_actions(normalized_chunk(obs)[0], obs);
 }
 
 torch::Tensor ActPolicy::select_action(const PolicyObservation& obs) {
+  // Both the ensemble and the queue hold absolute targets: a relative chunk is only meaningful
+  // with the qpos of its own query.
   if (config_.temporal_ensemble) {
-    return unnormalize_actions(ensembler_.update(normalized_chunk(obs))[0]);
+    return ensembler_.update(predict_chunk(obs).unsqueeze(0))[0];
   }
   if (queue_.empty()) {
-    const torch::Tensor chunk = normalized_chunk(obs)[0];
+    const torch::Tensor chunk = predict_chunk(obs);
     const int64_t steps = config_.action_steps(module_->model->options.chunk_size);
     for (int64_t i = 0; i < steps; ++i) queue_.push_back(chunk[i]);
   }
   const torch::Tensor action = queue_.front();
   queue_.pop_front();
-  return unnormalize_actions(action);
+  return action;
 }
 
 void ActPolicy::save(const std::string& path) const {

@@ -102,13 +102,16 @@ class ActPolicy {
 
  private:
   torch::Tensor normalized_chunk(const PolicyObservation& observation);  ///< [1, k, A]
-  torch::Tensor unnormalize_actions(const torch::Tensor& actions) const;
+  /// Normalised [..., A] network actions -> raw absolute targets (CPU), adding the qpos of
+  /// `observation` when policy.action_frame is "relative".
+  torch::Tensor absolute_actions(const torch::Tensor& actions,
+                                 const PolicyObservation& observation) const;
 
   PolicyConfig config_;
   torch::Device device_;
   ActPolicyModule module_{nullptr};
   TemporalEnsembler ensembler_;
-  std::deque<torch::Tensor> queue_;  ///< normalised [A] actions still to execute
+  std::deque<torch::Tensor> queue_;  ///< raw absolute [A] actions still to execute
 };
 
 }  // namespace craft::policy

@@ -26,6 +26,16 @@ void PolicyConfig::validate(const models::ActOptions& model, const std::string& 
     config_value_error(source, "policy.affordance_input", "\"probabilities\" or \"one_hot\"",
                        "\"" + affordance_input + "\"");
   }
+  if (action_frame != "absolute" && action_frame != "relative") {
+    config_value_error(source, "policy.action_frame", "\"absolute\" or \"relative\"",
+                       "\"" + action_frame + "\"");
+  }
+  if (relative_actions() && model.action_dim != model.qpos_dim) {
+    config_value_error(source, "model.action_dim",
+                       "model.qpos_dim = " + std::to_string(model.qpos_dim) +
+                           " with policy.action_frame \"relative\"",
+                       std::to_string(model.action_dim));
+  }
 }
 
 PolicyConfig policy_config_from_json(JsonFields f) {
@@ -34,6 +44,7 @@ PolicyConfig policy_config_from_json(JsonFields f) {
   f.get("temporal_ensemble", c.temporal_ensemble);
   f.get("temporal_ensemble_coeff", c.temporal_ensemble_coeff);
   f.get("affordance_input", c.affordance_input);
+  f.get("action_frame", c.action_frame);
   f.finish();
   return c;
 }
@@ -42,7 +53,8 @@ Json to_json(const PolicyConfig& c) {
   return {{"n_action_steps", c.n_action_steps},
           {"temporal_ensemble", c.temporal_ensemble},
           {"temporal_ensemble_coeff", c.temporal_ensemble_coeff},
-          {"affordance_input", c.affordance_input}};
+          {"affordance_input", c.affordance_input},
+          {"action_frame", c.action_frame}};
 }
 
 void PolicyDataConfig::validate(const std::string& source) const {

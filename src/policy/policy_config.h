@@ -28,6 +28,12 @@ struct PolicyConfig {
   /// How the affordance z enters the model at inference: "probabilities" (the estimator's
   /// 3 probabilities) or "one_hot" (of their argmax, as the training labels are).
   std::string affordance_input = "one_hot";
+  /// What the network's chunk means: "absolute" joint targets (ACT), or "relative": targets
+  /// minus the qpos at the query, a_{t+j} - q_t, so that the regression error scales with the
+  /// motion over the chunk rather than with the spread of the poses over the whole dataset
+  /// (docs/policy.md, "Action frame"). Needs model.action_dim == model.qpos_dim, same joint order.
+  std::string action_frame = "absolute";
+  bool relative_actions() const { return action_frame == "relative"; }
   void validate(const models::ActOptions& model, const std::string& source = "") const;
 };
 PolicyConfig policy_config_from_json(JsonFields fields);

@@ -147,10 +147,11 @@ Json train_policy_run(const Json& config, const std::string& source,
   val_data.cache_mb = static_cast<int64_t>(c.data.cache_mb * c.data.val_fraction);
   PolicyDataConfig train_data = c.data;
   train_data.cache_mb = c.data.cache_mb - val_data.cache_mb;
-  PolicyDataset train(paths(split.train), c.model, train_data);
-  PolicyDataset val(paths(split.val), c.model, val_data);
+  const bool relative = c.policy.relative_actions();
+  PolicyDataset train(paths(split.train), c.model, train_data, relative);
+  PolicyDataset val(paths(split.val), c.model, val_data, relative);
   // ACT computes the statistics over every episode, validation included.
-  const NormStats stats = PolicyDataset(files, c.model, c.data).compute_stats();
+  const NormStats stats = PolicyDataset(files, c.model, c.data, relative).compute_stats();
   write_json_atomic(run_file(run_dir, kStatsFile), to_json(stats));
   const double data_time_s =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - data_start).count();

@@ -125,6 +125,7 @@ PolicyExport export_policy(const std::string& run_dir, const std::string& checkp
                {"chunk_size", model.chunk_size},
                {"temporal_ensemble", config.policy.temporal_ensemble},
                {"n_action_steps", config.policy.action_steps(model.chunk_size)},
+               {"action_frame", config.policy.action_frame},
                {"tensors", to_json(shapes)},
                {"run", run_dir}};
   return out;

@@ -243,6 +243,33 @@ TEST(PolicyConfig, RejectsEnsemblingWithAQueue) {
   }
 }
 
+TEST(PolicyConfig, RejectsAnUnknownActionFrameAndRelativeActionsOfAnotherWidth) {
+  Json config = {{"kind", "policy"},
+                 {"model", {{"type", "act"}, {"qpos_dim", 14}, {"action_dim", 12}}},
+                 {"policy", {{"action_frame", "relative"}}}};
+  try {
+    policy::policy_run_config_from_json(config, "c.json");
+    FAIL();
+  } catch (const Error& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("c.json"), std::string::npos) << what;
+    EXPECT_NE(what.find("model.action_dim"), std::string::npos) << what;
+    EXPECT_NE(what.find("model.qpos_dim = 14"), std::string::npos) << what;
+    EXPECT_NE(what.find("12"), std::string::npos) << what;
+  }
+  config["model"]["action_dim"] = 14;
+  EXPECT_NO_THROW(policy::policy_run_config_from_json(config, "c.json"));
+  config["policy"]["action_frame"] = "delta";
+  try {
+    policy::policy_run_config_from_json(config, "c.json");
+    FAIL();
+  } catch (const Error& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("policy.action_frame"), std::string::npos) << what;
+    EXPECT_NE(what.find("\"delta\""), std::string::npos) << what;
+  }
+}
+
 /// ACT's offline ensembling (imitate_episodes.py), without the "!= 0" filter: step t averages
 /// chunk_s[t - s] over s = max(0, t-k+1)..t with weights exp(-m*i), i = 0 for the oldest.
 torch::Tensor brute_force_ensemble(const std::vector<torch::Tensor>& chunks, int64_t t, double m) {
@@ -334,6 +361,32 @@ TEST(ActPolicy, TemporalEnsemblingAveragesEveryQuery) {
     chunks.push_back(pol.predict_chunk(observation(o, t)));
     const torch::Tensor want = brute_force_ensemble(chunks, t, 0.3);
     const torch::Tensor got = pol.select_action(observation(o, t));
+    EXPECT_LT((got.to(torch::kFloat64) - want).abs().max().item<double>(), 1e-4) << "t=" << t;
+  }
+}
+
+TEST(ActPolicy, RelativeActionsAddTheQueryQposAndEnsembleAbsoluteTargets) {
+  const std::string dir = temp_dir();
+  const ActOptions o = test::small_act_options();
+  policy::ActPolicy absolute(o, {});
+  absolute.set_stats(some_stats(o));
+  absolute.save(dir + "/policy.pt");
+  policy::PolicyConfig pc;
+  pc.action_frame = "relative";
+  pc.n_action_steps = 1;
+  pc.temporal_ensemble = true;
+  pc.temporal_ensemble_coeff = 0.3;
+  policy::ActPolicy relative(o, pc);
+  relative.load(dir + "/policy.pt");
+  std::vector<torch::Tensor> chunks;
+  for (int64_t t = 0; t < 8; ++t) {
+    const policy::PolicyObservation obs = observation(o, t);
+    chunks.push_back(relative.predict_chunk(obs));
+    EXPECT_TRUE(torch::allclose(chunks.back(), absolute.predict_chunk(obs) + obs.qpos, 1e-5, 1e-5))
+        << "t=" << t;
+    // Each chunk is averaged in with the qpos of its own query, not the current one.
+    const torch::Tensor want = brute_force_ensemble(chunks, t, 0.3);
+    const torch::Tensor got = relative.select_action(obs);
     EXPECT_LT((got.to(torch::kFloat64) - want).abs().max().item<double>(), 1e-4) << "t=" << t;
   }
 }

@@ -4,9 +4,11 @@
 #include <gtest/gtest.h>
 #include <torch/torch.h>
 
+#include <algorithm>
 #include <cmath>
 #include <random>
 #include <string>
+#include <vector>
 
 #include "core/fs.h"
 #include "datasets/episode.h"
@@ -119,6 +121,42 @@ TEST(PolicyDataset, ChunksArePaddedAsAct) {
   EXPECT_EQ(in.affordance[0][ep1.labels[5]].item<float>(), 1.0f);
   EXPECT_NEAR(in.qpos[0][2].item<float>(),
               (ep1.qpos.row(5)[2] - stats.qpos.mean[2]) / stats.qpos.std[2], 1e-5);
+}
+
+TEST(PolicyDataset, RelativeChunksAreTargetsMinusTheQueryQpos) {
+  const std::string dir = temp_dir();
+  write_episode(dir + "/ep0.hdf5", synthetic_episode(20, 1, "sufficient"));
+  write_episode(dir + "/ep1.hdf5", synthetic_episode(12, 2, "sufficient"));
+  const models::ActOptions o = tiny_model(false);
+  PolicyDataset data({dir + "/ep0.hdf5", dir + "/ep1.hdf5"}, o, tiny_data(),
+                     /*relative_actions=*/true);
+  const policy::NormStats stats = data.compute_stats();
+  // The statistics run over every valid (t, j) target of every chunk.
+  std::vector<double> deltas;
+  for (const char* name : {"/ep0.hdf5", "/ep1.hdf5"}) {
+    const Episode ep = read_episode(dir + name, {false, {}});
+    const int64_t T = ep.num_steps();
+    for (int64_t t = 0; t < T; ++t) {
+      for (int64_t j = 0; j < std::min<int64_t>(o.chunk_size, T - t); ++j) {
+        deltas.push_back(ep.action.row(t + j)[3] - ep.qpos.row(t)[3]);
+      }
+    }
+  }
+  double mean = 0, m2 = 0;
+  for (double d : deltas) mean += d / static_cast<double>(deltas.size());
+  for (double d : deltas) m2 += (d - mean) * (d - mean);
+  EXPECT_NEAR(stats.action.mean[3], mean, 1e-6);
+  EXPECT_NEAR(stats.action.std[3], std::sqrt(m2 / static_cast<double>(deltas.size() - 1)), 1e-6);
+
+  const models::ActInputs in = data.batch({25}, stats, torch::kCPU);
+  const Episode ep1 = read_episode(dir + "/ep1.hdf5", {false, {}});
+  for (int64_t j = 0; j < 8; ++j) {
+    // Episode 1 step 5 of 12: 7 valid steps; the padded one is a raw zero, as in absolute mode.
+    const float raw = j < 7 ? ep1.action.row(5 + j)[3] - ep1.qpos.row(5)[3] : 0.0f;
+    const float want = static_cast<float>((raw - stats.action.mean[3]) / stats.action.std[3]);
+    EXPECT_NEAR(in.actions[0][j][3].item<float>(), want, 1e-5) << j;
+  }
+  EXPECT_TRUE(in.is_pad[0][7].item<bool>());
 }
 
 TEST(PolicyDataset, StatisticsAreActsClippedUnbiasedStd) {

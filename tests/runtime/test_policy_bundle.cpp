@@ -1,7 +1,7 @@
-// Learned-policy bundles: a tiny CACT(SA+RA) and estimator trained here, exported together; the
-// runtime's actions equal the offline policy's on the same inputs, missing camera frames hold
-// the command, SA settings that differ from the estimator's are refused at export, and the
-// bundle drives the simulator through `craft rollout --bundle`.
+// Learned-policy bundles: a tiny CACT(SA+RA) with relative actions and an estimator trained here,
+// exported together; the runtime's actions equal the offline policy's on the same inputs, missing
+// camera frames hold the command, SA settings that differ from the estimator's are refused at
+// export, and the bundle drives the simulator through `craft rollout --bundle`.
 
 #include <gtest/gtest.h>
 #include <torch/torch.h>
@@ -44,7 +44,8 @@ Json tiny_policy_config(const Json& tactile) {
                 {"vae_enc_layers", 1},
                 {"dec_layers", 1},
                 {"latent_dim", 4}}},
-              {"policy", {{"n_action_steps", 1}, {"temporal_ensemble", true}}},
+              {"policy",
+               {{"n_action_steps", 1}, {"temporal_ensemble", true}, {"action_frame", "relative"}}},
               {"data", {{"tactile", tactile}}},
               {"train",
                {{"steps", 4},
@@ -94,6 +95,7 @@ TEST_F(PolicyBundle, ManifestDescribesThePolicy) {
   EXPECT_EQ(policy["cameras"], Json::array({"global"}));
   EXPECT_EQ(policy["chunk_size"], 5);
   EXPECT_TRUE(policy["temporal_ensemble"].get<bool>());
+  EXPECT_EQ(policy["action_frame"], "relative");
   EXPECT_GT(policy["num_params"].get<int64_t>(), 0);
   EXPECT_TRUE(policy["tensors"].contains("normalizer.action_mean"));
   EXPECT_TRUE(manifest["files"].contains("policy/weights.pt")) << manifest["files"].dump();
