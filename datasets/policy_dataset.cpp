@@ -23,16 +23,15 @@ void demand_width(const std::string& path, const char* object, const NdArray<flo
 
 }  // namespace
 
-void PolicyDataset::relative_chunk(const PolicyEpisode& ep, int64_t t,
-                                   std::vector<float>& out) const {
+int64_t PolicyDataset::relative_chunk(const PolicyEpisode& ep, int64_t t, float* out) const {
   const int64_t A = model_.action_dim;
   const int64_t valid = std::min(model_.chunk_size, ep.num_steps - t);
-  out.resize(static_cast<size_t>(valid * A));
   const float* q = ep.qpos.data() + t * model_.qpos_dim;
   for (int64_t j = 0; j < valid; ++j) {
     const float* a = ep.action.data() + (t + j) * A;
     for (int64_t i = 0; i < A; ++i) out[j * A + i] = a[i] - q[i];
   }
+  return valid;
 }
 
 int64_t PolicyEpisode::bytes() const {
@@ -147,10 +146,9 @@ policy::NormStats PolicyDataset::compute_stats() const {
     const PolicyEpisode ep = load_policy_episode(file, m, tactile_, /*with_images=*/false);
     qpos.add(ep.qpos.data(), ep.num_steps);
     if (relative_actions_) {
-      std::vector<float> deltas;
+      std::vector<float> chunk(static_cast<size_t>(m.chunk_size * m.action_dim));
       for (int64_t t = 0; t < ep.num_steps; ++t) {
-        relative_chunk(ep, t, deltas);
-        action.add(deltas.data(), static_cast<int64_t>(deltas.size()) / m.action_dim);
+        action.add(chunk.data(), relative_chunk(ep, t, chunk.data()));
       }
     } else {
       action.add(ep.action.data(), ep.num_steps);
@@ -250,9 +248,7 @@ models::ActInputs PolicyDataset::batch(const std::vector<int64_t>& indices,
     if (m.affordance_token) z[b][ep.labels[t]] = 1.0f;
     const int64_t valid = std::min(k, T - t);
     if (relative_actions_) {
-      std::vector<float> deltas;
-      relative_chunk(ep, t, deltas);
-      std::memcpy(actions[b].data_ptr<float>(), deltas.data(), sizeof(float) * valid * A);
+      relative_chunk(ep, t, actions[b].data_ptr<float>());
     } else {
       std::memcpy(actions[b].data_ptr<float>(), ep.action.data() + t * A,
                   sizeof(float) * valid * A);

@@ -67,8 +67,9 @@ class PolicyDataset {
   int64_t cached_bytes() const { return cached_bytes_; }
 
  private:
-  /// The valid steps of step t's chunk as a_{t+j} - q_t, [min(k, T - t), action_dim].
-  void relative_chunk(const PolicyEpisode& ep, int64_t t, std::vector<float>& out) const;
+  /// Writes the valid steps of step t's chunk as a_{t+j} - q_t, [valid, action_dim], to `out`
+  /// (room for [chunk_size, action_dim]); returns valid = min(chunk_size, T - t).
+  int64_t relative_chunk(const PolicyEpisode& ep, int64_t t, float* out) const;
 
   std::vector<std::string> files_;
   models::ActOptions model_;

@@ -247,27 +247,22 @@ TEST(PolicyConfig, RejectsAnUnknownActionFrameAndRelativeActionsOfAnotherWidth) 
   Json config = {{"kind", "policy"},
                  {"model", {{"type", "act"}, {"qpos_dim", 14}, {"action_dim", 12}}},
                  {"policy", {{"action_frame", "relative"}}}};
-  try {
-    policy::policy_run_config_from_json(config, "c.json");
-    FAIL();
-  } catch (const Error& e) {
-    const std::string what = e.what();
-    EXPECT_NE(what.find("c.json"), std::string::npos) << what;
-    EXPECT_NE(what.find("model.action_dim"), std::string::npos) << what;
-    EXPECT_NE(what.find("model.qpos_dim = 14"), std::string::npos) << what;
-    EXPECT_NE(what.find("12"), std::string::npos) << what;
-  }
+  auto error_of = [&config]() -> std::string {
+    try {
+      policy::policy_run_config_from_json(config, "c.json");
+    } catch (const Error& e) {
+      return e.what();
+    }
+    return "no error";
+  };
+  EXPECT_EQ(error_of(),
+            "c.json: model.action_dim: expected model.qpos_dim = 14 with policy.action_frame "
+            "\"relative\", found 12");
   config["model"]["action_dim"] = 14;
   EXPECT_NO_THROW(policy::policy_run_config_from_json(config, "c.json"));
   config["policy"]["action_frame"] = "delta";
-  try {
-    policy::policy_run_config_from_json(config, "c.json");
-    FAIL();
-  } catch (const Error& e) {
-    const std::string what = e.what();
-    EXPECT_NE(what.find("policy.action_frame"), std::string::npos) << what;
-    EXPECT_NE(what.find("\"delta\""), std::string::npos) << what;
-  }
+  EXPECT_EQ(error_of(),
+            "c.json: policy.action_frame: expected \"absolute\" or \"relative\", found \"delta\"");
 }
 
 /// ACT's offline ensembling (imitate_episodes.py), without the "!= 0" filter: step t averages
