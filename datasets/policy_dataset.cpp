@@ -71,7 +71,7 @@ PolicyEpisode load_policy_episode(const std::string& path, const models::ActOpti
       const NdArray<uint8_t>& frames = it->second;
       for (int64_t t = 0; t < T; ++t) {
         policy::resize_rgb(frames.row(t), frames.dim(1), frames.dim(2),
-                           out.images.data() + (t * ncam + c) * frame, h, w);
+                           out.images.data() + (t * ncam + c) * frame, h, w, m.crop_of(c));
       }
     }
   }

@@ -1,5 +1,7 @@
 #include "models/act_options.h"
 
+#include <algorithm>
+
 namespace craft::models {
 namespace {
 
@@ -9,7 +11,35 @@ void demand_positive(const std::string& source, const char* field, int64_t value
   }
 }
 
+Json crop_to_json(const ImageCrop& c) {
+  return Json::array({c.top, c.left, c.bottom, c.right});
+}
+
+std::map<std::string, ImageCrop> crops_from_json(const Json& raw, const std::string& source,
+                                                 const std::string& path) {
+  std::map<std::string, ImageCrop> crops;
+  if (raw.is_null()) return crops;
+  if (!raw.is_object()) {
+    config_value_error(source, path, "an object {camera: [top, left, bottom, right]}", raw.dump());
+  }
+  for (const auto& [camera, box] : raw.items()) {
+    if (!box.is_array() || box.size() != 4 ||
+        !std::all_of(box.begin(), box.end(), [](const Json& v) { return v.is_number(); })) {
+      config_value_error(source, path + "." + camera, "[top, left, bottom, right] fractions",
+                         box.dump());
+    }
+    crops[camera] = {box[0].get<double>(), box[1].get<double>(), box[2].get<double>(),
+                     box[3].get<double>()};
+  }
+  return crops;
+}
+
 }  // namespace
+
+ImageCrop ActOptions::crop_of(int64_t camera) const {
+  const auto it = image_crops.find(cameras.at(static_cast<size_t>(camera)));
+  return it == image_crops.end() ? ImageCrop{} : it->second;
+}
 
 void ActOptions::validate(const std::string& source) const {
   demand_positive(source, "image_height", image_height);
@@ -71,6 +101,18 @@ void ActOptions::validate(const std::string& source) const {
     config_value_error(source, "model.cameras", "at least one camera or model.sa_sensors > 0",
                        "no image input");
   }
+  for (const auto& [camera, c] : image_crops) {
+    const std::string path = "model.image_crops." + camera;
+    if (std::find(cameras.begin(), cameras.end(), camera) == cameras.end()) {
+      config_value_error(source, path, "a camera of model.cameras", "\"" + camera + "\"");
+    }
+    if (!(0.0 <= c.top && c.top < c.bottom && c.bottom <= 1.0 && 0.0 <= c.left &&
+          c.left < c.right && c.right <= 1.0)) {
+      config_value_error(source, path,
+                         "0 <= top < bottom <= 1 and 0 <= left < right <= 1 (frame fractions)",
+                         crop_to_json(c).dump());
+    }
+  }
   if (!backbone_weights.empty() && cameras.empty()) {
     config_value_error(source, "model.backbone_weights", "\"\" when there are no cameras",
                        "\"" + backbone_weights + "\"");
@@ -85,6 +127,7 @@ ActOptions act_options_from_json(JsonFields f) {
   f.get("cameras", o.cameras);
   f.get("image_height", o.image_height);
   f.get("image_width", o.image_width);
+  o.image_crops = crops_from_json(f.raw("image_crops"), f.source(), f.path_of("image_crops"));
   f.get("qpos_dim", o.qpos_dim);
   f.get("qvel_dim", o.qvel_dim);
   f.get("action_dim", o.action_dim);
@@ -114,10 +157,13 @@ ActOptions act_options_from_json(JsonFields f) {
 }
 
 Json to_json(const ActOptions& o) {
+  Json crops = Json::object();
+  for (const auto& [camera, c] : o.image_crops) crops[camera] = crop_to_json(c);
   return Json{{"type", "act"},
               {"cameras", o.cameras},
               {"image_height", o.image_height},
               {"image_width", o.image_width},
+              {"image_crops", crops},
               {"qpos_dim", o.qpos_dim},
               {"qvel_dim", o.qvel_dim},
               {"action_dim", o.action_dim},

@@ -7,6 +7,7 @@
 // ACT's output depends on), latent 32, dropout 0.1, kl_weight 10, frozen-BN ResNet18.
 
 #include <cstdint>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -16,11 +17,27 @@ namespace craft::models {
 
 inline constexpr int64_t kAffordanceClasses = 3;  ///< no-contact, success, failure
 
+/// A region of a camera frame, as fractions of its height and width, cut out before the resize.
+/// Fractions rather than pixels, so that the same config fits any recorded frame size.
+struct ImageCrop {
+  double top = 0.0;
+  double left = 0.0;
+  double bottom = 1.0;
+  double right = 1.0;
+  bool operator==(const ImageCrop& o) const {
+    return top == o.top && left == o.left && bottom == o.bottom && right == o.right;
+  }
+};
+
 struct ActOptions {
   // Inputs. ACT: one RGB camera and qpos. CACT(SA): + SA images and qvel. CACT(SA+RA): + z.
   std::vector<std::string> cameras{"top"};  ///< camera names, in token order
   int64_t image_height = 480;               ///< network input size, px (images are resized)
   int64_t image_width = 640;
+  /// Per camera name: the region resized to the network input; cameras not named use the whole
+  /// frame. A wrist camera cropped around the tool tip sees it at a higher resolution for the
+  /// same cost (docs/policy.md, "Image crops").
+  std::map<std::string, ImageCrop> image_crops;
   int64_t qpos_dim = 14;    ///< joint angles in the proprio token (and the CVAE encoder)
   int64_t qvel_dim = 0;     ///< joint velocities appended to the proprio token; 0 = none (ACT)
   int64_t action_dim = 14;  ///< joint targets per chunk step
@@ -54,6 +71,8 @@ struct ActOptions {
   double lr_backbone = 1e-5;  ///< AdamW lr of the ResNet18 parameters (ACT's lr_backbone)
 
   int64_t num_cameras() const { return static_cast<int64_t>(cameras.size()); }
+  /// The crop of cameras[camera]; the whole frame when it has none.
+  ImageCrop crop_of(int64_t camera) const;
   /// Size of the proprio token's input: qpos_dim + qvel_dim.
   int64_t proprio_dim() const { return qpos_dim + qvel_dim; }
   /// 1-D tokens before the image tokens: latent, proprio and (optionally) affordance.

@@ -112,7 +112,8 @@ ActPolicyModuleImpl::ActPolicyModuleImpl(const models::ActOptions& options) {
   normalizer = register_module("normalizer", PolicyNormalizer(options));
 }
 
-torch::Tensor preprocess_images(const torch::Tensor& images_u8, int64_t height, int64_t width) {
+torch::Tensor preprocess_images(const torch::Tensor& images_u8, int64_t height, int64_t width,
+                                const models::ImageCrop& crop) {
   TORCH_CHECK(
       images_u8.scalar_type() == torch::kUInt8 && images_u8.dim() >= 3 && images_u8.size(-1) == 3,
       "preprocess_images: expected uint8 [..., H, W, 3], got ", images_u8.sizes());
@@ -122,7 +123,8 @@ torch::Tensor preprocess_images(const torch::Tensor& images_u8, int64_t height, 
   const int64_t n = flat.size(0);
   torch::Tensor resized = torch::empty({n, height, width, 3}, torch::kUInt8);
   for (int64_t i = 0; i < n; ++i) {
-    resize_rgb(flat[i].data_ptr<uint8_t>(), h0, w0, resized[i].data_ptr<uint8_t>(), height, width);
+    resize_rgb(flat[i].data_ptr<uint8_t>(), h0, w0, resized[i].data_ptr<uint8_t>(), height, width,
+               crop);
   }
   const torch::Tensor mean =
       torch::tensor(std::vector<float>(kImageNetMean.begin(), kImageNetMean.end()))
@@ -177,8 +179,9 @@ models::ActInputs ActPolicy::make_inputs(const PolicyObservation& obs) const {
                   " cameras, found " + std::to_string(obs.images.size()));
     }
     std::vector<torch::Tensor> cams;
-    for (const auto& image : obs.images) {
-      cams.push_back(preprocess_images(image, o.image_height, o.image_width));
+    for (int64_t c = 0; c < o.num_cameras(); ++c) {
+      cams.push_back(preprocess_images(obs.images[static_cast<size_t>(c)], o.image_height,
+                                       o.image_width, o.crop_of(c)));
     }
     in.images = torch::stack(cams, 0).unsqueeze(0).to(device_);  // [1, N, 3, H, W]
   }

@@ -58,7 +58,8 @@ TORCH_MODULE(ActPolicyModule);
 
 /// One time step as the robot or the simulator gives it (raw units, batch of one).
 struct PolicyObservation {
-  /// Per camera, in model.cameras order: uint8 RGB [H0, W0, 3], any size (resized).
+  /// Per camera, in model.cameras order: uint8 RGB [H0, W0, 3], any size (cropped
+  /// and resized as model.image_crops and image_height/width say).
   std::vector<torch::Tensor> images;
   torch::Tensor qpos;        ///< [qpos_dim] rad
   torch::Tensor qvel;        ///< [qvel_dim] rad/s (when model.qvel_dim > 0)
@@ -66,9 +67,10 @@ struct PolicyObservation {
   torch::Tensor affordance;  ///< [3] estimator probabilities (when model.affordance_token)
 };
 
-/// uint8 [..., H0, W0, 3] RGB -> float [..., 3, H, W], resized (normalization.h resize_rgb),
-/// /255, ImageNet mean/std.
-torch::Tensor preprocess_images(const torch::Tensor& images_u8, int64_t height, int64_t width);
+/// uint8 [..., H0, W0, 3] RGB -> float [..., 3, H, W], cropped and resized (normalization.h
+/// resize_rgb), /255, ImageNet mean/std.
+torch::Tensor preprocess_images(const torch::Tensor& images_u8, int64_t height, int64_t width,
+                                const models::ImageCrop& crop = {});
 
 /// raw -> (raw - mean) / std along the last dimension.
 torch::Tensor normalize_features(const torch::Tensor& raw, const torch::Tensor& mean,

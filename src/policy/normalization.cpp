@@ -81,16 +81,25 @@ NormStats norm_stats_from_json(const Json& json, const std::string& source) {
   return s;
 }
 
-void resize_rgb(const uint8_t* src, int64_t h0, int64_t w0, uint8_t* dst, int64_t h, int64_t w) {
+void resize_rgb(const uint8_t* src, int64_t h0, int64_t w0, uint8_t* dst, int64_t h, int64_t w,
+                const models::ImageCrop& crop) {
   CRAFT_DEMAND(h0 > 0 && w0 > 0 && h > 0 && w > 0, "resize_rgb: empty image");
-  if (h0 == h && w0 == w) {
-    std::memcpy(dst, src, static_cast<size_t>(h * w * 3));
-    return;
-  }
-  const cv::Mat in(static_cast<int>(h0), static_cast<int>(w0), CV_8UC3, const_cast<uint8_t*>(src));
+  const auto edge = [](double fraction, int64_t size) {
+    return static_cast<int>(std::clamp<int64_t>(std::llround(fraction * size), 0, size));
+  };
+  const int y0 = edge(crop.top, h0), y1 = edge(crop.bottom, h0);
+  const int x0 = edge(crop.left, w0), x1 = edge(crop.right, w0);
+  CRAFT_DEMAND(y1 > y0 && x1 > x0, "resize_rgb: the crop holds no pixel");
+  const cv::Mat frame(static_cast<int>(h0), static_cast<int>(w0), CV_8UC3,
+                      const_cast<uint8_t*>(src));
+  const cv::Mat in = frame(cv::Rect(x0, y0, x1 - x0, y1 - y0));
   cv::Mat out(static_cast<int>(h), static_cast<int>(w), CV_8UC3, dst);
-  const int method = (h < h0 && w < w0) ? cv::INTER_AREA : cv::INTER_LINEAR;
-  cv::resize(in, out, out.size(), 0, 0, method);
+  if (in.rows == h && in.cols == w) {
+    in.copyTo(out);
+  } else {
+    const int method = (h < in.rows && w < in.cols) ? cv::INTER_AREA : cv::INTER_LINEAR;
+    cv::resize(in, out, out.size(), 0, 0, method);
+  }
   CRAFT_DEMAND(out.data == dst, "resize_rgb: OpenCV reallocated the output");
 }
 

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "core/config.h"
+#include "models/act_options.h"
 
 namespace craft::policy {
 
@@ -55,8 +56,10 @@ Json to_json(const NormStats& stats);
 /// `source` names the file in messages.
 NormStats norm_stats_from_json(const Json& json, const std::string& source);
 
-/// Resizes an RGB uint8 image [h0, w0, 3] to [h, w, 3] (OpenCV INTER_AREA when shrinking,
-/// bilinear otherwise), the same function at training and inference. Same size: a copy.
-void resize_rgb(const uint8_t* src, int64_t h0, int64_t w0, uint8_t* dst, int64_t h, int64_t w);
+/// Cuts `crop` out of an RGB uint8 image [h0, w0, 3] and resizes it to [h, w, 3] (OpenCV
+/// INTER_AREA when shrinking, bilinear otherwise), the same function at training and inference.
+/// Crop edges are rounded to whole pixels. Same size: a copy.
+void resize_rgb(const uint8_t* src, int64_t h0, int64_t w0, uint8_t* dst, int64_t h, int64_t w,
+                const models::ImageCrop& crop = {});
 
 }  // namespace craft::policy

@@ -214,6 +214,38 @@ TEST(Act, OptionsRejectBadValues) {
                Error);
 }
 
+TEST(Act, ImageCropsRoundTripAndRejectBadBoxes) {
+  const auto parse = [](const Json& crops) {
+    return models::act_options_from_json(JsonFields(
+        Json{{"cameras", {"global", "left_wrist"}}, {"image_crops", crops}}, "model", "x.json"));
+  };
+  const ActOptions o = parse({{"left_wrist", {0.25, 0.2, 0.75, 0.8}}});
+  EXPECT_EQ(o.crop_of(0), models::ImageCrop{});
+  EXPECT_EQ(o.crop_of(1), (models::ImageCrop{0.25, 0.2, 0.75, 0.8}));
+  EXPECT_EQ(
+      models::act_options_from_json(JsonFields(models::to_json(o), "model", "x.json")).image_crops,
+      o.image_crops);
+  const auto message = [&](const Json& crops) {
+    try {
+      parse(crops);
+    } catch (const Error& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  EXPECT_EQ(message({{"top", {0.0, 0.0, 1.0, 1.0}}}),
+            "x.json: model.image_crops.top: expected a camera of model.cameras, found \"top\"");
+  EXPECT_EQ(message({{"global", {0.5, 0.0, 0.5, 1.0}}}),
+            "x.json: model.image_crops.global: expected 0 <= top < bottom <= 1 and 0 <= left < "
+            "right <= 1 (frame fractions), found [0.5,0.0,0.5,1.0]");
+  EXPECT_EQ(message({{"global", {0.0, 0.0, 1.0}}}),
+            "x.json: model.image_crops.global: expected [top, left, bottom, right] fractions, "
+            "found [0.0,0.0,1.0]");
+  EXPECT_EQ(message(Json::array({1, 2})),
+            "x.json: model.image_crops: expected an object {camera: [top, left, bottom, right]}, "
+            "found [1,2]");
+}
+
 TEST(PolicyConfig, ShippedConfigsParseAndActReferenceHasActsParameterCount) {
   const std::string dir = std::string(CRAFT_SOURCE_DIR) + "/configs/";
   for (const char* name : {"act.json", "cact_sa.json", "cact_sa_ra.json", "act_reference.json",
@@ -410,6 +442,43 @@ TEST(ActPolicy, NormalisesInputsAndUnnormalisesActions) {
   pol.network()->eval();
   const torch::Tensor raw = pol.network()(in).actions[0] * 3.0 + 1.5;
   EXPECT_TRUE(torch::allclose(chunk, raw, 1e-5, 1e-5));
+}
+
+TEST(ActPolicy, ImageCropsCutTheRegionBeforeTheResize) {
+  // Pixel value = 10 * row + col: a crop at the input size must keep the pixels exactly, and a
+  // crop twice the input size must give INTER_AREA's 2x2 block means.
+  const int64_t h0 = 12, w0 = 16;
+  const torch::Tensor img = (10 * torch::arange(h0).view({h0, 1, 1}) +
+                             torch::arange(w0).view({1, w0, 1}) + torch::zeros({1, 1, 3}))
+                                .to(torch::kUInt8);
+  const auto pixel = [](const torch::Tensor& x, int64_t r, int64_t c) {
+    return x[0][r][c].item<float>() * 0.229f + 0.485f;
+  };
+  const torch::Tensor same = policy::preprocess_images(img, 6, 8, {0.25, 0.25, 0.75, 0.75});
+  for (int64_t r = 0; r < 6; ++r) {
+    for (int64_t c = 0; c < 8; ++c) {
+      EXPECT_NEAR(pixel(same, r, c) * 255.0f, 10.0f * (r + 3) + (c + 4), 1e-3) << r << "," << c;
+    }
+  }
+  const torch::Tensor half = policy::preprocess_images(img, 3, 4, {0.25, 0.25, 0.75, 0.75});
+  for (int64_t r = 0; r < 3; ++r) {
+    for (int64_t c = 0; c < 4; ++c) {
+      const float mean = 10.0f * (3 + 2 * r + 0.5f) + (4 + 2 * c + 0.5f);
+      EXPECT_NEAR(pixel(half, r, c) * 255.0f, mean, 0.51f) << r << "," << c;
+    }
+  }
+  // The policy crops each camera as model.image_crops says.
+  ActOptions o = test::small_cact_options();
+  o.image_height = 6;
+  o.image_width = 8;
+  o.image_crops[o.cameras.back()] = {0.25, 0.25, 0.75, 0.75};
+  policy::ActPolicy pol(o, policy::PolicyConfig{});
+  pol.set_stats(some_stats(o));
+  policy::PolicyObservation obs = observation(o, 1);
+  for (auto& image : obs.images) image = img;
+  const ActInputs in = pol.make_inputs(obs);
+  EXPECT_TRUE(torch::allclose(in.images[0][o.num_cameras() - 1], same));
+  EXPECT_FALSE(torch::allclose(in.images[0][0], same));
 }
 
 TEST(ActPolicy, CheckpointKeepsWeightsAndStats) {

@@ -29,6 +29,7 @@ Json tiny_policy_config(const Json& tactile) {
                 {"cameras", {"global"}},
                 {"image_height", 32},
                 {"image_width", 32},
+                {"image_crops", {{"global", {0.25, 0.0, 1.0, 0.75}}}},
                 {"qpos_dim", 16},
                 {"qvel_dim", 16},
                 {"action_dim", 16},
@@ -96,6 +97,10 @@ TEST_F(PolicyBundle, ManifestDescribesThePolicy) {
   EXPECT_EQ(policy["chunk_size"], 5);
   EXPECT_TRUE(policy["temporal_ensemble"].get<bool>());
   EXPECT_EQ(policy["action_frame"], "relative");
+  const Json crop = Json::array({0.25, 0.0, 1.0, 0.75});
+  EXPECT_EQ(policy["inputs"][0]["crop"], crop) << policy["inputs"].dump();
+  EXPECT_EQ(load_json_file(root_->file("bundle/policy/config.json"))["model"]["image_crops"],
+            Json({{"global", crop}}));
   EXPECT_GT(policy["num_params"].get<int64_t>(), 0);
   EXPECT_TRUE(policy["tensors"].contains("normalizer.action_mean"));
   EXPECT_TRUE(manifest["files"].contains("policy/weights.pt")) << manifest["files"].dump();
