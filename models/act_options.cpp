@@ -11,10 +11,6 @@ void demand_positive(const std::string& source, const char* field, int64_t value
   }
 }
 
-Json crop_to_json(const ImageCrop& c) {
-  return Json::array({c.top, c.left, c.bottom, c.right});
-}
-
 std::map<std::string, ImageCrop> crops_from_json(const Json& raw, const std::string& source,
                                                  const std::string& path) {
   std::map<std::string, ImageCrop> crops;
@@ -110,7 +106,7 @@ void ActOptions::validate(const std::string& source) const {
           c.left < c.right && c.right <= 1.0)) {
       config_value_error(source, path,
                          "0 <= top < bottom <= 1 and 0 <= left < right <= 1 (frame fractions)",
-                         crop_to_json(c).dump());
+                         to_json(c).dump());
     }
   }
   if (!backbone_weights.empty() && cameras.empty()) {
@@ -156,9 +152,13 @@ ActOptions act_options_from_json(JsonFields f) {
   return o;
 }
 
+Json to_json(const ImageCrop& c) {
+  return Json::array({c.top, c.left, c.bottom, c.right});
+}
+
 Json to_json(const ActOptions& o) {
   Json crops = Json::object();
-  for (const auto& [camera, c] : o.image_crops) crops[camera] = crop_to_json(c);
+  for (const auto& [camera, c] : o.image_crops) crops[camera] = to_json(c);
   return Json{{"type", "act"},
               {"cameras", o.cameras},
               {"image_height", o.image_height},

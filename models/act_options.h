@@ -85,5 +85,7 @@ struct ActOptions {
 /// Reads the "model" object; "type" must be "act".
 ActOptions act_options_from_json(JsonFields fields);
 Json to_json(const ActOptions& options);
+/// [top, left, bottom, right], as in model.image_crops.
+Json to_json(const ImageCrop& crop);
 
 }  // namespace craft::models

@@ -99,10 +99,9 @@ PolicyExport export_policy(const std::string& run_dir, const std::string& checkp
   for (const auto& [name, tensor] : out.weights) shapes[name] = tensor.sizes().vec();
   Json inputs = Json::array();
   for (int64_t c = 0; c < model.num_cameras(); ++c) {
-    const models::ImageCrop crop = model.crop_of(c);
     inputs.push_back({{"name", "images/" + model.cameras[static_cast<size_t>(c)]},
                       {"shape", {-1, -1, 3}},
-                      {"crop", {crop.top, crop.left, crop.bottom, crop.right}},
+                      {"crop", models::to_json(model.crop_of(c))},
                       {"resized_to", {model.image_height, model.image_width}}});
   }
   inputs.push_back({{"name", "qpos"}, {"shape", {model.qpos_dim}}});

@@ -159,6 +159,27 @@ TEST(PolicyDataset, RelativeChunksAreTargetsMinusTheQueryQpos) {
   EXPECT_TRUE(in.is_pad[0][7].item<bool>());
 }
 
+TEST(PolicyDataset, ImageCropsMatchThePolicysPreprocessing) {
+  const std::string dir = temp_dir();
+  write_episode(dir + "/ep0.hdf5", synthetic_episode(6, 3, "sufficient"));
+  models::ActOptions o = tiny_model(false);
+  o.image_crops["left_wrist"] = {0.25, 0.25, 0.75, 0.75};
+  PolicyDataset data({dir + "/ep0.hdf5"}, o, tiny_data());
+  const models::ActInputs in = data.batch({4}, data.compute_stats(), torch::kCPU);
+  const Episode ep = read_episode(dir + "/ep0.hdf5");
+  // What the policy makes of step 4's frame at a query.
+  const auto query_image = [&](int64_t c, const models::ImageCrop& crop) {
+    const NdArray<uint8_t>& frames = ep.images.at(o.cameras[static_cast<size_t>(c)]);
+    const torch::Tensor frame =
+        torch::from_blob(const_cast<uint8_t*>(frames.row(4)), {24, 32, 3}, torch::kUInt8);
+    return policy::preprocess_images(frame, 32, 32, crop);
+  };
+  for (int64_t c = 0; c < o.num_cameras(); ++c) {
+    EXPECT_TRUE(torch::equal(in.images[0][c], query_image(c, o.crop_of(c)))) << c;
+  }
+  EXPECT_FALSE(torch::equal(in.images[0][1], query_image(1, {})));
+}
+
 TEST(PolicyDataset, StatisticsAreActsClippedUnbiasedStd) {
   const std::string dir = temp_dir();
   Episode ep = synthetic_episode(10, 3, "sufficient");
