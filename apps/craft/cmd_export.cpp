@@ -3,6 +3,7 @@
 #include <iostream>
 
 #include "cli.h"
+#include "core/text.h"
 #include "runtime/export.h"
 
 namespace craft::cli {
@@ -27,6 +28,9 @@ void register_export(CLI::App& root, CommandTable& table) {
       ->check(CLI::NonNegativeNumber);
   app->add_flag("--no-recovery", *no_recovery,
                 "bundle with the recovery switch off (failures are only reported)");
+  app->add_option("--set", options->overrides,
+                  "change an inference setting in the bundled configs: key=value, key one of " +
+                      join(runtime::kExportOverridableKeys) + " (repeatable)");
   app->add_option("--out", options->out_dir, "bundle folder to create")->required();
   table.add(app, [options, no_recovery]() {
     options->recovery_enabled = !*no_recovery;

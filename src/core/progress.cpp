@@ -8,6 +8,17 @@
 
 namespace craft {
 
+std::string format_rate(double units_per_s, const std::string& unit) {
+  char text[96];
+  if (units_per_s >= 1.0 || units_per_s <= 0.0) {
+    std::snprintf(text, sizeof text, "%.1f %s/s", units_per_s, unit.c_str());
+  } else {
+    // Slow work (a 30 s rollout) would read "0.0 rollout/s"; the time per unit says more.
+    return format_duration(1.0 / units_per_s) + "/" + unit;
+  }
+  return text;
+}
+
 Progress::Progress(std::string label, int64_t total, std::string unit, bool enabled)
     : label_(std::move(label)),
       unit_(std::move(unit)),
@@ -23,6 +34,16 @@ Progress::~Progress() {
 
 double Progress::elapsed_s() const {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
+}
+
+void Progress::start_at(int64_t done) {
+  initial_ = std::clamp<int64_t>(done, 0, total_);
+  done_ = std::max(done_, initial_);
+}
+
+double Progress::rate_per_s() const {
+  const double elapsed = elapsed_s();
+  return elapsed > 0 ? static_cast<double>(done_ - initial_) / elapsed : 0.0;
 }
 
 void Progress::update(int64_t done, const std::string& note) {
@@ -47,12 +68,12 @@ void Progress::finish(const std::string& note) {
 void Progress::draw(bool final_line) {
   const double elapsed = elapsed_s();
   const double fraction = static_cast<double>(done_) / static_cast<double>(total_);
-  const double rate = elapsed > 0 ? static_cast<double>(done_) / elapsed : 0.0;
+  const double rate = rate_per_s();
   const double eta = rate > 0 ? static_cast<double>(total_ - done_) / rate : -1.0;
-  char stats[160];
-  std::snprintf(stats, sizeof stats, "%lld/%lld %s  %.1f %s/s  %s %s",
-                static_cast<long long>(done_), static_cast<long long>(total_), unit_.c_str(), rate,
-                unit_.c_str(), final_line ? "elapsed" : "ETA",
+  char stats[200];
+  std::snprintf(stats, sizeof stats, "%lld/%lld %s  %s  %s %s", static_cast<long long>(done_),
+                static_cast<long long>(total_), unit_.c_str(), format_rate(rate, unit_).c_str(),
+                final_line ? "elapsed" : "ETA",
                 format_duration(final_line ? elapsed : eta).c_str());
   if (tty_) {
     constexpr int kWidth = 28;

@@ -2,10 +2,12 @@
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <filesystem>
 
 #include "core/fs.h"
+#include "core/text.h"
 #include "datasets/episode.h"
 #include "estimator/estimator_config.h"
 #include "estimator/estimator_model.h"
@@ -22,9 +24,50 @@
 
 namespace craft::runtime {
 
+const std::vector<std::string> kExportOverridableKeys = {
+    "online.ema_alpha", "online.duration_ms", "policy.n_action_steps", "policy.temporal_ensemble",
+    "policy.temporal_ensemble_coeff"};
+
 namespace {
 
 namespace fs = std::filesystem;
+
+struct ExportOverrides {
+  std::vector<std::string> estimator;
+  std::vector<std::string> policy;
+};
+
+ExportOverrides split_export_overrides(const std::vector<std::string>& overrides, bool learned) {
+  ExportOverrides out;
+  for (const std::string& assignment : overrides) {
+    const size_t eq = assignment.find('=');
+    const std::string key = assignment.substr(0, eq);
+    const auto& allowed = kExportOverridableKeys;
+    if (eq == std::string::npos ||
+        std::find(allowed.begin(), allowed.end(), key) == allowed.end()) {
+      throw UsageError("--set " + assignment + ": expected key=value with key one of " +
+                       join(allowed) + " (inference settings; the rest is fixed by training), " +
+                       "found " + (eq == std::string::npos ? "no '='" : "'" + key + "'"));
+    }
+    if (key.rfind("policy.", 0) == 0) {
+      if (!learned) {
+        throw UsageError("--set " + assignment +
+                         ": expected a learned policy (--policy RUN) for a policy setting, "
+                         "found --policy scripted");
+      }
+      out.policy.push_back(assignment);
+    } else {
+      out.estimator.push_back(assignment);
+    }
+  }
+  return out;
+}
+
+/// Where a config's values came from, for validation errors: the file alone, or the file
+/// changed by --set (so a bad override is not blamed on a file that does not contain it).
+std::string config_source(const std::string& path, const std::vector<std::string>& overrides) {
+  return overrides.empty() ? path : path + " with --set " + join(overrides, " --set ");
+}
 
 double training_tactile_rate(const Json& run, const EstimatorConfig& config,
                              const std::string& run_dir) {
@@ -68,6 +111,7 @@ struct PolicyExport {
 };
 
 PolicyExport export_policy(const std::string& run_dir, const std::string& checkpoint_override,
+                           const std::vector<std::string>& overrides,
                            const EstimatorConfig& estimator, double rate_hz, int64_t action_dim) {
   const std::string config_path = run_file(run_dir, kRunConfigFile);
   if (!fs::exists(config_path)) {
@@ -76,8 +120,9 @@ PolicyExport export_policy(const std::string& run_dir, const std::string& checkp
   }
   PolicyExport out;
   out.config = load_json_file(config_path);
+  apply_overrides(out.config, overrides);
   const policy::PolicyRunConfig config =
-      policy::policy_run_config_from_json(out.config, config_path);
+      policy::policy_run_config_from_json(out.config, config_source(config_path, overrides));
   const models::ActOptions& model = config.model;
   if (model.action_dim != action_dim || model.qpos_dim != action_dim) {
     throw Error(config_path + ": model.action_dim/qpos_dim: expected " +
@@ -155,8 +200,12 @@ Json export_bundle(const ExportOptions& options) {
   if (!fs::exists(config_path)) {
     throw Error(run_dir + ": expected an estimator run folder (config.json), found none");
   }
-  const Json run_config = load_json_file(config_path);
-  const EstimatorConfig config = estimator_config_from_json(run_config, config_path);
+  const bool learned = options.policy != "scripted";
+  const ExportOverrides overrides = split_export_overrides(options.overrides, learned);
+  Json run_config = load_json_file(config_path);
+  apply_overrides(run_config, overrides.estimator);
+  const EstimatorConfig config =
+      estimator_config_from_json(run_config, config_source(config_path, overrides.estimator));
   const Json run = load_json_file(run_file(run_dir, kRunInfoFile));
   const double rate_hz = options.tactile_rate_hz > 0 ? options.tactile_rate_hz
                                                      : training_tactile_rate(run, config, run_dir);
@@ -180,11 +229,10 @@ Json export_bundle(const ExportOptions& options) {
   const std::string recovery_source =
       options.recovery_file.empty() ? sim::default_recovery_path() : options.recovery_file;
   load_recovery_trajectory(recovery_source, static_cast<int64_t>(joint_names.size()));
-  const bool learned = options.policy != "scripted";
   PolicyExport policy;
   if (learned) {
-    policy = export_policy(options.policy, options.policy_checkpoint, config, rate_hz,
-                           static_cast<int64_t>(joint_names.size()));
+    policy = export_policy(options.policy, options.policy_checkpoint, overrides.policy, config,
+                           rate_hz, static_cast<int64_t>(joint_names.size()));
   } else {
     policy.entry = {{"type", "external"},
                     {"description",
@@ -217,35 +265,36 @@ Json export_bundle(const ExportOptions& options) {
   for (const auto& [name, tensor] : weights) shapes[name] = tensor.sizes().vec();
   ModeSwitchConfig mode_switch;
   mode_switch.recovery_enabled = options.recovery_enabled;
-  Json manifest = {{"models",
-                    {{"estimator",
-                      {{"type", config.model.type},
-                       {"config", "estimator/config.json"},
-                       {"weights", "estimator/weights.pt"},
-                       {"checkpoint", checkpoint},
-                       {"num_params", count_parameters(*net.module)},
-                       {"input",
-                        {{"name", config.model.uses_scalograms() ? "scalograms" : "bandpassed"},
-                         {"shape", sample_shape}}},
-                       {"output", {{"name", "logits"}, {"shape", {kNumAffordances}}}},
-                       {"tensors", to_json(shapes)}}},
-                     {"policy", policy.entry}}},
-                   {"io",
-                    {{"action_dim", joint_names.size()},
-                     {"joint_names", joint_names},
-                     {"joint_order", action_names_source},
-                     {"control_rate_hz", kDefaultControlRateHz},
-                     {"tactile_rate_hz", rate_hz},
-                     {"tactile",
-                      {{"name", "tactile"},
-                       {"shape", {-1, kTactileSensors, kMagnetometersPerSensor}},
-                       {"units", "uT (field magnitude)"}}},
-                     {"classes", affordance_names()}}},
-                   {"transform", signals::to_json(config.signals.resolved(rate_hz, config_path))},
-                   {"filter", to_json(config.online)},
-                   {"mode_switch", to_json(mode_switch)},
-                   {"recovery", {{"file", "recovery.json"}, {"source", recovery_source}}},
-                   {"source", {{"estimator_run", run_dir}, {"run", run}}}};
+  Json manifest = {
+      {"models",
+       {{"estimator",
+         {{"type", config.model.type},
+          {"config", "estimator/config.json"},
+          {"weights", "estimator/weights.pt"},
+          {"checkpoint", checkpoint},
+          {"num_params", count_parameters(*net.module)},
+          {"input",
+           {{"name", config.model.uses_scalograms() ? "scalograms" : "bandpassed"},
+            {"shape", sample_shape}}},
+          {"output", {{"name", "logits"}, {"shape", {kNumAffordances}}}},
+          {"tensors", to_json(shapes)}}},
+        {"policy", policy.entry}}},
+      {"io",
+       {{"action_dim", joint_names.size()},
+        {"joint_names", joint_names},
+        {"joint_order", action_names_source},
+        {"control_rate_hz", kDefaultControlRateHz},
+        {"tactile_rate_hz", rate_hz},
+        {"tactile",
+         {{"name", "tactile"},
+          {"shape", {-1, kTactileSensors, kMagnetometersPerSensor}},
+          {"units", "uT (field magnitude)"}}},
+        {"classes", affordance_names()}}},
+      {"transform", signals::to_json(config.signals.resolved(rate_hz, config_path))},
+      {"filter", to_json(config.online)},
+      {"mode_switch", to_json(mode_switch)},
+      {"recovery", {{"file", "recovery.json"}, {"source", recovery_source}}},
+      {"source", {{"estimator_run", run_dir}, {"run", run}, {"overrides", options.overrides}}}};
   write_manifest(temp.path, manifest, files);
 
   std::error_code ec;

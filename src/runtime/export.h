@@ -5,6 +5,7 @@
 // and the recovery trajectory.
 
 #include <string>
+#include <vector>
 
 #include "core/config.h"
 
@@ -22,7 +23,15 @@ struct ExportOptions {
   std::string out_dir;            ///< refused when it exists and is not empty
   double tactile_rate_hz = 0.0;   ///< 0 = the rate of the run's training data
   bool recovery_enabled = true;   ///< written as the bundle's mode_switch.recovery_enabled
+  /// `key=value` changes to inference-only settings (kExportOverridableKeys), written into the
+  /// bundled configs: the filter can be retuned, or a policy switched between chunk queue and
+  /// temporal ensembling, without retraining. Training settings are refused (UsageError).
+  std::vector<std::string> overrides;
 };
+
+/// The settings `craft export --set` may change: online.* go to the estimator's config,
+/// policy.* to the policy's.
+extern const std::vector<std::string> kExportOverridableKeys;
 
 /// Writes the bundle into a temporary sibling folder and renames it into place; returns the
 /// manifest.

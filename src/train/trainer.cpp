@@ -265,7 +265,7 @@ TrainSummary run_training(TrainTask& task, const TrainerConfig& config,
   MetricsLog log(run_file(options.run_dir, kRunMetricsFile), options.resume ? state.step : -1);
 
   Progress progress("train", total, "step", options.progress);
-  progress.update(state.step);
+  progress.start_at(state.step);
   const auto session_start = std::chrono::steady_clock::now();
   auto interval_start = session_start;
   const double elapsed_before = state.elapsed_s;

@@ -1,7 +1,8 @@
 // Learned-policy bundles: a tiny CACT(SA+RA) with relative actions and an estimator trained here,
 // exported together; the runtime's actions equal the offline policy's on the same inputs, missing
 // camera frames hold the command, SA settings that differ from the estimator's are refused at
-// export, and the bundle drives the simulator through `craft rollout --bundle`.
+// export, `craft export --set` changes inference settings only, and the bundle drives the
+// simulator through `craft rollout --bundle`.
 
 #include <gtest/gtest.h>
 #include <torch/torch.h>
@@ -209,6 +210,49 @@ TEST_F(PolicyBundle, OtherSaSettingsThanTheEstimatorsAreRefused) {
   EXPECT_EQ(r.exit_code, 1) << r.err;
   EXPECT_NE(r.err.find("data.tactile.sa_height"), std::string::npos) << r.err;
   EXPECT_FALSE(path_exists(root_->file("bundle16")));
+}
+
+TEST_F(PolicyBundle, ExportSetChangesInferenceSettingsOnly) {
+  const std::string base =
+      "export --estimator " + root_->file("estimator") + " --policy " + root_->file("policy");
+  auto r = test::run_craft(base +
+                           " --set online.duration_ms=400 --set policy.temporal_ensemble=false"
+                           " --set policy.n_action_steps=3 --out " +
+                           root_->file("bundle_set"));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const Json manifest = load_json_file(root_->file("bundle_set/manifest.json"));
+  EXPECT_EQ(manifest["filter"]["duration_ms"], 400.0);
+  EXPECT_FALSE(manifest["models"]["policy"]["temporal_ensemble"].get<bool>());
+  EXPECT_EQ(manifest["models"]["policy"]["n_action_steps"], 3);
+  EXPECT_EQ(manifest["source"]["overrides"].size(), 3u) << manifest["source"].dump();
+  const Json policy = load_json_file(root_->file("bundle_set/policy/config.json"));
+  EXPECT_EQ(policy["policy"]["n_action_steps"], 3);
+  EXPECT_EQ(policy["model"], load_json_file(root_->file("policy/config.json"))["model"]);
+  EXPECT_EQ(
+      load_json_file(root_->file("bundle_set/estimator/config.json"))["online"]["duration_ms"],
+      400.0);
+  std::unique_ptr<Runtime> rt;
+  const Status s = Runtime::load(root_->file("bundle_set"), {}, &rt);
+  EXPECT_TRUE(s.ok()) << s.message;
+
+  // Training settings, a policy setting without a learned policy, and a bad value are refused
+  // before anything is written.
+  r = test::run_craft(base + " --set model.d_model=64 --out " + root_->file("bundle_model"));
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  EXPECT_NE(r.err.find("found 'model.d_model'"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("online.duration_ms"), std::string::npos) << r.err;
+  EXPECT_FALSE(path_exists(root_->file("bundle_model")));
+  r = test::run_craft("export --estimator " + root_->file("estimator") +
+                      " --set policy.n_action_steps=3 --out " + root_->file("bundle_scripted"));
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  EXPECT_NE(r.err.find("found --policy scripted"), std::string::npos) << r.err;
+  EXPECT_FALSE(path_exists(root_->file("bundle_scripted")));
+  r = test::run_craft(base + " --set online.duration_ms=-5 --out " + root_->file("bundle_bad"));
+  EXPECT_EQ(r.exit_code, 1) << r.err;
+  EXPECT_NE(r.err.find("with --set online.duration_ms=-5: online.duration_ms: expected >= 0"),
+            std::string::npos)
+      << r.err;
+  EXPECT_FALSE(path_exists(root_->file("bundle_bad")));
 }
 
 TEST_F(PolicyBundle, DrivesTheSimulatorThroughTheRuntime) {
