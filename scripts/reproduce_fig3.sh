@@ -7,6 +7,8 @@
 #
 # Usage: scripts/reproduce_fig3.sh OUT [--episodes N] [--rollouts N] [--size cpu|full]
 #          [--set key=value]...       (goes to every policy config)
+#          [--export-set key=value]...  (goes to every craft export: inference settings such as
+#                                      policy.n_action_steps or online.duration_ms)
 #          [--sim-set key=value]...   (SimConfig overrides for generate and rollout; the first
 #                                      replaces the defaults below)
 # The three CPU trainings of 3200 steps took 64 min (ACT) and 81 min (each CACT) side by side on
@@ -14,7 +16,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 if [[ $# -lt 1 || $1 == -* ]]; then
-  sed -n '2,13p' "$0" >&2
+  sed -n '2,15p' "$0" >&2
   exit 2
 fi
 out=$1
@@ -23,6 +25,7 @@ episodes=100
 rollouts=10
 size=cpu
 sets=()
+export_sets=()
 # The screw sits in a fixture: 1 mm of position jitter instead of the simulator's default 2 mm,
 # because the bit seats within 1.5 mm and a CPU-sized policy sees the head at 64x80 pixels.
 # The demonstrations carry DART-style perturbations of the approach, so that the policies see how
@@ -36,6 +39,7 @@ while [[ $# -gt 0 ]]; do
     --rollouts) rollouts=$2; shift 2 ;;
     --size) size=$2; shift 2 ;;
     --set) sets+=(--set "$2"); shift 2 ;;
+    --export-set) export_sets+=(--set "$2"); shift 2 ;;
     --sim-set)
       if [[ $sim_default == 1 ]]; then sim_sets=(); sim_default=0; fi
       sim_sets+=(--set "$2"); shift 2 ;;
@@ -86,7 +90,7 @@ for variant in act cact_sa cact_sa_ra; do
   bundle=$out/bundles/$variant
   [[ -f $bundle/manifest.json ]] ||
     "$craft" export --estimator "$out/runs/estimator" --policy "$run" "${recovery[@]}" \
-      --out "$bundle"
+      "${export_sets[@]}" --out "$bundle"
   for torque in sufficient insufficient; do
     dir=$out/rollouts/$variant/$torque
     duration=()

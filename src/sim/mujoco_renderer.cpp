@@ -46,31 +46,33 @@ EGLDisplay shared_display() {
 
 MujocoRenderer::MujocoRenderer(mjModel* model, int width, int height)
     : width_(width), height_(height), flipped_(static_cast<size_t>(width * height * 3)) {
-  {
-    std::lock_guard<std::mutex> lock(egl_mutex());
-    display_ = shared_display();
-    const EGLint config_attribs[] = {EGL_SURFACE_TYPE,
-                                     EGL_PBUFFER_BIT,
-                                     EGL_RED_SIZE,
-                                     8,
-                                     EGL_GREEN_SIZE,
-                                     8,
-                                     EGL_BLUE_SIZE,
-                                     8,
-                                     EGL_DEPTH_SIZE,
-                                     24,
-                                     EGL_RENDERABLE_TYPE,
-                                     EGL_OPENGL_BIT,
-                                     EGL_NONE};
-    EGLConfig config;
-    EGLint num = 0;
-    if (!eglChooseConfig(display_, config_attribs, &config, 1, &num) || num < 1) {
-      throw Error("EGL: no RGB8/depth24 OpenGL config on the surfaceless display");
-    }
-    if (!eglBindAPI(EGL_OPENGL_API)) throw Error("EGL: cannot bind the desktop OpenGL API");
-    context_ = eglCreateContext(display_, config, EGL_NO_CONTEXT, nullptr);
-    if (context_ == EGL_NO_CONTEXT) throw Error("EGL: cannot create an OpenGL context");
+  // A rollout with two workers once segfaulted inside Mesa's swrast_dri.so in its first seconds,
+  // while the workers set up their contexts. Setup and teardown (eglMakeCurrent, mjr_makeContext,
+  // mjr_freeContext) are therefore serialised like the EGL calls; rendering runs unlocked, one
+  // context per thread.
+  std::lock_guard<std::mutex> lock(egl_mutex());
+  display_ = shared_display();
+  const EGLint config_attribs[] = {EGL_SURFACE_TYPE,
+                                   EGL_PBUFFER_BIT,
+                                   EGL_RED_SIZE,
+                                   8,
+                                   EGL_GREEN_SIZE,
+                                   8,
+                                   EGL_BLUE_SIZE,
+                                   8,
+                                   EGL_DEPTH_SIZE,
+                                   24,
+                                   EGL_RENDERABLE_TYPE,
+                                   EGL_OPENGL_BIT,
+                                   EGL_NONE};
+  EGLConfig config;
+  EGLint num = 0;
+  if (!eglChooseConfig(display_, config_attribs, &config, 1, &num) || num < 1) {
+    throw Error("EGL: no RGB8/depth24 OpenGL config on the surfaceless display");
   }
+  if (!eglBindAPI(EGL_OPENGL_API)) throw Error("EGL: cannot bind the desktop OpenGL API");
+  context_ = eglCreateContext(display_, config, EGL_NO_CONTEXT, nullptr);
+  if (context_ == EGL_NO_CONTEXT) throw Error("EGL: cannot create an OpenGL context");
   make_current();
   model->vis.global.offwidth = std::max(model->vis.global.offwidth, width);
   model->vis.global.offheight = std::max(model->vis.global.offheight, height);
@@ -88,10 +90,10 @@ MujocoRenderer::MujocoRenderer(mjModel* model, int width, int height)
 }
 
 MujocoRenderer::~MujocoRenderer() {
+  std::lock_guard<std::mutex> lock(egl_mutex());
   make_current();
   mjr_freeContext(&context_mj_);
   mjv_freeScene(&scene_);
-  std::lock_guard<std::mutex> lock(egl_mutex());
   eglMakeCurrent(display_, EGL_NO_SURFACE, EGL_NO_SURFACE, EGL_NO_CONTEXT);
   eglDestroyContext(display_, context_);
 }
