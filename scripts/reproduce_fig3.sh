@@ -8,7 +8,8 @@
 # Usage: scripts/reproduce_fig3.sh OUT [--episodes N] [--rollouts N] [--size cpu|full]
 #          [--set key=value]...       (goes to every policy config)
 #          [--export-set key=value]...  (goes to every craft export: inference settings such as
-#                                      policy.n_action_steps or online.duration_ms)
+#                                      policy.n_action_steps or online.duration_ms; existing
+#                                      bundles and rollouts in OUT are kept, so use a new OUT)
 #          [--sim-set key=value]...   (SimConfig overrides for generate and rollout; the first
 #                                      replaces the defaults below)
 # The three CPU trainings of 3200 steps took 64 min (ACT) and 81 min (each CACT) side by side on
@@ -16,7 +17,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 if [[ $# -lt 1 || $1 == -* ]]; then
-  sed -n '2,15p' "$0" >&2
+  sed -n '2,16p' "$0" >&2
   exit 2
 fi
 out=$1

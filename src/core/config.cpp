@@ -179,6 +179,9 @@ void apply_override(Json& config, const std::string& assignment) {
     value = Json::parse(text);
   } catch (const Json::parse_error&) {
     value = text;
+  } catch (const Json::out_of_range&) {
+    throw UsageError("--set " + assignment + ": expected a number a double can hold, found '" +
+                     text + "'");
   }
   Json* node = &config;
   const auto parts = split(key, '.');

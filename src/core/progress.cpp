@@ -43,7 +43,8 @@ void Progress::start_at(int64_t done) {
 
 double Progress::rate_per_s() const {
   const double elapsed = elapsed_s();
-  return elapsed > 0 ? static_cast<double>(done_ - initial_) / elapsed : 0.0;
+  const int64_t done_here = std::max<int64_t>(done_ - initial_, 0);
+  return elapsed > 0 ? static_cast<double>(done_here) / elapsed : 0.0;
 }
 
 void Progress::update(int64_t done, const std::string& note) {

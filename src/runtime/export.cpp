@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cstdio>
 #include <filesystem>
+#include <set>
 
 #include "core/fs.h"
 #include "core/text.h"
@@ -39,6 +40,7 @@ struct ExportOverrides {
 
 ExportOverrides split_export_overrides(const std::vector<std::string>& overrides, bool learned) {
   ExportOverrides out;
+  std::set<std::string> seen;
   for (const std::string& assignment : overrides) {
     const size_t eq = assignment.find('=');
     const std::string key = assignment.substr(0, eq);
@@ -48,6 +50,10 @@ ExportOverrides split_export_overrides(const std::vector<std::string>& overrides
       throw UsageError("--set " + assignment + ": expected key=value with key one of " +
                        join(allowed) + " (inference settings; the rest is fixed by training), " +
                        "found " + (eq == std::string::npos ? "no '='" : "'" + key + "'"));
+    }
+    if (!seen.insert(key).second) {
+      throw UsageError("--set " + assignment + ": expected each key once, found '" + key +
+                       "' twice");
     }
     if (key.rfind("policy.", 0) == 0) {
       if (!learned) {

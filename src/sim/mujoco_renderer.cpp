@@ -47,9 +47,10 @@ EGLDisplay shared_display() {
 MujocoRenderer::MujocoRenderer(mjModel* model, int width, int height)
     : width_(width), height_(height), flipped_(static_cast<size_t>(width * height * 3)) {
   // A rollout with two workers once segfaulted inside Mesa's swrast_dri.so in its first seconds,
-  // while the workers set up their contexts. Setup and teardown (eglMakeCurrent, mjr_makeContext,
-  // mjr_freeContext) are therefore serialised like the EGL calls; rendering runs unlocked, one
-  // context per thread.
+  // while the workers set up their contexts. Setup and teardown (the first eglMakeCurrent,
+  // mjr_makeContext, mjr_freeContext) are therefore serialised like the EGL calls. Rendering runs
+  // unlocked: each renderer stays on the thread that made it, so render() finds its context
+  // current and makes no EGL call.
   std::lock_guard<std::mutex> lock(egl_mutex());
   display_ = shared_display();
   const EGLint config_attribs[] = {EGL_SURFACE_TYPE,
@@ -91,7 +92,9 @@ MujocoRenderer::MujocoRenderer(mjModel* model, int width, int height)
 
 MujocoRenderer::~MujocoRenderer() {
   std::lock_guard<std::mutex> lock(egl_mutex());
-  make_current();
+  // Not make_current(): a destructor must not throw. Should this fail, the GL objects go with
+  // eglDestroyContext below.
+  eglMakeCurrent(display_, EGL_NO_SURFACE, EGL_NO_SURFACE, context_);
   mjr_freeContext(&context_mj_);
   mjv_freeScene(&scene_);
   eglMakeCurrent(display_, EGL_NO_SURFACE, EGL_NO_SURFACE, EGL_NO_CONTEXT);

@@ -97,6 +97,8 @@ TEST(Overrides, MalformedAssignmentsAreUsageErrors) {
   EXPECT_THROW(apply_override(j, "train.steps"), UsageError);
   EXPECT_THROW(apply_override(j, "=3"), UsageError);
   EXPECT_THROW(apply_override(j, "train..x=3"), UsageError);
+  // Valid JSON that no double holds: nlohmann's out_of_range, not a parse error.
+  EXPECT_THROW(apply_override(j, "lr=1e999"), UsageError);
   try {
     apply_override(j, "train.steps=3");
     FAIL();

@@ -14,12 +14,21 @@ TEST(Progress, RateExcludesTheUnitsDoneBeforeStartAt) {
   Progress progress("train", 100, "step", /*enabled=*/false);
   progress.start_at(50);
   progress.update(60);
-  const double pause_s = 0.02;
-  std::this_thread::sleep_for(std::chrono::duration<double>(pause_s));
+  std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  // Bracketed by two clock reads, the rate of the 10 new units is exact whatever the load; all
+  // 60 units would be 6 times too fast.
+  const double before_s = progress.elapsed_s();
   const double rate = progress.rate_per_s();
-  EXPECT_GT(rate, 0.0);
-  // At least pause_s has elapsed for the 10 new units; 60 units would give 3000 /s.
-  EXPECT_LE(rate, 10.0 / pause_s);
+  const double after_s = progress.elapsed_s();
+  EXPECT_GE(rate, 10.0 / after_s);
+  EXPECT_LE(rate, 10.0 / before_s);
+}
+
+TEST(Progress, UnitsBelowStartAtGiveNoNegativeRate) {
+  Progress progress("train", 100, "step", /*enabled=*/false);
+  progress.start_at(50);
+  progress.update(40);
+  EXPECT_EQ(progress.rate_per_s(), 0.0);
 }
 
 TEST(Progress, StartAtIsClampedToTheTotal) {

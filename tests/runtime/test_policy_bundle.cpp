@@ -8,6 +8,7 @@
 #include <torch/torch.h>
 
 #include <cmath>
+#include <filesystem>
 
 #include "core/config.h"
 #include "core/fs.h"
@@ -247,12 +248,32 @@ TEST_F(PolicyBundle, ExportSetChangesInferenceSettingsOnly) {
   EXPECT_EQ(r.exit_code, 2) << r.err;
   EXPECT_NE(r.err.find("found --policy scripted"), std::string::npos) << r.err;
   EXPECT_FALSE(path_exists(root_->file("bundle_scripted")));
+  r = test::run_craft(base + " --set online.duration_ms=1 --set online.duration_ms=2 --out " +
+                      root_->file("bundle_twice"));
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  EXPECT_NE(r.err.find("found 'online.duration_ms' twice"), std::string::npos) << r.err;
+  r = test::run_craft(base + " --set online.duration_ms=1e999 --out " + root_->file("bundle_inf"));
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  EXPECT_NE(r.err.find("found '1e999'"), std::string::npos) << r.err;
+  // Values are checked by training's validation (exit 1, as in craft train), on both configs.
   r = test::run_craft(base + " --set online.duration_ms=-5 --out " + root_->file("bundle_bad"));
   EXPECT_EQ(r.exit_code, 1) << r.err;
   EXPECT_NE(r.err.find("with --set online.duration_ms=-5: online.duration_ms: expected >= 0"),
             std::string::npos)
       << r.err;
-  EXPECT_FALSE(path_exists(root_->file("bundle_bad")));
+  r = test::run_craft(base +
+                      " --set policy.temporal_ensemble=false --set policy.n_action_steps=99"
+                      " --out " +
+                      root_->file("bundle_bad"));
+  EXPECT_EQ(r.exit_code, 1) << r.err;
+  EXPECT_NE(r.err.find("--set policy.n_action_steps=99: policy.n_action_steps: expected in [0, "),
+            std::string::npos)
+      << r.err;
+  for (const auto& entry : std::filesystem::directory_iterator(root_->path())) {
+    const std::string name = entry.path().filename().string();
+    EXPECT_TRUE(name.rfind("bundle_", 0) != 0 || name == "bundle_set") << name;
+    EXPECT_EQ(name.find(".tmp."), std::string::npos) << name;
+  }
 }
 
 TEST_F(PolicyBundle, DrivesTheSimulatorThroughTheRuntime) {
