@@ -177,7 +177,8 @@
                         <geom class="gripper" type="box" size="0.006 0.012 0.006" pos="-0.012 0 0.004" material="right_arm_light" mass="0.02"/>
                       </body>
                       <site name="right_tcp" pos="0 0 0.052" size="0.002"/>
-                      <camera name="right_wrist" pos="0 -0.065 0.02" xyaxes="1 0 0 0 -0.958 0.287" fovy="70"/>
+                      <!-- Aimed between the fingers, so that the loose screw stays in view until they close. -->
+                      <camera name="right_wrist" pos="0 -0.05 0" xyaxes="1 0 0 0 -0.766 0.643" fovy="70"/>
                     </body>
                   </body>
                 </body>

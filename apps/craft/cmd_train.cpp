@@ -22,6 +22,7 @@ void register_train(CLI::App& root, CommandTable& table) {
     std::vector<std::string> set;
     bool resume = false;
     int64_t stop_after = 0;
+    std::string init;
   };
   auto args = std::make_shared<Args>();
   CLI::App* app = root.add_subcommand(
@@ -41,6 +42,9 @@ void register_train(CLI::App& root, CommandTable& table) {
                   "stop after this optimizer step (last.pt saved; continue with --resume); "
                   "0 = train to the end")
       ->capture_default_str();
+  app->add_option("--init", args->init,
+                  "policies: fine-tune from this run folder's last.pt (or this checkpoint "
+                  "file); the model config must match, optimizer and schedule start afresh");
   table.add(app, [args, &table]() {
     if (args->config.empty() && !args->resume) {
       throw UsageError("--config: expected a config file (required without --resume)");
@@ -65,11 +69,15 @@ void register_train(CLI::App& root, CommandTable& table) {
       options.progress = !table.globals().quiet;
       options.cli_threads = table.globals().threads;
       options.stop_at_step = args->stop_after;
+      options.init_from = args->init;
       std::cout << policy::train_policy_run(config, source, options).dump(2) << "\n";
       return 0;
     }
     if (kind != "estimator") {
       throw Error(source + ": kind: expected \"estimator\" or \"policy\", found \"" + kind + "\"");
+    }
+    if (!args->init.empty()) {
+      throw NotImplementedError("--init: fine-tuning an estimator");
     }
     EstimatorTrainOptions options;
     options.data_dir = args->data;

@@ -102,6 +102,19 @@ std::string file_name(const std::string& path) {
 
 Json train_policy_run(const Json& config, const std::string& source,
                       const PolicyTrainOptions& options) {
+  if (options.resume && !options.init_from.empty()) {
+    throw UsageError("--init: cannot be combined with --resume (the run's last.pt is used)");
+  }
+  // Checked before the run folder is made and the data loads (minutes on a large dataset).
+  std::string init_checkpoint;
+  if (!options.init_from.empty()) {
+    init_checkpoint = is_directory(options.init_from)
+                          ? run_file(options.init_from, kRunLastCheckpoint)
+                          : options.init_from;
+    if (!path_exists(init_checkpoint)) {
+      throw Error("--init: " + init_checkpoint + ": expected a checkpoint, found no such file");
+    }
+  }
   const RunStart start = open_run(options.out_dir, options.resume);
   const std::string& run_dir = start.dir;
   const PolicyRunConfig c = resolve_run_config<PolicyRunConfig>(
@@ -158,6 +171,13 @@ Json train_policy_run(const Json& config, const std::string& source,
 
   torch::manual_seed(trainer_config.base.seed);
   ActPolicyModule module(c.model);
+  Json init = nullptr;
+  if (!init_checkpoint.empty()) {
+    const int64_t init_step = load_checkpoint_weights(*module, init_checkpoint);
+    const std::string& checkpoint = init_checkpoint;
+    init = {{"checkpoint", checkpoint}, {"step", init_step}};
+  }
+  // After the init weights: the checkpoint carries the statistics of its own data.
   module->normalizer->set_stats(stats);
   Json run = {{"kind", "policy"},
               {"model", "act"},
@@ -174,6 +194,11 @@ Json train_policy_run(const Json& config, const std::string& source,
               {"val_episodes", split.val.size()},
               {"dataset_time_s", data_time_s},
               {"status", "running"}};
+  if (!init.is_null()) {
+    run["init_from"] = init;
+  } else if (options.resume && start.previous_run.contains("init_from")) {
+    run["init_from"] = start.previous_run.at("init_from");
+  }
   const std::string run_path = run_file(run_dir, kRunInfoFile);
   write_json_atomic(run_path, run);
 

@@ -17,6 +17,10 @@ struct PolicyTrainOptions {
   bool progress = true;
   int cli_threads = 0;       ///< the CLI's --threads (0 = compute.threads applies when > 0)
   int64_t stop_at_step = 0;  ///< stop after this step (last.pt saved); 0 = to the end
+  /// Fine-tuning: start from the weights of this checkpoint, or of this run folder's last.pt,
+  /// instead of a fresh initialisation (optimizer, schedule and step start afresh). The
+  /// normalisation statistics are this run's. "" = fresh weights. Not with resume.
+  std::string init_from;
   /// Validation uses at most this many held-out frames, evenly spaced.
   int64_t max_val_samples = 512;
 };

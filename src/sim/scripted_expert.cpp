@@ -33,6 +33,7 @@ constexpr double kHeadHalf_m = 0.003;        // head top to head centre
 constexpr double kShankBelowHead_m = 0.025;  // head centre to shank tip
 constexpr double kRightOpen_m = 0.03;
 constexpr double kRightClosed_m = 0.002;
+constexpr double kStartHold_s = 0.02;  // one control period
 
 }  // namespace
 
@@ -50,7 +51,6 @@ ScriptedExpert::ScriptedExpert(const UnscrewSim& sim, uint64_t seed, ExpertMode 
     : mode_(mode) {
   std::mt19937_64 rng(seed);
   std::uniform_real_distribution<double> uni(0.0, 1.0);
-  start_delay_s_ = 0.2 + 0.3 * uni(rng);
   approach_s_ = 1.4 + 0.4 * uni(rng);
   press_m_ = 0.004 + 0.002 * uni(rng);
   const Range& span = sim.config().slip_span_s;
@@ -63,6 +63,7 @@ ScriptedExpert::ScriptedExpert(const UnscrewSim& sim, uint64_t seed, ExpertMode 
   if (mode == ExpertMode::kDemonstration) {
     perturbation_m_ = 1e-3 * sim.config().demo.perturbation_mm;
     perturbation_tau_s_ = sim.config().demo.perturbation_tau_s;
+    release_dwell_s_ = sim.config().demo.release_dwell_s;
   }
   perturbation_rng_.seed(derive_seed(seed, 3));
   q_left_executed_ = q_left_;
@@ -71,7 +72,9 @@ ScriptedExpert::ScriptedExpert(const UnscrewSim& sim, uint64_t seed, ExpertMode 
   gripper_right_ = home[15];
   const auto left_now = sim.tcp_pose(Arm::kLeft).pos;
   const auto right_now = sim.tcp_pose(Arm::kRight).pos;
-  left_ = {left_now, left_now, 0.0, start_delay_s_};
+  // The left arm sets off at once: a random hold at the home pose would teach a policy a start
+  // that nothing in its observations tells (it sees the same frames for the whole hold).
+  left_ = {left_now, left_now, 0.0, kStartHold_s};
   right_ = {right_now, right_now, 0.0, 1.0};
 }
 
@@ -121,7 +124,7 @@ Action ScriptedExpert::act(const UnscrewSim& sim) {
     if (left_phase_ == "engage" && left_.done(t)) left_phase_ = "drive";
     if (left_phase_ == "drive") left_ = {above(-press_m_), above(-press_m_), t, 1e-3};
     if (truth.screw_released && released_at_s_ < 0.0) released_at_s_ = t;
-    const bool out_and_settled = released_at_s_ >= 0.0 && t - released_at_s_ > 0.1;
+    const bool out_and_settled = released_at_s_ >= 0.0 && t - released_at_s_ > release_dwell_s_;
     const bool slipped_enough = mode_ == ExpertMode::kDemonstration &&
                                 truth.clutch_slip_s - slip_at_drive_start_s_ >= slip_span_s_;
     const bool timed_out = t - drive_start_s_ > max_drive_s_;

@@ -80,13 +80,13 @@ class ScriptedExpert {
   double gripper_start_s_ = 0.0;
   double gripper_duration_s_ = 0.4;
   double gripper_left_ = 0.0125;
-  double start_delay_s_ = 0.3;
   double approach_s_ = 1.6;
   double press_m_ = 0.005;
   double slip_span_s_ = 2.0;
   double max_drive_s_ = 8.0;
   double drive_start_s_ = 0.0;
   double released_at_s_ = -1.0;
+  double release_dwell_s_ = 0.1;  ///< closed loop: 0.1 s; demonstrations: sim.demo.release_dwell_s
   double slip_at_drive_start_s_ = 0.0;
   std::array<double, 3> grasp_{};
   double perturbation_m_ = 0.0;

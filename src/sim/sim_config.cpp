@@ -80,6 +80,7 @@ DemoConfig demo_from_json(JsonFields f) {
   f.get("retry", c.retry);
   f.get("reset_delay_s", c.reset_delay_s);
   f.get("retry_episode_s", c.retry_episode_s);
+  f.get("release_dwell_s", c.release_dwell_s);
   f.finish();
   return c;
 }
@@ -89,7 +90,8 @@ Json demo_json(const DemoConfig& c) {
               {"perturbation_tau_s", c.perturbation_tau_s},
               {"retry", c.retry},
               {"reset_delay_s", c.reset_delay_s},
-              {"retry_episode_s", c.retry_episode_s}};
+              {"retry_episode_s", c.retry_episode_s},
+              {"release_dwell_s", c.release_dwell_s}};
 }
 
 }  // namespace
@@ -168,6 +170,10 @@ void SimConfig::validate(const std::string& source) const {
                        std::to_string(demo.reset_delay_s));
   }
   demand_positive(source, "sim.demo.retry_episode_s", demo.retry_episode_s);
+  if (demo.release_dwell_s < 0 || demo.release_dwell_s > 5.0) {
+    config_value_error(source, "sim.demo.release_dwell_s", "0..5 s",
+                       std::to_string(demo.release_dwell_s));
+  }
   if (tactile.rate_hz < 400.0 || tactile.rate_hz > 20000.0) {
     config_value_error(source, "sim.tactile.rate_hz", "400..20000 Hz (>= 400 Hz is required)",
                        std::to_string(tactile.rate_hz));

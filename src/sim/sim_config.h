@@ -51,6 +51,11 @@ struct DemoConfig {
   bool retry = false;
   double reset_delay_s = 1.0;
   double retry_episode_s = 25.0;  ///< length of the demonstrations that retry
+  /// How long the expert keeps the bit on the screw once it is out, before the lift. Longer
+  /// dwells leave a policy that runs its chunks open loop a margin to lift late rather than
+  /// early. (The closed-loop scripted policy always dwells 0.1 s: the estimators are trained
+  /// on demonstrations with the default.)
+  double release_dwell_s = 0.1;
 };
 
 struct SimConfig {

@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <filesystem>
 #include <random>
 #include <string>
 #include <vector>
@@ -297,6 +298,106 @@ TEST(PolicyRun, TrainsSavesStatsAndResumes) {
   load_checkpoint_weights(*pol.module(), run_file(out, "best.pt"));
   EXPECT_NEAR(pol.stats().action.mean[4], saved.action.mean[4], 1e-6);
   EXPECT_NEAR(pol.stats().sa.std[1], saved.sa.std[1], 1e-5);
+}
+
+TEST(PolicyRun, InitFineTunesFromAnotherRunWithItsOwnStatistics) {
+  auto write_data = [](float action_offset) {
+    const std::string dir = temp_dir();
+    for (int i = 0; i < 5; ++i) {
+      Episode ep = synthetic_episode(16, 40 + i, i % 2 ? "sufficient" : "insufficient");
+      for (auto& v : ep.action.data) v += action_offset;
+      write_episode(dir + "/ep" + std::to_string(i) + ".hdf5", ep);
+    }
+    return dir;
+  };
+  const std::string data_a = write_data(0.0f);
+  const std::string data_b = write_data(5.0f);
+  auto config = [](int64_t steps, double lr) {
+    return Json{{"kind", "policy"},
+                {"model", models::to_json(tiny_model(true))},
+                {"policy", {{"n_action_steps", 1}, {"temporal_ensemble", true}}},
+                {"data", policy::to_json(tiny_data())},
+                {"train",
+                 {{"steps", steps},
+                  {"batch_size", 4},
+                  {"lr", lr},
+                  {"log_every", 1},
+                  {"eval_every", steps},
+                  {"seed", 5u}}},
+                {"compute", {{"threads", 1}, {"device", "cpu"}}}};
+  };
+  const std::string root = temp_dir();
+  policy::PolicyTrainOptions a;
+  a.data_dir = data_a;
+  a.out_dir = root + "/a";
+  a.progress = false;
+  policy::train_policy_run(config(6, 1e-3), "test", a);
+
+  // One step at a vanishing learning rate: B's weights are A's, its statistics its own data's.
+  policy::PolicyTrainOptions b = a;
+  b.data_dir = data_b;
+  b.out_dir = root + "/b";
+  b.init_from = a.out_dir;
+  Json frozen = config(1, 1e-12);
+  frozen["model"]["lr_backbone"] = 1e-12;
+  const Json run = policy::train_policy_run(frozen, "test", b);
+  EXPECT_EQ(run.at("init_from").at("checkpoint"), run_file(a.out_dir, "last.pt"));
+  EXPECT_EQ(run.at("init_from").at("step"), 6);
+  policy::ActPolicy pol_a(tiny_model(true), {});
+  policy::ActPolicy pol_b(tiny_model(true), {});
+  policy::ActPolicy fresh(tiny_model(true), {});
+  load_checkpoint_weights(*pol_a.module(), run_file(a.out_dir, "last.pt"));
+  load_checkpoint_weights(*pol_b.module(), run_file(b.out_dir, "last.pt"));
+  const auto named_a = pol_a.module()->model->named_parameters();
+  const auto named_b = pol_b.module()->model->named_parameters();
+  const auto named_fresh = fresh.module()->model->named_parameters();
+  ASSERT_EQ(named_a.size(), named_b.size());
+  for (const auto& item : named_a) {
+    const torch::Tensor& wb = named_b[item.key()];
+    EXPECT_LT((item.value() - wb).abs().max().item<double>(), 1e-6) << item.key();
+  }
+  // A's training moved its weights away from a fresh initialisation, so the match above is
+  // A's, not the seed's.
+  EXPECT_GT((named_a["action_head.weight"] - named_fresh["action_head.weight"])
+                .abs()
+                .max()
+                .item<double>(),
+            1e-4);
+  const policy::NormStats stats_b =
+      policy::norm_stats_from_json(load_json_file(run_file(b.out_dir, "stats.json")), "stats.json");
+  EXPECT_NEAR(stats_b.action.mean[0], pol_a.stats().action.mean[0] + 5.0, 0.05);
+  EXPECT_NEAR(pol_b.stats().action.mean[0], stats_b.action.mean[0], 1e-6);
+
+  policy::PolicyTrainOptions missing = b;
+  missing.out_dir = root + "/missing";
+  missing.init_from = root + "/empty_run";
+  std::filesystem::create_directory(missing.init_from);
+  try {
+    policy::train_policy_run(config(1, 1e-3), "test", missing);
+    ADD_FAILURE() << "a missing init checkpoint was accepted";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find(root + "/empty_run/last.pt: expected a checkpoint"),
+              std::string::npos)
+        << e.what();
+  }
+  EXPECT_FALSE(path_exists(missing.out_dir));
+  Json wider = config(1, 1e-3);
+  wider["model"]["d_model"] = 64;
+  wider["model"]["dim_feedforward"] = 128;
+  policy::PolicyTrainOptions mismatch = b;
+  mismatch.out_dir = root + "/mismatch";
+  try {
+    policy::train_policy_run(wider, "test", mismatch);
+    ADD_FAILURE() << "a checkpoint of another model size was accepted";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("a/last.pt: tensor 'model.action_head.weight': expected "
+                                         "shape [14, 64] (from the config), found [14, 32]"),
+              std::string::npos)
+        << e.what();
+  }
+  policy::PolicyTrainOptions with_resume = b;
+  with_resume.resume = true;
+  EXPECT_THROW(policy::train_policy_run(Json(), "test", with_resume), UsageError);
 }
 
 }  // namespace

@@ -123,11 +123,46 @@ TEST(SimEpisode, PerturbedDemosRecordTheCorrectionAndStillSucceed) {
   const uint64_t seed = derive_seed(5, 0);
   EXPECT_TRUE(run_scripted_episode(clean_sim, seed, TorqueCondition::kSufficient, &clean).success);
   EXPECT_TRUE(run_scripted_episode(noisy_sim, seed, TorqueCondition::kSufficient, &noisy).success);
-  // During the approach (0.6-2 s) both record the same command, while the perturbed arm strays
-  // by about 2 mm at half a metre's reach (4 mrad).
-  EXPECT_LT(left_arm_gap(noisy.action, clean.action, 30, 100), 1e-4);
-  EXPECT_GT(left_arm_gap(noisy.qpos, clean.qpos, 30, 100), 1e-3);
+  // During the approach (0.2-1.4 s) both record the same command, while the perturbed arm
+  // strays by about 2 mm at half a metre's reach (4 mrad).
+  EXPECT_LT(left_arm_gap(noisy.action, clean.action, 10, 70), 1e-4);
+  EXPECT_GT(left_arm_gap(noisy.qpos, clean.qpos, 10, 70), 1e-3);
   EXPECT_TRUE(validate_episode(noisy).empty());
+}
+
+// demo.release_dwell_s: the bit stays on the loose screw that much longer before the lift.
+TEST(SimEpisode, ReleaseDwellDelaysTheLift) {
+  SimConfig short_config = fast_config(15.0);
+  SimConfig long_config = short_config;
+  long_config.demo.release_dwell_s = 0.5;
+  UnscrewSim short_sim(short_config);
+  UnscrewSim long_sim(long_config);
+  Episode short_ep, long_ep;
+  const uint64_t seed = derive_seed(5, 0);
+  EXPECT_TRUE(
+      run_scripted_episode(short_sim, seed, TorqueCondition::kSufficient, &short_ep).success);
+  EXPECT_TRUE(run_scripted_episode(long_sim, seed, TorqueCondition::kSufficient, &long_ep).success);
+  // Identical until the default dwell ends and the short one lifts.
+  int64_t split = 0;
+  while (split < short_ep.action.shape[0] &&
+         left_arm_gap(short_ep.action, long_ep.action, split, split + 1) < 1e-6) {
+    ++split;
+  }
+  ASSERT_GT(split, 50);
+  ASSERT_LT(split + 18, short_ep.action.shape[0]);
+  // Over the next 0.36 s the long dwell holds its command while the short one is lifting.
+  const auto drift = [&](const NdArray<float>& a) {
+    double most = 0.0;
+    for (int64_t k = split; k < split + 18; ++k) {
+      double sum = 0.0;
+      for (int j = 0; j < kArmJoints; ++j) sum += std::abs(a.row(k)[j] - a.row(split - 1)[j]);
+      most = std::max(most, sum / kArmJoints);
+    }
+    return most;
+  };
+  // (The held bit still follows the loose screw a little: 0.009 against 0.043 rad measured.)
+  EXPECT_GT(drift(short_ep.action), 2e-2);
+  EXPECT_LT(drift(long_ep.action), drift(short_ep.action) / 3.0);
 }
 
 // Retrying demonstrations: slip, lift to the safe pose, the operator's torque reset, and a

@@ -52,6 +52,11 @@ TEST(SimConfig, JsonRoundTripAndValidation) {
   demo_bad["demo"]["perturbation_mm"] = -1.0;
   EXPECT_NE(error_of(demo_bad).find("sim.demo.perturbation_mm"), std::string::npos)
       << error_of(demo_bad);
+  Json dwell_bad = j;
+  dwell_bad["demo"]["release_dwell_s"] = -0.1;
+  EXPECT_NE(error_of(dwell_bad).find("sim.demo.release_dwell_s: expected 0..5 s"),
+            std::string::npos)
+      << error_of(dwell_bad);
 }
 
 TEST(SimConfig, ShippedConfigLoads) {
