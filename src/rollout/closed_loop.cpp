@@ -69,7 +69,15 @@ std::string rollout_file(const std::string& out_dir, int64_t index, const char* 
 /// Updates the trace's seat milestones from the plant's truth after a step.
 void track_seat(const sim::UnscrewSim& plant, double dt_s, RolloutTrace& trace) {
   constexpr double kNearHead_m = 0.005;
-  if (plant.truth().seated) trace.seated_s += dt_s;
+  constexpr size_t kMaxSeatLosses = 5;
+  const sim::SimTruth& truth = plant.truth();
+  if (truth.seated) trace.seated_s += dt_s;
+  if (trace.seated_last_step && !truth.seated && !truth.screw_released &&
+      trace.seat_losses.size() < kMaxSeatLosses) {
+    trace.seat_losses.push_back(
+        {plant.time_s(), 1000.0 * truth.screw_rise_m, truth.bit, sim::unseated_reasons(truth.bit)});
+  }
+  trace.seated_last_step = truth.seated;
   trace.max_screw_rise_mm = std::max(trace.max_screw_rise_mm, 1000.0 * plant.truth().screw_rise_m);
   const auto tip = plant.tcp_pose(sim::Arm::kLeft).pos;
   const sim::Pose head = plant.screw_head_pose();
@@ -226,6 +234,16 @@ RolloutTrace run_one(sim::UnscrewSim& plant, runtime::Runtime& rt, const ClosedL
 }
 
 Json to_json(const RolloutTrace& t) {
+  Json losses = Json::array();
+  for (const SeatLoss& loss : t.seat_losses) {
+    losses.push_back({{"t_s", loss.t_s},
+                      {"screw_rise_mm", loss.screw_rise_mm},
+                      {"bit_lateral_mm", 1000.0 * loss.bit.lateral_m},
+                      {"bit_along_mm", 1000.0 * loss.bit.along_m},
+                      {"bit_tilt_deg", loss.bit.tilt_deg},
+                      {"head_contact", loss.bit.head_contact},
+                      {"reasons", loss.reasons}});
+  }
   return Json{{"index", t.index},
               {"seed", t.seed},
               {"success", t.success},
@@ -234,6 +252,7 @@ Json to_json(const RolloutTrace& t) {
               {"max_screw_rise_mm", t.max_screw_rise_mm},
               {"closest_bit_offset_mm",
                std::isnan(t.closest_bit_offset_mm) ? Json(nullptr) : Json(t.closest_bit_offset_mm)},
+              {"seat_losses", losses},
               {"recoveries", t.recoveries},
               {"false_alarms", t.false_alarms},
               {"torque_resets", t.torque_resets},

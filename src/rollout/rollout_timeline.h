@@ -37,6 +37,14 @@ struct CameraFrame {
   NdArray<uint8_t> rgb;  ///< [H, W, 3]
 };
 
+/// The bit left the recess while the screw was still in its thread.
+struct SeatLoss {
+  double t_s = 0.0;
+  double screw_rise_mm = 0.0;
+  sim::BitGeometry bit;              ///< at the first unseated step
+  std::vector<std::string> reasons;  ///< sim::unseated_reasons(bit)
+};
+
 struct RolloutTrace {
   int64_t index = 0;
   uint64_t seed = 0;
@@ -49,6 +57,9 @@ struct RolloutTrace {
   /// never got that low. Says whether a learned policy that never seats is off by a little or
   /// by a lot.
   double closest_bit_offset_mm = std::numeric_limits<double>::quiet_NaN();
+  /// The first few seat losses (a drive that ends before the screw is out says why here).
+  std::vector<SeatLoss> seat_losses;
+  bool seated_last_step = false;
   int64_t recoveries = 0;
   int64_t false_alarms = 0;
   int64_t torque_resets = 0;

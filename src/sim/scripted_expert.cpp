@@ -62,6 +62,7 @@ ScriptedExpert::ScriptedExpert(const UnscrewSim& sim, uint64_t seed, ExpertMode 
   }
   if (mode == ExpertMode::kDemonstration) {
     perturbation_m_ = 1e-3 * sim.config().demo.perturbation_mm;
+    drive_perturbation_m_ = 1e-3 * sim.config().demo.drive_perturbation_mm;
     perturbation_tau_s_ = sim.config().demo.perturbation_tau_s;
     release_dwell_s_ = sim.config().demo.release_dwell_s;
   }
@@ -121,7 +122,10 @@ Action ScriptedExpert::act(const UnscrewSim& sim) {
     drive_start_s_ = t;
     slip_at_drive_start_s_ = truth.clutch_slip_s;
   } else if (left_phase_ == "engage" || left_phase_ == "drive") {
-    if (left_phase_ == "engage" && left_.done(t)) left_phase_ = "drive";
+    if (left_phase_ == "engage" && left_.done(t)) {
+      left_phase_ = "drive";
+      seated_drive_start_s_ = t;
+    }
     if (left_phase_ == "drive") left_ = {above(-press_m_), above(-press_m_), t, 1e-3};
     if (truth.screw_released && released_at_s_ < 0.0) released_at_s_ = t;
     const bool out_and_settled = released_at_s_ >= 0.0 && t - released_at_s_ > release_dwell_s_;
@@ -215,26 +219,38 @@ Action ScriptedExpert::act(const UnscrewSim& sim) {
   a[7] = static_cast<float>(gripper_left_);
   a[15] = static_cast<float>(gripper_right_);
   executed_ = a;
-  if (perturbation_m_ > 0.0) perturb(sim, dt, left_target, right_target);
+  if (perturbation_m_ > 0.0 || drive_perturbation_m_ > 0.0) {
+    perturb(sim, t, dt, left_target, right_target);
+  }
   return a;
 }
 
-void ScriptedExpert::perturb(const UnscrewSim& sim, double dt_s, Pose left_target,
+void ScriptedExpert::perturb(const UnscrewSim& sim, double t_s, double dt_s, Pose left_target,
                              Pose right_target) {
-  // Only while an arm travels to its target: the final descent (engage, descend) and
-  // everything after it run clean, so every demonstration still seats and grasps, after
-  // re-centring from wherever the perturbation left the arm.
-  const bool left_on = left_phase_ == "approach" || left_phase_ == "align";
-  const bool right_on = right_phase_ == "approach";
+  // While an arm travels to its target: the final descent (engage, descend) and everything
+  // after it run clean, so every demonstration still seats and grasps, after re-centring from
+  // wherever the perturbation left the arm. The drive has its own, smaller amplitude (the seat
+  // holds within 1.5 mm of the axis), faded in over kDriveFadeIn_s so that the seat does not
+  // start with a jump.
+  constexpr double kDriveFadeIn_s = 0.3;
+  const bool traveling = left_phase_ == "approach" || left_phase_ == "align";
+  const bool driving = left_phase_ == "drive" && drive_perturbation_m_ > 0.0;
+  const double left_amplitude_m =
+      traveling ? perturbation_m_
+      : driving
+          ? drive_perturbation_m_ * std::min(1.0, (t_s - seated_drive_start_s_) / kDriveFadeIn_s)
+          : 0.0;
+  const bool left_on = left_amplitude_m > 0.0;
+  const bool right_on = right_phase_ == "approach" && perturbation_m_ > 0.0;
   const double decay = std::exp(-dt_s / perturbation_tau_s_);
-  const double kick = perturbation_m_ * std::sqrt(1.0 - decay * decay);
+  const double kick = std::sqrt(1.0 - decay * decay);
   std::normal_distribution<double> normal(0.0, 1.0);
   for (int i = 0; i < 2; ++i) {
-    left_offset_[i] = decay * left_offset_[i] + kick * normal(perturbation_rng_);
-    right_offset_[i] = decay * right_offset_[i] + kick * normal(perturbation_rng_);
-    left_applied_[i] = left_on ? left_offset_[i] : 0.0;
+    left_unit_[i] = decay * left_unit_[i] + kick * normal(perturbation_rng_);
+    right_unit_[i] = decay * right_unit_[i] + kick * normal(perturbation_rng_);
+    left_applied_[i] = left_amplitude_m * left_unit_[i];
     left_target.pos[i] += left_applied_[i];
-    if (right_on) right_target.pos[i] += right_offset_[i];
+    if (right_on) right_target.pos[i] += perturbation_m_ * right_unit_[i];
   }
   q_left_executed_ = left_on ? sim.solve_ik(Arm::kLeft, left_target, q_left_executed_, 3) : q_left_;
   q_right_executed_ =

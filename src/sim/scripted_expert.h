@@ -65,7 +65,7 @@ class ScriptedExpert {
                 double duration_s);
 
   /// Sets executed_ to act()'s command with the arms' targets offset (DemoConfig).
-  void perturb(const UnscrewSim& sim, double dt_s, Pose left_target, Pose right_target);
+  void perturb(const UnscrewSim& sim, double t_s, double dt_s, Pose left_target, Pose right_target);
 
   ExpertMode mode_ = ExpertMode::kDemonstration;
   Segment left_;
@@ -92,9 +92,12 @@ class ScriptedExpert {
   double perturbation_m_ = 0.0;
   double perturbation_tau_s_ = 0.3;
   std::mt19937_64 perturbation_rng_;
-  /// Ornstein-Uhlenbeck offsets of each arm's executed target, x and y.
-  std::array<double, 2> left_offset_{};
-  std::array<double, 2> right_offset_{};
+  double drive_perturbation_m_ = 0.0;
+  double seated_drive_start_s_ = 0.0;
+  /// Unit-variance Ornstein-Uhlenbeck processes, x and y, that each arm's executed target is
+  /// offset by (times the phase's amplitude).
+  std::array<double, 2> left_unit_{};
+  std::array<double, 2> right_unit_{};
   /// The offset the plant followed last step: the lateral correction must not undo it.
   std::array<double, 2> left_applied_{};
   std::array<float, kArmJoints> q_left_executed_{};

@@ -77,6 +77,7 @@ DemoConfig demo_from_json(JsonFields f) {
   DemoConfig c;
   f.get("perturbation_mm", c.perturbation_mm);
   f.get("perturbation_tau_s", c.perturbation_tau_s);
+  f.get("drive_perturbation_mm", c.drive_perturbation_mm);
   f.get("retry", c.retry);
   f.get("reset_delay_s", c.reset_delay_s);
   f.get("retry_episode_s", c.retry_episode_s);
@@ -88,6 +89,7 @@ DemoConfig demo_from_json(JsonFields f) {
 Json demo_json(const DemoConfig& c) {
   return Json{{"perturbation_mm", c.perturbation_mm},
               {"perturbation_tau_s", c.perturbation_tau_s},
+              {"drive_perturbation_mm", c.drive_perturbation_mm},
               {"retry", c.retry},
               {"reset_delay_s", c.reset_delay_s},
               {"retry_episode_s", c.retry_episode_s},
@@ -165,6 +167,10 @@ void SimConfig::validate(const std::string& source) const {
                        std::to_string(demo.perturbation_mm));
   }
   demand_positive(source, "sim.demo.perturbation_tau_s", demo.perturbation_tau_s);
+  if (demo.drive_perturbation_mm < 0 || demo.drive_perturbation_mm > 1.5) {
+    config_value_error(source, "sim.demo.drive_perturbation_mm", "0..1.5 (the seat's radius)",
+                       std::to_string(demo.drive_perturbation_mm));
+  }
   if (demo.reset_delay_s < 0) {
     config_value_error(source, "sim.demo.reset_delay_s", ">= 0",
                        std::to_string(demo.reset_delay_s));

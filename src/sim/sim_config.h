@@ -45,6 +45,10 @@ struct DemoConfig {
   /// only clean demonstrations never sees. 0 = clean demonstrations.
   double perturbation_mm = 0.0;
   double perturbation_tau_s = 0.3;  ///< correlation time of the offset
+  /// The same noise during the drive (the bit seated, the screw turning), at its own amplitude:
+  /// the demonstrations then show how the bit is kept on the screw axis, which the expert does
+  /// from the true head position. 0 = a clean drive.
+  double drive_perturbation_mm = 0.0;
   /// Insufficient-torque demonstrations go on after the safe pose: the operator resets the
   /// torque reset_delay_s later and the expert tries again, as after a recovery. Policies
   /// resumed after a recovery learn the retry from these.

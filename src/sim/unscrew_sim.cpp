@@ -193,7 +193,7 @@ struct UnscrewSim::Impl {
   }
 
   /// Contact state of the bit and the pads after a step.
-  void read_contacts(bool& seated, double& axial_n, TactileDrive& drive) const {
+  void read_contacts(bool& seated, double& axial_n, TactileDrive& drive, BitGeometry& bit) const {
     axial_n = 0.0;
     bool head_contact = false;
     drive.pads[0].clear();
@@ -235,8 +235,22 @@ struct UnscrewSim::Impl {
     const double cos_tilt = -(tm[2] * axis[0] + tm[5] * axis[1] + tm[8] * axis[2]);
     seated = head_contact && std::sqrt(lateral2) < kSeatLateral_m && along > kSeatAxialMin_m &&
              along < kSeatAxialMax_m && cos_tilt > kSeatCosTilt;
+    bit.head_contact = head_contact;
+    bit.lateral_m = std::sqrt(lateral2);
+    bit.along_m = along;
+    bit.tilt_deg = std::acos(std::clamp(cos_tilt, -1.0, 1.0)) * 180.0 / M_PI;
   }
 };
+
+std::vector<std::string> unseated_reasons(const BitGeometry& bit) {
+  std::vector<std::string> reasons;
+  if (!bit.head_contact) reasons.emplace_back("no head contact");
+  if (bit.lateral_m >= kSeatLateral_m) reasons.emplace_back("off the axis");
+  if (bit.along_m >= kSeatAxialMax_m) reasons.emplace_back("above the recess");
+  if (bit.along_m <= kSeatAxialMin_m) reasons.emplace_back("below the recess");
+  if (std::cos(bit.tilt_deg * M_PI / 180.0) <= kSeatCosTilt) reasons.emplace_back("tilted");
+  return reasons;
+}
 
 UnscrewSim::UnscrewSim(const SimConfig& config) : impl_(std::make_unique<Impl>()), config_(config) {
   config_.validate();
@@ -428,7 +442,7 @@ const Observation& UnscrewSim::reset(uint64_t seed, TorqueCondition condition) {
   observation_.tactile_t.clear();
   TactileDrive drive;
   bool seated = false;
-  s.read_contacts(seated, drive.bit_axial_n, drive);
+  s.read_contacts(seated, drive.bit_axial_n, drive, truth_.bit);
   drive.driver = s.driver->state();
   s.tactile->advance(-1.0, 0.0, drive, {}, observation_.tactile, observation_.tactile_t);
   truth_.bit_axial_n = drive.bit_axial_n;
@@ -497,7 +511,7 @@ const Observation& UnscrewSim::step(const Action& action) {
       s.release_applied = true;
     }
     s.physics_step();
-    s.read_contacts(seated, axial, drive);
+    s.read_contacts(seated, axial, drive, truth_.bit);
     drive.bit_axial_n = axial;
     drive.driver = ds;
     s.tactile->advance(t0, d->time, drive, s.driver->take_events(), observation_.tactile,

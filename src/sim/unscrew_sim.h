@@ -61,9 +61,22 @@ struct EpisodeRandomization {
 };
 
 /// Ground truth of the last step.
+/// Where the bit tip is relative to the screw head: what `seated` is decided from.
+struct BitGeometry {
+  bool head_contact = false;  ///< the bit touches the head
+  double lateral_m = 0.0;     ///< tip distance from the screw axis
+  double along_m = 0.0;       ///< tip height above the head top, along the screw axis
+  double tilt_deg = 0.0;      ///< angle between the bit and the screw axis
+};
+
+/// Which of the seat's conditions `bit` fails ("no head contact", "off the axis", "above the
+/// recess", "below the recess", "tilted"); empty when the bit is seated.
+std::vector<std::string> unseated_reasons(const BitGeometry& bit);
+
 struct SimTruth {
   ClutchState clutch = ClutchState::kOff;
   bool seated = false;   ///< bit tip in the head recess
+  BitGeometry bit;       ///< at the end of the last physics step
   bool engaged = false;  ///< seated and the driver running
   bool screw_loose = false;
   bool screw_released = false;

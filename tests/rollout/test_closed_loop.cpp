@@ -64,6 +64,14 @@ TEST(ClosedLoop, ScriptedPolicyRecoversThroughTheRuntime) {
     EXPECT_EQ(r["false_alarms"].get<int64_t>(), 0);
     EXPECT_GT(r["duration_s"].get<double>(), 5.0);
     EXPECT_TRUE(is_png(r["timeline"].get<std::string>())) << r["timeline"];
+    // The recovery lifts the bit off a screw still in its thread: a seat loss, with its reason.
+    ASSERT_GE(r["seat_losses"].size(), 1u) << r.dump(1);
+    const Json& loss = r["seat_losses"][0];
+    EXPECT_LT(loss["screw_rise_mm"].get<double>(), 1.0);
+    EXPECT_FALSE(loss["reasons"].empty()) << loss.dump();
+    for (const char* key : {"t_s", "bit_lateral_mm", "bit_along_mm", "bit_tilt_deg"}) {
+      EXPECT_TRUE(loss[key].is_number()) << key;
+    }
   }
   for (const char* key : {"p50", "p99", "max"}) {
     EXPECT_GT(with["latency_ms"][key].get<double>(), 0.0) << key;
@@ -105,6 +113,12 @@ TEST(ClosedLoop, ScriptedPolicyRecoversThroughTheRuntime) {
     EXPECT_GT(r["seated_s"].get<double>(), 0.5);
     EXPECT_DOUBLE_EQ(r["max_screw_rise_mm"].get<double>(), 8.0);
     EXPECT_LT(r["closest_bit_offset_mm"].get<double>(), 0.1);
+    // The breakaway can push the bit just past the recess's 1.5 mm for a step or two, but the
+    // expert never leaves the head before the screw is out.
+    for (const auto& loss : r["seat_losses"]) {
+      EXPECT_TRUE(loss["head_contact"].get<bool>()) << loss.dump();
+      EXPECT_LT(loss["bit_lateral_mm"].get<double>(), 2.5) << loss.dump();
+    }
   }
 }
 

@@ -130,6 +130,29 @@ TEST(SimEpisode, PerturbedDemosRecordTheCorrectionAndStillSucceed) {
   EXPECT_TRUE(validate_episode(noisy).empty());
 }
 
+// demo.drive_perturbation_mm: the same noise during the drive, and the screw still comes out.
+TEST(SimEpisode, DrivePerturbationMovesTheSeatedBitAndStillSucceeds) {
+  SimConfig clean_config = fast_config(15.0);
+  SimConfig noisy_config = clean_config;
+  noisy_config.demo.drive_perturbation_mm = 0.5;
+  UnscrewSim clean_sim(clean_config);
+  UnscrewSim noisy_sim(noisy_config);
+  Episode clean, noisy;
+  const uint64_t seed = derive_seed(5, 0);
+  EXPECT_TRUE(run_scripted_episode(clean_sim, seed, TorqueCondition::kSufficient, &clean).success);
+  EXPECT_TRUE(run_scripted_episode(noisy_sim, seed, TorqueCondition::kSufficient, &noisy).success);
+  // Identical through the approach, the align and the engage (at least 2.5 s), then apart.
+  int64_t split = 0;
+  while (split < clean.qpos.shape[0] &&
+         left_arm_gap(noisy.qpos, clean.qpos, split, split + 1) < 1e-7) {
+    ++split;
+  }
+  EXPECT_GE(split, 125);
+  ASSERT_LT(split + 50, clean.qpos.shape[0]);
+  EXPECT_GT(left_arm_gap(noisy.qpos, clean.qpos, split, split + 50), 1e-4);
+  EXPECT_TRUE(validate_episode(noisy).empty());
+}
+
 // demo.release_dwell_s: the bit stays on the loose screw that much longer before the lift.
 TEST(SimEpisode, ReleaseDwellDelaysTheLift) {
   SimConfig short_config = fast_config(15.0);

@@ -52,11 +52,38 @@ TEST(SimConfig, JsonRoundTripAndValidation) {
   demo_bad["demo"]["perturbation_mm"] = -1.0;
   EXPECT_NE(error_of(demo_bad).find("sim.demo.perturbation_mm"), std::string::npos)
       << error_of(demo_bad);
+  Json drive_bad = j;
+  drive_bad["demo"]["drive_perturbation_mm"] = 2.0;
+  EXPECT_NE(error_of(drive_bad).find("sim.demo.drive_perturbation_mm: expected 0..1.5"),
+            std::string::npos)
+      << error_of(drive_bad);
   Json dwell_bad = j;
   dwell_bad["demo"]["release_dwell_s"] = -0.1;
   EXPECT_NE(error_of(dwell_bad).find("sim.demo.release_dwell_s: expected 0..5 s"),
             std::string::npos)
       << error_of(dwell_bad);
+}
+
+TEST(UnscrewSim, UnseatedReasonsNameEveryFailedCondition) {
+  BitGeometry seated;
+  seated.head_contact = true;
+  seated.lateral_m = 0.0002;
+  seated.along_m = -0.001;
+  seated.tilt_deg = 2.0;
+  EXPECT_TRUE(unseated_reasons(seated).empty());
+  BitGeometry off = seated;
+  off.lateral_m = 0.0016;
+  EXPECT_EQ(unseated_reasons(off), std::vector<std::string>{"off the axis"});
+  BitGeometry lost;
+  lost.head_contact = false;
+  lost.lateral_m = 0.002;
+  lost.along_m = 0.003;
+  lost.tilt_deg = 15.0;
+  EXPECT_EQ(unseated_reasons(lost), (std::vector<std::string>{"no head contact", "off the axis",
+                                                              "above the recess", "tilted"}));
+  BitGeometry deep = seated;
+  deep.along_m = -0.004;
+  EXPECT_EQ(unseated_reasons(deep), std::vector<std::string>{"below the recess"});
 }
 
 TEST(SimConfig, ShippedConfigLoads) {
