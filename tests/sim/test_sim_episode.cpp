@@ -7,7 +7,9 @@
 #include <algorithm>
 #include <cmath>
 #include <complex>
+#include <functional>
 #include <numeric>
+#include <utility>
 
 #include "datasets/episode.h"
 #include "sim/generate.h"
@@ -111,66 +113,58 @@ double left_arm_gap(const NdArray<float>& a, const NdArray<float>& b, int64_t fr
   return sum / static_cast<double>((to - from) * kArmJoints);
 }
 
+/// One sufficient-torque demonstration of the same seed under the default demo settings and
+/// under `changed` (applied to a copy), both checked to succeed: {default, changed}.
+std::pair<Episode, Episode> demo_pair(const std::function<void(DemoConfig&)>& changed) {
+  SimConfig base_config = fast_config(15.0);
+  SimConfig changed_config = base_config;
+  changed(changed_config.demo);
+  UnscrewSim base_sim(base_config);
+  UnscrewSim changed_sim(changed_config);
+  std::pair<Episode, Episode> episodes;
+  const uint64_t seed = derive_seed(5, 0);
+  EXPECT_TRUE(
+      run_scripted_episode(base_sim, seed, TorqueCondition::kSufficient, &episodes.first).success);
+  EXPECT_TRUE(
+      run_scripted_episode(changed_sim, seed, TorqueCondition::kSufficient, &episodes.second)
+          .success);
+  EXPECT_TRUE(validate_episode(episodes.second).empty());
+  return episodes;
+}
+
+/// The first step at which the left arm's rows of a and b differ by `tolerance` or more.
+int64_t first_left_arm_difference(const NdArray<float>& a, const NdArray<float>& b,
+                                  double tolerance) {
+  int64_t k = 0;
+  while (k < a.shape[0] && left_arm_gap(a, b, k, k + 1) < tolerance) ++k;
+  return k;
+}
+
 // DART-style demonstrations: the plant follows a perturbed command while the recording keeps the
 // expert's correction, and the final descent runs clean so that the demonstration still succeeds.
 TEST(SimEpisode, PerturbedDemosRecordTheCorrectionAndStillSucceed) {
-  SimConfig clean_config = fast_config(15.0);
-  SimConfig noisy_config = clean_config;
-  noisy_config.demo.perturbation_mm = 2.0;
-  UnscrewSim clean_sim(clean_config);
-  UnscrewSim noisy_sim(noisy_config);
-  Episode clean, noisy;
-  const uint64_t seed = derive_seed(5, 0);
-  EXPECT_TRUE(run_scripted_episode(clean_sim, seed, TorqueCondition::kSufficient, &clean).success);
-  EXPECT_TRUE(run_scripted_episode(noisy_sim, seed, TorqueCondition::kSufficient, &noisy).success);
+  const auto [clean, noisy] = demo_pair([](DemoConfig& demo) { demo.perturbation_mm = 2.0; });
   // During the approach (0.2-1.4 s) both record the same command, while the perturbed arm
   // strays by about 2 mm at half a metre's reach (4 mrad).
   EXPECT_LT(left_arm_gap(noisy.action, clean.action, 10, 70), 1e-4);
   EXPECT_GT(left_arm_gap(noisy.qpos, clean.qpos, 10, 70), 1e-3);
-  EXPECT_TRUE(validate_episode(noisy).empty());
 }
 
 // demo.drive_perturbation_mm: the same noise during the drive, and the screw still comes out.
 TEST(SimEpisode, DrivePerturbationMovesTheSeatedBitAndStillSucceeds) {
-  SimConfig clean_config = fast_config(15.0);
-  SimConfig noisy_config = clean_config;
-  noisy_config.demo.drive_perturbation_mm = 0.5;
-  UnscrewSim clean_sim(clean_config);
-  UnscrewSim noisy_sim(noisy_config);
-  Episode clean, noisy;
-  const uint64_t seed = derive_seed(5, 0);
-  EXPECT_TRUE(run_scripted_episode(clean_sim, seed, TorqueCondition::kSufficient, &clean).success);
-  EXPECT_TRUE(run_scripted_episode(noisy_sim, seed, TorqueCondition::kSufficient, &noisy).success);
+  const auto [clean, noisy] = demo_pair([](DemoConfig& demo) { demo.drive_perturbation_mm = 0.5; });
   // Identical through the approach, the align and the engage (at least 2.5 s), then apart.
-  int64_t split = 0;
-  while (split < clean.qpos.shape[0] &&
-         left_arm_gap(noisy.qpos, clean.qpos, split, split + 1) < 1e-7) {
-    ++split;
-  }
+  const int64_t split = first_left_arm_difference(noisy.qpos, clean.qpos, 1e-7);
   EXPECT_GE(split, 125);
   ASSERT_LT(split + 50, clean.qpos.shape[0]);
   EXPECT_GT(left_arm_gap(noisy.qpos, clean.qpos, split, split + 50), 1e-4);
-  EXPECT_TRUE(validate_episode(noisy).empty());
 }
 
 // demo.release_dwell_s: the bit stays on the loose screw that much longer before the lift.
 TEST(SimEpisode, ReleaseDwellDelaysTheLift) {
-  SimConfig short_config = fast_config(15.0);
-  SimConfig long_config = short_config;
-  long_config.demo.release_dwell_s = 0.5;
-  UnscrewSim short_sim(short_config);
-  UnscrewSim long_sim(long_config);
-  Episode short_ep, long_ep;
-  const uint64_t seed = derive_seed(5, 0);
-  EXPECT_TRUE(
-      run_scripted_episode(short_sim, seed, TorqueCondition::kSufficient, &short_ep).success);
-  EXPECT_TRUE(run_scripted_episode(long_sim, seed, TorqueCondition::kSufficient, &long_ep).success);
+  const auto [short_ep, long_ep] = demo_pair([](DemoConfig& demo) { demo.release_dwell_s = 0.5; });
   // Identical until the default dwell ends and the short one lifts.
-  int64_t split = 0;
-  while (split < short_ep.action.shape[0] &&
-         left_arm_gap(short_ep.action, long_ep.action, split, split + 1) < 1e-6) {
-    ++split;
-  }
+  const int64_t split = first_left_arm_difference(short_ep.action, long_ep.action, 1e-6);
   ASSERT_GT(split, 50);
   ASSERT_LT(split + 18, short_ep.action.shape[0]);
   // Over the next 0.36 s the long dwell holds its command while the short one is lifting.
