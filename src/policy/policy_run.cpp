@@ -174,8 +174,7 @@ Json train_policy_run(const Json& config, const std::string& source,
   Json init = nullptr;
   if (!init_checkpoint.empty()) {
     const int64_t init_step = load_checkpoint_weights(*module, init_checkpoint);
-    const std::string& checkpoint = init_checkpoint;
-    init = {{"checkpoint", checkpoint}, {"step", init_step}};
+    init = {{"checkpoint", init_checkpoint}, {"step", init_step}};
   }
   // After the init weights: the checkpoint carries the statistics of its own data.
   module->normalizer->set_stats(stats);

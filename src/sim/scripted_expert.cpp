@@ -124,7 +124,7 @@ Action ScriptedExpert::act(const UnscrewSim& sim) {
   } else if (left_phase_ == "engage" || left_phase_ == "drive") {
     if (left_phase_ == "engage" && left_.done(t)) {
       left_phase_ = "drive";
-      seated_drive_start_s_ = t;
+      drive_phase_start_s_ = t;
     }
     if (left_phase_ == "drive") left_ = {above(-press_m_), above(-press_m_), t, 1e-3};
     if (truth.screw_released && released_at_s_ < 0.0) released_at_s_ = t;
@@ -238,7 +238,7 @@ void ScriptedExpert::perturb(const UnscrewSim& sim, double t_s, double dt_s, Pos
   const double left_amplitude_m =
       traveling ? perturbation_m_
       : driving
-          ? drive_perturbation_m_ * std::min(1.0, (t_s - seated_drive_start_s_) / kDriveFadeIn_s)
+          ? drive_perturbation_m_ * std::min(1.0, (t_s - drive_phase_start_s_) / kDriveFadeIn_s)
           : 0.0;
   const bool left_on = left_amplitude_m > 0.0;
   const bool right_on = right_phase_ == "approach" && perturbation_m_ > 0.0;

@@ -84,7 +84,7 @@ class ScriptedExpert {
   double press_m_ = 0.005;
   double slip_span_s_ = 2.0;
   double max_drive_s_ = 8.0;
-  double drive_start_s_ = 0.0;
+  double drive_start_s_ = 0.0;  ///< the engage's start: the drive's time limit counts from here
   double released_at_s_ = -1.0;
   double release_dwell_s_ = 0.1;  ///< closed loop: 0.1 s; demonstrations: sim.demo.release_dwell_s
   double slip_at_drive_start_s_ = 0.0;
@@ -93,7 +93,7 @@ class ScriptedExpert {
   double perturbation_tau_s_ = 0.3;
   std::mt19937_64 perturbation_rng_;
   double drive_perturbation_m_ = 0.0;
-  double seated_drive_start_s_ = 0.0;
+  double drive_phase_start_s_ = 0.0;  ///< the engage's end: the drive noise fades in from here
   /// Unit-variance Ornstein-Uhlenbeck processes, x and y, that each arm's executed target is
   /// offset by (times the phase's amplitude).
   std::array<double, 2> left_unit_{};
