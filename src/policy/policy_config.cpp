@@ -1,5 +1,7 @@
 #include "policy/policy_config.h"
 
+#include <cmath>
+
 #include "models/act.h"
 #include "signals/tactile.h"
 #include "train/trainer.h"
@@ -18,8 +20,10 @@ void PolicyConfig::validate(const models::ActOptions& model, const std::string& 
                        "0 or 1 with policy.temporal_ensemble (the model is queried every step)",
                        std::to_string(n_action_steps));
   }
-  if (!(temporal_ensemble_coeff >= 0.0)) {
-    config_value_error(source, "policy.temporal_ensemble_coeff", ">= 0",
+  // LeRobot's ensembler takes any finite m: m > 0 weighs the older predictions more (ACT's
+  // 0.01), m < 0 the newer ones.
+  if (!std::isfinite(temporal_ensemble_coeff)) {
+    config_value_error(source, "policy.temporal_ensemble_coeff", "a finite number",
                        std::to_string(temporal_ensemble_coeff));
   }
   if (affordance_input != "probabilities" && affordance_input != "one_hot") {

@@ -22,7 +22,8 @@ struct PolicyConfig {
     return n_action_steps == 0 ? chunk_size : n_action_steps;
   }
   /// ACT's temporal ensembling: query every step, average every chunk's prediction for the
-  /// step with weights exp(-m * i), i = 0 for the oldest.
+  /// step with weights exp(-m * i), i = 0 for the oldest: m > 0 weighs the older predictions
+  /// more, m < 0 the newer ones (LeRobot's ACTTemporalEnsembler takes both).
   bool temporal_ensemble = false;
   double temporal_ensemble_coeff = 0.01;  ///< m
   /// How the affordance z enters the model at inference: "probabilities" (the estimator's

@@ -92,6 +92,28 @@ void track_seat(const sim::UnscrewSim& plant, double dt_s, RolloutTrace& trace) 
   if (!(trace.closest_bit_offset_mm <= offset_mm)) trace.closest_bit_offset_mm = offset_mm;
 }
 
+/// Updates the trace's grasp milestones after a step that applied `action`.
+void track_grasp(const sim::UnscrewSim& plant, const std::array<float, sim::kActionDim>& action,
+                 RolloutTrace& trace) {
+  // Half-way between the expert's open (30 mm) and closed (2 mm) finger commands.
+  constexpr float kClosedBelow_m = 0.016f;
+  constexpr size_t kMaxGrasps = 3;
+  const bool closed = action[15] < kClosedBelow_m;
+  const bool closing = closed && !trace.right_closed_last_step;
+  trace.right_closed_last_step = closed;
+  if (!plant.truth().screw_released) return;
+  const auto head = plant.screw_head_pose().pos;
+  if (std::isnan(trace.released_head_z_m)) trace.released_head_z_m = head[2];
+  trace.loose_screw_lift_mm =
+      std::max(trace.loose_screw_lift_mm, 1000.0 * (head[2] - trace.released_head_z_m));
+  if (!closing || trace.grasps.size() >= kMaxGrasps) return;
+  const auto tcp = plant.tcp_pose(sim::Arm::kRight).pos;
+  GraspAttempt grasp;
+  grasp.t_s = plant.time_s();
+  for (int i = 0; i < 3; ++i) grasp.tcp_from_head_mm[i] = 1000.0 * (tcp[i] - head[i]);
+  trace.grasps.push_back(grasp);
+}
+
 /// One rollout: the plant, the scripted expert as the external policy, the runtime, and the
 /// simulated operator.
 RolloutTrace run_one(sim::UnscrewSim& plant, runtime::Runtime& rt, const ClosedLoopOptions& options,
@@ -209,6 +231,7 @@ RolloutTrace run_one(sim::UnscrewSim& plant, runtime::Runtime& rt, const ClosedL
     std::copy(result.action.begin(), result.action.end(), action.begin());
     obs = &plant.step(action);
     track_seat(plant, dt, trace);
+    track_grasp(plant, action, trace);
     if (plant.task_success()) {
       if (success_since_s < 0.0) success_since_s = obs->t_s;
       if (obs->t_s - success_since_s >= options.success_hold_s) break;
@@ -244,6 +267,10 @@ Json to_json(const RolloutTrace& t) {
                       {"head_contact", loss.bit.head_contact},
                       {"reasons", loss.reasons}});
   }
+  Json grasps = Json::array();
+  for (const GraspAttempt& grasp : t.grasps) {
+    grasps.push_back({{"t_s", grasp.t_s}, {"tcp_from_head_mm", grasp.tcp_from_head_mm}});
+  }
   return Json{{"index", t.index},
               {"seed", t.seed},
               {"success", t.success},
@@ -253,6 +280,8 @@ Json to_json(const RolloutTrace& t) {
               {"closest_bit_offset_mm",
                std::isnan(t.closest_bit_offset_mm) ? Json(nullptr) : Json(t.closest_bit_offset_mm)},
               {"seat_losses", losses},
+              {"grasps", grasps},
+              {"loose_screw_lift_mm", t.loose_screw_lift_mm},
               {"recoveries", t.recoveries},
               {"false_alarms", t.false_alarms},
               {"torque_resets", t.torque_resets},

@@ -45,6 +45,13 @@ struct SeatLoss {
   std::vector<std::string> reasons;  ///< sim::unseated_reasons(bit)
 };
 
+/// The right gripper was commanded shut (past half-way) with the screw out of its thread.
+struct GraspAttempt {
+  double t_s = 0.0;
+  /// Right TCP minus the loose screw's head top, world frame: x is the fingers' closing axis.
+  std::array<double, 3> tcp_from_head_mm{};
+};
+
 struct RolloutTrace {
   int64_t index = 0;
   uint64_t seed = 0;
@@ -60,6 +67,12 @@ struct RolloutTrace {
   /// The first few seat losses (a drive that ends before the screw is out says why here).
   std::vector<SeatLoss> seat_losses;
   bool seated_last_step = false;
+  /// The first few closes of the right gripper on the loose screw, and how high the screw got
+  /// above the height it came out at: a task that fails after the screw is out says why here.
+  std::vector<GraspAttempt> grasps;
+  double loose_screw_lift_mm = 0.0;
+  double released_head_z_m = std::numeric_limits<double>::quiet_NaN();
+  bool right_closed_last_step = false;
   int64_t recoveries = 0;
   int64_t false_alarms = 0;
   int64_t torque_resets = 0;

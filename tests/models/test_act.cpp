@@ -6,6 +6,7 @@
 
 #include <cmath>
 #include <cstdlib>
+#include <limits>
 #include <string>
 
 #include "act_test_util.h"
@@ -297,6 +298,23 @@ TEST(PolicyConfig, RejectsAnUnknownActionFrameAndRelativeActionsOfAnotherWidth) 
             "c.json: policy.action_frame: expected \"absolute\" or \"relative\", found \"delta\"");
 }
 
+TEST(PolicyConfig, TakesAnyFiniteEnsembleCoefficient) {
+  // LeRobot's ensembler: m < 0 weighs the newer predictions more.
+  Json config = {{"kind", "policy"},
+                 {"model", {{"type", "act"}, {"chunk_size", 10}}},
+                 {"policy", {{"temporal_ensemble", true}, {"temporal_ensemble_coeff", -0.2}}}};
+  EXPECT_NO_THROW(policy::policy_run_config_from_json(config, "c.json"));
+  policy::PolicyConfig pc;
+  pc.temporal_ensemble_coeff = std::numeric_limits<double>::infinity();
+  try {
+    pc.validate(ActOptions{}, "c.json");
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_EQ(std::string(e.what()),
+              "c.json: policy.temporal_ensemble_coeff: expected a finite number, found inf");
+  }
+}
+
 /// ACT's offline ensembling (imitate_episodes.py), without the "!= 0" filter: step t averages
 /// chunk_s[t - s] over s = max(0, t-k+1)..t with weights exp(-m*i), i = 0 for the oldest.
 torch::Tensor brute_force_ensemble(const std::vector<torch::Tensor>& chunks, int64_t t, double m) {
@@ -314,7 +332,7 @@ torch::Tensor brute_force_ensemble(const std::vector<torch::Tensor>& chunks, int
 
 TEST(TemporalEnsembler, MatchesActsBruteForce) {
   const int64_t k = 5, a = 3, steps = 13;
-  for (double m : {0.01, 0.5}) {
+  for (double m : {0.01, 0.5, -0.2}) {
     policy::TemporalEnsembler ens(m, k);
     torch::manual_seed(11);
     std::vector<torch::Tensor> chunks;

@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 
@@ -119,6 +120,18 @@ TEST(ClosedLoop, ScriptedPolicyRecoversThroughTheRuntime) {
       EXPECT_TRUE(loss["head_contact"].get<bool>()) << loss.dump();
       EXPECT_LT(loss["bit_lateral_mm"].get<double>(), 2.5) << loss.dump();
     }
+    // One close of the right fingers, around the head (the expert grasps 1 mm below its top),
+    // and the screw is carried up and over the tray's wall.
+    ASSERT_EQ(r["grasps"].size(), 1u) << r.dump(1);
+    const Json& at = r["grasps"][0]["tcp_from_head_mm"];
+    EXPECT_LT(std::hypot(at[0].get<double>(), at[1].get<double>()), 2.0) << at;
+    EXPECT_NEAR(at[2].get<double>(), -1.0, 1.5) << at;
+    EXPECT_GT(r["loose_screw_lift_mm"].get<double>(), 30.0) << r.dump(1);
+  }
+  // No screw comes out under insufficient torque without recovery: no grasp, no lift.
+  for (const auto& r : without["rollouts"]) {
+    EXPECT_TRUE(r["grasps"].empty()) << r.dump(1);
+    EXPECT_EQ(r["loose_screw_lift_mm"].get<double>(), 0.0);
   }
 }
 
