@@ -46,11 +46,10 @@ EGLDisplay shared_display() {
 
 MujocoRenderer::MujocoRenderer(mjModel* model, int width, int height)
     : width_(width), height_(height), flipped_(static_cast<size_t>(width * height * 3)) {
-  // A rollout with two workers once segfaulted inside Mesa's swrast_dri.so in its first seconds,
-  // while the workers set up their contexts. Setup and teardown (the first eglMakeCurrent,
-  // mjr_makeContext, mjr_freeContext) are therefore serialised like the EGL calls. Rendering runs
-  // unlocked: each renderer stays on the thread that made it, so render() finds its context
-  // current and makes no EGL call.
+  // Two workers' contexts on the one surfaceless display are not safe together in Debian's
+  // Mesa 22.3 (swrast_dri.so): a rollout once segfaulted in it while the workers set up their
+  // contexts, and a generation run later segfaulted in it while both were rendering. So
+  // everything that touches GL, setup, render() and teardown, holds the EGL mutex.
   std::lock_guard<std::mutex> lock(egl_mutex());
   display_ = shared_display();
   const EGLint config_attribs[] = {EGL_SURFACE_TYPE,
@@ -111,6 +110,7 @@ void MujocoRenderer::make_current() {
 }
 
 void MujocoRenderer::render(const mjModel* model, mjData* data, int camera_id, uint8_t* rgb) {
+  std::lock_guard<std::mutex> lock(egl_mutex());
   make_current();
   camera_.fixedcamid = camera_id;
   mjv_updateScene(model, data, &option_, nullptr, &camera_, mjCAT_ALL, &scene_);

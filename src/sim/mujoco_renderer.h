@@ -1,7 +1,8 @@
 #pragma once
 // Internal to src/sim (not part of the public API): offscreen MuJoCo rendering through EGL on the
 // CPU (Mesa llvmpipe). Each renderer owns its own EGL context and makes it current on the calling
-// thread before drawing, so every worker thread can hold one.
+// thread before drawing, so every worker thread can hold one. Their GL calls take turns (one
+// mutex), since Debian's Mesa crashed with two contexts drawing at once.
 
 #include <EGL/egl.h>
 #include <mujoco/mujoco.h>

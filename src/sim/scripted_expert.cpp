@@ -65,6 +65,7 @@ ScriptedExpert::ScriptedExpert(const UnscrewSim& sim, uint64_t seed, ExpertMode 
     drive_perturbation_m_ = 1e-3 * sim.config().demo.drive_perturbation_mm;
     perturbation_tau_s_ = sim.config().demo.perturbation_tau_s;
     release_dwell_s_ = sim.config().demo.release_dwell_s;
+    grasp_settle_s_ = sim.config().demo.grasp_settle_s;
   }
   perturbation_rng_.seed(derive_seed(seed, 3));
   q_left_executed_ = q_left_;
@@ -150,7 +151,10 @@ Action ScriptedExpert::act(const UnscrewSim& sim) {
     right_to("approach", {grasp_[0], grasp_[1], grasp_[2] + kAbove_m}, t, 1.4);
   } else if (right_phase_ == "approach" && right_.done(t)) {
     right_to("descend", grasp_, t, 0.7);
-  } else if (right_phase_ == "descend" && right_.done(t)) {
+  } else if (right_phase_ == "descend" && right_.done(t) && grasp_settle_s_ > 0.0) {
+    right_phase_ = "settle";
+    right_ = {right_.at(t), right_.at(t), t, grasp_settle_s_};
+  } else if ((right_phase_ == "descend" || right_phase_ == "settle") && right_.done(t)) {
     right_phase_ = "close";
     gripper_from_ = gripper_right_;
     gripper_to_ = kRightClosed_m;
@@ -197,7 +201,8 @@ Action ScriptedExpert::act(const UnscrewSim& sim) {
   left_target.pos = left_.at(t + dt);
   for (int i = 0; i < 2; ++i) left_target.pos[i] += lateral_fix_[i];
   // The right arm homes in on where the loose screw actually stands until its fingers close.
-  const bool tracking = right_phase_ == "approach" || right_phase_ == "descend";
+  const bool tracking =
+      right_phase_ == "approach" || right_phase_ == "descend" || right_phase_ == "settle";
   for (int i = 0; i < 2; ++i) {
     if (tracking) {
       right_fix_[i] += 0.3 * ((head[i] - grasp_[i]) - right_fix_[i]);

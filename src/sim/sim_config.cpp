@@ -82,6 +82,7 @@ DemoConfig demo_from_json(JsonFields f) {
   f.get("reset_delay_s", c.reset_delay_s);
   f.get("retry_episode_s", c.retry_episode_s);
   f.get("release_dwell_s", c.release_dwell_s);
+  f.get("grasp_settle_s", c.grasp_settle_s);
   f.finish();
   return c;
 }
@@ -93,7 +94,8 @@ Json demo_json(const DemoConfig& c) {
               {"retry", c.retry},
               {"reset_delay_s", c.reset_delay_s},
               {"retry_episode_s", c.retry_episode_s},
-              {"release_dwell_s", c.release_dwell_s}};
+              {"release_dwell_s", c.release_dwell_s},
+              {"grasp_settle_s", c.grasp_settle_s}};
 }
 
 }  // namespace
@@ -179,6 +181,10 @@ void SimConfig::validate(const std::string& source) const {
   if (demo.release_dwell_s < 0 || demo.release_dwell_s > 5.0) {
     config_value_error(source, "sim.demo.release_dwell_s", "0..5 s",
                        std::to_string(demo.release_dwell_s));
+  }
+  if (demo.grasp_settle_s < 0 || demo.grasp_settle_s > 2.0) {
+    config_value_error(source, "sim.demo.grasp_settle_s", "0..2 s",
+                       std::to_string(demo.grasp_settle_s));
   }
   if (tactile.rate_hz < 400.0 || tactile.rate_hz > 20000.0) {
     config_value_error(source, "sim.tactile.rate_hz", "400..20000 Hz (>= 400 Hz is required)",

@@ -60,6 +60,11 @@ struct DemoConfig {
   /// early. (The closed-loop scripted policy always dwells 0.1 s: the estimators are trained
   /// on demonstrations with the default.)
   double release_dwell_s = 0.1;
+  /// How long the right arm holds still around the loose screw's head before its fingers close
+  /// (0 = they close as soon as the descent ends). A policy that closes a little early then
+  /// still closes around the head rather than above it. (The closed-loop scripted policy never
+  /// holds.)
+  double grasp_settle_s = 0.0;
 };
 
 struct SimConfig {

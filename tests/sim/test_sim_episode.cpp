@@ -182,6 +182,43 @@ TEST(SimEpisode, ReleaseDwellDelaysTheLift) {
   EXPECT_LT(drift(long_ep.action), drift(short_ep.action) / 3.0);
 }
 
+// demo.grasp_settle_s: the right fingers close that much later, with the arm held still over
+// the head in between, and the screw still reaches the tray.
+TEST(SimEpisode, GraspSettleDelaysTheClose) {
+  const auto [quick, settled] = demo_pair([](DemoConfig& demo) { demo.grasp_settle_s = 0.3; });
+  // The first step at which the right fingers are commanded to close.
+  const auto close_step = [](const NdArray<float>& a) {
+    int64_t k = 0;
+    while (k < a.shape[0] && a.row(k)[15] > 0.029f) ++k;
+    return k;
+  };
+  const int64_t quick_close = close_step(quick.action);
+  ASSERT_LT(quick_close + 15, quick.action.shape[0]);
+  EXPECT_EQ(close_step(settled.action) - quick_close, 15);  // 0.3 s at 50 Hz
+  // The same commands for both arms up to the quick close; over the hold the right arm's
+  // joint targets stay put.
+  const auto largest_change = [](const NdArray<float>& a, const NdArray<float>& b, int64_t from,
+                                 int64_t to, int first_column) {
+    double most = 0.0;
+    for (int64_t k = from; k < to; ++k) {
+      for (int j = first_column; j < first_column + kArmJoints; ++j) {
+        most = std::max(most, static_cast<double>(std::abs(a.row(k)[j] - b.row(k)[j])));
+      }
+    }
+    return most;
+  };
+  EXPECT_LT(largest_change(quick.action, settled.action, 0, quick_close, 0), 1e-6);
+  // (The quick fingers start to move a step or two before they pass 29 mm, and the right arm's
+  // tracking of the head follows them by 3e-5 rad.)
+  EXPECT_LT(largest_change(quick.action, settled.action, 0, quick_close, 8), 1e-4);
+  NdArray<float> held = settled.action;
+  for (int64_t k = quick_close; k < quick_close + 15; ++k) {
+    std::copy(settled.action.row(quick_close - 1), settled.action.row(quick_close - 1) + 16,
+              held.row(k));
+  }
+  EXPECT_LT(largest_change(settled.action, held, quick_close, quick_close + 15, 8), 5e-3);
+}
+
 // Retrying demonstrations: slip, lift to the safe pose, the operator's torque reset, and a
 // second attempt that takes the screw out, all in one recording.
 TEST(SimEpisode, InsufficientDemosRetryAfterTheTorqueReset) {

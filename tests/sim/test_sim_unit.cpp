@@ -62,6 +62,11 @@ TEST(SimConfig, JsonRoundTripAndValidation) {
   EXPECT_NE(error_of(dwell_bad).find("sim.demo.release_dwell_s: expected 0..5 s"),
             std::string::npos)
       << error_of(dwell_bad);
+  Json settle_bad = j;
+  settle_bad["demo"]["grasp_settle_s"] = 3.0;
+  EXPECT_NE(error_of(settle_bad).find("sim.demo.grasp_settle_s: expected 0..2 s, found 3"),
+            std::string::npos)
+      << error_of(settle_bad);
 }
 
 TEST(UnscrewSim, UnseatedReasonsNameEveryFailedCondition) {
