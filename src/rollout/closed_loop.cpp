@@ -98,7 +98,7 @@ void track_grasp(const sim::UnscrewSim& plant, const std::array<float, sim::kAct
   // Half-way between the expert's open (30 mm) and closed (2 mm) finger commands.
   constexpr float kClosedBelow_m = 0.016f;
   constexpr size_t kMaxGrasps = 3;
-  const bool closed = action[15] < kClosedBelow_m;
+  const bool closed = action[sim::kRightGripperIndex] < kClosedBelow_m;
   const bool closing = closed && !trace.right_closed_last_step;
   trace.right_closed_last_step = closed;
   if (!plant.truth().screw_released) return;

@@ -22,6 +22,9 @@ namespace craft::sim {
 
 inline constexpr int kActionDim = 16;
 inline constexpr int kArmJoints = 7;
+/// The right gripper's column in actions and qpos (after the left arm, its gripper and the
+/// right arm).
+inline constexpr int kRightGripperIndex = 2 * kArmJoints + 1;
 using Action = std::array<float, kActionDim>;
 
 const char* torque_condition_name(TorqueCondition condition);

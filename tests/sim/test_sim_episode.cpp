@@ -189,7 +189,7 @@ TEST(SimEpisode, GraspSettleDelaysTheClose) {
   // The first step at which the right fingers are commanded to close.
   const auto close_step = [](const NdArray<float>& a) {
     int64_t k = 0;
-    while (k < a.shape[0] && a.row(k)[15] > 0.029f) ++k;
+    while (k < a.shape[0] && a.row(k)[kRightGripperIndex] > 0.029f) ++k;
     return k;
   };
   const int64_t quick_close = close_step(quick.action);
@@ -211,12 +211,15 @@ TEST(SimEpisode, GraspSettleDelaysTheClose) {
   // (The quick fingers start to move a step or two before they pass 29 mm, and the right arm's
   // tracking of the head follows them by 3e-5 rad.)
   EXPECT_LT(largest_change(quick.action, settled.action, 0, quick_close, 8), 1e-4);
-  NdArray<float> held = settled.action;
+  const float* before_hold = settled.action.row(quick_close - 1);
+  double hold_drift = 0.0;
   for (int64_t k = quick_close; k < quick_close + 15; ++k) {
-    std::copy(settled.action.row(quick_close - 1), settled.action.row(quick_close - 1) + 16,
-              held.row(k));
+    for (int j = 8; j < 8 + kArmJoints; ++j) {
+      hold_drift = std::max(hold_drift, std::abs(static_cast<double>(settled.action.row(k)[j]) -
+                                                 static_cast<double>(before_hold[j])));
+    }
   }
-  EXPECT_LT(largest_change(settled.action, held, quick_close, quick_close + 15, 8), 5e-3);
+  EXPECT_LT(hold_drift, 5e-3);
 }
 
 // Retrying demonstrations: slip, lift to the safe pose, the operator's torque reset, and a
