@@ -23,6 +23,7 @@ void register_train(CLI::App& root, CommandTable& table) {
     bool resume = false;
     int64_t stop_after = 0;
     std::string init;
+    bool init_partial = false;
   };
   auto args = std::make_shared<Args>();
   CLI::App* app = root.add_subcommand(
@@ -45,6 +46,9 @@ void register_train(CLI::App& root, CommandTable& table) {
   app->add_option("--init", args->init,
                   "policies: fine-tune from this run folder's last.pt (or this checkpoint "
                   "file); the model config must match, optimizer and schedule start afresh");
+  app->add_flag("--init-partial", args->init_partial,
+                "with --init: copy only the tensors whose name and shape match the config's "
+                "model (e.g. CACT(SA) to CACT(SA+RA)); run.json lists the fresh ones");
   table.add(app, [args, &table]() {
     if (args->config.empty() && !args->resume) {
       throw UsageError("--config: expected a config file (required without --resume)");
@@ -70,13 +74,14 @@ void register_train(CLI::App& root, CommandTable& table) {
       options.cli_threads = table.globals().threads;
       options.stop_at_step = args->stop_after;
       options.init_from = args->init;
+      options.init_partial = args->init_partial;
       std::cout << policy::train_policy_run(config, source, options).dump(2) << "\n";
       return 0;
     }
     if (kind != "estimator") {
       throw Error(source + ": kind: expected \"estimator\" or \"policy\", found \"" + kind + "\"");
     }
-    if (!args->init.empty()) {
+    if (!args->init.empty() || args->init_partial) {
       throw NotImplementedError("--init: fine-tuning an estimator");
     }
     EstimatorTrainOptions options;

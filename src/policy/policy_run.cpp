@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cstdio>
 #include <filesystem>
 
 #include "core/compute.h"
@@ -105,6 +106,9 @@ Json train_policy_run(const Json& config, const std::string& source,
   if (options.resume && !options.init_from.empty()) {
     throw UsageError("--init: cannot be combined with --resume (the run's last.pt is used)");
   }
+  if (options.init_partial && options.init_from.empty()) {
+    throw UsageError("--init-partial: expected --init with a run folder or checkpoint, found none");
+  }
   // Checked before the run folder is made and the data loads (minutes on a large dataset).
   std::string init_checkpoint;
   if (!options.init_from.empty()) {
@@ -172,9 +176,23 @@ Json train_policy_run(const Json& config, const std::string& source,
   torch::manual_seed(trainer_config.base.seed);
   ActPolicyModule module(c.model);
   Json init = nullptr;
-  if (!init_checkpoint.empty()) {
+  if (!init_checkpoint.empty() && !options.init_partial) {
     const int64_t init_step = load_checkpoint_weights(*module, init_checkpoint);
     init = {{"checkpoint", init_checkpoint}, {"step", init_step}};
+  } else if (!init_checkpoint.empty()) {
+    const PartialLoadReport loaded = load_matching_checkpoint_weights(*module, init_checkpoint);
+    if (loaded.loaded.empty()) {
+      throw Error("--init-partial: " + init_checkpoint +
+                  ": expected tensors matching the config's model, found none of " +
+                  std::to_string(loaded.fresh.size()));
+    }
+    init = {{"checkpoint", init_checkpoint},  {"step", loaded.step},   {"partial", true},
+            {"loaded", loaded.loaded.size()}, {"fresh", loaded.fresh}, {"unused", loaded.unused}};
+    if (options.progress) {
+      std::fprintf(stderr, "init: %zu tensors from %s, %zu fresh, %zu of its unused\n",
+                   loaded.loaded.size(), init_checkpoint.c_str(), loaded.fresh.size(),
+                   loaded.unused.size());
+    }
   }
   // After the init weights: the checkpoint carries the statistics of its own data.
   module->normalizer->set_stats(stats);

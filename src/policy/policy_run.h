@@ -21,6 +21,9 @@ struct PolicyTrainOptions {
   /// instead of a fresh initialisation (optimizer, schedule and step start afresh). The
   /// normalisation statistics are this run's. "" = fresh weights. Not with resume.
   std::string init_from;
+  /// With init_from: copy only the tensors whose name and shape match (a model config that
+  /// adds or drops an input); the rest start fresh, and run.json's init_from lists both.
+  bool init_partial = false;
   /// Validation uses at most this many held-out frames, evenly spaced.
   int64_t max_val_samples = 512;
 };

@@ -406,6 +406,62 @@ int64_t load_checkpoint_weights(torch::nn::Module& module, const std::string& pa
   return Json::parse(meta.toStringRef()).at("step").get<int64_t>();
 }
 
+namespace {
+
+// Module::save nests one archive per submodule, so a dotted name is a path through them.
+void collect_archive_tensors(torch::serialize::InputArchive& archive, const std::string& prefix,
+                             std::map<std::string, torch::Tensor>& out) {
+  for (const std::string& key : archive.keys()) {
+    torch::serialize::InputArchive child;
+    if (archive.try_read(key, child)) {
+      collect_archive_tensors(child, prefix + key + ".", out);
+      continue;
+    }
+    torch::Tensor tensor;
+    if (archive.try_read(key, tensor)) out[prefix + key] = tensor;
+  }
+}
+
+}  // namespace
+
+PartialLoadReport load_matching_checkpoint_weights(torch::nn::Module& module,
+                                                   const std::string& path) {
+  torch::Device device(torch::kCPU);
+  const auto parameters = module.parameters();
+  if (!parameters.empty()) device = parameters.front().device();
+  auto archive = open_checkpoint(path, device);
+  torch::serialize::InputArchive model_archive;
+  std::map<std::string, torch::Tensor> stored;
+  try {
+    archive.read("model", model_archive);
+    collect_archive_tensors(model_archive, "", stored);
+  } catch (const c10::Error& e) {
+    throw Error(path + ": expected a model part in the checkpoint, found none readable (" +
+                std::string(e.what_without_backtrace()) + ")");
+  }
+  PartialLoadReport report;
+  std::map<std::string, torch::Tensor> targets;
+  for (const auto& p : module.named_parameters()) targets[p.key()] = p.value();
+  for (const auto& b : module.named_buffers()) targets[b.key()] = b.value();
+  torch::NoGradGuard no_grad;
+  for (auto& [name, target] : targets) {
+    const auto it = stored.find(name);
+    if (it == stored.end() || it->second.sizes() != target.sizes()) {
+      report.fresh.push_back(name);
+      continue;
+    }
+    target.copy_(it->second);
+    report.loaded.push_back(name);
+  }
+  for (const auto& [name, tensor] : stored) {
+    if (targets.count(name) == 0) report.unused.push_back(name);
+  }
+  c10::IValue meta;
+  archive.read("meta", meta);
+  report.step = Json::parse(meta.toStringRef()).at("step").get<int64_t>();
+  return report;
+}
+
 int64_t count_parameters(const torch::nn::Module& module) {
   int64_t count = 0;
   for (const auto& p : module.parameters()) {

@@ -95,6 +95,22 @@ TrainSummary run_training(TrainTask& task, const TrainerConfig& config,
 /// every parameter's and buffer's shape. Returns the checkpoint's step.
 int64_t load_checkpoint_weights(torch::nn::Module& module, const std::string& path);
 
+/// What load_matching_checkpoint_weights took from a checkpoint; tensor names as
+/// named_parameters() / named_buffers() spell them.
+struct PartialLoadReport {
+  int64_t step = 0;  ///< the checkpoint's step
+  std::vector<std::string> loaded;
+  /// In the module but absent from the checkpoint, or of another shape there: these keep
+  /// their fresh initialisation.
+  std::vector<std::string> fresh;
+  std::vector<std::string> unused;  ///< in the checkpoint, not in the module
+};
+
+/// Warm start across model configs (a model that adds an input, or drops one): copies each
+/// checkpoint tensor whose name and shape match the module's, leaves the rest as they are.
+PartialLoadReport load_matching_checkpoint_weights(torch::nn::Module& module,
+                                                   const std::string& path);
+
 /// Trainable parameter count.
 int64_t count_parameters(const torch::nn::Module& module);
 /// {"num_params", "modules": {child name: trainable count}}.

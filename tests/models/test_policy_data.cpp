@@ -94,6 +94,24 @@ policy::PolicyDataConfig tiny_data() {
   return d;
 }
 
+// A run config for the fine-tuning tests: `steps` at `lr` (the backbone's too), evaluated once.
+Json tiny_run_config(const models::ActOptions& model, int64_t steps, double lr, uint32_t seed) {
+  Json model_json = models::to_json(model);
+  model_json["lr_backbone"] = lr;
+  return Json{{"kind", "policy"},
+              {"model", model_json},
+              {"policy", {{"n_action_steps", 1}, {"temporal_ensemble", true}}},
+              {"data", policy::to_json(tiny_data())},
+              {"train",
+               {{"steps", steps},
+                {"batch_size", 4},
+                {"lr", lr},
+                {"log_every", 1},
+                {"eval_every", steps},
+                {"seed", seed}}},
+              {"compute", {{"threads", 1}, {"device", "cpu"}}}};
+}
+
 TEST(PolicyDataset, ChunksArePaddedAsAct) {
   const std::string dir = temp_dir();
   write_episode(dir + "/ep0.hdf5", synthetic_episode(20, 1, "sufficient"));
@@ -313,18 +331,9 @@ TEST(PolicyRun, InitFineTunesFromAnotherRunWithItsOwnStatistics) {
   const std::string data_a = write_data(0.0f);
   const std::string data_b = write_data(5.0f);
   auto config = [](int64_t steps, double lr) {
-    return Json{{"kind", "policy"},
-                {"model", models::to_json(tiny_model(true))},
-                {"policy", {{"n_action_steps", 1}, {"temporal_ensemble", true}}},
-                {"data", policy::to_json(tiny_data())},
-                {"train",
-                 {{"steps", steps},
-                  {"batch_size", 4},
-                  {"lr", lr},
-                  {"log_every", 1},
-                  {"eval_every", steps},
-                  {"seed", 5u}}},
-                {"compute", {{"threads", 1}, {"device", "cpu"}}}};
+    Json c = tiny_run_config(tiny_model(true), steps, lr, 5u);
+    c["model"].erase("lr_backbone");
+    return c;
   };
   const std::string root = temp_dir();
   policy::PolicyTrainOptions a;
@@ -398,6 +407,79 @@ TEST(PolicyRun, InitFineTunesFromAnotherRunWithItsOwnStatistics) {
   policy::PolicyTrainOptions with_resume = b;
   with_resume.resume = true;
   EXPECT_THROW(policy::train_policy_run(Json(), "test", with_resume), UsageError);
+}
+
+TEST(PolicyRun, PartialInitCopiesTheMatchingTensorsAndListsTheRest) {
+  const std::string data = temp_dir();
+  for (int i = 0; i < 5; ++i) {
+    write_episode(data + "/ep" + std::to_string(i) + ".hdf5",
+                  synthetic_episode(16, 60 + i, i % 2 ? "sufficient" : "insufficient"));
+  }
+  auto config = [](const models::ActOptions& model, int64_t steps, double lr) {
+    return tiny_run_config(model, steps, lr, 7u);
+  };
+  models::ActOptions sa_only = tiny_model(true);
+  sa_only.affordance_token = false;
+  const models::ActOptions sa_ra = tiny_model(true);
+  const std::string root = temp_dir();
+  policy::PolicyTrainOptions a;
+  a.data_dir = data;
+  a.out_dir = root + "/sa";
+  a.progress = false;
+  policy::train_policy_run(config(sa_only, 4, 1e-3), "test", a);
+
+  // CACT(SA) -> CACT(SA+RA): one step at a vanishing learning rate keeps the copied weights.
+  policy::PolicyTrainOptions b = a;
+  b.out_dir = root + "/sa_ra";
+  b.init_from = a.out_dir;
+  b.init_partial = true;
+  const Json run = policy::train_policy_run(config(sa_ra, 1, 1e-12), "test", b);
+  const Json& init = run.at("init_from");
+  EXPECT_TRUE(init.at("partial").get<bool>());
+  EXPECT_EQ(init.at("step"), 4);
+  const auto fresh = init.at("fresh").get<std::vector<std::string>>();
+  EXPECT_NE(std::find(fresh.begin(), fresh.end(), "model.affordance_proj.weight"), fresh.end());
+  EXPECT_TRUE(init.at("unused").empty()) << init.dump();
+  policy::ActPolicy pol_a(sa_only, {});
+  policy::ActPolicy pol_b(sa_ra, {});
+  load_checkpoint_weights(*pol_a.module(), run_file(a.out_dir, "last.pt"));
+  load_checkpoint_weights(*pol_b.module(), run_file(b.out_dir, "last.pt"));
+  auto named_b = pol_b.module()->named_parameters();
+  int64_t compared = 0;
+  for (const auto& item : pol_a.module()->named_parameters()) {
+    const torch::Tensor* wb = named_b.find(item.key());
+    ASSERT_NE(wb, nullptr) << item.key();
+    if (wb->sizes() != item.value().sizes()) {
+      EXPECT_NE(std::find(fresh.begin(), fresh.end(), item.key()), fresh.end()) << item.key();
+      continue;
+    }
+    EXPECT_LT((item.value() - *wb).abs().max().item<double>(), 1e-6) << item.key();
+    ++compared;
+  }
+  EXPECT_GT(compared, 20);
+  const size_t state_size =
+      pol_b.module()->named_parameters().size() + pol_b.module()->named_buffers().size();
+  EXPECT_EQ(init.at("loaded").get<size_t>() + fresh.size(), state_size);
+
+  // CACT(SA+RA) -> ACT: the tactile encoder is left over, the proprio projection changes shape.
+  policy::PolicyTrainOptions c = b;
+  c.out_dir = root + "/act";
+  c.init_from = b.out_dir;
+  const Json act_run = policy::train_policy_run(config(tiny_model(false), 1, 1e-12), "test", c);
+  const auto unused = act_run.at("init_from").at("unused").get<std::vector<std::string>>();
+  EXPECT_NE(std::find(unused.begin(), unused.end(), "model.affordance_proj.weight"), unused.end());
+  EXPECT_TRUE(std::any_of(unused.begin(), unused.end(), [](const std::string& name) {
+    return name.rfind("model.sa_backbone.", 0) == 0;
+  }));
+  const auto act_fresh = act_run.at("init_from").at("fresh").get<std::vector<std::string>>();
+  EXPECT_NE(std::find(act_fresh.begin(), act_fresh.end(), "model.input_proj_robot_state.weight"),
+            act_fresh.end());
+
+  policy::PolicyTrainOptions without_init = a;
+  without_init.out_dir = root + "/no_init";
+  without_init.init_partial = true;
+  EXPECT_THROW(policy::train_policy_run(config(sa_ra, 1, 1e-3), "test", without_init), UsageError);
+  EXPECT_FALSE(path_exists(without_init.out_dir));
 }
 
 }  // namespace
