@@ -187,11 +187,14 @@ Json train_policy_run(const Json& config, const std::string& source,
                   std::to_string(loaded.fresh.size()));
     }
     init = {{"checkpoint", init_checkpoint},  {"step", loaded.step},   {"partial", true},
-            {"loaded", loaded.loaded.size()}, {"fresh", loaded.fresh}, {"unused", loaded.unused}};
+            {"loaded", loaded.loaded.size()}, {"grown", loaded.grown}, {"fresh", loaded.fresh},
+            {"unused", loaded.unused}};
     if (options.progress) {
-      std::fprintf(stderr, "init: %zu tensors from %s, %zu fresh, %zu of its unused\n",
-                   loaded.loaded.size(), init_checkpoint.c_str(), loaded.fresh.size(),
-                   loaded.unused.size());
+      std::fprintf(stderr,
+                   "init: %zu tensors from %s, %zu grown (leading rows copied), %zu fresh, "
+                   "%zu of its unused\n",
+                   loaded.loaded.size(), init_checkpoint.c_str(), loaded.grown.size(),
+                   loaded.fresh.size(), loaded.unused.size());
     }
   }
   // After the init weights: the checkpoint carries the statistics of its own data.

@@ -422,6 +422,17 @@ void collect_archive_tensors(torch::serialize::InputArchive& archive, const std:
   }
 }
 
+// A token table that gained rows at its end (ACT's additional_pos_embed when the affordance
+// token is appended) keeps the positions it learned for the tokens it had.
+bool grows_along_rows(const torch::Tensor& stored, const torch::Tensor& target) {
+  if (stored.dim() != target.dim() || stored.dim() == 0) return false;
+  if (stored.size(0) >= target.size(0)) return false;
+  for (int64_t d = 1; d < stored.dim(); ++d) {
+    if (stored.size(d) != target.size(d)) return false;
+  }
+  return true;
+}
+
 }  // namespace
 
 PartialLoadReport load_matching_checkpoint_weights(torch::nn::Module& module,
@@ -446,12 +457,15 @@ PartialLoadReport load_matching_checkpoint_weights(torch::nn::Module& module,
   torch::NoGradGuard no_grad;
   for (auto& [name, target] : targets) {
     const auto it = stored.find(name);
-    if (it == stored.end() || it->second.sizes() != target.sizes()) {
+    if (it != stored.end() && it->second.sizes() == target.sizes()) {
+      target.copy_(it->second);
+      report.loaded.push_back(name);
+    } else if (it != stored.end() && grows_along_rows(it->second, target)) {
+      target.narrow(0, 0, it->second.size(0)).copy_(it->second);
+      report.grown.push_back(name);
+    } else {
       report.fresh.push_back(name);
-      continue;
     }
-    target.copy_(it->second);
-    report.loaded.push_back(name);
   }
   for (const auto& [name, tensor] : stored) {
     if (targets.count(name) == 0) report.unused.push_back(name);

@@ -100,6 +100,9 @@ int64_t load_checkpoint_weights(torch::nn::Module& module, const std::string& pa
 struct PartialLoadReport {
   int64_t step = 0;  ///< the checkpoint's step
   std::vector<std::string> loaded;
+  /// Longer along the first dimension than in the checkpoint, the rest the same: the leading
+  /// rows are copied, the new ones (appended tokens) keep their fresh initialisation.
+  std::vector<std::string> grown;
   /// In the module but absent from the checkpoint, or of another shape there: these keep
   /// their fresh initialisation.
   std::vector<std::string> fresh;
@@ -107,7 +110,8 @@ struct PartialLoadReport {
 };
 
 /// Warm start across model configs (a model that adds an input, or drops one): copies each
-/// checkpoint tensor whose name and shape match the module's, leaves the rest as they are.
+/// checkpoint tensor whose name and shape match the module's, and the leading rows of one
+/// that grew along its first dimension; leaves the rest as they are.
 PartialLoadReport load_matching_checkpoint_weights(torch::nn::Module& module,
                                                    const std::string& path);
 

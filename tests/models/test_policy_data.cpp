@@ -409,6 +409,10 @@ TEST(PolicyRun, InitFineTunesFromAnotherRunWithItsOwnStatistics) {
   EXPECT_THROW(policy::train_policy_run(Json(), "test", with_resume), UsageError);
 }
 
+torch::Tensor additional_positions(policy::ActPolicy& policy) {
+  return policy.module()->named_parameters()["model.additional_pos_embed.weight"];
+}
+
 TEST(PolicyRun, PartialInitCopiesTheMatchingTensorsAndListsTheRest) {
   const std::string data = temp_dir();
   for (int i = 0; i < 5; ++i) {
@@ -440,6 +444,7 @@ TEST(PolicyRun, PartialInitCopiesTheMatchingTensorsAndListsTheRest) {
   const auto fresh = init.at("fresh").get<std::vector<std::string>>();
   EXPECT_NE(std::find(fresh.begin(), fresh.end(), "model.affordance_proj.weight"), fresh.end());
   EXPECT_TRUE(init.at("unused").empty()) << init.dump();
+  EXPECT_EQ(init.at("grown"), Json::array({"model.additional_pos_embed.weight"}));
   policy::ActPolicy pol_a(sa_only, {});
   policy::ActPolicy pol_b(sa_ra, {});
   load_checkpoint_weights(*pol_a.module(), run_file(a.out_dir, "last.pt"));
@@ -449,17 +454,20 @@ TEST(PolicyRun, PartialInitCopiesTheMatchingTensorsAndListsTheRest) {
   for (const auto& item : pol_a.module()->named_parameters()) {
     const torch::Tensor* wb = named_b.find(item.key());
     ASSERT_NE(wb, nullptr) << item.key();
-    if (wb->sizes() != item.value().sizes()) {
-      EXPECT_NE(std::find(fresh.begin(), fresh.end(), item.key()), fresh.end()) << item.key();
-      continue;
-    }
+    if (wb->sizes() != item.value().sizes()) continue;
     EXPECT_LT((item.value() - *wb).abs().max().item<double>(), 1e-6) << item.key();
     ++compared;
   }
   EXPECT_GT(compared, 20);
   const size_t state_size =
       pol_b.module()->named_parameters().size() + pol_b.module()->named_buffers().size();
-  EXPECT_EQ(init.at("loaded").get<size_t>() + fresh.size(), state_size);
+  EXPECT_EQ(init.at("loaded").get<size_t>() + 1 + fresh.size(), state_size);
+  // The latent and proprio tokens keep their learned positions; the appended affordance
+  // token's row is new.
+  const torch::Tensor pos_a = additional_positions(pol_a);
+  const torch::Tensor pos_b = additional_positions(pol_b);
+  ASSERT_EQ(pos_b.size(0), pos_a.size(0) + 1);
+  EXPECT_LT((pos_b.narrow(0, 0, pos_a.size(0)) - pos_a).abs().max().item<double>(), 1e-6);
 
   // CACT(SA+RA) -> ACT: the tactile encoder is left over, the proprio projection changes shape.
   policy::PolicyTrainOptions c = b;
