@@ -1,44 +1,54 @@
 #!/usr/bin/env bash
-# Reproduces the paper's Fig. 3 in the simulator: trains ACT, CACT(SA) and CACT(SA+RA) on scripted
-# demonstrations (with images), trains the CWT+CNN estimator on the same episodes, exports one
-# bundle per policy and runs closed-loop rollouts under both torques. ACT and CACT(SA) have no
-# hierarchical switch, so their bundles are exported with --no-recovery; CACT(SA+RA) recovers.
-# Writes OUT/fig3.png (the bar chart) and OUT/fig3.txt (the numbers).
+# Reproduces the paper's Fig. 3 in the simulator with the recipe of docs/results.md's seventh and
+# eighth runs: two demonstration sets (drive noise; the same plus a hold before the right arm's
+# close), the CWT+CNN estimator on the first, CACT(SA) trained on the first and fine-tuned on the
+# second, ACT trained on the second, CACT(SA+RA) warm-started from CACT(SA) (--init-partial) on
+# the second. One bundle per policy, temporal ensembling, rollouts under both torques. ACT and
+# CACT(SA) have no hierarchical switch, so they are exported with --no-recovery; CACT(SA+RA)
+# recovers. Writes OUT/fig3.png (the bar chart) and OUT/fig3.txt (the numbers).
 #
-# Usage: scripts/reproduce_fig3.sh OUT [--episodes N] [--rollouts N] [--size cpu|full]
+# Usage: scripts/reproduce_fig3.sh OUT [--episodes N] [--rollouts N] [--seed S] [--size cpu|full]
+#          [--steps N] [--finetune-steps N]
 #          [--set key=value]...       (goes to every policy config)
 #          [--export-set key=value]...  (goes to every craft export: inference settings such as
-#                                      policy.n_action_steps or online.duration_ms; existing
-#                                      bundles and rollouts in OUT are kept, so use a new OUT)
+#                                      policy.n_action_steps; existing bundles and rollouts in
+#                                      OUT are kept, so use a new OUT)
 #          [--sim-set key=value]...   (SimConfig overrides for generate and rollout; the first
 #                                      replaces the defaults below)
-# The three CPU trainings of 3200 steps took 64 min (ACT) and 81 min (each CACT) side by side on
-# 2 cores (docs/results.md); the configs' 4500 steps take about 40 % longer. Full size is for a GPU.
+# On 2 CPU cores (docs/results.md): 8000 steps take 54 min (CACT(SA)) and 50 min (ACT), the
+# 2000-step fine-tunes 16-24 min, the rollouts with ensembling about 5 min per 10; in all about
+# 3 h. Full size is for a GPU.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 if [[ $# -lt 1 || $1 == -* ]]; then
-  sed -n '2,16p' "$0" >&2
+  sed -n '2,20p' "$0" >&2
   exit 2
 fi
 out=$1
 shift
 episodes=100
 rollouts=10
+seed=100
 size=cpu
+steps=8000
+finetune_steps=2000
 sets=()
 export_sets=()
 # The screw sits in a fixture: 1 mm of position jitter instead of the simulator's default 2 mm,
 # because the bit seats within 1.5 mm and a CPU-sized policy sees the head at 64x80 pixels.
-# The demonstrations carry DART-style perturbations of the approach, so that the policies see how
-# to re-centre, and the insufficient ones retry after the torque reset, so that a policy resumed
-# after a recovery knows what to do from the safe pose (docs/results.md, "Learned policies").
+# DART-style perturbations of the approach and of the drive show the policies how to re-centre;
+# the insufficient demonstrations retry after the torque reset, so that a policy resumed after
+# a recovery knows what to do from the safe pose (docs/simulator.md).
 sim_sets=(--set screw_jitter_mm=1.0 --set demo.perturbation_mm=2.0 --set demo.retry=true)
 sim_default=1
 while [[ $# -gt 0 ]]; do
   case $1 in
     --episodes) episodes=$2; shift 2 ;;
     --rollouts) rollouts=$2; shift 2 ;;
+    --seed) seed=$2; shift 2 ;;
     --size) size=$2; shift 2 ;;
+    --steps) steps=$2; shift 2 ;;
+    --finetune-steps) finetune_steps=$2; shift 2 ;;
     --set) sets+=(--set "$2"); shift 2 ;;
     --export-set) export_sets+=(--set "$2"); shift 2 ;;
     --sim-set)
@@ -56,49 +66,61 @@ craft=${CRAFT_BIN:-build/bin/craft}
 export EGL_PLATFORM=surfaceless
 mkdir -p "$out"
 
+drive_sets=("${sim_sets[@]}" --set demo.drive_perturbation_mm=0.5)
 [[ -f $out/data/dataset.json ]] ||
   "$craft" generate --out "$out/data" --episodes "$episodes" --seed 0 --workers "$(nproc)" \
-    "${sim_sets[@]}"
+    "${drive_sets[@]}"
+[[ -f $out/data_hold/dataset.json ]] ||
+  "$craft" generate --out "$out/data_hold" --episodes "$episodes" --seed 0 \
+    --workers "$(nproc)" "${drive_sets[@]}" --set demo.grasp_settle_s=0.3
 [[ -f $out/runs/estimator/best.pt ]] ||
   "$craft" train --config configs/estimator_cwt_cnn.json --data "$out/data" \
     --out "$out/runs/estimator"
 
-# The three trainings run side by side, one intra-op thread each (compute.threads in the
-# *_cpu configs): on 2 cores that beats running them one after another.
-pids=()
-for variant in act cact_sa cact_sa_ra; do
-  run=$out/runs/$variant
-  if [[ ! -f $run/best.pt ]]; then
-    "$craft" train --config "configs/$variant$suffix.json" --data "$out/data" --out "$run" \
-      "${sets[@]}" > "$out/train_$variant.log" 2>&1 &
-    pids+=($!)
-  fi
-done
-for pid in "${pids[@]}"; do wait "$pid"; done
+# One training at a time on every core: side by side, their intra-op threads oversubscribe
+# the cores and each step took several times as long.
+policy_sets=(--set policy.action_frame=relative
+  --set 'model.image_crops={"left_wrist":[0.25,0.25,0.7833,0.75]}')
+# train VARIANT DATA RUN STEPS VALIDATIONS [craft train flags...]
+train() {
+  local variant=$1 data=$2 run=$3 n=$4 validations=$5
+  shift 5
+  [[ -f $run/best.pt ]] && return 0
+  "$craft" --threads "$(nproc)" train --config "configs/$variant$suffix.json" --data "$data" \
+    --out "$run" "${policy_sets[@]}" --set train.steps="$n" \
+    --set train.eval_every=$(((n + validations - 1) / validations)) "${sets[@]}" "$@"
+}
+train cact_sa "$out/data" "$out/runs/cact_sa_drive" "$steps" 4
+train cact_sa "$out/data_hold" "$out/runs/cact_sa" "$finetune_steps" 2 \
+  --init "$out/runs/cact_sa_drive"
+train act "$out/data_hold" "$out/runs/act" "$steps" 4
+train cact_sa_ra "$out/data_hold" "$out/runs/cact_sa_ra" "$finetune_steps" 2 \
+  --init "$out/runs/cact_sa" --init-partial
 
 chart=()
 for variant in act cact_sa cact_sa_ra; do
+  # The 400 ms duration filter keeps the estimator's brief failure blips during a good drive
+  # from starting a recovery (docs/results.md, fifth run).
   case $variant in
-    act) label=ACT recovery=(--no-recovery) ;;
-    cact_sa) label="CACT(SA)" recovery=(--no-recovery) ;;
-    cact_sa_ra) label="CACT(SA+RA)" recovery=() ;;
+    act) label=ACT export=(--no-recovery) ;;
+    cact_sa) label="CACT(SA)" export=(--no-recovery) ;;
+    cact_sa_ra) label="CACT(SA+RA)" export=(--set online.duration_ms=400) ;;
   esac
   # Without the switch the torque is never reset, so the screw cannot come out: 15 s (the
   # expert's whole task takes about 11 s) settles those rollouts at half the cost.
   limit=()
-  [[ ${#recovery[@]} -gt 0 ]] && limit=(--max-duration 15)
-  run=$out/runs/$variant
+  [[ $variant != cact_sa_ra ]] && limit=(--max-duration 15)
   bundle=$out/bundles/$variant
   [[ -f $bundle/manifest.json ]] ||
-    "$craft" export --estimator "$out/runs/estimator" --policy "$run" "${recovery[@]}" \
-      "${export_sets[@]}" --out "$bundle"
+    "$craft" export --estimator "$out/runs/estimator" --policy "$out/runs/$variant" \
+      "${export[@]}" "${export_sets[@]}" --out "$bundle"
   for torque in sufficient insufficient; do
     dir=$out/rollouts/$variant/$torque
     duration=()
     [[ $torque == insufficient ]] && duration=("${limit[@]}")
     [[ -f $dir/summary.json ]] ||
-      "$craft" rollout --bundle "$bundle" --torque "$torque" --rollouts "$rollouts" --seed 100 \
-        --workers "$(nproc)" --out "$dir" "${sim_sets[@]}" "${duration[@]}"
+      "$craft" rollout --bundle "$bundle" --torque "$torque" --rollouts "$rollouts" \
+        --seed "$seed" --workers "$(nproc)" --out "$dir" "${sim_sets[@]}" "${duration[@]}"
     chart+=(--summary "$label=$dir/summary.json")
   done
 done
