@@ -177,9 +177,10 @@ Json train_policy_run(const Json& config, const std::string& source,
   ActPolicyModule module(c.model);
   Json init = nullptr;
   if (!init_checkpoint.empty() && !options.init_partial) {
-    const int64_t init_step = load_checkpoint_weights(*module, init_checkpoint);
-    init = {{"checkpoint", init_checkpoint}, {"step", init_step}};
-  } else if (!init_checkpoint.empty()) {
+    init = {{"checkpoint", init_checkpoint},
+            {"step", load_checkpoint_weights(*module, init_checkpoint)}};
+  }
+  if (!init_checkpoint.empty() && options.init_partial) {
     const PartialLoadReport loaded = load_matching_checkpoint_weights(*module, init_checkpoint);
     if (loaded.loaded.empty()) {
       throw Error("--init-partial: " + init_checkpoint +

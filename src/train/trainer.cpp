@@ -395,15 +395,29 @@ TrainSummary run_training(TrainTask& task, const TrainerConfig& config,
   return summary;
 }
 
-int64_t load_checkpoint_weights(torch::nn::Module& module, const std::string& path) {
+namespace {
+
+// A checkpoint loads onto the device the module already lives on.
+torch::serialize::InputArchive open_checkpoint_for(const torch::nn::Module& module,
+                                                   const std::string& path) {
   torch::Device device(torch::kCPU);
   const auto parameters = module.parameters();
   if (!parameters.empty()) device = parameters.front().device();
-  auto archive = open_checkpoint(path, device);
-  load_model_part(archive, module, path);
+  return open_checkpoint(path, device);
+}
+
+int64_t checkpoint_step(torch::serialize::InputArchive& archive) {
   c10::IValue meta;
   archive.read("meta", meta);
   return Json::parse(meta.toStringRef()).at("step").get<int64_t>();
+}
+
+}  // namespace
+
+int64_t load_checkpoint_weights(torch::nn::Module& module, const std::string& path) {
+  auto archive = open_checkpoint_for(module, path);
+  load_model_part(archive, module, path);
+  return checkpoint_step(archive);
 }
 
 namespace {
@@ -437,10 +451,7 @@ bool grows_along_rows(const torch::Tensor& stored, const torch::Tensor& target) 
 
 PartialLoadReport load_matching_checkpoint_weights(torch::nn::Module& module,
                                                    const std::string& path) {
-  torch::Device device(torch::kCPU);
-  const auto parameters = module.parameters();
-  if (!parameters.empty()) device = parameters.front().device();
-  auto archive = open_checkpoint(path, device);
+  auto archive = open_checkpoint_for(module, path);
   torch::serialize::InputArchive model_archive;
   std::map<std::string, torch::Tensor> stored;
   try {
@@ -470,9 +481,7 @@ PartialLoadReport load_matching_checkpoint_weights(torch::nn::Module& module,
   for (const auto& [name, tensor] : stored) {
     if (targets.count(name) == 0) report.unused.push_back(name);
   }
-  c10::IValue meta;
-  archive.read("meta", meta);
-  report.step = Json::parse(meta.toStringRef()).at("step").get<int64_t>();
+  report.step = checkpoint_step(archive);
   return report;
 }
 

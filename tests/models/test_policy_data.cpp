@@ -442,7 +442,8 @@ TEST(PolicyRun, PartialInitCopiesTheMatchingTensorsAndListsTheRest) {
   EXPECT_TRUE(init.at("partial").get<bool>());
   EXPECT_EQ(init.at("step"), 4);
   const auto fresh = init.at("fresh").get<std::vector<std::string>>();
-  EXPECT_NE(std::find(fresh.begin(), fresh.end(), "model.affordance_proj.weight"), fresh.end());
+  EXPECT_EQ(fresh, (std::vector<std::string>{"model.affordance_proj.bias",
+                                             "model.affordance_proj.weight"}));
   EXPECT_TRUE(init.at("unused").empty()) << init.dump();
   EXPECT_EQ(init.at("grown"), Json::array({"model.additional_pos_embed.weight"}));
   policy::ActPolicy pol_a(sa_only, {});
@@ -461,7 +462,7 @@ TEST(PolicyRun, PartialInitCopiesTheMatchingTensorsAndListsTheRest) {
   EXPECT_GT(compared, 20);
   const size_t state_size =
       pol_b.module()->named_parameters().size() + pol_b.module()->named_buffers().size();
-  EXPECT_EQ(init.at("loaded").get<size_t>() + 1 + fresh.size(), state_size);
+  EXPECT_EQ(init.at("loaded").get<size_t>() + init.at("grown").size() + fresh.size(), state_size);
   // The latent and proprio tokens keep their learned positions; the appended affordance
   // token's row is new.
   const torch::Tensor pos_a = additional_positions(pol_a);

@@ -210,11 +210,12 @@ TEST(SimEpisode, GraspSettleDelaysTheClose) {
   EXPECT_LT(largest_change(quick.action, settled.action, 0, quick_close, 0), 1e-6);
   // (The quick fingers start to move a step or two before they pass 29 mm, and the right arm's
   // tracking of the head follows them by 3e-5 rad.)
-  EXPECT_LT(largest_change(quick.action, settled.action, 0, quick_close, 8), 1e-4);
+  constexpr int kRightArmFirst = kArmJoints + 1;  // after the left arm and its gripper
+  EXPECT_LT(largest_change(quick.action, settled.action, 0, quick_close, kRightArmFirst), 1e-4);
   const float* before_hold = settled.action.row(quick_close - 1);
   double hold_drift = 0.0;
   for (int64_t k = quick_close; k < quick_close + 15; ++k) {
-    for (int j = 8; j < 8 + kArmJoints; ++j) {
+    for (int j = kRightArmFirst; j < kRightArmFirst + kArmJoints; ++j) {
       hold_drift = std::max(hold_drift, std::abs(static_cast<double>(settled.action.row(k)[j]) -
                                                  static_cast<double>(before_hold[j])));
     }
