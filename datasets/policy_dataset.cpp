@@ -130,6 +130,27 @@ PolicyDataset::PolicyDataset(std::vector<std::string> files, const models::ActOp
   }
 }
 
+void PolicyDataset::set_affordance_states(std::vector<std::vector<uint8_t>> states) {
+  if (states.size() != files_.size()) {
+    throw Error("affordance states: expected one sequence per episode (" +
+                std::to_string(files_.size()) + "), found " + std::to_string(states.size()));
+  }
+  for (size_t e = 0; e < files_.size(); ++e) {
+    const int64_t steps = starts_[e + 1] - starts_[e];
+    if (static_cast<int64_t>(states[e].size()) != steps) {
+      throw Error(files_[e] + ": affordance states: expected " + std::to_string(steps) +
+                  " steps as the episode, found " + std::to_string(states[e].size()));
+    }
+    for (const uint8_t z : states[e]) {
+      if (z >= models::kAffordanceClasses) {
+        throw Error(files_[e] + ": affordance states: expected classes in [0, " +
+                    std::to_string(models::kAffordanceClasses) + "), found " + std::to_string(z));
+      }
+    }
+  }
+  affordance_states_ = std::move(states);
+}
+
 std::pair<int64_t, int64_t> PolicyDataset::locate(int64_t sample) const {
   CRAFT_DEMAND(sample >= 0 && sample < total_steps_, "PolicyDataset: sample out of range");
   const auto it = std::upper_bound(starts_.begin(), starts_.end(), sample);
@@ -245,7 +266,9 @@ models::ActInputs PolicyDataset::batch(const std::vector<int64_t>& indices,
     if (sa_size > 0) {
       std::memcpy(sa[b].data_ptr<float>(), ep.sa.data() + t * sa_size, sizeof(float) * sa_size);
     }
-    if (m.affordance_token) z[b][ep.labels[t]] = 1.0f;
+    if (m.affordance_token) {
+      z[b][affordance_states_.empty() ? ep.labels[t] : affordance_states_[e][t]] = 1.0f;
+    }
     const int64_t valid = std::min(k, T - t);
     if (relative_actions_) {
       relative_chunk(ep, t, actions[b].data_ptr<float>());

@@ -1,9 +1,9 @@
 #pragma once
 // The policy's training samples: for control step t of an episode, the camera frames (resized
-// to the model's size), qpos, qvel, both sensors' SA pressure images, the affordance label as
-// one-hot z, and the action chunk a_t..a_{t+k-1}. As ACT (act/utils.py), steps past the
-// episode end are padded with raw zeros and flagged in is_pad; every frame is a sample
-// (LeRobot's sampling; ACT draws one random frame per episode per "epoch").
+// to the model's size), qpos, qvel, both sensors' SA pressure images, the affordance as one-hot
+// z (the label, or the estimator's filtered state), and the action chunk a_t..a_{t+k-1}. As ACT
+// (act/utils.py), steps past the episode end are padded with raw zeros and flagged in is_pad; every
+// frame is a sample (LeRobot's sampling; ACT draws one random frame per episode per "epoch").
 //
 // Decoded episodes stay in memory while they fit in data.cache_mb (least recently used ones
 // are dropped beyond it), so an epoch reads each file once when the set fits.
@@ -62,6 +62,11 @@ class PolicyDataset {
   models::ActInputs batch(const std::vector<int64_t>& indices, const policy::NormStats& stats,
                           const torch::Device& device = torch::kCPU);
 
+  /// Per-episode z [T] for the affordance token in place of the episodes' labels (the
+  /// estimator's filtered states, data.affordance_from "estimator"), in `files` order. Error
+  /// when a length differs from its episode's.
+  void set_affordance_states(std::vector<std::vector<uint8_t>> states);
+
   /// The decoded episode, from the cache when it is there.
   const PolicyEpisode& episode(int64_t index);
   int64_t cached_bytes() const { return cached_bytes_; }
@@ -77,6 +82,7 @@ class PolicyDataset {
   bool relative_actions_ = false;
   signals::TactileTransformConfig tactile_;
   std::vector<int64_t> starts_;  ///< first sample index of each episode, plus the total
+  std::vector<std::vector<uint8_t>> affordance_states_;  ///< empty = the labels
   int64_t total_steps_ = 0;
   std::map<int64_t, std::shared_ptr<PolicyEpisode>> cache_;
   std::list<int64_t> lru_;  ///< most recent first

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
+#include <filesystem>
 
 #include "core/compute.h"
 #include "core/fs.h"
@@ -45,6 +46,41 @@ ConfusionMatrix confusion_of(const std::vector<uint8_t>& truth,
     m.add(truth[i], static_cast<int>(std::max_element(p.begin(), p.end()) - p.begin()));
   }
   return m;
+}
+
+void demand_trained_run(const std::string& run_dir) {
+  for (const char* needed : {kRunConfigFile, kRunInfoFile, kRunSplitFile, kRunBestCheckpoint}) {
+    if (!path_exists(run_file(run_dir, needed))) {
+      throw Error(run_dir + ": expected a trained run folder with " + std::string(needed) +
+                  ", found none");
+    }
+  }
+}
+
+struct OnlineTrace {
+  std::vector<std::array<float, kNumAffordances>> probabilities;  ///< [T] unfiltered
+  int64_t first_complete_step = 0;
+  std::vector<int> states;  ///< [T] confirmed
+};
+
+/// One episode as the streaming estimator sees it. No estimate before the input history is
+/// complete (as OnlineEstimator): the state is no-contact there and the filter starts at the
+/// first complete step.
+OnlineTrace online_trace(EstimatorNet& net, const EstimatorEpisodeInfo& info,
+                         const signals::TactileTransformConfig& signals, EstimatorInput input,
+                         const OnlineFilterConfig& filter) {
+  OnlineTrace trace;
+  trace.probabilities =
+      estimator_probabilities(net, episode_step_samples(info, signals, input), kEvalBatch);
+  const size_t first =
+      std::min(trace.probabilities.size(), static_cast<size_t>(first_complete_step(info, signals)));
+  trace.first_complete_step = static_cast<int64_t>(first);
+  trace.states.assign(first, static_cast<int>(Affordance::kNoContact));
+  const std::vector<int> filtered =
+      filter_sequence(filter, {trace.probabilities.begin() + first, trace.probabilities.end()},
+                      {info.times_s.begin() + first, info.times_s.end()});
+  trace.states.insert(trace.states.end(), filtered.begin(), filtered.end());
+  return trace;
 }
 
 class EstimatorTask : public TrainTask {
@@ -210,12 +246,7 @@ Json train_estimator_run(const Json& config, const std::string& source,
 Json evaluate_estimator_run(const EstimatorEvalOptions& options, std::string* table) {
   const std::string& run_dir = options.run_dir;
   const std::string config_path = run_file(run_dir, kRunConfigFile);
-  for (const char* needed : {kRunConfigFile, kRunInfoFile, kRunSplitFile, kRunBestCheckpoint}) {
-    if (!path_exists(run_file(run_dir, needed))) {
-      throw Error(run_dir + ": expected a trained run folder with " + std::string(needed) +
-                  ", found none");
-    }
-  }
+  demand_trained_run(run_dir);
   const EstimatorConfig c = estimator_config_from_json(load_json_file(config_path), config_path);
   const Json run = load_json_file(run_file(run_dir, kRunInfoFile));
   const EpisodeSplit split = read_split(run_file(run_dir, kRunSplitFile));
@@ -253,28 +284,19 @@ Json evaluate_estimator_run(const EstimatorEvalOptions& options, std::string* ta
     Progress progress("online eval", static_cast<int64_t>(infos.size()), "episode",
                       options.progress);
     for (const auto& info : infos) {
-      const EstimatorSamples steps = episode_step_samples(info, c.signals, input);
-      const auto step_probs = estimator_probabilities(net, steps, kEvalBatch);
+      const OnlineTrace trace = online_trace(net, info, c.signals, input, c.online);
       OnlineEpisode e;
       e.name = info.name;
       e.torque_condition = info.torque_condition;
       e.times_s = info.times_s;
       e.truth = info.labels;
-      // No estimate before the input history is complete (as OnlineEstimator): the state is
-      // no-contact there and the filter starts at the first complete step.
-      const size_t first =
-          std::min(step_probs.size(), static_cast<size_t>(first_complete_step(info, c.signals)));
-      e.states.assign(first, static_cast<int>(Affordance::kNoContact));
-      const std::vector<int> filtered =
-          filter_sequence(c.online, {step_probs.begin() + first, step_probs.end()},
-                          {info.times_s.begin() + first, info.times_s.end()});
-      e.states.insert(e.states.end(), filtered.begin(), filtered.end());
+      e.states = trace.states;
       steps_jsonl += Json{{"name", e.name},
                           {"torque_condition", e.torque_condition},
                           {"t_s", e.times_s},
                           {"truth", e.truth},
-                          {"first_complete_step", first},
-                          {"probabilities", step_probs},
+                          {"first_complete_step", trace.first_complete_step},
+                          {"probabilities", trace.probabilities},
                           {"states", e.states}}
                          .dump() +
                      "\n";
@@ -291,6 +313,55 @@ Json evaluate_estimator_run(const EstimatorEvalOptions& options, std::string* ta
   write_confusion_png(run_file(run_dir, "confusion.png"), matrix, title);
   if (table != nullptr) *table = confusion_table_text(matrix, title);
   return eval;
+}
+
+EstimatedAffordance estimate_affordance_states(const std::string& run_dir,
+                                               const std::vector<std::string>& episode_paths,
+                                               const Json& filter_overrides, bool progress) {
+  demand_trained_run(run_dir);
+  const std::string config_path = run_file(run_dir, kRunConfigFile);
+  const EstimatorConfig c = estimator_config_from_json(load_json_file(config_path), config_path);
+  Json filter_json = to_json(c.online);
+  if (!filter_overrides.is_object()) {
+    throw Error(run_dir + ": filter overrides: expected a JSON object, found " +
+                filter_overrides.dump());
+  }
+  for (const auto& [key, value] : filter_overrides.items()) filter_json[key] = value;
+  const OnlineFilterConfig filter =
+      online_filter_config_from_json(JsonFields(filter_json, "online", config_path));
+
+  const auto trained_shape = load_json_file(run_file(run_dir, kRunInfoFile))
+                                 .at("sample_shape")
+                                 .get<std::vector<int64_t>>();
+  const EstimatorInput input = estimator_input_for(c.model);
+  EstimatorNet net = make_estimator_net(c.model, trained_shape);
+  EstimatedAffordance out;
+  out.checkpoint_step = load_checkpoint_weights(*net.module, run_file(run_dir, kRunBestCheckpoint));
+  out.filter = to_json(filter);
+
+  int64_t agree = 0, total = 0;
+  Progress bar("estimated z", static_cast<int64_t>(episode_paths.size()), "episode", progress);
+  for (const std::string& path : episode_paths) {
+    const std::filesystem::path p(path);
+    const auto infos = scan_estimator_episodes(p.parent_path().string(), {p.filename().string()});
+    CRAFT_DEMAND(infos.size() == 1, "estimate_affordance_states: one episode per path");
+    const EstimatorEpisodeInfo& info = infos.front();
+    const auto shape = estimator_sample_shape(c.signals, info.tactile_rate_hz, input);
+    if (shape != trained_shape) {
+      throw Error(path + ": expected estimator samples " + shape_string(trained_shape) + " as " +
+                  run_dir + " trained on, found " + shape_string(shape) + " at its " +
+                  std::to_string(info.tactile_rate_hz) + " Hz tactile rate");
+    }
+    const OnlineTrace trace = online_trace(net, info, c.signals, input, filter);
+    std::vector<uint8_t> states(trace.states.begin(), trace.states.end());
+    for (size_t t = 0; t < states.size(); ++t) agree += states[t] == info.labels[t] ? 1 : 0;
+    total += static_cast<int64_t>(states.size());
+    out.states.push_back(std::move(states));
+    bar.update(static_cast<int64_t>(out.states.size()));
+  }
+  bar.finish();
+  out.label_agreement = total > 0 ? static_cast<double>(agree) / static_cast<double>(total) : 0.0;
+  return out;
 }
 
 Json estimator_parameter_report(const Json& config, const std::string& source) {

@@ -41,6 +41,25 @@ struct EstimatorEvalOptions {
 /// receives the confusion matrix laid out like the paper's Table 1.
 Json evaluate_estimator_run(const EstimatorEvalOptions& options, std::string* table = nullptr);
 
+/// What a trained estimator confirms at every control step of some episodes, the z a policy
+/// sees in the closed loop: best.pt over each step's input, then a fresh EMA + duration filter
+/// from the first complete step (no-contact before it), as the online evaluation and the
+/// runtime do.
+struct EstimatedAffordance {
+  std::vector<std::vector<uint8_t>> states;  ///< per episode, [T] filtered state
+  Json filter;                               ///< the filter settings used
+  int64_t checkpoint_step = 0;
+  double label_agreement = 0.0;  ///< fraction of all steps whose state equals the label
+};
+
+/// `filter_overrides` ({"ema_alpha", "duration_ms"},
+/// {} = the run's own) replaces the run's online settings, so that training can use the
+/// filter a bundle will be exported with. Error when the run is not a trained estimator or an
+/// episode's tactile rate gives another input shape than the run trained on.
+EstimatedAffordance estimate_affordance_states(const std::string& run_dir,
+                                               const std::vector<std::string>& episode_paths,
+                                               const Json& filter_overrides, bool progress = true);
+
 /// {"num_params", "modules": {...}, "model", "input_shape", "assumed_tactile_rate_hz"} of an
 /// estimator config (signals.tactile_rate_hz, else 1000 Hz, sizes the seq_mlp input).
 Json estimator_parameter_report(const Json& config, const std::string& source = "");

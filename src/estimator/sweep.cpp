@@ -59,7 +59,8 @@ void SweepConfig::validate(const std::string& source) const {
   std::set<std::string> names;
   for (const auto& v : variants) {
     if (v.name.empty() || v.name.find('/') != std::string::npos) {
-      config_value_error(source, "variants[].name", "a non-empty name without '/'", "'" + v.name + "'");
+      config_value_error(source, "variants[].name", "a non-empty name without '/'",
+                         "'" + v.name + "'");
     }
     if (!names.insert(v.name).second) {
       config_value_error(source, "variants[].name", "unique names", "'" + v.name + "' twice");
@@ -133,12 +134,14 @@ Json run_sweep(const SweepConfig& config, const SweepOptions& options) {
   make_dirs(run_file(options.out_dir, "runs"));
   const auto runs = sweep_runs(config);
   for (size_t k = 0; k < runs.size(); ++k) {
-    if (static_cast<int>(k % static_cast<size_t>(options.shard_count)) != options.shard_index) continue;
+    if (static_cast<int>(k % static_cast<size_t>(options.shard_count)) != options.shard_index)
+      continue;
     const SweepRun& run = runs[k];
     const std::string dir = run_dir_of(options.out_dir, run);
     if (path_exists(run_file(dir, "eval.json"))) continue;
     const SweepVariant& variant = config.variants[run.variant];
-    std::vector<std::string> overrides = {"data.cache_dir=\"" + run_file(options.out_dir, "cache") + "\""};
+    std::vector<std::string> overrides = {"data.cache_dir=\"" + run_file(options.out_dir, "cache") +
+                                          "\""};
     overrides.insert(overrides.end(), config.set.begin(), config.set.end());
     overrides.insert(overrides.end(), variant.set.begin(), variant.set.end());
     overrides.insert(overrides.end(), options.overrides.begin(), options.overrides.end());
@@ -218,31 +221,35 @@ Json merge_sweep(const SweepConfig& config, const std::string& out_dir) {
                         {"online_detection_rate", stat_json(detection)},
                         {"confusion_sum", confusion}});
   }
-  const Json summary = {{"variants", variants},
-                        {"missing", missing},
-                        {"same_split", splits.size() <= 1}};
+  const Json summary = {
+      {"variants", variants}, {"missing", missing}, {"same_split", splits.size() <= 1}};
   write_json_atomic(run_file(out_dir, "summary.json"), summary);
 
-  std::string md = "# Estimator sweep\n\nHeld-out episodes, one split for every run; mean ± std over seeds.\n\n";
-  md += "| variant | seeds | params | accuracy | failure recall | failure precision | train time (s) | online median latency (ms) | false alarms / min |\n";
+  std::string md =
+      "# Estimator sweep\n\nHeld-out episodes, one split for every run; mean ± std over seeds.\n\n";
+  md +=
+      "| variant | seeds | params | accuracy | failure recall | failure precision | train time (s) "
+      "| online median latency (ms) | false alarms / min |\n";
   md += "|---|---|---|---|---|---|---|---|---|\n";
   for (const auto& v : variants) {
     char row[512];
-    std::snprintf(row, sizeof row, "| %s | %zu | %lld | %s | %s | %s | %.0f ± %.0f | %.0f | %.3f |\n",
-                  v.at("name").get<std::string>().c_str(), v.at("seeds").size(),
-                  static_cast<long long>(v.at("num_params").get<int64_t>()),
-                  percent_pm(v.at("accuracy")).c_str(), percent_pm(v.at("failure_recall")).c_str(),
-                  percent_pm(v.at("failure_precision")).c_str(),
-                  v.at("train_time_s").at("mean").get<double>(),
-                  v.at("train_time_s").at("std").get<double>(),
-                  v.at("online_median_latency_ms").at("mean").get<double>(),
-                  v.at("online_false_alarms_per_min").at("mean").get<double>());
+    std::snprintf(
+        row, sizeof row, "| %s | %zu | %lld | %s | %s | %s | %.0f ± %.0f | %.0f | %.3f |\n",
+        v.at("name").get<std::string>().c_str(), v.at("seeds").size(),
+        static_cast<long long>(v.at("num_params").get<int64_t>()),
+        percent_pm(v.at("accuracy")).c_str(), percent_pm(v.at("failure_recall")).c_str(),
+        percent_pm(v.at("failure_precision")).c_str(),
+        v.at("train_time_s").at("mean").get<double>(), v.at("train_time_s").at("std").get<double>(),
+        v.at("online_median_latency_ms").at("mean").get<double>(),
+        v.at("online_false_alarms_per_min").at("mean").get<double>());
     md += row;
   }
-  md += "\nConfusion matrices summed over seeds (rows = truth, columns = prediction; "
-        "no-contact, success, failure):\n\n";
+  md +=
+      "\nConfusion matrices summed over seeds (rows = truth, columns = prediction; "
+      "no-contact, success, failure):\n\n";
   for (const auto& v : variants) {
-    md += "**" + v.at("name").get<std::string>() + "**\n\n| true \\ pred | no-contact | success | failure |\n|---|---|---|---|\n";
+    md += "**" + v.at("name").get<std::string>() +
+          "**\n\n| true \\ pred | no-contact | success | failure |\n|---|---|---|---|\n";
     const char* labels[] = {"no-contact", "success", "failure"};
     const auto m = v.at("confusion_sum").get<std::vector<std::vector<int64_t>>>();
     for (size_t i = 0; i < 3; ++i) {

@@ -2,6 +2,7 @@
 
 #include <cmath>
 
+#include "estimator/online_filter.h"
 #include "models/act.h"
 #include "signals/tactile.h"
 #include "train/trainer.h"
@@ -68,6 +69,19 @@ void PolicyDataConfig::validate(const std::string& source) const {
   if (cache_mb < 0) config_value_error(source, "data.cache_mb", ">= 0", std::to_string(cache_mb));
   signals::tactile_transform_config_from_json(JsonFields(tactile, "data.tactile", source))
       .validate(source);
+  if (affordance_from != "labels" && affordance_from != "estimator") {
+    config_value_error(source, "data.affordance_from", "\"labels\" or \"estimator\"",
+                       "\"" + affordance_from + "\"");
+  }
+  if (affordance_from_estimator() && estimator.empty()) {
+    config_value_error(source, "data.estimator",
+                       "an estimator run folder (data.affordance_from \"estimator\")", "\"\"");
+  }
+  if (!estimator_online.is_object()) {
+    config_value_error(source, "data.estimator_online", "an object", estimator_online.dump());
+  }
+  online_filter_config_from_json(JsonFields(estimator_online, "data.estimator_online", source))
+      .validate(source);
 }
 
 PolicyDataConfig policy_data_config_from_json(JsonFields f) {
@@ -76,6 +90,9 @@ PolicyDataConfig policy_data_config_from_json(JsonFields f) {
   f.get("val_fraction", c.val_fraction);
   f.get("cache_mb", c.cache_mb);
   if (f.has("tactile")) c.tactile = f.raw("tactile");
+  f.get("affordance_from", c.affordance_from);
+  f.get("estimator", c.estimator);
+  if (f.has("estimator_online")) c.estimator_online = f.raw("estimator_online");
   f.finish();
   return c;
 }
@@ -84,7 +101,10 @@ Json to_json(const PolicyDataConfig& c) {
   return {{"dir", c.dir},
           {"val_fraction", c.val_fraction},
           {"cache_mb", c.cache_mb},
-          {"tactile", c.tactile}};
+          {"tactile", c.tactile},
+          {"affordance_from", c.affordance_from},
+          {"estimator", c.estimator},
+          {"estimator_online", c.estimator_online}};
 }
 
 PolicyRunConfig policy_run_config_from_json(const Json& config, const std::string& source) {
@@ -99,6 +119,12 @@ PolicyRunConfig policy_run_config_from_json(const Json& config, const std::strin
   c.policy.validate(c.model, source);
   c.data = policy_data_config_from_json(f.object("data"));
   c.data.validate(source);
+  if (c.data.affordance_from_estimator() && !c.model.affordance_token) {
+    config_value_error(source, "data.affordance_from",
+                       "\"labels\" for a model without the affordance token (model."
+                       "affordance_token false)",
+                       "\"estimator\"");
+  }
   const Json& train = f.raw("train");
   c.train = to_json(trainer_config_from_json(train.is_null() ? Json::object() : train, source));
   c.compute = compute_config_from_json(f.object("compute"));

@@ -49,6 +49,16 @@ struct PolicyDataConfig {
   int64_t cache_mb = 4096;
   /// The tactile transform (signals/tactile.h TactileTransformConfig) as JSON; {} = defaults.
   Json tactile = Json::object();
+  /// Where the affordance token's z comes from in training (model.affordance_token):
+  /// "labels", the episodes' per-step truth, or "estimator", what the trained estimator run
+  /// `estimator` confirms at each step after its EMA + duration filter, the z the closed loop
+  /// feeds. The filter's lag and errors are then part of what the policy learns from.
+  std::string affordance_from = "labels";
+  std::string estimator;  ///< estimator run folder (affordance_from "estimator")
+  /// Filter settings over the estimator run's own ({"ema_alpha", "duration_ms"}); match the
+  /// bundle's `craft export --set online.*`.
+  Json estimator_online = Json::object();
+  bool affordance_from_estimator() const { return affordance_from == "estimator"; }
   void validate(const std::string& source = "") const;
 };
 PolicyDataConfig policy_data_config_from_json(JsonFields fields);

@@ -12,6 +12,7 @@
 #include "core/torch_info.h"
 #include "datasets/episode.h"
 #include "datasets/policy_dataset.h"
+#include "estimator/estimator_run.h"
 #include "policy/act_policy.h"
 #include "policy/policy_config.h"
 #include "train/run_folder.h"
@@ -167,6 +168,26 @@ Json train_policy_run(const Json& config, const std::string& source,
   const bool relative = c.policy.relative_actions();
   PolicyDataset train(paths(split.train), c.model, train_data, relative);
   PolicyDataset val(paths(split.val), c.model, val_data, relative);
+  Json affordance = nullptr;
+  if (c.data.affordance_from_estimator()) {
+    EstimatedAffordance z_train = estimate_affordance_states(
+        c.data.estimator, paths(split.train), c.data.estimator_online, options.progress);
+    EstimatedAffordance z_val = estimate_affordance_states(
+        c.data.estimator, paths(split.val), c.data.estimator_online, options.progress);
+    train.set_affordance_states(std::move(z_train.states));
+    val.set_affordance_states(std::move(z_val.states));
+    affordance = {{"from", "estimator"},
+                  {"estimator", c.data.estimator},
+                  {"checkpoint_step", z_train.checkpoint_step},
+                  {"filter", z_train.filter},
+                  {"label_agreement_train", z_train.label_agreement},
+                  {"label_agreement_val", z_val.label_agreement}};
+    if (options.progress) {
+      std::fprintf(stderr, "affordance: z from %s (filter %s), %.1f %% of steps as labelled\n",
+                   c.data.estimator.c_str(), z_train.filter.dump().c_str(),
+                   100.0 * z_train.label_agreement);
+    }
+  }
   // ACT computes the statistics over every episode, validation included.
   const NormStats stats = PolicyDataset(files, c.model, c.data, relative).compute_stats();
   write_json_atomic(run_file(run_dir, kStatsFile), to_json(stats));
@@ -215,6 +236,7 @@ Json train_policy_run(const Json& config, const std::string& source,
               {"val_episodes", split.val.size()},
               {"dataset_time_s", data_time_s},
               {"status", "running"}};
+  if (!affordance.is_null()) run["affordance"] = affordance;
   if (!init.is_null()) {
     run["init_from"] = init;
   } else if (options.resume && start.previous_run.contains("init_from")) {

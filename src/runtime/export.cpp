@@ -3,6 +3,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <set>
@@ -116,9 +117,42 @@ struct PolicyExport {
   models::NamedTensors weights;
 };
 
+/// A policy trained on an estimator's filtered z learned that estimator's lag and errors; a
+/// bundle with another estimator or filter feeds it a z it was not trained on. Not an error
+/// (a user may mean it), but said.
+void warn_on_affordance_mismatch(const policy::PolicyDataConfig& data, const std::string& run_dir,
+                                 const std::string& estimator_run, const Json& bundle_filter) {
+  const std::string run_path = run_file(run_dir, kRunInfoFile);
+  if (!data.affordance_from_estimator() || !fs::exists(run_path)) return;
+  const Json run = load_json_file(run_path);
+  if (!run.contains("affordance")) return;
+  const Json& trained = run.at("affordance");
+  std::error_code ec;
+  const bool same_run =
+      fs::equivalent(trained.value("estimator", std::string()), estimator_run, ec) && !ec;
+  const Json& trained_filter = trained.at("filter");
+  bool same_filter = true;
+  for (const char* key : {"ema_alpha", "duration_ms"}) {
+    if (!trained_filter.contains(key) || !bundle_filter.contains(key) ||
+        std::abs(trained_filter.at(key).get<double>() - bundle_filter.at(key).get<double>()) >
+            1e-9) {
+      same_filter = false;
+    }
+  }
+  if (!same_run || !same_filter) {
+    std::fprintf(stderr,
+                 "craft: warning: %s trained on z from %s with filter %s; this bundle feeds it "
+                 "z from %s with filter %s (match them with --estimator and --set online.*)\n",
+                 run_dir.c_str(), trained.value("estimator", std::string()).c_str(),
+                 trained_filter.dump().c_str(), estimator_run.c_str(),
+                 bundle_filter.dump().c_str());
+  }
+}
+
 PolicyExport export_policy(const std::string& run_dir, const std::string& checkpoint_override,
                            const std::vector<std::string>& overrides,
-                           const EstimatorConfig& estimator, double rate_hz, int64_t action_dim) {
+                           const std::string& estimator_run, const EstimatorConfig& estimator,
+                           double rate_hz, int64_t action_dim) {
   const std::string config_path = run_file(run_dir, kRunConfigFile);
   if (!fs::exists(config_path)) {
     throw Error(run_dir + ": expected a policy run folder (config.json) or \"scripted\", found " +
@@ -164,7 +198,9 @@ PolicyExport export_policy(const std::string& run_dir, const std::string& checkp
   if (model.affordance_token) {
     inputs.push_back({{"name", "affordance"},
                       {"shape", {kNumAffordances}},
-                      {"from", config.policy.affordance_input}});
+                      {"from", config.policy.affordance_input},
+                      {"trained_on", config.data.affordance_from}});
+    warn_on_affordance_mismatch(config.data, run_dir, estimator_run, to_json(estimator.online));
   }
   out.entry = {{"type", "act"},
                {"config", "policy/config.json"},
@@ -237,8 +273,8 @@ Json export_bundle(const ExportOptions& options) {
   load_recovery_trajectory(recovery_source, static_cast<int64_t>(joint_names.size()));
   PolicyExport policy;
   if (learned) {
-    policy = export_policy(options.policy, options.policy_checkpoint, overrides.policy, config,
-                           rate_hz, static_cast<int64_t>(joint_names.size()));
+    policy = export_policy(options.policy, options.policy_checkpoint, overrides.policy, run_dir,
+                           config, rate_hz, static_cast<int64_t>(joint_names.size()));
   } else {
     policy.entry = {{"type", "external"},
                     {"description",

@@ -276,26 +276,50 @@ TEST(PolicyConfig, RejectsEnsemblingWithAQueue) {
   }
 }
 
+/// The message policy_run_config_from_json(config, "c.json") throws, or "no error".
+std::string config_error(const Json& config) {
+  try {
+    policy::policy_run_config_from_json(config, "c.json");
+  } catch (const Error& e) {
+    return e.what();
+  }
+  return "no error";
+}
+
 TEST(PolicyConfig, RejectsAnUnknownActionFrameAndRelativeActionsOfAnotherWidth) {
   Json config = {{"kind", "policy"},
                  {"model", {{"type", "act"}, {"qpos_dim", 14}, {"action_dim", 12}}},
                  {"policy", {{"action_frame", "relative"}}}};
-  auto error_of = [&config]() -> std::string {
-    try {
-      policy::policy_run_config_from_json(config, "c.json");
-    } catch (const Error& e) {
-      return e.what();
-    }
-    return "no error";
-  };
-  EXPECT_EQ(error_of(),
+  EXPECT_EQ(config_error(config),
             "c.json: model.action_dim: expected model.qpos_dim = 14 with policy.action_frame "
             "\"relative\", found 12");
   config["model"]["action_dim"] = 14;
   EXPECT_NO_THROW(policy::policy_run_config_from_json(config, "c.json"));
   config["policy"]["action_frame"] = "delta";
-  EXPECT_EQ(error_of(),
+  EXPECT_EQ(config_error(config),
             "c.json: policy.action_frame: expected \"absolute\" or \"relative\", found \"delta\"");
+}
+
+TEST(PolicyConfig, ChecksWhereTheAffordanceComesFrom) {
+  Json config = {{"kind", "policy"},
+                 {"model", {{"type", "act"}, {"affordance_token", true}}},
+                 {"data", {{"affordance_from", "oracle"}}}};
+  EXPECT_EQ(config_error(config),
+            "c.json: data.affordance_from: expected \"labels\" or \"estimator\", found "
+            "\"oracle\"");
+  config["data"]["affordance_from"] = "estimator";
+  EXPECT_EQ(config_error(config),
+            "c.json: data.estimator: expected an estimator run folder (data.affordance_from "
+            "\"estimator\"), found \"\"");
+  config["data"]["estimator"] = "runs/estimator";
+  config["data"]["estimator_online"] = {{"duration_ms", -1.0}};
+  EXPECT_NE(config_error(config).find("duration_ms"), std::string::npos) << config_error(config);
+  config["data"]["estimator_online"] = {{"duration_ms", 400.0}};
+  EXPECT_EQ(config_error(config), "no error");
+  config["model"]["affordance_token"] = false;
+  EXPECT_EQ(config_error(config),
+            "c.json: data.affordance_from: expected \"labels\" for a model without the "
+            "affordance token (model.affordance_token false), found \"estimator\"");
 }
 
 TEST(PolicyConfig, TakesAnyFiniteEnsembleCoefficient) {

@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <numeric>
 #include <random>
 #include <string>
 #include <vector>
@@ -14,10 +15,13 @@
 #include "core/fs.h"
 #include "datasets/episode.h"
 #include "datasets/policy_dataset.h"
+#include "estimator/estimator_run.h"
 #include "policy/act_policy.h"
 #include "policy/policy_config.h"
 #include "policy/policy_run.h"
+#include "train/estimator_fixtures.h"
 #include "train/run_folder.h"
+#include "train/split.h"
 #include "train/trainer.h"
 
 namespace craft {
@@ -197,6 +201,44 @@ TEST(PolicyDataset, ImageCropsMatchThePolicysPreprocessing) {
     EXPECT_TRUE(torch::equal(in.images[0][c], query_image(c, o.crop_of(c)))) << c;
   }
   EXPECT_FALSE(torch::equal(in.images[0][1], query_image(1, {})));
+}
+
+TEST(PolicyDataset, AffordanceStatesReplaceTheLabels) {
+  const std::string dir = temp_dir();
+  std::vector<std::string> files;
+  for (int i = 0; i < 2; ++i) {
+    files.push_back(dir + "/ep" + std::to_string(i) + ".hdf5");
+    write_episode(files.back(), synthetic_episode(9 + i, 60 + i, "sufficient"));
+  }
+  PolicyDataset data(files, tiny_model(true), tiny_data());
+  const policy::NormStats stats = data.compute_stats();
+  std::vector<std::vector<uint8_t>> states = {std::vector<uint8_t>(9), std::vector<uint8_t>(10)};
+  for (size_t e = 0; e < states.size(); ++e) {
+    for (size_t t = 0; t < states[e].size(); ++t) states[e][t] = static_cast<uint8_t>((t + e) % 3);
+  }
+  std::vector<int64_t> all(static_cast<size_t>(data.num_samples()));
+  std::iota(all.begin(), all.end(), 0);
+  const torch::Tensor labelled = data.batch(all, stats).affordance;
+  data.set_affordance_states(states);
+  const torch::Tensor estimated = data.batch(all, stats).affordance;
+  for (int64_t i = 0; i < data.num_samples(); ++i) {
+    const auto [e, t] = data.locate(i);
+    EXPECT_EQ(estimated[i].argmax().item<int64_t>(), states[e][t]) << i;
+    EXPECT_EQ(labelled[i].argmax().item<int64_t>(), data.episode(e).labels[t]) << i;
+    EXPECT_FLOAT_EQ(estimated[i].sum().item<float>(), 1.0f);
+  }
+
+  states[1].pop_back();
+  try {
+    data.set_affordance_states(states);
+    FAIL() << "a short sequence was accepted";
+  } catch (const Error& e) {
+    EXPECT_EQ(std::string(e.what()),
+              files[1] + ": affordance states: expected 10 steps as the episode, found 9");
+  }
+  states[1].push_back(3);
+  EXPECT_THROW(data.set_affordance_states(states), Error);
+  EXPECT_THROW(data.set_affordance_states({states[0]}), Error);
 }
 
 TEST(PolicyDataset, StatisticsAreActsClippedUnbiasedStd) {
@@ -411,6 +453,60 @@ TEST(PolicyRun, InitFineTunesFromAnotherRunWithItsOwnStatistics) {
 
 torch::Tensor additional_positions(policy::ActPolicy& policy) {
   return policy.module()->named_parameters()["model.additional_pos_embed.weight"];
+}
+
+// data.affordance_from "estimator": the run trains on what a real estimator run confirms over
+// its episodes, with the filter the bundle will have, and says so in run.json.
+TEST(PolicyRun, TrainsOnTheEstimatorsFilteredAffordance) {
+  const std::string data = temp_dir();
+  for (int i = 0; i < 5; ++i) {
+    write_episode(data + "/ep" + std::to_string(i) + ".hdf5",
+                  synthetic_episode(64, 80 + i, i % 2 ? "sufficient" : "insufficient"));
+  }
+  const std::string root = temp_dir();
+  Json estimator_config = Json::parse(test::tiny_estimator_config("cwt_cnn"));
+  estimator_config["train"]["epochs"] = 2;
+  EstimatorTrainOptions e;
+  e.data_dir = data;
+  e.out_dir = root + "/estimator";
+  e.progress = false;
+  train_estimator_run(estimator_config, "test", e);
+
+  Json config = tiny_run_config(tiny_model(true), 2, 1e-3, 7u);
+  config["data"]["affordance_from"] = "estimator";
+  config["data"]["estimator"] = e.out_dir;
+  config["data"]["estimator_online"] = {{"duration_ms", 200.0}};
+  policy::PolicyTrainOptions options;
+  options.data_dir = data;
+  options.out_dir = root + "/policy";
+  options.progress = false;
+  const Json run = policy::train_policy_run(config, "test", options);
+  ASSERT_TRUE(run.contains("affordance")) << run.dump();
+  const Json& z = run.at("affordance");
+  EXPECT_EQ(z.at("from"), "estimator");
+  EXPECT_EQ(z.at("estimator"), e.out_dir);
+  EXPECT_EQ(z.at("filter").at("duration_ms"), 200.0);
+  EXPECT_EQ(z.at("filter").at("ema_alpha"), 0.5);  // the estimator run's own
+
+  const EpisodeSplit split = read_split(run_file(options.out_dir, "split.json"));
+  std::vector<std::string> train_paths;
+  for (const auto& name : split.train) train_paths.push_back(data + "/" + name);
+  const EstimatedAffordance expected =
+      estimate_affordance_states(e.out_dir, train_paths, {{"duration_ms", 200.0}}, false);
+  EXPECT_DOUBLE_EQ(z.at("label_agreement_train").get<double>(), expected.label_agreement);
+  const Json saved = load_json_file(run_file(options.out_dir, "config.json"));
+  EXPECT_EQ(saved.at("data").at("estimator_online").at("duration_ms"), 200.0);
+
+  // A missing estimator run fails before any training, naming the folder.
+  config["data"]["estimator"] = root + "/no_such_run";
+  options.out_dir = root + "/policy2";
+  try {
+    policy::train_policy_run(config, "test", options);
+    FAIL() << "a missing estimator run was accepted";
+  } catch (const Error& error) {
+    EXPECT_NE(std::string(error.what()).find(root + "/no_such_run"), std::string::npos)
+        << error.what();
+  }
 }
 
 TEST(PolicyRun, PartialInitCopiesTheMatchingTensorsAndListsTheRest) {

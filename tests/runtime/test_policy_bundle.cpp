@@ -1,7 +1,8 @@
 // Learned-policy bundles: a tiny CACT(SA+RA) with relative actions and an estimator trained here,
 // exported together; the runtime's actions equal the offline policy's on the same inputs, missing
 // camera frames hold the command, SA settings that differ from the estimator's are refused at
-// export, `craft export --set` changes inference settings only, and the bundle drives the
+// export, `craft export --set` changes inference settings only, an export warns when its filter
+// is not the one a policy trained on the estimator's z learned, and the bundle drives the
 // simulator through `craft rollout --bundle`.
 
 #include <gtest/gtest.h>
@@ -274,6 +275,45 @@ TEST_F(PolicyBundle, ExportSetChangesInferenceSettingsOnly) {
     EXPECT_TRUE(name.rfind("bundle_", 0) != 0 || name == "bundle_set") << name;
     EXPECT_EQ(name.find(".tmp."), std::string::npos) << name;
   }
+}
+
+// A policy trained on the estimator's filtered z (data.affordance_from "estimator") says so in
+// the manifest, and an export that feeds it another filter warns instead of passing silently.
+TEST_F(PolicyBundle, ExportWarnsWhenTheFilterDiffersFromTraining) {
+  Json config = tiny_policy_config(Json::object());
+  config["data"]["affordance_from"] = "estimator";
+  config["data"]["estimator"] = root_->file("estimator");
+  config["data"]["estimator_online"] = {{"duration_ms", 400.0}};
+  write_json_atomic(root_->file("policy_z.json"), config);
+  auto r = test::run_craft("-q train --config " + root_->file("policy_z.json") + " --data " +
+                           root_->file("data") + " --out " + root_->file("policy_z"));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const Json run = load_json_file(root_->file("policy_z/run.json"));
+  EXPECT_EQ(run["affordance"]["filter"]["duration_ms"], 400.0) << run.dump();
+  EXPECT_EQ(run["affordance"]["filter"]["ema_alpha"], 0.3);  // configs/estimator_cwt_cnn.json
+
+  const std::string exp = "export --estimator " + root_->file("estimator") + " --policy " +
+                          root_->file("policy_z") + " --out ";
+  r = test::run_craft(exp + root_->file("bundle_z") + " --set online.duration_ms=400");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(r.err.find("warning"), std::string::npos) << r.err;
+  const Json manifest = load_json_file(root_->file("bundle_z/manifest.json"));
+  const Json& inputs = manifest["models"]["policy"]["inputs"];
+  bool saw_affordance = false;
+  for (const Json& input : inputs) {
+    if (input["name"] != "affordance") continue;
+    saw_affordance = true;
+    EXPECT_EQ(input["trained_on"], "estimator") << input.dump();
+  }
+  EXPECT_TRUE(saw_affordance) << inputs.dump();
+
+  r = test::run_craft(exp + root_->file("bundle_z120"));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.err.find("warning: " + root_->file("policy_z") + " trained on z from " +
+                       root_->file("estimator") + " with filter"),
+            std::string::npos)
+      << r.err;
+  EXPECT_NE(r.err.find("\"duration_ms\":120.0"), std::string::npos) << r.err;
 }
 
 TEST_F(PolicyBundle, DrivesTheSimulatorThroughTheRuntime) {

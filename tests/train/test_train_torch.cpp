@@ -4,6 +4,8 @@
 #include <gtest/gtest.h>
 #include <torch/torch.h>
 
+#include <algorithm>
+
 #include "core/fs.h"
 #include "estimator/estimator_model.h"
 #include "estimator/estimator_run.h"
@@ -238,6 +240,77 @@ TEST(TrainerDeathTest, ParameterOutsideEveryGroupIsRefused) {
   TrainerConfig config = tiny_trainer_config(2);
   const TrainerOptions options = quiet_options(dir);
   EXPECT_DEATH(run_training(task, config, options), "'bias' is in 0 optimizer groups");
+}
+
+// The z a policy trains on (data.affordance_from "estimator") is what the online evaluation
+// confirms, step for step; a filter override only changes the filter.
+TEST(EstimatedAffordance, MatchesTheOnlineEvaluationAndTakesTheFilterOverride) {
+  const std::string root = test::make_temp_dir("estimated-z");
+  test::write_synthetic_dataset(root + "/data", 3);
+  EstimatorTrainOptions options;
+  options.data_dir = root + "/data";
+  options.out_dir = root + "/run";
+  options.progress = false;
+  train_estimator_run(Json::parse(test::tiny_estimator_config("cwt_cnn")), "test", options);
+  EstimatorEvalOptions eval;
+  eval.run_dir = options.out_dir;
+  eval.progress = false;
+  evaluate_estimator_run(eval);
+  const auto online = read_metrics(options.out_dir + "/online_steps.jsonl");
+  ASSERT_FALSE(online.empty());
+  std::vector<std::string> paths;
+  for (const Json& episode : online) {
+    paths.push_back(root + "/data/" + episode.at("name").get<std::string>());
+  }
+
+  const EstimatedAffordance same =
+      estimate_affordance_states(options.out_dir, paths, Json::object(), false);
+  ASSERT_EQ(same.states.size(), online.size());
+  int64_t agree = 0, total = 0;
+  for (size_t e = 0; e < online.size(); ++e) {
+    const auto states = online[e].at("states").get<std::vector<int>>();
+    const auto truth = online[e].at("truth").get<std::vector<int>>();
+    ASSERT_EQ(same.states[e].size(), states.size());
+    for (size_t t = 0; t < states.size(); ++t) {
+      EXPECT_EQ(same.states[e][t], states[t]) << paths[e] << " step " << t;
+      agree += same.states[e][t] == truth[t];
+      ++total;
+    }
+  }
+  EXPECT_NEAR(same.label_agreement, static_cast<double>(agree) / static_cast<double>(total), 1e-12);
+  EXPECT_GT(same.label_agreement, 0.5);  // a trained estimator, not a constant
+  EXPECT_EQ(same.filter.at("duration_ms"), 40.0);
+
+  // The duration filter confirms the first contact only after the class has led for
+  // duration_ms: 400 ms holds it back at least (400 - 40) ms = 18 steps longer than 40 ms.
+  const EstimatedAffordance slow =
+      estimate_affordance_states(options.out_dir, paths, {{"duration_ms", 400.0}}, false);
+  EXPECT_EQ(slow.filter.at("duration_ms"), 400.0);
+  EXPECT_EQ(slow.filter.at("ema_alpha"), 0.5);
+  auto first_contact = [](const std::vector<uint8_t>& states) {
+    return static_cast<int64_t>(
+        std::find_if(states.begin(), states.end(), [](uint8_t z) { return z != 0; }) -
+        states.begin());
+  };
+  for (size_t e = 0; e < paths.size(); ++e) {
+    const int64_t fast_step = first_contact(same.states[e]);
+    ASSERT_LT(fast_step, static_cast<int64_t>(same.states[e].size())) << paths[e];
+    EXPECT_GE(first_contact(slow.states[e]), fast_step + 18) << paths[e];
+  }
+
+  try {
+    estimate_affordance_states(options.out_dir, paths, {{"duration", 400.0}}, false);
+    FAIL() << "an unknown filter key was accepted";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("duration"), std::string::npos) << e.what();
+  }
+  try {
+    estimate_affordance_states(root + "/data", paths, Json::object(), false);
+    FAIL() << "a data folder was taken for an estimator run";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("expected a trained run folder"), std::string::npos)
+        << e.what();
+  }
 }
 
 }  // namespace
