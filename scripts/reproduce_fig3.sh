@@ -1,11 +1,12 @@
 #!/usr/bin/env bash
-# Reproduces the paper's Fig. 3 in the simulator with the recipe of docs/results.md's seventh and
-# eighth runs: two demonstration sets (drive noise; the same plus a hold before the right arm's
+# Reproduces the paper's Fig. 3 in the simulator with the recipe of docs/results.md's seventh to
+# ninth runs: two demonstration sets (drive noise; the same plus a hold before the right arm's
 # close), the CWT+CNN estimator on the first, CACT(SA) trained on the first and fine-tuned on the
 # second, ACT trained on the second, CACT(SA+RA) warm-started from CACT(SA) (--init-partial) on
-# the second. One bundle per policy, temporal ensembling, rollouts under both torques. ACT and
-# CACT(SA) have no hierarchical switch, so they are exported with --no-recovery; CACT(SA+RA)
-# recovers. Writes OUT/fig3.png (the bar chart) and OUT/fig3.txt (the numbers).
+# the second with the estimator's filtered z as its input. One bundle per policy, temporal
+# ensembling, rollouts under both torques. ACT and CACT(SA) have no hierarchical switch, so they
+# are exported with --no-recovery; CACT(SA+RA) recovers. Writes OUT/fig3.png (the bar chart) and
+# OUT/fig3.txt (the numbers).
 #
 # Usage: scripts/reproduce_fig3.sh OUT [--episodes N] [--rollouts N] [--seed S] [--size cpu|full]
 #          [--steps N] [--finetune-steps N]
@@ -21,7 +22,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 if [[ $# -lt 1 || $1 == -* ]]; then
-  sed -n '2,20p' "$0" >&2
+  sed -n '2,21p' "$0" >&2
   exit 2
 fi
 out=$1
@@ -94,8 +95,11 @@ train cact_sa "$out/data" "$out/runs/cact_sa_drive" "$steps" 4
 train cact_sa "$out/data_hold" "$out/runs/cact_sa" "$finetune_steps" 2 \
   --init "$out/runs/cact_sa_drive"
 train act "$out/data_hold" "$out/runs/act" "$steps" 4
+# CACT(SA+RA) learns from the z its bundle will feed it: the estimator's state after the same
+# 400 ms filter as the export below, not the labels (docs/results.md, ninth run).
 train cact_sa_ra "$out/data_hold" "$out/runs/cact_sa_ra" "$finetune_steps" 2 \
-  --init "$out/runs/cact_sa" --init-partial
+  --init "$out/runs/cact_sa" --init-partial --set data.affordance_from=estimator \
+  --set data.estimator="$out/runs/estimator" --set 'data.estimator_online={"duration_ms":400}'
 
 chart=()
 for variant in act cact_sa cact_sa_ra; do
