@@ -45,6 +45,8 @@ class JsonFields {
 
   /// "train.steps" for key "steps".
   std::string path_of(const char* key) const;
+  /// The object's own path ("train"), "" at the top level.
+  const std::string& where() const { return where_; }
   const std::string& source() const { return source_; }
 
  private:

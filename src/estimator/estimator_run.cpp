@@ -327,8 +327,11 @@ EstimatedAffordance estimate_affordance_states(const std::string& run_dir,
                 filter_overrides.dump());
   }
   for (const auto& [key, value] : filter_overrides.items()) filter_json[key] = value;
-  const OnlineFilterConfig filter =
-      online_filter_config_from_json(JsonFields(filter_json, "online", config_path));
+  // A bad override is blamed on the overrides, not on the run's config.
+  const OnlineFilterConfig filter = online_filter_config_from_json(JsonFields(
+      filter_json, "online",
+      filter_overrides.empty() ? config_path
+                               : config_path + " with the filter " + filter_overrides.dump()));
 
   const auto trained_shape = load_json_file(run_file(run_dir, kRunInfoFile))
                                  .at("sample_shape")

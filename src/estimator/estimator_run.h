@@ -52,10 +52,10 @@ struct EstimatedAffordance {
   double label_agreement = 0.0;  ///< fraction of all steps whose state equals the label
 };
 
-/// `filter_overrides` ({"ema_alpha", "duration_ms"},
-/// {} = the run's own) replaces the run's online settings, so that training can use the
-/// filter a bundle will be exported with. Error when the run is not a trained estimator or an
-/// episode's tactile rate gives another input shape than the run trained on.
+/// `filter_overrides` ({"ema_alpha", "duration_ms"}, {} = the run's own) replaces the run's
+/// online settings, so that training can use the filter a bundle will be exported with. Error when
+/// the run is not a trained estimator or an episode's tactile rate gives another input shape than
+/// the run trained on.
 EstimatedAffordance estimate_affordance_states(const std::string& run_dir,
                                                const std::vector<std::string>& episode_paths,
                                                const Json& filter_overrides, bool progress = true);

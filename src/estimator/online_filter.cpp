@@ -13,12 +13,13 @@ constexpr int kFailure = static_cast<int>(Affordance::kFailure);
 
 }  // namespace
 
-void OnlineFilterConfig::validate(const std::string& source) const {
+void OnlineFilterConfig::validate(const std::string& source, const std::string& where) const {
   if (!(ema_alpha > 0.0 && ema_alpha <= 1.0)) {
-    config_value_error(source, "online.ema_alpha", "a value in (0, 1]", std::to_string(ema_alpha));
+    config_value_error(source, where + ".ema_alpha", "a value in (0, 1]",
+                       std::to_string(ema_alpha));
   }
   if (!(duration_ms >= 0.0) || !std::isfinite(duration_ms)) {
-    config_value_error(source, "online.duration_ms", ">= 0", std::to_string(duration_ms));
+    config_value_error(source, where + ".duration_ms", ">= 0", std::to_string(duration_ms));
   }
 }
 
@@ -27,7 +28,7 @@ OnlineFilterConfig online_filter_config_from_json(JsonFields fields) {
   fields.get("ema_alpha", c.ema_alpha);
   fields.get("duration_ms", c.duration_ms);
   fields.finish();
-  c.validate(fields.source());
+  c.validate(fields.source(), fields.where());
   return c;
 }
 

@@ -19,7 +19,8 @@ struct OnlineFilterConfig {
   double ema_alpha = 0.3;
   /// A class must lead the smoothed probabilities this long before the state switches.
   double duration_ms = 120.0;
-  void validate(const std::string& source = "") const;
+  /// `where`: the object's path in `source`, for the messages ("online", "filter", ...).
+  void validate(const std::string& source = "", const std::string& where = "online") const;
 };
 OnlineFilterConfig online_filter_config_from_json(JsonFields fields);
 Json to_json(const OnlineFilterConfig& config);

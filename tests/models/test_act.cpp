@@ -313,7 +313,8 @@ TEST(PolicyConfig, ChecksWhereTheAffordanceComesFrom) {
             "\"estimator\"), found \"\"");
   config["data"]["estimator"] = "runs/estimator";
   config["data"]["estimator_online"] = {{"duration_ms", -1.0}};
-  EXPECT_NE(config_error(config).find("duration_ms"), std::string::npos) << config_error(config);
+  EXPECT_EQ(config_error(config),
+            "c.json: data.estimator_online.duration_ms: expected >= 0, found -1.000000");
   config["data"]["estimator_online"] = {{"duration_ms", 400.0}};
   EXPECT_EQ(config_error(config), "no error");
   config["model"]["affordance_token"] = false;

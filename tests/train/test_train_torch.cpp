@@ -302,7 +302,11 @@ TEST(EstimatedAffordance, MatchesTheOnlineEvaluationAndTakesTheFilterOverride) {
     estimate_affordance_states(options.out_dir, paths, {{"duration", 400.0}}, false);
     FAIL() << "an unknown filter key was accepted";
   } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("duration"), std::string::npos) << e.what();
+    const std::string message = e.what();
+    EXPECT_NE(message.find("config.json with the filter {\"duration\":400.0}: unknown key "
+                           "'online.duration'"),
+              std::string::npos)
+        << message;
   }
   try {
     estimate_affordance_states(root + "/data", paths, Json::object(), false);
