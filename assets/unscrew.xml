@@ -39,6 +39,11 @@
       <geom type="box" size="0.005 0.011 0.01" contype="4" conaffinity="5" friction="1.5 0.02 0.001"
             condim="4" material="pad" mass="0.05"/>
     </default>
+    <!-- The screw head's recess walls: invisible (group 3), massless, and colliding with nothing
+         until sim.screw_recess turns them on (conaffinity 8, which only the bit's contype has). -->
+    <default class="recess">
+      <geom type="box" group="3" contype="0" conaffinity="0" mass="0" condim="1" material="screw"/>
+    </default>
     <default class="visual">
       <geom contype="0" conaffinity="0" mass="0"/>
     </default>
@@ -80,6 +85,17 @@
       <geom name="screw_slot" class="visual" type="box" size="0.0065 0.0009 0.0004" pos="0 0 0.0058" rgba="0.2 0.2 0.2 1"/>
       <geom name="screw_shank" type="cylinder" size="0.003 0.011" pos="0 0 -0.011" material="screw" mass="0.004"/>
       <site name="screw_head_top" pos="0 0 0.006" size="0.002"/>
+      <!-- Recess: an octagonal funnel standing on the head top, walls 30 deg from the axis, 2.5 mm
+           tall, 2.44 mm from the axis at the top face: the 2.5 mm bit tip resting on the head has
+           1.0 mm of play before a wall stops it, and a tip that lands inside the 3.9 mm mouth slides in. -->
+      <geom name="screw_recess_0" class="recess" size="0.00201 0.00025 0.00144" pos="0.00338157 0 0.007125" xyaxes="0 1 0 0.866025 0 -0.5"/>
+      <geom name="screw_recess_1" class="recess" size="0.00201 0.00025 0.00144" pos="0.00239113 0.00239113 0.007125" xyaxes="-0.707107 0.707107 0 0.612372 0.612372 -0.5"/>
+      <geom name="screw_recess_2" class="recess" size="0.00201 0.00025 0.00144" pos="0 0.00338157 0.007125" xyaxes="-1 0 0 0 0.866025 -0.5"/>
+      <geom name="screw_recess_3" class="recess" size="0.00201 0.00025 0.00144" pos="-0.00239113 0.00239113 0.007125" xyaxes="-0.707107 -0.707107 0 -0.612372 0.612372 -0.5"/>
+      <geom name="screw_recess_4" class="recess" size="0.00201 0.00025 0.00144" pos="-0.00338157 0 0.007125" xyaxes="0 -1 0 -0.866025 0 -0.5"/>
+      <geom name="screw_recess_5" class="recess" size="0.00201 0.00025 0.00144" pos="-0.00239113 -0.00239113 0.007125" xyaxes="0.707107 -0.707107 0 -0.612372 -0.612372 -0.5"/>
+      <geom name="screw_recess_6" class="recess" size="0.00201 0.00025 0.00144" pos="0 -0.00338157 0.007125" xyaxes="1 0 0 0 -0.866025 -0.5"/>
+      <geom name="screw_recess_7" class="recess" size="0.00201 0.00025 0.00144" pos="0.00239113 -0.00239113 0.007125" xyaxes="0.707107 0.707107 0 0.612372 -0.612372 -0.5"/>
     </body>
     <body name="tray" pos="0.16 -0.12 0">
       <geom name="tray_floor" type="box" size="0.04 0.04 0.0025" pos="0 0 0.0025" material="tray"/>
@@ -128,7 +144,7 @@
                         <geom name="driver_handle" class="gripper" type="cylinder" size="0.016 0.06" pos="0 0 0.072" material="driver_body" mass="0.25"/>
                         <geom name="driver_motor" class="visual" type="cylinder" size="0.02 0.02" pos="0 0 -0.01" material="driver_body"/>
                         <geom name="driver_chuck" class="gripper" type="cylinder" size="0.008 0.01" pos="0 0 0.142" material="metal" mass="0.03"/>
-                        <geom name="driver_bit" class="gripper" type="capsule" fromto="0 0 0.152 0 0 0.2" size="0.0025" material="metal" mass="0.01" condim="1"/>
+                        <geom name="driver_bit" class="gripper" contype="12" type="capsule" fromto="0 0 0.152 0 0 0.2" size="0.0025" material="metal" mass="0.01" condim="1"/>
                         <site name="left_tcp" pos="0 0 0.2025" size="0.002"/>
                       </body>
                       <camera name="left_wrist" pos="0 -0.065 0.02" xyaxes="1 0 0 0 -0.958 0.287" fovy="70"/>

@@ -227,6 +227,7 @@ SimConfig sim_config_from_json(JsonFields f) {
   get_range(f, "slip_span_s", c.slip_span_s);
   f.get("screw_jitter_mm", c.screw_jitter_mm);
   f.get("screw_yaw_jitter_deg", c.screw_yaw_jitter_deg);
+  f.get("screw_recess", c.screw_recess);
   f.get("lighting_jitter", c.lighting_jitter);
   f.get("texture_jitter", c.texture_jitter);
   if (f.has("tactile")) c.tactile = tactile_from_json(f.object("tactile"));
@@ -258,6 +259,7 @@ Json to_json(const SimConfig& c) {
               {"slip_span_s", range_json(c.slip_span_s)},
               {"screw_jitter_mm", c.screw_jitter_mm},
               {"screw_yaw_jitter_deg", c.screw_yaw_jitter_deg},
+              {"screw_recess", c.screw_recess},
               {"lighting_jitter", c.lighting_jitter},
               {"texture_jitter", c.texture_jitter},
               {"tactile", tactile_json(c.tactile)},

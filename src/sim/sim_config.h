@@ -93,6 +93,12 @@ struct SimConfig {
   Range slip_span_s = {1.8, 3.0};          ///< insufficient demos: how long the clutch slips
   double screw_jitter_mm = 2.0;            ///< fixture position jitter (uniform, each axis)
   double screw_yaw_jitter_deg = 30.0;
+  /// The head's recess (assets/unscrew.xml, "screw_recess_*"): walls that hold the seated bit
+  /// within 1.0 mm of the axis and guide a tip that lands inside their 3.9 mm mouth into the
+  /// seat, as a hex or cross recess does. Off by default: without it the head is flat, and only
+  /// the arm keeps the bit on the axis (the plant of every run in docs/results.md before the
+  /// tenth).
+  bool screw_recess = false;
   double lighting_jitter = 0.15;  ///< relative jitter of light intensity
   double texture_jitter = 0.08;   ///< relative jitter of table / fixture colours
 

@@ -18,6 +18,7 @@ constexpr double kSeatLateral_m = 0.0015;   // bit tip within the recess
 constexpr double kSeatAxialMin_m = -0.003;  // tip below the head top (soft-contact penetration)
 constexpr double kSeatAxialMax_m = 0.0015;
 constexpr double kSeatCosTilt = 0.985;  // within ~10 deg of the screw axis
+constexpr int kRecessWalls = 8;         // screw_recess_0 ... _7 in the scene
 constexpr double kSettle_s = 0.15;      // grip settles before t = 0
 constexpr double kLeftGrip_m = 0.0125;  // left fingers squeeze the 16 mm-radius handle
 constexpr double kRightOpen_m = 0.03;
@@ -126,6 +127,7 @@ struct UnscrewSim::Impl {
   int thread_eq = -1, thread_stop = -1;
   int pad_geom[2] = {-1, -1};
   int handle_geom = -1, bit_geom = -1, head_geom = -1;
+  std::vector<int> recess_geoms;  // the head recess walls, part of the head for the seat
   int tcp_site[2] = {-1, -1};
   int head_site = -1, tray_site = -1;
   std::vector<int> friction_geoms;
@@ -192,6 +194,12 @@ struct UnscrewSim::Impl {
     mj_step2(m, d);
   }
 
+  bool is_bit_on_recess(const mjContact& c) const {
+    if (c.geom1 != bit_geom && c.geom2 != bit_geom) return false;
+    const int other = c.geom1 == bit_geom ? c.geom2 : c.geom1;
+    return std::find(recess_geoms.begin(), recess_geoms.end(), other) != recess_geoms.end();
+  }
+
   /// Contact state of the bit and the pads after a step.
   void read_contacts(bool& seated, double& axial_n, TactileDrive& drive, BitGeometry& bit) const {
     axial_n = 0.0;
@@ -207,6 +215,15 @@ struct UnscrewSim::Impl {
       if (bit_head) {
         head_contact = true;
         axial_n += std::max<mjtNum>(0.0, f[0]);
+        continue;
+      }
+      if (is_bit_on_recess(c)) {
+        // A wall pushes along its normal (c.frame's first row); only that force's share along
+        // the screw axis presses the bit into the seat.
+        head_contact = true;
+        const mjtNum* hm = d->site_xmat + 9 * head_site;
+        const double along = c.frame[0] * hm[2] + c.frame[1] * hm[5] + c.frame[2] * hm[8];
+        axial_n += std::max<mjtNum>(0.0, f[0]) * std::abs(along);
         continue;
       }
       for (int p = 0; p < 2; ++p) {
@@ -306,6 +323,14 @@ UnscrewSim::UnscrewSim(const SimConfig& config) : impl_(std::make_unique<Impl>()
   s.bit_geom = require_id(m, mjOBJ_GEOM, "driver_bit", f);
   s.head_geom = require_id(m, mjOBJ_GEOM, "screw_head", f);
   s.head_site = require_id(m, mjOBJ_SITE, "screw_head_top", f);
+  for (int wall = 0; wall < kRecessWalls; ++wall) {
+    const std::string name = "screw_recess_" + std::to_string(wall);
+    const int g = require_id(m, mjOBJ_GEOM, name.c_str(), f);
+    // Bit 8 is in the bit's contype only, so the walls touch the bit and nothing else (the
+    // right fingers share the bit's other collision bits).
+    m->geom_conaffinity[g] = config_.screw_recess ? 8 : 0;
+    s.recess_geoms.push_back(g);
+  }
   s.tray_site = require_id(m, mjOBJ_SITE, "tray_center", f);
   for (const char* g : {"left_pad_a", "left_pad_b", "right_pad_a", "right_pad_b", "driver_bit",
                         "screw_head", "screw_shank"}) {

@@ -104,6 +104,21 @@ TEST(SimEpisode, SufficientDemosSucceedInsufficientOnesFail) {
   }
 }
 
+// The recess walls touch the bit only: the right fingers still close on the head and carry the
+// screw to the tray, and under insufficient torque the clutch still slips with the bit held.
+TEST(SimEpisode, DemosWorkWithTheRecess) {
+  SimConfig c = fast_config(15.0);
+  c.screw_recess = true;
+  UnscrewSim sim(c);
+  const DemoRecord ok =
+      run_scripted_episode(sim, derive_seed(3, 0), TorqueCondition::kSufficient, nullptr);
+  EXPECT_TRUE(ok.success);
+  const DemoRecord fail =
+      run_scripted_episode(sim, derive_seed(3, 1), TorqueCondition::kInsufficient, nullptr);
+  EXPECT_FALSE(fail.screw_out);
+  EXPECT_GT(sim.truth().clutch_slip_s, 1.0);
+}
+
 /// Mean absolute difference of the left arm's joints in `field` over steps [from, to).
 double left_arm_gap(const NdArray<float>& a, const NdArray<float>& b, int64_t from, int64_t to) {
   double sum = 0.0;

@@ -215,6 +215,44 @@ TEST(UnscrewSim, IkReachesAToolDownPose) {
   EXPECT_LT(p.rot[8], -0.99);  // tool z points down
 }
 
+/// Brings the bit down `offset_mm` off the screw axis (in world x) and presses it 5 mm below the
+/// head top, as an engage that missed the centre; returns the truth after 0.6 s of pressing.
+/// (The tool points straight down; the press itself deflects the arm sideways.)
+SimTruth press_off_axis(bool recess, double offset_mm) {
+  SimConfig c = no_render();
+  c.screw_recess = recess;
+  UnscrewSim sim(c);
+  sim.reset(2, TorqueCondition::kInsufficient);  // the clutch slips: the screw stays put
+  const auto head = sim.screw_head_pose().pos;
+  std::array<float, kArmJoints> q{};
+  for (int j = 0; j < kArmJoints; ++j) q[j] = sim.home_action()[j];
+  Action a = sim.home_action();
+  for (const auto [height_m, steps] : {std::pair{0.012, 60}, {0.002, 20}, {-0.005, 30}}) {
+    Pose target;
+    target.rot = {-1, 0, 0, 0, 1, 0, 0, 0, -1};
+    target.pos = {head[0] + offset_mm * 1e-3, head[1], head[2] + height_m};
+    q = sim.solve_ik(Arm::kLeft, target, q, 100);
+    for (int j = 0; j < kArmJoints; ++j) a[j] = q[j];
+    for (int k = 0; k < steps; ++k) sim.step(a);
+  }
+  return sim.truth();
+}
+
+// sim.screw_recess: the walls push a bit that comes down 2 mm off the axis into the seat, and
+// hold it within their 1.0 mm of play; on the flat head the same press slides off the axis.
+TEST(UnscrewSim, RecessGuidesAnOffAxisBitIntoTheSeat) {
+  const SimTruth flat = press_off_axis(false, 2.0);
+  EXPECT_FALSE(flat.seated);
+  EXPECT_TRUE(flat.bit.head_contact);
+  EXPECT_GT(flat.bit.lateral_m, 1.5e-3);
+  EXPECT_EQ(unseated_reasons(flat.bit), std::vector<std::string>{"off the axis"});
+  for (const double offset_mm : {2.0, 0.0}) {
+    const SimTruth guided = press_off_axis(true, offset_mm);
+    EXPECT_TRUE(guided.seated) << offset_mm << " mm off: " << guided.bit.lateral_m << " m";
+    EXPECT_LT(guided.bit.lateral_m, 1.2e-3) << offset_mm << " mm off";
+  }
+}
+
 TEST(Recovery, ShippedFileMatchesTheRecorderAndReplays) {
   const RecoveryTrajectory file = load_recovery_trajectory(default_recovery_path());
   const RecoveryTrajectory fresh = record_recovery_trajectory(no_render());
