@@ -50,6 +50,9 @@ struct GraspAttempt {
   double t_s = 0.0;
   /// Right TCP minus the loose screw's head top, world frame: x is the fingers' closing axis.
   std::array<double, 3> tcp_from_head_mm{};
+  /// The head top now minus where it was when the screw came out, world frame: how far the
+  /// loose screw was moved (by the bit, the fingers, or its fall) before this close.
+  std::array<double, 3> head_moved_mm{};
 };
 
 struct RolloutTrace {
@@ -71,7 +74,8 @@ struct RolloutTrace {
   /// above the height it came out at: a task that fails after the screw is out says why here.
   std::vector<GraspAttempt> grasps;
   double loose_screw_lift_mm = 0.0;
-  double released_head_z_m = std::numeric_limits<double>::quiet_NaN();
+  /// The head top when the screw came out of its thread (NaN until then).
+  std::array<double, 3> released_head_m{std::numeric_limits<double>::quiet_NaN(), 0.0, 0.0};
   bool right_closed_last_step = false;
   int64_t recoveries = 0;
   int64_t false_alarms = 0;

@@ -227,7 +227,7 @@ SimTruth press_off_axis(bool recess, double offset_mm) {
   std::array<float, kArmJoints> q{};
   for (int j = 0; j < kArmJoints; ++j) q[j] = sim.home_action()[j];
   Action a = sim.home_action();
-  for (const auto [height_m, steps] : {std::pair{0.012, 60}, {0.002, 20}, {-0.005, 30}}) {
+  for (const auto& [height_m, steps] : {std::pair{0.012, 60}, {0.002, 20}, {-0.005, 30}}) {
     Pose target;
     target.rot = {-1, 0, 0, 0, 1, 0, 0, 0, -1};
     target.pos = {head[0] + offset_mm * 1e-3, head[1], head[2] + height_m};
