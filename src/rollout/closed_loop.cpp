@@ -103,16 +103,16 @@ void track_grasp(const sim::UnscrewSim& plant, const std::array<float, sim::kAct
   trace.right_closed_last_step = closed;
   if (!plant.truth().screw_released) return;
   const auto head = plant.screw_head_pose().pos;
-  if (std::isnan(trace.released_head_m[0])) trace.released_head_m = head;
-  trace.loose_screw_lift_mm =
-      std::max(trace.loose_screw_lift_mm, 1000.0 * (head[2] - trace.released_head_m[2]));
+  if (!trace.released_head_m) trace.released_head_m = head;
+  const std::array<double, 3>& released = *trace.released_head_m;
+  trace.loose_screw_lift_mm = std::max(trace.loose_screw_lift_mm, 1000.0 * (head[2] - released[2]));
   if (!closing || trace.grasps.size() >= kMaxGrasps) return;
   const auto tcp = plant.tcp_pose(sim::Arm::kRight).pos;
   GraspAttempt grasp;
   grasp.t_s = plant.time_s();
   for (int i = 0; i < 3; ++i) {
     grasp.tcp_from_head_mm[i] = 1000.0 * (tcp[i] - head[i]);
-    grasp.head_moved_mm[i] = 1000.0 * (head[i] - trace.released_head_m[i]);
+    grasp.head_moved_mm[i] = 1000.0 * (head[i] - released[i]);
   }
   trace.grasps.push_back(grasp);
 }

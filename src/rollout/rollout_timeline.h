@@ -5,6 +5,7 @@
 #include <array>
 #include <cstdint>
 #include <limits>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -74,8 +75,8 @@ struct RolloutTrace {
   /// above the height it came out at: a task that fails after the screw is out says why here.
   std::vector<GraspAttempt> grasps;
   double loose_screw_lift_mm = 0.0;
-  /// The head top when the screw came out of its thread (NaN until then).
-  std::array<double, 3> released_head_m{std::numeric_limits<double>::quiet_NaN(), 0.0, 0.0};
+  /// The head top when the screw came out of its thread.
+  std::optional<std::array<double, 3>> released_head_m;
   bool right_closed_last_step = false;
   int64_t recoveries = 0;
   int64_t false_alarms = 0;

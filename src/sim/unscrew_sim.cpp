@@ -19,6 +19,9 @@ constexpr double kSeatAxialMin_m = -0.003;  // tip below the head top (soft-cont
 constexpr double kSeatAxialMax_m = 0.0015;
 constexpr double kSeatCosTilt = 0.985;  // within ~10 deg of the screw axis
 constexpr int kRecessWalls = 8;         // screw_recess_0 ... _7 in the scene
+// Collision bit that only the bit's contype has (assets/unscrew.xml), so walls with it as their
+// conaffinity touch the bit and nothing else (the right fingers share the bit's other bits).
+constexpr int kBitOnlyCollisionBit = 8;
 constexpr double kSettle_s = 0.15;      // grip settles before t = 0
 constexpr double kLeftGrip_m = 0.0125;  // left fingers squeeze the 16 mm-radius handle
 constexpr double kRightOpen_m = 0.03;
@@ -326,9 +329,7 @@ UnscrewSim::UnscrewSim(const SimConfig& config) : impl_(std::make_unique<Impl>()
   for (int wall = 0; wall < kRecessWalls; ++wall) {
     const std::string name = "screw_recess_" + std::to_string(wall);
     const int g = require_id(m, mjOBJ_GEOM, name.c_str(), f);
-    // Bit 8 is in the bit's contype only, so the walls touch the bit and nothing else (the
-    // right fingers share the bit's other collision bits).
-    m->geom_conaffinity[g] = config_.screw_recess ? 8 : 0;
+    m->geom_conaffinity[g] = config_.screw_recess ? kBitOnlyCollisionBit : 0;
     s.recess_geoms.push_back(g);
   }
   s.tray_site = require_id(m, mjOBJ_SITE, "tray_center", f);
