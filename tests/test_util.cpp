@@ -12,9 +12,11 @@
 
 namespace craft::test {
 
-TempDir::TempDir() {
-  std::string pattern = "/tmp/craft-test-XXXXXX";
-  if (!::mkdtemp(pattern.data())) throw std::runtime_error("mkdtemp failed");
+TempDir::TempDir(const std::string& tag) {
+  const char* tmpdir = std::getenv("TMPDIR");
+  const std::string root = tmpdir != nullptr && *tmpdir != '\0' ? tmpdir : "/tmp";
+  std::string pattern = root + "/craft-" + tag + "-XXXXXX";
+  if (!::mkdtemp(pattern.data())) throw std::runtime_error("mkdtemp failed for " + pattern);
   path_ = pattern;
 }
 

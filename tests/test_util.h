@@ -8,10 +8,12 @@
 
 namespace craft::test {
 
-/// A fresh folder under /tmp, removed with its contents on destruction.
+/// A fresh folder under $TMPDIR (default /tmp), named craft-<tag>-XXXXXX and removed with its
+/// contents on destruction. Every test scratch folder is one, so a run leaves nothing behind:
+/// a policy test writes over a gigabyte of checkpoints.
 class TempDir {
  public:
-  TempDir();
+  explicit TempDir(const std::string& tag = "test");
   ~TempDir();
   TempDir(const TempDir&) = delete;
   TempDir& operator=(const TempDir&) = delete;

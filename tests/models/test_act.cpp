@@ -17,6 +17,7 @@
 #include "models/state_dict.h"
 #include "policy/act_policy.h"
 #include "policy/policy_config.h"
+#include "test_util.h"
 
 namespace craft {
 namespace {
@@ -24,13 +25,6 @@ namespace {
 using models::Act;
 using models::ActInputs;
 using models::ActOptions;
-
-std::string temp_dir() {
-  std::string pattern = ::testing::TempDir() + "craft-act-XXXXXX";
-  char* dir = mkdtemp(pattern.data());
-  EXPECT_NE(dir, nullptr);
-  return pattern;
-}
 
 int64_t trainable(const torch::nn::Module& m) {
   int64_t n = 0;
@@ -57,7 +51,8 @@ TEST(ResNet18, ParameterCountsMatchTorchvision) {
 }
 
 TEST(ResNet18, LoadsTorchvisionStyleWeightsAndRejectsMissingOnes) {
-  const std::string dir = temp_dir();
+  const test::TempDir scratch("act");
+  const std::string& dir = scratch.path();
   models::ResNet18 a, b;
   a->eval();
   b->eval();
@@ -436,7 +431,8 @@ TEST(ActPolicy, TemporalEnsemblingAveragesEveryQuery) {
 }
 
 TEST(ActPolicy, RelativeActionsAddTheQueryQposAndEnsembleAbsoluteTargets) {
-  const std::string dir = temp_dir();
+  const test::TempDir scratch("act");
+  const std::string& dir = scratch.path();
   const ActOptions o = test::small_act_options();
   policy::ActPolicy absolute(o, {});
   absolute.set_stats(some_stats(o));
@@ -525,7 +521,8 @@ TEST(ActPolicy, ImageCropsCutTheRegionBeforeTheResize) {
 }
 
 TEST(ActPolicy, CheckpointKeepsWeightsAndStats) {
-  const std::string dir = temp_dir();
+  const test::TempDir scratch("act");
+  const std::string& dir = scratch.path();
   const ActOptions o = test::small_cact_options();
   policy::ActPolicy a(o, {});
   a.set_stats(some_stats(o));

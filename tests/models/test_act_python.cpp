@@ -14,17 +14,12 @@
 #include "models/act.h"
 #include "models/state_dict.h"
 #include "policy/policy_config.h"
+#include "test_util.h"
 
 namespace craft {
 namespace {
 
 const std::string kScript = std::string(CRAFT_SOURCE_DIR) + "/tests/reference/act_reference.py";
-
-std::string temp_dir() {
-  std::string pattern = ::testing::TempDir() + "craft-act-py-XXXXXX";
-  EXPECT_NE(mkdtemp(pattern.data()), nullptr);
-  return pattern;
-}
 
 std::string run(const std::string& command) {
   std::string output;
@@ -42,7 +37,8 @@ double max_abs_diff(const torch::Tensor& a, const torch::Tensor& b) {
 }
 
 void check_parity(const models::ActOptions& options, const char* label) {
-  const std::string dir = temp_dir();
+  const test::TempDir scratch("act-py");
+  const std::string& dir = scratch.path();
   torch::manual_seed(1);
   models::Act net(options);
   test::randomize_buffers(*net, 2);
@@ -104,7 +100,8 @@ TEST(ActPython, ParameterCountsAgreeWithReference) {
 
 TEST(ActPython, LoadsTorchSavedResNet18WeightsAsDocumented) {
   // Python writes dict(model.state_dict()) with torch.save, as docs/policy.md's conversion.
-  const std::string dir = temp_dir();
+  const test::TempDir scratch("act-py");
+  const std::string& dir = scratch.path();
   run(std::string(CRAFT_TEST_PYTHON) + " " + kScript + " resnet --weights " + dir +
       "/r18.pt --out " + dir + "/xy.pt");
   models::ResNet18 net;  // frozen BN: running statistics and affine as buffers

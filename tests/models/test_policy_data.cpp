@@ -19,6 +19,7 @@
 #include "policy/act_policy.h"
 #include "policy/policy_config.h"
 #include "policy/policy_run.h"
+#include "test_util.h"
 #include "train/estimator_fixtures.h"
 #include "train/run_folder.h"
 #include "train/split.h"
@@ -26,12 +27,6 @@
 
 namespace craft {
 namespace {
-
-std::string temp_dir() {
-  std::string pattern = ::testing::TempDir() + "craft-policy-data-XXXXXX";
-  EXPECT_NE(mkdtemp(pattern.data()), nullptr);
-  return pattern;
-}
 
 /// T steps at 50 Hz, 3 cameras 24x32, 14-dim qpos/qvel/action, 1 kHz tactile, labels.
 Episode synthetic_episode(int64_t steps, uint64_t seed, const std::string& torque) {
@@ -117,7 +112,8 @@ Json tiny_run_config(const models::ActOptions& model, int64_t steps, double lr, 
 }
 
 TEST(PolicyDataset, ChunksArePaddedAsAct) {
-  const std::string dir = temp_dir();
+  const test::TempDir scratch("policy-data");
+  const std::string& dir = scratch.path();
   write_episode(dir + "/ep0.hdf5", synthetic_episode(20, 1, "sufficient"));
   write_episode(dir + "/ep1.hdf5", synthetic_episode(12, 2, "sufficient"));
   const models::ActOptions o = tiny_model(true);
@@ -147,7 +143,8 @@ TEST(PolicyDataset, ChunksArePaddedAsAct) {
 }
 
 TEST(PolicyDataset, RelativeChunksAreTargetsMinusTheQueryQpos) {
-  const std::string dir = temp_dir();
+  const test::TempDir scratch("policy-data");
+  const std::string& dir = scratch.path();
   write_episode(dir + "/ep0.hdf5", synthetic_episode(20, 1, "sufficient"));
   write_episode(dir + "/ep1.hdf5", synthetic_episode(12, 2, "sufficient"));
   const models::ActOptions o = tiny_model(false);
@@ -183,7 +180,8 @@ TEST(PolicyDataset, RelativeChunksAreTargetsMinusTheQueryQpos) {
 }
 
 TEST(PolicyDataset, ImageCropsMatchThePolicysPreprocessing) {
-  const std::string dir = temp_dir();
+  const test::TempDir scratch("policy-data");
+  const std::string& dir = scratch.path();
   write_episode(dir + "/ep0.hdf5", synthetic_episode(6, 3, "sufficient"));
   models::ActOptions o = tiny_model(false);
   o.image_crops["left_wrist"] = {0.25, 0.25, 0.75, 0.75};
@@ -204,7 +202,8 @@ TEST(PolicyDataset, ImageCropsMatchThePolicysPreprocessing) {
 }
 
 TEST(PolicyDataset, AffordanceStatesReplaceTheLabels) {
-  const std::string dir = temp_dir();
+  const test::TempDir scratch("policy-data");
+  const std::string& dir = scratch.path();
   std::vector<std::string> files;
   for (int i = 0; i < 2; ++i) {
     files.push_back(dir + "/ep" + std::to_string(i) + ".hdf5");
@@ -242,7 +241,8 @@ TEST(PolicyDataset, AffordanceStatesReplaceTheLabels) {
 }
 
 TEST(PolicyDataset, StatisticsAreActsClippedUnbiasedStd) {
-  const std::string dir = temp_dir();
+  const test::TempDir scratch("policy-data");
+  const std::string& dir = scratch.path();
   Episode ep = synthetic_episode(10, 3, "sufficient");
   for (int64_t t = 0; t < 10; ++t) ep.qpos.row(t)[0] = 2.0f;  // constant: std clips to 0.01
   write_episode(dir + "/ep.hdf5", ep);
@@ -257,7 +257,8 @@ TEST(PolicyDataset, StatisticsAreActsClippedUnbiasedStd) {
 }
 
 TEST(PolicyDataset, CacheKeepsEpisodesWithinBudget) {
-  const std::string dir = temp_dir();
+  const test::TempDir scratch("policy-data");
+  const std::string& dir = scratch.path();
   for (int i = 0; i < 3; ++i) {
     write_episode(dir + "/ep" + std::to_string(i) + ".hdf5", synthetic_episode(10, 10 + i, ""));
   }
@@ -280,7 +281,8 @@ TEST(PolicyDataset, CacheKeepsEpisodesWithinBudget) {
 }
 
 TEST(PolicyDataset, WarnsOnceWhenTheSplitOutgrowsTheCache) {
-  const std::string dir = temp_dir();
+  const test::TempDir scratch("policy-data");
+  const std::string& dir = scratch.path();
   std::vector<std::string> files;
   for (int i = 0; i < 3; ++i) {
     files.push_back(dir + "/ep" + std::to_string(i) + ".hdf5");
@@ -301,7 +303,8 @@ TEST(PolicyDataset, WarnsOnceWhenTheSplitOutgrowsTheCache) {
 }
 
 TEST(PolicyRun, TrainsSavesStatsAndResumes) {
-  const std::string data = temp_dir();
+  const test::TempDir data_scratch("policy-data");
+  const std::string& data = data_scratch.path();
   for (int i = 0; i < 5; ++i) {
     write_episode(data + "/ep" + std::to_string(i) + ".hdf5",
                   synthetic_episode(16, 20 + i, i % 2 ? "sufficient" : "insufficient"));
@@ -318,7 +321,8 @@ TEST(PolicyRun, TrainsSavesStatsAndResumes) {
                    {"eval_every", 6},
                    {"seed", 3u}}},
                  {"compute", {{"threads", 1}, {"device", "cpu"}}}};
-  const std::string out = temp_dir() + "/run";
+  const test::TempDir out_scratch("policy-data");
+  const std::string out = out_scratch.file("run");
   policy::PolicyTrainOptions options;
   options.data_dir = data;
   options.out_dir = out;
@@ -361,23 +365,24 @@ TEST(PolicyRun, TrainsSavesStatsAndResumes) {
 }
 
 TEST(PolicyRun, InitFineTunesFromAnotherRunWithItsOwnStatistics) {
-  auto write_data = [](float action_offset) {
-    const std::string dir = temp_dir();
+  auto write_data = [](const test::TempDir& dir, float action_offset) {
     for (int i = 0; i < 5; ++i) {
       Episode ep = synthetic_episode(16, 40 + i, i % 2 ? "sufficient" : "insufficient");
       for (auto& v : ep.action.data) v += action_offset;
-      write_episode(dir + "/ep" + std::to_string(i) + ".hdf5", ep);
+      write_episode(dir.file("ep" + std::to_string(i) + ".hdf5"), ep);
     }
-    return dir;
+    return dir.path();
   };
-  const std::string data_a = write_data(0.0f);
-  const std::string data_b = write_data(5.0f);
+  const test::TempDir data_a_scratch("policy-data"), data_b_scratch("policy-data");
+  const std::string data_a = write_data(data_a_scratch, 0.0f);
+  const std::string data_b = write_data(data_b_scratch, 5.0f);
   auto config = [](int64_t steps, double lr) {
     Json c = tiny_run_config(tiny_model(true), steps, lr, 5u);
     c["model"].erase("lr_backbone");
     return c;
   };
-  const std::string root = temp_dir();
+  const test::TempDir root_scratch("policy-data");
+  const std::string& root = root_scratch.path();
   policy::PolicyTrainOptions a;
   a.data_dir = data_a;
   a.out_dir = root + "/a";
@@ -458,12 +463,14 @@ torch::Tensor additional_positions(policy::ActPolicy& policy) {
 // data.affordance_from "estimator": the run trains on what a real estimator run confirms over
 // its episodes, with the filter the bundle will have, and says so in run.json.
 TEST(PolicyRun, TrainsOnTheEstimatorsFilteredAffordance) {
-  const std::string data = temp_dir();
+  const test::TempDir data_scratch("policy-data");
+  const std::string& data = data_scratch.path();
   for (int i = 0; i < 5; ++i) {
     write_episode(data + "/ep" + std::to_string(i) + ".hdf5",
                   synthetic_episode(64, 80 + i, i % 2 ? "sufficient" : "insufficient"));
   }
-  const std::string root = temp_dir();
+  const test::TempDir root_scratch("policy-data");
+  const std::string& root = root_scratch.path();
   Json estimator_config = Json::parse(test::tiny_estimator_config("cwt_cnn"));
   estimator_config["train"]["epochs"] = 2;
   EstimatorTrainOptions e;
@@ -510,7 +517,8 @@ TEST(PolicyRun, TrainsOnTheEstimatorsFilteredAffordance) {
 }
 
 TEST(PolicyRun, PartialInitCopiesTheMatchingTensorsAndListsTheRest) {
-  const std::string data = temp_dir();
+  const test::TempDir data_scratch("policy-data");
+  const std::string& data = data_scratch.path();
   for (int i = 0; i < 5; ++i) {
     write_episode(data + "/ep" + std::to_string(i) + ".hdf5",
                   synthetic_episode(16, 60 + i, i % 2 ? "sufficient" : "insufficient"));
@@ -521,7 +529,8 @@ TEST(PolicyRun, PartialInitCopiesTheMatchingTensorsAndListsTheRest) {
   models::ActOptions sa_only = tiny_model(true);
   sa_only.affordance_token = false;
   const models::ActOptions sa_ra = tiny_model(true);
-  const std::string root = temp_dir();
+  const test::TempDir root_scratch("policy-data");
+  const std::string& root = root_scratch.path();
   policy::PolicyTrainOptions a;
   a.data_dir = data;
   a.out_dir = root + "/sa";

@@ -6,8 +6,6 @@
 // "sufficient" episodes go no-contact -> success; "insufficient" ones no-contact -> success ->
 // failure, so failure has an onset inside the episode.
 
-#include <stdlib.h>
-
 #include <cmath>
 #include <random>
 #include <string>
@@ -17,20 +15,13 @@
 
 namespace craft::test {
 
-inline std::string make_temp_dir(const std::string& tag) {
-  std::string pattern = "/tmp/craft-test-" + tag + "-XXXXXX";
-  char* made = mkdtemp(pattern.data());
-  if (made == nullptr) throw Error("mkdtemp failed for " + pattern);
-  return made;
-}
-
 struct SyntheticEpisodeSpec {
-  int64_t steps = 200;          ///< control steps at 50 Hz
+  int64_t steps = 200;  ///< control steps at 50 Hz
   double tactile_rate_hz = 1000.0;
-  bool failure = false;          ///< insufficient torque
-  int64_t contact_step = 50;     ///< first success step
-  int64_t failure_step = 110;    ///< first failure step (failure episodes)
-  bool timestamps = false;       ///< write t and tactile_t
+  bool failure = false;        ///< insufficient torque
+  int64_t contact_step = 50;   ///< first success step
+  int64_t failure_step = 110;  ///< first failure step (failure episodes)
+  bool timestamps = false;     ///< write t and tactile_t
   uint64_t seed = 0;
 };
 
@@ -79,7 +70,8 @@ inline Episode synthetic_episode(const SyntheticEpisodeSpec& spec) {
   if (spec.timestamps) {
     for (int64_t t = 0; t < T; ++t) e.t.push_back(static_cast<double>(t) / 50.0);
     for (int64_t n = 0; n < N; ++n) {
-      e.tactile_t.push_back(static_cast<double>(n) / spec.tactile_rate_hz - 0.5 / spec.tactile_rate_hz);
+      e.tactile_t.push_back(static_cast<double>(n) / spec.tactile_rate_hz -
+                            0.5 / spec.tactile_rate_hz);
     }
   }
   return e;
@@ -106,7 +98,8 @@ inline std::string tiny_estimator_config(const std::string& model_type) {
           : R"("model": {"type": "seq_mlp", "hidden": [32], "dropout": 0.0})";
   return R"({
   "kind": "estimator",
-  )" + model + R"(,
+  )" + model +
+         R"(,
   "signals": {"num_scales": 16, "image_height": 16, "image_width": 16, "frame_length_s": 0.128,
               "frame_hop_s": 0.064, "num_frames": 4, "cwt_window_s": 0.512},
   "data": {"val_fraction": 0.25, "seed": 3, "windows_per_class": 48, "val_stride_s": 0.1,

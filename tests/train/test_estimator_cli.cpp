@@ -9,6 +9,7 @@
 
 #include "core/fs.h"
 #include "estimator_fixtures.h"
+#include "test_util.h"
 #include "train/run_folder.h"
 
 namespace craft {
@@ -35,22 +36,30 @@ CliResult run_cli(const std::string& args) {
 class EstimatorCli : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
-    root_ = test::make_temp_dir("estimator-cli");
+    scratch_ = new test::TempDir("estimator-cli");
+    root_ = scratch_->path();
     test::write_synthetic_dataset(root_ + "/data", 6);
     for (const char* model : {"cwt_cnn", "seq_mlp"}) {
       write_file_atomic(root_ + "/" + model + ".json", test::tiny_estimator_config(model));
     }
   }
+  static void TearDownTestSuite() {
+    delete scratch_;
+    scratch_ = nullptr;
+  }
+  static test::TempDir* scratch_;
   static std::string root_;
 };
+test::TempDir* EstimatorCli::scratch_ = nullptr;
 std::string EstimatorCli::root_;
 
 TEST_F(EstimatorCli, CwtCnnTrainsAndEvaluates) {
   const std::string run = root_ + "/run-cnn";
-  const CliResult train = run_cli("train --config " + root_ + "/cwt_cnn.json --data " + root_ +
-                                  "/data --out " + run);
+  const CliResult train =
+      run_cli("train --config " + root_ + "/cwt_cnn.json --data " + root_ + "/data --out " + run);
   ASSERT_EQ(train.code, 0) << train.output;
-  for (const char* f : {"config.json", "run.json", "split.json", "metrics.jsonl", "last.pt", "best.pt"}) {
+  for (const char* f :
+       {"config.json", "run.json", "split.json", "metrics.jsonl", "last.pt", "best.pt"}) {
     EXPECT_TRUE(path_exists(run + "/" + f)) << f;
   }
   // The resolved config carries every default, so it alone reproduces the run.
@@ -129,8 +138,8 @@ TEST_F(EstimatorCli, RefusesExistingRunWithoutResume) {
   const std::string run = root_ + "/run-exists";
   make_dirs(run);
   write_file_atomic(run + "/notes.txt", "mine");
-  const CliResult r = run_cli("train --config " + root_ + "/cwt_cnn.json --data " + root_ +
-                              "/data --out " + run);
+  const CliResult r =
+      run_cli("train --config " + root_ + "/cwt_cnn.json --data " + root_ + "/data --out " + run);
   EXPECT_EQ(r.code, 1) << r.output;
   EXPECT_NE(r.output.find("--resume"), std::string::npos) << r.output;
 }
@@ -190,9 +199,12 @@ TEST_F(EstimatorCli, SweepShardsAndMerge) {
     EXPECT_EQ(v.at("seeds").size(), 2u);
     EXPECT_GT(v.at("accuracy").at("mean").get<double>(), 0.5) << v.dump(2);
   }
-  EXPECT_EQ(load_json_file(out + "/runs/mlp-seed1/config.json").at("train").at("epochs").get<int64_t>(), 4);
+  EXPECT_EQ(
+      load_json_file(out + "/runs/mlp-seed1/config.json").at("train").at("epochs").get<int64_t>(),
+      4);
   EXPECT_NE(read_file(out + "/summary.md").find("| cnn |"), std::string::npos);
-  const CliResult bad = run_cli("sweep --config " + sweep + " --out " + out + " --shard 2/2 --data x");
+  const CliResult bad =
+      run_cli("sweep --config " + sweep + " --out " + out + " --shard 2/2 --data x");
   EXPECT_EQ(bad.code, 2) << bad.output;
 }
 

@@ -6,6 +6,7 @@
 
 #include "core/fs.h"
 #include "estimator_fixtures.h"
+#include "test_util.h"
 #include "train/classification.h"
 #include "train/run_folder.h"
 #include "train/split.h"
@@ -51,7 +52,8 @@ TEST(Split, SmallStrataKeepTraining) {
 }
 
 TEST(Split, RoundTripAndOverlapRefused) {
-  const std::string dir = test::make_temp_dir("split");
+  const test::TempDir scratch("split");
+  const std::string& dir = scratch.path();
   EpisodeSplit split = split_episodes(names_of(10), std::vector<std::string>(10, ""), 0.2, 1);
   write_split(dir + "/split.json", split);
   const EpisodeSplit read = read_split(dir + "/split.json");
@@ -64,7 +66,8 @@ TEST(Split, RoundTripAndOverlapRefused) {
 }
 
 TEST(RunFolder, RefusesExistingFilesUnlessResume) {
-  const std::string dir = test::make_temp_dir("run");
+  const test::TempDir scratch("run");
+  const std::string& dir = scratch.path();
   EXPECT_EQ(prepare_run_folder(dir + "/new", false), dir + "/new");
   EXPECT_NO_THROW(prepare_run_folder(dir + "/new", false));  // empty is fine
   write_file_atomic(dir + "/new/config.json", "{}");
@@ -80,7 +83,8 @@ TEST(RunFolder, RefusesExistingFilesUnlessResume) {
 }
 
 TEST(RunFolder, MetricsLogKeepsLinesUpToTheCheckpoint) {
-  const std::string dir = test::make_temp_dir("metrics");
+  const test::TempDir scratch("metrics");
+  const std::string& dir = scratch.path();
   {
     MetricsLog log(dir + "/metrics.jsonl");
     for (int s = 1; s <= 5; ++s) log.append({{"step", s}, {"epoch", 1}, {"loss", 1.0 / s}});
@@ -117,7 +121,8 @@ TEST(Classification, PaperTable1CwtCnn) {
   EXPECT_EQ(j.at("labels")[0].get<std::string>(), "no-contact");
   const std::string table = confusion_table_text(m, "CWT+CNN");
   EXPECT_NE(table.find("*200*"), std::string::npos) << table;
-  const std::string dir = test::make_temp_dir("png");
+  const test::TempDir scratch("png");
+  const std::string& dir = scratch.path();
   write_confusion_png(dir + "/confusion.png", m, "CWT+CNN");
   EXPECT_GT(read_file(dir + "/confusion.png").size(), 1000u);
 }

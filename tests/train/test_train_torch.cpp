@@ -12,6 +12,7 @@
 #include "estimator_fixtures.h"
 #include "models/cwt_cnn.h"
 #include "models/seq_mlp.h"
+#include "test_util.h"
 #include "train/run_folder.h"
 #include "train/trainer.h"
 
@@ -78,7 +79,8 @@ std::map<std::string, torch::Tensor> checkpoint_state(const std::string& config_
 }
 
 TEST(Trainer, ResumedRunEqualsUninterruptedRun) {
-  const std::string root = test::make_temp_dir("resume");
+  const test::TempDir root_scratch("resume");
+  const std::string& root = root_scratch.path();
   test::write_synthetic_dataset(root + "/data", 3);
   // Dropout on, so the saved RNG state matters too.
   Json config = Json::parse(test::tiny_estimator_config("cwt_cnn"));
@@ -158,7 +160,8 @@ class NanTask : public TrainTask {
 };
 
 TEST(Trainer, NonFiniteLossStopsWithAClearError) {
-  const std::string dir = test::make_temp_dir("nan");
+  const test::TempDir scratch("nan");
+  const std::string& dir = scratch.path();
   NanTask task;
   TrainerConfig config = tiny_trainer_config(10);
   const TrainerOptions options = quiet_options(dir);
@@ -173,7 +176,8 @@ TEST(Trainer, NonFiniteLossStopsWithAClearError) {
 }
 
 TEST(Trainer, CheckpointOfAnotherShapeIsRefused) {
-  const std::string dir = test::make_temp_dir("shape");
+  const test::TempDir scratch("shape");
+  const std::string& dir = scratch.path();
   NanTask task;  // only to write a checkpoint through the trainer
   TrainerConfig config = tiny_trainer_config(2);
   const TrainerOptions options = quiet_options(dir);
@@ -210,7 +214,8 @@ class GroupTask : public TrainTask {
 };
 
 TEST(Trainer, GroupsKeepTheirLearningRatesAndLossPartsAreLogged) {
-  const std::string dir = test::make_temp_dir("groups");
+  const test::TempDir scratch("groups");
+  const std::string& dir = scratch.path();
   torch::manual_seed(0);
   GroupTask task;
   const torch::Tensor weight = task.linear_->weight.detach().clone();
@@ -235,17 +240,19 @@ TEST(Trainer, GroupsKeepTheirLearningRatesAndLossPartsAreLogged) {
 // A task that leaves a parameter out is a programming error: an invariant failure.
 TEST(TrainerDeathTest, ParameterOutsideEveryGroupIsRefused) {
   ::testing::FLAGS_gtest_death_test_style = "threadsafe";
-  const std::string dir = test::make_temp_dir("ungrouped");
   GroupTask task(/*cover_bias=*/false);
   TrainerConfig config = tiny_trainer_config(2);
-  const TrainerOptions options = quiet_options(dir);
+  // No scratch folder: the check fires before the run folder is touched, and the death test's
+  // child, which re-runs this body and then aborts, would leave one of its own behind.
+  const TrainerOptions options = quiet_options("/nonexistent/craft-ungrouped-run");
   EXPECT_DEATH(run_training(task, config, options), "'bias' is in 0 optimizer groups");
 }
 
 // The z a policy trains on (data.affordance_from "estimator") is what the online evaluation
 // confirms, step for step; a filter override only changes the filter.
 TEST(EstimatedAffordance, MatchesTheOnlineEvaluationAndTakesTheFilterOverride) {
-  const std::string root = test::make_temp_dir("estimated-z");
+  const test::TempDir root_scratch("estimated-z");
+  const std::string& root = root_scratch.path();
   test::write_synthetic_dataset(root + "/data", 3);
   EstimatorTrainOptions options;
   options.data_dir = root + "/data";
