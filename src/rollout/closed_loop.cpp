@@ -92,7 +92,47 @@ void track_seat(const sim::UnscrewSim& plant, double dt_s, RolloutTrace& trace) 
   if (!(trace.closest_bit_offset_mm <= offset_mm)) trace.closest_bit_offset_mm = offset_mm;
 }
 
-/// Updates the trace's grasp milestones after a step that applied `action`.
+/// The head top minus the tray's centre, world frame, in mm.
+std::array<double, 3> head_from_tray_mm(const sim::UnscrewSim& plant) {
+  const auto head = plant.screw_head_pose().pos;
+  const auto tray = plant.tray_center();
+  std::array<double, 3> mm{};
+  for (int i = 0; i < 3; ++i) mm[i] = 1000.0 * (head[i] - tray[i]);
+  return mm;
+}
+
+/// Updates the carry milestones: the lift, a slip out of the shut fingers, the first opening.
+void track_carry(const sim::UnscrewSim& plant, bool closed, bool opening, RolloutTrace& trace) {
+  constexpr double kLifted_mm = 20.0;
+  // The head top sits within a few mm of the point between the fingers while they hold it.
+  constexpr double kSlipped_m = 0.010;
+  // A screw set down upright in the tray has its head top 28 mm above the tray's centre, and the
+  // fingers then slide down its head: no slip below 10 mm above that.
+  constexpr double kSetDownBelow_mm = 38.0;
+  CarryTrace& carry = trace.carry;
+  if (!carry.lifted_s) {
+    if (trace.loose_screw_lift_mm < kLifted_mm) return;
+    carry.lifted_s = plant.time_s();
+  }
+  if (carry.opened_s) return;
+  if (opening) {
+    carry.opened_s = plant.time_s();
+    carry.opened_head_from_tray_mm = head_from_tray_mm(plant);
+    return;
+  }
+  if (!closed || carry.slipped_s) return;
+  const auto head = plant.screw_head_pose().pos;
+  const auto tcp = plant.tcp_pose(sim::Arm::kRight).pos;
+  double gap2 = 0.0;
+  for (int i = 0; i < 3; ++i) gap2 += (tcp[i] - head[i]) * (tcp[i] - head[i]);
+  const std::array<double, 3> from_tray = head_from_tray_mm(plant);
+  if (gap2 > kSlipped_m * kSlipped_m && from_tray[2] > kSetDownBelow_mm) {
+    carry.slipped_s = plant.time_s();
+    carry.slipped_head_from_tray_mm = from_tray;
+  }
+}
+
+/// Updates the trace's grasp and carry milestones after a step that applied `action`.
 void track_grasp(const sim::UnscrewSim& plant, const std::array<float, sim::kActionDim>& action,
                  RolloutTrace& trace) {
   // Half-way between the expert's open (30 mm) and closed (2 mm) finger commands.
@@ -100,12 +140,14 @@ void track_grasp(const sim::UnscrewSim& plant, const std::array<float, sim::kAct
   constexpr size_t kMaxGrasps = 3;
   const bool closed = action[sim::kRightGripperIndex] < kClosedBelow_m;
   const bool closing = closed && !trace.right_closed_last_step;
+  const bool opening = !closed && trace.right_closed_last_step;
   trace.right_closed_last_step = closed;
   if (!plant.truth().screw_released) return;
   const auto head = plant.screw_head_pose().pos;
   if (!trace.released_head_m) trace.released_head_m = head;
   const std::array<double, 3>& released = *trace.released_head_m;
   trace.loose_screw_lift_mm = std::max(trace.loose_screw_lift_mm, 1000.0 * (head[2] - released[2]));
+  track_carry(plant, closed, opening, trace);
   if (!closing || trace.grasps.size() >= kMaxGrasps) return;
   const auto tcp = plant.tcp_pose(sim::Arm::kRight).pos;
   GraspAttempt grasp;
@@ -247,6 +289,7 @@ RolloutTrace run_one(sim::UnscrewSim& plant, runtime::Runtime& rt, const ClosedL
   trace.duration_s = obs->t_s;
   trace.success = plant.task_success();
   trace.screw_out = plant.screw_out();
+  trace.screw_end_from_tray_mm = head_from_tray_mm(plant);
   trace.deadline_misses = 0;
   for (const auto& s : trace.steps) {
     trace.deadline_misses += (s.flags & runtime::kDeadlineMiss) ? 1 : 0;
@@ -276,6 +319,17 @@ Json to_json(const RolloutTrace& t) {
                       {"tcp_from_head_mm", grasp.tcp_from_head_mm},
                       {"head_moved_mm", grasp.head_moved_mm}});
   }
+  const auto optional_json = [](const std::optional<double>& v) {
+    return v ? Json(*v) : Json(nullptr);
+  };
+  const CarryTrace& c = t.carry;
+  const Json carry{
+      {"lifted_s", optional_json(c.lifted_s)},
+      {"slipped_s", optional_json(c.slipped_s)},
+      {"slipped_head_from_tray_mm",
+       c.slipped_s ? Json(c.slipped_head_from_tray_mm) : Json(nullptr)},
+      {"opened_s", optional_json(c.opened_s)},
+      {"opened_head_from_tray_mm", c.opened_s ? Json(c.opened_head_from_tray_mm) : Json(nullptr)}};
   return Json{{"index", t.index},
               {"seed", t.seed},
               {"success", t.success},
@@ -287,6 +341,8 @@ Json to_json(const RolloutTrace& t) {
               {"seat_losses", losses},
               {"grasps", grasps},
               {"loose_screw_lift_mm", t.loose_screw_lift_mm},
+              {"carry", carry},
+              {"screw_end_from_tray_mm", t.screw_end_from_tray_mm},
               {"recoveries", t.recoveries},
               {"false_alarms", t.false_alarms},
               {"torque_resets", t.torque_resets},

@@ -56,6 +56,19 @@ struct GraspAttempt {
   std::array<double, 3> head_moved_mm{};
 };
 
+/// What happened to the screw after the fingers lifted it: a task that fails with the screw
+/// lifted says here whether it slipped out of the closed fingers or was let go off the tray.
+/// Positions are the head top minus the tray's centre, world frame.
+struct CarryTrace {
+  std::optional<double> lifted_s;  ///< the loose screw first 20 mm above where it came out
+  /// The head top first got 10 mm from the point between the fingers with the fingers still
+  /// commanded shut, higher than a screw set down in the tray: the screw slipped out.
+  std::optional<double> slipped_s;
+  std::array<double, 3> slipped_head_from_tray_mm{};
+  std::optional<double> opened_s;  ///< the fingers' first opening after the lift
+  std::array<double, 3> opened_head_from_tray_mm{};
+};
+
 struct RolloutTrace {
   int64_t index = 0;
   uint64_t seed = 0;
@@ -75,6 +88,8 @@ struct RolloutTrace {
   /// above the height it came out at: a task that fails after the screw is out says why here.
   std::vector<GraspAttempt> grasps;
   double loose_screw_lift_mm = 0.0;
+  CarryTrace carry;
+  std::array<double, 3> screw_end_from_tray_mm{};  ///< the head top at the end, from the tray
   /// The head top when the screw came out of its thread.
   std::optional<std::array<double, 3>> released_head_m;
   bool right_closed_last_step = false;

@@ -133,11 +133,27 @@ TEST(ClosedLoop, ScriptedPolicyRecoversThroughTheRuntime) {
     EXPECT_GT(moved[2].get<double>(), 0.5) << moved;
     EXPECT_LT(moved[2].get<double>(), 5.0) << moved;
     EXPECT_GT(r["loose_screw_lift_mm"].get<double>(), 30.0) << r.dump(1);
+    // Carried without a slip, let go over the tray (its walls are 37 mm from the centre), and
+    // at rest inside it.
+    const Json& carry = r["carry"];
+    ASSERT_TRUE(carry["lifted_s"].is_number()) << carry;
+    ASSERT_TRUE(carry["opened_s"].is_number()) << carry;
+    EXPECT_GT(carry["opened_s"].get<double>(), carry["lifted_s"].get<double>());
+    EXPECT_TRUE(carry["slipped_s"].is_null()) << carry;
+    const Json& opened = carry["opened_head_from_tray_mm"];
+    const Json& end = r["screw_end_from_tray_mm"];
+    for (int i = 0; i < 2; ++i) {
+      EXPECT_LT(std::abs(opened[i].get<double>()), 37.0) << opened;
+      EXPECT_LT(std::abs(end[i].get<double>()), 37.0) << end;
+    }
+    EXPECT_GT(opened[2].get<double>(), end[2].get<double>()) << opened << end;
   }
   // No screw comes out under insufficient torque without recovery: no grasp, no lift.
   for (const auto& r : without["rollouts"]) {
     EXPECT_TRUE(r["grasps"].empty()) << r.dump(1);
     EXPECT_EQ(r["loose_screw_lift_mm"].get<double>(), 0.0);
+    EXPECT_TRUE(r["carry"]["lifted_s"].is_null()) << r["carry"];
+    EXPECT_TRUE(r["carry"]["opened_s"].is_null()) << r["carry"];
   }
 }
 
