@@ -101,13 +101,14 @@ std::array<double, 3> head_from_tray_mm(const sim::UnscrewSim& plant) {
   return mm;
 }
 
-/// Updates the carry milestones: the lift, a slip out of the shut fingers, the first opening.
+/// Updates the carry milestones: the lift, a drop out of the shut fingers, the first opening.
 void track_carry(const sim::UnscrewSim& plant, bool closed, bool opening, RolloutTrace& trace) {
   constexpr double kLifted_mm = 20.0;
-  // The head top sits within a few mm of the point between the fingers while they hold it.
-  constexpr double kSlipped_m = 0.010;
-  // A screw set down upright in the tray has its head top 28 mm above the tray's centre, and the
-  // fingers then slide down its head: no slip below 10 mm above that.
+  // Farther than the screw is long (28 mm): the fingers no longer hold it. A screw that turns or
+  // slides in the fingers stays nearer.
+  constexpr double kDropped_m = 0.030;
+  // A screw set down upright in the tray has its head top 28 mm above the tray's centre: the
+  // fingers may slide down it there.
   constexpr double kSetDownBelow_mm = 38.0;
   CarryTrace& carry = trace.carry;
   if (!carry.lifted_s) {
@@ -120,15 +121,15 @@ void track_carry(const sim::UnscrewSim& plant, bool closed, bool opening, Rollou
     carry.opened_head_from_tray_mm = head_from_tray_mm(plant);
     return;
   }
-  if (!closed || carry.slipped_s) return;
+  if (!closed || carry.dropped_s) return;
   const auto head = plant.screw_head_pose().pos;
   const auto tcp = plant.tcp_pose(sim::Arm::kRight).pos;
   double gap2 = 0.0;
   for (int i = 0; i < 3; ++i) gap2 += (tcp[i] - head[i]) * (tcp[i] - head[i]);
   const std::array<double, 3> from_tray = head_from_tray_mm(plant);
-  if (gap2 > kSlipped_m * kSlipped_m && from_tray[2] > kSetDownBelow_mm) {
-    carry.slipped_s = plant.time_s();
-    carry.slipped_head_from_tray_mm = from_tray;
+  if (gap2 > kDropped_m * kDropped_m && from_tray[2] > kSetDownBelow_mm) {
+    carry.dropped_s = plant.time_s();
+    carry.dropped_head_from_tray_mm = from_tray;
   }
 }
 
@@ -325,9 +326,9 @@ Json to_json(const RolloutTrace& t) {
   const CarryTrace& c = t.carry;
   const Json carry{
       {"lifted_s", optional_json(c.lifted_s)},
-      {"slipped_s", optional_json(c.slipped_s)},
-      {"slipped_head_from_tray_mm",
-       c.slipped_s ? Json(c.slipped_head_from_tray_mm) : Json(nullptr)},
+      {"dropped_s", optional_json(c.dropped_s)},
+      {"dropped_head_from_tray_mm",
+       c.dropped_s ? Json(c.dropped_head_from_tray_mm) : Json(nullptr)},
       {"opened_s", optional_json(c.opened_s)},
       {"opened_head_from_tray_mm", c.opened_s ? Json(c.opened_head_from_tray_mm) : Json(nullptr)}};
   return Json{{"index", t.index},

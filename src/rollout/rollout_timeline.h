@@ -57,14 +57,15 @@ struct GraspAttempt {
 };
 
 /// What happened to the screw after the fingers lifted it: a task that fails with the screw
-/// lifted says here whether it slipped out of the closed fingers or was let go off the tray.
+/// lifted says here whether it dropped out of the shut fingers or was let go off the tray.
 /// Positions are the head top minus the tray's centre, world frame.
 struct CarryTrace {
   std::optional<double> lifted_s;  ///< the loose screw first 20 mm above where it came out
-  /// The head top first got 10 mm from the point between the fingers with the fingers still
-  /// commanded shut, higher than a screw set down in the tray: the screw slipped out.
-  std::optional<double> slipped_s;
-  std::array<double, 3> slipped_head_from_tray_mm{};
+  /// The head top first got farther from the point between the fingers than the screw is long
+  /// (30 mm), with the fingers still commanded shut and higher than a screw set down in the
+  /// tray: the screw dropped out.
+  std::optional<double> dropped_s;
+  std::array<double, 3> dropped_head_from_tray_mm{};
   std::optional<double> opened_s;  ///< the fingers' first opening after the lift
   std::array<double, 3> opened_head_from_tray_mm{};
 };

@@ -133,13 +133,13 @@ TEST(ClosedLoop, ScriptedPolicyRecoversThroughTheRuntime) {
     EXPECT_GT(moved[2].get<double>(), 0.5) << moved;
     EXPECT_LT(moved[2].get<double>(), 5.0) << moved;
     EXPECT_GT(r["loose_screw_lift_mm"].get<double>(), 30.0) << r.dump(1);
-    // Carried without a slip, let go over the tray (its walls are 37 mm from the centre), and
+    // Carried without a drop, let go over the tray (its walls are 37 mm from the centre), and
     // at rest inside it.
     const Json& carry = r["carry"];
     ASSERT_TRUE(carry["lifted_s"].is_number()) << carry;
     ASSERT_TRUE(carry["opened_s"].is_number()) << carry;
     EXPECT_GT(carry["opened_s"].get<double>(), carry["lifted_s"].get<double>());
-    EXPECT_TRUE(carry["slipped_s"].is_null()) << carry;
+    EXPECT_TRUE(carry["dropped_s"].is_null()) << carry;
     const Json& opened = carry["opened_head_from_tray_mm"];
     const Json& end = r["screw_end_from_tray_mm"];
     for (int i = 0; i < 2; ++i) {
