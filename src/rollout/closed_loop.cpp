@@ -102,7 +102,8 @@ std::array<double, 3> head_from_tray_mm(const sim::UnscrewSim& plant) {
 }
 
 /// Updates the carry milestones: the lift, a drop out of the shut fingers, the first opening.
-void track_carry(const sim::UnscrewSim& plant, bool closed, bool opening, RolloutTrace& trace) {
+void track_carry(const sim::UnscrewSim& plant, float grip_command_m, bool closed, bool opening,
+                 RolloutTrace& trace) {
   constexpr double kLifted_mm = 20.0;
   // Farther than the screw is long (28 mm): the fingers no longer hold it. A screw that turns or
   // slides in the fingers stays nearer.
@@ -121,13 +122,14 @@ void track_carry(const sim::UnscrewSim& plant, bool closed, bool opening, Rollou
     carry.opened_head_from_tray_mm = head_from_tray_mm(plant);
     return;
   }
-  if (!closed || carry.dropped_s) return;
+  const std::array<double, 3> from_tray = head_from_tray_mm(plant);
+  if (!closed || carry.dropped_s || from_tray[2] <= kSetDownBelow_mm) return;
+  carry.widest_grip_command_mm = std::max(carry.widest_grip_command_mm, 1000.0 * grip_command_m);
   const auto head = plant.screw_head_pose().pos;
   const auto tcp = plant.tcp_pose(sim::Arm::kRight).pos;
   double gap2 = 0.0;
   for (int i = 0; i < 3; ++i) gap2 += (tcp[i] - head[i]) * (tcp[i] - head[i]);
-  const std::array<double, 3> from_tray = head_from_tray_mm(plant);
-  if (gap2 > kDropped_m * kDropped_m && from_tray[2] > kSetDownBelow_mm) {
+  if (gap2 > kDropped_m * kDropped_m) {
     carry.dropped_s = plant.time_s();
     carry.dropped_head_from_tray_mm = from_tray;
   }
@@ -148,7 +150,7 @@ void track_grasp(const sim::UnscrewSim& plant, const std::array<float, sim::kAct
   if (!trace.released_head_m) trace.released_head_m = head;
   const std::array<double, 3>& released = *trace.released_head_m;
   trace.loose_screw_lift_mm = std::max(trace.loose_screw_lift_mm, 1000.0 * (head[2] - released[2]));
-  track_carry(plant, closed, opening, trace);
+  track_carry(plant, action[sim::kRightGripperIndex], closed, opening, trace);
   if (!closing || trace.grasps.size() >= kMaxGrasps) return;
   const auto tcp = plant.tcp_pose(sim::Arm::kRight).pos;
   GraspAttempt grasp;
@@ -329,6 +331,7 @@ Json to_json(const RolloutTrace& t) {
       {"dropped_s", optional_json(c.dropped_s)},
       {"dropped_head_from_tray_mm",
        c.dropped_s ? Json(c.dropped_head_from_tray_mm) : Json(nullptr)},
+      {"widest_grip_command_mm", c.lifted_s ? Json(c.widest_grip_command_mm) : Json(nullptr)},
       {"opened_s", optional_json(c.opened_s)},
       {"opened_head_from_tray_mm", c.opened_s ? Json(c.opened_head_from_tray_mm) : Json(nullptr)}};
   return Json{{"index", t.index},

@@ -66,6 +66,10 @@ struct CarryTrace {
   /// tray: the screw dropped out.
   std::optional<double> dropped_s;
   std::array<double, 3> dropped_head_from_tray_mm{};
+  /// The widest right-finger command (opening, mm) while the screw was carried, from the lift to
+  /// the drop or the set-down: a command that creeps open from the expert's 2 mm grips the
+  /// 16 mm head with less force.
+  double widest_grip_command_mm = 0.0;
   std::optional<double> opened_s;  ///< the fingers' first opening after the lift
   std::array<double, 3> opened_head_from_tray_mm{};
 };

@@ -140,6 +140,7 @@ TEST(ClosedLoop, ScriptedPolicyRecoversThroughTheRuntime) {
     ASSERT_TRUE(carry["opened_s"].is_number()) << carry;
     EXPECT_GT(carry["opened_s"].get<double>(), carry["lifted_s"].get<double>());
     EXPECT_TRUE(carry["dropped_s"].is_null()) << carry;
+    EXPECT_NEAR(carry["widest_grip_command_mm"].get<double>(), 2.0, 0.5) << carry;
     const Json& opened = carry["opened_head_from_tray_mm"];
     const Json& end = r["screw_end_from_tray_mm"];
     for (int i = 0; i < 2; ++i) {
