@@ -101,9 +101,15 @@ std::array<double, 3> head_from_tray_mm(const sim::UnscrewSim& plant) {
   return mm;
 }
 
+/// The screw's axis from the vertical, in degrees.
+double head_tilt_deg(const sim::UnscrewSim& plant) {
+  const double axis_z = std::clamp(plant.screw_head_pose().rot[8], -1.0, 1.0);
+  return std::acos(axis_z) * 180.0 / M_PI;
+}
+
 /// Updates the carry milestones: the lift, a drop out of the shut fingers, the first opening.
-void track_carry(const sim::UnscrewSim& plant, float grip_command_m, bool closed, bool opening,
-                 RolloutTrace& trace) {
+void track_carry(const sim::UnscrewSim& plant, double dt_s, float grip_command_m, bool closed,
+                 bool opening, RolloutTrace& trace) {
   constexpr double kLifted_mm = 20.0;
   // Farther than the screw is long (28 mm): the fingers no longer hold it. A screw that turns or
   // slides in the fingers stays nearer.
@@ -115,6 +121,7 @@ void track_carry(const sim::UnscrewSim& plant, float grip_command_m, bool closed
   if (!carry.lifted_s) {
     if (trace.loose_screw_lift_mm < kLifted_mm) return;
     carry.lifted_s = plant.time_s();
+    carry.lifted_head_tilt_deg = head_tilt_deg(plant);
   }
   if (carry.opened_s) return;
   if (opening) {
@@ -127,6 +134,23 @@ void track_carry(const sim::UnscrewSim& plant, float grip_command_m, bool closed
   carry.widest_grip_command_mm = std::max(carry.widest_grip_command_mm, 1000.0 * grip_command_m);
   const auto head = plant.screw_head_pose().pos;
   const auto tcp = plant.tcp_pose(sim::Arm::kRight).pos;
+  if (carry.last_tcp_m) {
+    std::array<double, 3> velocity{};
+    double speed2 = 0.0, accel2 = 0.0;
+    for (int i = 0; i < 3; ++i) {
+      velocity[i] = (tcp[i] - (*carry.last_tcp_m)[i]) / dt_s;
+      speed2 += velocity[i] * velocity[i];
+      accel2 += std::pow((velocity[i] - carry.last_tcp_velocity_m_s[i]) / dt_s, 2);
+    }
+    carry.peak_tcp_speed_mm_s = std::max(carry.peak_tcp_speed_mm_s, 1000.0 * std::sqrt(speed2));
+    // The first velocity has no predecessor to difference against.
+    if (carry.tcp_velocity_known) {
+      carry.peak_tcp_accel_m_s2 = std::max(carry.peak_tcp_accel_m_s2, std::sqrt(accel2));
+    }
+    carry.last_tcp_velocity_m_s = velocity;
+    carry.tcp_velocity_known = true;
+  }
+  carry.last_tcp_m = tcp;
   double gap2 = 0.0;
   for (int i = 0; i < 3; ++i) gap2 += (tcp[i] - head[i]) * (tcp[i] - head[i]);
   if (gap2 > kDropped_m * kDropped_m) {
@@ -137,7 +161,7 @@ void track_carry(const sim::UnscrewSim& plant, float grip_command_m, bool closed
 
 /// Updates the trace's grasp and carry milestones after a step that applied `action`.
 void track_grasp(const sim::UnscrewSim& plant, const std::array<float, sim::kActionDim>& action,
-                 RolloutTrace& trace) {
+                 double dt_s, RolloutTrace& trace) {
   // Half-way between the expert's open (30 mm) and closed (2 mm) finger commands.
   constexpr float kClosedBelow_m = 0.016f;
   constexpr size_t kMaxGrasps = 3;
@@ -150,11 +174,12 @@ void track_grasp(const sim::UnscrewSim& plant, const std::array<float, sim::kAct
   if (!trace.released_head_m) trace.released_head_m = head;
   const std::array<double, 3>& released = *trace.released_head_m;
   trace.loose_screw_lift_mm = std::max(trace.loose_screw_lift_mm, 1000.0 * (head[2] - released[2]));
-  track_carry(plant, action[sim::kRightGripperIndex], closed, opening, trace);
+  track_carry(plant, dt_s, action[sim::kRightGripperIndex], closed, opening, trace);
   if (!closing || trace.grasps.size() >= kMaxGrasps) return;
   const auto tcp = plant.tcp_pose(sim::Arm::kRight).pos;
   GraspAttempt grasp;
   grasp.t_s = plant.time_s();
+  grasp.head_tilt_deg = head_tilt_deg(plant);
   for (int i = 0; i < 3; ++i) {
     grasp.tcp_from_head_mm[i] = 1000.0 * (tcp[i] - head[i]);
     grasp.head_moved_mm[i] = 1000.0 * (head[i] - released[i]);
@@ -279,7 +304,7 @@ RolloutTrace run_one(sim::UnscrewSim& plant, runtime::Runtime& rt, const ClosedL
     std::copy(result.action.begin(), result.action.end(), action.begin());
     obs = &plant.step(action);
     track_seat(plant, dt, trace);
-    track_grasp(plant, action, trace);
+    track_grasp(plant, action, dt, trace);
     if (plant.task_success()) {
       if (success_since_s < 0.0) success_since_s = obs->t_s;
       if (obs->t_s - success_since_s >= options.success_hold_s) break;
@@ -320,7 +345,8 @@ Json to_json(const RolloutTrace& t) {
   for (const GraspAttempt& grasp : t.grasps) {
     grasps.push_back({{"t_s", grasp.t_s},
                       {"tcp_from_head_mm", grasp.tcp_from_head_mm},
-                      {"head_moved_mm", grasp.head_moved_mm}});
+                      {"head_moved_mm", grasp.head_moved_mm},
+                      {"head_tilt_deg", grasp.head_tilt_deg}});
   }
   const auto optional_json = [](const std::optional<double>& v) {
     return v ? Json(*v) : Json(nullptr);
@@ -328,10 +354,13 @@ Json to_json(const RolloutTrace& t) {
   const CarryTrace& c = t.carry;
   const Json carry{
       {"lifted_s", optional_json(c.lifted_s)},
+      {"lifted_head_tilt_deg", c.lifted_s ? Json(c.lifted_head_tilt_deg) : Json(nullptr)},
       {"dropped_s", optional_json(c.dropped_s)},
       {"dropped_head_from_tray_mm",
        c.dropped_s ? Json(c.dropped_head_from_tray_mm) : Json(nullptr)},
       {"widest_grip_command_mm", c.lifted_s ? Json(c.widest_grip_command_mm) : Json(nullptr)},
+      {"peak_tcp_speed_mm_s", c.lifted_s ? Json(c.peak_tcp_speed_mm_s) : Json(nullptr)},
+      {"peak_tcp_accel_m_s2", c.lifted_s ? Json(c.peak_tcp_accel_m_s2) : Json(nullptr)},
       {"opened_s", optional_json(c.opened_s)},
       {"opened_head_from_tray_mm", c.opened_s ? Json(c.opened_head_from_tray_mm) : Json(nullptr)}};
   return Json{{"index", t.index},

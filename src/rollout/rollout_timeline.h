@@ -54,13 +54,17 @@ struct GraspAttempt {
   /// The head top now minus where it was when the screw came out, world frame: how far the
   /// loose screw was moved (by the bit, the fingers, or its fall) before this close.
   std::array<double, 3> head_moved_mm{};
+  /// The screw's axis from the vertical at the close: fingers that shut on a tilted head hold
+  /// it by its rim.
+  double head_tilt_deg = 0.0;
 };
 
 /// What happened to the screw after the fingers lifted it: a task that fails with the screw
 /// lifted says here whether it dropped out of the shut fingers or was let go off the tray.
 /// Positions are the head top minus the tray's centre, world frame.
 struct CarryTrace {
-  std::optional<double> lifted_s;  ///< the loose screw first 20 mm above where it came out
+  std::optional<double> lifted_s;     ///< the loose screw first 20 mm above where it came out
+  double lifted_head_tilt_deg = 0.0;  ///< the screw's axis from the vertical then
   /// The head top first got farther from the point between the fingers than the screw is long
   /// (30 mm), with the fingers still commanded shut and higher than a screw set down in the
   /// tray: the screw dropped out.
@@ -70,6 +74,13 @@ struct CarryTrace {
   /// the drop or the set-down: a command that creeps open from the expert's 2 mm grips the
   /// 16 mm head with less force.
   double widest_grip_command_mm = 0.0;
+  /// The right TCP's fastest speed and largest acceleration over the same span, from its
+  /// positions at the control rate: how hard the carry shook the screw.
+  double peak_tcp_speed_mm_s = 0.0;
+  double peak_tcp_accel_m_s2 = 0.0;
+  std::optional<std::array<double, 3>> last_tcp_m;
+  std::array<double, 3> last_tcp_velocity_m_s{};
+  bool tcp_velocity_known = false;
   std::optional<double> opened_s;  ///< the fingers' first opening after the lift
   std::array<double, 3> opened_head_from_tray_mm{};
 };

@@ -128,6 +128,7 @@ TEST(ClosedLoop, ScriptedPolicyRecoversThroughTheRuntime) {
     EXPECT_NEAR(at[2].get<double>(), -1.0, 1.5) << at;
     // The expert's bit lifts straight off: the loose screw has not moved sideways by the close,
     // and has risen a little off the bit's press (1.2-2.5 mm measured in 20 rollouts).
+    EXPECT_LT(r["grasps"][0]["head_tilt_deg"].get<double>(), 5.0) << r["grasps"][0];
     const Json& moved = r["grasps"][0]["head_moved_mm"];
     EXPECT_LT(std::hypot(moved[0].get<double>(), moved[1].get<double>()), 1.5) << moved;
     EXPECT_GT(moved[2].get<double>(), 0.5) << moved;
@@ -141,6 +142,13 @@ TEST(ClosedLoop, ScriptedPolicyRecoversThroughTheRuntime) {
     EXPECT_GT(carry["opened_s"].get<double>(), carry["lifted_s"].get<double>());
     EXPECT_TRUE(carry["dropped_s"].is_null()) << carry;
     EXPECT_NEAR(carry["widest_grip_command_mm"].get<double>(), 2.0, 0.5) << carry;
+    // The expert lifts an upright screw and carries it at about 0.37 m/s, 0.8 m/s^2 at most (on
+    // the Fig. 3 settings; measured).
+    EXPECT_LT(carry["lifted_head_tilt_deg"].get<double>(), 5.0) << carry;
+    EXPECT_GT(carry["peak_tcp_speed_mm_s"].get<double>(), 100.0) << carry;
+    EXPECT_LT(carry["peak_tcp_speed_mm_s"].get<double>(), 1000.0) << carry;
+    EXPECT_GT(carry["peak_tcp_accel_m_s2"].get<double>(), 0.1) << carry;
+    EXPECT_LT(carry["peak_tcp_accel_m_s2"].get<double>(), 5.0) << carry;
     const Json& opened = carry["opened_head_from_tray_mm"];
     const Json& end = r["screw_end_from_tray_mm"];
     for (int i = 0; i < 2; ++i) {
