@@ -130,7 +130,12 @@ void track_carry(const sim::UnscrewSim& plant, double dt_s, float grip_command_m
     return;
   }
   const std::array<double, 3> from_tray = head_from_tray_mm(plant);
-  if (!closed || carry.dropped_s || from_tray[2] <= kSetDownBelow_mm) return;
+  if (!closed || carry.dropped_s || from_tray[2] <= kSetDownBelow_mm) {
+    // A difference across a gap in the span is not a velocity.
+    carry.last_tcp_m.reset();
+    carry.tcp_velocity_known = false;
+    return;
+  }
   carry.widest_grip_command_mm = std::max(carry.widest_grip_command_mm, 1000.0 * grip_command_m);
   const auto head = plant.screw_head_pose().pos;
   const auto tcp = plant.tcp_pose(sim::Arm::kRight).pos;

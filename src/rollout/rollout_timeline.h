@@ -78,6 +78,7 @@ struct CarryTrace {
   /// positions at the control rate: how hard the carry shook the screw.
   double peak_tcp_speed_mm_s = 0.0;
   double peak_tcp_accel_m_s2 = 0.0;
+  /// The previous step's TCP position and velocity in the span, for the differences.
   std::optional<std::array<double, 3>> last_tcp_m;
   std::array<double, 3> last_tcp_velocity_m_s{};
   bool tcp_velocity_known = false;
