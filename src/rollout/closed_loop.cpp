@@ -133,7 +133,7 @@ void track_carry(const sim::UnscrewSim& plant, double dt_s, float grip_command_m
   if (!closed || carry.dropped_s || from_tray[2] <= kSetDownBelow_mm) {
     // A difference across a gap in the span is not a velocity.
     carry.last_tcp_m.reset();
-    carry.tcp_velocity_known = false;
+    carry.last_tcp_velocity_m_s.reset();
     return;
   }
   carry.widest_grip_command_mm = std::max(carry.widest_grip_command_mm, 1000.0 * grip_command_m);
@@ -141,19 +141,20 @@ void track_carry(const sim::UnscrewSim& plant, double dt_s, float grip_command_m
   const auto tcp = plant.tcp_pose(sim::Arm::kRight).pos;
   if (carry.last_tcp_m) {
     std::array<double, 3> velocity{};
-    double speed2 = 0.0, accel2 = 0.0;
+    double speed2 = 0.0;
     for (int i = 0; i < 3; ++i) {
       velocity[i] = (tcp[i] - (*carry.last_tcp_m)[i]) / dt_s;
       speed2 += velocity[i] * velocity[i];
-      accel2 += std::pow((velocity[i] - carry.last_tcp_velocity_m_s[i]) / dt_s, 2);
     }
     carry.peak_tcp_speed_mm_s = std::max(carry.peak_tcp_speed_mm_s, 1000.0 * std::sqrt(speed2));
-    // The first velocity has no predecessor to difference against.
-    if (carry.tcp_velocity_known) {
+    if (carry.last_tcp_velocity_m_s) {
+      double accel2 = 0.0;
+      for (int i = 0; i < 3; ++i) {
+        accel2 += std::pow((velocity[i] - (*carry.last_tcp_velocity_m_s)[i]) / dt_s, 2);
+      }
       carry.peak_tcp_accel_m_s2 = std::max(carry.peak_tcp_accel_m_s2, std::sqrt(accel2));
     }
     carry.last_tcp_velocity_m_s = velocity;
-    carry.tcp_velocity_known = true;
   }
   carry.last_tcp_m = tcp;
   double gap2 = 0.0;

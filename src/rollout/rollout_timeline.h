@@ -78,10 +78,10 @@ struct CarryTrace {
   /// positions at the control rate: how hard the carry shook the screw.
   double peak_tcp_speed_mm_s = 0.0;
   double peak_tcp_accel_m_s2 = 0.0;
-  /// The previous step's TCP position and velocity in the span, for the differences.
+  /// The previous step's TCP position and velocity in the span, for the differences (none at
+  /// the span's first step, and no velocity at its second).
   std::optional<std::array<double, 3>> last_tcp_m;
-  std::array<double, 3> last_tcp_velocity_m_s{};
-  bool tcp_velocity_known = false;
+  std::optional<std::array<double, 3>> last_tcp_velocity_m_s;
   std::optional<double> opened_s;  ///< the fingers' first opening after the lift
   std::array<double, 3> opened_head_from_tray_mm{};
 };

@@ -126,9 +126,9 @@ TEST(ClosedLoop, ScriptedPolicyRecoversThroughTheRuntime) {
     const Json& at = r["grasps"][0]["tcp_from_head_mm"];
     EXPECT_LT(std::hypot(at[0].get<double>(), at[1].get<double>()), 2.0) << at;
     EXPECT_NEAR(at[2].get<double>(), -1.0, 1.5) << at;
+    EXPECT_LT(r["grasps"][0]["head_tilt_deg"].get<double>(), 5.0) << r["grasps"][0];
     // The expert's bit lifts straight off: the loose screw has not moved sideways by the close,
     // and has risen a little off the bit's press (1.2-2.5 mm measured in 20 rollouts).
-    EXPECT_LT(r["grasps"][0]["head_tilt_deg"].get<double>(), 5.0) << r["grasps"][0];
     const Json& moved = r["grasps"][0]["head_moved_mm"];
     EXPECT_LT(std::hypot(moved[0].get<double>(), moved[1].get<double>()), 1.5) << moved;
     EXPECT_GT(moved[2].get<double>(), 0.5) << moved;
