@@ -66,6 +66,7 @@ ScriptedExpert::ScriptedExpert(const UnscrewSim& sim, uint64_t seed, ExpertMode 
     perturbation_tau_s_ = sim.config().demo.perturbation_tau_s;
     release_dwell_s_ = sim.config().demo.release_dwell_s;
     grasp_settle_s_ = sim.config().demo.grasp_settle_s;
+    grasp_offset_m_ = 1e-3 * sim.config().demo.grasp_offset_mm;
   }
   perturbation_rng_.seed(derive_seed(seed, 3));
   q_left_executed_ = q_left_;
@@ -213,6 +214,14 @@ Action ScriptedExpert::act(const UnscrewSim& sim) {
   Pose right_target = tool_down(Arm::kRight);
   right_target.pos = right_.at(t + dt);
   for (int i = 0; i < 2; ++i) right_target.pos[i] += right_fix_[i];
+  // The tracking above aims at the head, so the offset goes on top of it, faded in over the
+  // approach so that the target does not jump.
+  if (right_phase_ == "approach") {
+    right_target.pos[0] +=
+        grasp_offset_m_ * min_jerk((t + dt - right_.start_s) / right_.duration_s);
+  } else if (right_phase_ != "wait") {
+    right_target.pos[0] += grasp_offset_m_;
+  }
   q_left_ = sim.solve_ik(Arm::kLeft, left_target, q_left_, 3);
   q_right_ = sim.solve_ik(Arm::kRight, right_target, q_right_, 3);
 

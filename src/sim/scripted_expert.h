@@ -88,6 +88,7 @@ class ScriptedExpert {
   double released_at_s_ = -1.0;
   double release_dwell_s_ = 0.1;  ///< closed loop: 0.1 s; demonstrations: sim.demo.release_dwell_s
   double grasp_settle_s_ = 0.0;   ///< closed loop: 0; demonstrations: sim.demo.grasp_settle_s
+  double grasp_offset_m_ = 0.0;   ///< closed loop: 0; demonstrations: sim.demo.grasp_offset_mm
   double slip_at_drive_start_s_ = 0.0;
   std::array<double, 3> grasp_{};
   double perturbation_m_ = 0.0;

@@ -83,6 +83,7 @@ DemoConfig demo_from_json(JsonFields f) {
   f.get("retry_episode_s", c.retry_episode_s);
   f.get("release_dwell_s", c.release_dwell_s);
   f.get("grasp_settle_s", c.grasp_settle_s);
+  f.get("grasp_offset_mm", c.grasp_offset_mm);
   f.finish();
   return c;
 }
@@ -95,7 +96,8 @@ Json demo_json(const DemoConfig& c) {
               {"reset_delay_s", c.reset_delay_s},
               {"retry_episode_s", c.retry_episode_s},
               {"release_dwell_s", c.release_dwell_s},
-              {"grasp_settle_s", c.grasp_settle_s}};
+              {"grasp_settle_s", c.grasp_settle_s},
+              {"grasp_offset_mm", c.grasp_offset_mm}};
 }
 
 }  // namespace
@@ -186,6 +188,10 @@ void SimConfig::validate(const std::string& source) const {
     config_value_error(source, "sim.demo.grasp_settle_s", "0..2 s",
                        std::to_string(demo.grasp_settle_s));
   }
+  if (std::abs(demo.grasp_offset_mm) > 8.0) {
+    config_value_error(source, "sim.demo.grasp_offset_mm", "-8..8 mm (the head's radius)",
+                       std::to_string(demo.grasp_offset_mm));
+  }
   if (tactile.rate_hz < 400.0 || tactile.rate_hz > 20000.0) {
     config_value_error(source, "sim.tactile.rate_hz", "400..20000 Hz (>= 400 Hz is required)",
                        std::to_string(tactile.rate_hz));
@@ -228,6 +234,7 @@ SimConfig sim_config_from_json(JsonFields f) {
   f.get("screw_jitter_mm", c.screw_jitter_mm);
   f.get("screw_yaw_jitter_deg", c.screw_yaw_jitter_deg);
   f.get("screw_recess", c.screw_recess);
+  f.get("firm_grip", c.firm_grip);
   f.get("lighting_jitter", c.lighting_jitter);
   f.get("texture_jitter", c.texture_jitter);
   if (f.has("tactile")) c.tactile = tactile_from_json(f.object("tactile"));
@@ -260,6 +267,7 @@ Json to_json(const SimConfig& c) {
               {"screw_jitter_mm", c.screw_jitter_mm},
               {"screw_yaw_jitter_deg", c.screw_yaw_jitter_deg},
               {"screw_recess", c.screw_recess},
+              {"firm_grip", c.firm_grip},
               {"lighting_jitter", c.lighting_jitter},
               {"texture_jitter", c.texture_jitter},
               {"tactile", tactile_json(c.tactile)},

@@ -65,6 +65,11 @@ struct DemoConfig {
   /// still closes around the head rather than above it. (The closed-loop scripted policy never
   /// holds.)
   double grasp_settle_s = 0.0;
+  /// How far off the head's axis the right arm closes, along its fingers' closing axis (the
+  /// world x; 0 = on the axis, as the expert aims). Shows how a grasp that a policy places off
+  /// the axis fares in the carry: the near finger pushes the loose screw across before the far
+  /// one meets it, and the screw leaves the fixture tilted.
+  double grasp_offset_mm = 0.0;
 };
 
 struct SimConfig {
@@ -99,6 +104,13 @@ struct SimConfig {
   /// the arm keeps the bit on the axis (the plant of every run in docs/results.md before the
   /// tenth).
   bool screw_recess = false;
+  /// The right pads' contact impedance (solimp 0.99 0.99 0.001 with solmix 100, so that it
+  /// overrides the screw's MuJoCo default of 0.9 0.95 0.001). MuJoCo's soft friction lets a
+  /// squeezed body creep under a steady load, and the lighter the body the faster: the 10 g
+  /// screw sank 5 mm through the expert's 6.6 N squeeze during the carry, and a close 4 mm off
+  /// the axis let it slip out below the pads (docs/simulator.md). Off by default, so that every
+  /// run of docs/results.md before the thirteenth stays the plant it was measured on.
+  bool firm_grip = false;
   double lighting_jitter = 0.15;  ///< relative jitter of light intensity
   double texture_jitter = 0.08;   ///< relative jitter of table / fixture colours
 

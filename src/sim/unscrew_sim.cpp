@@ -333,6 +333,16 @@ UnscrewSim::UnscrewSim(const SimConfig& config) : impl_(std::make_unique<Impl>()
     s.recess_geoms.push_back(g);
   }
   s.tray_site = require_id(m, mjOBJ_SITE, "tray_center", f);
+  if (config_.firm_grip) {
+    for (const char* pad : {"right_pad_a", "right_pad_b"}) {
+      const int g = require_id(m, mjOBJ_GEOM, pad, f);
+      mjtNum* solimp = m->geom_solimp + mjNIMP * g;
+      solimp[0] = 0.99;  // impedance at zero penetration
+      solimp[1] = 0.99;  // and at the full width
+      solimp[2] = 0.001;
+      m->geom_solmix[g] = 100.0;
+    }
+  }
   for (const char* g : {"left_pad_a", "left_pad_b", "right_pad_a", "right_pad_b", "driver_bit",
                         "screw_head", "screw_shank"}) {
     s.friction_geoms.push_back(require_id(m, mjOBJ_GEOM, g, f));

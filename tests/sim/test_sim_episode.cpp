@@ -9,10 +9,13 @@
 #include <complex>
 #include <functional>
 #include <numeric>
+#include <optional>
+#include <string>
 #include <utility>
 
 #include "datasets/episode.h"
 #include "sim/generate.h"
+#include "sim/scripted_expert.h"
 #include "sim/unscrew_sim.h"
 #include "test_util.h"
 
@@ -236,6 +239,56 @@ TEST(SimEpisode, GraspSettleDelaysTheClose) {
     }
   }
   EXPECT_LT(hold_drift, 5e-3);
+}
+
+/// A sufficient-torque demonstration on the recess plant, followed through the right arm's
+/// transport: how far the screw's head top sank relative to the point between the fingers over
+/// the transport (mm), and whether the screw ended in the tray.
+struct CarryOutcome {
+  double sag_mm = 0.0;
+  bool in_tray = false;
+};
+
+CarryOutcome carry(bool firm_grip, double grasp_offset_mm, uint64_t seed) {
+  SimConfig c = fast_config(15.0);
+  c.screw_recess = true;
+  c.firm_grip = firm_grip;
+  c.demo.grasp_offset_mm = grasp_offset_mm;
+  UnscrewSim sim(c);
+  sim.reset(seed, TorqueCondition::kSufficient);
+  ScriptedExpert expert(sim, derive_seed(seed, 7));
+  std::optional<double> first_gap_m;
+  double last_gap_m = 0.0;
+  for (int64_t k = 0; k + 1 < c.episode_steps(TorqueCondition::kSufficient); ++k) {
+    expert.act(sim);
+    sim.step(expert.executed());
+    if (expert.right_phase() != "transport") continue;
+    last_gap_m = sim.screw_head_pose().pos[2] - sim.tcp_pose(Arm::kRight).pos[2];
+    if (!first_gap_m) first_gap_m = last_gap_m;
+  }
+  EXPECT_TRUE(first_gap_m.has_value()) << "the right arm never transported";
+  return {1e3 * (first_gap_m.value_or(0.0) - last_gap_m), sim.task_success()};
+}
+
+// sim.firm_grip: with MuJoCo's default impedance the squeezed 10 g screw creeps down through the
+// pads during the carry (measured 2.7-3.0 mm over the 1.4 s transport, against 0.7 mm with the
+// firm grip), and a close 6 mm off the axis (demo.grasp_offset_mm) lets it slip out below them.
+// With the firm grip the same closes carry it to the tray.
+TEST(SimEpisode, FirmGripHoldsTheScrewThroughTheCarry) {
+  for (uint64_t i = 0; i < 2; ++i) {
+    const uint64_t seed = derive_seed(100, i);
+    SCOPED_TRACE("seed index " + std::to_string(i));
+    const CarryOutcome soft = carry(false, 0.0, seed);
+    const CarryOutcome firm = carry(true, 0.0, seed);
+    EXPECT_TRUE(soft.in_tray);
+    EXPECT_TRUE(firm.in_tray);
+    EXPECT_GT(soft.sag_mm, 2.0);
+    EXPECT_GT(firm.sag_mm, 0.0);
+    EXPECT_LT(firm.sag_mm, 1.2);
+    EXPECT_FALSE(carry(false, 6.0, seed).in_tray);
+    EXPECT_TRUE(carry(true, 6.0, seed).in_tray);
+    EXPECT_TRUE(carry(true, -6.0, seed).in_tray);
+  }
 }
 
 // Retrying demonstrations: slip, lift to the safe pose, the operator's torque reset, and a
