@@ -242,9 +242,11 @@ TEST(SimEpisode, GraspSettleDelaysTheClose) {
 }
 
 /// A sufficient-torque demonstration on the recess plant, followed through the right arm's
-/// transport: how far the screw's head top sank relative to the point between the fingers over
-/// the transport (mm), and whether the screw ended in the tray.
+/// transport: where the point between the fingers stood from the head's axis along the closing
+/// axis (x) as the fingers began to close (mm), how far the screw's head top sank relative to
+/// that point over the transport (mm), and whether the screw ended in the tray.
 struct CarryOutcome {
+  double close_off_axis_mm = 0.0;
   double sag_mm = 0.0;
   bool in_tray = false;
 };
@@ -257,17 +259,23 @@ CarryOutcome carry(bool firm_grip, double grasp_offset_mm, uint64_t seed) {
   UnscrewSim sim(c);
   sim.reset(seed, TorqueCondition::kSufficient);
   ScriptedExpert expert(sim, derive_seed(seed, 7));
+  std::optional<double> close_off_axis_m;
   std::optional<double> first_gap_m;
   double last_gap_m = 0.0;
   for (int64_t k = 0; k + 1 < c.episode_steps(TorqueCondition::kSufficient); ++k) {
     expert.act(sim);
+    if (expert.right_phase() == "close" && !close_off_axis_m) {
+      close_off_axis_m = sim.tcp_pose(Arm::kRight).pos[0] - sim.screw_head_pose().pos[0];
+    }
     sim.step(expert.executed());
     if (expert.right_phase() != "transport") continue;
     last_gap_m = sim.screw_head_pose().pos[2] - sim.tcp_pose(Arm::kRight).pos[2];
     if (!first_gap_m) first_gap_m = last_gap_m;
   }
+  EXPECT_TRUE(close_off_axis_m.has_value()) << "the right fingers never closed";
   EXPECT_TRUE(first_gap_m.has_value()) << "the right arm never transported";
-  return {1e3 * (first_gap_m.value_or(0.0) - last_gap_m), sim.task_success()};
+  return {1e3 * close_off_axis_m.value_or(0.0), 1e3 * (first_gap_m.value_or(0.0) - last_gap_m),
+          sim.task_success()};
 }
 
 // sim.firm_grip: with MuJoCo's default impedance the squeezed 10 g screw creeps down through the
@@ -285,9 +293,14 @@ TEST(SimEpisode, FirmGripHoldsTheScrewThroughTheCarry) {
     EXPECT_GT(soft.sag_mm, 2.0);
     EXPECT_GT(firm.sag_mm, 0.0);
     EXPECT_LT(firm.sag_mm, 1.2);
+    EXPECT_NEAR(firm.close_off_axis_mm, 0.0, 0.5);
     EXPECT_FALSE(carry(false, 6.0, seed).in_tray);
-    EXPECT_TRUE(carry(true, 6.0, seed).in_tray);
-    EXPECT_TRUE(carry(true, -6.0, seed).in_tray);
+    const CarryOutcome right_of_axis = carry(true, 6.0, seed);
+    EXPECT_NEAR(right_of_axis.close_off_axis_mm, 6.0, 0.5);
+    EXPECT_TRUE(right_of_axis.in_tray);
+    const CarryOutcome left_of_axis = carry(true, -6.0, seed);
+    EXPECT_NEAR(left_of_axis.close_off_axis_mm, -6.0, 0.5);
+    EXPECT_TRUE(left_of_axis.in_tray);
   }
 }
 

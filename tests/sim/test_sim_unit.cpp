@@ -25,6 +25,8 @@ TEST(SimConfig, JsonRoundTripAndValidation) {
   SimConfig c;
   c.episode_s = 12.0;
   c.tactile.rate_hz = 800.0;
+  c.firm_grip = true;
+  c.demo.grasp_offset_mm = 3.0;
   const Json j = to_json(c);
   const SimConfig back = sim_config_from_json(JsonFields(j, "sim"));
   EXPECT_EQ(to_json(back), j);
@@ -67,6 +69,12 @@ TEST(SimConfig, JsonRoundTripAndValidation) {
   EXPECT_NE(error_of(settle_bad).find("sim.demo.grasp_settle_s: expected 0..2 s, found 3"),
             std::string::npos)
       << error_of(settle_bad);
+  Json offset_bad = j;
+  offset_bad["demo"]["grasp_offset_mm"] = -9.0;
+  EXPECT_NE(error_of(offset_bad)
+                .find("sim.demo.grasp_offset_mm: expected -8..8 mm (the head's radius), found -9"),
+            std::string::npos)
+      << error_of(offset_bad);
 }
 
 TEST(UnscrewSim, UnseatedReasonsNameEveryFailedCondition) {
