@@ -514,6 +514,23 @@ TEST(PolicyRun, TrainsOnTheEstimatorsFilteredAffordance) {
     EXPECT_NE(std::string(error.what()).find(root + "/no_such_run"), std::string::npos)
         << error.what();
   }
+
+  // An estimator checkpoint shares no tensor with a policy: --init-partial refuses it rather
+  // than train from a fresh start that the run would report as a warm one.
+  const Json plain = tiny_run_config(tiny_model(true), 1, 1e-3, 7u);
+  policy::PolicyTrainOptions from_estimator = options;
+  from_estimator.out_dir = root + "/policy3";
+  from_estimator.init_from = e.out_dir;
+  from_estimator.init_partial = true;
+  try {
+    policy::train_policy_run(plain, "test", from_estimator);
+    FAIL() << "a checkpoint with no tensor in common was accepted";
+  } catch (const Error& error) {
+    const std::string message = error.what();
+    EXPECT_NE(message.find(run_file(e.out_dir, "last.pt")), std::string::npos) << message;
+    EXPECT_NE(message.find("found none of"), std::string::npos) << message;
+  }
+  EXPECT_FALSE(path_exists(run_file(from_estimator.out_dir, "last.pt")));
 }
 
 TEST(PolicyRun, PartialInitCopiesTheMatchingTensorsAndListsTheRest) {
