@@ -86,8 +86,8 @@ drive_sets=("${sim_sets[@]}" --set demo.drive_perturbation_mm=0.5)
 
 # One training at a time on every core: side by side, their intra-op threads oversubscribe
 # the cores and each step took several times as long.
-policy_sets=(--set policy.action_frame=relative
-  --set 'model.image_crops={"left_wrist":[0.25,0.25,0.7833,0.75]}')
+left_crop='"left_wrist":[0.25,0.25,0.7833,0.75]'
+policy_sets=(--set policy.action_frame=relative --set "model.image_crops={$left_crop}")
 # train VARIANT DATA RUN STEPS VALIDATIONS [craft train flags...]
 train() {
   local variant=$1 data=$2 run=$3 n=$4 validations=$5
@@ -104,9 +104,10 @@ train act "$out/data_hold" "$out/runs/act" "$steps" 4
 # CACT(SA+RA) learns from the z its bundle will feed it: the estimator's state after the same
 # 400 ms filter as the export below, not the labels (docs/results.md, ninth run). The right
 # wrist crop holds the head between the fingers before the close (eleventh run). After the
-# first run its closes still sat 7-12 mm off the head's axis; the polish at half the learning
-# rate brought them to 5-7 mm (thirteenth and fourteenth runs).
-sa_ra_sets=(--set 'model.image_crops={"left_wrist":[0.25,0.25,0.7833,0.75],"right_wrist":[0.15,0.25,0.6833,0.75]}'
+# first 8000 steps its closes still sat 7-12 mm off the axis (median 9.7 mm); the polish at
+# half the learning rate brought the median to 7.2 mm (thirteenth and fourteenth runs).
+right_crop='"right_wrist":[0.15,0.25,0.6833,0.75]'
+sa_ra_sets=(--set "model.image_crops={$left_crop,$right_crop}"
   --set data.affordance_from=estimator --set data.estimator="$out/runs/estimator"
   --set 'data.estimator_online={"duration_ms":400}')
 train cact_sa_ra "$out/data_hold" "$out/runs/cact_sa_ra_first" "$steps" 4 "${sa_ra_sets[@]}"
