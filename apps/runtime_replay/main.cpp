@@ -2,7 +2,11 @@
 // robot's control process would, and reports the affordance timeline and step latencies. It links
 // craft_runtime alone: the example of what a robot integration needs.
 //
-//   craft_runtime_replay BUNDLE EPISODE.hdf5 [--threads N] [--reset-after S]
+//   craft_runtime_replay BUNDLE EPISODE.hdf5 [--threads N] [--reset-after S] [--realtime]
+//
+// --realtime paces the steps at the episode's control rate, as a robot's loop is paced: work
+// the runtime runs beside the loop (the policy's chunk prefetch) then gets the wall time it
+// would get on the robot, and a step that overruns its period delays the next one.
 //
 // The recording does not react to the runtime's commands (open loop): this measures perception
 // and timing on real data, not task success. The episode's recorded actions stand in for an
@@ -11,10 +15,12 @@
 // policy's open-loop error; a large one points at a train/deploy mismatch).
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "core/error.h"
@@ -29,7 +35,8 @@ using namespace craft;
 int usage(const char* message) {
   std::fprintf(stderr,
                "craft_runtime_replay: %s\n"
-               "usage: craft_runtime_replay BUNDLE EPISODE.hdf5 [--threads N] [--reset-after S]\n",
+               "usage: craft_runtime_replay BUNDLE EPISODE.hdf5 [--threads N] [--reset-after S] "
+               "[--realtime]\n",
                message);
   return 2;
 }
@@ -39,6 +46,7 @@ struct Args {
   std::string episode;
   int threads = 1;
   double reset_after_s = 1.0;  ///< simulated operator: torque reset this long after the hold
+  bool realtime = false;       ///< pace the steps at the control rate
 };
 
 int replay(const Args& args) {
@@ -75,7 +83,15 @@ int replay(const Args& args) {
   const int64_t action_dim = rt->info().action_dim;
   std::vector<double> action_error(static_cast<size_t>(action_dim), 0.0);
   int64_t compared = 0;
+  const auto period = std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+      std::chrono::duration<double>(1.0 / ep.control_rate_hz));
+  auto next_tick = std::chrono::steady_clock::now();
   for (int64_t t = 0; t < ep.num_steps(); ++t) {
+    if (args.realtime) {
+      // An overrun is not made up by running late steps back to back.
+      next_tick = std::max(next_tick + period, std::chrono::steady_clock::now());
+      std::this_thread::sleep_until(next_tick);
+    }
     runtime::Observation obs;
     obs.time_s = ep.t.empty() ? static_cast<double>(t) / ep.control_rate_hz : ep.t[t];
     obs.qpos = ep.qpos.row(t);
@@ -120,10 +136,12 @@ int replay(const Args& args) {
                 ms.size());
   };
   const runtime::RuntimeInfo& info = rt->info();
-  std::printf("%s: %lld steps through %s (estimator %s, policy %s, %d thread%s)\n",
+  char pacing[64] = "";
+  if (args.realtime) std::snprintf(pacing, sizeof pacing, ", paced at %g Hz", ep.control_rate_hz);
+  std::printf("%s: %lld steps through %s (estimator %s, policy %s, %d thread%s%s)\n",
               args.episode.c_str(), static_cast<long long>(ep.num_steps()), args.bundle.c_str(),
               info.estimator.c_str(), info.policy.c_str(), args.threads,
-              args.threads == 1 ? "" : "s");
+              args.threads == 1 ? "" : "s", pacing);
   for (int k = 0; k < kNumAffordances; ++k) {
     std::printf("  z = %-12s %6lld steps\n", info.class_names[static_cast<size_t>(k)].c_str(),
                 static_cast<long long>(steps_in_z[static_cast<size_t>(k)]));
@@ -173,6 +191,8 @@ int main(int argc, char** argv) {
         if (v < 0) return usage("--reset-after: expected seconds >= 0");
         args.reset_after_s = v;
       }
+    } else if (a == "--realtime") {
+      args.realtime = true;
     } else if (a == "-h" || a == "--help") {
       return usage("replays a recorded episode through the robot runtime");
     } else if (!a.empty() && a[0] == '-') {

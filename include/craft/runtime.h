@@ -15,6 +15,8 @@
 // - The thread count is fixed at load (RuntimeOptions::threads). After the first steps,
 //   step() does no file I/O and keeps its buffers; libtorch's own operator temporaries are
 //   the only allocations.
+// - A bundle exported with policy.prefetch_steps runs its policy queries on one background
+//   thread that the runtime owns; step() waits for a query only when it is late.
 //
 // Joint order is the bundle's (manifest "io.joint_names"; ALOHA order for the simulator).
 

@@ -5,4 +5,5 @@ target_sources(craft_runtime PRIVATE
   npy.cpp
   progress.cpp
   stats.cpp
-  text.cpp)
+  text.cpp
+  worker_thread.cpp)

@@ -3,6 +3,7 @@
 #include <torch/torch.h>
 
 #include "core/error.h"
+#include "core/worker_thread.h"
 #include "models/state_dict.h"
 
 namespace craft::policy {
@@ -152,9 +153,14 @@ ActPolicy::ActPolicy(const models::ActOptions& model, const PolicyConfig& config
   config_.validate(model);
   module_->to(device_);
   module_->eval();
+  if (config_.prefetch_steps > 0) worker_ = std::make_unique<WorkerThread>();
 }
 
+ActPolicy::~ActPolicy() = default;
+
 void ActPolicy::reset() {
+  if (worker_) worker_->discard();
+  prefetched_ = torch::Tensor();
   ensembler_.reset();
   queue_.clear();
 }
@@ -205,22 +211,37 @@ models::ActInputs ActPolicy::make_inputs(const PolicyObservation& obs) const {
   return in;
 }
 
-torch::Tensor ActPolicy::normalized_chunk(const PolicyObservation& obs) {
+torch::Tensor ActPolicy::normalized_chunk(const models::ActInputs& inputs) {
   torch::NoGradGuard no_grad;
   module_->eval();
-  return module_->model->forward(make_inputs(obs)).actions;  // z = 0: no actions given
+  return module_->model->forward(inputs).actions;  // z = 0: no actions given
 }
 
 torch::Tensor ActPolicy::absolute_actions(const torch::Tensor& actions,
-                                          const PolicyObservation& obs) const {
+                                          const torch::Tensor& qpos) const {
   const PolicyNormalizer& norm = module_->normalizer;
   torch::Tensor raw = actions.to(device_) * norm->action_std + norm->action_mean;
-  if (config_.relative_actions()) raw = raw + obs.qpos.to(device_, torch::kFloat32);
+  if (config_.relative_actions()) raw = raw + qpos.to(device_, torch::kFloat32);
   return raw.to(torch::kCPU);
 }
 
 torch::Tensor ActPolicy::predict_chunk(const PolicyObservation& obs) {
-  return absolute_actions(normalized_chunk(obs)[0], obs);
+  return absolute_actions(normalized_chunk(make_inputs(obs))[0], obs.qpos);
+}
+
+void ActPolicy::start_prefetch(const PolicyObservation& obs) {
+  // The worker outlives this call, the caller's buffers do not: it gets its own copies.
+  const auto own = [](const torch::Tensor& t) { return t.defined() ? t.clone() : t; };
+  models::ActInputs inputs = make_inputs(obs);
+  inputs.qpos = own(inputs.qpos);
+  inputs.qvel = own(inputs.qvel);
+  inputs.images = own(inputs.images);
+  inputs.sa = own(inputs.sa);
+  inputs.affordance = own(inputs.affordance);
+  const torch::Tensor qpos = own(obs.qpos);
+  worker_->submit([this, inputs = std::move(inputs), qpos] {
+    prefetched_ = absolute_actions(normalized_chunk(inputs)[0], qpos);
+  });
 }
 
 torch::Tensor ActPolicy::select_action(const PolicyObservation& obs) {
@@ -229,11 +250,18 @@ torch::Tensor ActPolicy::select_action(const PolicyObservation& obs) {
   if (config_.temporal_ensemble) {
     return ensembler_.update(predict_chunk(obs).unsqueeze(0))[0];
   }
+  const int64_t steps = config_.action_steps(module_->model->options.chunk_size);
+  const auto lead = static_cast<size_t>(config_.prefetch_steps);
   if (queue_.empty()) {
-    const torch::Tensor chunk = predict_chunk(obs);
-    const int64_t steps = config_.action_steps(module_->model->options.chunk_size);
-    for (int64_t i = 0; i < steps; ++i) queue_.push_back(chunk[i]);
+    // A prefetched chunk was predicted `lead` steps ago: its step `lead` is now. Only the first
+    // query of an episode runs here, inside the step.
+    const bool prefetched = worker_ && worker_->pending();
+    if (prefetched) worker_->wait();
+    const torch::Tensor chunk = prefetched ? std::exchange(prefetched_, {}) : predict_chunk(obs);
+    const int64_t first = prefetched ? config_.prefetch_steps : 0;
+    for (int64_t i = 0; i < steps; ++i) queue_.push_back(chunk[first + i]);
   }
+  if (worker_ && queue_.size() == lead && !worker_->pending()) start_prefetch(obs);
   const torch::Tensor action = queue_.front();
   queue_.pop_front();
   return action;

@@ -7,12 +7,17 @@
 #include <torch/nn/pimpl.h>
 
 #include <deque>
+#include <memory>
 #include <string>
 #include <vector>
 
 #include "models/act.h"
 #include "policy/normalization.h"
 #include "policy/policy_config.h"
+
+namespace craft {
+class WorkerThread;
+}
 
 namespace craft::policy {
 
@@ -81,10 +86,16 @@ class ActPolicy {
   /// `device`: "cpu" or "cuda" (resolve_device first).
   ActPolicy(const models::ActOptions& model, const PolicyConfig& config,
             const std::string& device = "cpu");
+  ~ActPolicy();
+  ActPolicy(const ActPolicy&) = delete;
+  ActPolicy& operator=(const ActPolicy&) = delete;
 
-  /// Forgets the action queue and the ensembler (call at every episode start).
+  /// Forgets the action queue and the ensembler (call at every episode start). A prefetch
+  /// query in flight is waited for and dropped.
   void reset();
-  /// The action to execute now, [action_dim] raw units (CPU float).
+  /// The action to execute now, [action_dim] raw units (CPU float). With
+  /// policy.prefetch_steps, the step that empties the queue waits for the background query
+  /// only if it has not finished yet. The observation's tensors are not retained.
   torch::Tensor select_action(const PolicyObservation& observation);
   /// One query: the chunk for the steps from now, [k, action_dim] raw units (CPU float).
   torch::Tensor predict_chunk(const PolicyObservation& observation);
@@ -103,17 +114,20 @@ class ActPolicy {
   void load(const std::string& path);
 
  private:
-  torch::Tensor normalized_chunk(const PolicyObservation& observation);  ///< [1, k, A]
-  /// Normalised [..., A] network actions -> raw absolute targets (CPU), adding the qpos of
-  /// `observation` when policy.action_frame is "relative".
-  torch::Tensor absolute_actions(const torch::Tensor& actions,
-                                 const PolicyObservation& observation) const;
+  torch::Tensor normalized_chunk(const models::ActInputs& inputs);  ///< [1, k, A]
+  /// Normalised [..., A] network actions -> raw absolute targets (CPU), adding the query's
+  /// `qpos` [qpos_dim] when policy.action_frame is "relative".
+  torch::Tensor absolute_actions(const torch::Tensor& actions, const torch::Tensor& qpos) const;
+  /// Starts the query for `observation` on the worker; its chunk lands in prefetched_.
+  void start_prefetch(const PolicyObservation& observation);
 
   PolicyConfig config_;
   torch::Device device_;
   ActPolicyModule module_{nullptr};
   TemporalEnsembler ensembler_;
-  std::deque<torch::Tensor> queue_;  ///< raw absolute [A] actions still to execute
+  std::deque<torch::Tensor> queue_;       ///< raw absolute [A] actions still to execute
+  std::unique_ptr<WorkerThread> worker_;  ///< policy.prefetch_steps > 0 only
+  torch::Tensor prefetched_;              ///< [k, A] the worker's chunk, once it is done
 };
 
 }  // namespace craft::policy

@@ -21,6 +21,22 @@ void PolicyConfig::validate(const models::ActOptions& model, const std::string& 
                        "0 or 1 with policy.temporal_ensemble (the model is queried every step)",
                        std::to_string(n_action_steps));
   }
+  if (prefetch_steps != 0) {
+    const int64_t steps = action_steps(model.chunk_size);
+    if (temporal_ensemble) {
+      config_value_error(source, "policy.prefetch_steps",
+                         "0 with policy.temporal_ensemble (every step queries)",
+                         std::to_string(prefetch_steps));
+    }
+    if (prefetch_steps < 0 || prefetch_steps >= steps ||
+        prefetch_steps + steps > model.chunk_size) {
+      config_value_error(source, "policy.prefetch_steps",
+                         "in [0, n_action_steps = " + std::to_string(steps) +
+                             ") with prefetch_steps + n_action_steps <= model.chunk_size = " +
+                             std::to_string(model.chunk_size),
+                         std::to_string(prefetch_steps));
+    }
+  }
   // LeRobot's ensembler takes any finite m: m > 0 weighs the older predictions more (ACT's
   // 0.01), m < 0 the newer ones.
   if (!std::isfinite(temporal_ensemble_coeff)) {
@@ -48,6 +64,7 @@ PolicyConfig policy_config_from_json(JsonFields f) {
   f.get("n_action_steps", c.n_action_steps);
   f.get("temporal_ensemble", c.temporal_ensemble);
   f.get("temporal_ensemble_coeff", c.temporal_ensemble_coeff);
+  f.get("prefetch_steps", c.prefetch_steps);
   f.get("affordance_input", c.affordance_input);
   f.get("action_frame", c.action_frame);
   f.finish();
@@ -58,6 +75,7 @@ Json to_json(const PolicyConfig& c) {
   return {{"n_action_steps", c.n_action_steps},
           {"temporal_ensemble", c.temporal_ensemble},
           {"temporal_ensemble_coeff", c.temporal_ensemble_coeff},
+          {"prefetch_steps", c.prefetch_steps},
           {"affordance_input", c.affordance_input},
           {"action_frame", c.action_frame}};
 }

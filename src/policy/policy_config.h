@@ -25,6 +25,13 @@ struct PolicyConfig {
   /// step with weights exp(-m * i), i = 0 for the oldest: m > 0 weighs the older predictions
   /// more, m < 0 the newer ones (LeRobot's ACTTemporalEnsembler takes both).
   bool temporal_ensemble = false;
+  /// With an action queue: when this many actions are left, start the next query in the
+  /// background with that step's observation, and take its chunk from index prefetch_steps
+  /// on, so that each action is executed at the step it was predicted for. The query then has
+  /// prefetch_steps control periods to finish instead of stalling the step that empties the
+  /// queue (LeRobot's background chunk prefetch). 0 = query when the queue is empty, inside
+  /// that step. In [0, n_action_steps), with prefetch_steps + n_action_steps <= chunk_size.
+  int64_t prefetch_steps = 0;
   double temporal_ensemble_coeff = 0.01;  ///< m
   /// How the affordance z enters the model at inference: "probabilities" (the estimator's
   /// 3 probabilities) or "one_hot" (of their argmax, as the training labels are).

@@ -26,9 +26,12 @@
 
 namespace craft::runtime {
 
-const std::vector<std::string> kExportOverridableKeys = {
-    "online.ema_alpha", "online.duration_ms", "policy.n_action_steps", "policy.temporal_ensemble",
-    "policy.temporal_ensemble_coeff"};
+const std::vector<std::string> kExportOverridableKeys = {"online.ema_alpha",
+                                                         "online.duration_ms",
+                                                         "policy.n_action_steps",
+                                                         "policy.temporal_ensemble",
+                                                         "policy.temporal_ensemble_coeff",
+                                                         "policy.prefetch_steps"};
 
 namespace {
 
@@ -213,6 +216,7 @@ PolicyExport export_policy(const std::string& run_dir, const std::string& checkp
                {"chunk_size", model.chunk_size},
                {"temporal_ensemble", config.policy.temporal_ensemble},
                {"n_action_steps", config.policy.action_steps(model.chunk_size)},
+               {"prefetch_steps", config.policy.prefetch_steps},
                {"action_frame", config.policy.action_frame},
                {"tensors", to_json(shapes)},
                {"run", run_dir}};

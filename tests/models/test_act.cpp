@@ -295,6 +295,28 @@ TEST(PolicyConfig, RejectsAnUnknownActionFrameAndRelativeActionsOfAnotherWidth) 
             "c.json: policy.action_frame: expected \"absolute\" or \"relative\", found \"delta\"");
 }
 
+TEST(PolicyConfig, PrefetchNeedsAQueueAndRoomInTheChunk) {
+  Json config = {{"kind", "policy"},
+                 {"model", {{"type", "act"}, {"chunk_size", 10}}},
+                 {"policy", {{"n_action_steps", 6}, {"prefetch_steps", 4}}}};
+  EXPECT_EQ(config_error(config), "no error");
+  const std::string range =
+      "c.json: policy.prefetch_steps: expected in [0, n_action_steps = 6) with prefetch_steps + "
+      "n_action_steps <= model.chunk_size = 10, found ";
+  config["policy"]["prefetch_steps"] = 5;  // 5 + 6 > 10: the chunk ends before the queue does
+  EXPECT_EQ(config_error(config), range + "5");
+  config["policy"]["prefetch_steps"] = -1;
+  EXPECT_EQ(config_error(config), range + "-1");
+  config["policy"] = {{"n_action_steps", 3}, {"prefetch_steps", 3}};
+  EXPECT_EQ(config_error(config),
+            "c.json: policy.prefetch_steps: expected in [0, n_action_steps = 3) with "
+            "prefetch_steps + n_action_steps <= model.chunk_size = 10, found 3");
+  config["policy"] = {{"n_action_steps", 1}, {"temporal_ensemble", true}, {"prefetch_steps", 1}};
+  EXPECT_EQ(config_error(config),
+            "c.json: policy.prefetch_steps: expected 0 with policy.temporal_ensemble (every step "
+            "queries), found 1");
+}
+
 TEST(PolicyConfig, ChecksWhereTheAffordanceComesFrom) {
   Json config = {{"kind", "policy"},
                  {"model", {{"type", "act"}, {"affordance_token", true}}},
@@ -410,6 +432,39 @@ TEST(ActPolicy, QueueQueriesEveryNActionSteps) {
     EXPECT_TRUE(torch::allclose(got, chunks[query][t - query], 1e-5, 1e-6)) << "t=" << t;
   }
   pol.reset();  // a new episode queries at once
+  EXPECT_TRUE(torch::allclose(pol.select_action(observation(o, 7)), chunks[7][0], 1e-5, 1e-6));
+}
+
+// With prefetch p the query for the next n actions starts when p are left, with that step's
+// observation, and its actions are taken from index p on: step t >= n executes the chunk of
+// step b n - p (b = t / n) at index t - (b n - p), whatever the query's timing.
+TEST(ActPolicy, PrefetchStartsTheNextQueryEarlyAndAlignsItsChunk) {
+  ActOptions o = test::small_cact_options();
+  o.action_dim = o.qpos_dim;  // relative actions add the query's qpos
+  const int64_t n = 3, p = 1;
+  ASSERT_GE(o.chunk_size, n + p);
+  policy::PolicyConfig pc;
+  pc.n_action_steps = n;
+  pc.prefetch_steps = p;
+  pc.action_frame = "relative";  // each chunk must carry the qpos of its own query
+  policy::ActPolicy pol(o, pc);
+  pol.set_stats(some_stats(o));
+  std::vector<torch::Tensor> chunks;
+  for (int64_t t = 0; t < 11; ++t) chunks.push_back(pol.predict_chunk(observation(o, t)));
+  for (int episode = 0; episode < 2; ++episode) {
+    pol.reset();
+    for (int64_t t = 0; t < 11; ++t) {
+      const int64_t query = t < n ? 0 : t / n * n - p;
+      const torch::Tensor got = pol.select_action(observation(o, t));
+      EXPECT_TRUE(torch::allclose(got, chunks[query][t - query], 1e-5, 1e-6))
+          << "episode " << episode << " t=" << t << " query " << query;
+    }
+  }
+  // A reset with a query in flight (started at t = 2) drops it: the new episode queries its
+  // own first observation.
+  pol.reset();
+  for (int64_t t = 0; t < n; ++t) pol.select_action(observation(o, t));
+  pol.reset();
   EXPECT_TRUE(torch::allclose(pol.select_action(observation(o, 7)), chunks[7][0], 1e-5, 1e-6));
 }
 

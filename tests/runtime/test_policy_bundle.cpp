@@ -1,15 +1,19 @@
 // Learned-policy bundles: a tiny CACT(SA+RA) with relative actions and an estimator trained here,
-// exported together; the runtime's actions equal the offline policy's on the same inputs, missing
-// camera frames hold the command, SA settings that differ from the estimator's are refused at
-// export, `craft export --set` changes inference settings only, an export warns when its filter
-// is not the one a policy trained on the estimator's z learned, and the bundle drives the
-// simulator through `craft rollout --bundle`.
+// exported together; the runtime's actions equal the offline policy's on the same inputs (also
+// with the chunk prefetched in the background), missing camera frames hold the command, SA
+// settings that differ from the estimator's are refused at export, `craft export --set` changes
+// inference settings only, craft_runtime_replay paces a recorded episode at the control rate, an
+// export warns when its filter is not the one a policy trained on the estimator's z learned, and
+// the bundle drives the simulator through `craft rollout --bundle`.
 
 #include <gtest/gtest.h>
 #include <torch/torch.h>
 
+#include <chrono>
 #include <cmath>
 #include <filesystem>
+#include <functional>
+#include <limits>
 
 #include "core/config.h"
 #include "core/fs.h"
@@ -110,27 +114,34 @@ TEST_F(PolicyBundle, ManifestDescribesThePolicy) {
   EXPECT_TRUE(manifest["files"].contains("policy/config.json")) << manifest["files"].dump();
 }
 
-TEST_F(PolicyBundle, StepMatchesTheOfflinePolicy) {
-  std::unique_ptr<Runtime> rt;
-  const Status s = Runtime::load(root_->file("bundle"), {}, &rt);
-  ASSERT_TRUE(s.ok()) << s.message;
-  ASSERT_EQ(rt->info().policy, "act");
-  ASSERT_EQ(rt->info().cameras, std::vector<std::string>{"global"});
+/// The action the offline policy gives at step t for the runtime's inputs `in`.
+using OfflineAction =
+    std::function<torch::Tensor(policy::ActPolicy&, const policy::PolicyObservation&, int64_t)>;
 
-  // Offline: the policy as trained, and the transform's SA images from the same samples.
-  const std::string b = root_->file("bundle");
+/// Steps the runtime on `bundle` through episode_1 and, beside it, the offline policy as
+/// trained (the bundle's policy settings, the training checkpoint, the transform's SA images
+/// from the same samples); returns the largest difference between their actions.
+double max_error_against_offline(const std::string& bundle, const std::string& checkpoint,
+                                 const std::string& episode, const OfflineAction& offline_action) {
+  std::unique_ptr<Runtime> rt;
+  const Status s = Runtime::load(bundle, {}, &rt);
+  EXPECT_TRUE(s.ok()) << s.message;
+  if (!s.ok()) return std::numeric_limits<double>::infinity();
+  EXPECT_EQ(rt->info().policy, "act");
+  EXPECT_EQ(rt->info().cameras, std::vector<std::string>{"global"});
+
   const policy::PolicyRunConfig config = policy::policy_run_config_from_json(
-      load_json_file(b + "/policy/config.json"), "policy config");
+      load_json_file(bundle + "/policy/config.json"), "policy config");
   policy::ActPolicy offline(config.model, config.policy);
-  load_checkpoint_weights(*offline.module(), root_->file("policy/best.pt"));
+  load_checkpoint_weights(*offline.module(), checkpoint);
   offline.module()->eval();
   offline.reset();
   const EstimatorConfig estimator =
-      estimator_config_from_json(load_json_file(b + "/estimator/config.json"), "estimator");
+      estimator_config_from_json(load_json_file(bundle + "/estimator/config.json"), "estimator");
   signals::TactileStream stream(estimator.signals, 1000.0);
   signals::TactileStepOutput features;
 
-  const Episode ep = read_episode(root_->file("data") + "/episode_1.hdf5");
+  const Episode ep = read_episode(episode);
   const auto ends = tactile_step_ends(ep);
   const NdArray<uint8_t>& frames = ep.images.at("global");
   StepResult result = rt->make_result();
@@ -146,8 +157,10 @@ TEST_F(PolicyBundle, StepMatchesTheOfflinePolicy) {
     obs.tactile_samples = ends[t] - first;
     obs.images = &image;
     obs.num_images = 1;
-    ASSERT_TRUE(rt->step(obs, &result).ok());
-    ASSERT_EQ(result.flags & kHeld, 0u) << "t=" << t;
+    const Status stepped = rt->step(obs, &result);
+    EXPECT_TRUE(stepped.ok()) << stepped.message;
+    EXPECT_EQ(result.flags & kHeld, 0u) << "t=" << t;
+    if (!stepped.ok() || (result.flags & kHeld)) return std::numeric_limits<double>::infinity();
     EXPECT_GT(result.policy_ms, 0.0);
 
     stream.push(obs.tactile, obs.tactile_samples);
@@ -161,13 +174,68 @@ TEST_F(PolicyBundle, StepMatchesTheOfflinePolicy) {
     in.affordance = torch::zeros({3});
     in.affordance[result.z] = 1.0f;
     torch::NoGradGuard no_grad;
-    const torch::Tensor want = offline.select_action(in);
+    const torch::Tensor want = offline_action(offline, in, t);
     for (int64_t j = 0; j < 16; ++j) {
       max_error = std::max(max_error, std::abs(static_cast<double>(want[j].item<float>()) -
                                                result.action[static_cast<size_t>(j)]));
     }
   }
-  EXPECT_LT(max_error, 1e-5);
+  return max_error;
+}
+
+TEST_F(PolicyBundle, StepMatchesTheOfflinePolicy) {
+  EXPECT_LT(
+      max_error_against_offline(root_->file("bundle"), root_->file("policy/best.pt"),
+                                root_->file("data") + "/episode_1.hdf5",
+                                [](policy::ActPolicy& offline, const policy::PolicyObservation& in,
+                                   int64_t) { return offline.select_action(in); }),
+      1e-5);
+}
+
+// With a background prefetch, step t >= n executes the chunk predicted at step b n - p
+// (b = t / n) at index t - (b n - p): the offline policy's synchronous chunks give the truth.
+TEST_F(PolicyBundle, PrefetchedStepsExecuteTheChunkOfTheirQueryStep) {
+  const int64_t n = 3, p = 2;
+  auto r = test::run_craft(
+      "export --estimator " + root_->file("estimator") + " --policy " + root_->file("policy") +
+      " --set policy.temporal_ensemble=false --set policy.n_action_steps=" + std::to_string(n) +
+      " --set policy.prefetch_steps=" + std::to_string(p) + " --out " +
+      root_->file("prefetch_bundle"));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const Json manifest = load_json_file(root_->file("prefetch_bundle/manifest.json"));
+  EXPECT_EQ(manifest["models"]["policy"]["prefetch_steps"], p);
+  std::vector<torch::Tensor> chunks;
+  EXPECT_LT(max_error_against_offline(
+                root_->file("prefetch_bundle"), root_->file("policy/best.pt"),
+                root_->file("data") + "/episode_1.hdf5",
+                [&](policy::ActPolicy& offline, const policy::PolicyObservation& in, int64_t t) {
+                  chunks.push_back(offline.predict_chunk(in));
+                  const int64_t query = t < n ? 0 : t / n * n - p;
+                  return chunks[static_cast<size_t>(query)][t - query];
+                }),
+            1e-5);
+  EXPECT_GT(chunks.size(), static_cast<size_t>(2 * n));
+}
+
+// craft_runtime_replay, the example of a robot integration, paced at the control rate as a
+// robot's loop is: the replay takes at least one control period a step, and reports the policy.
+TEST_F(PolicyBundle, ReplayPacesTheStepsAtTheControlRate) {
+  const std::string episode = root_->file("data") + "/episode_1.hdf5";
+  const int64_t steps = read_episode(episode).num_steps();
+  const auto start = std::chrono::steady_clock::now();
+  auto r = test::run_command(std::string(CRAFT_REPLAY_PATH) + " " + root_->file("bundle") + " " +
+                             episode + " --realtime");
+  const double wall_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find(std::to_string(steps) + " steps through"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("policy act, 1 thread, paced at 50 Hz"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("policy vs recorded action"), std::string::npos) << r.out;
+  EXPECT_GE(wall_s, static_cast<double>(steps) / 50.0);
+  r = test::run_command(std::string(CRAFT_REPLAY_PATH) + " " + root_->file("bundle") + " " +
+                        episode + " --paced");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("unknown option --paced"), std::string::npos) << r.err;
 }
 
 TEST_F(PolicyBundle, MissingCameraFrameHoldsTheCommand) {
