@@ -119,6 +119,19 @@ Json train_policy_run(const Json& config, const std::string& source,
     if (!path_exists(init_checkpoint)) {
       throw Error("--init: " + init_checkpoint + ": expected a checkpoint, found no such file");
     }
+    // A probe module takes the checkpoint as the run's module will, so a checkpoint that does
+    // not fit the model is refused here, before any run file exists. Its own random init is
+    // thrown away: the run's module is seeded and built later, as without --init.
+    ActPolicyModule probe(policy_run_config_from_json(config, source).model);
+    if (!options.init_partial) {
+      load_checkpoint_weights(*probe, init_checkpoint);
+    } else if (const PartialLoadReport loaded =
+                   load_matching_checkpoint_weights(*probe, init_checkpoint);
+               loaded.loaded.empty()) {
+      throw Error("--init-partial: " + init_checkpoint +
+                  ": expected tensors matching the config's model, found none of " +
+                  std::to_string(loaded.fresh.size()));
+    }
   }
   const RunStart start = open_run(options.out_dir, options.resume);
   const std::string& run_dir = start.dir;
@@ -203,11 +216,6 @@ Json train_policy_run(const Json& config, const std::string& source,
   }
   if (!init_checkpoint.empty() && options.init_partial) {
     const PartialLoadReport loaded = load_matching_checkpoint_weights(*module, init_checkpoint);
-    if (loaded.loaded.empty()) {
-      throw Error("--init-partial: " + init_checkpoint +
-                  ": expected tensors matching the config's model, found none of " +
-                  std::to_string(loaded.fresh.size()));
-    }
     init = {{"checkpoint", init_checkpoint},  {"step", loaded.step},   {"partial", true},
             {"loaded", loaded.loaded.size()}, {"grown", loaded.grown}, {"fresh", loaded.fresh},
             {"unused", loaded.unused}};

@@ -530,7 +530,8 @@ TEST(PolicyRun, TrainsOnTheEstimatorsFilteredAffordance) {
     EXPECT_NE(message.find(run_file(e.out_dir, "last.pt")), std::string::npos) << message;
     EXPECT_NE(message.find("found none of"), std::string::npos) << message;
   }
-  EXPECT_FALSE(path_exists(run_file(from_estimator.out_dir, "last.pt")));
+  // Refused before the run folder is made and the data loads.
+  EXPECT_FALSE(path_exists(from_estimator.out_dir));
 }
 
 TEST(PolicyRun, PartialInitCopiesTheMatchingTensorsAndListsTheRest) {
