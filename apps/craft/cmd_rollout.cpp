@@ -26,6 +26,7 @@ void register_rollout(CLI::App& root, CommandTable& table) {
     bool no_recovery = false;
     bool video = false;
     bool no_timeline = false;
+    bool realtime = false;
     double reset_delay_s = 1.0;
     double max_duration_s = 30.0;
   };
@@ -44,6 +45,9 @@ void register_rollout(CLI::App& root, CommandTable& table) {
                   "resetting the torque");
   app->add_option("--max-duration", args->max_duration_s,
                   "with --bundle: seconds before a rollout is stopped and scored");
+  app->add_flag("--realtime", args->realtime,
+                "with --bundle: pace the control steps at the control rate on the wall clock, "
+                "as a robot's loop (the simulator alone runs faster)");
   app->add_flag("--no-timeline", args->no_timeline,
                 "with --bundle: skip the per-rollout timeline PNGs");
   app->add_flag("--video", args->video,
@@ -78,6 +82,7 @@ void register_rollout(CLI::App& root, CommandTable& table) {
       options.workers = args->workers;
       options.recovery = !args->no_recovery;
       options.timeline = !args->no_timeline;
+      options.realtime = args->realtime;
       options.reset_delay_s = args->reset_delay_s;
       options.max_duration_s = args->max_duration_s;
       options.progress = !table.globals().quiet;
@@ -99,6 +104,7 @@ void register_rollout(CLI::App& root, CommandTable& table) {
       return 0;
     }
     if (args->no_recovery) throw UsageError("--no-recovery needs --bundle (the closed loop)");
+    if (args->realtime) throw UsageError("--realtime needs --bundle (the closed loop)");
     if (!args->policy.empty() && args->policy != "scripted") {
       throw NotImplementedError("craft rollout --policy " + args->policy + " (learned policies)");
     }

@@ -15,15 +15,14 @@
 // policy's open-loop error; a large one points at a train/deploy mismatch).
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <string>
-#include <thread>
 #include <vector>
 
 #include "core/error.h"
+#include "core/loop_pacer.h"
 #include "core/stats.h"
 #include "craft/runtime.h"
 #include "datasets/episode.h"
@@ -83,15 +82,9 @@ int replay(const Args& args) {
   const int64_t action_dim = rt->info().action_dim;
   std::vector<double> action_error(static_cast<size_t>(action_dim), 0.0);
   int64_t compared = 0;
-  const auto period = std::chrono::duration_cast<std::chrono::steady_clock::duration>(
-      std::chrono::duration<double>(1.0 / ep.control_rate_hz));
-  auto next_tick = std::chrono::steady_clock::now();
+  LoopPacer pacer(ep.control_rate_hz);
   for (int64_t t = 0; t < ep.num_steps(); ++t) {
-    if (args.realtime) {
-      // An overrun is not made up by running late steps back to back.
-      next_tick = std::max(next_tick + period, std::chrono::steady_clock::now());
-      std::this_thread::sleep_until(next_tick);
-    }
+    if (args.realtime) pacer.wait();
     runtime::Observation obs;
     obs.time_s = ep.t.empty() ? static_cast<double>(t) / ep.control_rate_hz : ep.t[t];
     obs.qpos = ep.qpos.row(t);

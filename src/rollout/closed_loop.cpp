@@ -9,6 +9,7 @@
 
 #include "core/error.h"
 #include "core/fs.h"
+#include "core/loop_pacer.h"
 #include "core/progress.h"
 #include "core/stats.h"
 #include "craft/runtime.h"
@@ -228,7 +229,9 @@ RolloutTrace run_one(sim::UnscrewSim& plant, runtime::Runtime& rt, const ClosedL
   double await_since_s = -1.0;
   double success_since_s = -1.0;
   Mode previous = Mode::kPolicy;
+  LoopPacer pacer(config.control_rate_hz);
   for (int64_t k = 0; k < max_steps; ++k) {
+    if (options.realtime) pacer.wait();
     const double t = obs->t_s;
     // The operator resets the torque once the arm has waited at the safe pose long enough,
     // and the expert starts over when the runtime hands control back.
@@ -526,6 +529,7 @@ Json run_closed_loop_rollouts(const sim::SimConfig& base_config, const ClosedLoo
         {"p99", percentile(all_policy, 99.0)},
         {"steps", all_policy.size()}}},
       {"deadline_ms", options.deadline_ms},
+      {"realtime", options.realtime},
       {"deadline_misses", deadline_misses},
       {"operator_reset_delay_s", options.reset_delay_s},
       {"max_duration_s", options.max_duration_s},

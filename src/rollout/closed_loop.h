@@ -30,6 +30,10 @@ struct ClosedLoopOptions {
   /// A rollout ends early once the task has stayed successful this long.
   double success_hold_s = 0.5;
   double deadline_ms = 20.0;  ///< the control period at 50 Hz
+  /// Pace the control steps at the control rate on the wall clock, as a robot's loop is paced.
+  /// The simulator alone runs faster than real time, which leaves work beside the loop (the
+  /// policy's chunk prefetch) less time than a robot would.
+  bool realtime = false;
   bool progress = true;
   /// true: refuse bundles with a learned policy (the caller asked for the scripted expert).
   bool require_external_policy = false;

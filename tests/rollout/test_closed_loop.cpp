@@ -1,9 +1,10 @@
 // Closed-loop rollouts through the robot runtime in the MuJoCo simulator, with an estimator
-// trained here on simulator data: the recovery path end to end, --no-recovery, the summary's
-// schema, the timeline pictures, the MP4s, and the refusals of bad arguments.
+// trained here on simulator data: the recovery path end to end, --no-recovery, --realtime, the
+// summary's schema, the timeline pictures, the MP4s, and the refusals of bad arguments.
 
 #include <gtest/gtest.h>
 
+#include <chrono>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -96,9 +97,15 @@ TEST(ClosedLoop, ScriptedPolicyRecoversThroughTheRuntime) {
   const auto exported_off = test::run_craft("export --estimator " + dir.file("run") +
                                             " --no-recovery --out " + dir.file("bundle_off"));
   ASSERT_EQ(exported_off.exit_code, 0) << exported_off.err;
+  // Paced at 50 Hz on the wall clock (--realtime): the 400 steps of each rollout take 8 s.
   std::string printed;
+  const auto paced_start = std::chrono::steady_clock::now();
   const Json off = rollout(dir.file("bundle_off"), "insufficient", dir.file("off"),
-                           "--no-timeline --max-duration 8", &printed);
+                           "--no-timeline --max-duration 8 --realtime", &printed);
+  EXPECT_GE(std::chrono::duration<double>(std::chrono::steady_clock::now() - paced_start).count(),
+            8.0);
+  EXPECT_TRUE(off["realtime"].get<bool>());
+  EXPECT_FALSE(without["realtime"].get<bool>());
   EXPECT_FALSE(off["recovery"].get<bool>());
   EXPECT_EQ(off["recoveries"].get<int64_t>(), 0);
   EXPECT_EQ(off["success_rate"].get<double>(), 0.0);
@@ -171,6 +178,9 @@ TEST(ClosedLoop, BadArgumentsAreRefused) {
   auto r = test::run_craft("rollout --no-recovery --out " + dir.file("x"));
   EXPECT_EQ(r.exit_code, 2) << r.err;
   EXPECT_NE(r.err.find("--bundle"), std::string::npos) << r.err;
+  r = test::run_craft("rollout --realtime --out " + dir.file("x"));
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  EXPECT_NE(r.err.find("--realtime needs --bundle"), std::string::npos) << r.err;
   r = test::run_craft("rollout --bundle " + dir.file("missing") + " --out " + dir.file("x"));
   EXPECT_EQ(r.exit_code, 1) << r.err;
   EXPECT_NE(r.err.find(dir.file("missing")), std::string::npos) << r.err;
