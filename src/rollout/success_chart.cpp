@@ -48,7 +48,19 @@ std::vector<SuccessBar> success_bars_from_summaries(const std::vector<std::strin
     if (!summary.value("recovery", true)) bar.series += ", no recovery";
     bar.success_rate = summary["success_rate"].get<double>();
     bar.rollouts = summary["num_rollouts"].get<int64_t>();
-    bars.push_back(bar);
+    // Seed sets of one policy and condition pool into one bar; drawn apart they would overlap.
+    const auto same = std::find_if(bars.begin(), bars.end(), [&](const SuccessBar& b) {
+      return b.group == bar.group && b.series == bar.series;
+    });
+    if (same == bars.end()) {
+      bars.push_back(bar);
+      continue;
+    }
+    const int64_t rollouts = same->rollouts + bar.rollouts;
+    same->success_rate = (same->success_rate * static_cast<double>(same->rollouts) +
+                          bar.success_rate * static_cast<double>(bar.rollouts)) /
+                         static_cast<double>(std::max<int64_t>(rollouts, 1));
+    same->rollouts = rollouts;
   }
   return bars;
 }
@@ -65,7 +77,8 @@ void render_success_chart(const std::vector<SuccessBar>& bars, const std::string
   const int group_w = static_cast<int>(series.size()) * (bar_w + bar_gap) - bar_gap;
   const int plot_w = static_cast<int>(groups.size()) * (group_w + group_gap) + group_gap;
   const int legend_h = 30 * static_cast<int>(series.size());
-  cv::Mat canvas(top + plot_h + 60 + legend_h, left + std::max(plot_w, 420) + 40, CV_8UC3, kWhite);
+  const int width = std::max(left + std::max(plot_w, 420) + 40, left + text_width(title, 0.6) + 20);
+  cv::Mat canvas(top + plot_h + 60 + legend_h, width, CV_8UC3, kWhite);
   text(canvas, title, {left, 30}, 0.6);
   const cv::Rect plot(left, top, plot_w, plot_h);
   for (int pct = 0; pct <= 100; pct += 20) {

@@ -33,6 +33,11 @@ void text(cv::Mat& img, const std::string& s, cv::Point at, double scale, const 
   cv::putText(img, s, at, kFont, scale, color, thickness, cv::LINE_AA);
 }
 
+int text_width(const std::string& s, double scale) {
+  int base = 0;
+  return cv::getTextSize(s, kFont, scale, 1, &base).width;
+}
+
 void text_aligned(cv::Mat& img, const std::string& s, cv::Point at, int align, double scale) {
   int base = 0;
   const cv::Size size = cv::getTextSize(s, kFont, scale, 1, &base);

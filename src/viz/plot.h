@@ -21,6 +21,8 @@ extern const cv::Scalar kAffordanceColors[kNumAffordances];
 std::string fmt(double v, const char* spec = "%.3g");
 void text(cv::Mat& img, const std::string& s, cv::Point at, double scale = 0.42,
           const cv::Scalar& color = kInk, int thickness = 1);
+/// Width in pixels of `s` drawn by text() at `scale`.
+int text_width(const std::string& s, double scale = 0.42);
 /// Text whose right edge (align 1) or centre (align 0) is at `at`.
 void text_aligned(cv::Mat& img, const std::string& s, cv::Point at, int align, double scale = 0.42);
 /// data [h, w] -> BGR [h, w] (viridis), row 0 drawn at the bottom when `flip` (frequency / y).

@@ -38,6 +38,25 @@ TEST(SuccessChart, BarsFollowTheSummaries) {
   EXPECT_EQ(bars[2].rollouts, 10);
 }
 
+// Seed sets of one policy and condition are one bar over all their rollouts, not bars drawn
+// over each other.
+TEST(SuccessChart, SeedSetsOfOnePolicyPool) {
+  test::TempDir dir;
+  const auto bars =
+      rollout::success_bars_from_summaries({"CACT=" + summary(dir, "a", "sufficient", 1.0, true),
+                                            "CACT=" + summary(dir, "b", "insufficient", 0.9, true),
+                                            "CACT=" + summary(dir, "c", "sufficient", 0.9, true),
+                                            "CACT=" + summary(dir, "d", "sufficient", 0.8, true),
+                                            "ACT=" + summary(dir, "e", "sufficient", 0.0, true)});
+  ASSERT_EQ(bars.size(), 3u);
+  EXPECT_EQ(bars[0].series, "sufficient torque");
+  EXPECT_EQ(bars[0].rollouts, 30);
+  EXPECT_NEAR(bars[0].success_rate, 0.9, 1e-12);
+  EXPECT_EQ(bars[1].series, "insufficient torque");
+  EXPECT_EQ(bars[1].rollouts, 10);
+  EXPECT_EQ(bars[2].group, "ACT");
+}
+
 TEST(SuccessChart, CliWritesThePngAndRefusesBadInput) {
   test::TempDir dir;
   const std::string a = summary(dir, "a", "sufficient", 1.0, true);
