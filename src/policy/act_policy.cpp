@@ -271,9 +271,14 @@ void ActPolicy::save(const std::string& path) const {
   models::save_named_tensors(path, models::module_state(*module_));
 }
 
+void ActPolicy::set_stats(const NormStats& stats) {
+  reset();  // no background query may read the statistics while they change
+  module_->normalizer->set_stats(stats);
+}
+
 void ActPolicy::load(const std::string& path) {
+  reset();  // no background query may read the weights while they change
   models::load_module_state(*module_, models::load_named_tensors(path), path);
-  reset();
 }
 
 }  // namespace craft::policy

@@ -102,8 +102,11 @@ class ActPolicy {
   /// The network's normalised inputs for one observation (batch of one, on the device).
   models::ActInputs make_inputs(const PolicyObservation& observation) const;
 
-  void set_stats(const NormStats& stats) { module_->normalizer->set_stats(stats); }
+  /// Also drops a prefetch query in flight, which runs on the old statistics.
+  void set_stats(const NormStats& stats);
   NormStats stats() const { return module_->normalizer->stats(); }
+  /// The weights; with policy.prefetch_steps, change them only after reset(), when no
+  /// background query reads them.
   ActPolicyModule& module() { return module_; }
   models::Act& network() { return module_->model; }
   const models::ActOptions& model_options() const { return module_->model->options; }
