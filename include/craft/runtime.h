@@ -16,7 +16,8 @@
 //   step() does no file I/O and keeps its buffers; libtorch's own operator temporaries are
 //   the only allocations.
 // - A bundle exported with policy.prefetch_steps runs its policy queries on one background
-//   thread that the runtime owns; step() waits for a query only when it is late.
+//   thread that the runtime owns; step() waits for a query only when it is late. Each such
+//   query also allocates its job record and its own copy of the network inputs.
 //
 // Joint order is the bundle's (manifest "io.joint_names"; ALOHA order for the simulator).
 

@@ -102,7 +102,8 @@ class ActPolicy {
   /// The network's normalised inputs for one observation (batch of one, on the device).
   models::ActInputs make_inputs(const PolicyObservation& observation) const;
 
-  /// Also drops a prefetch query in flight, which runs on the old statistics.
+  /// Calls reset() first: the queue, the ensemble and a prefetch query in flight all hold
+  /// the old statistics' actions.
   void set_stats(const NormStats& stats);
   NormStats stats() const { return module_->normalizer->stats(); }
   /// The weights; with policy.prefetch_steps, change them only after reset(), when no
