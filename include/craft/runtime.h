@@ -17,7 +17,9 @@
 //   the only allocations.
 // - A bundle exported with policy.prefetch_steps runs its policy queries on one background
 //   thread that the runtime owns; step() waits for a query only when it is late. Each such
-//   query also allocates its job record and its own copy of the network inputs.
+//   query also allocates its job record and its own copy of the network inputs. With
+//   policy.hold_first_query, the first query after reset() or a resume runs there too, and
+//   step() commands the qpos it was given until the chunk is due (StepResult::flags unset).
 //
 // Joint order is the bundle's (manifest "io.joint_names"; ALOHA order for the simulator).
 

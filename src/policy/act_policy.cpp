@@ -161,6 +161,9 @@ ActPolicy::~ActPolicy() = default;
 void ActPolicy::reset() {
   if (worker_) worker_->discard();
   prefetched_ = torch::Tensor();
+  hold_pose_ = torch::Tensor();
+  hold_steps_left_ = 0;
+  first_query_held_ = false;
   ensembler_.reset();
   queue_.clear();
 }
@@ -252,13 +255,26 @@ torch::Tensor ActPolicy::select_action(const PolicyObservation& obs) {
   }
   const int64_t steps = config_.action_steps(module_->model->options.chunk_size);
   const auto lead = static_cast<size_t>(config_.prefetch_steps);
+  if (hold_steps_left_ > 0) {
+    --hold_steps_left_;
+    return hold_pose_;
+  }
   if (queue_.empty()) {
-    // A prefetched chunk was predicted `lead` steps ago: its step `lead` is now. Only the first
-    // query of an episode runs here, inside the step.
     const bool prefetched = worker_ && worker_->pending();
+    if (!prefetched && config_.hold_first_query) {
+      start_prefetch(obs);
+      hold_pose_ = obs.qpos.to(torch::kCPU, torch::kFloat32).clone();
+      hold_steps_left_ = config_.prefetch_steps - 1;
+      first_query_held_ = true;
+      return hold_pose_;
+    }
+    // A prefetched chunk was predicted `lead` steps ago: its step `lead` is now, unless the
+    // robot held still for those steps. Without the hold, the first query of an episode runs
+    // here, inside the step.
     if (prefetched) worker_->wait();
     const torch::Tensor chunk = prefetched ? std::exchange(prefetched_, {}) : predict_chunk(obs);
-    const int64_t first = prefetched ? config_.prefetch_steps : 0;
+    const int64_t first = prefetched && !first_query_held_ ? config_.prefetch_steps : 0;
+    first_query_held_ = false;
     for (int64_t i = 0; i < steps; ++i) queue_.push_back(chunk[first + i]);
   }
   if (worker_ && queue_.size() == lead && !worker_->pending()) start_prefetch(obs);

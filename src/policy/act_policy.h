@@ -95,7 +95,9 @@ class ActPolicy {
   void reset();
   /// The action to execute now, [action_dim] raw units (CPU float). With
   /// policy.prefetch_steps, the step that empties the queue waits for the background query
-  /// only if it has not finished yet. The observation's tensors are not retained.
+  /// only if it has not finished yet; with policy.hold_first_query, the first
+  /// prefetch_steps steps after reset() return the first step's qpos while the first query
+  /// runs. The observation's tensors are not retained.
   torch::Tensor select_action(const PolicyObservation& observation);
   /// One query: the chunk for the steps from now, [k, action_dim] raw units (CPU float).
   torch::Tensor predict_chunk(const PolicyObservation& observation);
@@ -132,6 +134,9 @@ class ActPolicy {
   std::deque<torch::Tensor> queue_;       ///< raw absolute [A] actions still to execute
   std::unique_ptr<WorkerThread> worker_;  ///< policy.prefetch_steps > 0 only
   torch::Tensor prefetched_;              ///< [k, A] the worker's chunk, once it is done
+  torch::Tensor hold_pose_;  ///< [A] policy.hold_first_query: the pose held while it runs
+  int64_t hold_steps_left_ = 0;
+  bool first_query_held_ = false;  ///< the chunk in flight starts at index 0
 };
 
 }  // namespace craft::policy

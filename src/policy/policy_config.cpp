@@ -37,6 +37,17 @@ void PolicyConfig::validate(const models::ActOptions& model, const std::string& 
                          std::to_string(prefetch_steps));
     }
   }
+  if (hold_first_query && prefetch_steps == 0) {
+    config_value_error(source, "policy.hold_first_query",
+                       "false without policy.prefetch_steps (the hold lasts prefetch_steps steps)",
+                       "true");
+  }
+  if (hold_first_query && model.action_dim != model.qpos_dim) {
+    config_value_error(source, "model.action_dim",
+                       "model.qpos_dim = " + std::to_string(model.qpos_dim) +
+                           " with policy.hold_first_query (the hold commands the qpos)",
+                       std::to_string(model.action_dim));
+  }
   // LeRobot's ensembler takes any finite m: m > 0 weighs the older predictions more (ACT's
   // 0.01), m < 0 the newer ones.
   if (!std::isfinite(temporal_ensemble_coeff)) {
@@ -65,6 +76,7 @@ PolicyConfig policy_config_from_json(JsonFields f) {
   f.get("temporal_ensemble", c.temporal_ensemble);
   f.get("temporal_ensemble_coeff", c.temporal_ensemble_coeff);
   f.get("prefetch_steps", c.prefetch_steps);
+  f.get("hold_first_query", c.hold_first_query);
   f.get("affordance_input", c.affordance_input);
   f.get("action_frame", c.action_frame);
   f.finish();
@@ -76,6 +88,7 @@ Json to_json(const PolicyConfig& c) {
           {"temporal_ensemble", c.temporal_ensemble},
           {"temporal_ensemble_coeff", c.temporal_ensemble_coeff},
           {"prefetch_steps", c.prefetch_steps},
+          {"hold_first_query", c.hold_first_query},
           {"affordance_input", c.affordance_input},
           {"action_frame", c.action_frame}};
 }

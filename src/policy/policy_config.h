@@ -32,6 +32,13 @@ struct PolicyConfig {
   /// queue (LeRobot's background chunk prefetch). 0 = query when the queue is empty, inside
   /// that step. In [0, n_action_steps), with prefetch_steps + n_action_steps <= chunk_size.
   int64_t prefetch_steps = 0;
+  /// With prefetch_steps p: the first query after reset() (an episode's start, or a resume)
+  /// also runs in the background, while select_action() holds the pose of that step's qpos
+  /// for p steps; its chunk then runs from index 0, p steps late. Without it that query runs
+  /// inside its step, which overruns the control period. Meant for poses the robot rests in
+  /// (the start, the safe pose), where waiting p periods changes nothing. Needs
+  /// model.action_dim == model.qpos_dim.
+  bool hold_first_query = false;
   double temporal_ensemble_coeff = 0.01;  ///< m
   /// How the affordance z enters the model at inference: "probabilities" (the estimator's
   /// 3 probabilities) or "one_hot" (of their argmax, as the training labels are).

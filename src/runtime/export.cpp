@@ -31,7 +31,8 @@ const std::vector<std::string> kExportOverridableKeys = {"online.ema_alpha",
                                                          "policy.n_action_steps",
                                                          "policy.temporal_ensemble",
                                                          "policy.temporal_ensemble_coeff",
-                                                         "policy.prefetch_steps"};
+                                                         "policy.prefetch_steps",
+                                                         "policy.hold_first_query"};
 
 namespace {
 
@@ -217,6 +218,7 @@ PolicyExport export_policy(const std::string& run_dir, const std::string& checkp
                {"temporal_ensemble", config.policy.temporal_ensemble},
                {"n_action_steps", config.policy.action_steps(model.chunk_size)},
                {"prefetch_steps", config.policy.prefetch_steps},
+               {"hold_first_query", config.policy.hold_first_query},
                {"action_frame", config.policy.action_frame},
                {"tensors", to_json(shapes)},
                {"run", run_dir}};

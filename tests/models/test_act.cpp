@@ -315,6 +315,18 @@ TEST(PolicyConfig, PrefetchNeedsAQueueAndRoomInTheChunk) {
   EXPECT_EQ(config_error(config),
             "c.json: policy.prefetch_steps: expected 0 with policy.temporal_ensemble (every step "
             "queries), found 1");
+  config["policy"] = {{"n_action_steps", 6}, {"hold_first_query", true}};
+  EXPECT_EQ(config_error(config),
+            "c.json: policy.hold_first_query: expected false without policy.prefetch_steps (the "
+            "hold lasts prefetch_steps steps), found true");
+  config["policy"]["prefetch_steps"] = 2;
+  config["model"]["action_dim"] = 7;
+  config["model"]["qpos_dim"] = 8;
+  EXPECT_EQ(config_error(config),
+            "c.json: model.action_dim: expected model.qpos_dim = 8 with policy.hold_first_query "
+            "(the hold commands the qpos), found 7");
+  config["model"]["action_dim"] = 8;
+  EXPECT_EQ(config_error(config), "no error");
 }
 
 TEST(PolicyConfig, ChecksWhereTheAffordanceComesFrom) {
@@ -466,6 +478,47 @@ TEST(ActPolicy, PrefetchStartsTheNextQueryEarlyAndAlignsItsChunk) {
   for (int64_t t = 0; t < n; ++t) pol.select_action(observation(o, t));
   pol.reset();
   EXPECT_TRUE(torch::allclose(pol.select_action(observation(o, 7)), chunks[7][0], 1e-5, 1e-6));
+}
+
+// With hold_first_query the first query also runs in the background: steps 0..p-1 command
+// step 0's qpos, and its chunk runs from index 0 at step p. The later queries are prefetched
+// as without the hold, each n steps after the last, from index p.
+TEST(ActPolicy, HoldFirstQueryHoldsThePoseWhileTheFirstChunkIsComputed) {
+  ActOptions o = test::small_cact_options();
+  o.action_dim = o.qpos_dim;  // the hold commands the qpos
+  const int64_t n = 3, p = 2;
+  ASSERT_GE(o.chunk_size, n + p);
+  policy::PolicyConfig pc;
+  pc.n_action_steps = n;
+  pc.prefetch_steps = p;
+  pc.hold_first_query = true;
+  pc.action_frame = "relative";
+  policy::ActPolicy pol(o, pc);
+  pol.set_stats(some_stats(o));
+  std::vector<torch::Tensor> chunks;
+  for (int64_t t = 0; t < 12; ++t) chunks.push_back(pol.predict_chunk(observation(o, t)));
+  const torch::Tensor start_pose = observation(o, 0).qpos;
+  for (int episode = 0; episode < 2; ++episode) {
+    pol.reset();
+    for (int64_t t = 0; t < 12; ++t) {
+      const torch::Tensor got = pol.select_action(observation(o, t));
+      if (t < p) {
+        EXPECT_TRUE(torch::equal(got, start_pose)) << "episode " << episode << " t=" << t;
+        continue;
+      }
+      const int64_t query = (t - p) / n * n;
+      const int64_t index = query == 0 ? t - p : t - query;
+      EXPECT_TRUE(torch::allclose(got, chunks[query][index], 1e-5, 1e-6))
+          << "episode " << episode << " t=" << t << " query " << query << " index " << index;
+    }
+  }
+  // A reset during the hold drops the held query: the new episode holds its own first pose.
+  pol.reset();
+  pol.select_action(observation(o, 4));
+  pol.reset();
+  EXPECT_TRUE(torch::equal(pol.select_action(observation(o, 7)), observation(o, 7).qpos));
+  EXPECT_TRUE(torch::equal(pol.select_action(observation(o, 8)), observation(o, 7).qpos));
+  EXPECT_TRUE(torch::allclose(pol.select_action(observation(o, 9)), chunks[7][0], 1e-5, 1e-6));
 }
 
 TEST(ActPolicy, TemporalEnsemblingAveragesEveryQuery) {

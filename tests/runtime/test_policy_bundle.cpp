@@ -217,6 +217,34 @@ TEST_F(PolicyBundle, PrefetchedStepsExecuteTheChunkOfTheirQueryStep) {
   EXPECT_GT(chunks.size(), static_cast<size_t>(2 * n));
 }
 
+// With hold_first_query, steps 0..p-1 command step 0's qpos while the first query runs in the
+// background, and its chunk runs from index 0 at step p; the later chunks are prefetched.
+TEST_F(PolicyBundle, HeldFirstQueryCommandsTheStartPoseThenItsChunk) {
+  const int64_t n = 3, p = 2;
+  auto r = test::run_craft(
+      "export --estimator " + root_->file("estimator") + " --policy " + root_->file("policy") +
+      " --set policy.temporal_ensemble=false --set policy.n_action_steps=" + std::to_string(n) +
+      " --set policy.prefetch_steps=" + std::to_string(p) +
+      " --set policy.hold_first_query=true --out " + root_->file("hold_bundle"));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const Json manifest = load_json_file(root_->file("hold_bundle/manifest.json"));
+  EXPECT_EQ(manifest["models"]["policy"]["hold_first_query"], true);
+  std::vector<torch::Tensor> chunks;
+  torch::Tensor start_pose;
+  EXPECT_LT(max_error_against_offline(
+                root_->file("hold_bundle"), root_->file("policy/best.pt"),
+                root_->file("data") + "/episode_1.hdf5",
+                [&](policy::ActPolicy& offline, const policy::PolicyObservation& in, int64_t t) {
+                  chunks.push_back(offline.predict_chunk(in));
+                  if (t == 0) start_pose = in.qpos.clone();
+                  if (t < p) return start_pose;
+                  const int64_t query = (t - p) / n * n;
+                  return chunks[static_cast<size_t>(query)][query == 0 ? t - p : t - query];
+                }),
+            1e-5);
+  EXPECT_GT(chunks.size(), static_cast<size_t>(2 * n));
+}
+
 // craft_runtime_replay, the example of a robot integration, paced at the control rate as a
 // robot's loop is: the replay takes at least one control period a step, and reports the policy.
 TEST_F(PolicyBundle, ReplayPacesTheStepsAtTheControlRate) {
