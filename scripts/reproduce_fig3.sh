@@ -1,30 +1,35 @@
 #!/usr/bin/env bash
 # Reproduces the paper's Fig. 3 in the simulator with the recipe of docs/results.md's fourteenth
-# run, on the plant of its tenth and thirteenth runs (a recess on the screw head, a firm grip for
-# the right pads). Two demonstration sets: drive noise; the same plus a hold before the right
-# arm's close. The CWT+CNN estimator on the second. CACT(SA) trained on the first and fine-tuned
-# on the second, ACT trained on the second. CACT(SA+RA) trained on the second from scratch, with
-# full-resolution crops of both wrist cameras and the estimator's filtered z as its input, then
-# trained on at half the learning rate. One bundle per policy, temporal ensembling, rollouts
-# under both torques. ACT and CACT(SA) have no hierarchical switch, so they are exported with
-# --no-recovery; CACT(SA+RA) recovers. Writes OUT/fig3.png (the bar chart) and OUT/fig3.txt (the
-# numbers).
+# to sixteenth runs, on the plant of its tenth and thirteenth runs (a recess on the screw head, a
+# firm grip for the right pads). One demonstration set, with drive noise and a hold before the
+# right arm's close; the CWT+CNN estimator trained on it. ACT and CACT(SA+RA) trained on it in
+# two stages (from scratch, then at half the learning rate), CACT(SA+RA) with full-resolution
+# crops of both wrist cameras and the estimator's filtered z as its input. CACT(SA) starts from
+# CACT(SA+RA)'s weights without the z token (craft train --init-partial). ACT's third stage sees
+# the global camera cropped around the screw. One bundle per policy
+# with a chunk queue of 25 whose next query runs in the background (policy.prefetch_steps 5),
+# rollouts under both torques paced at 50 Hz (craft rollout --realtime). ACT and CACT(SA) have
+# no hierarchical switch, so they are exported with --no-recovery; CACT(SA+RA) recovers.
+# Writes OUT/fig3.png (the bar chart) and OUT/fig3.txt (the numbers).
 #
 # Usage: scripts/reproduce_fig3.sh OUT [--episodes N] [--rollouts N] [--seed S] [--size cpu|full]
-#          [--steps N] [--finetune-steps N] [--polish-steps N]
+#          [--steps N] [--polish-steps N] [--finetune-steps N]
 #          [--set key=value]...       (goes to every policy config)
-#          [--export-set key=value]...  (goes to every craft export: inference settings such as
-#                                      policy.n_action_steps; existing bundles and rollouts in
-#                                      OUT are kept, so use a new OUT)
+#          [--export-set key=value]...  (goes to every craft export in place of the chunk queue
+#                                      above, e.g. policy.temporal_ensemble=true with
+#                                      policy.n_action_steps=1; existing bundles and rollouts
+#                                      in OUT are kept, so use a new OUT)
 #          [--sim-set key=value]...   (SimConfig overrides for generate and rollout; the first
 #                                      replaces the defaults below)
-# On 2 CPU cores (docs/results.md): 8000 steps take 50-55 min, the 2000-step fine-tune 16-24 min,
-# the 3000-step polish 22 min, the rollouts with ensembling 4-7 min per 10; in all about 4 h.
+# --steps is the first stage of ACT and CACT(SA+RA), --polish-steps their second, and
+# --finetune-steps ACT's third (with the global camera cropped) and CACT(SA)'s training from
+# CACT(SA+RA). On 2 CPU cores (docs/results.md): 8000
+# steps take 50-55 min, 3000 steps 22 min, the paced rollouts 1-3 min per 10; in all about 4 h.
 # Full size is for a GPU.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 if [[ $# -lt 1 || $1 == -* ]]; then
-  sed -n '2,23p' "$0" >&2
+  sed -n '2,28p' "$0" >&2
   exit 2
 fi
 out=$1
@@ -34,10 +39,14 @@ rollouts=10
 seed=100
 size=cpu
 steps=8000
-finetune_steps=2000
+finetune_steps=3000
 polish_steps=3000
 sets=()
-export_sets=()
+# A query of the CPU configs takes about 30 ms, longer than the 20 ms control period: the
+# prefetch runs it beside the loop (docs/results.md, fifteenth run).
+export_sets=(--set policy.temporal_ensemble=false --set policy.n_action_steps=25
+  --set policy.prefetch_steps=5)
+export_default=1
 # The screw sits in a fixture: 1 mm of position jitter instead of the simulator's default 2 mm,
 # because the bit seats within 1.5 mm and a CPU-sized policy sees the head at 64x80 pixels.
 # DART-style perturbations of the approach and of the drive show the policies how to re-centre;
@@ -57,7 +66,9 @@ while [[ $# -gt 0 ]]; do
     --finetune-steps) finetune_steps=$2; shift 2 ;;
     --polish-steps) polish_steps=$2; shift 2 ;;
     --set) sets+=(--set "$2"); shift 2 ;;
-    --export-set) export_sets+=(--set "$2"); shift 2 ;;
+    --export-set)
+      if [[ $export_default == 1 ]]; then export_sets=(); export_default=0; fi
+      export_sets+=(--set "$2"); shift 2 ;;
     --sim-set)
       if [[ $sim_default == 1 ]]; then sim_sets=(); sim_default=0; fi
       sim_sets+=(--set "$2"); shift 2 ;;
@@ -73,15 +84,12 @@ craft=${CRAFT_BIN:-build/bin/craft}
 export EGL_PLATFORM=surfaceless
 mkdir -p "$out"
 
-drive_sets=("${sim_sets[@]}" --set demo.drive_perturbation_mm=0.5)
+data_sets=("${sim_sets[@]}" --set demo.drive_perturbation_mm=0.5 --set demo.grasp_settle_s=0.3)
 [[ -f $out/data/dataset.json ]] ||
   "$craft" generate --out "$out/data" --episodes "$episodes" --seed 0 --workers "$(nproc)" \
-    "${drive_sets[@]}"
-[[ -f $out/data_hold/dataset.json ]] ||
-  "$craft" generate --out "$out/data_hold" --episodes "$episodes" --seed 0 \
-    --workers "$(nproc)" "${drive_sets[@]}" --set demo.grasp_settle_s=0.3
+    "${data_sets[@]}"
 [[ -f $out/runs/estimator/best.pt ]] ||
-  "$craft" train --config configs/estimator_cwt_cnn.json --data "$out/data_hold" \
+  "$craft" train --config configs/estimator_cwt_cnn.json --data "$out/data" \
     --out "$out/runs/estimator"
 
 # One training at a time on every core: side by side, their intra-op threads oversubscribe
@@ -97,22 +105,32 @@ train() {
     --out "$run" "${policy_sets[@]}" --set train.steps="$n" \
     --set train.eval_every=$(((n + validations - 1) / validations)) "${sets[@]}" "$@"
 }
-train cact_sa "$out/data" "$out/runs/cact_sa_drive" "$steps" 4
-train cact_sa "$out/data_hold" "$out/runs/cact_sa" "$finetune_steps" 2 \
-  --init "$out/runs/cact_sa_drive"
-train act "$out/data_hold" "$out/runs/act" "$steps" 4
+# ACT's polish at half the learning rate gave its first success (fourteenth run); with both wrist
+# crops it did worse than with the left one alone (fifteenth run). A native-resolution crop of
+# the global camera around the screw, the tray and the close then let it see the screw come out
+# (sixteenth run): at 64 x 80 for the whole frame the screw's 8 mm rise is about a pixel.
+train act "$out/data" "$out/runs/act_first" "$steps" 4
+train act "$out/data" "$out/runs/act_polish" "$polish_steps" 2 --init "$out/runs/act_first" \
+  --set train.lr=5e-5
+global_crop='"global":[0.1333,0.225,0.6667,0.725]'
+train act "$out/data" "$out/runs/act" "$finetune_steps" 2 \
+  --set "model.image_crops={$global_crop,$left_crop}" --init "$out/runs/act_polish"
 # CACT(SA+RA) learns from the z its bundle will feed it: the estimator's state after the same
 # 400 ms filter as the export below, not the labels (docs/results.md, ninth run). The right
 # wrist crop holds the head between the fingers before the close (eleventh run). After the
 # first 8000 steps its closes still sat 7-12 mm off the axis (median 9.7 mm); the polish at
 # half the learning rate brought the median to 7.2 mm (thirteenth and fourteenth runs).
 right_crop='"right_wrist":[0.15,0.25,0.6833,0.75]'
-sa_ra_sets=(--set "model.image_crops={$left_crop,$right_crop}"
-  --set data.affordance_from=estimator --set data.estimator="$out/runs/estimator"
-  --set 'data.estimator_online={"duration_ms":400}')
-train cact_sa_ra "$out/data_hold" "$out/runs/cact_sa_ra_first" "$steps" 4 "${sa_ra_sets[@]}"
-train cact_sa_ra "$out/data_hold" "$out/runs/cact_sa_ra" "$polish_steps" 2 "${sa_ra_sets[@]}" \
+both_crops=(--set "model.image_crops={$left_crop,$right_crop}")
+sa_ra_sets=("${both_crops[@]}" --set data.affordance_from=estimator
+  --set data.estimator="$out/runs/estimator" --set 'data.estimator_online={"duration_ms":400}')
+train cact_sa_ra "$out/data" "$out/runs/cact_sa_ra_first" "$steps" 4 "${sa_ra_sets[@]}"
+train cact_sa_ra "$out/data" "$out/runs/cact_sa_ra" "$polish_steps" 2 "${sa_ra_sets[@]}" \
   --init "$out/runs/cact_sa_ra_first" --set train.lr=5e-5
+# CACT(SA) is CACT(SA+RA) without the z token: its weights start from CACT(SA+RA)'s, the token's
+# position row fresh (sixteenth run).
+train cact_sa "$out/data" "$out/runs/cact_sa" "$finetune_steps" 2 "${both_crops[@]}" \
+  --init "$out/runs/cact_sa_ra" --init-partial
 
 chart=()
 for variant in act cact_sa cact_sa_ra; do
@@ -137,7 +155,8 @@ for variant in act cact_sa cact_sa_ra; do
     [[ $torque == insufficient ]] && duration=("${limit[@]}")
     [[ -f $dir/summary.json ]] ||
       "$craft" rollout --bundle "$bundle" --torque "$torque" --rollouts "$rollouts" \
-        --seed "$seed" --workers "$(nproc)" --out "$dir" "${sim_sets[@]}" "${duration[@]}"
+        --seed "$seed" --workers "$(nproc)" --realtime --out "$dir" "${sim_sets[@]}" \
+        "${duration[@]}"
     chart+=(--summary "$label=$dir/summary.json")
   done
 done
