@@ -163,7 +163,6 @@ void ActPolicy::reset() {
   prefetched_ = torch::Tensor();
   hold_pose_ = torch::Tensor();
   hold_steps_left_ = 0;
-  first_query_held_ = false;
   ensembler_.reset();
   queue_.clear();
 }
@@ -265,7 +264,6 @@ torch::Tensor ActPolicy::select_action(const PolicyObservation& obs) {
       start_prefetch(obs);
       hold_pose_ = obs.qpos.to(torch::kCPU, torch::kFloat32).clone();
       hold_steps_left_ = config_.prefetch_steps - 1;
-      first_query_held_ = true;
       return hold_pose_;
     }
     // A prefetched chunk was predicted `lead` steps ago: its step `lead` is now, unless the
@@ -273,8 +271,8 @@ torch::Tensor ActPolicy::select_action(const PolicyObservation& obs) {
     // here, inside the step.
     if (prefetched) worker_->wait();
     const torch::Tensor chunk = prefetched ? std::exchange(prefetched_, {}) : predict_chunk(obs);
-    const int64_t first = prefetched && !first_query_held_ ? config_.prefetch_steps : 0;
-    first_query_held_ = false;
+    const int64_t first = prefetched && !hold_pose_.defined() ? config_.prefetch_steps : 0;
+    hold_pose_ = torch::Tensor();
     for (int64_t i = 0; i < steps; ++i) queue_.push_back(chunk[first + i]);
   }
   if (worker_ && queue_.size() == lead && !worker_->pending()) start_prefetch(obs);

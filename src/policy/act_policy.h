@@ -134,9 +134,10 @@ class ActPolicy {
   std::deque<torch::Tensor> queue_;       ///< raw absolute [A] actions still to execute
   std::unique_ptr<WorkerThread> worker_;  ///< policy.prefetch_steps > 0 only
   torch::Tensor prefetched_;              ///< [k, A] the worker's chunk, once it is done
-  torch::Tensor hold_pose_;  ///< [A] policy.hold_first_query: the pose held while it runs
+  /// [A] policy.hold_first_query: the pose held while the first query runs; defined until
+  /// that query's chunk, which starts at index 0, is queued.
+  torch::Tensor hold_pose_;
   int64_t hold_steps_left_ = 0;
-  bool first_query_held_ = false;  ///< the chunk in flight starts at index 0
 };
 
 }  // namespace craft::policy

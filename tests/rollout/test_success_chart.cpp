@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <opencv2/imgcodecs.hpp>
 
 #include "core/config.h"
 #include "core/fs.h"
@@ -55,6 +56,22 @@ TEST(SuccessChart, SeedSetsOfOnePolicyPool) {
   EXPECT_EQ(bars[1].series, "insufficient torque");
   EXPECT_EQ(bars[1].rollouts, 10);
   EXPECT_EQ(bars[2].group, "ACT");
+}
+
+// A title longer than the bars are wide widens the canvas instead of running off its edge:
+// the title's band ends in white columns.
+TEST(SuccessChart, LongTitleFitsTheCanvas) {
+  test::TempDir dir;
+  const auto bars =
+      rollout::success_bars_from_summaries({"ACT=" + summary(dir, "a", "sufficient", 0.5, true)});
+  const std::string title(90, 'W');
+  const std::string png = dir.file("chart.png");
+  rollout::render_success_chart(bars, title, png);
+  const cv::Mat image = cv::imread(png, cv::IMREAD_COLOR);
+  ASSERT_FALSE(image.empty());
+  const cv::Mat title_band_end = image(cv::Rect(image.cols - 10, 0, 10, 45));
+  EXPECT_EQ(cv::countNonZero(title_band_end.reshape(1) != 255), 0)
+      << "the title reaches the right edge of a " << image.cols << " px canvas";
 }
 
 TEST(SuccessChart, CliWritesThePngAndRefusesBadInput) {
