@@ -1,19 +1,20 @@
 #!/usr/bin/env bash
 # Reproduces the paper's Fig. 3 in the simulator with the recipe of docs/results.md's fourteenth
-# to sixteenth runs, on the plant of its tenth and thirteenth runs (a recess on the screw head, a
-# firm grip for the right pads). One demonstration set, with drive noise and a hold before the
-# right arm's close; the CWT+CNN estimator trained on it. ACT and CACT(SA+RA) trained on it in
-# two stages (from scratch, then at half the learning rate), CACT(SA+RA) with full-resolution
-# crops of both wrist cameras and the estimator's filtered z as its input. CACT(SA) starts from
-# CACT(SA+RA)'s weights without the z token (craft train --init-partial). ACT's third stage sees
-# the global camera cropped around the screw. One bundle per policy
-# with a chunk queue of 25 whose next query runs in the background (policy.prefetch_steps 5),
-# rollouts under both torques paced at 50 Hz (craft rollout --realtime). ACT and CACT(SA) have
-# no hierarchical switch, so they are exported with --no-recovery; CACT(SA+RA) recovers.
+# to seventeenth runs, on the plant of its tenth and thirteenth runs (a recess on the screw head,
+# a firm grip for the right pads). One demonstration set, with drive noise and a hold before the
+# right arm's close; the CWT+CNN estimator trained on it. ACT trained from scratch in one stage
+# with full-resolution crops of the global camera around the screw and of the left wrist camera
+# (seventeenth run). CACT(SA+RA) trained in two stages (from scratch, then at half the learning
+# rate) with crops of both wrist cameras and the estimator's filtered z as its input. CACT(SA)
+# starts from CACT(SA+RA)'s weights without the z token (craft train --init-partial). One bundle
+# per policy with a chunk queue of 25 whose next query runs in the background
+# (policy.prefetch_steps 5), rollouts under both torques paced at 50 Hz (craft rollout
+# --realtime). ACT and CACT(SA) have no hierarchical switch, so they are exported with
+# --no-recovery; CACT(SA+RA) recovers.
 # Writes OUT/fig3.png (the bar chart) and OUT/fig3.txt (the numbers).
 #
 # Usage: scripts/reproduce_fig3.sh OUT [--episodes N] [--rollouts N] [--seed S] [--size cpu|full]
-#          [--steps N] [--polish-steps N] [--finetune-steps N]
+#          [--act-steps N] [--steps N] [--polish-steps N] [--finetune-steps N]
 #          [--set key=value]...       (goes to every policy config)
 #          [--export-set key=value]...  (goes to every craft export in place of the chunk queue
 #                                      above, e.g. policy.temporal_ensemble=true with
@@ -21,11 +22,10 @@
 #                                      in OUT are kept, so use a new OUT)
 #          [--sim-set key=value]...   (SimConfig overrides for generate and rollout; the first
 #                                      replaces the defaults below)
-# --steps is the first stage of ACT and CACT(SA+RA), --polish-steps their second, and
-# --finetune-steps ACT's third (with the global camera cropped) and CACT(SA)'s training from
-# CACT(SA+RA). On 2 CPU cores (docs/results.md): 8000
-# steps take 50-55 min, 3000 steps 22 min, the paced rollouts 1-3 min per 10; in all about 4 h.
-# Full size is for a GPU.
+# --act-steps is ACT's one stage, --steps the first stage of CACT(SA+RA), --polish-steps its
+# second, and --finetune-steps CACT(SA)'s training from CACT(SA+RA). On 2 CPU cores
+# (docs/results.md): ACT's 12000 steps take 55 min, 8000 steps of CACT(SA+RA) 50-55 min, 3000
+# steps 22 min, the paced rollouts 1-3 min per 10; in all about 3.5 h. Full size is for a GPU.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 if [[ $# -lt 1 || $1 == -* ]]; then
@@ -38,6 +38,7 @@ episodes=100
 rollouts=10
 seed=100
 size=cpu
+act_steps=12000
 steps=8000
 finetune_steps=3000
 polish_steps=3000
@@ -62,6 +63,7 @@ while [[ $# -gt 0 ]]; do
     --rollouts) rollouts=$2; shift 2 ;;
     --seed) seed=$2; shift 2 ;;
     --size) size=$2; shift 2 ;;
+    --act-steps) act_steps=$2; shift 2 ;;
     --steps) steps=$2; shift 2 ;;
     --finetune-steps) finetune_steps=$2; shift 2 ;;
     --polish-steps) polish_steps=$2; shift 2 ;;
@@ -105,16 +107,13 @@ train() {
     --out "$run" "${policy_sets[@]}" --set train.steps="$n" \
     --set train.eval_every=$(((n + validations - 1) / validations)) "${sets[@]}" "$@"
 }
-# ACT's polish at half the learning rate gave its first success (fourteenth run); with both wrist
-# crops it did worse than with the left one alone (fifteenth run). A native-resolution crop of
-# the global camera around the screw, the tray and the close then let it see the screw come out
-# (sixteenth run): at 64 x 80 for the whole frame the screw's 8 mm rise is about a pixel.
-train act "$out/data" "$out/runs/act_first" "$steps" 4
-train act "$out/data" "$out/runs/act_polish" "$polish_steps" 2 --init "$out/runs/act_first" \
-  --set train.lr=5e-5
+# ACT has no tactile input: a native-resolution crop of the global camera around the screw, the
+# tray and the close lets it see the screw come out (sixteenth run): at 64 x 80 for the whole
+# frame the screw's 8 mm rise is about a pixel. Trained from scratch with it in one stage, ACT
+# scored 45 / 50 where three stages (the crop only in the last) scored 31 / 50 (seventeenth run).
 global_crop='"global":[0.1333,0.225,0.6667,0.725]'
-train act "$out/data" "$out/runs/act" "$finetune_steps" 2 \
-  --set "model.image_crops={$global_crop,$left_crop}" --init "$out/runs/act_polish"
+train act "$out/data" "$out/runs/act" "$act_steps" 4 \
+  --set "model.image_crops={$global_crop,$left_crop}"
 # CACT(SA+RA) learns from the z its bundle will feed it: the estimator's state after the same
 # 400 ms filter as the export below, not the labels (docs/results.md, ninth run). The right
 # wrist crop holds the head between the fingers before the close (eleventh run). After the
