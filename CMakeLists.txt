@@ -14,6 +14,7 @@ if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
 endif()
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+include(GNUInstallDirs)
 
 # Every dependency is a Debian bookworm package (scripts/install_deps.sh).
 find_package(Torch REQUIRED)
@@ -22,40 +23,52 @@ find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs videoio)
 find_package(HDF5 REQUIRED COMPONENTS C)
 find_package(nlohmann_json 3.9 REQUIRED)
 find_package(CLI11 REQUIRED)
+find_package(OpenSSL REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(FFTW3F REQUIRED IMPORTED_TARGET fftw3f)
 find_package(Threads REQUIRED)
+# torch_cpu, not ${TORCH_LIBRARIES}: the latter carries CUDA's libraries when libtorch has them.
+add_library(craft_torch INTERFACE)
+target_link_libraries(craft_torch INTERFACE ${TORCH_LIBRARIES})
+add_library(craft_opencv INTERFACE)
+target_link_libraries(craft_opencv INTERFACE ${OpenCV_LIBS})
+target_include_directories(craft_opencv SYSTEM INTERFACE ${OpenCV_INCLUDE_DIRS})
+add_library(craft_hdf5 INTERFACE)
+target_link_libraries(craft_hdf5 INTERFACE ${HDF5_C_LIBRARIES})
+target_include_directories(craft_hdf5 SYSTEM INTERFACE ${HDF5_INCLUDE_DIRS})
 
 include(cmake/CraftWarnings.cmake)
+include(cmake/CraftModule.cmake)
 
-# The robot runtime (include/craft/runtime.h) and only what it needs: the transforms, the
-# estimator, the policy and bundles. No simulator, no rendering, no CLI, no training runs; a
-# robot's control process links this alone.
-add_library(craft_runtime STATIC)
-target_include_directories(craft_runtime PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src
-                                                ${CMAKE_CURRENT_SOURCE_DIR}
-                                                ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_compile_definitions(craft_runtime PUBLIC CRAFT_VERSION="${PROJECT_VERSION}"
-                                                CRAFT_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
-target_link_libraries(craft_runtime
-  PUBLIC ${TORCH_LIBRARIES} Eigen3::Eigen nlohmann_json::nlohmann_json ${HDF5_C_LIBRARIES}
-  PRIVATE opencv_core opencv_imgproc PkgConfig::FFTW3F Threads::Threads ${CMAKE_DL_LIBS})
-target_include_directories(craft_runtime SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
-target_include_directories(craft_runtime SYSTEM PUBLIC ${HDF5_INCLUDE_DIRS})
-craft_set_warnings(craft_runtime)
-
-# The toolkit: one library (over the runtime), thin apps on top.
-add_library(craft STATIC)
-target_link_libraries(craft
-  PUBLIC craft_runtime
-  PRIVATE ${OpenCV_LIBS} PkgConfig::FFTW3F Threads::Threads ${CMAKE_DL_LIBS})
-target_include_directories(craft SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
-craft_set_warnings(craft)
-
-add_subdirectory(src)
-add_subdirectory(datasets)
+# The modules, one folder each, bottom layer first (docs/architecture.md). craft_runtime, the
+# robot library, is the runtime folder over core .. policy: no training, datasets or HDF5.
+add_subdirectory(src/core)
+add_subdirectory(src/domain)
+add_subdirectory(src/signals)
 add_subdirectory(models)
+add_subdirectory(src/estimator)
+add_subdirectory(src/policy)
+add_subdirectory(src/runtime)
+add_subdirectory(datasets)
+add_subdirectory(src/train)
+add_subdirectory(src/sim)
+add_subdirectory(src/export)
+add_subdirectory(src/viz)
+add_subdirectory(src/rollout)
+add_subdirectory(src/demo)
+
+# Everything, for the apps, the tests and the benchmarks.
+add_library(craft INTERFACE)
+get_property(craft_modules GLOBAL PROPERTY CRAFT_MODULES)
+target_link_libraries(craft INTERFACE ${craft_modules})
+
 add_subdirectory(apps)
+
+# `cmake --install`: the programs, the robot library with its one header, and the data the
+# programs find beside them (<prefix>/share/craft: the simulator's assets and the configs).
+install(TARGETS craft_cli craft_runtime_replay RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(FILES include/craft/runtime.h DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/craft)
+install(DIRECTORY assets configs DESTINATION ${CMAKE_INSTALL_DATADIR}/craft)
 
 if(CRAFT_BUILD_TESTS)
   enable_testing()

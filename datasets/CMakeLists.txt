@@ -1,7 +1,2 @@
-target_sources(craft_runtime PRIVATE
-  episode.cpp
-  estimator_dataset.cpp
-  hdf5_util.cpp)
-target_sources(craft PRIVATE
-  inspect_report.cpp
-  policy_dataset.cpp)
+# Episode files (HDF5) and the training samples built from them.
+craft_module(datasets DEPENDS core domain signals models estimator policy PUBLIC_LIBS craft_hdf5)

@@ -132,16 +132,6 @@ void copy_output(const signals::TactileStepOutput& out, EstimatorInput input,
 
 }  // namespace
 
-int64_t EstimatorSamples::sample_size() const {
-  return NdArray<float>::count(sample_shape);
-}
-
-std::vector<int64_t> EstimatorSamples::label_counts() const {
-  std::vector<int64_t> counts(kNumAffordances, 0);
-  for (const uint8_t l : labels) ++counts[l];
-  return counts;
-}
-
 std::vector<EstimatorEpisodeInfo> scan_estimator_episodes(const std::string& data_dir,
                                                           const std::vector<std::string>& only) {
   std::vector<EstimatorEpisodeInfo> infos;
@@ -172,13 +162,6 @@ std::vector<EstimatorEpisodeInfo> scan_estimator_episodes(const std::string& dat
   return infos;
 }
 
-int64_t complete_history_samples(const signals::TactileTransformConfig& config,
-                                 double tactile_rate_hz) {
-  const auto c = config.resolved(tactile_rate_hz);
-  return std::max(c.frame_samples() + (c.num_frames - 1) * c.frame_hop_samples(),
-                  c.history_samples());
-}
-
 int64_t first_complete_step(const EstimatorEpisodeInfo& info,
                             const signals::TactileTransformConfig& config) {
   // Resolving with the path first names the episode when its rate conflicts with the config.
@@ -186,15 +169,6 @@ int64_t first_complete_step(const EstimatorEpisodeInfo& info,
   const int64_t need = complete_history_samples(config, info.tactile_rate_hz);
   const auto it = std::lower_bound(info.step_ends.begin(), info.step_ends.end(), need);
   return static_cast<int64_t>(it - info.step_ends.begin());
-}
-
-std::vector<int64_t> estimator_sample_shape(const signals::TactileTransformConfig& config,
-                                            double tactile_rate_hz, EstimatorInput input) {
-  const auto c = config.resolved(tactile_rate_hz);
-  if (input == EstimatorInput::kScalograms) {
-    return {c.scalogram_channels(), c.image_height, c.image_width};
-  }
-  return {kTactileSensors * signals::kTactileBands, c.history_samples()};
 }
 
 EstimatorSamples build_estimator_samples(const std::vector<EstimatorEpisodeInfo>& infos,

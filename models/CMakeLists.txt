@@ -1,8 +1,2 @@
-# Torch modules, one per header/source pair.
-target_sources(craft_runtime PRIVATE
-  act.cpp
-  act_options.cpp
-  cwt_cnn.cpp
-  resnet18.cpp
-  seq_mlp.cpp
-  state_dict.cpp)
+# Torch modules, one per header/source pair, and the checkpoint and named-tensor files.
+craft_module(models DEPENDS core)

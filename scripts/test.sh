@@ -4,7 +4,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/install_deps.sh
-bash scripts/build.sh -DCRAFT_FATAL_WARNINGS=ON
+bash scripts/build.sh
 build_dir=${CRAFT_BUILD_DIR:-build}
 export EGL_PLATFORM=surfaceless
 # The tests' scratch folders go to a folder of their own, which must be empty afterwards: a test

@@ -10,6 +10,8 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "core/text.h"
+
 namespace craft::test {
 
 TempDir::TempDir(const std::string& tag) {
@@ -94,6 +96,15 @@ bool python_has(const std::string& modules) {
   std::istringstream in(modules);
   for (std::string m; in >> m;) imports += "import " + m + ";";
   return run_command("/usr/bin/python3 -c '" + imports + "'").exit_code == 0;
+}
+
+std::string python_missing(const std::string& modules) {
+  std::string packages;
+  for (const std::string& m : split(modules, ' ')) {
+    if (!m.empty()) packages += (packages.empty() ? "python3-" : ", python3-") + m;
+  }
+  return std::string(CRAFT_TEST_PYTHON) + " lacks " + modules + " (Debian's " + packages +
+         "; bash scripts/install_deps.sh installs them)";
 }
 
 }  // namespace craft::test

@@ -2,8 +2,12 @@
 // Shared test helpers: temporary folders, running the built `craft` binary, and small valid
 // episodes to start fixtures from.
 
-#include <string>
+#include <gtest/gtest.h>
 
+#include <string>
+#include <vector>
+
+#include "core/error.h"
 #include "datasets/episode.h"
 
 namespace craft::test {
@@ -42,5 +46,29 @@ Episode make_episode(int64_t steps = 20, double tactile_rate_hz = 1000.0, bool w
 
 /// Whether /usr/bin/python3 can import every module in `modules` ("numpy scipy").
 bool python_has(const std::string& modules);
+
+/// "/usr/bin/python3 lacks X (Debian's python3-X; scripts/install_deps.sh installs it)".
+std::string python_missing(const std::string& modules);
+
+/// Every test that needs Debian's python3 starts with this: it is skipped, naming what to
+/// install, unless /usr/bin/python3 imports every module of `modules` ("numpy scipy").
+#define CRAFT_REQUIRE_PYTHON(modules)                       \
+  if (!::craft::test::python_has(modules)) {                \
+    GTEST_SKIP() << ::craft::test::python_missing(modules); \
+  }
+
+/// Runs `f`, expecting an Error whose message contains every fragment.
+template <typename F>
+void expect_error(F&& f, const std::vector<std::string>& fragments) {
+  try {
+    f();
+    ADD_FAILURE() << "no error; expected one mentioning '" << fragments.front() << "'";
+  } catch (const Error& e) {
+    for (const auto& fragment : fragments) {
+      EXPECT_NE(std::string(e.what()).find(fragment), std::string::npos)
+          << "'" << e.what() << "' lacks '" << fragment << "'";
+    }
+  }
+}
 
 }  // namespace craft::test

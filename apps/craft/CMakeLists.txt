@@ -15,4 +15,5 @@ add_executable(craft_cli
   cmd_transform.cpp)
 set_target_properties(craft_cli PROPERTIES OUTPUT_NAME craft)
 target_link_libraries(craft_cli PRIVATE craft CLI11::CLI11)
+target_compile_definitions(craft_cli PRIVATE CRAFT_VERSION="${PROJECT_VERSION}")
 craft_set_warnings(craft_cli)

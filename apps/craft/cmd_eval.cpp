@@ -8,7 +8,7 @@
 #include "core/error.h"
 #include "core/fs.h"
 #include "estimator/estimator_config.h"
-#include "estimator/estimator_run.h"
+#include "train/estimator_run.h"
 #include "train/run_folder.h"
 
 namespace craft::cli {

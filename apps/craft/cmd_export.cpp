@@ -1,16 +1,18 @@
 // craft export: a trained estimator (+ policy) as a bundle for the robot runtime.
 
+#include <algorithm>
 #include <iostream>
 
 #include "cli.h"
 #include "core/text.h"
-#include "runtime/export.h"
+#include "export/export.h"
 
 namespace craft::cli {
 
 void register_export(CLI::App& root, CommandTable& table) {
   auto options = std::make_shared<runtime::ExportOptions>();
   auto no_recovery = std::make_shared<bool>(false);
+  auto config = std::make_shared<std::string>();
   CLI::App* app = root.add_subcommand(
       "export", "Export a trained estimator and a policy as a bundle for the robot runtime");
   app->add_option("--estimator", options->estimator_run, "estimator run folder (craft train)")
@@ -31,9 +33,27 @@ void register_export(CLI::App& root, CommandTable& table) {
   app->add_option("--set", options->overrides,
                   "change an inference setting in the bundled configs: key=value, key one of " +
                       join(runtime::kExportOverridableKeys) + " (repeatable)");
+  app->add_option("--config", *config,
+                  "an export config (configs/fig3/export_*.json): the recovery switch and the "
+                  "inference settings; --no-recovery and --set override it");
   app->add_option("--out", options->out_dir, "bundle folder to create")->required();
-  table.add(app, [options, no_recovery]() {
-    options->recovery_enabled = !*no_recovery;
+  table.add(app, [options, no_recovery, config]() {
+    if (!config->empty()) {
+      // The file's settings first; a --set of the same key replaces the file's.
+      const std::vector<std::string> flags = options->overrides;
+      options->overrides.clear();
+      runtime::read_export_config(*config, *options);
+      for (const std::string& assignment : flags) {
+        const std::string key = assignment.substr(0, assignment.find('='));
+        auto& o = options->overrides;
+        o.erase(
+            std::remove_if(o.begin(), o.end(),
+                           [&](const std::string& a) { return a.substr(0, a.find('=')) == key; }),
+            o.end());
+        o.push_back(assignment);
+      }
+    }
+    if (*no_recovery) options->recovery_enabled = false;
     const Json manifest = runtime::export_bundle(*options);
     std::cout << "bundle " << options->out_dir << ": estimator "
               << manifest["models"]["estimator"]["type"].get<std::string>() << " ("

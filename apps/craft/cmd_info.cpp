@@ -6,10 +6,11 @@
 #include "cli.h"
 #include "core/compute.h"
 #include "core/config.h"
+#include "core/fs.h"
 #include "core/torch_info.h"
 #include "estimator/estimator_config.h"
-#include "estimator/estimator_run.h"
 #include "policy/policy_config.h"
+#include "train/estimator_run.h"
 
 namespace craft::cli {
 
@@ -24,7 +25,8 @@ Json environment_report() {
           {"intra_op_threads", torch_num_threads()},
           {"hardware_threads", hardware_threads()},
           {"cuda_available", cuda_available()},
-          {"default_device", resolve_device("auto")}};
+          {"default_device", resolve_device("auto")},
+          {"data_dir", data_dir()}};
 }
 
 Json model_report(const std::string& path, const std::vector<std::string>& overrides) {

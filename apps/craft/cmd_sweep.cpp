@@ -5,7 +5,7 @@
 
 #include "cli.h"
 #include "core/error.h"
-#include "estimator/sweep.h"
+#include "train/sweep.h"
 
 namespace craft::cli {
 

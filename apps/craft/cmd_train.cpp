@@ -8,8 +8,8 @@
 #include "core/error.h"
 #include "core/fs.h"
 #include "estimator/estimator_config.h"
-#include "estimator/estimator_run.h"
-#include "policy/policy_run.h"
+#include "train/estimator_run.h"
+#include "train/policy_run.h"
 #include "train/run_folder.h"
 
 namespace craft::cli {
@@ -45,10 +45,12 @@ void register_train(CLI::App& root, CommandTable& table) {
       ->capture_default_str();
   app->add_option("--init", args->init,
                   "policies: fine-tune from this run folder's last.pt (or this checkpoint "
-                  "file); the model config must match, optimizer and schedule start afresh");
+                  "file); the model config must match, optimizer and schedule start afresh "
+                  "(the config's init.from)");
   app->add_flag("--init-partial", args->init_partial,
                 "with --init: copy only the tensors whose name and shape match the config's "
-                "model (e.g. CACT(SA) to CACT(SA+RA)); run.json lists the fresh ones");
+                "model (e.g. CACT(SA) to CACT(SA+RA)); run.json lists the fresh ones "
+                "(init.partial)");
   table.add(app, [args, &table]() {
     if (args->config.empty() && !args->resume) {
       throw UsageError("--config: expected a config file (required without --resume)");
@@ -65,7 +67,17 @@ void register_train(CLI::App& root, CommandTable& table) {
                                  ? config_kind(load_json_file(run_file(args->out, kRunConfigFile)),
                                                run_file(args->out, kRunConfigFile))
                                  : config_kind(config, source);
+    if (args->resume && (!args->init.empty() || args->init_partial)) {
+      throw UsageError("--init: cannot be combined with --resume (the run's last.pt is used)");
+    }
     if (kind == "policy") {
+      if (args->init_partial && args->init.empty() &&
+          config.value("/init/from"_json_pointer, "").empty()) {
+        throw UsageError(
+            "--init-partial: expected --init (or init.from in the config), found none");
+      }
+      if (!args->init.empty()) config["init"]["from"] = args->init;
+      if (args->init_partial) config["init"]["partial"] = true;
       policy::PolicyTrainOptions options;
       options.data_dir = args->data;
       options.out_dir = args->out;
@@ -73,8 +85,6 @@ void register_train(CLI::App& root, CommandTable& table) {
       options.progress = !table.globals().quiet;
       options.cli_threads = table.globals().threads;
       options.stop_at_step = args->stop_after;
-      options.init_from = args->init;
-      options.init_partial = args->init_partial;
       std::cout << policy::train_policy_run(config, source, options).dump(2) << "\n";
       return 0;
     }

@@ -7,8 +7,8 @@
 #include "cli.h"
 #include "core/config.h"
 #include "datasets/episode.h"
-#include "signals/render.h"
 #include "signals/tactile.h"
+#include "viz/transform_render.h"
 
 namespace craft::cli {
 

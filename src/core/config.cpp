@@ -280,4 +280,54 @@ Json to_json(const TrainConfig& c) {
           {"seed", c.seed}};
 }
 
+namespace {
+
+const char* const kTrainerKeys[] = {"schedule", "warmup_steps", "save_every"};
+
+}  // namespace
+
+void TrainerConfig::validate(const std::string& source) const {
+  base.validate(source);
+  if (schedule != "constant" && schedule != "cosine") {
+    config_value_error(source, "train.schedule", "one of constant, cosine", "'" + schedule + "'");
+  }
+  if (warmup_steps < 0) {
+    config_value_error(source, "train.warmup_steps", ">= 0", std::to_string(warmup_steps));
+  }
+  if (save_every < 0)
+    config_value_error(source, "train.save_every", ">= 0", std::to_string(save_every));
+}
+
+TrainerConfig trainer_config_from_json(const Json& train, const std::string& source) {
+  // TrainConfig's parser refuses keys it does not know, so the trainer's own keys are taken
+  // out first and read by a second JsonFields.
+  Json base = train.is_null() ? Json::object() : train;
+  Json extra = Json::object();
+  if (base.is_object()) {
+    for (const char* key : kTrainerKeys) {
+      if (base.contains(key)) {
+        extra[key] = base.at(key);
+        base.erase(key);
+      }
+    }
+  }
+  TrainerConfig config;
+  config.base = train_config_from_json(JsonFields(base, "train", source));
+  JsonFields f(extra, "train", source);
+  f.get("schedule", config.schedule);
+  f.get("warmup_steps", config.warmup_steps);
+  f.get("save_every", config.save_every);
+  f.finish();
+  config.validate(source);
+  return config;
+}
+
+Json to_json(const TrainerConfig& config) {
+  Json j = to_json(config.base);
+  j["schedule"] = config.schedule;
+  j["warmup_steps"] = config.warmup_steps;
+  j["save_every"] = config.save_every;
+  return j;
+}
+
 }  // namespace craft

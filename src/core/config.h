@@ -100,4 +100,16 @@ struct TrainConfig {
 TrainConfig train_config_from_json(JsonFields fields);
 Json to_json(const TrainConfig& config);
 
+/// TrainConfig plus the loop settings only the trainer reads.
+struct TrainerConfig {
+  TrainConfig base;
+  std::string schedule = "cosine";  ///< learning rate: "constant" or "cosine" (to 0 at the end)
+  int64_t warmup_steps = 0;         ///< linear warm-up from 0 before the schedule
+  int64_t save_every = 0;           ///< steps between last.pt saves; 0 = at each validation
+  void validate(const std::string& source = "") const;
+};
+/// Parses the "train" object: TrainConfig's keys plus schedule, warmup_steps, save_every.
+TrainerConfig trainer_config_from_json(const Json& train, const std::string& source = "");
+Json to_json(const TrainerConfig& config);
+
 }  // namespace craft

@@ -5,10 +5,12 @@
 
 #include <atomic>
 #include <cerrno>
+#include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
+#include <vector>
 
 namespace craft {
 
@@ -89,6 +91,39 @@ bool path_exists(const std::string& path) {
 }
 bool is_directory(const std::string& path) {
   return fs::is_directory(path);
+}
+
+namespace {
+
+std::string executable_dir() {
+  std::error_code error;
+  const fs::path self = fs::read_symlink("/proc/self/exe", error);
+  return error ? std::string() : self.parent_path().string();
+}
+
+}  // namespace
+
+std::string data_path(const std::string& relative) {
+  std::vector<std::string> roots;
+  if (const char* env = std::getenv("CRAFT_DATA_DIR"); env != nullptr && *env != '\0') {
+    roots.emplace_back(env);
+  }
+  if (const std::string dir = executable_dir(); !dir.empty()) {
+    roots.push_back((fs::path(dir).parent_path() / "share" / "craft").string());
+  }
+  roots.emplace_back(CRAFT_SOURCE_DIR);
+  std::string tried;
+  for (const std::string& root : roots) {
+    const std::string candidate = (fs::path(root) / relative).string();
+    if (path_exists(candidate)) return candidate;
+    tried += (tried.empty() ? "" : ", ") + candidate;
+  }
+  throw Error("CRAFT data file '" + relative + "' not found: tried " + tried +
+              " (set CRAFT_DATA_DIR to the folder that holds assets/ and configs/)");
+}
+
+std::string data_dir() {
+  return fs::path(data_path("assets/unscrew.xml")).parent_path().parent_path().string();
 }
 
 }  // namespace craft

@@ -38,4 +38,12 @@ void make_dirs(const std::string& dir);
 bool path_exists(const std::string& path);
 bool is_directory(const std::string& path);
 
+/// A file of CRAFT's data (`relative` to the data root: "assets/unscrew.xml",
+/// "configs/act_cpu.json"). Looked up in $CRAFT_DATA_DIR, then beside the running program
+/// (<prefix>/share/craft of an install), then in the source tree it was built from. Error
+/// naming every place tried when none has it.
+std::string data_path(const std::string& relative);
+/// The folder data_path finds the simulator's scene in: where CRAFT's data comes from.
+std::string data_dir();
+
 }  // namespace craft

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <sstream>
 
 #include "core/error.h"
 
@@ -85,6 +86,12 @@ std::string format_duration(double seconds) {
     std::snprintf(buffer, sizeof buffer, "%d h %02d min", minutes / 60, minutes % 60);
   }
   return buffer;
+}
+
+std::string number_text(double value) {
+  std::ostringstream out;
+  out << value;
+  return out.str();
 }
 
 }  // namespace craft

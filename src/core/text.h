@@ -24,4 +24,7 @@ std::string join(const std::vector<std::string>& items, std::string_view separat
 /// Human-readable duration: "850 ms", "12.3 s", "4 min 05 s", "1 h 02 min".
 std::string format_duration(double seconds);
 
+/// A number as a message shows it: the shortest of "%g" style, "0.02", "1e+06", "nan".
+std::string number_text(double value);
+
 }  // namespace craft

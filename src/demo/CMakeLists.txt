@@ -1,1 +1,2 @@
-target_sources(craft PRIVATE demo.cpp)
+# `craft demo`: the pipeline end to end on the simulator.
+craft_module(demo DEPENDS core domain datasets train sim export viz rollout)

@@ -10,12 +10,12 @@
 #include "core/text.h"
 #include "datasets/episode.h"
 #include "datasets/inspect_report.h"
-#include "estimator/estimator_run.h"
+#include "export/export.h"
 #include "rollout/closed_loop.h"
-#include "runtime/export.h"
-#include "signals/render.h"
 #include "sim/generate.h"
 #include "sim/sim_config.h"
+#include "train/estimator_run.h"
+#include "viz/transform_render.h"
 
 namespace craft {
 
@@ -37,10 +37,6 @@ class Stage {
   std::chrono::steady_clock::time_point start_;
 };
 
-std::string source_path(const std::string& relative) {
-  return std::string(CRAFT_SOURCE_DIR) + "/" + relative;
-}
-
 std::string percent(double fraction) {
   char buffer[16];
   std::snprintf(buffer, sizeof buffer, "%.1f%%", 100.0 * fraction);
@@ -49,7 +45,7 @@ std::string percent(double fraction) {
 
 Json train_and_evaluate(const std::string& model, const DemoOptions& options,
                         const std::string& data_dir, const std::string& run_dir) {
-  const std::string config_path = source_path("configs/estimator_" + model + ".json");
+  const std::string config_path = data_path("configs/estimator_" + model + ".json");
   const Json config = load_config(
       config_path,
       {"train.epochs=" + std::to_string(options.estimator_epochs),
@@ -112,7 +108,7 @@ Json run_demo(const DemoOptions& options) {
 
   {
     Stage stage(1, kStages, "Generate scripted demonstrations in the MuJoCo simulator");
-    sim::SimConfig config = sim::load_sim_config(source_path("configs/sim_unscrew.json"));
+    sim::SimConfig config = sim::load_sim_config(data_path("configs/sim_unscrew.json"));
     config.render = false;
     sim::GenerateOptions generate;
     generate.out_dir = data_dir;
@@ -144,7 +140,7 @@ Json run_demo(const DemoOptions& options) {
       }
     }
     const Episode episode = read_episode(failure_file);
-    const Json estimator = load_json_file(source_path("configs/estimator_cwt_cnn.json"));
+    const Json estimator = load_json_file(data_path("configs/estimator_cwt_cnn.json"));
     const signals::TactileTransformConfig transform = signals::tactile_transform_config_from_json(
         JsonFields(estimator["signals"], "signals", "configs/estimator_cwt_cnn.json"));
     const auto report = signals::render_transform(episode, transform, pictures_dir);
@@ -185,7 +181,7 @@ Json run_demo(const DemoOptions& options) {
     Stage stage(6, kStages,
                 "Closed-loop rollouts through the runtime, both torques, with and without "
                 "recovery");
-    const sim::SimConfig config = sim::load_sim_config(source_path("configs/sim_unscrew.json"));
+    const sim::SimConfig config = sim::load_sim_config(data_path("configs/sim_unscrew.json"));
     Json rollouts = Json::object();
     std::vector<std::string> rows;
     for (const bool recovery : {true, false}) {

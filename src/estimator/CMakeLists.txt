@@ -1,7 +1,2 @@
-target_sources(craft_runtime PRIVATE
-  estimator_config.cpp
-  estimator_model.cpp
-  online_filter.cpp)
-target_sources(craft PRIVATE
-  estimator_run.cpp
-  sweep.cpp)
+# The affordance estimator at inference: its config, input, network loading and online filter.
+craft_module(estimator DEPENDS core domain signals models)

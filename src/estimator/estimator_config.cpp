@@ -100,6 +100,7 @@ EstimatorConfig estimator_config_from_json(const Json& config, const std::string
   std::string kind_read;
   f.get("kind", kind_read);
   EstimatorConfig c;
+  f.get("description", c.description);
   c.model = estimator_model_config_from_json(f.object("model"));
   c.signals = signals::tactile_transform_config_from_json(f.object("signals"));
   c.data = estimator_data_config_from_json(f.object("data"));
@@ -111,10 +112,12 @@ EstimatorConfig estimator_config_from_json(const Json& config, const std::string
 }
 
 Json to_json(const EstimatorConfig& c) {
-  return {{"kind", "estimator"},           {"model", to_json(c.model)},
-          {"signals", to_json(c.signals)}, {"data", to_json(c.data)},
-          {"train", to_json(c.train)},     {"compute", to_json(c.compute)},
-          {"online", to_json(c.online)}};
+  Json j = {{"kind", "estimator"},           {"model", to_json(c.model)},
+            {"signals", to_json(c.signals)}, {"data", to_json(c.data)},
+            {"train", to_json(c.train)},     {"compute", to_json(c.compute)},
+            {"online", to_json(c.online)}};
+  if (!c.description.empty()) j["description"] = c.description;
+  return j;
 }
 
 }  // namespace craft

@@ -9,7 +9,6 @@
 #include "core/config.h"
 #include "estimator/online_filter.h"
 #include "signals/tactile.h"
-#include "train/trainer.h"
 
 namespace craft {
 
@@ -45,6 +44,7 @@ EstimatorDataConfig estimator_data_config_from_json(JsonFields fields);
 Json to_json(const EstimatorDataConfig& config);
 
 struct EstimatorConfig {
+  std::string description;  ///< free text, kept as read
   EstimatorModelConfig model;
   signals::TactileTransformConfig signals;
   EstimatorDataConfig data;

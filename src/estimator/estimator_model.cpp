@@ -3,10 +3,10 @@
 #include <torch/torch.h>
 
 #include "core/fs.h"
+#include "domain/run_files.h"
+#include "models/checkpoint.h"
 #include "models/cwt_cnn.h"
 #include "models/seq_mlp.h"
-#include "train/run_folder.h"
-#include "train/trainer.h"
 
 namespace craft {
 

@@ -11,8 +11,8 @@
 #include <string>
 #include <vector>
 
-#include "datasets/estimator_dataset.h"
 #include "estimator/estimator_config.h"
+#include "estimator/estimator_input.h"
 #include "estimator/online_filter.h"
 #include "signals/tactile.h"
 

@@ -10,7 +10,7 @@
 #include <vector>
 
 #include "core/config.h"
-#include "datasets/episode.h"
+#include "domain/episode.h"
 
 namespace craft {
 

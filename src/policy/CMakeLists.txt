@@ -1,5 +1,2 @@
-target_sources(craft_runtime PRIVATE
-  act_policy.cpp
-  normalization.cpp
-  policy_config.cpp)
-target_sources(craft PRIVATE policy_run.cpp)
+# The ACT/CACT policy wrapper over models/act: config, normalization, chunk queue, prefetch.
+craft_module(policy DEPENDS core domain signals models estimator PRIVATE_LIBS craft_opencv)

@@ -4,8 +4,8 @@
 
 #include "estimator/online_filter.h"
 #include "models/act.h"
+#include "models/checkpoint.h"
 #include "signals/tactile.h"
-#include "train/trainer.h"
 
 namespace craft::policy {
 
@@ -98,6 +98,9 @@ void PolicyDataConfig::validate(const std::string& source) const {
     config_value_error(source, "data.val_fraction", "in [0, 1)", std::to_string(val_fraction));
   }
   if (cache_mb < 0) config_value_error(source, "data.cache_mb", ">= 0", std::to_string(cache_mb));
+  if (max_val_samples <= 0) {
+    config_value_error(source, "data.max_val_samples", "> 0", std::to_string(max_val_samples));
+  }
   signals::tactile_transform_config_from_json(JsonFields(tactile, "data.tactile", source))
       .validate(source);
   if (affordance_from != "labels" && affordance_from != "estimator") {
@@ -123,6 +126,7 @@ PolicyDataConfig policy_data_config_from_json(JsonFields f) {
   f.get("affordance_from", c.affordance_from);
   f.get("estimator", c.estimator);
   if (f.has("estimator_online")) c.estimator_online = f.raw("estimator_online");
+  f.get("max_val_samples", c.max_val_samples);
   f.finish();
   return c;
 }
@@ -134,7 +138,28 @@ Json to_json(const PolicyDataConfig& c) {
           {"tactile", c.tactile},
           {"affordance_from", c.affordance_from},
           {"estimator", c.estimator},
-          {"estimator_online", c.estimator_online}};
+          {"estimator_online", c.estimator_online},
+          {"max_val_samples", c.max_val_samples}};
+}
+
+void PolicyInitConfig::validate(const std::string& source) const {
+  if (partial && from.empty()) {
+    config_value_error(source, "init.partial", "init.from naming a run folder or checkpoint",
+                       "true with no init.from");
+  }
+}
+
+PolicyInitConfig policy_init_config_from_json(JsonFields fields) {
+  PolicyInitConfig c;
+  fields.get("from", c.from);
+  fields.get("partial", c.partial);
+  fields.finish();
+  c.validate(fields.source());
+  return c;
+}
+
+Json to_json(const PolicyInitConfig& c) {
+  return {{"from", c.from}, {"partial", c.partial}};
 }
 
 PolicyRunConfig policy_run_config_from_json(const Json& config, const std::string& source) {
@@ -157,6 +182,7 @@ PolicyRunConfig policy_run_config_from_json(const Json& config, const std::strin
   }
   const Json& train = f.raw("train");
   c.train = to_json(trainer_config_from_json(train.is_null() ? Json::object() : train, source));
+  c.init = policy_init_config_from_json(f.object("init"));
   c.compute = compute_config_from_json(f.object("compute"));
   c.compute.validate(source);
   f.finish();
@@ -164,13 +190,16 @@ PolicyRunConfig policy_run_config_from_json(const Json& config, const std::strin
 }
 
 Json to_json(const PolicyRunConfig& c) {
-  return {{"kind", "policy"},
-          {"description", c.description},
-          {"model", models::to_json(c.model)},
-          {"policy", to_json(c.policy)},
-          {"data", to_json(c.data)},
-          {"train", c.train},
-          {"compute", to_json(c.compute)}};
+  Json j = {{"kind", "policy"},
+            {"description", c.description},
+            {"model", models::to_json(c.model)},
+            {"policy", to_json(c.policy)},
+            {"data", to_json(c.data)},
+            {"train", c.train},
+            {"compute", to_json(c.compute)}};
+  // Only when set: the configs of runs trained from scratch read as before.
+  if (!c.init.from.empty()) j["init"] = to_json(c.init);
+  return j;
 }
 
 Json policy_parameter_report(const Json& config) {

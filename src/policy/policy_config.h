@@ -72,17 +72,35 @@ struct PolicyDataConfig {
   /// Filter settings over the estimator run's own ({"ema_alpha", "duration_ms"}); match the
   /// bundle's `craft export --set online.*`.
   Json estimator_online = Json::object();
+  /// Validation passes score at most this many held-out frames, evenly spaced.
+  int64_t max_val_samples = 512;
   bool affordance_from_estimator() const { return affordance_from == "estimator"; }
   void validate(const std::string& source = "") const;
 };
 PolicyDataConfig policy_data_config_from_json(JsonFields fields);
 Json to_json(const PolicyDataConfig& config);
 
+/// Where a policy run's weights start ("init"): fresh, or another run's (fine-tuning, or a warm
+/// start across model configs). The optimizer, schedule and step start afresh, and the
+/// normalisation statistics are the new run's. A resumed run takes its own last.pt instead.
+struct PolicyInitConfig {
+  /// A run folder (its last.pt) or a checkpoint file, relative to the working folder; "" =
+  /// fresh weights.
+  std::string from;
+  /// Copy only the tensors whose name and shape match the model's (a config that adds or
+  /// drops an input); the rest start fresh, and run.json's init_from lists both.
+  bool partial = false;
+  void validate(const std::string& source = "") const;
+};
+PolicyInitConfig policy_init_config_from_json(JsonFields fields);
+Json to_json(const PolicyInitConfig& config);
+
 struct PolicyRunConfig {
   std::string description;  ///< free text, kept as read
   models::ActOptions model;
   PolicyConfig policy;
   PolicyDataConfig data;
+  PolicyInitConfig init;
   Json train = Json::object();  ///< TrainerConfig (train/trainer.h) as read and validated
   ComputeConfig compute;
 };

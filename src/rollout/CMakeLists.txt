@@ -1,5 +1,3 @@
-target_sources(craft PRIVATE
-  closed_loop.cpp
-  rollout_timeline.cpp
-  rollout_video.cpp
-  success_chart.cpp)
+# Closed-loop rollouts of a bundle in the simulator, their timelines, videos and charts.
+craft_module(rollout DEPENDS core domain signals estimator runtime datasets sim viz
+  PRIVATE_LIBS craft_opencv)

@@ -1,6 +1,6 @@
 #include "runtime/mode_switch.h"
 
-#include "datasets/episode.h"
+#include "domain/episode.h"
 
 namespace craft::runtime {
 

@@ -13,8 +13,8 @@
 
 #include "core/compute.h"
 #include "core/error.h"
-#include "datasets/estimator_dataset.h"
 #include "estimator/estimator_config.h"
+#include "estimator/estimator_input.h"
 #include "estimator/estimator_model.h"
 #include "estimator/online_filter.h"
 #include "models/state_dict.h"

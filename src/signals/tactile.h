@@ -21,7 +21,7 @@
 
 #include "core/config.h"
 #include "core/ndarray.h"
-#include "datasets/episode.h"
+#include "domain/episode.h"
 
 namespace craft::signals {
 

@@ -1,4 +1,5 @@
-# The MuJoCo unscrew simulator (Debian libmujoco-dev 2.2.2) with offscreen EGL rendering.
+# The MuJoCo unscrew simulator (Debian libmujoco-dev 2.2.2) with offscreen EGL rendering, the
+# scripted expert and demonstration generation.
 find_package(mujoco REQUIRED)
 # Debian's mujoco config lists /usr/include/libqhull_r/, which the package does not install; the
 # public headers only need <mujoco/...>.
@@ -6,14 +7,5 @@ get_target_property(_mujoco_includes mujoco::mujoco INTERFACE_INCLUDE_DIRECTORIE
 list(FILTER _mujoco_includes EXCLUDE REGEX "qhull")
 set_target_properties(mujoco::mujoco PROPERTIES INTERFACE_INCLUDE_DIRECTORIES "${_mujoco_includes}")
 find_package(OpenGL REQUIRED COMPONENTS EGL OpenGL)
-target_sources(craft PRIVATE
-  driver_model.cpp
-  generate.cpp
-  mujoco_renderer.cpp
-  parallel.cpp
-  recovery.cpp
-  scripted_expert.cpp
-  sim_config.cpp
-  tactile_model.cpp
-  unscrew_sim.cpp)
-target_link_libraries(craft PRIVATE mujoco::mujoco OpenGL::EGL OpenGL::OpenGL)
+craft_module(sim DEPENDS core domain datasets
+  PUBLIC_LIBS Eigen3::Eigen PRIVATE_LIBS mujoco::mujoco OpenGL::EGL OpenGL::OpenGL)

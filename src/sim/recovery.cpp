@@ -21,7 +21,7 @@ double min_jerk(double s) {
 }  // namespace
 
 std::string default_recovery_path() {
-  return std::string(CRAFT_SOURCE_DIR) + "/assets/recovery_left_arm.json";
+  return data_path("assets/recovery_left_arm.json");
 }
 
 RecoveryTrajectory record_recovery_trajectory(const SimConfig& config) {

@@ -3,6 +3,8 @@
 #include <cmath>
 #include <sstream>
 
+#include "core/fs.h"
+
 namespace craft::sim {
 namespace {
 
@@ -113,7 +115,7 @@ int64_t SimConfig::episode_steps(TorqueCondition condition) const {
 }
 
 std::string SimConfig::scene_path() const {
-  return scene.empty() ? std::string(CRAFT_SOURCE_DIR) + "/assets/unscrew.xml" : scene;
+  return scene.empty() ? data_path("assets/unscrew.xml") : scene;
 }
 
 void SimConfig::validate(const std::string& source) const {

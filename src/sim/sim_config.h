@@ -100,17 +100,18 @@ struct SimConfig {
   double screw_yaw_jitter_deg = 30.0;
   /// The head's recess (assets/unscrew.xml, "screw_recess_*"): walls that hold the seated bit
   /// within 1.0 mm of the axis and guide a tip that lands inside their 3.9 mm mouth into the
-  /// seat, as a hex or cross recess does. Off by default: without it the head is flat, and only
-  /// the arm keeps the bit on the axis (the plant of every run in docs/results.md before the
-  /// tenth).
-  bool screw_recess = false;
+  /// seat, as a hex or cross recess does. On by default, the plant of the published results;
+  /// false gives the flat head, where only the arm keeps the bit on the axis (the plant of the
+  /// runs before the tenth in docs/lab-notebook.md).
+  bool screw_recess = true;
   /// The right pads' contact impedance (solimp 0.99 0.99 0.001 with solmix 100, so that it
   /// overrides the screw's MuJoCo default of 0.9 0.95 0.001). MuJoCo's soft friction lets a
   /// squeezed body creep under a steady load, and the lighter the body the faster: the 10 g
   /// screw sank 5 mm through the expert's 6.6 N squeeze during the carry, and a close 4 mm off
-  /// the axis let it slip out below the pads (docs/simulator.md). Off by default, so that every
-  /// run of docs/results.md before the thirteenth stays the plant it was measured on.
-  bool firm_grip = false;
+  /// the axis let it slip out below the pads (docs/simulator.md). On by default, the plant of
+  /// the published results; false gives MuJoCo's soft grip (the runs before the thirteenth in
+  /// docs/lab-notebook.md).
+  bool firm_grip = true;
   double lighting_jitter = 0.15;  ///< relative jitter of light intensity
   double texture_jitter = 0.08;   ///< relative jitter of table / fixture colours
 

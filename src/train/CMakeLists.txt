@@ -1,8 +1,3 @@
-# The trainer's configs and checkpoints are part of the runtime (bundles hold trained weights);
-# the metrics and splits of training runs are not.
-target_sources(craft_runtime PRIVATE
-  run_folder.cpp
-  trainer.cpp)
-target_sources(craft PRIVATE
-  classification.cpp
-  split.cpp)
+# Training runs: the optimisation loop, run folders, splits, metrics, the estimator and policy
+# runs and the estimator sweeps.
+craft_module(train DEPENDS core domain models estimator policy datasets PRIVATE_LIBS craft_opencv)

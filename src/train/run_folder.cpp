@@ -56,10 +56,6 @@ RunStart open_run(const std::string& out_dir, bool resume) {
   return run;
 }
 
-std::string run_file(const std::string& dir, const std::string& name) {
-  return dir.empty() || dir.back() == '/' ? dir + name : dir + "/" + name;
-}
-
 std::string prepare_run_folder(const std::string& dir, bool resume) {
   if (dir.empty()) throw UsageError("--out: expected a run folder, found an empty path");
   if (resume) {

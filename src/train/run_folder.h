@@ -7,23 +7,14 @@
 #include <vector>
 
 #include "core/config.h"
+#include "domain/run_files.h"
 
 namespace craft {
-
-inline constexpr const char* kRunConfigFile = "config.json";
-inline constexpr const char* kRunInfoFile = "run.json";
-inline constexpr const char* kRunSplitFile = "split.json";
-inline constexpr const char* kRunMetricsFile = "metrics.jsonl";
-inline constexpr const char* kRunLastCheckpoint = "last.pt";
-inline constexpr const char* kRunBestCheckpoint = "best.pt";
 
 /// Creates `dir` for a new run, or checks it for a resumed one. A new run refuses an
 /// existing non-empty folder (Error suggesting --resume); a resumed one needs config.json
 /// and last.pt there. Returns the folder path.
 std::string prepare_run_folder(const std::string& dir, bool resume);
-
-/// "<dir>/<name>".
-std::string run_file(const std::string& dir, const std::string& name);
 
 /// The keys (dotted paths) whose values differ between two configs, sorted.
 std::vector<std::string> config_differences(const Json& a, const Json& b);

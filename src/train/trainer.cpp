@@ -19,30 +19,6 @@ namespace craft {
 
 namespace {
 
-const char* const kTrainerKeys[] = {"schedule", "warmup_steps", "save_every"};
-
-using ShapeMap = std::map<std::string, std::vector<int64_t>>;
-
-ShapeMap state_shapes(const torch::nn::Module& module) {
-  ShapeMap shapes;
-  for (const auto& p : module.named_parameters()) shapes[p.key()] = p.value().sizes().vec();
-  for (const auto& b : module.named_buffers()) shapes[b.key()] = b.value().sizes().vec();
-  return shapes;
-}
-
-// torch::load accepts a tensor of another shape without a word, so compare after loading.
-void check_shapes(const ShapeMap& before, const torch::nn::Module& module,
-                  const std::string& path) {
-  for (const auto& [name, shape] : state_shapes(module)) {
-    const auto it = before.find(name);
-    if (it != before.end() && it->second != shape) {
-      throw Error(path + ": tensor '" + name + "': expected shape " + shape_string(it->second) +
-                  " (from the config), found " + shape_string(shape) +
-                  " (the checkpoint was trained with another model config)");
-    }
-  }
-}
-
 // A fresh generator per epoch: shuffling needs no saved state, so a resume mid-epoch sees
 // the same order as an uninterrupted run.
 torch::Tensor epoch_permutation(uint64_t seed, int64_t epoch, int64_t n) {
@@ -122,33 +98,6 @@ void save_checkpoint(const std::string& path, torch::nn::Module& module,
   out.commit();
 }
 
-torch::serialize::InputArchive open_checkpoint(const std::string& path,
-                                               const torch::Device& device) {
-  if (!path_exists(path)) throw Error(path + ": checkpoint not found");
-  torch::serialize::InputArchive archive;
-  try {
-    archive.load_from(path, device);
-  } catch (const c10::Error& e) {
-    throw Error(path + ": expected a CRAFT checkpoint, found an unreadable file (" +
-                std::string(e.what_without_backtrace()) + ")");
-  }
-  return archive;
-}
-
-void load_model_part(torch::serialize::InputArchive& archive, torch::nn::Module& module,
-                     const std::string& path) {
-  const ShapeMap before = state_shapes(module);
-  torch::serialize::InputArchive model_archive;
-  try {
-    archive.read("model", model_archive);
-    module.load(model_archive);
-  } catch (const c10::Error& e) {
-    throw Error(path + ": model tensors do not match the config (" +
-                std::string(e.what_without_backtrace()) + ")");
-  }
-  check_shapes(before, module, path);
-}
-
 // AdamW groups from the task's, checking that they cover every trainable parameter once:
 // a parameter left out would silently never train.
 std::vector<torch::optim::OptimizerParamGroup> optimizer_groups(TrainTask& task,
@@ -179,50 +128,6 @@ std::vector<torch::optim::OptimizerParamGroup> optimizer_groups(TrainTask& task,
 
 std::vector<ParameterGroup> TrainTask::parameter_groups() {
   return {ParameterGroup{module().parameters(), -1.0}};
-}
-
-void TrainerConfig::validate(const std::string& source) const {
-  base.validate(source);
-  if (schedule != "constant" && schedule != "cosine") {
-    config_value_error(source, "train.schedule", "one of constant, cosine", "'" + schedule + "'");
-  }
-  if (warmup_steps < 0) {
-    config_value_error(source, "train.warmup_steps", ">= 0", std::to_string(warmup_steps));
-  }
-  if (save_every < 0)
-    config_value_error(source, "train.save_every", ">= 0", std::to_string(save_every));
-}
-
-TrainerConfig trainer_config_from_json(const Json& train, const std::string& source) {
-  // TrainConfig's parser refuses keys it does not know, so the trainer's own keys are taken
-  // out first and read by a second JsonFields.
-  Json base = train.is_null() ? Json::object() : train;
-  Json extra = Json::object();
-  if (base.is_object()) {
-    for (const char* key : kTrainerKeys) {
-      if (base.contains(key)) {
-        extra[key] = base.at(key);
-        base.erase(key);
-      }
-    }
-  }
-  TrainerConfig config;
-  config.base = train_config_from_json(JsonFields(base, "train", source));
-  JsonFields f(extra, "train", source);
-  f.get("schedule", config.schedule);
-  f.get("warmup_steps", config.warmup_steps);
-  f.get("save_every", config.save_every);
-  f.finish();
-  config.validate(source);
-  return config;
-}
-
-Json to_json(const TrainerConfig& config) {
-  Json j = to_json(config.base);
-  j["schedule"] = config.schedule;
-  j["warmup_steps"] = config.warmup_steps;
-  j["save_every"] = config.save_every;
-  return j;
 }
 
 TrainSummary run_training(TrainTask& task, const TrainerConfig& config,
@@ -393,117 +298,6 @@ TrainSummary run_training(TrainTask& task, const TrainerConfig& config,
   summary.finished = state.step >= total;
   summary.train_time_s = state.elapsed_s;
   return summary;
-}
-
-namespace {
-
-// A checkpoint loads onto the device the module already lives on.
-torch::serialize::InputArchive open_checkpoint_for(const torch::nn::Module& module,
-                                                   const std::string& path) {
-  torch::Device device(torch::kCPU);
-  const auto parameters = module.parameters();
-  if (!parameters.empty()) device = parameters.front().device();
-  return open_checkpoint(path, device);
-}
-
-int64_t checkpoint_step(torch::serialize::InputArchive& archive) {
-  c10::IValue meta;
-  archive.read("meta", meta);
-  return Json::parse(meta.toStringRef()).at("step").get<int64_t>();
-}
-
-}  // namespace
-
-int64_t load_checkpoint_weights(torch::nn::Module& module, const std::string& path) {
-  auto archive = open_checkpoint_for(module, path);
-  load_model_part(archive, module, path);
-  return checkpoint_step(archive);
-}
-
-namespace {
-
-// Module::save nests one archive per submodule, so a dotted name is a path through them.
-void collect_archive_tensors(torch::serialize::InputArchive& archive, const std::string& prefix,
-                             std::map<std::string, torch::Tensor>& out) {
-  for (const std::string& key : archive.keys()) {
-    torch::serialize::InputArchive child;
-    if (archive.try_read(key, child)) {
-      collect_archive_tensors(child, prefix + key + ".", out);
-      continue;
-    }
-    torch::Tensor tensor;
-    if (archive.try_read(key, tensor)) out[prefix + key] = tensor;
-  }
-}
-
-// A token table that gained rows at its end (ACT's additional_pos_embed when the affordance
-// token is appended) keeps the positions it learned for the tokens it had.
-bool grows_along_rows(const torch::Tensor& stored, const torch::Tensor& target) {
-  if (stored.dim() != target.dim() || stored.dim() == 0) return false;
-  if (stored.size(0) >= target.size(0)) return false;
-  for (int64_t d = 1; d < stored.dim(); ++d) {
-    if (stored.size(d) != target.size(d)) return false;
-  }
-  return true;
-}
-
-}  // namespace
-
-PartialLoadReport load_matching_checkpoint_weights(torch::nn::Module& module,
-                                                   const std::string& path) {
-  auto archive = open_checkpoint_for(module, path);
-  torch::serialize::InputArchive model_archive;
-  std::map<std::string, torch::Tensor> stored;
-  try {
-    archive.read("model", model_archive);
-    collect_archive_tensors(model_archive, "", stored);
-  } catch (const c10::Error& e) {
-    throw Error(path + ": expected a model part in the checkpoint, found none readable (" +
-                std::string(e.what_without_backtrace()) + ")");
-  }
-  PartialLoadReport report;
-  std::map<std::string, torch::Tensor> targets;
-  for (const auto& p : module.named_parameters()) targets[p.key()] = p.value();
-  for (const auto& b : module.named_buffers()) targets[b.key()] = b.value();
-  torch::NoGradGuard no_grad;
-  for (auto& [name, target] : targets) {
-    const auto it = stored.find(name);
-    if (it != stored.end() && it->second.sizes() == target.sizes()) {
-      target.copy_(it->second);
-      report.loaded.push_back(name);
-    } else if (it != stored.end() && grows_along_rows(it->second, target)) {
-      target.narrow(0, 0, it->second.size(0)).copy_(it->second);
-      report.grown.push_back(name);
-    } else {
-      report.fresh.push_back(name);
-    }
-  }
-  for (const auto& [name, tensor] : stored) {
-    if (targets.count(name) == 0) report.unused.push_back(name);
-  }
-  report.step = checkpoint_step(archive);
-  return report;
-}
-
-int64_t count_parameters(const torch::nn::Module& module) {
-  int64_t count = 0;
-  for (const auto& p : module.parameters()) {
-    if (p.requires_grad()) count += p.numel();
-  }
-  return count;
-}
-
-Json parameter_report(const torch::nn::Module& module) {
-  Json modules = Json::object();
-  for (const auto& child : module.named_children()) {
-    modules[child.key()] = count_parameters(*child.value());
-  }
-  int64_t own = 0;
-  for (const auto& p : module.named_parameters(/*recurse=*/false)) {
-    if (p.value().requires_grad()) own += p.value().numel();
-  }
-  if (own > 0) modules["(own)"] = own;
-  return {{"num_params", count_parameters(module)}, {"modules", modules}};
 }
 
 }  // namespace craft

@@ -17,20 +17,9 @@
 #include <vector>
 
 #include "core/config.h"
+#include "models/checkpoint.h"
 
 namespace craft {
-
-/// TrainConfig (core/config.h) plus the loop settings only the trainer reads.
-struct TrainerConfig {
-  TrainConfig base;
-  std::string schedule = "cosine";  ///< learning rate: "constant" or "cosine" (to 0 at the end)
-  int64_t warmup_steps = 0;         ///< linear warm-up from 0 before the schedule
-  int64_t save_every = 0;           ///< steps between last.pt saves; 0 = at each validation
-  void validate(const std::string& source = "") const;
-};
-/// Parses the "train" object: TrainConfig's keys plus schedule, warmup_steps, save_every.
-TrainerConfig trainer_config_from_json(const Json& train, const std::string& source = "");
-Json to_json(const TrainerConfig& config);
 
 /// One validation pass. `score` picks best.pt (higher is better).
 struct Validation {
@@ -90,34 +79,5 @@ struct TrainSummary {
 /// match the module.
 TrainSummary run_training(TrainTask& task, const TrainerConfig& config,
                           const TrainerOptions& options);
-
-/// Loads the model part of a checkpoint written by run_training into `module`, checking
-/// every parameter's and buffer's shape. Returns the checkpoint's step.
-int64_t load_checkpoint_weights(torch::nn::Module& module, const std::string& path);
-
-/// What load_matching_checkpoint_weights took from a checkpoint; tensor names as
-/// named_parameters() / named_buffers() spell them.
-struct PartialLoadReport {
-  int64_t step = 0;  ///< the checkpoint's step
-  std::vector<std::string> loaded;
-  /// Longer along the first dimension than in the checkpoint, the rest the same: the leading
-  /// rows are copied, the new ones (appended tokens) keep their fresh initialisation.
-  std::vector<std::string> grown;
-  /// In the module but absent from the checkpoint, or of another shape there: these keep
-  /// their fresh initialisation.
-  std::vector<std::string> fresh;
-  std::vector<std::string> unused;  ///< in the checkpoint, not in the module
-};
-
-/// Warm start across model configs (a model that adds an input, or drops one): copies each
-/// checkpoint tensor whose name and shape match the module's, and the leading rows of one
-/// that grew along its first dimension; leaves the rest as they are.
-PartialLoadReport load_matching_checkpoint_weights(torch::nn::Module& module,
-                                                   const std::string& path);
-
-/// Trainable parameter count.
-int64_t count_parameters(const torch::nn::Module& module);
-/// {"num_params", "modules": {child name: trainable count}}.
-Json parameter_report(const torch::nn::Module& module);
 
 }  // namespace craft

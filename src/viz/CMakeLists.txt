@@ -1,1 +1,2 @@
-target_sources(craft PRIVATE plot.cpp)
+# Pictures: plots, and the transform's SA maps, scalograms and timelines.
+craft_module(viz DEPENDS core domain signals PRIVATE_LIBS craft_opencv)

@@ -7,7 +7,7 @@
 #include <string>
 #include <vector>
 
-#include "datasets/episode.h"
+#include "domain/episode.h"
 #include "signals/tactile.h"
 
 namespace craft::viz {

@@ -1,2 +1,6 @@
-craft_add_test(test_cli SOURCES test_cli.cpp LABELS unit)
-craft_add_test(test_demo SOURCES test_demo.cpp LABELS slow sim TIMEOUT 1200)
+craft_add_test(test_cli SOURCES test_cli.cpp LABELS unit COST 12)
+
+craft_add_test(test_install SOURCES test_install.cpp LABELS slow sim TIMEOUT 900 COST 30)
+target_compile_definitions(test_install PRIVATE CRAFT_CMAKE_COMMAND="${CMAKE_COMMAND}"
+                                                CRAFT_BUILD_DIR="${CMAKE_BINARY_DIR}")
+add_dependencies(test_install craft_runtime_replay)

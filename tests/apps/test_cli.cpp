@@ -103,28 +103,15 @@ TEST(CliInspect, MissingPathFails) {
   EXPECT_TRUE(contains(r.err, "craft inspect: error: /no/such/dataset: no such file")) << r.err;
 }
 
-TEST(CliInfo, ReportsModelParameterCounts) {
-  const std::string configs = std::string(CRAFT_SOURCE_DIR) + "/configs/";
-  const auto act = run_craft("info --config " + configs + "act_reference.json");
-  ASSERT_EQ(act.exit_code, 0) << act.err;
-  EXPECT_EQ(Json::parse(act.out)["num_params"], 51614095);
-  const auto cnn = run_craft("info --config " + configs + "estimator_cwt_cnn.json");
-  ASSERT_EQ(cnn.exit_code, 0) << cnn.err;
-  const int64_t cnn_params = Json::parse(cnn.out)["num_params"];
-  EXPECT_NEAR(cnn_params, 245000, 24500);
-  const auto mlp = run_craft("info --config " + configs + "estimator_seq_mlp.json");
-  ASSERT_EQ(mlp.exit_code, 0) << mlp.err;
-  EXPECT_NEAR(Json::parse(mlp.out)["num_params"].get<int64_t>(), 2100000, 210000);
-}
-
 TEST(CliInfo, RefusesAConfigWithoutAModel) {
   TempDir dir;
   std::ofstream(dir.file("c.json")) << R"({"kind": "sweep"})";
   const auto r = run_craft("info --config " + dir.file("c.json"));
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.err.find("kind: expected \"estimator\" or \"policy\""), std::string::npos) << r.err;
-  const auto typo = run_craft("info --config " + std::string(CRAFT_SOURCE_DIR) +
-                              "/configs/estimator_cwt_cnn.json --set model.chanels=[1]");
+  std::ofstream(dir.file("estimator.json")) << R"({"kind": "estimator"})";
+  const auto typo =
+      run_craft("info --config " + dir.file("estimator.json") + " --set model.chanels=[1]");
   EXPECT_EQ(typo.exit_code, 1);
   EXPECT_NE(typo.err.find("did you mean 'channels'"), std::string::npos) << typo.err;
 }

@@ -15,9 +15,7 @@ using test::TempDir;
 
 class EpisodePython : public ::testing::Test {
  protected:
-  void SetUp() override {
-    if (!test::python_has("numpy h5py")) GTEST_SKIP() << "/usr/bin/python3 lacks numpy/h5py";
-  }
+  void SetUp() override { CRAFT_REQUIRE_PYTHON("numpy h5py"); }
   test::CommandResult python(const TempDir& dir, const std::string& script) {
     const std::string path = dir.file("script.py");
     std::ofstream(path) << script;

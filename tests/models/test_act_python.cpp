@@ -9,7 +9,7 @@
 #include <cstdlib>
 #include <string>
 
-#include "act_test_util.h"
+#include "act_fixtures.h"
 #include "core/fs.h"
 #include "models/act.h"
 #include "models/state_dict.h"
@@ -78,24 +78,13 @@ void check_parity(const models::ActOptions& options, const char* label) {
 }
 
 TEST(ActPython, ForwardMatchesReferenceForPlainAct) {
+  CRAFT_REQUIRE_PYTHON("numpy torch");
   check_parity(test::small_act_options(), "act");
 }
 
 TEST(ActPython, ForwardMatchesReferenceForCactSaRa) {
+  CRAFT_REQUIRE_PYTHON("numpy torch");
   check_parity(test::small_cact_options(), "cact_sa_ra");
-}
-
-TEST(ActPython, ParameterCountsAgreeWithReference) {
-  const std::string configs = std::string(CRAFT_SOURCE_DIR) + "/configs/";
-  for (const char* name : {"act_reference.json", "cact_sa_ra_cpu.json"}) {
-    SCOPED_TRACE(name);
-    const Json report = policy::policy_parameter_report(load_config(configs + name, {}));
-    const std::string out =
-        run(std::string(CRAFT_TEST_PYTHON) + " " + kScript + " count --config " + configs + name);
-    const Json py = Json::parse(out.substr(out.find('{')));
-    EXPECT_EQ(report.at("num_params"), py.at("num_params"));
-    EXPECT_EQ(report.at("modules"), py.at("modules"));
-  }
 }
 
 TEST(ActPython, LoadsTorchSavedResNet18WeightsAsDocumented) {

@@ -1,4 +1,4 @@
-craft_add_test(test_closed_loop SOURCES test_closed_loop.cpp LABELS slow sim TIMEOUT 900)
+craft_add_test(test_closed_loop SOURCES test_closed_loop.cpp LABELS slow sim TIMEOUT 900 COST 65)
 craft_add_test(test_success_chart SOURCES test_success_chart.cpp LABELS unit)
 craft_add_test(test_rollout_video SOURCES test_rollout_video.cpp LABELS unit)
 target_link_libraries(test_rollout_video PRIVATE ${OpenCV_LIBS})

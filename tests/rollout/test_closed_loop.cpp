@@ -10,6 +10,7 @@
 #include <fstream>
 
 #include "core/config.h"
+#include "estimator_fixtures.h"
 #include "test_util.h"
 
 namespace craft {
@@ -46,7 +47,7 @@ TEST(ClosedLoop, ScriptedPolicyRecoversThroughTheRuntime) {
   const auto generated = test::run_craft("-q generate --out " + dir.file("data") +
                                          " --episodes 10 --no-images --seed 3 --workers 2");
   ASSERT_EQ(generated.exit_code, 0) << generated.err;
-  const std::string config = std::string(CRAFT_SOURCE_DIR) + "/configs/estimator_cwt_cnn.json";
+  const std::string config = test::write_paper_estimator_config(dir.file("estimator.json"));
   const auto trained = test::run_craft("-q --threads 2 train --config " + config + " --data " +
                                        dir.file("data") + " --out " + dir.file("run") +
                                        " --set train.epochs=4 --set data.windows_per_class=150");

@@ -19,6 +19,7 @@
 #include "core/fs.h"
 #include "craft/runtime.h"
 #include "estimator/estimator_config.h"
+#include "estimator_fixtures.h"
 #include "models/state_dict.h"
 #include "policy/act_policy.h"
 #include "policy/policy_config.h"
@@ -77,7 +78,7 @@ class PolicyBundle : public ::testing::Test {
       ep.torque_condition = i % 2 ? "insufficient" : "sufficient";
       write_episode(data + "/episode_" + std::to_string(i) + ".hdf5", ep);
     }
-    const std::string estimator = std::string(CRAFT_SOURCE_DIR) + "/configs/estimator_cwt_cnn.json";
+    const std::string estimator = test::write_paper_estimator_config(root_->file("estimator.json"));
     auto r = test::run_craft("-q --threads 1 train --config " + estimator + " --data " + data +
                              " --out " + root_->file("estimator") +
                              " --set train.epochs=1 --set data.windows_per_class=8");

@@ -14,9 +14,10 @@
 #include "craft/runtime.h"
 #include "estimator/estimator_config.h"
 #include "estimator/estimator_model.h"
+#include "estimator_fixtures.h"
+#include "export/export.h"
 #include "models/state_dict.h"
 #include "runtime/bundle.h"
-#include "runtime/export.h"
 #include "signals/tactile.h"
 #include "test_util.h"
 
@@ -54,7 +55,7 @@ class RuntimeBundle : public ::testing::Test {
       "joints": ["j1","j2","j3","j4","j5","j6","j7","gripper"],
       "waypoints": [[0,0,0,0,0,0,0,0.01],[0.1,0,0,0,0,0,0,0.01],[0.2,0,0,0,0,0,0,0.01],
                     [0.3,0,0,0,0,0,0,0.01]]})";
-    const std::string config = std::string(CRAFT_SOURCE_DIR) + "/configs/estimator_cwt_cnn.json";
+    const std::string config = test::write_paper_estimator_config(root_->file("estimator.json"));
     const auto train = test::run_craft("-q --threads 1 train --config " + config + " --data " +
                                        data + " --out " + root_->file("run") +
                                        " --set train.epochs=1 --set data.windows_per_class=8");
@@ -92,8 +93,20 @@ TEST_F(RuntimeBundle, ManifestDescribesEverything) {
   EXPECT_EQ(m["library_version"], CRAFT_VERSION);
 }
 
+// tests/runtime/runtime_only.cpp includes craft/runtime.h and links craft_runtime alone: the
+// robot's side of a bundle needs nothing else.
+TEST_F(RuntimeBundle, AProgramLinkedWithTheRuntimeAloneStepsTheBundle) {
+  const auto r =
+      test::run_command(std::string(CRAFT_RUNTIME_ONLY_PATH) + " " + root_->file("bundle") + " 60");
+  ASSERT_EQ(r.exit_code, 0) << r.out << r.err;
+  EXPECT_NE(
+      r.out.find("60 steps of " + root_->file("bundle") + " (estimator cwt_cnn, policy external)"),
+      std::string::npos)
+      << r.out;
+}
+
 TEST_F(RuntimeBundle, WeightsReadInPythonTorch) {
-  if (!test::python_has("torch")) GTEST_SKIP() << "no python3-torch";
+  CRAFT_REQUIRE_PYTHON("torch");
   const auto r = test::run_command(
       "/usr/bin/python3 -c \"import torch; d = torch.load('" + root_->file("bundle") +
       "/estimator/weights.pt'); print(len(d), sum(v.numel() for v in d.values()))\"");

@@ -1,5 +1,5 @@
-# craft_add_test(<name> SOURCES ... LABELS unit|slow|sim|python)
-craft_add_test(test_signals SOURCES test_signals.cpp LABELS slow)
+# craft_add_test(<name> SOURCES ... LABELS unit|slow|sim|python [TIMEOUT s] [COST s])
+craft_add_test(test_signals SOURCES test_signals.cpp LABELS slow COST 10)
 craft_add_test(test_tactile SOURCES test_tactile.cpp LABELS unit)
 craft_add_test(test_signals_python SOURCES test_signals_python.cpp LABELS python)
-craft_add_test(test_signal_cli SOURCES test_signal_cli.cpp LABELS unit)
+craft_add_test(test_signal_cli SOURCES test_signal_cli.cpp LABELS unit COST 35)

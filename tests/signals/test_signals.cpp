@@ -216,19 +216,7 @@ TEST(Cwt, BatchShapes) {
   EXPECT_THROW(cwt_magnitude(NdArray<float>({2, 2, 300}), {1000.0, 10.0, 100.0, 5, 6.0}), Error);
 }
 
-/// Runs `f`, expecting an Error whose message contains every fragment.
-template <typename F>
-void expect_error(F&& f, const std::vector<std::string>& fragments) {
-  try {
-    f();
-    ADD_FAILURE() << "no error; expected one mentioning " << fragments.front();
-  } catch (const Error& e) {
-    for (const auto& fragment : fragments) {
-      EXPECT_NE(std::string(e.what()).find(fragment), std::string::npos)
-          << "'" << e.what() << "' lacks '" << fragment << "'";
-    }
-  }
-}
+using test::expect_error;
 
 TEST(CwtErrors, NameTheSettingAndValue) {
   expect_error([] { Cwt({1000.0, 150.0, 150.0, 8, 6.0}, 1024); }, {"fmin_hz", "150"});

@@ -25,7 +25,7 @@ struct Case {
 class ScipyParity : public ::testing::TestWithParam<Case> {};
 
 TEST_P(ScipyParity, ButterSosfiltSosfiltfilt) {
-  if (!test::python_has("numpy scipy")) GTEST_SKIP() << "/usr/bin/python3 lacks numpy/scipy";
+  CRAFT_REQUIRE_PYTHON("numpy scipy");
   const Case c = GetParam();
   TempDir dir;
   std::mt19937_64 rng(42);
@@ -75,7 +75,7 @@ INSTANTIATE_TEST_SUITE_P(Bands, ScipyParity,
                                            Case{5, 1, 10, 100}));
 
 TEST(NpyPython, NumpyReadsOursAndWeReadNumpys) {
-  if (!test::python_has("numpy")) GTEST_SKIP() << "/usr/bin/python3 lacks numpy";
+  CRAFT_REQUIRE_PYTHON("numpy");
   TempDir dir;
   NdArray<float> f({3, 4});
   for (size_t i = 0; i < f.data.size(); ++i) f.data[i] = 0.25f * static_cast<float>(i);

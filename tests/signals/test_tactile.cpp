@@ -248,18 +248,7 @@ TEST(TactileTransform, ConfigJsonRoundTripsAndRefusesUnknownKeys) {
   }
 }
 
-template <typename F>
-void expect_error(F&& f, const std::vector<std::string>& fragments) {
-  try {
-    f();
-    ADD_FAILURE() << "no error; expected one mentioning " << fragments.front();
-  } catch (const Error& e) {
-    for (const auto& fragment : fragments) {
-      EXPECT_NE(std::string(e.what()).find(fragment), std::string::npos)
-          << "'" << e.what() << "' lacks '" << fragment << "'";
-    }
-  }
-}
+using test::expect_error;
 
 TEST(TactileTransformErrors, NameTheSettingAndValue) {
   auto with = [](auto edit) {

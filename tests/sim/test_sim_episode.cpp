@@ -133,8 +133,8 @@ double left_arm_gap(const NdArray<float>& a, const NdArray<float>& b, int64_t fr
 
 /// One sufficient-torque demonstration of the same seed under the default demo settings and
 /// under `changed` (applied to a copy), both checked to succeed: {default, changed}.
-std::pair<Episode, Episode> demo_pair(const std::function<void(DemoConfig&)>& changed) {
-  SimConfig base_config = fast_config(15.0);
+std::pair<Episode, Episode> demo_pair(const std::function<void(DemoConfig&)>& changed,
+                                      SimConfig base_config = fast_config(15.0)) {
   SimConfig changed_config = base_config;
   changed(changed_config.demo);
   UnscrewSim base_sim(base_config);
@@ -203,7 +203,13 @@ TEST(SimEpisode, ReleaseDwellDelaysTheLift) {
 // demo.grasp_settle_s: the right fingers close that much later, with the arm held still over
 // the head in between, and the screw still reaches the tray.
 TEST(SimEpisode, GraspSettleDelaysTheClose) {
-  const auto [quick, settled] = demo_pair([](DemoConfig& demo) { demo.grasp_settle_s = 0.3; });
+  // On the flat head and the soft grip, the plant the right arm's tracking below was measured
+  // on (on the default plant it differs by 1.1e-4 rad as the fingers start to close).
+  SimConfig soft = fast_config(15.0);
+  soft.screw_recess = false;
+  soft.firm_grip = false;
+  const auto [quick, settled] =
+      demo_pair([](DemoConfig& demo) { demo.grasp_settle_s = 0.3; }, soft);
   // The first step at which the right fingers are commanded to close.
   const auto close_step = [](const NdArray<float>& a) {
     int64_t k = 0;

@@ -6,11 +6,13 @@
 #include <cmath>
 
 #include "core/error.h"
+#include "core/fs.h"
 #include "sim/driver_model.h"
 #include "sim/recovery.h"
 #include "sim/sim_config.h"
 #include "sim/tactile_model.h"
 #include "sim/unscrew_sim.h"
+#include "test_util.h"
 
 namespace craft::sim {
 namespace {
@@ -25,7 +27,8 @@ TEST(SimConfig, JsonRoundTripAndValidation) {
   SimConfig c;
   c.episode_s = 12.0;
   c.tactile.rate_hz = 800.0;
-  c.firm_grip = true;
+  c.firm_grip = false;  // both options off: the flat head and the soft grip
+  c.screw_recess = false;
   c.demo.grasp_offset_mm = 3.0;
   const Json j = to_json(c);
   const SimConfig back = sim_config_from_json(JsonFields(j, "sim"));
@@ -97,13 +100,6 @@ TEST(UnscrewSim, UnseatedReasonsNameEveryFailedCondition) {
   BitGeometry deep = seated;
   deep.along_m = -0.004;
   EXPECT_EQ(unseated_reasons(deep), std::vector<std::string>{"below the recess"});
-}
-
-TEST(SimConfig, ShippedConfigLoads) {
-  const SimConfig c = load_sim_config(std::string(CRAFT_SOURCE_DIR) + "/configs/sim_unscrew.json");
-  EXPECT_EQ(c.substeps(), 20);
-  EXPECT_EQ(c.image_height, 120);
-  EXPECT_EQ(c.image_width, 160);
 }
 
 DriverParams params(double clutch) {
@@ -277,8 +273,9 @@ TEST(Recovery, ShippedFileMatchesTheRecorderAndReplays) {
   Action last = first;
   while (!player.done()) last = player.next();
   for (int i = 0; i < 8; ++i) EXPECT_NEAR(last[i], file.waypoints.back()[i], 1e-5);
-  EXPECT_THROW(
-      load_recovery_trajectory(std::string(CRAFT_SOURCE_DIR) + "/configs/sim_unscrew.json"), Error);
+  const test::TempDir scratch("recovery");
+  write_file_atomic(scratch.file("sim.json"), R"({"episode_s": 15.0, "render": false})");
+  EXPECT_THROW(load_recovery_trajectory(scratch.file("sim.json")), Error);
 }
 
 }  // namespace

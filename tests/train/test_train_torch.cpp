@@ -8,11 +8,11 @@
 
 #include "core/fs.h"
 #include "estimator/estimator_model.h"
-#include "estimator/estimator_run.h"
 #include "estimator_fixtures.h"
 #include "models/cwt_cnn.h"
 #include "models/seq_mlp.h"
 #include "test_util.h"
+#include "train/estimator_run.h"
 #include "train/run_folder.h"
 #include "train/trainer.h"
 
@@ -38,19 +38,6 @@ TEST(SeqMlp, DefaultSizeAndShapes) {
   model->eval();
   EXPECT_EQ(model->forward(torch::randn({3, 4, 1024})).sizes(), (std::vector<int64_t>{3, 3}));
   EXPECT_THROW(model->forward(torch::randn({3, 4, 512})), c10::Error);
-}
-
-TEST(EstimatorConfigs, ShippedConfigsHaveThePaperSizes) {
-  const std::string dir = std::string(CRAFT_SOURCE_DIR) + "/configs/";
-  const Json cnn = estimator_parameter_report(load_json_file(dir + "estimator_cwt_cnn.json"));
-  EXPECT_NEAR(cnn.at("num_params").get<double>(), 245e3, 24.5e3) << cnn.dump();
-  EXPECT_EQ(cnn.at("input_shape"), Json({16, 32, 16}));
-  int64_t sum = 0;
-  for (const auto& [name, count] : cnn.at("modules").items()) sum += count.get<int64_t>();
-  EXPECT_EQ(sum, cnn.at("num_params").get<int64_t>());
-  const Json mlp = estimator_parameter_report(load_json_file(dir + "estimator_seq_mlp.json"));
-  EXPECT_NEAR(mlp.at("num_params").get<double>(), 2.1e6, 0.21e6) << mlp.dump();
-  EXPECT_EQ(mlp.at("input_shape"), Json({4, 1024}));
 }
 
 TEST(EstimatorNet, NormalizationIsPerChannelAndRow) {

@@ -1,0 +1,293 @@
+#include "domain/episode.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "core/text.h"
+
+namespace craft {
+
+namespace {
+
+using namespace episode_paths;
+
+std::string index_text(int64_t flat, const std::vector<int64_t>& shape) {
+  std::vector<int64_t> index(shape.size());
+  for (size_t i = shape.size(); i-- > 0;) {
+    index[i] = shape[i] ? flat % shape[i] : 0;
+    flat = shape[i] ? flat / shape[i] : 0;
+  }
+  return shape_string(index);
+}
+
+/// Adds a problem for the first non-finite value, if any.
+template <typename T>
+void check_finite(const std::vector<T>& data, const std::vector<int64_t>& shape, const char* object,
+                  std::vector<EpisodeProblem>& problems) {
+  for (size_t i = 0; i < data.size(); ++i) {
+    if (!std::isfinite(static_cast<double>(data[i]))) {
+      problems.push_back({object, "finite values",
+                          number_text(static_cast<double>(data[i])) + " at " +
+                              index_text(static_cast<int64_t>(i), shape)});
+      return;
+    }
+  }
+}
+
+void check_increasing(const std::vector<double>& times, const char* object,
+                      std::vector<EpisodeProblem>& problems) {
+  for (size_t i = 1; i < times.size(); ++i) {
+    if (!(times[i] > times[i - 1])) {
+      problems.push_back({object, "strictly increasing times",
+                          number_text(times[i]) + " s at [" + std::to_string(i) + "] after " +
+                              number_text(times[i - 1]) + " s"});
+      return;
+    }
+  }
+}
+
+double median_interval(const std::vector<double>& times) {
+  std::vector<double> d;
+  for (size_t i = 1; i < times.size(); ++i) d.push_back(times[i] - times[i - 1]);
+  if (d.empty()) return 0.0;
+  std::nth_element(d.begin(), d.begin() + static_cast<long>(d.size() / 2), d.end());
+  return d[d.size() / 2];
+}
+
+/// Real sensors jitter, so a timestamped stream only has to agree with its declared rate to
+/// within 25 % (median interval).
+void check_rate_matches(const std::vector<double>& times, double rate_hz, const char* object,
+                        const char* rate_name, std::vector<EpisodeProblem>& problems) {
+  if (times.size() < 3 || !(rate_hz > 0)) return;
+  const double measured_hz = 1.0 / median_interval(times);
+  if (std::abs(measured_hz - rate_hz) > 0.25 * rate_hz) {
+    problems.push_back({object,
+                        std::string("a median rate within 25% of ") + rate_name + " = " +
+                            number_text(rate_hz) + " Hz",
+                        number_text(measured_hz) + " Hz"});
+  }
+}
+
+}  // namespace
+
+bool valid_rate_hz(double hz) {
+  return std::isfinite(hz) && hz > 0;
+}
+
+std::vector<EpisodeProblem> validate_episode(const Episode& ep,
+                                             const std::set<std::string>& broken) {
+  std::vector<EpisodeProblem> problems;
+  auto ok = [&](const char* object) { return broken.count(object) == 0; };
+
+  if (ep.craft_format != 0 && ep.craft_format != kCraftFormatVersion) {
+    problems.push_back({"attribute craft_format", "1 (or absent for a plain ACT file)",
+                        std::to_string(ep.craft_format)});
+  }
+  if (!valid_rate_hz(ep.control_rate_hz)) {
+    problems.push_back(
+        {"attribute control_rate_hz", "a positive rate in Hz", number_text(ep.control_rate_hz)});
+  }
+  if (!ep.torque_condition.empty() && ep.torque_condition != "sufficient" &&
+      ep.torque_condition != "insufficient") {
+    problems.push_back({"attribute torque_condition", "\"sufficient\" or \"insufficient\"",
+                        "\"" + ep.torque_condition + "\""});
+  }
+
+  // The step count comes from qpos's shape even when its dtype is wrong, so that the other
+  // lengths are still checked against it.
+  const bool qpos_shape_ok = ep.qpos.rank() == 2 && ep.qpos.dim(0) >= 1 && ep.qpos.dim(1) >= 1;
+  const int64_t steps = qpos_shape_ok ? ep.qpos.dim(0) : -1;
+  if (ok(kQpos)) {
+    if (!qpos_shape_ok) {
+      problems.push_back({kQpos, "float32 [T, D] with T >= 1", shape_string(ep.qpos.shape)});
+    } else {
+      check_finite(ep.qpos.data, ep.qpos.shape, kQpos, problems);
+    }
+  }
+  if (ok(kQvel)) {
+    if (ep.qvel.rank() != 2) {
+      problems.push_back({kQvel, "float32 [T, D]", shape_string(ep.qvel.shape)});
+    } else {
+      if (steps >= 0 && ep.qvel.shape != ep.qpos.shape) {
+        problems.push_back({kQvel, "the shape of /observations/qpos " + shape_string(ep.qpos.shape),
+                            shape_string(ep.qvel.shape)});
+      }
+      check_finite(ep.qvel.data, ep.qvel.shape, kQvel, problems);
+    }
+  }
+  if (ok(kAction)) {
+    if (ep.action.rank() != 2 || ep.action.dim(1) < 1) {
+      problems.push_back({kAction, "float32 [T, A]", shape_string(ep.action.shape)});
+    } else {
+      if (steps >= 0 && ep.action.dim(0) != steps) {
+        problems.push_back({kAction, std::to_string(steps) + " steps (as /observations/qpos)",
+                            std::to_string(ep.action.dim(0)) + " steps"});
+      }
+      check_finite(ep.action.data, ep.action.shape, kAction, problems);
+    }
+  }
+  for (const auto& [camera, frames] : ep.images) {
+    const std::string object = std::string(kImages) + "/" + camera;
+    if (!ok(object.c_str())) continue;
+    if (frames.rank() != 4 || frames.dim(3) != 3 || frames.dim(1) < 1 || frames.dim(2) < 1) {
+      problems.push_back({object, "uint8 [T, H, W, 3] RGB", shape_string(frames.shape)});
+    } else if (steps >= 0 && frames.dim(0) != steps) {
+      problems.push_back({object, std::to_string(steps) + " frames (as /observations/qpos)",
+                          std::to_string(frames.dim(0)) + " frames"});
+    }
+  }
+  if (ok(kLabels) && !ep.labels.empty()) {
+    if (steps >= 0 && static_cast<int64_t>(ep.labels.size()) != steps) {
+      problems.push_back({kLabels, std::to_string(steps) + " labels (as /observations/qpos)",
+                          std::to_string(ep.labels.size()) + " labels"});
+    }
+    for (size_t i = 0; i < ep.labels.size(); ++i) {
+      if (ep.labels[i] >= kNumAffordances) {
+        problems.push_back({kLabels, "labels 0 (no-contact), 1 (success) or 2 (failure)",
+                            std::to_string(ep.labels[i]) + " at [" + std::to_string(i) + "]"});
+        break;
+      }
+    }
+  }
+  if (ok(kTimes) && !ep.t.empty()) {
+    if (steps >= 0 && static_cast<int64_t>(ep.t.size()) != steps) {
+      problems.push_back({kTimes, std::to_string(steps) + " times (as /observations/qpos)",
+                          std::to_string(ep.t.size()) + " times"});
+    }
+    check_finite(ep.t, {static_cast<int64_t>(ep.t.size())}, kTimes, problems);
+    check_increasing(ep.t, kTimes, problems);
+    check_rate_matches(ep.t, ep.control_rate_hz, kTimes, "control_rate_hz", problems);
+  }
+  if (ok(kLayout) && !ep.tactile_layout_mm.empty()) {
+    if (ep.tactile_layout_mm.shape != std::vector<int64_t>{kMagnetometersPerSensor, 2}) {
+      problems.push_back(
+          {kLayout, "float32 [5, 2] (x, y in mm)", shape_string(ep.tactile_layout_mm.shape)});
+    } else {
+      check_finite(ep.tactile_layout_mm.data, ep.tactile_layout_mm.shape, kLayout, problems);
+    }
+  }
+
+  if (!ep.has_tactile()) {
+    if (ok(kTactileTimes) && !ep.tactile_t.empty()) {
+      problems.push_back({kTactileTimes, "only together with /observations/tactile",
+                          "tactile times without tactile data"});
+    }
+    return problems;
+  }
+  if (!ok(kTactile)) return problems;
+  const std::vector<int64_t> tactile_shape = {ep.tactile.dim(0), kTactileSensors,
+                                              kMagnetometersPerSensor};
+  if (ep.tactile.rank() != 3 || ep.tactile.shape != tactile_shape || ep.tactile.dim(0) < 1) {
+    problems.push_back({kTactile, "float32 [N, 2, 5] (or [N, 2, 5, 3] field vectors)",
+                        shape_string(ep.tactile.shape)});
+    return problems;
+  }
+  check_finite(ep.tactile.data, ep.tactile.shape, kTactile, problems);
+  if (!ok("attribute tactile_rate_hz")) return problems;
+  if (!valid_rate_hz(ep.tactile_rate_hz)) {
+    problems.push_back(
+        {"attribute tactile_rate_hz", "a positive rate in Hz (required with /observations/tactile)",
+         ep.tactile_rate_hz == 0.0 ? std::string("missing") : number_text(ep.tactile_rate_hz)});
+    return problems;
+  }
+  const int64_t samples = ep.tactile.dim(0);
+  if (!ep.tactile_t.empty()) {
+    if (!ok(kTactileTimes)) return problems;
+    if (static_cast<int64_t>(ep.tactile_t.size()) != samples) {
+      problems.push_back({kTactileTimes,
+                          std::to_string(samples) + " times (as /observations/tactile)",
+                          std::to_string(ep.tactile_t.size()) + " times"});
+    }
+    if (ep.t.empty() && ok(kTimes)) {
+      problems.push_back(
+          {kTimes, "control-step times alongside /observations/tactile_t", "missing"});
+    }
+    check_finite(ep.tactile_t, {static_cast<int64_t>(ep.tactile_t.size())}, kTactileTimes,
+                 problems);
+    check_increasing(ep.tactile_t, kTactileTimes, problems);
+    check_rate_matches(ep.tactile_t, ep.tactile_rate_hz, kTactileTimes, "tactile_rate_hz",
+                       problems);
+    return problems;
+  }
+  if (!valid_rate_hz(ep.control_rate_hz) || steps < 0) return problems;
+  const double ratio = ep.tactile_rate_hz / ep.control_rate_hz;
+  const double whole = std::round(ratio);
+  if (whole < 1 || std::abs(ratio - whole) > 1e-6 * ratio) {
+    problems.push_back(
+        {"attribute tactile_rate_hz",
+         "an integer multiple of control_rate_hz = " + number_text(ep.control_rate_hz) +
+             " Hz (or timestamps /observations/t and /observations/tactile_t)",
+         number_text(ep.tactile_rate_hz) + " Hz (ratio " + number_text(ratio) + ")"});
+  } else if (samples != steps * static_cast<int64_t>(whole)) {
+    problems.push_back({kTactile,
+                        std::to_string(steps * static_cast<int64_t>(whole)) + " samples (" +
+                            std::to_string(steps) + " steps x " + number_text(whole) +
+                            " samples per step)",
+                        std::to_string(samples) + " samples"});
+  }
+  return problems;
+}
+
+const char* affordance_name(int label) {
+  switch (label) {
+    case 0:
+      return "no-contact";
+    case 1:
+      return "success";
+    case 2:
+      return "failure";
+    default:
+      return "unknown";
+  }
+}
+
+const std::vector<std::string>& affordance_names() {
+  static const std::vector<std::string> names = {"no-contact", "success", "failure"};
+  return names;
+}
+
+const std::array<std::array<float, 2>, kMagnetometersPerSensor>& default_tactile_layout_mm() {
+  // A plus: centre, then -x, +x, -y, +y, 5 mm apart (a 5-chip ReSkin/AnySkin-style pad).
+  static const std::array<std::array<float, 2>, kMagnetometersPerSensor> layout = {
+      {{0.f, 0.f}, {-5.f, 0.f}, {5.f, 0.f}, {0.f, -5.f}, {0.f, 5.f}}};
+  return layout;
+}
+
+std::string format_problem(const std::string& file, const EpisodeProblem& p) {
+  return file + ": " + p.object + ": expected " + p.expected + ", found " + p.found;
+}
+
+namespace {
+
+std::string episode_error_message(const std::string& file,
+                                  const std::vector<EpisodeProblem>& problems) {
+  std::string message = file + ": " + std::to_string(problems.size()) + " problem" +
+                        (problems.size() == 1 ? "" : "s") + " in the episode file";
+  for (const auto& p : problems) message += "\n  " + format_problem(file, p);
+  return message;
+}
+
+}  // namespace
+
+EpisodeError::EpisodeError(std::string file, std::vector<EpisodeProblem> problems)
+    : Error(episode_error_message(file, problems)),
+      file_(std::move(file)),
+      problems_(std::move(problems)) {}
+
+std::vector<int64_t> tactile_step_ends(const Episode& ep) {
+  const int64_t steps = ep.num_steps();
+  std::vector<int64_t> ends(static_cast<size_t>(steps), 0);
+  if (!ep.has_tactile()) return ends;
+  if (!ep.tactile_t.empty() && !ep.t.empty()) {
+    for (int64_t k = 0; k < steps; ++k) {
+      ends[k] = std::upper_bound(ep.tactile_t.begin(), ep.tactile_t.end(), ep.t[k]) -
+                ep.tactile_t.begin();
+    }
+    return ends;
+  }
+  const auto per_step = static_cast<int64_t>(std::llround(ep.tactile_rate_hz / ep.control_rate_hz));
+  for (int64_t k = 0; k < steps; ++k) ends[k] = (k + 1) * per_step;
+  return ends;
+}
+
+}  // namespace craft

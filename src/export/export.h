@@ -1,0 +1,47 @@
+#pragma once
+// `craft export`: turns a trained estimator run (and a policy) into a runtime bundle
+// (runtime/bundle.h): manifest.json, the estimator's resolved config and weights as a named-
+// tensor file (Python's torch.load reads it as a dict), the policy's (for learned policies),
+// and the recovery trajectory.
+
+#include <string>
+#include <vector>
+
+#include "core/config.h"
+
+namespace craft::runtime {
+
+struct ExportOptions {
+  std::string estimator_run;  ///< a `craft train` estimator run folder
+  std::string checkpoint;     ///< "" = best.pt of the run
+  /// "scripted": the bundle's policy is external (the simulator's scripted expert, or any
+  /// controller of the user's) and the runtime adds perception and recovery to it. Otherwise a
+  /// `craft train` policy run folder (ACT / CACT), whose SA settings must match the estimator's.
+  std::string policy = "scripted";
+  std::string policy_checkpoint;  ///< "" = best.pt of the policy run
+  std::string recovery_file;      ///< "" = the simulator's assets/recovery_left_arm.json
+  std::string out_dir;            ///< refused when it exists and is not empty
+  double tactile_rate_hz = 0.0;   ///< 0 = the rate of the run's training data
+  bool recovery_enabled = true;   ///< written as the bundle's mode_switch.recovery_enabled
+  /// `key=value` changes to inference-only settings (kExportOverridableKeys), written into the
+  /// bundled configs: the filter can be retuned, or a policy switched between chunk queue and
+  /// temporal ensembling, without retraining. Training settings are refused (UsageError).
+  std::vector<std::string> overrides;
+};
+
+/// The settings `craft export --set` may change: online.* go to the estimator's config,
+/// policy.* to the policy's.
+extern const std::vector<std::string> kExportOverridableKeys;
+
+/// Reads an export config file ({"kind": "export"}, configs/fig3/export_*.json): the settings
+/// `craft export` otherwise takes as flags. {"description": text, "recovery_enabled": bool,
+/// "online": {...}, "policy": {...}}; each key of "online" and "policy" becomes an override
+/// ("online.duration_ms=400") appended to options.overrides. Error naming the file and the
+/// key for a key outside kExportOverridableKeys or any other field.
+void read_export_config(const std::string& path, ExportOptions& options);
+
+/// Writes the bundle into a temporary sibling folder and renames it into place; returns the
+/// manifest.
+Json export_bundle(const ExportOptions& options);
+
+}  // namespace craft::runtime

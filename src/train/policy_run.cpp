@@ -1,0 +1,280 @@
+#include "train/policy_run.h"
+
+#include <torch/torch.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+
+#include "core/compute.h"
+#include "core/fs.h"
+#include "core/torch_info.h"
+#include "datasets/episode.h"
+#include "datasets/policy_dataset.h"
+#include "policy/act_policy.h"
+#include "policy/policy_config.h"
+#include "train/estimator_run.h"
+#include "train/run_folder.h"
+#include "train/split.h"
+#include "train/trainer.h"
+
+namespace craft::policy {
+namespace {
+
+constexpr int64_t kValBatch = 16;
+constexpr const char* kStatsFile = "stats.json";
+
+std::vector<int64_t> to_indices(const torch::Tensor& t) {
+  const torch::Tensor c = t.to(torch::kCPU, torch::kLong).contiguous();
+  return std::vector<int64_t>(c.data_ptr<int64_t>(), c.data_ptr<int64_t>() + c.numel());
+}
+
+class PolicyTask : public TrainTask {
+ public:
+  PolicyTask(ActPolicyModule module, PolicyDataset& train, PolicyDataset& val, NormStats stats,
+             int64_t max_val_samples)
+      : module_(std::move(module)), train_(train), val_(val), stats_(std::move(stats)) {
+    const int64_t n = val_.num_samples();
+    const int64_t count = std::min(n, std::max<int64_t>(1, max_val_samples));
+    for (int64_t i = 0; i < count; ++i) val_indices_.push_back(i * n / count);
+  }
+
+  torch::nn::Module& module() override { return *module_; }
+  int64_t num_train_samples() const override { return train_.num_samples(); }
+
+  // ACT's two learning rates: lr for the transformer and heads, lr_backbone for the ResNet18s.
+  std::vector<ParameterGroup> parameter_groups() override {
+    return {
+        ParameterGroup{module_->model->non_backbone_parameters(), -1.0},
+        ParameterGroup{module_->model->backbone_parameters(), module_->model->options.lr_backbone}};
+  }
+
+  torch::Tensor train_loss(const torch::Tensor& indices, const torch::Device& device) override {
+    const models::ActInputs in = train_.batch(to_indices(indices), stats_, device);
+    const models::ActLoss parts = module_->model->loss(module_->model->forward(in), in);
+    last_parts_ = {{"l1", parts.l1.item<double>()}, {"kl", parts.kl.item<double>()}};
+    return parts.loss;
+  }
+
+  std::map<std::string, double> last_loss_parts() const override { return last_parts_; }
+
+  Validation validate(const torch::Device& device) override {
+    // As ACT: the posterior z on validation; l1_prior is the z = 0 error that inference sees.
+    double loss = 0.0, l1 = 0.0, kl = 0.0, l1_prior = 0.0;
+    int64_t seen = 0;
+    for (size_t begin = 0; begin < val_indices_.size(); begin += kValBatch) {
+      const size_t end = std::min(val_indices_.size(), begin + kValBatch);
+      const std::vector<int64_t> idx(val_indices_.begin() + begin, val_indices_.begin() + end);
+      const models::ActInputs in = val_.batch(idx, stats_, device);
+      const auto parts = module_->model->loss(module_->model->forward(in), in);
+      models::ActInputs prior_in = in;
+      prior_in.actions = torch::Tensor();
+      models::ActOutputs prior = module_->model->forward(prior_in);
+      prior.mu = torch::Tensor();
+      const double w = static_cast<double>(idx.size());
+      loss += w * parts.loss.item<double>();
+      l1 += w * parts.l1.item<double>();
+      kl += w * parts.kl.item<double>();
+      l1_prior += w * module_->model->loss(prior, in).l1.item<double>();
+      seen += static_cast<int64_t>(idx.size());
+    }
+    Validation v;
+    const double n = static_cast<double>(std::max<int64_t>(1, seen));
+    v.loss = loss / n;
+    v.score = -v.loss;  // ACT keeps the lowest validation loss
+    v.metrics = {{"l1", l1 / n}, {"kl", kl / n}, {"l1_prior", l1_prior / n}};
+    return v;
+  }
+
+ private:
+  ActPolicyModule module_;
+  PolicyDataset& train_;
+  PolicyDataset& val_;
+  NormStats stats_;
+  std::vector<int64_t> val_indices_;
+  std::map<std::string, double> last_parts_;
+};
+
+std::string file_name(const std::string& path) {
+  return std::filesystem::path(path).filename().string();
+}
+
+}  // namespace
+
+namespace {
+
+/// The checkpoint c.init names, "" for fresh weights. Checked before the run folder is made
+/// and the data loads (minutes on a large dataset): a probe module takes the checkpoint as the
+/// run's module will, so one that does not fit the model is refused before any run file
+/// exists. The probe's own random init is thrown away: the run's module is seeded and built
+/// later, as without init.
+std::string checked_init_checkpoint(const PolicyRunConfig& c) {
+  if (c.init.from.empty()) return "";
+  const std::string checkpoint =
+      is_directory(c.init.from) ? run_file(c.init.from, kRunLastCheckpoint) : c.init.from;
+  if (!path_exists(checkpoint)) {
+    throw Error("init.from: " + checkpoint + ": expected a checkpoint, found no such file");
+  }
+  ActPolicyModule probe(c.model);
+  if (!c.init.partial) {
+    load_checkpoint_weights(*probe, checkpoint);
+  } else if (const PartialLoadReport loaded = load_matching_checkpoint_weights(*probe, checkpoint);
+             loaded.loaded.empty()) {
+    throw Error("init.partial: " + checkpoint +
+                ": expected tensors matching the config's model, found none of " +
+                std::to_string(loaded.fresh.size()));
+  }
+  return checkpoint;
+}
+
+}  // namespace
+
+Json train_policy_run(const Json& config, const std::string& source,
+                      const PolicyTrainOptions& options) {
+  // A resumed run continues from its own last.pt, whatever its config's init says.
+  const std::string init_checkpoint =
+      options.resume ? "" : checked_init_checkpoint(policy_run_config_from_json(config, source));
+  const RunStart start = open_run(options.out_dir, options.resume);
+  const std::string& run_dir = start.dir;
+  const PolicyRunConfig c = resolve_run_config<PolicyRunConfig>(
+      config, source, options.resume, start,
+      [](const Json& j, const std::string& src) { return policy_run_config_from_json(j, src); });
+  const TrainerConfig trainer_config = trainer_config_from_json(c.train, source);
+  if (options.cli_threads == 0 && c.compute.threads > 0) configure_threads(c.compute.threads);
+  const std::string device = resolve_device(c.compute.device);
+  std::string data_dir = options.data_dir;
+  if (data_dir.empty()) data_dir = start.previous_run.value("data_dir", c.data.dir);
+  if (data_dir.empty()) {
+    throw UsageError("--data: expected a dataset folder (or data.dir in the config), found none");
+  }
+  write_json_atomic(start.config_path, to_json(c));
+
+  const auto data_start = std::chrono::steady_clock::now();
+  const std::vector<std::string> files = list_episode_files(data_dir);
+  std::map<std::string, std::string> by_name;
+  std::vector<std::string> names, strata;
+  for (const auto& file : files) {
+    by_name[file_name(file)] = file;
+    names.push_back(file_name(file));
+    strata.push_back(inspect_episode(file).torque_condition);
+  }
+  const EpisodeSplit split =
+      run_episode_split(run_dir, options.resume, names, strata, c.data.val_fraction,
+                        trainer_config.base.seed, data_dir);
+  auto paths = [&](const std::vector<std::string>& list) {
+    std::vector<std::string> out;
+    for (const auto& name : list) {
+      const auto it = by_name.find(name);
+      if (it == by_name.end()) {
+        throw Error(run_file(run_dir, kRunSplitFile) + ": " + name + ": expected the episode in " +
+                    data_dir + ", found none");
+      }
+      out.push_back(it->second);
+    }
+    return out;
+  };
+  // The cache budget is shared: training episodes first, validation gets what a fraction
+  // of it needs.
+  PolicyDataConfig val_data = c.data;
+  val_data.cache_mb = static_cast<int64_t>(c.data.cache_mb * c.data.val_fraction);
+  PolicyDataConfig train_data = c.data;
+  train_data.cache_mb = c.data.cache_mb - val_data.cache_mb;
+  const bool relative = c.policy.relative_actions();
+  PolicyDataset train(paths(split.train), c.model, train_data, relative);
+  PolicyDataset val(paths(split.val), c.model, val_data, relative);
+  Json affordance = nullptr;
+  if (c.data.affordance_from_estimator()) {
+    EstimatedAffordance z_train = estimate_affordance_states(
+        c.data.estimator, paths(split.train), c.data.estimator_online, options.progress);
+    EstimatedAffordance z_val = estimate_affordance_states(
+        c.data.estimator, paths(split.val), c.data.estimator_online, options.progress);
+    train.set_affordance_states(std::move(z_train.states));
+    val.set_affordance_states(std::move(z_val.states));
+    affordance = {{"from", "estimator"},
+                  {"estimator", c.data.estimator},
+                  {"checkpoint_step", z_train.checkpoint_step},
+                  {"filter", z_train.filter},
+                  {"label_agreement_train", z_train.label_agreement},
+                  {"label_agreement_val", z_val.label_agreement}};
+    if (options.progress) {
+      std::fprintf(stderr, "affordance: z from %s (filter %s), %.1f %% of steps as labelled\n",
+                   c.data.estimator.c_str(), z_train.filter.dump().c_str(),
+                   100.0 * z_train.label_agreement);
+    }
+  }
+  // ACT computes the statistics over every episode, validation included.
+  const NormStats stats = PolicyDataset(files, c.model, c.data, relative).compute_stats();
+  write_json_atomic(run_file(run_dir, kStatsFile), to_json(stats));
+  const double data_time_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - data_start).count();
+
+  torch::manual_seed(trainer_config.base.seed);
+  ActPolicyModule module(c.model);
+  Json init = nullptr;
+  if (!init_checkpoint.empty() && !c.init.partial) {
+    init = {{"checkpoint", init_checkpoint},
+            {"step", load_checkpoint_weights(*module, init_checkpoint)}};
+  }
+  if (!init_checkpoint.empty() && c.init.partial) {
+    const PartialLoadReport loaded = load_matching_checkpoint_weights(*module, init_checkpoint);
+    init = {{"checkpoint", init_checkpoint},  {"step", loaded.step},   {"partial", true},
+            {"loaded", loaded.loaded.size()}, {"grown", loaded.grown}, {"fresh", loaded.fresh},
+            {"unused", loaded.unused}};
+    if (options.progress) {
+      std::fprintf(stderr,
+                   "init: %zu tensors from %s, %zu grown (leading rows copied), %zu fresh, "
+                   "%zu of its unused\n",
+                   loaded.loaded.size(), init_checkpoint.c_str(), loaded.grown.size(),
+                   loaded.fresh.size(), loaded.unused.size());
+    }
+  }
+  // After the init weights: the checkpoint carries the statistics of its own data.
+  module->normalizer->set_stats(stats);
+  Json run = {{"kind", "policy"},
+              {"model", "act"},
+              {"seed", trainer_config.base.seed},
+              {"threads", torch_num_threads()},
+              {"device", device},
+              {"data_dir", data_dir},
+              {"craft_version", CRAFT_VERSION},
+              {"torch_version", torch_version()},
+              {"num_params", count_parameters(*module->model)},
+              {"num_train", train.num_samples()},
+              {"num_val", val.num_samples()},
+              {"train_episodes", split.train.size()},
+              {"val_episodes", split.val.size()},
+              {"dataset_time_s", data_time_s},
+              {"status", "running"}};
+  if (!affordance.is_null()) run["affordance"] = affordance;
+  if (!init.is_null()) {
+    run["init_from"] = init;
+  } else if (options.resume && start.previous_run.contains("init_from")) {
+    run["init_from"] = start.previous_run.at("init_from");
+  }
+  const std::string run_path = run_file(run_dir, kRunInfoFile);
+  write_json_atomic(run_path, run);
+
+  PolicyTask task(module, train, val, stats, c.data.max_val_samples);
+  TrainerOptions trainer;
+  trainer.run_dir = run_dir;
+  trainer.resume = options.resume;
+  trainer.device = device;
+  trainer.progress = options.progress;
+  trainer.stop_at_step = options.stop_at_step;
+  const TrainSummary summary = run_training(task, trainer_config, trainer);
+  run["status"] = summary.finished ? "finished" : "stopped";
+  run["steps"] = summary.steps;
+  run["total_steps"] = summary.total_steps;
+  run["steps_per_epoch"] = summary.steps_per_epoch;
+  run["best_step"] = summary.best_step;
+  run["best_val_loss"] = -summary.best_score;
+  run["train_time_s"] = summary.train_time_s;
+  run["train_cache_mb"] = static_cast<double>(train.cached_bytes()) / (1024.0 * 1024.0);
+  run["last_validation"] = {{"loss", summary.last_validation.loss},
+                            {"metrics", summary.last_validation.metrics}};
+  write_json_atomic(run_path, run);
+  return run;
+}
+
+}  // namespace craft::policy

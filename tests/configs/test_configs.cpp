@@ -1,0 +1,166 @@
+// The configs shipped in configs/ and configs/fig3/, the only tests that read them: every one
+// parses and validates, the model configs have the paper's sizes, and configs/fig3/ is the
+// recipe docs/results.md reports (the plant, the crops, the action frame, the z source and the
+// stages' warm starts).
+
+#include <gtest/gtest.h>
+
+#include <string>
+
+#include "core/config.h"
+#include "estimator/estimator_config.h"
+#include "export/export.h"
+#include "policy/policy_config.h"
+#include "sim/sim_config.h"
+#include "test_util.h"
+#include "train/estimator_run.h"
+
+namespace craft {
+namespace {
+
+const std::string kConfigs = std::string(CRAFT_SOURCE_DIR) + "/configs/";
+
+policy::PolicyRunConfig fig3_policy(const std::string& name) {
+  const std::string path = kConfigs + "fig3/" + name;
+  return policy::policy_run_config_from_json(load_json_file(path), path);
+}
+
+TEST(PolicyConfigs, ParseAndActReferenceHasActsParameterCount) {
+  const std::string dir = kConfigs;
+  for (const char* name :
+       {"act.json", "cact_sa.json", "cact_sa_ra.json", "act_reference.json", "act_cpu.json",
+        "cact_sa_cpu.json", "cact_sa_ra_cpu.json", "fig3/act.json", "fig3/cact_sa.json",
+        "fig3/cact_sa_ra_first.json", "fig3/cact_sa_ra.json"}) {
+    SCOPED_TRACE(name);
+    const Json config = load_config(dir + name, {});
+    const policy::PolicyRunConfig run = policy::policy_run_config_from_json(config, name);
+    const Json again = policy::to_json(run);
+    EXPECT_EQ(policy::to_json(policy::policy_run_config_from_json(again, name)), again);
+  }
+  const Json report = policy::policy_parameter_report(load_config(dir + "act_reference.json", {}));
+  EXPECT_EQ(report.at("num_params").get<int64_t>(), 51614095);
+  EXPECT_EQ(report.at("modules").at("backbone").get<int64_t>(), 11166912);
+  EXPECT_EQ(report.at("modules").at("transformer").get<int64_t>(), 22718592);
+  EXPECT_EQ(report.at("modules").at("encoder").get<int64_t>(), 17332736);
+}
+
+TEST(EstimatorConfigs, HaveThePaperSizes) {
+  const std::string dir = kConfigs;
+  const Json cnn = estimator_parameter_report(load_json_file(dir + "estimator_cwt_cnn.json"));
+  EXPECT_NEAR(cnn.at("num_params").get<double>(), 245e3, 24.5e3) << cnn.dump();
+  EXPECT_EQ(cnn.at("input_shape"), Json({16, 32, 16}));
+  int64_t sum = 0;
+  for (const auto& [name, count] : cnn.at("modules").items()) sum += count.get<int64_t>();
+  EXPECT_EQ(sum, cnn.at("num_params").get<int64_t>());
+  const Json mlp = estimator_parameter_report(load_json_file(dir + "estimator_seq_mlp.json"));
+  EXPECT_NEAR(mlp.at("num_params").get<double>(), 2.1e6, 0.21e6) << mlp.dump();
+  EXPECT_EQ(mlp.at("input_shape"), Json({4, 1024}));
+}
+
+TEST(SimConfigs, LoadWithThePublishedPlant) {
+  const sim::SimConfig c = sim::load_sim_config(kConfigs + "sim_unscrew.json");
+  EXPECT_EQ(c.substeps(), 20);
+  EXPECT_EQ(c.image_height, 120);
+  EXPECT_EQ(c.image_width, 160);
+  // The simulator's defaults are the plant the published results were measured on.
+  EXPECT_TRUE(c.screw_recess);
+  EXPECT_TRUE(c.firm_grip);
+  EXPECT_EQ(sim::to_json(c), sim::to_json(sim::SimConfig{}));
+}
+
+TEST(CliInfo, ReportsTheShippedModelsParameterCounts) {
+  const std::string& configs = kConfigs;
+  const auto act = test::run_craft("info --config " + configs + "act_reference.json");
+  ASSERT_EQ(act.exit_code, 0) << act.err;
+  EXPECT_EQ(Json::parse(act.out)["num_params"], 51614095);
+  const auto cnn = test::run_craft("info --config " + configs + "estimator_cwt_cnn.json");
+  ASSERT_EQ(cnn.exit_code, 0) << cnn.err;
+  const int64_t cnn_params = Json::parse(cnn.out)["num_params"];
+  EXPECT_NEAR(cnn_params, 245000, 24500);
+  const auto mlp = test::run_craft("info --config " + configs + "estimator_seq_mlp.json");
+  ASSERT_EQ(mlp.exit_code, 0) << mlp.err;
+  EXPECT_NEAR(Json::parse(mlp.out)["num_params"].get<int64_t>(), 2100000, 210000);
+}
+
+TEST(Fig3Configs, ThePlantIsTheDefaultWithTheFixtureAndDemonstrationSettings) {
+  const sim::SimConfig rollouts = sim::load_sim_config(kConfigs + "fig3/rollouts.json");
+  sim::SimConfig expected;
+  expected.screw_jitter_mm = 1.0;
+  expected.demo.perturbation_mm = 2.0;
+  expected.demo.retry = true;
+  EXPECT_EQ(sim::to_json(rollouts), sim::to_json(expected));
+  const sim::SimConfig demos = sim::load_sim_config(kConfigs + "fig3/demonstrations.json");
+  expected.demo.drive_perturbation_mm = 0.5;
+  expected.demo.grasp_settle_s = 0.3;
+  EXPECT_EQ(sim::to_json(demos), sim::to_json(expected));
+}
+
+TEST(Fig3Configs, EachPolicyCarriesItsCropsActionFrameAndZSource) {
+  const policy::PolicyRunConfig act = fig3_policy("act.json");
+  EXPECT_TRUE(act.policy.relative_actions());
+  EXPECT_EQ(act.model.image_crops.size(), 2u);
+  EXPECT_EQ(act.model.image_crops.count("global"), 1u);
+  EXPECT_EQ(act.model.image_crops.count("left_wrist"), 1u);
+  EXPECT_EQ(act.train.at("steps"), 12000);
+  EXPECT_TRUE(act.init.from.empty());
+
+  const policy::PolicyRunConfig first = fig3_policy("cact_sa_ra_first.json");
+  const policy::PolicyRunConfig sa_ra = fig3_policy("cact_sa_ra.json");
+  for (const auto* c : {&first, &sa_ra}) {
+    EXPECT_TRUE(c->policy.relative_actions());
+    EXPECT_TRUE(c->model.affordance_token);
+    EXPECT_TRUE(c->data.affordance_from_estimator());
+    EXPECT_EQ(c->data.estimator, "runs/estimator");
+    EXPECT_EQ(c->data.estimator_online.at("duration_ms"), 400);
+    EXPECT_EQ(c->model.image_crops.count("left_wrist") + c->model.image_crops.count("right_wrist"),
+              2u);
+  }
+  EXPECT_EQ(first.train.at("steps"), 8000);
+  EXPECT_TRUE(first.init.from.empty());
+  EXPECT_EQ(sa_ra.train.at("steps"), 3000);
+  EXPECT_DOUBLE_EQ(sa_ra.train.at("lr").get<double>(), 0.5 * first.train.at("lr").get<double>());
+  EXPECT_EQ(sa_ra.init.from, "runs/cact_sa_ra_first");
+  EXPECT_FALSE(sa_ra.init.partial);
+
+  const policy::PolicyRunConfig sa = fig3_policy("cact_sa.json");
+  EXPECT_FALSE(sa.model.affordance_token);
+  EXPECT_EQ(sa.model.sa_sensors, 2);
+  EXPECT_EQ(sa.init.from, "runs/cact_sa_ra");
+  EXPECT_TRUE(sa.init.partial);
+  EXPECT_EQ(sa.model.image_crops.size(), 2u);
+}
+
+TEST(Fig3Configs, BundlesFilterAsTheirPolicyLearnedAndQueueWithAPrefetch) {
+  // A config object's keys come in sorted order.
+  const std::vector<std::string> queue = {"policy.n_action_steps=25", "policy.prefetch_steps=5",
+                                          "policy.temporal_ensemble=false"};
+  for (const char* variant : {"act", "cact_sa"}) {
+    SCOPED_TRACE(variant);
+    runtime::ExportOptions options;
+    runtime::read_export_config(kConfigs + "fig3/export_" + variant + ".json", options);
+    EXPECT_FALSE(options.recovery_enabled);
+    EXPECT_EQ(options.overrides, queue);
+  }
+  runtime::ExportOptions options;
+  runtime::read_export_config(kConfigs + "fig3/export_cact_sa_ra.json", options);
+  EXPECT_TRUE(options.recovery_enabled);
+  std::vector<std::string> expected = {"online.duration_ms=400"};
+  expected.insert(expected.end(), queue.begin(), queue.end());
+  EXPECT_EQ(options.overrides, expected);
+  // The filter the policy learned its z from is the bundle's.
+  EXPECT_EQ("online.duration_ms=" +
+                fig3_policy("cact_sa_ra.json").data.estimator_online.at("duration_ms").dump(),
+            options.overrides.front());
+}
+
+TEST(Fig3Configs, TheEstimatorIsTheShippedCwtCnn) {
+  const std::string path = kConfigs + "fig3/estimator.json";
+  const EstimatorConfig fig3 = estimator_config_from_json(load_json_file(path), path);
+  const std::string shipped_path = kConfigs + "estimator_cwt_cnn.json";
+  EstimatorConfig shipped = estimator_config_from_json(load_json_file(shipped_path), shipped_path);
+  shipped.description = fig3.description;
+  EXPECT_EQ(to_json(fig3), to_json(shipped));
+}
+
+}  // namespace
+}  // namespace craft

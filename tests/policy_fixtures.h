@@ -1,0 +1,100 @@
+#pragma once
+// Small synthetic policy episodes and tiny ACT/CACT configs, shared by the policy dataset tests
+// (tests/datasets) and the policy training-run tests (tests/train).
+
+#include <cmath>
+#include <random>
+#include <string>
+
+#include "core/config.h"
+#include "datasets/episode.h"
+#include "models/act_options.h"
+#include "policy/policy_config.h"
+
+namespace craft::policy_fixtures {
+
+/// T steps at 50 Hz, 3 cameras 24x32, 14-dim qpos/qvel/action, 1 kHz tactile, labels.
+inline Episode synthetic_episode(int64_t steps, uint64_t seed, const std::string& torque) {
+  std::mt19937_64 rng(seed);
+  std::normal_distribution<float> normal(0.0f, 1.0f);
+  Episode ep;
+  ep.sim = true;
+  ep.torque_condition = torque;
+  ep.task = "unscrew";
+  ep.tactile_rate_hz = 1000.0;
+  ep.qpos = NdArray<float>({steps, 14});
+  ep.qvel = NdArray<float>({steps, 14});
+  ep.action = NdArray<float>({steps, 14});
+  for (int64_t t = 0; t < steps; ++t) {
+    for (int64_t j = 0; j < 14; ++j) {
+      const float phase = 0.1f * static_cast<float>(t) + 0.3f * static_cast<float>(j);
+      ep.qpos.row(t)[j] = std::sin(phase) + 0.01f * normal(rng);
+      ep.qvel.row(t)[j] = std::cos(phase);
+      ep.action.row(t)[j] = std::sin(phase + 0.1f);
+    }
+  }
+  for (const char* cam : {"global", "left_wrist", "right_wrist"}) {
+    NdArray<uint8_t> frames({steps, 24, 32, 3});
+    for (auto& v : frames.data) v = static_cast<uint8_t>(rng() % 256);
+    ep.images[cam] = frames;
+  }
+  const int64_t samples = steps * 20;
+  ep.tactile = NdArray<float>({samples, 2, 5});
+  for (int64_t i = 0; i < samples; ++i) {
+    for (int64_t m = 0; m < 10; ++m) {
+      ep.tactile.row(i)[m] = 50.0f + (i > samples / 2 ? 30.0f : 0.0f) + 0.5f * normal(rng);
+    }
+  }
+  ep.labels.resize(static_cast<size_t>(steps));
+  for (int64_t t = 0; t < steps; ++t) ep.labels[t] = static_cast<uint8_t>(t * 3 / steps);
+  return ep;
+}
+
+inline models::ActOptions tiny_model(bool tactile) {
+  models::ActOptions o;
+  o.cameras = {"global", "left_wrist", "right_wrist"};
+  o.image_height = 32;
+  o.image_width = 32;
+  o.chunk_size = 8;
+  o.d_model = 32;
+  o.dim_feedforward = 64;
+  o.nheads = 2;
+  o.enc_layers = 1;
+  o.vae_enc_layers = 1;
+  o.latent_dim = 4;
+  if (tactile) {
+    o.qvel_dim = 14;
+    o.sa_sensors = 2;
+    o.sa_height = 16;
+    o.sa_width = 16;
+    o.affordance_token = true;
+  }
+  return o;
+}
+
+inline policy::PolicyDataConfig tiny_data() {
+  policy::PolicyDataConfig d;
+  d.tactile = {{"sa_height", 16}, {"sa_width", 16}};
+  return d;
+}
+
+// A run config for the fine-tuning tests: `steps` at `lr` (the backbone's too), evaluated once.
+inline Json tiny_run_config(const models::ActOptions& model, int64_t steps, double lr,
+                            uint32_t seed) {
+  Json model_json = models::to_json(model);
+  model_json["lr_backbone"] = lr;
+  return Json{{"kind", "policy"},
+              {"model", model_json},
+              {"policy", {{"n_action_steps", 1}, {"temporal_ensemble", true}}},
+              {"data", policy::to_json(tiny_data())},
+              {"train",
+               {{"steps", steps},
+                {"batch_size", 4},
+                {"lr", lr},
+                {"log_every", 1},
+                {"eval_every", steps},
+                {"seed", seed}}},
+              {"compute", {{"threads", 1}, {"device", "cpu"}}}};
+}
+
+}  // namespace craft::policy_fixtures

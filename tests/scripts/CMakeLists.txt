@@ -1,0 +1,5 @@
+# scripts/reproduce_fig3.sh at smoke size, from configs/fig3.
+add_test(NAME scripts.reproduce_fig3_smoke
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/reproduce_fig3_smoke.sh $<TARGET_FILE:craft_cli>)
+set_tests_properties(scripts.reproduce_fig3_smoke PROPERTIES LABELS "slow;sim" TIMEOUT 1500 COST 200
+                     ENVIRONMENT "EGL_PLATFORM=surfaceless")

@@ -1,0 +1,361 @@
+// The policy training run (train/policy_run.h): run folder, checkpoints with statistics,
+// resume, init from another run (whole or partial), and z from a trained estimator.
+
+#include <gtest/gtest.h>
+#include <torch/torch.h>
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <numeric>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "core/fs.h"
+#include "datasets/episode.h"
+#include "datasets/policy_dataset.h"
+#include "estimator_fixtures.h"
+#include "policy/act_policy.h"
+#include "policy/policy_config.h"
+#include "policy_fixtures.h"
+#include "test_util.h"
+#include "train/estimator_run.h"
+#include "train/policy_run.h"
+#include "train/run_folder.h"
+#include "train/split.h"
+#include "train/trainer.h"
+
+namespace craft {
+namespace {
+
+using namespace policy_fixtures;
+
+TEST(PolicyRun, TrainsSavesStatsAndResumes) {
+  const test::TempDir data_scratch("policy-data");
+  const std::string& data = data_scratch.path();
+  for (int i = 0; i < 5; ++i) {
+    write_episode(data + "/ep" + std::to_string(i) + ".hdf5",
+                  synthetic_episode(16, 20 + i, i % 2 ? "sufficient" : "insufficient"));
+  }
+  Json config = {{"kind", "policy"},
+                 {"model", models::to_json(tiny_model(true))},
+                 {"policy", {{"n_action_steps", 1}, {"temporal_ensemble", true}}},
+                 {"data", policy::to_json(tiny_data())},
+                 {"train",
+                  {{"steps", 12},
+                   {"batch_size", 4},
+                   {"lr", 1e-3},
+                   {"log_every", 4},
+                   {"eval_every", 6},
+                   {"seed", 3u}}},
+                 {"compute", {{"threads", 1}, {"device", "cpu"}}}};
+  const test::TempDir out_scratch("policy-data");
+  const std::string out = out_scratch.file("run");
+  policy::PolicyTrainOptions options;
+  options.data_dir = data;
+  options.out_dir = out;
+  options.progress = false;
+  options.stop_at_step = 6;
+  Json run = policy::train_policy_run(config, "test", options);
+  EXPECT_EQ(run.at("status"), "stopped");
+  for (const char* f : {"config.json", "run.json", "split.json", "stats.json", "metrics.jsonl",
+                        "last.pt", "best.pt"}) {
+    EXPECT_TRUE(path_exists(run_file(out, f))) << f;
+  }
+  options.resume = true;
+  options.stop_at_step = 0;
+  run = policy::train_policy_run(Json(), "test", options);
+  EXPECT_EQ(run.at("status"), "finished");
+  EXPECT_EQ(run.at("steps"), 12);
+  const auto metrics = read_metrics(run_file(out, "metrics.jsonl"));
+  bool saw_val = false;
+  int train_lines = 0;
+  const double kl_weight = tiny_model(true).kl_weight;
+  for (const auto& m : metrics) {
+    saw_val |= m.contains("val_l1") && m.contains("val_kl");
+    if (m.contains("val_loss")) continue;
+    ++train_lines;
+    ASSERT_TRUE(m.contains("l1") && m.contains("kl")) << m.dump();
+    EXPECT_NEAR(m.at("loss").get<double>(),
+                m.at("l1").get<double>() + kl_weight * m.at("kl").get<double>(), 1e-4)
+        << m.dump();
+  }
+  EXPECT_TRUE(saw_val);
+  EXPECT_EQ(train_lines, 3);
+
+  // The checkpoint carries the statistics: a fresh policy loading best.pt gets them.
+  const policy::NormStats saved =
+      policy::norm_stats_from_json(load_json_file(run_file(out, "stats.json")), "stats.json");
+  policy::ActPolicy pol(tiny_model(true), {});
+  load_checkpoint_weights(*pol.module(), run_file(out, "best.pt"));
+  EXPECT_NEAR(pol.stats().action.mean[4], saved.action.mean[4], 1e-6);
+  EXPECT_NEAR(pol.stats().sa.std[1], saved.sa.std[1], 1e-5);
+}
+
+TEST(PolicyRun, InitFineTunesFromAnotherRunWithItsOwnStatistics) {
+  auto write_data = [](const test::TempDir& dir, float action_offset) {
+    for (int i = 0; i < 5; ++i) {
+      Episode ep = synthetic_episode(16, 40 + i, i % 2 ? "sufficient" : "insufficient");
+      for (auto& v : ep.action.data) v += action_offset;
+      write_episode(dir.file("ep" + std::to_string(i) + ".hdf5"), ep);
+    }
+    return dir.path();
+  };
+  const test::TempDir data_a_scratch("policy-data"), data_b_scratch("policy-data");
+  const std::string data_a = write_data(data_a_scratch, 0.0f);
+  const std::string data_b = write_data(data_b_scratch, 5.0f);
+  auto config = [](int64_t steps, double lr) {
+    Json c = tiny_run_config(tiny_model(true), steps, lr, 5u);
+    c["model"].erase("lr_backbone");
+    return c;
+  };
+  const test::TempDir root_scratch("policy-data");
+  const std::string& root = root_scratch.path();
+  policy::PolicyTrainOptions a;
+  a.data_dir = data_a;
+  a.out_dir = root + "/a";
+  a.progress = false;
+  policy::train_policy_run(config(6, 1e-3), "test", a);
+
+  // One step at a vanishing learning rate: B's weights are A's, its statistics its own data's.
+  policy::PolicyTrainOptions b = a;
+  b.data_dir = data_b;
+  b.out_dir = root + "/b";
+  Json frozen = config(1, 1e-12);
+  frozen["model"]["lr_backbone"] = 1e-12;
+  frozen["init"]["from"] = a.out_dir;
+  const Json run = policy::train_policy_run(frozen, "test", b);
+  EXPECT_EQ(run.at("init_from").at("checkpoint"), run_file(a.out_dir, "last.pt"));
+  EXPECT_EQ(run.at("init_from").at("step"), 6);
+  policy::ActPolicy pol_a(tiny_model(true), {});
+  policy::ActPolicy pol_b(tiny_model(true), {});
+  policy::ActPolicy fresh(tiny_model(true), {});
+  load_checkpoint_weights(*pol_a.module(), run_file(a.out_dir, "last.pt"));
+  load_checkpoint_weights(*pol_b.module(), run_file(b.out_dir, "last.pt"));
+  const auto named_a = pol_a.module()->model->named_parameters();
+  const auto named_b = pol_b.module()->model->named_parameters();
+  const auto named_fresh = fresh.module()->model->named_parameters();
+  ASSERT_EQ(named_a.size(), named_b.size());
+  for (const auto& item : named_a) {
+    const torch::Tensor& wb = named_b[item.key()];
+    EXPECT_LT((item.value() - wb).abs().max().item<double>(), 1e-6) << item.key();
+  }
+  // A's training moved its weights away from a fresh initialisation, so the match above is
+  // A's, not the seed's.
+  EXPECT_GT((named_a["action_head.weight"] - named_fresh["action_head.weight"])
+                .abs()
+                .max()
+                .item<double>(),
+            1e-4);
+  const policy::NormStats stats_b =
+      policy::norm_stats_from_json(load_json_file(run_file(b.out_dir, "stats.json")), "stats.json");
+  EXPECT_NEAR(stats_b.action.mean[0], pol_a.stats().action.mean[0] + 5.0, 0.05);
+  EXPECT_NEAR(pol_b.stats().action.mean[0], stats_b.action.mean[0], 1e-6);
+
+  policy::PolicyTrainOptions missing = b;
+  missing.out_dir = root + "/missing";
+  Json from_empty = config(1, 1e-3);
+  from_empty["init"]["from"] = root + "/empty_run";
+  std::filesystem::create_directory(root + "/empty_run");
+  try {
+    policy::train_policy_run(from_empty, "test", missing);
+    ADD_FAILURE() << "a missing init checkpoint was accepted";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find(root + "/empty_run/last.pt: expected a checkpoint"),
+              std::string::npos)
+        << e.what();
+  }
+  EXPECT_FALSE(path_exists(missing.out_dir));
+  Json wider = config(1, 1e-3);
+  wider["model"]["d_model"] = 64;
+  wider["model"]["dim_feedforward"] = 128;
+  wider["init"]["from"] = a.out_dir;
+  policy::PolicyTrainOptions mismatch = b;
+  mismatch.out_dir = root + "/mismatch";
+  try {
+    policy::train_policy_run(wider, "test", mismatch);
+    ADD_FAILURE() << "a checkpoint of another model size was accepted";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("a/last.pt: tensor 'model.action_head.weight': expected "
+                                         "shape [14, 64] (from the config), found [14, 32]"),
+              std::string::npos)
+        << e.what();
+  }
+  // A resume continues from the run's own last.pt: the CLI refuses --init beside --resume.
+  write_json_atomic(root + "/c.json", config(1, 1e-3));
+  const auto resumed = test::run_craft("-q train --config " + root + "/c.json --out " + b.out_dir +
+                                       " --resume --init " + a.out_dir);
+  EXPECT_EQ(resumed.exit_code, 2) << resumed.err;
+  EXPECT_NE(resumed.err.find("--init: cannot be combined with --resume"), std::string::npos)
+      << resumed.err;
+}
+
+torch::Tensor additional_positions(policy::ActPolicy& policy) {
+  return policy.module()->named_parameters()["model.additional_pos_embed.weight"];
+}
+
+// data.affordance_from "estimator": the run trains on what a real estimator run confirms over
+// its episodes, with the filter the bundle will have, and says so in run.json.
+TEST(PolicyRun, TrainsOnTheEstimatorsFilteredAffordance) {
+  const test::TempDir data_scratch("policy-data");
+  const std::string& data = data_scratch.path();
+  for (int i = 0; i < 5; ++i) {
+    write_episode(data + "/ep" + std::to_string(i) + ".hdf5",
+                  synthetic_episode(64, 80 + i, i % 2 ? "sufficient" : "insufficient"));
+  }
+  const test::TempDir root_scratch("policy-data");
+  const std::string& root = root_scratch.path();
+  Json estimator_config = Json::parse(test::tiny_estimator_config("cwt_cnn"));
+  estimator_config["train"]["epochs"] = 2;
+  EstimatorTrainOptions e;
+  e.data_dir = data;
+  e.out_dir = root + "/estimator";
+  e.progress = false;
+  train_estimator_run(estimator_config, "test", e);
+
+  Json config = tiny_run_config(tiny_model(true), 2, 1e-3, 7u);
+  config["data"]["affordance_from"] = "estimator";
+  config["data"]["estimator"] = e.out_dir;
+  config["data"]["estimator_online"] = {{"duration_ms", 200.0}};
+  policy::PolicyTrainOptions options;
+  options.data_dir = data;
+  options.out_dir = root + "/policy";
+  options.progress = false;
+  const Json run = policy::train_policy_run(config, "test", options);
+  ASSERT_TRUE(run.contains("affordance")) << run.dump();
+  const Json& z = run.at("affordance");
+  EXPECT_EQ(z.at("from"), "estimator");
+  EXPECT_EQ(z.at("estimator"), e.out_dir);
+  EXPECT_EQ(z.at("filter").at("duration_ms"), 200.0);
+  EXPECT_EQ(z.at("filter").at("ema_alpha"), 0.5);  // the estimator run's own
+
+  const EpisodeSplit split = read_split(run_file(options.out_dir, "split.json"));
+  std::vector<std::string> train_paths;
+  for (const auto& name : split.train) train_paths.push_back(data + "/" + name);
+  const EstimatedAffordance expected =
+      estimate_affordance_states(e.out_dir, train_paths, {{"duration_ms", 200.0}}, false);
+  EXPECT_DOUBLE_EQ(z.at("label_agreement_train").get<double>(), expected.label_agreement);
+  const Json saved = load_json_file(run_file(options.out_dir, "config.json"));
+  EXPECT_EQ(saved.at("data").at("estimator_online").at("duration_ms"), 200.0);
+
+  // A missing estimator run fails before any training, naming the folder.
+  config["data"]["estimator"] = root + "/no_such_run";
+  options.out_dir = root + "/policy2";
+  try {
+    policy::train_policy_run(config, "test", options);
+    FAIL() << "a missing estimator run was accepted";
+  } catch (const Error& error) {
+    EXPECT_NE(std::string(error.what()).find(root + "/no_such_run"), std::string::npos)
+        << error.what();
+  }
+
+  // An estimator checkpoint shares no tensor with a policy: --init-partial refuses it rather
+  // than train from a fresh start that the run would report as a warm one.
+  Json plain = tiny_run_config(tiny_model(true), 1, 1e-3, 7u);
+  plain["init"] = {{"from", e.out_dir}, {"partial", true}};
+  policy::PolicyTrainOptions from_estimator = options;
+  from_estimator.out_dir = root + "/policy3";
+  try {
+    policy::train_policy_run(plain, "test", from_estimator);
+    FAIL() << "a checkpoint with no tensor in common was accepted";
+  } catch (const Error& error) {
+    const std::string message = error.what();
+    EXPECT_NE(message.find(run_file(e.out_dir, "last.pt")), std::string::npos) << message;
+    EXPECT_NE(message.find("found none of"), std::string::npos) << message;
+  }
+  // Refused before the run folder is made and the data loads.
+  EXPECT_FALSE(path_exists(from_estimator.out_dir));
+}
+
+TEST(PolicyRun, PartialInitCopiesTheMatchingTensorsAndListsTheRest) {
+  const test::TempDir data_scratch("policy-data");
+  const std::string& data = data_scratch.path();
+  for (int i = 0; i < 5; ++i) {
+    write_episode(data + "/ep" + std::to_string(i) + ".hdf5",
+                  synthetic_episode(16, 60 + i, i % 2 ? "sufficient" : "insufficient"));
+  }
+  auto config = [](const models::ActOptions& model, int64_t steps, double lr) {
+    return tiny_run_config(model, steps, lr, 7u);
+  };
+  models::ActOptions sa_only = tiny_model(true);
+  sa_only.affordance_token = false;
+  const models::ActOptions sa_ra = tiny_model(true);
+  const test::TempDir root_scratch("policy-data");
+  const std::string& root = root_scratch.path();
+  policy::PolicyTrainOptions a;
+  a.data_dir = data;
+  a.out_dir = root + "/sa";
+  a.progress = false;
+  policy::train_policy_run(config(sa_only, 4, 1e-3), "test", a);
+
+  // CACT(SA) -> CACT(SA+RA): one step at a vanishing learning rate keeps the copied weights.
+  policy::PolicyTrainOptions b = a;
+  b.out_dir = root + "/sa_ra";
+  Json warm = config(sa_ra, 1, 1e-12);
+  warm["init"] = {{"from", a.out_dir}, {"partial", true}};
+  const Json run = policy::train_policy_run(warm, "test", b);
+  const Json& init = run.at("init_from");
+  EXPECT_TRUE(init.at("partial").get<bool>());
+  EXPECT_EQ(init.at("step"), 4);
+  const auto fresh = init.at("fresh").get<std::vector<std::string>>();
+  EXPECT_EQ(fresh, (std::vector<std::string>{"model.affordance_proj.bias",
+                                             "model.affordance_proj.weight"}));
+  EXPECT_TRUE(init.at("unused").empty()) << init.dump();
+  EXPECT_EQ(init.at("grown"), Json::array({"model.additional_pos_embed.weight"}));
+  policy::ActPolicy pol_a(sa_only, {});
+  policy::ActPolicy pol_b(sa_ra, {});
+  load_checkpoint_weights(*pol_a.module(), run_file(a.out_dir, "last.pt"));
+  load_checkpoint_weights(*pol_b.module(), run_file(b.out_dir, "last.pt"));
+  auto named_b = pol_b.module()->named_parameters();
+  int64_t compared = 0;
+  for (const auto& item : pol_a.module()->named_parameters()) {
+    const torch::Tensor* wb = named_b.find(item.key());
+    ASSERT_NE(wb, nullptr) << item.key();
+    if (wb->sizes() != item.value().sizes()) continue;
+    EXPECT_LT((item.value() - *wb).abs().max().item<double>(), 1e-6) << item.key();
+    ++compared;
+  }
+  EXPECT_GT(compared, 20);
+  const size_t state_size =
+      pol_b.module()->named_parameters().size() + pol_b.module()->named_buffers().size();
+  EXPECT_EQ(init.at("loaded").get<size_t>() + init.at("grown").size() + fresh.size(), state_size);
+  // The latent and proprio tokens keep their learned positions; the appended affordance
+  // token's row is new.
+  const torch::Tensor pos_a = additional_positions(pol_a);
+  const torch::Tensor pos_b = additional_positions(pol_b);
+  ASSERT_EQ(pos_b.size(0), pos_a.size(0) + 1);
+  EXPECT_LT((pos_b.narrow(0, 0, pos_a.size(0)) - pos_a).abs().max().item<double>(), 1e-6);
+
+  // CACT(SA+RA) -> ACT: the tactile encoder is left over, the proprio projection changes shape.
+  policy::PolicyTrainOptions c = b;
+  c.out_dir = root + "/act";
+  Json act_config = config(tiny_model(false), 1, 1e-12);
+  act_config["init"] = {{"from", b.out_dir}, {"partial", true}};
+  const Json act_run = policy::train_policy_run(act_config, "test", c);
+  const auto unused = act_run.at("init_from").at("unused").get<std::vector<std::string>>();
+  EXPECT_NE(std::find(unused.begin(), unused.end(), "model.affordance_proj.weight"), unused.end());
+  EXPECT_TRUE(std::any_of(unused.begin(), unused.end(), [](const std::string& name) {
+    return name.rfind("model.sa_backbone.", 0) == 0;
+  }));
+  const auto act_fresh = act_run.at("init_from").at("fresh").get<std::vector<std::string>>();
+  EXPECT_NE(std::find(act_fresh.begin(), act_fresh.end(), "model.input_proj_robot_state.weight"),
+            act_fresh.end());
+
+  policy::PolicyTrainOptions without_init = a;
+  without_init.out_dir = root + "/no_init";
+  Json partial_alone = config(sa_ra, 1, 1e-3);
+  partial_alone["init"]["partial"] = true;
+  try {
+    policy::train_policy_run(partial_alone, "test", without_init);
+    ADD_FAILURE() << "init.partial without init.from was accepted";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("test: init.partial: expected init.from"),
+              std::string::npos)
+        << e.what();
+  }
+  EXPECT_FALSE(path_exists(without_init.out_dir));
+}
+
+}  // namespace
+}  // namespace craft
