@@ -247,7 +247,7 @@ ActOutputs ActImpl::forward(const ActInputs& in) {
   const auto f32 = torch::TensorOptions().dtype(torch::kFloat32).device(device);
   ActOutputs out;
 
-  torch::Tensor z;
+  torch::Tensor latent;  // [B, latent_dim]: the CVAE sample; z is the affordance
   if (o.use_vae && in.actions.defined()) {
     TORCH_CHECK(in.actions.dim() == 3 && in.actions.size(0) == batch &&
                     in.actions.size(1) == o.chunk_size && in.actions.size(2) == o.action_dim,
@@ -268,9 +268,9 @@ ActOutputs ActImpl::forward(const ActInputs& in) {
     const torch::Tensor latent_info = latent_proj(cls_out);
     out.mu = latent_info.slice(1, 0, o.latent_dim);
     out.logvar = latent_info.slice(1, o.latent_dim, 2 * o.latent_dim);
-    z = out.mu + (out.logvar / 2).exp() * torch::randn_like(out.mu);
+    latent = out.mu + (out.logvar / 2).exp() * torch::randn_like(out.mu);
   } else {
-    z = torch::zeros({batch, o.latent_dim}, f32);
+    latent = torch::zeros({batch, o.latent_dim}, f32);
   }
 
   torch::Tensor proprio = in.qpos;
@@ -279,7 +279,7 @@ ActOutputs ActImpl::forward(const ActInputs& in) {
                 "Act: expected qvel [B, ", o.qvel_dim, "]");
     proprio = torch::cat({in.qpos, in.qvel}, 1);
   }
-  std::vector<torch::Tensor> tokens{latent_out_proj(z), input_proj_robot_state(proprio)};
+  std::vector<torch::Tensor> tokens{latent_out_proj(latent), input_proj_robot_state(proprio)};
   if (o.affordance_token) {
     TORCH_CHECK(in.affordance.defined() && in.affordance.dim() == 2 &&
                     in.affordance.size(1) == kAffordanceClasses,

@@ -1,8 +1,9 @@
 #pragma once
 // ACT (Zhao et al. 2023; tonyzhaozh/act detr/models/detr_vae.py) and its CACT variants: a CVAE
-// whose encoder summarises [CLS, qpos, action chunk] into a latent z, and whose decoder is a
-// DETR transformer over [z, proprio, (affordance), camera tokens, SA tokens] that predicts a
-// chunk of actions from learned queries. /work/shared/notes/ACT_REFERENCE.md is the spec.
+// whose encoder summarises [CLS, qpos, action chunk] into a latent, and whose decoder is a
+// DETR transformer over [latent, proprio, (affordance z), camera tokens, SA tokens] that
+// predicts a chunk of actions from learned queries. The shared ACT reference notes
+// (shared/notes/ACT_REFERENCE.md) are the spec. Here z is only the task affordance.
 //
 // Tensors use ACT's sequence-first layout inside the transformer: [S, B, d].
 // Module names follow ACT's state dict (backbone = ACT's backbones.0.0.body).
@@ -106,7 +107,7 @@ struct ActInputs {
   torch::Tensor sa;          ///< [B, sa_sensors, sa_channels, Hs, Ws] float, normalised
   torch::Tensor affordance;  ///< [B, 3] float: z probabilities or one-hot
   /// [B, k, action_dim] normalised targets: when given (training and validation, as ACT),
-  /// the CVAE encoder's posterior gives z; otherwise z = 0.
+  /// the CVAE encoder's posterior gives the latent; otherwise the latent is 0.
   torch::Tensor actions;
   torch::Tensor is_pad;  ///< [B, k] bool, true for chunk steps past the episode end
 };

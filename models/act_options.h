@@ -57,7 +57,7 @@ struct ActOptions {
   int64_t dec_layers = 1;      ///< decoder layers, all used, then a LayerNorm
   int64_t latent_dim = 32;
   double dropout = 0.1;
-  bool use_vae = true;    ///< false: no CVAE encoder, z = 0 always (LeRobot's use_vae)
+  bool use_vae = true;    ///< false: no CVAE encoder, latent = 0 always (LeRobot's use_vae)
   bool frozen_bn = true;  ///< FrozenBatchNorm2d in the ResNet18s, as ACT
   /// torchvision ImageNet ResNet18 weights for the camera backbone (docs/policy.md); "" =
   /// random init.

@@ -51,16 +51,69 @@ std::vector<double> parse_extent(const std::string& text) {
   return values;
 }
 
+// The CWT's and the KDE's defaults are their specs' (signals/cwt.h, signals/kde.h).
+struct SignalArgs {
+  signals::CwtSpec cwt;
+  signals::KdeGrid kde;
+  std::string input, out, freqs_out, positions, values, mode = "causal";
+  std::string grid = std::to_string(kde.height) + "x" + std::to_string(kde.width);
+  std::string extent = number_text(kde.xmin_mm) + "," + number_text(kde.xmax_mm) + "," +
+                       number_text(kde.ymin_mm) + "," + number_text(kde.ymax_mm);
+  double fs = 0, low = 5, high = 150;
+  int order = 4;
+};
+
+int run_cwt(const SignalArgs& a) {
+  const signals::CwtSpec& spec = a.cwt;
+  spec.validate("craft signal cwt");
+  const NdArray<float> x = read_npy_float(a.input);
+  if (x.rank() != 1 && x.rank() != 2) {
+    throw Error(a.input + ": shape: expected [N] or [B, N], found " + shape_string(x.shape));
+  }
+  write_npy(a.out, signals::cwt_magnitude(x, spec));
+  if (!a.freqs_out.empty()) {
+    NdArray<double> f({spec.num_scales});
+    f.data = signals::cwt_frequencies_hz(spec);
+    write_npy(a.freqs_out, f);
+  }
+  return 0;
+}
+
+int run_bandpass(const SignalArgs& a) {
+  const signals::FilterMode mode = signals::parse_filter_mode(a.mode, "--mode");
+  const signals::Sos sos =
+      signals::butter_bandpass(a.order, a.low, a.high, a.fs, "craft signal bandpass");
+  const NdArray<float> x = read_npy_float(a.input);
+  if (x.rank() != 1 && x.rank() != 2) {
+    throw Error(a.input + ": shape: expected [N] or [B, N], found " + shape_string(x.shape));
+  }
+  write_npy(a.out, signals::bandpass(x, sos, mode));
+  return 0;
+}
+
+int run_kde(const SignalArgs& a) {
+  const auto [h, w] = parse_grid(a.grid);
+  const auto extent = parse_extent(a.extent);
+  signals::KdeGrid grid{h, w, extent[0], extent[1], extent[2], extent[3], a.kde.sigma_mm};
+  grid.validate("craft signal kde");
+  const NdArray<float> p = read_npy_float(a.positions);
+  if (p.rank() != 2 || p.dim(1) != 2) {
+    throw Error(a.positions + ": shape: expected [M, 2] (x, y), found " + shape_string(p.shape));
+  }
+  const NdArray<float> v = read_npy_float(a.values);
+  if ((v.rank() != 1 && v.rank() != 2) || v.shape.back() != p.dim(0)) {
+    throw Error(a.values + ": shape: expected [" + std::to_string(p.dim(0)) + "] or [B, " +
+                std::to_string(p.dim(0)) + "] (M from --positions), found " +
+                shape_string(v.shape));
+  }
+  write_npy(a.out, signals::kde_images(p, v, grid));
+  return 0;
+}
+
 }  // namespace
 
 void register_signal(CLI::App& root, CommandTable& table) {
-  struct Args {
-    std::string input, out, freqs_out, positions, values, grid = "32x32", extent = "-10,10,-10,10",
-                                                          mode = "causal";
-    double fs = 0, fmin = 5, fmax = 150, omega0 = 6, low = 5, high = 150, sigma = 3;
-    int scales = 64, order = 4;
-  };
-  auto a = std::make_shared<Args>();
+  auto a = std::make_shared<SignalArgs>();
   CLI::App* app = root.add_subcommand(
       "signal", "Run the CWT, Butterworth band-pass or KDE image on your own .npy signals");
   app->require_subcommand(1);
@@ -71,11 +124,13 @@ void register_signal(CLI::App& root, CommandTable& table) {
       "rows = log-spaced frequencies fmin..fmax ascending");
   cwt->add_option("--input", a->input, "input .npy (float32/float64, [N] or [B, N])")->required();
   cwt->add_option("--out", a->out, "output .npy (float32)")->required();
-  cwt->add_option("--fs", a->fs, "sampling rate, Hz")->required();
-  cwt->add_option("--fmin", a->fmin, "lowest frequency, Hz");
-  cwt->add_option("--fmax", a->fmax, "highest frequency, Hz (< fs/2)");
-  cwt->add_option("--scales", a->scales, "number of scales (rows)");
-  cwt->add_option("--omega0", a->omega0, "Morlet centre frequency omega0");
+  cwt->add_option("--fs", a->cwt.fs_hz, "sampling rate, Hz")->required();
+  cwt->add_option("--fmin", a->cwt.fmin_hz, "lowest frequency, Hz")->capture_default_str();
+  cwt->add_option("--fmax", a->cwt.fmax_hz, "highest frequency, Hz (< fs/2)")
+      ->capture_default_str();
+  cwt->add_option("--scales", a->cwt.num_scales, "number of scales (rows)")->capture_default_str();
+  cwt->add_option("--omega0", a->cwt.omega0, "Morlet centre frequency omega0")
+      ->capture_default_str();
   cwt->add_option("--freqs-out", a->freqs_out, "also write the row frequencies (float64 [S], Hz)");
 
   CLI::App* bp = app->add_subcommand(
@@ -97,54 +152,16 @@ void register_signal(CLI::App& root, CommandTable& table) {
       "-> float32 [H, W] or [B, H, W], row 0 = ymin");
   kde->add_option("--positions", a->positions, "positions .npy [M, 2] (x, y), mm")->required();
   kde->add_option("--values", a->values, "values .npy [M] or [B, M]")->required();
-  kde->add_option("--grid", a->grid, "image size HxW");
-  kde->add_option("--extent", a->extent, "xmin,xmax,ymin,ymax in mm (pixel edges)");
-  kde->add_option("--sigma", a->sigma, "kernel standard deviation, mm");
+  kde->add_option("--grid", a->grid, "image size HxW")->capture_default_str();
+  kde->add_option("--extent", a->extent, "xmin,xmax,ymin,ymax in mm (pixel edges)")
+      ->capture_default_str();
+  kde->add_option("--sigma", a->kde.sigma_mm, "kernel standard deviation, mm")
+      ->capture_default_str();
   kde->add_option("--out", a->out, "output .npy (float32)")->required();
 
-  table.add(app, [a, cwt, bp, kde]() {
-    if (cwt->parsed()) {
-      signals::CwtSpec spec{a->fs, a->fmin, a->fmax, a->scales, a->omega0};
-      spec.validate("craft signal cwt");
-      const NdArray<float> x = read_npy_float(a->input);
-      if (x.rank() != 1 && x.rank() != 2) {
-        throw Error(a->input + ": shape: expected [N] or [B, N], found " + shape_string(x.shape));
-      }
-      write_npy(a->out, signals::cwt_magnitude(x, spec));
-      if (!a->freqs_out.empty()) {
-        NdArray<double> f({spec.num_scales});
-        f.data = signals::cwt_frequencies_hz(spec);
-        write_npy(a->freqs_out, f);
-      }
-      return 0;
-    }
-    if (bp->parsed()) {
-      const signals::FilterMode mode = signals::parse_filter_mode(a->mode, "--mode");
-      const signals::Sos sos =
-          signals::butter_bandpass(a->order, a->low, a->high, a->fs, "craft signal bandpass");
-      const NdArray<float> x = read_npy_float(a->input);
-      if (x.rank() != 1 && x.rank() != 2) {
-        throw Error(a->input + ": shape: expected [N] or [B, N], found " + shape_string(x.shape));
-      }
-      write_npy(a->out, signals::bandpass(x, sos, mode));
-      return 0;
-    }
-    const auto [h, w] = parse_grid(a->grid);
-    const auto extent = parse_extent(a->extent);
-    signals::KdeGrid grid{h, w, extent[0], extent[1], extent[2], extent[3], a->sigma};
-    grid.validate("craft signal kde");
-    const NdArray<float> p = read_npy_float(a->positions);
-    if (p.rank() != 2 || p.dim(1) != 2) {
-      throw Error(a->positions + ": shape: expected [M, 2] (x, y), found " + shape_string(p.shape));
-    }
-    const NdArray<float> v = read_npy_float(a->values);
-    if ((v.rank() != 1 && v.rank() != 2) || v.shape.back() != p.dim(0)) {
-      throw Error(a->values + ": shape: expected [" + std::to_string(p.dim(0)) + "] or [B, " +
-                  std::to_string(p.dim(0)) + "] (M from --positions), found " +
-                  shape_string(v.shape));
-    }
-    write_npy(a->out, signals::kde_images(p, v, grid));
-    return 0;
+  table.add(app, [a, cwt, bp]() {
+    if (cwt->parsed()) return run_cwt(*a);
+    return bp->parsed() ? run_bandpass(*a) : run_kde(*a);
   });
 }
 

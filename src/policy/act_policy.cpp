@@ -216,7 +216,7 @@ models::ActInputs ActPolicy::make_inputs(const PolicyObservation& obs) const {
 torch::Tensor ActPolicy::normalized_chunk(const models::ActInputs& inputs) {
   torch::NoGradGuard no_grad;
   module_->eval();
-  return module_->model->forward(inputs).actions;  // z = 0: no actions given
+  return module_->model->forward(inputs).actions;  // latent = 0: no actions given
 }
 
 torch::Tensor ActPolicy::absolute_actions(const torch::Tensor& actions,

@@ -15,6 +15,7 @@
 #include "craft/runtime.h"
 #include "estimator/estimator_config.h"
 #include "rollout/rollout_timeline.h"
+#include "rollout/rollout_trace.h"
 #include "rollout/rollout_video.h"
 #include "sim/generate.h"
 #include "sim/parallel.h"

@@ -5,6 +5,7 @@
 
 #include "core/config.h"
 #include "core/error.h"
+#include "core/fs.h"
 
 namespace craft::runtime {
 
@@ -64,6 +65,21 @@ RecoveryTrajectory load_recovery_trajectory(const std::string& path, int64_t act
     t.waypoints.push_back(std::move(w));
   }
   return t;
+}
+
+void save_recovery_trajectory(const std::string& path, const RecoveryTrajectory& trajectory) {
+  Json points = Json::array();
+  for (const auto& w : trajectory.waypoints) {
+    Json row = Json::array();
+    for (const float v : w) row.push_back(std::round(static_cast<double>(v) * 1e6) / 1e6);
+    points.push_back(row);
+  }
+  write_json_atomic(path, Json{{"format", kRecoveryFormat},
+                               {"version", 1},
+                               {"control_rate_hz", trajectory.control_rate_hz},
+                               {"arm", trajectory.arm},
+                               {"joints", trajectory.joints},
+                               {"waypoints", points}});
 }
 
 RecoveryPlayer::RecoveryPlayer(const RecoveryTrajectory* trajectory, int64_t action_dim)

@@ -3,7 +3,8 @@
 // step 6): joint targets per control step for one arm, stored as JSON
 // {"format": "craft-recovery-trajectory", "version": 1, "control_rate_hz", "arm",
 //  "joints": [names], "waypoints": [[values] per control step]}
-// (the simulator records it: `craft generate --record-recovery FILE`).
+// (the simulator records it: `craft generate --record-recovery FILE`). The one recovery type:
+// the simulator records it, export checks it, and the runtime and the simulator's tests replay it.
 
 #include <cstdint>
 #include <string>
@@ -25,6 +26,9 @@ struct RecoveryTrajectory {
 /// Error naming the file and field when it is not a recovery trajectory. "arm": "left"
 /// replays action dims [0, J), "right" dims [action_dim / 2, action_dim / 2 + J).
 RecoveryTrajectory load_recovery_trajectory(const std::string& path, int64_t action_dim);
+
+/// Writes `trajectory` atomically in the format above, values rounded to 1e-6.
+void save_recovery_trajectory(const std::string& path, const RecoveryTrajectory& trajectory);
 
 /// Replays a trajectory from wherever the arm is commanded now: the offset between the current
 /// command and the first waypoint fades out (minimum jerk) over the first half, so the replay

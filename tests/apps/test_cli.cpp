@@ -6,6 +6,8 @@
 
 #include "core/config.h"
 #include "datasets/episode.h"
+#include "rollout/closed_loop.h"
+#include "sim/generate.h"
 #include "test_util.h"
 
 namespace craft {
@@ -95,6 +97,25 @@ TEST(CliInspect, RefusesABadFileNamingTheDataset) {
   const auto j = run_craft("inspect --json " + dir.file("episode_1.hdf5"));
   EXPECT_EQ(j.exit_code, 1);
   EXPECT_EQ(Json::parse(j.out)["episodes"][0]["valid"], false);
+}
+
+// The CLI's defaults are the library's: --help prints what the options structs hold.
+TEST(CliDefaults, ComeFromTheLibrarysOptions) {
+  const rollout::ClosedLoopOptions loop;
+  const auto rollout = run_craft("rollout --help");
+  ASSERT_EQ(rollout.exit_code, 0) << rollout.err;
+  EXPECT_TRUE(contains(rollout.out, "--rollouts INT:POSITIVE=" + std::to_string(loop.rollouts)))
+      << rollout.out;
+  EXPECT_TRUE(contains(rollout.out, "--workers INT:POSITIVE=" + std::to_string(loop.workers)))
+      << rollout.out;
+  EXPECT_TRUE(contains(rollout.out, "--torque TEXT:{sufficient,insufficient}=sufficient"))
+      << rollout.out;
+  const sim::GenerateOptions generate;
+  const auto help = run_craft("generate --help");
+  ASSERT_EQ(help.exit_code, 0) << help.err;
+  EXPECT_TRUE(contains(help.out, "--workers INT:POSITIVE=" + std::to_string(generate.workers)))
+      << help.out;
+  EXPECT_TRUE(contains(help.out, "=" + generate.torque)) << help.out;
 }
 
 TEST(CliInspect, MissingPathFails) {

@@ -278,7 +278,7 @@ TEST(Act, OverfitsASmallSyntheticDataset) {
   eval.actions = torch::Tensor();
   torch::NoGradGuard no_grad;
   const double eval_l1 = (net(eval).actions - data.actions).abs().mean().item<double>();
-  EXPECT_LT(eval_l1, 0.5 * first) << "z = 0 predictions must fit too";
+  EXPECT_LT(eval_l1, 0.5 * first) << "latent = 0 predictions must fit too";
 }
 
 }  // namespace

@@ -1,6 +1,6 @@
 // ACT parity with an independent PyTorch implementation (tests/reference/act_reference.py,
 // Debian's /usr/bin/python3 + python3-torch): weights exported from C++ by name, eval-mode
-// forward with z = 0 within 1e-4, the CVAE posterior (mu, logvar), and the parameter count.
+// forward with latent = 0 within 1e-4, the CVAE posterior (mu, logvar), and the parameter count.
 
 #include <gtest/gtest.h>
 #include <torch/torch.h>

@@ -251,11 +251,11 @@ class DETRVAE(nn.Module):
             mu = latent_info[:, :c["latent_dim"]]
             logvar = latent_info[:, c["latent_dim"]:]
             std = logvar.div(2).exp()
-            z = mu + std * torch.randn_like(std)
+            latent = mu + std * torch.randn_like(std)
         else:
-            z = torch.zeros([bs, c["latent_dim"]], dtype=torch.float32)
+            latent = torch.zeros([bs, c["latent_dim"]], dtype=torch.float32)
         proprio = qpos if c["qvel_dim"] == 0 else torch.cat([qpos, qvel], 1)
-        one_d = [self.latent_out_proj(z), self.input_proj_robot_state(proprio)]
+        one_d = [self.latent_out_proj(latent), self.input_proj_robot_state(proprio)]
         if c["affordance_token"]:
             one_d.append(self.affordance_proj(affordance))
         src = [torch.stack(one_d, axis=0)]

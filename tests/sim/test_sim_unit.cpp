@@ -257,25 +257,38 @@ TEST(UnscrewSim, RecessGuidesAnOffAxisBitIntoTheSeat) {
   }
 }
 
+// The shipped trajectory is what the recorder gives today, in the runtime's format, and the
+// runtime's player replays it on the simulator's 16 action dims.
 TEST(Recovery, ShippedFileMatchesTheRecorderAndReplays) {
-  const RecoveryTrajectory file = load_recovery_trajectory(default_recovery_path());
-  const RecoveryTrajectory fresh = record_recovery_trajectory(no_render());
+  const runtime::RecoveryTrajectory file =
+      runtime::load_recovery_trajectory(default_recovery_path(), kActionDim);
+  const runtime::RecoveryTrajectory fresh = record_recovery_trajectory(no_render());
+  EXPECT_EQ(file.joints, fresh.joints);
+  EXPECT_EQ(fresh.arm, "left");
   ASSERT_EQ(file.waypoints.size(), fresh.waypoints.size());
   for (size_t k = 0; k < file.waypoints.size(); ++k) {
     for (int i = 0; i < 8; ++i) EXPECT_NEAR(file.waypoints[k][i], fresh.waypoints[k][i], 1e-3);
   }
+  // Saved and read back, the recording is the same to the file's 1e-6 rounding.
+  const test::TempDir scratch("recovery");
+  runtime::save_recovery_trajectory(scratch.file("r.json"), fresh);
+  const runtime::RecoveryTrajectory back =
+      runtime::load_recovery_trajectory(scratch.file("r.json"), kActionDim);
+  ASSERT_EQ(back.waypoints.size(), fresh.waypoints.size());
+  EXPECT_NEAR(back.waypoints.back()[3], fresh.waypoints.back()[3], 1e-6);
   Action current{};
   for (int i = 0; i < 16; ++i) current[i] = 0.1f * static_cast<float>(i);
-  RecoveryPlayer player(file, current);
-  const Action first = player.next();
+  runtime::RecoveryPlayer player(&file, kActionDim);
+  player.start(current.data());
+  Action first{};
+  player.next(first.data());
   for (int i = 0; i < 8; ++i) EXPECT_NEAR(first[i], current[i], 0.05);
   for (int i = 8; i < 16; ++i) EXPECT_EQ(first[i], current[i]);
   Action last = first;
-  while (!player.done()) last = player.next();
+  while (!player.done()) player.next(last.data());
   for (int i = 0; i < 8; ++i) EXPECT_NEAR(last[i], file.waypoints.back()[i], 1e-5);
-  const test::TempDir scratch("recovery");
   write_file_atomic(scratch.file("sim.json"), R"({"episode_s": 15.0, "render": false})");
-  EXPECT_THROW(load_recovery_trajectory(scratch.file("sim.json")), Error);
+  EXPECT_THROW(runtime::load_recovery_trajectory(scratch.file("sim.json"), kActionDim), Error);
 }
 
 }  // namespace
