@@ -36,6 +36,7 @@ target_include_directories(craft_opencv SYSTEM INTERFACE ${OpenCV_INCLUDE_DIRS})
 add_library(craft_hdf5 INTERFACE)
 target_link_libraries(craft_hdf5 INTERFACE ${HDF5_C_LIBRARIES})
 target_include_directories(craft_hdf5 SYSTEM INTERFACE ${HDF5_INCLUDE_DIRS})
+include(cmake/CraftBuildSpeed.cmake)
 
 include(cmake/CraftWarnings.cmake)
 include(cmake/CraftModule.cmake)

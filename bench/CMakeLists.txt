@@ -7,4 +7,5 @@ add_executable(craft_bench
   bench_runtime.cpp)
 target_link_libraries(craft_bench PRIVATE craft benchmark::benchmark)
 craft_set_warnings(craft_bench)
+craft_compile_sources(craft_bench)
 target_compile_definitions(craft_bench PRIVATE CRAFT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -24,6 +24,7 @@ function(craft_add_test name)
   target_include_directories(${name} PRIVATE ${CMAKE_SOURCE_DIR}/tests)
   add_dependencies(${name} craft_cli)
   craft_set_warnings(${name})
+  craft_compile_sources(${name})
   set(environment OMP_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1)
   if(CRAFT_TEST_PER_CASE)
     # gtest_discover_tests forwards PROPERTIES as key/value pairs: a list travels escaped.

@@ -9,4 +9,5 @@ target_link_libraries(craft_runtime
   PRIVATE craft_core craft_domain craft_signals craft_models craft_estimator craft_policy
           OpenSSL::Crypto)
 craft_set_warnings(craft_runtime)
+craft_compile_sources(craft_runtime)
 set_property(GLOBAL APPEND PROPERTY CRAFT_MODULES craft_runtime)

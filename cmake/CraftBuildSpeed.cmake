@@ -1,0 +1,61 @@
+# <torch/torch.h> is about 25 s of every translation unit that includes it. It is parsed once,
+# into a precompiled header that those translation units reuse. Every CRAFT target calls
+# craft_compile_sources(); its sources that reach no libtorch header compile without the
+# header, since loading it would cost each of them about 10 s.
+option(CRAFT_TORCH_PCH "Precompile <torch/torch.h> once for the sources that use libtorch" ON)
+if(CRAFT_TORCH_PCH)
+  add_library(craft_torch_pch OBJECT ${CMAKE_CURRENT_LIST_DIR}/torch_pch.cpp)
+  target_link_libraries(craft_torch_pch PRIVATE craft_torch)
+  target_precompile_headers(craft_torch_pch PRIVATE <torch/torch.h>)
+endif()
+
+# Sets <out> to whether <file> includes a libtorch header, itself or through the project's
+# headers. Only the choice of header depends on it, never what compiles.
+function(craft_includes_torch file out)
+  get_property(known GLOBAL PROPERTY "CRAFT_INCLUDES_TORCH:${file}" SET)
+  if(known)
+    get_property(result GLOBAL PROPERTY "CRAFT_INCLUDES_TORCH:${file}")
+    set(${out} ${result} PARENT_SCOPE)
+    return()
+  endif()
+  set_property(GLOBAL PROPERTY "CRAFT_INCLUDES_TORCH:${file}" FALSE)  # an include cycle ends here
+  file(STRINGS ${file} includes REGEX "^#include")
+  get_filename_component(dir ${file} DIRECTORY)
+  set(result FALSE)
+  foreach(line IN LISTS includes)
+    if(line MATCHES "^#include <(torch|ATen|c10)/")
+      set(result TRUE)
+    elseif(line MATCHES "^#include \"([^\"]+)\"")
+      foreach(root ${dir} ${PROJECT_SOURCE_DIR}/src ${PROJECT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/include
+                   ${PROJECT_SOURCE_DIR}/tests)
+        if(EXISTS ${root}/${CMAKE_MATCH_1})
+          craft_includes_torch(${root}/${CMAKE_MATCH_1} result)
+          break()
+        endif()
+      endforeach()
+    endif()
+    if(result)
+      break()
+    endif()
+  endforeach()
+  set_property(GLOBAL PROPERTY "CRAFT_INCLUDES_TORCH:${file}" ${result})
+  set(${out} ${result} PARENT_SCOPE)
+endfunction()
+
+# Gives the precompiled <torch/torch.h> to the sources of <target> that include libtorch.
+function(craft_compile_sources target)
+  get_target_property(sources ${target} SOURCES)
+  set(uses_torch FALSE)
+  foreach(source IN LISTS sources)
+    get_filename_component(path ${source} ABSOLUTE)
+    craft_includes_torch(${path} torch)
+    if(torch)
+      set(uses_torch TRUE)
+    else()
+      set_source_files_properties(${source} PROPERTIES SKIP_PRECOMPILE_HEADERS ON)
+    endif()
+  endforeach()
+  if(uses_torch AND CRAFT_TORCH_PCH)
+    target_precompile_headers(${target} REUSE_FROM craft_torch_pch)
+  endif()
+endfunction()
