@@ -54,12 +54,10 @@ void register_export(CLI::App& root, CommandTable& table) {
       }
     }
     if (*no_recovery) options->recovery_enabled = false;
-    const Json manifest = runtime::export_bundle(*options);
-    std::cout << "bundle " << options->out_dir << ": estimator "
-              << manifest["models"]["estimator"]["type"].get<std::string>() << " ("
-              << manifest["models"]["estimator"]["num_params"] << " params), policy "
-              << manifest["models"]["policy"]["type"].get<std::string>() << ", "
-              << manifest["files"].size() << " files checksummed in manifest.json\n";
+    const runtime::ExportResult bundle = runtime::export_bundle(*options);
+    std::cout << "bundle " << bundle.bundle_dir << ": estimator " << bundle.estimator_type << " ("
+              << bundle.estimator_params << " params), policy " << bundle.policy_type << ", "
+              << bundle.files.size() << " files checksummed in manifest.json\n";
     return 0;
   });
 }

@@ -36,19 +36,17 @@ int run_through_runtime(RolloutArgs& args, bool quiet) {
   options.timeline = !args.no_timeline;
   options.progress = !quiet;
   options.require_external_policy = args.policy == "scripted";
-  const Json summary =
+  const rollout::ClosedLoopSummary summary =
       rollout::run_closed_loop_rollouts(sim::load_sim_config(args.config, args.overrides), options);
-  const Json& latency = summary["latency_ms"];
   std::printf(
       "%s torque, %lld rollouts, recovery %s: success rate %.3f, %lld recoveries, %lld false "
       "alarms; runtime step p50 %.2f ms, p99 %.2f ms, %lld deadline misses; %s/summary.json\n",
       args.torque.c_str(), static_cast<long long>(options.rollouts),
       // The bundle's own switch can turn recovery off too (export --no-recovery).
-      summary["recovery"].get<bool>() ? "on" : "off", summary["success_rate"].get<double>(),
-      static_cast<long long>(summary["recoveries"].get<int64_t>()),
-      static_cast<long long>(summary["false_alarms"].get<int64_t>()), latency["p50"].get<double>(),
-      latency["p99"].get<double>(),
-      static_cast<long long>(summary["deadline_misses"].get<int64_t>()), options.out_dir.c_str());
+      summary.recovery ? "on" : "off", summary.success_rate,
+      static_cast<long long>(summary.recoveries), static_cast<long long>(summary.false_alarms),
+      summary.step_latency.p50_ms, summary.step_latency.p99_ms,
+      static_cast<long long>(summary.deadline_misses), options.out_dir.c_str());
   return 0;
 }
 

@@ -85,7 +85,8 @@ void register_train(CLI::App& root, CommandTable& table) {
       options.progress = !table.globals().quiet;
       options.cli_threads = table.globals().threads;
       options.stop_at_step = args->stop_after;
-      std::cout << policy::train_policy_run(config, source, options).dump(2) << "\n";
+      std::cout << policy::to_json(policy::train_policy_run(config, source, options)).dump(2)
+                << "\n";
       return 0;
     }
     if (kind != "estimator") {
@@ -101,8 +102,7 @@ void register_train(CLI::App& root, CommandTable& table) {
     options.progress = !table.globals().quiet;
     options.cli_threads = table.globals().threads;
     options.stop_at_step = args->stop_after;
-    const Json run = train_estimator_run(config, source, options);
-    std::cout << run.dump(2) << "\n";
+    std::cout << to_json(train_estimator_run(config, source, options)).dump(2) << "\n";
     return 0;
   });
 }

@@ -6,9 +6,15 @@
 // closed-loop rollouts through the runtime under both torques, with and without recovery.
 
 #include <cstdint>
+#include <map>
 #include <string>
+#include <vector>
 
 #include "core/config.h"
+#include "export/export.h"
+#include "rollout/closed_loop.h"
+#include "sim/generate.h"
+#include "train/estimator_run.h"
 
 namespace craft {
 
@@ -23,8 +29,32 @@ struct DemoOptions {
   bool progress = true;
 };
 
-/// Runs the demo, printing each stage's result on stdout; writes out_dir/demo.json (a summary
-/// with every figure and picture path) and returns it.
-Json run_demo(const DemoOptions& options);
+/// One estimator of Table 1: its training run and its held-out evaluation (eval.json).
+struct DemoEstimator {
+  EstimatorRunResult run;
+  Json evaluation;
+  double wall_s = 0.0;  ///< training and evaluation
+};
+
+/// What the demo gave: demo.json.
+struct DemoSummary {
+  std::string out_dir;
+  uint64_t seed = 0;
+  std::string data_dir;
+  int64_t episodes = 0;
+  double simulated_s = 0.0;  ///< the demonstrations' simulated time
+  double generate_wall_s = 0.0;
+  std::map<std::string, DemoEstimator> estimators;  ///< by model: "cwt_cnn", "seq_mlp"
+  runtime::ExportResult bundle;
+  /// By cell: "<torque>_recovery" or "<torque>_no_recovery".
+  std::map<std::string, rollout::ClosedLoopSummary> rollouts;
+  std::vector<std::string> pictures;
+  double wall_s = 0.0;
+};
+Json to_json(const DemoSummary& summary);
+
+/// Runs the demo, printing each stage's result on stdout; writes out_dir/demo.json and returns
+/// what it holds.
+DemoSummary run_demo(const DemoOptions& options);
 
 }  // namespace craft

@@ -263,7 +263,64 @@ void read_export_config(const std::string& path, ExportOptions& options) {
   f.finish();
 }
 
-Json export_bundle(const ExportOptions& options) {
+namespace {
+
+/// manifest.json before write_manifest adds the checksums.
+Json bundle_manifest(const ExportOptions& options, const EstimatorConfig& config,
+                     const std::string& config_path, const Json& run, const Json& policy_entry,
+                     const models::NamedTensors& weights, int64_t num_params,
+                     const std::string& checkpoint, const std::vector<int64_t>& sample_shape,
+                     double rate_hz, const std::string& recovery_source) {
+  const std::string action_names_source = "the simulator's ALOHA order";
+  const auto& names = sim::UnscrewSim::action_names();
+  const std::vector<std::string> joint_names(names.begin(), names.end());
+  TensorShapes shapes;
+  for (const auto& [name, tensor] : weights) shapes[name] = tensor.sizes().vec();
+  ModeSwitchConfig mode_switch;
+  mode_switch.recovery_enabled = options.recovery_enabled;
+  return {
+      {"models",
+       {{"estimator",
+         {{"type", config.model.type},
+          {"config", "estimator/config.json"},
+          {"weights", "estimator/weights.pt"},
+          {"checkpoint", checkpoint},
+          {"num_params", num_params},
+          {"input",
+           {{"name", config.model.uses_scalograms() ? "scalograms" : "bandpassed"},
+            {"shape", sample_shape}}},
+          {"output", {{"name", "logits"}, {"shape", {kNumAffordances}}}},
+          {"tensors", to_json(shapes)}}},
+        {"policy", policy_entry}}},
+      {"io",
+       {{"action_dim", joint_names.size()},
+        {"joint_names", joint_names},
+        {"joint_order", action_names_source},
+        {"control_rate_hz", kDefaultControlRateHz},
+        {"tactile_rate_hz", rate_hz},
+        {"tactile",
+         {{"name", "tactile"},
+          {"shape", {-1, kTactileSensors, kMagnetometersPerSensor}},
+          {"units", "uT (field magnitude)"}}},
+        {"classes", affordance_names()}}},
+      {"transform", signals::to_json(config.signals.resolved(rate_hz, config_path))},
+      {"filter", to_json(config.online)},
+      {"mode_switch", to_json(mode_switch)},
+      {"recovery", {{"file", "recovery.json"}, {"source", recovery_source}}},
+      {"source", {{"estimator_run", options.estimator_run}, {"run", run}, {"overrides", options.overrides}}}};
+}
+
+}  // namespace
+
+Json to_json(const ExportResult& r) {
+  return {{"bundle", r.bundle_dir},
+          {"estimator", {{"type", r.estimator_type}, {"num_params", r.estimator_params}}},
+          {"policy", r.policy_type},
+          {"tactile_rate_hz", r.tactile_rate_hz},
+          {"files", r.files}};
+}
+
+ExportResult export_bundle(const ExportOptions& options) {
   if (options.out_dir.empty()) throw UsageError("--out: expected a bundle folder");
   if (fs::exists(options.out_dir) && !fs::is_empty(options.out_dir)) {
     throw Error(options.out_dir +
@@ -297,16 +354,14 @@ Json export_bundle(const ExportOptions& options) {
   load_checkpoint_weights(*net.module, checkpoint);
   const models::NamedTensors weights = models::module_state(*net.module);
 
-  const std::string action_names_source = "the simulator's ALOHA order";
-  const auto& names = sim::UnscrewSim::action_names();
-  const std::vector<std::string> joint_names(names.begin(), names.end());
+  const int64_t action_dim = static_cast<int64_t>(sim::UnscrewSim::action_names().size());
   const std::string recovery_source =
       options.recovery_file.empty() ? sim::default_recovery_path() : options.recovery_file;
-  load_recovery_trajectory(recovery_source, static_cast<int64_t>(joint_names.size()));
+  load_recovery_trajectory(recovery_source, action_dim);
   PolicyExport policy;
   if (learned) {
     policy = export_policy(options.policy, options.policy_checkpoint, overrides.policy, run_dir,
-                           config, rate_hz, static_cast<int64_t>(joint_names.size()));
+                           config, rate_hz, action_dim);
   } else {
     policy.entry = {{"type", "external"},
                     {"description",
@@ -335,48 +390,27 @@ Json export_bundle(const ExportOptions& options) {
     files.push_back("policy/weights.pt");
   }
 
-  TensorShapes shapes;
-  for (const auto& [name, tensor] : weights) shapes[name] = tensor.sizes().vec();
-  ModeSwitchConfig mode_switch;
-  mode_switch.recovery_enabled = options.recovery_enabled;
-  Json manifest = {
-      {"models",
-       {{"estimator",
-         {{"type", config.model.type},
-          {"config", "estimator/config.json"},
-          {"weights", "estimator/weights.pt"},
-          {"checkpoint", checkpoint},
-          {"num_params", count_parameters(*net.module)},
-          {"input",
-           {{"name", config.model.uses_scalograms() ? "scalograms" : "bandpassed"},
-            {"shape", sample_shape}}},
-          {"output", {{"name", "logits"}, {"shape", {kNumAffordances}}}},
-          {"tensors", to_json(shapes)}}},
-        {"policy", policy.entry}}},
-      {"io",
-       {{"action_dim", joint_names.size()},
-        {"joint_names", joint_names},
-        {"joint_order", action_names_source},
-        {"control_rate_hz", kDefaultControlRateHz},
-        {"tactile_rate_hz", rate_hz},
-        {"tactile",
-         {{"name", "tactile"},
-          {"shape", {-1, kTactileSensors, kMagnetometersPerSensor}},
-          {"units", "uT (field magnitude)"}}},
-        {"classes", affordance_names()}}},
-      {"transform", signals::to_json(config.signals.resolved(rate_hz, config_path))},
-      {"filter", to_json(config.online)},
-      {"mode_switch", to_json(mode_switch)},
-      {"recovery", {{"file", "recovery.json"}, {"source", recovery_source}}},
-      {"source", {{"estimator_run", run_dir}, {"run", run}, {"overrides", options.overrides}}}};
-  write_manifest(temp.path, manifest, files);
+  const int64_t num_params = count_parameters(*net.module);
+  write_manifest(temp.path,
+                 bundle_manifest(options, config, config_path, run, policy.entry, weights,
+                                 num_params, checkpoint, sample_shape, rate_hz, recovery_source),
+                 files);
 
   std::error_code ec;
   if (fs::exists(out)) fs::remove(out, ec);  // an empty folder, checked above
   fs::rename(temp.path, out, ec);
   if (ec) throw Error(options.out_dir + ": cannot move the bundle into place: " + ec.message());
   temp.keep = true;
-  return verify_bundle(options.out_dir);
+  verify_bundle(options.out_dir);
+  ExportResult result;
+  result.bundle_dir = options.out_dir;
+  result.estimator_type = config.model.type;
+  result.estimator_params = num_params;
+  result.policy_type = learned ? "act" : "external";
+  result.tactile_rate_hz = rate_hz;
+  result.files = files;
+  return result;
 }
+
 
 }  // namespace craft::runtime

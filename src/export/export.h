@@ -40,8 +40,18 @@ extern const std::vector<std::string> kExportOverridableKeys;
 /// key for a key outside kExportOverridableKeys or any other field.
 void read_export_config(const std::string& path, ExportOptions& options);
 
-/// Writes the bundle into a temporary sibling folder and renames it into place; returns the
-/// manifest.
-Json export_bundle(const ExportOptions& options);
+/// What an export wrote.
+struct ExportResult {
+  std::string bundle_dir;
+  std::string estimator_type;  ///< "cwt_cnn" or "seq_mlp"
+  int64_t estimator_params = 0;
+  std::string policy_type;  ///< "external" (the caller's controller) or "act"
+  double tactile_rate_hz = 0.0;
+  std::vector<std::string> files;  ///< checksummed in manifest.json
+};
+Json to_json(const ExportResult& result);
+
+/// Writes the bundle into a temporary sibling folder, renames it into place and verifies it.
+ExportResult export_bundle(const ExportOptions& options);
 
 }  // namespace craft::runtime

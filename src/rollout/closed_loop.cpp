@@ -340,61 +340,6 @@ RolloutTrace run_one(sim::UnscrewSim& plant, runtime::Runtime& rt, const ClosedL
   return trace;
 }
 
-Json to_json(const RolloutTrace& t) {
-  Json losses = Json::array();
-  for (const SeatLoss& loss : t.seat_losses) {
-    losses.push_back({{"t_s", loss.t_s},
-                      {"screw_rise_mm", loss.screw_rise_mm},
-                      {"bit_lateral_mm", 1000.0 * loss.bit.lateral_m},
-                      {"bit_along_mm", 1000.0 * loss.bit.along_m},
-                      {"bit_tilt_deg", loss.bit.tilt_deg},
-                      {"head_contact", loss.bit.head_contact},
-                      {"reasons", loss.reasons}});
-  }
-  Json grasps = Json::array();
-  for (const GraspAttempt& grasp : t.grasps) {
-    grasps.push_back({{"t_s", grasp.t_s},
-                      {"tcp_from_head_mm", grasp.tcp_from_head_mm},
-                      {"head_moved_mm", grasp.head_moved_mm},
-                      {"head_tilt_deg", grasp.head_tilt_deg}});
-  }
-  const auto optional_json = [](const std::optional<double>& v) {
-    return v ? Json(*v) : Json(nullptr);
-  };
-  const CarryTrace& c = t.carry;
-  const Json carry{
-      {"lifted_s", optional_json(c.lifted_s)},
-      {"lifted_head_tilt_deg", c.lifted_s ? Json(c.lifted_head_tilt_deg) : Json(nullptr)},
-      {"dropped_s", optional_json(c.dropped_s)},
-      {"dropped_head_from_tray_mm",
-       c.dropped_s ? Json(c.dropped_head_from_tray_mm) : Json(nullptr)},
-      {"widest_grip_command_mm", c.lifted_s ? Json(c.widest_grip_command_mm) : Json(nullptr)},
-      {"peak_tcp_speed_mm_s", c.lifted_s ? Json(c.peak_tcp_speed_mm_s) : Json(nullptr)},
-      {"peak_tcp_accel_m_s2", c.lifted_s ? Json(c.peak_tcp_accel_m_s2) : Json(nullptr)},
-      {"opened_s", optional_json(c.opened_s)},
-      {"opened_head_from_tray_mm", c.opened_s ? Json(c.opened_head_from_tray_mm) : Json(nullptr)}};
-  return Json{{"index", t.index},
-              {"seed", t.seed},
-              {"success", t.success},
-              {"screw_out", t.screw_out},
-              {"seated_s", t.seated_s},
-              {"max_screw_rise_mm", t.max_screw_rise_mm},
-              {"closest_bit_offset_mm",
-               std::isnan(t.closest_bit_offset_mm) ? Json(nullptr) : Json(t.closest_bit_offset_mm)},
-              {"seat_losses", losses},
-              {"grasps", grasps},
-              {"loose_screw_lift_mm", t.loose_screw_lift_mm},
-              {"carry", carry},
-              {"screw_end_from_tray_mm", t.screw_end_from_tray_mm},
-              {"recoveries", t.recoveries},
-              {"false_alarms", t.false_alarms},
-              {"torque_resets", t.torque_resets},
-              {"duration_s", t.duration_s},
-              {"deadline_misses", t.deadline_misses},
-              {"breakaway_nm", t.randomization.breakaway_nm},
-              {"clutch_nm", t.randomization.clutch_nm}};
-}
-
 }  // namespace
 
 void ClosedLoopOptions::validate() const {
@@ -414,21 +359,12 @@ void ClosedLoopOptions::validate() const {
   }
 }
 
-Json run_closed_loop_rollouts(const sim::SimConfig& base_config, const ClosedLoopOptions& options) {
-  options.validate();
-  // Load once up front so that a bad bundle fails before any simulation starts.
-  std::vector<std::unique_ptr<runtime::Runtime>> runtimes;
-  runtimes.push_back(load_runtime(options));
-  const int workers = sim::parallel_workers(options.workers, options.rollouts);
-  while (static_cast<int>(runtimes.size()) < workers) runtimes.push_back(load_runtime(options));
-  const runtime::RuntimeInfo info = runtimes.front()->info();
-  if (options.require_external_policy && info.policy != "external") {
-    throw UsageError("--policy scripted: the bundle " + options.bundle_dir + " has the learned " +
-                     "policy '" + info.policy + "'; export one with --policy scripted");
-  }
-  const BundleSettings bundle = bundle_settings(options.bundle_dir);
-  const signals::TactileTransformConfig& transform = bundle.transform;
+namespace {
 
+/// The plant as the loop runs it: the bundle's rates checked against the simulator's, and the
+/// cameras the policy, the timeline and the video need.
+sim::SimConfig loop_sim_config(const sim::SimConfig& base_config, const runtime::RuntimeInfo& info,
+                               const ClosedLoopOptions& options) {
   sim::SimConfig config = base_config;
   if (info.control_rate_hz != config.control_rate_hz ||
       info.tactile_rate_hz != config.tactile.rate_hz) {
@@ -442,102 +378,150 @@ Json run_closed_loop_rollouts(const sim::SimConfig& base_config, const ClosedLoo
   // images, and the timeline wants a few global-camera frames.
   const bool learned = info.policy != "external";
   config.cameras = info.cameras;
-  if (options.timeline && std::find(config.cameras.begin(), config.cameras.end(),
-                                    kTimelineCamera) == config.cameras.end()) {
-    config.cameras.push_back(kTimelineCamera);
-  }
-  if (options.video) {
-    for (const auto& camera : base_config.cameras) {
-      if (std::find(config.cameras.begin(), config.cameras.end(), camera) == config.cameras.end()) {
-        config.cameras.push_back(camera);
-      }
+  const auto add_camera = [&config](const std::string& camera) {
+    if (std::find(config.cameras.begin(), config.cameras.end(), camera) == config.cameras.end()) {
+      config.cameras.push_back(camera);
     }
+  };
+  if (options.timeline) add_camera(kTimelineCamera);
+  if (options.video) {
+    for (const auto& camera : base_config.cameras) add_camera(camera);
   }
   config.render = learned || options.timeline || options.video;
   config.render_every_steps = learned || options.video
                                   ? 1
                                   : static_cast<int64_t>(std::lround(config.control_rate_hz / 2.0));
+  return config;
+}
 
-  make_dirs(options.out_dir);
-  std::vector<Json> records(static_cast<size_t>(options.rollouts));
-  std::vector<std::vector<double>> latencies(static_cast<size_t>(options.rollouts));
-  std::vector<std::vector<double>> perception(static_cast<size_t>(options.rollouts));
-  std::vector<std::vector<double>> policy_queries(static_cast<size_t>(options.rollouts));
-  std::vector<std::string> timelines(static_cast<size_t>(options.rollouts));
-  Progress progress("rollout", options.rollouts, "rollout", options.progress);
-  sim::run_parallel(
-      config, options.rollouts, workers, progress,
-      [&](sim::UnscrewSim& plant, int worker, int64_t i) {
-        const RolloutTrace trace =
-            run_one(plant, *runtimes[static_cast<size_t>(worker)], options, i, options.timeline);
-        auto& lat = latencies[static_cast<size_t>(i)];
-        for (const auto& s : trace.steps) {
-          lat.push_back(s.latency_ms);
-          perception[static_cast<size_t>(i)].push_back(s.perception_ms);
-          if (s.policy_ms > 0.0f) {
-            policy_queries[static_cast<size_t>(i)].push_back(s.policy_ms);
-          }
-        }
-        records[static_cast<size_t>(i)] = to_json(trace);
-        if (options.timeline) {
-          timelines[static_cast<size_t>(i)] = rollout_file(options.out_dir, i, "_timeline.png");
-          render_rollout_timeline(trace, transform, timelines[static_cast<size_t>(i)]);
-        }
-      });
+LatencyStats latency_stats(const std::vector<double>& times_ms) {
+  LatencyStats stats;
+  stats.p50_ms = percentile(times_ms, 50.0);
+  stats.p99_ms = percentile(times_ms, 99.0);
+  stats.max_ms = times_ms.empty() ? 0.0 : *std::max_element(times_ms.begin(), times_ms.end());
+  stats.steps = static_cast<int64_t>(times_ms.size());
+  return stats;
+}
 
-  int64_t successes = 0, recoveries = 0, false_alarms = 0, deadline_misses = 0;
-  std::vector<double> all_latencies, all_perception, all_policy;
-  Json list = Json::array();
-  for (size_t i = 0; i < records.size(); ++i) {
-    successes += records[i]["success"].get<bool>() ? 1 : 0;
-    recoveries += records[i]["recoveries"].get<int64_t>();
-    false_alarms += records[i]["false_alarms"].get<int64_t>();
-    deadline_misses += records[i]["deadline_misses"].get<int64_t>();
-    all_latencies.insert(all_latencies.end(), latencies[i].begin(), latencies[i].end());
-    all_perception.insert(all_perception.end(), perception[i].begin(), perception[i].end());
-    all_policy.insert(all_policy.end(), policy_queries[i].begin(), policy_queries[i].end());
-    if (options.timeline) records[i]["timeline"] = timelines[i];
-    if (options.video) {
-      records[i]["video"] = rollout_file(options.out_dir, static_cast<int64_t>(i), ".mp4");
+/// Every step time of every rollout, in rollout order.
+struct StepTimes {
+  std::vector<double> step, perception, policy;
+  void add(const RolloutTrace& trace) {
+    for (const auto& s : trace.steps) {
+      step.push_back(s.latency_ms);
+      perception.push_back(s.perception_ms);
+      if (s.policy_ms > 0.0f) policy.push_back(s.policy_ms);
     }
-    list.push_back(records[i]);
   }
-  const double max_latency =
-      all_latencies.empty() ? 0.0 : *std::max_element(all_latencies.begin(), all_latencies.end());
-  Json summary{
-      {"policy",
-       info.policy == "external" ? "scripted (external, through the runtime)" : info.policy},
-      {"bundle", options.bundle_dir},
-      {"estimator", info.estimator},
-      {"torque", sim::torque_condition_name(options.torque)},
-      {"recovery", options.recovery && bundle.recovery_enabled},
-      {"num_rollouts", options.rollouts},
-      {"seed", options.seed},
-      {"success_rate", static_cast<double>(successes) / static_cast<double>(options.rollouts)},
-      {"recoveries", recoveries},
-      {"false_alarms", false_alarms},
+  void append(const StepTimes& other) {
+    step.insert(step.end(), other.step.begin(), other.step.end());
+    perception.insert(perception.end(), other.perception.begin(), other.perception.end());
+    policy.insert(policy.end(), other.policy.begin(), other.policy.end());
+  }
+};
+
+}  // namespace
+
+Json to_json(const ClosedLoopSummary& s) {
+  Json rollouts = Json::array();
+  for (const RolloutRecord& record : s.rollouts) rollouts.push_back(to_json(record));
+  return Json{
+      {"policy", s.policy},
+      {"bundle", s.bundle_dir},
+      {"estimator", s.estimator},
+      {"torque", sim::torque_condition_name(s.torque)},
+      {"recovery", s.recovery},
+      {"num_rollouts", s.num_rollouts},
+      {"seed", s.seed},
+      {"success_rate", s.success_rate},
+      {"recoveries", s.recoveries},
+      {"false_alarms", s.false_alarms},
       {"latency_ms",
-       {{"p50", percentile(all_latencies, 50.0)},
-        {"p99", percentile(all_latencies, 99.0)},
-        {"max", max_latency}}},
+       {{"p50", s.step_latency.p50_ms},
+        {"p99", s.step_latency.p99_ms},
+        {"max", s.step_latency.max_ms}}},
       {"latency_note",
        "wall time of runtime step() on 1 thread: perception (tactile transform, "
        "estimator, filter) + mode switch + the learned policy if any"},
       {"perception_latency_ms",
-       {{"p50", percentile(all_perception, 50.0)}, {"p99", percentile(all_perception, 99.0)}}},
+       {{"p50", s.perception_latency.p50_ms}, {"p99", s.perception_latency.p99_ms}}},
       {"policy_latency_ms",
-       {{"p50", percentile(all_policy, 50.0)},
-        {"p99", percentile(all_policy, 99.0)},
-        {"steps", all_policy.size()}}},
-      {"deadline_ms", options.deadline_ms},
-      {"realtime", options.realtime},
-      {"deadline_misses", deadline_misses},
-      {"operator_reset_delay_s", options.reset_delay_s},
-      {"max_duration_s", options.max_duration_s},
+       {{"p50", s.policy_latency.p50_ms},
+        {"p99", s.policy_latency.p99_ms},
+        {"steps", s.policy_latency.steps}}},
+      {"deadline_ms", s.deadline_ms},
+      {"realtime", s.realtime},
+      {"deadline_misses", s.deadline_misses},
+      {"operator_reset_delay_s", s.reset_delay_s},
+      {"max_duration_s", s.max_duration_s},
       {"versions", {{"craft", CRAFT_VERSION}}},
-      {"sim_config", sim::to_json(config)},
-      {"rollouts", list}};
-  write_json_atomic(options.out_dir + "/summary.json", summary);
+      {"sim_config", sim::to_json(s.sim_config)},
+      {"rollouts", rollouts}};
+}
+
+ClosedLoopSummary run_closed_loop_rollouts(const sim::SimConfig& base_config,
+                                           const ClosedLoopOptions& options) {
+  options.validate();
+  // Load once up front so that a bad bundle fails before any simulation starts.
+  std::vector<std::unique_ptr<runtime::Runtime>> runtimes;
+  runtimes.push_back(load_runtime(options));
+  const int workers = sim::parallel_workers(options.workers, options.rollouts);
+  while (static_cast<int>(runtimes.size()) < workers) runtimes.push_back(load_runtime(options));
+  const runtime::RuntimeInfo info = runtimes.front()->info();
+  if (options.require_external_policy && info.policy != "external") {
+    throw UsageError("--policy scripted: the bundle " + options.bundle_dir + " has the learned " +
+                     "policy '" + info.policy + "'; export one with --policy scripted");
+  }
+  const BundleSettings bundle = bundle_settings(options.bundle_dir);
+  const sim::SimConfig config = loop_sim_config(base_config, info, options);
+
+  make_dirs(options.out_dir);
+  ClosedLoopSummary summary;
+  summary.rollouts.resize(static_cast<size_t>(options.rollouts));
+  std::vector<StepTimes> times(static_cast<size_t>(options.rollouts));
+  Progress progress("rollout", options.rollouts, "rollout", options.progress);
+  sim::run_parallel(
+      config, options.rollouts, workers, progress,
+      [&](sim::UnscrewSim& plant, int worker, int64_t i) {
+        RolloutTrace trace =
+            run_one(plant, *runtimes[static_cast<size_t>(worker)], options, i, options.timeline);
+        times[static_cast<size_t>(i)].add(trace);
+        if (options.timeline) {
+          trace.timeline = rollout_file(options.out_dir, i, "_timeline.png");
+          render_rollout_timeline(trace, bundle.transform, trace.timeline);
+        }
+        if (options.video) trace.video = rollout_file(options.out_dir, i, ".mp4");
+        summary.rollouts[static_cast<size_t>(i)] = trace;
+      });
+
+  StepTimes all;
+  int64_t successes = 0;
+  for (size_t i = 0; i < summary.rollouts.size(); ++i) {
+    const RolloutRecord& r = summary.rollouts[i];
+    successes += r.success ? 1 : 0;
+    summary.recoveries += r.recoveries;
+    summary.false_alarms += r.false_alarms;
+    summary.deadline_misses += r.deadline_misses;
+    all.append(times[i]);
+  }
+  summary.policy =
+      info.policy == "external" ? "scripted (external, through the runtime)" : info.policy;
+  summary.bundle_dir = options.bundle_dir;
+  summary.estimator = info.estimator;
+  summary.torque = options.torque;
+  summary.recovery = options.recovery && bundle.recovery_enabled;
+  summary.num_rollouts = options.rollouts;
+  summary.seed = options.seed;
+  summary.success_rate = static_cast<double>(successes) / static_cast<double>(options.rollouts);
+  summary.step_latency = latency_stats(all.step);
+  summary.perception_latency = latency_stats(all.perception);
+  summary.policy_latency = latency_stats(all.policy);
+  summary.deadline_ms = options.deadline_ms;
+  summary.realtime = options.realtime;
+  summary.reset_delay_s = options.reset_delay_s;
+  summary.max_duration_s = options.max_duration_s;
+  summary.sim_config = config;
+  write_json_atomic(options.out_dir + "/summary.json", to_json(summary));
   return summary;
 }
 

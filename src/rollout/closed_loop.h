@@ -10,6 +10,7 @@
 #include <string>
 
 #include "core/config.h"
+#include "rollout/rollout_trace.h"
 #include "sim/sim_config.h"
 #include "sim/unscrew_sim.h"
 
@@ -40,9 +41,43 @@ struct ClosedLoopOptions {
   void validate() const;
 };
 
-/// Runs the rollouts, writes DIR/summary.json and the timelines, and returns the summary:
-/// {"success_rate", "rollouts": [{"success", "recoveries", "duration_s", "false_alarms", ...}],
-///  "latency_ms": {"p50", "p99", "max"}, "deadline_misses", ...}.
-Json run_closed_loop_rollouts(const sim::SimConfig& config, const ClosedLoopOptions& options);
+/// Percentiles of per-step times, milliseconds.
+struct LatencyStats {
+  double p50_ms = 0.0;
+  double p99_ms = 0.0;
+  double max_ms = 0.0;
+  int64_t steps = 0;  ///< how many times were measured
+};
+
+/// What a set of closed-loop rollouts gave: summary.json.
+struct ClosedLoopSummary {
+  std::string policy;  ///< the bundle's policy, or "scripted (external, through the runtime)"
+  std::string bundle_dir;
+  std::string estimator;
+  sim::TorqueCondition torque = sim::TorqueCondition::kSufficient;
+  bool recovery = true;  ///< the loop's and the bundle's switch together
+  int64_t num_rollouts = 0;
+  uint64_t seed = 0;
+  double success_rate = 0.0;
+  int64_t recoveries = 0;
+  int64_t false_alarms = 0;
+  int64_t deadline_misses = 0;
+  LatencyStats step_latency;        ///< the whole runtime step()
+  LatencyStats perception_latency;  ///< tactile transform, estimator and filter
+  LatencyStats policy_latency;      ///< the learned policy's queries alone
+  double deadline_ms = 0.0;
+  bool realtime = false;
+  double reset_delay_s = 0.0;
+  double max_duration_s = 0.0;
+  sim::SimConfig sim_config;  ///< the plant as the loop ran it (cameras, rendering)
+  std::vector<RolloutRecord> rollouts;
+};
+
+/// summary.json's mapping.
+Json to_json(const ClosedLoopSummary& summary);
+
+/// Runs the rollouts, writes DIR/summary.json and the timelines, and returns the summary.
+ClosedLoopSummary run_closed_loop_rollouts(const sim::SimConfig& config,
+                                           const ClosedLoopOptions& options);
 
 }  // namespace craft::rollout

@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "core/config.h"
 #include "core/ndarray.h"
 #include "domain/episode.h"
 #include "sim/unscrew_sim.h"
@@ -84,7 +85,8 @@ struct CarryTrace {
   std::array<double, 3> opened_head_from_tray_mm{};
 };
 
-struct RolloutTrace {
+/// What one rollout ended as: the record summary.json lists per rollout.
+struct RolloutRecord {
   int64_t index = 0;
   uint64_t seed = 0;
   sim::EpisodeRandomization randomization;
@@ -98,21 +100,31 @@ struct RolloutTrace {
   double closest_bit_offset_mm = std::numeric_limits<double>::quiet_NaN();
   /// The first few seat losses (a drive that ends before the screw is out says why here).
   std::vector<SeatLoss> seat_losses;
-  bool seated_last_step = false;
   /// The first few closes of the right gripper on the loose screw, and how high the screw got
   /// above the height it came out at: a task that fails after the screw is out says why here.
   std::vector<GraspAttempt> grasps;
   double loose_screw_lift_mm = 0.0;
   CarryTrace carry;
   std::array<double, 3> screw_end_from_tray_mm{};  ///< the head top at the end, from the tray
-  /// The head top when the screw came out of its thread.
-  std::optional<std::array<double, 3>> released_head_m;
-  bool right_closed_last_step = false;
   int64_t recoveries = 0;
   int64_t false_alarms = 0;
   int64_t torque_resets = 0;
   int64_t deadline_misses = 0;
   double duration_s = 0.0;
+  std::string timeline;  ///< the timeline PNG, "" when none was drawn
+  std::string video;     ///< the MP4, "" when none was written
+};
+
+/// The record's JSON in summary.json.
+Json to_json(const RolloutRecord& record);
+
+/// A rollout as it runs: its record, the state that tracks the plant from step to step, and
+/// what the timeline and the video show.
+struct RolloutTrace : RolloutRecord {
+  bool seated_last_step = false;
+  /// The head top when the screw came out of its thread.
+  std::optional<std::array<double, 3>> released_head_m;
+  bool right_closed_last_step = false;
   std::vector<StepTrace> steps;
   /// The tactile stream, step times and labels in the episode format, so that the pictures
   /// come from the same transform code as training.

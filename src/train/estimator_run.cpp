@@ -153,8 +153,14 @@ EstimatorSampling sampling_for(const EstimatorConfig& c, bool progress) {
   return s;
 }
 
-Json counts_json(const EstimatorSamples& s) {
+std::array<int64_t, kNumAffordances> label_counts(const EstimatorSamples& s) {
   const auto counts = s.label_counts();
+  std::array<int64_t, kNumAffordances> out{};
+  for (int k = 0; k < kNumAffordances; ++k) out[static_cast<size_t>(k)] = counts[static_cast<size_t>(k)];
+  return out;
+}
+
+Json counts_json(const std::array<int64_t, kNumAffordances>& counts) {
   Json j = Json::object();
   for (int k = 0; k < kNumAffordances; ++k) j[affordance_name(k)] = counts[static_cast<size_t>(k)];
   return j;
@@ -162,8 +168,21 @@ Json counts_json(const EstimatorSamples& s) {
 
 }  // namespace
 
-Json train_estimator_run(const Json& config, const std::string& source,
-                         const EstimatorTrainOptions& options) {
+Json to_json(const EstimatorRunResult& r) {
+  Json j = to_json(r.run, "estimator");
+  j["data_seed"] = r.data_seed;
+  j["sample_shape"] = r.sample_shape;
+  j["train_label_counts"] = counts_json(r.train_label_counts);
+  j["val_label_counts"] = counts_json(r.val_label_counts);
+  if (r.run.status != RunStatus::kRunning) {
+    j["best_score"] = r.run.best_score;
+    j["last_validation"]["score"] = r.run.last_val_score;
+  }
+  return j;
+}
+
+EstimatorRunResult train_estimator_run(const Json& config, const std::string& source,
+                                       const EstimatorTrainOptions& options) {
   const RunStart start = open_run(options.out_dir, options.resume);
   const std::string& run_dir = start.dir;
   const EstimatorConfig c = resolve_run_config<EstimatorConfig>(
@@ -199,27 +218,27 @@ Json train_estimator_run(const Json& config, const std::string& source,
   EstimatorNet net = make_estimator_net(c.model, train.sample_shape);
   if (!options.resume) net.fit_normalization(samples_tensor(train));
 
-  Json run = {{"kind", "estimator"},
-              {"model", c.model.type},
-              {"seed", c.train.base.seed},
-              {"data_seed", c.data.seed},
-              {"threads", torch_num_threads()},
-              {"device", device},
-              {"data_dir", data_dir},
-              {"craft_version", CRAFT_VERSION},
-              {"torch_version", torch_version()},
-              {"sample_shape", train.sample_shape},
-              {"num_params", count_parameters(*net.module)},
-              {"num_train", train.size()},
-              {"num_val", val.size()},
-              {"train_label_counts", counts_json(train)},
-              {"val_label_counts", counts_json(val)},
-              {"train_episodes", split.train.size()},
-              {"val_episodes", split.val.size()},
-              {"dataset_time_s", data_time_s},
-              {"status", "running"}};
+  EstimatorRunResult result;
+  RunRecord& run = result.run;
+  run.run_dir = run_dir;
+  run.model = c.model.type;
+  run.seed = c.train.base.seed;
+  run.threads = torch_num_threads();
+  run.device = device;
+  run.data_dir = data_dir;
+  run.torch_version = torch_version();
+  run.num_params = count_parameters(*net.module);
+  run.num_train = train.size();
+  run.num_val = val.size();
+  run.train_episodes = static_cast<int64_t>(split.train.size());
+  run.val_episodes = static_cast<int64_t>(split.val.size());
+  run.dataset_time_s = data_time_s;
+  result.data_seed = c.data.seed;
+  result.sample_shape = train.sample_shape;
+  result.train_label_counts = label_counts(train);
+  result.val_label_counts = label_counts(val);
   const std::string run_path = run_file(run_dir, kRunInfoFile);
-  write_json_atomic(run_path, run);
+  write_json_atomic(run_path, to_json(result));
 
   EstimatorTask task(net, train, val);
   TrainerOptions trainer;
@@ -228,19 +247,9 @@ Json train_estimator_run(const Json& config, const std::string& source,
   trainer.device = device;
   trainer.progress = options.progress;
   trainer.stop_at_step = options.stop_at_step;
-  const TrainSummary summary = run_training(task, c.train, trainer);
-  run["status"] = summary.finished ? "finished" : "stopped";
-  run["steps"] = summary.steps;
-  run["total_steps"] = summary.total_steps;
-  run["steps_per_epoch"] = summary.steps_per_epoch;
-  run["best_step"] = summary.best_step;
-  run["best_score"] = summary.best_score;
-  run["train_time_s"] = summary.train_time_s;
-  run["last_validation"] = {{"loss", summary.last_validation.loss},
-                            {"score", summary.last_validation.score},
-                            {"metrics", summary.last_validation.metrics}};
-  write_json_atomic(run_path, run);
-  return run;
+  record_training(run_training(task, c.train, trainer), run);
+  write_json_atomic(run_path, to_json(result));
+  return result;
 }
 
 Json evaluate_estimator_run(const EstimatorEvalOptions& options, std::string* table) {

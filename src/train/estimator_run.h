@@ -2,11 +2,14 @@
 // `craft train` / `craft eval` / `craft info --config` for estimator configs. Torch-free
 // header: the CLI and the sweep call these without compiling torch.
 
+#include <array>
 #include <cstdint>
 #include <string>
 #include <vector>
 
 #include "core/config.h"
+#include "domain/episode.h"
+#include "train/run_folder.h"
 
 namespace craft {
 
@@ -21,12 +24,22 @@ struct EstimatorTrainOptions {
   int64_t stop_at_step = 0;
 };
 
+/// An estimator training run: run.json.
+struct EstimatorRunResult {
+  RunRecord run;
+  uint64_t data_seed = 0;            ///< data.seed: the split and the window draw
+  std::vector<int64_t> sample_shape;  ///< one input window, [C, H, W] or [C, T]
+  std::array<int64_t, kNumAffordances> train_label_counts{};
+  std::array<int64_t, kNumAffordances> val_label_counts{};
+};
+Json to_json(const EstimatorRunResult& result);
+
 /// Trains an estimator from a loaded config (overrides already applied; `source` names it).
 /// On --resume the run's config.json is the base and `config` may only change train.steps,
 /// train.epochs, train.log_every or compute.* (Error listing other differences); pass null to
 /// take config.json as is. Writes config.json, run.json, split.json, metrics.jsonl, last.pt and
-/// best.pt into out_dir; returns run.json's content.
-Json train_estimator_run(const Json& config, const std::string& source,
+/// best.pt into out_dir; returns what run.json records.
+EstimatorRunResult train_estimator_run(const Json& config, const std::string& source,
                          const EstimatorTrainOptions& options);
 
 struct EstimatorEvalOptions {

@@ -6,6 +6,9 @@
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
+#include <map>
+#include <memory>
+#include <optional>
 
 #include "core/compute.h"
 #include "core/fs.h"
@@ -130,27 +133,21 @@ std::string checked_init_checkpoint(const PolicyRunConfig& c) {
 
 }  // namespace
 
-Json train_policy_run(const Json& config, const std::string& source,
-                      const PolicyTrainOptions& options) {
-  // A resumed run continues from its own last.pt, whatever its config's init says.
-  const std::string init_checkpoint =
-      options.resume ? "" : checked_init_checkpoint(policy_run_config_from_json(config, source));
-  const RunStart start = open_run(options.out_dir, options.resume);
-  const std::string& run_dir = start.dir;
-  const PolicyRunConfig c = resolve_run_config<PolicyRunConfig>(
-      config, source, options.resume, start,
-      [](const Json& j, const std::string& src) { return policy_run_config_from_json(j, src); });
-  const TrainerConfig trainer_config = trainer_config_from_json(c.train, source);
-  if (options.cli_threads == 0 && c.compute.threads > 0) configure_threads(c.compute.threads);
-  const std::string device = resolve_device(c.compute.device);
-  std::string data_dir = options.data_dir;
-  if (data_dir.empty()) data_dir = start.previous_run.value("data_dir", c.data.dir);
-  if (data_dir.empty()) {
-    throw UsageError("--data: expected a dataset folder (or data.dir in the config), found none");
-  }
-  write_json_atomic(start.config_path, to_json(c));
+namespace {
 
-  const auto data_start = std::chrono::steady_clock::now();
+/// A run's episodes, split and datasets, with the statistics and the z source.
+struct PolicyData {
+  EpisodeSplit split;
+  std::unique_ptr<PolicyDataset> train, val;
+  std::optional<PolicyAffordanceRecord> affordance;
+  NormStats stats;
+  double load_time_s = 0.0;
+};
+
+PolicyData load_policy_data(const PolicyRunConfig& c, const std::string& run_dir,
+                            const std::string& data_dir, uint64_t seed,
+                            const PolicyTrainOptions& options) {
+  const auto start = std::chrono::steady_clock::now();
   const std::vector<std::string> files = list_episode_files(data_dir);
   std::map<std::string, std::string> by_name;
   std::vector<std::string> names, strata;
@@ -159,9 +156,9 @@ Json train_policy_run(const Json& config, const std::string& source,
     names.push_back(file_name(file));
     strata.push_back(inspect_episode(file).torque_condition);
   }
-  const EpisodeSplit split =
-      run_episode_split(run_dir, options.resume, names, strata, c.data.val_fraction,
-                        trainer_config.base.seed, data_dir);
+  PolicyData data;
+  data.split = run_episode_split(run_dir, options.resume, names, strata, c.data.val_fraction,
+                                 seed, data_dir);
   auto paths = [&](const std::vector<std::string>& list) {
     std::vector<std::string> out;
     for (const auto& name : list) {
@@ -181,22 +178,19 @@ Json train_policy_run(const Json& config, const std::string& source,
   PolicyDataConfig train_data = c.data;
   train_data.cache_mb = c.data.cache_mb - val_data.cache_mb;
   const bool relative = c.policy.relative_actions();
-  PolicyDataset train(paths(split.train), c.model, train_data, relative);
-  PolicyDataset val(paths(split.val), c.model, val_data, relative);
-  Json affordance = nullptr;
+  data.train = std::make_unique<PolicyDataset>(paths(data.split.train), c.model, train_data,
+                                               relative);
+  data.val = std::make_unique<PolicyDataset>(paths(data.split.val), c.model, val_data, relative);
   if (c.data.affordance_from_estimator()) {
     EstimatedAffordance z_train = estimate_affordance_states(
-        c.data.estimator, paths(split.train), c.data.estimator_online, options.progress);
+        c.data.estimator, paths(data.split.train), c.data.estimator_online, options.progress);
     EstimatedAffordance z_val = estimate_affordance_states(
-        c.data.estimator, paths(split.val), c.data.estimator_online, options.progress);
-    train.set_affordance_states(std::move(z_train.states));
-    val.set_affordance_states(std::move(z_val.states));
-    affordance = {{"from", "estimator"},
-                  {"estimator", c.data.estimator},
-                  {"checkpoint_step", z_train.checkpoint_step},
-                  {"filter", z_train.filter},
-                  {"label_agreement_train", z_train.label_agreement},
-                  {"label_agreement_val", z_val.label_agreement}};
+        c.data.estimator, paths(data.split.val), c.data.estimator_online, options.progress);
+    data.affordance = PolicyAffordanceRecord{c.data.estimator, z_train.checkpoint_step,
+                                             z_train.filter, z_train.label_agreement,
+                                             z_val.label_agreement};
+    data.train->set_affordance_states(std::move(z_train.states));
+    data.val->set_affordance_states(std::move(z_val.states));
     if (options.progress) {
       std::fprintf(stderr, "affordance: z from %s (filter %s), %.1f %% of steps as labelled\n",
                    c.data.estimator.c_str(), z_train.filter.dump().c_str(),
@@ -204,77 +198,145 @@ Json train_policy_run(const Json& config, const std::string& source,
     }
   }
   // ACT computes the statistics over every episode, validation included.
-  const NormStats stats = PolicyDataset(files, c.model, c.data, relative).compute_stats();
-  write_json_atomic(run_file(run_dir, kStatsFile), to_json(stats));
-  const double data_time_s =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - data_start).count();
+  data.stats = PolicyDataset(files, c.model, c.data, relative).compute_stats();
+  data.load_time_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return data;
+}
+
+/// Loads the init checkpoint (checked_init_checkpoint) into the run's module.
+PolicyInitRecord load_init_weights(ActPolicyModule& module, const std::string& checkpoint,
+                                   bool partial, bool progress) {
+  PolicyInitRecord init;
+  init.checkpoint = checkpoint;
+  init.partial = partial;
+  if (!partial) {
+    init.step = load_checkpoint_weights(*module, checkpoint);
+    return init;
+  }
+  const PartialLoadReport loaded = load_matching_checkpoint_weights(*module, checkpoint);
+  init.step = loaded.step;
+  init.loaded = static_cast<int64_t>(loaded.loaded.size());
+  init.grown = loaded.grown;
+  init.fresh = loaded.fresh;
+  init.unused = loaded.unused;
+  if (progress) {
+    std::fprintf(stderr,
+                 "init: %zu tensors from %s, %zu grown (leading rows copied), %zu fresh, "
+                 "%zu of its unused\n",
+                 loaded.loaded.size(), checkpoint.c_str(), loaded.grown.size(),
+                 loaded.fresh.size(), loaded.unused.size());
+  }
+  return init;
+}
+
+}  // namespace
+
+Json to_json(const PolicyInitRecord& init) {
+  Json j = {{"checkpoint", init.checkpoint}, {"step", init.step}};
+  if (!init.partial) return j;
+  j["partial"] = true;
+  j["loaded"] = init.loaded;
+  j["grown"] = init.grown;
+  j["fresh"] = init.fresh;
+  j["unused"] = init.unused;
+  return j;
+}
+
+PolicyInitRecord policy_init_record_from_json(const Json& json, const std::string& source) {
+  JsonFields fields(json, "init_from", source);
+  PolicyInitRecord init;
+  fields.get("checkpoint", init.checkpoint);
+  fields.get("step", init.step);
+  fields.get("partial", init.partial);
+  fields.get("loaded", init.loaded);
+  fields.get("grown", init.grown);
+  fields.get("fresh", init.fresh);
+  fields.get("unused", init.unused);
+  fields.finish();
+  return init;
+}
+
+Json to_json(const PolicyRunResult& r) {
+  Json j = to_json(r.run, "policy");
+  if (r.affordance) {
+    const PolicyAffordanceRecord& a = *r.affordance;
+    j["affordance"] = {{"from", "estimator"},
+                       {"estimator", a.estimator},
+                       {"checkpoint_step", a.checkpoint_step},
+                       {"filter", a.filter},
+                       {"label_agreement_train", a.label_agreement_train},
+                       {"label_agreement_val", a.label_agreement_val}};
+  }
+  if (r.init) j["init_from"] = to_json(*r.init);
+  if (r.run.status != RunStatus::kRunning) {
+    j["best_val_loss"] = -r.run.best_score;
+    j["train_cache_mb"] = r.train_cache_mb;
+  }
+  return j;
+}
+
+PolicyRunResult train_policy_run(const Json& config, const std::string& source,
+                                 const PolicyTrainOptions& options) {
+  // A resumed run continues from its own last.pt, whatever its config's init says.
+  const std::string init_checkpoint =
+      options.resume ? "" : checked_init_checkpoint(policy_run_config_from_json(config, source));
+  const RunStart start = open_run(options.out_dir, options.resume);
+  const PolicyRunConfig c = resolve_run_config<PolicyRunConfig>(
+      config, source, options.resume, start,
+      [](const Json& j, const std::string& src) { return policy_run_config_from_json(j, src); });
+  const TrainerConfig trainer_config = trainer_config_from_json(c.train, source);
+  if (options.cli_threads == 0 && c.compute.threads > 0) configure_threads(c.compute.threads);
+  const std::string device = resolve_device(c.compute.device);
+  std::string data_dir = options.data_dir;
+  if (data_dir.empty()) data_dir = start.previous_run.value("data_dir", c.data.dir);
+  if (data_dir.empty()) {
+    throw UsageError("data.dir: expected a dataset folder (or --data), found none");
+  }
+  write_json_atomic(start.config_path, to_json(c));
+  PolicyData data = load_policy_data(c, start.dir, data_dir, trainer_config.base.seed, options);
+  write_json_atomic(run_file(start.dir, kStatsFile), to_json(data.stats));
 
   torch::manual_seed(trainer_config.base.seed);
   ActPolicyModule module(c.model);
-  Json init = nullptr;
-  if (!init_checkpoint.empty() && !c.init.partial) {
-    init = {{"checkpoint", init_checkpoint},
-            {"step", load_checkpoint_weights(*module, init_checkpoint)}};
-  }
-  if (!init_checkpoint.empty() && c.init.partial) {
-    const PartialLoadReport loaded = load_matching_checkpoint_weights(*module, init_checkpoint);
-    init = {{"checkpoint", init_checkpoint},  {"step", loaded.step},   {"partial", true},
-            {"loaded", loaded.loaded.size()}, {"grown", loaded.grown}, {"fresh", loaded.fresh},
-            {"unused", loaded.unused}};
-    if (options.progress) {
-      std::fprintf(stderr,
-                   "init: %zu tensors from %s, %zu grown (leading rows copied), %zu fresh, "
-                   "%zu of its unused\n",
-                   loaded.loaded.size(), init_checkpoint.c_str(), loaded.grown.size(),
-                   loaded.fresh.size(), loaded.unused.size());
-    }
+  PolicyRunResult result;
+  if (!init_checkpoint.empty()) {
+    result.init = load_init_weights(module, init_checkpoint, c.init.partial, options.progress);
+  } else if (options.resume && start.previous_run.contains("init_from")) {
+    result.init = policy_init_record_from_json(start.previous_run.at("init_from"),
+                                               run_file(start.dir, kRunInfoFile));
   }
   // After the init weights: the checkpoint carries the statistics of its own data.
-  module->normalizer->set_stats(stats);
-  Json run = {{"kind", "policy"},
-              {"model", "act"},
-              {"seed", trainer_config.base.seed},
-              {"threads", torch_num_threads()},
-              {"device", device},
-              {"data_dir", data_dir},
-              {"craft_version", CRAFT_VERSION},
-              {"torch_version", torch_version()},
-              {"num_params", count_parameters(*module->model)},
-              {"num_train", train.num_samples()},
-              {"num_val", val.num_samples()},
-              {"train_episodes", split.train.size()},
-              {"val_episodes", split.val.size()},
-              {"dataset_time_s", data_time_s},
-              {"status", "running"}};
-  if (!affordance.is_null()) run["affordance"] = affordance;
-  if (!init.is_null()) {
-    run["init_from"] = init;
-  } else if (options.resume && start.previous_run.contains("init_from")) {
-    run["init_from"] = start.previous_run.at("init_from");
-  }
-  const std::string run_path = run_file(run_dir, kRunInfoFile);
-  write_json_atomic(run_path, run);
+  module->normalizer->set_stats(data.stats);
+  RunRecord& run = result.run;
+  run.run_dir = start.dir;
+  run.model = "act";
+  run.seed = trainer_config.base.seed;
+  run.threads = torch_num_threads();
+  run.device = device;
+  run.data_dir = data_dir;
+  run.torch_version = torch_version();
+  run.num_params = count_parameters(*module->model);
+  run.num_train = data.train->num_samples();
+  run.num_val = data.val->num_samples();
+  run.train_episodes = static_cast<int64_t>(data.split.train.size());
+  run.val_episodes = static_cast<int64_t>(data.split.val.size());
+  run.dataset_time_s = data.load_time_s;
+  result.affordance = data.affordance;
+  const std::string run_path = run_file(start.dir, kRunInfoFile);
+  write_json_atomic(run_path, to_json(result));
 
-  PolicyTask task(module, train, val, stats, c.data.max_val_samples);
+  PolicyTask task(module, *data.train, *data.val, data.stats, c.data.max_val_samples);
   TrainerOptions trainer;
-  trainer.run_dir = run_dir;
+  trainer.run_dir = start.dir;
   trainer.resume = options.resume;
   trainer.device = device;
   trainer.progress = options.progress;
   trainer.stop_at_step = options.stop_at_step;
-  const TrainSummary summary = run_training(task, trainer_config, trainer);
-  run["status"] = summary.finished ? "finished" : "stopped";
-  run["steps"] = summary.steps;
-  run["total_steps"] = summary.total_steps;
-  run["steps_per_epoch"] = summary.steps_per_epoch;
-  run["best_step"] = summary.best_step;
-  run["best_val_loss"] = -summary.best_score;
-  run["train_time_s"] = summary.train_time_s;
-  run["train_cache_mb"] = static_cast<double>(train.cached_bytes()) / (1024.0 * 1024.0);
-  run["last_validation"] = {{"loss", summary.last_validation.loss},
-                            {"metrics", summary.last_validation.metrics}};
-  write_json_atomic(run_path, run);
-  return run;
+  record_training(run_training(task, trainer_config, trainer), run);
+  result.train_cache_mb = static_cast<double>(data.train->cached_bytes()) / (1024.0 * 1024.0);
+  write_json_atomic(run_path, to_json(result));
+  return result;
 }
 
 }  // namespace craft::policy

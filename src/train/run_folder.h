@@ -35,6 +35,39 @@ struct RunStart {
 /// prepare_run_folder(out_dir, resume), and for a resume the earlier session's run.json.
 RunStart open_run(const std::string& out_dir, bool resume);
 
+enum class RunStatus { kRunning, kFinished, kStopped };
+
+/// What run.json records of every kind of training run: the setup, the data, and how far the
+/// optimisation got. The kinds add their own (train/estimator_run.h, train/policy_run.h).
+struct RunRecord {
+  std::string run_dir;
+  std::string model;  ///< "cwt_cnn", "seq_mlp", "act"
+  uint64_t seed = 0;  ///< train.seed
+  int threads = 0;
+  std::string device;
+  std::string data_dir;
+  std::string torch_version;
+  int64_t num_params = 0;
+  int64_t num_train = 0;  ///< samples
+  int64_t num_val = 0;
+  int64_t train_episodes = 0;
+  int64_t val_episodes = 0;
+  double dataset_time_s = 0.0;
+  RunStatus status = RunStatus::kRunning;
+  int64_t steps = 0;        ///< optimizer steps done in total
+  int64_t total_steps = 0;  ///< steps the config asks for
+  int64_t steps_per_epoch = 0;
+  int64_t best_step = 0;
+  double best_score = 0.0;    ///< picks best.pt; higher is better
+  double train_time_s = 0.0;  ///< this session's wall time in the loop
+  double last_val_loss = 0.0;
+  double last_val_score = 0.0;
+  Json last_val_metrics = Json::object();  ///< the model's own validation metrics
+};
+
+/// run.json's keys for what every kind records, with `kind` ("estimator", "policy").
+Json to_json(const RunRecord& record, const std::string& kind);
+
 /// The config a session trains with. New run: `config` parsed. Resume: the saved
 /// config.json, or `config` when given, which may change only what check_resume_changes
 /// allows. `parse(json, source)` builds the config struct; `to_json` must be found for it.

@@ -130,6 +130,19 @@ std::vector<ParameterGroup> TrainTask::parameter_groups() {
   return {ParameterGroup{module().parameters(), -1.0}};
 }
 
+void record_training(const TrainSummary& summary, RunRecord& record) {
+  record.status = summary.finished ? RunStatus::kFinished : RunStatus::kStopped;
+  record.steps = summary.steps;
+  record.total_steps = summary.total_steps;
+  record.steps_per_epoch = summary.steps_per_epoch;
+  record.best_step = summary.best_step;
+  record.best_score = summary.best_score;
+  record.train_time_s = summary.train_time_s;
+  record.last_val_loss = summary.last_validation.loss;
+  record.last_val_score = summary.last_validation.score;
+  record.last_val_metrics = summary.last_validation.metrics;
+}
+
 TrainSummary run_training(TrainTask& task, const TrainerConfig& config,
                           const TrainerOptions& options) {
   const TrainConfig& tc = config.base;

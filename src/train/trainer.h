@@ -18,6 +18,7 @@
 
 #include "core/config.h"
 #include "models/checkpoint.h"
+#include "train/run_folder.h"
 
 namespace craft {
 
@@ -73,6 +74,9 @@ struct TrainSummary {
   bool finished = false;      ///< reached total_steps
   Validation last_validation;
 };
+
+/// Copies how far the optimisation got into a run's record.
+void record_training(const TrainSummary& summary, RunRecord& record);
 
 /// Trains `task` under `config`. Error when the loss or gradient turns non-finite (naming
 /// the step; last.pt from the previous save is kept) or when a resume checkpoint does not

@@ -57,8 +57,8 @@ TEST(PolicyRun, TrainsSavesStatsAndResumes) {
   options.out_dir = out;
   options.progress = false;
   options.stop_at_step = 6;
-  Json run = policy::train_policy_run(config, "test", options);
-  EXPECT_EQ(run.at("status"), "stopped");
+  policy::PolicyRunResult run = policy::train_policy_run(config, "test", options);
+  EXPECT_EQ(run.run.status, RunStatus::kStopped);
   for (const char* f : {"config.json", "run.json", "split.json", "stats.json", "metrics.jsonl",
                         "last.pt", "best.pt"}) {
     EXPECT_TRUE(path_exists(run_file(out, f))) << f;
@@ -66,8 +66,11 @@ TEST(PolicyRun, TrainsSavesStatsAndResumes) {
   options.resume = true;
   options.stop_at_step = 0;
   run = policy::train_policy_run(Json(), "test", options);
-  EXPECT_EQ(run.at("status"), "finished");
-  EXPECT_EQ(run.at("steps"), 12);
+  EXPECT_EQ(run.run.status, RunStatus::kFinished);
+  EXPECT_EQ(run.run.steps, 12);
+  // run.json is the result's one mapping.
+  EXPECT_EQ(load_json_file(run_file(out, "run.json")), policy::to_json(run));
+  EXPECT_EQ(policy::to_json(run).at("status"), "finished");
   const auto metrics = read_metrics(run_file(out, "metrics.jsonl"));
   bool saw_val = false;
   int train_lines = 0;
@@ -125,9 +128,11 @@ TEST(PolicyRun, InitFineTunesFromAnotherRunWithItsOwnStatistics) {
   Json frozen = config(1, 1e-12);
   frozen["model"]["lr_backbone"] = 1e-12;
   frozen["init"]["from"] = a.out_dir;
-  const Json run = policy::train_policy_run(frozen, "test", b);
-  EXPECT_EQ(run.at("init_from").at("checkpoint"), run_file(a.out_dir, "last.pt"));
-  EXPECT_EQ(run.at("init_from").at("step"), 6);
+  const policy::PolicyRunResult run = policy::train_policy_run(frozen, "test", b);
+  ASSERT_TRUE(run.init.has_value());
+  EXPECT_EQ(run.init->checkpoint, run_file(a.out_dir, "last.pt"));
+  EXPECT_EQ(run.init->step, 6);
+  EXPECT_FALSE(run.init->partial);
   policy::ActPolicy pol_a(tiny_model(true), {});
   policy::ActPolicy pol_b(tiny_model(true), {});
   policy::ActPolicy fresh(tiny_model(true), {});
@@ -222,20 +227,20 @@ TEST(PolicyRun, TrainsOnTheEstimatorsFilteredAffordance) {
   options.data_dir = data;
   options.out_dir = root + "/policy";
   options.progress = false;
-  const Json run = policy::train_policy_run(config, "test", options);
-  ASSERT_TRUE(run.contains("affordance")) << run.dump();
-  const Json& z = run.at("affordance");
-  EXPECT_EQ(z.at("from"), "estimator");
-  EXPECT_EQ(z.at("estimator"), e.out_dir);
-  EXPECT_EQ(z.at("filter").at("duration_ms"), 200.0);
-  EXPECT_EQ(z.at("filter").at("ema_alpha"), 0.5);  // the estimator run's own
+  const policy::PolicyRunResult run = policy::train_policy_run(config, "test", options);
+  ASSERT_TRUE(run.affordance.has_value());
+  const policy::PolicyAffordanceRecord& z = *run.affordance;
+  EXPECT_EQ(policy::to_json(run).at("affordance").at("from"), "estimator");
+  EXPECT_EQ(z.estimator, e.out_dir);
+  EXPECT_EQ(z.filter.at("duration_ms"), 200.0);
+  EXPECT_EQ(z.filter.at("ema_alpha"), 0.5);  // the estimator run's own
 
   const EpisodeSplit split = read_split(run_file(options.out_dir, "split.json"));
   std::vector<std::string> train_paths;
   for (const auto& name : split.train) train_paths.push_back(data + "/" + name);
   const EstimatedAffordance expected =
       estimate_affordance_states(e.out_dir, train_paths, {{"duration_ms", 200.0}}, false);
-  EXPECT_DOUBLE_EQ(z.at("label_agreement_train").get<double>(), expected.label_agreement);
+  EXPECT_DOUBLE_EQ(z.label_agreement_train, expected.label_agreement);
   const Json saved = load_json_file(run_file(options.out_dir, "config.json"));
   EXPECT_EQ(saved.at("data").at("estimator_online").at("duration_ms"), 200.0);
 
@@ -294,15 +299,18 @@ TEST(PolicyRun, PartialInitCopiesTheMatchingTensorsAndListsTheRest) {
   b.out_dir = root + "/sa_ra";
   Json warm = config(sa_ra, 1, 1e-12);
   warm["init"] = {{"from", a.out_dir}, {"partial", true}};
-  const Json run = policy::train_policy_run(warm, "test", b);
-  const Json& init = run.at("init_from");
-  EXPECT_TRUE(init.at("partial").get<bool>());
-  EXPECT_EQ(init.at("step"), 4);
-  const auto fresh = init.at("fresh").get<std::vector<std::string>>();
-  EXPECT_EQ(fresh, (std::vector<std::string>{"model.affordance_proj.bias",
-                                             "model.affordance_proj.weight"}));
-  EXPECT_TRUE(init.at("unused").empty()) << init.dump();
-  EXPECT_EQ(init.at("grown"), Json::array({"model.additional_pos_embed.weight"}));
+  const policy::PolicyRunResult run = policy::train_policy_run(warm, "test", b);
+  ASSERT_TRUE(run.init.has_value());
+  const policy::PolicyInitRecord& init = *run.init;
+  EXPECT_TRUE(init.partial);
+  EXPECT_EQ(init.step, 4);
+  EXPECT_EQ(init.fresh, (std::vector<std::string>{"model.affordance_proj.bias",
+                                                  "model.affordance_proj.weight"}));
+  EXPECT_TRUE(init.unused.empty()) << policy::to_json(init).dump();
+  EXPECT_EQ(init.grown, (std::vector<std::string>{"model.additional_pos_embed.weight"}));
+  // The record reads back from run.json as it was written (a resume carries it over).
+  const Json saved = load_json_file(run_file(b.out_dir, "run.json")).at("init_from");
+  EXPECT_EQ(policy::to_json(policy::policy_init_record_from_json(saved, "run.json")), saved);
   policy::ActPolicy pol_a(sa_only, {});
   policy::ActPolicy pol_b(sa_ra, {});
   load_checkpoint_weights(*pol_a.module(), run_file(a.out_dir, "last.pt"));
@@ -319,7 +327,7 @@ TEST(PolicyRun, PartialInitCopiesTheMatchingTensorsAndListsTheRest) {
   EXPECT_GT(compared, 20);
   const size_t state_size =
       pol_b.module()->named_parameters().size() + pol_b.module()->named_buffers().size();
-  EXPECT_EQ(init.at("loaded").get<size_t>() + init.at("grown").size() + fresh.size(), state_size);
+  EXPECT_EQ(static_cast<size_t>(init.loaded) + init.grown.size() + init.fresh.size(), state_size);
   // The latent and proprio tokens keep their learned positions; the appended affordance
   // token's row is new.
   const torch::Tensor pos_a = additional_positions(pol_a);
@@ -332,13 +340,14 @@ TEST(PolicyRun, PartialInitCopiesTheMatchingTensorsAndListsTheRest) {
   c.out_dir = root + "/act";
   Json act_config = config(tiny_model(false), 1, 1e-12);
   act_config["init"] = {{"from", b.out_dir}, {"partial", true}};
-  const Json act_run = policy::train_policy_run(act_config, "test", c);
-  const auto unused = act_run.at("init_from").at("unused").get<std::vector<std::string>>();
+  const policy::PolicyRunResult act_run = policy::train_policy_run(act_config, "test", c);
+  ASSERT_TRUE(act_run.init.has_value());
+  const auto& unused = act_run.init->unused;
   EXPECT_NE(std::find(unused.begin(), unused.end(), "model.affordance_proj.weight"), unused.end());
   EXPECT_TRUE(std::any_of(unused.begin(), unused.end(), [](const std::string& name) {
     return name.rfind("model.sa_backbone.", 0) == 0;
   }));
-  const auto act_fresh = act_run.at("init_from").at("fresh").get<std::vector<std::string>>();
+  const auto& act_fresh = act_run.init->fresh;
   EXPECT_NE(std::find(act_fresh.begin(), act_fresh.end(), "model.input_proj_robot_state.weight"),
             act_fresh.end());
 
