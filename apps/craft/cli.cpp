@@ -1,5 +1,6 @@
 #include "cli.h"
 
+#include <algorithm>
 #include <cstdio>
 #include <iostream>
 
@@ -20,9 +21,42 @@ CLI::App* CommandTable::find(const std::string& name) const {
   return nullptr;
 }
 
+void CommandTable::alias(CLI::App* app, const std::string& field, const std::string& flag) {
+  aliases_[app][field] = flag;
+}
+
+std::string CommandTable::flag_for(const CLI::App& app, const std::string& field) const {
+  const auto names = aliases_.find(&app);
+  if (names != aliases_.end()) {
+    const auto it = names->second.find(field);
+    if (it != names->second.end()) return it->second;
+  }
+  std::string stem = field;
+  for (const char* suffix : {"_dir", "_s", "_ms", "_hz"}) {
+    const std::string s = suffix;
+    if (stem.size() > s.size() && stem.compare(stem.size() - s.size(), s.size(), s) == 0) {
+      stem.resize(stem.size() - s.size());
+      break;
+    }
+  }
+  for (std::string name : {field, stem}) {
+    std::replace(name.begin(), name.end(), '_', '-');
+    if (app.get_option_no_throw("--" + name) != nullptr) return "--" + name;
+  }
+  return "";
+}
+
 int CommandTable::run_parsed() const {
   for (const auto& [app, run] : commands_) {
-    if (app->parsed()) return run();
+    if (!app->parsed()) continue;
+    try {
+      return run();
+    } catch (const OptionError& e) {
+      // The library names its option field; the user typed the flag.
+      const std::string flag = flag_for(*app, e.field());
+      if (flag.empty()) throw;
+      throw UsageError(flag + ": " + e.problem());
+    }
   }
   return 2;
 }

@@ -5,6 +5,7 @@
 
 #include <CLI/CLI.hpp>
 #include <functional>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -22,6 +23,12 @@ class CommandTable {
  public:
   /// Registers `run` for subcommand `app`; returns `app` for chaining.
   CLI::App* add(CLI::App* app, CommandRun run);
+  /// Names `flag` as the spelling of a library option field that flag_for() cannot derive.
+  void alias(CLI::App* app, const std::string& field, const std::string& flag);
+  /// The flag of `app` that sets the library option `field` (core/error.h OptionError):
+  /// an alias, else "--" + the field with '-' for '_', with or without its unit or folder
+  /// suffix (reset_delay_s is --reset-delay, out_dir --out); "" when `app` has none.
+  std::string flag_for(const CLI::App& app, const std::string& field) const;
   /// The subcommand for a command-line word, or nullptr.
   CLI::App* find(const std::string& name) const;
   /// Runs whichever subcommand was parsed.
@@ -31,6 +38,7 @@ class CommandTable {
 
  private:
   std::vector<std::pair<CLI::App*, CommandRun>> commands_;
+  std::map<const CLI::App*, std::map<std::string, std::string>> aliases_;
   GlobalOptions globals_;
 };
 

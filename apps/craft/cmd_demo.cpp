@@ -26,6 +26,7 @@ void register_demo(CLI::App& root, CommandTable& table) {
   app->add_option("--seed", options->seed, "seed of the whole demo");
   app->add_option("--workers", options->workers, "simulator workers (0 = every core)")
       ->check(CLI::NonNegativeNumber);
+  table.alias(app, "estimator_epochs", "--epochs");
   table.add(app, [options, &table]() {
     options->progress = !table.globals().quiet;
     run_demo(*options);

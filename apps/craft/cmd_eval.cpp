@@ -39,19 +39,19 @@ void register_eval(CLI::App& root, CommandTable& table) {
     options.data_dir = args->data;
     options.online = !args->no_online;
     options.progress = !table.globals().quiet;
-    std::string text;
-    const Json eval = evaluate_estimator_run(options, &text);
-    std::cout << text;
-    if (eval.contains("online")) {
-      const Json& o = eval.at("online");
-      std::cout << "online: failure latency median "
-                << o.at("failure_latency_ms").at("median").dump() << " ms, p95 "
-                << o.at("failure_latency_ms").at("p95").dump() << " ms; false failure alarms "
-                << o.at("false_failure_alarms").dump() << " ("
-                << o.at("false_failure_alarms_per_min").dump() << " /min, "
-                << o.at("false_failure_alarms_success_episodes").dump()
+    const EstimatorEvaluation eval = evaluate_estimator_run(options);
+    std::cout << confusion_table_text(eval.matrix, evaluation_title(eval));
+    if (eval.online) {
+      const OnlineMetrics& o = *eval.online;
+      const auto value = [](const std::optional<double>& v) {
+        return v ? Json(*v).dump() : std::string("n/a");
+      };
+      std::cout << "online: failure latency median " << value(o.latency_median_ms) << " ms, p95 "
+                << value(o.latency_p95_ms) << " ms; false failure alarms " << o.false_failure_alarms
+                << " (" << value(o.false_failure_alarms_per_min) << " /min, "
+                << o.false_failure_alarms_success_episodes
                 << " in success episodes); failure detection rate "
-                << o.at("failure_detection_rate").dump() << "\n";
+                << value(o.failure_detection_rate) << "\n";
     }
     std::cout << "wrote " << run_file(args->run, "eval.json") << " and "
               << run_file(args->run, "confusion.png") << "\n";

@@ -69,11 +69,10 @@ int run_scripted(const RolloutArgs& args, bool quiet) {
   options.seed = args.loop.seed;
   options.workers = args.loop.workers;
   options.progress = !quiet;
-  const Json summary = sim::run_scripted_rollouts(config, options);
+  const sim::ScriptedRolloutSummary summary = sim::run_scripted_rollouts(config, options);
   std::printf("%s torque, %lld rollouts: success rate %.3f (screw out %.3f); %s/summary.json\n",
-              args.torque.c_str(), static_cast<long long>(options.rollouts),
-              summary["success_rate"].get<double>(), summary["screw_out_rate"].get<double>(),
-              options.out_dir.c_str());
+              args.torque.c_str(), static_cast<long long>(options.rollouts), summary.success_rate,
+              summary.screw_out_rate, options.out_dir.c_str());
   return 0;
 }
 
@@ -119,6 +118,7 @@ void register_rollout(CLI::App& root, CommandTable& table) {
       ->capture_default_str();
   app->add_option("--config", args->config, "a SimConfig JSON file (configs/sim_unscrew.json)");
   app->add_option("--set", args->overrides, "override a SimConfig field: key=value (repeatable)");
+  table.alias(app, "require_external_policy", "--policy scripted");
   table.add(app, [args, &table]() {
     const bool quiet = table.globals().quiet;
     return args->loop.bundle_dir.empty() ? run_scripted(*args, quiet)

@@ -42,8 +42,7 @@ void register_sweep(CLI::App& root, CommandTable& table) {
     options.progress = !table.globals().quiet;
     options.cli_threads = table.globals().threads;
     options.overrides = args->set;
-    const Json summary = run_sweep(config, options);
-    std::cout << summary.dump(2) << "\n";
+    std::cout << to_json(run_sweep(config, options)).dump(2) << "\n";
     return 0;
   });
 }

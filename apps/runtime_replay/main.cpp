@@ -48,71 +48,58 @@ struct Args {
   bool realtime = false;       ///< pace the steps at the control rate
 };
 
-int replay(const Args& args) {
-  runtime::RuntimeOptions options;
-  options.threads = args.threads;
-  std::unique_ptr<runtime::Runtime> rt;
-  const runtime::Status loaded = runtime::Runtime::load(args.bundle, options, &rt);
-  if (!loaded.ok()) {
-    std::fprintf(stderr, "craft_runtime_replay: %s\n", loaded.message.c_str());
-    return loaded.code == runtime::StatusCode::kNotImplemented ? 2 : 1;
-  }
-  const Episode ep = read_episode(args.episode);
-  if (!ep.has_tactile())
-    throw Error(args.episode + ": /observations/tactile: expected tactile data");
-  if (ep.action.dim(1) != rt->info().action_dim) {
-    throw Error(args.episode + ": /action: expected " + std::to_string(rt->info().action_dim) +
+/// Refuses an episode the bundle cannot step: no tactile stream, another joint count, or a
+/// camera the policy needs missing.
+void check_episode(const Episode& ep, const runtime::RuntimeInfo& info, const std::string& path) {
+  if (!ep.has_tactile()) throw Error(path + ": /observations/tactile: expected tactile data");
+  if (ep.action.dim(1) != info.action_dim) {
+    throw Error(path + ": /action: expected " + std::to_string(info.action_dim) +
                 " joints (the bundle's), found " + std::to_string(ep.action.dim(1)));
   }
-  const auto ends = tactile_step_ends(ep);
-  const int64_t values_per_sample = kTactileSensors * kMagnetometersPerSensor;
-  std::vector<runtime::CameraImage> images;
-  for (const auto& camera : rt->info().cameras) {
+  for (const auto& camera : info.cameras) {
     if (ep.images.find(camera) == ep.images.end()) {
-      throw Error(args.episode + ": /observations/images/" + camera +
+      throw Error(path + ": /observations/images/" + camera +
                   ": expected the camera the bundle's policy needs, found none");
     }
   }
-  runtime::StepResult result = rt->make_result();
+}
+
+/// The recorded step `t` as a robot hands it to the runtime: its readings, the tactile
+/// samples since the previous step, the recorded command as the nominal action.
+runtime::Observation observation_at(const Episode& ep, int64_t t, const std::vector<int64_t>& ends,
+                                    const std::vector<std::string>& cameras,
+                                    std::vector<runtime::CameraImage>& images) {
+  runtime::Observation obs;
+  obs.time_s = ep.t.empty() ? static_cast<double>(t) / ep.control_rate_hz : ep.t[t];
+  obs.qpos = ep.qpos.row(t);
+  obs.qvel = ep.qvel.empty() ? nullptr : ep.qvel.row(t);
+  const int64_t first = t == 0 ? 0 : ends[t - 1];
+  obs.tactile = ep.tactile.data.data() + first * kTactileSensors * kMagnetometersPerSensor;
+  obs.tactile_samples = ends[t] - first;
+  obs.nominal_action = ep.action.row(t);
+  images.clear();
+  for (const auto& camera : cameras) {
+    const NdArray<uint8_t>& frames = ep.images.at(camera);
+    images.push_back({frames.row(t), frames.dim(1), frames.dim(2)});
+  }
+  obs.images = images.data();
+  obs.num_images = static_cast<int64_t>(images.size());
+  return obs;
+}
+
+/// What the replay measured, step by step.
+struct ReplayStats {
   std::vector<double> step_ms, perception_ms, policy_ms;
-  std::vector<int64_t> steps_in_z(kNumAffordances, 0);
-  double await_since_s = -1.0;
+  std::vector<int64_t> steps_in_z = std::vector<int64_t>(kNumAffordances, 0);
   int64_t flagged = 0;
-  const bool learned = rt->info().policy != "external";
-  const int64_t action_dim = rt->info().action_dim;
-  std::vector<double> action_error(static_cast<size_t>(action_dim), 0.0);
-  int64_t compared = 0;
-  LoopPacer pacer(ep.control_rate_hz);
-  for (int64_t t = 0; t < ep.num_steps(); ++t) {
-    if (args.realtime) pacer.wait();
-    runtime::Observation obs;
-    obs.time_s = ep.t.empty() ? static_cast<double>(t) / ep.control_rate_hz : ep.t[t];
-    obs.qpos = ep.qpos.row(t);
-    obs.qvel = ep.qvel.empty() ? nullptr : ep.qvel.row(t);
-    const int64_t first = t == 0 ? 0 : ends[t - 1];
-    obs.tactile = ep.tactile.data.data() + first * values_per_sample;
-    obs.tactile_samples = ends[t] - first;
-    obs.nominal_action = ep.action.row(t);
-    images.clear();
-    for (const auto& camera : rt->info().cameras) {
-      const NdArray<uint8_t>& frames = ep.images.at(camera);
-      images.push_back({frames.row(t), frames.dim(1), frames.dim(2)});
-    }
-    obs.images = images.data();
-    obs.num_images = static_cast<int64_t>(images.size());
-    if (result.mode == runtime::Mode::kAwaitReset) {
-      if (await_since_s < 0.0) await_since_s = obs.time_s;
-      obs.torque_reset = obs.time_s - await_since_s >= args.reset_after_s;
-    } else {
-      await_since_s = -1.0;
-    }
-    const runtime::Status status = rt->step(obs, &result);
-    if (!status.ok())
-      throw Error(args.episode + ": step " + std::to_string(t) + ": " + status.message);
+  std::vector<double> action_error;  ///< per joint, |policy - recorded| summed
+  int64_t compared = 0;              ///< policy steps in action_error
+
+  void add(const runtime::StepResult& result, const float* recorded, bool learned) {
     if (learned && result.mode == runtime::Mode::kPolicy) {
-      for (int64_t j = 0; j < action_dim; ++j) {
-        action_error[static_cast<size_t>(j)] +=
-            std::abs(result.action[static_cast<size_t>(j)] - ep.action.row(t)[j]);
+      action_error.resize(result.action.size(), 0.0);
+      for (size_t j = 0; j < result.action.size(); ++j) {
+        action_error[j] += std::abs(result.action[j] - recorded[j]);
       }
       ++compared;
     }
@@ -122,13 +109,66 @@ int replay(const Args& args) {
     ++steps_in_z[static_cast<size_t>(result.z)];
     flagged += result.flags & ~runtime::kWarmingUp ? 1 : 0;
   }
+};
+
+void print_action_error(const ReplayStats& stats, const runtime::RuntimeInfo& info) {
+  double sum = 0.0, worst = 0.0;
+  size_t worst_joint = 0;
+  for (size_t j = 0; j < stats.action_error.size(); ++j) {
+    const double mean = stats.action_error[j] / static_cast<double>(stats.compared);
+    sum += mean;
+    if (mean > worst) {
+      worst = mean;
+      worst_joint = j;
+    }
+  }
+  std::printf(
+      "  policy vs recorded action: mean |error| %.4f (worst joint %s: %.4f) over %lld "
+      "policy steps\n",
+      sum / static_cast<double>(info.action_dim), info.joint_names[worst_joint].c_str(), worst,
+      static_cast<long long>(stats.compared));
+}
+
+int replay(const Args& args) {
+  runtime::RuntimeOptions options;
+  options.threads = args.threads;
+  std::unique_ptr<runtime::Runtime> rt;
+  const runtime::Status loaded = runtime::Runtime::load(args.bundle, options, &rt);
+  if (!loaded.ok()) {
+    std::fprintf(stderr, "craft_runtime_replay: %s\n", loaded.message.c_str());
+    return loaded.code == runtime::StatusCode::kNotImplemented ? 2 : 1;
+  }
+  const runtime::RuntimeInfo& info = rt->info();
+  const Episode ep = read_episode(args.episode);
+  check_episode(ep, info, args.episode);
+  const auto ends = tactile_step_ends(ep);
+  std::vector<runtime::CameraImage> images;
+  runtime::StepResult result = rt->make_result();
+  ReplayStats stats;
+  double await_since_s = -1.0;
+  const bool learned = info.policy != "external";
+  LoopPacer pacer(ep.control_rate_hz);
+  for (int64_t t = 0; t < ep.num_steps(); ++t) {
+    if (args.realtime) pacer.wait();
+    runtime::Observation obs = observation_at(ep, t, ends, info.cameras, images);
+    if (result.mode == runtime::Mode::kAwaitReset) {
+      if (await_since_s < 0.0) await_since_s = obs.time_s;
+      obs.torque_reset = obs.time_s - await_since_s >= args.reset_after_s;
+    } else {
+      await_since_s = -1.0;
+    }
+    const runtime::Status status = rt->step(obs, &result);
+    if (!status.ok()) {
+      throw Error(args.episode + ": step " + std::to_string(t) + ": " + status.message);
+    }
+    stats.add(result, ep.action.row(t), learned);
+  }
   const auto report = [](const char* what, const std::vector<double>& ms) {
     if (ms.empty()) return;
     std::printf("  %-22s p50 %7.3f ms   p99 %7.3f ms   max %7.3f ms   (%zu steps)\n", what,
                 percentile(ms, 50.0), percentile(ms, 99.0), *std::max_element(ms.begin(), ms.end()),
                 ms.size());
   };
-  const runtime::RuntimeInfo& info = rt->info();
   char pacing[64] = "";
   if (args.realtime) std::snprintf(pacing, sizeof pacing, ", paced at %g Hz", ep.control_rate_hz);
   std::printf("%s: %lld steps through %s (estimator %s, policy %s, %d thread%s%s)\n",
@@ -137,32 +177,15 @@ int replay(const Args& args) {
               args.threads == 1 ? "" : "s", pacing);
   for (int k = 0; k < kNumAffordances; ++k) {
     std::printf("  z = %-12s %6lld steps\n", info.class_names[static_cast<size_t>(k)].c_str(),
-                static_cast<long long>(steps_in_z[static_cast<size_t>(k)]));
+                static_cast<long long>(stats.steps_in_z[static_cast<size_t>(k)]));
   }
   std::printf("  recoveries %lld, flagged steps %lld, deadline misses %lld\n",
-              static_cast<long long>(result.recoveries), static_cast<long long>(flagged),
+              static_cast<long long>(result.recoveries), static_cast<long long>(stats.flagged),
               static_cast<long long>(rt->deadline_misses()));
-  if (compared > 0) {
-    double sum = 0.0, worst = 0.0;
-    int64_t worst_joint = 0;
-    for (int64_t j = 0; j < action_dim; ++j) {
-      const double mean = action_error[static_cast<size_t>(j)] / static_cast<double>(compared);
-      sum += mean;
-      if (mean > worst) {
-        worst = mean;
-        worst_joint = j;
-      }
-    }
-    std::printf(
-        "  policy vs recorded action: mean |error| %.4f (worst joint %s: %.4f) over %lld "
-        "policy steps\n",
-        sum / static_cast<double>(action_dim),
-        info.joint_names[static_cast<size_t>(worst_joint)].c_str(), worst,
-        static_cast<long long>(compared));
-  }
-  report("step()", step_ms);
-  report("perception", perception_ms);
-  report("policy", policy_ms);
+  if (stats.compared > 0) print_action_error(stats, info);
+  report("step()", stats.step_ms);
+  report("perception", stats.perception_ms);
+  report("policy", stats.policy_ms);
   return 0;
 }
 

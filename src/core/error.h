@@ -20,6 +20,21 @@ class UsageError : public Error {
   using Error::Error;
 };
 
+/// A bad value of one option of a library entry point: a field of its Options struct. The
+/// message reads "<field>: <problem>"; a front end that spells the option otherwise names its
+/// own spelling instead (the CLI its flag: `rollouts` is reported as `--rollouts`).
+class OptionError : public UsageError {
+ public:
+  OptionError(const std::string& field, const std::string& problem)
+      : UsageError(field + ": " + problem), field_(field), problem_(problem) {}
+  const std::string& field() const { return field_; }
+  const std::string& problem() const { return problem_; }
+
+ private:
+  std::string field_;
+  std::string problem_;
+};
+
 /// A feature that is not built yet. It says so instead of printing fake output.
 class NotImplementedError : public Error {
  public:

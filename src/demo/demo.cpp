@@ -24,6 +24,8 @@ namespace {
 
 namespace fs = std::filesystem;
 
+constexpr int kFailureLabel = static_cast<int>(Affordance::kFailure);
+
 class Stage {
  public:
   Stage(int index, int count, const std::string& title) : start_(std::chrono::steady_clock::now()) {
@@ -62,13 +64,12 @@ DemoEstimator train_and_evaluate(const std::string& model, const DemoOptions& op
   EstimatorEvalOptions eval;
   eval.run_dir = run_dir;
   eval.progress = options.progress;
-  std::string table;
-  result.evaluation = evaluate_estimator_run(eval, &table);
-  const Json& e = result.evaluation;
+  result.evaluation = evaluate_estimator_run(eval);
+  const ConfusionMatrix& m = result.evaluation.matrix;
   std::printf("%s (%lld params): accuracy %s, failure recall %s\n%s", model.c_str(),
-              static_cast<long long>(result.run.run.num_params),
-              percent(e.value("accuracy", 0.0)).c_str(),
-              percent(e["recall"].value("failure", 0.0)).c_str(), table.c_str());
+              static_cast<long long>(result.run.run.num_params), percent(m.accuracy()).c_str(),
+              percent(m.recall(kFailureLabel)).c_str(),
+              confusion_table_text(m, evaluation_title(result.evaluation)).c_str());
   result.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return result;
 }
@@ -78,12 +79,11 @@ void print_table1(const DemoEstimator& cnn, const DemoEstimator& mlp) {
   std::printf("  %-10s %10s %10s %16s %17s\n", "model", "params", "accuracy", "failure recall",
               "failure precision");
   for (const auto* r : {&mlp, &cnn}) {
-    const Json& e = r->evaluation;
+    const ConfusionMatrix& m = r->evaluation.matrix;
     std::printf("  %-10s %10lld %10s %16s %17s\n", r->run.run.model.c_str(),
-                static_cast<long long>(r->run.run.num_params),
-                percent(e.value("accuracy", 0.0)).c_str(),
-                percent(e["recall"].value("failure", 0.0)).c_str(),
-                percent(e["precision"].value("failure", 0.0)).c_str());
+                static_cast<long long>(r->run.run.num_params), percent(m.accuracy()).c_str(),
+                percent(m.recall(kFailureLabel)).c_str(),
+                percent(m.precision(kFailureLabel)).c_str());
   }
   std::printf("  (paper: seq-MLP 74.4%%, CWT+CNN 94.9%% accuracy, 96.2%% failure recall)\n");
 }
@@ -129,8 +129,7 @@ void transform_stage(DemoSummary& summary) {
   const Json estimator = load_json_file(data_path("configs/estimator_cwt_cnn.json"));
   const signals::TactileTransformConfig transform = signals::tactile_transform_config_from_json(
       JsonFields(estimator["signals"], "signals", "configs/estimator_cwt_cnn.json"));
-  const auto report =
-      signals::render_transform(episode, transform, summary.out_dir + "/pictures");
+  const auto report = signals::render_transform(episode, transform, summary.out_dir + "/pictures");
   for (const auto& file : report.files) {
     if (fs::path(file).extension() == ".png") summary.pictures.push_back(file);
   }
@@ -181,7 +180,7 @@ void rollout_stage(const DemoOptions& options, int workers, DemoSummary& summary
 Json to_json(const DemoSummary& s) {
   Json estimators = Json::object();
   for (const auto& [model, e] : s.estimators) {
-    Json entry = e.evaluation;
+    Json entry = to_json(e.evaluation);
     entry["run"] = to_json(e.run);
     entry["train_wall_s"] = e.wall_s;
     estimators[model] = entry;
@@ -204,10 +203,10 @@ Json to_json(const DemoSummary& s) {
 
 DemoSummary run_demo(const DemoOptions& options) {
   if (options.episodes < 10) {
-    throw UsageError(
-        "episodes: expected >= 10 (5 per torque setting, so that the 8:2 split holds out one "
-        "of each), found " +
-        std::to_string(options.episodes));
+    throw OptionError("episodes",
+                      "expected >= 10 (5 per torque setting, so that the 8:2 split holds out one "
+                      "of each), found " +
+                          std::to_string(options.episodes));
   }
   if (fs::exists(options.out_dir) && !fs::is_empty(options.out_dir)) {
     throw Error(options.out_dir +

@@ -32,7 +32,7 @@ struct DemoOptions {
 /// One estimator of Table 1: its training run and its held-out evaluation (eval.json).
 struct DemoEstimator {
   EstimatorRunResult run;
-  Json evaluation;
+  EstimatorEvaluation evaluation;
   double wall_s = 0.0;  ///< training and evaluation
 };
 

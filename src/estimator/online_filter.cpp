@@ -88,7 +88,8 @@ std::vector<int> filter_sequence(
   return states;
 }
 
-Json online_metrics(const std::vector<OnlineEpisode>& episodes, const OnlineFilterConfig& config) {
+OnlineMetrics online_metrics(const std::vector<OnlineEpisode>& episodes,
+                             const OnlineFilterConfig& config) {
   std::vector<double> latencies_ms;
   int64_t onsets = 0;
   int64_t episodes_with_failure = 0;
@@ -133,34 +134,51 @@ Json online_metrics(const std::vector<OnlineEpisode>& episodes, const OnlineFilt
       if (detected_any) ++episodes_detected;
     }
   }
-  const double minutes = non_failure_s / 60.0;
-  Json latency = Json::object();
+  OnlineMetrics m;
+  m.filter = config;
+  m.num_episodes = static_cast<int64_t>(episodes.size());
   if (!latencies_ms.empty()) {
     double sum = 0.0;
     for (const double v : latencies_ms) sum += v;
-    latency = {{"median", percentile(latencies_ms, 50.0)},
-               {"p95", percentile(latencies_ms, 95.0)},
-               {"mean", sum / static_cast<double>(latencies_ms.size())},
-               {"max", *std::max_element(latencies_ms.begin(), latencies_ms.end())}};
-  } else {
-    latency = {{"median", nullptr}, {"p95", nullptr}, {"mean", nullptr}, {"max", nullptr}};
+    m.latency_median_ms = percentile(latencies_ms, 50.0);
+    m.latency_p95_ms = percentile(latencies_ms, 95.0);
+    m.latency_mean_ms = sum / static_cast<double>(latencies_ms.size());
+    m.latency_max_ms = *std::max_element(latencies_ms.begin(), latencies_ms.end());
   }
-  return {{"filter", to_json(config)},
-          {"num_episodes", episodes.size()},
-          {"failure_latency_ms", latency},
-          {"num_failure_onsets", onsets},
-          {"onsets_detected", static_cast<int64_t>(latencies_ms.size())},
-          {"episodes_with_failure", episodes_with_failure},
-          {"failure_detection_rate",
-           episodes_with_failure > 0
-               ? Json(static_cast<double>(episodes_detected) / episodes_with_failure)
-               : Json(nullptr)},
-          {"false_failure_alarms", false_alarms},
-          {"non_failure_minutes", minutes},
-          {"false_failure_alarms_per_min",
-           minutes > 0 ? Json(static_cast<double>(false_alarms) / minutes) : Json(nullptr)},
-          {"success_episodes", success_episodes},
-          {"false_failure_alarms_success_episodes", false_alarms_success}};
+  m.num_failure_onsets = onsets;
+  m.onsets_detected = static_cast<int64_t>(latencies_ms.size());
+  m.episodes_with_failure = episodes_with_failure;
+  if (episodes_with_failure > 0) {
+    m.failure_detection_rate = static_cast<double>(episodes_detected) / episodes_with_failure;
+  }
+  m.false_failure_alarms = false_alarms;
+  m.non_failure_minutes = non_failure_s / 60.0;
+  if (m.non_failure_minutes > 0) {
+    m.false_failure_alarms_per_min = static_cast<double>(false_alarms) / m.non_failure_minutes;
+  }
+  m.success_episodes = success_episodes;
+  m.false_failure_alarms_success_episodes = false_alarms_success;
+  return m;
+}
+
+Json to_json(const OnlineMetrics& m) {
+  const auto value = [](const std::optional<double>& v) { return v ? Json(*v) : Json(nullptr); };
+  return {{"filter", to_json(m.filter)},
+          {"num_episodes", m.num_episodes},
+          {"failure_latency_ms",
+           {{"median", value(m.latency_median_ms)},
+            {"p95", value(m.latency_p95_ms)},
+            {"mean", value(m.latency_mean_ms)},
+            {"max", value(m.latency_max_ms)}}},
+          {"num_failure_onsets", m.num_failure_onsets},
+          {"onsets_detected", m.onsets_detected},
+          {"episodes_with_failure", m.episodes_with_failure},
+          {"failure_detection_rate", value(m.failure_detection_rate)},
+          {"false_failure_alarms", m.false_failure_alarms},
+          {"non_failure_minutes", m.non_failure_minutes},
+          {"false_failure_alarms_per_min", value(m.false_failure_alarms_per_min)},
+          {"success_episodes", m.success_episodes},
+          {"false_failure_alarms_success_episodes", m.false_failure_alarms_success_episodes}};
 }
 
 }  // namespace craft

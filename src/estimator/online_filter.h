@@ -6,6 +6,7 @@
 
 #include <array>
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -73,10 +74,26 @@ struct OnlineEpisode {
 ///   truth is not failure; the rate is per minute of non-failure truth time;
 /// - per-episode failure detection rate: episodes with a failure segment where at least one
 ///   onset was detected, over episodes with a failure segment.
-/// Returns {"failure_latency_ms": {"median", "p95", "mean", "max"}, "num_failure_onsets",
-/// "onsets_detected", "failure_detection_rate", "episodes_with_failure",
-/// "false_failure_alarms", "false_failure_alarms_per_min", "non_failure_minutes",
-/// "false_failure_alarms_success_episodes", "success_episodes", "filter": {...}}.
-Json online_metrics(const std::vector<OnlineEpisode>& episodes, const OnlineFilterConfig& config);
+struct OnlineMetrics {
+  OnlineFilterConfig filter;
+  int64_t num_episodes = 0;
+  /// Over the detected onsets; none when no onset was detected.
+  std::optional<double> latency_median_ms, latency_p95_ms, latency_mean_ms, latency_max_ms;
+  int64_t num_failure_onsets = 0;
+  int64_t onsets_detected = 0;
+  int64_t episodes_with_failure = 0;
+  std::optional<double> failure_detection_rate;  ///< none without a failure episode
+  int64_t false_failure_alarms = 0;
+  double non_failure_minutes = 0.0;
+  std::optional<double> false_failure_alarms_per_min;  ///< none without non-failure time
+  int64_t success_episodes = 0;
+  int64_t false_failure_alarms_success_episodes = 0;
+};
+/// eval.json's "online": the latencies under "failure_latency_ms" {"median", "p95", "mean",
+/// "max"}, and a value that was not measured as null.
+Json to_json(const OnlineMetrics& metrics);
+
+OnlineMetrics online_metrics(const std::vector<OnlineEpisode>& episodes,
+                             const OnlineFilterConfig& config);
 
 }  // namespace craft

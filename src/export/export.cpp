@@ -307,7 +307,8 @@ Json bundle_manifest(const ExportOptions& options, const EstimatorConfig& config
       {"filter", to_json(config.online)},
       {"mode_switch", to_json(mode_switch)},
       {"recovery", {{"file", "recovery.json"}, {"source", recovery_source}}},
-      {"source", {{"estimator_run", options.estimator_run}, {"run", run}, {"overrides", options.overrides}}}};
+      {"source",
+       {{"estimator_run", options.estimator_run}, {"run", run}, {"overrides", options.overrides}}}};
 }
 
 }  // namespace
@@ -321,7 +322,7 @@ Json to_json(const ExportResult& r) {
 }
 
 ExportResult export_bundle(const ExportOptions& options) {
-  if (options.out_dir.empty()) throw UsageError("--out: expected a bundle folder");
+  if (options.out_dir.empty()) throw OptionError("out_dir", "expected a bundle folder");
   if (fs::exists(options.out_dir) && !fs::is_empty(options.out_dir)) {
     throw Error(options.out_dir +
                 ": expected a new or empty folder for the bundle, found one with files");
@@ -411,6 +412,5 @@ ExportResult export_bundle(const ExportOptions& options) {
   result.files = files;
   return result;
 }
-
 
 }  // namespace craft::runtime

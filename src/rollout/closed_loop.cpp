@@ -195,6 +195,91 @@ void track_grasp(const sim::UnscrewSim& plant, const std::array<float, sim::kAct
   trace.grasps.push_back(grasp);
 }
 
+/// What the runtime is handed at a step: the plant's readings, and the expert's command when
+/// the bundle's policy is external.
+runtime::Observation runtime_input(const sim::Observation& obs,
+                                   const std::vector<std::string>& cameras,
+                                   std::vector<runtime::CameraImage>& images,
+                                   const sim::Action* nominal, bool torque_reset) {
+  for (size_t c = 0; c < cameras.size(); ++c) {
+    const auto found = obs.images.find(cameras[c]);
+    if (found == obs.images.end()) continue;
+    images[c] = {found->second.data.data(), found->second.dim(0), found->second.dim(1)};
+  }
+  runtime::Observation in;
+  in.time_s = obs.t_s;
+  in.qpos = obs.qpos.data();
+  in.qvel = obs.qvel.data();
+  in.tactile = obs.tactile.data();
+  in.tactile_samples =
+      static_cast<int64_t>(obs.tactile.size()) / (kTactileSensors * kMagnetometersPerSensor);
+  in.nominal_action = nominal == nullptr ? nullptr : nominal->data();
+  in.images = images.data();
+  in.num_images = static_cast<int64_t>(images.size());
+  in.torque_reset = torque_reset;
+  return in;
+}
+
+StepTrace step_trace(const runtime::StepResult& result, double t_s, uint8_t label,
+                     bool sufficient) {
+  StepTrace s;
+  s.t_s = t_s;
+  s.mode = static_cast<uint8_t>(result.mode);
+  s.z = static_cast<uint8_t>(result.z);
+  s.probabilities = result.z_probabilities;
+  s.smoothed = result.z_smoothed;
+  s.label = label;
+  s.flags = result.flags;
+  s.latency_ms = static_cast<float>(result.latency_ms);
+  s.perception_ms = static_cast<float>(result.perception_ms);
+  s.policy_ms = static_cast<float>(result.policy_ms);
+  s.sufficient = sufficient;
+  return s;
+}
+
+/// Appends the step to the trace's episode (for the timeline's transform pictures), with a
+/// global-camera frame when `keep_frame`.
+void record_episode_step(const sim::Observation& obs, const runtime::StepResult& result,
+                         const StepTrace& s, bool keep_frame, RolloutTrace& trace) {
+  Episode& ep = trace.episode;
+  ep.tactile.data.insert(ep.tactile.data.end(), obs.tactile.begin(), obs.tactile.end());
+  ep.tactile_t.insert(ep.tactile_t.end(), obs.tactile_t.begin(), obs.tactile_t.end());
+  ep.t.push_back(s.t_s);
+  ep.labels.push_back(s.label);
+  ep.qpos.data.insert(ep.qpos.data.end(), obs.qpos.begin(), obs.qpos.end());
+  ep.action.data.insert(ep.action.data.end(), result.action.begin(), result.action.end());
+  const auto camera = obs.images.find(kTimelineCamera);
+  if (camera != obs.images.end() && keep_frame) trace.frames.push_back({s.t_s, camera->second});
+}
+
+void add_video_frame(RolloutVideo& video, const sim::Observation& obs,
+                     const std::vector<std::string>& cameras, const runtime::StepResult& result,
+                     std::vector<const NdArray<uint8_t>*>& frames) {
+  for (size_t c = 0; c < cameras.size(); ++c) {
+    const auto found = obs.images.find(cameras[c]);
+    frames[c] = found == obs.images.end() ? nullptr : &found->second;
+  }
+  video.add(frames, obs.t_s, static_cast<int>(result.z), static_cast<int>(result.mode));
+}
+
+/// The outcome once the loop ends: the plant's final state, and the episode's shapes.
+void finish_trace(const sim::UnscrewSim& plant, double end_s, RolloutTrace& trace) {
+  trace.randomization = plant.randomization();
+  trace.duration_s = end_s;
+  trace.success = plant.task_success();
+  trace.screw_out = plant.screw_out();
+  trace.screw_end_from_tray_mm = head_from_tray_mm(plant);
+  trace.deadline_misses = 0;
+  for (const auto& s : trace.steps) {
+    trace.deadline_misses += (s.flags & runtime::kDeadlineMiss) ? 1 : 0;
+  }
+  const auto recorded = static_cast<int64_t>(trace.episode.t.size());
+  trace.episode.qpos.shape = {recorded, sim::kActionDim};
+  trace.episode.action.shape = {recorded, sim::kActionDim};
+  trace.episode.tactile.shape = {static_cast<int64_t>(trace.episode.tactile_t.size()),
+                                 kTactileSensors, kMagnetometersPerSensor};
+}
+
 /// One rollout: the plant, the scripted expert as the external policy, the runtime, and the
 /// simulated operator.
 RolloutTrace run_one(sim::UnscrewSim& plant, runtime::Runtime& rt, const ClosedLoopOptions& options,
@@ -250,23 +335,8 @@ RolloutTrace run_one(sim::UnscrewSim& plant, runtime::Runtime& rt, const ClosedL
     }
     sim::Action nominal{};
     if (!learned) nominal = expert.act(plant);
-    for (size_t c = 0; c < cameras.size(); ++c) {
-      const auto found = obs->images.find(cameras[c]);
-      if (found == obs->images.end()) continue;
-      images[c] = {found->second.data.data(), found->second.dim(0), found->second.dim(1)};
-    }
-
-    runtime::Observation in;
-    in.time_s = t;
-    in.qpos = obs->qpos.data();
-    in.qvel = obs->qvel.data();
-    in.tactile = obs->tactile.data();
-    in.tactile_samples =
-        static_cast<int64_t>(obs->tactile.size()) / (kTactileSensors * kMagnetometersPerSensor);
-    in.nominal_action = learned ? nullptr : nominal.data();
-    in.images = images.data();
-    in.num_images = static_cast<int64_t>(images.size());
-    in.torque_reset = torque_reset;
+    const runtime::Observation in =
+        runtime_input(*obs, cameras, images, learned ? nullptr : &nominal, torque_reset);
     const runtime::Status status = rt.step(in, &result);
     if (!status.ok()) throw Error(runtime_error("runtime step " + std::to_string(k), status));
     if (result.mode == Mode::kRecovery && previous == Mode::kPolicy) {
@@ -275,39 +345,12 @@ RolloutTrace run_one(sim::UnscrewSim& plant, runtime::Runtime& rt, const ClosedL
       if (torque == sim::TorqueCondition::kSufficient) ++trace.false_alarms;
     }
     previous = result.mode;
-    if (video) {
-      for (size_t c = 0; c < config.cameras.size(); ++c) {
-        const auto found = obs->images.find(config.cameras[c]);
-        video_frames[c] = found == obs->images.end() ? nullptr : &found->second;
-      }
-      video->add(video_frames, t, static_cast<int>(result.z), static_cast<int>(result.mode));
-    }
-
-    StepTrace s;
-    s.t_s = t;
-    s.mode = static_cast<uint8_t>(result.mode);
-    s.z = static_cast<uint8_t>(result.z);
-    s.probabilities = result.z_probabilities;
-    s.smoothed = result.z_smoothed;
-    s.label = static_cast<uint8_t>(k == 0 ? Affordance::kNoContact : plant.truth().label);
-    s.flags = result.flags;
-    s.latency_ms = static_cast<float>(result.latency_ms);
-    s.perception_ms = static_cast<float>(result.perception_ms);
-    s.policy_ms = static_cast<float>(result.policy_ms);
-    s.sufficient = torque == sim::TorqueCondition::kSufficient;
-    trace.steps.push_back(s);
+    if (video) add_video_frame(*video, *obs, config.cameras, result, video_frames);
+    const auto label = static_cast<uint8_t>(k == 0 ? Affordance::kNoContact : plant.truth().label);
+    trace.steps.push_back(
+        step_trace(result, t, label, torque == sim::TorqueCondition::kSufficient));
     if (keep_trace) {
-      Episode& ep = trace.episode;
-      ep.tactile.data.insert(ep.tactile.data.end(), obs->tactile.begin(), obs->tactile.end());
-      ep.tactile_t.insert(ep.tactile_t.end(), obs->tactile_t.begin(), obs->tactile_t.end());
-      ep.t.push_back(t);
-      ep.labels.push_back(s.label);
-      ep.qpos.data.insert(ep.qpos.data.end(), obs->qpos.begin(), obs->qpos.end());
-      ep.action.data.insert(ep.action.data.end(), result.action.begin(), result.action.end());
-      const auto camera = obs->images.find(kTimelineCamera);
-      if (camera != obs->images.end() && k % frame_stride == 0) {
-        trace.frames.push_back({t, camera->second});
-      }
+      record_episode_step(*obs, result, trace.steps.back(), k % frame_stride == 0, trace);
     }
 
     std::array<float, sim::kActionDim> action{};
@@ -323,39 +366,26 @@ RolloutTrace run_one(sim::UnscrewSim& plant, runtime::Runtime& rt, const ClosedL
     }
   }
   if (video) video->finish();
-  trace.randomization = plant.randomization();
-  trace.duration_s = obs->t_s;
-  trace.success = plant.task_success();
-  trace.screw_out = plant.screw_out();
-  trace.screw_end_from_tray_mm = head_from_tray_mm(plant);
-  trace.deadline_misses = 0;
-  for (const auto& s : trace.steps) {
-    trace.deadline_misses += (s.flags & runtime::kDeadlineMiss) ? 1 : 0;
-  }
-  const auto recorded = static_cast<int64_t>(trace.episode.t.size());
-  trace.episode.qpos.shape = {recorded, sim::kActionDim};
-  trace.episode.action.shape = {recorded, sim::kActionDim};
-  trace.episode.tactile.shape = {static_cast<int64_t>(trace.episode.tactile_t.size()),
-                                 kTactileSensors, kMagnetometersPerSensor};
+  finish_trace(plant, obs->t_s, trace);
   return trace;
 }
 
 }  // namespace
 
 void ClosedLoopOptions::validate() const {
-  if (bundle_dir.empty()) throw UsageError("--bundle: a bundle folder is required");
-  if (out_dir.empty()) throw UsageError("--out: an output folder is required");
+  if (bundle_dir.empty()) throw OptionError("bundle_dir", "a bundle folder is required");
+  if (out_dir.empty()) throw OptionError("out_dir", "an output folder is required");
   if (rollouts < 1) {
-    throw UsageError("--rollouts: expected a count >= 1, found " + std::to_string(rollouts));
+    throw OptionError("rollouts", "expected a count >= 1, found " + std::to_string(rollouts));
   }
-  if (workers < 1) throw UsageError("--workers: expected >= 1, found " + std::to_string(workers));
+  if (workers < 1) throw OptionError("workers", "expected >= 1, found " + std::to_string(workers));
   if (!(reset_delay_s >= 0.0)) {
-    throw UsageError("--reset-delay: expected seconds >= 0, found " +
-                     std::to_string(reset_delay_s));
+    throw OptionError("reset_delay_s",
+                      "expected seconds >= 0, found " + std::to_string(reset_delay_s));
   }
   if (!(max_duration_s > 0.0)) {
-    throw UsageError("--max-duration: expected seconds > 0, found " +
-                     std::to_string(max_duration_s));
+    throw OptionError("max_duration_s",
+                      "expected seconds > 0, found " + std::to_string(max_duration_s));
   }
 }
 
@@ -425,38 +455,37 @@ struct StepTimes {
 Json to_json(const ClosedLoopSummary& s) {
   Json rollouts = Json::array();
   for (const RolloutRecord& record : s.rollouts) rollouts.push_back(to_json(record));
-  return Json{
-      {"policy", s.policy},
-      {"bundle", s.bundle_dir},
-      {"estimator", s.estimator},
-      {"torque", sim::torque_condition_name(s.torque)},
-      {"recovery", s.recovery},
-      {"num_rollouts", s.num_rollouts},
-      {"seed", s.seed},
-      {"success_rate", s.success_rate},
-      {"recoveries", s.recoveries},
-      {"false_alarms", s.false_alarms},
-      {"latency_ms",
-       {{"p50", s.step_latency.p50_ms},
-        {"p99", s.step_latency.p99_ms},
-        {"max", s.step_latency.max_ms}}},
-      {"latency_note",
-       "wall time of runtime step() on 1 thread: perception (tactile transform, "
-       "estimator, filter) + mode switch + the learned policy if any"},
-      {"perception_latency_ms",
-       {{"p50", s.perception_latency.p50_ms}, {"p99", s.perception_latency.p99_ms}}},
-      {"policy_latency_ms",
-       {{"p50", s.policy_latency.p50_ms},
-        {"p99", s.policy_latency.p99_ms},
-        {"steps", s.policy_latency.steps}}},
-      {"deadline_ms", s.deadline_ms},
-      {"realtime", s.realtime},
-      {"deadline_misses", s.deadline_misses},
-      {"operator_reset_delay_s", s.reset_delay_s},
-      {"max_duration_s", s.max_duration_s},
-      {"versions", {{"craft", CRAFT_VERSION}}},
-      {"sim_config", sim::to_json(s.sim_config)},
-      {"rollouts", rollouts}};
+  return Json{{"policy", s.policy},
+              {"bundle", s.bundle_dir},
+              {"estimator", s.estimator},
+              {"torque", sim::torque_condition_name(s.torque)},
+              {"recovery", s.recovery},
+              {"num_rollouts", s.num_rollouts},
+              {"seed", s.seed},
+              {"success_rate", s.success_rate},
+              {"recoveries", s.recoveries},
+              {"false_alarms", s.false_alarms},
+              {"latency_ms",
+               {{"p50", s.step_latency.p50_ms},
+                {"p99", s.step_latency.p99_ms},
+                {"max", s.step_latency.max_ms}}},
+              {"latency_note",
+               "wall time of runtime step() on 1 thread: perception (tactile transform, "
+               "estimator, filter) + mode switch + the learned policy if any"},
+              {"perception_latency_ms",
+               {{"p50", s.perception_latency.p50_ms}, {"p99", s.perception_latency.p99_ms}}},
+              {"policy_latency_ms",
+               {{"p50", s.policy_latency.p50_ms},
+                {"p99", s.policy_latency.p99_ms},
+                {"steps", s.policy_latency.steps}}},
+              {"deadline_ms", s.deadline_ms},
+              {"realtime", s.realtime},
+              {"deadline_misses", s.deadline_misses},
+              {"operator_reset_delay_s", s.reset_delay_s},
+              {"max_duration_s", s.max_duration_s},
+              {"versions", {{"craft", CRAFT_VERSION}}},
+              {"sim_config", sim::to_json(s.sim_config)},
+              {"rollouts", rollouts}};
 }
 
 ClosedLoopSummary run_closed_loop_rollouts(const sim::SimConfig& base_config,
@@ -469,8 +498,9 @@ ClosedLoopSummary run_closed_loop_rollouts(const sim::SimConfig& base_config,
   while (static_cast<int>(runtimes.size()) < workers) runtimes.push_back(load_runtime(options));
   const runtime::RuntimeInfo info = runtimes.front()->info();
   if (options.require_external_policy && info.policy != "external") {
-    throw UsageError("--policy scripted: the bundle " + options.bundle_dir + " has the learned " +
-                     "policy '" + info.policy + "'; export one with --policy scripted");
+    throw OptionError("require_external_policy", "the bundle " + options.bundle_dir +
+                                                     " has the learned policy '" + info.policy +
+                                                     "'; export one with the scripted policy");
   }
   const BundleSettings bundle = bundle_settings(options.bundle_dir);
   const sim::SimConfig config = loop_sim_config(base_config, info, options);
@@ -480,19 +510,18 @@ ClosedLoopSummary run_closed_loop_rollouts(const sim::SimConfig& base_config,
   summary.rollouts.resize(static_cast<size_t>(options.rollouts));
   std::vector<StepTimes> times(static_cast<size_t>(options.rollouts));
   Progress progress("rollout", options.rollouts, "rollout", options.progress);
-  sim::run_parallel(
-      config, options.rollouts, workers, progress,
-      [&](sim::UnscrewSim& plant, int worker, int64_t i) {
-        RolloutTrace trace =
-            run_one(plant, *runtimes[static_cast<size_t>(worker)], options, i, options.timeline);
-        times[static_cast<size_t>(i)].add(trace);
-        if (options.timeline) {
-          trace.timeline = rollout_file(options.out_dir, i, "_timeline.png");
-          render_rollout_timeline(trace, bundle.transform, trace.timeline);
-        }
-        if (options.video) trace.video = rollout_file(options.out_dir, i, ".mp4");
-        summary.rollouts[static_cast<size_t>(i)] = trace;
-      });
+  sim::run_parallel(config, options.rollouts, workers, progress,
+                    [&](sim::UnscrewSim& plant, int worker, int64_t i) {
+                      RolloutTrace trace = run_one(plant, *runtimes[static_cast<size_t>(worker)],
+                                                   options, i, options.timeline);
+                      times[static_cast<size_t>(i)].add(trace);
+                      if (options.timeline) {
+                        trace.timeline = rollout_file(options.out_dir, i, "_timeline.png");
+                        render_rollout_timeline(trace, bundle.transform, trace.timeline);
+                      }
+                      if (options.video) trace.video = rollout_file(options.out_dir, i, ".mp4");
+                      summary.rollouts[static_cast<size_t>(i)] = trace;
+                    });
 
   StepTimes all;
   int64_t successes = 0;

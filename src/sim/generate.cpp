@@ -67,7 +67,7 @@ TorqueCondition condition_for_episode(const std::string& torque, int64_t index) 
   if (torque == "both") {
     return index % 2 == 0 ? TorqueCondition::kSufficient : TorqueCondition::kInsufficient;
   }
-  return parse_torque_condition(torque, "--torque");
+  return parse_torque_condition(torque, "torque");
 }
 
 Episode sim_episode_header(const SimConfig& config, TorqueCondition condition) {
@@ -153,13 +153,13 @@ DemoRecord run_scripted_episode(UnscrewSim& sim, uint64_t seed, TorqueCondition 
 
 GenerateSummary generate_dataset(const SimConfig& config, const GenerateOptions& options) {
   if (options.episodes < 1) {
-    throw UsageError("--episodes: expected a count >= 1, found " +
-                     std::to_string(options.episodes));
+    throw OptionError("episodes",
+                      "expected a count >= 1, found " + std::to_string(options.episodes));
   }
   if (options.workers < 1) {
-    throw UsageError("--workers: expected >= 1, found " + std::to_string(options.workers));
+    throw OptionError("workers", "expected >= 1, found " + std::to_string(options.workers));
   }
-  if (options.torque != "both") parse_torque_condition(options.torque, "--torque");
+  if (options.torque != "both") parse_torque_condition(options.torque, "torque");
   make_dirs(options.out_dir);
   GenerateSummary summary;
   summary.records.resize(static_cast<size_t>(options.episodes));
@@ -213,39 +213,50 @@ GenerateSummary generate_dataset(const SimConfig& config, const GenerateOptions&
   return summary;
 }
 
-Json run_scripted_rollouts(const SimConfig& config, const RolloutOptions& options) {
+Json to_json(const ScriptedRolloutSummary& s) {
+  Json records = Json::array();
+  for (const auto& record : s.records) records.push_back(to_json(record));
+  return {{"policy", "scripted"},
+          {"torque", torque_condition_name(s.torque)},
+          {"rollouts", s.rollouts},
+          {"seed", s.seed},
+          {"success_rate", s.success_rate},
+          {"screw_out_rate", s.screw_out_rate},
+          {"config", to_json(s.config)},
+          {"versions", {{"craft", CRAFT_VERSION}, {"mujoco", mujoco_version()}}},
+          {"records", records}};
+}
+
+ScriptedRolloutSummary run_scripted_rollouts(const SimConfig& config,
+                                             const RolloutOptions& options) {
   if (options.rollouts < 1) {
-    throw UsageError("--rollouts: expected a count >= 1, found " +
-                     std::to_string(options.rollouts));
+    throw OptionError("rollouts",
+                      "expected a count >= 1, found " + std::to_string(options.rollouts));
   }
   make_dirs(options.out_dir);
-  std::vector<DemoRecord> records(static_cast<size_t>(options.rollouts));
+  ScriptedRolloutSummary summary;
+  summary.torque = options.torque;
+  summary.rollouts = options.rollouts;
+  summary.seed = options.seed;
+  summary.config = config;
+  summary.records.resize(static_cast<size_t>(options.rollouts));
   Progress progress("rollout", options.rollouts, "rollout", options.progress);
   run_parallel(
       config, options.rollouts, options.workers, progress, [&](UnscrewSim& sim, int, int64_t i) {
         DemoRecord rec = run_scripted_episode(
             sim, derive_seed(options.seed, static_cast<uint64_t>(i)), options.torque, nullptr);
         rec.index = i;
-        records[static_cast<size_t>(i)] = rec;
+        summary.records[static_cast<size_t>(i)] = rec;
       });
   int64_t successes = 0, out = 0;
-  Json list = Json::array();
-  for (const auto& rec : records) {
+  for (const auto& rec : summary.records) {
     successes += rec.success ? 1 : 0;
     out += rec.screw_out ? 1 : 0;
-    list.push_back(to_json(rec));
   }
   const double n = static_cast<double>(options.rollouts);
-  Json summary{{"policy", "scripted"},
-               {"torque", torque_condition_name(options.torque)},
-               {"rollouts", options.rollouts},
-               {"seed", options.seed},
-               {"success_rate", static_cast<double>(successes) / n},
-               {"screw_out_rate", static_cast<double>(out) / n},
-               {"config", to_json(config)},
-               {"versions", {{"craft", CRAFT_VERSION}, {"mujoco", mujoco_version()}}},
-               {"records", list}};
-  write_json_atomic(options.out_dir + "/summary.json", summary);
+  summary.success_rate = static_cast<double>(successes) / n;
+  summary.screw_out_rate = static_cast<double>(out) / n;
+  write_json_atomic(options.out_dir + "/summary.json", to_json(summary));
   return summary;
 }
 

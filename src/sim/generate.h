@@ -74,9 +74,21 @@ struct RolloutOptions {
   bool progress = true;
 };
 
-/// Scripted-expert rollouts; writes DIR/summary.json ({"success_rate", "rollouts": [...]}) and
-/// returns it.
-Json run_scripted_rollouts(const SimConfig& config, const RolloutOptions& options);
+/// What scripted-expert rollouts gave: summary.json.
+struct ScriptedRolloutSummary {
+  TorqueCondition torque = TorqueCondition::kSufficient;
+  int64_t rollouts = 0;
+  uint64_t seed = 0;
+  double success_rate = 0.0;
+  double screw_out_rate = 0.0;
+  SimConfig config;
+  std::vector<DemoRecord> records;  ///< one per rollout
+};
+Json to_json(const ScriptedRolloutSummary& summary);
+
+/// Scripted-expert rollouts; writes DIR/summary.json and returns what it holds.
+ScriptedRolloutSummary run_scripted_rollouts(const SimConfig& config,
+                                             const RolloutOptions& options);
 
 /// MuJoCo's version string ("2.2.2").
 std::string mujoco_version();

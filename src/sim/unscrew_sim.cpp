@@ -88,7 +88,7 @@ const char* torque_condition_name(TorqueCondition condition) {
 TorqueCondition parse_torque_condition(const std::string& text, const std::string& what) {
   if (text == "sufficient") return TorqueCondition::kSufficient;
   if (text == "insufficient") return TorqueCondition::kInsufficient;
-  throw UsageError(what + ": expected sufficient or insufficient, found \"" + text + "\"");
+  throw OptionError(what, "expected sufficient or insufficient, found \"" + text + "\"");
 }
 
 uint64_t derive_seed(uint64_t base_seed, uint64_t index) {

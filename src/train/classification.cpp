@@ -16,8 +16,7 @@ ConfusionMatrix::ConfusionMatrix(std::vector<std::string> label_names)
 
 void ConfusionMatrix::add(int truth, int prediction) {
   const int n = static_cast<int>(labels.size());
-  CRAFT_DEMAND(truth >= 0 && truth < n && prediction >= 0 && prediction < n,
-               "label out of range");
+  CRAFT_DEMAND(truth >= 0 && truth < n && prediction >= 0 && prediction < n, "label out of range");
   ++counts[static_cast<size_t>(truth)][static_cast<size_t>(prediction)];
 }
 
@@ -58,9 +57,8 @@ Json classification_json(const ConfusionMatrix& matrix) {
     precision[matrix.labels[i]] = matrix.precision(static_cast<int>(i));
     recall[matrix.labels[i]] = matrix.recall(static_cast<int>(i));
   }
-  return {{"labels", matrix.labels},   {"confusion", matrix.counts},
-          {"accuracy", matrix.accuracy()}, {"precision", precision},
-          {"recall", recall},           {"num_samples", matrix.total()}};
+  return {{"labels", matrix.labels}, {"confusion", matrix.counts}, {"accuracy", matrix.accuracy()},
+          {"precision", precision},  {"recall", recall},           {"num_samples", matrix.total()}};
 }
 
 std::string confusion_table_text(const ConfusionMatrix& matrix, const std::string& title) {
@@ -107,10 +105,10 @@ void write_confusion_png(const std::string& path, const ConfusionMatrix& matrix,
   for (int i = 0; i < n; ++i) {
     int64_t row_total = 0;
     for (const int64_t c : matrix.counts[static_cast<size_t>(i)]) row_total += c;
-    cv::putText(image, matrix.labels[static_cast<size_t>(i)], {5, top + i * cell + cell / 2},
-                font, 0.45, {0, 0, 0}, 1, cv::LINE_AA);
-    cv::putText(image, matrix.labels[static_cast<size_t>(i)], {left + i * cell + 5, top - 10},
-                font, 0.45, {0, 0, 0}, 1, cv::LINE_AA);
+    cv::putText(image, matrix.labels[static_cast<size_t>(i)], {5, top + i * cell + cell / 2}, font,
+                0.45, {0, 0, 0}, 1, cv::LINE_AA);
+    cv::putText(image, matrix.labels[static_cast<size_t>(i)], {left + i * cell + 5, top - 10}, font,
+                0.45, {0, 0, 0}, 1, cv::LINE_AA);
     for (int j = 0; j < n; ++j) {
       const int64_t count = matrix.counts[static_cast<size_t>(i)][static_cast<size_t>(j)];
       const double share = row_total == 0 ? 0.0 : static_cast<double>(count) / row_total;
@@ -119,8 +117,8 @@ void write_confusion_png(const std::string& path, const ConfusionMatrix& matrix,
       const cv::Rect box(left + j * cell, top + i * cell, cell - 2, cell - 2);
       cv::rectangle(image, box, colour, cv::FILLED);
       const cv::Scalar ink = share > 0.55 ? cv::Scalar(255, 255, 255) : cv::Scalar(0, 0, 0);
-      cv::putText(image, std::to_string(count), {box.x + 30, box.y + cell / 2 + 8}, font, 0.8,
-                  ink, 2, cv::LINE_AA);
+      cv::putText(image, std::to_string(count), {box.x + 30, box.y + cell / 2 + 8}, font, 0.8, ink,
+                  2, cv::LINE_AA);
     }
   }
   std::vector<uchar> png;

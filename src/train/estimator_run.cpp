@@ -156,7 +156,8 @@ EstimatorSampling sampling_for(const EstimatorConfig& c, bool progress) {
 std::array<int64_t, kNumAffordances> label_counts(const EstimatorSamples& s) {
   const auto counts = s.label_counts();
   std::array<int64_t, kNumAffordances> out{};
-  for (int k = 0; k < kNumAffordances; ++k) out[static_cast<size_t>(k)] = counts[static_cast<size_t>(k)];
+  for (int k = 0; k < kNumAffordances; ++k)
+    out[static_cast<size_t>(k)] = counts[static_cast<size_t>(k)];
   return out;
 }
 
@@ -192,7 +193,7 @@ EstimatorRunResult train_estimator_run(const Json& config, const std::string& so
   const std::string device = resolve_device(c.compute.device);
   std::string data_dir = options.data_dir;
   if (data_dir.empty()) data_dir = start.previous_run.value("data_dir", std::string());
-  if (data_dir.empty()) throw UsageError("--data: expected a dataset folder, found none");
+  if (data_dir.empty()) throw OptionError("data_dir", "expected a dataset folder, found none");
   write_json_atomic(start.config_path, to_json(c));
 
   const auto data_start = std::chrono::steady_clock::now();
@@ -252,7 +253,61 @@ EstimatorRunResult train_estimator_run(const Json& config, const std::string& so
   return result;
 }
 
-Json evaluate_estimator_run(const EstimatorEvalOptions& options, std::string* table) {
+namespace {
+
+/// The filtered z at every step of the held-out episodes, scored; the unfiltered per-step
+/// probabilities go to online_steps.jsonl (one held-out episode per line), so filter settings
+/// can be studied without running the network again.
+OnlineMetrics online_evaluation(EstimatorNet& net, const std::vector<EstimatorEpisodeInfo>& infos,
+                                const EstimatorConfig& c, const EstimatorInput& input,
+                                const std::string& run_dir, bool show_progress) {
+  std::vector<OnlineEpisode> episodes;
+  std::string steps_jsonl;
+  Progress progress("online eval", static_cast<int64_t>(infos.size()), "episode", show_progress);
+  for (const auto& info : infos) {
+    const OnlineTrace trace = online_trace(net, info, c.signals, input, c.online);
+    OnlineEpisode e;
+    e.name = info.name;
+    e.torque_condition = info.torque_condition;
+    e.times_s = info.times_s;
+    e.truth = info.labels;
+    e.states = trace.states;
+    steps_jsonl += Json{{"name", e.name},
+                        {"torque_condition", e.torque_condition},
+                        {"t_s", e.times_s},
+                        {"truth", e.truth},
+                        {"first_complete_step", trace.first_complete_step},
+                        {"probabilities", trace.probabilities},
+                        {"states", e.states}}
+                       .dump() +
+                   "\n";
+    episodes.push_back(std::move(e));
+    progress.update(static_cast<int64_t>(episodes.size()));
+  }
+  progress.finish();
+  write_file_atomic(run_file(run_dir, "online_steps.jsonl"), steps_jsonl);
+  return online_metrics(episodes, c.online);
+}
+
+}  // namespace
+
+Json to_json(const EstimatorEvaluation& e) {
+  Json j = classification_json(e.matrix);
+  j["model"] = e.model;
+  j["num_params"] = e.num_params;
+  j["checkpoint"] = {{"file", kRunBestCheckpoint}, {"step", e.checkpoint_step}};
+  j["data_dir"] = e.data_dir;
+  j["num_episodes"] = e.num_episodes;
+  j["val_stride_s"] = e.val_stride_s;
+  if (e.online) j["online"] = to_json(*e.online);
+  return j;
+}
+
+std::string evaluation_title(const EstimatorEvaluation& e) {
+  return e.model + " (" + std::to_string(e.num_params) + " params), held-out episodes";
+}
+
+EstimatorEvaluation evaluate_estimator_run(const EstimatorEvalOptions& options) {
   const std::string& run_dir = options.run_dir;
   const std::string config_path = run_file(run_dir, kRunConfigFile);
   demand_trained_run(run_dir);
@@ -275,52 +330,19 @@ Json evaluate_estimator_run(const EstimatorEvalOptions& options, std::string* ta
   const int64_t checkpoint_step =
       load_checkpoint_weights(*net.module, run_file(run_dir, kRunBestCheckpoint));
   const auto probs = estimator_probabilities(net, val, kEvalBatch);
-  const ConfusionMatrix matrix = confusion_of(val.labels, probs);
-
-  Json eval = classification_json(matrix);
-  eval["model"] = c.model.type;
-  eval["num_params"] = count_parameters(*net.module);
-  eval["checkpoint"] = {{"file", kRunBestCheckpoint}, {"step", checkpoint_step}};
-  eval["data_dir"] = data_dir;
-  eval["num_episodes"] = split.val.size();
-  eval["val_stride_s"] = c.data.val_stride_s;
-
+  EstimatorEvaluation eval;
+  eval.model = c.model.type;
+  eval.num_params = count_parameters(*net.module);
+  eval.checkpoint_step = checkpoint_step;
+  eval.data_dir = data_dir;
+  eval.num_episodes = static_cast<int64_t>(split.val.size());
+  eval.val_stride_s = c.data.val_stride_s;
+  eval.matrix = confusion_of(val.labels, probs);
   if (options.online) {
-    std::vector<OnlineEpisode> episodes;
-    // The unfiltered per-step probabilities go to online_steps.jsonl (one held-out episode per
-    // line), so filter settings can be studied without running the network again.
-    std::string steps_jsonl;
-    Progress progress("online eval", static_cast<int64_t>(infos.size()), "episode",
-                      options.progress);
-    for (const auto& info : infos) {
-      const OnlineTrace trace = online_trace(net, info, c.signals, input, c.online);
-      OnlineEpisode e;
-      e.name = info.name;
-      e.torque_condition = info.torque_condition;
-      e.times_s = info.times_s;
-      e.truth = info.labels;
-      e.states = trace.states;
-      steps_jsonl += Json{{"name", e.name},
-                          {"torque_condition", e.torque_condition},
-                          {"t_s", e.times_s},
-                          {"truth", e.truth},
-                          {"first_complete_step", trace.first_complete_step},
-                          {"probabilities", trace.probabilities},
-                          {"states", e.states}}
-                         .dump() +
-                     "\n";
-      episodes.push_back(std::move(e));
-      progress.update(static_cast<int64_t>(episodes.size()));
-    }
-    progress.finish();
-    write_file_atomic(run_file(run_dir, "online_steps.jsonl"), steps_jsonl);
-    eval["online"] = online_metrics(episodes, c.online);
+    eval.online = online_evaluation(net, infos, c, input, run_dir, options.progress);
   }
-  write_json_atomic(run_file(run_dir, "eval.json"), eval);
-  const std::string title = c.model.type + " (" + std::to_string(count_parameters(*net.module)) +
-                            " params), held-out episodes";
-  write_confusion_png(run_file(run_dir, "confusion.png"), matrix, title);
-  if (table != nullptr) *table = confusion_table_text(matrix, title);
+  write_json_atomic(run_file(run_dir, "eval.json"), to_json(eval));
+  write_confusion_png(run_file(run_dir, "confusion.png"), eval.matrix, evaluation_title(eval));
   return eval;
 }
 

@@ -4,11 +4,14 @@
 
 #include <array>
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "core/config.h"
 #include "domain/episode.h"
+#include "estimator/online_filter.h"
+#include "train/classification.h"
 #include "train/run_folder.h"
 
 namespace craft {
@@ -27,7 +30,7 @@ struct EstimatorTrainOptions {
 /// An estimator training run: run.json.
 struct EstimatorRunResult {
   RunRecord run;
-  uint64_t data_seed = 0;            ///< data.seed: the split and the window draw
+  uint64_t data_seed = 0;             ///< data.seed: the split and the window draw
   std::vector<int64_t> sample_shape;  ///< one input window, [C, H, W] or [C, T]
   std::array<int64_t, kNumAffordances> train_label_counts{};
   std::array<int64_t, kNumAffordances> val_label_counts{};
@@ -40,7 +43,7 @@ Json to_json(const EstimatorRunResult& result);
 /// take config.json as is. Writes config.json, run.json, split.json, metrics.jsonl, last.pt and
 /// best.pt into out_dir; returns what run.json records.
 EstimatorRunResult train_estimator_run(const Json& config, const std::string& source,
-                         const EstimatorTrainOptions& options);
+                                       const EstimatorTrainOptions& options);
 
 struct EstimatorEvalOptions {
   std::string run_dir;
@@ -49,10 +52,24 @@ struct EstimatorEvalOptions {
   bool progress = true;
 };
 
-/// Evaluates best.pt on the run's held-out episodes (split.json): writes eval.json and
-/// confusion.png into the run folder and returns eval.json's content. `table` (optional)
-/// receives the confusion matrix laid out like the paper's Table 1.
-Json evaluate_estimator_run(const EstimatorEvalOptions& options, std::string* table = nullptr);
+/// An estimator's scores on its held-out episodes: eval.json.
+struct EstimatorEvaluation {
+  std::string model;
+  int64_t num_params = 0;
+  int64_t checkpoint_step = 0;  ///< of best.pt
+  std::string data_dir;
+  int64_t num_episodes = 0;
+  double val_stride_s = 0.0;            ///< between the held-out windows
+  ConfusionMatrix matrix;               ///< over every held-out window
+  std::optional<OnlineMetrics> online;  ///< the filtered z over every step, when asked for
+};
+Json to_json(const EstimatorEvaluation& evaluation);
+/// "cwt_cnn (41299 params), held-out episodes": the confusion matrix's title.
+std::string evaluation_title(const EstimatorEvaluation& evaluation);
+
+/// Evaluates best.pt on the run's held-out episodes (split.json): writes eval.json,
+/// online_steps.jsonl (with options.online) and confusion.png into the run folder.
+EstimatorEvaluation evaluate_estimator_run(const EstimatorEvalOptions& options);
 
 /// What a trained estimator confirms at every control step of some episodes, the z a policy
 /// sees in the closed loop: best.pt over each step's input, then a fresh EMA + duration filter

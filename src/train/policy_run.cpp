@@ -157,8 +157,8 @@ PolicyData load_policy_data(const PolicyRunConfig& c, const std::string& run_dir
     strata.push_back(inspect_episode(file).torque_condition);
   }
   PolicyData data;
-  data.split = run_episode_split(run_dir, options.resume, names, strata, c.data.val_fraction,
-                                 seed, data_dir);
+  data.split = run_episode_split(run_dir, options.resume, names, strata, c.data.val_fraction, seed,
+                                 data_dir);
   auto paths = [&](const std::vector<std::string>& list) {
     std::vector<std::string> out;
     for (const auto& name : list) {
@@ -178,17 +178,17 @@ PolicyData load_policy_data(const PolicyRunConfig& c, const std::string& run_dir
   PolicyDataConfig train_data = c.data;
   train_data.cache_mb = c.data.cache_mb - val_data.cache_mb;
   const bool relative = c.policy.relative_actions();
-  data.train = std::make_unique<PolicyDataset>(paths(data.split.train), c.model, train_data,
-                                               relative);
+  data.train =
+      std::make_unique<PolicyDataset>(paths(data.split.train), c.model, train_data, relative);
   data.val = std::make_unique<PolicyDataset>(paths(data.split.val), c.model, val_data, relative);
   if (c.data.affordance_from_estimator()) {
     EstimatedAffordance z_train = estimate_affordance_states(
         c.data.estimator, paths(data.split.train), c.data.estimator_online, options.progress);
     EstimatedAffordance z_val = estimate_affordance_states(
         c.data.estimator, paths(data.split.val), c.data.estimator_online, options.progress);
-    data.affordance = PolicyAffordanceRecord{c.data.estimator, z_train.checkpoint_step,
-                                             z_train.filter, z_train.label_agreement,
-                                             z_val.label_agreement};
+    data.affordance =
+        PolicyAffordanceRecord{c.data.estimator, z_train.checkpoint_step, z_train.filter,
+                               z_train.label_agreement, z_val.label_agreement};
     data.train->set_affordance_states(std::move(z_train.states));
     data.val->set_affordance_states(std::move(z_val.states));
     if (options.progress) {
@@ -224,8 +224,8 @@ PolicyInitRecord load_init_weights(ActPolicyModule& module, const std::string& c
     std::fprintf(stderr,
                  "init: %zu tensors from %s, %zu grown (leading rows copied), %zu fresh, "
                  "%zu of its unused\n",
-                 loaded.loaded.size(), checkpoint.c_str(), loaded.grown.size(),
-                 loaded.fresh.size(), loaded.unused.size());
+                 loaded.loaded.size(), checkpoint.c_str(), loaded.grown.size(), loaded.fresh.size(),
+                 loaded.unused.size());
   }
   return init;
 }
@@ -291,7 +291,8 @@ PolicyRunResult train_policy_run(const Json& config, const std::string& source,
   std::string data_dir = options.data_dir;
   if (data_dir.empty()) data_dir = start.previous_run.value("data_dir", c.data.dir);
   if (data_dir.empty()) {
-    throw UsageError("data.dir: expected a dataset folder (or --data), found none");
+    throw OptionError("data_dir",
+                      "expected a dataset folder (or data.dir in the config), found none");
   }
   write_json_atomic(start.config_path, to_json(c));
   PolicyData data = load_policy_data(c, start.dir, data_dir, trainer_config.base.seed, options);

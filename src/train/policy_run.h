@@ -38,7 +38,7 @@ PolicyInitRecord policy_init_record_from_json(const Json& json, const std::strin
 struct PolicyAffordanceRecord {
   std::string estimator;  ///< the estimator run folder
   int64_t checkpoint_step = 0;
-  Json filter;  ///< the online filter settings used
+  Json filter;                         ///< the online filter settings used
   double label_agreement_train = 0.0;  ///< share of steps whose z equals the label
   double label_agreement_val = 0.0;
 };
@@ -46,9 +46,9 @@ struct PolicyAffordanceRecord {
 /// A policy training run: run.json.
 struct PolicyRunResult {
   RunRecord run;
-  double train_cache_mb = 0.0;  ///< the training episodes' decoded-image cache
+  double train_cache_mb = 0.0;                       ///< the training episodes' decoded-image cache
   std::optional<PolicyAffordanceRecord> affordance;  ///< none: z from the labels (or no z)
-  std::optional<PolicyInitRecord> init;               ///< none: fresh weights
+  std::optional<PolicyInitRecord> init;              ///< none: fresh weights
 };
 Json to_json(const PolicyRunResult& result);
 
@@ -58,6 +58,6 @@ Json to_json(const PolicyRunResult& result);
 /// train.log_every and compute.* may change. The normalisation statistics (over every
 /// episode, as ACT) go into stats.json and into every checkpoint. Returns what run.json records.
 PolicyRunResult train_policy_run(const Json& config, const std::string& source,
-                      const PolicyTrainOptions& options);
+                                 const PolicyTrainOptions& options);
 
 }  // namespace craft::policy

@@ -86,7 +86,7 @@ Json to_json(const RunRecord& r, const std::string& kind) {
 }
 
 std::string prepare_run_folder(const std::string& dir, bool resume) {
-  if (dir.empty()) throw UsageError("--out: expected a run folder, found an empty path");
+  if (dir.empty()) throw OptionError("out_dir", "expected a run folder, found an empty path");
   if (resume) {
     for (const char* needed : {kRunConfigFile, kRunLastCheckpoint}) {
       if (!path_exists(run_file(dir, needed))) {

@@ -5,6 +5,8 @@
 #include <set>
 
 #include "core/fs.h"
+#include "core/text.h"
+#include "domain/episode.h"
 #include "train/estimator_run.h"
 #include "train/run_folder.h"
 
@@ -17,13 +19,10 @@ std::string dir_of(const std::string& path) {
   return slash == std::string::npos ? "." : path.substr(0, slash);
 }
 
-struct Stat {
-  double mean = 0.0;
-  double std = 0.0;
-};
-
-Stat stat_of(const std::vector<double>& v) {
-  Stat s;
+SeedStats stats_of(std::vector<double> values) {
+  SeedStats s;
+  s.values = std::move(values);
+  const std::vector<double>& v = s.values;
   if (v.empty()) return s;
   for (const double x : v) s.mean += x;
   s.mean /= static_cast<double>(v.size());
@@ -36,15 +35,13 @@ Stat stat_of(const std::vector<double>& v) {
   return s;
 }
 
-Json stat_json(const std::vector<double>& v) {
-  const Stat s = stat_of(v);
-  return {{"mean", s.mean}, {"std", s.std}, {"n", v.size()}, {"values", v}};
+Json to_json(const SeedStats& s) {
+  return {{"mean", s.mean}, {"std", s.std}, {"n", s.values.size()}, {"values", s.values}};
 }
 
-std::string percent_pm(const Json& stat) {
+std::string percent_pm(const SeedStats& s) {
   char text[64];
-  std::snprintf(text, sizeof text, "%.1f ± %.1f %%", 100.0 * stat.at("mean").get<double>(),
-                100.0 * stat.at("std").get<double>());
+  std::snprintf(text, sizeof text, "%.1f ± %.1f %%", 100.0 * s.mean, 100.0 * s.std);
   return text;
 }
 
@@ -125,12 +122,13 @@ std::pair<int, int> parse_shard(const std::string& text) {
     }
   } catch (const std::exception&) {
   }
-  throw UsageError("--shard: expected i/n with 0 <= i < n (e.g. 0/4), found '" + text + "'");
+  throw OptionError("shard", "expected i/n with 0 <= i < n (e.g. 0/4), found '" + text + "'");
 }
 
-Json run_sweep(const SweepConfig& config, const SweepOptions& options) {
+SweepSummary run_sweep(const SweepConfig& config, const SweepOptions& options) {
   if (options.merge_only) return merge_sweep(config, options.out_dir);
-  if (options.data_dir.empty()) throw UsageError("--data: expected a dataset folder, found none");
+  if (options.data_dir.empty())
+    throw OptionError("data_dir", "expected a dataset folder, found none");
   make_dirs(run_file(options.out_dir, "runs"));
   const auto runs = sweep_runs(config);
   for (size_t k = 0; k < runs.size(); ++k) {
@@ -165,106 +163,123 @@ Json run_sweep(const SweepConfig& config, const SweepOptions& options) {
   return merge_sweep(config, options.out_dir);
 }
 
-Json merge_sweep(const SweepConfig& config, const std::string& out_dir) {
-  const auto runs = sweep_runs(config);
-  Json variants = Json::array();
-  std::vector<std::string> missing;
-  std::set<std::string> splits;
-  for (size_t v = 0; v < config.variants.size(); ++v) {
-    std::vector<double> accuracy, recall, precision, train_time, latency, alarms, detection;
-    std::vector<int64_t> seeds_done;
-    int64_t num_params = 0;
-    std::vector<std::vector<int64_t>> confusion(3, std::vector<int64_t>(3, 0));
-    for (const auto& run : runs) {
-      if (run.variant != v) continue;
-      const std::string dir = run_dir_of(out_dir, run);
-      if (!path_exists(run_file(dir, "eval.json")) || !path_exists(run_file(dir, kRunInfoFile))) {
-        missing.push_back(run.id);
-        continue;
-      }
-      const Json eval = load_json_file(run_file(dir, "eval.json"));
-      const Json info = load_json_file(run_file(dir, kRunInfoFile));
-      splits.insert(load_json_file(run_file(dir, kRunSplitFile)).dump());
-      seeds_done.push_back(run.seed);
-      accuracy.push_back(eval.at("accuracy").get<double>());
-      recall.push_back(eval.at("recall").at("failure").get<double>());
-      precision.push_back(eval.at("precision").at("failure").get<double>());
-      train_time.push_back(info.value("train_time_s", 0.0) + info.value("dataset_time_s", 0.0));
-      num_params = eval.at("num_params").get<int64_t>();
-      const auto m = eval.at("confusion").get<std::vector<std::vector<int64_t>>>();
-      for (size_t i = 0; i < 3; ++i) {
-        for (size_t j = 0; j < 3; ++j) confusion[i][j] += m[i][j];
-      }
-      if (eval.contains("online")) {
-        const Json& o = eval.at("online");
-        if (!o.at("failure_latency_ms").at("median").is_null()) {
-          latency.push_back(o.at("failure_latency_ms").at("median").get<double>());
-        }
-        if (!o.at("false_failure_alarms_per_min").is_null()) {
-          alarms.push_back(o.at("false_failure_alarms_per_min").get<double>());
-        }
-        if (!o.at("failure_detection_rate").is_null()) {
-          detection.push_back(o.at("failure_detection_rate").get<double>());
-        }
-      }
-    }
-    variants.push_back({{"name", config.variants[v].name},
-                        {"config", config.variants[v].config},
-                        {"seeds", seeds_done},
-                        {"num_params", num_params},
-                        {"accuracy", stat_json(accuracy)},
-                        {"failure_recall", stat_json(recall)},
-                        {"failure_precision", stat_json(precision)},
-                        {"train_time_s", stat_json(train_time)},
-                        {"online_median_latency_ms", stat_json(latency)},
-                        {"online_false_alarms_per_min", stat_json(alarms)},
-                        {"online_detection_rate", stat_json(detection)},
-                        {"confusion_sum", confusion}});
-  }
-  const Json summary = {
-      {"variants", variants}, {"missing", missing}, {"same_split", splits.size() <= 1}};
-  write_json_atomic(run_file(out_dir, "summary.json"), summary);
+namespace {
 
+/// The scores of one variant's finished runs; the unfinished ones go to `missing`.
+SweepVariantSummary summarize_variant(const SweepConfig& config, size_t v,
+                                      const std::string& out_dir, std::vector<std::string>& missing,
+                                      std::set<std::string>& splits) {
+  std::vector<double> accuracy, recall, precision, train_time, latency, alarms, detection;
+  SweepVariantSummary summary;
+  summary.name = config.variants[v].name;
+  summary.config = config.variants[v].config;
+  summary.confusion_sum.assign(3, std::vector<int64_t>(3, 0));
+  for (const auto& run : sweep_runs(config)) {
+    if (run.variant != v) continue;
+    const std::string dir = run_dir_of(out_dir, run);
+    if (!path_exists(run_file(dir, "eval.json")) || !path_exists(run_file(dir, kRunInfoFile))) {
+      missing.push_back(run.id);
+      continue;
+    }
+    // Another shard's process may have written these: they are read back from the files.
+    const Json eval = load_json_file(run_file(dir, "eval.json"));
+    const Json info = load_json_file(run_file(dir, kRunInfoFile));
+    splits.insert(load_json_file(run_file(dir, kRunSplitFile)).dump());
+    summary.seeds.push_back(run.seed);
+    accuracy.push_back(eval.at("accuracy").get<double>());
+    recall.push_back(eval.at("recall").at("failure").get<double>());
+    precision.push_back(eval.at("precision").at("failure").get<double>());
+    train_time.push_back(info.value("train_time_s", 0.0) + info.value("dataset_time_s", 0.0));
+    summary.num_params = eval.at("num_params").get<int64_t>();
+    const auto m = eval.at("confusion").get<std::vector<std::vector<int64_t>>>();
+    for (size_t i = 0; i < 3; ++i) {
+      for (size_t j = 0; j < 3; ++j) summary.confusion_sum[i][j] += m[i][j];
+    }
+    if (eval.contains("online")) {
+      const Json& o = eval.at("online");
+      const auto add = [](const Json& value, std::vector<double>& to) {
+        if (!value.is_null()) to.push_back(value.get<double>());
+      };
+      add(o.at("failure_latency_ms").at("median"), latency);
+      add(o.at("false_failure_alarms_per_min"), alarms);
+      add(o.at("failure_detection_rate"), detection);
+    }
+  }
+  summary.accuracy = stats_of(accuracy);
+  summary.failure_recall = stats_of(recall);
+  summary.failure_precision = stats_of(precision);
+  summary.train_time_s = stats_of(train_time);
+  summary.online_median_latency_ms = stats_of(latency);
+  summary.online_false_alarms_per_min = stats_of(alarms);
+  summary.online_detection_rate = stats_of(detection);
+  return summary;
+}
+
+std::string sweep_markdown(const SweepSummary& summary) {
   std::string md =
-      "# Estimator sweep\n\nHeld-out episodes, one split for every run; mean ± std over seeds.\n\n";
+      "# Estimator sweep\n\nHeld-out episodes, one split for every run; mean ± std over "
+      "seeds.\n\n";
   md +=
       "| variant | seeds | params | accuracy | failure recall | failure precision | train time (s) "
       "| online median latency (ms) | false alarms / min |\n";
   md += "|---|---|---|---|---|---|---|---|---|\n";
-  for (const auto& v : variants) {
+  for (const auto& v : summary.variants) {
     char row[512];
-    std::snprintf(
-        row, sizeof row, "| %s | %zu | %lld | %s | %s | %s | %.0f ± %.0f | %.0f | %.3f |\n",
-        v.at("name").get<std::string>().c_str(), v.at("seeds").size(),
-        static_cast<long long>(v.at("num_params").get<int64_t>()),
-        percent_pm(v.at("accuracy")).c_str(), percent_pm(v.at("failure_recall")).c_str(),
-        percent_pm(v.at("failure_precision")).c_str(),
-        v.at("train_time_s").at("mean").get<double>(), v.at("train_time_s").at("std").get<double>(),
-        v.at("online_median_latency_ms").at("mean").get<double>(),
-        v.at("online_false_alarms_per_min").at("mean").get<double>());
+    std::snprintf(row, sizeof row,
+                  "| %s | %zu | %lld | %s | %s | %s | %.0f ± %.0f | %.0f | %.3f |\n",
+                  v.name.c_str(), v.seeds.size(), static_cast<long long>(v.num_params),
+                  percent_pm(v.accuracy).c_str(), percent_pm(v.failure_recall).c_str(),
+                  percent_pm(v.failure_precision).c_str(), v.train_time_s.mean, v.train_time_s.std,
+                  v.online_median_latency_ms.mean, v.online_false_alarms_per_min.mean);
     md += row;
   }
   md +=
       "\nConfusion matrices summed over seeds (rows = truth, columns = prediction; "
       "no-contact, success, failure):\n\n";
-  for (const auto& v : variants) {
-    md += "**" + v.at("name").get<std::string>() +
+  for (const auto& v : summary.variants) {
+    md += "**" + v.name +
           "**\n\n| true \\ pred | no-contact | success | failure |\n|---|---|---|---|\n";
-    const char* labels[] = {"no-contact", "success", "failure"};
-    const auto m = v.at("confusion_sum").get<std::vector<std::vector<int64_t>>>();
     for (size_t i = 0; i < 3; ++i) {
-      md += std::string("| ") + labels[i];
-      for (size_t j = 0; j < 3; ++j) md += " | " + std::to_string(m[i][j]);
+      md += std::string("| ") + affordance_name(static_cast<int>(i));
+      for (size_t j = 0; j < 3; ++j) md += " | " + std::to_string(v.confusion_sum[i][j]);
       md += " |\n";
     }
     md += "\n";
   }
-  if (!missing.empty()) {
-    md += "Runs not finished yet: ";
-    for (size_t i = 0; i < missing.size(); ++i) md += (i ? ", " : "") + missing[i];
-    md += "\n";
+  if (!summary.missing.empty()) md += "Runs not finished yet: " + join(summary.missing) + "\n";
+  return md;
+}
+
+}  // namespace
+
+Json to_json(const SweepSummary& summary) {
+  Json variants = Json::array();
+  for (const auto& v : summary.variants) {
+    variants.push_back({{"name", v.name},
+                        {"config", v.config},
+                        {"seeds", v.seeds},
+                        {"num_params", v.num_params},
+                        {"accuracy", to_json(v.accuracy)},
+                        {"failure_recall", to_json(v.failure_recall)},
+                        {"failure_precision", to_json(v.failure_precision)},
+                        {"train_time_s", to_json(v.train_time_s)},
+                        {"online_median_latency_ms", to_json(v.online_median_latency_ms)},
+                        {"online_false_alarms_per_min", to_json(v.online_false_alarms_per_min)},
+                        {"online_detection_rate", to_json(v.online_detection_rate)},
+                        {"confusion_sum", v.confusion_sum}});
   }
-  write_file_atomic(run_file(out_dir, "summary.md"), md);
+  return {{"variants", variants}, {"missing", summary.missing}, {"same_split", summary.same_split}};
+}
+
+SweepSummary merge_sweep(const SweepConfig& config, const std::string& out_dir) {
+  SweepSummary summary;
+  std::set<std::string> splits;
+  for (size_t v = 0; v < config.variants.size(); ++v) {
+    summary.variants.push_back(summarize_variant(config, v, out_dir, summary.missing, splits));
+  }
+  summary.same_split = splits.size() <= 1;
+  write_json_atomic(run_file(out_dir, "summary.json"), to_json(summary));
+  write_file_atomic(run_file(out_dir, "summary.md"), sweep_markdown(summary));
   return summary;
 }
 

@@ -54,11 +54,38 @@ struct SweepOptions {
 /// Parses "i/n" (0 <= i < n); UsageError otherwise.
 std::pair<int, int> parse_shard(const std::string& text);
 
+/// A score over the seeds that finished: mean, sample standard deviation, and each value.
+struct SeedStats {
+  double mean = 0.0;
+  double std = 0.0;
+  std::vector<double> values;
+};
+
+/// One variant's runs side by side.
+struct SweepVariantSummary {
+  std::string name;
+  std::string config;
+  std::vector<int64_t> seeds;  ///< those with a finished run
+  int64_t num_params = 0;
+  SeedStats accuracy, failure_recall, failure_precision;
+  SeedStats train_time_s;  ///< dataset and training time
+  SeedStats online_median_latency_ms, online_false_alarms_per_min, online_detection_rate;
+  std::vector<std::vector<int64_t>> confusion_sum;  ///< [truth][prediction], over the seeds
+};
+
+/// summary.json (and summary.md).
+struct SweepSummary {
+  std::vector<SweepVariantSummary> variants;
+  std::vector<std::string> missing;  ///< run ids without eval.json yet
+  bool same_split = true;            ///< every finished run held out the same episodes
+};
+Json to_json(const SweepSummary& summary);
+
 /// Runs this shard's runs that have no eval.json yet (resuming interrupted ones), then
-/// writes summary.json and summary.md from every finished run. Returns summary.json.
-Json run_sweep(const SweepConfig& config, const SweepOptions& options);
+/// writes summary.json and summary.md from every finished run.
+SweepSummary run_sweep(const SweepConfig& config, const SweepOptions& options);
 
 /// Reads every finished run of the sweep and writes summary.json / summary.md.
-Json merge_sweep(const SweepConfig& config, const std::string& out_dir);
+SweepSummary merge_sweep(const SweepConfig& config, const std::string& out_dir);
 
 }  // namespace craft

@@ -6,6 +6,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <functional>
 #include <limits>
 #include <map>
 #include <mutex>
@@ -49,6 +50,16 @@ struct LoopState {
   double val_loss_sum = 0.0;
   int64_t val_count = 0;
   double elapsed_s = 0.0;  ///< loop time summed over sessions
+
+  /// Counts an optimizer step and its loss into the logging and validation intervals.
+  void add_step(double loss, const std::map<std::string, double>& parts) {
+    ++step;
+    log_loss_sum += loss;
+    for (const auto& [name, value] : parts) log_part_sums[name] += value;
+    ++log_count;
+    val_loss_sum += loss;
+    ++val_count;
+  }
 };
 
 Json to_json(const LoopState& s) {
@@ -143,6 +154,111 @@ void record_training(const TrainSummary& summary, RunRecord& record) {
   record.last_val_metrics = summary.last_validation.metrics;
 }
 
+namespace {
+
+/// Restores the module, the optimizer, the global generator and the loop state from last.pt.
+void resume_from(const std::string& last_path, const torch::Device& device,
+                 torch::nn::Module& module, torch::optim::Optimizer& optimizer, LoopState& state) {
+  auto archive = open_checkpoint(last_path, device);
+  load_model_part(archive, module, last_path);
+  torch::serialize::InputArchive optimizer_archive;
+  archive.read("optimizer", optimizer_archive);
+  optimizer.load(optimizer_archive);
+  torch::Tensor rng;
+  archive.read("rng_state", rng);
+  at::Generator generator = at::detail::getDefaultCPUGenerator();
+  std::lock_guard<std::mutex> lock(generator.mutex());
+  generator.set_state(rng.to(torch::kCPU));
+  c10::IValue meta;
+  archive.read("meta", meta);
+  state = loop_state_from_json(Json::parse(meta.toStringRef()));
+}
+
+/// One optimizer step on a batch; returns its loss. Error (naming the step and `last_path`,
+/// which keeps the last good save) when the loss or the gradient norm is not finite.
+double optimizer_step(TrainTask& task, torch::optim::Optimizer& optimizer, const TrainConfig& tc,
+                      const torch::Tensor& indices, const torch::Device& device,
+                      const LoopState& state, int64_t epoch, const std::string& last_path,
+                      double& grad_norm) {
+  torch::nn::Module& module = task.module();
+  module.train();
+  optimizer.zero_grad();
+  torch::Tensor loss = task.train_loss(indices, device);
+  const double loss_value = loss.item<double>();
+  if (!std::isfinite(loss_value)) {
+    throw Error("train: the loss became non-finite (" + std::to_string(loss_value) + ") at step " +
+                std::to_string(state.step + 1) + " (epoch " + std::to_string(epoch + 1) +
+                "); training stopped. " + last_path +
+                " keeps the last good save; lower train.lr or check the data for NaN/Inf");
+  }
+  loss.backward();
+  std::vector<torch::Tensor> parameters = module.parameters();
+  const double clip =
+      tc.grad_clip_norm > 0 ? tc.grad_clip_norm : std::numeric_limits<double>::infinity();
+  grad_norm = torch::nn::utils::clip_grad_norm_(parameters, clip);
+  if (!std::isfinite(grad_norm)) {
+    throw Error("train: the gradient norm became non-finite at step " +
+                std::to_string(state.step + 1) + "; training stopped. " + last_path +
+                " keeps the last good save; lower train.lr");
+  }
+  optimizer.step();
+  return loss_value;
+}
+
+/// Scales every group's base learning rate by the schedule's factor.
+void set_learning_rates(torch::optim::Optimizer& optimizer, const std::vector<double>& base_lrs,
+                        double scale) {
+  for (size_t g = 0; g < optimizer.param_groups().size(); ++g) {
+    static_cast<torch::optim::AdamWOptions&>(optimizer.param_groups()[g].options())
+        .lr(base_lrs[g] * scale);
+  }
+}
+
+/// A validation pass, logged; the running training loss of the line restarts.
+Validation validate_and_log(TrainTask& task, const torch::Device& device, int64_t epoch_number,
+                            const std::function<double()>& elapsed_s, LoopState& state,
+                            MetricsLog& log) {
+  task.module().eval();
+  Validation v;
+  {
+    torch::NoGradGuard no_grad;
+    v = task.validate(device);
+  }
+  Json record = {
+      {"step", state.step},
+      {"epoch", epoch_number},
+      {"loss", state.val_loss_sum / static_cast<double>(std::max<int64_t>(1, state.val_count))},
+      {"val_loss", v.loss},
+      {"val_score", v.score},
+      {"elapsed_s", elapsed_s()}};
+  for (auto it = v.metrics.begin(); it != v.metrics.end(); ++it) {
+    record["val_" + it.key()] = it.value();
+  }
+  log.append(record);
+  state.val_loss_sum = 0.0;
+  state.val_count = 0;
+  return v;
+}
+
+/// The training line of metrics.jsonl over the logging interval, which then restarts.
+Json training_line(LoopState& state, int64_t epoch_number, double lr, double grad_norm,
+                   int64_t batch, double interval_s, double elapsed_s) {
+  const double count = static_cast<double>(state.log_count);
+  Json line = {{"step", state.step}, {"epoch", epoch_number}, {"loss", state.log_loss_sum / count}};
+  for (const auto& [name, sum] : state.log_part_sums) line[name] = sum / count;
+  line["lr"] = lr;
+  line["grad_norm"] = grad_norm;
+  line["samples_per_s"] =
+      interval_s > 0 ? static_cast<double>(state.log_count * batch) / interval_s : 0.0;
+  line["elapsed_s"] = elapsed_s;
+  state.log_loss_sum = 0.0;
+  state.log_part_sums.clear();
+  state.log_count = 0;
+  return line;
+}
+
+}  // namespace
+
 TrainSummary run_training(TrainTask& task, const TrainerConfig& config,
                           const TrainerOptions& options) {
   const TrainConfig& tc = config.base;
@@ -165,21 +281,7 @@ TrainSummary run_training(TrainTask& task, const TrainerConfig& config,
   LoopState state;
   const std::string last_path = run_file(options.run_dir, kRunLastCheckpoint);
   const std::string best_path = run_file(options.run_dir, kRunBestCheckpoint);
-  if (options.resume) {
-    auto archive = open_checkpoint(last_path, device);
-    load_model_part(archive, module, last_path);
-    torch::serialize::InputArchive optimizer_archive;
-    archive.read("optimizer", optimizer_archive);
-    optimizer.load(optimizer_archive);
-    torch::Tensor rng;
-    archive.read("rng_state", rng);
-    at::Generator generator = at::detail::getDefaultCPUGenerator();
-    std::lock_guard<std::mutex> lock(generator.mutex());
-    generator.set_state(rng.to(torch::kCPU));
-    c10::IValue meta;
-    archive.read("meta", meta);
-    state = loop_state_from_json(Json::parse(meta.toStringRef()));
-  }
+  if (options.resume) resume_from(last_path, device, module, optimizer, state);
   MetricsLog log(run_file(options.run_dir, kRunMetricsFile), options.resume ? state.step : -1);
 
   Progress progress("train", total, "step", options.progress);
@@ -193,8 +295,7 @@ TrainSummary run_training(TrainTask& task, const TrainerConfig& config,
   };
   torch::Tensor permutation;
   int64_t permutation_epoch = -1;
-  double last_grad_norm = 0.0;
-  double last_lr = tc.lr;
+  double grad_norm = 0.0;
 
   while (state.step < total) {
     const int64_t epoch = state.step / spe;
@@ -204,87 +305,29 @@ TrainSummary run_training(TrainTask& task, const TrainerConfig& config,
       permutation_epoch = epoch;
     }
     const torch::Tensor indices = permutation.slice(0, position * batch, (position + 1) * batch);
-    last_lr = learning_rate(config, state.step, total);
-    const double lr_scale = last_lr / tc.lr;
-    for (size_t g = 0; g < optimizer.param_groups().size(); ++g) {
-      static_cast<torch::optim::AdamWOptions&>(optimizer.param_groups()[g].options())
-          .lr(base_lrs[g] * lr_scale);
-    }
-    module.train();
-    optimizer.zero_grad();
-    torch::Tensor loss = task.train_loss(indices, device);
-    const double loss_value = loss.item<double>();
-    if (!std::isfinite(loss_value)) {
-      throw Error("train: the loss became non-finite (" + std::to_string(loss_value) +
-                  ") at step " + std::to_string(state.step + 1) + " (epoch " +
-                  std::to_string(epoch + 1) + "); training stopped. " + last_path +
-                  " keeps the last good save; lower train.lr or check the data for NaN/Inf");
-    }
-    loss.backward();
-    std::vector<torch::Tensor> parameters = module.parameters();
-    const double clip =
-        tc.grad_clip_norm > 0 ? tc.grad_clip_norm : std::numeric_limits<double>::infinity();
-    last_grad_norm = torch::nn::utils::clip_grad_norm_(parameters, clip);
-    if (!std::isfinite(last_grad_norm)) {
-      throw Error("train: the gradient norm became non-finite at step " +
-                  std::to_string(state.step + 1) + "; training stopped. " + last_path +
-                  " keeps the last good save; lower train.lr");
-    }
-    optimizer.step();
-    ++state.step;
-    state.log_loss_sum += loss_value;
-    for (const auto& [name, value] : task.last_loss_parts()) state.log_part_sums[name] += value;
-    ++state.log_count;
-    state.val_loss_sum += loss_value;
-    ++state.val_count;
+    const double lr = learning_rate(config, state.step, total);
+    set_learning_rates(optimizer, base_lrs, lr / tc.lr);
+    const double loss_value =
+        optimizer_step(task, optimizer, tc, indices, device, state, epoch, last_path, grad_norm);
+    state.add_step(loss_value, task.last_loss_parts());
     const int64_t epoch_number = (state.step - 1) / spe + 1;
 
     if (state.step % tc.log_every == 0 || state.step == total) {
       const auto now = std::chrono::steady_clock::now();
       const double interval_s = std::chrono::duration<double>(now - interval_start).count();
       interval_start = now;
-      const double count = static_cast<double>(state.log_count);
-      Json line = {
-          {"step", state.step}, {"epoch", epoch_number}, {"loss", state.log_loss_sum / count}};
-      for (const auto& [name, sum] : state.log_part_sums) line[name] = sum / count;
-      line["lr"] = last_lr;
-      line["grad_norm"] = last_grad_norm;
-      line["samples_per_s"] =
-          interval_s > 0 ? static_cast<double>(state.log_count * batch) / interval_s : 0.0;
-      line["elapsed_s"] = elapsed_now();
-      log.append(line);
-      state.log_loss_sum = 0.0;
-      state.log_part_sums.clear();
-      state.log_count = 0;
+      log.append(
+          training_line(state, epoch_number, lr, grad_norm, batch, interval_s, elapsed_now()));
     }
-
     const bool validate_now =
         tc.eval_every > 0 ? state.step % tc.eval_every == 0 : state.step % spe == 0;
     bool saved_last = false;
     if (validate_now || state.step == total) {
-      module.eval();
-      Validation v;
-      {
-        torch::NoGradGuard no_grad;
-        v = task.validate(device);
-      }
-      Json record = {
-          {"step", state.step},
-          {"epoch", epoch_number},
-          {"loss", state.val_loss_sum / static_cast<double>(std::max<int64_t>(1, state.val_count))},
-          {"val_loss", v.loss},
-          {"val_score", v.score},
-          {"elapsed_s", elapsed_now()}};
-      for (auto it = v.metrics.begin(); it != v.metrics.end(); ++it) {
-        record["val_" + it.key()] = it.value();
-      }
-      log.append(record);
-      state.val_loss_sum = 0.0;
-      state.val_count = 0;
-      summary.last_validation = v;
+      summary.last_validation =
+          validate_and_log(task, device, epoch_number, elapsed_now, state, log);
       state.elapsed_s = elapsed_now();
-      if (v.score > state.best_score) {
-        state.best_score = v.score;
+      if (summary.last_validation.score > state.best_score) {
+        state.best_score = summary.last_validation.score;
         state.best_step = state.step;
         save_checkpoint(best_path, module, optimizer, state);
       }

@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <filesystem>
 #include <fstream>
 
 #include "core/config.h"
@@ -116,6 +117,22 @@ TEST(CliDefaults, ComeFromTheLibrarysOptions) {
   EXPECT_TRUE(contains(help.out, "--workers INT:POSITIVE=" + std::to_string(generate.workers)))
       << help.out;
   EXPECT_TRUE(contains(help.out, "=" + generate.torque)) << help.out;
+}
+
+// The library names its options' fields; the CLI reports them as the flags the user typed.
+TEST(CliErrors, NameTheFlagOfALibraryOption) {
+  test::TempDir dir;
+  auto r = run_craft("demo --episodes 4 --out " + dir.file("demo"));
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  EXPECT_TRUE(contains(r.err, "craft demo: error: --episodes: expected >= 10")) << r.err;
+  r = run_craft("generate --episodes 0 --out " + dir.file("data"));
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  EXPECT_TRUE(contains(r.err, "craft generate: error: --episodes: expected a count >= 1")) << r.err;
+  r = run_craft("rollout --bundle " + dir.file("none") + " --max-duration 0 --out " +
+                dir.file("r"));
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  EXPECT_TRUE(contains(r.err, "craft rollout: error: --max-duration: expected seconds > 0"))
+      << r.err;
 }
 
 TEST(CliInspect, MissingPathFails) {

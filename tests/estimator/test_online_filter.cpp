@@ -119,11 +119,17 @@ TEST(OnlineMetrics, LatencyAlarmsAndDetection) {
   std::vector<int> states_m(30, 0);
   for (int t = 20; t < 30; ++t) truth_m[static_cast<size_t>(t)] = 2;
 
-  const Json m = online_metrics({make_episode("insufficient", truth_f, states_f, dt),
-                                 make_episode("insufficient", truth_g, states_g, dt),
-                                 make_episode("sufficient", truth_s, states_s, dt),
-                                 make_episode("insufficient", truth_m, states_m, dt)},
-                                {0.3, 100.0});
+  const OnlineMetrics metrics =
+      online_metrics({make_episode("insufficient", truth_f, states_f, dt),
+                      make_episode("insufficient", truth_g, states_g, dt),
+                      make_episode("sufficient", truth_s, states_s, dt),
+                      make_episode("insufficient", truth_m, states_m, dt)},
+                     {0.3, 100.0});
+  EXPECT_EQ(metrics.num_failure_onsets, 3);
+  ASSERT_TRUE(metrics.latency_median_ms.has_value());
+  EXPECT_NEAR(*metrics.latency_median_ms, 140.0, 1e-6);
+  // eval.json's mapping of the same numbers.
+  const Json m = to_json(metrics);
   EXPECT_EQ(m.at("num_failure_onsets").get<int64_t>(), 3);
   EXPECT_EQ(m.at("onsets_detected").get<int64_t>(), 2);
   EXPECT_NEAR(m.at("failure_latency_ms").at("median").get<double>(), 140.0, 1e-6);
@@ -140,9 +146,21 @@ TEST(OnlineMetrics, LatencyAlarmsAndDetection) {
 TEST(OnlineMetrics, AlreadyFailedAtOnsetIsZeroLatency) {
   std::vector<uint8_t> truth(10, 2);
   std::vector<int> states(10, 2);
-  const Json m = online_metrics({make_episode("insufficient", truth, states, 0.02)}, {});
+  const Json m = to_json(online_metrics({make_episode("insufficient", truth, states, 0.02)}, {}));
   EXPECT_DOUBLE_EQ(m.at("failure_latency_ms").at("median").get<double>(), 0.0);
   EXPECT_EQ(m.at("false_failure_alarms").get<int64_t>(), 0);
+}
+
+TEST(OnlineMetrics, WhatWasNotMeasuredIsNull) {
+  // No failure anywhere: no latency and no detection rate; all of it non-failure time.
+  const OnlineMetrics metrics = online_metrics(
+      {make_episode("sufficient", std::vector<uint8_t>(50, 1), std::vector<int>(50, 1), 0.02)}, {});
+  EXPECT_FALSE(metrics.latency_median_ms.has_value());
+  EXPECT_FALSE(metrics.failure_detection_rate.has_value());
+  const Json m = to_json(metrics);
+  EXPECT_TRUE(m.at("failure_latency_ms").at("median").is_null());
+  EXPECT_TRUE(m.at("failure_detection_rate").is_null());
+  EXPECT_EQ(m.at("false_failure_alarms_per_min"), 0.0);
 }
 
 TEST(OnlineMetrics, FilterSequenceMatchesStepwiseUpdates) {

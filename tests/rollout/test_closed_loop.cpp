@@ -42,6 +42,74 @@ Json rollout(const std::string& bundle, const std::string& torque, const std::st
   return load_json_file(out + "/summary.json");
 }
 
+/// One insufficient-torque rollout with recovery: detected, recovered, the torque reset.
+void expect_recovered(const Json& r) {
+  EXPECT_GE(r["recoveries"].get<int64_t>(), 1);
+  EXPECT_EQ(r["torque_resets"].get<int64_t>(), r["recoveries"].get<int64_t>());
+  EXPECT_EQ(r["false_alarms"].get<int64_t>(), 0);
+  EXPECT_GT(r["duration_s"].get<double>(), 5.0);
+  EXPECT_TRUE(is_png(r["timeline"].get<std::string>())) << r["timeline"];
+  // The recovery lifts the bit off a screw still in its thread: a seat loss, with its reason.
+  ASSERT_GE(r["seat_losses"].size(), 1u) << r.dump(1);
+  const Json& loss = r["seat_losses"][0];
+  EXPECT_LT(loss["screw_rise_mm"].get<double>(), 1.0);
+  EXPECT_FALSE(loss["reasons"].empty()) << loss.dump();
+  for (const char* key : {"t_s", "bit_lateral_mm", "bit_along_mm", "bit_tilt_deg"}) {
+    EXPECT_TRUE(loss[key].is_number()) << key;
+  }
+}
+
+/// One sufficient-torque rollout: the screw out, grasped around its head, carried without a
+/// drop and let go inside the tray.
+void expect_screw_carried_to_the_tray(const Json& r) {
+  EXPECT_TRUE(is_mp4(r["video"].get<std::string>())) << r["video"];
+  EXPECT_GT(r["seated_s"].get<double>(), 0.5);
+  EXPECT_DOUBLE_EQ(r["max_screw_rise_mm"].get<double>(), 8.0);
+  EXPECT_LT(r["closest_bit_offset_mm"].get<double>(), 0.1);
+  // The breakaway can push the bit just past the recess's 1.5 mm for a step or two, but the
+  // expert never leaves the head before the screw is out.
+  for (const auto& loss : r["seat_losses"]) {
+    EXPECT_TRUE(loss["head_contact"].get<bool>()) << loss.dump();
+    EXPECT_LT(loss["bit_lateral_mm"].get<double>(), 2.5) << loss.dump();
+  }
+  // One close of the right fingers, around the head (the expert grasps 1 mm below its top),
+  // and the screw is carried up and over the tray's wall.
+  ASSERT_EQ(r["grasps"].size(), 1u) << r.dump(1);
+  const Json& at = r["grasps"][0]["tcp_from_head_mm"];
+  EXPECT_LT(std::hypot(at[0].get<double>(), at[1].get<double>()), 2.0) << at;
+  EXPECT_NEAR(at[2].get<double>(), -1.0, 1.5) << at;
+  EXPECT_LT(r["grasps"][0]["head_tilt_deg"].get<double>(), 5.0) << r["grasps"][0];
+  // The expert's bit lifts straight off: the loose screw has not moved sideways by the close,
+  // and has risen a little off the bit's press (1.2-2.5 mm measured in 20 rollouts).
+  const Json& moved = r["grasps"][0]["head_moved_mm"];
+  EXPECT_LT(std::hypot(moved[0].get<double>(), moved[1].get<double>()), 1.5) << moved;
+  EXPECT_GT(moved[2].get<double>(), 0.5) << moved;
+  EXPECT_LT(moved[2].get<double>(), 5.0) << moved;
+  EXPECT_GT(r["loose_screw_lift_mm"].get<double>(), 30.0) << r.dump(1);
+  // Carried without a drop, let go over the tray (its walls are 37 mm from the centre), and
+  // at rest inside it.
+  const Json& carry = r["carry"];
+  ASSERT_TRUE(carry["lifted_s"].is_number()) << carry;
+  ASSERT_TRUE(carry["opened_s"].is_number()) << carry;
+  EXPECT_GT(carry["opened_s"].get<double>(), carry["lifted_s"].get<double>());
+  EXPECT_TRUE(carry["dropped_s"].is_null()) << carry;
+  EXPECT_NEAR(carry["widest_grip_command_mm"].get<double>(), 2.0, 0.5) << carry;
+  // The expert lifts an upright screw and carries it at about 0.37 m/s, 0.8 m/s^2 at most (on
+  // the Fig. 3 settings; measured).
+  EXPECT_LT(carry["lifted_head_tilt_deg"].get<double>(), 5.0) << carry;
+  EXPECT_GT(carry["peak_tcp_speed_mm_s"].get<double>(), 100.0) << carry;
+  EXPECT_LT(carry["peak_tcp_speed_mm_s"].get<double>(), 1000.0) << carry;
+  EXPECT_GT(carry["peak_tcp_accel_m_s2"].get<double>(), 0.1) << carry;
+  EXPECT_LT(carry["peak_tcp_accel_m_s2"].get<double>(), 5.0) << carry;
+  const Json& opened = carry["opened_head_from_tray_mm"];
+  const Json& end = r["screw_end_from_tray_mm"];
+  for (int i = 0; i < 2; ++i) {
+    EXPECT_LT(std::abs(opened[i].get<double>()), 37.0) << opened;
+    EXPECT_LT(std::abs(end[i].get<double>()), 37.0) << end;
+  }
+  EXPECT_GT(opened[2].get<double>(), end[2].get<double>()) << opened << end;
+}
+
 TEST(ClosedLoop, ScriptedPolicyRecoversThroughTheRuntime) {
   test::TempDir dir;
   const auto generated = test::run_craft("-q generate --out " + dir.file("data") +
@@ -61,21 +129,7 @@ TEST(ClosedLoop, ScriptedPolicyRecoversThroughTheRuntime) {
   const Json with = rollout(dir.file("bundle"), "insufficient", dir.file("with"));
   EXPECT_EQ(with["success_rate"].get<double>(), 1.0) << with.dump(1);
   ASSERT_EQ(with["rollouts"].size(), 2u);
-  for (const auto& r : with["rollouts"]) {
-    EXPECT_GE(r["recoveries"].get<int64_t>(), 1);
-    EXPECT_EQ(r["torque_resets"].get<int64_t>(), r["recoveries"].get<int64_t>());
-    EXPECT_EQ(r["false_alarms"].get<int64_t>(), 0);
-    EXPECT_GT(r["duration_s"].get<double>(), 5.0);
-    EXPECT_TRUE(is_png(r["timeline"].get<std::string>())) << r["timeline"];
-    // The recovery lifts the bit off a screw still in its thread: a seat loss, with its reason.
-    ASSERT_GE(r["seat_losses"].size(), 1u) << r.dump(1);
-    const Json& loss = r["seat_losses"][0];
-    EXPECT_LT(loss["screw_rise_mm"].get<double>(), 1.0);
-    EXPECT_FALSE(loss["reasons"].empty()) << loss.dump();
-    for (const char* key : {"t_s", "bit_lateral_mm", "bit_along_mm", "bit_tilt_deg"}) {
-      EXPECT_TRUE(loss[key].is_number()) << key;
-    }
-  }
+  for (const auto& r : with["rollouts"]) expect_recovered(r);
   for (const char* key : {"p50", "p99", "max"}) {
     EXPECT_GT(with["latency_ms"][key].get<double>(), 0.0) << key;
   }
@@ -117,54 +171,7 @@ TEST(ClosedLoop, ScriptedPolicyRecoversThroughTheRuntime) {
       rollout(dir.file("bundle"), "sufficient", dir.file("sufficient"), "--video");
   EXPECT_EQ(sufficient["success_rate"].get<double>(), 1.0) << sufficient.dump(1);
   EXPECT_EQ(sufficient["false_alarms"].get<int64_t>(), 0);
-  for (const auto& r : sufficient["rollouts"]) {
-    EXPECT_TRUE(is_mp4(r["video"].get<std::string>())) << r["video"];
-    EXPECT_GT(r["seated_s"].get<double>(), 0.5);
-    EXPECT_DOUBLE_EQ(r["max_screw_rise_mm"].get<double>(), 8.0);
-    EXPECT_LT(r["closest_bit_offset_mm"].get<double>(), 0.1);
-    // The breakaway can push the bit just past the recess's 1.5 mm for a step or two, but the
-    // expert never leaves the head before the screw is out.
-    for (const auto& loss : r["seat_losses"]) {
-      EXPECT_TRUE(loss["head_contact"].get<bool>()) << loss.dump();
-      EXPECT_LT(loss["bit_lateral_mm"].get<double>(), 2.5) << loss.dump();
-    }
-    // One close of the right fingers, around the head (the expert grasps 1 mm below its top),
-    // and the screw is carried up and over the tray's wall.
-    ASSERT_EQ(r["grasps"].size(), 1u) << r.dump(1);
-    const Json& at = r["grasps"][0]["tcp_from_head_mm"];
-    EXPECT_LT(std::hypot(at[0].get<double>(), at[1].get<double>()), 2.0) << at;
-    EXPECT_NEAR(at[2].get<double>(), -1.0, 1.5) << at;
-    EXPECT_LT(r["grasps"][0]["head_tilt_deg"].get<double>(), 5.0) << r["grasps"][0];
-    // The expert's bit lifts straight off: the loose screw has not moved sideways by the close,
-    // and has risen a little off the bit's press (1.2-2.5 mm measured in 20 rollouts).
-    const Json& moved = r["grasps"][0]["head_moved_mm"];
-    EXPECT_LT(std::hypot(moved[0].get<double>(), moved[1].get<double>()), 1.5) << moved;
-    EXPECT_GT(moved[2].get<double>(), 0.5) << moved;
-    EXPECT_LT(moved[2].get<double>(), 5.0) << moved;
-    EXPECT_GT(r["loose_screw_lift_mm"].get<double>(), 30.0) << r.dump(1);
-    // Carried without a drop, let go over the tray (its walls are 37 mm from the centre), and
-    // at rest inside it.
-    const Json& carry = r["carry"];
-    ASSERT_TRUE(carry["lifted_s"].is_number()) << carry;
-    ASSERT_TRUE(carry["opened_s"].is_number()) << carry;
-    EXPECT_GT(carry["opened_s"].get<double>(), carry["lifted_s"].get<double>());
-    EXPECT_TRUE(carry["dropped_s"].is_null()) << carry;
-    EXPECT_NEAR(carry["widest_grip_command_mm"].get<double>(), 2.0, 0.5) << carry;
-    // The expert lifts an upright screw and carries it at about 0.37 m/s, 0.8 m/s^2 at most (on
-    // the Fig. 3 settings; measured).
-    EXPECT_LT(carry["lifted_head_tilt_deg"].get<double>(), 5.0) << carry;
-    EXPECT_GT(carry["peak_tcp_speed_mm_s"].get<double>(), 100.0) << carry;
-    EXPECT_LT(carry["peak_tcp_speed_mm_s"].get<double>(), 1000.0) << carry;
-    EXPECT_GT(carry["peak_tcp_accel_m_s2"].get<double>(), 0.1) << carry;
-    EXPECT_LT(carry["peak_tcp_accel_m_s2"].get<double>(), 5.0) << carry;
-    const Json& opened = carry["opened_head_from_tray_mm"];
-    const Json& end = r["screw_end_from_tray_mm"];
-    for (int i = 0; i < 2; ++i) {
-      EXPECT_LT(std::abs(opened[i].get<double>()), 37.0) << opened;
-      EXPECT_LT(std::abs(end[i].get<double>()), 37.0) << end;
-    }
-    EXPECT_GT(opened[2].get<double>(), end[2].get<double>()) << opened << end;
-  }
+  for (const auto& r : sufficient["rollouts"]) expect_screw_carried_to_the_tray(r);
   // No screw comes out under insufficient torque without recovery: no grasp, no lift.
   for (const auto& r : without["rollouts"]) {
     EXPECT_TRUE(r["grasps"].empty()) << r.dump(1);
