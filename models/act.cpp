@@ -318,7 +318,7 @@ ActLoss ActImpl::loss(const ActOutputs& outputs, const ActInputs& inputs) const 
   if (inputs.is_pad.defined()) {
     const torch::Tensor valid = inputs.is_pad.logical_not().unsqueeze(-1).to(all_l1.dtype());
     const torch::Tensor masked = all_l1 * valid;
-    if (options.loss_reduction == "act_mean") {
+    if (options.loss_reduction == LossReduction::kActMean) {
       loss.l1 = masked.mean();
     } else {
       loss.l1 = masked.sum() / (valid.sum() * all_l1.size(2)).clamp_min(1.0);

@@ -77,10 +77,6 @@ void ActOptions::validate(const std::string& source) const {
   if (!(lr_backbone >= 0.0)) {
     config_value_error(source, "model.lr_backbone", ">= 0", std::to_string(lr_backbone));
   }
-  if (loss_reduction != "act_mean" && loss_reduction != "valid_mean") {
-    config_value_error(source, "model.loss_reduction", "\"act_mean\" or \"valid_mean\"",
-                       "\"" + loss_reduction + "\"");
-  }
   for (size_t i = 0; i < cameras.size(); ++i) {
     if (cameras[i].empty()) {
       config_value_error(source, "model.cameras[" + std::to_string(i) + "]", "a camera name",
@@ -116,77 +112,31 @@ void ActOptions::validate(const std::string& source) const {
 }
 
 ActOptions act_options_from_json(JsonFields f) {
-  ActOptions o;
+  // "type" names the model family; there is only ACT, so it is checked here and not stored.
   std::string type = "act";
   f.get("type", type);
   if (type != "act") config_value_error(f.source(), f.path_of("type"), "\"act\"", type);
-  f.get("cameras", o.cameras);
-  f.get("image_height", o.image_height);
-  f.get("image_width", o.image_width);
-  o.image_crops = crops_from_json(f.raw("image_crops"), f.source(), f.path_of("image_crops"));
-  f.get("qpos_dim", o.qpos_dim);
-  f.get("qvel_dim", o.qvel_dim);
-  f.get("action_dim", o.action_dim);
-  f.get("sa_sensors", o.sa_sensors);
-  f.get("sa_channels", o.sa_channels);
-  f.get("sa_height", o.sa_height);
-  f.get("sa_width", o.sa_width);
-  f.get("affordance_token", o.affordance_token);
-  f.get("chunk_size", o.chunk_size);
-  f.get("d_model", o.d_model);
-  f.get("dim_feedforward", o.dim_feedforward);
-  f.get("nheads", o.nheads);
-  f.get("enc_layers", o.enc_layers);
-  f.get("vae_enc_layers", o.vae_enc_layers);
-  f.get("dec_layers", o.dec_layers);
-  f.get("latent_dim", o.latent_dim);
-  f.get("dropout", o.dropout);
-  f.get("use_vae", o.use_vae);
-  f.get("frozen_bn", o.frozen_bn);
-  f.get("backbone_weights", o.backbone_weights);
-  f.get("kl_weight", o.kl_weight);
-  f.get("loss_reduction", o.loss_reduction);
-  f.get("lr_backbone", o.lr_backbone);
-  f.finish();
-  o.validate(f.source());
-  return o;
+  return parse_fields<ActOptions>(std::move(f));
+}
+
+void read_value(JsonFields& fields, const char* key, std::map<std::string, ImageCrop>& out) {
+  out = crops_from_json(fields.raw(key), fields.source(), fields.path_of(key));
 }
 
 Json to_json(const ImageCrop& c) {
   return Json::array({c.top, c.left, c.bottom, c.right});
 }
 
+Json write_value(const std::map<std::string, ImageCrop>& crops) {
+  Json json = Json::object();
+  for (const auto& [camera, c] : crops) json[camera] = to_json(c);
+  return json;
+}
+
 Json to_json(const ActOptions& o) {
-  Json crops = Json::object();
-  for (const auto& [camera, c] : o.image_crops) crops[camera] = to_json(c);
-  return Json{{"type", "act"},
-              {"cameras", o.cameras},
-              {"image_height", o.image_height},
-              {"image_width", o.image_width},
-              {"image_crops", crops},
-              {"qpos_dim", o.qpos_dim},
-              {"qvel_dim", o.qvel_dim},
-              {"action_dim", o.action_dim},
-              {"sa_sensors", o.sa_sensors},
-              {"sa_channels", o.sa_channels},
-              {"sa_height", o.sa_height},
-              {"sa_width", o.sa_width},
-              {"affordance_token", o.affordance_token},
-              {"chunk_size", o.chunk_size},
-              {"d_model", o.d_model},
-              {"dim_feedforward", o.dim_feedforward},
-              {"nheads", o.nheads},
-              {"enc_layers", o.enc_layers},
-              {"vae_enc_layers", o.vae_enc_layers},
-              {"dec_layers", o.dec_layers},
-              {"latent_dim", o.latent_dim},
-              {"dropout", o.dropout},
-              {"use_vae", o.use_vae},
-              {"frozen_bn", o.frozen_bn},
-              {"backbone_weights", o.backbone_weights},
-              {"kl_weight", o.kl_weight},
-              {"loss_reduction", o.loss_reduction},
-              {"lr_backbone", o.lr_backbone}};
+  Json json = write_fields(o);
+  json["type"] = "act";
+  return json;
 }
 
 }  // namespace craft::models

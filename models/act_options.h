@@ -29,6 +29,13 @@ struct ImageCrop {
   }
 };
 
+/// "act_mean": ACT's mean over all B*k*A elements with padded ones zeroed;
+/// "valid_mean": mean over the valid (unpadded) elements only (LeRobot >= 0.6).
+enum class LossReduction { kActMean, kValidMean };
+constexpr std::array<EnumName<LossReduction>, 2> enum_names(LossReduction) {
+  return {{{LossReduction::kActMean, "act_mean"}, {LossReduction::kValidMean, "valid_mean"}}};
+}
+
 struct ActOptions {
   // Inputs. ACT: one RGB camera and qpos. CACT(SA): + SA images and qvel. CACT(SA+RA): + z.
   std::vector<std::string> cameras{"top"};  ///< camera names, in token order
@@ -65,9 +72,7 @@ struct ActOptions {
 
   // Loss and optimisation.
   double kl_weight = 10.0;
-  /// "act_mean": ACT's mean over all B*k*A elements with padded ones zeroed;
-  /// "valid_mean": mean over the valid (unpadded) elements only (LeRobot >= 0.6).
-  std::string loss_reduction = "act_mean";
+  LossReduction loss_reduction = LossReduction::kActMean;
   double lr_backbone = 1e-5;  ///< AdamW lr of the ResNet18 parameters (ACT's lr_backbone)
 
   int64_t num_cameras() const { return static_cast<int64_t>(cameras.size()); }
@@ -78,6 +83,38 @@ struct ActOptions {
   /// 1-D tokens before the image tokens: latent, proprio and (optionally) affordance.
   int64_t num_1d_tokens() const { return affordance_token ? 3 : 2; }
 
+  /// Every key of the "model" object but "type" (act_options_from_json checks it).
+  template <class V>
+  void fields(V& v) {
+    v("cameras", cameras);
+    v("image_height", image_height);
+    v("image_width", image_width);
+    v("image_crops", image_crops);
+    v("qpos_dim", qpos_dim);
+    v("qvel_dim", qvel_dim);
+    v("action_dim", action_dim);
+    v("sa_sensors", sa_sensors);
+    v("sa_channels", sa_channels);
+    v("sa_height", sa_height);
+    v("sa_width", sa_width);
+    v("affordance_token", affordance_token);
+    v("chunk_size", chunk_size);
+    v("d_model", d_model);
+    v("dim_feedforward", dim_feedforward);
+    v("nheads", nheads);
+    v("enc_layers", enc_layers);
+    v("vae_enc_layers", vae_enc_layers);
+    v("dec_layers", dec_layers);
+    v("latent_dim", latent_dim);
+    v("dropout", dropout);
+    v("use_vae", use_vae);
+    v("frozen_bn", frozen_bn);
+    v("backbone_weights", backbone_weights);
+    v("kl_weight", kl_weight);
+    v("loss_reduction", loss_reduction);
+    v("lr_backbone", lr_backbone);
+  }
+
   /// Error naming the field, the constraint and the value.
   void validate(const std::string& source = "") const;
 };
@@ -87,5 +124,8 @@ ActOptions act_options_from_json(JsonFields fields);
 Json to_json(const ActOptions& options);
 /// [top, left, bottom, right], as in model.image_crops.
 Json to_json(const ImageCrop& crop);
+/// model.image_crops as a field: {camera: [top, left, bottom, right]}.
+void read_value(JsonFields& fields, const char* key, std::map<std::string, ImageCrop>& out);
+Json write_value(const std::map<std::string, ImageCrop>& crops);
 
 }  // namespace craft::models

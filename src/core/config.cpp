@@ -150,6 +150,13 @@ void JsonFields::finish() const {
   }
 }
 
+std::string expected_names(const std::vector<std::string>& names) {
+  std::vector<std::string> quoted;
+  for (const auto& name : names) quoted.push_back("\"" + name + "\"");
+  if (quoted.size() == 2) return quoted[0] + " or " + quoted[1];
+  return "one of " + join(quoted);
+}
+
 void config_value_error(const std::string& source, const std::string& path,
                         const std::string& expected, const std::string& found) {
   throw Error(prefix(source) + path + ": expected " + expected + ", found " + found);
@@ -220,16 +227,11 @@ void ComputeConfig::validate(const std::string& source) const {
 }
 
 ComputeConfig compute_config_from_json(JsonFields fields) {
-  ComputeConfig c;
-  fields.get("threads", c.threads);
-  fields.get("device", c.device);
-  fields.finish();
-  c.validate(fields.source());
-  return c;
+  return parse_fields<ComputeConfig>(std::move(fields));
 }
 
 Json to_json(const ComputeConfig& c) {
-  return {{"threads", c.threads}, {"device", c.device}};
+  return write_fields(c);
 }
 
 void TrainConfig::validate(const std::string& source) const {
@@ -253,44 +255,15 @@ void TrainConfig::validate(const std::string& source) const {
 }
 
 TrainConfig train_config_from_json(JsonFields fields) {
-  TrainConfig c;
-  fields.get("steps", c.steps);
-  fields.get("epochs", c.epochs);
-  fields.get("batch_size", c.batch_size);
-  fields.get("log_every", c.log_every);
-  fields.get("eval_every", c.eval_every);
-  fields.get("lr", c.lr);
-  fields.get("weight_decay", c.weight_decay);
-  fields.get("grad_clip_norm", c.grad_clip_norm);
-  fields.get("seed", c.seed);
-  fields.finish();
-  c.validate(fields.source());
-  return c;
+  return parse_fields<TrainConfig>(std::move(fields));
 }
 
 Json to_json(const TrainConfig& c) {
-  return {{"steps", c.steps},
-          {"epochs", c.epochs},
-          {"batch_size", c.batch_size},
-          {"log_every", c.log_every},
-          {"eval_every", c.eval_every},
-          {"lr", c.lr},
-          {"weight_decay", c.weight_decay},
-          {"grad_clip_norm", c.grad_clip_norm},
-          {"seed", c.seed}};
+  return write_fields(c);
 }
-
-namespace {
-
-const char* const kTrainerKeys[] = {"schedule", "warmup_steps", "save_every"};
-
-}  // namespace
 
 void TrainerConfig::validate(const std::string& source) const {
   base.validate(source);
-  if (schedule != "constant" && schedule != "cosine") {
-    config_value_error(source, "train.schedule", "one of constant, cosine", "'" + schedule + "'");
-  }
   if (warmup_steps < 0) {
     config_value_error(source, "train.warmup_steps", ">= 0", std::to_string(warmup_steps));
   }
@@ -299,35 +272,11 @@ void TrainerConfig::validate(const std::string& source) const {
 }
 
 TrainerConfig trainer_config_from_json(const Json& train, const std::string& source) {
-  // TrainConfig's parser refuses keys it does not know, so the trainer's own keys are taken
-  // out first and read by a second JsonFields.
-  Json base = train.is_null() ? Json::object() : train;
-  Json extra = Json::object();
-  if (base.is_object()) {
-    for (const char* key : kTrainerKeys) {
-      if (base.contains(key)) {
-        extra[key] = base.at(key);
-        base.erase(key);
-      }
-    }
-  }
-  TrainerConfig config;
-  config.base = train_config_from_json(JsonFields(base, "train", source));
-  JsonFields f(extra, "train", source);
-  f.get("schedule", config.schedule);
-  f.get("warmup_steps", config.warmup_steps);
-  f.get("save_every", config.save_every);
-  f.finish();
-  config.validate(source);
-  return config;
+  return parse_fields<TrainerConfig>(JsonFields(train, "train", source));
 }
 
 Json to_json(const TrainerConfig& config) {
-  Json j = to_json(config.base);
-  j["schedule"] = config.schedule;
-  j["warmup_steps"] = config.warmup_steps;
-  j["save_every"] = config.save_every;
-  return j;
+  return write_fields(config);
 }
 
 }  // namespace craft

@@ -3,11 +3,18 @@
 //
 // A struct's parser reads its keys through JsonFields, which refuses a wrong type with the
 // key's full path, and refuses any key that nobody read, suggesting the closest known one.
+//
+// Each struct names its fields once, in a member `template <class V> void fields(V& v)` that
+// calls v("key", member) per field; parse_fields() and write_fields() drive it both ways, so
+// the parser, the unknown-key check, to_json and the defaults cannot drift apart. A mode is an
+// enum with one enum_names() table, parsed and written through that table.
 
+#include <array>
 #include <cstdint>
 #include <nlohmann/json.hpp>
 #include <set>
 #include <string>
+#include <type_traits>
 #include <vector>
 
 #include "core/error.h"
@@ -63,6 +70,138 @@ class JsonFields {
 [[noreturn]] void config_value_error(const std::string& source, const std::string& path,
                                      const std::string& expected, const std::string& found);
 
+/// One value of an enum and its name in configs. An enum E opts in with a function found by
+/// argument-dependent lookup: `constexpr std::array<EnumName<E>, N> enum_names(E)`.
+template <class E>
+struct EnumName {
+  E value;
+  const char* name;
+};
+
+/// The expected part of an enum's error: `"a" or "b"`, or `one of "a", "b", "c"`.
+std::string expected_names(const std::vector<std::string>& names);
+
+/// The enum value named `text`; Error "<source>: <path>: expected "a" or "b", found "c"".
+template <class E>
+E parse_enum(const std::string& text, const std::string& source, const std::string& path) {
+  std::vector<std::string> names;
+  for (const auto& entry : enum_names(E{})) {
+    if (text == entry.name) return entry.value;
+    names.emplace_back(entry.name);
+  }
+  config_value_error(source, path, expected_names(names), "\"" + text + "\"");
+}
+
+/// The config name of `value`.
+template <class E>
+const char* enum_name(E value) {
+  for (const auto& entry : enum_names(E{})) {
+    if (entry.value == value) return entry.name;
+  }
+  throw Error("enum value " + std::to_string(static_cast<int>(value)) + " has no name");
+}
+
+class FieldReader;
+class FieldWriter;
+
+template <class T, class = void>
+struct HasFields : std::false_type {};
+template <class T>
+struct HasFields<T, std::void_t<decltype(&T::template fields<FieldWriter>)>> : std::true_type {};
+
+template <class C>
+void read_fields(JsonFields& fields, C& config);
+template <class C>
+Json write_fields(const C& config);
+
+// How one field is read: a plain value through JsonFields::get, an enum by name, a raw Json as
+// given, a struct with fields() as a nested object. A module adds its own value types (a range,
+// say) with overloads of read_value/write_value next to the type.
+template <class T>
+auto read_value(JsonFields& fields, const char* key, T& out) -> decltype(fields.get(key, out)) {
+  fields.get(key, out);
+}
+template <class E, std::enable_if_t<std::is_enum_v<E>, int> = 0>
+void read_value(JsonFields& fields, const char* key, E& out) {
+  std::string text = enum_name(out);
+  fields.get(key, text);
+  out = parse_enum<E>(text, fields.source(), fields.path_of(key));
+}
+inline void read_value(JsonFields& fields, const char* key, Json& out) {
+  if (fields.has(key)) out = fields.raw(key);
+}
+template <class C, std::enable_if_t<HasFields<C>::value, int> = 0>
+void read_value(JsonFields& fields, const char* key, C& out) {
+  JsonFields nested = fields.object(key);
+  read_fields(nested, out);
+  nested.finish();
+}
+
+template <class T, std::enable_if_t<!std::is_enum_v<T> && !HasFields<T>::value, int> = 0>
+Json write_value(const T& value) {
+  return Json(value);
+}
+template <class E, std::enable_if_t<std::is_enum_v<E>, int> = 0>
+Json write_value(const E& value) {
+  return enum_name(value);
+}
+template <class C, std::enable_if_t<HasFields<C>::value, int> = 0>
+Json write_value(const C& config) {
+  return write_fields(config);
+}
+
+/// The visitor that fields() calls to read: each key from the JsonFields.
+class FieldReader {
+ public:
+  explicit FieldReader(JsonFields& fields) : fields_(fields) {}
+  template <class T>
+  void operator()(const char* key, T& out) {
+    read_value(fields_, key, out);
+  }
+
+ private:
+  JsonFields& fields_;
+};
+
+/// The visitor that fields() calls to write: each key into one JSON object.
+class FieldWriter {
+ public:
+  template <class T>
+  void operator()(const char* key, const T& value) {
+    json_[key] = write_value(value);
+  }
+  Json take() { return std::move(json_); }
+
+ private:
+  Json json_ = Json::object();
+};
+
+/// Reads every field `config.fields()` names that `fields` holds; missing keys keep defaults.
+template <class C>
+void read_fields(JsonFields& fields, C& config) {
+  FieldReader reader(fields);
+  config.fields(reader);
+}
+
+/// Every field `config.fields()` names, as one JSON object.
+template <class C>
+Json write_fields(const C& config) {
+  FieldWriter writer;
+  // fields() serves both directions, so it takes a mutable struct; the writer only reads it.
+  const_cast<C&>(config).fields(writer);
+  return writer.take();
+}
+
+/// Reads a C from `fields`, refuses keys it does not name, then validates it.
+template <class C>
+C parse_fields(JsonFields fields) {
+  C config;
+  read_fields(fields, config);
+  fields.finish();
+  config.validate(fields.source());
+  return config;
+}
+
 /// Parses a JSON file. Error names the file and the line and column of a syntax error.
 Json load_json_file(const std::string& path);
 
@@ -79,6 +218,11 @@ Json load_config(const std::string& path, const std::vector<std::string>& overri
 struct ComputeConfig {
   int threads = 0;             ///< intra-op threads; 0 = every core (CRAFT_NUM_THREADS overrides)
   std::string device = "cpu";  ///< "cpu", "cuda" or "auto" (cuda when the linked libtorch has it)
+  template <class V>
+  void fields(V& v) {
+    v("threads", threads);
+    v("device", device);
+  }
   void validate(const std::string& source = "") const;
 };
 ComputeConfig compute_config_from_json(JsonFields fields);
@@ -95,17 +239,42 @@ struct TrainConfig {
   double weight_decay = 1e-4;
   double grad_clip_norm = 10.0;  ///< 0 disables clipping
   uint64_t seed = 0;
+  template <class V>
+  void fields(V& v) {
+    v("steps", steps);
+    v("epochs", epochs);
+    v("batch_size", batch_size);
+    v("log_every", log_every);
+    v("eval_every", eval_every);
+    v("lr", lr);
+    v("weight_decay", weight_decay);
+    v("grad_clip_norm", grad_clip_norm);
+    v("seed", seed);
+  }
   void validate(const std::string& source = "") const;
 };
 TrainConfig train_config_from_json(JsonFields fields);
 Json to_json(const TrainConfig& config);
 
-/// TrainConfig plus the loop settings only the trainer reads.
+/// The learning rate over training: constant, or cosine to 0 at the end.
+enum class LrSchedule { kConstant, kCosine };
+constexpr std::array<EnumName<LrSchedule>, 2> enum_names(LrSchedule) {
+  return {{{LrSchedule::kConstant, "constant"}, {LrSchedule::kCosine, "cosine"}}};
+}
+
+/// TrainConfig plus the loop settings only the trainer reads, in the same "train" object.
 struct TrainerConfig {
   TrainConfig base;
-  std::string schedule = "cosine";  ///< learning rate: "constant" or "cosine" (to 0 at the end)
-  int64_t warmup_steps = 0;         ///< linear warm-up from 0 before the schedule
-  int64_t save_every = 0;           ///< steps between last.pt saves; 0 = at each validation
+  LrSchedule schedule = LrSchedule::kCosine;
+  int64_t warmup_steps = 0;  ///< linear warm-up from 0 before the schedule
+  int64_t save_every = 0;    ///< steps between last.pt saves; 0 = at each validation
+  template <class V>
+  void fields(V& v) {
+    base.fields(v);
+    v("schedule", schedule);
+    v("warmup_steps", warmup_steps);
+    v("save_every", save_every);
+  }
   void validate(const std::string& source = "") const;
 };
 /// Parses the "train" object: TrainConfig's keys plus schedule, warmup_steps, save_every.

@@ -3,17 +3,14 @@
 namespace craft {
 
 void EstimatorModelConfig::validate(const std::string& source) const {
-  if (type != "cwt_cnn" && type != "seq_mlp") {
-    config_value_error(source, "model.type", "one of cwt_cnn, seq_mlp", "'" + type + "'");
-  }
-  const auto& widths = type == "cwt_cnn" ? channels : hidden;
-  const char* key = type == "cwt_cnn" ? "model.channels" : "model.hidden";
-  if (type == "cwt_cnn" && widths.empty())
+  const auto& widths = uses_scalograms() ? channels : hidden;
+  const char* key = uses_scalograms() ? "model.channels" : "model.hidden";
+  if (uses_scalograms() && widths.empty())
     config_value_error(source, key, "a non-empty list", "[]");
   for (const int64_t w : widths) {
     if (w <= 0) config_value_error(source, key, "positive widths", std::to_string(w));
   }
-  if (type == "cwt_cnn" && stem_stride < 1) {
+  if (uses_scalograms() && stem_stride < 1) {
     config_value_error(source, "model.stem_stride", ">= 1", std::to_string(stem_stride));
   }
   if (!(dropout >= 0.0 && dropout < 1.0)) {
@@ -22,27 +19,11 @@ void EstimatorModelConfig::validate(const std::string& source) const {
 }
 
 EstimatorModelConfig estimator_model_config_from_json(JsonFields fields) {
-  EstimatorModelConfig c;
-  fields.get("type", c.type);
-  if (c.type == "cwt_cnn") {
-    fields.get("channels", c.channels);
-    fields.get("stem_stride", c.stem_stride);
-  }
-  if (c.type == "seq_mlp") fields.get("hidden", c.hidden);
-  fields.get("dropout", c.dropout);
-  c.validate(fields.source());
-  fields.finish();
-  return c;
+  return parse_fields<EstimatorModelConfig>(std::move(fields));
 }
 
 Json to_json(const EstimatorModelConfig& c) {
-  Json j = {{"type", c.type}, {"dropout", c.dropout}};
-  if (c.type == "cwt_cnn") {
-    j["channels"] = c.channels;
-    j["stem_stride"] = c.stem_stride;
-  }
-  if (c.type == "seq_mlp") j["hidden"] = c.hidden;
-  return j;
+  return write_fields(c);
 }
 
 void EstimatorDataConfig::validate(const std::string& source) const {
@@ -60,25 +41,11 @@ void EstimatorDataConfig::validate(const std::string& source) const {
 }
 
 EstimatorDataConfig estimator_data_config_from_json(JsonFields fields) {
-  EstimatorDataConfig c;
-  fields.get("val_fraction", c.val_fraction);
-  fields.get("seed", c.seed);
-  fields.get("windows_per_class", c.windows_per_class);
-  fields.get("val_stride_s", c.val_stride_s);
-  fields.get("cache_dir", c.cache_dir);
-  fields.get("workers", c.workers);
-  fields.finish();
-  c.validate(fields.source());
-  return c;
+  return parse_fields<EstimatorDataConfig>(std::move(fields));
 }
 
 Json to_json(const EstimatorDataConfig& c) {
-  return {{"val_fraction", c.val_fraction},
-          {"seed", c.seed},
-          {"windows_per_class", c.windows_per_class},
-          {"val_stride_s", c.val_stride_s},
-          {"cache_dir", c.cache_dir},
-          {"workers", c.workers}};
+  return write_fields(c);
 }
 
 std::string config_kind(const Json& config, const std::string& source) {

@@ -2,6 +2,7 @@
 // The estimator's run config: {"kind": "estimator", "model", "signals", "data", "train",
 // "compute", "online"}. Every object refuses unknown keys; --set a.b=v overrides apply first.
 
+#include <array>
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -13,16 +14,33 @@
 namespace craft {
 
 /// "cwt_cnn" (scalogram stacks) or "seq_mlp" (band-passed series).
+enum class EstimatorModelType { kCwtCnn, kSeqMlp };
+constexpr std::array<EnumName<EstimatorModelType>, 2> enum_names(EstimatorModelType) {
+  return {{{EstimatorModelType::kCwtCnn, "cwt_cnn"}, {EstimatorModelType::kSeqMlp, "seq_mlp"}}};
+}
+
 struct EstimatorModelConfig {
-  std::string type = "cwt_cnn";
+  EstimatorModelType type = EstimatorModelType::kCwtCnn;
   std::vector<int64_t> channels = {32, 64, 128, 128};  ///< cwt_cnn conv stages
   int64_t stem_stride = 2;  ///< cwt_cnn first-conv stride (1 = the pre-2026-12-13 network)
   std::vector<int64_t> hidden = {512, 128};  ///< seq_mlp hidden widths
   double dropout = 0.2;
-  bool uses_scalograms() const { return type == "cwt_cnn"; }
+  bool uses_scalograms() const { return type == EstimatorModelType::kCwtCnn; }
+  /// Each type has only its own keys (cwt_cnn: channels, stem_stride; seq_mlp: hidden):
+  /// `type` is read first, so the reader then asks for that type's keys alone.
+  template <class V>
+  void fields(V& v) {
+    v("type", type);
+    if (uses_scalograms()) {
+      v("channels", channels);
+      v("stem_stride", stem_stride);
+    } else {
+      v("hidden", hidden);
+    }
+    v("dropout", dropout);
+  }
   void validate(const std::string& source = "") const;
 };
-/// Each type accepts only its own keys (cwt_cnn: channels, stem_stride; seq_mlp: hidden).
 EstimatorModelConfig estimator_model_config_from_json(JsonFields fields);
 Json to_json(const EstimatorModelConfig& config);
 
@@ -38,6 +56,15 @@ struct EstimatorDataConfig {
   /// keyed by the episodes' names, sizes and times and by the transform and data settings.
   std::string cache_dir;
   int workers = 0;  ///< transform threads; 0 = the compute thread count
+  template <class V>
+  void fields(V& v) {
+    v("val_fraction", val_fraction);
+    v("seed", seed);
+    v("windows_per_class", windows_per_class);
+    v("val_stride_s", val_stride_s);
+    v("cache_dir", cache_dir);
+    v("workers", workers);
+  }
   void validate(const std::string& source = "") const;
 };
 EstimatorDataConfig estimator_data_config_from_json(JsonFields fields);

@@ -24,16 +24,16 @@ void OnlineFilterConfig::validate(const std::string& source, const std::string& 
 }
 
 OnlineFilterConfig online_filter_config_from_json(JsonFields fields) {
+  // Not parse_fields: the messages name the object's own path, which differs per caller.
   OnlineFilterConfig c;
-  fields.get("ema_alpha", c.ema_alpha);
-  fields.get("duration_ms", c.duration_ms);
+  read_fields(fields, c);
   fields.finish();
   c.validate(fields.source(), fields.where());
   return c;
 }
 
 Json to_json(const OnlineFilterConfig& c) {
-  return {{"ema_alpha", c.ema_alpha}, {"duration_ms", c.duration_ms}};
+  return write_fields(c);
 }
 
 AffordanceFilter::AffordanceFilter(OnlineFilterConfig config) : config_(config) {

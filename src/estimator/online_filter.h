@@ -19,6 +19,11 @@ struct OnlineFilterConfig {
   double ema_alpha = 0.3;
   /// A class must lead the smoothed probabilities this long before the state switches.
   double duration_ms = 120.0;
+  template <class V>
+  void fields(V& v) {
+    v("ema_alpha", ema_alpha);
+    v("duration_ms", duration_ms);
+  }
   /// `where`: the object's path in `source`, for the messages ("online", "filter", ...).
   void validate(const std::string& source = "", const std::string& where = "online") const;
 };

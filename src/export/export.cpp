@@ -202,8 +202,8 @@ PolicyExport export_policy(const std::string& run_dir, const std::string& checkp
   if (model.affordance_token) {
     inputs.push_back({{"name", "affordance"},
                       {"shape", {kNumAffordances}},
-                      {"from", config.policy.affordance_input},
-                      {"trained_on", config.data.affordance_from}});
+                      {"from", enum_name(config.policy.affordance_input)},
+                      {"trained_on", enum_name(config.data.affordance_from)}});
     warn_on_affordance_mismatch(config.data, run_dir, estimator_run, to_json(estimator.online));
   }
   out.entry = {{"type", "act"},
@@ -219,7 +219,7 @@ PolicyExport export_policy(const std::string& run_dir, const std::string& checkp
                {"n_action_steps", config.policy.action_steps(model.chunk_size)},
                {"prefetch_steps", config.policy.prefetch_steps},
                {"hold_first_query", config.policy.hold_first_query},
-               {"action_frame", config.policy.action_frame},
+               {"action_frame", enum_name(config.policy.action_frame)},
                {"tensors", to_json(shapes)},
                {"run", run_dir}};
   return out;
@@ -342,7 +342,7 @@ Json export_bundle(const ExportOptions& options) {
   Json manifest = {
       {"models",
        {{"estimator",
-         {{"type", config.model.type},
+         {{"type", enum_name(config.model.type)},
           {"config", "estimator/config.json"},
           {"weights", "estimator/weights.pt"},
           {"checkpoint", checkpoint},

@@ -205,7 +205,7 @@ models::ActInputs ActPolicy::make_inputs(const PolicyObservation& obs) const {
   if (o.affordance_token) {
     check_vector(obs.affordance, models::kAffordanceClasses, "affordance");
     torch::Tensor z = obs.affordance.to(device_, torch::kFloat32);
-    if (config_.affordance_input == "one_hot") {
+    if (config_.affordance_input == AffordanceInput::kOneHot) {
       z = torch::one_hot(z.argmax(), models::kAffordanceClasses).to(torch::kFloat32);
     }
     in.affordance = z.unsqueeze(0);

@@ -54,14 +54,6 @@ void PolicyConfig::validate(const models::ActOptions& model, const std::string& 
     config_value_error(source, "policy.temporal_ensemble_coeff", "a finite number",
                        std::to_string(temporal_ensemble_coeff));
   }
-  if (affordance_input != "probabilities" && affordance_input != "one_hot") {
-    config_value_error(source, "policy.affordance_input", "\"probabilities\" or \"one_hot\"",
-                       "\"" + affordance_input + "\"");
-  }
-  if (action_frame != "absolute" && action_frame != "relative") {
-    config_value_error(source, "policy.action_frame", "\"absolute\" or \"relative\"",
-                       "\"" + action_frame + "\"");
-  }
   if (relative_actions() && model.action_dim != model.qpos_dim) {
     config_value_error(source, "model.action_dim",
                        "model.qpos_dim = " + std::to_string(model.qpos_dim) +
@@ -70,27 +62,16 @@ void PolicyConfig::validate(const models::ActOptions& model, const std::string& 
   }
 }
 
-PolicyConfig policy_config_from_json(JsonFields f) {
+PolicyConfig policy_config_from_json(JsonFields f, const models::ActOptions& model) {
   PolicyConfig c;
-  f.get("n_action_steps", c.n_action_steps);
-  f.get("temporal_ensemble", c.temporal_ensemble);
-  f.get("temporal_ensemble_coeff", c.temporal_ensemble_coeff);
-  f.get("prefetch_steps", c.prefetch_steps);
-  f.get("hold_first_query", c.hold_first_query);
-  f.get("affordance_input", c.affordance_input);
-  f.get("action_frame", c.action_frame);
+  read_fields(f, c);
   f.finish();
+  c.validate(model, f.source());
   return c;
 }
 
 Json to_json(const PolicyConfig& c) {
-  return {{"n_action_steps", c.n_action_steps},
-          {"temporal_ensemble", c.temporal_ensemble},
-          {"temporal_ensemble_coeff", c.temporal_ensemble_coeff},
-          {"prefetch_steps", c.prefetch_steps},
-          {"hold_first_query", c.hold_first_query},
-          {"affordance_input", c.affordance_input},
-          {"action_frame", c.action_frame}};
+  return write_fields(c);
 }
 
 void PolicyDataConfig::validate(const std::string& source) const {
@@ -103,10 +84,6 @@ void PolicyDataConfig::validate(const std::string& source) const {
   }
   signals::tactile_transform_config_from_json(JsonFields(tactile, "data.tactile", source))
       .validate(source);
-  if (affordance_from != "labels" && affordance_from != "estimator") {
-    config_value_error(source, "data.affordance_from", "\"labels\" or \"estimator\"",
-                       "\"" + affordance_from + "\"");
-  }
   if (affordance_from_estimator() && estimator.empty()) {
     config_value_error(source, "data.estimator",
                        "an estimator run folder (data.affordance_from \"estimator\")", "\"\"");
@@ -118,28 +95,11 @@ void PolicyDataConfig::validate(const std::string& source) const {
 }
 
 PolicyDataConfig policy_data_config_from_json(JsonFields f) {
-  PolicyDataConfig c;
-  f.get("dir", c.dir);
-  f.get("val_fraction", c.val_fraction);
-  f.get("cache_mb", c.cache_mb);
-  if (f.has("tactile")) c.tactile = f.raw("tactile");
-  f.get("affordance_from", c.affordance_from);
-  f.get("estimator", c.estimator);
-  if (f.has("estimator_online")) c.estimator_online = f.raw("estimator_online");
-  f.get("max_val_samples", c.max_val_samples);
-  f.finish();
-  return c;
+  return parse_fields<PolicyDataConfig>(std::move(f));
 }
 
 Json to_json(const PolicyDataConfig& c) {
-  return {{"dir", c.dir},
-          {"val_fraction", c.val_fraction},
-          {"cache_mb", c.cache_mb},
-          {"tactile", c.tactile},
-          {"affordance_from", c.affordance_from},
-          {"estimator", c.estimator},
-          {"estimator_online", c.estimator_online},
-          {"max_val_samples", c.max_val_samples}};
+  return write_fields(c);
 }
 
 void PolicyInitConfig::validate(const std::string& source) const {
@@ -150,16 +110,11 @@ void PolicyInitConfig::validate(const std::string& source) const {
 }
 
 PolicyInitConfig policy_init_config_from_json(JsonFields fields) {
-  PolicyInitConfig c;
-  fields.get("from", c.from);
-  fields.get("partial", c.partial);
-  fields.finish();
-  c.validate(fields.source());
-  return c;
+  return parse_fields<PolicyInitConfig>(std::move(fields));
 }
 
 Json to_json(const PolicyInitConfig& c) {
-  return {{"from", c.from}, {"partial", c.partial}};
+  return write_fields(c);
 }
 
 PolicyRunConfig policy_run_config_from_json(const Json& config, const std::string& source) {
@@ -170,21 +125,17 @@ PolicyRunConfig policy_run_config_from_json(const Json& config, const std::strin
   PolicyRunConfig c;
   f.get("description", c.description);
   c.model = models::act_options_from_json(f.object("model"));
-  c.policy = policy_config_from_json(f.object("policy"));
-  c.policy.validate(c.model, source);
+  c.policy = policy_config_from_json(f.object("policy"), c.model);
   c.data = policy_data_config_from_json(f.object("data"));
-  c.data.validate(source);
   if (c.data.affordance_from_estimator() && !c.model.affordance_token) {
     config_value_error(source, "data.affordance_from",
                        "\"labels\" for a model without the affordance token (model."
                        "affordance_token false)",
                        "\"estimator\"");
   }
-  const Json& train = f.raw("train");
-  c.train = to_json(trainer_config_from_json(train.is_null() ? Json::object() : train, source));
+  c.train = trainer_config_from_json(f.raw("train"), source);
   c.init = policy_init_config_from_json(f.object("init"));
   c.compute = compute_config_from_json(f.object("compute"));
-  c.compute.validate(source);
   f.finish();
   return c;
 }
@@ -195,7 +146,7 @@ Json to_json(const PolicyRunConfig& c) {
             {"model", models::to_json(c.model)},
             {"policy", to_json(c.policy)},
             {"data", to_json(c.data)},
-            {"train", c.train},
+            {"train", to_json(c.train)},
             {"compute", to_json(c.compute)}};
   // Only when set: the configs of runs trained from scratch read as before.
   if (!c.init.from.empty()) j["init"] = to_json(c.init);

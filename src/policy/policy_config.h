@@ -3,6 +3,7 @@
 // "data": PolicyDataConfig, "train": TrainerConfig, "compute": ComputeConfig}. The same
 // top-level layout as the estimator's, so `craft train` and `craft info` read both.
 
+#include <array>
 #include <cstdint>
 #include <string>
 
@@ -10,6 +11,25 @@
 #include "models/act_options.h"
 
 namespace craft::policy {
+
+/// PolicyConfig::affordance_input.
+enum class AffordanceInput { kProbabilities, kOneHot };
+constexpr std::array<EnumName<AffordanceInput>, 2> enum_names(AffordanceInput) {
+  return {
+      {{AffordanceInput::kProbabilities, "probabilities"}, {AffordanceInput::kOneHot, "one_hot"}}};
+}
+
+/// PolicyConfig::action_frame.
+enum class ActionFrame { kAbsolute, kRelative };
+constexpr std::array<EnumName<ActionFrame>, 2> enum_names(ActionFrame) {
+  return {{{ActionFrame::kAbsolute, "absolute"}, {ActionFrame::kRelative, "relative"}}};
+}
+
+/// PolicyDataConfig::affordance_from.
+enum class AffordanceFrom { kLabels, kEstimator };
+constexpr std::array<EnumName<AffordanceFrom>, 2> enum_names(AffordanceFrom) {
+  return {{{AffordanceFrom::kLabels, "labels"}, {AffordanceFrom::kEstimator, "estimator"}}};
+}
 
 /// Inference settings ("policy"): how select_action() turns chunks into actions.
 struct PolicyConfig {
@@ -42,16 +62,27 @@ struct PolicyConfig {
   double temporal_ensemble_coeff = 0.01;  ///< m
   /// How the affordance z enters the model at inference: "probabilities" (the estimator's
   /// 3 probabilities) or "one_hot" (of their argmax, as the training labels are).
-  std::string affordance_input = "one_hot";
+  AffordanceInput affordance_input = AffordanceInput::kOneHot;
   /// What the network's chunk means: "absolute" joint targets (ACT), or "relative": targets
   /// minus the qpos at the query, a_{t+j} - q_t, so that the regression error scales with the
   /// motion over the chunk rather than with the spread of the poses over the whole dataset
   /// (docs/policy.md, "Action frame"). Needs model.action_dim == model.qpos_dim, same joint order.
-  std::string action_frame = "absolute";
-  bool relative_actions() const { return action_frame == "relative"; }
+  ActionFrame action_frame = ActionFrame::kAbsolute;
+  bool relative_actions() const { return action_frame == ActionFrame::kRelative; }
+  template <class V>
+  void fields(V& v) {
+    v("n_action_steps", n_action_steps);
+    v("temporal_ensemble", temporal_ensemble);
+    v("temporal_ensemble_coeff", temporal_ensemble_coeff);
+    v("prefetch_steps", prefetch_steps);
+    v("hold_first_query", hold_first_query);
+    v("affordance_input", affordance_input);
+    v("action_frame", action_frame);
+  }
   void validate(const models::ActOptions& model, const std::string& source = "") const;
 };
-PolicyConfig policy_config_from_json(JsonFields fields);
+/// Validated against `model` (chunk_size, action_dim and qpos_dim bound these settings).
+PolicyConfig policy_config_from_json(JsonFields fields, const models::ActOptions& model);
 Json to_json(const PolicyConfig& config);
 
 /// Training data settings ("data").
@@ -67,14 +98,25 @@ struct PolicyDataConfig {
   /// "labels", the episodes' per-step truth, or "estimator", what the trained estimator run
   /// `estimator` confirms at each step after its EMA + duration filter, the z the closed loop
   /// feeds. The filter's lag and errors are then part of what the policy learns from.
-  std::string affordance_from = "labels";
+  AffordanceFrom affordance_from = AffordanceFrom::kLabels;
   std::string estimator;  ///< estimator run folder (affordance_from "estimator")
   /// Filter settings over the estimator run's own ({"ema_alpha", "duration_ms"}); match the
   /// bundle's `craft export --set online.*`.
   Json estimator_online = Json::object();
   /// Validation passes score at most this many held-out frames, evenly spaced.
   int64_t max_val_samples = 512;
-  bool affordance_from_estimator() const { return affordance_from == "estimator"; }
+  bool affordance_from_estimator() const { return affordance_from == AffordanceFrom::kEstimator; }
+  template <class V>
+  void fields(V& v) {
+    v("dir", dir);
+    v("val_fraction", val_fraction);
+    v("cache_mb", cache_mb);
+    v("tactile", tactile);
+    v("affordance_from", affordance_from);
+    v("estimator", estimator);
+    v("estimator_online", estimator_online);
+    v("max_val_samples", max_val_samples);
+  }
   void validate(const std::string& source = "") const;
 };
 PolicyDataConfig policy_data_config_from_json(JsonFields fields);
@@ -90,6 +132,11 @@ struct PolicyInitConfig {
   /// Copy only the tensors whose name and shape match the model's (a config that adds or
   /// drops an input); the rest start fresh, and run.json's init_from lists both.
   bool partial = false;
+  template <class V>
+  void fields(V& v) {
+    v("from", from);
+    v("partial", partial);
+  }
   void validate(const std::string& source = "") const;
 };
 PolicyInitConfig policy_init_config_from_json(JsonFields fields);
@@ -101,7 +148,7 @@ struct PolicyRunConfig {
   PolicyConfig policy;
   PolicyDataConfig data;
   PolicyInitConfig init;
-  Json train = Json::object();  ///< TrainerConfig (train/trainer.h) as read and validated
+  TrainerConfig train;
   ComputeConfig compute;
 };
 

@@ -24,16 +24,11 @@ void ModeSwitchConfig::validate(const std::string& source) const {
 }
 
 ModeSwitchConfig mode_switch_config_from_json(JsonFields fields) {
-  ModeSwitchConfig c;
-  fields.get("recovery_enabled", c.recovery_enabled);
-  fields.get("resume_grace_steps", c.resume_grace_steps);
-  fields.finish();
-  c.validate(fields.source());
-  return c;
+  return parse_fields<ModeSwitchConfig>(std::move(fields));
 }
 
 Json to_json(const ModeSwitchConfig& c) {
-  return {{"recovery_enabled", c.recovery_enabled}, {"resume_grace_steps", c.resume_grace_steps}};
+  return write_fields(c);
 }
 
 ModeSwitch::ModeSwitch(ModeSwitchConfig config) : config_(config) {}

@@ -18,6 +18,11 @@ struct ModeSwitchConfig {
   /// Steps after a resume during which failure cannot re-trigger recovery, so the estimator's
   /// window refills with post-reset samples first.
   int64_t resume_grace_steps = 0;
+  template <class V>
+  void fields(V& v) {
+    v("recovery_enabled", recovery_enabled);
+    v("resume_grace_steps", resume_grace_steps);
+  }
   void validate(const std::string& source = "") const;
 };
 ModeSwitchConfig mode_switch_config_from_json(JsonFields fields);

@@ -153,7 +153,7 @@ bool Runtime::Impl::run_policy(const Observation& obs, float* action, uint32_t& 
     // The confirmed z (after the EMA and duration filter) as one-hot, or the smoothed
     // probabilities; the policy config says which its training matched.
     torch::Tensor z = torch::zeros({kNumAffordances});
-    if (policy->config().affordance_input == "one_hot") {
+    if (policy->config().affordance_input == policy::AffordanceInput::kOneHot) {
       z[filter.state()] = 1.0f;
     } else {
       for (int k = 0; k < kNumAffordances; ++k) {
@@ -198,7 +198,7 @@ void Runtime::Impl::load(const std::string& dir) {
   const Json& estimator = manifest.at("models").at("estimator");
   const std::string config_path = dir + "/" + estimator.at("config").get<std::string>();
   estimator_config = estimator_config_from_json(load_json_file(config_path), config_path);
-  info.estimator = estimator_config.model.type;
+  info.estimator = enum_name(estimator_config.model.type);
   const auto sample_shape = estimator.at("input").at("shape").get<std::vector<int64_t>>();
   const auto expected_shape = estimator_sample_shape(estimator_config.signals, info.tactile_rate_hz,
                                                      estimator_input_for(estimator_config.model));

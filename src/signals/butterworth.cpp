@@ -331,9 +331,7 @@ std::vector<double> sosfiltfilt(const Sos& sos, const std::vector<double>& x) {
 }
 
 FilterMode parse_filter_mode(const std::string& text, const std::string& what) {
-  if (text == "causal") return FilterMode::kCausal;
-  if (text == "zerophase") return FilterMode::kZeroPhase;
-  throw Error(what + ": expected \"causal\" or \"zerophase\", found \"" + text + "\"");
+  return parse_enum<FilterMode>(text, "", what);
 }
 
 NdArray<float> bandpass(const NdArray<float>& x, const Sos& sos, FilterMode mode) {

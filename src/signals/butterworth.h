@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "core/config.h"
 #include "core/ndarray.h"
 
 namespace craft::signals {
@@ -56,6 +57,9 @@ std::vector<double> sosfiltfilt(const Sos& sos, const std::vector<double>& x);
 int64_t sosfiltfilt_padlen(const Sos& sos);
 
 enum class FilterMode { kCausal, kZeroPhase };
+constexpr std::array<EnumName<FilterMode>, 2> enum_names(FilterMode) {
+  return {{{FilterMode::kCausal, "causal"}, {FilterMode::kZeroPhase, "zerophase"}}};
+}
 
 /// "causal" | "zerophase"; Error naming `what` otherwise.
 FilterMode parse_filter_mode(const std::string& text, const std::string& what = "mode");

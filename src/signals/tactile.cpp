@@ -65,12 +65,6 @@ void TactileTransformConfig::validate(const std::string& source) const {
   if (num_frames < 1) bad(source, "num_frames", "an integer >= 1", num(num_frames));
   if (image_height < 1) bad(source, "image_height", "an integer >= 1", num(image_height));
   if (image_width < 1) bad(source, "image_width", "an integer >= 1", num(image_width));
-  if (aggregation != "mean" && aggregation != "max" && aggregation != "rms") {
-    bad(source, "aggregation", "\"mean\", \"max\" or \"rms\"", "\"" + aggregation + "\"");
-  }
-  if (normalization != "fixed" && normalization != "per_frame") {
-    bad(source, "normalization", "\"fixed\" or \"per_frame\"", "\"" + normalization + "\"");
-  }
   if (!(scalogram_log_ref > 0))
     bad(source, "scalogram_log_ref", "a value > 0", num(scalogram_log_ref));
   if (!std::isfinite(scalogram_mean))
@@ -181,67 +175,11 @@ int64_t TactileTransformConfig::scalogram_channels() const {
 }
 
 TactileTransformConfig tactile_transform_config_from_json(JsonFields f) {
-  TactileTransformConfig c;
-  f.get("tactile_rate_hz", c.tactile_rate_hz);
-  f.get("ra1_low_hz", c.ra1_low_hz);
-  f.get("ra1_high_hz", c.ra1_high_hz);
-  f.get("ra2_low_hz", c.ra2_low_hz);
-  f.get("ra2_high_hz", c.ra2_high_hz);
-  f.get("num_scales", c.num_scales);
-  f.get("omega0", c.omega0);
-  f.get("frame_length_s", c.frame_length_s);
-  f.get("frame_hop_s", c.frame_hop_s);
-  f.get("num_frames", c.num_frames);
-  f.get("cwt_window_s", c.cwt_window_s);
-  f.get("image_height", c.image_height);
-  f.get("image_width", c.image_width);
-  f.get("aggregation", c.aggregation);
-  f.get("scalogram_log_ref", c.scalogram_log_ref);
-  f.get("normalization", c.normalization);
-  f.get("scalogram_mean", c.scalogram_mean);
-  f.get("scalogram_std", c.scalogram_std);
-  f.get("bandpass_order", c.bandpass_order);
-  f.get("sa_height", c.sa_height);
-  f.get("sa_width", c.sa_width);
-  f.get("sa_extent_mm", c.sa_extent_mm);
-  f.get("sa_sigma_mm", c.sa_sigma_mm);
-  f.get("sa_layout_mm", c.sa_layout_mm);
-  f.get("sa_window_s", c.sa_window_s);
-  f.get("baseline_window_s", c.baseline_window_s);
-  f.get("baseline_ut", c.baseline_ut);
-  f.finish();
-  c.validate(f.source());
-  return c;
+  return parse_fields<TactileTransformConfig>(std::move(f));
 }
 
 Json to_json(const TactileTransformConfig& c) {
-  return {{"tactile_rate_hz", c.tactile_rate_hz},
-          {"ra1_low_hz", c.ra1_low_hz},
-          {"ra1_high_hz", c.ra1_high_hz},
-          {"ra2_low_hz", c.ra2_low_hz},
-          {"ra2_high_hz", c.ra2_high_hz},
-          {"num_scales", c.num_scales},
-          {"omega0", c.omega0},
-          {"frame_length_s", c.frame_length_s},
-          {"frame_hop_s", c.frame_hop_s},
-          {"num_frames", c.num_frames},
-          {"cwt_window_s", c.cwt_window_s},
-          {"image_height", c.image_height},
-          {"image_width", c.image_width},
-          {"aggregation", c.aggregation},
-          {"scalogram_log_ref", c.scalogram_log_ref},
-          {"normalization", c.normalization},
-          {"scalogram_mean", c.scalogram_mean},
-          {"scalogram_std", c.scalogram_std},
-          {"bandpass_order", c.bandpass_order},
-          {"sa_height", c.sa_height},
-          {"sa_width", c.sa_width},
-          {"sa_extent_mm", c.sa_extent_mm},
-          {"sa_sigma_mm", c.sa_sigma_mm},
-          {"sa_layout_mm", c.sa_layout_mm},
-          {"sa_window_s", c.sa_window_s},
-          {"baseline_window_s", c.baseline_window_s},
-          {"baseline_ut", c.baseline_ut}};
+  return write_fields(c);
 }
 
 namespace {
@@ -311,7 +249,7 @@ class TransformCore {
     agg_.resize(mag_.size());
     const float zero = 0.0f;
     zero_value_ =
-        config.normalization == "per_frame"
+        config.normalization == ScalogramNormalization::kPerFrame
             ? 0.0f
             : static_cast<float>((std::log1p(zero) - config.scalogram_mean) / config.scalogram_std);
   }
@@ -360,10 +298,10 @@ class TransformCore {
 
  private:
   void accumulate(bool first) {
-    const std::string& how = config_.aggregation;
-    if (how == "mean") {
+    const Aggregation how = config_.aggregation;
+    if (how == Aggregation::kMean) {
       for (size_t i = 0; i < agg_.size(); ++i) agg_[i] += mag_[i];
-    } else if (how == "rms") {
+    } else if (how == Aggregation::kRms) {
       for (size_t i = 0; i < agg_.size(); ++i) agg_[i] += mag_[i] * mag_[i];
     } else {
       for (size_t i = 0; i < agg_.size(); ++i)
@@ -372,10 +310,10 @@ class TransformCore {
   }
 
   void finish_aggregate() {
-    const std::string& how = config_.aggregation;
-    if (how == "mean") {
+    const Aggregation how = config_.aggregation;
+    if (how == Aggregation::kMean) {
       for (float& a : agg_) a /= static_cast<float>(kMags);
-    } else if (how == "rms") {
+    } else if (how == Aggregation::kRms) {
       for (float& a : agg_) a = std::sqrt(a / static_cast<float>(kMags));
     }
   }
@@ -403,7 +341,7 @@ class TransformCore {
     const int64_t n = f_ * w_;
     const auto inv_ref = static_cast<float>(1.0 / config_.scalogram_log_ref);
     for (int64_t i = 0; i < n; ++i) img[i] = std::log1p(img[i] * inv_ref);
-    if (config_.normalization == "fixed") {
+    if (config_.normalization == ScalogramNormalization::kFixed) {
       const auto mean = static_cast<float>(config_.scalogram_mean);
       const auto inv_std = static_cast<float>(1.0 / config_.scalogram_std);
       for (int64_t i = 0; i < n; ++i) img[i] = (img[i] - mean) * inv_std;

@@ -27,6 +27,19 @@ namespace craft::signals {
 
 inline constexpr int kTactileBands = 2;  ///< RA1, RA2
 
+/// How the 5 magnetometers' |W| combine per sensor.
+enum class Aggregation { kMean, kMax, kRms };
+constexpr std::array<EnumName<Aggregation>, 3> enum_names(Aggregation) {
+  return {{{Aggregation::kMean, "mean"}, {Aggregation::kMax, "max"}, {Aggregation::kRms, "rms"}}};
+}
+
+/// How the compressed scalogram is normalised (TactileTransformConfig::normalization).
+enum class ScalogramNormalization { kFixed, kPerFrame };
+constexpr std::array<EnumName<ScalogramNormalization>, 2> enum_names(ScalogramNormalization) {
+  return {{{ScalogramNormalization::kFixed, "fixed"},
+           {ScalogramNormalization::kPerFrame, "per_frame"}}};
+}
+
 /// Every setting of the transform. Lengths are in seconds and become samples at the tactile
 /// rate (rounded as documented per field), so one config serves 1 kHz simulation and
 /// 400-600 Hz real sensors alike.
@@ -57,12 +70,12 @@ struct TactileTransformConfig {
   int image_height = 64;  ///< F: frequency rows (resampled linearly from num_scales)
   int image_width = 64;   ///< W: columns per frame; column j is |W| at the centre of its span
   /// How the 5 magnetometers' |W| combine per sensor: "mean" | "max" | "rms".
-  std::string aggregation = "mean";
+  Aggregation aggregation = Aggregation::kMean;
   /// Compression: c = log1p(|W|_agg / scalogram_log_ref), then normalisation:
   /// "fixed": (c - scalogram_mean) / scalogram_std; "per_frame": z-score over each F x W
   /// image (std floored at 1e-6). Missing frames (stream start) are the normalised zero image.
   double scalogram_log_ref = 1.0;
-  std::string normalization = "fixed";
+  ScalogramNormalization normalization = ScalogramNormalization::kFixed;
   double scalogram_mean = 0.0;
   double scalogram_std = 1.0;
 
@@ -85,6 +98,37 @@ struct TactileTransformConfig {
   /// baseline_ut gives 10 calibration values (sensor-major [2, 5], uT).
   double baseline_window_s = 0.1;
   std::vector<double> baseline_ut;
+
+  template <class V>
+  void fields(V& v) {
+    v("tactile_rate_hz", tactile_rate_hz);
+    v("ra1_low_hz", ra1_low_hz);
+    v("ra1_high_hz", ra1_high_hz);
+    v("ra2_low_hz", ra2_low_hz);
+    v("ra2_high_hz", ra2_high_hz);
+    v("num_scales", num_scales);
+    v("omega0", omega0);
+    v("frame_length_s", frame_length_s);
+    v("frame_hop_s", frame_hop_s);
+    v("num_frames", num_frames);
+    v("cwt_window_s", cwt_window_s);
+    v("image_height", image_height);
+    v("image_width", image_width);
+    v("aggregation", aggregation);
+    v("scalogram_log_ref", scalogram_log_ref);
+    v("normalization", normalization);
+    v("scalogram_mean", scalogram_mean);
+    v("scalogram_std", scalogram_std);
+    v("bandpass_order", bandpass_order);
+    v("sa_height", sa_height);
+    v("sa_width", sa_width);
+    v("sa_extent_mm", sa_extent_mm);
+    v("sa_sigma_mm", sa_sigma_mm);
+    v("sa_layout_mm", sa_layout_mm);
+    v("sa_window_s", sa_window_s);
+    v("baseline_window_s", baseline_window_s);
+    v("baseline_ut", baseline_ut);
+  }
 
   /// Throws Error "<source>: tactile.<field>: expected ..., found ..." for any bad value,
   /// including band edges at or above Nyquist once the rate is known.

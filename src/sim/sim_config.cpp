@@ -6,9 +6,8 @@
 #include "core/fs.h"
 
 namespace craft::sim {
-namespace {
 
-void get_range(JsonFields& f, const char* key, Range& out) {
+void read_value(JsonFields& f, const char* key, Range& out) {
   if (!f.has(key)) return;
   std::vector<double> v;
   f.get(key, v);
@@ -22,14 +21,21 @@ void get_range(JsonFields& f, const char* key, Range& out) {
   out = {v[0], v[1]};
 }
 
-Json range_json(const Range& r) {
+Json write_value(const Range& r) {
   return Json::array({r.lo, r.hi});
 }
+
+namespace {
 
 void demand_positive(const std::string& source, const std::string& path, double value) {
   if (!(value > 0.0) || !std::isfinite(value)) {
     config_value_error(source, path, "a finite value > 0", std::to_string(value));
   }
+}
+
+void demand_within(const std::string& source, const std::string& path, double value, double lo,
+                   double hi, const std::string& expected) {
+  if (value < lo || value > hi) config_value_error(source, path, expected, std::to_string(value));
 }
 
 void demand_range(const std::string& source, const std::string& path, const Range& r,
@@ -38,68 +44,6 @@ void demand_range(const std::string& source, const std::string& path, const Rang
     config_value_error(source, path, "[lo, hi] with " + std::to_string(min_lo) + " <= lo <= hi",
                        "[" + std::to_string(r.lo) + ", " + std::to_string(r.hi) + "]");
   }
-}
-
-TactileConfig tactile_from_json(JsonFields f) {
-  TactileConfig c;
-  f.get("rate_hz", c.rate_hz);
-  get_range(f, "baseline_ut", c.baseline_ut);
-  f.get("sa_gain_ut_per_n", c.sa_gain_ut_per_n);
-  f.get("sa_kernel_mm", c.sa_kernel_mm);
-  f.get("sa_saturation_ut", c.sa_saturation_ut);
-  f.get("shear_gain_ut_per_n", c.shear_gain_ut_per_n);
-  f.get("vibration_gain_ut", c.vibration_gain_ut);
-  f.get("coupling_sigma", c.coupling_sigma);
-  f.get("noise_ut", c.noise_ut);
-  f.get("drift_ut", c.drift_ut);
-  f.get("drift_tau_s", c.drift_tau_s);
-  f.get("lsb_ut", c.lsb_ut);
-  f.get("bandwidth_hz", c.bandwidth_hz);
-  f.finish();
-  return c;
-}
-
-Json tactile_json(const TactileConfig& c) {
-  return Json{{"rate_hz", c.rate_hz},
-              {"baseline_ut", range_json(c.baseline_ut)},
-              {"sa_gain_ut_per_n", c.sa_gain_ut_per_n},
-              {"sa_kernel_mm", c.sa_kernel_mm},
-              {"sa_saturation_ut", c.sa_saturation_ut},
-              {"shear_gain_ut_per_n", c.shear_gain_ut_per_n},
-              {"vibration_gain_ut", c.vibration_gain_ut},
-              {"coupling_sigma", c.coupling_sigma},
-              {"noise_ut", c.noise_ut},
-              {"drift_ut", c.drift_ut},
-              {"drift_tau_s", c.drift_tau_s},
-              {"lsb_ut", c.lsb_ut},
-              {"bandwidth_hz", c.bandwidth_hz}};
-}
-
-DemoConfig demo_from_json(JsonFields f) {
-  DemoConfig c;
-  f.get("perturbation_mm", c.perturbation_mm);
-  f.get("perturbation_tau_s", c.perturbation_tau_s);
-  f.get("drive_perturbation_mm", c.drive_perturbation_mm);
-  f.get("retry", c.retry);
-  f.get("reset_delay_s", c.reset_delay_s);
-  f.get("retry_episode_s", c.retry_episode_s);
-  f.get("release_dwell_s", c.release_dwell_s);
-  f.get("grasp_settle_s", c.grasp_settle_s);
-  f.get("grasp_offset_mm", c.grasp_offset_mm);
-  f.finish();
-  return c;
-}
-
-Json demo_json(const DemoConfig& c) {
-  return Json{{"perturbation_mm", c.perturbation_mm},
-              {"perturbation_tau_s", c.perturbation_tau_s},
-              {"drive_perturbation_mm", c.drive_perturbation_mm},
-              {"retry", c.retry},
-              {"reset_delay_s", c.reset_delay_s},
-              {"retry_episode_s", c.retry_episode_s},
-              {"release_dwell_s", c.release_dwell_s},
-              {"grasp_settle_s", c.grasp_settle_s},
-              {"grasp_offset_mm", c.grasp_offset_mm}};
 }
 
 }  // namespace
@@ -165,39 +109,22 @@ void SimConfig::validate(const std::string& source) const {
   demand_positive(source, "sim.thread_length_mm", thread_length_mm);
   demand_range(source, "sim.friction_scale", friction_scale, 0.1);
   demand_range(source, "sim.slip_span_s", slip_span_s, 0.2);
-  if (screw_jitter_mm < 0 || screw_jitter_mm > 5.0) {
-    config_value_error(source, "sim.screw_jitter_mm", "0..5", std::to_string(screw_jitter_mm));
-  }
-  if (demo.perturbation_mm < 0 || demo.perturbation_mm > 10.0) {
-    config_value_error(source, "sim.demo.perturbation_mm", "0..10",
-                       std::to_string(demo.perturbation_mm));
-  }
+  demand_within(source, "sim.screw_jitter_mm", screw_jitter_mm, 0.0, 5.0, "0..5");
+  demand_within(source, "sim.demo.perturbation_mm", demo.perturbation_mm, 0.0, 10.0, "0..10");
   demand_positive(source, "sim.demo.perturbation_tau_s", demo.perturbation_tau_s);
-  if (demo.drive_perturbation_mm < 0 || demo.drive_perturbation_mm > 1.5) {
-    config_value_error(source, "sim.demo.drive_perturbation_mm", "0..1.5 (the seat's radius)",
-                       std::to_string(demo.drive_perturbation_mm));
-  }
+  demand_within(source, "sim.demo.drive_perturbation_mm", demo.drive_perturbation_mm, 0.0, 1.5,
+                "0..1.5 (the seat's radius)");
   if (demo.reset_delay_s < 0) {
     config_value_error(source, "sim.demo.reset_delay_s", ">= 0",
                        std::to_string(demo.reset_delay_s));
   }
   demand_positive(source, "sim.demo.retry_episode_s", demo.retry_episode_s);
-  if (demo.release_dwell_s < 0 || demo.release_dwell_s > 5.0) {
-    config_value_error(source, "sim.demo.release_dwell_s", "0..5 s",
-                       std::to_string(demo.release_dwell_s));
-  }
-  if (demo.grasp_settle_s < 0 || demo.grasp_settle_s > 2.0) {
-    config_value_error(source, "sim.demo.grasp_settle_s", "0..2 s",
-                       std::to_string(demo.grasp_settle_s));
-  }
-  if (std::abs(demo.grasp_offset_mm) > 8.0) {
-    config_value_error(source, "sim.demo.grasp_offset_mm", "-8..8 mm (the head's radius)",
-                       std::to_string(demo.grasp_offset_mm));
-  }
-  if (tactile.rate_hz < 400.0 || tactile.rate_hz > 20000.0) {
-    config_value_error(source, "sim.tactile.rate_hz", "400..20000 Hz (>= 400 Hz is required)",
-                       std::to_string(tactile.rate_hz));
-  }
+  demand_within(source, "sim.demo.release_dwell_s", demo.release_dwell_s, 0.0, 5.0, "0..5 s");
+  demand_within(source, "sim.demo.grasp_settle_s", demo.grasp_settle_s, 0.0, 2.0, "0..2 s");
+  demand_within(source, "sim.demo.grasp_offset_mm", demo.grasp_offset_mm, -8.0, 8.0,
+                "-8..8 mm (the head's radius)");
+  demand_within(source, "sim.tactile.rate_hz", tactile.rate_hz, 400.0, 20000.0,
+                "400..20000 Hz (>= 400 Hz is required)");
   demand_range(source, "sim.tactile.baseline_ut", tactile.baseline_ut, 0.0);
   demand_positive(source, "sim.tactile.sa_kernel_mm", tactile.sa_kernel_mm);
   demand_positive(source, "sim.tactile.sa_saturation_ut", tactile.sa_saturation_ut);
@@ -213,67 +140,11 @@ void SimConfig::validate(const std::string& source) const {
 }
 
 SimConfig sim_config_from_json(JsonFields f) {
-  SimConfig c;
-  f.get("scene", c.scene);
-  f.get("physics_timestep_s", c.physics_timestep_s);
-  f.get("control_rate_hz", c.control_rate_hz);
-  f.get("episode_s", c.episode_s);
-  f.get("image_height", c.image_height);
-  f.get("image_width", c.image_width);
-  f.get("cameras", c.cameras);
-  f.get("render", c.render);
-  f.get("render_every_steps", c.render_every_steps);
-  get_range(f, "breakaway_nm", c.breakaway_nm);
-  get_range(f, "sufficient_ratio", c.sufficient_ratio);
-  get_range(f, "insufficient_ratio", c.insufficient_ratio);
-  get_range(f, "running_ratio", c.running_ratio);
-  get_range(f, "motor_speed_rpm", c.motor_speed_rpm);
-  f.get("stall_torque_nm", c.stall_torque_nm);
-  f.get("thread_pitch_mm", c.thread_pitch_mm);
-  f.get("thread_length_mm", c.thread_length_mm);
-  get_range(f, "friction_scale", c.friction_scale);
-  get_range(f, "slip_span_s", c.slip_span_s);
-  f.get("screw_jitter_mm", c.screw_jitter_mm);
-  f.get("screw_yaw_jitter_deg", c.screw_yaw_jitter_deg);
-  f.get("screw_recess", c.screw_recess);
-  f.get("firm_grip", c.firm_grip);
-  f.get("lighting_jitter", c.lighting_jitter);
-  f.get("texture_jitter", c.texture_jitter);
-  if (f.has("tactile")) c.tactile = tactile_from_json(f.object("tactile"));
-  if (f.has("demo")) c.demo = demo_from_json(f.object("demo"));
-  f.finish();
-  c.validate(f.source());
-  return c;
+  return parse_fields<SimConfig>(std::move(f));
 }
 
 Json to_json(const SimConfig& c) {
-  return Json{{"scene", c.scene},
-              {"physics_timestep_s", c.physics_timestep_s},
-              {"control_rate_hz", c.control_rate_hz},
-              {"episode_s", c.episode_s},
-              {"image_height", c.image_height},
-              {"image_width", c.image_width},
-              {"cameras", c.cameras},
-              {"render", c.render},
-              {"render_every_steps", c.render_every_steps},
-              {"breakaway_nm", range_json(c.breakaway_nm)},
-              {"sufficient_ratio", range_json(c.sufficient_ratio)},
-              {"insufficient_ratio", range_json(c.insufficient_ratio)},
-              {"running_ratio", range_json(c.running_ratio)},
-              {"motor_speed_rpm", range_json(c.motor_speed_rpm)},
-              {"stall_torque_nm", c.stall_torque_nm},
-              {"thread_pitch_mm", c.thread_pitch_mm},
-              {"thread_length_mm", c.thread_length_mm},
-              {"friction_scale", range_json(c.friction_scale)},
-              {"slip_span_s", range_json(c.slip_span_s)},
-              {"screw_jitter_mm", c.screw_jitter_mm},
-              {"screw_yaw_jitter_deg", c.screw_yaw_jitter_deg},
-              {"screw_recess", c.screw_recess},
-              {"firm_grip", c.firm_grip},
-              {"lighting_jitter", c.lighting_jitter},
-              {"texture_jitter", c.texture_jitter},
-              {"tactile", tactile_json(c.tactile)},
-              {"demo", demo_json(c.demo)}};
+  return write_fields(c);
 }
 
 SimConfig load_sim_config(const std::string& path, const std::vector<std::string>& overrides) {

@@ -18,6 +18,9 @@ struct Range {
   double lo = 0.0;
   double hi = 0.0;
 };
+/// A Range as a field: [lo, hi] with lo <= hi.
+void read_value(JsonFields& fields, const char* key, Range& out);
+Json write_value(const Range& range);
 
 /// The magnetometer model (docs/simulator.md, "Tactile model").
 struct TactileConfig {
@@ -34,6 +37,22 @@ struct TactileConfig {
   double drift_tau_s = 4.0;          ///< drift correlation time
   double lsb_ut = 0.15;              ///< quantisation step (MLX90393 gain 5, res 0)
   double bandwidth_hz = 250.0;       ///< pad + sensor low-pass corner
+  template <class V>
+  void fields(V& v) {
+    v("rate_hz", rate_hz);
+    v("baseline_ut", baseline_ut);
+    v("sa_gain_ut_per_n", sa_gain_ut_per_n);
+    v("sa_kernel_mm", sa_kernel_mm);
+    v("sa_saturation_ut", sa_saturation_ut);
+    v("shear_gain_ut_per_n", shear_gain_ut_per_n);
+    v("vibration_gain_ut", vibration_gain_ut);
+    v("coupling_sigma", coupling_sigma);
+    v("noise_ut", noise_ut);
+    v("drift_ut", drift_ut);
+    v("drift_tau_s", drift_tau_s);
+    v("lsb_ut", lsb_ut);
+    v("bandwidth_hz", bandwidth_hz);
+  }
 };
 
 /// How the scripted expert records demonstrations (craft generate).
@@ -70,6 +89,18 @@ struct DemoConfig {
   /// the axis fares in the carry: the near finger pushes the loose screw across before the far
   /// one meets it, and the screw leaves the fixture tilted.
   double grasp_offset_mm = 0.0;
+  template <class V>
+  void fields(V& v) {
+    v("perturbation_mm", perturbation_mm);
+    v("perturbation_tau_s", perturbation_tau_s);
+    v("drive_perturbation_mm", drive_perturbation_mm);
+    v("retry", retry);
+    v("reset_delay_s", reset_delay_s);
+    v("retry_episode_s", retry_episode_s);
+    v("release_dwell_s", release_dwell_s);
+    v("grasp_settle_s", grasp_settle_s);
+    v("grasp_offset_mm", grasp_offset_mm);
+  }
 };
 
 struct SimConfig {
@@ -118,6 +149,36 @@ struct SimConfig {
   TactileConfig tactile;
   DemoConfig demo;
 
+  template <class V>
+  void fields(V& v) {
+    v("scene", scene);
+    v("physics_timestep_s", physics_timestep_s);
+    v("control_rate_hz", control_rate_hz);
+    v("episode_s", episode_s);
+    v("image_height", image_height);
+    v("image_width", image_width);
+    v("cameras", cameras);
+    v("render", render);
+    v("render_every_steps", render_every_steps);
+    v("breakaway_nm", breakaway_nm);
+    v("sufficient_ratio", sufficient_ratio);
+    v("insufficient_ratio", insufficient_ratio);
+    v("running_ratio", running_ratio);
+    v("motor_speed_rpm", motor_speed_rpm);
+    v("stall_torque_nm", stall_torque_nm);
+    v("thread_pitch_mm", thread_pitch_mm);
+    v("thread_length_mm", thread_length_mm);
+    v("friction_scale", friction_scale);
+    v("slip_span_s", slip_span_s);
+    v("screw_jitter_mm", screw_jitter_mm);
+    v("screw_yaw_jitter_deg", screw_yaw_jitter_deg);
+    v("screw_recess", screw_recess);
+    v("firm_grip", firm_grip);
+    v("lighting_jitter", lighting_jitter);
+    v("texture_jitter", texture_jitter);
+    v("tactile", tactile);
+    v("demo", demo);
+  }
   /// Error "<source>: sim.<field>: expected ..., found ..." for the first bad field.
   void validate(const std::string& source = "") const;
   /// Physics steps per control step (an integer; validate() checks it).

@@ -200,7 +200,7 @@ Json train_estimator_run(const Json& config, const std::string& source,
   if (!options.resume) net.fit_normalization(samples_tensor(train));
 
   Json run = {{"kind", "estimator"},
-              {"model", c.model.type},
+              {"model", enum_name(c.model.type)},
               {"seed", c.train.base.seed},
               {"data_seed", c.data.seed},
               {"threads", torch_num_threads()},
@@ -269,7 +269,7 @@ Json evaluate_estimator_run(const EstimatorEvalOptions& options, std::string* ta
   const ConfusionMatrix matrix = confusion_of(val.labels, probs);
 
   Json eval = classification_json(matrix);
-  eval["model"] = c.model.type;
+  eval["model"] = enum_name(c.model.type);
   eval["num_params"] = count_parameters(*net.module);
   eval["checkpoint"] = {{"file", kRunBestCheckpoint}, {"step", checkpoint_step}};
   eval["data_dir"] = data_dir;
@@ -308,7 +308,8 @@ Json evaluate_estimator_run(const EstimatorEvalOptions& options, std::string* ta
     eval["online"] = online_metrics(episodes, c.online);
   }
   write_json_atomic(run_file(run_dir, "eval.json"), eval);
-  const std::string title = c.model.type + " (" + std::to_string(count_parameters(*net.module)) +
+  const std::string title = std::string(enum_name(c.model.type)) + " (" +
+                            std::to_string(count_parameters(*net.module)) +
                             " params), held-out episodes";
   write_confusion_png(run_file(run_dir, "confusion.png"), matrix, title);
   if (table != nullptr) *table = confusion_table_text(matrix, title);
@@ -373,7 +374,7 @@ Json estimator_parameter_report(const Json& config, const std::string& source) {
   const auto shape = estimator_sample_shape(c.signals, rate_hz, estimator_input_for(c.model));
   const EstimatorNet net = make_estimator_net(c.model, shape);
   Json report = parameter_report(*net.module);
-  report["model"] = c.model.type;
+  report["model"] = enum_name(c.model.type);
   report["input_shape"] = shape;
   report["assumed_tactile_rate_hz"] = rate_hz;
   return report;

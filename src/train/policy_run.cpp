@@ -140,7 +140,7 @@ Json train_policy_run(const Json& config, const std::string& source,
   const PolicyRunConfig c = resolve_run_config<PolicyRunConfig>(
       config, source, options.resume, start,
       [](const Json& j, const std::string& src) { return policy_run_config_from_json(j, src); });
-  const TrainerConfig trainer_config = trainer_config_from_json(c.train, source);
+  const TrainerConfig& trainer_config = c.train;
   if (options.cli_threads == 0 && c.compute.threads > 0) configure_threads(c.compute.threads);
   const std::string device = resolve_device(c.compute.device);
   std::string data_dir = options.data_dir;

@@ -32,7 +32,7 @@ double learning_rate(const TrainerConfig& config, int64_t step, int64_t total) {
   if (step < config.warmup_steps) {
     return lr * static_cast<double>(step + 1) / static_cast<double>(config.warmup_steps);
   }
-  if (config.schedule == "constant") return lr;
+  if (config.schedule == LrSchedule::kConstant) return lr;
   const int64_t span = std::max<int64_t>(1, total - config.warmup_steps);
   const double progress =
       std::min(1.0, static_cast<double>(step - config.warmup_steps) / static_cast<double>(span));

@@ -88,8 +88,8 @@ void render_ra(const TactileStepOutput& out, const TactileTransformConfig& c, in
   minmax(out.scalograms.data.data(), out.scalograms.data.size(), lo, hi);
   text(canvas,
        "RA scalograms (estimator input): " + std::to_string(k) + " frames of " +
-           std::to_string(c.frame_samples()) + " samples, log1p|W| normalised (" + c.normalization +
-           ")",
+           std::to_string(c.frame_samples()) + " samples, log1p|W| normalised (" +
+           enum_name(c.normalization) + ")",
        {left, 24}, 0.5);
   const double rate = c.tactile_rate_hz;
   const double t_end =

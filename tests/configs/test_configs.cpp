@@ -101,7 +101,7 @@ TEST(Fig3Configs, EachPolicyCarriesItsCropsActionFrameAndZSource) {
   EXPECT_EQ(act.model.image_crops.size(), 2u);
   EXPECT_EQ(act.model.image_crops.count("global"), 1u);
   EXPECT_EQ(act.model.image_crops.count("left_wrist"), 1u);
-  EXPECT_EQ(act.train.at("steps"), 12000);
+  EXPECT_EQ(act.train.base.steps, 12000);
   EXPECT_TRUE(act.init.from.empty());
 
   const policy::PolicyRunConfig first = fig3_policy("cact_sa_ra_first.json");
@@ -115,10 +115,10 @@ TEST(Fig3Configs, EachPolicyCarriesItsCropsActionFrameAndZSource) {
     EXPECT_EQ(c->model.image_crops.count("left_wrist") + c->model.image_crops.count("right_wrist"),
               2u);
   }
-  EXPECT_EQ(first.train.at("steps"), 8000);
+  EXPECT_EQ(first.train.base.steps, 8000);
   EXPECT_TRUE(first.init.from.empty());
-  EXPECT_EQ(sa_ra.train.at("steps"), 3000);
-  EXPECT_DOUBLE_EQ(sa_ra.train.at("lr").get<double>(), 0.5 * first.train.at("lr").get<double>());
+  EXPECT_EQ(sa_ra.train.base.steps, 3000);
+  EXPECT_DOUBLE_EQ(sa_ra.train.base.lr, 0.5 * first.train.base.lr);
   EXPECT_EQ(sa_ra.init.from, "runs/cact_sa_ra_first");
   EXPECT_FALSE(sa_ra.init.partial);
 

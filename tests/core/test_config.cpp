@@ -118,6 +118,38 @@ TEST(Overrides, UnknownKeyFromSetIsCaughtByTheParser) {
   }
 }
 
+// One field table drives both directions: what to_json writes parses back to the same config,
+// and the trainer's own keys share the "train" object with TrainConfig's.
+TEST(FieldTable, TrainerConfigRoundTripsAndRefusesUnknownKeys) {
+  const Json j = Json::parse(R"({"steps": 5, "schedule": "constant", "warmup_steps": 2})");
+  const TrainerConfig c = trainer_config_from_json(j, "cfg.json");
+  EXPECT_EQ(c.base.steps, 5);
+  EXPECT_EQ(c.schedule, LrSchedule::kConstant);
+  const Json written = to_json(c);
+  EXPECT_EQ(written.at("schedule"), "constant");
+  EXPECT_EQ(written.size(), 12u);
+  EXPECT_EQ(to_json(trainer_config_from_json(written, "cfg.json")), written);
+  try {
+    trainer_config_from_json(Json{{"schedul", "cosine"}}, "cfg.json");
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("did you mean 'schedule'"), std::string::npos) << e.what();
+  }
+}
+
+TEST(FieldTable, EnumErrorListsTheValidNames) {
+  try {
+    trainer_config_from_json(Json{{"schedule", "linear"}}, "cfg.json");
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_STREQ(e.what(),
+                 "cfg.json: train.schedule: expected \"constant\" or \"cosine\", found "
+                 "\"linear\"");
+  }
+  EXPECT_EQ(expected_names({"a", "b", "c"}), "one of \"a\", \"b\", \"c\"");
+  EXPECT_STREQ(enum_name(LrSchedule::kCosine), "cosine");
+}
+
 TEST(LoadConfig, ReportsSyntaxErrorsWithTheFile) {
   test::TempDir dir;
   const std::string path = dir.file("bad.json");

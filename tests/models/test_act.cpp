@@ -171,7 +171,7 @@ TEST(Act, LossReductions) {
   auto act = net->loss(out, in);
   EXPECT_NEAR(act.l1.item<double>(), masked_sum / abs.numel(), 1e-6);
   EXPECT_NEAR(act.kl.item<double>(), 0.0, 1e-9);
-  net->options.loss_reduction = "valid_mean";
+  net->options.loss_reduction = models::LossReduction::kValidMean;
   auto valid_mean = net->loss(out, in);
   EXPECT_NEAR(valid_mean.l1.item<double>(), masked_sum / valid_elements, 1e-6);
 
@@ -198,13 +198,13 @@ TEST(Act, OptionsRejectBadValues) {
   ActOptions o = test::small_act_options();
   o.nheads = 3;
   EXPECT_THROW(o.validate("x.json"), Error);
-  o = test::small_act_options();
-  o.loss_reduction = "sum";
   try {
-    o.validate("x.json");
+    models::act_options_from_json(JsonFields(Json{{"loss_reduction", "sum"}}, "model", "x.json"));
     FAIL();
   } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("model.loss_reduction"), std::string::npos);
+    EXPECT_STREQ(e.what(),
+                 "x.json: model.loss_reduction: expected \"act_mean\" or \"valid_mean\", "
+                 "found \"sum\"");
   }
   EXPECT_THROW(models::act_options_from_json(JsonFields(Json{{"d_modle", 8}}, "model", "x")),
                Error);

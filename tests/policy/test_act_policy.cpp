@@ -225,7 +225,8 @@ TEST(ActPolicy, PrefetchStartsTheNextQueryEarlyAndAlignsItsChunk) {
   policy::PolicyConfig pc;
   pc.n_action_steps = n;
   pc.prefetch_steps = p;
-  pc.action_frame = "relative";  // each chunk must carry the qpos of its own query
+  pc.action_frame =
+      policy::ActionFrame::kRelative;  // each chunk must carry the qpos of its own query
   policy::ActPolicy pol(o, pc);
   pol.set_stats(some_stats(o));
   std::vector<torch::Tensor> chunks;
@@ -259,7 +260,7 @@ TEST(ActPolicy, HoldFirstQueryHoldsThePoseWhileTheFirstChunkIsComputed) {
   pc.n_action_steps = n;
   pc.prefetch_steps = p;
   pc.hold_first_query = true;
-  pc.action_frame = "relative";
+  pc.action_frame = policy::ActionFrame::kRelative;
   policy::ActPolicy pol(o, pc);
   pol.set_stats(some_stats(o));
   std::vector<torch::Tensor> chunks;
@@ -313,7 +314,7 @@ TEST(ActPolicy, RelativeActionsAddTheQueryQposAndEnsembleAbsoluteTargets) {
   absolute.set_stats(some_stats(o));
   absolute.save(dir + "/policy.pt");
   policy::PolicyConfig pc;
-  pc.action_frame = "relative";
+  pc.action_frame = policy::ActionFrame::kRelative;
   pc.n_action_steps = 1;
   pc.temporal_ensemble = true;
   pc.temporal_ensemble_coeff = 0.3;

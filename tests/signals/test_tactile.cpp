@@ -74,8 +74,8 @@ TEST(TactileTransform, StreamEqualsOfflineWithOverlapMaxAndPerFrameNormalisation
   const Episode ep = vibrating_episode(80, 1000.0);
   TactileTransformConfig c;
   c.frame_hop_s = 0.128;
-  c.aggregation = "max";
-  c.normalization = "per_frame";
+  c.aggregation = Aggregation::kMax;
+  c.normalization = ScalogramNormalization::kPerFrame;
   c.num_scales = 40;  // resampled to 64 rows
   c.baseline_ut = std::vector<double>(10, 41.0);
   expect_stream_equals_offline(ep, c);
@@ -91,7 +91,7 @@ TEST(TactileTransform, StreamEqualsOfflineAt500HzWithTimestamps) {
   }
   TactileTransformConfig c;
   c.ra2_high_hz = 200.0;  // below Nyquist 250
-  c.aggregation = "rms";
+  c.aggregation = Aggregation::kRms;
   expect_stream_equals_offline(ep, c);
   EXPECT_EQ(c.resolved(500.0).frame_samples(), 128);
 }
@@ -233,7 +233,7 @@ TEST(TactileTransform, SaImageIsTheKdeOfRecentMeanMinusBaseline) {
 TEST(TactileTransform, ConfigJsonRoundTripsAndRefusesUnknownKeys) {
   TactileTransformConfig c;
   c.num_scales = 32;
-  c.aggregation = "rms";
+  c.aggregation = Aggregation::kRms;
   c.sa_layout_mm = {0, 0, 1, 1, 2, 2, 3, 3, 4, 4};
   const Json j = to_json(c);
   const auto back = tactile_transform_config_from_json(JsonFields(j, "tactile", "cfg.json"));
@@ -277,8 +277,17 @@ TEST(TactileTransformErrors, NameTheSettingAndValue) {
   check([](auto& c) { c.image_height = 0; }, {"tactile.image_height", "0"});
   check([](auto& c) { c.image_width = 0; }, {"tactile.image_width", "0"});
   check([](auto& c) { c.image_width = 37; }, {"tactile.image_width", "37"});
-  check([](auto& c) { c.aggregation = "median"; }, {"tactile.aggregation", "median"});
-  check([](auto& c) { c.normalization = "minmax"; }, {"tactile.normalization", "minmax"});
+  // A mode that names no enum value is refused when read.
+  const auto parse = [](const char* key, const char* value) {
+    return [=] {
+      tactile_transform_config_from_json(JsonFields(Json{{key, value}}, "tactile", "cfg.json"));
+    };
+  };
+  expect_error(parse("aggregation", "median"),
+               {"cfg.json: tactile.aggregation: expected one of \"mean\", \"max\", \"rms\"",
+                "found \"median\""});
+  expect_error(parse("normalization", "minmax"),
+               {"tactile.normalization", "\"fixed\" or \"per_frame\"", "minmax"});
   check([](auto& c) { c.scalogram_log_ref = 0; }, {"tactile.scalogram_log_ref", "0"});
   check([](auto& c) { c.scalogram_std = 0; }, {"tactile.scalogram_std", "0"});
   check([](auto& c) { c.bandpass_order = 0; }, {"tactile.bandpass_order", "0"});
