@@ -1,5 +1,6 @@
 #include "core/config.h"
 
+#include <algorithm>
 #include <fstream>
 #include <sstream>
 #include <thread>
@@ -18,6 +19,18 @@ std::string describe(const Json& value) {
 
 std::string prefix(const std::string& source) {
   return source.empty() ? "" : source + ": ";
+}
+
+/// Reads `key` as an array whose items all pass `is_item`; absent keeps `out`.
+template <class T>
+void get_array(JsonFields& fields, const char* key, std::vector<T>& out,
+               bool (Json::*is_item)() const noexcept, const char* expected) {
+  if (!fields.has(key)) return;
+  const Json& v = fields.raw(key);
+  const bool ok = v.is_array() && std::all_of(v.begin(), v.end(),
+                                              [&](const Json& item) { return (item.*is_item)(); });
+  if (!ok) config_value_error(fields.source(), fields.path_of(key), expected, describe(v));
+  out = v.get<std::vector<T>>();
 }
 
 }  // namespace
@@ -91,39 +104,15 @@ void JsonFields::get(const char* key, std::string& out) {
 }
 
 void JsonFields::get(const char* key, std::vector<double>& out) {
-  if (const Json* v = find(key)) {
-    if (!v->is_array()) type_error(key, "an array of numbers");
-    std::vector<double> values;
-    for (const auto& item : *v) {
-      if (!item.is_number()) type_error(key, "an array of numbers");
-      values.push_back(item.get<double>());
-    }
-    out = std::move(values);
-  }
+  get_array(*this, key, out, &Json::is_number, "an array of numbers");
 }
 
 void JsonFields::get(const char* key, std::vector<int64_t>& out) {
-  if (const Json* v = find(key)) {
-    if (!v->is_array()) type_error(key, "an array of integers");
-    std::vector<int64_t> values;
-    for (const auto& item : *v) {
-      if (!item.is_number_integer()) type_error(key, "an array of integers");
-      values.push_back(item.get<int64_t>());
-    }
-    out = std::move(values);
-  }
+  get_array(*this, key, out, &Json::is_number_integer, "an array of integers");
 }
 
 void JsonFields::get(const char* key, std::vector<std::string>& out) {
-  if (const Json* v = find(key)) {
-    if (!v->is_array()) type_error(key, "an array of strings");
-    std::vector<std::string> values;
-    for (const auto& item : *v) {
-      if (!item.is_string()) type_error(key, "an array of strings");
-      values.push_back(item.get<std::string>());
-    }
-    out = std::move(values);
-  }
+  get_array(*this, key, out, &Json::is_string, "an array of strings");
 }
 
 JsonFields JsonFields::object(const char* key) {
