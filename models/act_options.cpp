@@ -111,12 +111,31 @@ void ActOptions::validate(const std::string& source) const {
   }
 }
 
-ActOptions act_options_from_json(JsonFields f) {
-  // "type" names the model family; there is only ACT, so it is checked here and not stored.
+namespace {
+
+// "type" names the model family; there is only ACT, so it is checked and not stored.
+void check_type(JsonFields& f) {
   std::string type = "act";
   f.get("type", type);
   if (type != "act") config_value_error(f.source(), f.path_of("type"), "\"act\"", type);
+}
+
+}  // namespace
+
+ActOptions act_options_from_json(JsonFields f) {
+  check_type(f);
   return parse_fields<ActOptions>(std::move(f));
+}
+
+void read_value(JsonFields& fields, const char* key, ActOptions& out) {
+  JsonFields model = fields.object(key);
+  check_type(model);
+  read_fields(model, out);
+  model.finish();
+}
+
+Json write_value(const ActOptions& options) {
+  return to_json(options);
 }
 
 void read_value(JsonFields& fields, const char* key, std::map<std::string, ImageCrop>& out) {

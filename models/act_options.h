@@ -124,6 +124,10 @@ ActOptions act_options_from_json(JsonFields fields);
 Json to_json(const ActOptions& options);
 /// [top, left, bottom, right], as in model.image_crops.
 Json to_json(const ImageCrop& crop);
+/// ActOptions as a field ("model"): checks "type" as act_options_from_json does; validate()
+/// is the caller's.
+void read_value(JsonFields& fields, const char* key, ActOptions& out);
+Json write_value(const ActOptions& options);
 /// model.image_crops as a field: {camera: [top, left, bottom, right]}.
 void read_value(JsonFields& fields, const char* key, std::map<std::string, ImageCrop>& out);
 Json write_value(const std::map<std::string, ImageCrop>& crops);

@@ -5,10 +5,17 @@
 #include <fstream>
 #include <limits>
 
+#include "core/config.h"
 #include "core/error.h"
 #include "core/fs.h"
 
 namespace craft {
+
+constexpr std::array<EnumName<NpyDtype>, 3> enum_names(NpyDtype) {
+  return {{{NpyDtype::kFloat32, "float32"},
+           {NpyDtype::kFloat64, "float64"},
+           {NpyDtype::kUint8, "uint8"}}};
+}
 
 namespace {
 
@@ -33,15 +40,7 @@ size_t item_size(NpyDtype dtype) {
 }
 
 const char* dtype_name(NpyDtype dtype) {
-  switch (dtype) {
-    case NpyDtype::kFloat32:
-      return "float32";
-    case NpyDtype::kFloat64:
-      return "float64";
-    case NpyDtype::kUint8:
-      return "uint8";
-  }
-  return "?";
+  return enum_name(dtype);
 }
 
 /// The value text of `key` in the header dict ("'<f4'", "False", "(3, 4)").

@@ -18,10 +18,6 @@ void EstimatorModelConfig::validate(const std::string& source) const {
   }
 }
 
-EstimatorModelConfig estimator_model_config_from_json(JsonFields fields) {
-  return parse_fields<EstimatorModelConfig>(std::move(fields));
-}
-
 Json to_json(const EstimatorModelConfig& c) {
   return write_fields(c);
 }
@@ -40,10 +36,6 @@ void EstimatorDataConfig::validate(const std::string& source) const {
   if (workers < 0) config_value_error(source, "data.workers", ">= 0", std::to_string(workers));
 }
 
-EstimatorDataConfig estimator_data_config_from_json(JsonFields fields) {
-  return parse_fields<EstimatorDataConfig>(std::move(fields));
-}
-
 Json to_json(const EstimatorDataConfig& c) {
   return write_fields(c);
 }
@@ -58,32 +50,30 @@ std::string config_kind(const Json& config, const std::string& source) {
   return config.at("kind").get<std::string>();
 }
 
+void EstimatorConfig::validate(const std::string& source) const {
+  model.validate(source);
+  signals.validate(source);
+  data.validate(source);
+  train.validate(source);
+  compute.validate(source);
+  online.validate(source);
+}
+
 EstimatorConfig estimator_config_from_json(const Json& config, const std::string& source) {
   const std::string kind = config_kind(config, source);
   if (kind != "estimator") {
     config_value_error(source, "kind", "\"estimator\"", "\"" + kind + "\"");
   }
   JsonFields f(config, "", source);
-  std::string kind_read;
-  f.get("kind", kind_read);
-  EstimatorConfig c;
-  f.get("description", c.description);
-  c.model = estimator_model_config_from_json(f.object("model"));
-  c.signals = signals::tactile_transform_config_from_json(f.object("signals"));
-  c.data = estimator_data_config_from_json(f.object("data"));
-  c.train = trainer_config_from_json(f.raw("train"), source);
-  c.compute = compute_config_from_json(f.object("compute"));
-  c.online = online_filter_config_from_json(f.object("online"));
-  f.finish();
-  return c;
+  f.has("kind");  // checked above; marks it as known
+  return parse_fields<EstimatorConfig>(std::move(f));
 }
 
 Json to_json(const EstimatorConfig& c) {
-  Json j = {{"kind", "estimator"},           {"model", to_json(c.model)},
-            {"signals", to_json(c.signals)}, {"data", to_json(c.data)},
-            {"train", to_json(c.train)},     {"compute", to_json(c.compute)},
-            {"online", to_json(c.online)}};
-  if (!c.description.empty()) j["description"] = c.description;
+  Json j = write_fields(c);
+  j["kind"] = "estimator";
+  // Only when set, as run folders' config.json have always been written.
+  if (c.description.empty()) j.erase("description");
   return j;
 }
 

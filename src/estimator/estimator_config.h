@@ -41,7 +41,6 @@ struct EstimatorModelConfig {
   }
   void validate(const std::string& source = "") const;
 };
-EstimatorModelConfig estimator_model_config_from_json(JsonFields fields);
 Json to_json(const EstimatorModelConfig& config);
 
 struct EstimatorDataConfig {
@@ -67,7 +66,6 @@ struct EstimatorDataConfig {
   }
   void validate(const std::string& source = "") const;
 };
-EstimatorDataConfig estimator_data_config_from_json(JsonFields fields);
 Json to_json(const EstimatorDataConfig& config);
 
 struct EstimatorConfig {
@@ -78,6 +76,18 @@ struct EstimatorConfig {
   TrainerConfig train;
   ComputeConfig compute;
   OnlineFilterConfig online;
+  /// "kind" is not a field: estimator_config_from_json checks it and to_json writes it.
+  template <class V>
+  void fields(V& v) {
+    v("description", description);
+    v("model", model);
+    v("signals", signals);
+    v("data", data);
+    v("train", train);
+    v("compute", compute);
+    v("online", online);
+  }
+  void validate(const std::string& source = "") const;
 };
 /// Error when "kind" is not "estimator" or any object has a bad or unknown key.
 EstimatorConfig estimator_config_from_json(const Json& config, const std::string& source = "");

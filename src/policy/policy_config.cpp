@@ -62,14 +62,6 @@ void PolicyConfig::validate(const models::ActOptions& model, const std::string& 
   }
 }
 
-PolicyConfig policy_config_from_json(JsonFields f, const models::ActOptions& model) {
-  PolicyConfig c;
-  read_fields(f, c);
-  f.finish();
-  c.validate(model, f.source());
-  return c;
-}
-
 Json to_json(const PolicyConfig& c) {
   return write_fields(c);
 }
@@ -94,10 +86,6 @@ void PolicyDataConfig::validate(const std::string& source) const {
   online_filter_config_from_json(JsonFields(estimator_online, "data.estimator_online", source));
 }
 
-PolicyDataConfig policy_data_config_from_json(JsonFields f) {
-  return parse_fields<PolicyDataConfig>(std::move(f));
-}
-
 Json to_json(const PolicyDataConfig& c) {
   return write_fields(c);
 }
@@ -109,12 +97,23 @@ void PolicyInitConfig::validate(const std::string& source) const {
   }
 }
 
-PolicyInitConfig policy_init_config_from_json(JsonFields fields) {
-  return parse_fields<PolicyInitConfig>(std::move(fields));
-}
-
 Json to_json(const PolicyInitConfig& c) {
   return write_fields(c);
+}
+
+void PolicyRunConfig::validate(const std::string& source) const {
+  model.validate(source);
+  policy.validate(model, source);
+  data.validate(source);
+  if (data.affordance_from_estimator() && !model.affordance_token) {
+    config_value_error(source, "data.affordance_from",
+                       "\"labels\" for a model without the affordance token (model."
+                       "affordance_token false)",
+                       "\"estimator\"");
+  }
+  train.validate(source);
+  init.validate(source);
+  compute.validate(source);
 }
 
 PolicyRunConfig policy_run_config_from_json(const Json& config, const std::string& source) {
@@ -122,34 +121,14 @@ PolicyRunConfig policy_run_config_from_json(const Json& config, const std::strin
   std::string kind;
   f.get("kind", kind);
   if (kind != "policy") config_value_error(source, "kind", "\"policy\"", "\"" + kind + "\"");
-  PolicyRunConfig c;
-  f.get("description", c.description);
-  c.model = models::act_options_from_json(f.object("model"));
-  c.policy = policy_config_from_json(f.object("policy"), c.model);
-  c.data = policy_data_config_from_json(f.object("data"));
-  if (c.data.affordance_from_estimator() && !c.model.affordance_token) {
-    config_value_error(source, "data.affordance_from",
-                       "\"labels\" for a model without the affordance token (model."
-                       "affordance_token false)",
-                       "\"estimator\"");
-  }
-  c.train = trainer_config_from_json(f.raw("train"), source);
-  c.init = policy_init_config_from_json(f.object("init"));
-  c.compute = compute_config_from_json(f.object("compute"));
-  f.finish();
-  return c;
+  return parse_fields<PolicyRunConfig>(std::move(f));
 }
 
 Json to_json(const PolicyRunConfig& c) {
-  Json j = {{"kind", "policy"},
-            {"description", c.description},
-            {"model", models::to_json(c.model)},
-            {"policy", to_json(c.policy)},
-            {"data", to_json(c.data)},
-            {"train", to_json(c.train)},
-            {"compute", to_json(c.compute)}};
+  Json j = write_fields(c);
+  j["kind"] = "policy";
   // Only when set: the configs of runs trained from scratch read as before.
-  if (!c.init.from.empty()) j["init"] = to_json(c.init);
+  if (c.init.from.empty()) j.erase("init");
   return j;
 }
 

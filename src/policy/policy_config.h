@@ -79,10 +79,9 @@ struct PolicyConfig {
     v("affordance_input", affordance_input);
     v("action_frame", action_frame);
   }
+  /// chunk_size, action_dim and qpos_dim of `model` bound these settings.
   void validate(const models::ActOptions& model, const std::string& source = "") const;
 };
-/// Validated against `model` (chunk_size, action_dim and qpos_dim bound these settings).
-PolicyConfig policy_config_from_json(JsonFields fields, const models::ActOptions& model);
 Json to_json(const PolicyConfig& config);
 
 /// Training data settings ("data").
@@ -119,7 +118,6 @@ struct PolicyDataConfig {
   }
   void validate(const std::string& source = "") const;
 };
-PolicyDataConfig policy_data_config_from_json(JsonFields fields);
 Json to_json(const PolicyDataConfig& config);
 
 /// Where a policy run's weights start ("init"): fresh, or another run's (fine-tuning, or a warm
@@ -139,7 +137,6 @@ struct PolicyInitConfig {
   }
   void validate(const std::string& source = "") const;
 };
-PolicyInitConfig policy_init_config_from_json(JsonFields fields);
 Json to_json(const PolicyInitConfig& config);
 
 struct PolicyRunConfig {
@@ -150,6 +147,19 @@ struct PolicyRunConfig {
   PolicyInitConfig init;
   TrainerConfig train;
   ComputeConfig compute;
+  /// "kind" is not a field: policy_run_config_from_json checks it and to_json writes it.
+  template <class V>
+  void fields(V& v) {
+    v("description", description);
+    v("model", model);
+    v("policy", policy);
+    v("data", data);
+    v("init", init);
+    v("train", train);
+    v("compute", compute);
+  }
+  /// Each part, then what one part demands of another.
+  void validate(const std::string& source = "") const;
 };
 
 /// Parses and validates a whole policy config; "kind" must be "policy". `source` names the

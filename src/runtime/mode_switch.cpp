@@ -4,16 +4,14 @@
 
 namespace craft::runtime {
 
+constexpr std::array<EnumName<Mode>, 3> enum_names(Mode) {
+  return {{{Mode::kPolicy, "policy"},
+           {Mode::kRecovery, "recovery"},
+           {Mode::kAwaitReset, "await_reset"}}};
+}
+
 const char* mode_name(Mode mode) {
-  switch (mode) {
-    case Mode::kPolicy:
-      return "policy";
-    case Mode::kRecovery:
-      return "recovery";
-    case Mode::kAwaitReset:
-      return "await_reset";
-  }
-  return "unknown";
+  return enum_name(mode);
 }
 
 void ModeSwitchConfig::validate(const std::string& source) const {

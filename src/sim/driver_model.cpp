@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "core/config.h"
+
 namespace craft::sim {
 namespace {
 constexpr double kTwoPi = 6.283185307179586;
@@ -10,22 +12,17 @@ constexpr double kMotorTau_s = 0.03;     // speed lag of a small DC motor with g
 constexpr double kFreeTorque_nm = 0.02;  // gearbox drag with no load
 }  // namespace
 
+constexpr std::array<EnumName<ClutchState>, 6> enum_names(ClutchState) {
+  return {{{ClutchState::kOff, "off"},
+           {ClutchState::kFree, "free"},
+           {ClutchState::kWindup, "windup"},
+           {ClutchState::kDriving, "driving"},
+           {ClutchState::kSlipping, "slipping"},
+           {ClutchState::kCamOut, "cam-out"}}};
+}
+
 const char* clutch_state_name(ClutchState state) {
-  switch (state) {
-    case ClutchState::kOff:
-      return "off";
-    case ClutchState::kFree:
-      return "free";
-    case ClutchState::kWindup:
-      return "windup";
-    case ClutchState::kDriving:
-      return "driving";
-    case ClutchState::kSlipping:
-      return "slipping";
-    case ClutchState::kCamOut:
-      return "cam-out";
-  }
-  return "?";
+  return enum_name(state);
 }
 
 DriverModel::DriverModel(const DriverParams& params, uint64_t seed) : params_(params), rng_(seed) {}

@@ -8,6 +8,16 @@
 namespace craft {
 namespace {
 
+/// The message of the Error that parsing `train` (from cfg.json) throws; "" when none.
+std::string train_error(const Json& train) {
+  try {
+    trainer_config_from_json(train, "cfg.json");
+  } catch (const Error& e) {
+    return e.what();
+  }
+  return "";
+}
+
 TEST(JsonFields, ReadsTypedFieldsAndKeepsDefaults) {
   const Json j = Json::parse(R"({"steps": 12, "lr": 0.5, "seed": 7})");
   TrainConfig c = train_config_from_json(JsonFields(j, "train", "cfg.json"));
@@ -18,26 +28,15 @@ TEST(JsonFields, ReadsTypedFieldsAndKeepsDefaults) {
 }
 
 TEST(JsonFields, UnknownKeyIsNamedWithSuggestion) {
-  const Json j = Json::parse(R"({"stpes": 12})");
-  try {
-    train_config_from_json(JsonFields(j, "train", "cfg.json"));
-    FAIL() << "expected an error";
-  } catch (const Error& e) {
-    const std::string what = e.what();
-    EXPECT_NE(what.find("cfg.json"), std::string::npos) << what;
-    EXPECT_NE(what.find("unknown key 'train.stpes'"), std::string::npos) << what;
-    EXPECT_NE(what.find("did you mean 'steps'"), std::string::npos) << what;
-  }
+  const std::string what = train_error(Json::parse(R"({"stpes": 12})"));
+  EXPECT_NE(what.find("cfg.json"), std::string::npos) << what;
+  EXPECT_NE(what.find("unknown key 'train.stpes'"), std::string::npos) << what;
+  EXPECT_NE(what.find("did you mean 'steps'"), std::string::npos) << what;
 }
 
 TEST(JsonFields, WrongTypeNamesPathExpectedAndFound) {
-  const Json j = Json::parse(R"({"steps": "many"})");
-  try {
-    train_config_from_json(JsonFields(j, "train", "cfg.json"));
-    FAIL() << "expected an error";
-  } catch (const Error& e) {
-    EXPECT_STREQ(e.what(), "cfg.json: train.steps: expected an integer, found \"many\"");
-  }
+  EXPECT_EQ(train_error(Json::parse(R"({"steps": "many"})")),
+            "cfg.json: train.steps: expected an integer, found \"many\"");
 }
 
 TEST(JsonFields, UnsignedAcceptsNonNegativeIntegersBuiltInCode) {
@@ -51,13 +50,8 @@ TEST(JsonFields, NonObjectIsRefused) {
 }
 
 TEST(TrainConfig, ValidateNamesFieldAndValue) {
-  const Json j = Json::parse(R"({"batch_size": 0})");
-  try {
-    train_config_from_json(JsonFields(j, "train", "cfg.json"));
-    FAIL() << "expected an error";
-  } catch (const Error& e) {
-    EXPECT_STREQ(e.what(), "cfg.json: train.batch_size: expected > 0, found 0");
-  }
+  EXPECT_EQ(train_error(Json::parse(R"({"batch_size": 0})")),
+            "cfg.json: train.batch_size: expected > 0, found 0");
 }
 
 TEST(TrainConfig, RoundTripsThroughJson) {
@@ -129,23 +123,13 @@ TEST(FieldTable, TrainerConfigRoundTripsAndRefusesUnknownKeys) {
   EXPECT_EQ(written.at("schedule"), "constant");
   EXPECT_EQ(written.size(), 12u);
   EXPECT_EQ(to_json(trainer_config_from_json(written, "cfg.json")), written);
-  try {
-    trainer_config_from_json(Json{{"schedul", "cosine"}}, "cfg.json");
-    FAIL();
-  } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("did you mean 'schedule'"), std::string::npos) << e.what();
-  }
+  const std::string what = train_error(Json{{"schedul", "cosine"}});
+  EXPECT_NE(what.find("did you mean 'schedule'"), std::string::npos) << what;
 }
 
 TEST(FieldTable, EnumErrorListsTheValidNames) {
-  try {
-    trainer_config_from_json(Json{{"schedule", "linear"}}, "cfg.json");
-    FAIL();
-  } catch (const Error& e) {
-    EXPECT_STREQ(e.what(),
-                 "cfg.json: train.schedule: expected \"constant\" or \"cosine\", found "
-                 "\"linear\"");
-  }
+  EXPECT_EQ(train_error(Json{{"schedule", "linear"}}),
+            "cfg.json: train.schedule: expected \"constant\" or \"cosine\", found \"linear\"");
   EXPECT_EQ(expected_names({"a", "b", "c"}), "one of \"a\", \"b\", \"c\"");
   EXPECT_STREQ(enum_name(LrSchedule::kCosine), "cosine");
 }
