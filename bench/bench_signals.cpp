@@ -26,11 +26,13 @@ std::vector<float> noise_signal(int64_t n, uint64_t seed) {
   return x;
 }
 
-/// One N-sample signal, S log-spaced scales over 5-150 Hz at fs 1000, |W| [S, N] out.
-void BM_Cwt(benchmark::State& state) {
+/// One N-sample signal, S log-spaced scales over 5-150 Hz at fs 1000, |W| [S, N] out, by a
+/// transform of type T (the library's Cwt, or the CwtPlainFft baseline).
+template <class T>
+void cwt_benchmark(benchmark::State& state) {
   const int64_t n = state.range(0);
   const int s = static_cast<int>(state.range(1));
-  Cwt cwt({1000.0, 5.0, 150.0, s, 6.0}, n);
+  T cwt({1000.0, 5.0, 150.0, s, 6.0}, n);
   const auto x = noise_signal(n, 1);
   std::vector<float> out(static_cast<size_t>(n * s));
   for (auto _ : state) {
@@ -39,20 +41,15 @@ void BM_Cwt(benchmark::State& state) {
   }
   state.SetItemsProcessed(state.iterations() * n * s);
 }
+
+void BM_Cwt(benchmark::State& state) {
+  cwt_benchmark<Cwt>(state);
+}
 BENCHMARK(BM_Cwt)->Args({1024, 64})->Args({512, 32})->Args({4096, 128});
 
 /// The textbook FFT method: full-length multiply and inverse per scale (the baseline).
 void BM_CwtPlainFft(benchmark::State& state) {
-  const int64_t n = state.range(0);
-  const int s = static_cast<int>(state.range(1));
-  CwtPlainFft cwt({1000.0, 5.0, 150.0, s, 6.0}, n);
-  const auto x = noise_signal(n, 1);
-  std::vector<float> out(static_cast<size_t>(n * s));
-  for (auto _ : state) {
-    cwt.magnitude(x.data(), out.data());
-    benchmark::DoNotOptimize(out.data());
-  }
-  state.SetItemsProcessed(state.iterations() * n * s);
+  cwt_benchmark<CwtPlainFft>(state);
 }
 BENCHMARK(BM_CwtPlainFft)->Args({1024, 64})->Args({512, 32})->Args({4096, 128});
 
@@ -68,21 +65,26 @@ void BM_CwtFrameColumns(benchmark::State& state) {
 }
 BENCHMARK(BM_CwtFrameColumns);
 
-/// Zero-phase RA1 band-pass (4 sections, sosfiltfilt) of N samples.
-void BM_Bandpass(benchmark::State& state) {
+/// The RA1 band-pass (4 sections) of N samples by `filter`: sosfiltfilt or sosfilt.
+template <class Filter>
+void bandpass_benchmark(benchmark::State& state, Filter filter) {
   const Sos sos = butter_bandpass(4, 5.0, 150.0, 1000.0);
   const auto xf = noise_signal(state.range(0), 3);
   const std::vector<double> x(xf.begin(), xf.end());
-  for (auto _ : state) benchmark::DoNotOptimize(sosfiltfilt(sos, x));
+  for (auto _ : state) benchmark::DoNotOptimize(filter(sos, x));
+}
+
+/// Zero-phase (sosfiltfilt).
+void BM_Bandpass(benchmark::State& state) {
+  bandpass_benchmark(
+      state, [](const Sos& sos, const std::vector<double>& x) { return sosfiltfilt(sos, x); });
 }
 BENCHMARK(BM_Bandpass)->Arg(1024);
 
-/// Causal RA1 band-pass (sosfilt from zero state) of N samples.
+/// Causal (sosfilt from zero state).
 void BM_BandpassCausal(benchmark::State& state) {
-  const Sos sos = butter_bandpass(4, 5.0, 150.0, 1000.0);
-  const auto xf = noise_signal(state.range(0), 3);
-  const std::vector<double> x(xf.begin(), xf.end());
-  for (auto _ : state) benchmark::DoNotOptimize(sosfilt(sos, x));
+  bandpass_benchmark(state,
+                     [](const Sos& sos, const std::vector<double>& x) { return sosfilt(sos, x); });
 }
 BENCHMARK(BM_BandpassCausal)->Arg(1024);
 
@@ -114,11 +116,9 @@ std::vector<float> tactile_samples(int64_t n) {
   return x;
 }
 
-/// One control step of the streaming path at 1 kHz / 50 Hz: 20 new samples [20, 2, 5] in, the
-/// RA1/RA2 4-frame stacks, band-passed series and SA images of both sensors out. A frame
-/// completes every 256 samples, i.e. on about 1 step in 13; this is the mean over steps.
-void BM_TactileStep(benchmark::State& state) {
-  const int64_t per_step = 20;
+/// The streaming path at 1 kHz: `per_step` new samples [per_step, 2, 5] per iteration in, the
+/// RA1/RA2 4-frame stacks, band-passed series and SA images of both sensors out.
+void tactile_stream_benchmark(benchmark::State& state, int64_t per_step) {
   const int64_t total = 1 << 16;
   const auto x = tactile_samples(total);
   TactileStream stream(TactileTransformConfig{}, 1000.0);
@@ -132,24 +132,18 @@ void BM_TactileStep(benchmark::State& state) {
     pos += per_step;
   }
 }
+
+/// One control step at 50 Hz: 20 samples. A frame completes every 256 samples, i.e. on about
+/// 1 step in 13; this is the mean over steps.
+void BM_TactileStep(benchmark::State& state) {
+  tactile_stream_benchmark(state, 20);
+}
 BENCHMARK(BM_TactileStep);
 
 /// The worst-case step: one whose samples complete a frame (20 CWTs of 64 scales: 2 sensors x
 /// 5 magnetometers x 2 bands). Each iteration pushes a whole frame (256 samples).
 void BM_TactileStepFrame(benchmark::State& state) {
-  const int64_t per_step = 256;
-  const int64_t total = 1 << 16;
-  const auto x = tactile_samples(total);
-  TactileStream stream(TactileTransformConfig{}, 1000.0);
-  TactileStepOutput out;
-  int64_t pos = 0;
-  for (auto _ : state) {
-    if (pos + per_step > total) pos = 0;
-    stream.push(x.data() + pos * 10, per_step);
-    stream.outputs(out);
-    benchmark::DoNotOptimize(out.scalograms.data.data());
-    pos += per_step;
-  }
+  tactile_stream_benchmark(state, 256);
 }
 BENCHMARK(BM_TactileStepFrame);
 

@@ -70,6 +70,13 @@ void register_train(CLI::App& root, CommandTable& table) {
     if (args->resume && (!args->init.empty() || args->init_partial)) {
       throw UsageError("--init: cannot be combined with --resume (the run's last.pt is used)");
     }
+    TrainRunOptions options;
+    options.data_dir = args->data;
+    options.out_dir = args->out;
+    options.resume = args->resume;
+    options.progress = !table.globals().quiet;
+    options.cli_threads = table.globals().threads;
+    options.stop_at_step = args->stop_after;
     if (kind == "policy") {
       if (args->init_partial && args->init.empty() &&
           config.value("/init/from"_json_pointer, "").empty()) {
@@ -78,13 +85,6 @@ void register_train(CLI::App& root, CommandTable& table) {
       }
       if (!args->init.empty()) config["init"]["from"] = args->init;
       if (args->init_partial) config["init"]["partial"] = true;
-      policy::PolicyTrainOptions options;
-      options.data_dir = args->data;
-      options.out_dir = args->out;
-      options.resume = args->resume;
-      options.progress = !table.globals().quiet;
-      options.cli_threads = table.globals().threads;
-      options.stop_at_step = args->stop_after;
       std::cout << policy::to_json(policy::train_policy_run(config, source, options)).dump(2)
                 << "\n";
       return 0;
@@ -95,13 +95,6 @@ void register_train(CLI::App& root, CommandTable& table) {
     if (!args->init.empty() || args->init_partial) {
       throw NotImplementedError("--init: fine-tuning an estimator");
     }
-    EstimatorTrainOptions options;
-    options.data_dir = args->data;
-    options.out_dir = args->out;
-    options.resume = args->resume;
-    options.progress = !table.globals().quiet;
-    options.cli_threads = table.globals().threads;
-    options.stop_at_step = args->stop_after;
     std::cout << to_json(train_estimator_run(config, source, options)).dump(2) << "\n";
     return 0;
   });

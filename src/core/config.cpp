@@ -1,5 +1,6 @@
 #include "core/config.h"
 
+#include <algorithm>
 #include <fstream>
 #include <sstream>
 #include <thread>
@@ -18,6 +19,18 @@ std::string describe(const Json& value) {
 
 std::string prefix(const std::string& source) {
   return source.empty() ? "" : source + ": ";
+}
+
+/// Reads `key` as an array whose items all pass `is_item`; absent keeps `out`.
+template <class T>
+void get_array(JsonFields& fields, const char* key, std::vector<T>& out,
+               bool (Json::*is_item)() const noexcept, const char* expected) {
+  if (!fields.has(key)) return;
+  const Json& v = fields.raw(key);
+  const bool ok = v.is_array() && std::all_of(v.begin(), v.end(),
+                                              [&](const Json& item) { return (item.*is_item)(); });
+  if (!ok) config_value_error(fields.source(), fields.path_of(key), expected, describe(v));
+  out = v.get<std::vector<T>>();
 }
 
 }  // namespace
@@ -91,39 +104,15 @@ void JsonFields::get(const char* key, std::string& out) {
 }
 
 void JsonFields::get(const char* key, std::vector<double>& out) {
-  if (const Json* v = find(key)) {
-    if (!v->is_array()) type_error(key, "an array of numbers");
-    std::vector<double> values;
-    for (const auto& item : *v) {
-      if (!item.is_number()) type_error(key, "an array of numbers");
-      values.push_back(item.get<double>());
-    }
-    out = std::move(values);
-  }
+  get_array(*this, key, out, &Json::is_number, "an array of numbers");
 }
 
 void JsonFields::get(const char* key, std::vector<int64_t>& out) {
-  if (const Json* v = find(key)) {
-    if (!v->is_array()) type_error(key, "an array of integers");
-    std::vector<int64_t> values;
-    for (const auto& item : *v) {
-      if (!item.is_number_integer()) type_error(key, "an array of integers");
-      values.push_back(item.get<int64_t>());
-    }
-    out = std::move(values);
-  }
+  get_array(*this, key, out, &Json::is_number_integer, "an array of integers");
 }
 
 void JsonFields::get(const char* key, std::vector<std::string>& out) {
-  if (const Json* v = find(key)) {
-    if (!v->is_array()) type_error(key, "an array of strings");
-    std::vector<std::string> values;
-    for (const auto& item : *v) {
-      if (!item.is_string()) type_error(key, "an array of strings");
-      values.push_back(item.get<std::string>());
-    }
-    out = std::move(values);
-  }
+  get_array(*this, key, out, &Json::is_string, "an array of strings");
 }
 
 JsonFields JsonFields::object(const char* key) {
@@ -148,6 +137,13 @@ void JsonFields::finish() const {
     throw Error(prefix(source_) + "unknown key '" + path_of(it.key().c_str()) + "'" +
                 did_you_mean(it.key(), known) + "; known keys here: " + join(known));
   }
+}
+
+std::string expected_names(const std::vector<std::string>& names) {
+  std::vector<std::string> quoted;
+  for (const auto& name : names) quoted.push_back("\"" + name + "\"");
+  if (quoted.size() == 2) return quoted[0] + " or " + quoted[1];
+  return "one of " + join(quoted);
 }
 
 void config_value_error(const std::string& source, const std::string& path,
@@ -220,16 +216,11 @@ void ComputeConfig::validate(const std::string& source) const {
 }
 
 ComputeConfig compute_config_from_json(JsonFields fields) {
-  ComputeConfig c;
-  fields.get("threads", c.threads);
-  fields.get("device", c.device);
-  fields.finish();
-  c.validate(fields.source());
-  return c;
+  return parse_fields<ComputeConfig>(std::move(fields));
 }
 
 Json to_json(const ComputeConfig& c) {
-  return {{"threads", c.threads}, {"device", c.device}};
+  return write_fields(c);
 }
 
 void TrainConfig::validate(const std::string& source) const {
@@ -253,44 +244,15 @@ void TrainConfig::validate(const std::string& source) const {
 }
 
 TrainConfig train_config_from_json(JsonFields fields) {
-  TrainConfig c;
-  fields.get("steps", c.steps);
-  fields.get("epochs", c.epochs);
-  fields.get("batch_size", c.batch_size);
-  fields.get("log_every", c.log_every);
-  fields.get("eval_every", c.eval_every);
-  fields.get("lr", c.lr);
-  fields.get("weight_decay", c.weight_decay);
-  fields.get("grad_clip_norm", c.grad_clip_norm);
-  fields.get("seed", c.seed);
-  fields.finish();
-  c.validate(fields.source());
-  return c;
+  return parse_fields<TrainConfig>(std::move(fields));
 }
 
 Json to_json(const TrainConfig& c) {
-  return {{"steps", c.steps},
-          {"epochs", c.epochs},
-          {"batch_size", c.batch_size},
-          {"log_every", c.log_every},
-          {"eval_every", c.eval_every},
-          {"lr", c.lr},
-          {"weight_decay", c.weight_decay},
-          {"grad_clip_norm", c.grad_clip_norm},
-          {"seed", c.seed}};
+  return write_fields(c);
 }
-
-namespace {
-
-const char* const kTrainerKeys[] = {"schedule", "warmup_steps", "save_every"};
-
-}  // namespace
 
 void TrainerConfig::validate(const std::string& source) const {
   base.validate(source);
-  if (schedule != "constant" && schedule != "cosine") {
-    config_value_error(source, "train.schedule", "one of constant, cosine", "'" + schedule + "'");
-  }
   if (warmup_steps < 0) {
     config_value_error(source, "train.warmup_steps", ">= 0", std::to_string(warmup_steps));
   }
@@ -299,35 +261,11 @@ void TrainerConfig::validate(const std::string& source) const {
 }
 
 TrainerConfig trainer_config_from_json(const Json& train, const std::string& source) {
-  // TrainConfig's parser refuses keys it does not know, so the trainer's own keys are taken
-  // out first and read by a second JsonFields.
-  Json base = train.is_null() ? Json::object() : train;
-  Json extra = Json::object();
-  if (base.is_object()) {
-    for (const char* key : kTrainerKeys) {
-      if (base.contains(key)) {
-        extra[key] = base.at(key);
-        base.erase(key);
-      }
-    }
-  }
-  TrainerConfig config;
-  config.base = train_config_from_json(JsonFields(base, "train", source));
-  JsonFields f(extra, "train", source);
-  f.get("schedule", config.schedule);
-  f.get("warmup_steps", config.warmup_steps);
-  f.get("save_every", config.save_every);
-  f.finish();
-  config.validate(source);
-  return config;
+  return parse_fields<TrainerConfig>(JsonFields(train, "train", source));
 }
 
 Json to_json(const TrainerConfig& config) {
-  Json j = to_json(config.base);
-  j["schedule"] = config.schedule;
-  j["warmup_steps"] = config.warmup_steps;
-  j["save_every"] = config.save_every;
-  return j;
+  return write_fields(config);
 }
 
 }  // namespace craft

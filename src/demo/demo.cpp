@@ -55,7 +55,7 @@ DemoEstimator train_and_evaluate(const std::string& model, const DemoOptions& op
       {"train.epochs=" + std::to_string(options.estimator_epochs),
        "data.windows_per_class=" + std::to_string(options.windows_per_class),
        "data.seed=" + std::to_string(options.seed), "train.seed=" + std::to_string(options.seed)});
-  EstimatorTrainOptions train;
+  TrainRunOptions train;
   train.data_dir = data_dir;
   train.out_dir = run_dir;
   train.progress = options.progress;

@@ -4,16 +4,14 @@
 
 namespace craft::runtime {
 
+constexpr std::array<EnumName<Mode>, 3> enum_names(Mode) {
+  return {{{Mode::kPolicy, "policy"},
+           {Mode::kRecovery, "recovery"},
+           {Mode::kAwaitReset, "await_reset"}}};
+}
+
 const char* mode_name(Mode mode) {
-  switch (mode) {
-    case Mode::kPolicy:
-      return "policy";
-    case Mode::kRecovery:
-      return "recovery";
-    case Mode::kAwaitReset:
-      return "await_reset";
-  }
-  return "unknown";
+  return enum_name(mode);
 }
 
 void ModeSwitchConfig::validate(const std::string& source) const {
@@ -24,16 +22,11 @@ void ModeSwitchConfig::validate(const std::string& source) const {
 }
 
 ModeSwitchConfig mode_switch_config_from_json(JsonFields fields) {
-  ModeSwitchConfig c;
-  fields.get("recovery_enabled", c.recovery_enabled);
-  fields.get("resume_grace_steps", c.resume_grace_steps);
-  fields.finish();
-  c.validate(fields.source());
-  return c;
+  return parse_fields<ModeSwitchConfig>(std::move(fields));
 }
 
 Json to_json(const ModeSwitchConfig& c) {
-  return {{"recovery_enabled", c.recovery_enabled}, {"resume_grace_steps", c.resume_grace_steps}};
+  return write_fields(c);
 }
 
 ModeSwitch::ModeSwitch(ModeSwitchConfig config) : config_(config) {}

@@ -183,7 +183,7 @@ Json to_json(const EstimatorRunResult& r) {
 }
 
 EstimatorRunResult train_estimator_run(const Json& config, const std::string& source,
-                                       const EstimatorTrainOptions& options) {
+                                       const TrainRunOptions& options) {
   const RunStart start = open_run(options.out_dir, options.resume);
   const std::string& run_dir = start.dir;
   const EstimatorConfig c = resolve_run_config<EstimatorConfig>(
@@ -222,7 +222,7 @@ EstimatorRunResult train_estimator_run(const Json& config, const std::string& so
   EstimatorRunResult result;
   RunRecord& run = result.run;
   run.run_dir = run_dir;
-  run.model = c.model.type;
+  run.model = enum_name(c.model.type);
   run.seed = c.train.base.seed;
   run.threads = torch_num_threads();
   run.device = device;
@@ -331,7 +331,7 @@ EstimatorEvaluation evaluate_estimator_run(const EstimatorEvalOptions& options) 
       load_checkpoint_weights(*net.module, run_file(run_dir, kRunBestCheckpoint));
   const auto probs = estimator_probabilities(net, val, kEvalBatch);
   EstimatorEvaluation eval;
-  eval.model = c.model.type;
+  eval.model = enum_name(c.model.type);
   eval.num_params = count_parameters(*net.module);
   eval.checkpoint_step = checkpoint_step;
   eval.data_dir = data_dir;
@@ -404,7 +404,7 @@ Json estimator_parameter_report(const Json& config, const std::string& source) {
   const auto shape = estimator_sample_shape(c.signals, rate_hz, estimator_input_for(c.model));
   const EstimatorNet net = make_estimator_net(c.model, shape);
   Json report = parameter_report(*net.module);
-  report["model"] = c.model.type;
+  report["model"] = enum_name(c.model.type);
   report["input_shape"] = shape;
   report["assumed_tactile_rate_hz"] = rate_hz;
   return report;

@@ -16,17 +16,6 @@
 
 namespace craft {
 
-struct EstimatorTrainOptions {
-  std::string data_dir;
-  std::string out_dir;
-  bool resume = false;
-  bool progress = true;
-  /// The CLI's --threads (0 = not given: compute.threads applies when > 0).
-  int cli_threads = 0;
-  /// Stop after this step (last.pt saved); 0 = train to the end (train/trainer.h).
-  int64_t stop_at_step = 0;
-};
-
 /// An estimator training run: run.json.
 struct EstimatorRunResult {
   RunRecord run;
@@ -43,7 +32,7 @@ Json to_json(const EstimatorRunResult& result);
 /// take config.json as is. Writes config.json, run.json, split.json, metrics.jsonl, last.pt and
 /// best.pt into out_dir; returns what run.json records.
 EstimatorRunResult train_estimator_run(const Json& config, const std::string& source,
-                                       const EstimatorTrainOptions& options);
+                                       const TrainRunOptions& options);
 
 struct EstimatorEvalOptions {
   std::string run_dir;

@@ -146,7 +146,7 @@ struct PolicyData {
 
 PolicyData load_policy_data(const PolicyRunConfig& c, const std::string& run_dir,
                             const std::string& data_dir, uint64_t seed,
-                            const PolicyTrainOptions& options) {
+                            const TrainRunOptions& options) {
   const auto start = std::chrono::steady_clock::now();
   const std::vector<std::string> files = list_episode_files(data_dir);
   std::map<std::string, std::string> by_name;
@@ -277,7 +277,7 @@ Json to_json(const PolicyRunResult& r) {
 }
 
 PolicyRunResult train_policy_run(const Json& config, const std::string& source,
-                                 const PolicyTrainOptions& options) {
+                                 const TrainRunOptions& options) {
   // A resumed run continues from its own last.pt, whatever its config's init says.
   const std::string init_checkpoint =
       options.resume ? "" : checked_init_checkpoint(policy_run_config_from_json(config, source));
@@ -285,7 +285,7 @@ PolicyRunResult train_policy_run(const Json& config, const std::string& source,
   const PolicyRunConfig c = resolve_run_config<PolicyRunConfig>(
       config, source, options.resume, start,
       [](const Json& j, const std::string& src) { return policy_run_config_from_json(j, src); });
-  const TrainerConfig trainer_config = trainer_config_from_json(c.train, source);
+  const TrainerConfig& trainer_config = c.train;
   if (options.cli_threads == 0 && c.compute.threads > 0) configure_threads(c.compute.threads);
   const std::string device = resolve_device(c.compute.device);
   std::string data_dir = options.data_dir;

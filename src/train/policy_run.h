@@ -13,15 +13,6 @@
 
 namespace craft::policy {
 
-struct PolicyTrainOptions {
-  std::string data_dir;  ///< "" = data.dir of the config (or the run's, on resume)
-  std::string out_dir;
-  bool resume = false;
-  bool progress = true;
-  int cli_threads = 0;       ///< the CLI's --threads (0 = compute.threads applies when > 0)
-  int64_t stop_at_step = 0;  ///< stop after this step (last.pt saved); 0 = to the end
-};
-
 /// The weights a run started from (the config's init), as run.json records them.
 struct PolicyInitRecord {
   std::string checkpoint;
@@ -58,6 +49,6 @@ Json to_json(const PolicyRunResult& result);
 /// train.log_every and compute.* may change. The normalisation statistics (over every
 /// episode, as ACT) go into stats.json and into every checkpoint. Returns what run.json records.
 PolicyRunResult train_policy_run(const Json& config, const std::string& source,
-                                 const PolicyTrainOptions& options);
+                                 const TrainRunOptions& options);
 
 }  // namespace craft::policy

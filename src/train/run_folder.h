@@ -35,6 +35,18 @@ struct RunStart {
 /// prepare_run_folder(out_dir, resume), and for a resume the earlier session's run.json.
 RunStart open_run(const std::string& out_dir, bool resume);
 
+/// How a training session runs, for every kind of run.
+struct TrainRunOptions {
+  std::string data_dir;  ///< "" = the config's data.dir (policies), or the run's on resume
+  std::string out_dir;
+  bool resume = false;  ///< continue the interrupted run in out_dir from last.pt
+  bool progress = true;
+  /// The CLI's --threads (0 = not given: compute.threads applies when > 0).
+  int cli_threads = 0;
+  /// Stop after this step (last.pt saved); 0 = train to the end (train/trainer.h).
+  int64_t stop_at_step = 0;
+};
+
 enum class RunStatus { kRunning, kFinished, kStopped };
 
 /// What run.json records of every kind of training run: the setup, the data, and how far the

@@ -145,7 +145,7 @@ SweepSummary run_sweep(const SweepConfig& config, const SweepOptions& options) {
     overrides.insert(overrides.end(), options.overrides.begin(), options.overrides.end());
     overrides.push_back("train.seed=" + std::to_string(run.seed));
     const Json run_config = load_config(variant.config, overrides);
-    EstimatorTrainOptions train;
+    TrainRunOptions train;
     train.data_dir = options.data_dir;
     train.out_dir = dir;
     train.resume = path_exists(run_file(dir, kRunLastCheckpoint));

@@ -52,7 +52,7 @@ TEST(PolicyRun, TrainsSavesStatsAndResumes) {
                  {"compute", {{"threads", 1}, {"device", "cpu"}}}};
   const test::TempDir out_scratch("policy-data");
   const std::string out = out_scratch.file("run");
-  policy::PolicyTrainOptions options;
+  TrainRunOptions options;
   options.data_dir = data;
   options.out_dir = out;
   options.progress = false;
@@ -115,14 +115,14 @@ TEST(PolicyRun, InitFineTunesFromAnotherRunWithItsOwnStatistics) {
   };
   const test::TempDir root_scratch("policy-data");
   const std::string& root = root_scratch.path();
-  policy::PolicyTrainOptions a;
+  TrainRunOptions a;
   a.data_dir = data_a;
   a.out_dir = root + "/a";
   a.progress = false;
   policy::train_policy_run(config(6, 1e-3), "test", a);
 
   // One step at a vanishing learning rate: B's weights are A's, its statistics its own data's.
-  policy::PolicyTrainOptions b = a;
+  TrainRunOptions b = a;
   b.data_dir = data_b;
   b.out_dir = root + "/b";
   Json frozen = config(1, 1e-12);
@@ -158,7 +158,7 @@ TEST(PolicyRun, InitFineTunesFromAnotherRunWithItsOwnStatistics) {
   EXPECT_NEAR(stats_b.action.mean[0], pol_a.stats().action.mean[0] + 5.0, 0.05);
   EXPECT_NEAR(pol_b.stats().action.mean[0], stats_b.action.mean[0], 1e-6);
 
-  policy::PolicyTrainOptions missing = b;
+  TrainRunOptions missing = b;
   missing.out_dir = root + "/missing";
   Json from_empty = config(1, 1e-3);
   from_empty["init"]["from"] = root + "/empty_run";
@@ -176,7 +176,7 @@ TEST(PolicyRun, InitFineTunesFromAnotherRunWithItsOwnStatistics) {
   wider["model"]["d_model"] = 64;
   wider["model"]["dim_feedforward"] = 128;
   wider["init"]["from"] = a.out_dir;
-  policy::PolicyTrainOptions mismatch = b;
+  TrainRunOptions mismatch = b;
   mismatch.out_dir = root + "/mismatch";
   try {
     policy::train_policy_run(wider, "test", mismatch);
@@ -213,7 +213,7 @@ TEST(PolicyRun, TrainsOnTheEstimatorsFilteredAffordance) {
   const std::string& root = root_scratch.path();
   Json estimator_config = Json::parse(test::tiny_estimator_config("cwt_cnn"));
   estimator_config["train"]["epochs"] = 2;
-  EstimatorTrainOptions e;
+  TrainRunOptions e;
   e.data_dir = data;
   e.out_dir = root + "/estimator";
   e.progress = false;
@@ -223,7 +223,7 @@ TEST(PolicyRun, TrainsOnTheEstimatorsFilteredAffordance) {
   config["data"]["affordance_from"] = "estimator";
   config["data"]["estimator"] = e.out_dir;
   config["data"]["estimator_online"] = {{"duration_ms", 200.0}};
-  policy::PolicyTrainOptions options;
+  TrainRunOptions options;
   options.data_dir = data;
   options.out_dir = root + "/policy";
   options.progress = false;
@@ -259,7 +259,7 @@ TEST(PolicyRun, TrainsOnTheEstimatorsFilteredAffordance) {
   // than train from a fresh start that the run would report as a warm one.
   Json plain = tiny_run_config(tiny_model(true), 1, 1e-3, 7u);
   plain["init"] = {{"from", e.out_dir}, {"partial", true}};
-  policy::PolicyTrainOptions from_estimator = options;
+  TrainRunOptions from_estimator = options;
   from_estimator.out_dir = root + "/policy3";
   try {
     policy::train_policy_run(plain, "test", from_estimator);
@@ -288,14 +288,14 @@ TEST(PolicyRun, PartialInitCopiesTheMatchingTensorsAndListsTheRest) {
   const models::ActOptions sa_ra = tiny_model(true);
   const test::TempDir root_scratch("policy-data");
   const std::string& root = root_scratch.path();
-  policy::PolicyTrainOptions a;
+  TrainRunOptions a;
   a.data_dir = data;
   a.out_dir = root + "/sa";
   a.progress = false;
   policy::train_policy_run(config(sa_only, 4, 1e-3), "test", a);
 
   // CACT(SA) -> CACT(SA+RA): one step at a vanishing learning rate keeps the copied weights.
-  policy::PolicyTrainOptions b = a;
+  TrainRunOptions b = a;
   b.out_dir = root + "/sa_ra";
   Json warm = config(sa_ra, 1, 1e-12);
   warm["init"] = {{"from", a.out_dir}, {"partial", true}};
@@ -336,7 +336,7 @@ TEST(PolicyRun, PartialInitCopiesTheMatchingTensorsAndListsTheRest) {
   EXPECT_LT((pos_b.narrow(0, 0, pos_a.size(0)) - pos_a).abs().max().item<double>(), 1e-6);
 
   // CACT(SA+RA) -> ACT: the tactile encoder is left over, the proprio projection changes shape.
-  policy::PolicyTrainOptions c = b;
+  TrainRunOptions c = b;
   c.out_dir = root + "/act";
   Json act_config = config(tiny_model(false), 1, 1e-12);
   act_config["init"] = {{"from", b.out_dir}, {"partial", true}};
@@ -351,7 +351,7 @@ TEST(PolicyRun, PartialInitCopiesTheMatchingTensorsAndListsTheRest) {
   EXPECT_NE(std::find(act_fresh.begin(), act_fresh.end(), "model.input_proj_robot_state.weight"),
             act_fresh.end());
 
-  policy::PolicyTrainOptions without_init = a;
+  TrainRunOptions without_init = a;
   without_init.out_dir = root + "/no_init";
   Json partial_alone = config(sa_ra, 1, 1e-3);
   partial_alone["init"]["partial"] = true;

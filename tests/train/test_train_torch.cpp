@@ -74,7 +74,7 @@ TEST(Trainer, ResumedRunEqualsUninterruptedRun) {
   config["model"]["dropout"] = 0.3;
   config["train"]["epochs"] = 3;
   config["train"]["log_every"] = 2;
-  EstimatorTrainOptions options;
+  TrainRunOptions options;
   options.data_dir = root + "/data";
   options.progress = false;
 
@@ -243,7 +243,7 @@ TEST(EstimatedAffordance, MatchesTheOnlineEvaluationAndTakesTheFilterOverride) {
   const test::TempDir root_scratch("estimated-z");
   const std::string& root = root_scratch.path();
   test::write_synthetic_dataset(root + "/data", 3);
-  EstimatorTrainOptions options;
+  TrainRunOptions options;
   options.data_dir = root + "/data";
   options.out_dir = root + "/run";
   options.progress = false;
