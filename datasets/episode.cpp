@@ -152,40 +152,33 @@ void read_root_attributes(hid_t file, Loaded& out, std::set<std::string>& broken
   text("task", ep.task);
 }
 
-void load_file(const std::string& path, const EpisodeReadOptions& options, Loaded& out) {
-  out.summary.path = path;
-  auto& problems = out.summary.problems;
+/// Checks that path is a non-empty regular file with an HDF5 signature; adds a problem if not.
+bool is_hdf5_file(const std::string& path, std::vector<EpisodeProblem>& problems) {
   struct stat st;
   if (::stat(path.c_str(), &st) != 0) {
     problems.push_back({"file", "an existing episode file", "no such file"});
-    return;
+    return false;
   }
   if (!S_ISREG(st.st_mode)) {
     problems.push_back({"file", "a regular file", "a folder or special file"});
-    return;
+    return false;
   }
   if (st.st_size == 0) {
     problems.push_back({"file", "an HDF5 episode file", "an empty file (0 bytes)"});
-    return;
+    return false;
   }
   hdf5::silence_errors();
   if (H5Fis_hdf5(path.c_str()) <= 0) {
     H5Eclear2(H5E_DEFAULT);
     problems.push_back({"file", "an HDF5 file", "no HDF5 signature (not an HDF5 file)"});
-    return;
+    return false;
   }
-  hdf5::Handle file(H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), H5Fclose);
-  if (!file.valid()) {
-    problems.push_back(
-        {"file", "a readable HDF5 file",
-         "an unreadable one (truncated or corrupt): " + hdf5::error_stack_message()});
-    return;
-  }
-  const hid_t f = file.get();
-  Episode& ep = out.episode;
-  std::set<std::string> broken;
-  read_root_attributes(f, out, broken);
+  return true;
+}
 
+/// qpos, qvel and action: the required per-step arrays.
+void read_step_arrays(hid_t f, Loaded& out, std::set<std::string>& broken) {
+  Episode& ep = out.episode;
   hdf5::DatasetInfo info;
   const bool qpos_ok =
       check_dataset(f, kQpos, true, H5T_FLOAT, 4, true, {2}, "float32 [T, D]", info, out, broken);
@@ -204,6 +197,14 @@ void load_file(const std::string& path, const EpisodeReadOptions& options, Loade
     ep.action.shape = info.shape;
     read_array(f, kAction, H5T_NATIVE_FLOAT, info.shape, ep.action.data, out, broken);
   }
+}
+
+/// Every camera's frames (their pixels only where the reader wants them), then a problem for each
+/// requested camera that the file lacks.
+void read_images(hid_t f, const EpisodeReadOptions& options, Loaded& out,
+                 std::set<std::string>& broken) {
+  Episode& ep = out.episode;
+  hdf5::DatasetInfo info;
   for (const auto& camera : group_members(f, kImages)) {
     const std::string object = std::string(kImages) + "/" + camera;
     if (!check_dataset(f, object, true, H5T_INTEGER, 1, false, {4}, "uint8 [T, H, W, 3] RGB", info,
@@ -222,11 +223,18 @@ void load_file(const std::string& path, const EpisodeReadOptions& options, Loade
     if (!ep.images.count(camera) && !broken.count(std::string(kImages) + "/" + camera)) {
       std::vector<std::string> names;
       for (const auto& c : out.summary.cameras) names.push_back(c.name);
-      problems.push_back(
+      out.summary.problems.push_back(
           {std::string(kImages) + "/" + camera, "a camera requested by the reader",
            "nothing (cameras here: " + join(names) + ")" + did_you_mean(camera, names)});
     }
   }
+}
+
+/// The optional arrays: tactile samples (field vectors stored as their magnitudes), the taxel
+/// layout, the two time bases and the labels.
+void read_optional_arrays(hid_t f, Loaded& out, std::set<std::string>& broken) {
+  Episode& ep = out.episode;
+  hdf5::DatasetInfo info;
   if (check_dataset(f, kTactile, false, H5T_FLOAT, 4, true, {3, 4},
                     "float32 [N, 2, 5] magnitudes or [N, 2, 5, 3] field vectors", info, out,
                     broken)) {
@@ -264,9 +272,11 @@ void load_file(const std::string& path, const EpisodeReadOptions& options, Loade
     read_array(f, kLabels, H5T_NATIVE_UINT8, info.shape, ep.labels, out, broken);
     out.summary.has_labels = true;
   }
+}
 
-  for (auto& p : validate_episode(ep, broken)) problems.push_back(std::move(p));
-
+/// Copies the loaded episode's attributes and sizes into its summary.
+void summarize(Loaded& out) {
+  const Episode& ep = out.episode;
   EpisodeSummary& s = out.summary;
   s.sim = ep.sim;
   s.craft_format = ep.craft_format;
@@ -282,6 +292,27 @@ void load_file(const std::string& path, const EpisodeReadOptions& options, Loade
   for (uint8_t label : ep.labels) {
     if (label < kNumAffordances) ++s.label_counts[label];
   }
+}
+
+void load_file(const std::string& path, const EpisodeReadOptions& options, Loaded& out) {
+  out.summary.path = path;
+  auto& problems = out.summary.problems;
+  if (!is_hdf5_file(path, problems)) return;
+  hdf5::Handle file(H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), H5Fclose);
+  if (!file.valid()) {
+    problems.push_back(
+        {"file", "a readable HDF5 file",
+         "an unreadable one (truncated or corrupt): " + hdf5::error_stack_message()});
+    return;
+  }
+  const hid_t f = file.get();
+  std::set<std::string> broken;
+  read_root_attributes(f, out, broken);
+  read_step_arrays(f, out, broken);
+  read_images(f, options, out, broken);
+  read_optional_arrays(f, out, broken);
+  for (auto& p : validate_episode(out.episode, broken)) problems.push_back(std::move(p));
+  summarize(out);
 }
 
 }  // namespace
