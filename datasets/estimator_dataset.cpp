@@ -171,15 +171,16 @@ int64_t first_complete_step(const EstimatorEpisodeInfo& info,
   return static_cast<int64_t>(it - info.step_ends.begin());
 }
 
-EstimatorSamples build_estimator_samples(const std::vector<EstimatorEpisodeInfo>& infos,
-                                         const std::vector<std::string>& episodes,
-                                         const signals::TactileTransformConfig& config,
-                                         EstimatorInput input, bool per_class,
-                                         const EstimatorSampling& sampling,
-                                         const std::string& what) {
+namespace {
+
+using EpisodeInfos = std::vector<const EstimatorEpisodeInfo*>;
+
+/// The split's episodes, in the split's order.
+EpisodeInfos choose_episodes(const std::vector<EstimatorEpisodeInfo>& infos,
+                             const std::vector<std::string>& episodes, const std::string& what) {
   std::map<std::string, const EstimatorEpisodeInfo*> by_name;
   for (const auto& info : infos) by_name[info.name] = &info;
-  std::vector<const EstimatorEpisodeInfo*> chosen;
+  EpisodeInfos chosen;
   for (const auto& name : episodes) {
     const auto it = by_name.find(name);
     if (it == by_name.end()) {
@@ -188,8 +189,14 @@ EstimatorSamples build_estimator_samples(const std::vector<EstimatorEpisodeInfo>
     chosen.push_back(it->second);
   }
   if (chosen.empty()) throw Error(what + ": no episodes on this side of the split");
+  return chosen;
+}
 
-  // Which (episode, step) pairs.
+/// Which (episode, step) pairs, sorted by episode and step: per class, a seeded sample of up to
+/// windows_per_class steps; otherwise every step at least val_stride_s after the last one taken.
+std::vector<Pick> pick_steps(const EpisodeInfos& chosen,
+                             const signals::TactileTransformConfig& config, bool per_class,
+                             const EstimatorSampling& sampling, const std::string& what) {
   std::vector<Pick> picks;
   if (per_class) {
     std::vector<std::vector<Pick>> candidates(kNumAffordances);
@@ -234,38 +241,29 @@ EstimatorSamples build_estimator_samples(const std::vector<EstimatorEpisodeInfo>
     throw Error(what + ": no samples (every episode is shorter than the transform's history of " +
                 "signals.frame_length_s and num_frames)");
   }
+  return picks;
+}
 
-  EstimatorSamples s;
-  s.sample_shape = estimator_sample_shape(config, chosen.front()->tactile_rate_hz, input);
-  for (const auto* info : chosen) s.episode_names.push_back(info->name);
-  for (const auto& p : picks) {
-    s.labels.push_back(chosen[static_cast<size_t>(p.episode)]->labels[static_cast<size_t>(p.step)]);
-    s.episode.push_back(p.episode);
-    s.step.push_back(p.step);
-  }
+/// What the cached samples depend on: the input, the transform, the files and the sampling.
+Json cache_key(const EpisodeInfos& chosen, const signals::TactileTransformConfig& config,
+               EstimatorInput input, bool per_class, const EstimatorSampling& sampling) {
+  Json files = Json::array();
+  for (const auto* info : chosen) files.push_back(file_identity(info->path));
+  return {{"input", input == EstimatorInput::kScalograms ? "scalograms" : "bandpassed"},
+          {"signals", to_json(config)},
+          {"files", files},
+          {"per_class", per_class},
+          {"windows_per_class", sampling.windows_per_class},
+          {"val_stride_s", sampling.val_stride_s},
+          {"seed", sampling.seed}};
+}
 
-  Json key = Json::object();
-  std::string cache_path;
-  if (!sampling.cache_dir.empty()) {
-    Json files = Json::array();
-    for (const auto* info : chosen) files.push_back(file_identity(info->path));
-    key = {{"input", input == EstimatorInput::kScalograms ? "scalograms" : "bandpassed"},
-           {"signals", to_json(config)},
-           {"files", files},
-           {"per_class", per_class},
-           {"windows_per_class", sampling.windows_per_class},
-           {"val_stride_s", sampling.val_stride_s},
-           {"seed", sampling.seed}};
-    char name[64];
-    std::snprintf(name, sizeof name, "/estimator-%016llx.bin",
-                  static_cast<unsigned long long>(fnv1a(key.dump())));
-    cache_path = sampling.cache_dir + name;
-    EstimatorSamples cached;
-    if (load_cache(cache_path, key, cached) && cached.labels == s.labels && cached.step == s.step) {
-      return cached;
-    }
-  }
-
+/// Fills s.data with the transform's output at every pick, one episode at a time on
+/// sampling.workers threads; rethrows the first error any of them met.
+void transform_picks(const EpisodeInfos& chosen, const std::vector<Pick>& picks,
+                     const signals::TactileTransformConfig& config, EstimatorInput input,
+                     const EstimatorSampling& sampling, const std::string& what,
+                     EstimatorSamples& s) {
   const int64_t sample_size = s.sample_size();
   s.data.assign(static_cast<size_t>(s.size() * sample_size), 0.0f);
   // Picks are sorted by episode: [begin, end) ranges per episode.
@@ -316,6 +314,43 @@ EstimatorSamples build_estimator_samples(const std::vector<EstimatorEpisodeInfo>
   for (auto& t : threads) t.join();
   if (!first_error.empty()) throw Error(first_error);
   progress.finish();
+}
+
+}  // namespace
+
+EstimatorSamples build_estimator_samples(const std::vector<EstimatorEpisodeInfo>& infos,
+                                         const std::vector<std::string>& episodes,
+                                         const signals::TactileTransformConfig& config,
+                                         EstimatorInput input, bool per_class,
+                                         const EstimatorSampling& sampling,
+                                         const std::string& what) {
+  const EpisodeInfos chosen = choose_episodes(infos, episodes, what);
+  const std::vector<Pick> picks = pick_steps(chosen, config, per_class, sampling, what);
+
+  EstimatorSamples s;
+  s.sample_shape = estimator_sample_shape(config, chosen.front()->tactile_rate_hz, input);
+  for (const auto* info : chosen) s.episode_names.push_back(info->name);
+  for (const auto& p : picks) {
+    s.labels.push_back(chosen[static_cast<size_t>(p.episode)]->labels[static_cast<size_t>(p.step)]);
+    s.episode.push_back(p.episode);
+    s.step.push_back(p.step);
+  }
+
+  Json key = Json::object();
+  std::string cache_path;
+  if (!sampling.cache_dir.empty()) {
+    key = cache_key(chosen, config, input, per_class, sampling);
+    char name[64];
+    std::snprintf(name, sizeof name, "/estimator-%016llx.bin",
+                  static_cast<unsigned long long>(fnv1a(key.dump())));
+    cache_path = sampling.cache_dir + name;
+    EstimatorSamples cached;
+    if (load_cache(cache_path, key, cached) && cached.labels == s.labels && cached.step == s.step) {
+      return cached;
+    }
+  }
+
+  transform_picks(chosen, picks, config, input, sampling, what, s);
   if (!cache_path.empty()) {
     make_dirs(sampling.cache_dir);
     save_cache(cache_path, s, key);
