@@ -106,88 +106,86 @@ void ScriptedExpert::right_to(const std::string& phase, const std::array<double,
   right_phase_ = phase;
 }
 
-Action ScriptedExpert::act(const UnscrewSim& sim) {
-  const double t = sim.time_s();
-  const SimTruth& truth = sim.truth();
-  const auto head = sim.screw_head_pose().pos;
+void ScriptedExpert::advance_left_phase(double t_s, const SimTruth& truth,
+                                        const std::array<double, 3>& head) {
   const auto above = [&](double dz) {
     return std::array<double, 3>{head[0], head[1], head[2] + dz};
   };
-
-  // Left arm: driver.
-  if (left_phase_ == "hold" && left_.done(t)) {
-    left_to("approach", above(kAbove_m), t, approach_s_);
-  } else if (left_phase_ == "approach" && left_.done(t)) {
-    left_to("align", above(kNear_m), t, 0.6);
-  } else if (left_phase_ == "align" && left_.done(t)) {
-    left_to("engage", above(-press_m_), t, 0.5);
-    drive_start_s_ = t;
+  if (left_phase_ == "hold" && left_.done(t_s)) {
+    left_to("approach", above(kAbove_m), t_s, approach_s_);
+  } else if (left_phase_ == "approach" && left_.done(t_s)) {
+    left_to("align", above(kNear_m), t_s, 0.6);
+  } else if (left_phase_ == "align" && left_.done(t_s)) {
+    left_to("engage", above(-press_m_), t_s, 0.5);
+    drive_start_s_ = t_s;
     slip_at_drive_start_s_ = truth.clutch_slip_s;
   } else if (left_phase_ == "engage" || left_phase_ == "drive") {
-    if (left_phase_ == "engage" && left_.done(t)) {
+    if (left_phase_ == "engage" && left_.done(t_s)) {
       left_phase_ = "drive";
-      drive_phase_start_s_ = t;
+      drive_phase_start_s_ = t_s;
     }
-    if (left_phase_ == "drive") left_ = {above(-press_m_), above(-press_m_), t, 1e-3};
-    if (truth.screw_released && released_at_s_ < 0.0) released_at_s_ = t;
-    const bool out_and_settled = released_at_s_ >= 0.0 && t - released_at_s_ > release_dwell_s_;
+    if (left_phase_ == "drive") left_ = {above(-press_m_), above(-press_m_), t_s, 1e-3};
+    if (truth.screw_released && released_at_s_ < 0.0) released_at_s_ = t_s;
+    const bool out_and_settled = released_at_s_ >= 0.0 && t_s - released_at_s_ > release_dwell_s_;
     const bool slipped_enough = mode_ == ExpertMode::kDemonstration &&
                                 truth.clutch_slip_s - slip_at_drive_start_s_ >= slip_span_s_;
-    const bool timed_out = t - drive_start_s_ > max_drive_s_;
+    const bool timed_out = t_s - drive_start_s_ > max_drive_s_;
     if (out_and_settled || slipped_enough || timed_out) {
-      left_to("lift", above(kLift_m), t, 0.8);
+      left_to("lift", above(kLift_m), t_s, 0.8);
     }
-  } else if (left_phase_ == "lift" && left_.done(t)) {
+  } else if (left_phase_ == "lift" && left_.done(t_s)) {
     if (truth.screw_released) {
-      left_to("park", {-0.24, 0.12, 0.26}, t, 1.0);
+      left_to("park", {-0.24, 0.12, 0.26}, t_s, 1.0);
     } else {
-      left_to("safe", left_safe_position(), t, 1.0);
+      left_to("safe", left_safe_position(), t_s, 1.0);
     }
   }
+}
 
-  // Right arm: take the loose screw to the tray.
-  const auto tray = sim.tray_center();
+void ScriptedExpert::advance_right_phase(double t_s, const std::array<double, 3>& head,
+                                         const std::array<double, 3>& tray) {
   if (right_phase_ == "wait" && (left_phase_ == "park")) {
     grasp_ = {head[0], head[1], head[2] - kHeadHalf_m + 0.002};
-    right_to("approach", {grasp_[0], grasp_[1], grasp_[2] + kAbove_m}, t, 1.4);
-  } else if (right_phase_ == "approach" && right_.done(t)) {
-    right_to("descend", grasp_, t, 0.7);
-  } else if (right_phase_ == "descend" && right_.done(t) && grasp_settle_s_ > 0.0) {
+    right_to("approach", {grasp_[0], grasp_[1], grasp_[2] + kAbove_m}, t_s, 1.4);
+  } else if (right_phase_ == "approach" && right_.done(t_s)) {
+    right_to("descend", grasp_, t_s, 0.7);
+  } else if (right_phase_ == "descend" && right_.done(t_s) && grasp_settle_s_ > 0.0) {
     right_phase_ = "settle";
-    right_ = {right_.at(t), right_.at(t), t, grasp_settle_s_};
-  } else if ((right_phase_ == "descend" || right_phase_ == "settle") && right_.done(t)) {
+    right_ = {right_.at(t_s), right_.at(t_s), t_s, grasp_settle_s_};
+  } else if ((right_phase_ == "descend" || right_phase_ == "settle") && right_.done(t_s)) {
     right_phase_ = "close";
     gripper_from_ = gripper_right_;
     gripper_to_ = kRightClosed_m;
-    gripper_start_s_ = t;
+    gripper_start_s_ = t_s;
     gripper_duration_s_ = 0.4;
-    right_ = {right_.at(t), right_.at(t), t, 0.6};
-  } else if (right_phase_ == "close" && right_.done(t)) {
-    right_to("lift", {grasp_[0], grasp_[1], grasp_[2] + 0.07}, t, 0.8);
-  } else if (right_phase_ == "lift" && right_.done(t)) {
+    right_ = {right_.at(t_s), right_.at(t_s), t_s, 0.6};
+  } else if (right_phase_ == "close" && right_.done(t_s)) {
+    right_to("lift", {grasp_[0], grasp_[1], grasp_[2] + 0.07}, t_s, 0.8);
+  } else if (right_phase_ == "lift" && right_.done(t_s)) {
     const double place_z = tray[2] + 0.008 + kShankBelowHead_m + 0.002;
-    right_to("transport", {tray[0], tray[1], place_z + 0.04}, t, 1.4);
-  } else if (right_phase_ == "transport" && right_.done(t)) {
+    right_to("transport", {tray[0], tray[1], place_z + 0.04}, t_s, 1.4);
+  } else if (right_phase_ == "transport" && right_.done(t_s)) {
     const double place_z = tray[2] + 0.008 + kShankBelowHead_m + 0.002;
-    right_to("lower", {tray[0], tray[1], place_z}, t, 0.6);
-  } else if (right_phase_ == "lower" && right_.done(t)) {
+    right_to("lower", {tray[0], tray[1], place_z}, t_s, 0.6);
+  } else if (right_phase_ == "lower" && right_.done(t_s)) {
     right_phase_ = "open";
     gripper_from_ = gripper_right_;
     gripper_to_ = kRightOpen_m;
-    gripper_start_s_ = t;
+    gripper_start_s_ = t_s;
     gripper_duration_s_ = 0.3;
-    right_ = {right_.at(t), right_.at(t), t, 0.4};
-  } else if (right_phase_ == "open" && right_.done(t)) {
-    const auto p = right_.at(t);
-    right_to("retreat", {p[0], p[1], p[2] + 0.08}, t, 0.7);
+    right_ = {right_.at(t_s), right_.at(t_s), t_s, 0.4};
+  } else if (right_phase_ == "open" && right_.done(t_s)) {
+    const auto p = right_.at(t_s);
+    right_to("retreat", {p[0], p[1], p[2] + 0.08}, t_s, 0.7);
   }
   if (right_phase_ == "close" || right_phase_ == "open") {
-    const double s = min_jerk((t - gripper_start_s_) / gripper_duration_s_);
+    const double s = min_jerk((t_s - gripper_start_s_) / gripper_duration_s_);
     gripper_right_ = gripper_from_ + s * (gripper_to_ - gripper_from_);
   }
+}
 
-  // Look one control period ahead: the position loop lags the target by about that much.
-  const double dt = 1.0 / sim.config().control_rate_hz;
+Pose ScriptedExpert::left_target_at(const UnscrewSim& sim, double t_s, double dt_s,
+                                    const std::array<double, 3>& head) {
   const bool at_screw = left_phase_ == "align" || left_phase_ == "engage" || left_phase_ == "drive";
   const auto tcp = sim.tcp_pose(Arm::kLeft).pos;
   for (int i = 0; i < 2; ++i) {
@@ -199,8 +197,12 @@ Action ScriptedExpert::act(const UnscrewSim& sim) {
     }
   }
   Pose left_target = tool_down(Arm::kLeft);
-  left_target.pos = left_.at(t + dt);
+  left_target.pos = left_.at(t_s + dt_s);
   for (int i = 0; i < 2; ++i) left_target.pos[i] += lateral_fix_[i];
+  return left_target;
+}
+
+Pose ScriptedExpert::right_target_at(double t_s, double dt_s, const std::array<double, 3>& head) {
   // The right arm homes in on where the loose screw actually stands until its fingers close.
   const bool tracking =
       right_phase_ == "approach" || right_phase_ == "descend" || right_phase_ == "settle";
@@ -212,16 +214,31 @@ Action ScriptedExpert::act(const UnscrewSim& sim) {
     }
   }
   Pose right_target = tool_down(Arm::kRight);
-  right_target.pos = right_.at(t + dt);
+  right_target.pos = right_.at(t_s + dt_s);
   for (int i = 0; i < 2; ++i) right_target.pos[i] += right_fix_[i];
   // The tracking above aims at the head, so the offset goes on top of it, faded in over the
   // approach so that the target does not jump.
   if (right_phase_ == "approach") {
     right_target.pos[0] +=
-        grasp_offset_m_ * min_jerk((t + dt - right_.start_s) / right_.duration_s);
+        grasp_offset_m_ * min_jerk((t_s + dt_s - right_.start_s) / right_.duration_s);
   } else if (right_phase_ != "wait") {
     right_target.pos[0] += grasp_offset_m_;
   }
+  return right_target;
+}
+
+Action ScriptedExpert::act(const UnscrewSim& sim) {
+  const double t = sim.time_s();
+  const auto head = sim.screw_head_pose().pos;
+  // Left arm: driver.
+  advance_left_phase(t, sim.truth(), head);
+  // Right arm: take the loose screw to the tray.
+  advance_right_phase(t, head, sim.tray_center());
+
+  // Look one control period ahead: the position loop lags the target by about that much.
+  const double dt = 1.0 / sim.config().control_rate_hz;
+  const Pose left_target = left_target_at(sim, t, dt, head);
+  const Pose right_target = right_target_at(t, dt, head);
   q_left_ = sim.solve_ik(Arm::kLeft, left_target, q_left_, 3);
   q_right_ = sim.solve_ik(Arm::kRight, right_target, q_right_, 3);
 

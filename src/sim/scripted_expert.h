@@ -64,6 +64,14 @@ class ScriptedExpert {
   void right_to(const std::string& phase, const std::array<double, 3>& to, double t_s,
                 double duration_s);
 
+  /// act()'s phases: each arm's state machine, then each arm's target one period ahead.
+  void advance_left_phase(double t_s, const SimTruth& truth, const std::array<double, 3>& head);
+  void advance_right_phase(double t_s, const std::array<double, 3>& head,
+                           const std::array<double, 3>& tray);
+  Pose left_target_at(const UnscrewSim& sim, double t_s, double dt_s,
+                      const std::array<double, 3>& head);
+  Pose right_target_at(double t_s, double dt_s, const std::array<double, 3>& head);
+
   /// Sets executed_ to act()'s command with the arms' targets offset (DemoConfig).
   void perturb(const UnscrewSim& sim, double t_s, double dt_s, Pose left_target, Pose right_target);
 
