@@ -156,6 +156,89 @@ struct UnscrewSim::Impl {
     if (m) mj_deleteModel(m);
   }
 
+  /// Looks up the arms' joints, fingers and tool sites in the loaded scene.
+  void bind_arms() {
+    const std::string& f = file;
+    int k = 0;
+    for (int arm = 0; arm < 2; ++arm) {
+      const std::string side = arm == 0 ? "left" : "right";
+      for (int j = 0; j < kArmJoints; ++j) {
+        const int jid =
+            require_id(m, mjOBJ_JOINT, (side + "_j" + std::to_string(j + 1)).c_str(), f);
+        qpos_adr[k] = m->jnt_qposadr[jid];
+        dof_adr[k] = m->jnt_dofadr[jid];
+        arm_dofs[arm][j] = m->jnt_dofadr[jid];
+        arm_qpos[arm][j] = m->jnt_qposadr[jid];
+        joint_range[arm * kArmJoints + j] = {m->jnt_range[2 * jid], m->jnt_range[2 * jid + 1]};
+        comp_dofs.push_back(m->jnt_dofadr[jid]);
+        ++k;
+      }
+      const int fa = require_id(m, mjOBJ_JOINT, (side + "_finger_a").c_str(), f);
+      const int fb = require_id(m, mjOBJ_JOINT, (side + "_finger_b").c_str(), f);
+      qpos_adr[k] = m->jnt_qposadr[fa];
+      dof_adr[k] = m->jnt_dofadr[fa];
+      finger_b_qpos[arm] = m->jnt_qposadr[fb];
+      comp_dofs.push_back(m->jnt_dofadr[fa]);
+      comp_dofs.push_back(m->jnt_dofadr[fb]);
+      ++k;
+      tcp_site[arm] = require_id(m, mjOBJ_SITE, (side + "_tcp").c_str(), f);
+    }
+  }
+
+  /// Looks up the screw, the fixture, the driver, the pads and the tray, and applies the scene
+  /// options (recess, firm grip) to the model.
+  void bind_scene(const SimConfig& config) {
+    const std::string& f = file;
+    screw_body = require_id(m, mjOBJ_BODY, "screw", f);
+    fixture_body = require_id(m, mjOBJ_BODY, "fixture", f);
+    const int screw_joint = require_id(m, mjOBJ_JOINT, "screw", f);
+    screw_qpos = m->jnt_qposadr[screw_joint];
+    screw_dof = m->jnt_dofadr[screw_joint];
+    thread_eq = require_id(m, mjOBJ_EQUALITY, "thread", f);
+    thread_stop = require_id(m, mjOBJ_GEOM, "thread_stop", f);
+    pad_geom[0] = require_id(m, mjOBJ_GEOM, "left_pad_a", f);
+    pad_geom[1] = require_id(m, mjOBJ_GEOM, "left_pad_b", f);
+    handle_geom = require_id(m, mjOBJ_GEOM, "driver_handle", f);
+    bit_geom = require_id(m, mjOBJ_GEOM, "driver_bit", f);
+    head_geom = require_id(m, mjOBJ_GEOM, "screw_head", f);
+    head_site = require_id(m, mjOBJ_SITE, "screw_head_top", f);
+    for (int wall = 0; wall < kRecessWalls; ++wall) {
+      const std::string name = "screw_recess_" + std::to_string(wall);
+      const int g = require_id(m, mjOBJ_GEOM, name.c_str(), f);
+      m->geom_conaffinity[g] = config.screw_recess ? kBitOnlyCollisionBit : 0;
+      recess_geoms.push_back(g);
+    }
+    tray_site = require_id(m, mjOBJ_SITE, "tray_center", f);
+    if (config.firm_grip) {
+      for (const char* pad : {"right_pad_a", "right_pad_b"}) {
+        const int g = require_id(m, mjOBJ_GEOM, pad, f);
+        mjtNum* solimp = m->geom_solimp + mjNIMP * g;
+        solimp[0] = 0.99;  // impedance at zero penetration
+        solimp[1] = 0.99;  // and at the full width
+        solimp[2] = 0.001;
+        m->geom_solmix[g] = 100.0;
+      }
+    }
+    for (const char* g : {"left_pad_a", "left_pad_b", "right_pad_a", "right_pad_b", "driver_bit",
+                          "screw_head", "screw_shank"}) {
+      friction_geoms.push_back(require_id(m, mjOBJ_GEOM, g, f));
+    }
+    for (const char* mat : {"table", "fixture", "tray"}) {
+      tinted_mats.push_back(require_id(m, mjOBJ_MATERIAL, mat, f));
+    }
+  }
+
+  /// Records the nominal values that every reset restores.
+  void record_nominal() {
+    for (int i = 0; i < 3; ++i) fixture_pos0[i] = m->body_pos[3 * fixture_body + i];
+    for (int i = 0; i < 4; ++i) fixture_quat0[i] = m->body_quat[4 * fixture_body + i];
+    for (int g : friction_geoms) friction0.push_back(m->geom_friction[3 * g]);
+    for (int mat : tinted_mats) {
+      for (int c = 0; c < 4; ++c) mat_rgba0.push_back(m->mat_rgba[4 * mat + c]);
+    }
+    light_diffuse0.assign(m->light_diffuse, m->light_diffuse + 3 * m->nlight);
+  }
+
   void set_thread_pose(double angle, double rise) {
     mjtNum* data = m->eq_data + thread_eq * mjNEQDATA;
     data[0] = data[1] = data[2] = 0.0;  // anchor at the screw origin
@@ -290,73 +373,9 @@ UnscrewSim::UnscrewSim(const SimConfig& config) : impl_(std::make_unique<Impl>()
   if (m->nu != 18)
     throw Error(f + ": expected 18 actuators (2 x (7 joints + 2 fingers)), found " +
                 std::to_string(m->nu));
-  int k = 0;
-  for (int arm = 0; arm < 2; ++arm) {
-    const std::string side = arm == 0 ? "left" : "right";
-    for (int j = 0; j < kArmJoints; ++j) {
-      const int jid = require_id(m, mjOBJ_JOINT, (side + "_j" + std::to_string(j + 1)).c_str(), f);
-      s.qpos_adr[k] = m->jnt_qposadr[jid];
-      s.dof_adr[k] = m->jnt_dofadr[jid];
-      s.arm_dofs[arm][j] = m->jnt_dofadr[jid];
-      s.arm_qpos[arm][j] = m->jnt_qposadr[jid];
-      s.joint_range[arm * kArmJoints + j] = {m->jnt_range[2 * jid], m->jnt_range[2 * jid + 1]};
-      s.comp_dofs.push_back(m->jnt_dofadr[jid]);
-      ++k;
-    }
-    const int fa = require_id(m, mjOBJ_JOINT, (side + "_finger_a").c_str(), f);
-    const int fb = require_id(m, mjOBJ_JOINT, (side + "_finger_b").c_str(), f);
-    s.qpos_adr[k] = m->jnt_qposadr[fa];
-    s.dof_adr[k] = m->jnt_dofadr[fa];
-    s.finger_b_qpos[arm] = m->jnt_qposadr[fb];
-    s.comp_dofs.push_back(m->jnt_dofadr[fa]);
-    s.comp_dofs.push_back(m->jnt_dofadr[fb]);
-    ++k;
-    s.tcp_site[arm] = require_id(m, mjOBJ_SITE, (side + "_tcp").c_str(), f);
-  }
-  s.screw_body = require_id(m, mjOBJ_BODY, "screw", f);
-  s.fixture_body = require_id(m, mjOBJ_BODY, "fixture", f);
-  const int screw_joint = require_id(m, mjOBJ_JOINT, "screw", f);
-  s.screw_qpos = m->jnt_qposadr[screw_joint];
-  s.screw_dof = m->jnt_dofadr[screw_joint];
-  s.thread_eq = require_id(m, mjOBJ_EQUALITY, "thread", f);
-  s.thread_stop = require_id(m, mjOBJ_GEOM, "thread_stop", f);
-  s.pad_geom[0] = require_id(m, mjOBJ_GEOM, "left_pad_a", f);
-  s.pad_geom[1] = require_id(m, mjOBJ_GEOM, "left_pad_b", f);
-  s.handle_geom = require_id(m, mjOBJ_GEOM, "driver_handle", f);
-  s.bit_geom = require_id(m, mjOBJ_GEOM, "driver_bit", f);
-  s.head_geom = require_id(m, mjOBJ_GEOM, "screw_head", f);
-  s.head_site = require_id(m, mjOBJ_SITE, "screw_head_top", f);
-  for (int wall = 0; wall < kRecessWalls; ++wall) {
-    const std::string name = "screw_recess_" + std::to_string(wall);
-    const int g = require_id(m, mjOBJ_GEOM, name.c_str(), f);
-    m->geom_conaffinity[g] = config_.screw_recess ? kBitOnlyCollisionBit : 0;
-    s.recess_geoms.push_back(g);
-  }
-  s.tray_site = require_id(m, mjOBJ_SITE, "tray_center", f);
-  if (config_.firm_grip) {
-    for (const char* pad : {"right_pad_a", "right_pad_b"}) {
-      const int g = require_id(m, mjOBJ_GEOM, pad, f);
-      mjtNum* solimp = m->geom_solimp + mjNIMP * g;
-      solimp[0] = 0.99;  // impedance at zero penetration
-      solimp[1] = 0.99;  // and at the full width
-      solimp[2] = 0.001;
-      m->geom_solmix[g] = 100.0;
-    }
-  }
-  for (const char* g : {"left_pad_a", "left_pad_b", "right_pad_a", "right_pad_b", "driver_bit",
-                        "screw_head", "screw_shank"}) {
-    s.friction_geoms.push_back(require_id(m, mjOBJ_GEOM, g, f));
-  }
-  for (const char* mat : {"table", "fixture", "tray"}) {
-    s.tinted_mats.push_back(require_id(m, mjOBJ_MATERIAL, mat, f));
-  }
-  for (int i = 0; i < 3; ++i) s.fixture_pos0[i] = m->body_pos[3 * s.fixture_body + i];
-  for (int i = 0; i < 4; ++i) s.fixture_quat0[i] = m->body_quat[4 * s.fixture_body + i];
-  for (int g : s.friction_geoms) s.friction0.push_back(m->geom_friction[3 * g]);
-  for (int mat : s.tinted_mats) {
-    for (int c = 0; c < 4; ++c) s.mat_rgba0.push_back(m->mat_rgba[4 * mat + c]);
-  }
-  s.light_diffuse0.assign(m->light_diffuse, m->light_diffuse + 3 * m->nlight);
+  s.bind_arms();
+  s.bind_scene(config_);
+  s.record_nominal();
 
   // Home: both tools pointing down above the table, found by IK from a bent-arm seed.
   const std::array<float, kArmJoints> bent = {0.f, 0.5f, 0.f, 1.6f, 0.f, 1.04f, 0.f};
