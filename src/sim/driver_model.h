@@ -82,6 +82,11 @@ class DriverModel {
 
  private:
   void approach_speed(double target_rad_s, double dt_s, double tau_s);
+  /// step()'s motor-on, seated branches: the seized screw (windup, breakaway, clutch ratchet)
+  /// and the loose screw turning out; then the cam-out draw while the bit is under load.
+  void step_seized(double t_s, double dt_s);
+  void step_turning(double t_s, double dt_s);
+  void maybe_cam_out(double t_s, double dt_s, double axial_force_n);
 
   DriverParams params_;
   DriverState state_;
