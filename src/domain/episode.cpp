@@ -74,11 +74,13 @@ bool valid_rate_hz(double hz) {
   return std::isfinite(hz) && hz > 0;
 }
 
-std::vector<EpisodeProblem> validate_episode(const Episode& ep,
-                                             const std::set<std::string>& broken) {
-  std::vector<EpisodeProblem> problems;
-  auto ok = [&](const char* object) { return broken.count(object) == 0; };
+namespace {
 
+bool intact(const std::set<std::string>& broken, const std::string& object) {
+  return broken.count(object) == 0;
+}
+
+void check_attributes(const Episode& ep, std::vector<EpisodeProblem>& problems) {
   if (ep.craft_format != 0 && ep.craft_format != kCraftFormatVersion) {
     problems.push_back({"attribute craft_format", "1 (or absent for a plain ACT file)",
                         std::to_string(ep.craft_format)});
@@ -92,19 +94,20 @@ std::vector<EpisodeProblem> validate_episode(const Episode& ep,
     problems.push_back({"attribute torque_condition", "\"sufficient\" or \"insufficient\"",
                         "\"" + ep.torque_condition + "\""});
   }
+}
 
-  // The step count comes from qpos's shape even when its dtype is wrong, so that the other
-  // lengths are still checked against it.
-  const bool qpos_shape_ok = ep.qpos.rank() == 2 && ep.qpos.dim(0) >= 1 && ep.qpos.dim(1) >= 1;
-  const int64_t steps = qpos_shape_ok ? ep.qpos.dim(0) : -1;
-  if (ok(kQpos)) {
+/// qpos, qvel, action and the camera frames: shapes, lengths (steps, or -1 where qpos's shape
+/// gives none) and finite values.
+void check_step_arrays(const Episode& ep, const std::set<std::string>& broken, bool qpos_shape_ok,
+                       int64_t steps, std::vector<EpisodeProblem>& problems) {
+  if (intact(broken, kQpos)) {
     if (!qpos_shape_ok) {
       problems.push_back({kQpos, "float32 [T, D] with T >= 1", shape_string(ep.qpos.shape)});
     } else {
       check_finite(ep.qpos.data, ep.qpos.shape, kQpos, problems);
     }
   }
-  if (ok(kQvel)) {
+  if (intact(broken, kQvel)) {
     if (ep.qvel.rank() != 2) {
       problems.push_back({kQvel, "float32 [T, D]", shape_string(ep.qvel.shape)});
     } else {
@@ -115,7 +118,7 @@ std::vector<EpisodeProblem> validate_episode(const Episode& ep,
       check_finite(ep.qvel.data, ep.qvel.shape, kQvel, problems);
     }
   }
-  if (ok(kAction)) {
+  if (intact(broken, kAction)) {
     if (ep.action.rank() != 2 || ep.action.dim(1) < 1) {
       problems.push_back({kAction, "float32 [T, A]", shape_string(ep.action.shape)});
     } else {
@@ -128,7 +131,7 @@ std::vector<EpisodeProblem> validate_episode(const Episode& ep,
   }
   for (const auto& [camera, frames] : ep.images) {
     const std::string object = std::string(kImages) + "/" + camera;
-    if (!ok(object.c_str())) continue;
+    if (!intact(broken, object)) continue;
     if (frames.rank() != 4 || frames.dim(3) != 3 || frames.dim(1) < 1 || frames.dim(2) < 1) {
       problems.push_back({object, "uint8 [T, H, W, 3] RGB", shape_string(frames.shape)});
     } else if (steps >= 0 && frames.dim(0) != steps) {
@@ -136,7 +139,12 @@ std::vector<EpisodeProblem> validate_episode(const Episode& ep,
                           std::to_string(frames.dim(0)) + " frames"});
     }
   }
-  if (ok(kLabels) && !ep.labels.empty()) {
+}
+
+/// The optional labels, control-step times and taxel layout.
+void check_labels_times_layout(const Episode& ep, const std::set<std::string>& broken,
+                               int64_t steps, std::vector<EpisodeProblem>& problems) {
+  if (intact(broken, kLabels) && !ep.labels.empty()) {
     if (steps >= 0 && static_cast<int64_t>(ep.labels.size()) != steps) {
       problems.push_back({kLabels, std::to_string(steps) + " labels (as /observations/qpos)",
                           std::to_string(ep.labels.size()) + " labels"});
@@ -149,7 +157,7 @@ std::vector<EpisodeProblem> validate_episode(const Episode& ep,
       }
     }
   }
-  if (ok(kTimes) && !ep.t.empty()) {
+  if (intact(broken, kTimes) && !ep.t.empty()) {
     if (steps >= 0 && static_cast<int64_t>(ep.t.size()) != steps) {
       problems.push_back({kTimes, std::to_string(steps) + " times (as /observations/qpos)",
                           std::to_string(ep.t.size()) + " times"});
@@ -158,7 +166,7 @@ std::vector<EpisodeProblem> validate_episode(const Episode& ep,
     check_increasing(ep.t, kTimes, problems);
     check_rate_matches(ep.t, ep.control_rate_hz, kTimes, "control_rate_hz", problems);
   }
-  if (ok(kLayout) && !ep.tactile_layout_mm.empty()) {
+  if (intact(broken, kLayout) && !ep.tactile_layout_mm.empty()) {
     if (ep.tactile_layout_mm.shape != std::vector<int64_t>{kMagnetometersPerSensor, 2}) {
       problems.push_back(
           {kLayout, "float32 [5, 2] (x, y in mm)", shape_string(ep.tactile_layout_mm.shape)});
@@ -166,50 +174,31 @@ std::vector<EpisodeProblem> validate_episode(const Episode& ep,
       check_finite(ep.tactile_layout_mm.data, ep.tactile_layout_mm.shape, kLayout, problems);
     }
   }
+}
 
-  if (!ep.has_tactile()) {
-    if (ok(kTactileTimes) && !ep.tactile_t.empty()) {
-      problems.push_back({kTactileTimes, "only together with /observations/tactile",
-                          "tactile times without tactile data"});
-    }
-    return problems;
-  }
-  if (!ok(kTactile)) return problems;
-  const std::vector<int64_t> tactile_shape = {ep.tactile.dim(0), kTactileSensors,
-                                              kMagnetometersPerSensor};
-  if (ep.tactile.rank() != 3 || ep.tactile.shape != tactile_shape || ep.tactile.dim(0) < 1) {
-    problems.push_back({kTactile, "float32 [N, 2, 5] (or [N, 2, 5, 3] field vectors)",
-                        shape_string(ep.tactile.shape)});
-    return problems;
-  }
-  check_finite(ep.tactile.data, ep.tactile.shape, kTactile, problems);
-  if (!ok("attribute tactile_rate_hz")) return problems;
-  if (!valid_rate_hz(ep.tactile_rate_hz)) {
-    problems.push_back(
-        {"attribute tactile_rate_hz", "a positive rate in Hz (required with /observations/tactile)",
-         ep.tactile_rate_hz == 0.0 ? std::string("missing") : number_text(ep.tactile_rate_hz)});
-    return problems;
-  }
+/// Tactile samples with their own timestamps: as many as samples, alongside the control-step
+/// times, finite, increasing and at tactile_rate_hz.
+void check_tactile_times(const Episode& ep, const std::set<std::string>& broken,
+                         std::vector<EpisodeProblem>& problems) {
   const int64_t samples = ep.tactile.dim(0);
-  if (!ep.tactile_t.empty()) {
-    if (!ok(kTactileTimes)) return problems;
-    if (static_cast<int64_t>(ep.tactile_t.size()) != samples) {
-      problems.push_back({kTactileTimes,
-                          std::to_string(samples) + " times (as /observations/tactile)",
-                          std::to_string(ep.tactile_t.size()) + " times"});
-    }
-    if (ep.t.empty() && ok(kTimes)) {
-      problems.push_back(
-          {kTimes, "control-step times alongside /observations/tactile_t", "missing"});
-    }
-    check_finite(ep.tactile_t, {static_cast<int64_t>(ep.tactile_t.size())}, kTactileTimes,
-                 problems);
-    check_increasing(ep.tactile_t, kTactileTimes, problems);
-    check_rate_matches(ep.tactile_t, ep.tactile_rate_hz, kTactileTimes, "tactile_rate_hz",
-                       problems);
-    return problems;
+  if (static_cast<int64_t>(ep.tactile_t.size()) != samples) {
+    problems.push_back({kTactileTimes,
+                        std::to_string(samples) + " times (as /observations/tactile)",
+                        std::to_string(ep.tactile_t.size()) + " times"});
   }
-  if (!valid_rate_hz(ep.control_rate_hz) || steps < 0) return problems;
+  if (ep.t.empty() && intact(broken, kTimes)) {
+    problems.push_back({kTimes, "control-step times alongside /observations/tactile_t", "missing"});
+  }
+  check_finite(ep.tactile_t, {static_cast<int64_t>(ep.tactile_t.size())}, kTactileTimes, problems);
+  check_increasing(ep.tactile_t, kTactileTimes, problems);
+  check_rate_matches(ep.tactile_t, ep.tactile_rate_hz, kTactileTimes, "tactile_rate_hz", problems);
+}
+
+/// Tactile samples without timestamps: tactile_rate_hz must be a whole multiple of
+/// control_rate_hz, and the sample count that multiple of the step count.
+void check_tactile_rate_ratio(const Episode& ep, int64_t steps,
+                              std::vector<EpisodeProblem>& problems) {
+  const int64_t samples = ep.tactile.dim(0);
   const double ratio = ep.tactile_rate_hz / ep.control_rate_hz;
   const double whole = std::round(ratio);
   if (whole < 1 || std::abs(ratio - whole) > 1e-6 * ratio) {
@@ -225,6 +214,55 @@ std::vector<EpisodeProblem> validate_episode(const Episode& ep,
                             " samples per step)",
                         std::to_string(samples) + " samples"});
   }
+}
+
+/// The tactile samples: shape, finite values, rate, and their timing against the steps.
+void check_tactile(const Episode& ep, const std::set<std::string>& broken, int64_t steps,
+                   std::vector<EpisodeProblem>& problems) {
+  if (!ep.has_tactile()) {
+    if (intact(broken, kTactileTimes) && !ep.tactile_t.empty()) {
+      problems.push_back({kTactileTimes, "only together with /observations/tactile",
+                          "tactile times without tactile data"});
+    }
+    return;
+  }
+  if (!intact(broken, kTactile)) return;
+  const std::vector<int64_t> tactile_shape = {ep.tactile.dim(0), kTactileSensors,
+                                              kMagnetometersPerSensor};
+  if (ep.tactile.rank() != 3 || ep.tactile.shape != tactile_shape || ep.tactile.dim(0) < 1) {
+    problems.push_back({kTactile, "float32 [N, 2, 5] (or [N, 2, 5, 3] field vectors)",
+                        shape_string(ep.tactile.shape)});
+    return;
+  }
+  check_finite(ep.tactile.data, ep.tactile.shape, kTactile, problems);
+  if (!intact(broken, "attribute tactile_rate_hz")) return;
+  if (!valid_rate_hz(ep.tactile_rate_hz)) {
+    problems.push_back(
+        {"attribute tactile_rate_hz", "a positive rate in Hz (required with /observations/tactile)",
+         ep.tactile_rate_hz == 0.0 ? std::string("missing") : number_text(ep.tactile_rate_hz)});
+    return;
+  }
+  if (!ep.tactile_t.empty()) {
+    if (intact(broken, kTactileTimes)) check_tactile_times(ep, broken, problems);
+    return;
+  }
+  if (!valid_rate_hz(ep.control_rate_hz) || steps < 0) return;
+  check_tactile_rate_ratio(ep, steps, problems);
+}
+
+}  // namespace
+
+std::vector<EpisodeProblem> validate_episode(const Episode& ep,
+                                             const std::set<std::string>& broken) {
+  std::vector<EpisodeProblem> problems;
+  check_attributes(ep, problems);
+  // The step count comes from qpos's shape even when its dtype is wrong, so that the other
+  // lengths are still checked against it.
+  const bool qpos_shape_ok = ep.qpos.rank() == 2 && ep.qpos.dim(0) >= 1 && ep.qpos.dim(1) >= 1;
+  const int64_t steps = qpos_shape_ok ? ep.qpos.dim(0) : -1;
+  check_step_arrays(ep, broken, qpos_shape_ok, steps, problems);
+  check_labels_times_layout(ep, broken, steps, problems);
+  check_tactile(ep, broken, steps, problems);
   return problems;
 }
 
