@@ -158,17 +158,18 @@ int64_t count_parameters(const torch::nn::Module& module) {
   return count;
 }
 
-Json parameter_report(const torch::nn::Module& module) {
-  Json modules = Json::object();
+ParameterReport parameter_report(const torch::nn::Module& module) {
+  ParameterReport report;
   for (const auto& child : module.named_children()) {
-    modules[child.key()] = count_parameters(*child.value());
+    report.modules[child.key()] = count_parameters(*child.value());
   }
   int64_t own = 0;
   for (const auto& p : module.named_parameters(/*recurse=*/false)) {
     if (p.value().requires_grad()) own += p.value().numel();
   }
-  if (own > 0) modules["(own)"] = own;
-  return {{"num_params", count_parameters(module)}, {"modules", modules}};
+  if (own > 0) report.modules["(own)"] = own;
+  report.num_params = count_parameters(module);
+  return report;
 }
 
 }  // namespace craft

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "core/config.h"
+#include "models/parameter_report.h"
 
 namespace craft {
 
@@ -49,7 +50,7 @@ PartialLoadReport load_matching_checkpoint_weights(torch::nn::Module& module,
 
 /// Trainable parameter count.
 int64_t count_parameters(const torch::nn::Module& module);
-/// {"num_params", "modules": {child name: trainable count}}.
-Json parameter_report(const torch::nn::Module& module);
+/// The trainable counts, in total and per child module.
+ParameterReport parameter_report(const torch::nn::Module& module);
 
 }  // namespace craft

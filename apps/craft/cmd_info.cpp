@@ -32,8 +32,8 @@ Json environment_report() {
 Json model_report(const std::string& path, const std::vector<std::string>& overrides) {
   const Json config = load_config(path, overrides);
   const std::string kind = config_kind(config, path);
-  if (kind == "estimator") return estimator_parameter_report(config, path);
-  if (kind == "policy") return policy::policy_parameter_report(config);
+  if (kind == "estimator") return to_json(estimator_parameter_report(config, path));
+  if (kind == "policy") return to_json(policy::policy_parameter_report(config));
   throw Error(path + ": kind: expected \"estimator\" or \"policy\" (a model config), found \"" +
               kind + "\"");
 }

@@ -132,7 +132,7 @@ Json to_json(const PolicyRunConfig& c) {
   return j;
 }
 
-Json policy_parameter_report(const Json& config) {
+ParameterReport policy_parameter_report(const Json& config) {
   PolicyRunConfig run = policy_run_config_from_json(config, "config");
   run.model.backbone_weights.clear();  // the counts do not depend on the values
   const models::Act net(run.model);

@@ -9,6 +9,7 @@
 
 #include "core/config.h"
 #include "models/act_options.h"
+#include "models/parameter_report.h"
 
 namespace craft::policy {
 
@@ -169,6 +170,6 @@ Json to_json(const PolicyRunConfig& config);
 
 /// {"num_params": trainable count, "modules": {name: count}} of the config's network (built
 /// on the CPU with random weights). act_reference.json gives 51,614,095.
-Json policy_parameter_report(const Json& config);
+ParameterReport policy_parameter_report(const Json& config);
 
 }  // namespace craft::policy

@@ -398,16 +398,24 @@ EstimatedAffordance estimate_affordance_states(const std::string& run_dir,
   return out;
 }
 
-Json estimator_parameter_report(const Json& config, const std::string& source) {
+EstimatorParameterReport estimator_parameter_report(const Json& config, const std::string& source) {
   const EstimatorConfig c = estimator_config_from_json(config, source);
-  const double rate_hz = c.signals.tactile_rate_hz > 0 ? c.signals.tactile_rate_hz : 1000.0;
-  const auto shape = estimator_sample_shape(c.signals, rate_hz, estimator_input_for(c.model));
-  const EstimatorNet net = make_estimator_net(c.model, shape);
-  Json report = parameter_report(*net.module);
-  report["model"] = enum_name(c.model.type);
-  report["input_shape"] = shape;
-  report["assumed_tactile_rate_hz"] = rate_hz;
+  EstimatorParameterReport report;
+  report.assumed_tactile_rate_hz =
+      c.signals.tactile_rate_hz > 0 ? c.signals.tactile_rate_hz : 1000.0;
+  report.input_shape = estimator_sample_shape(c.signals, report.assumed_tactile_rate_hz,
+                                              estimator_input_for(c.model));
+  report.parameters = parameter_report(*make_estimator_net(c.model, report.input_shape).module);
+  report.model = enum_name(c.model.type);
   return report;
+}
+
+Json to_json(const EstimatorParameterReport& report) {
+  Json j = to_json(report.parameters);
+  j["model"] = report.model;
+  j["input_shape"] = report.input_shape;
+  j["assumed_tactile_rate_hz"] = report.assumed_tactile_rate_hz;
+  return j;
 }
 
 }  // namespace craft

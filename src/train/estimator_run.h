@@ -11,6 +11,7 @@
 #include "core/config.h"
 #include "domain/episode.h"
 #include "estimator/online_filter.h"
+#include "models/parameter_report.h"
 #include "train/classification.h"
 #include "train/run_folder.h"
 
@@ -79,8 +80,19 @@ EstimatedAffordance estimate_affordance_states(const std::string& run_dir,
                                                const std::vector<std::string>& episode_paths,
                                                const Json& filter_overrides, bool progress = true);
 
-/// {"num_params", "modules": {...}, "model", "input_shape", "assumed_tactile_rate_hz"} of an
-/// estimator config (signals.tactile_rate_hz, else 1000 Hz, sizes the seq_mlp input).
-Json estimator_parameter_report(const Json& config, const std::string& source = "");
+/// An estimator config's network: its parameter counts and the input they were counted for.
+struct EstimatorParameterReport {
+  ParameterReport parameters;
+  std::string model;                 ///< "cwt_cnn" or "seq_mlp"
+  std::vector<int64_t> input_shape;  ///< one window, [C, H, W] or [C, T]
+  /// signals.tactile_rate_hz, else 1000 Hz: the rate that sizes the seq_mlp input.
+  double assumed_tactile_rate_hz = 0.0;
+};
+/// {"num_params", "modules": {...}, "model", "input_shape", "assumed_tactile_rate_hz"}.
+Json to_json(const EstimatorParameterReport& report);
+
+/// The network an estimator config describes, counted.
+EstimatorParameterReport estimator_parameter_report(const Json& config,
+                                                    const std::string& source = "");
 
 }  // namespace craft

@@ -37,24 +37,28 @@ TEST(PolicyConfigs, ParseAndActReferenceHasActsParameterCount) {
     const Json again = policy::to_json(run);
     EXPECT_EQ(policy::to_json(policy::policy_run_config_from_json(again, name)), again);
   }
-  const Json report = policy::policy_parameter_report(load_config(dir + "act_reference.json", {}));
-  EXPECT_EQ(report.at("num_params").get<int64_t>(), 51614095);
-  EXPECT_EQ(report.at("modules").at("backbone").get<int64_t>(), 11166912);
-  EXPECT_EQ(report.at("modules").at("transformer").get<int64_t>(), 22718592);
-  EXPECT_EQ(report.at("modules").at("encoder").get<int64_t>(), 17332736);
+  const ParameterReport report =
+      policy::policy_parameter_report(load_config(dir + "act_reference.json", {}));
+  EXPECT_EQ(report.num_params, 51614095);
+  EXPECT_EQ(report.modules.at("backbone"), 11166912);
+  EXPECT_EQ(report.modules.at("transformer"), 22718592);
+  EXPECT_EQ(report.modules.at("encoder"), 17332736);
 }
 
 TEST(EstimatorConfigs, HaveThePaperSizes) {
   const std::string dir = kConfigs;
-  const Json cnn = estimator_parameter_report(load_json_file(dir + "estimator_cwt_cnn.json"));
-  EXPECT_NEAR(cnn.at("num_params").get<double>(), 245e3, 24.5e3) << cnn.dump();
-  EXPECT_EQ(cnn.at("input_shape"), Json({16, 32, 16}));
+  const EstimatorParameterReport cnn =
+      estimator_parameter_report(load_json_file(dir + "estimator_cwt_cnn.json"));
+  EXPECT_NEAR(static_cast<double>(cnn.parameters.num_params), 245e3, 24.5e3) << to_json(cnn).dump();
+  EXPECT_EQ(cnn.input_shape, (std::vector<int64_t>{16, 32, 16}));
   int64_t sum = 0;
-  for (const auto& [name, count] : cnn.at("modules").items()) sum += count.get<int64_t>();
-  EXPECT_EQ(sum, cnn.at("num_params").get<int64_t>());
-  const Json mlp = estimator_parameter_report(load_json_file(dir + "estimator_seq_mlp.json"));
-  EXPECT_NEAR(mlp.at("num_params").get<double>(), 2.1e6, 0.21e6) << mlp.dump();
-  EXPECT_EQ(mlp.at("input_shape"), Json({4, 1024}));
+  for (const auto& [name, count] : cnn.parameters.modules) sum += count;
+  EXPECT_EQ(sum, cnn.parameters.num_params);
+  const EstimatorParameterReport mlp =
+      estimator_parameter_report(load_json_file(dir + "estimator_seq_mlp.json"));
+  EXPECT_NEAR(static_cast<double>(mlp.parameters.num_params), 2.1e6, 0.21e6) << to_json(mlp).dump();
+  EXPECT_EQ(mlp.input_shape, (std::vector<int64_t>{4, 1024}));
+  EXPECT_EQ(to_json(mlp).at("model"), "seq_mlp");
 }
 
 TEST(SimConfigs, LoadWithThePublishedPlant) {

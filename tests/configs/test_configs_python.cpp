@@ -19,7 +19,7 @@ TEST(ConfigsPython, ParameterCountsAgreeWithThePythonReference) {
   const std::string script = std::string(CRAFT_SOURCE_DIR) + "/tests/reference/act_reference.py";
   for (const char* name : {"act_reference.json", "cact_sa_ra_cpu.json"}) {
     SCOPED_TRACE(name);
-    const Json report = policy::policy_parameter_report(load_config(configs + name, {}));
+    const Json report = to_json(policy::policy_parameter_report(load_config(configs + name, {})));
     const auto r = test::run_command(std::string(CRAFT_TEST_PYTHON) + " " + script +
                                      " count --config " + configs + name);
     ASSERT_EQ(r.exit_code, 0) << r.out << r.err;
