@@ -22,7 +22,8 @@ void BM_SimScriptedEpisode(benchmark::State& state) {
   for (auto _ : state) {
     const TorqueCondition condition =
         index % 2 == 0 ? TorqueCondition::kSufficient : TorqueCondition::kInsufficient;
-    const DemoRecord rec = run_scripted_episode(sim, derive_seed(1, index++), condition, nullptr);
+    const ScriptedEpisodeRecord rec =
+        run_scripted_episode(sim, derive_seed(1, index++), condition, nullptr);
     simulated_s += rec.duration_s;
     benchmark::DoNotOptimize(rec.success);
   }

@@ -46,7 +46,7 @@ std::string mujoco_version() {
          std::to_string(v % 10);
 }
 
-Json to_json(const DemoRecord& r) {
+Json to_json(const ScriptedEpisodeRecord& r) {
   Json j{{"index", r.index},
          {"success", r.success},
          {"screw_out", r.screw_out},
@@ -85,15 +85,15 @@ Episode sim_episode_header(const SimConfig& config, TorqueCondition condition) {
   return ep;
 }
 
-DemoRecord run_scripted_episode(UnscrewSim& sim, uint64_t seed, TorqueCondition condition,
-                                Episode* episode) {
+ScriptedEpisodeRecord run_scripted_episode(UnscrewSim& sim, uint64_t seed,
+                                           TorqueCondition condition, Episode* episode) {
   const SimConfig& cfg = sim.config();
   const int64_t steps = cfg.episode_steps(condition);
-  const bool retry = cfg.demo.retry && condition == TorqueCondition::kInsufficient;
+  const bool retry = cfg.demonstrations.retry && condition == TorqueCondition::kInsufficient;
   double safe_since_s = -1.0;
   const Observation* obs = &sim.reset(seed, condition);
   ScriptedExpert expert(sim, derive_seed(seed, 7));
-  DemoRecord rec;
+  ScriptedEpisodeRecord rec;
   rec.randomization = sim.randomization();
   if (episode) {
     Episode& ep = *episode;
@@ -115,7 +115,7 @@ DemoRecord run_scripted_episode(UnscrewSim& sim, uint64_t seed, TorqueCondition 
     // safe pose for the reset delay (as the closed loop's operator does after a recovery).
     if (retry && rec.torque_reset_s < 0.0 && expert.holding_safe_pose(obs->t_s)) {
       if (safe_since_s < 0.0) safe_since_s = obs->t_s;
-      if (obs->t_s - safe_since_s >= cfg.demo.reset_delay_s) {
+      if (obs->t_s - safe_since_s >= cfg.demonstrations.reset_delay_s) {
         sim.set_torque_condition(TorqueCondition::kSufficient);
         expert.restart(sim);
         rec.torque_reset_s = obs->t_s;
@@ -171,7 +171,7 @@ GenerateSummary generate_dataset(const SimConfig& config, const GenerateOptions&
                [&](UnscrewSim& sim, int, int64_t i) {
                  Episode episode;
                  const TorqueCondition condition = condition_for_episode(options.torque, i);
-                 DemoRecord rec = run_scripted_episode(
+                 ScriptedEpisodeRecord rec = run_scripted_episode(
                      sim, derive_seed(options.seed, static_cast<uint64_t>(i)), condition, &episode);
                  rec.index = i;
                  rec.file = episode_name(i);
@@ -243,7 +243,7 @@ ScriptedRolloutSummary run_scripted_rollouts(const SimConfig& config,
   Progress progress("rollout", options.rollouts, "rollout", options.progress);
   run_parallel(
       config, options.rollouts, options.workers, progress, [&](UnscrewSim& sim, int, int64_t i) {
-        DemoRecord rec = run_scripted_episode(
+        ScriptedEpisodeRecord rec = run_scripted_episode(
             sim, derive_seed(options.seed, static_cast<uint64_t>(i)), options.torque, nullptr);
         rec.index = i;
         summary.records[static_cast<size_t>(i)] = rec;

@@ -15,7 +15,7 @@
 namespace craft::sim {
 
 /// The outcome of one scripted episode.
-struct DemoRecord {
+struct ScriptedEpisodeRecord {
   int64_t index = 0;
   std::string file;  ///< episode file name (generation only)
   EpisodeRandomization randomization;
@@ -27,7 +27,7 @@ struct DemoRecord {
   double torque_reset_s = -1.0;  ///< when the operator reset the torque (retry); -1: never
   std::array<int64_t, kNumAffordances> label_counts{};
 };
-Json to_json(const DemoRecord& record);
+Json to_json(const ScriptedEpisodeRecord& record);
 
 /// An episode holding only what every simulator recording shares: the root attributes
 /// (sim, rates, torque condition, task) and the default tactile layout.
@@ -36,9 +36,9 @@ Episode sim_episode_header(const SimConfig& config, TorqueCondition condition);
 /// Runs the scripted expert for one episode of config.episode_steps(condition). With `episode` it
 /// also fills the recording (qpos, qvel, action, images, tactile with timestamps and layout,
 /// labels). The recorded action is the expert's command; the plant gets its executed() action
-/// (the two differ only with config.demo.perturbation_mm).
-DemoRecord run_scripted_episode(UnscrewSim& sim, uint64_t seed, TorqueCondition condition,
-                                Episode* episode);
+/// (the two differ only with config.demonstrations.perturbation_mm).
+ScriptedEpisodeRecord run_scripted_episode(UnscrewSim& sim, uint64_t seed,
+                                           TorqueCondition condition, Episode* episode);
 
 /// "sufficient", "insufficient" or "both" (alternating, starting with sufficient).
 TorqueCondition condition_for_episode(const std::string& torque, int64_t index);
@@ -55,7 +55,7 @@ struct GenerateOptions {
 };
 
 struct GenerateSummary {
-  std::vector<DemoRecord> records;
+  std::vector<ScriptedEpisodeRecord> records;
   double wall_s = 0.0;
   double simulated_s = 0.0;
   int64_t bytes_on_disk = 0;
@@ -82,7 +82,7 @@ struct ScriptedRolloutSummary {
   double success_rate = 0.0;
   double screw_out_rate = 0.0;
   SimConfig config;
-  std::vector<DemoRecord> records;  ///< one per rollout
+  std::vector<ScriptedEpisodeRecord> records;  ///< one per rollout
 };
 Json to_json(const ScriptedRolloutSummary& summary);
 

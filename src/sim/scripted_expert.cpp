@@ -61,12 +61,12 @@ ScriptedExpert::ScriptedExpert(const UnscrewSim& sim, uint64_t seed, ExpertMode 
     q_right_[j] = home[8 + j];
   }
   if (mode == ExpertMode::kDemonstration) {
-    perturbation_m_ = 1e-3 * sim.config().demo.perturbation_mm;
-    drive_perturbation_m_ = 1e-3 * sim.config().demo.drive_perturbation_mm;
-    perturbation_tau_s_ = sim.config().demo.perturbation_tau_s;
-    release_dwell_s_ = sim.config().demo.release_dwell_s;
-    grasp_settle_s_ = sim.config().demo.grasp_settle_s;
-    grasp_offset_m_ = 1e-3 * sim.config().demo.grasp_offset_mm;
+    perturbation_m_ = 1e-3 * sim.config().demonstrations.perturbation_mm;
+    drive_perturbation_m_ = 1e-3 * sim.config().demonstrations.drive_perturbation_mm;
+    perturbation_tau_s_ = sim.config().demonstrations.perturbation_tau_s;
+    release_dwell_s_ = sim.config().demonstrations.release_dwell_s;
+    grasp_settle_s_ = sim.config().demonstrations.grasp_settle_s;
+    grasp_offset_m_ = 1e-3 * sim.config().demonstrations.grasp_offset_mm;
   }
   perturbation_rng_.seed(derive_seed(seed, 3));
   q_left_executed_ = q_left_;

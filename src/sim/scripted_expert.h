@@ -42,7 +42,7 @@ class ScriptedExpert {
   /// which demonstrations record.
   Action act(const UnscrewSim& sim);
   /// The action to apply after act(): act()'s command plus the demonstration perturbation
-  /// (sim.demo.perturbation_mm; none in closed loop).
+  /// (sim.demonstrations.perturbation_mm; none in closed loop).
   const Action& executed() const { return executed_; }
   /// The left arm has reached the safe pose and holds there (insufficient demonstrations).
   bool holding_safe_pose(double t_s) const { return left_phase_ == "safe" && left_.done(t_s); }
@@ -72,7 +72,7 @@ class ScriptedExpert {
                       const std::array<double, 3>& head);
   Pose right_target_at(double t_s, double dt_s, const std::array<double, 3>& head);
 
-  /// Sets executed_ to act()'s command with the arms' targets offset (DemoConfig).
+  /// Sets executed_ to act()'s command with the arms' targets offset (DemonstrationConfig).
   void perturb(const UnscrewSim& sim, double t_s, double dt_s, Pose left_target, Pose right_target);
 
   ExpertMode mode_ = ExpertMode::kDemonstration;
@@ -94,9 +94,12 @@ class ScriptedExpert {
   double max_drive_s_ = 8.0;
   double drive_start_s_ = 0.0;  ///< the engage's start: the drive's time limit counts from here
   double released_at_s_ = -1.0;
-  double release_dwell_s_ = 0.1;  ///< closed loop: 0.1 s; demonstrations: sim.demo.release_dwell_s
-  double grasp_settle_s_ = 0.0;   ///< closed loop: 0; demonstrations: sim.demo.grasp_settle_s
-  double grasp_offset_m_ = 0.0;   ///< closed loop: 0; demonstrations: sim.demo.grasp_offset_mm
+  double release_dwell_s_ =
+      0.1;  ///< closed loop: 0.1 s; demonstrations: sim.demonstrations.release_dwell_s
+  double grasp_settle_s_ =
+      0.0;  ///< closed loop: 0; demonstrations: sim.demonstrations.grasp_settle_s
+  double grasp_offset_m_ =
+      0.0;  ///< closed loop: 0; demonstrations: sim.demonstrations.grasp_offset_mm
   double slip_at_drive_start_s_ = 0.0;
   std::array<double, 3> grasp_{};
   double perturbation_m_ = 0.0;

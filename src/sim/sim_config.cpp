@@ -53,9 +53,9 @@ int SimConfig::substeps() const {
 }
 
 int64_t SimConfig::episode_steps(TorqueCondition condition) const {
-  const bool retries = demo.retry && condition == TorqueCondition::kInsufficient;
+  const bool retries = demonstrations.retry && condition == TorqueCondition::kInsufficient;
   return static_cast<int64_t>(
-      std::lround((retries ? demo.retry_episode_s : episode_s) * control_rate_hz));
+      std::lround((retries ? demonstrations.retry_episode_s : episode_s) * control_rate_hz));
 }
 
 std::string SimConfig::scene_path() const {
@@ -110,19 +110,23 @@ void SimConfig::validate(const std::string& source) const {
   demand_range(source, "sim.friction_scale", friction_scale, 0.1);
   demand_range(source, "sim.slip_span_s", slip_span_s, 0.2);
   demand_within(source, "sim.screw_jitter_mm", screw_jitter_mm, 0.0, 5.0, "0..5");
-  demand_within(source, "sim.demo.perturbation_mm", demo.perturbation_mm, 0.0, 10.0, "0..10");
-  demand_positive(source, "sim.demo.perturbation_tau_s", demo.perturbation_tau_s);
-  demand_within(source, "sim.demo.drive_perturbation_mm", demo.drive_perturbation_mm, 0.0, 1.5,
-                "0..1.5 (the seat's radius)");
-  if (demo.reset_delay_s < 0) {
-    config_value_error(source, "sim.demo.reset_delay_s", ">= 0",
-                       std::to_string(demo.reset_delay_s));
+  demand_within(source, "sim.demonstrations.perturbation_mm", demonstrations.perturbation_mm, 0.0,
+                10.0, "0..10");
+  demand_positive(source, "sim.demonstrations.perturbation_tau_s",
+                  demonstrations.perturbation_tau_s);
+  demand_within(source, "sim.demonstrations.drive_perturbation_mm",
+                demonstrations.drive_perturbation_mm, 0.0, 1.5, "0..1.5 (the seat's radius)");
+  if (demonstrations.reset_delay_s < 0) {
+    config_value_error(source, "sim.demonstrations.reset_delay_s", ">= 0",
+                       std::to_string(demonstrations.reset_delay_s));
   }
-  demand_positive(source, "sim.demo.retry_episode_s", demo.retry_episode_s);
-  demand_within(source, "sim.demo.release_dwell_s", demo.release_dwell_s, 0.0, 5.0, "0..5 s");
-  demand_within(source, "sim.demo.grasp_settle_s", demo.grasp_settle_s, 0.0, 2.0, "0..2 s");
-  demand_within(source, "sim.demo.grasp_offset_mm", demo.grasp_offset_mm, -8.0, 8.0,
-                "-8..8 mm (the head's radius)");
+  demand_positive(source, "sim.demonstrations.retry_episode_s", demonstrations.retry_episode_s);
+  demand_within(source, "sim.demonstrations.release_dwell_s", demonstrations.release_dwell_s, 0.0,
+                5.0, "0..5 s");
+  demand_within(source, "sim.demonstrations.grasp_settle_s", demonstrations.grasp_settle_s, 0.0,
+                2.0, "0..2 s");
+  demand_within(source, "sim.demonstrations.grasp_offset_mm", demonstrations.grasp_offset_mm, -8.0,
+                8.0, "-8..8 mm (the head's radius)");
   demand_within(source, "sim.tactile.rate_hz", tactile.rate_hz, 400.0, 20000.0,
                 "400..20000 Hz (>= 400 Hz is required)");
   demand_range(source, "sim.tactile.baseline_ut", tactile.baseline_ut, 0.0);

@@ -56,7 +56,7 @@ struct TactileConfig {
 };
 
 /// How the scripted expert records demonstrations (craft generate).
-struct DemoConfig {
+struct DemonstrationConfig {
   /// DART-style noise (Laskey et al. 2017): while an arm approaches its target, the executed
   /// Cartesian target wanders by an Ornstein-Uhlenbeck offset of this standard deviation per
   /// horizontal axis, and the recorded action is the expert's command from the perturbed state.
@@ -147,7 +147,7 @@ struct SimConfig {
   double texture_jitter = 0.08;   ///< relative jitter of table / fixture colours
 
   TactileConfig tactile;
-  DemoConfig demo;
+  DemonstrationConfig demonstrations;
 
   template <class V>
   void fields(V& v) {
@@ -177,7 +177,7 @@ struct SimConfig {
     v("lighting_jitter", lighting_jitter);
     v("texture_jitter", texture_jitter);
     v("tactile", tactile);
-    v("demo", demo);
+    v("demonstrations", demonstrations);
   }
   /// Error "<source>: sim.<field>: expected ..., found ..." for the first bad field.
   void validate(const std::string& source = "") const;

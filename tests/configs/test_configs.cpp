@@ -90,12 +90,12 @@ TEST(Fig3Configs, ThePlantIsTheDefaultWithTheFixtureAndDemonstrationSettings) {
   const sim::SimConfig rollouts = sim::load_sim_config(kConfigs + "fig3/rollouts.json");
   sim::SimConfig expected;
   expected.screw_jitter_mm = 1.0;
-  expected.demo.perturbation_mm = 2.0;
-  expected.demo.retry = true;
+  expected.demonstrations.perturbation_mm = 2.0;
+  expected.demonstrations.retry = true;
   EXPECT_EQ(sim::to_json(rollouts), sim::to_json(expected));
   const sim::SimConfig demos = sim::load_sim_config(kConfigs + "fig3/demonstrations.json");
-  expected.demo.drive_perturbation_mm = 0.5;
-  expected.demo.grasp_settle_s = 0.3;
+  expected.demonstrations.drive_perturbation_mm = 0.5;
+  expected.demonstrations.grasp_settle_s = 0.3;
   EXPECT_EQ(sim::to_json(demos), sim::to_json(expected));
 }
 

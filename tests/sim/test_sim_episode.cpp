@@ -51,7 +51,7 @@ std::vector<int> label_runs(const std::vector<uint8_t>& labels, size_t min_run) 
 TEST(SimEpisode, LabelSequenceFollowsTheContactState) {
   UnscrewSim sim(fast_config(7.5));
   Episode ep;
-  const DemoRecord good =
+  const ScriptedEpisodeRecord good =
       run_scripted_episode(sim, derive_seed(11, 0), TorqueCondition::kSufficient, &ep);
   // No-contact, then turning; a brief loss of seat (cam-out, re-centring) may split the turning.
   const std::vector<int> runs = label_runs(ep.labels, 3);
@@ -66,7 +66,7 @@ TEST(SimEpisode, LabelSequenceFollowsTheContactState) {
   EXPECT_TRUE(validate_episode(ep).empty());
   EXPECT_EQ(ep.num_tactile_samples(), static_cast<int64_t>(7.5 * 1000) - 20 + 1);
 
-  const DemoRecord bad =
+  const ScriptedEpisodeRecord bad =
       run_scripted_episode(sim, derive_seed(11, 1), TorqueCondition::kInsufficient, &ep);
   EXPECT_EQ(label_runs(ep.labels, 3), (std::vector<int>{0, 2, 0}));
   EXPECT_EQ(bad.label_counts[1], 0);
@@ -83,11 +83,11 @@ TEST(SimEpisode, FailureLabelsOnlyWhereTheTorqueIsInsufficient) {
   UnscrewSim sim(fast_config(7.5));
   Episode ep;
   for (uint64_t i = 0; i < 4; ++i) {
-    const DemoRecord good =
+    const ScriptedEpisodeRecord good =
         run_scripted_episode(sim, derive_seed(23, 2 * i), TorqueCondition::kSufficient, &ep);
     EXPECT_EQ(good.label_counts[2], 0) << "sufficient episode " << i;
     EXPECT_GT(good.label_counts[1], 40) << "sufficient episode " << i;
-    const DemoRecord bad =
+    const ScriptedEpisodeRecord bad =
         run_scripted_episode(sim, derive_seed(23, 2 * i + 1), TorqueCondition::kInsufficient, &ep);
     EXPECT_EQ(bad.label_counts[1], 0) << "insufficient episode " << i;
     EXPECT_GE(bad.label_counts[2], 50) << "insufficient episode " << i;  // >= 1 s of slipping
@@ -97,11 +97,11 @@ TEST(SimEpisode, FailureLabelsOnlyWhereTheTorqueIsInsufficient) {
 TEST(SimEpisode, SufficientDemosSucceedInsufficientOnesFail) {
   UnscrewSim sim(fast_config(15.0));
   for (uint64_t i = 0; i < 2; ++i) {
-    const DemoRecord ok =
+    const ScriptedEpisodeRecord ok =
         run_scripted_episode(sim, derive_seed(3, 2 * i), TorqueCondition::kSufficient, nullptr);
     EXPECT_TRUE(ok.success) << "seed index " << 2 * i;
-    const DemoRecord fail = run_scripted_episode(sim, derive_seed(3, 2 * i + 1),
-                                                 TorqueCondition::kInsufficient, nullptr);
+    const ScriptedEpisodeRecord fail = run_scripted_episode(
+        sim, derive_seed(3, 2 * i + 1), TorqueCondition::kInsufficient, nullptr);
     EXPECT_FALSE(fail.screw_out);
     EXPECT_FALSE(fail.success);
   }
@@ -113,10 +113,10 @@ TEST(SimEpisode, DemosWorkWithTheRecess) {
   SimConfig c = fast_config(15.0);
   c.screw_recess = true;
   UnscrewSim sim(c);
-  const DemoRecord ok =
+  const ScriptedEpisodeRecord ok =
       run_scripted_episode(sim, derive_seed(3, 0), TorqueCondition::kSufficient, nullptr);
   EXPECT_TRUE(ok.success);
-  const DemoRecord fail =
+  const ScriptedEpisodeRecord fail =
       run_scripted_episode(sim, derive_seed(3, 1), TorqueCondition::kInsufficient, nullptr);
   EXPECT_FALSE(fail.screw_out);
   EXPECT_GT(sim.truth().clutch_slip_s, 1.0);
@@ -133,10 +133,10 @@ double left_arm_gap(const NdArray<float>& a, const NdArray<float>& b, int64_t fr
 
 /// One sufficient-torque demonstration of the same seed under the default demo settings and
 /// under `changed` (applied to a copy), both checked to succeed: {default, changed}.
-std::pair<Episode, Episode> demo_pair(const std::function<void(DemoConfig&)>& changed,
+std::pair<Episode, Episode> demo_pair(const std::function<void(DemonstrationConfig&)>& changed,
                                       SimConfig base_config = fast_config(15.0)) {
   SimConfig changed_config = base_config;
-  changed(changed_config.demo);
+  changed(changed_config.demonstrations);
   UnscrewSim base_sim(base_config);
   UnscrewSim changed_sim(changed_config);
   std::pair<Episode, Episode> episodes;
@@ -161,16 +161,19 @@ int64_t first_left_arm_difference(const NdArray<float>& a, const NdArray<float>&
 // DART-style demonstrations: the plant follows a perturbed command while the recording keeps the
 // expert's correction, and the final descent runs clean so that the demonstration still succeeds.
 TEST(SimEpisode, PerturbedDemosRecordTheCorrectionAndStillSucceed) {
-  const auto [clean, noisy] = demo_pair([](DemoConfig& demo) { demo.perturbation_mm = 2.0; });
+  const auto [clean, noisy] =
+      demo_pair([](DemonstrationConfig& demo) { demo.perturbation_mm = 2.0; });
   // During the approach (0.2-1.4 s) both record the same command, while the perturbed arm
   // strays by about 2 mm at half a metre's reach (4 mrad).
   EXPECT_LT(left_arm_gap(noisy.action, clean.action, 10, 70), 1e-4);
   EXPECT_GT(left_arm_gap(noisy.qpos, clean.qpos, 10, 70), 1e-3);
 }
 
-// demo.drive_perturbation_mm: the same noise during the drive, and the screw still comes out.
+// demonstrations.drive_perturbation_mm: the same noise during the drive, and the screw still comes
+// out.
 TEST(SimEpisode, DrivePerturbationMovesTheSeatedBitAndStillSucceeds) {
-  const auto [clean, noisy] = demo_pair([](DemoConfig& demo) { demo.drive_perturbation_mm = 0.5; });
+  const auto [clean, noisy] =
+      demo_pair([](DemonstrationConfig& demo) { demo.drive_perturbation_mm = 0.5; });
   // Identical through the approach, the align and the engage (at least 2.5 s), then apart.
   const int64_t split = first_left_arm_difference(noisy.qpos, clean.qpos, 1e-7);
   EXPECT_GE(split, 125);
@@ -178,9 +181,11 @@ TEST(SimEpisode, DrivePerturbationMovesTheSeatedBitAndStillSucceeds) {
   EXPECT_GT(left_arm_gap(noisy.qpos, clean.qpos, split, split + 50), 1e-4);
 }
 
-// demo.release_dwell_s: the bit stays on the loose screw that much longer before the lift.
+// demonstrations.release_dwell_s: the bit stays on the loose screw that much longer before the
+// lift.
 TEST(SimEpisode, ReleaseDwellDelaysTheLift) {
-  const auto [short_ep, long_ep] = demo_pair([](DemoConfig& demo) { demo.release_dwell_s = 0.5; });
+  const auto [short_ep, long_ep] =
+      demo_pair([](DemonstrationConfig& demo) { demo.release_dwell_s = 0.5; });
   // Identical until the default dwell ends and the short one lifts.
   const int64_t split = first_left_arm_difference(short_ep.action, long_ep.action, 1e-6);
   ASSERT_GT(split, 50);
@@ -200,8 +205,8 @@ TEST(SimEpisode, ReleaseDwellDelaysTheLift) {
   EXPECT_LT(drift(long_ep.action), drift(short_ep.action) / 3.0);
 }
 
-// demo.grasp_settle_s: the right fingers close that much later, with the arm held still over
-// the head in between, and the screw still reaches the tray.
+// demonstrations.grasp_settle_s: the right fingers close that much later, with the arm held still
+// over the head in between, and the screw still reaches the tray.
 TEST(SimEpisode, GraspSettleDelaysTheClose) {
   // On the flat head and the soft grip, the plant the right arm's tracking below was measured
   // on (on the default plant it differs by 1.1e-4 rad as the fingers start to close).
@@ -209,7 +214,7 @@ TEST(SimEpisode, GraspSettleDelaysTheClose) {
   soft.screw_recess = false;
   soft.firm_grip = false;
   const auto [quick, settled] =
-      demo_pair([](DemoConfig& demo) { demo.grasp_settle_s = 0.3; }, soft);
+      demo_pair([](DemonstrationConfig& demo) { demo.grasp_settle_s = 0.3; }, soft);
   // The first step at which the right fingers are commanded to close.
   const auto close_step = [](const NdArray<float>& a) {
     int64_t k = 0;
@@ -261,7 +266,7 @@ CarryOutcome carry(bool firm_grip, double grasp_offset_mm, uint64_t seed) {
   SimConfig c = fast_config(15.0);
   c.screw_recess = true;
   c.firm_grip = firm_grip;
-  c.demo.grasp_offset_mm = grasp_offset_mm;
+  c.demonstrations.grasp_offset_mm = grasp_offset_mm;
   UnscrewSim sim(c);
   sim.reset(seed, TorqueCondition::kSufficient);
   ScriptedExpert expert(sim, derive_seed(seed, 7));
@@ -286,8 +291,8 @@ CarryOutcome carry(bool firm_grip, double grasp_offset_mm, uint64_t seed) {
 
 // sim.firm_grip: with MuJoCo's default impedance the squeezed 10 g screw creeps down through the
 // pads during the carry (measured 2.7-3.0 mm over the 1.4 s transport, against 0.7 mm with the
-// firm grip), and a close 6 mm off the axis (demo.grasp_offset_mm) lets it slip out below them.
-// With the firm grip the same closes carry it to the tray.
+// firm grip), and a close 6 mm off the axis (demonstrations.grasp_offset_mm) lets it slip out below
+// them. With the firm grip the same closes carry it to the tray.
 TEST(SimEpisode, FirmGripHoldsTheScrewThroughTheCarry) {
   for (uint64_t i = 0; i < 2; ++i) {
     const uint64_t seed = derive_seed(100, i);
@@ -314,14 +319,15 @@ TEST(SimEpisode, FirmGripHoldsTheScrewThroughTheCarry) {
 // second attempt that takes the screw out, all in one recording.
 TEST(SimEpisode, InsufficientDemosRetryAfterTheTorqueReset) {
   SimConfig config = fast_config(15.0);
-  config.demo.retry = true;
+  config.demonstrations.retry = true;
   UnscrewSim sim(config);
   Episode ep;
-  const DemoRecord rec =
+  const ScriptedEpisodeRecord rec =
       run_scripted_episode(sim, derive_seed(3, 1), TorqueCondition::kInsufficient, &ep);
   EXPECT_EQ(static_cast<int64_t>(ep.t.size()),
             config.episode_steps(TorqueCondition::kInsufficient));
-  EXPECT_EQ(static_cast<int64_t>(ep.t.size()), std::lround(config.demo.retry_episode_s * 50.0));
+  EXPECT_EQ(static_cast<int64_t>(ep.t.size()),
+            std::lround(config.demonstrations.retry_episode_s * 50.0));
   ASSERT_GT(rec.torque_reset_s, 0.0);
   EXPECT_EQ(ep.torque_condition, "insufficient");
   const auto reset_step = static_cast<size_t>(std::lround(rec.torque_reset_s * 50.0));
@@ -333,7 +339,7 @@ TEST(SimEpisode, InsufficientDemosRetryAfterTheTorqueReset) {
   EXPECT_TRUE(rec.success);
   EXPECT_TRUE(validate_episode(ep).empty());
   // Sufficient demonstrations keep their length and never retry.
-  const DemoRecord good =
+  const ScriptedEpisodeRecord good =
       run_scripted_episode(sim, derive_seed(3, 0), TorqueCondition::kSufficient, &ep);
   EXPECT_EQ(static_cast<int64_t>(ep.t.size()), config.episode_steps());
   EXPECT_LT(good.torque_reset_s, 0.0);

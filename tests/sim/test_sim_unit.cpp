@@ -29,7 +29,7 @@ TEST(SimConfig, JsonRoundTripAndValidation) {
   c.tactile.rate_hz = 800.0;
   c.firm_grip = false;  // both options off: the flat head and the soft grip
   c.screw_recess = false;
-  c.demo.grasp_offset_mm = 3.0;
+  c.demonstrations.grasp_offset_mm = 3.0;
   const Json j = to_json(c);
   const SimConfig back = sim_config_from_json(JsonFields(j, "sim"));
   EXPECT_EQ(to_json(back), j);
@@ -51,31 +51,33 @@ TEST(SimConfig, JsonRoundTripAndValidation) {
     return "";
   };
   Json demo_typo = j;
-  demo_typo["demo"]["perturbation"] = 2.0;
+  demo_typo["demonstrations"]["perturbation"] = 2.0;
   EXPECT_NE(error_of(demo_typo).find("perturbation"), std::string::npos) << error_of(demo_typo);
   Json demo_bad = j;
-  demo_bad["demo"]["perturbation_mm"] = -1.0;
-  EXPECT_NE(error_of(demo_bad).find("sim.demo.perturbation_mm"), std::string::npos)
+  demo_bad["demonstrations"]["perturbation_mm"] = -1.0;
+  EXPECT_NE(error_of(demo_bad).find("sim.demonstrations.perturbation_mm"), std::string::npos)
       << error_of(demo_bad);
   Json drive_bad = j;
-  drive_bad["demo"]["drive_perturbation_mm"] = 2.0;
-  EXPECT_NE(error_of(drive_bad).find("sim.demo.drive_perturbation_mm: expected 0..1.5"),
+  drive_bad["demonstrations"]["drive_perturbation_mm"] = 2.0;
+  EXPECT_NE(error_of(drive_bad).find("sim.demonstrations.drive_perturbation_mm: expected 0..1.5"),
             std::string::npos)
       << error_of(drive_bad);
   Json dwell_bad = j;
-  dwell_bad["demo"]["release_dwell_s"] = -0.1;
-  EXPECT_NE(error_of(dwell_bad).find("sim.demo.release_dwell_s: expected 0..5 s"),
+  dwell_bad["demonstrations"]["release_dwell_s"] = -0.1;
+  EXPECT_NE(error_of(dwell_bad).find("sim.demonstrations.release_dwell_s: expected 0..5 s"),
             std::string::npos)
       << error_of(dwell_bad);
   Json settle_bad = j;
-  settle_bad["demo"]["grasp_settle_s"] = 3.0;
-  EXPECT_NE(error_of(settle_bad).find("sim.demo.grasp_settle_s: expected 0..2 s, found 3"),
-            std::string::npos)
+  settle_bad["demonstrations"]["grasp_settle_s"] = 3.0;
+  EXPECT_NE(
+      error_of(settle_bad).find("sim.demonstrations.grasp_settle_s: expected 0..2 s, found 3"),
+      std::string::npos)
       << error_of(settle_bad);
   Json offset_bad = j;
-  offset_bad["demo"]["grasp_offset_mm"] = -9.0;
+  offset_bad["demonstrations"]["grasp_offset_mm"] = -9.0;
   EXPECT_NE(error_of(offset_bad)
-                .find("sim.demo.grasp_offset_mm: expected -8..8 mm (the head's radius), found -9"),
+                .find("sim.demonstrations.grasp_offset_mm: expected -8..8 mm (the head's radius), "
+                      "found -9"),
             std::string::npos)
       << error_of(offset_bad);
 }
