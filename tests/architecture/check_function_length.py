@@ -68,22 +68,22 @@ def check(root):
 
 def selftest():
     """The checker passes a tree at the limit and names the file and line of one past it."""
-    def tree(body_lines, signature):
-        root = tempfile.mkdtemp(prefix="craft-fnlen-")
-        os.makedirs(os.path.join(root, "src", "core"))
-        body = "".join("  x += %d;\n" % k for k in range(body_lines))
-        with open(os.path.join(root, "src", "core", "a.cpp"), "w", encoding="utf-8") as f:
-            f.write("// header\n\nnamespace craft {\n\n" + signature + body + "}\n\n}\n")
-        return root
+    def check_tree(body_lines, signature):
+        with tempfile.TemporaryDirectory(prefix="craft-fnlen-") as root:
+            os.makedirs(os.path.join(root, "src", "core"))
+            body = "".join("  x += %d;\n" % k for k in range(body_lines))
+            with open(os.path.join(root, "src", "core", "a.cpp"), "w", encoding="utf-8") as f:
+                f.write("// header\n\nnamespace craft {\n\n" + signature + body + "}\n\n}\n")
+            return check(root)
 
     failures = []
     wrapped = "int f(int a,\n      int b) {\n"
-    if check(tree(97, wrapped)):  # 2 signature lines + 97 + the closing brace: 100
+    if check_tree(97, wrapped):  # 2 signature lines + 97 + the closing brace: 100
         failures.append("a 100-line function was refused")
-    problems = check(tree(98, wrapped))
+    problems = check_tree(98, wrapped)
     if problems != ["src/core/a.cpp:5: f is 101 lines (at most 100)"]:
         failures.append("a 101-line function gave %r" % problems)
-    if not check(tree(120, "TEST(Suite, Case) {\n")):
+    if not check_tree(120, "TEST(Suite, Case) {\n"):
         failures.append("a 121-line test body passed")
     for failure in failures:
         print("selftest: " + failure)
