@@ -460,7 +460,7 @@ Json to_json(const ClosedLoopSummary& s) {
               {"estimator", s.estimator},
               {"torque", sim::torque_condition_name(s.torque)},
               {"recovery", s.recovery},
-              {"num_rollouts", s.num_rollouts},
+              {"num_rollouts", s.rollouts.size()},
               {"seed", s.seed},
               {"success_rate", s.success_rate},
               {"recoveries", s.recoveries},
@@ -539,7 +539,6 @@ ClosedLoopSummary run_closed_loop_rollouts(const sim::SimConfig& base_config,
   summary.estimator = info.estimator;
   summary.torque = options.torque;
   summary.recovery = options.recovery && bundle.recovery_enabled;
-  summary.num_rollouts = options.rollouts;
   summary.seed = options.seed;
   summary.success_rate = static_cast<double>(successes) / static_cast<double>(options.rollouts);
   summary.step_latency = latency_stats(all.step);

@@ -56,7 +56,6 @@ struct ClosedLoopSummary {
   std::string estimator;
   sim::TorqueCondition torque = sim::TorqueCondition::kSufficient;
   bool recovery = true;  ///< the loop's and the bundle's switch together
-  int64_t num_rollouts = 0;
   uint64_t seed = 0;
   double success_rate = 0.0;
   int64_t recoveries = 0;

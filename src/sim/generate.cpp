@@ -218,7 +218,7 @@ Json to_json(const ScriptedRolloutSummary& s) {
   for (const auto& record : s.records) records.push_back(to_json(record));
   return {{"policy", "scripted"},
           {"torque", torque_condition_name(s.torque)},
-          {"rollouts", s.rollouts},
+          {"rollouts", s.records.size()},
           {"seed", s.seed},
           {"success_rate", s.success_rate},
           {"screw_out_rate", s.screw_out_rate},
@@ -236,7 +236,6 @@ ScriptedRolloutSummary run_scripted_rollouts(const SimConfig& config,
   make_dirs(options.out_dir);
   ScriptedRolloutSummary summary;
   summary.torque = options.torque;
-  summary.rollouts = options.rollouts;
   summary.seed = options.seed;
   summary.config = config;
   summary.records.resize(static_cast<size_t>(options.rollouts));

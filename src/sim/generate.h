@@ -77,7 +77,6 @@ struct RolloutOptions {
 /// What scripted-expert rollouts gave: summary.json.
 struct ScriptedRolloutSummary {
   TorqueCondition torque = TorqueCondition::kSufficient;
-  int64_t rollouts = 0;
   uint64_t seed = 0;
   double success_rate = 0.0;
   double screw_out_rate = 0.0;

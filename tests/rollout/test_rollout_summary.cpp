@@ -46,6 +46,7 @@ TEST(ClosedLoopSummary, MapsLatenciesAndEveryRollout) {
   EXPECT_EQ(j.at("latency_ms"), (Json{{"p50", 1.0}, {"p99", 2.0}, {"max", 3.0}}));
   EXPECT_EQ(j.at("policy_latency_ms").at("steps"), 7);
   ASSERT_EQ(j.at("rollouts").size(), 2u);
+  EXPECT_EQ(j.at("num_rollouts"), 2);
   EXPECT_EQ(j.at("rollouts")[1].at("index"), 1);
   EXPECT_TRUE(j.at("sim_config").is_object());
 }
