@@ -58,6 +58,23 @@ struct EpisodeSummary {
   std::array<int64_t, kNumAffordances> label_counts{};
   double duration_s() const { return static_cast<double>(num_steps) / control_rate_hz; }
   bool valid() const { return problems.empty(); }
+  /// The members `craft inspect --json` writes as they are (datasets/inspect_report.h adds the
+  /// problems, cameras, labels and what derives from the rest).
+  template <class V>
+  void fields(V& v) {
+    v("path", path);
+    v("sim", sim);
+    v("num_steps", num_steps);
+    v("control_rate_hz", control_rate_hz);
+    v("tactile_rate_hz", tactile_rate_hz);
+    v("tactile_shape", tactile_shape);
+    v("num_tactile_samples", num_tactile_samples);
+    v("has_timestamps", has_timestamps);
+    v("qpos_dim", qpos_dim);
+    v("action_dim", action_dim);
+    v("torque_condition", torque_condition);
+    v("task", task);
+  }
 };
 
 EpisodeSummary inspect_episode(const std::string& path);

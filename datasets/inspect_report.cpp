@@ -140,60 +140,36 @@ std::string dataset_report_text(const DatasetReport& r) {
   return out.str();
 }
 
-Json dataset_report_json(const DatasetReport& r) {
-  Json episodes = Json::array();
-  for (const auto& s : r.episodes) {
-    Json problems = Json::array();
-    for (const auto& p : s.problems) {
-      problems.push_back({{"object", p.object}, {"expected", p.expected}, {"found", p.found}});
-    }
-    Json cameras = Json::object();
-    for (const auto& c : s.cameras) cameras[c.name] = {{"height", c.height}, {"width", c.width}};
-    episodes.push_back({{"path", s.path},
-                        {"valid", s.valid()},
-                        {"problems", problems},
-                        {"format", format_of(s)},
-                        {"sim", s.sim},
-                        {"num_steps", s.num_steps},
-                        {"duration_s", s.duration_s()},
-                        {"control_rate_hz", s.control_rate_hz},
-                        {"tactile_rate_hz", s.tactile_rate_hz},
-                        {"tactile_shape", s.tactile_shape},
-                        {"num_tactile_samples", s.num_tactile_samples},
-                        {"has_timestamps", s.has_timestamps},
-                        {"qpos_dim", s.qpos_dim},
-                        {"action_dim", s.action_dim},
-                        {"cameras", cameras},
-                        {"labels", s.has_labels ? Json{{"no-contact", s.label_counts[0]},
-                                                       {"success", s.label_counts[1]},
-                                                       {"failure", s.label_counts[2]}}
-                                                : Json()},
-                        {"torque_condition", s.torque_condition},
-                        {"task", s.task}});
+Json to_json(const EpisodeSummary& s) {
+  Json problems = Json::array();
+  for (const auto& p : s.problems) {
+    problems.push_back({{"object", p.object}, {"expected", p.expected}, {"found", p.found}});
   }
+  Json cameras = Json::object();
+  for (const auto& c : s.cameras) cameras[c.name] = {{"height", c.height}, {"width", c.width}};
+  Json j = write_fields(s);
+  j["valid"] = s.valid();
+  j["problems"] = problems;
+  j["format"] = format_of(s);
+  j["duration_s"] = s.duration_s();
+  j["cameras"] = cameras;
+  j["labels"] = s.has_labels ? Json(counts_by_affordance(s.label_counts)) : Json();
+  return j;
+}
+
+Json to_json(const DatasetReport& r) {
   Json control = Json::object(), tactile = Json::object();
   for (const auto& [hz, n] : r.control_rates_hz) control[rate_text(hz)] = n;
   for (const auto& [hz, n] : r.tactile_rates_hz) tactile[rate_text(hz)] = n;
-  return {{"path", r.path},
-          {"num_episodes", r.episodes.size()},
-          {"num_valid", r.num_valid},
-          {"num_invalid", r.num_invalid},
-          {"total_steps", r.total_steps},
-          {"total_duration_s", r.total_duration_s},
-          {"min_duration_s", r.min_duration_s},
-          {"max_duration_s", r.max_duration_s},
-          {"formats", r.formats},
-          {"control_rates", control},
-          {"tactile_rates", tactile},
-          {"cameras", r.cameras},
-          {"tactile_shapes", r.tactile_shapes},
-          {"label_counts",
-           {{"no-contact", r.label_counts[0]},
-            {"success", r.label_counts[1]},
-            {"failure", r.label_counts[2]}}},
-          {"episodes_with_labels", r.episodes_with_labels},
-          {"torque_conditions", r.torque_conditions},
-          {"episodes", episodes}};
+  Json episodes = Json::array();
+  for (const auto& s : r.episodes) episodes.push_back(to_json(s));
+  Json j = write_fields(r);
+  j["num_episodes"] = r.episodes.size();
+  j["control_rates"] = control;
+  j["tactile_rates"] = tactile;
+  j["label_counts"] = counts_by_affordance(r.label_counts);
+  j["episodes"] = episodes;
+  return j;
 }
 
 }  // namespace craft

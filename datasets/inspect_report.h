@@ -28,10 +28,29 @@ struct DatasetReport {
   std::array<int64_t, kNumAffordances> label_counts{};
   int64_t episodes_with_labels = 0;
   std::map<std::string, int64_t> torque_conditions;  ///< condition ("unspecified") -> episodes
+  /// The members `craft inspect --json` writes as they are; to_json adds the rest.
+  template <class V>
+  void fields(V& v) {
+    v("path", path);
+    v("num_valid", num_valid);
+    v("num_invalid", num_invalid);
+    v("total_steps", total_steps);
+    v("total_duration_s", total_duration_s);
+    v("min_duration_s", min_duration_s);
+    v("max_duration_s", max_duration_s);
+    v("formats", formats);
+    v("cameras", cameras);
+    v("tactile_shapes", tactile_shapes);
+    v("episodes_with_labels", episodes_with_labels);
+    v("torque_conditions", torque_conditions);
+  }
 };
 
 DatasetReport summarize_dataset(const std::string& path, std::vector<EpisodeSummary> episodes);
 std::string dataset_report_text(const DatasetReport& report);
-Json dataset_report_json(const DatasetReport& report);
+/// One episode of `craft inspect --json`.
+Json to_json(const EpisodeSummary& summary);
+/// `craft inspect --json`.
+Json to_json(const DatasetReport& report);
 
 }  // namespace craft

@@ -119,7 +119,7 @@ PolicyDataset::PolicyDataset(std::vector<std::string> files, const models::ActOp
     : files_(std::move(files)), model_(model), data_(data), relative_actions_(relative_actions) {
   CRAFT_DEMAND(!relative_actions || model.action_dim == model.qpos_dim,
                "PolicyDataset: relative actions need action_dim == qpos_dim");
-  tactile_ = signals::tactile_transform_config_from_json(
+  tactile_ = parse_fields<signals::TactileTransformConfig>(
       JsonFields(data_.tactile, "data.tactile", "config"));
   starts_.push_back(0);
   for (const auto& file : files_) {

@@ -31,6 +31,8 @@ std::string CommandTable::flag_for(const CLI::App& app, const std::string& field
     const auto it = names->second.find(field);
     if (it != names->second.end()) return it->second;
   }
+  // Every command spells its list of config overrides --set.
+  if (field == "overrides") return app.get_option_no_throw("--set") ? "--set" : "";
   std::string stem = field;
   for (const char* suffix : {"_dir", "_s", "_ms", "_hz"}) {
     const std::string s = suffix;
@@ -55,7 +57,7 @@ int CommandTable::run_parsed() const {
       // The library names its option field; the user typed the flag.
       const std::string flag = flag_for(*app, e.field());
       if (flag.empty()) throw;
-      throw UsageError(flag + ": " + e.problem());
+      throw UsageError(flag + (e.entry().empty() ? "" : " " + e.entry()) + ": " + e.problem());
     }
   }
   return 2;

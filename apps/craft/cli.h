@@ -27,7 +27,8 @@ class CommandTable {
   void alias(CLI::App* app, const std::string& field, const std::string& flag);
   /// The flag of `app` that sets the library option `field` (core/error.h OptionError):
   /// an alias, else "--" + the field with '-' for '_', with or without its unit or folder
-  /// suffix (reset_delay_s is --reset-delay, out_dir --out); "" when `app` has none.
+  /// suffix (reset_delay_s is --reset-delay, out_dir --out), and --set for overrides; "" when
+  /// `app` has none.
   std::string flag_for(const CLI::App& app, const std::string& field) const;
   /// The subcommand for a command-line word, or nullptr.
   CLI::App* find(const std::string& name) const;
@@ -46,18 +47,23 @@ class CommandTable {
 void add_not_implemented(CLI::App& root, CommandTable& table, const std::string& name,
                          const std::string& description);
 
-void register_chart(CLI::App& root, CommandTable& table);
-void register_demo(CLI::App& root, CommandTable& table);
-void register_eval(CLI::App& root, CommandTable& table);
-void register_export(CLI::App& root, CommandTable& table);
+// The subcommands, in the order `craft --help` lists them.
+// Data: record demonstrations, check episode files, compute the transforms.
 void register_generate(CLI::App& root, CommandTable& table);
-void register_info(CLI::App& root, CommandTable& table);
 void register_inspect(CLI::App& root, CommandTable& table);
-void register_rollout(CLI::App& root, CommandTable& table);
-void register_signal(CLI::App& root, CommandTable& table);
-void register_sweep(CLI::App& root, CommandTable& table);
-void register_train(CLI::App& root, CommandTable& table);
 void register_transform(CLI::App& root, CommandTable& table);
+void register_signal(CLI::App& root, CommandTable& table);
+// Models: train, evaluate, compare over seeds, count parameters.
+void register_train(CLI::App& root, CommandTable& table);
+void register_eval(CLI::App& root, CommandTable& table);
+void register_sweep(CLI::App& root, CommandTable& table);
+void register_info(CLI::App& root, CommandTable& table);
+// Deployment: bundle for the robot runtime, run it in closed loop, chart the outcome.
+void register_export(CLI::App& root, CommandTable& table);
+void register_rollout(CLI::App& root, CommandTable& table);
+void register_chart(CLI::App& root, CommandTable& table);
+// The whole pipeline, small.
+void register_demo(CLI::App& root, CommandTable& table);
 
 /// Parses and runs; the whole of main().
 int run(int argc, char** argv);

@@ -1,6 +1,5 @@
 // craft export: a trained estimator (+ policy) as a bundle for the robot runtime.
 
-#include <algorithm>
 #include <iostream>
 
 #include "cli.h"
@@ -38,23 +37,12 @@ void register_export(CLI::App& root, CommandTable& table) {
                   "inference settings; --no-recovery and --set override it");
   app->add_option("--out", options->out_dir, "bundle folder to create")->required();
   table.add(app, [options, no_recovery, config]() {
-    if (!config->empty()) {
-      // The file's settings first; a --set of the same key replaces the file's.
-      const std::vector<std::string> flags = options->overrides;
-      options->overrides.clear();
-      runtime::read_export_config(*config, *options);
-      for (const std::string& assignment : flags) {
-        const std::string key = assignment.substr(0, assignment.find('='));
-        auto& o = options->overrides;
-        o.erase(
-            std::remove_if(o.begin(), o.end(),
-                           [&](const std::string& a) { return a.substr(0, a.find('=')) == key; }),
-            o.end());
-        o.push_back(assignment);
-      }
-    }
     if (*no_recovery) options->recovery_enabled = false;
-    const runtime::ExportResult bundle = runtime::export_bundle(*options);
+    const runtime::ExportOptions o =
+        config->empty()
+            ? *options
+            : runtime::with_export_config(*options, runtime::load_export_config(*config));
+    const runtime::ExportResult bundle = runtime::export_bundle(o);
     std::cout << "bundle " << bundle.bundle_dir << ": estimator " << bundle.estimator_type << " ("
               << bundle.estimator_params << " params), policy " << bundle.policy_type << ", "
               << bundle.files.size() << " files checksummed in manifest.json\n";

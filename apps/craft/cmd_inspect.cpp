@@ -27,7 +27,7 @@ void register_inspect(CLI::App& root, CommandTable& table) {
     for (const auto& file : files) summaries.push_back(inspect_episode(file));
     const DatasetReport report = summarize_dataset(args->path, summaries);
     if (args->json) {
-      std::cout << dataset_report_json(report).dump(2) << "\n";
+      std::cout << to_json(report).dump(2) << "\n";
     } else {
       std::cout << dataset_report_text(report);
     }

@@ -36,11 +36,11 @@ void register_sweep(CLI::App& root, CommandTable& table) {
     const SweepConfig config = load_sweep_config(args->config);
     SweepOptions options;
     std::tie(options.shard_index, options.shard_count) = parse_shard(args->shard);
-    options.data_dir = args->data;
-    options.out_dir = args->out;
+    options.run.data_dir = args->data;
+    options.run.out_dir = args->out;
+    options.run.progress = !table.globals().quiet;
+    options.run.cli_threads = table.globals().threads;
     options.merge_only = args->merge;
-    options.progress = !table.globals().quiet;
-    options.cli_threads = table.globals().threads;
     options.overrides = args->set;
     std::cout << to_json(run_sweep(config, options)).dump(2) << "\n";
     return 0;

@@ -34,7 +34,7 @@ void register_transform(CLI::App& root, CommandTable& table) {
     const Json config = load_config(a->config, a->overrides);
     JsonFields root(config, "", a->config);
     const signals::TactileTransformConfig tactile =
-        signals::tactile_transform_config_from_json(root.object("tactile"));
+        parse_fields<signals::TactileTransformConfig>(root.object("tactile"));
     EpisodeReadOptions read;
     read.images = false;
     const Episode episode = read_episode(a->episode, read);

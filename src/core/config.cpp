@@ -115,6 +115,15 @@ void JsonFields::get(const char* key, std::vector<std::string>& out) {
   get_array(*this, key, out, &Json::is_string, "an array of strings");
 }
 
+void JsonFields::get(const char* key, std::map<std::string, double>& out) {
+  if (const Json* v = find(key)) {
+    const bool numbers = v->is_object() && std::all_of(v->begin(), v->end(),
+                                                       [](const Json& x) { return x.is_number(); });
+    if (!numbers) type_error(key, "an object of numbers");
+    out = v->get<std::map<std::string, double>>();
+  }
+}
+
 JsonFields JsonFields::object(const char* key) {
   const Json* v = find(key);
   return JsonFields(v ? *v : Json::object(), path_of(key), source_);
@@ -166,7 +175,7 @@ Json load_json_file(const std::string& path) {
 void apply_override(Json& config, const std::string& assignment) {
   const size_t eq = assignment.find('=');
   if (eq == std::string::npos || eq == 0) {
-    throw UsageError("--set " + assignment + ": expected key.path=value");
+    throw OptionError("overrides", "expected key.path=value", assignment);
   }
   const std::string key = assignment.substr(0, eq);
   const std::string text = assignment.substr(eq + 1);
@@ -176,16 +185,17 @@ void apply_override(Json& config, const std::string& assignment) {
   } catch (const Json::parse_error&) {
     value = text;
   } catch (const Json::out_of_range&) {
-    throw UsageError("--set " + assignment + ": expected a number a double can hold, found '" +
-                     text + "'");
+    throw OptionError("overrides", "expected a number a double can hold, found '" + text + "'",
+                      assignment);
   }
   Json* node = &config;
   const auto parts = split(key, '.');
   for (size_t i = 0; i < parts.size(); ++i) {
-    if (parts[i].empty()) throw UsageError("--set " + assignment + ": empty key component");
+    if (parts[i].empty()) throw OptionError("overrides", "empty key component", assignment);
     if (!node->is_object()) {
-      throw UsageError("--set " + assignment + ": '" +
-                       join({parts.begin(), parts.begin() + i}, ".") + "' is not an object");
+      throw OptionError("overrides",
+                        "'" + join({parts.begin(), parts.begin() + i}, ".") + "' is not an object",
+                        assignment);
     }
     if (i + 1 == parts.size()) {
       (*node)[parts[i]] = value;
@@ -215,14 +225,6 @@ void ComputeConfig::validate(const std::string& source) const {
   }
 }
 
-ComputeConfig compute_config_from_json(JsonFields fields) {
-  return parse_fields<ComputeConfig>(std::move(fields));
-}
-
-Json to_json(const ComputeConfig& c) {
-  return write_fields(c);
-}
-
 void TrainConfig::validate(const std::string& source) const {
   if (steps <= 0 && epochs <= 0) {
     config_value_error(source, "train.steps", "> 0 (or train.epochs > 0)", std::to_string(steps));
@@ -243,14 +245,6 @@ void TrainConfig::validate(const std::string& source) const {
   }
 }
 
-TrainConfig train_config_from_json(JsonFields fields) {
-  return parse_fields<TrainConfig>(std::move(fields));
-}
-
-Json to_json(const TrainConfig& c) {
-  return write_fields(c);
-}
-
 void TrainerConfig::validate(const std::string& source) const {
   base.validate(source);
   if (warmup_steps < 0) {
@@ -262,10 +256,6 @@ void TrainerConfig::validate(const std::string& source) const {
 
 TrainerConfig trainer_config_from_json(const Json& train, const std::string& source) {
   return parse_fields<TrainerConfig>(JsonFields(train, "train", source));
-}
-
-Json to_json(const TrainerConfig& config) {
-  return write_fields(config);
 }
 
 }  // namespace craft

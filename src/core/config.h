@@ -11,6 +11,7 @@
 
 #include <array>
 #include <cstdint>
+#include <map>
 #include <nlohmann/json.hpp>
 #include <set>
 #include <string>
@@ -39,6 +40,7 @@ class JsonFields {
   void get(const char* key, std::vector<double>& out);
   void get(const char* key, std::vector<int64_t>& out);
   void get(const char* key, std::vector<std::string>& out);
+  void get(const char* key, std::map<std::string, double>& out);
 
   /// A nested object (marks `key` as known). Returns an empty object when absent.
   JsonFields object(const char* key);
@@ -137,6 +139,22 @@ void read_value(JsonFields& fields, const char* key, C& out) {
   nested.finish();
 }
 
+/// A list of structs with fields(): each item an object, named "key[i]" in messages.
+template <class C, std::enable_if_t<HasFields<C>::value, int> = 0>
+void read_value(JsonFields& fields, const char* key, std::vector<C>& out) {
+  if (!fields.has(key)) return;
+  const Json& items = fields.raw(key);
+  if (!items.is_array()) {
+    config_value_error(fields.source(), fields.path_of(key), "a list of objects", items.dump());
+  }
+  out.assign(items.size(), C{});
+  for (size_t i = 0; i < items.size(); ++i) {
+    JsonFields item(items[i], fields.path_of(key) + "[" + std::to_string(i) + "]", fields.source());
+    read_fields(item, out[i]);
+    item.finish();
+  }
+}
+
 template <class T, std::enable_if_t<!std::is_enum_v<T> && !HasFields<T>::value, int> = 0>
 Json write_value(const T& value) {
   return Json(value);
@@ -148,6 +166,12 @@ Json write_value(const E& value) {
 template <class C, std::enable_if_t<HasFields<C>::value, int> = 0>
 Json write_value(const C& config) {
   return write_fields(config);
+}
+template <class C, std::enable_if_t<HasFields<C>::value, int> = 0>
+Json write_value(const std::vector<C>& items) {
+  Json json = Json::array();
+  for (const C& item : items) json.push_back(write_fields(item));
+  return json;
 }
 
 /// The visitor that fields() calls to read: each key from the JsonFields.
@@ -192,6 +216,13 @@ Json write_fields(const C& config) {
   return writer.take();
 }
 
+/// A struct with fields() as JSON. A struct whose JSON adds to its fields declares its own
+/// non-template to_json, which overload resolution prefers.
+template <class C, std::enable_if_t<HasFields<C>::value, int> = 0>
+Json to_json(const C& config) {
+  return write_fields(config);
+}
+
 /// Reads a C from `fields`, refuses keys it does not name, then validates it.
 template <class C>
 C parse_fields(JsonFields fields) {
@@ -208,10 +239,11 @@ Json load_json_file(const std::string& path);
 /// Applies one `a.b.c=value` override. The value is parsed as JSON when it is valid JSON
 /// (numbers, true/false, null, arrays, quoted strings), and taken as a plain string otherwise.
 /// Intermediate objects are created; a scalar in the way is an error.
+/// Errors are OptionError on the field "overrides", naming the assignment.
 void apply_override(Json& config, const std::string& assignment);
 void apply_overrides(Json& config, const std::vector<std::string>& assignments);
 
-/// Loads `path` (or starts from {} when empty) and applies `--set` overrides.
+/// Loads `path` (or starts from {} when empty) and applies the overrides in order.
 Json load_config(const std::string& path, const std::vector<std::string>& overrides);
 
 /// Intra-op threads and device: shared by every command that runs torch.
@@ -225,8 +257,6 @@ struct ComputeConfig {
   }
   void validate(const std::string& source = "") const;
 };
-ComputeConfig compute_config_from_json(JsonFields fields);
-Json to_json(const ComputeConfig& config);
 
 /// The optimisation loop settings shared by every trainer.
 struct TrainConfig {
@@ -253,8 +283,6 @@ struct TrainConfig {
   }
   void validate(const std::string& source = "") const;
 };
-TrainConfig train_config_from_json(JsonFields fields);
-Json to_json(const TrainConfig& config);
 
 /// The learning rate over training: constant, or cosine to 0 at the end.
 enum class LrSchedule { kConstant, kCosine };
@@ -279,6 +307,5 @@ struct TrainerConfig {
 };
 /// Parses the "train" object: TrainConfig's keys plus schedule, warmup_steps, save_every.
 TrainerConfig trainer_config_from_json(const Json& train, const std::string& source = "");
-Json to_json(const TrainerConfig& config);
 
 }  // namespace craft

@@ -21,18 +21,25 @@ class UsageError : public Error {
 };
 
 /// A bad value of one option of a library entry point: a field of its Options struct. The
-/// message reads "<field>: <problem>"; a front end that spells the option otherwise names its
-/// own spelling instead (the CLI its flag: `rollouts` is reported as `--rollouts`).
+/// message reads "<field>: <problem>", or "<field> <entry>: <problem>" when one entry of a list
+/// field is at fault; a front end that spells the option otherwise names its own spelling
+/// instead (the CLI its flag: `rollouts` is reported as `--rollouts`, `overrides` as `--set`).
 class OptionError : public UsageError {
  public:
-  OptionError(const std::string& field, const std::string& problem)
-      : UsageError(field + ": " + problem), field_(field), problem_(problem) {}
+  OptionError(const std::string& field, const std::string& problem, const std::string& entry = "")
+      : UsageError(field + (entry.empty() ? "" : " " + entry) + ": " + problem),
+        field_(field),
+        problem_(problem),
+        entry_(entry) {}
   const std::string& field() const { return field_; }
   const std::string& problem() const { return problem_; }
+  /// The list entry at fault ("a.b=1" of overrides), "" for the field as a whole.
+  const std::string& entry() const { return entry_; }
 
  private:
   std::string field_;
   std::string problem_;
+  std::string entry_;
 };
 
 /// A feature that is not built yet. It says so instead of printing fake output.

@@ -127,7 +127,7 @@ void transform_stage(DemoSummary& summary) {
   }
   const Episode episode = read_episode(failure_file);
   const Json estimator = load_json_file(data_path("configs/estimator_cwt_cnn.json"));
-  const signals::TactileTransformConfig transform = signals::tactile_transform_config_from_json(
+  const signals::TactileTransformConfig transform = parse_fields<signals::TactileTransformConfig>(
       JsonFields(estimator["signals"], "signals", "configs/estimator_cwt_cnn.json"));
   const auto report = signals::render_transform(episode, transform, summary.out_dir + "/pictures");
   for (const auto& file : report.files) {

@@ -284,6 +284,13 @@ const std::vector<std::string>& affordance_names() {
   return names;
 }
 
+std::map<std::string, int64_t> counts_by_affordance(
+    const std::array<int64_t, kNumAffordances>& counts) {
+  std::map<std::string, int64_t> named;
+  for (int k = 0; k < kNumAffordances; ++k) named[affordance_name(k)] = counts[k];
+  return named;
+}
+
 const std::array<std::array<float, 2>, kMagnetometersPerSensor>& default_tactile_layout_mm() {
   // A plus: centre, then -x, +x, -y, +y, 5 mm apart (a 5-chip ReSkin/AnySkin-style pad).
   static const std::array<std::array<float, 2>, kMagnetometersPerSensor> layout = {

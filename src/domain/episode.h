@@ -35,6 +35,9 @@ inline constexpr int kNumAffordances = 3;
 /// "no-contact", "success", "failure".
 const char* affordance_name(int label);
 const std::vector<std::string>& affordance_names();
+/// Counts per affordance keyed by name ({"no-contact": n0, "success": n1, "failure": n2}).
+std::map<std::string, int64_t> counts_by_affordance(
+    const std::array<int64_t, kNumAffordances>& counts);
 
 inline constexpr int kTactileSensors = 2;          ///< left and right finger of the left gripper
 inline constexpr int kMagnetometersPerSensor = 5;  ///< per sensor pad

@@ -18,10 +18,6 @@ void EstimatorModelConfig::validate(const std::string& source) const {
   }
 }
 
-Json to_json(const EstimatorModelConfig& c) {
-  return write_fields(c);
-}
-
 void EstimatorDataConfig::validate(const std::string& source) const {
   if (!(val_fraction > 0.0 && val_fraction < 1.0)) {
     config_value_error(source, "data.val_fraction", "a value in (0, 1)",
@@ -34,10 +30,6 @@ void EstimatorDataConfig::validate(const std::string& source) const {
     config_value_error(source, "data.val_stride_s", ">= 0", std::to_string(val_stride_s));
   }
   if (workers < 0) config_value_error(source, "data.workers", ">= 0", std::to_string(workers));
-}
-
-Json to_json(const EstimatorDataConfig& c) {
-  return write_fields(c);
 }
 
 std::string config_kind(const Json& config, const std::string& source) {

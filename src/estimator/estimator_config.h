@@ -41,7 +41,6 @@ struct EstimatorModelConfig {
   }
   void validate(const std::string& source = "") const;
 };
-Json to_json(const EstimatorModelConfig& config);
 
 struct EstimatorDataConfig {
   double val_fraction = 0.2;  ///< episodes held out, per torque condition
@@ -66,7 +65,6 @@ struct EstimatorDataConfig {
   }
   void validate(const std::string& source = "") const;
 };
-Json to_json(const EstimatorDataConfig& config);
 
 struct EstimatorConfig {
   std::string description;  ///< free text, kept as read
@@ -91,6 +89,7 @@ struct EstimatorConfig {
 };
 /// Error when "kind" is not "estimator" or any object has a bad or unknown key.
 EstimatorConfig estimator_config_from_json(const Json& config, const std::string& source = "");
+/// The fields with "kind"; "description" only when set.
 Json to_json(const EstimatorConfig& config);
 
 /// The "kind" of a run config ("estimator", "policy"); Error naming `source` when absent.

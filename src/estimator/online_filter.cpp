@@ -32,10 +32,6 @@ OnlineFilterConfig online_filter_config_from_json(JsonFields fields) {
   return c;
 }
 
-Json to_json(const OnlineFilterConfig& c) {
-  return write_fields(c);
-}
-
 AffordanceFilter::AffordanceFilter(OnlineFilterConfig config) : config_(config) {
   config_.validate();
   reset();

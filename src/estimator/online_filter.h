@@ -29,7 +29,6 @@ struct OnlineFilterConfig {
   void validate(const std::string& source = "", const std::string& where = "online") const;
 };
 OnlineFilterConfig online_filter_config_from_json(JsonFields fields);
-Json to_json(const OnlineFilterConfig& config);
 
 /// Feed one probability vector per estimator step, in time order.
 class AffordanceFilter {

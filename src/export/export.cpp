@@ -3,6 +3,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -52,19 +53,22 @@ ExportOverrides split_export_overrides(const std::vector<std::string>& overrides
     const auto& allowed = kExportOverridableKeys;
     if (eq == std::string::npos ||
         std::find(allowed.begin(), allowed.end(), key) == allowed.end()) {
-      throw UsageError("--set " + assignment + ": expected key=value with key one of " +
-                       join(allowed) + " (inference settings; the rest is fixed by training), " +
-                       "found " + (eq == std::string::npos ? "no '='" : "'" + key + "'"));
+      throw OptionError("overrides",
+                        "expected key=value with key one of " + join(allowed) +
+                            " (inference settings; the rest is fixed by training), found " +
+                            (eq == std::string::npos ? "no '='" : "'" + key + "'"),
+                        assignment);
     }
     if (!seen.insert(key).second) {
-      throw UsageError("--set " + assignment + ": expected each key once, found '" + key +
-                       "' twice");
+      throw OptionError("overrides", "expected each key once, found '" + key + "' twice",
+                        assignment);
     }
     if (key.rfind("policy.", 0) == 0) {
       if (!learned) {
-        throw UsageError("--set " + assignment +
-                         ": expected a learned policy (--policy RUN) for a policy setting, "
-                         "found --policy scripted");
+        throw OptionError("overrides",
+                          "expected a learned policy for a policy setting, found policy "
+                          "\"scripted\"",
+                          assignment);
       }
       out.policy.push_back(assignment);
     } else {
@@ -75,9 +79,9 @@ ExportOverrides split_export_overrides(const std::vector<std::string>& overrides
 }
 
 /// Where a config's values came from, for validation errors: the file alone, or the file
-/// changed by --set (so a bad override is not blamed on a file that does not contain it).
+/// changed by the overrides (so a bad override is not blamed on a file that does not hold it).
 std::string config_source(const std::string& path, const std::vector<std::string>& overrides) {
-  return overrides.empty() ? path : path + " with --set " + join(overrides, " --set ");
+  return overrides.empty() ? path : path + " with overrides " + join(overrides, ", ");
 }
 
 double training_tactile_rate(const Json& run, const EstimatorConfig& config,
@@ -174,7 +178,7 @@ PolicyExport export_policy(const std::string& run_dir, const std::string& checkp
                 std::to_string(model.action_dim) + "/" + std::to_string(model.qpos_dim));
   }
   if (model.sa_sensors > 0) {
-    const auto policy_tactile = signals::tactile_transform_config_from_json(
+    const auto policy_tactile = parse_fields<signals::TactileTransformConfig>(
         JsonFields(config.data.tactile, "data.tactile", config_path));
     check_sa_settings(policy_tactile.resolved(rate_hz, config_path),
                       estimator.signals.resolved(rate_hz), config_path);
@@ -237,30 +241,57 @@ struct TempFolder {
 
 }  // namespace
 
-void read_export_config(const std::string& path, ExportOptions& options) {
-  const Json config = load_json_file(path);
-  JsonFields f(config, "", path);
-  std::string kind;
-  f.get("kind", kind);
-  if (kind != "export") config_value_error(path, "kind", "\"export\"", "\"" + kind + "\"");
-  std::string description;
-  f.get("description", description);
-  f.get("recovery_enabled", options.recovery_enabled);
-  for (const char* section : {"online", "policy"}) {
-    const Json& values = f.raw(section);
-    if (values.is_null()) continue;
-    if (!values.is_object()) config_value_error(path, section, "an object", values.dump());
-    for (const auto& [key, value] : values.items()) {
-      const std::string name = std::string(section) + "." + key;
+namespace {
+
+/// The config's two override sections, by name.
+std::array<std::pair<const char*, const Json*>, 2> override_sections(const ExportConfig& c) {
+  return {{{"online", &c.online}, {"policy", &c.policy}}};
+}
+
+}  // namespace
+
+void ExportConfig::validate(const std::string& source) const {
+  if (kind != "export") config_value_error(source, "kind", "\"export\"", "\"" + kind + "\"");
+  for (const auto& [section, values] : override_sections(*this)) {
+    if (!values->is_object()) config_value_error(source, section, "an object", values->dump());
+    for (const auto& item : values->items()) {
+      const std::string name = std::string(section) + "." + item.key();
       const auto& allowed = kExportOverridableKeys;
       if (std::find(allowed.begin(), allowed.end(), name) == allowed.end()) {
-        config_value_error(path, name, "one of " + join(allowed) + " (inference settings)",
+        config_value_error(source, name, "one of " + join(allowed) + " (inference settings)",
                            "an unknown key" + did_you_mean(name, allowed));
       }
-      options.overrides.push_back(name + "=" + value.dump());
     }
   }
-  f.finish();
+}
+
+std::vector<std::string> ExportConfig::overrides() const {
+  std::vector<std::string> out;
+  for (const auto& [section, values] : override_sections(*this)) {
+    for (const auto& item : values->items()) {
+      out.push_back(std::string(section) + "." + item.key() + "=" + item.value().dump());
+    }
+  }
+  return out;
+}
+
+ExportConfig load_export_config(const std::string& path) {
+  return parse_fields<ExportConfig>(JsonFields(load_json_file(path), "", path));
+}
+
+ExportOptions with_export_config(ExportOptions options, const ExportConfig& config) {
+  const auto key_of = [](const std::string& a) { return a.substr(0, a.find('=')); };
+  std::vector<std::string> merged;
+  for (const std::string& assignment : config.overrides()) {
+    const bool replaced =
+        std::any_of(options.overrides.begin(), options.overrides.end(),
+                    [&](const std::string& o) { return key_of(o) == key_of(assignment); });
+    if (!replaced) merged.push_back(assignment);
+  }
+  merged.insert(merged.end(), options.overrides.begin(), options.overrides.end());
+  options.overrides = std::move(merged);
+  options.recovery_enabled = options.recovery_enabled && config.recovery_enabled;
+  return options;
 }
 
 namespace {

@@ -11,6 +11,10 @@
 
 namespace craft::runtime {
 
+// The field-table to_json (core/config.h), found by argument-dependent lookup for this
+// namespace's structs.
+using craft::to_json;
+
 struct ExportOptions {
   std::string estimator_run;  ///< a `craft train` estimator run folder
   std::string checkpoint;     ///< "" = best.pt of the run
@@ -33,12 +37,33 @@ struct ExportOptions {
 /// policy.* to the policy's.
 extern const std::vector<std::string> kExportOverridableKeys;
 
-/// Reads an export config file ({"kind": "export"}, configs/fig3/export_*.json): the settings
-/// `craft export` otherwise takes as flags. {"description": text, "recovery_enabled": bool,
-/// "online": {...}, "policy": {...}}; each key of "online" and "policy" becomes an override
-/// ("online.duration_ms=400") appended to options.overrides. Error naming the file and the
-/// key for a key outside kExportOverridableKeys or any other field.
-void read_export_config(const std::string& path, ExportOptions& options);
+/// An export config file ({"kind": "export"}, configs/fig3/export_*.json): the recovery switch
+/// and the inference settings `craft export` otherwise takes as options. The keys of "online"
+/// and "policy" are those of kExportOverridableKeys.
+struct ExportConfig {
+  std::string kind;
+  std::string description;  ///< free text, kept as read
+  bool recovery_enabled = true;
+  Json online = Json::object();
+  Json policy = Json::object();
+  template <class V>
+  void fields(V& v) {
+    v("kind", kind);
+    v("description", description);
+    v("recovery_enabled", recovery_enabled);
+    v("online", online);
+    v("policy", policy);
+  }
+  /// Error naming the key for a key outside kExportOverridableKeys.
+  void validate(const std::string& source = "") const;
+  /// "online" and "policy" as overrides ("online.duration_ms=400"), in key order.
+  std::vector<std::string> overrides() const;
+};
+ExportConfig load_export_config(const std::string& path);
+
+/// `options` over `config`: the config's overrides, each replaced by an override of options
+/// with the same key; the recovery switch on only when both leave it on.
+ExportOptions with_export_config(ExportOptions options, const ExportConfig& config);
 
 /// What an export wrote.
 struct ExportResult {

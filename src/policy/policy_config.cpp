@@ -62,10 +62,6 @@ void PolicyConfig::validate(const models::ActOptions& model, const std::string& 
   }
 }
 
-Json to_json(const PolicyConfig& c) {
-  return write_fields(c);
-}
-
 void PolicyDataConfig::validate(const std::string& source) const {
   if (!(val_fraction >= 0.0 && val_fraction < 1.0)) {
     config_value_error(source, "data.val_fraction", "in [0, 1)", std::to_string(val_fraction));
@@ -74,7 +70,7 @@ void PolicyDataConfig::validate(const std::string& source) const {
   if (max_val_samples <= 0) {
     config_value_error(source, "data.max_val_samples", "> 0", std::to_string(max_val_samples));
   }
-  signals::tactile_transform_config_from_json(JsonFields(tactile, "data.tactile", source))
+  parse_fields<signals::TactileTransformConfig>(JsonFields(tactile, "data.tactile", source))
       .validate(source);
   if (affordance_from_estimator() && estimator.empty()) {
     config_value_error(source, "data.estimator",
@@ -86,19 +82,11 @@ void PolicyDataConfig::validate(const std::string& source) const {
   online_filter_config_from_json(JsonFields(estimator_online, "data.estimator_online", source));
 }
 
-Json to_json(const PolicyDataConfig& c) {
-  return write_fields(c);
-}
-
 void PolicyInitConfig::validate(const std::string& source) const {
   if (partial && from.empty()) {
     config_value_error(source, "init.partial", "init.from naming a run folder or checkpoint",
                        "true with no init.from");
   }
-}
-
-Json to_json(const PolicyInitConfig& c) {
-  return write_fields(c);
 }
 
 void PolicyRunConfig::validate(const std::string& source) const {

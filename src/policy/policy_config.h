@@ -13,6 +13,10 @@
 
 namespace craft::policy {
 
+// The field-table to_json (core/config.h), found by argument-dependent lookup for this
+// namespace's structs.
+using craft::to_json;
+
 /// PolicyConfig::affordance_input.
 enum class AffordanceInput { kProbabilities, kOneHot };
 constexpr std::array<EnumName<AffordanceInput>, 2> enum_names(AffordanceInput) {
@@ -83,7 +87,6 @@ struct PolicyConfig {
   /// chunk_size, action_dim and qpos_dim of `model` bound these settings.
   void validate(const models::ActOptions& model, const std::string& source = "") const;
 };
-Json to_json(const PolicyConfig& config);
 
 /// Training data settings ("data").
 struct PolicyDataConfig {
@@ -119,7 +122,6 @@ struct PolicyDataConfig {
   }
   void validate(const std::string& source = "") const;
 };
-Json to_json(const PolicyDataConfig& config);
 
 /// Where a policy run's weights start ("init"): fresh, or another run's (fine-tuning, or a warm
 /// start across model configs). The optimizer, schedule and step start afresh, and the
@@ -138,7 +140,6 @@ struct PolicyInitConfig {
   }
   void validate(const std::string& source = "") const;
 };
-Json to_json(const PolicyInitConfig& config);
 
 struct PolicyRunConfig {
   std::string description;  ///< free text, kept as read
@@ -166,6 +167,7 @@ struct PolicyRunConfig {
 /// Parses and validates a whole policy config; "kind" must be "policy". `source` names the
 /// file in messages.
 PolicyRunConfig policy_run_config_from_json(const Json& config, const std::string& source = "");
+/// The fields with "kind"; "init" only when set.
 Json to_json(const PolicyRunConfig& config);
 
 /// {"num_params": trainable count, "modules": {name: count}} of the config's network (built

@@ -21,14 +21,6 @@ void ModeSwitchConfig::validate(const std::string& source) const {
   }
 }
 
-ModeSwitchConfig mode_switch_config_from_json(JsonFields fields) {
-  return parse_fields<ModeSwitchConfig>(std::move(fields));
-}
-
-Json to_json(const ModeSwitchConfig& c) {
-  return write_fields(c);
-}
-
 ModeSwitch::ModeSwitch(ModeSwitchConfig config) : config_(config) {}
 
 void ModeSwitch::reset() {

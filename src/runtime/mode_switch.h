@@ -13,6 +13,10 @@
 
 namespace craft::runtime {
 
+// The field-table to_json (core/config.h), found by argument-dependent lookup for this
+// namespace's structs.
+using craft::to_json;
+
 struct ModeSwitchConfig {
   bool recovery_enabled = true;  ///< false: failures are reported but the policy keeps driving
   /// Steps after a resume during which failure cannot re-trigger recovery, so the estimator's
@@ -25,8 +29,6 @@ struct ModeSwitchConfig {
   }
   void validate(const std::string& source = "") const;
 };
-ModeSwitchConfig mode_switch_config_from_json(JsonFields fields);
-Json to_json(const ModeSwitchConfig& config);
 
 /// What changed at this step; the caller acts on the edges.
 struct ModeTransition {

@@ -222,7 +222,7 @@ void Runtime::Impl::load(const std::string& dir) {
       craft::complete_history_samples(estimator_config.signals, info.tactile_rate_hz);
   filter = AffordanceFilter(
       online_filter_config_from_json(JsonFields(manifest.at("filter"), "filter", manifest_path)));
-  ModeSwitchConfig mode_config = mode_switch_config_from_json(
+  ModeSwitchConfig mode_config = parse_fields<ModeSwitchConfig>(
       JsonFields(manifest.at("mode_switch"), "mode_switch", manifest_path));
   mode_config.recovery_enabled = mode_config.recovery_enabled && options.recovery_enabled;
   modes = ModeSwitch(mode_config);

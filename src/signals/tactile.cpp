@@ -174,14 +174,6 @@ int64_t TactileTransformConfig::scalogram_channels() const {
   return int64_t{kSensors} * kTactileBands * num_frames;
 }
 
-TactileTransformConfig tactile_transform_config_from_json(JsonFields f) {
-  return parse_fields<TactileTransformConfig>(std::move(f));
-}
-
-Json to_json(const TactileTransformConfig& c) {
-  return write_fields(c);
-}
-
 namespace {
 
 NdArray<float> layout_from(const TactileTransformConfig& config, const NdArray<float>& given) {

@@ -25,6 +25,10 @@
 
 namespace craft::signals {
 
+// The field-table to_json (core/config.h), found by argument-dependent lookup for this
+// namespace's structs.
+using craft::to_json;
+
 inline constexpr int kTactileBands = 2;  ///< RA1, RA2
 
 /// How the 5 magnetometers' |W| combine per sensor.
@@ -148,9 +152,6 @@ struct TactileTransformConfig {
   /// Channels of TactileStepOutput::scalograms: 2 sensors * 2 bands * num_frames.
   int64_t scalogram_channels() const;
 };
-
-TactileTransformConfig tactile_transform_config_from_json(JsonFields fields);
-Json to_json(const TactileTransformConfig& config);
 
 /// One control step's outputs.
 ///   scalograms [2 * 2 * k, F, W]: channel = (sensor * 2 + band) * k + frame, band 0 = RA1,

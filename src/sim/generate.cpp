@@ -47,17 +47,9 @@ std::string mujoco_version() {
 }
 
 Json to_json(const ScriptedEpisodeRecord& r) {
-  Json j{{"index", r.index},
-         {"success", r.success},
-         {"screw_out", r.screw_out},
-         {"screw_in_place", r.screw_in_place},
-         {"duration_s", r.duration_s},
-         {"clutch_slip_s", r.clutch_slip_s},
-         {"label_counts",
-          {{"no-contact", r.label_counts[0]},
-           {"success", r.label_counts[1]},
-           {"failure", r.label_counts[2]}}},
-         {"randomization", randomization_json(r.randomization)}};
+  Json j = write_fields(r);
+  j["label_counts"] = counts_by_affordance(r.label_counts);
+  j["randomization"] = randomization_json(r.randomization);
   if (!r.file.empty()) j["file"] = r.file;
   if (r.torque_reset_s >= 0.0) j["torque_reset_s"] = r.torque_reset_s;
   return j;

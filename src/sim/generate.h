@@ -26,6 +26,16 @@ struct ScriptedEpisodeRecord {
   double clutch_slip_s = 0.0;
   double torque_reset_s = -1.0;  ///< when the operator reset the torque (retry); -1: never
   std::array<int64_t, kNumAffordances> label_counts{};
+  /// The members dataset.json writes as they are; to_json adds the rest.
+  template <class V>
+  void fields(V& v) {
+    v("index", index);
+    v("success", success);
+    v("screw_out", screw_out);
+    v("screw_in_place", screw_in_place);
+    v("duration_s", duration_s);
+    v("clutch_slip_s", clutch_slip_s);
+  }
 };
 Json to_json(const ScriptedEpisodeRecord& record);
 

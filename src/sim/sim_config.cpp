@@ -143,17 +143,9 @@ void SimConfig::validate(const std::string& source) const {
   }
 }
 
-SimConfig sim_config_from_json(JsonFields f) {
-  return parse_fields<SimConfig>(std::move(f));
-}
-
-Json to_json(const SimConfig& c) {
-  return write_fields(c);
-}
-
 SimConfig load_sim_config(const std::string& path, const std::vector<std::string>& overrides) {
   const Json json = load_config(path, overrides);
-  return sim_config_from_json(JsonFields(json, "sim", path));
+  return parse_fields<SimConfig>(JsonFields(json, "sim", path));
 }
 
 }  // namespace craft::sim

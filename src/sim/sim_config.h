@@ -11,6 +11,10 @@
 
 namespace craft::sim {
 
+// The field-table to_json (core/config.h), found by argument-dependent lookup for this
+// namespace's structs.
+using craft::to_json;
+
 enum class TorqueCondition : uint8_t { kSufficient, kInsufficient };
 
 /// A closed interval [lo, hi] sampled uniformly per episode.
@@ -189,8 +193,6 @@ struct SimConfig {
   std::string scene_path() const;
 };
 
-SimConfig sim_config_from_json(JsonFields fields);
-Json to_json(const SimConfig& config);
 /// Reads a SimConfig JSON file (the whole file is the mapping); empty path = defaults.
 SimConfig load_sim_config(const std::string& path, const std::vector<std::string>& overrides = {});
 

@@ -161,23 +161,17 @@ std::array<int64_t, kNumAffordances> label_counts(const EstimatorSamples& s) {
   return out;
 }
 
-Json counts_json(const std::array<int64_t, kNumAffordances>& counts) {
-  Json j = Json::object();
-  for (int k = 0; k < kNumAffordances; ++k) j[affordance_name(k)] = counts[static_cast<size_t>(k)];
-  return j;
-}
-
 }  // namespace
 
 Json to_json(const EstimatorRunResult& r) {
-  Json j = to_json(r.run, "estimator");
+  Json j = to_json(r.run);
   j["data_seed"] = r.data_seed;
   j["sample_shape"] = r.sample_shape;
-  j["train_label_counts"] = counts_json(r.train_label_counts);
-  j["val_label_counts"] = counts_json(r.val_label_counts);
+  j["train_label_counts"] = counts_by_affordance(r.train_label_counts);
+  j["val_label_counts"] = counts_by_affordance(r.val_label_counts);
   if (r.run.status != RunStatus::kRunning) {
-    j["best_score"] = r.run.best_score;
-    j["last_validation"]["score"] = r.run.last_val_score;
+    j["best_score"] = r.run.training.best_score;
+    j["last_validation"]["score"] = r.run.training.last_validation.score;
   }
   return j;
 }
@@ -221,6 +215,7 @@ EstimatorRunResult train_estimator_run(const Json& config, const std::string& so
 
   EstimatorRunResult result;
   RunRecord& run = result.run;
+  run.kind = "estimator";
   run.run_dir = run_dir;
   run.model = enum_name(c.model.type);
   run.seed = c.train.base.seed;

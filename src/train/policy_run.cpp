@@ -258,7 +258,7 @@ PolicyInitRecord policy_init_record_from_json(const Json& json, const std::strin
 }
 
 Json to_json(const PolicyRunResult& r) {
-  Json j = to_json(r.run, "policy");
+  Json j = to_json(r.run);
   if (r.affordance) {
     const PolicyAffordanceRecord& a = *r.affordance;
     j["affordance"] = {{"from", "estimator"},
@@ -270,7 +270,7 @@ Json to_json(const PolicyRunResult& r) {
   }
   if (r.init) j["init_from"] = to_json(*r.init);
   if (r.run.status != RunStatus::kRunning) {
-    j["best_val_loss"] = -r.run.best_score;
+    j["best_val_loss"] = -r.run.training.best_score;
     j["train_cache_mb"] = r.train_cache_mb;
   }
   return j;
@@ -310,6 +310,7 @@ PolicyRunResult train_policy_run(const Json& config, const std::string& source,
   // After the init weights: the checkpoint carries the statistics of its own data.
   module->normalizer->set_stats(data.stats);
   RunRecord& run = result.run;
+  run.kind = "policy";
   run.run_dir = start.dir;
   run.model = "act";
   run.seed = trainer_config.base.seed;

@@ -56,33 +56,23 @@ RunStart open_run(const std::string& out_dir, bool resume) {
   return run;
 }
 
-Json to_json(const RunRecord& r, const std::string& kind) {
-  const char* status = r.status == RunStatus::kRunning    ? "running"
-                       : r.status == RunStatus::kFinished ? "finished"
-                                                          : "stopped";
-  Json j = {{"kind", kind},
-            {"model", r.model},
-            {"seed", r.seed},
-            {"threads", r.threads},
-            {"device", r.device},
-            {"data_dir", r.data_dir},
-            {"craft_version", CRAFT_VERSION},
-            {"torch_version", r.torch_version},
-            {"num_params", r.num_params},
-            {"num_train", r.num_train},
-            {"num_val", r.num_val},
-            {"train_episodes", r.train_episodes},
-            {"val_episodes", r.val_episodes},
-            {"dataset_time_s", r.dataset_time_s},
-            {"status", status}};
+Json to_json(const RunRecord& r) {
+  Json j = write_fields(r);
+  j["craft_version"] = CRAFT_VERSION;
   if (r.status == RunStatus::kRunning) return j;
-  j["steps"] = r.steps;
-  j["total_steps"] = r.total_steps;
-  j["steps_per_epoch"] = r.steps_per_epoch;
-  j["best_step"] = r.best_step;
-  j["train_time_s"] = r.train_time_s;
-  j["last_validation"] = {{"loss", r.last_val_loss}, {"metrics", r.last_val_metrics}};
+  const TrainSummary& t = r.training;
+  j["steps"] = t.steps;
+  j["total_steps"] = t.total_steps;
+  j["steps_per_epoch"] = t.steps_per_epoch;
+  j["best_step"] = t.best_step;
+  j["train_time_s"] = t.train_time_s;
+  j["last_validation"] = {{"loss", t.last_validation.loss}, {"metrics", t.last_validation.metrics}};
   return j;
+}
+
+void record_training(const TrainSummary& summary, RunRecord& record) {
+  record.status = summary.finished ? RunStatus::kFinished : RunStatus::kStopped;
+  record.training = summary;
 }
 
 std::string prepare_run_folder(const std::string& dir, bool resume) {

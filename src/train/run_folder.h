@@ -2,6 +2,7 @@
 // A training run's folder: config.json (the resolved config), run.json (seed, threads,
 // device, versions, timing), split.json, metrics.jsonl, last.pt / best.pt checkpoints.
 
+#include <array>
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -48,10 +49,35 @@ struct TrainRunOptions {
 };
 
 enum class RunStatus { kRunning, kFinished, kStopped };
+constexpr std::array<EnumName<RunStatus>, 3> enum_names(RunStatus) {
+  return {{{RunStatus::kRunning, "running"},
+           {RunStatus::kFinished, "finished"},
+           {RunStatus::kStopped, "stopped"}}};
+}
+
+/// One validation pass. `score` picks best.pt (higher is better).
+struct Validation {
+  double loss = 0.0;
+  double score = 0.0;
+  Json metrics = Json::object();  ///< logged with a "val_" prefix
+};
+
+/// How far a training session's optimisation got (train/trainer.h run_training).
+struct TrainSummary {
+  int64_t steps = 0;        ///< optimizer steps done in total
+  int64_t total_steps = 0;  ///< steps the config asks for
+  int64_t steps_per_epoch = 0;
+  double best_score = 0.0;  ///< picks best.pt; higher is better
+  int64_t best_step = 0;
+  double train_time_s = 0.0;  ///< this session's wall time in the loop
+  bool finished = false;      ///< reached total_steps
+  Validation last_validation;
+};
 
 /// What run.json records of every kind of training run: the setup, the data, and how far the
 /// optimisation got. The kinds add their own (train/estimator_run.h, train/policy_run.h).
 struct RunRecord {
+  std::string kind;  ///< "estimator", "policy"
   std::string run_dir;
   std::string model;  ///< "cwt_cnn", "seq_mlp", "act"
   uint64_t seed = 0;  ///< train.seed
@@ -66,19 +92,33 @@ struct RunRecord {
   int64_t val_episodes = 0;
   double dataset_time_s = 0.0;
   RunStatus status = RunStatus::kRunning;
-  int64_t steps = 0;        ///< optimizer steps done in total
-  int64_t total_steps = 0;  ///< steps the config asks for
-  int64_t steps_per_epoch = 0;
-  int64_t best_step = 0;
-  double best_score = 0.0;    ///< picks best.pt; higher is better
-  double train_time_s = 0.0;  ///< this session's wall time in the loop
-  double last_val_loss = 0.0;
-  double last_val_score = 0.0;
-  Json last_val_metrics = Json::object();  ///< the model's own validation metrics
+  TrainSummary training;  ///< set when the session ends (record_training)
+  /// The setup and the data, as run.json names them; to_json adds the optimisation's progress
+  /// once the run is past kRunning.
+  template <class V>
+  void fields(V& v) {
+    v("kind", kind);
+    v("model", model);
+    v("seed", seed);
+    v("threads", threads);
+    v("device", device);
+    v("data_dir", data_dir);
+    v("torch_version", torch_version);
+    v("num_params", num_params);
+    v("num_train", num_train);
+    v("num_val", num_val);
+    v("train_episodes", train_episodes);
+    v("val_episodes", val_episodes);
+    v("dataset_time_s", dataset_time_s);
+    v("status", status);
+  }
 };
 
-/// run.json's keys for what every kind records, with `kind` ("estimator", "policy").
-Json to_json(const RunRecord& record, const std::string& kind);
+/// run.json's keys for what every kind records.
+Json to_json(const RunRecord& record);
+
+/// The session's end in a run's record: its status and how far the optimisation got.
+void record_training(const TrainSummary& summary, RunRecord& record);
 
 /// The config a session trains with. New run: `config` parsed. Resume: the saved
 /// config.json, or `config` when given, which may change only what check_resume_changes

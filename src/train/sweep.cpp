@@ -54,7 +54,12 @@ std::string run_dir_of(const std::string& out_dir, const SweepRun& run) {
 void SweepConfig::validate(const std::string& source) const {
   if (variants.empty()) config_value_error(source, "variants", "at least one variant", "[]");
   std::set<std::string> names;
-  for (const auto& v : variants) {
+  for (size_t i = 0; i < variants.size(); ++i) {
+    const SweepVariant& v = variants[i];
+    if (v.config.empty()) {
+      config_value_error(source, "variants[" + std::to_string(i) + "].config", "a config file path",
+                         "nothing");
+    }
     if (v.name.empty() || v.name.find('/') != std::string::npos) {
       config_value_error(source, "variants[].name", "a non-empty name without '/'",
                          "'" + v.name + "'");
@@ -66,36 +71,12 @@ void SweepConfig::validate(const std::string& source) const {
   if (seeds.empty()) config_value_error(source, "seeds", "at least one seed", "[]");
 }
 
-SweepConfig sweep_config_from_json(const Json& json, const std::string& source,
-                                   const std::string& base_dir) {
-  SweepConfig c;
-  JsonFields f(json, "", source);
-  f.get("seeds", c.seeds);
-  f.get("set", c.set);
-  const Json& variants = f.raw("variants");
-  if (!variants.is_array()) {
-    config_value_error(source, "variants", "a list of {name, config, set}", variants.dump());
-  }
-  for (size_t i = 0; i < variants.size(); ++i) {
-    JsonFields v(variants[i], "variants[" + std::to_string(i) + "]", source);
-    SweepVariant variant;
-    v.get("name", variant.name);
-    v.get("config", variant.config);
-    v.get("set", variant.set);
-    v.finish();
-    if (variant.config.empty()) {
-      config_value_error(source, v.path_of("config"), "a config file path", "nothing");
-    }
-    if (variant.config.front() != '/') variant.config = base_dir + "/" + variant.config;
-    c.variants.push_back(std::move(variant));
-  }
-  f.finish();
-  c.validate(source);
-  return c;
-}
-
 SweepConfig load_sweep_config(const std::string& path) {
-  return sweep_config_from_json(load_json_file(path), path, dir_of(path));
+  SweepConfig c = parse_fields<SweepConfig>(JsonFields(load_json_file(path), "", path));
+  for (SweepVariant& variant : c.variants) {
+    if (variant.config.front() != '/') variant.config = dir_of(path) + "/" + variant.config;
+  }
+  return c;
 }
 
 std::vector<SweepRun> sweep_runs(const SweepConfig& config) {
@@ -126,41 +107,38 @@ std::pair<int, int> parse_shard(const std::string& text) {
 }
 
 SweepSummary run_sweep(const SweepConfig& config, const SweepOptions& options) {
-  if (options.merge_only) return merge_sweep(config, options.out_dir);
-  if (options.data_dir.empty())
+  const std::string& out_dir = options.run.out_dir;
+  if (options.merge_only) return merge_sweep(config, out_dir);
+  if (options.run.data_dir.empty())
     throw OptionError("data_dir", "expected a dataset folder, found none");
-  make_dirs(run_file(options.out_dir, "runs"));
+  make_dirs(run_file(out_dir, "runs"));
   const auto runs = sweep_runs(config);
   for (size_t k = 0; k < runs.size(); ++k) {
     if (static_cast<int>(k % static_cast<size_t>(options.shard_count)) != options.shard_index)
       continue;
     const SweepRun& run = runs[k];
-    const std::string dir = run_dir_of(options.out_dir, run);
+    const std::string dir = run_dir_of(out_dir, run);
     if (path_exists(run_file(dir, "eval.json"))) continue;
     const SweepVariant& variant = config.variants[run.variant];
-    std::vector<std::string> overrides = {"data.cache_dir=\"" + run_file(options.out_dir, "cache") +
-                                          "\""};
+    std::vector<std::string> overrides = {"data.cache_dir=\"" + run_file(out_dir, "cache") + "\""};
     overrides.insert(overrides.end(), config.set.begin(), config.set.end());
     overrides.insert(overrides.end(), variant.set.begin(), variant.set.end());
     overrides.insert(overrides.end(), options.overrides.begin(), options.overrides.end());
     overrides.push_back("train.seed=" + std::to_string(run.seed));
     const Json run_config = load_config(variant.config, overrides);
-    TrainRunOptions train;
-    train.data_dir = options.data_dir;
+    TrainRunOptions train = options.run;
     train.out_dir = dir;
     train.resume = path_exists(run_file(dir, kRunLastCheckpoint));
-    train.progress = options.progress;
-    train.cli_threads = options.cli_threads;
     std::fprintf(stderr, "craft sweep: run %zu/%zu %s%s\n", k + 1, runs.size(), run.id.c_str(),
                  train.resume ? " (resuming)" : "");
     train_estimator_run(run_config, variant.config, train);
     EstimatorEvalOptions eval;
     eval.run_dir = dir;
-    eval.data_dir = options.data_dir;
-    eval.progress = options.progress;
+    eval.data_dir = options.run.data_dir;
+    eval.progress = options.run.progress;
     evaluate_estimator_run(eval);
   }
-  return merge_sweep(config, options.out_dir);
+  return merge_sweep(config, out_dir);
 }
 
 namespace {

@@ -12,24 +12,36 @@
 #include <vector>
 
 #include "core/config.h"
+#include "train/run_folder.h"
 
 namespace craft {
 
 struct SweepVariant {
   std::string name;
-  std::string config;  ///< resolved path
+  std::string config;  ///< relative to the sweep file as read; load_sweep_config resolves it
   std::vector<std::string> set;
+  template <class V>
+  void fields(V& v) {
+    v("name", name);
+    v("config", config);
+    v("set", set);
+  }
 };
 
 struct SweepConfig {
   std::vector<SweepVariant> variants;
   std::vector<int64_t> seeds = {0, 1, 2};
   std::vector<std::string> set;
+  template <class V>
+  void fields(V& v) {
+    v("variants", variants);
+    v("seeds", seeds);
+    v("set", set);
+  }
   void validate(const std::string& source = "") const;
 };
-/// `base_dir` resolves relative variant config paths.
-SweepConfig sweep_config_from_json(const Json& json, const std::string& source,
-                                   const std::string& base_dir);
+/// Parses and validates a sweep file; variant config paths become relative to the working
+/// folder (or stay absolute).
 SweepConfig load_sweep_config(const std::string& path);
 
 struct SweepRun {
@@ -41,14 +53,13 @@ struct SweepRun {
 std::vector<SweepRun> sweep_runs(const SweepConfig& config);
 
 struct SweepOptions {
-  std::string data_dir;
-  std::string out_dir;
+  /// data_dir, out_dir (the sweep folder), progress and cli_threads; each run trains in its own
+  /// folder below out_dir and resumes when that folder holds a last.pt.
+  TrainRunOptions run;
   int shard_index = 0;
   int shard_count = 1;
   bool merge_only = false;
-  bool progress = true;
-  int cli_threads = 0;
-  std::vector<std::string> overrides;  ///< the CLI's --set, after the sweep's own
+  std::vector<std::string> overrides;  ///< after the sweep's own
 };
 
 /// Parses "i/n" (0 <= i < n); UsageError otherwise.

@@ -50,6 +50,19 @@ struct LoopState {
   double val_loss_sum = 0.0;
   int64_t val_count = 0;
   double elapsed_s = 0.0;  ///< loop time summed over sessions
+  /// Every member but best_score, which to_json writes as null until a validation sets it.
+  /// log_part_sums is absent in checkpoints from before loss parts were logged.
+  template <class V>
+  void fields(V& v) {
+    v("step", step);
+    v("best_step", best_step);
+    v("log_loss_sum", log_loss_sum);
+    v("log_part_sums", log_part_sums);
+    v("log_count", log_count);
+    v("val_loss_sum", val_loss_sum);
+    v("val_count", val_count);
+    v("elapsed_s", elapsed_s);
+  }
 
   /// Counts an optimizer step and its loss into the logging and validation intervals.
   void add_step(double loss, const std::map<std::string, double>& parts) {
@@ -63,29 +76,19 @@ struct LoopState {
 };
 
 Json to_json(const LoopState& s) {
-  return {{"step", s.step},
-          {"best_score", std::isfinite(s.best_score) ? Json(s.best_score) : Json(nullptr)},
-          {"best_step", s.best_step},
-          {"log_loss_sum", s.log_loss_sum},
-          {"log_part_sums", s.log_part_sums},
-          {"log_count", s.log_count},
-          {"val_loss_sum", s.val_loss_sum},
-          {"val_count", s.val_count},
-          {"elapsed_s", s.elapsed_s}};
+  Json j = write_fields(s);
+  // -inf (no validation yet) has no JSON number.
+  j["best_score"] = std::isfinite(s.best_score) ? Json(s.best_score) : Json(nullptr);
+  return j;
 }
 
 LoopState loop_state_from_json(const Json& j) {
   LoopState s;
-  s.step = j.at("step").get<int64_t>();
-  if (!j.at("best_score").is_null()) s.best_score = j.at("best_score").get<double>();
-  s.best_step = j.at("best_step").get<int64_t>();
-  s.log_loss_sum = j.at("log_loss_sum").get<double>();
-  // Absent in checkpoints written before per-step loss parts were logged.
-  s.log_part_sums = j.value("log_part_sums", std::map<std::string, double>{});
-  s.log_count = j.at("log_count").get<int64_t>();
-  s.val_loss_sum = j.at("val_loss_sum").get<double>();
-  s.val_count = j.at("val_count").get<int64_t>();
-  s.elapsed_s = j.at("elapsed_s").get<double>();
+  JsonFields fields(j, "meta", "last.pt");
+  read_fields(fields, s);
+  const Json& best = fields.raw("best_score");
+  if (!best.is_null()) s.best_score = best.get<double>();
+  fields.finish();
   return s;
 }
 
@@ -139,19 +142,6 @@ std::vector<torch::optim::OptimizerParamGroup> optimizer_groups(TrainTask& task,
 
 std::vector<ParameterGroup> TrainTask::parameter_groups() {
   return {ParameterGroup{module().parameters(), -1.0}};
-}
-
-void record_training(const TrainSummary& summary, RunRecord& record) {
-  record.status = summary.finished ? RunStatus::kFinished : RunStatus::kStopped;
-  record.steps = summary.steps;
-  record.total_steps = summary.total_steps;
-  record.steps_per_epoch = summary.steps_per_epoch;
-  record.best_step = summary.best_step;
-  record.best_score = summary.best_score;
-  record.train_time_s = summary.train_time_s;
-  record.last_val_loss = summary.last_validation.loss;
-  record.last_val_score = summary.last_validation.score;
-  record.last_val_metrics = summary.last_validation.metrics;
 }
 
 namespace {

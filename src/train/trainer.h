@@ -22,13 +22,6 @@
 
 namespace craft {
 
-/// One validation pass. `score` picks best.pt (higher is better).
-struct Validation {
-  double loss = 0.0;
-  double score = 0.0;
-  Json metrics = Json::object();  ///< logged with a "val_" prefix
-};
-
 /// Parameters that share one base learning rate; the schedule scales every group alike.
 struct ParameterGroup {
   std::vector<torch::Tensor> parameters;
@@ -63,20 +56,6 @@ struct TrainerOptions {
   /// interruption in tests and lets a job array cut a run into time slices.
   int64_t stop_at_step = 0;
 };
-
-struct TrainSummary {
-  int64_t steps = 0;        ///< optimizer steps done in total
-  int64_t total_steps = 0;  ///< steps the config asks for
-  int64_t steps_per_epoch = 0;
-  double best_score = 0.0;
-  int64_t best_step = 0;
-  double train_time_s = 0.0;  ///< this session's wall time in the loop
-  bool finished = false;      ///< reached total_steps
-  Validation last_validation;
-};
-
-/// Copies how far the optimisation got into a run's record.
-void record_training(const TrainSummary& summary, RunRecord& record);
 
 /// Trains `task` under `config`. Error when the loss or gradient turns non-finite (naming
 /// the step; last.pt from the previous save is kept) or when a resume checkpoint does not

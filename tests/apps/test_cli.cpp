@@ -133,6 +133,12 @@ TEST(CliErrors, NameTheFlagOfALibraryOption) {
   EXPECT_EQ(r.exit_code, 2) << r.err;
   EXPECT_TRUE(contains(r.err, "craft rollout: error: --max-duration: expected seconds > 0"))
       << r.err;
+  // The library's "overrides" is --set, with the entry at fault.
+  std::ofstream(dir.file("c.json")) << "{}";
+  r = run_craft("info --config " + dir.file("c.json") + " --set train.steps");
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  EXPECT_TRUE(contains(r.err, "craft info: error: --set train.steps: expected key.path=value"))
+      << r.err;
 }
 
 TEST(CliInspect, MissingPathFails) {

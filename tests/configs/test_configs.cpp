@@ -140,21 +140,19 @@ TEST(Fig3Configs, BundlesFilterAsTheirPolicyLearnedAndQueueWithAPrefetch) {
                                           "policy.temporal_ensemble=false"};
   for (const char* variant : {"act", "cact_sa"}) {
     SCOPED_TRACE(variant);
-    runtime::ExportOptions options;
-    runtime::read_export_config(kConfigs + "fig3/export_" + variant + ".json", options);
-    EXPECT_FALSE(options.recovery_enabled);
-    EXPECT_EQ(options.overrides, queue);
+    const auto config = runtime::load_export_config(kConfigs + "fig3/export_" + variant + ".json");
+    EXPECT_FALSE(config.recovery_enabled);
+    EXPECT_EQ(config.overrides(), queue);
   }
-  runtime::ExportOptions options;
-  runtime::read_export_config(kConfigs + "fig3/export_cact_sa_ra.json", options);
-  EXPECT_TRUE(options.recovery_enabled);
+  const auto config = runtime::load_export_config(kConfigs + "fig3/export_cact_sa_ra.json");
+  EXPECT_TRUE(config.recovery_enabled);
   std::vector<std::string> expected = {"online.duration_ms=400"};
   expected.insert(expected.end(), queue.begin(), queue.end());
-  EXPECT_EQ(options.overrides, expected);
+  EXPECT_EQ(config.overrides(), expected);
   // The filter the policy learned its z from is the bundle's.
   EXPECT_EQ("online.duration_ms=" +
                 fig3_policy("cact_sa_ra.json").data.estimator_online.at("duration_ms").dump(),
-            options.overrides.front());
+            config.overrides().front());
 }
 
 TEST(Fig3Configs, TheEstimatorIsTheShippedCwtCnn) {

@@ -20,7 +20,7 @@ std::string train_error(const Json& train) {
 
 TEST(JsonFields, ReadsTypedFieldsAndKeepsDefaults) {
   const Json j = Json::parse(R"({"steps": 12, "lr": 0.5, "seed": 7})");
-  TrainConfig c = train_config_from_json(JsonFields(j, "train", "cfg.json"));
+  TrainConfig c = parse_fields<TrainConfig>(JsonFields(j, "train", "cfg.json"));
   EXPECT_EQ(c.steps, 12);
   EXPECT_DOUBLE_EQ(c.lr, 0.5);
   EXPECT_EQ(c.seed, 7u);
@@ -40,9 +40,9 @@ TEST(JsonFields, WrongTypeNamesPathExpectedAndFound) {
 }
 
 TEST(JsonFields, UnsignedAcceptsNonNegativeIntegersBuiltInCode) {
-  TrainConfig c = train_config_from_json(JsonFields(Json{{"seed", 3}}, "train"));
+  TrainConfig c = parse_fields<TrainConfig>(JsonFields(Json{{"seed", 3}}, "train"));
   EXPECT_EQ(c.seed, 3u);
-  EXPECT_THROW(train_config_from_json(JsonFields(Json{{"seed", -3}}, "train")), Error);
+  EXPECT_THROW(parse_fields<TrainConfig>(JsonFields(Json{{"seed", -3}}, "train")), Error);
 }
 
 TEST(JsonFields, NonObjectIsRefused) {
@@ -59,7 +59,7 @@ TEST(TrainConfig, RoundTripsThroughJson) {
   c.steps = 99;
   c.lr = 3e-4;
   c.seed = 42;
-  const TrainConfig back = train_config_from_json(JsonFields(to_json(c), "train"));
+  const TrainConfig back = parse_fields<TrainConfig>(JsonFields(to_json(c), "train"));
   EXPECT_EQ(back.steps, 99);
   EXPECT_DOUBLE_EQ(back.lr, 3e-4);
   EXPECT_EQ(back.seed, 42u);
@@ -68,7 +68,7 @@ TEST(TrainConfig, RoundTripsThroughJson) {
 TEST(ComputeConfig, RefusesUnknownDevice) {
   const Json j = Json::parse(R"({"device": "tpu"})");
   try {
-    compute_config_from_json(JsonFields(j, "compute", "c.json"));
+    parse_fields<ComputeConfig>(JsonFields(j, "compute", "c.json"));
     FAIL();
   } catch (const Error& e) {
     EXPECT_STREQ(e.what(), "c.json: compute.device: expected one of cpu, cuda, auto, found 'tpu'");
@@ -93,11 +93,14 @@ TEST(Overrides, MalformedAssignmentsAreUsageErrors) {
   EXPECT_THROW(apply_override(j, "train..x=3"), UsageError);
   // Valid JSON that no double holds: nlohmann's out_of_range, not a parse error.
   EXPECT_THROW(apply_override(j, "lr=1e999"), UsageError);
+  // The library names its field and the entry; the CLI turns "overrides" into --set.
   try {
     apply_override(j, "train.steps=3");
     FAIL();
-  } catch (const UsageError& e) {
-    EXPECT_NE(std::string(e.what()).find("'train' is not an object"), std::string::npos);
+  } catch (const OptionError& e) {
+    EXPECT_EQ(e.field(), "overrides");
+    EXPECT_EQ(e.entry(), "train.steps=3");
+    EXPECT_EQ(std::string(e.what()), "overrides train.steps=3: 'train' is not an object");
   }
 }
 
@@ -105,7 +108,7 @@ TEST(Overrides, UnknownKeyFromSetIsCaughtByTheParser) {
   Json j = Json::object();
   apply_override(j, "train.log_evry=5");
   try {
-    train_config_from_json(JsonFields(j["train"], "train", "--set"));
+    parse_fields<TrainConfig>(JsonFields(j["train"], "train", "overrides"));
     FAIL();
   } catch (const Error& e) {
     EXPECT_NE(std::string(e.what()).find("did you mean 'log_every'"), std::string::npos);

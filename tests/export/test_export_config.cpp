@@ -1,5 +1,5 @@
-// `craft export --config`: an export config file is read into the options the flags set, and a
-// bad one is refused naming the file and the key.
+// `craft export --config`: an export config file is read through its field table and merged
+// under the options the flags set; a bad one is refused naming the file and the key.
 
 #include <gtest/gtest.h>
 
@@ -17,26 +17,33 @@ TEST(ExportConfig, SettingsBecomeTheOverridesTheFlagsWouldGive) {
   write_file_atomic(dir.file("e.json"), R"({"kind": "export", "description": "x",
     "recovery_enabled": false, "online": {"duration_ms": 400, "ema_alpha": 0.5},
     "policy": {"n_action_steps": 25, "temporal_ensemble": false}})");
+  const ExportConfig config = load_export_config(dir.file("e.json"));
+  EXPECT_EQ(config.description, "x");
+  EXPECT_EQ(config.overrides(), (std::vector<std::string>{
+                                    "online.duration_ms=400", "online.ema_alpha=0.5",
+                                    "policy.n_action_steps=25", "policy.temporal_ensemble=false"}));
+  // An option's own override of a key replaces the file's; the file's switch turns recovery off.
   ExportOptions options;
   options.overrides = {"online.ema_alpha=0.2"};
-  read_export_config(dir.file("e.json"), options);
-  EXPECT_FALSE(options.recovery_enabled);
-  EXPECT_EQ(options.overrides,
-            (std::vector<std::string>{"online.ema_alpha=0.2", "online.duration_ms=400",
-                                      "online.ema_alpha=0.5", "policy.n_action_steps=25",
-                                      "policy.temporal_ensemble=false"}));
+  const ExportOptions merged = with_export_config(options, config);
+  EXPECT_FALSE(merged.recovery_enabled);
+  EXPECT_EQ(merged.overrides,
+            (std::vector<std::string>{"online.duration_ms=400", "policy.n_action_steps=25",
+                                      "policy.temporal_ensemble=false", "online.ema_alpha=0.2"}));
+  // Recovery stays off when the options turned it off, whatever the file says.
+  ExportConfig on = config;
+  on.recovery_enabled = true;
+  options.recovery_enabled = false;
+  EXPECT_FALSE(with_export_config(options, on).recovery_enabled);
+  options.recovery_enabled = true;
+  EXPECT_TRUE(with_export_config(options, on).recovery_enabled);
 }
 
 TEST(ExportConfig, RefusesTrainingSettingsUnknownFieldsAndOtherKinds) {
   const test::TempDir dir("export-config");
   auto refused = [&](const std::string& text, const std::vector<std::string>& fragments) {
     write_file_atomic(dir.file("e.json"), text);
-    test::expect_error(
-        [&] {
-          ExportOptions options;
-          read_export_config(dir.file("e.json"), options);
-        },
-        fragments);
+    test::expect_error([&] { load_export_config(dir.file("e.json")); }, fragments);
   };
   refused(R"({"kind": "export", "policy": {"chunk_size": 10}})",
           {dir.file("e.json") + ": policy.chunk_size: expected one of online.ema_alpha",

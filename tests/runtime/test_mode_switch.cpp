@@ -58,12 +58,12 @@ TEST(ModeSwitch, ResetReturnsToPolicy) {
 
 TEST(ModeSwitchConfig, ParsesAndRejects) {
   const Json j = Json::parse(R"({"recovery_enabled": false, "resume_grace_steps": 5})");
-  const ModeSwitchConfig c = mode_switch_config_from_json(JsonFields(j, "runtime"));
+  const ModeSwitchConfig c = parse_fields<ModeSwitchConfig>(JsonFields(j, "runtime"));
   EXPECT_FALSE(c.recovery_enabled);
   EXPECT_EQ(c.resume_grace_steps, 5);
-  EXPECT_THROW(mode_switch_config_from_json(JsonFields(Json::parse(R"({"grace": 1})"), "runtime")),
-               Error);
-  EXPECT_THROW(mode_switch_config_from_json(
+  EXPECT_THROW(
+      parse_fields<ModeSwitchConfig>(JsonFields(Json::parse(R"({"grace": 1})"), "runtime")), Error);
+  EXPECT_THROW(parse_fields<ModeSwitchConfig>(
                    JsonFields(Json::parse(R"({"resume_grace_steps": -1})"), "runtime")),
                Error);
 }

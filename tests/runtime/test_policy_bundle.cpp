@@ -344,7 +344,7 @@ TEST_F(PolicyBundle, ExportSetChangesInferenceSettingsOnly) {
   r = test::run_craft("export --estimator " + root_->file("estimator") +
                       " --set policy.n_action_steps=3 --out " + root_->file("bundle_scripted"));
   EXPECT_EQ(r.exit_code, 2) << r.err;
-  EXPECT_NE(r.err.find("found --policy scripted"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("found policy \"scripted\""), std::string::npos) << r.err;
   EXPECT_FALSE(path_exists(root_->file("bundle_scripted")));
   r = test::run_craft(base + " --set online.duration_ms=1 --set online.duration_ms=2 --out " +
                       root_->file("bundle_twice"));
@@ -356,7 +356,7 @@ TEST_F(PolicyBundle, ExportSetChangesInferenceSettingsOnly) {
   // Values are checked by training's validation (exit 1, as in craft train), on both configs.
   r = test::run_craft(base + " --set online.duration_ms=-5 --out " + root_->file("bundle_bad"));
   EXPECT_EQ(r.exit_code, 1) << r.err;
-  EXPECT_NE(r.err.find("with --set online.duration_ms=-5: online.duration_ms: expected >= 0"),
+  EXPECT_NE(r.err.find("with overrides online.duration_ms=-5: online.duration_ms: expected >= 0"),
             std::string::npos)
       << r.err;
   r = test::run_craft(base +
@@ -364,7 +364,8 @@ TEST_F(PolicyBundle, ExportSetChangesInferenceSettingsOnly) {
                       " --out " +
                       root_->file("bundle_bad"));
   EXPECT_EQ(r.exit_code, 1) << r.err;
-  EXPECT_NE(r.err.find("--set policy.n_action_steps=99: policy.n_action_steps: expected in [0, "),
+  EXPECT_NE(r.err.find("with overrides policy.temporal_ensemble=false, policy.n_action_steps=99: "
+                       "policy.n_action_steps: expected in [0, "),
             std::string::npos)
       << r.err;
   for (const auto& entry : std::filesystem::directory_iterator(root_->path())) {

@@ -236,12 +236,12 @@ TEST(TactileTransform, ConfigJsonRoundTripsAndRefusesUnknownKeys) {
   c.aggregation = Aggregation::kRms;
   c.sa_layout_mm = {0, 0, 1, 1, 2, 2, 3, 3, 4, 4};
   const Json j = to_json(c);
-  const auto back = tactile_transform_config_from_json(JsonFields(j, "tactile", "cfg.json"));
+  const auto back = parse_fields<TactileTransformConfig>(JsonFields(j, "tactile", "cfg.json"));
   EXPECT_EQ(to_json(back), j);
   Json bad = j;
   bad["num_scale"] = 3;
   try {
-    tactile_transform_config_from_json(JsonFields(bad, "tactile", "cfg.json"));
+    parse_fields<TactileTransformConfig>(JsonFields(bad, "tactile", "cfg.json"));
     ADD_FAILURE() << "unknown key accepted";
   } catch (const Error& e) {
     EXPECT_NE(std::string(e.what()).find("num_scale"), std::string::npos) << e.what();
@@ -280,7 +280,7 @@ TEST(TactileTransformErrors, NameTheSettingAndValue) {
   // A mode that names no enum value is refused when read.
   const auto parse = [](const char* key, const char* value) {
     return [=] {
-      tactile_transform_config_from_json(JsonFields(Json{{key, value}}, "tactile", "cfg.json"));
+      parse_fields<TactileTransformConfig>(JsonFields(Json{{key, value}}, "tactile", "cfg.json"));
     };
   };
   expect_error(parse("aggregation", "median"),

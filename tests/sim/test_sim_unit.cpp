@@ -31,20 +31,20 @@ TEST(SimConfig, JsonRoundTripAndValidation) {
   c.screw_recess = false;
   c.demonstrations.grasp_offset_mm = 3.0;
   const Json j = to_json(c);
-  const SimConfig back = sim_config_from_json(JsonFields(j, "sim"));
+  const SimConfig back = parse_fields<SimConfig>(JsonFields(j, "sim"));
   EXPECT_EQ(to_json(back), j);
   Json low = j;
   low["tactile"]["rate_hz"] = 300.0;
-  EXPECT_THROW(sim_config_from_json(JsonFields(low, "sim")), Error);
+  EXPECT_THROW(parse_fields<SimConfig>(JsonFields(low, "sim")), Error);
   Json unknown = j;
   unknown["episode_seconds"] = 3;
-  EXPECT_THROW(sim_config_from_json(JsonFields(unknown, "sim")), Error);
+  EXPECT_THROW(parse_fields<SimConfig>(JsonFields(unknown, "sim")), Error);
   Json coarse = j;
   coarse["physics_timestep_s"] = 0.002;
-  EXPECT_THROW(sim_config_from_json(JsonFields(coarse, "sim")), Error);
+  EXPECT_THROW(parse_fields<SimConfig>(JsonFields(coarse, "sim")), Error);
   const auto error_of = [](const Json& json) -> std::string {
     try {
-      sim_config_from_json(JsonFields(json, "sim"));
+      parse_fields<SimConfig>(JsonFields(json, "sim"));
     } catch (const Error& e) {
       return e.what();
     }

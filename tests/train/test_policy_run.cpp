@@ -67,7 +67,7 @@ TEST(PolicyRun, TrainsSavesStatsAndResumes) {
   options.stop_at_step = 0;
   run = policy::train_policy_run(Json(), "test", options);
   EXPECT_EQ(run.run.status, RunStatus::kFinished);
-  EXPECT_EQ(run.run.steps, 12);
+  EXPECT_EQ(run.run.training.steps, 12);
   // run.json is the result's one mapping.
   EXPECT_EQ(load_json_file(run_file(out, "run.json")), policy::to_json(run));
   EXPECT_EQ(policy::to_json(run).at("status"), "finished");

@@ -82,7 +82,7 @@ TEST(Trainer, ResumedRunEqualsUninterruptedRun) {
   const EstimatorRunResult full = train_estimator_run(config, "test", options);
   ASSERT_EQ(full.run.status, RunStatus::kFinished);
   EXPECT_EQ(load_json_file(options.out_dir + "/run.json"), to_json(full));
-  const int64_t total = full.run.total_steps;
+  const int64_t total = full.run.training.total_steps;
   ASSERT_GT(total, 6);
 
   options.out_dir = root + "/split";
@@ -90,12 +90,12 @@ TEST(Trainer, ResumedRunEqualsUninterruptedRun) {
   const EstimatorRunResult first = train_estimator_run(config, "test", options);
   EXPECT_EQ(first.run.status, RunStatus::kStopped);
   EXPECT_EQ(to_json(first).at("status"), "stopped");
-  EXPECT_EQ(first.run.steps, total / 2 + 1);
+  EXPECT_EQ(first.run.training.steps, total / 2 + 1);
   options.stop_at_step = 0;
   options.resume = true;
   const EstimatorRunResult second = train_estimator_run(Json(), "test", options);
   EXPECT_EQ(second.run.status, RunStatus::kFinished);
-  EXPECT_EQ(second.run.steps, total);
+  EXPECT_EQ(second.run.training.steps, total);
 
   const auto a = checkpoint_state(config.dump(), root + "/full/last.pt");
   const auto b = checkpoint_state(config.dump(), root + "/split/last.pt");
@@ -103,7 +103,7 @@ TEST(Trainer, ResumedRunEqualsUninterruptedRun) {
   for (const auto& [name, tensor] : a) {
     EXPECT_TRUE(torch::equal(tensor, b.at(name))) << name << " differs after resume";
   }
-  EXPECT_EQ(full.run.best_step, second.run.best_step);
+  EXPECT_EQ(full.run.training.best_step, second.run.training.best_step);
   const auto ma = read_metrics(root + "/full/metrics.jsonl");
   const auto mb = read_metrics(root + "/split/metrics.jsonl");
   ASSERT_EQ(ma.size(), mb.size());
