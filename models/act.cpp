@@ -11,8 +11,13 @@ namespace {
 
 namespace nn = torch::nn;
 
-nn::MultiheadAttention attention(int64_t d_model, int64_t nheads, double dropout) {
-  return nn::MultiheadAttention(nn::MultiheadAttentionOptions(d_model, nheads).dropout(dropout));
+nn::MultiheadAttention attention(const ActLayerOptions& o) {
+  return nn::MultiheadAttention(
+      nn::MultiheadAttentionOptions(o.d_model, o.nheads).dropout(o.dropout));
+}
+
+ActLayerOptions layer_options(const ActOptions& o) {
+  return {o.d_model, o.nheads, o.dim_feedforward, o.dropout};
 }
 
 nn::LayerNorm layer_norm(int64_t d_model) {
@@ -74,38 +79,38 @@ torch::Tensor sine_position_2d(int64_t height, int64_t width, int64_t d,
   return torch::cat({interleave(y_embed), interleave(x_embed)}, 3).permute({0, 3, 1, 2});
 }
 
-ActEncoderLayerImpl::ActEncoderLayerImpl(int64_t d_model, int64_t nheads, int64_t dim_feedforward,
-                                         double p) {
-  self_attn = register_module("self_attn", attention(d_model, nheads, p));
-  linear1 = register_module("linear1", nn::Linear(d_model, dim_feedforward));
-  dropout = register_module("dropout", nn::Dropout(p));
-  linear2 = register_module("linear2", nn::Linear(dim_feedforward, d_model));
-  norm1 = register_module("norm1", layer_norm(d_model));
-  norm2 = register_module("norm2", layer_norm(d_model));
-  dropout1 = register_module("dropout1", nn::Dropout(p));
-  dropout2 = register_module("dropout2", nn::Dropout(p));
+void ActLayerBaseImpl::register_feed_forward(const ActLayerOptions& o) {
+  linear1 = register_module("linear1", nn::Linear(o.d_model, o.dim_feedforward));
+  dropout = register_module("dropout", nn::Dropout(o.dropout));
+  linear2 = register_module("linear2", nn::Linear(o.dim_feedforward, o.d_model));
+  norm1 = register_module("norm1", layer_norm(o.d_model));
+  norm2 = register_module("norm2", layer_norm(o.d_model));
+  dropout1 = register_module("dropout1", nn::Dropout(o.dropout));
+  dropout2 = register_module("dropout2", nn::Dropout(o.dropout));
+}
+
+torch::Tensor ActLayerBaseImpl::feed_forward(const torch::Tensor& x) {
+  return linear2(dropout(torch::relu(linear1(x))));
+}
+
+ActEncoderLayerImpl::ActEncoderLayerImpl(const ActLayerOptions& o) {
+  self_attn = register_module("self_attn", attention(o));
+  register_feed_forward(o);
 }
 
 torch::Tensor ActEncoderLayerImpl::forward(const torch::Tensor& src, const torch::Tensor& pos,
                                            const torch::Tensor& key_padding_mask) {
   const torch::Tensor qk = src + pos;
   torch::Tensor x = norm1(src + dropout1(attend(self_attn, qk, qk, src, key_padding_mask)));
-  return norm2(x + dropout2(linear2(dropout(torch::relu(linear1(x))))));
+  return norm2(x + dropout2(feed_forward(x)));
 }
 
-ActDecoderLayerImpl::ActDecoderLayerImpl(int64_t d_model, int64_t nheads, int64_t dim_feedforward,
-                                         double p) {
-  self_attn = register_module("self_attn", attention(d_model, nheads, p));
-  multihead_attn = register_module("multihead_attn", attention(d_model, nheads, p));
-  linear1 = register_module("linear1", nn::Linear(d_model, dim_feedforward));
-  dropout = register_module("dropout", nn::Dropout(p));
-  linear2 = register_module("linear2", nn::Linear(dim_feedforward, d_model));
-  norm1 = register_module("norm1", layer_norm(d_model));
-  norm2 = register_module("norm2", layer_norm(d_model));
-  norm3 = register_module("norm3", layer_norm(d_model));
-  dropout1 = register_module("dropout1", nn::Dropout(p));
-  dropout2 = register_module("dropout2", nn::Dropout(p));
-  dropout3 = register_module("dropout3", nn::Dropout(p));
+ActDecoderLayerImpl::ActDecoderLayerImpl(const ActLayerOptions& o) {
+  self_attn = register_module("self_attn", attention(o));
+  multihead_attn = register_module("multihead_attn", attention(o));
+  register_feed_forward(o);
+  norm3 = register_module("norm3", layer_norm(o.d_model));
+  dropout3 = register_module("dropout3", nn::Dropout(o.dropout));
 }
 
 torch::Tensor ActDecoderLayerImpl::forward(const torch::Tensor& tgt, const torch::Tensor& memory,
@@ -114,15 +119,12 @@ torch::Tensor ActDecoderLayerImpl::forward(const torch::Tensor& tgt, const torch
   const torch::Tensor qk = tgt + query_pos;
   torch::Tensor x = norm1(tgt + dropout1(attend(self_attn, qk, qk, tgt)));
   x = norm2(x + dropout2(attend(multihead_attn, x + query_pos, memory + pos, memory)));
-  return norm3(x + dropout3(linear2(dropout(torch::relu(linear1(x))))));
+  return norm3(x + dropout3(feed_forward(x)));
 }
 
-ActEncoderImpl::ActEncoderImpl(int64_t num_layers, int64_t d_model, int64_t nheads,
-                               int64_t dim_feedforward, double dropout) {
+ActEncoderImpl::ActEncoderImpl(int64_t num_layers, const ActLayerOptions& layer) {
   layers = register_module("layers", nn::ModuleList());
-  for (int64_t i = 0; i < num_layers; ++i) {
-    layers->push_back(ActEncoderLayer(d_model, nheads, dim_feedforward, dropout));
-  }
+  for (int64_t i = 0; i < num_layers; ++i) layers->push_back(ActEncoderLayer(layer));
 }
 
 torch::Tensor ActEncoderImpl::forward(const torch::Tensor& src, const torch::Tensor& pos,
@@ -134,13 +136,10 @@ torch::Tensor ActEncoderImpl::forward(const torch::Tensor& src, const torch::Ten
   return x;
 }
 
-ActDecoderImpl::ActDecoderImpl(int64_t num_layers, int64_t d_model, int64_t nheads,
-                               int64_t dim_feedforward, double dropout) {
+ActDecoderImpl::ActDecoderImpl(int64_t num_layers, const ActLayerOptions& layer) {
   layers = register_module("layers", nn::ModuleList());
-  for (int64_t i = 0; i < num_layers; ++i) {
-    layers->push_back(ActDecoderLayer(d_model, nheads, dim_feedforward, dropout));
-  }
-  norm = register_module("norm", layer_norm(d_model));
+  for (int64_t i = 0; i < num_layers; ++i) layers->push_back(ActDecoderLayer(layer));
+  norm = register_module("norm", layer_norm(layer.d_model));
 }
 
 torch::Tensor ActDecoderImpl::forward(const torch::Tensor& tgt, const torch::Tensor& memory,
@@ -153,10 +152,8 @@ torch::Tensor ActDecoderImpl::forward(const torch::Tensor& tgt, const torch::Ten
 }
 
 ActTransformerImpl::ActTransformerImpl(const ActOptions& o) {
-  encoder = register_module(
-      "encoder", ActEncoder(o.enc_layers, o.d_model, o.nheads, o.dim_feedforward, o.dropout));
-  decoder = register_module(
-      "decoder", ActDecoder(o.dec_layers, o.d_model, o.nheads, o.dim_feedforward, o.dropout));
+  encoder = register_module("encoder", ActEncoder(o.enc_layers, layer_options(o)));
+  decoder = register_module("decoder", ActDecoder(o.dec_layers, layer_options(o)));
   // DETR's Transformer._reset_parameters.
   torch::NoGradGuard no_grad;
   for (auto& p : parameters()) {
@@ -206,8 +203,7 @@ void ActImpl::reset() {
       register_module("additional_pos_embed", nn::Embedding(o.num_1d_tokens(), d));
   latent_out_proj = register_module("latent_out_proj", nn::Linear(o.latent_dim, d));
   if (o.use_vae) {
-    encoder = register_module(
-        "encoder", ActEncoder(o.vae_enc_layers, d, o.nheads, o.dim_feedforward, o.dropout));
+    encoder = register_module("encoder", ActEncoder(o.vae_enc_layers, layer_options(o)));
     cls_embed = register_module("cls_embed", nn::Embedding(1, d));
     encoder_action_proj = register_module("encoder_action_proj", nn::Linear(o.action_dim, d));
     encoder_joint_proj = register_module("encoder_joint_proj", nn::Linear(o.qpos_dim, d));

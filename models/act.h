@@ -34,41 +34,60 @@ torch::Tensor sinusoid_table(int64_t n_position, int64_t d);
 torch::Tensor sine_position_2d(int64_t height, int64_t width, int64_t d,
                                const torch::Device& device = torch::kCPU);
 
-/// DETR post-norm encoder layer; `pos` is added to queries and keys, never to values.
-class ActEncoderLayerImpl : public torch::nn::Module {
+/// The sizes of one DETR transformer layer (from ActOptions).
+struct ActLayerOptions {
+  int64_t d_model = 0;
+  int64_t nheads = 0;
+  int64_t dim_feedforward = 0;
+  double dropout = 0.0;
+};
+
+/// What DETR's encoder and decoder layers share: the feed-forward block and the first two
+/// post-norms with their dropouts, under DETR's parameter names.
+class ActLayerBaseImpl : public torch::nn::Module {
  public:
-  ActEncoderLayerImpl(int64_t d_model, int64_t nheads, int64_t dim_feedforward, double dropout);
+  torch::nn::Linear linear1{nullptr}, linear2{nullptr};
+  torch::nn::LayerNorm norm1{nullptr}, norm2{nullptr};
+  torch::nn::Dropout dropout{nullptr}, dropout1{nullptr}, dropout2{nullptr};
+
+ protected:
+  /// Called after the attention modules are registered, so that the parameters keep DETR's
+  /// order (the seeded initialisation follows it).
+  void register_feed_forward(const ActLayerOptions& options);
+  /// x: [S, B, d] -> [S, B, d], before the residual and the last norm.
+  torch::Tensor feed_forward(const torch::Tensor& x);
+};
+
+/// DETR post-norm encoder layer; `pos` is added to queries and keys, never to values.
+class ActEncoderLayerImpl : public ActLayerBaseImpl {
+ public:
+  explicit ActEncoderLayerImpl(const ActLayerOptions& options);
   /// src, pos: [S, B, d]; key_padding_mask: [B, S] bool (true = ignore) or undefined.
   torch::Tensor forward(const torch::Tensor& src, const torch::Tensor& pos,
                         const torch::Tensor& key_padding_mask = {});
 
   torch::nn::MultiheadAttention self_attn{nullptr};
-  torch::nn::Linear linear1{nullptr}, linear2{nullptr};
-  torch::nn::LayerNorm norm1{nullptr}, norm2{nullptr};
-  torch::nn::Dropout dropout{nullptr}, dropout1{nullptr}, dropout2{nullptr};
 };
 TORCH_MODULE(ActEncoderLayer);
 
 /// DETR post-norm decoder layer: self-attention over the queries, cross-attention to memory.
-class ActDecoderLayerImpl : public torch::nn::Module {
+class ActDecoderLayerImpl : public ActLayerBaseImpl {
  public:
-  ActDecoderLayerImpl(int64_t d_model, int64_t nheads, int64_t dim_feedforward, double dropout);
+  explicit ActDecoderLayerImpl(const ActLayerOptions& options);
   /// tgt, query_pos: [k, B, d]; memory, pos: [S, B, d] -> [k, B, d].
   torch::Tensor forward(const torch::Tensor& tgt, const torch::Tensor& memory,
                         const torch::Tensor& pos, const torch::Tensor& query_pos);
 
   torch::nn::MultiheadAttention self_attn{nullptr}, multihead_attn{nullptr};
-  torch::nn::Linear linear1{nullptr}, linear2{nullptr};
-  torch::nn::LayerNorm norm1{nullptr}, norm2{nullptr}, norm3{nullptr};
-  torch::nn::Dropout dropout{nullptr}, dropout1{nullptr}, dropout2{nullptr}, dropout3{nullptr};
+  torch::nn::LayerNorm norm3{nullptr};
+  torch::nn::Dropout dropout3{nullptr};
 };
 TORCH_MODULE(ActDecoderLayer);
 
 /// A stack of encoder layers without a final norm (post-norm DETR).
 class ActEncoderImpl : public torch::nn::Module {
  public:
-  ActEncoderImpl(int64_t num_layers, int64_t d_model, int64_t nheads, int64_t dim_feedforward,
-                 double dropout);
+  ActEncoderImpl(int64_t num_layers, const ActLayerOptions& layer);
   torch::Tensor forward(const torch::Tensor& src, const torch::Tensor& pos,
                         const torch::Tensor& key_padding_mask = {});
   torch::nn::ModuleList layers{nullptr};
@@ -78,8 +97,7 @@ TORCH_MODULE(ActEncoder);
 /// A stack of decoder layers followed by a LayerNorm.
 class ActDecoderImpl : public torch::nn::Module {
  public:
-  ActDecoderImpl(int64_t num_layers, int64_t d_model, int64_t nheads, int64_t dim_feedforward,
-                 double dropout);
+  ActDecoderImpl(int64_t num_layers, const ActLayerOptions& layer);
   torch::Tensor forward(const torch::Tensor& tgt, const torch::Tensor& memory,
                         const torch::Tensor& pos, const torch::Tensor& query_pos);
   torch::nn::ModuleList layers{nullptr};

@@ -112,10 +112,12 @@ def get_sinusoid_encoding_table(n_position, d_hid):
     return torch.FloatTensor(table).unsqueeze(0)
 
 
-class EncoderLayer(nn.Module):
-    def __init__(self, d, nhead, ff, dropout):
-        super().__init__()
-        self.self_attn = nn.MultiheadAttention(d, nhead, dropout=dropout)
+class PostNormLayer(nn.Module):
+    """What DETR's encoder and decoder layers share: the feed-forward block and the first two
+    post-norms with their dropouts, under DETR's state_dict names."""
+
+    def add_feed_forward(self, d, ff, dropout):
+        # After the attention modules, so the state_dict keeps DETR's order.
         self.linear1 = nn.Linear(d, ff)
         self.dropout = nn.Dropout(dropout)
         self.linear2 = nn.Linear(ff, d)
@@ -123,28 +125,31 @@ class EncoderLayer(nn.Module):
         self.norm2 = nn.LayerNorm(d)
         self.dropout1 = nn.Dropout(dropout)
         self.dropout2 = nn.Dropout(dropout)
+
+    def feed_forward(self, x):
+        return self.linear2(self.dropout(F.relu(self.linear1(x))))
+
+
+class EncoderLayer(PostNormLayer):
+    def __init__(self, d, nhead, ff, dropout):
+        super().__init__()
+        self.self_attn = nn.MultiheadAttention(d, nhead, dropout=dropout)
+        self.add_feed_forward(d, ff, dropout)
 
     def forward(self, src, pos, key_padding_mask=None):  # post-norm
         q = k = src + pos
         src2 = self.self_attn(q, k, value=src, key_padding_mask=key_padding_mask)[0]
         src = self.norm1(src + self.dropout1(src2))
-        src2 = self.linear2(self.dropout(F.relu(self.linear1(src))))
-        return self.norm2(src + self.dropout2(src2))
+        return self.norm2(src + self.dropout2(self.feed_forward(src)))
 
 
-class DecoderLayer(nn.Module):
+class DecoderLayer(PostNormLayer):
     def __init__(self, d, nhead, ff, dropout):
         super().__init__()
         self.self_attn = nn.MultiheadAttention(d, nhead, dropout=dropout)
         self.multihead_attn = nn.MultiheadAttention(d, nhead, dropout=dropout)
-        self.linear1 = nn.Linear(d, ff)
-        self.dropout = nn.Dropout(dropout)
-        self.linear2 = nn.Linear(ff, d)
-        self.norm1 = nn.LayerNorm(d)
-        self.norm2 = nn.LayerNorm(d)
+        self.add_feed_forward(d, ff, dropout)
         self.norm3 = nn.LayerNorm(d)
-        self.dropout1 = nn.Dropout(dropout)
-        self.dropout2 = nn.Dropout(dropout)
         self.dropout3 = nn.Dropout(dropout)
 
     def forward(self, tgt, memory, pos, query_pos):
@@ -152,8 +157,7 @@ class DecoderLayer(nn.Module):
         tgt = self.norm1(tgt + self.dropout1(self.self_attn(q, k, value=tgt)[0]))
         tgt2 = self.multihead_attn(query=tgt + query_pos, key=memory + pos, value=memory)[0]
         tgt = self.norm2(tgt + self.dropout2(tgt2))
-        tgt2 = self.linear2(self.dropout(F.relu(self.linear1(tgt))))
-        return self.norm3(tgt + self.dropout3(tgt2))
+        return self.norm3(tgt + self.dropout3(self.feed_forward(tgt)))
 
 
 class Encoder(nn.Module):
