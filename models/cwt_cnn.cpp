@@ -35,26 +35,14 @@ void CwtCnnImpl::reset() {
                          nn::Dropout(options_.dropout), nn::Linear(in, options_.num_classes));
   register_module("features", features_);
   register_module("head", head_);
-  input_mean_ =
-      register_buffer("input_mean", torch::zeros({options_.in_channels, options_.in_height, 1}));
-  input_std_ =
-      register_buffer("input_std", torch::ones({options_.in_channels, options_.in_height, 1}));
-}
-
-void CwtCnnImpl::set_input_normalization(const torch::Tensor& mean, const torch::Tensor& std) {
-  TORCH_CHECK(mean.sizes() == input_mean_.sizes() && std.sizes() == input_std_.sizes(),
-              "cwt_cnn: normalisation must be ", input_mean_.sizes(), ", got ", mean.sizes(),
-              " and ", std.sizes());
-  torch::NoGradGuard no_grad;
-  input_mean_.copy_(mean);
-  input_std_.copy_(std);
+  register_input_normalization({options_.in_channels, options_.in_height, 1}, "cwt_cnn");
 }
 
 torch::Tensor CwtCnnImpl::forward(const torch::Tensor& x) {
   TORCH_CHECK(x.dim() == 4 && x.size(1) == options_.in_channels && x.size(2) == options_.in_height,
               "cwt_cnn: expected input [B, ", options_.in_channels, ", ", options_.in_height,
               ", W], got ", x.sizes());
-  return head_->forward(features_->forward((x - input_mean_) / input_std_));
+  return head_->forward(features_->forward(normalize_input(x)));
 }
 
 }  // namespace craft

@@ -10,6 +10,8 @@
 #include <cstdint>
 #include <vector>
 
+#include "models/input_normalization.h"
+
 namespace craft {
 
 struct CwtCnnOptions {
@@ -30,22 +32,18 @@ struct CwtCnnOptions {
 
 /// Input [B, C, H, W] (C = in_channels, H = in_height scales, W >= 1 time columns);
 /// output logits [B, num_classes]. The input is standardised per (channel, scale row) with
-/// statistics stored as buffers, so a checkpoint carries its own normalisation.
-class CwtCnnImpl : public torch::nn::Module {
+/// buffers [C, H, 1].
+class CwtCnnImpl : public InputNormalizedModule {
  public:
   explicit CwtCnnImpl(CwtCnnOptions options = {});
   void reset();
   torch::Tensor forward(const torch::Tensor& x);
-  /// mean, std: [C, H, 1].
-  void set_input_normalization(const torch::Tensor& mean, const torch::Tensor& std);
   const CwtCnnOptions& options() const { return options_; }
 
  private:
   CwtCnnOptions options_;
   torch::nn::Sequential features_{nullptr};
   torch::nn::Sequential head_{nullptr};
-  torch::Tensor input_mean_;
-  torch::Tensor input_std_;
 };
 TORCH_MODULE(CwtCnn);
 

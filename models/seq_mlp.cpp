@@ -4,7 +4,9 @@
 
 namespace craft {
 
-SeqMlpImpl::SeqMlpImpl(SeqMlpOptions options) : options_(std::move(options)) { reset(); }
+SeqMlpImpl::SeqMlpImpl(SeqMlpOptions options) : options_(std::move(options)) {
+  reset();
+}
 
 void SeqMlpImpl::reset() {
   TORCH_CHECK(options_.in_channels > 0 && options_.in_samples > 0,
@@ -22,25 +24,14 @@ void SeqMlpImpl::reset() {
   }
   layers_->push_back(nn::Linear(in, options_.num_classes));
   register_module("layers", layers_);
-  input_mean_ = register_buffer("input_mean", torch::zeros({options_.in_channels, 1}));
-  input_std_ = register_buffer("input_std", torch::ones({options_.in_channels, 1}));
-}
-
-void SeqMlpImpl::set_input_normalization(const torch::Tensor& mean, const torch::Tensor& std) {
-  TORCH_CHECK(mean.sizes() == input_mean_.sizes() && std.sizes() == input_std_.sizes(),
-              "seq_mlp: normalisation must be ", input_mean_.sizes(), ", got ", mean.sizes(),
-              " and ", std.sizes());
-  torch::NoGradGuard no_grad;
-  input_mean_.copy_(mean);
-  input_std_.copy_(std);
+  register_input_normalization({options_.in_channels, 1}, "seq_mlp");
 }
 
 torch::Tensor SeqMlpImpl::forward(const torch::Tensor& x) {
-  TORCH_CHECK(x.dim() == 3 && x.size(1) == options_.in_channels &&
-                  x.size(2) == options_.in_samples,
+  TORCH_CHECK(x.dim() == 3 && x.size(1) == options_.in_channels && x.size(2) == options_.in_samples,
               "seq_mlp: expected input [B, ", options_.in_channels, ", ", options_.in_samples,
               "], got ", x.sizes());
-  return layers_->forward((x - input_mean_) / input_std_);
+  return layers_->forward(normalize_input(x));
 }
 
 }  // namespace craft

@@ -9,6 +9,8 @@
 #include <cstdint>
 #include <vector>
 
+#include "models/input_normalization.h"
+
 namespace craft {
 
 struct SeqMlpOptions {
@@ -21,20 +23,16 @@ struct SeqMlpOptions {
 
 /// Input [B, C, T] (C = in_channels, T = in_samples); output logits [B, num_classes].
 /// Each channel is standardised with buffers [C, 1] before flattening.
-class SeqMlpImpl : public torch::nn::Module {
+class SeqMlpImpl : public InputNormalizedModule {
  public:
   explicit SeqMlpImpl(SeqMlpOptions options = {});
   void reset();
   torch::Tensor forward(const torch::Tensor& x);
-  /// mean, std: [C, 1].
-  void set_input_normalization(const torch::Tensor& mean, const torch::Tensor& std);
   const SeqMlpOptions& options() const { return options_; }
 
  private:
   SeqMlpOptions options_;
   torch::nn::Sequential layers_{nullptr};
-  torch::Tensor input_mean_;
-  torch::Tensor input_std_;
 };
 TORCH_MODULE(SeqMlp);
 

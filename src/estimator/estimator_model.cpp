@@ -16,6 +16,20 @@ namespace {
 // the sensor's content) must not blow up the standardised input.
 constexpr double kStdFloor = 1e-4;
 
+/// Points `net` at `model`, whose inputs are standardised with statistics over `stat_dims` of
+/// the training samples (the sample dim and the time dim), one per remaining index.
+template <typename Model>
+void bind_model(EstimatorNet& net, Model model, std::vector<int64_t> stat_dims) {
+  net.module = model.ptr();
+  net.forward = [model](const torch::Tensor& x) mutable { return model->forward(x); };
+  net.fit_normalization = [model, stat_dims](const torch::Tensor& x) mutable {
+    const torch::IntArrayRef dims(stat_dims);
+    const auto mean = x.mean(dims).unsqueeze(-1);
+    const auto std = x.std(dims, /*unbiased=*/false).clamp_min(kStdFloor).unsqueeze(-1);
+    model->set_input_normalization(mean, std);
+  };
+}
+
 }  // namespace
 
 EstimatorInput estimator_input_for(const EstimatorModelConfig& config) {
@@ -35,17 +49,9 @@ EstimatorNet make_estimator_net(const EstimatorModelConfig& config,
     o.channels = config.channels;
     o.stem_stride = config.stem_stride;
     o.dropout = config.dropout;
-    CwtCnn model(o);
-    net.module = model.ptr();
-    net.forward = [model](const torch::Tensor& x) mutable { return model->forward(x); };
-    net.fit_normalization = [model](const torch::Tensor& x) mutable {
-      // Per (channel, frequency row) over samples and time columns: spectra fall with
-      // frequency, so a single per-channel scale would drown the high rows.
-      const auto mean = x.mean(torch::IntArrayRef{0, 3}).unsqueeze(-1);
-      const auto std =
-          x.std(torch::IntArrayRef{0, 3}, /*unbiased=*/false).clamp_min(kStdFloor).unsqueeze(-1);
-      model->set_input_normalization(mean, std);
-    };
+    // Per (channel, frequency row) over samples and time columns: spectra fall with
+    // frequency, so a single per-channel scale would drown the high rows.
+    bind_model(net, CwtCnn(o), {0, 3});
   } else {
     CRAFT_DEMAND(sample_shape.size() == 2, "band-passed samples are [C, L]");
     SeqMlpOptions o;
@@ -53,15 +59,7 @@ EstimatorNet make_estimator_net(const EstimatorModelConfig& config,
     o.in_samples = sample_shape[1];
     o.hidden = config.hidden;
     o.dropout = config.dropout;
-    SeqMlp model(o);
-    net.module = model.ptr();
-    net.forward = [model](const torch::Tensor& x) mutable { return model->forward(x); };
-    net.fit_normalization = [model](const torch::Tensor& x) mutable {
-      const auto mean = x.mean(torch::IntArrayRef{0, 2}).unsqueeze(-1);
-      const auto std =
-          x.std(torch::IntArrayRef{0, 2}, /*unbiased=*/false).clamp_min(kStdFloor).unsqueeze(-1);
-      model->set_input_normalization(mean, std);
-    };
+    bind_model(net, SeqMlp(o), {0, 2});
   }
   return net;
 }
