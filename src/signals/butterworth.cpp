@@ -13,7 +13,7 @@ namespace craft::signals {
 namespace {
 
 using Complex = std::complex<double>;
-using detail::num;
+using detail::check_band;
 using detail::refuse;
 
 bool is_real(const Complex& z) {
@@ -187,17 +187,7 @@ Sos zpk2sos(std::vector<Complex> z, std::vector<Complex> p, double k) {
 Sos butter_bandpass(int order, double low_hz, double high_hz, double fs_hz,
                     const std::string& what) {
   if (order < 1) refuse(what, "order", "an integer >= 1", order);
-  if (!(fs_hz > 0) || !std::isfinite(fs_hz)) refuse(what, "fs_hz", "a positive rate", fs_hz);
-  if (!(low_hz > 0)) refuse(what, "low_hz", "a band edge > 0 Hz", low_hz);
-  if (!(low_hz < high_hz)) {
-    refuse(what, "low_hz", "a band edge below high_hz=" + num(high_hz) + " Hz", low_hz);
-  }
-  if (!(high_hz < fs_hz / 2)) {
-    refuse(
-        what, "high_hz",
-        "a band edge below Nyquist (fs/2 = " + num(fs_hz / 2) + " Hz at fs_hz=" + num(fs_hz) + ")",
-        high_hz);
-  }
+  check_band(what, fs_hz, low_hz, high_hz, {"low_hz", "high_hz", "a band edge"});
   const int n = order;
   // buttap: poles on the unit circle's left half, no zeros, gain 1.
   std::vector<Complex> poles;

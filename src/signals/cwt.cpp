@@ -7,6 +7,7 @@
 #include <cstring>
 #include <mutex>
 #include <numeric>
+#include <type_traits>
 
 #if defined(__x86_64__)
 #include <immintrin.h>
@@ -19,6 +20,7 @@ namespace craft::signals {
 
 namespace {
 
+using detail::check_band;
 using detail::num;
 using detail::refuse;
 using cfloat = std::complex<float>;
@@ -79,39 +81,33 @@ int64_t choose_fft_size(int64_t need, int64_t hop) {
   return best;
 }
 
-struct FloatBuffer {
-  float* data = nullptr;
-  explicit FloatBuffer(size_t n = 0) {
-    if (n) data = static_cast<float*>(fftwf_malloc(n * sizeof(float)));
-  }
-  ~FloatBuffer() { fftwf_free(data); }
-  FloatBuffer(FloatBuffer&& o) noexcept : data(o.data) { o.data = nullptr; }
-  FloatBuffer& operator=(FloatBuffer&& o) noexcept {
-    std::swap(data, o.data);
-    return *this;
-  }
-  FloatBuffer(const FloatBuffer&) = delete;
-  FloatBuffer& operator=(const FloatBuffer&) = delete;
-};
-
-struct ComplexBuffer {
-  fftwf_complex* data = nullptr;
-  explicit ComplexBuffer(size_t n = 0) {
+/// n zeroed elements from FFTW's aligned allocator, freed with the owner.
+template <typename T>
+struct FftwBuffer {
+  T* data = nullptr;
+  explicit FftwBuffer(size_t n = 0) {
     if (n) {
-      data = static_cast<fftwf_complex*>(fftwf_malloc(n * sizeof(fftwf_complex)));
-      std::memset(data, 0, n * sizeof(fftwf_complex));
+      data = static_cast<T*>(fftwf_malloc(n * sizeof(T)));
+      std::memset(data, 0, n * sizeof(T));
     }
   }
-  ~ComplexBuffer() { fftwf_free(data); }
-  ComplexBuffer(ComplexBuffer&& o) noexcept : data(o.data) { o.data = nullptr; }
-  ComplexBuffer& operator=(ComplexBuffer&& o) noexcept {
+  ~FftwBuffer() { fftwf_free(data); }
+  FftwBuffer(FftwBuffer&& o) noexcept : data(o.data) { o.data = nullptr; }
+  FftwBuffer& operator=(FftwBuffer&& o) noexcept {
     std::swap(data, o.data);
     return *this;
   }
-  ComplexBuffer(const ComplexBuffer&) = delete;
-  ComplexBuffer& operator=(const ComplexBuffer&) = delete;
-  cfloat* c() { return reinterpret_cast<cfloat*>(data); }
+  FftwBuffer(const FftwBuffer&) = delete;
+  FftwBuffer& operator=(const FftwBuffer&) = delete;
+  /// The complex elements as std::complex<float>, whose layout fftwf_complex shares.
+  cfloat* c() {
+    static_assert(std::is_same_v<T, fftwf_complex>, "c() is for complex buffers");
+    return reinterpret_cast<cfloat*>(data);
+  }
 };
+
+using FloatBuffer = FftwBuffer<float>;
+using ComplexBuffer = FftwBuffer<fftwf_complex>;
 
 struct Plan {
   fftwf_plan plan = nullptr;
@@ -219,17 +215,7 @@ int64_t mod(int64_t a, int64_t m) {
 }  // namespace
 
 void CwtSpec::validate(const std::string& what) const {
-  if (!(fs_hz > 0) || !std::isfinite(fs_hz)) refuse(what, "fs_hz", "a positive rate", fs_hz);
-  if (!(fmin_hz > 0)) refuse(what, "fmin_hz", "a frequency > 0 Hz", fmin_hz);
-  if (!(fmin_hz < fmax_hz)) {
-    refuse(what, "fmin_hz", "a frequency below fmax_hz=" + num(fmax_hz) + " Hz", fmin_hz);
-  }
-  if (!(fmax_hz < fs_hz / 2)) {
-    refuse(
-        what, "fmax_hz",
-        "a frequency below Nyquist (fs/2 = " + num(fs_hz / 2) + " Hz at fs_hz=" + num(fs_hz) + ")",
-        fmax_hz);
-  }
+  check_band(what, fs_hz, fmin_hz, fmax_hz, {"fmin_hz", "fmax_hz", "a frequency"});
   if (num_scales < 1) refuse(what, "num_scales", "an integer >= 1", num_scales);
   if (!(omega0 > 0) || !std::isfinite(omega0)) refuse(what, "omega0", "a value > 0", omega0);
 }
