@@ -397,6 +397,23 @@ void stack_frames(const TactileTransformConfig& c, int64_t completed, float zero
   }
 }
 
+/// The sample counts that both paths size their rings, windows and frames by.
+struct FrameSizes {
+  explicit FrameSizes(const TactileTransformConfig& c)
+      : ks(c.frame_samples()),
+        hop(c.frame_hop_samples()),
+        lw(c.cwt_window_samples()),
+        hist(c.history_samples()),
+        base_n(c.baseline_samples()),
+        sa_n(c.sa_window_samples()) {}
+  int64_t ks;      ///< one frame
+  int64_t hop;     ///< between frame ends
+  int64_t lw;      ///< the CWT window
+  int64_t hist;    ///< the band-passed history
+  int64_t base_n;  ///< the baseline window
+  int64_t sa_n;    ///< the SA window
+};
+
 }  // namespace
 
 NdArray<float> tactile_layout_for(const Episode& episode, const TactileTransformConfig& config) {
@@ -406,10 +423,9 @@ NdArray<float> tactile_layout_for(const Episode& episode, const TactileTransform
 // ---------------------------------------------------------------------------------------------
 // Online path.
 
-struct TactileStream::Impl {
+struct TactileStream::Impl : FrameSizes {
   TactileTransformConfig config;
   TransformCore core;
-  int64_t ks, hop, lw, hist, base_n, sa_n;
   int64_t cap;  // raw ring capacity; each channel stores 2 * cap (mirrored) for contiguity
   std::vector<float> raw;  // [10][2 * cap]
   int64_t seen = 0;
@@ -420,14 +436,7 @@ struct TactileStream::Impl {
   int64_t completed = 0;
 
   Impl(const TactileTransformConfig& c, const NdArray<float>& layout)
-      : config(c),
-        core(c, layout_from(c, layout)),
-        ks(c.frame_samples()),
-        hop(c.frame_hop_samples()),
-        lw(c.cwt_window_samples()),
-        hist(c.history_samples()),
-        base_n(c.baseline_samples()),
-        sa_n(c.sa_window_samples()) {
+      : FrameSizes(c), config(c), core(c, layout_from(c, layout)) {
     cap = std::max(lw, sa_n) + 1;
     for (int sensor = 0; sensor < kSensors; ++sensor) {
       for (int band = 0; band < kTactileBands; ++band) filters.emplace_back(core.sos(band));
@@ -565,28 +574,22 @@ const TactileTransformConfig& TactileStream::config() const {
 // ---------------------------------------------------------------------------------------------
 // Offline path.
 
-struct TactileEpisodeTransform::Impl {
+struct TactileEpisodeTransform::Impl : FrameSizes {
   TactileTransformConfig config;
   TransformCore core;
   std::vector<int64_t> ends;
   int64_t n = 0;
-  int64_t ks, hop, lw, hist, base_n, sa_n;
   std::vector<float> x;          // [N][10]
   std::vector<float> frames;     // [num_frames_total][frame_floats]
   std::vector<float> series;     // [4][N]
   std::vector<double> baseline;  // [10][min(N, base_n) + 1] running sums of the leading window
 
   Impl(const Episode& ep, const TactileTransformConfig& c)
-      : config(c),
+      : FrameSizes(c),
+        config(c),
         core(c, layout_from(c, ep.tactile_layout_mm)),
         ends(tactile_step_ends(ep)),
-        n(ep.num_tactile_samples()),
-        ks(c.frame_samples()),
-        hop(c.frame_hop_samples()),
-        lw(c.cwt_window_samples()),
-        hist(c.history_samples()),
-        base_n(c.baseline_samples()),
-        sa_n(c.sa_window_samples()) {
+        n(ep.num_tactile_samples()) {
     x = ep.tactile.data;
     // Band-passed series, exactly as the stream runs its filters.
     series.assign(static_cast<size_t>(kSensors * kTactileBands * n), 0.0f);
