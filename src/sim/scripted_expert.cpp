@@ -94,6 +94,11 @@ void ScriptedExpert::restart(const UnscrewSim& sim) {
   q_left_executed_ = q_left_;
 }
 
+double ScriptedExpert::GripperMove::at(double t_s) const {
+  const double s = min_jerk((t_s - start_s) / duration_s);
+  return from + s * (to - from);
+}
+
 void ScriptedExpert::left_to(const std::string& phase, const std::array<double, 3>& to, double t_s,
                              double duration_s) {
   left_ = {left_.at(t_s), to, t_s, duration_s};
@@ -104,6 +109,13 @@ void ScriptedExpert::right_to(const std::string& phase, const std::array<double,
                               double duration_s) {
   right_ = {right_.at(t_s), to, t_s, duration_s};
   right_phase_ = phase;
+}
+
+void ScriptedExpert::right_gripper_to(const std::string& phase, double to_m, double t_s,
+                                      double move_s, double hold_s) {
+  right_phase_ = phase;
+  gripper_move_ = {gripper_right_, to_m, t_s, move_s};
+  right_ = {right_.at(t_s), right_.at(t_s), t_s, hold_s};
 }
 
 void ScriptedExpert::advance_left_phase(double t_s, const SimTruth& truth,
@@ -153,12 +165,7 @@ void ScriptedExpert::advance_right_phase(double t_s, const std::array<double, 3>
     right_phase_ = "settle";
     right_ = {right_.at(t_s), right_.at(t_s), t_s, grasp_settle_s_};
   } else if ((right_phase_ == "descend" || right_phase_ == "settle") && right_.done(t_s)) {
-    right_phase_ = "close";
-    gripper_from_ = gripper_right_;
-    gripper_to_ = kRightClosed_m;
-    gripper_start_s_ = t_s;
-    gripper_duration_s_ = 0.4;
-    right_ = {right_.at(t_s), right_.at(t_s), t_s, 0.6};
+    right_gripper_to("close", kRightClosed_m, t_s, 0.4, 0.6);
   } else if (right_phase_ == "close" && right_.done(t_s)) {
     right_to("lift", {grasp_[0], grasp_[1], grasp_[2] + 0.07}, t_s, 0.8);
   } else if (right_phase_ == "lift" && right_.done(t_s)) {
@@ -168,19 +175,13 @@ void ScriptedExpert::advance_right_phase(double t_s, const std::array<double, 3>
     const double place_z = tray[2] + 0.008 + kShankBelowHead_m + 0.002;
     right_to("lower", {tray[0], tray[1], place_z}, t_s, 0.6);
   } else if (right_phase_ == "lower" && right_.done(t_s)) {
-    right_phase_ = "open";
-    gripper_from_ = gripper_right_;
-    gripper_to_ = kRightOpen_m;
-    gripper_start_s_ = t_s;
-    gripper_duration_s_ = 0.3;
-    right_ = {right_.at(t_s), right_.at(t_s), t_s, 0.4};
+    right_gripper_to("open", kRightOpen_m, t_s, 0.3, 0.4);
   } else if (right_phase_ == "open" && right_.done(t_s)) {
     const auto p = right_.at(t_s);
     right_to("retreat", {p[0], p[1], p[2] + 0.08}, t_s, 0.7);
   }
   if (right_phase_ == "close" || right_phase_ == "open") {
-    const double s = min_jerk((t_s - gripper_start_s_) / gripper_duration_s_);
-    gripper_right_ = gripper_from_ + s * (gripper_to_ - gripper_from_);
+    gripper_right_ = gripper_move_.at(t_s);
   }
 }
 

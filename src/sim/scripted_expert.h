@@ -59,10 +59,23 @@ class ScriptedExpert {
     std::array<double, 3> at(double t_s) const;
     bool done(double t_s) const { return t_s >= start_s + duration_s; }
   };
+  /// The right gripper's opening (m), min-jerk from `from` to `to` over [start_s, start_s +
+  /// duration_s].
+  struct GripperMove {
+    double from = 0.03;
+    double to = 0.03;
+    double start_s = 0.0;
+    double duration_s = 0.4;
+    double at(double t_s) const;
+  };
   void left_to(const std::string& phase, const std::array<double, 3>& to, double t_s,
                double duration_s);
   void right_to(const std::string& phase, const std::array<double, 3>& to, double t_s,
                 double duration_s);
+  /// Enters `phase`: the right arm holds still for `hold_s` while its gripper moves to `to_m`
+  /// in `move_s`.
+  void right_gripper_to(const std::string& phase, double to_m, double t_s, double move_s,
+                        double hold_s);
 
   /// act()'s phases: each arm's state machine, then each arm's target one period ahead.
   void advance_left_phase(double t_s, const SimTruth& truth, const std::array<double, 3>& head);
@@ -83,10 +96,7 @@ class ScriptedExpert {
   std::array<float, kArmJoints> q_left_{};
   std::array<float, kArmJoints> q_right_{};
   double gripper_right_ = 0.03;
-  double gripper_from_ = 0.03;
-  double gripper_to_ = 0.03;
-  double gripper_start_s_ = 0.0;
-  double gripper_duration_s_ = 0.4;
+  GripperMove gripper_move_;
   double gripper_left_ = 0.0125;
   double approach_s_ = 1.6;
   double press_m_ = 0.005;
