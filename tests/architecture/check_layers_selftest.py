@@ -40,45 +40,52 @@ class LayerCheck(unittest.TestCase):
         code, out = self.run_check(CLEAN)
         self.assertEqual(code, 0, out)
 
+    def assert_refused(self, edits, present, absent=()):
+        """CLEAN with `edits` applied fails the check, its output naming each of `present` and
+        none of `absent`."""
+        code, out = self.run_check({**CLEAN, **edits})
+        self.assertEqual(code, 1, out)
+        for text in present:
+            self.assertIn(text, out)
+        for text in absent:
+            self.assertNotIn(text, out)
+
     def test_an_upward_include_names_the_file_and_line(self):
-        files = dict(CLEAN)
-        files["src/core/error.h"] = '#pragma once\n\n#include "signals/cwt.h"\n'
-        code, out = self.run_check(files)
-        self.assertEqual(code, 1)
-        self.assertIn("src/core/error.h:3: includes \"signals/cwt.h\"", out)
-        self.assertIn("a layer above it", out)
+        self.assert_refused(
+            {"src/core/error.h": '#pragma once\n\n#include "signals/cwt.h"\n'},
+            ["src/core/error.h:3: includes \"signals/cwt.h\"", "a layer above it"],
+        )
 
     def test_a_cycle_is_caught_on_its_upward_side(self):
-        files = dict(CLEAN)
-        files["src/domain/episode.h"] = '#pragma once\n#include "signals/cwt.h"\n'
-        files["src/signals/cwt.h"] = '#pragma once\n#include "domain/episode.h"\n'
-        code, out = self.run_check(files)
-        self.assertEqual(code, 1)
-        self.assertIn("src/domain/episode.h:2", out)
-        self.assertNotIn("src/signals/cwt.h:2", out)
+        self.assert_refused(
+            {
+                "src/domain/episode.h": '#pragma once\n#include "signals/cwt.h"\n',
+                "src/signals/cwt.h": '#pragma once\n#include "domain/episode.h"\n',
+            },
+            ["src/domain/episode.h:2"],
+            absent=["src/signals/cwt.h:2"],
+        )
 
     def test_an_undeclared_module_is_named(self):
-        files = dict(CLEAN)
-        files["src/domain/CMakeLists.txt"] = "craft_module(domain)\n"
-        code, out = self.run_check(files)
-        self.assertEqual(code, 1)
-        self.assertIn("src/domain/episode.h:2", out)
-        self.assertIn("does not list in DEPENDS", out)
+        self.assert_refused(
+            {"src/domain/CMakeLists.txt": "craft_module(domain)\n"},
+            ["src/domain/episode.h:2", "does not list in DEPENDS"],
+        )
 
     def test_depends_that_points_up_is_named(self):
-        files = dict(CLEAN)
-        files["src/core/CMakeLists.txt"] = "craft_module(core DEPENDS signals)\n"
-        code, out = self.run_check(files)
-        self.assertEqual(code, 1)
-        self.assertIn("src/core/CMakeLists.txt: DEPENDS names 'signals'", out)
+        self.assert_refused(
+            {"src/core/CMakeLists.txt": "craft_module(core DEPENDS signals)\n"},
+            ["src/core/CMakeLists.txt: DEPENDS names 'signals'"],
+        )
 
     def test_no_module_includes_a_consumer(self):
-        files = dict(CLEAN)
-        files["apps/cli.h"] = "#pragma once\n"
-        files["src/signals/cwt.h"] = '#pragma once\n#include "apps/cli.h"\n'
-        code, out = self.run_check(files)
-        self.assertEqual(code, 1)
-        self.assertIn("src/signals/cwt.h:2", out)
+        self.assert_refused(
+            {
+                "apps/cli.h": "#pragma once\n",
+                "src/signals/cwt.h": '#pragma once\n#include "apps/cli.h"\n',
+            },
+            ["src/signals/cwt.h:2"],
+        )
 
 
 if __name__ == "__main__":
