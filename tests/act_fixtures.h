@@ -7,9 +7,25 @@
 
 namespace craft::test {
 
+/// ACT options with a small transformer: d_model 32, `layers` layers in each of the encoder, the
+/// CVAE encoder and the decoder. Inputs and outputs are left at their defaults.
+inline models::ActOptions small_transformer_options(int64_t dim_feedforward, int64_t nheads,
+                                                    int64_t layers, int64_t latent_dim) {
+  models::ActOptions o;
+  o.d_model = 32;
+  o.dim_feedforward = dim_feedforward;
+  o.nheads = nheads;
+  o.enc_layers = layers;
+  o.vae_enc_layers = layers;
+  o.dec_layers = layers;
+  o.latent_dim = latent_dim;
+  return o;
+}
+
 /// A small CACT(SA+RA): 2 cameras 64x96, qvel, 2 SA sensors 32x32, affordance, 2 decoder layers.
 inline models::ActOptions small_cact_options() {
-  models::ActOptions o;
+  models::ActOptions o = small_transformer_options(/*dim_feedforward=*/48, /*nheads=*/4,
+                                                   /*layers=*/2, /*latent_dim=*/8);
   o.cameras = {"left", "right"};
   o.image_height = 64;
   o.image_width = 96;
@@ -21,32 +37,19 @@ inline models::ActOptions small_cact_options() {
   o.sa_width = 32;
   o.affordance_token = true;
   o.chunk_size = 6;
-  o.d_model = 32;
-  o.dim_feedforward = 48;
-  o.nheads = 4;
-  o.enc_layers = 2;
-  o.vae_enc_layers = 2;
-  o.dec_layers = 2;
-  o.latent_dim = 8;
   return o;
 }
 
 /// Plain ACT at a reduced size: one camera, qpos only.
 inline models::ActOptions small_act_options() {
-  models::ActOptions o;
+  models::ActOptions o = small_transformer_options(/*dim_feedforward=*/64, /*nheads=*/2,
+                                                   /*layers=*/1, /*latent_dim=*/4);
   o.cameras = {"top"};
   o.image_height = 64;
   o.image_width = 64;
   o.qpos_dim = 6;
   o.action_dim = 6;
   o.chunk_size = 5;
-  o.d_model = 32;
-  o.dim_feedforward = 64;
-  o.nheads = 2;
-  o.enc_layers = 1;
-  o.vae_enc_layers = 1;
-  o.dec_layers = 1;
-  o.latent_dim = 4;
   return o;
 }
 

@@ -6,6 +6,7 @@
 #include <random>
 #include <string>
 
+#include "act_fixtures.h"
 #include "core/config.h"
 #include "datasets/episode.h"
 #include "models/act_options.h"
@@ -51,17 +52,12 @@ inline Episode synthetic_episode(int64_t steps, uint64_t seed, const std::string
 }
 
 inline models::ActOptions tiny_model(bool tactile) {
-  models::ActOptions o;
+  models::ActOptions o = test::small_transformer_options(/*dim_feedforward=*/64, /*nheads=*/2,
+                                                         /*layers=*/1, /*latent_dim=*/4);
   o.cameras = {"global", "left_wrist", "right_wrist"};
   o.image_height = 32;
   o.image_width = 32;
   o.chunk_size = 8;
-  o.d_model = 32;
-  o.dim_feedforward = 64;
-  o.nheads = 2;
-  o.enc_layers = 1;
-  o.vae_enc_layers = 1;
-  o.latent_dim = 4;
   if (tactile) {
     o.qvel_dim = 14;
     o.sa_sensors = 2;
