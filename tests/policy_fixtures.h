@@ -5,6 +5,7 @@
 #include <cmath>
 #include <random>
 #include <string>
+#include <vector>
 
 #include "act_fixtures.h"
 #include "core/config.h"
@@ -49,6 +50,36 @@ inline Episode synthetic_episode(int64_t steps, uint64_t seed, const std::string
   ep.labels.resize(static_cast<size_t>(steps));
   for (int64_t t = 0; t < steps; ++t) ep.labels[t] = static_cast<uint8_t>(t * 3 / steps);
   return ep;
+}
+
+/// Writes ep0.hdf5, ep1.hdf5, ... into `dir`: episode i is synthetic_episode(steps[i], seed + i,
+/// torques[i]). Returns their paths.
+inline std::vector<std::string> write_synthetic_episodes(const std::string& dir,
+                                                         const std::vector<int64_t>& steps,
+                                                         uint64_t seed,
+                                                         const std::vector<std::string>& torques) {
+  std::vector<std::string> paths;
+  for (size_t i = 0; i < steps.size(); ++i) {
+    paths.push_back(dir + "/ep" + std::to_string(i) + ".hdf5");
+    write_episode(paths.back(), synthetic_episode(steps[i], seed + i, torques.at(i)));
+  }
+  return paths;
+}
+
+/// write_synthetic_episodes with one torque condition for all.
+inline std::vector<std::string> write_synthetic_episodes(const std::string& dir,
+                                                         const std::vector<int64_t>& steps,
+                                                         uint64_t seed, const std::string& torque) {
+  return write_synthetic_episodes(dir, steps, seed, std::vector<std::string>(steps.size(), torque));
+}
+
+/// The training runs' data set: five `steps`-step episodes, insufficient torque first and then
+/// alternating (three insufficient, two sufficient).
+inline std::vector<std::string> write_mixed_synthetic_episodes(const std::string& dir,
+                                                               int64_t steps, uint64_t seed) {
+  return write_synthetic_episodes(
+      dir, std::vector<int64_t>(5, steps), seed,
+      {"insufficient", "sufficient", "insufficient", "sufficient", "insufficient"});
 }
 
 inline models::ActOptions tiny_model(bool tactile) {

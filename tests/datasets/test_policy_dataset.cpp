@@ -27,11 +27,10 @@ using namespace policy_fixtures;
 
 TEST(PolicyDataset, ChunksArePaddedAsAct) {
   const test::TempDir scratch("policy-data");
-  const std::string& dir = scratch.path();
-  write_episode(dir + "/ep0.hdf5", synthetic_episode(20, 1, "sufficient"));
-  write_episode(dir + "/ep1.hdf5", synthetic_episode(12, 2, "sufficient"));
+  const std::vector<std::string> files =
+      write_synthetic_episodes(scratch.path(), {20, 12}, 1, "sufficient");
   const models::ActOptions o = tiny_model(true);
-  PolicyDataset data({dir + "/ep0.hdf5", dir + "/ep1.hdf5"}, o, tiny_data());
+  PolicyDataset data(files, o, tiny_data());
   ASSERT_EQ(data.num_samples(), 32);
   EXPECT_EQ(data.locate(19), (std::pair<int64_t, int64_t>{0, 19}));
   EXPECT_EQ(data.locate(25), (std::pair<int64_t, int64_t>{1, 5}));
@@ -42,7 +41,7 @@ TEST(PolicyDataset, ChunksArePaddedAsAct) {
   EXPECT_EQ(in.is_pad[0].sum().item<int64_t>(), 1);
   EXPECT_TRUE(in.is_pad[0][7].item<bool>());
   EXPECT_EQ(in.is_pad[1].sum().item<int64_t>(), 0);
-  const Episode ep1 = read_episode(dir + "/ep1.hdf5", {false, {}});
+  const Episode ep1 = read_episode(files[1], {false, {}});
   for (int64_t j = 0; j < 8; ++j) {
     // Valid steps are a_{t+j}; the padded one is raw zero, i.e. -mean/std after normalising.
     const float raw = j < 7 ? ep1.action.row(5 + j)[3] : 0.0f;
@@ -58,17 +57,15 @@ TEST(PolicyDataset, ChunksArePaddedAsAct) {
 
 TEST(PolicyDataset, RelativeChunksAreTargetsMinusTheQueryQpos) {
   const test::TempDir scratch("policy-data");
-  const std::string& dir = scratch.path();
-  write_episode(dir + "/ep0.hdf5", synthetic_episode(20, 1, "sufficient"));
-  write_episode(dir + "/ep1.hdf5", synthetic_episode(12, 2, "sufficient"));
+  const std::vector<std::string> files =
+      write_synthetic_episodes(scratch.path(), {20, 12}, 1, "sufficient");
   const models::ActOptions o = tiny_model(false);
-  PolicyDataset data({dir + "/ep0.hdf5", dir + "/ep1.hdf5"}, o, tiny_data(),
-                     /*relative_actions=*/true);
+  PolicyDataset data(files, o, tiny_data(), /*relative_actions=*/true);
   const policy::NormStats stats = data.compute_stats();
   // The statistics run over every valid (t, j) target of every chunk.
   std::vector<double> deltas;
-  for (const char* name : {"/ep0.hdf5", "/ep1.hdf5"}) {
-    const Episode ep = read_episode(dir + name, {false, {}});
+  for (const std::string& file : files) {
+    const Episode ep = read_episode(file, {false, {}});
     const int64_t T = ep.num_steps();
     for (int64_t t = 0; t < T; ++t) {
       for (int64_t j = 0; j < std::min<int64_t>(o.chunk_size, T - t); ++j) {
@@ -83,7 +80,7 @@ TEST(PolicyDataset, RelativeChunksAreTargetsMinusTheQueryQpos) {
   EXPECT_NEAR(stats.action.std[3], std::sqrt(m2 / static_cast<double>(deltas.size() - 1)), 1e-6);
 
   const models::ActInputs in = data.batch({25}, stats, torch::kCPU);
-  const Episode ep1 = read_episode(dir + "/ep1.hdf5", {false, {}});
+  const Episode ep1 = read_episode(files[1], {false, {}});
   for (int64_t j = 0; j < 8; ++j) {
     // Episode 1 step 5 of 12: 7 valid steps; the padded one is a raw zero, as in absolute mode.
     const float raw = j < 7 ? ep1.action.row(5 + j)[3] - ep1.qpos.row(5)[3] : 0.0f;
@@ -117,12 +114,8 @@ TEST(PolicyDataset, ImageCropsMatchThePolicysPreprocessing) {
 
 TEST(PolicyDataset, AffordanceStatesReplaceTheLabels) {
   const test::TempDir scratch("policy-data");
-  const std::string& dir = scratch.path();
-  std::vector<std::string> files;
-  for (int i = 0; i < 2; ++i) {
-    files.push_back(dir + "/ep" + std::to_string(i) + ".hdf5");
-    write_episode(files.back(), synthetic_episode(9 + i, 60 + i, "sufficient"));
-  }
+  const std::vector<std::string> files =
+      write_synthetic_episodes(scratch.path(), {9, 10}, 60, "sufficient");
   PolicyDataset data(files, tiny_model(true), tiny_data());
   const policy::NormStats stats = data.compute_stats();
   std::vector<std::vector<uint8_t>> states = {std::vector<uint8_t>(9), std::vector<uint8_t>(10)};
@@ -172,14 +165,12 @@ TEST(PolicyDataset, StatisticsAreActsClippedUnbiasedStd) {
 
 TEST(PolicyDataset, CacheKeepsEpisodesWithinBudget) {
   const test::TempDir scratch("policy-data");
-  const std::string& dir = scratch.path();
-  for (int i = 0; i < 3; ++i) {
-    write_episode(dir + "/ep" + std::to_string(i) + ".hdf5", synthetic_episode(10, 10 + i, ""));
-  }
+  const std::vector<std::string> files =
+      write_synthetic_episodes(scratch.path(), {10, 10, 10}, 10, "");
   const models::ActOptions o = tiny_model(false);
   policy::PolicyDataConfig d = tiny_data();
   d.cache_mb = 1;  // one episode is ~0.1 MiB: all three fit
-  PolicyDataset data({dir + "/ep0.hdf5", dir + "/ep1.hdf5", dir + "/ep2.hdf5"}, o, d);
+  PolicyDataset data(files, o, d);
   testing::internal::CaptureStderr();
   const int64_t one = data.episode(0).bytes();
   data.episode(1);
@@ -187,7 +178,7 @@ TEST(PolicyDataset, CacheKeepsEpisodesWithinBudget) {
   EXPECT_EQ(testing::internal::GetCapturedStderr(), "");
   EXPECT_EQ(data.cached_bytes(), 3 * one);
   d.cache_mb = 0;  // nothing fits: only the episode in use is held
-  PolicyDataset uncached({dir + "/ep0.hdf5", dir + "/ep1.hdf5"}, o, d);
+  PolicyDataset uncached({files[0], files[1]}, o, d);
   testing::internal::CaptureStderr();
   EXPECT_EQ(uncached.episode(1).num_steps, 10);
   EXPECT_EQ(testing::internal::GetCapturedStderr(), "");  // caching was switched off
@@ -196,12 +187,9 @@ TEST(PolicyDataset, CacheKeepsEpisodesWithinBudget) {
 
 TEST(PolicyDataset, WarnsOnceWhenTheSplitOutgrowsTheCache) {
   const test::TempDir scratch("policy-data");
-  const std::string& dir = scratch.path();
-  std::vector<std::string> files;
-  for (int i = 0; i < 3; ++i) {
-    files.push_back(dir + "/ep" + std::to_string(i) + ".hdf5");
-    write_episode(files.back(), synthetic_episode(40, 10 + i, ""));  // ~0.4 MiB each
-  }
+  // ~0.4 MiB each
+  const std::vector<std::string> files =
+      write_synthetic_episodes(scratch.path(), {40, 40, 40}, 10, "");
   policy::PolicyDataConfig d = tiny_data();
   d.cache_mb = 1;
   PolicyDataset data(files, tiny_model(false), d);

@@ -34,10 +34,7 @@ using namespace policy_fixtures;
 TEST(PolicyRun, TrainsSavesStatsAndResumes) {
   const test::TempDir data_scratch("policy-data");
   const std::string& data = data_scratch.path();
-  for (int i = 0; i < 5; ++i) {
-    write_episode(data + "/ep" + std::to_string(i) + ".hdf5",
-                  synthetic_episode(16, 20 + i, i % 2 ? "sufficient" : "insufficient"));
-  }
+  write_mixed_synthetic_episodes(data, 16, 20);
   Json config = {{"kind", "policy"},
                  {"model", models::to_json(tiny_model(true))},
                  {"policy", {{"n_action_steps", 1}, {"temporal_ensemble", true}}},
@@ -205,10 +202,7 @@ torch::Tensor additional_positions(policy::ActPolicy& policy) {
 TEST(PolicyRun, TrainsOnTheEstimatorsFilteredAffordance) {
   const test::TempDir data_scratch("policy-data");
   const std::string& data = data_scratch.path();
-  for (int i = 0; i < 5; ++i) {
-    write_episode(data + "/ep" + std::to_string(i) + ".hdf5",
-                  synthetic_episode(64, 80 + i, i % 2 ? "sufficient" : "insufficient"));
-  }
+  write_mixed_synthetic_episodes(data, 64, 80);
   const test::TempDir root_scratch("policy-data");
   const std::string& root = root_scratch.path();
   Json estimator_config = Json::parse(test::tiny_estimator_config("cwt_cnn"));
@@ -276,10 +270,7 @@ TEST(PolicyRun, TrainsOnTheEstimatorsFilteredAffordance) {
 TEST(PolicyRun, PartialInitCopiesTheMatchingTensorsAndListsTheRest) {
   const test::TempDir data_scratch("policy-data");
   const std::string& data = data_scratch.path();
-  for (int i = 0; i < 5; ++i) {
-    write_episode(data + "/ep" + std::to_string(i) + ".hdf5",
-                  synthetic_episode(16, 60 + i, i % 2 ? "sufficient" : "insufficient"));
-  }
+  write_mixed_synthetic_episodes(data, 16, 60);
   auto config = [](const models::ActOptions& model, int64_t steps, double lr) {
     return tiny_run_config(model, steps, lr, 7u);
   };
