@@ -31,6 +31,15 @@ namespace {
 
 using namespace policy_fixtures;
 
+/// The options of a run from `data` into `out`, without a progress bar.
+TrainRunOptions quiet_run(const std::string& data, const std::string& out) {
+  TrainRunOptions options;
+  options.data_dir = data;
+  options.out_dir = out;
+  options.progress = false;
+  return options;
+}
+
 TEST(PolicyRun, TrainsSavesStatsAndResumes) {
   const test::TempDir data_scratch("policy-data");
   const std::string& data = data_scratch.path();
@@ -49,10 +58,7 @@ TEST(PolicyRun, TrainsSavesStatsAndResumes) {
                  {"compute", {{"threads", 1}, {"device", "cpu"}}}};
   const test::TempDir out_scratch("policy-data");
   const std::string out = out_scratch.file("run");
-  TrainRunOptions options;
-  options.data_dir = data;
-  options.out_dir = out;
-  options.progress = false;
+  TrainRunOptions options = quiet_run(data, out);
   options.stop_at_step = 6;
   policy::PolicyRunResult run = policy::train_policy_run(config, "test", options);
   EXPECT_EQ(run.run.status, RunStatus::kStopped);
@@ -112,10 +118,7 @@ TEST(PolicyRun, InitFineTunesFromAnotherRunWithItsOwnStatistics) {
   };
   const test::TempDir root_scratch("policy-data");
   const std::string& root = root_scratch.path();
-  TrainRunOptions a;
-  a.data_dir = data_a;
-  a.out_dir = root + "/a";
-  a.progress = false;
+  TrainRunOptions a = quiet_run(data_a, root + "/a");
   policy::train_policy_run(config(6, 1e-3), "test", a);
 
   // One step at a vanishing learning rate: B's weights are A's, its statistics its own data's.
@@ -207,20 +210,14 @@ TEST(PolicyRun, TrainsOnTheEstimatorsFilteredAffordance) {
   const std::string& root = root_scratch.path();
   Json estimator_config = Json::parse(test::tiny_estimator_config("cwt_cnn"));
   estimator_config["train"]["epochs"] = 2;
-  TrainRunOptions e;
-  e.data_dir = data;
-  e.out_dir = root + "/estimator";
-  e.progress = false;
+  TrainRunOptions e = quiet_run(data, root + "/estimator");
   train_estimator_run(estimator_config, "test", e);
 
   Json config = tiny_run_config(tiny_model(true), 2, 1e-3, 7u);
   config["data"]["affordance_from"] = "estimator";
   config["data"]["estimator"] = e.out_dir;
   config["data"]["estimator_online"] = {{"duration_ms", 200.0}};
-  TrainRunOptions options;
-  options.data_dir = data;
-  options.out_dir = root + "/policy";
-  options.progress = false;
+  TrainRunOptions options = quiet_run(data, root + "/policy");
   const policy::PolicyRunResult run = policy::train_policy_run(config, "test", options);
   ASSERT_TRUE(run.affordance.has_value());
   const policy::PolicyAffordanceRecord& z = *run.affordance;
@@ -279,10 +276,7 @@ TEST(PolicyRun, PartialInitCopiesTheMatchingTensorsAndListsTheRest) {
   const models::ActOptions sa_ra = tiny_model(true);
   const test::TempDir root_scratch("policy-data");
   const std::string& root = root_scratch.path();
-  TrainRunOptions a;
-  a.data_dir = data;
-  a.out_dir = root + "/sa";
-  a.progress = false;
+  TrainRunOptions a = quiet_run(data, root + "/sa");
   policy::train_policy_run(config(sa_only, 4, 1e-3), "test", a);
 
   // CACT(SA) -> CACT(SA+RA): one step at a vanishing learning rate keeps the copied weights.
