@@ -163,14 +163,9 @@ TEST(PolicyRun, InitFineTunesFromAnotherRunWithItsOwnStatistics) {
   Json from_empty = config(1, 1e-3);
   from_empty["init"]["from"] = root + "/empty_run";
   std::filesystem::create_directory(root + "/empty_run");
-  try {
-    policy::train_policy_run(from_empty, "test", missing);
-    ADD_FAILURE() << "a missing init checkpoint was accepted";
-  } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find(root + "/empty_run/last.pt: expected a checkpoint"),
-              std::string::npos)
-        << e.what();
-  }
+  // A missing init checkpoint.
+  test::expect_error([&] { policy::train_policy_run(from_empty, "test", missing); },
+                     {root + "/empty_run/last.pt: expected a checkpoint"});
   EXPECT_FALSE(path_exists(missing.out_dir));
   Json wider = config(1, 1e-3);
   wider["model"]["d_model"] = 64;
@@ -178,15 +173,10 @@ TEST(PolicyRun, InitFineTunesFromAnotherRunWithItsOwnStatistics) {
   wider["init"]["from"] = a.out_dir;
   TrainRunOptions mismatch = b;
   mismatch.out_dir = root + "/mismatch";
-  try {
-    policy::train_policy_run(wider, "test", mismatch);
-    ADD_FAILURE() << "a checkpoint of another model size was accepted";
-  } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("a/last.pt: tensor 'model.action_head.weight': expected "
-                                         "shape [14, 64] (from the config), found [14, 32]"),
-              std::string::npos)
-        << e.what();
-  }
+  // A checkpoint of another model size.
+  test::expect_error([&] { policy::train_policy_run(wider, "test", mismatch); },
+                     {"a/last.pt: tensor 'model.action_head.weight': expected shape [14, 64] "
+                      "(from the config), found [14, 32]"});
   // A resume continues from the run's own last.pt: the CLI refuses --init beside --resume.
   write_json_atomic(root + "/c.json", config(1, 1e-3));
   const auto resumed = test::run_craft("-q train --config " + root + "/c.json --out " + b.out_dir +
@@ -238,13 +228,8 @@ TEST(PolicyRun, TrainsOnTheEstimatorsFilteredAffordance) {
   // A missing estimator run fails before any training, naming the folder.
   config["data"]["estimator"] = root + "/no_such_run";
   options.out_dir = root + "/policy2";
-  try {
-    policy::train_policy_run(config, "test", options);
-    FAIL() << "a missing estimator run was accepted";
-  } catch (const Error& error) {
-    EXPECT_NE(std::string(error.what()).find(root + "/no_such_run"), std::string::npos)
-        << error.what();
-  }
+  test::expect_error([&] { policy::train_policy_run(config, "test", options); },
+                     {root + "/no_such_run"});
 
   // An estimator checkpoint shares no tensor with a policy: --init-partial refuses it rather
   // than train from a fresh start that the run would report as a warm one.
@@ -252,14 +237,8 @@ TEST(PolicyRun, TrainsOnTheEstimatorsFilteredAffordance) {
   plain["init"] = {{"from", e.out_dir}, {"partial", true}};
   TrainRunOptions from_estimator = options;
   from_estimator.out_dir = root + "/policy3";
-  try {
-    policy::train_policy_run(plain, "test", from_estimator);
-    FAIL() << "a checkpoint with no tensor in common was accepted";
-  } catch (const Error& error) {
-    const std::string message = error.what();
-    EXPECT_NE(message.find(run_file(e.out_dir, "last.pt")), std::string::npos) << message;
-    EXPECT_NE(message.find("found none of"), std::string::npos) << message;
-  }
+  test::expect_error([&] { policy::train_policy_run(plain, "test", from_estimator); },
+                     {run_file(e.out_dir, "last.pt"), "found none of"});
   // Refused before the run folder is made and the data loads.
   EXPECT_FALSE(path_exists(from_estimator.out_dir));
 }
@@ -340,14 +319,8 @@ TEST(PolicyRun, PartialInitCopiesTheMatchingTensorsAndListsTheRest) {
   without_init.out_dir = root + "/no_init";
   Json partial_alone = config(sa_ra, 1, 1e-3);
   partial_alone["init"]["partial"] = true;
-  try {
-    policy::train_policy_run(partial_alone, "test", without_init);
-    ADD_FAILURE() << "init.partial without init.from was accepted";
-  } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("test: init.partial: expected init.from"),
-              std::string::npos)
-        << e.what();
-  }
+  test::expect_error([&] { policy::train_policy_run(partial_alone, "test", without_init); },
+                     {"test: init.partial: expected init.from"});
   EXPECT_FALSE(path_exists(without_init.out_dir));
 }
 
