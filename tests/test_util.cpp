@@ -10,6 +10,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "core/fs.h"
 #include "core/text.h"
 
 namespace craft::test {
@@ -89,6 +90,18 @@ Episode make_episode(int64_t steps, double tactile_rate_hz, bool with_images) {
   ep.labels.resize(static_cast<size_t>(steps));
   for (int64_t t = 0; t < steps; ++t) ep.labels[t] = static_cast<uint8_t>(t * 3 / steps);
   return ep;
+}
+
+std::string write_episodes(const std::string& dir, int count, int64_t steps, bool with_images,
+                           const std::function<void(Episode&)>& edit) {
+  make_dirs(dir);
+  for (int i = 0; i < count; ++i) {
+    Episode ep = make_episode(steps, 1000.0, with_images);
+    ep.torque_condition = i % 2 ? "insufficient" : "sufficient";
+    if (edit) edit(ep);
+    write_episode(dir + "/episode_" + std::to_string(i) + ".hdf5", ep);
+  }
+  return dir;
 }
 
 bool python_has(const std::string& modules) {

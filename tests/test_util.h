@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -43,6 +44,12 @@ CommandResult run_craft(const std::string& args);
 /// A valid craft-format episode: T steps at 50 Hz, 16-dim qpos/action, tactile at
 /// `tactile_rate_hz` (0 = none), one 8x10 camera "global" (when `with_images`), labels.
 Episode make_episode(int64_t steps = 20, double tactile_rate_hz = 1000.0, bool with_images = true);
+
+/// Makes `dir` and writes `count` make_episode(steps, 1000.0, with_images) episodes into it as
+/// episode_<i>.hdf5, sufficient and insufficient torque in turn (sufficient first), each passed
+/// to `edit` (when given) before it is written. Returns `dir`.
+std::string write_episodes(const std::string& dir, int count, int64_t steps, bool with_images,
+                           const std::function<void(Episode&)>& edit = {});
 
 /// Whether /usr/bin/python3 can import every module in `modules` ("numpy scipy").
 bool python_has(const std::string& modules);

@@ -70,14 +70,8 @@ class PolicyBundle : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
     root_ = new test::TempDir();
-    const std::string data = root_->file("data");
-    make_dirs(data);
     // 5 per torque setting: the stratified 8:2 split holds out one of each.
-    for (int i = 0; i < 10; ++i) {
-      Episode ep = test::make_episode(60, 1000.0, true);
-      ep.torque_condition = i % 2 ? "insufficient" : "sufficient";
-      write_episode(data + "/episode_" + std::to_string(i) + ".hdf5", ep);
-    }
+    const std::string data = test::write_episodes(root_->file("data"), 10, 60, true);
     const std::string estimator = test::write_paper_estimator_config(root_->file("estimator.json"));
     auto r = test::run_craft("-q --threads 1 train --config " + estimator + " --data " + data +
                              " --out " + root_->file("estimator") +

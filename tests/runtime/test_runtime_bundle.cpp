@@ -32,12 +32,8 @@ class RuntimeBundle : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
     root_ = new test::TempDir();
-    const std::string data = root_->file("data");
-    make_dirs(data);
-    for (int i = 0; i < 5; ++i) {
-      Episode ep = test::make_episode(200, 1000.0, false);
-      ep.torque_condition = i % 2 ? "insufficient" : "sufficient";
-      // Class-dependent tones so the tiny network has something to see.
+    // Class-dependent tones so the tiny network has something to see.
+    const auto add_tones = [](Episode& ep) {
       const auto ends = tactile_step_ends(ep);
       for (int64_t t = 0, s = 0; t < ep.num_steps(); ++t) {
         const double f = 30.0 + 60.0 * ep.labels[t];
@@ -48,8 +44,8 @@ class RuntimeBundle : public ::testing::Test {
           }
         }
       }
-      write_episode(data + "/episode_" + std::to_string(i) + ".hdf5", ep);
-    }
+    };
+    const std::string data = test::write_episodes(root_->file("data"), 5, 200, false, add_tones);
     std::ofstream(root_->file("recovery.json")) << R"({"format": "craft-recovery-trajectory",
       "version": 1, "control_rate_hz": 50, "arm": "left",
       "joints": ["j1","j2","j3","j4","j5","j6","j7","gripper"],
