@@ -158,6 +158,17 @@ int64_t first_left_arm_difference(const NdArray<float>& a, const NdArray<float>&
   return k;
 }
 
+/// first_left_arm_difference(a, b, tolerance), checked to come at step `earliest` or later and
+/// with `room` steps of both a and b after it; -1 when it does not.
+int64_t checked_split(const NdArray<float>& a, const NdArray<float>& b, double tolerance,
+                      int64_t earliest, int64_t room) {
+  const int64_t split = first_left_arm_difference(a, b, tolerance);
+  const int64_t steps = std::min(a.shape[0], b.shape[0]);
+  EXPECT_GE(split, earliest) << "the first differing step";
+  EXPECT_LT(split + room, steps) << "the first differing step, with " << room << " after it";
+  return split >= earliest && split + room < steps ? split : -1;
+}
+
 // DART-style demonstrations: the plant follows a perturbed command while the recording keeps the
 // expert's correction, and the final descent runs clean so that the demonstration still succeeds.
 TEST(SimEpisode, PerturbedDemosRecordTheCorrectionAndStillSucceed) {
@@ -175,9 +186,8 @@ TEST(SimEpisode, DrivePerturbationMovesTheSeatedBitAndStillSucceeds) {
   const auto [clean, noisy] =
       demo_pair([](DemonstrationConfig& demo) { demo.drive_perturbation_mm = 0.5; });
   // Identical through the approach, the align and the engage (at least 2.5 s), then apart.
-  const int64_t split = first_left_arm_difference(noisy.qpos, clean.qpos, 1e-7);
-  EXPECT_GE(split, 125);
-  ASSERT_LT(split + 50, clean.qpos.shape[0]);
+  const int64_t split = checked_split(noisy.qpos, clean.qpos, 1e-7, 125, 50);
+  ASSERT_GE(split, 0);
   EXPECT_GT(left_arm_gap(noisy.qpos, clean.qpos, split, split + 50), 1e-4);
 }
 
@@ -187,9 +197,8 @@ TEST(SimEpisode, ReleaseDwellDelaysTheLift) {
   const auto [short_ep, long_ep] =
       demo_pair([](DemonstrationConfig& demo) { demo.release_dwell_s = 0.5; });
   // Identical until the default dwell ends and the short one lifts.
-  const int64_t split = first_left_arm_difference(short_ep.action, long_ep.action, 1e-6);
-  ASSERT_GT(split, 50);
-  ASSERT_LT(split + 18, short_ep.action.shape[0]);
+  const int64_t split = checked_split(short_ep.action, long_ep.action, 1e-6, 51, 18);
+  ASSERT_GE(split, 0);
   // Over the next 0.36 s the long dwell holds its command while the short one is lifting.
   const auto drift = [&](const NdArray<float>& a) {
     double most = 0.0;
