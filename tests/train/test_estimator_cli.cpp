@@ -6,6 +6,8 @@
 
 #include <cstdio>
 #include <set>
+#include <string>
+#include <vector>
 
 #include "core/fs.h"
 #include "estimator_fixtures.h"
@@ -134,45 +136,40 @@ TEST_F(EstimatorCli, OtherTactileRateWithTimestamps) {
   EXPECT_GT(load_json_file(run + "/eval.json").at("accuracy").get<double>(), 0.7);
 }
 
-TEST_F(EstimatorCli, RefusesExistingRunWithoutResume) {
-  const std::string run = root_ + "/run-exists";
-  make_dirs(run);
-  write_file_atomic(run + "/notes.txt", "mine");
-  const CliResult r =
-      run_cli("train --config " + root_ + "/cwt_cnn.json --data " + root_ + "/data --out " + run);
-  EXPECT_EQ(r.code, 1) << r.output;
-  EXPECT_NE(r.output.find("--resume"), std::string::npos) << r.output;
-}
-
-TEST_F(EstimatorCli, UnknownConfigKeyIsAnError) {
-  const CliResult r = run_cli("train --config " + root_ + "/cwt_cnn.json --data " + root_ +
-                              "/data --out " + root_ + "/run-bad --set train.stepz=3");
-  EXPECT_EQ(r.code, 1) << r.output;
-  EXPECT_NE(r.output.find("stepz"), std::string::npos) << r.output;
-  const CliResult m = run_cli("train --config " + root_ + "/cwt_cnn.json --data " + root_ +
-                              "/data --out " + root_ + "/run-bad2 --set model.hidden=[3]");
-  EXPECT_EQ(m.code, 1) << m.output;  // hidden belongs to seq_mlp
-  EXPECT_NE(m.output.find("hidden"), std::string::npos) << m.output;
-}
-
-TEST_F(EstimatorCli, MissingDataIsAnError) {
-  const CliResult r = run_cli("train --config " + root_ + "/cwt_cnn.json --data " + root_ +
-                              "/no-such-folder --out " + root_ + "/run-nodata");
-  EXPECT_EQ(r.code, 1) << r.output;
-  EXPECT_NE(r.output.find("no-such-folder"), std::string::npos) << r.output;
-  const CliResult e = run_cli("eval --run " + root_ + "/no-such-run");
-  EXPECT_EQ(e.code, 1) << e.output;
-}
-
-TEST_F(EstimatorCli, PolicyKindGoesToThePolicyTrainer) {
+// The error paths a user meets first: each exits with 1 and names the problem.
+TEST_F(EstimatorCli, BadInputsExitWithOneNamingTheProblem) {
+  const std::string exists = root_ + "/run-exists";
+  make_dirs(exists);
+  write_file_atomic(exists + "/notes.txt", "mine");
   // The policy trainer's own parser answers: proof of the dispatch without training an ACT.
   write_file_atomic(root_ + "/policy.json",
                     R"({"kind": "policy", "model": {"type": "act", "chunk_sise": 10}})");
-  const CliResult r = run_cli("train --config " + root_ + "/policy.json --data " + root_ +
-                              "/data --out " + root_ + "/run-policy");
-  EXPECT_EQ(r.code, 1) << r.output;
-  EXPECT_NE(r.output.find("chunk_sise"), std::string::npos) << r.output;
-  EXPECT_NE(r.output.find("chunk_size"), std::string::npos) << r.output;
+  const std::string train = "train --config " + root_ + "/cwt_cnn.json --data " + root_;
+  const struct {
+    std::string args;
+    std::vector<std::string> fragments;  ///< each must appear in the output
+  } cases[] = {
+      // An existing run folder without --resume.
+      {train + "/data --out " + exists, {"--resume"}},
+      // Unknown config keys: hidden belongs to seq_mlp.
+      {train + "/data --out " + root_ + "/run-bad --set train.stepz=3", {"stepz"}},
+      {train + "/data --out " + root_ + "/run-bad2 --set model.hidden=[3]", {"hidden"}},
+      // Missing data, a missing run.
+      {train + "/no-such-folder --out " + root_ + "/run-nodata", {"no-such-folder"}},
+      {"eval --run " + root_ + "/no-such-run", {}},
+      // kind "policy" goes to the policy trainer.
+      {"train --config " + root_ + "/policy.json --data " + root_ + "/data --out " + root_ +
+           "/run-policy",
+       {"chunk_sise", "chunk_size"}},
+  };
+  for (const auto& c : cases) {
+    SCOPED_TRACE(c.args);
+    const CliResult r = run_cli(c.args);
+    EXPECT_EQ(r.code, 1) << r.output;
+    for (const std::string& fragment : c.fragments) {
+      EXPECT_NE(r.output.find(fragment), std::string::npos) << fragment << " in " << r.output;
+    }
+  }
 }
 
 TEST_F(EstimatorCli, SweepShardsAndMerge) {
