@@ -196,6 +196,15 @@ policy::NormStats some_stats(const ActOptions& o) {
   return s;
 }
 
+/// Gives `pol` (of options `o`) some_stats(o) and saves it as policy.pt in `dir`; returns the
+/// checkpoint's path.
+std::string save_with_stats(policy::ActPolicy& pol, const ActOptions& o, const test::TempDir& dir) {
+  pol.set_stats(some_stats(o));
+  const std::string checkpoint = dir.file("policy.pt");
+  pol.save(checkpoint);
+  return checkpoint;
+}
+
 TEST(ActPolicy, QueueQueriesEveryNActionSteps) {
   const ActOptions o = test::small_cact_options();
   policy::PolicyConfig pc;
@@ -308,18 +317,16 @@ TEST(ActPolicy, TemporalEnsemblingAveragesEveryQuery) {
 
 TEST(ActPolicy, RelativeActionsAddTheQueryQposAndEnsembleAbsoluteTargets) {
   const test::TempDir scratch("act");
-  const std::string& dir = scratch.path();
   const ActOptions o = test::small_act_options();
   policy::ActPolicy absolute(o, {});
-  absolute.set_stats(some_stats(o));
-  absolute.save(dir + "/policy.pt");
+  const std::string checkpoint = save_with_stats(absolute, o, scratch);
   policy::PolicyConfig pc;
   pc.action_frame = policy::ActionFrame::kRelative;
   pc.n_action_steps = 1;
   pc.temporal_ensemble = true;
   pc.temporal_ensemble_coeff = 0.3;
   policy::ActPolicy relative(o, pc);
-  relative.load(dir + "/policy.pt");
+  relative.load(checkpoint);
   std::vector<torch::Tensor> chunks;
   for (int64_t t = 0; t < 8; ++t) {
     const policy::PolicyObservation obs = observation(o, t);
@@ -398,14 +405,12 @@ TEST(ActPolicy, ImageCropsCutTheRegionBeforeTheResize) {
 
 TEST(ActPolicy, CheckpointKeepsWeightsAndStats) {
   const test::TempDir scratch("act");
-  const std::string& dir = scratch.path();
   const ActOptions o = test::small_cact_options();
   policy::ActPolicy a(o, {});
-  a.set_stats(some_stats(o));
-  a.save(dir + "/policy.pt");
+  const std::string checkpoint = save_with_stats(a, o, scratch);
   torch::manual_seed(99);
   policy::ActPolicy b(o, {});
-  b.load(dir + "/policy.pt");
+  b.load(checkpoint);
   EXPECT_EQ(b.stats().action.std, some_stats(o).action.std);
   const auto obs = observation(o, 3);
   EXPECT_TRUE(torch::equal(a.predict_chunk(obs), b.predict_chunk(obs)));

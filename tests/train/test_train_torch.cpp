@@ -19,23 +19,27 @@
 namespace craft {
 namespace {
 
-TEST(CwtCnn, DefaultSizeAndShapes) {
+/// A default-sized `Net` made under seed 0, checked to have `params` parameters within 10%, in
+/// eval mode.
+template <typename Net>
+Net default_net(double params) {
   torch::manual_seed(0);
-  CwtCnn model;
-  const int64_t params = count_parameters(*model);
-  EXPECT_NEAR(static_cast<double>(params), 245e3, 24.5e3) << params;
+  Net model;
+  const int64_t count = count_parameters(*model);
+  EXPECT_NEAR(static_cast<double>(count), params, 0.1 * params) << count;
   model->eval();
+  return model;
+}
+
+TEST(CwtCnn, DefaultSizeAndShapes) {
+  CwtCnn model = default_net<CwtCnn>(245e3);
   EXPECT_EQ(model->forward(torch::randn({2, 16, 32, 32})).sizes(), (std::vector<int64_t>{2, 3}));
   EXPECT_EQ(model->forward(torch::randn({1, 16, 32, 64})).sizes(), (std::vector<int64_t>{1, 3}));
   EXPECT_THROW(model->forward(torch::randn({1, 8, 32, 32})), c10::Error);
 }
 
 TEST(SeqMlp, DefaultSizeAndShapes) {
-  torch::manual_seed(0);
-  SeqMlp model;
-  const int64_t params = count_parameters(*model);
-  EXPECT_NEAR(static_cast<double>(params), 2.1e6, 0.21e6) << params;
-  model->eval();
+  SeqMlp model = default_net<SeqMlp>(2.1e6);
   EXPECT_EQ(model->forward(torch::randn({3, 4, 1024})).sizes(), (std::vector<int64_t>{3, 3}));
   EXPECT_THROW(model->forward(torch::randn({3, 4, 512})), c10::Error);
 }
