@@ -187,7 +187,7 @@ TEST(PolicyDataset, CacheKeepsEpisodesWithinBudget) {
 
 TEST(PolicyDataset, WarnsOnceWhenTheSplitOutgrowsTheCache) {
   const test::TempDir scratch("policy-data");
-  // ~0.4 MiB each
+  // Three 40-step episodes, ~0.4 MiB each.
   const std::vector<std::string> files =
       write_synthetic_episodes(scratch.path(), {40, 40, 40}, 10, "");
   policy::PolicyDataConfig d = tiny_data();
