@@ -31,13 +31,19 @@ namespace {
 
 using namespace policy_fixtures;
 
+/// The options of a run from `data` into `out`, without a progress bar.
+TrainRunOptions quiet_run(const std::string& data, const std::string& out) {
+  TrainRunOptions options;
+  options.data_dir = data;
+  options.out_dir = out;
+  options.progress = false;
+  return options;
+}
+
 TEST(PolicyRun, TrainsSavesStatsAndResumes) {
   const test::TempDir data_scratch("policy-data");
   const std::string& data = data_scratch.path();
-  for (int i = 0; i < 5; ++i) {
-    write_episode(data + "/ep" + std::to_string(i) + ".hdf5",
-                  synthetic_episode(16, 20 + i, i % 2 ? "sufficient" : "insufficient"));
-  }
+  write_mixed_synthetic_episodes(data, 16, 20);
   Json config = {{"kind", "policy"},
                  {"model", models::to_json(tiny_model(true))},
                  {"policy", {{"n_action_steps", 1}, {"temporal_ensemble", true}}},
@@ -52,10 +58,7 @@ TEST(PolicyRun, TrainsSavesStatsAndResumes) {
                  {"compute", {{"threads", 1}, {"device", "cpu"}}}};
   const test::TempDir out_scratch("policy-data");
   const std::string out = out_scratch.file("run");
-  TrainRunOptions options;
-  options.data_dir = data;
-  options.out_dir = out;
-  options.progress = false;
+  TrainRunOptions options = quiet_run(data, out);
   options.stop_at_step = 6;
   policy::PolicyRunResult run = policy::train_policy_run(config, "test", options);
   EXPECT_EQ(run.run.status, RunStatus::kStopped);
@@ -115,10 +118,7 @@ TEST(PolicyRun, InitFineTunesFromAnotherRunWithItsOwnStatistics) {
   };
   const test::TempDir root_scratch("policy-data");
   const std::string& root = root_scratch.path();
-  TrainRunOptions a;
-  a.data_dir = data_a;
-  a.out_dir = root + "/a";
-  a.progress = false;
+  TrainRunOptions a = quiet_run(data_a, root + "/a");
   policy::train_policy_run(config(6, 1e-3), "test", a);
 
   // One step at a vanishing learning rate: B's weights are A's, its statistics its own data's.
@@ -163,14 +163,9 @@ TEST(PolicyRun, InitFineTunesFromAnotherRunWithItsOwnStatistics) {
   Json from_empty = config(1, 1e-3);
   from_empty["init"]["from"] = root + "/empty_run";
   std::filesystem::create_directory(root + "/empty_run");
-  try {
-    policy::train_policy_run(from_empty, "test", missing);
-    ADD_FAILURE() << "a missing init checkpoint was accepted";
-  } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find(root + "/empty_run/last.pt: expected a checkpoint"),
-              std::string::npos)
-        << e.what();
-  }
+  // A missing init checkpoint.
+  test::expect_error([&] { policy::train_policy_run(from_empty, "test", missing); },
+                     {root + "/empty_run/last.pt: expected a checkpoint"});
   EXPECT_FALSE(path_exists(missing.out_dir));
   Json wider = config(1, 1e-3);
   wider["model"]["d_model"] = 64;
@@ -178,15 +173,10 @@ TEST(PolicyRun, InitFineTunesFromAnotherRunWithItsOwnStatistics) {
   wider["init"]["from"] = a.out_dir;
   TrainRunOptions mismatch = b;
   mismatch.out_dir = root + "/mismatch";
-  try {
-    policy::train_policy_run(wider, "test", mismatch);
-    ADD_FAILURE() << "a checkpoint of another model size was accepted";
-  } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("a/last.pt: tensor 'model.action_head.weight': expected "
-                                         "shape [14, 64] (from the config), found [14, 32]"),
-              std::string::npos)
-        << e.what();
-  }
+  // A checkpoint of another model size.
+  test::expect_error([&] { policy::train_policy_run(wider, "test", mismatch); },
+                     {"a/last.pt: tensor 'model.action_head.weight': expected shape [14, 64] "
+                      "(from the config), found [14, 32]"});
   // A resume continues from the run's own last.pt: the CLI refuses --init beside --resume.
   write_json_atomic(root + "/c.json", config(1, 1e-3));
   const auto resumed = test::run_craft("-q train --config " + root + "/c.json --out " + b.out_dir +
@@ -205,28 +195,19 @@ torch::Tensor additional_positions(policy::ActPolicy& policy) {
 TEST(PolicyRun, TrainsOnTheEstimatorsFilteredAffordance) {
   const test::TempDir data_scratch("policy-data");
   const std::string& data = data_scratch.path();
-  for (int i = 0; i < 5; ++i) {
-    write_episode(data + "/ep" + std::to_string(i) + ".hdf5",
-                  synthetic_episode(64, 80 + i, i % 2 ? "sufficient" : "insufficient"));
-  }
+  write_mixed_synthetic_episodes(data, 64, 80);
   const test::TempDir root_scratch("policy-data");
   const std::string& root = root_scratch.path();
   Json estimator_config = Json::parse(test::tiny_estimator_config("cwt_cnn"));
   estimator_config["train"]["epochs"] = 2;
-  TrainRunOptions e;
-  e.data_dir = data;
-  e.out_dir = root + "/estimator";
-  e.progress = false;
+  TrainRunOptions e = quiet_run(data, root + "/estimator");
   train_estimator_run(estimator_config, "test", e);
 
   Json config = tiny_run_config(tiny_model(true), 2, 1e-3, 7u);
   config["data"]["affordance_from"] = "estimator";
   config["data"]["estimator"] = e.out_dir;
   config["data"]["estimator_online"] = {{"duration_ms", 200.0}};
-  TrainRunOptions options;
-  options.data_dir = data;
-  options.out_dir = root + "/policy";
-  options.progress = false;
+  TrainRunOptions options = quiet_run(data, root + "/policy");
   const policy::PolicyRunResult run = policy::train_policy_run(config, "test", options);
   ASSERT_TRUE(run.affordance.has_value());
   const policy::PolicyAffordanceRecord& z = *run.affordance;
@@ -247,13 +228,8 @@ TEST(PolicyRun, TrainsOnTheEstimatorsFilteredAffordance) {
   // A missing estimator run fails before any training, naming the folder.
   config["data"]["estimator"] = root + "/no_such_run";
   options.out_dir = root + "/policy2";
-  try {
-    policy::train_policy_run(config, "test", options);
-    FAIL() << "a missing estimator run was accepted";
-  } catch (const Error& error) {
-    EXPECT_NE(std::string(error.what()).find(root + "/no_such_run"), std::string::npos)
-        << error.what();
-  }
+  test::expect_error([&] { policy::train_policy_run(config, "test", options); },
+                     {root + "/no_such_run"});
 
   // An estimator checkpoint shares no tensor with a policy: --init-partial refuses it rather
   // than train from a fresh start that the run would report as a warm one.
@@ -261,14 +237,8 @@ TEST(PolicyRun, TrainsOnTheEstimatorsFilteredAffordance) {
   plain["init"] = {{"from", e.out_dir}, {"partial", true}};
   TrainRunOptions from_estimator = options;
   from_estimator.out_dir = root + "/policy3";
-  try {
-    policy::train_policy_run(plain, "test", from_estimator);
-    FAIL() << "a checkpoint with no tensor in common was accepted";
-  } catch (const Error& error) {
-    const std::string message = error.what();
-    EXPECT_NE(message.find(run_file(e.out_dir, "last.pt")), std::string::npos) << message;
-    EXPECT_NE(message.find("found none of"), std::string::npos) << message;
-  }
+  test::expect_error([&] { policy::train_policy_run(plain, "test", from_estimator); },
+                     {run_file(e.out_dir, "last.pt"), "found none of"});
   // Refused before the run folder is made and the data loads.
   EXPECT_FALSE(path_exists(from_estimator.out_dir));
 }
@@ -276,10 +246,7 @@ TEST(PolicyRun, TrainsOnTheEstimatorsFilteredAffordance) {
 TEST(PolicyRun, PartialInitCopiesTheMatchingTensorsAndListsTheRest) {
   const test::TempDir data_scratch("policy-data");
   const std::string& data = data_scratch.path();
-  for (int i = 0; i < 5; ++i) {
-    write_episode(data + "/ep" + std::to_string(i) + ".hdf5",
-                  synthetic_episode(16, 60 + i, i % 2 ? "sufficient" : "insufficient"));
-  }
+  write_mixed_synthetic_episodes(data, 16, 60);
   auto config = [](const models::ActOptions& model, int64_t steps, double lr) {
     return tiny_run_config(model, steps, lr, 7u);
   };
@@ -288,10 +255,7 @@ TEST(PolicyRun, PartialInitCopiesTheMatchingTensorsAndListsTheRest) {
   const models::ActOptions sa_ra = tiny_model(true);
   const test::TempDir root_scratch("policy-data");
   const std::string& root = root_scratch.path();
-  TrainRunOptions a;
-  a.data_dir = data;
-  a.out_dir = root + "/sa";
-  a.progress = false;
+  TrainRunOptions a = quiet_run(data, root + "/sa");
   policy::train_policy_run(config(sa_only, 4, 1e-3), "test", a);
 
   // CACT(SA) -> CACT(SA+RA): one step at a vanishing learning rate keeps the copied weights.
@@ -355,14 +319,8 @@ TEST(PolicyRun, PartialInitCopiesTheMatchingTensorsAndListsTheRest) {
   without_init.out_dir = root + "/no_init";
   Json partial_alone = config(sa_ra, 1, 1e-3);
   partial_alone["init"]["partial"] = true;
-  try {
-    policy::train_policy_run(partial_alone, "test", without_init);
-    ADD_FAILURE() << "init.partial without init.from was accepted";
-  } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("test: init.partial: expected init.from"),
-              std::string::npos)
-        << e.what();
-  }
+  test::expect_error([&] { policy::train_policy_run(partial_alone, "test", without_init); },
+                     {"test: init.partial: expected init.from"});
   EXPECT_FALSE(path_exists(without_init.out_dir));
 }
 
