@@ -57,7 +57,11 @@ int CommandTable::run_parsed() const {
       // The library names its option field; the user typed the flag.
       const std::string flag = flag_for(*app, e.field());
       if (flag.empty()) throw;
-      throw UsageError(flag + (e.entry().empty() ? "" : " " + e.entry()) + ": " + e.problem());
+      throw UsageError(e.message_as(flag));
+    } catch (const OptionFailure& e) {
+      const std::string flag = flag_for(*app, e.field());
+      if (flag.empty()) throw;
+      throw Error(e.message_as(flag));
     }
   }
   return 2;

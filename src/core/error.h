@@ -4,6 +4,7 @@
 
 #include <stdexcept>
 #include <string>
+#include <utility>
 
 namespace craft {
 
@@ -20,26 +21,44 @@ class UsageError : public Error {
   using Error::Error;
 };
 
-/// A bad value of one option of a library entry point: a field of its Options struct. The
-/// message reads "<field>: <problem>", or "<field> <entry>: <problem>" when one entry of a list
-/// field is at fault; a front end that spells the option otherwise names its own spelling
-/// instead (the CLI its flag: `rollouts` is reported as `--rollouts`, `overrides` as `--set`).
-class OptionError : public UsageError {
+/// What an option's error is about: a field of an entry point's Options struct, the problem,
+/// and the list entry at fault ("a.b=1" of overrides), "" for the field as a whole. It reads
+/// "<field>: <problem>" or "<field> <entry>: <problem>"; a front end that spells the option
+/// otherwise names its own spelling instead (the CLI its flag: `rollouts` is `--rollouts`,
+/// `overrides` is `--set`).
+class OptionProblem {
  public:
-  OptionError(const std::string& field, const std::string& problem, const std::string& entry = "")
-      : UsageError(field + (entry.empty() ? "" : " " + entry) + ": " + problem),
-        field_(field),
-        problem_(problem),
-        entry_(entry) {}
+  OptionProblem(std::string field, std::string problem, std::string entry)
+      : field_(std::move(field)), problem_(std::move(problem)), entry_(std::move(entry)) {}
   const std::string& field() const { return field_; }
   const std::string& problem() const { return problem_; }
-  /// The list entry at fault ("a.b=1" of overrides), "" for the field as a whole.
   const std::string& entry() const { return entry_; }
+  /// The message with `name` for the field.
+  std::string message_as(const std::string& name) const {
+    return name + (entry_.empty() ? "" : " " + entry_) + ": " + problem_;
+  }
 
  private:
   std::string field_;
   std::string problem_;
   std::string entry_;
+};
+
+/// A bad value of one option (a usage error).
+class OptionError : public UsageError, public OptionProblem {
+ public:
+  OptionError(const std::string& field, const std::string& problem, const std::string& entry = "")
+      : UsageError(OptionProblem(field, problem, entry).message_as(field)),
+        OptionProblem(field, problem, entry) {}
+};
+
+/// A well-formed option whose target cannot be used: an output folder that holds files, a run
+/// folder without the files a resume needs (a failure, not a usage error).
+class OptionFailure : public Error, public OptionProblem {
+ public:
+  OptionFailure(const std::string& field, const std::string& problem, const std::string& entry = "")
+      : Error(OptionProblem(field, problem, entry).message_as(field)),
+        OptionProblem(field, problem, entry) {}
 };
 
 /// A feature that is not built yet. It says so instead of printing fake output.

@@ -209,9 +209,8 @@ DemoSummary run_demo(const DemoOptions& options) {
                           std::to_string(options.episodes));
   }
   if (fs::exists(options.out_dir) && !fs::is_empty(options.out_dir)) {
-    throw Error(options.out_dir +
-                ": expected a new or empty folder for the demo, found one "
-                "with files (pass --out to pick another)");
+    throw OptionFailure("out_dir", "expected a new or empty folder for the demo, found files in " +
+                                       options.out_dir);
   }
   make_dirs(options.out_dir);
   const auto demo_start = std::chrono::steady_clock::now();

@@ -89,15 +89,15 @@ double training_tactile_rate(const Json& run, const EstimatorConfig& config,
   if (config.signals.tactile_rate_hz > 0) return config.signals.tactile_rate_hz;
   const std::string data_dir = run.value("data_dir", std::string());
   if (data_dir.empty() || !fs::exists(data_dir)) {
-    throw Error(run_dir +
-                "/run.json: data_dir: expected the training data folder (to read its "
-                "tactile rate), found '" +
-                data_dir + "'; pass --tactile-rate-hz");
+    throw OptionFailure("tactile_rate_hz",
+                        "expected the robot's rate, since " + run_dir +
+                            "/run.json's data_dir, which gives the training rate, is '" + data_dir +
+                            "', not a folder");
   }
   const EpisodeSummary first = inspect_episode(list_episode_files(data_dir).front());
   if (!(first.tactile_rate_hz > 0)) {
-    throw Error(first.path +
-                ": expected tactile data with a rate, found none; pass --tactile-rate-hz");
+    throw OptionFailure("tactile_rate_hz", "expected the robot's rate, since the training data (" +
+                                               first.path + ") has no tactile rate");
   }
   return first.tactile_rate_hz;
 }
@@ -148,12 +148,12 @@ void warn_on_affordance_mismatch(const policy::PolicyDataConfig& data, const std
     }
   }
   if (!same_run || !same_filter) {
-    std::fprintf(stderr,
-                 "craft: warning: %s trained on z from %s with filter %s; this bundle feeds it "
-                 "z from %s with filter %s (match them with --estimator and --set online.*)\n",
-                 run_dir.c_str(), trained.value("estimator", std::string()).c_str(),
-                 trained_filter.dump().c_str(), estimator_run.c_str(),
-                 bundle_filter.dump().c_str());
+    std::fprintf(
+        stderr,
+        "craft: warning: %s trained on z from %s with filter %s; this bundle feeds it "
+        "z from %s with filter %s (match them with the estimator run and the online.* overrides)\n",
+        run_dir.c_str(), trained.value("estimator", std::string()).c_str(),
+        trained_filter.dump().c_str(), estimator_run.c_str(), bundle_filter.dump().c_str());
   }
 }
 

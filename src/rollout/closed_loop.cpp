@@ -39,8 +39,7 @@ std::unique_ptr<runtime::Runtime> load_runtime(const ClosedLoopOptions& options)
   std::unique_ptr<runtime::Runtime> rt;
   const runtime::Status status = runtime::Runtime::load(options.bundle_dir, runtime_options, &rt);
   if (status.code == runtime::StatusCode::kNotImplemented) {
-    throw NotImplementedError(
-        runtime_error("craft rollout --bundle " + options.bundle_dir, status));
+    throw NotImplementedError(runtime_error("bundle " + options.bundle_dir, status));
   }
   if (!status.ok()) throw Error(runtime_error(options.bundle_dir, status));
   return rt;

@@ -32,13 +32,13 @@ std::vector<SuccessBar> success_bars_from_summaries(const std::vector<std::strin
   for (const auto& spec : specs) {
     const auto eq = spec.find('=');
     if (eq == std::string::npos || eq == 0 || eq + 1 == spec.size()) {
-      throw UsageError("--summary: expected LABEL=PATH/summary.json, found '" + spec + "'");
+      throw OptionError("summary", "expected LABEL=PATH/summary.json, found '" + spec + "'");
     }
     const std::string path = spec.substr(eq + 1);
     const Json summary = load_json_file(path);
     for (const char* key : {"torque", "success_rate", "num_rollouts"}) {
       if (!summary.contains(key)) {
-        throw Error(path + ": " + key + ": expected a `craft rollout --bundle` summary, found " +
+        throw Error(path + ": " + key + ": expected a closed-loop rollout summary, found " +
                     "no such field");
       }
     }
@@ -67,7 +67,7 @@ std::vector<SuccessBar> success_bars_from_summaries(const std::vector<std::strin
 
 void render_success_chart(const std::vector<SuccessBar>& bars, const std::string& title,
                           const std::string& path) {
-  if (bars.empty()) throw UsageError("craft chart: expected at least one --summary");
+  if (bars.empty()) throw OptionError("summary", "expected at least one summary, found none");
   std::vector<std::string> groups, series;
   for (const auto& b : bars) {
     index_of(groups, b.group);

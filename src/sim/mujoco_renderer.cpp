@@ -34,9 +34,10 @@ EGLDisplay shared_display() {
   if (d == EGL_NO_DISPLAY) d = eglGetDisplay(EGL_DEFAULT_DISPLAY);
   EGLint major = 0, minor = 0;
   if (d == EGL_NO_DISPLAY || !eglInitialize(d, &major, &minor)) {
-    throw Error("EGL: cannot initialise a surfaceless display (EGL error 0x" +
-                std::to_string(eglGetError()) +
-                "); install libegl-mesa0 and libgl1-mesa-dri, or generate with --no-images");
+    throw Error(
+        "EGL: cannot initialise a surfaceless display (EGL error 0x" +
+        std::to_string(eglGetError()) +
+        "); install libegl-mesa0 and libgl1-mesa-dri, or record without images (render: false)");
   }
   display = d;
   return display;

@@ -80,8 +80,8 @@ std::string prepare_run_folder(const std::string& dir, bool resume) {
   if (resume) {
     for (const char* needed : {kRunConfigFile, kRunLastCheckpoint}) {
       if (!path_exists(run_file(dir, needed))) {
-        throw Error(dir + ": --resume expects an interrupted run folder with " + needed +
-                    ", found none");
+        throw OptionFailure("resume", "expected an interrupted run folder with " +
+                                          std::string(needed) + " in " + dir + ", found none");
       }
     }
     return dir;
@@ -89,8 +89,8 @@ std::string prepare_run_folder(const std::string& dir, bool resume) {
   if (path_exists(dir)) {
     if (!is_directory(dir)) throw Error(dir + ": expected a run folder, found a file");
     if (!folder_is_empty(dir)) {
-      throw Error(dir + ": expected a new or empty run folder, found existing files (use " +
-                  "--resume to continue that run, or choose another --out)");
+      throw OptionFailure("out_dir", "expected a new or empty run folder, found files in " + dir +
+                                         " (resume continues the run there)");
     }
   }
   make_dirs(dir);
@@ -156,9 +156,10 @@ void check_resume_changes(const Json& saved, const Json& requested, const std::s
     if (!allowed) refused += (refused.empty() ? "" : ", ") + key;
   }
   if (!refused.empty()) {
-    throw Error(source + ": --resume: expected the settings of " + config_path +
-                " (only train.steps, train.epochs, train.log_every and compute.* may change), " +
-                "found changes to " + refused);
+    throw Error(source + ": expected the settings of " + config_path +
+                " on resume (only train.steps, train.epochs, train.log_every and compute.* may "
+                "change), found changes to " +
+                refused);
   }
 }
 

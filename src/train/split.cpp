@@ -50,13 +50,13 @@ EpisodeSplit split_episodes(const std::vector<std::string>& names,
   }
   std::sort(split.train.begin(), split.train.end());
   std::sort(split.val.begin(), split.val.end());
-  check_split_disjoint(split);
+  split.validate();
   return split;
 }
 
-void check_split_disjoint(const EpisodeSplit& split, const std::string& source) {
+void EpisodeSplit::validate(const std::string& source) const {
   std::set<std::string> seen;
-  for (const auto* side : {&split.train, &split.val}) {
+  for (const auto* side : {&train, &val}) {
     for (const auto& name : *side) {
       if (!seen.insert(name).second) {
         throw Error(source + ": episode '" + name +
@@ -66,31 +66,12 @@ void check_split_disjoint(const EpisodeSplit& split, const std::string& source) 
   }
 }
 
-Json to_json(const EpisodeSplit& split) {
-  return {{"seed", split.seed},
-          {"val_fraction", split.val_fraction},
-          {"train", split.train},
-          {"val", split.val}};
-}
-
-EpisodeSplit split_from_json(const Json& json, const std::string& source) {
-  EpisodeSplit split;
-  JsonFields f(json, "", source);
-  f.get("seed", split.seed);
-  f.get("val_fraction", split.val_fraction);
-  f.get("train", split.train);
-  f.get("val", split.val);
-  f.finish();
-  check_split_disjoint(split, source);
-  return split;
-}
-
 void write_split(const std::string& path, const EpisodeSplit& split) {
   write_json_atomic(path, to_json(split));
 }
 
 EpisodeSplit read_split(const std::string& path) {
-  return split_from_json(load_json_file(path), path);
+  return parse_fields<EpisodeSplit>(JsonFields(load_json_file(path), "", path));
 }
 
 EpisodeSplit run_episode_split(const std::string& run_dir, bool resume,

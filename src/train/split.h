@@ -15,6 +15,15 @@ struct EpisodeSplit {
   double val_fraction = 0.2;
   std::vector<std::string> train;  ///< episode names (file names relative to the data folder)
   std::vector<std::string> val;
+  template <class V>
+  void fields(V& v) {
+    v("seed", seed);
+    v("val_fraction", val_fraction);
+    v("train", train);
+    v("val", val);
+  }
+  /// Error naming `source` when an episode is on both sides.
+  void validate(const std::string& source = "split") const;
 };
 
 /// Splits `names` so that each stratum (same `strata[i]`) sends round(n * val_fraction) of
@@ -24,14 +33,8 @@ EpisodeSplit split_episodes(const std::vector<std::string>& names,
                             const std::vector<std::string>& strata, double val_fraction,
                             uint64_t seed);
 
-/// Throws Error when an episode is on both sides or listed twice.
-void check_split_disjoint(const EpisodeSplit& split, const std::string& source = "split");
-
-Json to_json(const EpisodeSplit& split);
-/// Parses split.json content; Error names `source` and the field.
-EpisodeSplit split_from_json(const Json& json, const std::string& source);
-
 void write_split(const std::string& path, const EpisodeSplit& split);
+/// Parses and validates split.json; Error names the file and the field.
 EpisodeSplit read_split(const std::string& path);
 
 /// The run's episode split: split.json of a resumed run, else a new split_episodes(names,

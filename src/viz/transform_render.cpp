@@ -166,8 +166,9 @@ TransformRenderReport render_transform(const Episode& episode, const TactileTran
   const TactileEpisodeTransform tr(episode, config);
   const TactileTransformConfig& c = tr.config();
   if (step >= tr.num_steps()) {
-    throw Error("craft transform: --step: expected 0.." + std::to_string(tr.num_steps() - 1) +
-                " (the episode's control steps), found " + std::to_string(step));
+    throw OptionFailure("step", "expected 0.." + std::to_string(tr.num_steps() - 1) +
+                                    " (the episode's control steps), found " +
+                                    std::to_string(step));
   }
   TransformRenderReport report;
   report.step = step < 0 ? pick_step(tr) : step;

@@ -47,7 +47,10 @@ TEST(CliDemo, RefusesANonEmptyFolder) {
   write_file_atomic(dir.file("x"), "x");
   const auto r = test::run_craft("demo --out " + dir.path());
   EXPECT_EQ(r.exit_code, 1);
-  EXPECT_NE(r.err.find("craft demo: error: " + dir.path() + ": expected a new or empty folder"),
+  // The library names its option; the CLI spells it as the flag.
+  EXPECT_NE(r.err.find("craft demo: error: --out: expected a new or empty folder for the demo, "
+                       "found files in " +
+                       dir.path()),
             std::string::npos)
       << r.err;
 }

@@ -150,7 +150,7 @@ TEST_F(EstimatorCli, BadInputsExitWithOneNamingTheProblem) {
     std::vector<std::string> fragments;  ///< each must appear in the output
   } cases[] = {
       // An existing run folder without --resume.
-      {train + "/data --out " + exists, {"--resume"}},
+      {train + "/data --out " + exists, {"--out: expected a new or empty run folder"}},
       // Unknown config keys: hidden belongs to seq_mlp.
       {train + "/data --out " + root_ + "/run-bad --set train.stepz=3", {"stepz"}},
       {train + "/data --out " + root_ + "/run-bad2 --set model.hidden=[3]", {"hidden"}},

@@ -60,7 +60,7 @@ TEST(Split, RoundTripAndOverlapRefused) {
   EXPECT_EQ(read.train, split.train);
   EXPECT_EQ(read.val, split.val);
   split.val.push_back(split.train.front());
-  EXPECT_THROW(check_split_disjoint(split), Error);
+  EXPECT_THROW(split.validate(), Error);
   write_json_atomic(dir + "/bad.json", to_json(split));
   EXPECT_THROW(read_split(dir + "/bad.json"), Error);
 }
@@ -75,7 +75,9 @@ TEST(RunFolder, RefusesExistingFilesUnlessResume) {
     prepare_run_folder(dir + "/new", false);
     FAIL() << "a non-empty run folder was accepted";
   } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("--resume"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("out_dir: expected a new or empty run folder"),
+              std::string::npos)
+        << e.what();
   }
   EXPECT_THROW(prepare_run_folder(dir + "/new", true), Error);  // no last.pt
   write_file_atomic(dir + "/new/last.pt", "x");
@@ -155,7 +157,7 @@ TEST(ResumeChanges, OnlyLoopLengthsAndComputeMayChange) {
     FAIL() << "a changed learning rate was accepted on resume";
   } catch (const Error& e) {
     const std::string what = e.what();
-    EXPECT_NE(what.find("c.json: --resume: expected the settings of run/config.json"),
+    EXPECT_NE(what.find("c.json: expected the settings of run/config.json on resume"),
               std::string::npos)
         << what;
     EXPECT_NE(what.find("found changes to train.lr"), std::string::npos) << what;
