@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "core/config.h"
 #include "domain/episode.h"
 
 namespace craft {
@@ -76,6 +77,9 @@ struct EpisodeSummary {
     v("task", task);
   }
 };
+
+/// One episode of `craft inspect --json` (datasets/inspect_report.cpp).
+Json to_json(const EpisodeSummary& summary);
 
 EpisodeSummary inspect_episode(const std::string& path);
 

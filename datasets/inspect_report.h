@@ -48,8 +48,6 @@ struct DatasetReport {
 
 DatasetReport summarize_dataset(const std::string& path, std::vector<EpisodeSummary> episodes);
 std::string dataset_report_text(const DatasetReport& report);
-/// One episode of `craft inspect --json`.
-Json to_json(const EpisodeSummary& summary);
 /// `craft inspect --json`.
 Json to_json(const DatasetReport& report);
 

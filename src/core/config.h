@@ -217,7 +217,8 @@ Json write_fields(const C& config) {
 }
 
 /// A struct with fields() as JSON. A struct whose JSON adds to its fields declares its own
-/// non-template to_json, which overload resolution prefers.
+/// non-template to_json in the struct's own header, so that every caller sees it and overload
+/// resolution prefers it.
 template <class C, std::enable_if_t<HasFields<C>::value, int> = 0>
 Json to_json(const C& config) {
   return write_fields(config);
