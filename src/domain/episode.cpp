@@ -216,14 +216,30 @@ void check_tactile_rate_ratio(const Episode& ep, int64_t steps,
   }
 }
 
+/// Without tactile samples, nothing may describe them: a rate, a layout or sample times
+/// would say the file holds a stream it does not.
+void check_undeclared_tactile(const Episode& ep, const std::set<std::string>& broken,
+                              std::vector<EpisodeProblem>& problems) {
+  const char* expected = "only together with /observations/tactile";
+  if (intact(broken, kTactileTimes) && !ep.tactile_t.empty()) {
+    problems.push_back({kTactileTimes, expected, "tactile times without tactile data"});
+  }
+  if (intact(broken, "attribute tactile_rate_hz") && ep.tactile_rate_hz != 0.0) {
+    problems.push_back({"attribute tactile_rate_hz", expected,
+                        number_text(ep.tactile_rate_hz) + " Hz without tactile data"});
+  }
+  if (intact(broken, kLayout) && !ep.tactile_layout_mm.empty()) {
+    problems.push_back(
+        {kLayout, expected,
+         "a layout " + shape_string(ep.tactile_layout_mm.shape) + " without tactile data"});
+  }
+}
+
 /// The tactile samples: shape, finite values, rate, and their timing against the steps.
 void check_tactile(const Episode& ep, const std::set<std::string>& broken, int64_t steps,
                    std::vector<EpisodeProblem>& problems) {
   if (!ep.has_tactile()) {
-    if (intact(broken, kTactileTimes) && !ep.tactile_t.empty()) {
-      problems.push_back({kTactileTimes, "only together with /observations/tactile",
-                          "tactile times without tactile data"});
-    }
+    check_undeclared_tactile(ep, broken, problems);
     return;
   }
   if (!intact(broken, kTactile)) return;

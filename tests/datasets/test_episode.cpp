@@ -311,6 +311,31 @@ TEST(EpisodeValidation, TimestampRateMustMatchTheDeclaredRate) {
   EXPECT_NE(problems[0].expected.find("control_rate_hz = 50 Hz"), std::string::npos);
 }
 
+// A file that declares a tactile stream it does not hold is refused, naming both objects.
+TEST(EpisodeValidation, TactileDescriptionsWithoutTactileData) {
+  TempDir dir;
+  const std::string path = write_valid(dir, make_episode(10, 0.0, false));
+  Tamper(path).set_double("tactile_rate_hz", 1000.0);
+  expect_single_problem(path, "attribute tactile_rate_hz",
+                        "only together with /observations/tactile", "1000 Hz without tactile data");
+  Tamper(path).remove_attribute("tactile_rate_hz");
+  Tamper(path).replace_float32("/observations/tactile_layout_mm", {5, 2},
+                               std::vector<float>(10, 1.0f));
+  expect_single_problem(path, "/observations/tactile_layout_mm",
+                        "only together with /observations/tactile", "[5, 2] without tactile data");
+  Tamper(path).remove("/observations/tactile_layout_mm");
+  Tamper(path).replace_float64("/observations/tactile_t", {3}, 0.001);
+  expect_single_problem(path, "/observations/tactile_t", "only together with /observations/tactile",
+                        "without tactile data");
+  // The writer refuses the same in memory, before it creates the file.
+  Episode ep = make_episode(10, 0.0, false);
+  ep.tactile_rate_hz = 500.0;
+  test::expect_error(
+      [&] { write_episode(dir.file("declared.hdf5"), ep); },
+      {"attribute tactile_rate_hz: expected only together with /observations/tactile"});
+  EXPECT_FALSE(path_exists(dir.file("declared.hdf5")));
+}
+
 TEST(EpisodeValidation, TactileTimesNeedControlTimes) {
   Episode ep = make_episode(2, 0.0, false);
   ep.tactile_rate_hz = 100.0;
