@@ -56,16 +56,15 @@ void SweepConfig::validate(const std::string& source) const {
   std::set<std::string> names;
   for (size_t i = 0; i < variants.size(); ++i) {
     const SweepVariant& v = variants[i];
-    if (v.config.empty()) {
-      config_value_error(source, "variants[" + std::to_string(i) + "].config", "a config file path",
-                         "nothing");
-    }
+    const std::string item = "variants[" + std::to_string(i) + "]";
+    if (v.config.empty())
+      config_value_error(source, item + ".config", "a config file path", "nothing");
     if (v.name.empty() || v.name.find('/') != std::string::npos) {
-      config_value_error(source, "variants[].name", "a non-empty name without '/'",
+      config_value_error(source, item + ".name", "a non-empty name without '/'",
                          "'" + v.name + "'");
     }
     if (!names.insert(v.name).second) {
-      config_value_error(source, "variants[].name", "unique names", "'" + v.name + "' twice");
+      config_value_error(source, item + ".name", "unique names", "'" + v.name + "' twice");
     }
   }
   if (seeds.empty()) config_value_error(source, "seeds", "at least one seed", "[]");

@@ -41,7 +41,9 @@ TEST(SweepConfig, RefusesBadVariantsNamingTheItem) {
   refused(R"({"variants": {"name": "a"}})", {"variants: expected a list of objects"});
   refused(R"({"variants": []})", {"variants: expected at least one variant"});
   refused(R"({"variants": [{"name": "a", "config": "x"}, {"name": "a", "config": "y"}]})",
-          {"unique names", "'a' twice"});
+          {"variants[1].name: expected unique names", "'a' twice"});
+  refused(R"({"variants": [{"name": "a/b", "config": "x"}]})",
+          {"variants[0].name: expected a non-empty name without '/'"});
 }
 
 }  // namespace
