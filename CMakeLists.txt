@@ -26,6 +26,8 @@ find_package(CLI11 REQUIRED)
 find_package(OpenSSL REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(FFTW3F REQUIRED IMPORTED_TARGET fftw3f)
+# Not find_package(libzip): Debian's config file needs the zipcmp tools installed too.
+pkg_check_modules(LIBZIP REQUIRED IMPORTED_TARGET libzip)
 find_package(Threads REQUIRED)
 # torch_cpu, not ${TORCH_LIBRARIES}: the latter carries CUDA's libraries when libtorch has them.
 add_library(craft_torch INTERFACE)

@@ -1,2 +1,3 @@
 # Torch modules, one per header/source pair, and the checkpoint and named-tensor files.
-craft_module(models DEPENDS core)
+# libzip checks the checkpoints' CRC-32s, which libtorch's reader skips.
+craft_module(models DEPENDS core PRIVATE_LIBS PkgConfig::LIBZIP)

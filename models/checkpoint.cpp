@@ -1,6 +1,9 @@
 #include "models/checkpoint.h"
 
 #include <torch/torch.h>
+#include <zip.h>
+
+#include <memory>
 
 #include "core/fs.h"
 #include "core/ndarray.h"
@@ -31,11 +34,46 @@ void check_shapes(const ShapeMap& before, const torch::nn::Module& module,
   }
 }
 
+std::string zip_code_message(int code) {
+  zip_error_t error;
+  zip_error_init_with_code(&error, code);
+  std::string message = zip_error_strerror(&error);
+  zip_error_fini(&error);
+  return message;
+}
+
+// libtorch's zip reader skips the entries' CRC-32s, so a checkpoint damaged after it was
+// written (a bad copy, a failing disk) would load wrong weights without a word.
+void verify_checkpoint_entries(const std::string& path) {
+  const std::string refused = path + ": expected a CRAFT checkpoint, found a corrupted file (";
+  const std::string advice = "); use the run's other checkpoint (last.pt or best.pt) or retrain";
+  int code = 0;
+  std::unique_ptr<zip_t, decltype(&zip_discard)> zip(
+      zip_open(path.c_str(), ZIP_RDONLY | ZIP_CHECKCONS, &code), &zip_discard);
+  if (!zip) throw Error(refused + "the archive: " + zip_code_message(code) + advice);
+  std::vector<char> buffer(1 << 16);
+  const zip_int64_t entries = zip_get_num_entries(zip.get(), 0);
+  for (zip_int64_t i = 0; i < entries; ++i) {
+    const char* name = zip_get_name(zip.get(), static_cast<zip_uint64_t>(i), 0);
+    const std::string entry = "entry '" + std::string(name ? name : "?") + "': ";
+    zip_file_t* file = zip_fopen_index(zip.get(), static_cast<zip_uint64_t>(i), 0);
+    if (file == nullptr) throw Error(refused + entry + zip_strerror(zip.get()) + advice);
+    zip_int64_t read = 0;
+    do {
+      read = zip_fread(file, buffer.data(), buffer.size());
+    } while (read > 0);
+    const std::string problem = read < 0 ? zip_file_strerror(file) : "";
+    zip_fclose(file);
+    if (read < 0) throw Error(refused + entry + problem + advice);
+  }
+}
+
 }  // namespace
 
 torch::serialize::InputArchive open_checkpoint(const std::string& path,
                                                const torch::Device& device) {
   if (!path_exists(path)) throw Error(path + ": checkpoint not found");
+  verify_checkpoint_entries(path);
   torch::serialize::InputArchive archive;
   try {
     archive.load_from(path, device);

@@ -15,7 +15,8 @@
 
 namespace craft {
 
-/// Opens a checkpoint onto `device`. Error naming `path` when it is missing or unreadable.
+/// Opens a checkpoint onto `device`, after checking every entry against its CRC-32. Error
+/// naming `path` when it is missing, unreadable, truncated or corrupted.
 torch::serialize::InputArchive open_checkpoint(const std::string& path,
                                                const torch::Device& device);
 

@@ -8,7 +8,7 @@ packages=(
   build-essential cmake ninja-build pkg-config git
   # libraries
   libtorch-dev libopenblas0-pthread libeigen3-dev libopencv-dev libhdf5-dev nlohmann-json3-dev
-  libfftw3-dev libssl-dev libcli11-dev libgtest-dev libgmock-dev libbenchmark-dev
+  libfftw3-dev libssl-dev libzip-dev libcli11-dev libgtest-dev libgmock-dev libbenchmark-dev
   # simulator: MuJoCo physics, offscreen rendering through EGL with Mesa on the CPU
   libmujoco-dev libegl-dev libgl1-mesa-dri libegl-mesa0 libgles-dev
   # reference implementations the tests compare against (run with /usr/bin/python3)

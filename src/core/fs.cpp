@@ -1,6 +1,7 @@
 #include "core/fs.h"
 
 #include <fcntl.h>
+#include <signal.h>
 #include <unistd.h>
 
 #include <atomic>
@@ -20,11 +21,13 @@ namespace {
 
 std::atomic<int> temp_counter{0};
 
-void fsync_path(const std::string& path, bool directory) {
+/// 0, or the errno of a failed fsync.
+int fsync_path(const std::string& path, bool directory) {
   const int fd = ::open(path.c_str(), directory ? O_RDONLY | O_DIRECTORY : O_RDONLY);
-  if (fd < 0) return;
-  ::fsync(fd);
+  if (fd < 0) return 0;
+  const int result = ::fsync(fd) == 0 ? 0 : errno;
   ::close(fd);
+  return result;
 }
 
 }  // namespace
@@ -45,7 +48,10 @@ AtomicOutput::~AtomicOutput() {
 }
 
 void AtomicOutput::commit() {
-  fsync_path(temp_path_, false);
+  // A full disk can surface only here (delayed allocation): then nothing is renamed into place.
+  if (const int error = fsync_path(temp_path_, false); error != 0) {
+    throw Error(destination_ + ": cannot flush to disk: " + std::strerror(error));
+  }
   if (::rename(temp_path_.c_str(), destination_.c_str()) != 0) {
     throw Error(destination_ +
                 ": cannot rename temporary file into place: " + std::strerror(errno));
@@ -53,6 +59,25 @@ void AtomicOutput::commit() {
   committed_ = true;
   const fs::path dir = fs::path(destination_).parent_path();
   fsync_path(dir.empty() ? "." : dir.string(), true);
+}
+
+int remove_stale_temporaries(const std::string& dir) {
+  int removed = 0;
+  std::error_code error;
+  for (const auto& entry : fs::directory_iterator(dir, error)) {
+    // ".<name>.tmp.<pid>.<n>", as the constructor names them.
+    const std::string name = entry.path().filename().string();
+    const size_t tmp = name.rfind(".tmp.");
+    if (name.empty() || name[0] != '.' || tmp == std::string::npos) continue;
+    const size_t dot = name.find('.', tmp + 5);
+    if (dot == std::string::npos) continue;
+    const std::string pid_text = name.substr(tmp + 5, dot - tmp - 5);
+    if (pid_text.empty() || pid_text.find_first_not_of("0123456789") != std::string::npos) continue;
+    const pid_t pid = static_cast<pid_t>(std::stol(pid_text));
+    if (::kill(pid, 0) == 0 || errno != ESRCH) continue;
+    if (fs::remove(entry.path(), error)) ++removed;
+  }
+  return removed;
 }
 
 void write_file_atomic(const std::string& path, const std::string& bytes) {

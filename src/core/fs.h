@@ -29,6 +29,10 @@ class AtomicOutput {
   bool committed_ = false;
 };
 
+/// Removes the AtomicOutput temporaries in `dir` whose writing process is gone (killed during
+/// a save); returns how many. A live process's temporary is left alone.
+int remove_stale_temporaries(const std::string& dir);
+
 void write_file_atomic(const std::string& path, const std::string& bytes);
 void write_json_atomic(const std::string& path, const Json& value);
 std::string read_file(const std::string& path);

@@ -84,6 +84,9 @@ std::string prepare_run_folder(const std::string& dir, bool resume) {
                                           std::string(needed) + " in " + dir + ", found none");
       }
     }
+    // A session killed during a save (kill -9, power loss) leaves its temporary beside the
+    // checkpoint it was replacing; that checkpoint is intact, the temporary is garbage.
+    remove_stale_temporaries(dir);
     return dir;
   }
   if (path_exists(dir)) {

@@ -10,6 +10,7 @@
 #include <limits>
 #include <map>
 #include <mutex>
+#include <sstream>
 
 #include "core/fs.h"
 #include "core/ndarray.h"
@@ -107,9 +108,11 @@ void save_checkpoint(const std::string& path, torch::nn::Module& module,
     archive.write("rng_state", generator.get_state());
   }
   archive.write("meta", c10::IValue(to_json(state).dump()));
-  AtomicOutput out(path);
-  archive.save_to(out.temp_path());
-  out.commit();
+  // Into memory first: libtorch's file writer throws from its destructor when the disk fills
+  // up, which ends the process. write_file_atomic reports it and keeps the previous file.
+  std::ostringstream bytes;
+  archive.save_to(bytes);
+  write_file_atomic(path, bytes.str());
 }
 
 // AdamW groups from the task's, checking that they cover every trainable parameter once:
