@@ -4,6 +4,7 @@
 // loop as it does for the demonstrations. Every flag's default is the library's
 // (rollout::ClosedLoopOptions).
 
+#include <cmath>
 #include <cstdio>
 
 #include "cli.h"
@@ -23,7 +24,19 @@ struct RolloutArgs {
   std::vector<std::string> overrides;
   bool no_recovery = false;
   bool no_timeline = false;
+  std::string fault = "none";
 };
+
+void print_faults(const rollout::ClosedLoopSummary& summary) {
+  const rollout::FaultSummary f = rollout::summarize_faults(summary.rollouts);
+  std::printf(
+      "fault %s at %.2f s: injected in %lld rollouts, detected in %lld (latency p50 %.0f ms, "
+      "max %.0f ms), %lld recoveries started during the fault, %lld successes (on_fault %s)\n",
+      enum_name(summary.fault.kind), summary.fault.at_s, static_cast<long long>(f.injected),
+      static_cast<long long>(f.detected), f.latency_p50_ms.value_or(NAN),
+      f.latency_max_ms.value_or(NAN), static_cast<long long>(f.false_recoveries),
+      static_cast<long long>(f.successes), summary.on_sensor_fault.c_str());
+}
 
 int run_through_runtime(RolloutArgs& args, bool quiet) {
   if (!args.policy.empty() && args.policy != "scripted") {
@@ -36,6 +49,7 @@ int run_through_runtime(RolloutArgs& args, bool quiet) {
   options.timeline = !args.no_timeline;
   options.progress = !quiet;
   options.require_external_policy = args.policy == "scripted";
+  options.fault.kind = parse_enum<rollout::FaultKind>(args.fault, "craft rollout", "--fault");
   const rollout::ClosedLoopSummary summary =
       rollout::run_closed_loop_rollouts(sim::load_sim_config(args.config, args.overrides), options);
   std::printf(
@@ -47,6 +61,7 @@ int run_through_runtime(RolloutArgs& args, bool quiet) {
       static_cast<long long>(summary.recoveries), static_cast<long long>(summary.false_alarms),
       summary.step_latency.p50_ms, summary.step_latency.p99_ms,
       static_cast<long long>(summary.deadline_misses), options.out_dir.c_str());
+  if (options.fault.kind != rollout::FaultKind::kNone) print_faults(summary);
   return 0;
 }
 
@@ -57,6 +72,8 @@ int run_scripted(const RolloutArgs& args, bool quiet) {
   }
   if (args.no_recovery) throw UsageError("--no-recovery needs --bundle (the closed loop)");
   if (args.loop.realtime) throw UsageError("--realtime needs --bundle (the closed loop)");
+  if (args.fault != "none")
+    throw UsageError("--fault needs --bundle (the runtime's sensor health)");
   if (!args.policy.empty() && args.policy != "scripted") {
     throw NotImplementedError("craft rollout --policy " + args.policy + " (learned policies)");
   }
@@ -104,6 +121,18 @@ void register_rollout(CLI::App& root, CommandTable& table) {
                 "with --bundle: skip the per-rollout timeline PNGs");
   app->add_flag("--video", loop.video,
                 "with --bundle: also write rollout_<i>.mp4 (every camera at the control rate)");
+  app->add_option("--fault", args->fault,
+                  "with --bundle: inject a sensor fault into what the runtime sees")
+      ->check(CLI::IsMember({"none", "frozen", "saturated", "dropout", "clock"}))
+      ->capture_default_str();
+  app->add_option("--fault-at", loop.fault.at_s, "with --fault: its onset, seconds into a rollout")
+      ->capture_default_str();
+  app->add_option("--fault-for", loop.fault.for_s,
+                  "with --fault: how long it lasts, seconds (0: to the end of the rollout)")
+      ->capture_default_str();
+  app->add_option("--fault-sensor", loop.fault.sensor,
+                  "with --fault frozen|saturated: which tactile sensor (pad) fails")
+      ->capture_default_str();
   app->add_option("--torque", args->torque, "driver torque condition")
       ->check(CLI::IsMember({"sufficient", "insufficient"}))
       ->capture_default_str();

@@ -12,6 +12,8 @@
 // - Bad input never crashes: a non-finite observation, missing tactile samples or a
 //   non-finite network output make step() hold the last command (or keep replaying the
 //   recovery) and report it in StepResult::flags.
+// - A faulty sensor (frozen, saturated, missing, a bad clock) is reported per channel and never
+//   starts a recovery; the bundle's sensor_health.on_fault says what the command does.
 // - The thread count is fixed at load (RuntimeOptions::threads). After the first steps,
 //   step() does no file I/O and keeps its buffers; libtorch's own operator temporaries are
 //   the only allocations.
@@ -88,6 +90,24 @@ enum StepFlag : uint32_t {
   /// The tactile history is shorter than the estimator's window (the first num_frames frames
   /// after reset() or a resume): z holds no-contact, the policy continues.
   kWarmingUp = 1u << 6,
+  // Sensor faults (the bundle's sensor_health; docs/reliability.md). While any is set, z holds,
+  // no recovery starts, and the command follows sensor_health.on_fault; once they clear, the
+  // tactile history restarts (kWarmingUp).
+  kSensorFrozen = 1u << 7,     ///< a channel has repeated one reading for frozen_after_s
+  kSensorSaturated = 1u << 8,  ///< a channel has read at its range limit for saturated_after_s
+  kSensorMissing = 1u << 9,    ///< no tactile sample for missing_after_s
+  kClockFault = 1u << 10,      ///< time_s went back, or jumped by more than clock_jump_s
+  kSafeStop = 1u << 11,        ///< on_fault "stop": the command holds until reset()
+};
+/// Any of the sensor-fault bits.
+constexpr uint32_t kSensorFaults = kSensorFrozen | kSensorSaturated | kSensorMissing | kClockFault;
+
+/// Bits of StepResult::channel_health, one byte per tactile channel (sensor-major: the
+/// channel of magnetometer m on sensor s is s * 5 + m).
+enum ChannelHealth : uint8_t {
+  kChannelFrozen = 1u << 0,
+  kChannelSaturated = 1u << 1,
+  kChannelMissing = 1u << 2,
 };
 
 struct StepResult {
@@ -97,10 +117,11 @@ struct StepResult {
   std::array<float, 3> z_smoothed{};       ///< after the EMA
   int z = 0;                               ///< confirmed affordance after the duration filter
   uint32_t flags = 0;
-  double latency_ms = 0.0;     ///< wall time of this step()
-  double perception_ms = 0.0;  ///< of which the tactile transform, estimator and filter
-  double policy_ms = 0.0;      ///< of which the learned policy (0 for external policies)
-  int64_t recoveries = 0;      ///< recoveries started since reset()
+  double latency_ms = 0.0;              ///< wall time of this step()
+  double perception_ms = 0.0;           ///< of which the tactile transform, estimator and filter
+  double policy_ms = 0.0;               ///< of which the learned policy (0 for external policies)
+  int64_t recoveries = 0;               ///< recoveries started since reset()
+  std::vector<uint8_t> channel_health;  ///< [tactile channels] ChannelHealth bits (sized by load)
 };
 
 struct RuntimeOptions {
@@ -123,6 +144,8 @@ struct RuntimeInfo {
   std::vector<std::string> cameras;  ///< the images a learned policy needs, in order
   std::vector<std::string> joint_names;
   std::vector<std::string> class_names;
+  int64_t tactile_channels = 0;  ///< values per tactile sample (StepResult::channel_health size)
+  std::string on_sensor_fault;   ///< the bundle's sensor_health.on_fault: hold, continue or stop
 };
 
 class Runtime {

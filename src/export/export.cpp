@@ -20,6 +20,7 @@
 #include "runtime/bundle.h"
 #include "runtime/mode_switch.h"
 #include "runtime/recovery.h"
+#include "runtime/sensor_health.h"
 #include "sim/recovery.h"
 #include "sim/unscrew_sim.h"
 #include "train/run_folder.h"
@@ -27,13 +28,20 @@
 
 namespace craft::runtime {
 
-const std::vector<std::string> kExportOverridableKeys = {"online.ema_alpha",
-                                                         "online.duration_ms",
-                                                         "policy.n_action_steps",
-                                                         "policy.temporal_ensemble",
-                                                         "policy.temporal_ensemble_coeff",
-                                                         "policy.prefetch_steps",
-                                                         "policy.hold_first_query"};
+const std::vector<std::string> kExportOverridableKeys = [] {
+  std::vector<std::string> keys = {"online.ema_alpha",
+                                   "online.duration_ms",
+                                   "policy.n_action_steps",
+                                   "policy.temporal_ensemble",
+                                   "policy.temporal_ensemble_coeff",
+                                   "policy.prefetch_steps",
+                                   "policy.hold_first_query"};
+  const Json health = to_json(SensorHealthConfig{});  // items() does not keep a temporary alive
+  for (const auto& item : health.items()) {
+    keys.push_back("sensor_health." + item.key());
+  }
+  return keys;
+}();
 
 namespace {
 
@@ -42,6 +50,7 @@ namespace fs = std::filesystem;
 struct ExportOverrides {
   std::vector<std::string> estimator;
   std::vector<std::string> policy;
+  std::vector<std::string> sensor_health;
 };
 
 ExportOverrides split_export_overrides(const std::vector<std::string>& overrides, bool learned) {
@@ -71,6 +80,8 @@ ExportOverrides split_export_overrides(const std::vector<std::string>& overrides
                           assignment);
       }
       out.policy.push_back(assignment);
+    } else if (key.rfind("sensor_health.", 0) == 0) {
+      out.sensor_health.push_back(assignment);
     } else {
       out.estimator.push_back(assignment);
     }
@@ -244,8 +255,16 @@ struct TempFolder {
 namespace {
 
 /// The config's two override sections, by name.
-std::array<std::pair<const char*, const Json*>, 2> override_sections(const ExportConfig& c) {
-  return {{{"online", &c.online}, {"policy", &c.policy}}};
+std::array<std::pair<const char*, const Json*>, 3> override_sections(const ExportConfig& c) {
+  return {{{"online", &c.online}, {"policy", &c.policy}, {"sensor_health", &c.sensor_health}}};
+}
+
+/// The defaults with the sensor_health.* overrides, validated.
+SensorHealthConfig sensor_health_config(const std::vector<std::string>& overrides) {
+  Json json = {{"sensor_health", to_json(SensorHealthConfig{})}};
+  apply_overrides(json, overrides);
+  return parse_fields<SensorHealthConfig>(
+      JsonFields(json.at("sensor_health"), "sensor_health", config_source("export", overrides)));
 }
 
 }  // namespace
@@ -365,6 +384,7 @@ ExportResult export_bundle(const ExportOptions& options) {
   }
   const bool learned = options.policy != "scripted";
   const ExportOverrides overrides = split_export_overrides(options.overrides, learned);
+  const SensorHealthConfig sensor_health = sensor_health_config(overrides.sensor_health);
   Json run_config = load_json_file(config_path);
   apply_overrides(run_config, overrides.estimator);
   const EstimatorConfig config =
@@ -423,10 +443,10 @@ ExportResult export_bundle(const ExportOptions& options) {
   }
 
   const int64_t num_params = count_parameters(*net.module);
-  write_manifest(temp.path,
-                 bundle_manifest(options, config, config_path, run, policy.entry, weights,
-                                 num_params, checkpoint, sample_shape, rate_hz, recovery_source),
-                 files);
+  Json manifest = bundle_manifest(options, config, config_path, run, policy.entry, weights,
+                                  num_params, checkpoint, sample_shape, rate_hz, recovery_source);
+  manifest["sensor_health"] = to_json(sensor_health);
+  write_manifest(temp.path, manifest, files);
 
   std::error_code ec;
   if (fs::exists(out)) fs::remove(out, ec);  // an empty folder, checked above

@@ -34,18 +34,19 @@ struct ExportOptions {
 };
 
 /// The settings `craft export --set` may change: online.* go to the estimator's config,
-/// policy.* to the policy's.
+/// policy.* to the policy's, sensor_health.* to the manifest's sensor_health.
 extern const std::vector<std::string> kExportOverridableKeys;
 
 /// An export config file ({"kind": "export"}, configs/fig3/export_*.json): the recovery switch
-/// and the inference settings `craft export` otherwise takes as options. The keys of "online"
-/// and "policy" are those of kExportOverridableKeys.
+/// and the inference settings `craft export` otherwise takes as options. The keys of "online",
+/// "policy" and "sensor_health" are those of kExportOverridableKeys.
 struct ExportConfig {
   std::string kind;
   std::string description;  ///< free text, kept as read
   bool recovery_enabled = true;
   Json online = Json::object();
   Json policy = Json::object();
+  Json sensor_health = Json::object();  ///< the bundle's sensor_health (runtime/sensor_health.h)
   template <class V>
   void fields(V& v) {
     v("kind", kind);
@@ -53,6 +54,7 @@ struct ExportConfig {
     v("recovery_enabled", recovery_enabled);
     v("online", online);
     v("policy", policy);
+    v("sensor_health", sensor_health);
   }
   /// Error naming the key for a key outside kExportOverridableKeys.
   void validate(const std::string& source = "") const;

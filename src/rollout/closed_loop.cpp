@@ -17,6 +17,7 @@
 #include "rollout/rollout_timeline.h"
 #include "rollout/rollout_trace.h"
 #include "rollout/rollout_video.h"
+#include "runtime/sensor_health.h"
 #include "sim/generate.h"
 #include "sim/parallel.h"
 #include "sim/scripted_expert.h"
@@ -48,6 +49,7 @@ std::unique_ptr<runtime::Runtime> load_runtime(const ClosedLoopOptions& options)
 struct BundleSettings {
   signals::TactileTransformConfig transform;  ///< the estimator's, for the timeline pictures
   bool recovery_enabled = true;               ///< the bundle's own mode-switch setting
+  runtime::SensorHealthConfig sensor_health;  ///< the sensor's range, for injected saturation
 };
 
 BundleSettings bundle_settings(const std::string& bundle_dir) {
@@ -57,6 +59,8 @@ BundleSettings bundle_settings(const std::string& bundle_dir) {
   BundleSettings settings;
   settings.transform = estimator_config_from_json(load_json_file(config_path), config_path).signals;
   settings.recovery_enabled = manifest.at("mode_switch").value("recovery_enabled", true);
+  settings.sensor_health =
+      runtime::sensor_health_from_manifest(manifest, bundle_dir + "/manifest.json");
   return settings;
 }
 
@@ -269,14 +273,26 @@ void finish_trace(const sim::UnscrewSim& plant, double end_s, RolloutTrace& trac
   trace.screw_out = plant.screw_out();
   trace.screw_end_from_tray_mm = head_from_tray_mm(plant);
   trace.deadline_misses = 0;
+  trace.sensor_fault_steps = 0;
   for (const auto& s : trace.steps) {
     trace.deadline_misses += (s.flags & runtime::kDeadlineMiss) ? 1 : 0;
+    trace.sensor_fault_steps += (s.flags & runtime::kSensorFaults) ? 1 : 0;
   }
   const auto recorded = static_cast<int64_t>(trace.episode.t.size());
   trace.episode.qpos.shape = {recorded, sim::kActionDim};
   trace.episode.action.shape = {recorded, sim::kActionDim};
   trace.episode.tactile.shape = {static_cast<int64_t>(trace.episode.tactile_t.size()),
                                  kTactileSensors, kMagnetometersPerSensor};
+}
+
+/// Scores a step at which the injected fault was active: its first detection, and any recovery
+/// it started.
+void score_fault(FaultKind kind, double t_s, const runtime::StepResult& result,
+                 bool entered_recovery, RolloutTrace& trace) {
+  if (!trace.fault) trace.fault = FaultRecord{kind, t_s, std::nullopt, 0};
+  FaultRecord& fault = *trace.fault;
+  if (!fault.detected_s && (result.flags & detection_flag(kind))) fault.detected_s = t_s;
+  if (entered_recovery) ++fault.false_recoveries;
 }
 
 /// One rollout: the plant, the scripted expert as the external policy, the runtime, and the
@@ -293,6 +309,7 @@ RolloutTrace run_one(sim::UnscrewSim& plant, runtime::Runtime& rt, const ClosedL
   trace.episode = sim::sim_episode_header(config, options.torque);
   const sim::Observation* obs = &plant.reset(trace.seed, options.torque);
   sim::ScriptedExpert expert(plant, sim::derive_seed(trace.seed, 7), sim::ExpertMode::kClosedLoop);
+  FaultInjector injector(options.fault, kTactileSensors, kMagnetometersPerSensor);
   const runtime::Status reset = rt.reset();
   if (!reset.ok()) throw Error(runtime_error("runtime reset", reset));
   runtime::StepResult result = rt.make_result();
@@ -334,15 +351,19 @@ RolloutTrace run_one(sim::UnscrewSim& plant, runtime::Runtime& rt, const ClosedL
     }
     sim::Action nominal{};
     if (!learned) nominal = expert.act(plant);
-    const runtime::Observation in =
+    runtime::Observation in =
         runtime_input(*obs, cameras, images, learned ? nullptr : &nominal, torque_reset);
+    const bool fault_active = injector.apply(t, in);
     const runtime::Status status = rt.step(in, &result);
     if (!status.ok()) throw Error(runtime_error("runtime step " + std::to_string(k), status));
-    if (result.mode == Mode::kRecovery && previous == Mode::kPolicy) {
+    const bool entered_recovery = result.mode == Mode::kRecovery && previous == Mode::kPolicy;
+    if (entered_recovery) {
       ++trace.recoveries;
+      trace.recovery_starts_s.push_back(t);
       // A recovery while the torque can loosen the screw is a false alarm.
       if (torque == sim::TorqueCondition::kSufficient) ++trace.false_alarms;
     }
+    if (fault_active) score_fault(options.fault.kind, t, result, entered_recovery, trace);
     previous = result.mode;
     if (video) add_video_frame(*video, *obs, config.cameras, result, video_frames);
     const auto label = static_cast<uint8_t>(k == 0 ? Affordance::kNoContact : plant.truth().label);
@@ -386,6 +407,27 @@ void ClosedLoopOptions::validate() const {
     throw OptionError("max_duration_s",
                       "expected seconds > 0, found " + std::to_string(max_duration_s));
   }
+  fault.validate();
+}
+
+FaultSummary summarize_faults(const std::vector<RolloutRecord>& rollouts) {
+  FaultSummary s;
+  std::vector<double> latencies_ms;
+  for (const RolloutRecord& r : rollouts) {
+    if (!r.fault) continue;
+    ++s.injected;
+    s.successes += r.success ? 1 : 0;
+    s.false_recoveries += r.fault->false_recoveries;
+    if (const auto latency = r.fault->latency_ms()) {
+      ++s.detected;
+      latencies_ms.push_back(*latency);
+    }
+  }
+  if (!latencies_ms.empty()) {
+    s.latency_p50_ms = percentile(latencies_ms, 50.0);
+    s.latency_max_ms = *std::max_element(latencies_ms.begin(), latencies_ms.end());
+  }
+  return s;
 }
 
 namespace {
@@ -449,42 +491,69 @@ struct StepTimes {
   }
 };
 
+Json faults_json(const ClosedLoopSummary& s) {
+  const FaultSummary f = summarize_faults(s.rollouts);
+  const auto optional_json = [](const std::optional<double>& v) {
+    return v ? Json(*v) : Json(nullptr);
+  };
+  const int64_t failures = f.injected - f.successes;
+  return {{"kind", enum_name(s.fault.kind)},
+          {"at_s", s.fault.at_s},
+          {"for_s", s.fault.for_s},
+          {"sensor", s.fault.sensor},
+          {"injected", f.injected},
+          {"detected", f.detected},
+          {"detection_latency_ms",
+           {{"p50", optional_json(f.latency_p50_ms)}, {"max", optional_json(f.latency_max_ms)}}},
+          {"false_recoveries", f.false_recoveries},
+          {"outcomes",
+           {{"success", f.successes},
+            {"failure", failures},
+            {"success_rate", f.injected > 0 ? Json(static_cast<double>(f.successes) /
+                                                   static_cast<double>(f.injected))
+                                            : Json(nullptr)}}},
+          {"on_sensor_fault", s.on_sensor_fault}};
+}
+
 }  // namespace
 
 Json to_json(const ClosedLoopSummary& s) {
   Json rollouts = Json::array();
   for (const RolloutRecord& record : s.rollouts) rollouts.push_back(to_json(record));
-  return Json{{"policy", s.policy},
-              {"bundle", s.bundle_dir},
-              {"estimator", s.estimator},
-              {"torque", sim::torque_condition_name(s.torque)},
-              {"recovery", s.recovery},
-              {"num_rollouts", s.rollouts.size()},
-              {"seed", s.seed},
-              {"success_rate", s.success_rate},
-              {"recoveries", s.recoveries},
-              {"false_alarms", s.false_alarms},
-              {"latency_ms",
-               {{"p50", s.step_latency.p50_ms},
-                {"p99", s.step_latency.p99_ms},
-                {"max", s.step_latency.max_ms}}},
-              {"latency_note",
-               "wall time of runtime step() on 1 thread: perception (tactile transform, "
-               "estimator, filter) + mode switch + the learned policy if any"},
-              {"perception_latency_ms",
-               {{"p50", s.perception_latency.p50_ms}, {"p99", s.perception_latency.p99_ms}}},
-              {"policy_latency_ms",
-               {{"p50", s.policy_latency.p50_ms},
-                {"p99", s.policy_latency.p99_ms},
-                {"steps", s.policy_latency.steps}}},
-              {"deadline_ms", s.deadline_ms},
-              {"realtime", s.realtime},
-              {"deadline_misses", s.deadline_misses},
-              {"operator_reset_delay_s", s.reset_delay_s},
-              {"max_duration_s", s.max_duration_s},
-              {"versions", {{"craft", CRAFT_VERSION}}},
-              {"sim_config", sim::to_json(s.sim_config)},
-              {"rollouts", rollouts}};
+  Json summary{{"policy", s.policy},
+               {"bundle", s.bundle_dir},
+               {"estimator", s.estimator},
+               {"torque", sim::torque_condition_name(s.torque)},
+               {"recovery", s.recovery},
+               {"num_rollouts", s.rollouts.size()},
+               {"seed", s.seed},
+               {"success_rate", s.success_rate},
+               {"recoveries", s.recoveries},
+               {"false_alarms", s.false_alarms},
+               {"latency_ms",
+                {{"p50", s.step_latency.p50_ms},
+                 {"p99", s.step_latency.p99_ms},
+                 {"max", s.step_latency.max_ms}}},
+               {"latency_note",
+                "wall time of runtime step() on 1 thread: perception (tactile transform, "
+                "estimator, filter) + mode switch + the learned policy if any"},
+               {"perception_latency_ms",
+                {{"p50", s.perception_latency.p50_ms}, {"p99", s.perception_latency.p99_ms}}},
+               {"policy_latency_ms",
+                {{"p50", s.policy_latency.p50_ms},
+                 {"p99", s.policy_latency.p99_ms},
+                 {"steps", s.policy_latency.steps}}},
+               {"deadline_ms", s.deadline_ms},
+               {"realtime", s.realtime},
+               {"deadline_misses", s.deadline_misses},
+               {"sensor_fault_steps", s.sensor_fault_steps},
+               {"operator_reset_delay_s", s.reset_delay_s},
+               {"max_duration_s", s.max_duration_s},
+               {"versions", {{"craft", CRAFT_VERSION}}},
+               {"sim_config", sim::to_json(s.sim_config)},
+               {"rollouts", rollouts}};
+  if (s.fault.kind != FaultKind::kNone) summary["faults"] = faults_json(s);
+  return summary;
 }
 
 ClosedLoopSummary run_closed_loop_rollouts(const sim::SimConfig& base_config,
@@ -503,6 +572,10 @@ ClosedLoopSummary run_closed_loop_rollouts(const sim::SimConfig& base_config,
   }
   const BundleSettings bundle = bundle_settings(options.bundle_dir);
   const sim::SimConfig config = loop_sim_config(base_config, info, options);
+  ClosedLoopOptions loop = options;
+  if (loop.fault.full_scale_ut == 0.0) {
+    loop.fault.full_scale_ut = bundle.sensor_health.saturation_high_ut;
+  }
 
   make_dirs(options.out_dir);
   ClosedLoopSummary summary;
@@ -512,7 +585,7 @@ ClosedLoopSummary run_closed_loop_rollouts(const sim::SimConfig& base_config,
   sim::run_parallel(config, options.rollouts, workers, progress,
                     [&](sim::UnscrewSim& plant, int worker, int64_t i) {
                       RolloutTrace trace = run_one(plant, *runtimes[static_cast<size_t>(worker)],
-                                                   options, i, options.timeline);
+                                                   loop, i, options.timeline);
                       times[static_cast<size_t>(i)].add(trace);
                       if (options.timeline) {
                         trace.timeline = rollout_file(options.out_dir, i, "_timeline.png");
@@ -530,6 +603,7 @@ ClosedLoopSummary run_closed_loop_rollouts(const sim::SimConfig& base_config,
     summary.recoveries += r.recoveries;
     summary.false_alarms += r.false_alarms;
     summary.deadline_misses += r.deadline_misses;
+    summary.sensor_fault_steps += r.sensor_fault_steps;
     all.append(times[i]);
   }
   summary.policy =
@@ -548,6 +622,8 @@ ClosedLoopSummary run_closed_loop_rollouts(const sim::SimConfig& base_config,
   summary.reset_delay_s = options.reset_delay_s;
   summary.max_duration_s = options.max_duration_s;
   summary.sim_config = config;
+  summary.fault = loop.fault;
+  summary.on_sensor_fault = info.on_sensor_fault;
   write_json_atomic(options.out_dir + "/summary.json", to_json(summary));
   return summary;
 }

@@ -10,6 +10,7 @@
 #include <string>
 
 #include "core/config.h"
+#include "rollout/fault_injection.h"
 #include "rollout/rollout_trace.h"
 #include "sim/sim_config.h"
 #include "sim/unscrew_sim.h"
@@ -38,6 +39,7 @@ struct ClosedLoopOptions {
   bool progress = true;
   /// true: refuse bundles with a learned policy (the caller asked for the scripted expert).
   bool require_external_policy = false;
+  FaultOptions fault;  ///< a sensor fault to inject into what the runtime sees
   void validate() const;
 };
 
@@ -61,6 +63,7 @@ struct ClosedLoopSummary {
   int64_t recoveries = 0;
   int64_t false_alarms = 0;
   int64_t deadline_misses = 0;
+  int64_t sensor_fault_steps = 0;   ///< steps the runtime flagged a sensor fault at
   LatencyStats step_latency;        ///< the whole runtime step()
   LatencyStats perception_latency;  ///< tactile transform, estimator and filter
   LatencyStats policy_latency;      ///< the learned policy's queries alone
@@ -68,9 +71,21 @@ struct ClosedLoopSummary {
   bool realtime = false;
   double reset_delay_s = 0.0;
   double max_duration_s = 0.0;
-  sim::SimConfig sim_config;  ///< the plant as the loop ran it (cameras, rendering)
+  sim::SimConfig sim_config;    ///< the plant as the loop ran it (cameras, rendering)
+  FaultOptions fault;           ///< as injected (full_scale_ut resolved from the bundle)
+  std::string on_sensor_fault;  ///< the bundle's sensor_health.on_fault
   std::vector<RolloutRecord> rollouts;
 };
+
+/// The injected fault over the rollouts that reached its onset: summary.json's "faults".
+struct FaultSummary {
+  int64_t injected = 0;  ///< rollouts that reached the onset
+  int64_t detected = 0;  ///< of which the runtime flagged the fault
+  std::optional<double> latency_p50_ms, latency_max_ms;
+  int64_t false_recoveries = 0;  ///< recoveries started while the fault was active
+  int64_t successes = 0;         ///< of the injected rollouts
+};
+FaultSummary summarize_faults(const std::vector<RolloutRecord>& rollouts);
 
 /// summary.json's mapping.
 Json to_json(const ClosedLoopSummary& summary);

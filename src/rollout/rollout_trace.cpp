@@ -51,12 +51,15 @@ Json to_json(const RolloutRecord& t) {
               {"carry", carry},
               {"screw_end_from_tray_mm", t.screw_end_from_tray_mm},
               {"recoveries", t.recoveries},
+              {"recovery_starts_s", t.recovery_starts_s},
               {"false_alarms", t.false_alarms},
               {"torque_resets", t.torque_resets},
               {"duration_s", t.duration_s},
               {"deadline_misses", t.deadline_misses},
+              {"sensor_fault_steps", t.sensor_fault_steps},
               {"breakaway_nm", t.randomization.breakaway_nm},
               {"clutch_nm", t.randomization.clutch_nm}};
+  if (t.fault) record["fault"] = to_json(*t.fault);
   if (!t.timeline.empty()) record["timeline"] = t.timeline;
   if (!t.video.empty()) record["video"] = t.video;
   return record;

@@ -13,6 +13,7 @@
 #include "core/config.h"
 #include "core/ndarray.h"
 #include "domain/episode.h"
+#include "rollout/fault_injection.h"
 #include "sim/unscrew_sim.h"
 
 namespace craft::rollout {
@@ -107,12 +108,15 @@ struct RolloutRecord {
   CarryTrace carry;
   std::array<double, 3> screw_end_from_tray_mm{};  ///< the head top at the end, from the tray
   int64_t recoveries = 0;
+  std::vector<double> recovery_starts_s;  ///< when each recovery started
   int64_t false_alarms = 0;
   int64_t torque_resets = 0;
   int64_t deadline_misses = 0;
+  int64_t sensor_fault_steps = 0;  ///< steps the runtime flagged a sensor fault at
   double duration_s = 0.0;
-  std::string timeline;  ///< the timeline PNG, "" when none was drawn
-  std::string video;     ///< the MP4, "" when none was written
+  std::optional<FaultRecord> fault;  ///< with --fault, once the rollout reached its onset
+  std::string timeline;              ///< the timeline PNG, "" when none was drawn
+  std::string video;                 ///< the MP4, "" when none was written
 };
 
 /// The record's JSON in summary.json.

@@ -29,13 +29,14 @@ void ModeSwitch::reset() {
   grace_left_ = 0;
 }
 
-ModeTransition ModeSwitch::update(int confirmed_affordance, bool recovery_done, bool torque_reset) {
+ModeTransition ModeSwitch::update(int confirmed_affordance, bool recovery_done, bool torque_reset,
+                                  bool sensors_healthy) {
   ModeTransition t;
   switch (mode_) {
     case Mode::kPolicy:
       if (grace_left_ > 0) {
         --grace_left_;
-      } else if (config_.recovery_enabled &&
+      } else if (config_.recovery_enabled && sensors_healthy &&
                  confirmed_affordance == static_cast<int>(Affordance::kFailure)) {
         mode_ = Mode::kRecovery;
         ++recoveries_;

@@ -43,8 +43,10 @@ class ModeSwitch {
   void reset();
   /// confirmed_affordance: the filtered z (datasets/episode.h Affordance values);
   /// recovery_done: the replay has reached its last waypoint; torque_reset: the operator's or
-  /// plant's signal, read only while awaiting it.
-  ModeTransition update(int confirmed_affordance, bool recovery_done, bool torque_reset);
+  /// plant's signal, read only while awaiting it; sensors_healthy: false while a tactile fault
+  /// lasts, when a failure does not start a recovery (the estimate is not to be trusted).
+  ModeTransition update(int confirmed_affordance, bool recovery_done, bool torque_reset,
+                        bool sensors_healthy = true);
   Mode mode() const { return mode_; }
   int64_t recoveries() const { return recoveries_; }
   const ModeSwitchConfig& config() const { return config_; }

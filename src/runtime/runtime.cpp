@@ -23,6 +23,7 @@
 #include "runtime/bundle.h"
 #include "runtime/mode_switch.h"
 #include "runtime/recovery.h"
+#include "runtime/sensor_health.h"
 #include "signals/tactile.h"
 
 namespace craft::runtime {
@@ -69,10 +70,21 @@ struct Runtime::Impl {
   bool have_probabilities = false;
   std::optional<policy::ActPolicy> policy;  ///< learned-policy bundles only
   int64_t complete_history_samples = 0;     ///< samples before the estimator's input is whole
+  SensorHealthMonitor health;
+  bool perception_stale = false;  ///< a sensor fault fed the history: restart it when healthy
+  bool stopped = false;           ///< on_fault "stop" met a fault: hold until reset()
 
   void load(const std::string& dir);
   void reset();
   void step(const Observation& obs, StepResult& result);
+  /// The tactile part of a step: sensor health, the transform, the estimator and the filter.
+  /// Returns false while a sensor is unhealthy (the filter then holds its state).
+  bool perceive(const Observation& obs, StepResult& result);
+  /// Clears the tactile history, the estimate and the filter (z back to no-contact).
+  void restart_perception();
+  /// This step's command into result.action, by mode, faults and the policy.
+  void command(const Observation& obs, const ModeTransition& transition, bool healthy, bool hold,
+               StepResult& result);
   /// Runs the estimator on `features`; false when its output is not finite.
   bool estimate();
   void load_policy(const Json& entry, const std::string& dir);
@@ -230,16 +242,27 @@ void Runtime::Impl::load(const std::string& dir) {
       dir + "/" + manifest.at("recovery").at("file").get<std::string>(), info.action_dim);
   player = RecoveryPlayer(&recovery, info.action_dim);
   last_action.assign(static_cast<size_t>(info.action_dim), 0.0f);
+  const SensorHealthConfig health_config = sensor_health_from_manifest(manifest, manifest_path);
+  info.tactile_channels = kTactileValuesPerSample;
+  info.on_sensor_fault = enum_name(health_config.on_fault);
+  health = SensorHealthMonitor(health_config, info.tactile_channels, info.tactile_rate_hz);
   if (info.policy == "act") load_policy(policy, dir);
 }
 
-void Runtime::Impl::reset() {
+void Runtime::Impl::restart_perception() {
   stream->reset();
   filter.reset();
-  modes.reset();
-  has_last_action = false;
   have_probabilities = false;
   probabilities = {};
+}
+
+void Runtime::Impl::reset() {
+  restart_perception();
+  modes.reset();
+  health.reset();
+  perception_stale = false;
+  stopped = false;
+  has_last_action = false;
   if (policy) policy->reset();
 }
 
@@ -257,24 +280,28 @@ bool Runtime::Impl::estimate() {
   return true;
 }
 
-void Runtime::Impl::step(const Observation& obs, StepResult& result) {
-  const auto start = std::chrono::steady_clock::now();
-  const int64_t dim = info.action_dim;
-  result.flags = 0;
-  bool hold = false;
-  if (!all_finite(obs.qpos, dim) || (obs.qvel && !all_finite(obs.qvel, dim)) ||
-      (obs.nominal_action && !all_finite(obs.nominal_action, dim))) {
-    result.flags |= kNonFiniteInput;
-    hold = true;
-  }
-
-  if (obs.tactile_samples == 0) {
+bool Runtime::Impl::perceive(const Observation& obs, StepResult& result) {
+  const int64_t n = obs.tactile_samples;
+  const bool usable = n > 0 && all_finite(obs.tactile, n * kTactileValuesPerSample);
+  if (n == 0) {
     result.flags |= kTactileMissing;
-  } else if (!all_finite(obs.tactile, obs.tactile_samples * kTactileValuesPerSample)) {
+  } else if (!usable) {
     // A corrupt packet is dropped whole: the history must stay finite for later frames.
     result.flags |= kNonFiniteInput | kTactileMissing;
-  } else {
-    stream->push(obs.tactile, obs.tactile_samples);
+  }
+  const uint32_t faults = health.update(obs.time_s, usable ? obs.tactile : nullptr, usable ? n : 0,
+                                        result.channel_health.data());
+  result.flags |= faults;
+  if (faults != 0) {
+    perception_stale = true;
+    return false;
+  }
+  if (perception_stale) {
+    restart_perception();
+    perception_stale = false;
+  }
+  if (usable) {
+    stream->push(obs.tactile, n);
     stream->outputs(features);
     // The estimator was trained on full histories only; a partial one (after reset or a
     // resume) is out of its distribution and reads as spurious failures.
@@ -287,6 +314,53 @@ void Runtime::Impl::step(const Observation& obs, StepResult& result) {
   if (have_probabilities && !(result.flags & (kTactileMissing | kNonFiniteOutput))) {
     filter.update(probabilities, obs.time_s);
   }
+  return true;
+}
+
+void Runtime::Impl::command(const Observation& obs, const ModeTransition& transition, bool healthy,
+                            bool hold, StepResult& result) {
+  const int64_t dim = info.action_dim;
+  float* action = result.action.data();
+  if (!healthy && health.config().on_fault == FaultAction::kStop) stopped = true;
+  if (stopped) {
+    std::copy(last_action.begin(), last_action.end(), action);
+    result.flags |= kSafeStop | kHeld;
+    return;
+  }
+  if (transition.mode != Mode::kPolicy) {
+    // The replay runs on even through bad inputs: it is the safe behaviour.
+    player.next(action);
+    return;
+  }
+  hold = hold || (!healthy && health.config().on_fault == FaultAction::kHold);
+  bool commanded = false;
+  if (!hold && policy) {
+    const auto policy_start = std::chrono::steady_clock::now();
+    commanded = run_policy(obs, action, result.flags);
+    result.policy_ms =
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - policy_start)
+            .count();
+  } else if (!hold && obs.nominal_action) {
+    std::copy(obs.nominal_action, obs.nominal_action + dim, action);
+    commanded = true;
+  }
+  if (!commanded) {
+    std::copy(last_action.begin(), last_action.end(), action);
+    result.flags |= kHeld;
+  }
+}
+
+void Runtime::Impl::step(const Observation& obs, StepResult& result) {
+  const auto start = std::chrono::steady_clock::now();
+  const int64_t dim = info.action_dim;
+  result.flags = 0;
+  bool hold = false;
+  if (!all_finite(obs.qpos, dim) || (obs.qvel && !all_finite(obs.qvel, dim)) ||
+      (obs.nominal_action && !all_finite(obs.nominal_action, dim))) {
+    result.flags |= kNonFiniteInput;
+    hold = true;
+  }
+  const bool healthy = perceive(obs, result);
   const auto perceived = std::chrono::steady_clock::now();
   result.perception_ms = std::chrono::duration<double, std::milli>(perceived - start).count();
   result.policy_ms = 0.0;
@@ -299,37 +373,15 @@ void Runtime::Impl::step(const Observation& obs, StepResult& result) {
     std::copy(obs.qpos, obs.qpos + dim, last_action.begin());
     has_last_action = true;
   }
-  const ModeTransition transition = modes.update(filter.state(), player.done(), obs.torque_reset);
+  const ModeTransition transition =
+      modes.update(filter.state(), player.done(), obs.torque_reset, healthy && !health.suspect());
   if (transition.entered_recovery) player.start(last_action.data());
   if (transition.resumed) {
-    filter.reset();
-    stream->reset();
-    have_probabilities = false;
+    restart_perception();
     if (policy) policy->reset();
   }
-
-  float* action = result.action.data();
-  if (transition.mode == Mode::kPolicy) {
-    bool commanded = false;
-    if (!hold && policy) {
-      const auto policy_start = std::chrono::steady_clock::now();
-      commanded = run_policy(obs, action, result.flags);
-      result.policy_ms =
-          std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - policy_start)
-              .count();
-    } else if (!hold && obs.nominal_action) {
-      std::copy(obs.nominal_action, obs.nominal_action + dim, action);
-      commanded = true;
-    }
-    if (!commanded) {
-      std::copy(last_action.begin(), last_action.end(), action);
-      result.flags |= kHeld;
-    }
-  } else {
-    // The replay runs on even through bad inputs: it is the safe behaviour.
-    player.next(action);
-  }
-  std::copy(action, action + dim, last_action.begin());
+  command(obs, transition, healthy, hold, result);
+  std::copy(result.action.begin(), result.action.end(), last_action.begin());
 
   result.mode = transition.mode;
   result.z_probabilities = probabilities;
@@ -389,14 +441,17 @@ Status Runtime::reset() {
 StepResult Runtime::make_result() const {
   StepResult r;
   r.action.assign(static_cast<size_t>(impl_->info.action_dim), 0.0f);
+  r.channel_health.assign(static_cast<size_t>(impl_->info.tactile_channels), 0);
   return r;
 }
 
 Status Runtime::step(const Observation& observation, StepResult* result) {
-  if (!result || static_cast<int64_t>(result->action.size()) != impl_->info.action_dim) {
+  if (!result || static_cast<int64_t>(result->action.size()) != impl_->info.action_dim ||
+      static_cast<int64_t>(result->channel_health.size()) != impl_->info.tactile_channels) {
     return {StatusCode::kInvalidArgument,
             "Runtime::step: result must come from make_result() (action of " +
-                std::to_string(impl_->info.action_dim) + " values)"};
+                std::to_string(impl_->info.action_dim) + " values, channel_health of " +
+                std::to_string(impl_->info.tactile_channels) + ")"};
   }
   if (!observation.qpos) return {StatusCode::kInvalidArgument, "Runtime::step: qpos is null"};
   if (observation.tactile_samples < 0 ||

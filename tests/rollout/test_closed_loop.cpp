@@ -110,6 +110,36 @@ void expect_screw_carried_to_the_tray(const Json& r) {
   EXPECT_GT(opened[2].get<double>(), end[2].get<double>()) << opened << end;
 }
 
+/// Each fault type, injected as the drive meets the clutch's slip (3 s, when the estimator's
+/// failure evidence builds up): detected within 200 ms, and no recovery started while it lasts.
+/// A fault that clears lets the loop recover from the real failure and take the screw out.
+void expect_faults_caught(const std::string& bundle, const test::TempDir& dir) {
+  for (const char* kind : {"frozen", "saturated", "dropout", "clock"}) {
+    SCOPED_TRACE(kind);
+    const std::string out = dir.file(std::string("fault-") + kind);
+    std::string printed;
+    const Json s =
+        rollout(bundle, "insufficient", out,
+                std::string("--no-timeline --max-duration 6 --fault ") + kind + " --fault-at 3.0",
+                &printed);
+    const Json& f = s["faults"];
+    EXPECT_EQ(f["kind"], kind);
+    EXPECT_EQ(f["injected"].get<int64_t>(), 2) << f.dump(1);
+    EXPECT_EQ(f["detected"].get<int64_t>(), 2) << f.dump(1);
+    EXPECT_LT(f["detection_latency_ms"]["max"].get<double>(), 200.0) << f.dump(1);
+    EXPECT_EQ(f["false_recoveries"].get<int64_t>(), 0) << f.dump(1);
+    EXPECT_EQ(f["on_sensor_fault"], "hold");
+    EXPECT_GT(s["sensor_fault_steps"].get<int64_t>(), 0);
+    EXPECT_NE(printed.find(std::string("fault ") + kind + " at 3.00 s"), std::string::npos)
+        << printed;
+  }
+  const Json transient = rollout(bundle, "insufficient", dir.file("fault-transient"),
+                                 "--no-timeline --fault frozen --fault-at 3.0 --fault-for 0.5");
+  EXPECT_EQ(transient["success_rate"].get<double>(), 1.0) << transient.dump(1);
+  EXPECT_GE(transient["recoveries"].get<int64_t>(), 2);
+  EXPECT_EQ(transient["faults"]["false_recoveries"].get<int64_t>(), 0);
+}
+
 TEST(ClosedLoop, ScriptedPolicyRecoversThroughTheRuntime) {
   test::TempDir dir;
   const auto generated = test::run_craft("-q generate --out " + dir.file("data") +
@@ -171,6 +201,12 @@ TEST(ClosedLoop, ScriptedPolicyRecoversThroughTheRuntime) {
       rollout(dir.file("bundle"), "sufficient", dir.file("sufficient"), "--video");
   EXPECT_EQ(sufficient["success_rate"].get<double>(), 1.0) << sufficient.dump(1);
   EXPECT_EQ(sufficient["false_alarms"].get<int64_t>(), 0);
+  // A live skin never trips the sensor-health checks.
+  for (const Json* s : {&with, &without, &sufficient}) {
+    EXPECT_EQ((*s)["sensor_fault_steps"].get<int64_t>(), 0) << s->dump(1);
+    EXPECT_FALSE(s->contains("faults"));
+  }
+  expect_faults_caught(dir.file("bundle"), dir);
   for (const auto& r : sufficient["rollouts"]) expect_screw_carried_to_the_tray(r);
   // No screw comes out under insufficient torque without recovery: no grasp, no lift.
   for (const auto& r : without["rollouts"]) {
@@ -200,6 +236,20 @@ TEST(ClosedLoop, BadArgumentsAreRefused) {
                       dir.file("x"));
   EXPECT_EQ(r.exit_code, 2) << r.err;
   EXPECT_NE(r.err.find("--reset-delay"), std::string::npos) << r.err;
+  r = test::run_craft("rollout --fault frozen --out " + dir.file("x"));
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  EXPECT_NE(r.err.find("--fault needs --bundle"), std::string::npos) << r.err;
+  r = test::run_craft("rollout --bundle " + dir.file("missing") + " --fault melted --out " +
+                      dir.file("x"));
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  EXPECT_NE(r.err.find("--fault"), std::string::npos) << r.err;
+  for (const char* bad : {"--fault-at -1", "--fault-sensor 2"}) {
+    r = test::run_craft("rollout --bundle " + dir.file("missing") + " --fault frozen " + bad +
+                        " --out " + dir.file("x"));
+    EXPECT_EQ(r.exit_code, 2) << r.err;
+    EXPECT_NE(r.err.find(std::string(bad).substr(0, std::string(bad).find(' '))), std::string::npos)
+        << r.err;
+  }
 }
 
 }  // namespace

@@ -15,3 +15,4 @@ set_tests_properties(runtime.runtime_only PROPERTIES LABELS unit TIMEOUT 60)
 target_compile_definitions(test_runtime_bundle
                            PRIVATE CRAFT_RUNTIME_ONLY_PATH="$<TARGET_FILE:runtime_only>")
 add_dependencies(test_runtime_bundle runtime_only)
+craft_add_test(test_sensor_health SOURCES test_sensor_health.cpp LABELS unit)

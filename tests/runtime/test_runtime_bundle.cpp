@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <fstream>
 #include <limits>
+#include <random>
 
 #include "core/config.h"
 #include "core/fs.h"
@@ -244,6 +245,118 @@ TEST_F(RuntimeBundle, BadInputsHoldAndAreReported) {
   EXPECT_EQ(rt->step(null_qpos, &r).code, StatusCode::kInvalidArgument);
   StepResult wrong;
   EXPECT_EQ(rt->step(obs, &wrong).code, StatusCode::kInvalidArgument);
+}
+
+/// Steps a runtime through `steps` control steps of a live skin, channels 5-9 (sensor 1) frozen
+/// from step `frozen_from` on; the nominal command is the step index.
+struct FaultRun {
+  std::vector<uint32_t> flags;
+  std::vector<float> action0;
+  std::vector<uint8_t> last_health;
+};
+FaultRun run_with_frozen_sensor(Runtime& rt, int steps, int frozen_from) {
+  FaultRun run;
+  StepResult r = rt.make_result();
+  std::vector<float> qpos(16, 0.1f), nominal(16, 0.0f), tactile(20 * 10);
+  std::mt19937 rng(3);
+  std::normal_distribution<float> noise(0.0f, 0.6f);
+  for (int k = 0; k < steps; ++k) {
+    for (int i = 0; i < 20; ++i) {
+      for (int c = 0; c < 10; ++c) {
+        // Frozen: the last reading before the fault, over and over.
+        const bool frozen = k >= frozen_from && c >= 5;
+        tactile[i * 10 + c] = frozen ? tactile[19 * 10 + c] : 50.0f + noise(rng);
+      }
+    }
+    nominal[0] = static_cast<float>(k);
+    Observation obs;
+    obs.time_s = 0.02 * (k + 1);
+    obs.qpos = qpos.data();
+    obs.nominal_action = nominal.data();
+    obs.tactile = tactile.data();
+    obs.tactile_samples = 20;
+    EXPECT_TRUE(rt.step(obs, &r).ok());
+    run.flags.push_back(r.flags);
+    run.action0.push_back(r.action[0]);
+  }
+  run.last_health = r.channel_health;
+  return run;
+}
+
+std::unique_ptr<Runtime> load_bundle(const std::string& dir) {
+  std::unique_ptr<Runtime> rt;
+  const Status status = Runtime::load(dir, {}, &rt);
+  EXPECT_TRUE(status.ok()) << status.message;
+  return rt;
+}
+
+TEST_F(RuntimeBundle, FrozenSensorIsReportedPerChannelAndHeldByDefault) {
+  std::unique_ptr<Runtime> rt = load_bundle(root_->file("bundle"));
+  ASSERT_TRUE(rt);
+  EXPECT_EQ(rt->info().on_sensor_fault, "hold");
+  EXPECT_EQ(rt->info().tactile_channels, 10);
+  // Sensor 1 repeats step 29's last reading from step 30 on, 20 times a step: 100 repeats
+  // (frozen_after_s at 1 kHz) by step 34.
+  const FaultRun run = run_with_frozen_sensor(*rt, 45, 30);
+  for (int k = 0; k < 45; ++k) {
+    const bool frozen = k >= 34;
+    EXPECT_EQ((run.flags[k] & kSensorFrozen) != 0, frozen) << k;
+    EXPECT_EQ((run.flags[k] & kHeld) != 0, frozen) << k;
+    // Held at the last command before the fault was flagged.
+    EXPECT_FLOAT_EQ(run.action0[k], frozen ? 33.0f : static_cast<float>(k)) << k;
+  }
+  for (int c = 0; c < 10; ++c) EXPECT_EQ(run.last_health[c], c >= 5 ? kChannelFrozen : 0) << c;
+}
+
+TEST_F(RuntimeBundle, OnFaultIsABundleSetting) {
+  const auto export_with = [&](const std::string& name, const std::string& set) {
+    const auto r = test::run_craft("export --estimator " + root_->file("run") + " --recovery " +
+                                   root_->file("recovery.json") + " --set " + set + " --out " +
+                                   scratch_.file(name));
+    EXPECT_EQ(r.exit_code, 0) << r.err;
+    return scratch_.file(name);
+  };
+  // continue: the external command passes through, flagged.
+  std::unique_ptr<Runtime> rt =
+      load_bundle(export_with("continue", "sensor_health.on_fault=continue"));
+  ASSERT_TRUE(rt);
+  FaultRun run = run_with_frozen_sensor(*rt, 45, 30);
+  EXPECT_TRUE(run.flags[40] & kSensorFrozen);
+  EXPECT_FALSE(run.flags[40] & kHeld);
+  EXPECT_FLOAT_EQ(run.action0[40], 40.0f);
+  // stop: held until reset(), even once the sensor is live again.
+  rt = load_bundle(export_with("stop", "sensor_health.on_fault=stop"));
+  ASSERT_TRUE(rt);
+  run = run_with_frozen_sensor(*rt, 36, 30);
+  EXPECT_TRUE(run.flags[35] & kSafeStop);
+  const FaultRun after = run_with_frozen_sensor(*rt, 5, 100);
+  for (uint32_t f : after.flags) EXPECT_TRUE(f & kSafeStop) << "latched until reset()";
+  EXPECT_FLOAT_EQ(after.action0.back(), 33.0f);
+  ASSERT_TRUE(rt->reset().ok());
+  const FaultRun reset = run_with_frozen_sensor(*rt, 5, 100);
+  EXPECT_FALSE(reset.flags.back() & kSafeStop);
+  EXPECT_FLOAT_EQ(reset.action0.back(), 4.0f);
+  // A bad setting is refused at export, naming the key.
+  const auto bad =
+      test::run_craft("export --estimator " + root_->file("run") +
+                      " --set sensor_health.frozen_after_s=-1 --out " + scratch_.file("bad"));
+  EXPECT_EQ(bad.exit_code, 1) << bad.err;
+  EXPECT_NE(bad.err.find("sensor_health.frozen_after_s"), std::string::npos) << bad.err;
+  EXPECT_FALSE(fs::exists(scratch_.file("bad")));
+}
+
+// A bundle exported before sensor health existed has no "sensor_health": the defaults apply.
+TEST_F(RuntimeBundle, BundleWithoutSensorHealthGetsTheDefaults) {
+  const std::string b = copy_bundle();
+  Json m = load_json_file(b + "/manifest.json");
+  ASSERT_TRUE(m.contains("sensor_health"));
+  m.erase("sensor_health");
+  m.erase("files");
+  write_manifest(b, m, {"estimator/config.json", "estimator/weights.pt", "recovery.json"});
+  std::unique_ptr<Runtime> rt = load_bundle(b);
+  ASSERT_TRUE(rt);
+  EXPECT_EQ(rt->info().on_sensor_fault, "hold");
+  EXPECT_TRUE(run_with_frozen_sensor(*rt, 40, 30).flags[39] & kSensorFrozen);
 }
 
 }  // namespace
