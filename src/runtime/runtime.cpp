@@ -321,7 +321,6 @@ void Runtime::Impl::command(const Observation& obs, const ModeTransition& transi
                             bool hold, StepResult& result) {
   const int64_t dim = info.action_dim;
   float* action = result.action.data();
-  if (!healthy && health.config().on_fault == FaultAction::kStop) stopped = true;
   if (stopped) {
     std::copy(last_action.begin(), last_action.end(), action);
     result.flags |= kSafeStop | kHeld;
@@ -361,6 +360,7 @@ void Runtime::Impl::step(const Observation& obs, StepResult& result) {
     hold = true;
   }
   const bool healthy = perceive(obs, result);
+  if (!healthy && health.config().on_fault == FaultAction::kStop) stopped = true;
   const auto perceived = std::chrono::steady_clock::now();
   result.perception_ms = std::chrono::duration<double, std::milli>(perceived - start).count();
   result.policy_ms = 0.0;
@@ -373,8 +373,8 @@ void Runtime::Impl::step(const Observation& obs, StepResult& result) {
     std::copy(obs.qpos, obs.qpos + dim, last_action.begin());
     has_last_action = true;
   }
-  const ModeTransition transition =
-      modes.update(filter.state(), player.done(), obs.torque_reset, healthy && !health.suspect());
+  const ModeTransition transition = modes.update(filter.state(), player.done(), obs.torque_reset,
+                                                 healthy && !health.suspect() && !stopped);
   if (transition.entered_recovery) player.start(last_action.data());
   if (transition.resumed) {
     restart_perception();
