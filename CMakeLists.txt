@@ -5,6 +5,8 @@ option(CRAFT_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(CRAFT_BUILD_BENCHMARKS "Build craft_bench (Google Benchmark)" ON)
 option(CRAFT_ALL_WARNINGS "Enable -Wall -Wextra" ON)
 option(CRAFT_FATAL_WARNINGS "Treat warnings as errors" OFF)
+option(CRAFT_SANITIZE "Build everything with AddressSanitizer and UBSan" OFF)
+option(CRAFT_FUZZ "Build the libFuzzer harnesses of fuzz/ (clang; implies CRAFT_SANITIZE)" OFF)
 
 set(CMAKE_CXX_STANDARD 17)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -36,6 +38,7 @@ target_include_directories(craft_opencv SYSTEM INTERFACE ${OpenCV_INCLUDE_DIRS})
 add_library(craft_hdf5 INTERFACE)
 target_link_libraries(craft_hdf5 INTERFACE ${HDF5_C_LIBRARIES})
 target_include_directories(craft_hdf5 SYSTEM INTERFACE ${HDF5_INCLUDE_DIRS})
+include(cmake/CraftSanitize.cmake)
 include(cmake/CraftBuildSpeed.cmake)
 
 include(cmake/CraftWarnings.cmake)
@@ -64,6 +67,9 @@ get_property(craft_modules GLOBAL PROPERTY CRAFT_MODULES)
 target_link_libraries(craft INTERFACE ${craft_modules})
 
 add_subdirectory(apps)
+if(CRAFT_FUZZ)
+  add_subdirectory(fuzz)
+endif()
 
 # `cmake --install`: the programs, the robot library with its one header, and the data the
 # programs find beside them (<prefix>/share/craft: the simulator's assets and the configs).

@@ -11,6 +11,8 @@ packages=(
   libfftw3-dev libssl-dev libcli11-dev libgtest-dev libgmock-dev libbenchmark-dev
   # simulator: MuJoCo physics, offscreen rendering through EGL with Mesa on the CPU
   libmujoco-dev libegl-dev libgl1-mesa-dri libegl-mesa0 libgles-dev
+  # the sanitizer build and the fuzz harnesses (scripts/sanitize.sh): clang, ASan, libFuzzer
+  clang clang-14 libfuzzer-14-dev
   # reference implementations the tests compare against (run with /usr/bin/python3)
   python3 python3-numpy python3-scipy python3-pywt python3-h5py python3-torch
 )
