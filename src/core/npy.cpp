@@ -241,7 +241,10 @@ NdArray<uint8_t> read_npy_uint8(const std::string& path) {
   if (header.dtype != NpyDtype::kUint8)
     bad(path, "descr", "uint8 ('|u1')", dtype_name(header.dtype));
   NdArray<uint8_t> out(header.shape);
-  std::memcpy(out.data.data(), bytes.data() + header.data_offset, out.data.size());
+  // An empty array's data() may be null, which memcpy must not get even for 0 bytes.
+  if (!out.data.empty()) {
+    std::memcpy(out.data.data(), bytes.data() + header.data_offset, out.data.size());
+  }
   return out;
 }
 
