@@ -1,34 +1,17 @@
-// The episode reader and validator (datasets/episode.h, domain/episode.h) on arbitrary bytes as
-// an HDF5 file: inspect (which lists problems instead of throwing), then read with and without
-// images, then the in-memory checks again on what was read.
+// The episode reader on arbitrary bytes as the HDF5 file itself. This reaches HDF5's own file
+// parser, which is not hardened against malformed files: Debian's libhdf5 (1.10) crashes on
+// some, inside the library (fuzz/known_hdf5_crashes/). So this harness is for sessions by hand;
+// CI fuzzes the reader through fuzz_episode, which writes well-formed files of fuzzed content.
 
-#include "core/error.h"
-#include "datasets/episode.h"
-#include "domain/episode.h"
 #include "fuzz_util.h"
 
 namespace craft::fuzz {
 
-int fuzz_episode(const uint8_t* data, size_t size) {
-  const std::string path = write_scratch_file("episode.hdf5", data, size);
-  try {
-    const EpisodeSummary summary = inspect_episode(path);
-    to_json(summary);
-  } catch (const Error&) {
-  }
-  for (const bool images : {false, true}) {
-    try {
-      EpisodeReadOptions options;
-      options.images = images;
-      const Episode episode = read_episode(path, options);
-      validate_episode(episode);
-      tactile_step_ends(episode);
-    } catch (const Error&) {
-    }
-  }
+int fuzz_episode_file(const uint8_t* data, size_t size) {
+  read_episode_every_way(write_scratch_file("episode.hdf5", data, size));
   return 0;
 }
 
 }  // namespace craft::fuzz
 
-CRAFT_FUZZ_ENTRY(craft::fuzz::fuzz_episode)
+CRAFT_FUZZ_ENTRY(craft::fuzz::fuzz_episode_file)

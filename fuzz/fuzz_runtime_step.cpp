@@ -33,7 +33,10 @@ runtime::Runtime& loaded_runtime() {
     options.deadline_ms = 1e9;
     std::unique_ptr<runtime::Runtime> out;
     const runtime::Status status = runtime::Runtime::load(dir, options, &out);
-    if (!status.ok()) throw std::runtime_error("fuzz_runtime_step: " + status.message);
+    if (!status.ok()) {
+      throw std::runtime_error("fuzz_runtime_step: the seed bundle does not load (" +
+                               status.message + "); remake it with scripts/fuzz_corpus.py");
+    }
     return out;
   }();
   return *rt;

@@ -10,6 +10,8 @@
 
 #include "core/config.h"
 #include "core/error.h"
+#include "datasets/episode.h"
+#include "domain/episode.h"
 #include "runtime/bundle.h"
 
 namespace craft::fuzz {
@@ -48,6 +50,22 @@ std::string write_scratch_file(const std::string& name, const uint8_t* data, siz
 
 std::string write_scratch_file(const std::string& name, const std::string& bytes) {
   return write_scratch_file(name, reinterpret_cast<const uint8_t*>(bytes.data()), bytes.size());
+}
+
+void read_episode_every_way(const std::string& path) {
+  try {
+    to_json(inspect_episode(path));
+  } catch (const Error&) {
+  }
+  for (const bool images : {false, true}) {
+    try {
+      EpisodeReadOptions options;
+      options.images = images;
+      const Episode episode = read_episode(path, options);
+      if (validate_episode(episode).empty()) tactile_step_ends(episode);
+    } catch (const Error&) {
+    }
+  }
 }
 
 std::string read_whole_file(const std::string& path) {

@@ -74,6 +74,10 @@ PackedBundle unpack_bundle(const uint8_t* data, size_t size);
 /// that the input reaches the parsers behind the checksum check.
 void write_bundle(const PackedBundle& pack, const std::string& dir);
 
+/// The episode file at `path` through every reader: inspect_episode (which lists problems
+/// instead of throwing), read_episode with and without images, then the in-memory checks.
+void read_episode_every_way(const std::string& path);
+
 /// The whole file at `path`; std::runtime_error when unreadable.
 std::string read_whole_file(const std::string& path);
 

@@ -134,6 +134,22 @@ def make_bundle(craft, work):
     return bundle
 
 
+def episode_edit_seeds(out):
+    """Edit lists for fuzz_episode (fuzz/fuzz_episode.cpp): none (the valid base), deleting
+    each object, a dataset replaced, attributes set."""
+    write(out, "valid", b"")
+    for i in range(12):
+        write(out, "delete_%d" % i, bytes([0, i]))
+    write(out, "tactile_f64", bytes([1, 3, 1, 3, 24, 2, 5, 0]))
+    write(out, "qpos_nan", bytes([1, 0, 0, 2, 6, 4, 1]) + struct.pack("<d", float("nan")))
+    write(out, "labels_i64", bytes([1, 8, 5, 1, 6, 2]) + struct.pack("<dd", 3.0, -1.0))
+    write(out, "torque_vlen", bytes([2, 4, 3, 6]) + b"slip!!" + struct.pack("<d", 0.0) + b"\0")
+    write(out, "rate_nan", bytes([2, 3, 0, 0]) + struct.pack("<d", float("nan")) + b"\0")
+    write(out, "sim_enum", bytes([2, 1, 2, 1]) + b"\1" + struct.pack("<d", 0.0) + b"\0")
+    write(out, "format_two", bytes([2, 0, 1, 0]) + struct.pack("<d", 0.0) + b"\2")
+    write(out, "rate_pair", bytes([2, 2, 5, 0]) + struct.pack("<d", 50.0) + b"\0")
+
+
 def episode_seeds(craft, work, out):
     """Short episodes (small seeds mutate faster): tactile only, and one with small images."""
     for name, extra in (("tactile", ["--no-images"]),
@@ -152,7 +168,7 @@ def main():
     parser.add_argument("--craft", default=os.path.join(ROOT, "build/bin/craft"))
     parser.add_argument("--out", default=os.path.join(ROOT, "fuzz/corpus"))
     args = parser.parse_args()
-    harnesses = ["fuzz_episode", "fuzz_npy", "fuzz_config", "fuzz_bundle", "fuzz_runtime_step"]
+    harnesses = ["fuzz_episode", "fuzz_episode_file", "fuzz_npy", "fuzz_config", "fuzz_bundle", "fuzz_runtime_step"]
     for h in harnesses:
         shutil.rmtree(os.path.join(args.out, h), ignore_errors=True)
         os.makedirs(os.path.join(args.out, h))
@@ -161,10 +177,11 @@ def main():
         for fixed in (True, False):
             name = "bundle_fixed" if fixed else "bundle_as_exported"
             write(os.path.join(args.out, "fuzz_bundle"), name, pack_bundle(bundle, fixed))
-        episode_seeds(args.craft, work, os.path.join(args.out, "fuzz_episode"))
+        episode_seeds(args.craft, work, os.path.join(args.out, "fuzz_episode_file"))
         config_seeds(os.path.join(args.out, "fuzz_config"), bundle)
     npy_seeds(os.path.join(args.out, "fuzz_npy"))
     runtime_step_seeds(os.path.join(args.out, "fuzz_runtime_step"))
+    episode_edit_seeds(os.path.join(args.out, "fuzz_episode"))
     for h in harnesses:
         folder = os.path.join(args.out, h)
         size = sum(os.path.getsize(os.path.join(folder, f)) for f in os.listdir(folder))

@@ -14,6 +14,7 @@
 namespace craft::fuzz {
 
 int fuzz_episode(const uint8_t* data, size_t size);
+int fuzz_episode_file(const uint8_t* data, size_t size);
 int fuzz_npy(const uint8_t* data, size_t size);
 int fuzz_config(const uint8_t* data, size_t size);
 int fuzz_bundle(const uint8_t* data, size_t size);
@@ -28,11 +29,10 @@ struct Harness {
   int (*run)(const uint8_t* data, size_t size);
 };
 
-const Harness kHarnesses[] = {{"fuzz_episode", fuzz_episode},
-                              {"fuzz_npy", fuzz_npy},
-                              {"fuzz_config", fuzz_config},
-                              {"fuzz_bundle", fuzz_bundle},
-                              {"fuzz_runtime_step", fuzz_runtime_step}};
+const Harness kHarnesses[] = {
+    {"fuzz_episode", fuzz_episode}, {"fuzz_episode_file", fuzz_episode_file},
+    {"fuzz_npy", fuzz_npy},         {"fuzz_config", fuzz_config},
+    {"fuzz_bundle", fuzz_bundle},   {"fuzz_runtime_step", fuzz_runtime_step}};
 
 /// The files of `dir`, sorted; none when it does not exist.
 std::vector<std::string> inputs_in(const std::string& dir) {
