@@ -1,8 +1,11 @@
 #include "models/state_dict.h"
 
+#include <caffe2/serialize/inline_container.h>
+#include <torch/csrc/jit/serialization/import_read.h>
 #include <torch/serialize.h>
 #include <torch/torch.h>
 
+#include <cstring>
 #include <fstream>
 #include <iterator>
 #include <set>
@@ -25,6 +28,31 @@ bool has_prefix(const std::string& name, const std::vector<std::string>& prefixe
     if (name.compare(0, p.size(), p) == 0) return true;
   }
   return false;
+}
+
+/// What torch::pickle_load reads through, with a bounds check that holds. libtorch 1.13's own
+/// reader checks pos + n <= size, which wraps for the offsets a corrupt zip directory gives
+/// (pos near 2^64), and then reads before its buffer (found by fuzz_bundle). A short read
+/// here makes the zip reader refuse the archive instead.
+class BoundedReader : public caffe2::serialize::ReadAdapterInterface {
+ public:
+  explicit BoundedReader(const std::vector<char>& bytes) : bytes_(bytes) {}
+  size_t size() const override { return bytes_.size(); }
+  size_t read(uint64_t pos, void* buf, size_t n, const char* /*what*/) const override {
+    if (pos > bytes_.size() || n > bytes_.size() - pos) return 0;
+    std::memcpy(buf, bytes_.data() + pos, n);
+    return n;
+  }
+
+ private:
+  const std::vector<char>& bytes_;
+};
+
+/// torch::pickle_load(bytes), through BoundedReader.
+torch::IValue pickle_load_bounded(const std::vector<char>& bytes) {
+  caffe2::serialize::PyTorchStreamReader reader(std::make_shared<BoundedReader>(bytes));
+  return torch::jit::readArchiveAndTensors("data", /*pickle_prefix=*/"", /*tensor_prefix=*/"",
+                                           c10::nullopt, c10::nullopt, c10::nullopt, reader);
 }
 
 }  // namespace
@@ -81,7 +109,7 @@ NamedTensors load_named_tensors(const std::string& path) {
                                 std::istreambuf_iterator<char>());
   torch::IValue value;
   try {
-    value = torch::pickle_load(bytes);
+    value = pickle_load_bounded(bytes);
   } catch (const c10::Error& e) {
     throw Error(path + ": expected a pickled dict of named tensors, found unreadable data (" +
                 std::string(e.what_without_backtrace()) + ")");
