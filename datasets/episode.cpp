@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <limits>
 #include <set>
 #include <sstream>
 
@@ -135,7 +136,8 @@ void read_root_attributes(hid_t file, Loaded& out, std::set<std::string>& broken
   double format = 0.0;
   ep.craft_format = 0;
   if (number("craft_format", "an integer (1)", format)) {
-    if (format != std::floor(format)) {
+    // Also a value past int (Inf included), which the cast below could not represent.
+    if (format != std::floor(format) || std::fabs(format) > std::numeric_limits<int>::max()) {
       problems.push_back({"attribute craft_format", "an integer (1)", number_text(format)});
     } else {
       ep.craft_format = static_cast<int>(format);
