@@ -5,6 +5,7 @@
 #include <torch/serialize.h>
 #include <torch/torch.h>
 
+#include <algorithm>
 #include <cstring>
 #include <fstream>
 #include <iterator>
@@ -47,6 +48,135 @@ class BoundedReader : public caffe2::serialize::ReadAdapterInterface {
  private:
   const std::vector<char>& bytes_;
 };
+
+uint64_t le(const std::vector<char>& b, size_t at, int n) {
+  uint64_t v = 0;
+  for (int i = n - 1; i >= 0; --i) v = (v << 8) | static_cast<uint8_t>(b[at + i]);
+  return v;
+}
+
+/// Whether the pickle in b[begin, end) declares no string, bytes or integer longer than what
+/// follows it: libtorch's unpickler allocates (and zeroes) the declared length first, up to
+/// 2^64, before it finds the data short (found by fuzz_bundle). Stops at STOP or at an opcode
+/// it does not know, which the unpickler itself refuses.
+bool pickle_lengths_fit(const std::vector<char>& b, size_t begin, size_t end) {
+  size_t at = begin;
+  while (at < end) {
+    const auto op = static_cast<uint8_t>(b[at++]);
+    const size_t left = end - at;
+    // The width of the length prefix of a counted opcode, or of a fixed argument.
+    int counted = 0, fixed = 0;
+    switch (op) {
+      case 'X':
+      case 'B':
+      case 'T':
+      case 0x8b:
+        counted = 4;
+        break;  // BINUNICODE .. LONG4
+      case 'U':
+      case 'C':
+      case 0x8a:
+      case 0x8c:
+        counted = 1;
+        break;  // SHORT_* and LONG1
+      case 0x8d:
+      case 0x8e:
+        counted = 8;
+        break;  // BINUNICODE8, BINBYTES8
+      case 0x80:
+      case 'K':
+      case 'q':
+      case 'h':
+        fixed = 1;
+        break;
+      case 'M':
+        fixed = 2;
+        break;
+      case 'J':
+      case 'r':
+      case 'j':
+        fixed = 4;
+        break;
+      case 'G':
+      case 0x95:
+        fixed = 8;
+        break;     // BINFLOAT, FRAME
+      case 'c': {  // GLOBAL: module and name, each a line
+        for (int line = 0; line < 2; ++line) {
+          while (at < end && b[at] != '\n') ++at;
+          if (at++ >= end) return false;
+        }
+        break;
+      }
+      case '.':
+        return true;
+      case '(':
+      case ')':
+      case 't':
+      case 0x85:
+      case 0x86:
+      case 0x87:
+      case ']':
+      case 'e':
+      case 'a':
+      case 'l':
+      case '}':
+      case 's':
+      case 'u':
+      case 'R':
+      case 'b':
+      case 0x81:
+      case 'Q':
+      case 'N':
+      case 0x88:
+      case 0x89:
+      case 0x94:
+        break;
+      default:
+        return true;
+    }
+    if (static_cast<size_t>(counted + fixed) > left) return false;
+    const uint64_t length = counted ? le(b, at, counted) : 0;
+    if (length > left - static_cast<size_t>(counted)) return false;
+    at += static_cast<size_t>(counted + fixed) + length;
+  }
+  return true;
+}
+
+/// Refuses an archive whose zip directory declares an entry larger than the file, or a
+/// compressed one (torch writes its entries stored), or whose data.pkl declares lengths past
+/// its end: libtorch allocates a declared size before it checks it against the data.
+void check_archive(const std::vector<char>& b, const std::string& path) {
+  const auto refuse = [&](const std::string& what) {
+    throw Error(path + ": expected a pickled dict of named tensors, found " + what);
+  };
+  if (b.size() < 22) refuse("no zip archive (too short)");
+  size_t eocd = b.size() - 22;
+  while (eocd > 0 && le(b, eocd, 4) != 0x06054b50) --eocd;
+  if (le(b, eocd, 4) != 0x06054b50) refuse("no zip directory");
+  const uint64_t entries = le(b, eocd + 10, 2), dir_size = le(b, eocd + 12, 4);
+  uint64_t at = le(b, eocd + 16, 4);
+  if (at == 0xffffffff || entries == 0xffff) return;  // zip64: libtorch's own checks hold there
+  if (at > eocd || dir_size > eocd - at) refuse("a zip directory outside the file");
+  for (uint64_t i = 0; i < entries; ++i) {
+    if (at + 46 > eocd || le(b, at, 4) != 0x02014b50) refuse("a corrupt zip directory");
+    const uint64_t size = le(b, at + 24, 4), name_size = le(b, at + 28, 2);
+    const uint64_t header = le(b, at + 42, 4);
+    if (le(b, at + 10, 2) != 0 || le(b, at + 20, 4) != size || size > b.size()) {
+      refuse("a zip entry that is compressed or larger than the file");
+    }
+    const std::string name(b.data() + std::min<uint64_t>(at + 46, eocd),
+                           std::min<uint64_t>(name_size, eocd - std::min<uint64_t>(at + 46, eocd)));
+    if (name.size() >= 8 && name.compare(name.size() - 8, 8, "data.pkl") == 0) {
+      if (header + 30 > b.size()) refuse("a zip entry outside the file");
+      const uint64_t data = header + 30 + le(b, header + 26, 2) + le(b, header + 28, 2);
+      if (data > b.size() || size > b.size() - data || !pickle_lengths_fit(b, data, data + size)) {
+        refuse("a pickle that declares more data than it holds");
+      }
+    }
+    at += 46 + name_size + le(b, at + 30, 2) + le(b, at + 32, 2);
+  }
+}
 
 /// torch::pickle_load(bytes), through BoundedReader.
 torch::IValue pickle_load_bounded(const std::vector<char>& bytes) {
@@ -109,6 +239,7 @@ NamedTensors load_named_tensors(const std::string& path) {
                                 std::istreambuf_iterator<char>());
   torch::IValue value;
   try {
+    check_archive(bytes, path);
     value = pickle_load_bounded(bytes);
   } catch (const c10::Error& e) {
     throw Error(path + ": expected a pickled dict of named tensors, found unreadable data (" +
