@@ -81,7 +81,8 @@ std::vector<int64_t> parse_shape(const std::string& path, const std::string& tex
     if (pos >= inner.size()) break;
     size_t end = pos;
     while (end < inner.size() && inner[end] >= '0' && inner[end] <= '9') ++end;
-    if (end == pos) bad(path, "header.shape", "non-negative integers", text);
+    // 18 digits fit int64; a longer dimension could never match the file's size anyway.
+    if (end == pos || end - pos > 18) bad(path, "header.shape", "non-negative integers", text);
     shape.push_back(std::stoll(inner.substr(pos, end - pos)));
     pos = end;
     while (pos < inner.size() && inner[pos] == ' ') ++pos;
@@ -174,9 +175,18 @@ NpyHeader parse_header(const std::string& path, const std::string& bytes) {
   if (fortran != "False") bad(path, "fortran_order", "False (C order)", fortran);
   out.shape = parse_shape(path, dict_value(path, header, "shape"));
   out.data_offset = static_cast<int64_t>(header_start + header_length);
-  const int64_t count = NdArray<float>::count(out.shape);
-  const auto expected = static_cast<size_t>(count) * item_size(out.dtype);
   const size_t found = bytes.size() - static_cast<size_t>(out.data_offset);
+  // Multiplied out with a bound, as the data must fit the file: the plain product of the
+  // dimensions a header declares can overflow.
+  int64_t count = 1;
+  for (const int64_t dim : out.shape) {
+    if (dim != 0 && count > static_cast<int64_t>(bytes.size()) / dim) {
+      bad(path, "data", "the bytes of shape " + shape_string(out.shape),
+          std::to_string(found) + " bytes");
+    }
+    count *= dim;
+  }
+  const auto expected = static_cast<size_t>(count) * item_size(out.dtype);
   if (found != expected) {
     bad(path, "data",
         std::to_string(expected) + " bytes for " + dtype_name(out.dtype) + " " +
