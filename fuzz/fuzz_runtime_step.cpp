@@ -141,7 +141,8 @@ int fuzz_runtime_step(const uint8_t* data, size_t size) {
   e.qvel.resize(dim);
   e.tactile.resize(40 * 10);
   ByteReader in(data, size);
-  for (int t = 0; t < 400 && in.left() > 0; ++t) fuzz_step(rt, in, e);
+  // Enough steps to fill the estimator's history several times over, few enough to be fast.
+  for (int t = 0; t < 120 && in.left() > 0; ++t) fuzz_step(rt, in, e);
   return 0;
 }
 

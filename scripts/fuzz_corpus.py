@@ -102,21 +102,21 @@ def runtime_step_seeds(out):
     """Records of (control, tactile count, extras) bytes: fuzz/fuzz_runtime_step.cpp."""
     nominal = 0x04
     for tone in (0, 12, 31):  # the tactile tone the estimator hears, as extras >> 3
-        write(out, "nominal_tone%d" % tone, bytes([nominal, 20, tone << 3]) * 300)
+        write(out, "nominal_tone%d" % tone, bytes([nominal, 20, tone << 3]) * 60)
     faults = bytearray()
-    for t in range(300):
+    for t in range(90):
         control, count, extra = nominal, 20, 5 << 3
-        if t % 37 == 5:
+        if t % 17 == 5:
             count = 0  # a missing packet
-        if t % 53 == 7:
+        if t % 23 == 7:
             control |= 0x80  # a NaN in the tactile samples
             faults += bytes([control, count, extra, 1, 3]) + struct.pack("<f", float("nan"))
             continue
-        if t % 61 == 9:
+        if t % 29 == 9:
             extra |= 0x02  # the clock jumps back
             faults += bytes([control, count, extra]) + struct.pack("<d", -1.0)
             continue
-        if t % 71 == 11:
+        if t % 31 == 11:
             control |= 0x08  # an early torque reset
         faults += bytes([control, count, extra])
     write(out, "faults", bytes(faults))
@@ -129,7 +129,12 @@ def make_bundle(craft, work):
     run(craft, "-q", "--threads", "1", "train", "--config",
         os.path.join(ROOT, "configs/estimator_cwt_cnn.json"), "--data", data, "--out", run_dir,
         "--set", "train.epochs=1", "--set", "data.windows_per_class=8", "--set", "data.val_fraction=0.5",
-        "--set", "model.channels=[4,8]")
+        "--set", "model.channels=[4,8]",
+        # A short history and few scales: fuzz_runtime_step reaches the estimator after about
+        # 20 steps, and each step is cheap under the sanitizers.
+        "--set", "signals.num_scales=8", "--set", "signals.cwt_window_s=0.4",
+        "--set", "signals.frame_length_s=0.064", "--set", "signals.frame_hop_s=0.032",
+        "--set", "signals.image_height=8", "--set", "signals.image_width=8")
     run(craft, "-q", "export", "--estimator", run_dir, "--out", bundle)
     return bundle
 
