@@ -11,7 +11,22 @@
 #include "core/error.h"
 #include "datasets/episode.h"
 
+#if defined(__SANITIZE_ADDRESS__)  // gcc
+#define CRAFT_TEST_ASAN 1
+#elif defined(__has_feature)  // clang
+#if __has_feature(address_sanitizer)
+#define CRAFT_TEST_ASAN 1
+#endif
+#endif
+
 namespace craft::test {
+
+/// Whether this build runs under AddressSanitizer (scripts/sanitize.sh), which replaces malloc.
+#ifdef CRAFT_TEST_ASAN
+inline constexpr bool kAddressSanitizer = true;
+#else
+inline constexpr bool kAddressSanitizer = false;
+#endif
 
 /// A fresh folder under $TMPDIR (default /tmp), named craft-<tag>-XXXXXX and removed with its
 /// contents on destruction. Every test scratch folder is one, so a run leaves nothing behind:

@@ -8,6 +8,7 @@
 #include "core/compute.h"
 #include "core/error.h"
 #include "core/torch_info.h"
+#include "test_util.h"
 
 namespace craft {
 namespace {
@@ -41,6 +42,8 @@ TEST(Compute, ConfiguredAllocatorReusesFreedMemory) {
   if (std::getenv("MALLOC_MMAP_THRESHOLD_") || std::getenv("MALLOC_TRIM_THRESHOLD_")) {
     GTEST_SKIP() << "MALLOC_*_THRESHOLD_ set in the environment: the user's setting wins";
   }
+  if (test::kAddressSanitizer)
+    GTEST_SKIP() << "under ASan, malloc is ASan's: glibc's mallopt has no say";
   ASSERT_TRUE(configure_allocator());
   constexpr size_t kBlock = 8u << 20;
   auto cycle = [] {
