@@ -11,8 +11,10 @@ fuzz_seconds=${CRAFT_FUZZ_SECONDS:-30}
 # files inside the library (docs/fuzzing.md); fuzz_episode covers the reader.
 harnesses=(fuzz_episode fuzz_npy fuzz_config fuzz_bundle fuzz_runtime_step)
 
-# -O1 and line tables only: fast enough to fuzz, with file:line in every report, and about half
-# the compile and link time of -O2 -g on the libtorch sources. Asserts stay on. No benchmarks.
+bash scripts/install_deps.sh  # clang and libFuzzer among them
+
+# -O1 with line tables only: file:line in every report without full debug info on the libtorch
+# sources, which makes objects and links large. Asserts stay on. No benchmarks.
 CC=clang CXX=clang++ cmake -S . -B "$build_dir" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
   -DCMAKE_C_FLAGS_RELWITHDEBINFO="-O1 -gline-tables-only" \
   -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -gline-tables-only" \
