@@ -18,6 +18,7 @@
 #include "runtime/bundle.h"
 #include "runtime/mode_switch.h"
 #include "runtime/recovery.h"
+#include "runtime/sensor_health.h"
 #include "sim/sim_config.h"
 #include "train/policy_run.h"
 #include "train/split.h"
@@ -75,6 +76,11 @@ const Kind kKinds[] = {
        return runtime::to_json(runtime::tensor_shapes_from_json(load_json_file(p), p));
      }},
     {"recovery", recovery_round_trip},
+    {"sensor_health",
+     [](const std::string& p) {
+       return to_json(
+           runtime::sensor_health_from_manifest(Json{{"sensor_health", load_json_file(p)}}, p));
+     }},
 };
 
 /// "<assignment>\n<json>": one --set override applied to a config file.

@@ -22,7 +22,8 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
 # fuzz_config's first byte picks the kind, in the harness's order (fuzz/fuzz_config.cpp).
 CONFIG_KINDS = ["estimator", "policy", "sim", "sweep", "export", "split", "trainer", "norm_stats",
-                "mode_switch", "policy_init", "tensor_shapes", "recovery", "override"]
+                "mode_switch", "policy_init", "tensor_shapes", "recovery", "sensor_health",
+                "override"]
 
 
 def write(folder, name, data):
@@ -95,6 +96,7 @@ def config_seeds(out, bundle_dir):
     add("recovery", "left_arm", shipped("assets/recovery_left_arm.json"))
     manifest = json.load(open(os.path.join(bundle_dir, "manifest.json")))
     add("mode_switch", "bundle", json.dumps(manifest["mode_switch"]))
+    add("sensor_health", "bundle", json.dumps(manifest.get("sensor_health", {})))
     add("tensor_shapes", "bundle", json.dumps(manifest["models"]["estimator"]["tensors"]))
 
 
