@@ -48,7 +48,9 @@ for h in "${harnesses[@]}"; do
   mkdir -p "$scratch/corpus-$h"
   seeds=(fuzz/corpus/"$h")
   [ -d "tests/fuzz_regressions/$h" ] && seeds+=("tests/fuzz_regressions/$h")
-  TMPDIR=$scratch "$build_dir/bin/$h" -max_total_time="$fuzz_seconds" -timeout=10 \
+  # fuzz/lsan.supp: one leak inside libtorch's zip reader on malformed archives (it says why).
+  LSAN_OPTIONS=suppressions=$PWD/fuzz/lsan.supp:print_suppressions=0 \
+    TMPDIR=$scratch "$build_dir/bin/$h" -max_total_time="$fuzz_seconds" -timeout=10 \
     -rss_limit_mb=4096 -print_final_stats=1 -artifact_prefix="$build_dir/fuzz-artifacts/$h-" \
     "$scratch/corpus-$h" "${seeds[@]}" >"$scratch/$h.log" 2>&1 || {
     tail -n 60 "$scratch/$h.log" >&2
