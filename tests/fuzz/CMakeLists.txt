@@ -8,3 +8,7 @@ endforeach()
 craft_add_test(test_fuzz_replay SOURCES test_fuzz_replay.cpp ${harness_sources} LABELS unit COST 20)
 target_include_directories(test_fuzz_replay PRIVATE ${PROJECT_SOURCE_DIR}/fuzz)
 target_compile_definitions(test_fuzz_replay PRIVATE ${CRAFT_FUZZ_DEFINITIONS})
+# Under the sanitizers the kept inputs meet libtorch's own leak on malformed zips, which the fuzz
+# smoke suppresses too (fuzz/lsan.supp says why); elsewhere LSAN_OPTIONS is unread.
+set_property(TEST test_fuzz_replay APPEND PROPERTY ENVIRONMENT
+             "LSAN_OPTIONS=suppressions=${PROJECT_SOURCE_DIR}/fuzz/lsan.supp:print_suppressions=0")
