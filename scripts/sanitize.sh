@@ -7,6 +7,9 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 build_dir=${CRAFT_ASAN_BUILD_DIR:-build-asan}
 fuzz_seconds=${CRAFT_FUZZ_SECONDS:-30}
+# A fixed libFuzzer seed: CI's smoke then explores the same inputs each run, so a red stage means
+# the change broke something. Exploring further is a longer session with another seed.
+fuzz_seed=${CRAFT_FUZZ_SEED:-1}
 # Not fuzz_episode_file: it reaches libhdf5's own file parser, which crashes on some malformed
 # files inside the library (docs/fuzzing.md); fuzz_episode covers the reader.
 harnesses=(fuzz_episode fuzz_npy fuzz_config fuzz_bundle fuzz_runtime_step)
@@ -50,7 +53,7 @@ for h in "${harnesses[@]}"; do
   [ -d "tests/fuzz_regressions/$h" ] && seeds+=("tests/fuzz_regressions/$h")
   # fuzz/lsan.supp: one leak inside libtorch's zip reader on malformed archives (it says why).
   LSAN_OPTIONS=suppressions=$PWD/fuzz/lsan.supp:print_suppressions=0 \
-    TMPDIR=$scratch "$build_dir/bin/$h" -max_total_time="$fuzz_seconds" -timeout=10 \
+    TMPDIR=$scratch "$build_dir/bin/$h" -max_total_time="$fuzz_seconds" -seed="$fuzz_seed" -timeout=10 \
     -rss_limit_mb=4096 -print_final_stats=1 -artifact_prefix="$build_dir/fuzz-artifacts/$h-" \
     "$scratch/corpus-$h" "${seeds[@]}" >"$scratch/$h.log" 2>&1 || {
     tail -n 60 "$scratch/$h.log" >&2

@@ -169,6 +169,9 @@ Json load_json_file(const std::string& path) {
     return Json::parse(buffer.str());
   } catch (const Json::parse_error& e) {
     throw Error(path + ": invalid JSON: " + e.what());
+  } catch (const Json::out_of_range& e) {
+    // A number past double's range (1E6968) is valid JSON syntax that nlohmann refuses.
+    throw Error(path + ": invalid JSON: " + e.what());
   }
 }
 
