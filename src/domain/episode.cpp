@@ -201,7 +201,8 @@ void check_tactile_rate_ratio(const Episode& ep, int64_t steps,
   const int64_t samples = ep.tactile.dim(0);
   const double ratio = ep.tactile_rate_hz / ep.control_rate_hz;
   const double whole = std::round(ratio);
-  if (whole < 1 || std::abs(ratio - whole) > 1e-6 * ratio) {
+  // An infinite or absurd ratio (a rate near 0 or past 1e9 samples a step) has no count to cast.
+  if (!std::isfinite(ratio) || whole < 1 || whole > 1e9 || std::abs(ratio - whole) > 1e-6 * ratio) {
     problems.push_back(
         {"attribute tactile_rate_hz",
          "an integer multiple of control_rate_hz = " + number_text(ep.control_rate_hz) +
