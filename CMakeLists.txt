@@ -7,6 +7,7 @@ option(CRAFT_ALL_WARNINGS "Enable -Wall -Wextra" ON)
 option(CRAFT_FATAL_WARNINGS "Treat warnings as errors" OFF)
 option(CRAFT_SANITIZE "Build everything with AddressSanitizer and UBSan" OFF)
 option(CRAFT_FUZZ "Build the libFuzzer harnesses of fuzz/ (clang; implies CRAFT_SANITIZE)" OFF)
+option(CRAFT_BUILD_PYTHON "Build the Python package craft (pybind11) into build/python" ON)
 
 set(CMAKE_CXX_STANDARD 17)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -41,6 +42,20 @@ add_library(craft_hdf5 INTERFACE)
 target_link_libraries(craft_hdf5 INTERFACE ${HDF5_C_LIBRARIES})
 target_include_directories(craft_hdf5 SYSTEM INTERFACE ${HDF5_INCLUDE_DIRS})
 include(cmake/CraftSanitize.cmake)
+# The Python extension links the static modules into a shared object, so they are built with
+# -fPIC. Not in a sanitizer build, whose runtime a stock /usr/bin/python3 does not load.
+if(CRAFT_SANITIZE)
+  set(CRAFT_BUILD_PYTHON OFF)
+endif()
+if(CRAFT_BUILD_PYTHON)
+  # -fPIC for every target, not POSITION_INDEPENDENT_CODE (-fPIE for programs): the programs and
+  # libraries share one precompiled <torch/torch.h>, which gcc refuses across -fpie and -fpic.
+  add_compile_options(-fPIC)
+  # Debian's python3, the one python3-pybind11, python3-numpy and the tests' references serve.
+  set(Python3_EXECUTABLE /usr/bin/python3 CACHE FILEPATH "The Python the craft package is built for")
+  find_package(Python3 REQUIRED COMPONENTS Interpreter Development.Module)
+  find_package(pybind11 CONFIG REQUIRED)
+endif()
 include(cmake/CraftBuildSpeed.cmake)
 
 include(cmake/CraftWarnings.cmake)
@@ -69,6 +84,9 @@ get_property(craft_modules GLOBAL PROPERTY CRAFT_MODULES)
 target_link_libraries(craft INTERFACE ${craft_modules})
 
 add_subdirectory(apps)
+if(CRAFT_BUILD_PYTHON)
+  add_subdirectory(python)
+endif()
 if(CRAFT_FUZZ)
   add_subdirectory(fuzz)
 endif()

@@ -13,6 +13,8 @@ packages=(
   libmujoco-dev libegl-dev libgl1-mesa-dri libegl-mesa0 libgles-dev
   # the sanitizer build and the fuzz harnesses (scripts/sanitize.sh): clang, ASan, libFuzzer
   clang clang-14 libfuzzer-14-dev
+  # the Python package craft (python/, docs/python.md), its tests and examples
+  python3-dev pybind11-dev python3-pybind11 python3-pytest python3-matplotlib
   # reference implementations the tests compare against (run with /usr/bin/python3)
   python3 python3-numpy python3-scipy python3-pywt python3-h5py python3-torch
 )

@@ -51,6 +51,17 @@ std::vector<double> parse_extent(const std::string& text) {
   return values;
 }
 
+/// Error "<path>: expected finite values, found <v> at flat index <i>": one NaN would spread over
+/// a whole scalogram row or filter output.
+void require_finite(const NdArray<float>& a, const std::string& path) {
+  const int64_t i = first_non_finite(a.data.data(), a.size());
+  if (i >= 0) {
+    throw Error(path + ": expected finite values, found " +
+                number_text(a.data[static_cast<size_t>(i)]) + " at flat index " +
+                std::to_string(i));
+  }
+}
+
 // The CWT's and the KDE's defaults are their specs' (signals/cwt.h, signals/kde.h).
 struct SignalArgs {
   signals::CwtSpec cwt;
@@ -70,6 +81,7 @@ int run_cwt(const SignalArgs& a) {
   if (x.rank() != 1 && x.rank() != 2) {
     throw Error(a.input + ": shape: expected [N] or [B, N], found " + shape_string(x.shape));
   }
+  require_finite(x, a.input);
   write_npy(a.out, signals::cwt_magnitude(x, spec));
   if (!a.freqs_out.empty()) {
     NdArray<double> f({spec.num_scales});
@@ -87,6 +99,7 @@ int run_bandpass(const SignalArgs& a) {
   if (x.rank() != 1 && x.rank() != 2) {
     throw Error(a.input + ": shape: expected [N] or [B, N], found " + shape_string(x.shape));
   }
+  require_finite(x, a.input);
   write_npy(a.out, signals::bandpass(x, sos, mode));
   return 0;
 }
@@ -106,6 +119,8 @@ int run_kde(const SignalArgs& a) {
                 std::to_string(p.dim(0)) + "] (M from --positions), found " +
                 shape_string(v.shape));
   }
+  require_finite(p, a.positions);
+  require_finite(v, a.values);
   write_npy(a.out, signals::kde_images(p, v, grid));
   return 0;
 }

@@ -3,6 +3,10 @@
 // craft_runtime alone: the example of what a robot integration needs.
 //
 //   craft_runtime_replay BUNDLE EPISODE.hdf5 [--threads N] [--reset-after S] [--realtime]
+//                        [--trace FILE.csv]
+//
+// --trace writes every step's result, one CSV row per step (step, time_s, mode, z, the
+// probabilities, the smoothed ones, the flags, the action), floats as exact float32 text.
 //
 // --realtime paces the steps at the episode's control rate, as a robot's loop is paced: work
 // the runtime runs beside the loop (the policy's chunk prefetch) then gets the wall time it
@@ -22,6 +26,7 @@
 #include <vector>
 
 #include "core/error.h"
+#include "core/fs.h"
 #include "core/loop_pacer.h"
 #include "core/stats.h"
 #include "craft/runtime.h"
@@ -35,7 +40,7 @@ int usage(const char* message) {
   std::fprintf(stderr,
                "craft_runtime_replay: %s\n"
                "usage: craft_runtime_replay BUNDLE EPISODE.hdf5 [--threads N] [--reset-after S] "
-               "[--realtime]\n",
+               "[--realtime] [--trace FILE.csv]\n",
                message);
   return 2;
 }
@@ -46,7 +51,37 @@ struct Args {
   int threads = 1;
   double reset_after_s = 1.0;  ///< simulated operator: torque reset this long after the hold
   bool realtime = false;       ///< pace the steps at the control rate
+  std::string trace;           ///< per-step CSV, or "" for none
 };
+
+/// The CSV header of --trace for `action_dim` joints.
+std::string trace_header(int64_t action_dim) {
+  std::string header =
+      "step,time_s,mode,z,p_no_contact,p_success,p_failure,s_no_contact,"
+      "s_success,s_failure,flags";
+  for (int64_t j = 0; j < action_dim; ++j) header += ",action_" + std::to_string(j);
+  return header + "\n";
+}
+
+/// One --trace row; %.9g round-trips a float32.
+std::string trace_row(int64_t t, double time_s, const runtime::StepResult& r) {
+  char buffer[64];
+  std::string row = std::to_string(t);
+  std::snprintf(buffer, sizeof buffer, ",%.17g,%s,%d", time_s, runtime::mode_name(r.mode), r.z);
+  row += buffer;
+  for (const auto* values : {&r.z_probabilities, &r.z_smoothed}) {
+    for (float p : *values) {
+      std::snprintf(buffer, sizeof buffer, ",%.9g", static_cast<double>(p));
+      row += buffer;
+    }
+  }
+  row += "," + std::to_string(r.flags);
+  for (float a : r.action) {
+    std::snprintf(buffer, sizeof buffer, ",%.9g", static_cast<double>(a));
+    row += buffer;
+  }
+  return row + "\n";
+}
 
 /// Refuses an episode the bundle cannot step: no tactile stream, another joint count, or a
 /// camera the policy needs missing.
@@ -147,6 +182,7 @@ int replay(const Args& args) {
   ReplayStats stats;
   double await_since_s = -1.0;
   const bool learned = info.policy != "external";
+  std::string trace = trace_header(info.action_dim);
   LoopPacer pacer(ep.control_rate_hz);
   for (int64_t t = 0; t < ep.num_steps(); ++t) {
     if (args.realtime) pacer.wait();
@@ -162,7 +198,9 @@ int replay(const Args& args) {
       throw Error(args.episode + ": step " + std::to_string(t) + ": " + status.message);
     }
     stats.add(result, ep.action.row(t), learned);
+    if (!args.trace.empty()) trace += trace_row(t, obs.time_s, result);
   }
+  if (!args.trace.empty()) write_file_atomic(args.trace, trace);
   const auto report = [](const char* what, const std::vector<double>& ms) {
     if (ms.empty()) return;
     std::printf("  %-22s p50 %7.3f ms   p99 %7.3f ms   max %7.3f ms   (%zu steps)\n", what,
@@ -207,6 +245,8 @@ int main(int argc, char** argv) {
         if (v < 0) return usage("--reset-after: expected seconds >= 0");
         args.reset_after_s = v;
       }
+    } else if (a == "--trace" && i + 1 < argc) {
+      args.trace = argv[++i];
     } else if (a == "--realtime") {
       args.realtime = true;
     } else if (a == "-h" || a == "--help") {

@@ -173,6 +173,10 @@ class Runtime {
   std::unique_ptr<Impl> impl_;
 };
 
+/// "policy", "recovery", "await_reset".
 const char* mode_name(Mode mode);
+/// The name of one StepFlag bit ("held", "tactile_missing", ..., "safe_stop"); nullptr for a
+/// bit that is not a flag.
+const char* step_flag_name(uint32_t flag);
 
 }  // namespace craft::runtime

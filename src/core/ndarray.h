@@ -2,6 +2,7 @@
 // A minimal owning n-d array (row-major) for file I/O, kept free of torch so that readers,
 // writers and signal code compile fast and run without it.
 
+#include <cmath>
 #include <cstdint>
 #include <numeric>
 #include <string>
@@ -30,6 +31,15 @@ struct NdArray {
   T* row(int64_t i) { return data.data() + i * row_size(); }
   const T* row(int64_t i) const { return data.data() + i * row_size(); }
 };
+
+/// The flat index of the first NaN or infinity in `values`, or -1 when every value is finite.
+template <typename T>
+int64_t first_non_finite(const T* values, int64_t count) {
+  for (int64_t i = 0; i < count; ++i) {
+    if (!std::isfinite(values[i])) return i;
+  }
+  return -1;
+}
 
 /// "[500, 14]".
 inline std::string shape_string(const std::vector<int64_t>& shape) {

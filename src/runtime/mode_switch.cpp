@@ -1,5 +1,8 @@
 #include "runtime/mode_switch.h"
 
+#include <array>
+#include <utility>
+
 #include "domain/episode.h"
 
 namespace craft::runtime {
@@ -12,6 +15,32 @@ constexpr std::array<EnumName<Mode>, 3> enum_names(Mode) {
 
 const char* mode_name(Mode mode) {
   return enum_name(mode);
+}
+
+namespace {
+
+constexpr std::array<std::pair<uint32_t, const char*>, 12> kStepFlagNames = {{
+    {kHeld, "held"},
+    {kTactileMissing, "tactile_missing"},
+    {kNonFiniteInput, "non_finite_input"},
+    {kNonFiniteOutput, "non_finite_output"},
+    {kDeadlineMiss, "deadline_miss"},
+    {kImageMissing, "image_missing"},
+    {kWarmingUp, "warming_up"},
+    {kSensorFrozen, "sensor_frozen"},
+    {kSensorSaturated, "sensor_saturated"},
+    {kSensorMissing, "sensor_missing"},
+    {kClockFault, "clock_fault"},
+    {kSafeStop, "safe_stop"},
+}};
+
+}  // namespace
+
+const char* step_flag_name(uint32_t flag) {
+  for (const auto& [bit, name] : kStepFlagNames) {
+    if (bit == flag) return name;
+  }
+  return nullptr;
 }
 
 void ModeSwitchConfig::validate(const std::string& source) const {

@@ -35,6 +35,12 @@ constexpr double kPadSigmas = 5.0;
 
 const double kPsiHatGain = std::pow(M_PI, -0.25) * std::sqrt(2.0 * M_PI);
 
+/// FFTW_ESTIMATE: the plan follows from the sizes alone, so every process computes the same
+/// floats. FFTW_MEASURE picks plans by timing them, and two processes' scalograms then differ in
+/// the last bits (the Python package's parity tests with the CLI and the replay caught it).
+/// ESTIMATE also leaves the arrays alone while planning, so the zeroed buffers stay zero.
+constexpr unsigned kPlanFlags = FFTW_ESTIMATE;
+
 /// FFTW's planner is not thread-safe; execution with new-array functions is.
 std::mutex& planner_mutex() {
   static std::mutex mutex;
@@ -410,13 +416,11 @@ Cwt::Cwt(const CwtSpec& spec, int64_t num_samples, const CwtColumns& columns)
     v.output = ComplexBuffer(static_cast<size_t>(v.l));
     {
       std::lock_guard<std::mutex> lock(planner_mutex());
-      v.forward = Plan(
-          fftwf_plan_dft_r2c_1d(static_cast<int>(v.m), v.input.data, v.half.data, FFTW_MEASURE));
+      v.forward =
+          Plan(fftwf_plan_dft_r2c_1d(static_cast<int>(v.m), v.input.data, v.half.data, kPlanFlags));
       v.inverse = Plan(fftwf_plan_dft_1d(static_cast<int>(v.l), v.folded.data, v.output.data,
-                                         FFTW_BACKWARD, FFTW_MEASURE));
+                                         FFTW_BACKWARD, kPlanFlags));
     }
-    // Planning with FFTW_MEASURE scribbles over the arrays.
-    std::memset(v.folded.data, 0, static_cast<size_t>(v.l) * sizeof(fftwf_complex));
   }
 }
 
@@ -493,10 +497,10 @@ CwtPlainFft::CwtPlainFft(const CwtSpec& spec, int64_t num_samples)
   d.product = ComplexBuffer(static_cast<size_t>(d.m));
   d.output = ComplexBuffer(static_cast<size_t>(d.m));
   std::lock_guard<std::mutex> lock(planner_mutex());
-  d.forward = Plan(fftwf_plan_dft_r2c_1d(static_cast<int>(d.m), d.input.data, d.half_spectrum.data,
-                                         FFTW_MEASURE));
+  d.forward = Plan(
+      fftwf_plan_dft_r2c_1d(static_cast<int>(d.m), d.input.data, d.half_spectrum.data, kPlanFlags));
   d.inverse = Plan(fftwf_plan_dft_1d(static_cast<int>(d.m), d.product.data, d.output.data,
-                                     FFTW_BACKWARD, FFTW_MEASURE));
+                                     FFTW_BACKWARD, kPlanFlags));
 }
 
 CwtPlainFft::~CwtPlainFft() = default;

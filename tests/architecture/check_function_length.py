@@ -16,7 +16,7 @@ import sys
 import tempfile
 
 MAX_LINES = 100
-FOLDERS = ["src", "models", "datasets", "apps", "bench", "include", "tests", "fuzz"]
+FOLDERS = ["src", "models", "datasets", "apps", "bench", "include", "tests", "fuzz", "python"]
 START = re.compile(r"^[A-Za-z_].*\(")
 NOT_FUNCTION = re.compile(r"^(namespace|struct|class|enum|union|using|typedef|template\s*<[^>]*>\s*$)")
 

@@ -17,7 +17,8 @@ FOLDERS = {name: "src/" + name for name in LAYERS}
 FOLDERS.update({"models": "models", "datasets": "datasets"})
 PUBLIC_HEADERS = {"include/craft": "runtime"}  # the robot library's one public header
 # Top-level consumers: they may include any module and no module may include them.
-CONSUMERS = {"apps": "apps", "tests": "tests", "bench": "bench", "fuzz": "fuzz"}
+CONSUMERS = {"apps": "apps", "tests": "tests", "bench": "bench", "fuzz": "fuzz",
+             "python": "python"}
 
 INCLUDE = re.compile(r'^\s*#\s*include\s+"([^"]+)"')
 CMAKE_MODULE = re.compile(r"craft_module\(\s*(\w+)(.*?)\)", re.S)

@@ -1,5 +1,8 @@
 #include <gtest/gtest.h>
 
+#include <set>
+#include <string>
+
 #include "datasets/episode.h"
 #include "runtime/mode_switch.h"
 
@@ -69,4 +72,20 @@ TEST(ModeSwitchConfig, ParsesAndRejects) {
 }
 
 }  // namespace
+// Every flag bit has one name (what the Python package and logs print); other bits have none.
+TEST(StepFlags, EveryBitHasOneName) {
+  std::set<std::string> names;
+  uint32_t named = 0;
+  for (uint32_t bit = 1; bit != 0; bit <<= 1) {
+    if (const char* name = step_flag_name(bit)) {
+      EXPECT_TRUE(names.insert(name).second) << name;
+      named |= bit;
+    }
+  }
+  EXPECT_EQ(names.size(), 12u);
+  EXPECT_EQ(named, (kSafeStop << 1) - 1);  // bits 0..11, kHeld to kSafeStop
+  EXPECT_STREQ(step_flag_name(kNonFiniteInput), "non_finite_input");
+  EXPECT_EQ(step_flag_name(kHeld | kDeadlineMiss), nullptr);
+}
+
 }  // namespace craft::runtime

@@ -129,6 +129,15 @@ TEST_F(SignalCli, RefusalsNameTheSettingAndValue) {
   expect_failure(kde + " --sigma 0", 1, {"sigma_mm", "0"});
   expect_failure(kde + " --extent 5,1,0,1", 1, {"xmin_mm", "5"});
   expect_failure("signal", 2, {"craft signal"});
+  NdArray<float> gap = x_;
+  gap.data[7] = std::nanf("");
+  write_npy(dir_.file("gap.npy"), gap);
+  for (const char* command : {"cwt --fs 1000", "bandpass --fs 1000 --low 5 --high 100"}) {
+    expect_failure(std::string("signal ") + command + " --input " + dir_.file("gap.npy") +
+                       " --out " + dir_.file("o.npy"),
+                   1, {"gap.npy", "expected finite values", "nan", "flat index 7"});
+  }
+  EXPECT_FALSE(path_exists(dir_.file("o.npy")));
 }
 
 TEST(TransformCli, WritesPicturesAndTheExactTensors) {

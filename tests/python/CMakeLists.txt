@@ -1,0 +1,21 @@
+# The craft package's tests: pytest (Debian's python3-pytest) on build/python, against the CLI
+# and craft_runtime_replay of this build.
+set(craft_pytest_env
+    "PYTHONPATH=${CMAKE_BINARY_DIR}/python" "PYTHONDONTWRITEBYTECODE=1"
+    "CRAFT_CLI=$<TARGET_FILE:craft_cli>"
+    "CRAFT_REPLAY=$<TARGET_FILE:craft_runtime_replay>" "CRAFT_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
+set(craft_pytest ${CRAFT_TEST_PYTHON} -m pytest -q -p no:cacheprovider --rootdir
+                 ${CMAKE_CURRENT_SOURCE_DIR})
+# The package's surface, the signals against `craft signal`, the episode files against h5py,
+# the stream against `craft transform`.
+add_test(NAME python.signals_episodes
+         COMMAND ${craft_pytest} test_package.py test_signals.py test_episode.py
+                 test_tactile_stream.py
+         WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
+set_tests_properties(python.signals_episodes PROPERTIES LABELS unit TIMEOUT 300
+                     ENVIRONMENT "${craft_pytest_env}")
+# The runtime against craft_runtime_replay, and the examples, on bundles trained here.
+add_test(NAME python.runtime_examples COMMAND ${craft_pytest} test_runtime.py test_examples.py
+         WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
+set_tests_properties(python.runtime_examples PROPERTIES LABELS slow TIMEOUT 900 COST 40
+                     ENVIRONMENT "${craft_pytest_env}")
