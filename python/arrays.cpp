@@ -92,6 +92,7 @@ py::array_t<float, py::array::c_style> float_array(py::handle value, Name name) 
 NdArray<float> float_ndarray(py::handle value, Name name) {
   const py::array array = checked_float(value, name);
   NdArray<float> a(std::vector<int64_t>(array.shape(), array.shape() + array.ndim()));
+  if (a.data.empty()) return a;
   // A view of a's buffer that numpy fills in one pass, converting float64 and any strides.
   py::array_t<float> view(a.shape, a.data.data(), py::capsule(a.data.data(), [](void*) {}));
   py::module_::import("numpy").attr("copyto")(view, array, py::arg("casting") = "unsafe");

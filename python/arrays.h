@@ -53,6 +53,7 @@ NdArray<float> float_ndarray(py::handle value, Name name);
 /// A numpy array that owns `a`'s buffer (moved, not copied).
 template <class T>
 py::array to_numpy(NdArray<T>&& a) {
+  if (a.data.empty()) return py::array_t<T>(a.shape);  // no buffer to hand over
   auto* owned = new std::vector<T>(std::move(a.data));
   py::capsule owner(owned, [](void* p) { delete static_cast<std::vector<T>*>(p); });
   return py::array_t<T>(a.shape, owned->data(), owner);

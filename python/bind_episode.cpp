@@ -4,6 +4,7 @@
 #include <pybind11/stl.h>
 
 #include <string>
+#include <type_traits>
 #include <utility>
 
 #include "arrays.h"
@@ -87,8 +88,9 @@ std::vector<double> times(const py::dict& fields, const char* key) {
   const py::object value = field(fields, key);
   if (value.is_none()) return {};
   const py::array a = py::array::ensure(value);
-  if (!a || a.dtype().kind() != 'f') {
-    throw py::value_error(std::string(key) + ": expected a float array of seconds, found " +
+  const char kind = a ? a.dtype().kind() : '?';
+  if (kind != 'f' && kind != 'i' && kind != 'u') {
+    throw py::value_error(std::string(key) + ": expected an array of seconds, found " +
                           (a ? std::string(py::str(a.dtype())) : "a non-array"));
   }
   require_shape(a, {-1}, key, "[N] seconds");
@@ -108,16 +110,38 @@ std::vector<uint8_t> labels(const py::dict& fields) {
         (a ? std::string(py::str(a.dtype())) : "a non-array"));
   }
   require_shape(a, {-1}, "labels", "[T]");
-  const auto l = py::array_t<int64_t, py::array::forcecast>::ensure(a);
-  std::vector<uint8_t> out(static_cast<size_t>(l.size()));
-  for (py::ssize_t i = 0; i < l.size(); ++i) {
-    if (l.data()[i] < 0 || l.data()[i] > 255) {
-      throw py::value_error("labels: expected values 0..2, found " + std::to_string(l.data()[i]) +
-                            " at " + std::to_string(i));
+  // Unsigned labels as unsigned: a uint64 past int64's range must not wrap to a small number.
+  const auto wide = py::array_t<double, py::array::forcecast>::ensure(a);
+  std::vector<uint8_t> out(static_cast<size_t>(wide.size()));
+  for (py::ssize_t i = 0; i < wide.size(); ++i) {
+    const double v = wide.data()[i];
+    if (v < 0 || v > 255) {
+      throw py::value_error("labels: expected values 0..2, found " +
+                            std::string(py::str(a[py::int_(i)])) + " at " + std::to_string(i));
     }
-    out[static_cast<size_t>(i)] = static_cast<uint8_t>(l.data()[i]);
+    out[static_cast<size_t>(i)] = static_cast<uint8_t>(v);
   }
   return out;
+}
+
+/// attrs[key] as T; ValueError naming the key and the type expected.
+template <class T>
+T attr_as(py::handle value, const std::string& key, const char* expected) {
+  const bool is_bool = PyBool_Check(value.ptr());
+  const bool ok = std::is_same_v<T, bool>          ? is_bool
+                  : std::is_same_v<T, std::string> ? PyUnicode_Check(value.ptr())
+                  : std::is_same_v<T, int>         ? PyIndex_Check(value.ptr()) && !is_bool
+                                                   : PyNumber_Check(value.ptr()) && !is_bool;
+  const auto refuse = [&] {
+    return py::value_error("attrs: " + key + ": expected " + expected + ", found " +
+                           std::string(py::repr(value)));
+  };
+  if (!ok) throw refuse();
+  try {
+    return value.cast<T>();
+  } catch (const py::cast_error&) {
+    throw refuse();
+  }
 }
 
 void read_attrs(const py::dict& attrs, Episode& ep) {
@@ -125,17 +149,17 @@ void read_attrs(const py::dict& attrs, Episode& ep) {
     const std::string key = py::str(item.first);
     const py::handle value = item.second;
     if (key == "sim") {
-      ep.sim = value.cast<bool>();
+      ep.sim = attr_as<bool>(value, key, "True or False");
     } else if (key == "craft_format") {
-      ep.craft_format = value.cast<int>();
+      ep.craft_format = attr_as<int>(value, key, "an integer");
     } else if (key == "control_rate_hz") {
-      ep.control_rate_hz = value.cast<double>();
+      ep.control_rate_hz = attr_as<double>(value, key, "a rate in Hz");
     } else if (key == "tactile_rate_hz") {
-      ep.tactile_rate_hz = value.cast<double>();
+      ep.tactile_rate_hz = attr_as<double>(value, key, "a rate in Hz");
     } else if (key == "torque_condition") {
-      ep.torque_condition = value.cast<std::string>();
+      ep.torque_condition = attr_as<std::string>(value, key, "a string");
     } else if (key == "task") {
-      ep.task = value.cast<std::string>();
+      ep.task = attr_as<std::string>(value, key, "a string");
     } else {
       throw py::value_error("attrs: unknown key '" + key +
                             "'; expected sim, craft_format, control_rate_hz, tactile_rate_hz, "
@@ -170,6 +194,10 @@ Episode episode_from(const py::dict& fields) {
 }
 
 void write(const std::string& path, const py::dict& fields, int image_gzip_level) {
+  if (image_gzip_level < 0 || image_gzip_level > 9) {
+    throw py::value_error("image_gzip_level: expected 0 (none) to 9, found " +
+                          std::to_string(image_gzip_level));
+  }
   const Episode ep = episode_from(fields);
   EpisodeWriteOptions options;
   options.image_gzip_level = image_gzip_level;

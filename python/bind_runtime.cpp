@@ -106,7 +106,11 @@ class Runtime {
               bool torque_reset);
 
   const rt::RuntimeInfo& info() const { return runtime_->info(); }
-  int64_t deadline_misses() const { return runtime_->deadline_misses(); }
+  int64_t deadline_misses() {
+    py::gil_scoped_release release;
+    const std::lock_guard<std::mutex> lock(mutex_);
+    return runtime_->deadline_misses();
+  }
 
  private:
   /// [action_dim] float32 of `value`; ValueError naming `name` for another shape or dtype.
@@ -115,46 +119,63 @@ class Runtime {
     if (!has_shape(a, {info().action_dim})) shape_error(a, name, joints_shape_);
     return a;
   }
-  void set_images(py::handle images, std::vector<py::array_t<uint8_t, py::array::c_style>>& keep);
+  /// The frames of `images` in info.cameras order, into `out`; `keep` holds their arrays.
+  void set_images(py::handle images, std::vector<rt::CameraImage>& out,
+                  std::vector<py::array_t<uint8_t, py::array::c_style>>& keep) const;
+  void check_frame_sequence(py::handle images, size_t count) const;
 
   std::unique_ptr<rt::Runtime> runtime_;
   rt::StepResult result_;
-  std::vector<rt::CameraImage> images_;
   // What a step's checks need, made once: messages are built only for a refusal.
   std::string joints_shape_, tactile_shape_;
   std::vector<py::object> camera_keys_;
   std::vector<std::string> camera_names_;
-  std::mutex mutex_;  ///< one step() or reset() at a time per runtime
+  std::mutex mutex_;  ///< one step() or reset() at a time per runtime, and result_ with it
 };
 
-/// images: a dict by camera name or a sequence in info.cameras order, each uint8 [H, W, 3].
-void Runtime::set_images(py::handle images,
-                         std::vector<py::array_t<uint8_t, py::array::c_style>>& keep) {
+/// images: a mapping by camera name or a sequence in info.cameras order, each uint8 [H, W, 3]. A
+/// mapping may hold cameras the bundle does not use (a robot passes all it has); a camera the
+/// bundle needs that is missing (or None) holds the command, flagged image_missing.
+void Runtime::set_images(py::handle images, std::vector<rt::CameraImage>& out,
+                         std::vector<py::array_t<uint8_t, py::array::c_style>>& keep) const {
   const size_t count = camera_keys_.size();
-  images_.assign(count, rt::CameraImage{});
+  out.assign(count, rt::CameraImage{});
   if (images.is_none()) return;
-  const bool by_name = PyDict_Check(images.ptr());
-  if (!by_name && py::len(images) != count) {
-    throw py::value_error("images: expected " + std::to_string(count) +
-                          " frames (the bundle's cameras, in info.cameras order), found " +
-                          std::to_string(py::len(images)));
-  }
+  const bool by_name = PyMapping_Check(images.ptr()) && !PySequence_Check(images.ptr());
+  if (!by_name) check_frame_sequence(images, count);
   keep.reserve(count);
   for (size_t i = 0; i < count; ++i) {
     py::object frame;
     if (by_name) {
-      PyObject* item = PyDict_GetItemWithError(images.ptr(), camera_keys_[i].ptr());  // borrowed
-      if (item == nullptr && PyErr_Occurred()) throw py::error_already_set();
-      frame = py::reinterpret_borrow<py::object>(item);  // null: missing, the runtime holds
+      if (PyMapping_HasKey(images.ptr(), camera_keys_[i].ptr())) {
+        frame = images[camera_keys_[i]];
+      }
     } else {
       frame = images[py::int_(i)];
     }
-    if (!frame || frame.is_none()) continue;
+    if (!frame || frame.is_none()) continue;  // missing: the runtime holds (image_missing)
     keep.push_back(uint8_array(frame, camera_names_[i]));
     if (!has_shape(keep.back(), {-1, -1, 3})) {
       shape_error(keep.back(), camera_names_[i], "[H, W, 3] RGB");
     }
-    images_[i] = {keep.back().data(), keep.back().shape(0), keep.back().shape(1)};
+    out[i] = {keep.back().data(), keep.back().shape(0), keep.back().shape(1)};
+  }
+}
+
+/// A list or tuple of `count` frames; ValueError for a str, bytes, another type or length.
+void Runtime::check_frame_sequence(py::handle images, size_t count) const {
+  const bool sequence = PySequence_Check(images.ptr()) && !PyUnicode_Check(images.ptr()) &&
+                        !PyBytes_Check(images.ptr());
+  if (!sequence) {
+    throw py::value_error(
+        "images: expected a dict by camera name or a sequence of frames in "
+        "info.cameras order, found " +
+        std::string(py::str(py::type::of(images).attr("__name__"))));
+  }
+  if (py::len(images) != count) {
+    throw py::value_error("images: expected " + std::to_string(count) +
+                          " frames (the bundle's cameras, in info.cameras order), found " +
+                          std::to_string(py::len(images)));
   }
 }
 
@@ -179,18 +200,20 @@ Result Runtime::step(double time_s, const py::object& qpos, const py::object& qv
     obs.tactile_samples = samples.shape(0);
   }
   std::vector<py::array_t<uint8_t, py::array::c_style>> frames;
-  set_images(images, frames);
-  obs.images = images_.data();
-  obs.num_images = static_cast<int64_t>(images_.size());
+  std::vector<rt::CameraImage> camera_images;
+  set_images(images, camera_images, frames);
+  obs.images = camera_images.data();
+  obs.num_images = static_cast<int64_t>(camera_images.size());
   obs.torque_reset = torque_reset;
   rt::Status status;
+  Result r;
   {
     py::gil_scoped_release release;
     const std::lock_guard<std::mutex> lock(mutex_);
     status = runtime_->step(obs, &result_);
+    if (status.ok()) r.values = result_;
   }
   if (!status.ok()) raise_status(status);
-  Result r{result_};
   return r;
 }
 

@@ -16,13 +16,15 @@ namespace craft::python {
 
 namespace {
 
-/// Runs `f`, turning the library's refusals (craft::Error) into ValueError with its message.
+/// Runs `f`, turning the library's refusals (craft::Error) into ValueError with its message,
+/// which starts with `what` (the function's name).
 template <class F>
-py::array refusing(F&& f) {
+py::array refusing(const std::string& what, F&& f) {
   try {
     return std::forward<F>(f)();
   } catch (const Error& e) {
-    throw py::value_error(e.what());
+    const std::string message = e.what();
+    throw py::value_error(message.rfind(what, 0) == 0 ? message : what + ": " + message);
   }
 }
 
@@ -39,7 +41,7 @@ NdArray<float> signal_rows(py::handle x, const char* what) {
 
 py::array cwt(const py::object& x, double fs_hz, double fmin_hz, double fmax_hz, int num_scales,
               double omega0) {
-  return refusing([&] {
+  return refusing("craft.signals.cwt", [&] {
     const signals::CwtSpec spec{fs_hz, fmin_hz, fmax_hz, num_scales, omega0};
     spec.validate("craft.signals.cwt");
     const NdArray<float> signal = signal_rows(x, "craft.signals.cwt");
@@ -54,7 +56,7 @@ py::array cwt(const py::object& x, double fs_hz, double fmin_hz, double fmax_hz,
 
 py::array cwt_frequencies(double fs_hz, double fmin_hz, double fmax_hz, int num_scales,
                           double omega0) {
-  return refusing([&] {
+  return refusing("craft.signals.cwt_frequencies", [&] {
     const signals::CwtSpec spec{fs_hz, fmin_hz, fmax_hz, num_scales, omega0};
     spec.validate("craft.signals.cwt_frequencies");
     return to_numpy(signals::cwt_frequencies_hz(spec));
@@ -63,7 +65,7 @@ py::array cwt_frequencies(double fs_hz, double fmin_hz, double fmax_hz, int num_
 
 py::array bandpass(const py::object& x, double fs_hz, double low_hz, double high_hz, int order,
                    const std::string& mode) {
-  return refusing([&] {
+  return refusing("craft.signals.bandpass", [&] {
     const signals::FilterMode filter =
         signals::parse_filter_mode(mode, "craft.signals.bandpass: mode");
     const signals::Sos sos =
@@ -80,7 +82,7 @@ py::array bandpass(const py::object& x, double fs_hz, double low_hz, double high
 
 py::array kde(const py::object& positions_mm, const py::object& values,
               std::pair<int64_t, int64_t> grid, std::array<double, 4> extent, double sigma_mm) {
-  return refusing([&] {
+  return refusing("craft.signals.kde", [&] {
     const signals::KdeGrid spec{grid.first, grid.second, extent[0], extent[1],
                                 extent[2],  extent[3],   sigma_mm};
     spec.validate("craft.signals.kde");
@@ -97,7 +99,12 @@ py::array kde(const py::object& positions_mm, const py::object& values,
     }
     require_finite(p.data.data(), p.size(), "craft.signals.kde: positions_mm");
     require_finite(v.data.data(), v.size(), "craft.signals.kde: values");
-    return to_numpy(signals::kde_images(p, v, spec));
+    NdArray<float> out;
+    {
+      py::gil_scoped_release release;
+      out = signals::kde_images(p, v, spec);
+    }
+    return to_numpy(std::move(out));
   });
 }
 

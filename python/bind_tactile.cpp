@@ -2,7 +2,9 @@
 
 #include <pybind11/stl.h>
 
+#include <cmath>
 #include <memory>
+#include <mutex>
 #include <utility>
 
 #include "arrays.h"
@@ -29,8 +31,9 @@ class Stream {
     try {
       parsed = parse_fields<signals::TactileTransformConfig>(
           JsonFields(json_of(config, "config"), "tactile", source));
-      const double rate = tactile_rate_hz > 0 ? tactile_rate_hz : parsed.tactile_rate_hz;
-      if (!(rate > 0)) {
+      // 0: not given, the config's.
+      const double rate = tactile_rate_hz != 0.0 ? tactile_rate_hz : parsed.tactile_rate_hz;
+      if (!(rate > 0) || !std::isfinite(rate)) {
         throw py::value_error(
             "craft.TactileStream: tactile_rate_hz: expected the sensor's rate in Hz (> 0, as "
             "tactile_rate_hz= or in the config), found " +
@@ -39,6 +42,7 @@ class Stream {
       NdArray<float> layout;
       if (!layout_mm.is_none()) {
         layout = float_ndarray(layout_mm, "layout_mm");
+        require_finite(layout.data.data(), layout.size(), "craft.TactileStream: layout_mm");
         if (layout.shape != std::vector<int64_t>{kMagnetometersPerSensor, 2}) {
           throw py::value_error("craft.TactileStream: layout_mm: expected [" +
                                 std::to_string(kMagnetometersPerSensor) + ", 2] (x, y) mm, found " +
@@ -58,17 +62,20 @@ class Stream {
                       std::to_string(kMagnetometersPerSensor) + "] field magnitude (uT)");
     require_finite(s.data(), s.size(), "samples");
     py::gil_scoped_release release;
+    const std::lock_guard<std::mutex> lock(mutex_);
     stream_->push(s.data(), s.shape(0));
   }
 
   TactileOutputs outputs() {
+    signals::TactileStepOutput copy;  // the stream reuses out_; the arrays get their own
     {
       py::gil_scoped_release release;
+      const std::lock_guard<std::mutex> lock(mutex_);
       stream_->outputs(out_);
+      copy = out_;
     }
-    return {copy_to_numpy(out_.scalograms.data.data(), out_.scalograms.shape),
-            copy_to_numpy(out_.bandpassed.data.data(), out_.bandpassed.shape),
-            copy_to_numpy(out_.sa_images.data.data(), out_.sa_images.shape)};
+    return {to_numpy(std::move(copy.scalograms)), to_numpy(std::move(copy.bandpassed)),
+            to_numpy(std::move(copy.sa_images))};
   }
 
   TactileOutputs step(const py::object& samples) {
@@ -76,9 +83,21 @@ class Stream {
     return outputs();
   }
 
-  void reset() { stream_->reset(); }
-  int64_t samples_seen() const { return stream_->samples_seen(); }
-  int64_t frames_completed() const { return stream_->frames_completed(); }
+  void reset() {
+    py::gil_scoped_release release;
+    const std::lock_guard<std::mutex> lock(mutex_);
+    stream_->reset();
+  }
+  int64_t samples_seen() const {
+    py::gil_scoped_release release;
+    const std::lock_guard<std::mutex> lock(mutex_);
+    return stream_->samples_seen();
+  }
+  int64_t frames_completed() const {
+    py::gil_scoped_release release;
+    const std::lock_guard<std::mutex> lock(mutex_);
+    return stream_->frames_completed();
+  }
   py::object config() const {
     return py::module_::import("json").attr("loads")(to_json(stream_->config()).dump());
   }
@@ -86,6 +105,8 @@ class Stream {
  private:
   std::unique_ptr<signals::TactileStream> stream_;
   signals::TactileStepOutput out_;
+  /// One call at a time, out_ with it. Held only with the GIL released, never while waiting for it.
+  mutable std::mutex mutex_;
 };
 
 }  // namespace
@@ -96,7 +117,20 @@ Json json_of(py::handle value, const std::string& name) {
     throw py::value_error(name + ": expected a dict of settings, found " +
                           std::string(py::str(py::type::of(value).attr("__name__"))));
   }
-  const std::string text = py::str(py::module_::import("json").attr("dumps")(value));
+  // numpy scalars and arrays as the numbers they hold; NaN or Inf is no JSON value.
+  const py::cpp_function plain([](py::handle o) -> py::object {
+    if (py::hasattr(o, "tolist")) return o.attr("tolist")();
+    throw py::type_error("not a JSON value: " +
+                         std::string(py::str(py::type::of(o).attr("__name__"))));
+  });
+  std::string text;
+  try {
+    text = py::str(py::module_::import("json").attr("dumps")(value, py::arg("allow_nan") = false,
+                                                             py::arg("default") = plain));
+  } catch (const py::error_already_set& e) {
+    throw py::value_error(name + ": expected settings of JSON values (numbers, strings, lists), " +
+                          "found " + e.what());
+  }
   return Json::parse(text);
 }
 

@@ -12,7 +12,7 @@ namespace py = pybind11;
 
 /// The package's exception types, made once by module.cpp.
 struct Exceptions {
-  py::object error;          ///< craft.Error (RuntimeError): a failed operation
+  py::object error;          ///< craft.Error (Exception): a failed operation
   py::object episode_error;  ///< craft.EpisodeError (craft.Error): an invalid episode file
   py::object bundle_error;   ///< craft.BundleError (craft.Error): a bundle the runtime refuses
 };

@@ -1,4 +1,5 @@
-// craft chart: the Fig. 3 bar chart of task success from `craft rollout --bundle` summaries.
+// craft chart: the Fig. 3 bar chart of task success from `craft rollout --bundle` summaries, or
+// (--perception) of how the estimator agreed with the plant's truth in them.
 
 #include <cstdio>
 
@@ -12,6 +13,7 @@ void register_chart(CLI::App& root, CommandTable& table) {
     std::vector<std::string> summaries;
     std::string title = "Task success in the simulator";
     std::string out;
+    bool perception = false;
   };
   auto args = std::make_shared<Args>();
   CLI::App* app = root.add_subcommand(
@@ -21,13 +23,20 @@ void register_chart(CLI::App& root, CommandTable& table) {
                   "are grouped by LABEL, coloured by torque)")
       ->required();
   app->add_option("--title", args->title, "chart title");
+  app->add_flag("--perception", args->perception,
+                "chart the estimator against the plant's truth (summary.json's \"perception\": "
+                "z accuracy, raw argmax accuracy, failure recall, false failure time) instead");
   app->add_option("--out", args->out, "PNG to write")->required();
   table.add(app, [args]() {
-    const auto bars = rollout::success_bars_from_summaries(args->summaries);
-    rollout::render_success_chart(bars, args->title, args->out);
+    const auto bars = args->perception ? rollout::perception_bars_from_summaries(args->summaries)
+                                       : rollout::success_bars_from_summaries(args->summaries);
+    const std::string title = args->perception && args->title == Args().title
+                                  ? "The estimator against the plant's truth, in closed loop"
+                                  : args->title;
+    rollout::render_bar_chart(bars, title, args->perception ? "share" : "task success", args->out);
     for (const auto& b : bars) {
       std::printf("%-16s %-34s %5.1f%% of %lld\n", b.group.c_str(), b.series.c_str(),
-                  100.0 * b.success_rate, static_cast<long long>(b.rollouts));
+                  100.0 * b.fraction, static_cast<long long>(b.rollouts));
     }
     std::printf("%s\n", args->out.c_str());
     return 0;

@@ -61,6 +61,12 @@ int run_through_runtime(RolloutArgs& args, bool quiet) {
       static_cast<long long>(summary.recoveries), static_cast<long long>(summary.false_alarms),
       summary.step_latency.p50_ms, summary.step_latency.p99_ms,
       static_cast<long long>(summary.deadline_misses), options.out_dir.c_str());
+  const rollout::PerceptionScores& p = summary.perception;
+  std::printf(
+      "perception against the plant's truth: z %.1f %% (raw argmax %.1f %%) of %.1f s; "
+      "confirmed failure while not failing %.2f s (%.2f %%), failure not confirmed %.2f s\n",
+      100.0 * p.confirmed_accuracy(), 100.0 * p.raw_accuracy(), p.scored_s, p.false_failure_s,
+      p.scored_s > 0 ? 100.0 * p.false_failure_s / p.scored_s : 0.0, p.missed_failure_s);
   if (options.fault.kind != rollout::FaultKind::kNone) print_faults(summary);
   return 0;
 }

@@ -91,9 +91,10 @@ def write_episode(path: Union[str, os.PathLike], episode: Optional[Episode] = No
                   image_gzip_level: int = 1, **fields) -> None:
     """Validates and writes an episode file atomically (a temporary file, then a rename).
 
-    Pass an Episode, or its fields as keywords (qpos=..., action=..., attrs={...}); attrs not
-    given take Episode's defaults. Raises craft.EpisodeError with every problem, and writes
-    nothing, when the episode is invalid; ValueError for an array of the wrong dtype.
+    Pass an Episode, or its fields as keywords (qpos=..., action=..., attrs={...}). The attrs
+    given replace Episode's defaults key by key; an episode with tactile data needs its
+    tactile_rate_hz. Raises craft.EpisodeError with every problem, and writes nothing, when the
+    episode is invalid; ValueError for an array of the wrong dtype or an attr of the wrong type.
     """
     if episode is None:
         episode = Episode(**fields)

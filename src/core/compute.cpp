@@ -87,9 +87,9 @@ int resolve_thread_count(int requested) {
   if (const char* env = std::getenv("CRAFT_NUM_THREADS")) {
     char* end = nullptr;
     const long n = std::strtol(env, &end, 10);
-    if (end == env || *end != '\0' || n <= 0 || n > 4096) {
-      throw UsageError(std::string("CRAFT_NUM_THREADS: expected a positive integer, found '") +
-                       env + "'");
+    if (end == env || *end != '\0' || n <= 0 || n > kMaxThreads) {
+      throw UsageError("CRAFT_NUM_THREADS: expected an integer in [1, " +
+                       std::to_string(kMaxThreads) + "], found '" + env + "'");
     }
     return static_cast<int>(n);
   }

@@ -18,6 +18,9 @@ BlasInfo detect_blas();
 /// The warning printed at startup when reference BLAS is loaded, or "" when all is well.
 std::string blas_warning(const BlasInfo& info);
 
+/// The most intra-op threads any setting may ask for (a typo of 10**6 would start a million).
+inline constexpr int kMaxThreads = 4096;
+
 /// Resolves the thread setting: explicit > 0 wins, then CRAFT_NUM_THREADS, then every core.
 int resolve_thread_count(int requested);
 

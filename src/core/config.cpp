@@ -5,6 +5,7 @@
 #include <sstream>
 #include <thread>
 
+#include "core/compute.h"
 #include "core/text.h"
 
 namespace craft {
@@ -221,8 +222,11 @@ Json load_config(const std::string& path, const std::vector<std::string>& overri
 }
 
 void ComputeConfig::validate(const std::string& source) const {
-  if (threads < 0)
-    config_value_error(source, "compute.threads", ">= 0 (0 = every core)", std::to_string(threads));
+  if (threads < 0 || threads > kMaxThreads) {
+    config_value_error(source, "compute.threads",
+                       "in [0, " + std::to_string(kMaxThreads) + "] (0 = every core)",
+                       std::to_string(threads));
+  }
   if (device != "cpu" && device != "cuda" && device != "auto") {
     config_value_error(source, "compute.device", "one of cpu, cuda, auto", "'" + device + "'");
   }

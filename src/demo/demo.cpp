@@ -156,12 +156,15 @@ void rollout_stage(const DemoOptions& options, int workers, DemoSummary& summary
       closed.recovery = recovery;
       closed.progress = options.progress;
       const rollout::ClosedLoopSummary result = rollout::run_closed_loop_rollouts(config, closed);
+      const rollout::PerceptionScores& p = result.perception;
       char row[256];
-      std::snprintf(row, sizeof row, "  %-14s %-10s %8s of %-4lld %10lld %12lld %9.2f ms",
+      std::snprintf(row, sizeof row, "  %-14s %-10s %8s of %-4lld %10lld %12lld %9.2f ms %10s %12s",
                     torque_name.c_str(), recovery ? "on" : "off",
                     percent(result.success_rate).c_str(), static_cast<long long>(options.rollouts),
                     static_cast<long long>(result.recoveries),
-                    static_cast<long long>(result.false_alarms), result.step_latency.p99_ms);
+                    static_cast<long long>(result.false_alarms), result.step_latency.p99_ms,
+                    percent(p.confirmed_accuracy()).c_str(),
+                    percent(p.scored_s > 0 ? p.false_failure_s / p.scored_s : 0.0).c_str());
       rows.push_back(row);
       if (!result.rollouts.empty() && !result.rollouts.front().timeline.empty()) {
         summary.pictures.push_back(result.rollouts.front().timeline);
@@ -170,9 +173,12 @@ void rollout_stage(const DemoOptions& options, int workers, DemoSummary& summary
     }
   }
   std::printf("\nTask success, scripted policy through the runtime:\n");
-  std::printf("  %-14s %-10s %16s %10s %12s %12s\n", "torque", "recovery", "task success",
-              "recoveries", "false alarms", "step p99");
+  std::printf("  %-14s %-10s %16s %10s %12s %12s %10s %12s\n", "torque", "recovery", "task success",
+              "recoveries", "false alarms", "step p99", "z correct", "false failure");
   for (const auto& row : rows) std::printf("%s\n", row.c_str());
+  std::printf(
+      "  (z correct: the confirmed z against the plant's truth over every step; false failure:\n"
+      "   the share of time z was confirmed failure while the truth was not)\n");
 }
 
 }  // namespace

@@ -278,6 +278,7 @@ void finish_trace(const sim::UnscrewSim& plant, double end_s, RolloutTrace& trac
     trace.deadline_misses += (s.flags & runtime::kDeadlineMiss) ? 1 : 0;
     trace.sensor_fault_steps += (s.flags & runtime::kSensorFaults) ? 1 : 0;
   }
+  trace.perception = score_perception(trace.steps, 1.0 / plant.config().control_rate_hz);
   const auto recorded = static_cast<int64_t>(trace.episode.t.size());
   trace.episode.qpos.shape = {recorded, sim::kActionDim};
   trace.episode.action.shape = {recorded, sim::kActionDim};
@@ -547,6 +548,7 @@ Json to_json(const ClosedLoopSummary& s) {
                {"realtime", s.realtime},
                {"deadline_misses", s.deadline_misses},
                {"sensor_fault_steps", s.sensor_fault_steps},
+               {"perception", to_json(s.perception)},
                {"operator_reset_delay_s", s.reset_delay_s},
                {"max_duration_s", s.max_duration_s},
                {"versions", {{"craft", CRAFT_VERSION}}},
@@ -604,6 +606,7 @@ ClosedLoopSummary run_closed_loop_rollouts(const sim::SimConfig& base_config,
     summary.false_alarms += r.false_alarms;
     summary.deadline_misses += r.deadline_misses;
     summary.sensor_fault_steps += r.sensor_fault_steps;
+    summary.perception.add(r.perception);
     all.append(times[i]);
   }
   summary.policy =

@@ -64,6 +64,7 @@ struct ClosedLoopSummary {
   int64_t false_alarms = 0;
   int64_t deadline_misses = 0;
   int64_t sensor_fault_steps = 0;   ///< steps the runtime flagged a sensor fault at
+  PerceptionScores perception;      ///< pooled over the rollouts
   LatencyStats step_latency;        ///< the whole runtime step()
   LatencyStats perception_latency;  ///< tactile transform, estimator and filter
   LatencyStats policy_latency;      ///< the learned policy's queries alone

@@ -59,6 +59,7 @@ Json to_json(const RolloutRecord& t) {
               {"sensor_fault_steps", t.sensor_fault_steps},
               {"breakaway_nm", t.randomization.breakaway_nm},
               {"clutch_nm", t.randomization.clutch_nm}};
+  record["perception"] = to_json(t.perception);
   if (t.fault) record["fault"] = to_json(*t.fault);
   if (!t.timeline.empty()) record["timeline"] = t.timeline;
   if (!t.video.empty()) record["video"] = t.video;

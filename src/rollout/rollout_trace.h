@@ -14,6 +14,7 @@
 #include "core/ndarray.h"
 #include "domain/episode.h"
 #include "rollout/fault_injection.h"
+#include "rollout/perception_scores.h"
 #include "sim/unscrew_sim.h"
 
 namespace craft::rollout {
@@ -115,6 +116,7 @@ struct RolloutRecord {
   int64_t sensor_fault_steps = 0;  ///< steps the runtime flagged a sensor fault at
   double duration_s = 0.0;
   std::optional<FaultRecord> fault;  ///< with --fault, once the rollout reached its onset
+  PerceptionScores perception;       ///< the estimator against the plant's truth, every step
   std::string timeline;              ///< the timeline PNG, "" when none was drawn
   std::string video;                 ///< the MP4, "" when none was written
 };

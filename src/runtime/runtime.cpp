@@ -405,9 +405,15 @@ Runtime::~Runtime() = default;
 Status Runtime::load(const std::string& bundle_dir, const RuntimeOptions& options,
                      std::unique_ptr<Runtime>* out) {
   if (!out) return {StatusCode::kInvalidArgument, "Runtime::load: out is null"};
-  if (options.threads < 1) {
+  if (options.threads < 1 || options.threads > kMaxThreads) {
+    return {StatusCode::kInvalidArgument, "RuntimeOptions::threads: expected an integer in [1, " +
+                                              std::to_string(kMaxThreads) + "], found " +
+                                              std::to_string(options.threads)};
+  }
+  if (!(options.deadline_ms > 0.0) || !std::isfinite(options.deadline_ms)) {
     return {StatusCode::kInvalidArgument,
-            "RuntimeOptions::threads: expected >= 1, found " + std::to_string(options.threads)};
+            "RuntimeOptions::deadline_ms: expected a period > 0 ms, found " +
+                std::to_string(options.deadline_ms)};
   }
   try {
     configure_threads(options.threads);

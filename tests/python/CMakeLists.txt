@@ -4,7 +4,7 @@ set(craft_pytest_env
     "PYTHONPATH=${CMAKE_BINARY_DIR}/python" "PYTHONDONTWRITEBYTECODE=1"
     "CRAFT_CLI=$<TARGET_FILE:craft_cli>"
     "CRAFT_REPLAY=$<TARGET_FILE:craft_runtime_replay>" "CRAFT_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
-set(craft_pytest ${CRAFT_TEST_PYTHON} -m pytest -q -p no:cacheprovider --rootdir
+set(craft_pytest ${CRAFT_TEST_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/run.py --rootdir
                  ${CMAKE_CURRENT_SOURCE_DIR})
 # The package's surface, the signals against `craft signal`, the episode files against h5py,
 # the stream against `craft transform`.

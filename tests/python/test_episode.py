@@ -96,6 +96,11 @@ def test_a_missing_file_raises_episode_error(tmp_path):
     (dict(images={"global": np.zeros((20, 8, 10, 3), dtype=np.float32)}),
      r"images\['global'\]: expected a uint8 array, found float32"),
     (dict(attrs={"rate": 5}), "attrs: unknown key 'rate'"),
+    (dict(attrs={"sim": "yes"}), "attrs: sim: expected True or False, found 'yes'"),
+    (dict(attrs={"craft_format": 2.5}), "attrs: craft_format: expected an integer, found 2.5"),
+    (dict(attrs={"task": None}), "attrs: task: expected a string, found None"),
+    (dict(labels=np.full(20, 2**63 + 5, dtype=np.uint64)),
+     "labels: expected values 0..2, found 9223372036854775813 at 0"),
 ])
 def test_wrong_types_raise_value_error(tmp_path, fields, message):
     e = synthetic_episode(steps=20, images=False)
@@ -103,3 +108,16 @@ def test_wrong_types_raise_value_error(tmp_path, fields, message):
         setattr(e, key, value)
     with pytest.raises(ValueError, match=message):
         craft.write_episode(tmp_path / "e.hdf5", e)
+
+
+def test_integer_times_and_numpy_attrs_are_taken_as_numbers(tmp_path):
+    e = synthetic_episode(steps=20, images=False)
+    e.t = list(range(20))  # whole seconds, as a plain list: read, then checked as times
+    assert {p.object for p in craft.validate_episode(e)} == {"/observations/t"}
+    e.t = [x / 50 for x in range(20)]
+    e.attrs = dict(e.attrs, craft_format=np.int64(1), control_rate_hz=np.float64(50.0))
+    craft.write_episode(tmp_path / "e.hdf5", e)
+    np.testing.assert_array_equal(craft.read_episode(tmp_path / "e.hdf5").t, np.arange(20) / 50)
+    craft.write_episode(tmp_path / "f.hdf5", e, image_gzip_level=0)
+    with pytest.raises(ValueError, match="image_gzip_level: expected 0 .* to 9, found 99"):
+        craft.write_episode(tmp_path / "g.hdf5", e, image_gzip_level=99)

@@ -103,11 +103,11 @@ def test_step_releases_the_gil(bundles, dataset):
     def stepper():
         ends = episode.tactile_step_ends()
         for t in range(30):
-            start = time.perf_counter()
             r = rt.step(episode.t[t], episode.qpos[t], qvel=episode.qvel[t],
                         tactile=episode.tactile[(ends[t - 1] if t else 0):ends[t]],
                         images={"global": episode.images["global"][t]})
-            steps.append((start, start + r.latency_ms / 1e3))
+            end = time.perf_counter()  # the C++ step ended just before: its span is known
+            steps.append((end - r.latency_ms / 1e3, end))
         done.set()
 
     thread = threading.Thread(target=stepper)
@@ -151,6 +151,38 @@ def test_bad_arguments_raise_value_error(runtime, kwargs, message):
         runtime.step(0.0, **args)
 
 
+def test_one_runtime_from_two_threads_takes_one_call_at_a_time(bundles, dataset):
+    episode = craft.read_episode(dataset / "episode_1.hdf5")
+    rt = craft.Runtime(bundles["act"])
+    rt.reset()
+    ends, errors, results = episode.tactile_step_ends(), [], []
+
+    def work(offset):
+        try:
+            for t in range(offset, episode.num_steps, 2):
+                results.append(rt.step(episode.t[t], episode.qpos[t], qvel=episode.qvel[t],
+                                       tactile=episode.tactile[(ends[t - 1] if t else 0):ends[t]],
+                                       images=[episode.images["global"][t]]))
+        except Exception as e:  # reported below, not lost in the thread
+            errors.append(e)
+
+    threads = [threading.Thread(target=work, args=(k,)) for k in (0, 1)]
+    for thread in threads:
+        thread.start()
+    for thread in threads:
+        thread.join()
+    assert not errors, errors
+    assert len(results) == episode.num_steps
+    assert all(r.action.shape == (16,) and np.isfinite(r.action).all() for r in results)
+
+
+def test_bad_options_raise_value_error(bundles):
+    with pytest.raises(ValueError, match=r"threads: expected an integer in \[1, 4096\]"):
+        craft.Runtime(bundles["external"], threads=10**6)
+    with pytest.raises(ValueError, match="deadline_ms"):
+        craft.Runtime(bundles["external"], deadline_ms=-1.0)
+
+
 def test_bad_images_raise_value_error(bundles):
     rt = craft.Runtime(bundles["act"])
     rt.reset()
@@ -161,7 +193,16 @@ def test_bad_images_raise_value_error(bundles):
         rt.step(0.0, q, images=[np.zeros((8, 10), dtype=np.uint8)])
     with pytest.raises(ValueError, match="images: expected 1 frames"):
         rt.step(0.0, q, images=[])
+    for wrong in ("global", 5):
+        with pytest.raises(ValueError, match="images: expected a dict by camera name"):
+            rt.step(0.0, q, images=wrong)
     assert "image_missing" in rt.step(0.0, q, images={}).flags
+    frame = np.zeros((8, 10, 3), dtype=np.uint8)
+    # A misspelt camera is a missing one: flagged, the command held, never silently used.
+    typo = rt.step(0.02, q, images={"globl": frame})
+    assert {"image_missing", "held"} <= set(typo.flags), typo.flags
+    assert "image_missing" not in rt.step(0.04, q, images=(frame,)).flags
+    assert "image_missing" not in rt.step(0.06, q, images={"global": frame, "wrist": frame}).flags
 
 
 def test_non_finite_input_holds_the_command(runtime):

@@ -134,3 +134,14 @@ def test_kde_refuses_mismatched_shapes():
         craft.signals.kde(np.zeros((5, 2)), np.zeros(4))
     with pytest.raises(ValueError, match="sigma_mm"):
         craft.signals.kde(np.zeros((5, 2)), np.zeros(5), sigma_mm=0.0)
+
+
+def test_empty_and_too_short_inputs_are_handled():
+    assert craft.signals.bandpass(np.zeros((2, 0)), 1000.0, 20.0, 200.0).shape == (2, 0)
+    with pytest.raises(ValueError, match=r"^craft.signals.kde: .*M >= 1"):
+        craft.signals.kde(np.zeros((0, 2)), np.zeros(0), grid=(4, 6))
+    for x in (np.zeros(0), np.zeros((0, 16)), np.zeros(64)):
+        with pytest.raises(ValueError, match="^craft.signals.cwt: .*window"):
+            craft.signals.cwt(x, 1000.0, 1.0, 150.0, 8)
+    with pytest.raises(ValueError, match="^craft.signals.bandpass: "):
+        craft.signals.bandpass(np.zeros(8), 1000.0, 20.0, 200.0, mode="zerophase")

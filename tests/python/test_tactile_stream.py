@@ -1,5 +1,6 @@
 """craft.TactileStream against `craft transform` (the offline C++ path) on the same episode."""
 import json
+import threading
 
 import numpy as np
 import pytest
@@ -58,3 +59,27 @@ def test_bad_settings_and_samples_raise_value_error():
         stream.push(np.full((1, 2, 5), np.nan, dtype=np.float32))
     with pytest.raises(ValueError, match="found int64"):
         stream.push(np.zeros((1, 2, 5), dtype=np.int64))
+    with pytest.raises(ValueError, match="config: expected settings of JSON values"):
+        craft.TactileStream({"omega0": float("nan")}, tactile_rate_hz=1000.0)
+    with pytest.raises(ValueError, match="tactile_rate_hz: .*found -5"):
+        craft.TactileStream(None, tactile_rate_hz=-5.0)
+    with pytest.raises(ValueError, match="layout_mm: expected finite values"):
+        craft.TactileStream(None, tactile_rate_hz=1000.0, layout_mm=np.full((5, 2), np.nan))
+    # numpy numbers are numbers.
+    assert craft.TactileStream({"num_scales": np.int64(16)}, 1000.0).config["num_scales"] == 16
+
+
+def test_one_stream_from_two_threads_takes_one_call_at_a_time():
+    stream = craft.TactileStream(None, tactile_rate_hz=1000.0)
+    samples = np.full((20, 2, 5), 40.0, dtype=np.float32)
+
+    def feed():
+        for _ in range(200):
+            stream.step(samples)
+
+    threads = [threading.Thread(target=feed) for _ in range(2)]
+    for thread in threads:
+        thread.start()
+    for thread in threads:
+        thread.join()
+    assert stream.samples_seen == 2 * 200 * 20

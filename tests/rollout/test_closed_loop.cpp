@@ -140,6 +140,33 @@ void expect_faults_caught(const std::string& bundle, const test::TempDir& dir) {
   EXPECT_EQ(transient["faults"]["false_recoveries"].get<int64_t>(), 0);
 }
 
+/// summary.json's "perception": every step of every rollout scored once, pooled as the sum of the
+/// rollouts' own scores; under insufficient torque the failure is a truth onset z confirms.
+void expect_perception_scored(const Json& summary, bool failing) {
+  const Json& pooled = summary["perception"];
+  int64_t pooled_steps = 0;
+  for (const auto& row : pooled["confirmed"]["counts"]) {
+    for (const auto& n : row) pooled_steps += n.get<int64_t>();
+  }
+  int64_t rollout_steps = 0;
+  for (const auto& r : summary["rollouts"]) {
+    for (const auto& row : r["perception"]["raw"]["counts"]) {
+      for (const auto& n : row) rollout_steps += n.get<int64_t>();
+    }
+  }
+  EXPECT_EQ(pooled_steps, rollout_steps);
+  EXPECT_NEAR(pooled["scored_s"].get<double>(), 0.02 * static_cast<double>(pooled_steps), 1e-9);
+  EXPECT_GT(pooled["confirmed"]["accuracy"].get<double>(), 0.5) << pooled.dump(1);
+  const Json& failure = pooled["onset_to_confirmation"]["failure"];
+  if (failing) {
+    EXPECT_GE(failure["onsets"].get<int64_t>(), 1) << pooled.dump(1);
+    EXPECT_GT(failure["p50_s"].get<double>(), 0.0) << pooled.dump(1);
+  } else {
+    EXPECT_EQ(failure["onsets"].get<int64_t>(), 0) << pooled.dump(1);
+    EXPECT_TRUE(pooled["missed_failure_s"].get<double>() == 0.0) << pooled.dump(1);
+  }
+}
+
 TEST(ClosedLoop, ScriptedPolicyRecoversThroughTheRuntime) {
   test::TempDir dir;
   const auto generated = test::run_craft("-q generate --out " + dir.file("data") +
@@ -160,6 +187,7 @@ TEST(ClosedLoop, ScriptedPolicyRecoversThroughTheRuntime) {
   EXPECT_EQ(with["success_rate"].get<double>(), 1.0) << with.dump(1);
   ASSERT_EQ(with["rollouts"].size(), 2u);
   for (const auto& r : with["rollouts"]) expect_recovered(r);
+  expect_perception_scored(with, true);
   for (const char* key : {"p50", "p99", "max"}) {
     EXPECT_GT(with["latency_ms"][key].get<double>(), 0.0) << key;
   }
@@ -201,6 +229,7 @@ TEST(ClosedLoop, ScriptedPolicyRecoversThroughTheRuntime) {
       rollout(dir.file("bundle"), "sufficient", dir.file("sufficient"), "--video");
   EXPECT_EQ(sufficient["success_rate"].get<double>(), 1.0) << sufficient.dump(1);
   EXPECT_EQ(sufficient["false_alarms"].get<int64_t>(), 0);
+  expect_perception_scored(sufficient, false);
   // A live skin never trips the sensor-health checks.
   for (const Json* s : {&with, &without, &sufficient}) {
     EXPECT_EQ((*s)["sensor_fault_steps"].get<int64_t>(), 0) << s->dump(1);
