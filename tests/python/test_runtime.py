@@ -58,8 +58,10 @@ def test_steps_equal_craft_runtime_replay(bundles, dataset, tmp_path, kind):
     probabilities = np.stack([r.z_probabilities for r in results])
     expected = np.stack([trace[n] for n in ("p_no_contact", "p_success", "p_failure")], axis=1)
     np.testing.assert_array_equal(probabilities, expected.astype(np.float32))
-    flags = [sum(1 << b for b in range(12) if _flag(b) in r.flags) for r in results]
-    assert flags == list(trace["flags"])
+    # Every flag but deadline_miss, which says how busy the machine was in that run.
+    timing = 1 << 4
+    flags = [sum(1 << b for b in range(12) if _flag(b) in r.flags) & ~timing for r in results]
+    assert flags == [int(f) & ~timing for f in trace["flags"]]
     if kind == "external":
         assert {"policy", "recovery"} <= set(trace["mode"]), "the fixture should recover"
 
