@@ -494,9 +494,6 @@ struct StepTimes {
 
 Json faults_json(const ClosedLoopSummary& s) {
   const FaultSummary f = summarize_faults(s.rollouts);
-  const auto optional_json = [](const std::optional<double>& v) {
-    return v ? Json(*v) : Json(nullptr);
-  };
   const int64_t failures = f.injected - f.successes;
   return {{"kind", enum_name(s.fault.kind)},
           {"at_s", s.fault.at_s},
@@ -505,7 +502,7 @@ Json faults_json(const ClosedLoopSummary& s) {
           {"injected", f.injected},
           {"detected", f.detected},
           {"detection_latency_ms",
-           {{"p50", optional_json(f.latency_p50_ms)}, {"max", optional_json(f.latency_max_ms)}}},
+           {{"p50", json_or_null(f.latency_p50_ms)}, {"max", json_or_null(f.latency_max_ms)}}},
           {"false_recoveries", f.false_recoveries},
           {"outcomes",
            {{"success", f.successes},

@@ -4,6 +4,10 @@
 
 namespace craft::rollout {
 
+Json json_or_null(const std::optional<double>& v) {
+  return v ? Json(*v) : Json(nullptr);
+}
+
 Json to_json(const RolloutRecord& t) {
   Json losses = Json::array();
   for (const SeatLoss& loss : t.seat_losses) {
@@ -22,20 +26,17 @@ Json to_json(const RolloutRecord& t) {
                       {"head_moved_mm", grasp.head_moved_mm},
                       {"head_tilt_deg", grasp.head_tilt_deg}});
   }
-  const auto optional_json = [](const std::optional<double>& v) {
-    return v ? Json(*v) : Json(nullptr);
-  };
   const CarryTrace& c = t.carry;
   const Json carry{
-      {"lifted_s", optional_json(c.lifted_s)},
+      {"lifted_s", json_or_null(c.lifted_s)},
       {"lifted_head_tilt_deg", c.lifted_s ? Json(c.lifted_head_tilt_deg) : Json(nullptr)},
-      {"dropped_s", optional_json(c.dropped_s)},
+      {"dropped_s", json_or_null(c.dropped_s)},
       {"dropped_head_from_tray_mm",
        c.dropped_s ? Json(c.dropped_head_from_tray_mm) : Json(nullptr)},
       {"widest_grip_command_mm", c.lifted_s ? Json(c.widest_grip_command_mm) : Json(nullptr)},
       {"peak_tcp_speed_mm_s", c.lifted_s ? Json(c.peak_tcp_speed_mm_s) : Json(nullptr)},
       {"peak_tcp_accel_m_s2", c.lifted_s ? Json(c.peak_tcp_accel_m_s2) : Json(nullptr)},
-      {"opened_s", optional_json(c.opened_s)},
+      {"opened_s", json_or_null(c.opened_s)},
       {"opened_head_from_tray_mm", c.opened_s ? Json(c.opened_head_from_tray_mm) : Json(nullptr)}};
   Json record{{"index", t.index},
               {"seed", t.seed},

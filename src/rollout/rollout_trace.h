@@ -123,6 +123,8 @@ struct RolloutRecord {
 
 /// The record's JSON in summary.json.
 Json to_json(const RolloutRecord& record);
+/// `v`, or null when there is none (a measurement the rollout never reached).
+Json json_or_null(const std::optional<double>& v);
 
 /// A rollout as it runs: its record, the state that tracks the plant from step to step, and
 /// what the timeline and the video show.
