@@ -92,10 +92,13 @@ if(CRAFT_FUZZ)
 endif()
 
 # `cmake --install`: the programs, the robot library with its one header, and the data the
-# programs find beside them (<prefix>/share/craft: the simulator's assets and the configs).
+# programs find beside them (<prefix>/share/craft: the simulator's assets, the configs, and the
+# ONNX exporter that `craft export --onnx` runs with the PyTorch mirrors of the networks).
 install(TARGETS craft_cli craft_runtime_replay RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(FILES include/craft/runtime.h DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/craft)
 install(DIRECTORY assets configs DESTINATION ${CMAKE_INSTALL_DATADIR}/craft)
+install(FILES python/craft/onnx_export.py python/craft/torch_nets.py
+        DESTINATION ${CMAKE_INSTALL_DATADIR}/craft/python/craft)
 
 if(CRAFT_BUILD_TESTS)
   enable_testing()

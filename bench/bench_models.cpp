@@ -2,6 +2,9 @@
 //
 // BM_PolicyQuery: one select-action query of the CPU default policy (configs/act_cpu.json) at
 // batch 1, from three 120x160 uint8 camera frames (resize + normalise + forward).
+// BM_PolicyForward: the network alone (latent 0, eval, inference mode) of the same policy at
+// batch 1 on normalized inputs: what the ONNX export's graph computes, which
+// bench/onnx_latency.py times under ONNX Runtime in the same run.
 // BM_PolicyTrainStep: one AdamW training step (forward with the CVAE posterior, ACT loss,
 // backward, clip at 10, step) of the same network at batch 8; bench/reference_act_step.py
 // times the same step in PyTorch at the same size and thread count.
@@ -41,6 +44,22 @@ void BM_PolicyQuery(benchmark::State& state) {
   state.counters["threads"] = torch::get_num_threads();
 }
 BENCHMARK(BM_PolicyQuery)->Unit(benchmark::kMillisecond)->MinTime(3.0);
+
+void BM_PolicyForward(benchmark::State& state) {
+  const ActOptions o = cpu_config().model;
+  torch::manual_seed(0);
+  craft::models::Act net(o);
+  net->eval();
+  c10::InferenceMode inference;
+  craft::models::ActInputs in;
+  in.images = torch::randn({1, o.num_cameras(), 3, o.image_height, o.image_width});
+  in.qpos = torch::randn({1, o.qpos_dim});
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(net->forward(in).actions);
+  }
+  state.counters["threads"] = torch::get_num_threads();
+}
+BENCHMARK(BM_PolicyForward)->Unit(benchmark::kMillisecond)->MinTime(3.0);
 
 void BM_PolicyTrainStep(benchmark::State& state) {
   const auto config = cpu_config();

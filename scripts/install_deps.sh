@@ -15,10 +15,18 @@ packages=(
   clang clang-14 libfuzzer-14-dev
   # the Python package craft (python/, docs/python.md), its tests and examples
   python3-dev pybind11-dev python3-pybind11 python3-pytest python3-matplotlib
-  # reference implementations the tests compare against (run with /usr/bin/python3)
-  python3 python3-numpy python3-scipy python3-pywt python3-h5py python3-torch
+  # the ONNX worked example (examples/onnx) resizes camera frames with OpenCV, as the runtime does
+  python3-opencv
+  # reference implementations the tests compare against (run with /usr/bin/python3); the ONNX
+  # export (craft export --onnx) traces with python3-torch and checks with python3-onnx
+  python3 python3-numpy python3-scipy python3-pywt python3-h5py python3-torch python3-onnx
+  # node runs ONNX Runtime (the npm package onnxruntime-node, below) for the ONNX parity tests
+  nodejs
 )
 
+sudo_cmd=()
+[ "$(id -u)" -eq 0 ] || sudo_cmd=(sudo)
+export DEBIAN_FRONTEND=noninteractive
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
@@ -26,12 +34,25 @@ done
 
 if [ ${#missing[@]} -eq 0 ]; then
   echo "install_deps: all ${#packages[@]} packages present"
-  exit 0
+else
+  echo "install_deps: installing ${missing[*]}"
+  "${sudo_cmd[@]}" apt-get update -qq
+  "${sudo_cmd[@]}" apt-get install -y -qq "${missing[@]}"
 fi
+# Debian's nodejs ships npm separately; a node that brings its own npm needs nothing more.
+command -v npm > /dev/null || "${sudo_cmd[@]}" apt-get install -y -qq npm
 
-sudo_cmd=()
-[ "$(id -u)" -eq 0 ] || sudo_cmd=(sudo)
-echo "install_deps: installing ${missing[*]}"
-export DEBIAN_FRONTEND=noninteractive
-"${sudo_cmd[@]}" apt-get update -qq
-"${sudo_cmd[@]}" apt-get install -y -qq "${missing[@]}"
+# ONNX Runtime's CPU library, from the npm registry, into a folder of the build (not globally):
+# what the ONNX parity tests and the latency benchmark run the exported models with.
+# --ignore-scripts: the package's install script only fetches CUDA builds, from outside npm.
+ort_version=1.31.1
+ort_dir="$(cd "$(dirname "$0")/.." && pwd)/${CRAFT_BUILD_DIR:-build}/onnxruntime"
+ort_package="$ort_dir/node_modules/onnxruntime-node/package.json"
+if [ -f "$ort_package" ] && grep -q "\"version\": \"$ort_version\"" "$ort_package"; then
+  echo "install_deps: onnxruntime-node $ort_version present"
+else
+  echo "install_deps: installing onnxruntime-node $ort_version into $ort_dir"
+  mkdir -p "$ort_dir"
+  npm install --prefix "$ort_dir" --no-audit --no-fund --ignore-scripts --loglevel=error \
+    "onnxruntime-node@$ort_version"
+fi

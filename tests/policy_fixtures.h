@@ -15,6 +15,19 @@
 
 namespace craft::policy_fixtures {
 
+/// The "train" and "compute" sections of a policy run that only needs trained weights (a
+/// bundle to export): 4 steps at batch 2, one evaluation, one thread.
+inline Json four_step_training() {
+  return {{"train",
+           {{"steps", 4},
+            {"batch_size", 2},
+            {"lr", 1e-3},
+            {"log_every", 2},
+            {"eval_every", 4},
+            {"seed", 1}}},
+          {"compute", {{"threads", 1}, {"device", "cpu"}}}};
+}
+
 /// T steps at 50 Hz, 3 cameras 24x32, 14-dim qpos/qvel/action, 1 kHz tactile, labels.
 inline Episode synthetic_episode(int64_t steps, uint64_t seed, const std::string& torque) {
   std::mt19937_64 rng(seed);

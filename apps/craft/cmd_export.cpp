@@ -12,6 +12,8 @@ void register_export(CLI::App& root, CommandTable& table) {
   auto options = std::make_shared<runtime::ExportOptions>();
   auto no_recovery = std::make_shared<bool>(false);
   auto config = std::make_shared<std::string>();
+  auto onnx = std::make_shared<bool>(false);
+  auto onnx_only = std::make_shared<bool>(false);
   CLI::App* app = root.add_subcommand(
       "export", "Export a trained estimator and a policy as a bundle for the robot runtime");
   app->add_option("--estimator", options->estimator_run, "estimator run folder (craft train)")
@@ -35,9 +37,18 @@ void register_export(CLI::App& root, CommandTable& table) {
   app->add_option("--config", *config,
                   "an export config (configs/fig3/export_*.json): the recovery switch and the "
                   "inference settings; --no-recovery and --set override it");
+  app->add_flag("--onnx", *onnx,
+                "also write estimator.onnx and policy.onnx, checked against the C++ forward "
+                "(docs/export.md)");
+  app->add_flag("--onnx-only", *onnx_only,
+                "write the ONNX files without the libtorch weights (for ONNX Runtime or "
+                "TensorRT; the C++ runtime cannot run such a bundle)")
+      ->excludes(app->get_option("--onnx"));
   app->add_option("--out", options->out_dir, "bundle folder to create")->required();
-  table.add(app, [options, no_recovery, config]() {
+  table.add(app, [options, no_recovery, config, onnx, onnx_only]() {
     if (*no_recovery) options->recovery_enabled = false;
+    if (*onnx) options->onnx = runtime::OnnxMode::kAlso;
+    if (*onnx_only) options->onnx = runtime::OnnxMode::kOnly;
     const runtime::ExportOptions o =
         config->empty()
             ? *options
@@ -46,6 +57,10 @@ void register_export(CLI::App& root, CommandTable& table) {
     std::cout << "bundle " << bundle.bundle_dir << ": estimator " << bundle.estimator_type << " ("
               << bundle.estimator_params << " params), policy " << bundle.policy_type << ", "
               << bundle.files.size() << " files checksummed in manifest.json\n";
+    for (const runtime::OnnxModelExport& m : bundle.onnx) {
+      std::cout << "  " << m.file << ": opset " << m.opset << ", traced from the PyTorch mirror ("
+                << "max |mirror - C++| " << number_text(m.mirror_max_abs_err) << " on the probe)\n";
+    }
     return 0;
   });
 }

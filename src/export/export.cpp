@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <optional>
 #include <set>
 
 #include "core/fs.h"
@@ -14,6 +15,7 @@
 #include "datasets/episode.h"
 #include "estimator/estimator_config.h"
 #include "estimator/estimator_model.h"
+#include "export/onnx_export.h"
 #include "models/state_dict.h"
 #include "policy/act_policy.h"
 #include "policy/policy_config.h"
@@ -134,6 +136,8 @@ struct PolicyExport {
   Json entry;
   Json config;
   models::NamedTensors weights;
+  std::optional<OnnxModelRequest> onnx;  ///< the weights path is the bundle's, set later
+  Json onnx_io;                          ///< policy_onnx_io
 };
 
 /// A policy trained on an estimator's filtered z learned that estimator's lag and errors; a
@@ -171,7 +175,7 @@ void warn_on_affordance_mismatch(const policy::PolicyDataConfig& data, const std
 PolicyExport export_policy(const std::string& run_dir, const std::string& checkpoint_override,
                            const std::vector<std::string>& overrides,
                            const std::string& estimator_run, const EstimatorConfig& estimator,
-                           double rate_hz, int64_t action_dim) {
+                           double rate_hz, int64_t action_dim, bool onnx) {
   const std::string config_path = run_file(run_dir, kRunConfigFile);
   if (!fs::exists(config_path)) {
     throw Error(run_dir + ": expected a policy run folder (config.json) or \"scripted\", found " +
@@ -199,6 +203,10 @@ PolicyExport export_policy(const std::string& run_dir, const std::string& checkp
       checkpoint_override.empty() ? run_file(run_dir, kRunBestCheckpoint) : checkpoint_override;
   load_checkpoint_weights(*module, checkpoint);
   out.weights = models::module_state(*module);
+  if (onnx) {
+    out.onnx = policy_onnx_request(module, "");
+    out.onnx_io = policy_onnx_io(module, config);
+  }
   TensorShapes shapes;
   for (const auto& [name, tensor] : out.weights) shapes[name] = tensor.sizes().vec();
   Json inputs = Json::array();
@@ -361,6 +369,65 @@ Json bundle_manifest(const ExportOptions& options, const EstimatorConfig& config
        {{"estimator_run", options.estimator_run}, {"run", run}, {"overrides", options.overrides}}}};
 }
 
+/// The ONNX files into the manifest and the checksummed files; for an ONNX-only bundle, the
+/// libtorch weights out of both (and off the disk), and the export's scratch folder removed.
+void add_onnx_models(Json& manifest, std::vector<std::string>& files, const std::string& dir,
+                     const std::vector<OnnxModelExport>& onnx, OnnxMode mode,
+                     const Json& policy_io) {
+  Json& models = manifest.at("models");
+  for (const OnnxModelExport& m : onnx) {
+    Json entry = to_json(m);
+    if (m.name == "estimator") {
+      entry["preprocessing"] =
+          "none outside the transform: the input is the transform's output (\"transform\"), "
+          "which the graph standardises with the trained statistics; softmax the logits";
+    } else {
+      // Each input and output with what the caller does outside the graph.
+      for (const char* side : {"inputs", "outputs"}) {
+        for (Json& value : entry.at(side)) {
+          const Json& io = policy_io.at(side);
+          const std::string name = value.at("name").get<std::string>();
+          if (io.contains(name)) value.update(io.at(name));
+        }
+      }
+    }
+    models.at(m.name)["onnx"] = entry;
+    files.push_back(m.file);
+  }
+  fs::remove_all(dir + "/.onnx");
+  if (mode != OnnxMode::kOnly) return;
+  for (const char* name : {"estimator", "policy"}) {
+    Json& entry = models.at(name);
+    if (!entry.contains("weights")) continue;
+    const std::string weights = entry.at("weights").get<std::string>();
+    fs::remove(dir + "/" + weights);
+    files.erase(std::remove(files.begin(), files.end(), weights), files.end());
+    entry.erase("weights");
+    entry.erase("tensors");
+  }
+}
+
+/// The --onnx part of an export into the staged bundle `dir`: the ONNX files, their manifest
+/// entries and checksummed names, and the manifest's "backends".
+std::vector<OnnxModelExport> export_onnx(const std::string& dir, OnnxMode mode,
+                                         const EstimatorModelConfig& model, EstimatorNet& net,
+                                         const PolicyExport& policy, Json& manifest,
+                                         std::vector<std::string>& files) {
+  manifest["backends"] = mode == OnnxMode::kNone   ? Json{"libtorch"}
+                         : mode == OnnxMode::kAlso ? Json{"libtorch", "onnx"}
+                                                   : Json{"onnx"};
+  if (mode == OnnxMode::kNone) return {};
+  std::vector<OnnxModelRequest> requests = {
+      estimator_onnx_request(model, net, dir + "/estimator/weights.pt")};
+  if (policy.onnx) {
+    requests.push_back(*policy.onnx);
+    requests.back().weights = dir + "/policy/weights.pt";
+  }
+  std::vector<OnnxModelExport> onnx = export_onnx_models(requests, dir, dir + "/.onnx");
+  add_onnx_models(manifest, files, dir, onnx, mode, policy.onnx_io);
+  return onnx;
+}
+
 }  // namespace
 
 Json to_json(const ExportResult& r) {
@@ -368,7 +435,12 @@ Json to_json(const ExportResult& r) {
           {"estimator", {{"type", r.estimator_type}, {"num_params", r.estimator_params}}},
           {"policy", r.policy_type},
           {"tactile_rate_hz", r.tactile_rate_hz},
-          {"files", r.files}};
+          {"files", r.files},
+          {"onnx", [&] {
+             Json out = Json::array();
+             for (const OnnxModelExport& m : r.onnx) out.push_back(to_json(m));
+             return out;
+           }()}};
 }
 
 ExportResult export_bundle(const ExportOptions& options) {
@@ -413,7 +485,7 @@ ExportResult export_bundle(const ExportOptions& options) {
   PolicyExport policy;
   if (learned) {
     policy = export_policy(options.policy, options.policy_checkpoint, overrides.policy, run_dir,
-                           config, rate_hz, action_dim);
+                           config, rate_hz, action_dim, options.onnx != OnnxMode::kNone);
   } else {
     policy.entry = {{"type", "external"},
                     {"description",
@@ -446,6 +518,8 @@ ExportResult export_bundle(const ExportOptions& options) {
   Json manifest = bundle_manifest(options, config, config_path, run, policy.entry, weights,
                                   num_params, checkpoint, sample_shape, rate_hz, recovery_source);
   manifest["sensor_health"] = to_json(sensor_health);
+  const std::vector<OnnxModelExport> onnx =
+      export_onnx(temp.path, options.onnx, config.model, net, policy, manifest, files);
   write_manifest(temp.path, manifest, files);
 
   std::error_code ec;
@@ -461,6 +535,7 @@ ExportResult export_bundle(const ExportOptions& options) {
   result.policy_type = learned ? "act" : "external";
   result.tactile_rate_hz = rate_hz;
   result.files = files;
+  result.onnx = onnx;
   return result;
 }
 

@@ -15,6 +15,23 @@ namespace craft::runtime {
 // namespace's structs.
 using craft::to_json;
 
+/// What `craft export` writes of the networks: the libtorch weights (the C++ runtime runs
+/// them), those and ONNX files (--onnx), or ONNX files alone (--onnx-only, for ONNX Runtime or
+/// TensorRT; the C++ runtime refuses such a bundle). docs/export.md.
+enum class OnnxMode { kNone, kAlso, kOnly };
+
+/// One exported ONNX file, as the manifest lists it.
+struct OnnxModelExport {
+  std::string name;  ///< "estimator" or "policy"
+  std::string file;  ///< relative to the bundle: <name>.onnx
+  int opset = 0;
+  Json inputs;   ///< [{"name", "shape"}], -1 for the dynamic batch
+  Json outputs;  ///< the same
+  /// The PyTorch mirror the graph was traced from, against the C++ forward on a probe.
+  double mirror_max_abs_err = 0.0;
+};
+Json to_json(const OnnxModelExport& model);
+
 struct ExportOptions {
   std::string estimator_run;  ///< a `craft train` estimator run folder
   std::string checkpoint;     ///< "" = best.pt of the run
@@ -31,6 +48,7 @@ struct ExportOptions {
   /// bundled configs: the filter can be retuned, or a policy switched between chunk queue and
   /// temporal ensembling, without retraining. Training settings are refused (UsageError).
   std::vector<std::string> overrides;
+  OnnxMode onnx = OnnxMode::kNone;
 };
 
 /// The settings `craft export --set` may change: online.* go to the estimator's config,
@@ -75,6 +93,7 @@ struct ExportResult {
   std::string policy_type;  ///< "external" (the caller's controller) or "act"
   double tactile_rate_hz = 0.0;
   std::vector<std::string> files;  ///< checksummed in manifest.json
+  std::vector<OnnxModelExport> onnx;
 };
 Json to_json(const ExportResult& result);
 

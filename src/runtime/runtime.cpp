@@ -7,6 +7,7 @@
 
 #include <torch/torch.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <optional>
@@ -188,6 +189,18 @@ bool Runtime::Impl::run_policy(const Observation& obs, float* action, uint32_t& 
 void Runtime::Impl::load(const std::string& dir) {
   const Json manifest = verify_bundle(dir);
   const std::string manifest_path = dir + "/" + kManifestName;
+  const Json backends = manifest.value("backends", Json{"libtorch"});  // older bundles: libtorch
+  if (!backends.is_array()) {
+    throw Error(manifest_path +
+                ": backends: expected a list such as [\"libtorch\", \"onnx\"], found " +
+                backends.dump());
+  }
+  if (std::find(backends.begin(), backends.end(), Json("libtorch")) == backends.end()) {
+    throw NotImplementedError(manifest_path + ": backends " + backends.dump() +
+                              ": this runtime runs the libtorch weights, which an ONNX-only "
+                              "bundle lacks (export without --onnx-only); running its ONNX "
+                              "models in the C++ runtime");
+  }
   const Json& io = manifest.at("io");
   info.bundle_dir = dir;
   info.action_dim = io.at("action_dim").get<int64_t>();

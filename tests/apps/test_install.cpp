@@ -21,8 +21,10 @@ TEST(Install, TheInstalledCraftRunsTheDemoFromItsPrefix) {
   test::TempDir dir;
   const std::string prefix = dir.file("prefix");
   ASSERT_NO_FATAL_FAILURE(install(prefix));
-  for (const char* file : {"bin/craft", "bin/craft_runtime_replay", "include/craft/runtime.h",
-                           "share/craft/assets/unscrew.xml", "share/craft/configs/act_cpu.json"}) {
+  for (const char* file :
+       {"bin/craft", "bin/craft_runtime_replay", "include/craft/runtime.h",
+        "share/craft/assets/unscrew.xml", "share/craft/configs/act_cpu.json",
+        "share/craft/python/craft/onnx_export.py", "share/craft/python/craft/torch_nets.py"}) {
     EXPECT_TRUE(std::filesystem::exists(prefix + "/" + file)) << file;
   }
   // Run from another folder, with no data folder named: the prefix is where the data is found.

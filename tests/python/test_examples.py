@@ -6,6 +6,8 @@ import sys
 import matplotlib.image
 import pytest
 
+from conftest import CLI, run
+
 EXAMPLES = os.path.join(os.environ.get("CRAFT_SOURCE_DIR", "."), "examples", "python")
 
 
@@ -34,3 +36,22 @@ def test_replay_names_a_missing_bundle(tmp_path, dataset):
     r = subprocess.run([sys.executable, os.path.join(EXAMPLES, "replay.py"), tmp_path / "none",
                         dataset / "episode_1.hdf5"], capture_output=True, text=True)
     assert r.returncode == 1 and "none" in r.stderr
+
+
+def test_the_onnx_example_reproduces_a_runtime_step_from_a_recorded_episode(bundles, dataset,
+                                                                             tmp_path):
+    root = bundles["act"].parent
+    bundle = tmp_path / "onnx"
+    run(CLI, "export", "--estimator", root / "estimator", "--policy", root / "policy", "--onnx",
+        "--set", "policy.n_action_steps=1", "--set", "policy.temporal_ensemble=false",
+        "--out", bundle)
+    script = os.path.join(os.path.dirname(EXAMPLES), "onnx", "step_from_episode.py")
+    for step in ("60", "119"):
+        r = subprocess.run([sys.executable, script, bundle, dataset / "episode_1.hdf5", "--step",
+                            step], capture_output=True, text=True, timeout=300)
+        assert r.returncode == 0, r.stdout + r.stderr
+        assert r.stdout.startswith(f"step {step}: ONNX action vs the runtime's"), r.stdout
+    # A bundle that queues several actions per chunk is refused with what to export instead.
+    r = subprocess.run([sys.executable, script, bundles["act"], dataset / "episode_1.hdf5"],
+                       capture_output=True, text=True, timeout=300)
+    assert r.returncode == 1 and "expected a bundle exported with --onnx" in r.stderr

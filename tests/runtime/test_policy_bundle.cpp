@@ -23,6 +23,7 @@
 #include "models/state_dict.h"
 #include "policy/act_policy.h"
 #include "policy/policy_config.h"
+#include "policy_fixtures.h"
 #include "signals/tactile.h"
 #include "test_util.h"
 #include "train/trainer.h"
@@ -31,7 +32,7 @@ namespace craft::runtime {
 namespace {
 
 Json tiny_policy_config(const Json& tactile) {
-  return Json{{"kind", "policy"},
+  Json config{{"kind", "policy"},
               {"model",
                {{"type", "act"},
                 {"cameras", {"global"}},
@@ -55,15 +56,9 @@ Json tiny_policy_config(const Json& tactile) {
                 {"latent_dim", 4}}},
               {"policy",
                {{"n_action_steps", 1}, {"temporal_ensemble", true}, {"action_frame", "relative"}}},
-              {"data", {{"tactile", tactile}}},
-              {"train",
-               {{"steps", 4},
-                {"batch_size", 2},
-                {"lr", 1e-3},
-                {"log_every", 2},
-                {"eval_every", 4},
-                {"seed", 1}}},
-              {"compute", {{"threads", 1}, {"device", "cpu"}}}};
+              {"data", {{"tactile", tactile}}}};
+  config.update(policy_fixtures::four_step_training());
+  return config;
 }
 
 class PolicyBundle : public ::testing::Test {
