@@ -7,7 +7,8 @@
 The bundle must be exported with --onnx and one fresh chunk per step, so that a step's action
 is the first action of that step's query (docs/export.md):
 
-    craft export ... --onnx --set policy.n_action_steps=1 --set policy.temporal_ensemble=false
+    craft export ... --onnx --set policy.n_action_steps=1 --set policy.temporal_ensemble=false \\
+        --set policy.prefetch_steps=0
 
 It steps craft.Runtime (the libtorch weights) through the episode up to step T, then prepares
 the ONNX inputs of step T by hand, exactly as the manifest's "onnx" entry says (qpos and qvel
@@ -84,7 +85,8 @@ def main():
         sys.exit(f"{args.bundle}: expected a bundle exported with --onnx and a learned policy")
     if policy["n_action_steps"] != 1 or policy["temporal_ensemble"] or policy["prefetch_steps"]:
         sys.exit(f"{args.bundle}: expected one fresh chunk per step (export with --set "
-                 "policy.n_action_steps=1 --set policy.temporal_ensemble=false), found "
+                 "policy.n_action_steps=1 --set policy.temporal_ensemble=false --set "
+                 "policy.prefetch_steps=0), found "
                  f"n_action_steps {policy['n_action_steps']}, temporal_ensemble "
                  f"{policy['temporal_ensemble']}, prefetch_steps {policy['prefetch_steps']}")
     episode = craft.read_episode(args.episode)
@@ -108,7 +110,8 @@ def main():
         x = (sa - np.float32(s["mean"])[:, None, None]) / np.float32(s["std"])[:, None, None]
         feeds["sa"] = x[:, None]  # [sa_sensors, sa_channels = 1, H, W]
     if "affordance" in io:
-        one_hot = io["affordance"]["compute"].startswith("one-hot")
+        from_ = {e["name"]: e for e in policy["inputs"]}["affordance"]["from"]
+        one_hot = from_ == "one_hot"  # else the smoothed probabilities
         feeds["affordance"] = (np.eye(3, dtype=np.float32)[result.z] if one_hot
                                else np.asarray(result.z_smoothed, np.float32))
     for camera in policy["cameras"]:
@@ -126,7 +129,7 @@ def main():
 
     out = policy["onnx"]["outputs"][0]  # "actions"
     action = chunk[0] * np.float32(out["std"]) + np.float32(out["mean"])
-    if "+ qpos" in out["compute"]:
+    if policy["action_frame"] == "relative":
         action = action + np.asarray(episode.qpos[step], np.float32)
     err = float(np.abs(action - result.action).max())
     print(f"step {step}: ONNX action vs the runtime's: max abs difference {err:.3g} rad")

@@ -11,7 +11,7 @@ onnx.checker. The C++ checkpoint stays the one source of the weights.
 SPEC: {"opset": 17, "tolerance": 1e-4, "models": [{"name", "type" ("cwt_cnn", "seq_mlp",
 "act"), "options", "weights", "weights_prefix", "probe", "input_name", "out"}]}
 RESULT: {"models": [{"name", "file", "opset", "inputs": [{"name", "shape"}], "outputs": [...],
-"mirror_max_abs_err", "checker"}]}. Errors go to stderr as one line, exit 1.
+"mirror_max_abs_err"}]}. Errors go to stderr as one line, exit 1.
 
 Needs Debian's python3-torch and python3-onnx (/usr/bin/python3), not the craft extension.
 """
@@ -94,12 +94,12 @@ def policy_graph(spec):
     return PolicyGraph(net, names, o["cameras"]), names, inputs, ["actions"], probe["actions"]
 
 
-def refusal(graph, inputs, opset, error):
+def refusal(graph, inputs, opset, error, label):
     """The export error as the user reads it: the module (from the traced graph's scopes) and
     the operation ONNX cannot express at `opset`, instead of torch's internals."""
     found = re.search(r"'((?:aten|prim)::\w+)'", str(error))
     if not found:
-        return ExportError(f"torch.onnx.export failed at opset {opset}: {error}")
+        return ExportError(f"{label}: torch.onnx.export failed at opset {opset}: {error}")
     op = found.group(1)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
@@ -109,7 +109,8 @@ def refusal(graph, inputs, opset, error):
         if node.kind() == op:
             scope = node.scopeName().split("/")[-1].replace("__module.", "") or scope
             break
-    return ExportError(f"module {scope}: operation {op} cannot be expressed in ONNX opset {opset}")
+    return ExportError(f"{label}: module {scope}: operation {op} cannot be expressed in ONNX "
+                       f"opset {opset}")
 
 
 def export_graph(graph, input_names, inputs, output_names, expected, out, opset, tolerance,
@@ -119,6 +120,9 @@ def export_graph(graph, input_names, inputs, output_names, expected, out, opset,
     graph.eval()
     with torch.no_grad():
         mirrored = graph(*inputs)
+    if mirrored.shape != expected.shape:
+        raise ExportError(f"{label}: the PyTorch mirror ({type(graph).__name__}) gives "
+                          f"{list(mirrored.shape)}, the C++ forward {list(expected.shape)}")
     err = float((mirrored - expected).abs().max())
     if not err <= tolerance:
         raise ExportError(f"{label}: the PyTorch mirror ({type(graph).__name__}) differs from "
@@ -141,13 +145,14 @@ def export_graph(graph, input_names, inputs, output_names, expected, out, opset,
                 d.dim_value = size
         onnx.save(model, tmp)
         onnx.checker.check_model(model, full_check=True)
-    except torch.onnx.errors.OnnxExporterError as e:
-        raise refusal(graph, inputs, opset, e) from None
-    except onnx.checker.ValidationError as e:
-        raise ExportError(f"{label}: onnx.checker refused the traced graph: {e}") from None
-    finally:
-        if sys.exc_info()[0] is not None and os.path.exists(tmp):
+    except BaseException as e:
+        if os.path.exists(tmp):
             os.remove(tmp)  # never a partial file
+        if isinstance(e, torch.onnx.errors.OnnxExporterError):
+            raise refusal(graph, inputs, opset, e, label) from None
+        if isinstance(e, (onnx.checker.ValidationError, onnx.shape_inference.InferenceError)):
+            raise ExportError(f"{label}: onnx.checker refused the traced graph: {e}") from None
+        raise
     os.replace(tmp, out)
 
     def shapes(values):
@@ -157,7 +162,7 @@ def export_graph(graph, input_names, inputs, output_names, expected, out, opset,
                 for v in values]
     return {"name": label, "file": os.path.basename(out), "opset": opset,
             "inputs": shapes(model.graph.input), "outputs": shapes(model.graph.output),
-            "mirror_max_abs_err": err, "checker": "passed"}
+            "mirror_max_abs_err": err}
 
 
 def export_model(spec, opset, tolerance):
@@ -179,8 +184,14 @@ def main(argv):
         opset = int(spec.get("opset", 17))
         if opset < MIN_OPSET:
             raise ExportError(f"{args.spec}: opset: expected {MIN_OPSET} or newer, found {opset}")
-        results = [export_model(m, opset, float(spec.get("tolerance", 1e-4)))
-                   for m in spec["models"]]
+        results = []
+        for m in spec["models"]:
+            try:
+                results.append(export_model(m, opset, float(spec.get("tolerance", 1e-4))))
+            except ExportError:
+                raise
+            except Exception as e:  # a missing file, weights of another shape: one line, named
+                raise ExportError(f"{m.get('name', '?')}: {type(e).__name__}: {e}") from None
     except ExportError as e:
         print(f"onnx export: {e}", file=sys.stderr)
         return 1

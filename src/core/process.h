@@ -7,13 +7,15 @@
 namespace craft {
 
 struct ProcessResult {
-  int exit_code = -1;  ///< the program's status; -1 when it was killed by a signal
+  int exit_code = -1;  ///< the program's exit status; -1 when a signal ended it
+  int signal = 0;      ///< the signal that ended it (SIGKILL after a timeout), else 0
   bool timed_out = false;
   std::string output;  ///< stdout and stderr together, as the program wrote them
 };
 
-/// Runs argv[0] (looked up on PATH) with `argv`, waits at most `timeout_s` and kills it after
-/// that. Error naming the program when it cannot be started.
+/// Runs argv[0] (looked up on PATH) with `argv` and stdin from /dev/null, in a process group of
+/// its own; after `timeout_s` the whole group is killed. Error naming the program when it
+/// cannot be started or waited for.
 ProcessResult run_process(const std::vector<std::string>& argv, double timeout_s);
 
 }  // namespace craft

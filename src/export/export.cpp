@@ -378,11 +378,9 @@ void add_onnx_models(Json& manifest, std::vector<std::string>& files, const std:
   for (const OnnxModelExport& m : onnx) {
     Json entry = to_json(m);
     if (m.name == "estimator") {
-      entry["preprocessing"] =
-          "none outside the transform: the input is the transform's output (\"transform\"), "
-          "which the graph standardises with the trained statistics; softmax the logits";
+      entry["preprocessing"] = estimator_onnx_preprocessing();
     } else {
-      // Each input and output with what the caller does outside the graph.
+      // Beside each input's and output's name and shape, so a caller reads one entry per tensor.
       for (const char* side : {"inputs", "outputs"}) {
         for (Json& value : entry.at(side)) {
           const Json& io = policy_io.at(side);

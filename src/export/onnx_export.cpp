@@ -55,6 +55,31 @@ Json standardized(const char* what, const torch::Tensor& mean, const torch::Tens
           {"std", values_of(std)}};
 }
 
+/// The exporter's result file; Error naming it and the field when it is not as written.
+std::vector<OnnxModelExport> read_export_results(const std::string& path) {
+  const Json result = load_json_file(path);
+  std::vector<OnnxModelExport> out;
+  try {
+    for (const Json& m : result.at("models")) {
+      OnnxModelExport e;
+      e.name = m.at("name").get<std::string>();
+      e.file = m.at("file").get<std::string>();
+      e.opset = m.at("opset").get<int>();
+      e.inputs = m.at("inputs");
+      e.outputs = m.at("outputs");
+      e.mirror_max_abs_err = m.at("mirror_max_abs_err").get<double>();
+      out.push_back(std::move(e));
+    }
+  } catch (const Json::exception& e) {
+    throw Error(path +
+                ": expected the ONNX exporter's result ({\"models\": [{\"name\", "
+                "\"file\", \"opset\", \"inputs\", \"outputs\", \"mirror_max_abs_err\"}]}), "
+                "found " +
+                e.what());
+  }
+  return out;
+}
+
 }  // namespace
 
 OnnxModelRequest estimator_onnx_request(const EstimatorModelConfig& model, EstimatorNet& net,
@@ -149,20 +174,40 @@ Json policy_onnx_io(policy::ActPolicyModule& module, const policy::PolicyRunConf
         {"crop", models::to_json(o.crop_of(c))},
         {"resize_to", {o.image_height, o.image_width}},
         {"compute",
-         "cut out the crop: rows round(top * H0) to round(bottom * H0), columns round(left * "
-         "W0) to round(right * W0), halves rounded away from zero; resize it to resize_to with "
+         "crop is [top, left, bottom, right] as fractions of the frame, resize_to [H, W]. Cut "
+         "out the crop: rows round(top * H0) to round(bottom * H0), columns round(left * "
+         "W0) to round(right * W0), halves rounded away from zero, clamped to the frame; resize it "
+         "to resize_to with "
          "OpenCV (INTER_AREA when both sides shrink, INTER_LINEAR otherwise, none when it has "
          "that size); x / 255; (x - mean) / std per channel; HWC to CHW"},
         {"mean", policy::kImageNetMean},
         {"std", policy::kImageNetStd}};
   }
-  Json output = {{"to", "joint targets, rad [chunk_size, action_dim]"},
-                 {"compute", config.policy.relative_actions()
-                                 ? "actions * std + mean + qpos (the action frame is relative)"
-                                 : "actions * std + mean"},
-                 {"mean", values_of(norm->action_mean)},
-                 {"std", values_of(norm->action_std)}};
+  const policy::PolicyConfig& pc = config.policy;
+  Json output = {
+      {"to", "joint targets, rad [B, chunk_size, action_dim]"},
+      {"compute", pc.relative_actions()
+                      ? "actions * std + mean + qpos, with the raw qpos of the query's own step "
+                        "(the action frame is relative)"
+                      : "actions * std + mean"},
+      {"mean", values_of(norm->action_mean)},
+      {"std", values_of(norm->action_std)},
+      {"schedule",
+       pc.temporal_ensemble
+           ? "temporal ensembling: a query every step, each step's action the weighted mean of "
+             "the chunks that cover it (docs/policy.md)"
+           : "a chunk queue: a query every n_action_steps steps, whose actions are executed in "
+             "turn, from chunk index prefetch_steps when the query runs ahead in the "
+             "background (docs/closed-loop.md)"}};
   return {{"inputs", inputs}, {"outputs", {{"actions", output}}}};
+}
+
+std::string estimator_onnx_preprocessing() {
+  return "the input is the streaming transform's output (\"transform\"), which the graph "
+         "standardises with the trained statistics; softmax the logits, then the EMA and "
+         "duration filter (\"filter\"). The runtime runs the estimator only once the transform "
+         "holds a full window (not while warming up), and does not update the filter on a step "
+         "without tactile samples";
 }
 
 Json to_json(const OnnxModelExport& m) {
@@ -200,26 +245,22 @@ std::vector<OnnxModelExport> export_onnx_models(const std::vector<OnnxModelReque
                 format_duration(kExporterTimeoutS));
   }
   if (run.exit_code != 0) {
+    if (run.signal != 0) {
+      throw Error("ONNX export: " + script + " was ended by signal " + std::to_string(run.signal) +
+                  " (out of memory?): " + exporter_message(run.output));
+    }
     const bool missing_module = run.output.find("ModuleNotFoundError") != std::string::npos;
-    throw Error("ONNX export: " + exporter_message(run.output) +
+    const std::string message = exporter_message(run.output);
+    throw Error("ONNX export: " +
+                (message.empty() ? python_interpreter() + " " + script + " exited " +
+                                       std::to_string(run.exit_code) + " without a message"
+                                 : message) +
                 (missing_module ? " (the export runs " + python_interpreter() +
                                       " with python3-torch and python3-onnx: "
                                       "scripts/install_deps.sh installs them)"
                                 : ""));
   }
-  const Json result = load_json_file(result_path);
-  std::vector<OnnxModelExport> out;
-  for (const Json& m : result.at("models")) {
-    OnnxModelExport e;
-    e.name = m.at("name").get<std::string>();
-    e.file = m.at("file").get<std::string>();
-    e.opset = m.at("opset").get<int>();
-    e.inputs = m.at("inputs");
-    e.outputs = m.at("outputs");
-    e.mirror_max_abs_err = m.at("mirror_max_abs_err").get<double>();
-    out.push_back(std::move(e));
-  }
-  return out;
+  return read_export_results(result_path);
 }
 
 }  // namespace craft::runtime

@@ -47,6 +47,10 @@ OnnxModelRequest policy_onnx_request(policy::ActPolicyModule& module, const std:
 /// the action frame. Written into the manifest beside the file.
 Json policy_onnx_io(policy::ActPolicyModule& module, const policy::PolicyRunConfig& config);
 
+/// What a caller of the estimator's ONNX graph does outside it (the manifest's
+/// "preprocessing").
+std::string estimator_onnx_preprocessing();
+
 /// Writes <bundle_dir>/<name>.onnx for each request, using `work_dir` for the probe and spec
 /// files. Error naming the model, and the module and operation ONNX cannot express, when the
 /// export is refused; or saying what to install when python3-torch or python3-onnx is missing.

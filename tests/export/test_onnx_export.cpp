@@ -8,6 +8,7 @@
 #include <gtest/gtest.h>
 #include <torch/torch.h>
 
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
@@ -281,6 +282,18 @@ TEST_F(OnnxExport, AnOnnxOnlyBundleHasNoLibtorchWeightsAndTheRuntimeSaysSo) {
   const auto both = test::run_craft("export --estimator " + root_->file("cwt_cnn") +
                                     " --onnx --onnx-only --out " + root_->file("both"));
   EXPECT_EQ(both.exit_code, 2) << both.err;
+}
+
+TEST_F(OnnxExport, AnExporterThatCannotRunIsNamedAndLeavesNoBundle) {
+  for (const char* python : {"/nonexistent/python3", "/bin/false"}) {
+    ::setenv("CRAFT_PYTHON", python, 1);  // the craft child inherits it
+    const auto r = test::run_craft("export --estimator " + root_->file("seq_mlp") +
+                                   " --onnx --out " + root_->file("no_bundle"));
+    ::unsetenv("CRAFT_PYTHON");
+    EXPECT_EQ(r.exit_code, 1) << r.err;
+    EXPECT_NE(r.err.find(python), std::string::npos) << r.err;
+    EXPECT_FALSE(fs::exists(root_->file("no_bundle"))) << python;
+  }
 }
 
 }  // namespace
