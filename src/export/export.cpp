@@ -204,7 +204,7 @@ PolicyExport export_policy(const std::string& run_dir, const std::string& checkp
   load_checkpoint_weights(*module, checkpoint);
   out.weights = models::module_state(*module);
   if (onnx) {
-    out.onnx = policy_onnx_request(module, "");
+    out.onnx = policy_onnx_request(module);
     out.onnx_io = policy_onnx_io(module, config);
   }
   TensorShapes shapes;

@@ -43,16 +43,11 @@ std::vector<int64_t> batched(int64_t batch, std::vector<int64_t> shape) {
   return shape;
 }
 
-std::vector<double> values_of(const torch::Tensor& t) {
-  const torch::Tensor c = t.detach().to(torch::kCPU, torch::kFloat64).contiguous();
-  return {c.data_ptr<double>(), c.data_ptr<double>() + c.numel()};
-}
-
-Json standardized(const char* what, const torch::Tensor& mean, const torch::Tensor& std) {
+Json standardized(const char* what, const policy::FeatureStats& stats) {
   return {{"from", what},
           {"compute", "(x - mean) / std, elementwise along the last axis"},
-          {"mean", values_of(mean)},
-          {"std", values_of(std)}};
+          {"mean", stats.mean},
+          {"std", stats.std}};
 }
 
 /// The exporter's result file; Error naming it and the field when it is not as written.
@@ -111,7 +106,7 @@ OnnxModelRequest estimator_onnx_request(const EstimatorModelConfig& model, Estim
   return r;
 }
 
-OnnxModelRequest policy_onnx_request(policy::ActPolicyModule& module, const std::string& weights) {
+OnnxModelRequest policy_onnx_request(policy::ActPolicyModule& module) {
   torch::NoGradGuard no_grad;
   module->eval();
   const models::ActOptions& o = module->model->options;
@@ -137,27 +132,24 @@ OnnxModelRequest policy_onnx_request(policy::ActPolicyModule& module, const std:
   r.name = "policy";
   r.type = "act";
   r.options = models::to_json(o);
-  r.weights = weights;
   r.weights_prefix = "model.";
   return r;
 }
 
 Json policy_onnx_io(policy::ActPolicyModule& module, const policy::PolicyRunConfig& config) {
   const models::ActOptions& o = module->model->options;
-  const policy::PolicyNormalizer& norm = module->normalizer;
+  const policy::NormStats stats = module->normalizer->stats();
   Json inputs = Json::object();
-  inputs["qpos"] = standardized("joint angles, rad [qpos_dim]", norm->qpos_mean, norm->qpos_std);
-  if (o.qvel_dim > 0) {
-    inputs["qvel"] =
-        standardized("joint velocities, rad/s [qvel_dim]", norm->qvel_mean, norm->qvel_std);
-  }
+  inputs["qpos"] = standardized("joint angles, rad [qpos_dim]", stats.qpos);
+  if (o.qvel_dim > 0)
+    inputs["qvel"] = standardized("joint velocities, rad/s [qvel_dim]", stats.qvel);
   if (o.sa_sensors > 0) {
     inputs["sa"] = {{"from", "the runtime's SA pressure images [sa_sensors, H, W] (\"transform\")"},
                     {"compute",
                      "(x[s] - mean[s]) / std[s] per sensor s, then reshaped to [sa_sensors, "
                      "sa_channels, H, W]"},
-                    {"mean", values_of(norm->sa_mean)},
-                    {"std", values_of(norm->sa_std)}};
+                    {"mean", stats.sa.mean},
+                    {"std", stats.sa.std}};
   }
   if (o.affordance_token) {
     const bool one_hot = config.policy.affordance_input == policy::AffordanceInput::kOneHot;
@@ -176,10 +168,10 @@ Json policy_onnx_io(policy::ActPolicyModule& module, const policy::PolicyRunConf
         {"compute",
          "crop is [top, left, bottom, right] as fractions of the frame, resize_to [H, W]. Cut "
          "out the crop: rows round(top * H0) to round(bottom * H0), columns round(left * "
-         "W0) to round(right * W0), halves rounded away from zero, clamped to the frame; resize it "
-         "to resize_to with "
-         "OpenCV (INTER_AREA when both sides shrink, INTER_LINEAR otherwise, none when it has "
-         "that size); x / 255; (x - mean) / std per channel; HWC to CHW"},
+         "W0) to round(right * W0), halves rounded away from zero, clamped to the frame; "
+         "resize it to resize_to with OpenCV (INTER_AREA when both sides shrink, INTER_LINEAR "
+         "otherwise, none when it has that size); x / 255; (x - mean) / std per channel; HWC "
+         "to CHW"},
         {"mean", policy::kImageNetMean},
         {"std", policy::kImageNetStd}};
   }
@@ -190,8 +182,8 @@ Json policy_onnx_io(policy::ActPolicyModule& module, const policy::PolicyRunConf
                       ? "actions * std + mean + qpos, with the raw qpos of the query's own step "
                         "(the action frame is relative)"
                       : "actions * std + mean"},
-      {"mean", values_of(norm->action_mean)},
-      {"std", values_of(norm->action_std)},
+      {"mean", stats.action.mean},
+      {"std", stats.action.std},
       {"schedule",
        pc.temporal_ensemble
            ? "temporal ensembling: a query every step, each step's action the weighted mean of "

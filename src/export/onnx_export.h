@@ -39,8 +39,9 @@ struct OnnxModelRequest {
 /// seeded random inputs [2, sample_shape...]. `weights` is the file that holds net's state.
 OnnxModelRequest estimator_onnx_request(const EstimatorModelConfig& model, EstimatorNet& net,
                                         const std::string& weights);
-/// The policy's request: ACT's sizes and a probe of module->model's forward with latent 0.
-OnnxModelRequest policy_onnx_request(policy::ActPolicyModule& module, const std::string& weights);
+/// The policy's request: ACT's sizes and a probe of module->model's forward with latent 0; the
+/// caller sets `weights` once the bundle's policy/weights.pt is written.
+OnnxModelRequest policy_onnx_request(policy::ActPolicyModule& module);
 
 /// What a caller of the policy's ONNX graph does outside it: per input the normalization
 /// (with its mean and std), the image crop and resize; for the output the unnormalization and
