@@ -7,6 +7,7 @@
 #include "core/config.h"
 #include "core/error.h"
 #include "core/fs.h"
+#include "core/text.h"
 #include "estimator/estimator_config.h"
 #include "train/estimator_run.h"
 #include "train/run_folder.h"
@@ -44,7 +45,7 @@ void register_eval(CLI::App& root, CommandTable& table) {
     if (eval.online) {
       const OnlineMetrics& o = *eval.online;
       const auto value = [](const std::optional<double>& v) {
-        return v ? Json(*v).dump() : std::string("n/a");
+        return v ? number_text(*v) : std::string("n/a");
       };
       std::cout << "online: failure latency median " << value(o.latency_median_ms) << " ms, p95 "
                 << value(o.latency_p95_ms) << " ms; false failure alarms " << o.false_failure_alarms

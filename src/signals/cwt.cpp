@@ -47,13 +47,6 @@ std::mutex& planner_mutex() {
   return mutex;
 }
 
-bool is_smooth(int64_t n) {
-  for (int64_t p : {2, 3, 5}) {
-    while (n % p == 0) n /= p;
-  }
-  return n == 1;
-}
-
 /// The FFT size for `need` samples that `hop` divides: the cheapest 2^a * base (base in
 /// {1, 3, 5, 9, 15}, times the odd part of `hop` where it does not divide it already), by
 /// m * (FFTW's relative cost per point for that base). FFTW's single-precision codelets are
@@ -61,7 +54,7 @@ bool is_smooth(int64_t n) {
 /// build machine (1152 took 0.93 us against 0.76 us for 1280, 1920 1.66 us against 1.37 us for
 /// 2048), so the smallest size is not always the fastest. 3 * 2^a is in between.
 int64_t choose_fft_size(int64_t need, int64_t hop) {
-  if (!is_smooth(hop)) {
+  if (!fft_smooth(hop)) {
     throw Error("cwt: column hop: expected a hop with prime factors 2, 3 and 5 only, found " +
                 std::to_string(hop));
   }
@@ -219,6 +212,24 @@ int64_t mod(int64_t a, int64_t m) {
 }
 
 }  // namespace
+
+bool fft_smooth(int64_t n) {
+  if (n < 1) return false;
+  for (int64_t p : {2, 3, 5}) {
+    while (n % p == 0) n /= p;
+  }
+  return n == 1;
+}
+
+int64_t nearest_fft_smooth(double target) {
+  if (!(target > 1)) return 1;
+  // 2,3,5-smooth numbers are at most ~1.25x apart above 8, so the search is short.
+  const auto below = static_cast<int64_t>(std::floor(target));
+  int64_t lo = below, hi = below + 1;
+  while (!fft_smooth(lo)) --lo;
+  while (!fft_smooth(hi)) ++hi;
+  return target - static_cast<double>(lo) <= static_cast<double>(hi) - target ? lo : hi;
+}
 
 void CwtSpec::validate(const std::string& what) const {
   check_band(what, fs_hz, fmin_hz, fmax_hz, {"fmin_hz", "fmax_hz", "a frequency"});

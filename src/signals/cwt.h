@@ -47,6 +47,12 @@ double cwt_scale_samples(double f_hz, double fs_hz, double omega0);
 /// standard deviation, about 1.9 cycles at omega0 = 6).
 int64_t cwt_min_window_samples(const CwtSpec& spec);
 
+/// True when n >= 1 has no prime factor above 5: the column hops Cwt folds by.
+bool fft_smooth(int64_t n);
+/// The integer >= 1 with no prime factor above 5 nearest to `target` (the smaller on a tie): how
+/// callers choose a column hop near the one a duration asks for at any sample rate.
+int64_t nearest_fft_smooth(double target);
+
 /// Which output columns to produce: b_j = offset + j*hop for j = 0..count-1, in samples of the
 /// input (offset may be fractional: W is then the band-limited value between samples).
 struct CwtColumns {

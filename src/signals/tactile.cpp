@@ -29,21 +29,19 @@ int64_t round_samples(double seconds, double rate) {
   return static_cast<int64_t>(std::llround(seconds * rate));
 }
 
-bool smooth235(int64_t n) {
-  for (int64_t p : {2, 3, 5}) {
-    while (n > 1 && n % p == 0) n /= p;
-  }
-  return n == 1;
-}
-
 void check_band(const std::string& source, const char* name, double lo, double hi, double rate) {
   const std::string low_key = std::string(name) + "_low_hz";
   const std::string high_key = std::string(name) + "_high_hz";
   if (!(lo > 0)) bad(source, low_key, "a band edge > 0 Hz", num(lo));
   if (!(lo < hi)) bad(source, low_key, "a band edge below " + high_key + "=" + num(hi), num(lo));
   if (rate > 0 && !(hi < rate / 2)) {
+    std::string band = name;
+    std::transform(band.begin(), band.end(), band.begin(), ::toupper);
     bad(source, high_key,
-        "a band edge below Nyquist (tactile_rate_hz/2 = " + num(rate / 2) + " Hz)", num(hi));
+        "the " + band + " band (" + num(lo) + "-" + num(hi) + " Hz) to end below Nyquist at the " +
+            num(rate) + " Hz tactile rate: the highest valid edge is just under " + num(rate / 2) +
+            " Hz (docs/signals.md recommends bands per rate)",
+        num(hi) + " Hz");
   }
 }
 
@@ -103,12 +101,6 @@ void TactileTransformConfig::validate(const std::string& source) const {
         num(cwt_window_s));
   }
   if (rate > 0) {
-    const int64_t hop = frame_samples() / image_width;
-    if (!smooth235(hop)) {
-      bad(source, "image_width",
-          "a width for which frame samples / width has prime factors 2, 3, 5 only",
-          num(image_width) + " (frame of " + std::to_string(frame_samples()) + " samples)");
-    }
     for (int band = 0; band < kTactileBands; ++band) {
       CwtSpec spec{rate, band == 0 ? ra1_low_hz : ra2_low_hz, band == 0 ? ra1_high_hz : ra2_high_hz,
                    num_scales, omega0};
@@ -144,9 +136,9 @@ TactileTransformConfig TactileTransformConfig::resolved(double source_rate_hz,
 }
 
 int64_t TactileTransformConfig::frame_samples() const {
-  const double w = image_width;
-  const auto units = std::max<int64_t>(1, std::llround(frame_length_s * tactile_rate_hz / w));
-  return units * image_width;
+  // The column hop k_s / W must suit the CWT's folded FFT, so the frame is the nearest such
+  // multiple of W rather than a constraint the user has to meet.
+  return nearest_fft_smooth(frame_length_s * tactile_rate_hz / image_width) * image_width;
 }
 
 int64_t TactileTransformConfig::frame_hop_samples() const {

@@ -61,10 +61,11 @@ struct TactileTransformConfig {
   // Scalograms.
   int num_scales = 64;  ///< CWT scales per band, log-spaced, ascending
   double omega0 = 6.0;  ///< Morlet centre frequency
-  /// Frame length k_s: round(frame_length_s * rate) rounded to a multiple of image_width
-  /// (256 samples at 1 kHz with the defaults).
+  /// Frame length k_s = h * image_width, h the integer with no prime factor above 5 nearest to
+  /// frame_length_s * rate / image_width (256 samples at 1 kHz with the defaults, 192 at 833 Hz
+  /// with width 16): any rate works, and the CWT's column hop h stays FFT-friendly.
   double frame_length_s = 0.256;
-  /// Frame hop: 0 = frame_length_s (frames do not overlap). Rounded like the frame length.
+  /// Frame hop: 0 = k_s (frames do not overlap), else round(frame_hop_s * rate) samples.
   double frame_hop_s = 0.0;
   int num_frames = 4;  ///< k frames stacked along channels
   /// CWT window per frame: the samples ending at the frame's end (zero before the stream's

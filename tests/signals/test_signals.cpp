@@ -131,6 +131,25 @@ TEST(Cwt, ColumnHopsWithOddFactorsMatchDirectSum) {
   }
 }
 
+TEST(Cwt, NearestSmoothHopHasNoPrimeFactorAboveFive) {
+  EXPECT_TRUE(fft_smooth(1));
+  EXPECT_TRUE(fft_smooth(3600));
+  EXPECT_FALSE(fft_smooth(0));
+  EXPECT_FALSE(fft_smooth(13));
+  EXPECT_FALSE(fft_smooth(14));
+  EXPECT_EQ(nearest_fft_smooth(0.4), 1);
+  EXPECT_EQ(nearest_fft_smooth(4.0), 4);
+  EXPECT_EQ(nearest_fft_smooth(7.0), 6);  // a tie goes to the smaller
+  EXPECT_EQ(nearest_fft_smooth(13.33), 12);
+  EXPECT_EQ(nearest_fft_smooth(13.6), 15);
+  EXPECT_EQ(nearest_fft_smooth(1000.4), 1000);
+  for (int n = 1; n < 2000; ++n) {
+    const int64_t h = nearest_fft_smooth(n + 0.3);
+    ASSERT_TRUE(fft_smooth(h));
+    ASSERT_LE(std::abs(static_cast<double>(h) - n - 0.3), 0.26 * n + 1) << n;
+  }
+}
+
 TEST(Cwt, ComplexOutputIsTheConjugateCorrelation) {
   CwtSpec spec{1000.0, 10.0, 100.0, 4, 6.0};
   Cwt cwt(spec, 600);

@@ -96,6 +96,52 @@ TEST(TactileTransform, StreamEqualsOfflineAt500HzWithTimestamps) {
   EXPECT_EQ(c.resolved(500.0).frame_samples(), 128);
 }
 
+/// Bands a sensor at `rate` can carry: the defaults, capped below Nyquist.
+TactileTransformConfig bands_for(double rate) {
+  TactileTransformConfig c;
+  c.ra1_high_hz = std::min(c.ra1_high_hz, 0.4 * rate);
+  c.ra2_high_hz = std::min(c.ra2_high_hz, 0.45 * rate);
+  c.ra2_low_hz = std::min(c.ra2_low_hz, c.ra2_high_hz / 4);
+  return c;
+}
+
+TEST(TactileTransform, EveryRateFrom100HzTo10kHzWorksWithJitteredTimestamps) {
+  for (const double rate : {100.0, 200.0, 400.0, 833.0, 1000.0, 2000.0, 10000.0}) {
+    SCOPED_TRACE("rate " + std::to_string(rate));
+    TactileTransformConfig c = bands_for(rate);
+    c.image_width = rate == 833.0 ? 16 : c.image_width;  // the estimator config's width
+    const TactileTransformConfig resolved = c.resolved(rate);
+    const int64_t ks = resolved.frame_samples();
+    EXPECT_EQ(ks % c.image_width, 0);
+    EXPECT_TRUE(fft_smooth(ks / c.image_width));
+    if (c.frame_length_s * rate >= c.image_width) {
+      EXPECT_LE(std::abs(static_cast<double>(ks) / rate - c.frame_length_s),
+                0.25 * c.frame_length_s)
+          << ks << " samples";
+    } else {
+      EXPECT_EQ(ks, c.image_width);  // one column per sample
+    }
+    // Enough steps for num_frames + 1 frames; samples jitter by up to +-30 % of a period.
+    const auto steps = static_cast<int64_t>(
+                           std::ceil(static_cast<double>((c.num_frames + 1) * ks) / rate * 50.0)) +
+                       2;
+    Episode ep = vibrating_episode(steps, rate);
+    std::mt19937_64 rng(11);
+    std::uniform_real_distribution<double> jitter(-0.3, 0.3);
+    ep.tactile_t.clear();
+    for (int64_t i = 0; i < ep.num_tactile_samples(); ++i) {
+      ep.tactile_t.push_back((static_cast<double>(i) + jitter(rng)) / rate);
+    }
+    const double last = ep.tactile_t.back();
+    ep.t.clear();
+    for (int64_t t = 1; t <= ep.num_steps(); ++t) {
+      ep.t.push_back(last * static_cast<double>(t) / static_cast<double>(ep.num_steps()));
+    }
+    ASSERT_TRUE(validate_episode(ep).empty()) << format_problem("ep", validate_episode(ep)[0]);
+    expect_stream_equals_offline(ep, c);
+  }
+}
+
 TEST(TactileTransform, ShapesAndChannelOrderFollowTheDocs) {
   const Episode ep = vibrating_episode(70, 1000.0);
   TactileTransformConfig c;
@@ -262,7 +308,10 @@ TEST(TactileTransformErrors, NameTheSettingAndValue) {
   };
   check([](auto& c) { c.ra2_high_hz = 500; },
         {"cfg.json", "tactile.ra2_high_hz", "Nyquist", "500"});
-  check([](auto&) {}, {"tactile.ra2_high_hz", "Nyquist", "200"}, 400.0);
+  check([](auto&) {},
+        {"cfg.json: tactile.ra2_high_hz: expected the RA2 band (20-200 Hz)", "400 Hz tactile rate",
+         "highest valid edge is just under 200 Hz", "found 200 Hz"},
+        400.0);
   check([](auto& c) { c.ra1_low_hz = 150; }, {"tactile.ra1_low_hz", "150"});
   check([](auto& c) { c.ra2_low_hz = 0; }, {"tactile.ra2_low_hz", "0"});
   check([](auto& c) { c.tactile_rate_hz = -5; }, {"tactile.tactile_rate_hz", "-5"});
@@ -276,7 +325,6 @@ TEST(TactileTransformErrors, NameTheSettingAndValue) {
   check([](auto& c) { c.omega0 = 0; }, {"tactile.omega0", "0"});
   check([](auto& c) { c.image_height = 0; }, {"tactile.image_height", "0"});
   check([](auto& c) { c.image_width = 0; }, {"tactile.image_width", "0"});
-  check([](auto& c) { c.image_width = 37; }, {"tactile.image_width", "37"});
   // A mode that names no enum value is refused when read.
   const auto parse = [](const char* key, const char* value) {
     return [=] {

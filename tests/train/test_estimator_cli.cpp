@@ -120,20 +120,41 @@ TEST_F(EstimatorCli, SeqMlpTrainsAboveChance) {
   EXPECT_FALSE(e.contains("online"));
 }
 
+/// Trains `config` with `sets` on timestamped synthetic episodes at `rate_hz` (`per_condition`
+/// of each torque), evaluates the run, and returns its held-out accuracy.
+double accuracy_at_rate(const std::string& root, double rate_hz, int per_condition,
+                        const std::string& config, const std::string& sets,
+                        const std::string& eval_flags = "") {
+  test::SyntheticEpisodeSpec spec;
+  spec.tactile_rate_hz = rate_hz;
+  spec.timestamps = true;
+  const std::string name = std::to_string(static_cast<int>(rate_hz)) + "hz";
+  const std::string data = root + "/data-" + name, run = root + "/run-" + name;
+  test::write_synthetic_dataset(data, per_condition, spec);
+  const CliResult train =
+      run_cli("train --config " + config + " --data " + data + " --out " + run + " " + sets);
+  EXPECT_EQ(train.code, 0) << train.output;
+  const CliResult eval = run_cli("eval --run " + run + " " + eval_flags);
+  EXPECT_EQ(eval.code, 0) << eval.output;
+  return train.code || eval.code ? 0.0
+                                 : load_json_file(run + "/eval.json").at("accuracy").get<double>();
+}
+
 TEST_F(EstimatorCli, OtherTactileRateWithTimestamps) {
   // A "real robot": 500 Hz tactile with timestamps; every length in the config is in seconds.
-  test::SyntheticEpisodeSpec spec;
-  spec.tactile_rate_hz = 500.0;
-  spec.timestamps = true;
-  const std::string data = root_ + "/data-500hz";
-  test::write_synthetic_dataset(data, 4, spec);
-  const std::string run = root_ + "/run-500hz";
-  const CliResult train = run_cli("train --config " + root_ + "/cwt_cnn.json --data " + data +
-                                  " --out " + run + " --set data.val_fraction=0.25");
-  ASSERT_EQ(train.code, 0) << train.output;
-  const CliResult eval = run_cli("eval --run " + run);
-  ASSERT_EQ(eval.code, 0) << eval.output;
-  EXPECT_GT(load_json_file(run + "/eval.json").at("accuracy").get<double>(), 0.7);
+  EXPECT_GT(
+      accuracy_at_rate(root_, 500.0, 4, root_ + "/cwt_cnn.json", "--set data.val_fraction=0.25"),
+      0.7);
+}
+
+TEST_F(EstimatorCli, ShippedConfigTrainsAt833HzAsItIs) {
+  // 833 Hz gives 213 samples per 0.256 s frame, which no width-16 frame of FFT-friendly
+  // columns fits; the transform chooses the frame (192 samples), the user changes nothing.
+  EXPECT_GT(accuracy_at_rate(
+                root_, 833.0, 3, std::string(CRAFT_SOURCE_DIR) + "/configs/estimator_cwt_cnn.json",
+                "--set train.epochs=4 --set train.warmup_steps=0 --set data.windows_per_class=200",
+                "--no-online"),
+            0.7);
 }
 
 // The error paths a user meets first: each exits with 1 and names the problem.
