@@ -23,8 +23,9 @@ craft::EstimatorConfig shipped_config(const std::string& name) {
 
 void estimator_forward(benchmark::State& state, const std::string& config_name) {
   const craft::EstimatorConfig config = shipped_config(config_name);
-  const auto shape = craft::estimator_sample_shape(config.signals, 1000.0,
-                                                   craft::estimator_input_for(config.model));
+  const auto shape =
+      craft::estimator_sample_shape(config.signals, 1000.0, craft::paper_tactile_geometry(),
+                                    craft::estimator_input_for(config.model));
   torch::manual_seed(0);
   craft::EstimatorNet net = craft::make_estimator_net(config.model, shape);
   net.module->eval();
@@ -36,7 +37,9 @@ void estimator_forward(benchmark::State& state, const std::string& config_name) 
   for (auto _ : state) benchmark::DoNotOptimize(net.forward(x));
 }
 
-void BM_EstimatorStep(benchmark::State& state) { estimator_forward(state, "estimator_cwt_cnn.json"); }
+void BM_EstimatorStep(benchmark::State& state) {
+  estimator_forward(state, "estimator_cwt_cnn.json");
+}
 BENCHMARK(BM_EstimatorStep)->Unit(benchmark::kMicrosecond);
 
 void BM_EstimatorStepSeqMlp(benchmark::State& state) {
@@ -47,8 +50,8 @@ BENCHMARK(BM_EstimatorStepSeqMlp)->Unit(benchmark::kMicrosecond);
 void BM_EstimatorStreamStep(benchmark::State& state) {
   const craft::EstimatorConfig config = shipped_config("estimator_cwt_cnn.json");
   const double rate_hz = 1000.0;
-  const auto shape = craft::estimator_sample_shape(config.signals, rate_hz,
-                                                   craft::EstimatorInput::kScalograms);
+  const auto shape = craft::estimator_sample_shape(
+      config.signals, rate_hz, craft::paper_tactile_geometry(), craft::EstimatorInput::kScalograms);
   torch::manual_seed(0);
   craft::EstimatorNet net = craft::make_estimator_net(config.model, shape);
   net.module->eval();

@@ -4,6 +4,8 @@
 
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <random>
 #include <vector>
@@ -146,6 +148,64 @@ void BM_TactileStepFrame(benchmark::State& state) {
   tactile_stream_benchmark(state, 256);
 }
 BENCHMARK(BM_TactileStepFrame);
+
+/// The skins of docs/benchmarks.md, "Tactile step per skin": the paper's, a single vibration
+/// channel, an AnySkin-class pad and a Xela-class grid pair, the last two with per-axis features.
+struct BenchSkin {
+  const char* name;
+  double rate_hz;
+  int64_t sensors, taxels, axes;
+};
+constexpr BenchSkin kBenchSkins[] = {{"2x5 1kHz (paper)", 1000.0, 2, 5, 1},
+                                     {"1x1 2kHz", 2000.0, 1, 1, 1},
+                                     {"1x5x3 400Hz per-axis", 400.0, 1, 5, 3},
+                                     {"2x16x3 1kHz per-axis", 1000.0, 2, 16, 3}};
+
+/// Steps of 1/50 s through a stream of the skin: the mean over all steps, and the p99 of the
+/// steps that complete a frame (the worst a control period sees), as counters in us.
+void BM_TactileStepSkin(benchmark::State& state) {
+  const BenchSkin& skin = kBenchSkins[state.range(0)];
+  TactileGeometry g;
+  g.sensors = skin.sensors;
+  g.taxels = skin.taxels;
+  g.axes = skin.axes;
+  for (int64_t s = 0; s < g.sensors; ++s) g.names.push_back("sensor_" + std::to_string(s));
+  for (int64_t t = 0; t < g.sensors * g.taxels; ++t) {
+    g.layout_mm.push_back(-7.0f + 4.7f * static_cast<float>(t % 4));
+    g.layout_mm.push_back(-7.0f + 4.7f * static_cast<float>(t / 4 % 4));
+  }
+  TactileTransformConfig c;
+  c.ra2_high_hz = std::min(c.ra2_high_hz, 0.45 * skin.rate_hz);
+  if (g.axes == 3) c.ra_source = RaSource::kAxes;
+  TactileStream stream(c, skin.rate_hz, g);
+  const auto per_step = static_cast<int64_t>(std::llround(skin.rate_hz / 50.0));
+  const int64_t width = g.values_per_sample(), total = 1 << 14;
+  std::vector<float> x(static_cast<size_t>(total * width));
+  for (size_t i = 0; i < x.size(); ++i) {
+    x[i] = 40.0f + std::sin(0.377f * static_cast<float>(i / width) + static_cast<float>(i % 7));
+  }
+  TactileStepOutput out;
+  std::vector<double> frame_steps_us;
+  int64_t pos = 0;
+  for (auto _ : state) {
+    if (pos + per_step > total) pos = 0;
+    const int64_t frames = stream.frames_completed();
+    const auto start = std::chrono::steady_clock::now();
+    stream.push(x.data() + pos * width, per_step);
+    stream.outputs(out);
+    const std::chrono::duration<double, std::micro> took = std::chrono::steady_clock::now() - start;
+    if (stream.frames_completed() > frames) frame_steps_us.push_back(took.count());
+    benchmark::DoNotOptimize(out.scalograms.data.data());
+    pos += per_step;
+  }
+  std::sort(frame_steps_us.begin(), frame_steps_us.end());
+  if (!frame_steps_us.empty()) {
+    state.counters["frame_step_p99_us"] =
+        frame_steps_us[static_cast<size_t>(0.99 * static_cast<double>(frame_steps_us.size() - 1))];
+  }
+  state.SetLabel(skin.name);
+}
+BENCHMARK(BM_TactileStepSkin)->DenseRange(0, 3)->Unit(benchmark::kMicrosecond);
 
 }  // namespace
 }  // namespace craft::signals

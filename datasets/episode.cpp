@@ -29,8 +29,9 @@ struct Loaded {
   Episode episode;
 };
 
-/// Structural checks of one dataset. Returns whether it exists with the right type and rank;
-/// adds a problem (and marks it broken) when it exists but is wrong, or is required and absent.
+/// Structural checks of one dataset (`size` 0: any element size, as for strings). Returns whether
+/// it exists with the right type and rank; adds a problem (and marks it broken) when it exists but
+/// is wrong, or is required and absent.
 bool check_dataset(hid_t file, const std::string& path, bool required, H5T_class_t cls, size_t size,
                    bool is_signed, const std::vector<int>& ranks, const std::string& expected,
                    hdf5::DatasetInfo& info, Loaded& out, std::set<std::string>& broken) {
@@ -42,7 +43,7 @@ bool check_dataset(hid_t file, const std::string& path, bool required, H5T_class
     }
     return false;
   }
-  const bool type_ok = info.type_class == cls && info.type_size == size &&
+  const bool type_ok = info.type_class == cls && (size == 0 || info.type_size == size) &&
                        (cls != H5T_INTEGER || info.is_signed == is_signed);
   const bool rank_ok =
       std::find(ranks.begin(), ranks.end(), static_cast<int>(info.shape.size())) != ranks.end();
@@ -232,34 +233,30 @@ void read_images(hid_t f, const EpisodeReadOptions& options, Loaded& out,
   }
 }
 
-/// The optional arrays: tactile samples (field vectors stored as their magnitudes), the taxel
-/// layout, the two time bases and the labels.
+/// The optional arrays: tactile samples, the taxel layout and sensor names, the two time bases
+/// and the labels.
 void read_optional_arrays(hid_t f, Loaded& out, std::set<std::string>& broken) {
   Episode& ep = out.episode;
   hdf5::DatasetInfo info;
   if (check_dataset(f, kTactile, false, H5T_FLOAT, 4, true, {3, 4},
-                    "float32 [N, 2, 5] magnitudes or [N, 2, 5, 3] field vectors", info, out,
-                    broken)) {
+                    "float32 [N, S, M] (S sensors x M taxels) or [N, S, M, 3] field vectors", info,
+                    out, broken)) {
     out.summary.tactile_shape = info.shape;
-    std::vector<float> raw;
-    if (read_array(f, kTactile, H5T_NATIVE_FLOAT, info.shape, raw, out, broken)) {
-      if (info.shape.size() == 4 && info.shape[3] == 3) {
-        ep.tactile.shape = {info.shape[0], info.shape[1], info.shape[2]};
-        ep.tactile.data.resize(raw.size() / 3);
-        for (size_t i = 0; i < ep.tactile.data.size(); ++i) {
-          const float x = raw[3 * i], y = raw[3 * i + 1], z = raw[3 * i + 2];
-          ep.tactile.data[i] = std::sqrt(x * x + y * y + z * z);
-        }
-      } else {
-        ep.tactile.shape = info.shape;
-        ep.tactile.data = std::move(raw);
-      }
-    }
+    ep.tactile.shape = info.shape;
+    read_array(f, kTactile, H5T_NATIVE_FLOAT, info.shape, ep.tactile.data, out, broken);
   }
-  if (check_dataset(f, kLayout, false, H5T_FLOAT, 4, true, {2}, "float32 [5, 2]", info, out,
-                    broken)) {
+  if (check_dataset(f, kLayout, false, H5T_FLOAT, 4, true, {2, 3},
+                    "float32 [M, 2] or [S, M, 2] (x, y in mm)", info, out, broken)) {
     ep.tactile_layout_mm.shape = info.shape;
     read_array(f, kLayout, H5T_NATIVE_FLOAT, info.shape, ep.tactile_layout_mm.data, out, broken);
+  }
+  if (check_dataset(f, kTactileNames, false, H5T_STRING, 0, false, {1},
+                    "strings [S] (one name per sensor)", info, out, broken)) {
+    const std::string error = hdf5::read_strings(f, kTactileNames, ep.tactile_names);
+    if (!error.empty()) {
+      out.summary.problems.push_back({kTactileNames, "readable strings", error});
+      broken.insert(kTactileNames);
+    }
   }
   if (check_dataset(f, kTimes, false, H5T_FLOAT, 8, true, {1}, "float64 [T] (s)", info, out,
                     broken)) {
@@ -291,6 +288,7 @@ void summarize(Loaded& out) {
   s.action_dim = ep.action.rank() == 2 ? ep.action.dim(1) : 0;
   s.num_tactile_samples = ep.num_tactile_samples();
   s.has_timestamps = !ep.t.empty();
+  if (s.problems.empty() && ep.has_tactile()) s.tactile_geometry = tactile_geometry(ep);
   for (uint8_t label : ep.labels) {
     if (label < kNumAffordances) ++s.label_counts[label];
   }
@@ -315,6 +313,16 @@ void load_file(const std::string& path, const EpisodeReadOptions& options, Loade
   read_optional_arrays(f, out, broken);
   for (auto& p : validate_episode(out.episode, broken)) problems.push_back(std::move(p));
   summarize(out);
+}
+
+/// The oldest version that holds the episode, so that older readers still take the paper's
+/// files: 2 only for what version 1 cannot say (another geometry, names, per-sensor layouts).
+int written_format_version(const Episode& ep) {
+  if (!ep.has_tactile()) return kCraftFormatPaperGeometry;
+  const auto& shape = ep.tactile.shape;
+  const bool paper_counts = shape[1] == kTactileSensors && shape[2] == kMagnetometersPerSensor;
+  const bool v1 = paper_counts && ep.tactile_names.empty() && ep.tactile_layout_mm.rank() != 3;
+  return v1 ? kCraftFormatPaperGeometry : kCraftFormatVersion;
 }
 
 }  // namespace
@@ -344,7 +352,9 @@ void write_episode(const std::string& path, const Episode& ep, const EpisodeWrit
     }
     const hid_t f = file.get();
     hdf5::write_attribute_bool(f, "sim", ep.sim, path);
-    if (ep.craft_format > 0) hdf5::write_attribute_int(f, "craft_format", ep.craft_format, path);
+    if (ep.craft_format > 0) {
+      hdf5::write_attribute_int(f, "craft_format", written_format_version(ep), path);
+    }
     if (ep.craft_format > 0 || ep.control_rate_hz != kDefaultControlRateHz) {
       hdf5::write_attribute_double(f, "control_rate_hz", ep.control_rate_hz, path);
     }
@@ -372,6 +382,9 @@ void write_episode(const std::string& path, const Episode& ep, const EpisodeWrit
     if (!ep.tactile_layout_mm.empty()) {
       hdf5::write_dataset(obs.get(), "tactile_layout_mm", H5T_NATIVE_FLOAT, H5T_IEEE_F32LE,
                           ep.tactile_layout_mm.shape, ep.tactile_layout_mm.data.data(), path);
+    }
+    if (!ep.tactile_names.empty()) {
+      hdf5::write_strings(obs.get(), "tactile_names", ep.tactile_names, path);
     }
     if (!ep.t.empty()) {
       hdf5::write_dataset(obs.get(), "t", H5T_NATIVE_DOUBLE, H5T_IEEE_F64LE,
@@ -414,6 +427,53 @@ EpisodeSummary inspect_episode(const std::string& path) {
   options.images = false;
   load_file(path, options, loaded);
   return std::move(loaded.summary);
+}
+
+namespace {
+
+/// "taxels within x [-5, 5], y [-5, 5] mm": enough to tell layouts apart in a message.
+std::string tactile_layout_text(const TactileGeometry& g) {
+  float lo[2] = {0, 0}, hi[2] = {0, 0};
+  for (size_t i = 0; i < g.layout_mm.size(); ++i) {
+    const size_t axis = i % 2;
+    lo[axis] = i < 2 ? g.layout_mm[i] : std::min(lo[axis], g.layout_mm[i]);
+    hi[axis] = i < 2 ? g.layout_mm[i] : std::max(hi[axis], g.layout_mm[i]);
+  }
+  return "taxels within x [" + number_text(lo[0]) + ", " + number_text(hi[0]) + "], y [" +
+         number_text(lo[1]) + ", " + number_text(hi[1]) + "] mm";
+}
+
+}  // namespace
+
+std::vector<TactileGeometryGroup> group_by_tactile_geometry(
+    const std::vector<std::pair<std::string, TactileGeometry>>& files) {
+  std::vector<TactileGeometryGroup> groups;
+  for (const auto& [file, geometry] : files) {
+    auto same = [&](const TactileGeometryGroup& g) {
+      return g.geometry.same_counts(geometry) && g.geometry.layout_mm == geometry.layout_mm;
+    };
+    auto it = std::find_if(groups.begin(), groups.end(), same);
+    if (it == groups.end()) it = groups.insert(groups.end(), {geometry, {}});
+    it->files.push_back(file);
+  }
+  return groups;
+}
+
+TactileGeometry require_one_tactile_geometry(
+    const std::string& dataset, const std::vector<std::pair<std::string, TactileGeometry>>& files) {
+  const auto groups = group_by_tactile_geometry(files);
+  CRAFT_DEMAND(!groups.empty(), "require_one_tactile_geometry: at least one file");
+  if (groups.size() == 1) return groups.front().geometry;
+  std::string message = dataset + ": expected one tactile geometry in the dataset, found " +
+                        std::to_string(groups.size()) + ":";
+  for (const auto& g : groups) {
+    std::vector<std::string> names;
+    for (size_t i = 0; i < g.files.size() && i < 3; ++i) names.push_back(base_name(g.files[i]));
+    if (g.files.size() > 3) names.push_back("and " + std::to_string(g.files.size() - 3) + " more");
+    message +=
+        "\n  " + g.geometry.text() + ", " + tactile_layout_text(g.geometry) + ": " + join(names);
+  }
+  throw Error(message);
 }
 
 std::vector<std::string> list_episode_files(const std::string& path) {

@@ -8,6 +8,7 @@
 #include <array>
 #include <cstdint>
 #include <map>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -52,7 +53,8 @@ struct EpisodeSummary {
   int64_t qpos_dim = 0;
   int64_t action_dim = 0;
   std::vector<CameraInfo> cameras;
-  std::vector<int64_t> tactile_shape;  ///< as stored: [N, 2, 5] or [N, 2, 5, 3]
+  std::vector<int64_t> tactile_shape;               ///< as stored: [N, S, M] or [N, S, M, 3]
+  std::optional<TactileGeometry> tactile_geometry;  ///< a valid file's, when it has tactile
   int64_t num_tactile_samples = 0;
   bool has_timestamps = false;
   bool has_labels = false;
@@ -82,6 +84,21 @@ struct EpisodeSummary {
 Json to_json(const EpisodeSummary& summary);
 
 EpisodeSummary inspect_episode(const std::string& path);
+
+/// Episodes that share one tactile geometry (the same counts and layout; names are labels).
+struct TactileGeometryGroup {
+  TactileGeometry geometry;
+  std::vector<std::string> files;
+};
+
+/// The files grouped by geometry, in the order each geometry first appears.
+std::vector<TactileGeometryGroup> group_by_tactile_geometry(
+    const std::vector<std::pair<std::string, TactileGeometry>>& files);
+
+/// Error "<dataset>: mixed tactile geometries ..." naming each geometry and its files, unless
+/// the files share one; the shared geometry otherwise.
+TactileGeometry require_one_tactile_geometry(
+    const std::string& dataset, const std::vector<std::pair<std::string, TactileGeometry>>& files);
 
 /// The episode files of a dataset folder (*.hdf5 and *.h5), sorted by name; a single file
 /// path gives itself. Error when the path does not exist or the folder has none.

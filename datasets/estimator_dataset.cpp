@@ -21,11 +21,6 @@ namespace {
 
 constexpr const char* kCacheMagic = "CRAFT-ESTIMATOR-CACHE-1";
 
-std::string base_name(const std::string& path) {
-  const size_t slash = path.find_last_of('/');
-  return slash == std::string::npos ? path : path.substr(slash + 1);
-}
-
 uint64_t fnv1a(const std::string& text) {
   uint64_t h = 1469598103934665603ULL;
   for (const unsigned char c : text) {
@@ -135,6 +130,7 @@ void copy_output(const signals::TactileStepOutput& out, EstimatorInput input,
 std::vector<EstimatorEpisodeInfo> scan_estimator_episodes(const std::string& data_dir,
                                                           const std::vector<std::string>& only) {
   std::vector<EstimatorEpisodeInfo> infos;
+  std::vector<std::pair<std::string, TactileGeometry>> geometries;
   for (const auto& path : list_episode_files(data_dir)) {
     if (!only.empty() && std::find(only.begin(), only.end(), base_name(path)) == only.end()) {
       continue;
@@ -149,6 +145,7 @@ std::vector<EstimatorEpisodeInfo> scan_estimator_episodes(const std::string& dat
     info.path = path;
     info.torque_condition = e.torque_condition;
     info.tactile_rate_hz = e.tactile_rate_hz;
+    info.geometry = tactile_geometry(e);
     info.labels = e.labels;
     info.times_s = e.t;
     if (info.times_s.empty()) {
@@ -157,8 +154,10 @@ std::vector<EstimatorEpisodeInfo> scan_estimator_episodes(const std::string& dat
       }
     }
     info.step_ends = tactile_step_ends(e);
+    geometries.emplace_back(path, info.geometry);
     infos.push_back(std::move(info));
   }
+  if (!geometries.empty()) require_one_tactile_geometry(data_dir, geometries);
   return infos;
 }
 
@@ -328,7 +327,8 @@ EstimatorSamples build_estimator_samples(const std::vector<EstimatorEpisodeInfo>
   const std::vector<Pick> picks = pick_steps(chosen, config, per_class, sampling, what);
 
   EstimatorSamples s;
-  s.sample_shape = estimator_sample_shape(config, chosen.front()->tactile_rate_hz, input);
+  s.sample_shape = estimator_sample_shape(config, chosen.front()->tactile_rate_hz,
+                                          chosen.front()->geometry, input, chosen.front()->path);
   for (const auto* info : chosen) s.episode_names.push_back(info->name);
   for (const auto& p : picks) {
     s.labels.push_back(chosen[static_cast<size_t>(p.episode)]->labels[static_cast<size_t>(p.step)]);
@@ -364,7 +364,8 @@ EstimatorSamples episode_step_samples(const EstimatorEpisodeInfo& info,
   const Episode episode = read_tactile_episode(info.path);
   const signals::TactileEpisodeTransform transform(episode, config);
   EstimatorSamples s;
-  s.sample_shape = estimator_sample_shape(config, info.tactile_rate_hz, input);
+  s.sample_shape =
+      estimator_sample_shape(config, info.tactile_rate_hz, info.geometry, input, info.path);
   s.episode_names = {info.name};
   const int64_t steps = transform.num_steps();
   const size_t sample_size = static_cast<size_t>(s.sample_size());

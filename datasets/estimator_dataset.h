@@ -34,13 +34,15 @@ struct EstimatorEpisodeInfo {
   std::string path;
   std::string torque_condition;
   double tactile_rate_hz = 0.0;
+  TactileGeometry geometry;
   std::vector<uint8_t> labels;
   std::vector<double> times_s;     ///< per control step
   std::vector<int64_t> step_ends;  ///< tactile_step_ends
 };
 
 /// Reads the episodes of `data_dir` (list_episode_files; only those named in `only` when it is
-/// not empty) and checks each has tactile data and labels (Error naming the file otherwise).
+/// not empty) and checks each has tactile data and labels, and that they share one skin
+/// (Error naming the files otherwise).
 std::vector<EstimatorEpisodeInfo> scan_estimator_episodes(
     const std::string& data_dir, const std::vector<std::string>& only = {});
 

@@ -187,6 +187,41 @@ std::string read_dataset(hid_t file, const std::string& path, hid_t mem_type, vo
   return "";
 }
 
+std::string read_strings(hid_t file, const std::string& path, std::vector<std::string>& out) {
+  out.clear();
+  Handle dset(H5Dopen2(file, path.c_str(), H5P_DEFAULT), H5Dclose);
+  if (!dset.valid()) return "cannot open: " + error_stack_message();
+  Handle type(H5Dget_type(dset.get()), H5Tclose);
+  Handle space(H5Dget_space(dset.get()), H5Sclose);
+  const hssize_t count = H5Sget_simple_extent_npoints(space.get());
+  if (count < 0) return "cannot read its size: " + error_stack_message();
+  const auto n = static_cast<size_t>(count);
+  if (H5Tis_variable_str(type.get()) > 0) {
+    Handle mem(H5Tcopy(H5T_C_S1), H5Tclose);
+    H5Tset_size(mem.get(), H5T_VARIABLE);
+    H5Tset_cset(mem.get(), H5Tget_cset(type.get()));
+    std::vector<char*> texts(n, nullptr);
+    if (n && H5Dread(dset.get(), mem.get(), H5S_ALL, H5S_ALL, H5P_DEFAULT, texts.data()) < 0) {
+      return "cannot read strings: " + error_stack_message();
+    }
+    for (char* text : texts) {
+      out.emplace_back(text ? text : "");
+      H5free_memory(text);
+    }
+    return "";
+  }
+  const size_t width = H5Tget_size(type.get());
+  std::string buffer(n * width, '\0');
+  if (n && H5Dread(dset.get(), type.get(), H5S_ALL, H5S_ALL, H5P_DEFAULT, buffer.data()) < 0) {
+    return "cannot read strings: " + error_stack_message();
+  }
+  for (size_t i = 0; i < n; ++i) {
+    const char* text = buffer.data() + i * width;
+    out.emplace_back(text, strnlen(text, width));  // numpy pads with NULs, or fills the width
+  }
+  return "";
+}
+
 std::string read_frames(hid_t file, const std::string& path, int64_t first, int64_t count,
                         void* out) {
   Handle dset(H5Dopen2(file, path.c_str(), H5P_DEFAULT), H5Dclose);
@@ -271,6 +306,17 @@ void write_attribute_bool(hid_t object, const char* name, bool value, const std:
   H5Tenum_insert(type.get(), "TRUE", &true_value);
   const int8_t v = value ? 1 : 0;
   write_scalar_attribute(object, name, type.get(), type.get(), &v, where);
+}
+
+void write_strings(hid_t parent, const std::string& name, const std::vector<std::string>& values,
+                   const std::string& where) {
+  Handle type(H5Tcopy(H5T_C_S1), H5Tclose);
+  H5Tset_size(type.get(), H5T_VARIABLE);
+  H5Tset_cset(type.get(), H5T_CSET_UTF8);
+  std::vector<const char*> texts;
+  for (const std::string& v : values) texts.push_back(v.c_str());
+  write_dataset(parent, name, type.get(), type.get(), {static_cast<int64_t>(texts.size())},
+                texts.data(), where);
 }
 
 void write_attribute_string(hid_t object, const char* name, const std::string& value,

@@ -74,6 +74,10 @@ AttributeValue read_attribute(hid_t object, const char* name);
 /// Returns "" on success, or the HDF5 error message.
 std::string read_dataset(hid_t file, const std::string& path, hid_t mem_type, void* out);
 
+/// Reads a rank-1 string dataset, variable-length (h5py's str) or fixed-length (numpy's "S"),
+/// into `out`. Returns "" on success, or what is wrong.
+std::string read_strings(hid_t file, const std::string& path, std::vector<std::string>& out);
+
 /// Reads frames [first, first + count) of a rank-4 uint8 image dataset.
 std::string read_frames(hid_t file, const std::string& path, int64_t first, int64_t count,
                         void* out);
@@ -87,6 +91,9 @@ void write_attribute_double(hid_t object, const char* name, double value, const 
 void write_attribute_int(hid_t object, const char* name, int64_t value, const std::string& where);
 /// As h5py writes a numpy bool: an int8 enum {FALSE, TRUE}.
 void write_attribute_bool(hid_t object, const char* name, bool value, const std::string& where);
+/// A rank-1 dataset of variable-length UTF-8 strings, as h5py writes a list of str.
+void write_strings(hid_t parent, const std::string& name, const std::vector<std::string>& values,
+                   const std::string& where);
 /// Variable-length UTF-8, as h5py writes a Python str.
 void write_attribute_string(hid_t object, const char* name, const std::string& value,
                             const std::string& where);

@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <sstream>
 
+#include "core/fs.h"
 #include "core/text.h"
 
 namespace craft {
@@ -29,6 +30,27 @@ std::string rate_text(double hz) {
   return buffer;
 }
 
+Json geometry_json(const TactileGeometry& g) {
+  return {{"sensors", g.sensors}, {"taxels", g.taxels},       {"axes", g.axes},
+          {"names", g.names},     {"layout_mm", g.layout_mm}, {"text", g.text()}};
+}
+
+/// "  geometry   2 sensors (...) x 5 taxels, 1 axis (40)", one line per geometry.
+std::string geometry_lines(const std::vector<TactileGeometryGroup>& groups) {
+  std::string out;
+  for (size_t i = 0; i < groups.size(); ++i) {
+    const auto& g = groups[i];
+    out += std::string(i ? "             " : "  geometry   ") + g.geometry.text() + " (" +
+           std::to_string(g.files.size()) + ")";
+    if (groups.size() > 1) {
+      out += ": " + base_name(g.files.front()) + (g.files.size() > 1 ? ", ..." : "");
+    }
+    out += "\n";
+  }
+  if (groups.size() > 1) out += "             MIXED: training needs one geometry per dataset\n";
+  return out;
+}
+
 }  // namespace
 
 DatasetReport summarize_dataset(const std::string& path, std::vector<EpisodeSummary> episodes) {
@@ -36,6 +58,7 @@ DatasetReport summarize_dataset(const std::string& path, std::vector<EpisodeSumm
   r.path = path;
   r.episodes = std::move(episodes);
   bool first = true;
+  std::vector<std::pair<std::string, TactileGeometry>> geometries;
   for (const auto& s : r.episodes) {
     if (!s.valid()) {
       ++r.num_invalid;
@@ -57,12 +80,14 @@ DatasetReport summarize_dataset(const std::string& path, std::vector<EpisodeSumm
       if (!inserted && it->second != size) it->second = "mixed";
     }
     ++r.tactile_shapes[tactile_form(s)];
+    if (s.tactile_geometry) geometries.emplace_back(s.path, *s.tactile_geometry);
     if (s.has_labels) {
       ++r.episodes_with_labels;
       for (int k = 0; k < kNumAffordances; ++k) r.label_counts[k] += s.label_counts[k];
     }
     ++r.torque_conditions[s.torque_condition.empty() ? "unspecified" : s.torque_condition];
   }
+  r.tactile_geometries = group_by_tactile_geometry(geometries);
   return r;
 }
 
@@ -94,6 +119,7 @@ std::string dataset_report_text(const DatasetReport& r) {
         items.push_back(form + " (" + std::to_string(n) + ")");
     }
     out << (items.empty() ? "" : "; " + join(items)) << "\n";
+    out << geometry_lines(r.tactile_geometries);
     items.clear();
     for (const auto& [name, size] : r.cameras) items.push_back(name + " " + size);
     out << "  cameras    " << (items.empty() ? "none" : join(items)) << "\n";
@@ -154,6 +180,7 @@ Json to_json(const EpisodeSummary& s) {
   j["duration_s"] = s.duration_s();
   j["cameras"] = cameras;
   j["labels"] = s.has_labels ? Json(counts_by_affordance(s.label_counts)) : Json();
+  j["tactile_geometry"] = s.tactile_geometry ? geometry_json(*s.tactile_geometry) : Json();
   return j;
 }
 
@@ -169,6 +196,13 @@ Json to_json(const DatasetReport& r) {
   j["tactile_rates"] = tactile;
   j["label_counts"] = counts_by_affordance(r.label_counts);
   j["episodes"] = episodes;
+  Json geometries = Json::array();
+  for (const auto& g : r.tactile_geometries) {
+    Json entry = geometry_json(g.geometry);
+    entry["files"] = g.files;
+    geometries.push_back(entry);
+  }
+  j["tactile_geometries"] = geometries;
   return j;
 }
 

@@ -25,6 +25,8 @@ struct DatasetReport {
   std::map<double, int64_t> tactile_rates_hz;     ///< rate -> episodes with tactile
   std::map<std::string, std::string> cameras;     ///< name -> "HxW" (or "mixed")
   std::map<std::string, int64_t> tactile_shapes;  ///< "[N, 2, 5]" form -> episodes
+  /// One group per tactile geometry; more than one is a dataset training refuses.
+  std::vector<TactileGeometryGroup> tactile_geometries;
   std::array<int64_t, kNumAffordances> label_counts{};
   int64_t episodes_with_labels = 0;
   std::map<std::string, int64_t> torque_conditions;  ///< condition ("unspecified") -> episodes

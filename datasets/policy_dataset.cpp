@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cstdio>
 #include <cstring>
+#include <filesystem>
 
 #include "core/error.h"
 #include "datasets/episode.h"
@@ -76,18 +77,19 @@ PolicyEpisode load_policy_episode(const std::string& path, const models::ActOpti
     }
   }
   if (m.sa_sensors > 0) {
-    if (m.sa_sensors != kTactileSensors || m.sa_channels != 1) {
-      throw Error(path + ": model.sa_sensors/sa_channels: expected " +
-                  std::to_string(kTactileSensors) + " sensors of 1 channel for episode SA " +
-                  "images, found " + std::to_string(m.sa_sensors) + " x " +
-                  std::to_string(m.sa_channels));
-    }
     if (!ep.has_tactile()) {
       throw Error(path +
                   ": /observations/tactile: expected tactile data (model.sa_sensors > 0), "
                   "found none");
     }
     const signals::TactileEpisodeTransform transform(ep, tactile);
+    const int64_t images = transform.config().sa_images(transform.geometry());
+    if (m.sa_sensors != images || m.sa_channels != 1) {
+      throw Error(path + ": model.sa_sensors/sa_channels: expected " + std::to_string(images) +
+                  " SA images of 1 channel (the skin is " + transform.geometry().text() +
+                  "), found " + std::to_string(m.sa_sensors) + " x " +
+                  std::to_string(m.sa_channels));
+    }
     signals::TactileStepOutput step;
     const int64_t image = m.sa_height * m.sa_width * m.sa_sensors;
     out.sa.resize(static_cast<size_t>(T * image));
@@ -122,11 +124,17 @@ PolicyDataset::PolicyDataset(std::vector<std::string> files, const models::ActOp
   tactile_ = parse_fields<signals::TactileTransformConfig>(
       JsonFields(data_.tactile, "data.tactile", "config"));
   starts_.push_back(0);
+  std::vector<std::pair<std::string, TactileGeometry>> geometries;
   for (const auto& file : files_) {
     const EpisodeSummary summary = inspect_episode(file);
     if (!summary.valid()) throw EpisodeError(file, summary.problems);
     total_steps_ += summary.num_steps;
     starts_.push_back(total_steps_);
+    if (summary.tactile_geometry) geometries.emplace_back(file, *summary.tactile_geometry);
+  }
+  if (!geometries.empty()) {
+    require_one_tactile_geometry(std::filesystem::path(files_.front()).parent_path().string(),
+                                 geometries);
   }
 }
 

@@ -39,17 +39,19 @@ class Stream {
             "tactile_rate_hz= or in the config), found " +
             std::to_string(rate));
       }
-      NdArray<float> layout;
+      TactileGeometry geometry = paper_tactile_geometry();
       if (!layout_mm.is_none()) {
-        layout = float_ndarray(layout_mm, "layout_mm");
+        const NdArray<float> layout = float_ndarray(layout_mm, "layout_mm");
         require_finite(layout.data.data(), layout.size(), "craft.TactileStream: layout_mm");
         if (layout.shape != std::vector<int64_t>{kMagnetometersPerSensor, 2}) {
           throw py::value_error("craft.TactileStream: layout_mm: expected [" +
                                 std::to_string(kMagnetometersPerSensor) + ", 2] (x, y) mm, found " +
                                 shape_string(layout.shape));
         }
+        geometry.layout_mm = layout.data;  // both pads alike
+        geometry.layout_mm.insert(geometry.layout_mm.end(), layout.data.begin(), layout.data.end());
       }
-      stream_ = std::make_unique<signals::TactileStream>(parsed, rate, layout);
+      stream_ = std::make_unique<signals::TactileStream>(parsed, rate, geometry);
     } catch (const Error& e) {
       throw py::value_error(e.what());
     }

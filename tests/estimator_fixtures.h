@@ -3,6 +3,8 @@
 // tactile spectra differ by class, so a working pipeline must learn them.
 //   no-contact: sensor noise only; success: a 30 Hz vibration (RA1 band);
 //   failure: 110 Hz + 170 Hz chatter (RA2 band).
+// A skin of 3-axis taxels carries the success vibration on the normal axis (z) and the failure
+// chatter as shear (x, y), which the field magnitude all but hides.
 // "sufficient" episodes go no-contact -> success; "insufficient" ones no-contact -> success ->
 // failure, so failure has an onset inside the episode.
 
@@ -23,6 +25,9 @@ struct SyntheticEpisodeSpec {
   int64_t failure_step = 110;  ///< first failure step (failure episodes)
   bool timestamps = false;     ///< write t and tactile_t
   uint64_t seed = 0;
+  int64_t sensors = 2;  ///< the skin: S x M taxels of 1 or 3 axes
+  int64_t taxels = 5;
+  int64_t axes = 1;
 };
 
 inline Episode synthetic_episode(const SyntheticEpisodeSpec& spec) {
@@ -44,7 +49,18 @@ inline Episode synthetic_episode(const SyntheticEpisodeSpec& spec) {
   }
   const int64_t per_step = static_cast<int64_t>(std::llround(spec.tactile_rate_hz / 50.0));
   const int64_t N = T * per_step;
-  e.tactile = NdArray<float>({N, 2, 5});
+  const int64_t S = spec.sensors, M = spec.taxels, A = spec.axes;
+  e.tactile =
+      NdArray<float>(A == 1 ? std::vector<int64_t>{N, S, M} : std::vector<int64_t>{N, S, M, 3});
+  if (M != 1 && M != 5) {
+    e.tactile_layout_mm = NdArray<float>({M, 2});
+    for (int64_t m = 0; m < M; ++m) {
+      e.tactile_layout_mm.data[static_cast<size_t>(2 * m)] =
+          -7.0f + 4.7f * static_cast<float>(m % 4);
+      e.tactile_layout_mm.data[static_cast<size_t>(2 * m + 1)] =
+          -7.0f + 4.7f * static_cast<float>(m / 4 % 4);
+    }
+  }
   std::mt19937_64 rng(spec.seed * 7919 + (spec.failure ? 1 : 0));
   std::normal_distribution<double> noise(0.0, 0.3);
   std::uniform_real_distribution<double> phase(0.0, 6.283185307179586);
@@ -53,17 +69,22 @@ inline Episode synthetic_episode(const SyntheticEpisodeSpec& spec) {
     const double time = static_cast<double>(n) / spec.tactile_rate_hz;
     const int64_t step = std::min<int64_t>(T - 1, n / per_step);
     const uint8_t label = e.labels[static_cast<size_t>(step)];
-    double vibration = 0.0;
-    if (label == 1) vibration = 2.0 * std::sin(2 * M_PI * 30.0 * time + p1);
-    if (label == 2) {
-      vibration = 1.5 * std::sin(2 * M_PI * 110.0 * time + p2) +
-                  1.5 * std::sin(2 * M_PI * 170.0 * time + p3);
-    }
-    for (int s = 0; s < 2; ++s) {
-      for (int m = 0; m < 5; ++m) {
-        const double gain = 0.8 + 0.1 * m + 0.05 * s;
-        e.tactile.data[static_cast<size_t>((n * 2 + s) * 5 + m)] =
-            static_cast<float>(50.0 + 5.0 * (label != 0) + gain * vibration + noise(rng));
+    const double hum = label == 1 ? 2.0 * std::sin(2 * M_PI * 30.0 * time + p1) : 0.0;
+    const double chatter = label == 2 ? 1.5 * std::sin(2 * M_PI * 110.0 * time + p2) +
+                                            1.5 * std::sin(2 * M_PI * 170.0 * time + p3)
+                                      : 0.0;
+    for (int64_t s = 0; s < S; ++s) {
+      for (int64_t m = 0; m < M; ++m) {
+        const double gain = 0.8 + 0.1 * static_cast<double>(m % 5) + 0.05 * static_cast<double>(s);
+        const double normal = 50.0 + 5.0 * (label != 0);
+        float* v = e.tactile.data.data() + ((n * S + s) * M + m) * A;
+        if (A == 1) {
+          v[0] = static_cast<float>(normal + gain * (hum + chatter) + noise(rng));
+        } else {
+          v[0] = static_cast<float>(2.0 + gain * chatter + noise(rng));
+          v[1] = static_cast<float>(-1.0 - gain * chatter + noise(rng));
+          v[2] = static_cast<float>(normal + gain * hum + noise(rng));
+        }
       }
     }
   }

@@ -36,6 +36,18 @@ void register_inspect(CLI::App& root, CommandTable& table) {
         std::fprintf(stderr, "craft inspect: error: %s\n", format_problem(s.path, problem).c_str());
       }
     }
+    if (report.tactile_geometries.size() > 1) {
+      std::vector<std::pair<std::string, TactileGeometry>> geometries;
+      for (const auto& s : summaries) {
+        if (s.tactile_geometry) geometries.emplace_back(s.path, *s.tactile_geometry);
+      }
+      try {
+        require_one_tactile_geometry(args->path, geometries);
+      } catch (const Error& e) {
+        std::fprintf(stderr, "craft inspect: error: %s\n", e.what());
+        return 1;
+      }
+    }
     return report.num_invalid == 0 ? 0 : 1;
   });
 }

@@ -87,6 +87,12 @@ std::string trace_row(int64_t t, double time_s, const runtime::StepResult& r) {
 /// camera the policy needs missing.
 void check_episode(const Episode& ep, const runtime::RuntimeInfo& info, const std::string& path) {
   if (!ep.has_tactile()) throw Error(path + ": /observations/tactile: expected tactile data");
+  if (ep.tactile.dim(1) != kTactileSensors || ep.tactile.dim(2) != kMagnetometersPerSensor) {
+    throw Error(path + ": /observations/tactile: expected [N, " + std::to_string(kTactileSensors) +
+                ", " + std::to_string(kMagnetometersPerSensor) +
+                "] samples (or [N, 2, 5, 3] field vectors) as the bundle's skin, found " +
+                shape_string(ep.tactile.shape));
+  }
   if (ep.action.dim(1) != info.action_dim) {
     throw Error(path + ": /action: expected " + std::to_string(info.action_dim) +
                 " joints (the bundle's), found " + std::to_string(ep.action.dim(1)));
@@ -174,8 +180,9 @@ int replay(const Args& args) {
     return loaded.code == runtime::StatusCode::kNotImplemented ? 2 : 1;
   }
   const runtime::RuntimeInfo& info = rt->info();
-  const Episode ep = read_episode(args.episode);
+  Episode ep = read_episode(args.episode);
   check_episode(ep, info, args.episode);
+  ep.tactile = tactile_magnitudes(ep);  // the runtime takes magnitudes
   const auto ends = tactile_step_ends(ep);
   std::vector<runtime::CameraImage> images;
   runtime::StepResult result = rt->make_result();

@@ -41,12 +41,15 @@ class Episode:
 
     qpos, qvel: float32 [T, D] joint angles (rad) and velocities (rad/s).
     action: float32 [T, A] joint targets.
-    tactile: float32 [N, 2, 5] field magnitude (uT), or None.
+    tactile: float32 [N, S, M] values (field magnitudes, uT) of S sensors x M taxels, or
+        [N, S, M, 3] field vectors (x, y in the pad's plane, z normal to it), or None.
     tactile_t: float64 [N] sample times (s, the control clock), or None.
     t: float64 [T] control-step times (s), or None.
     labels: uint8 [T] affordance per step (0 no-contact, 1 success, 2 failure), or None.
     images: camera name -> uint8 [T, H, W, 3] RGB.
-    tactile_layout_mm: float32 [5, 2] taxel positions (x, y), or None for the default.
+    tactile_layout_mm: float32 [M, 2] (every sensor) or [S, M, 2] taxel positions (x, y, mm),
+        or None for the default (5 taxels: the paper's plus; 1 taxel: the origin).
+    tactile_names: one str per sensor, or None (sensor_0, sensor_1, ...).
     attrs: sim, craft_format, control_rate_hz, tactile_rate_hz, torque_condition, task.
     """
     qpos: Optional[np.ndarray] = None
@@ -58,6 +61,7 @@ class Episode:
     labels: Optional[np.ndarray] = None
     images: Dict[str, np.ndarray] = field(default_factory=dict)
     tactile_layout_mm: Optional[np.ndarray] = None
+    tactile_names: Optional[List[str]] = None
     attrs: dict = field(default_factory=_default_attrs)
 
     @property

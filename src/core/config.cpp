@@ -108,6 +108,10 @@ void JsonFields::get(const char* key, std::vector<double>& out) {
   get_array(*this, key, out, &Json::is_number, "an array of numbers");
 }
 
+void JsonFields::get(const char* key, std::vector<float>& out) {
+  get_array(*this, key, out, &Json::is_number, "an array of numbers");
+}
+
 void JsonFields::get(const char* key, std::vector<int64_t>& out) {
   get_array(*this, key, out, &Json::is_number_integer, "an array of integers");
 }

@@ -38,6 +38,7 @@ class JsonFields {
   void get(const char* key, double& out);
   void get(const char* key, std::string& out);
   void get(const char* key, std::vector<double>& out);
+  void get(const char* key, std::vector<float>& out);
   void get(const char* key, std::vector<int64_t>& out);
   void get(const char* key, std::vector<std::string>& out);
   void get(const char* key, std::map<std::string, double>& out);

@@ -111,6 +111,11 @@ void make_dirs(const std::string& dir) {
   }
 }
 
+std::string base_name(const std::string& path) {
+  const size_t slash = path.find_last_of('/');
+  return slash == std::string::npos ? path : path.substr(slash + 1);
+}
+
 bool path_exists(const std::string& path) {
   return fs::exists(path);
 }

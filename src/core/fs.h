@@ -40,6 +40,8 @@ std::string read_file(const std::string& path);
 /// Creates `dir` and its parents; Error naming the folder when that fails.
 void make_dirs(const std::string& dir);
 bool path_exists(const std::string& path);
+/// The last component of a path ("data/episode_000.hdf5" -> "episode_000.hdf5").
+std::string base_name(const std::string& path);
 bool is_directory(const std::string& path);
 
 /// A file of CRAFT's data (`relative` to the data root: "assets/unscrew.xml",

@@ -81,8 +81,10 @@ bool intact(const std::set<std::string>& broken, const std::string& object) {
 }
 
 void check_attributes(const Episode& ep, std::vector<EpisodeProblem>& problems) {
-  if (ep.craft_format != 0 && ep.craft_format != kCraftFormatVersion) {
-    problems.push_back({"attribute craft_format", "1 (or absent for a plain ACT file)",
+  if (ep.craft_format < 0 || ep.craft_format > kCraftFormatVersion) {
+    problems.push_back({"attribute craft_format",
+                        "1 or 2 (or absent for a plain ACT file; CRAFT reads up to version " +
+                            std::to_string(kCraftFormatVersion) + ")",
                         std::to_string(ep.craft_format)});
   }
   if (!valid_rate_hz(ep.control_rate_hz)) {
@@ -141,9 +143,9 @@ void check_step_arrays(const Episode& ep, const std::set<std::string>& broken, b
   }
 }
 
-/// The optional labels, control-step times and taxel layout.
-void check_labels_times_layout(const Episode& ep, const std::set<std::string>& broken,
-                               int64_t steps, std::vector<EpisodeProblem>& problems) {
+/// The optional labels and control-step times.
+void check_labels_times(const Episode& ep, const std::set<std::string>& broken, int64_t steps,
+                        std::vector<EpisodeProblem>& problems) {
   if (intact(broken, kLabels) && !ep.labels.empty()) {
     if (steps >= 0 && static_cast<int64_t>(ep.labels.size()) != steps) {
       problems.push_back({kLabels, std::to_string(steps) + " labels (as /observations/qpos)",
@@ -165,14 +167,6 @@ void check_labels_times_layout(const Episode& ep, const std::set<std::string>& b
     check_finite(ep.t, {static_cast<int64_t>(ep.t.size())}, kTimes, problems);
     check_increasing(ep.t, kTimes, problems);
     check_rate_matches(ep.t, ep.control_rate_hz, kTimes, "control_rate_hz", problems);
-  }
-  if (intact(broken, kLayout) && !ep.tactile_layout_mm.empty()) {
-    if (ep.tactile_layout_mm.shape != std::vector<int64_t>{kMagnetometersPerSensor, 2}) {
-      problems.push_back(
-          {kLayout, "float32 [5, 2] (x, y in mm)", shape_string(ep.tactile_layout_mm.shape)});
-    } else {
-      check_finite(ep.tactile_layout_mm.data, ep.tactile_layout_mm.shape, kLayout, problems);
-    }
   }
 }
 
@@ -234,6 +228,48 @@ void check_undeclared_tactile(const Episode& ep, const std::set<std::string>& br
         {kLayout, expected,
          "a layout " + shape_string(ep.tactile_layout_mm.shape) + " without tactile data"});
   }
+  if (intact(broken, kTactileNames) && !ep.tactile_names.empty()) {
+    problems.push_back({kTactileNames, expected,
+                        std::to_string(ep.tactile_names.size()) + " names without tactile data"});
+  }
+}
+
+/// The taxel layout against the tactile data's [N, S, M(, 3)] shape.
+void check_layout(const Episode& ep, std::vector<EpisodeProblem>& problems) {
+  const int64_t sensors = ep.tactile.dim(1), taxels = ep.tactile.dim(2);
+  const std::string m = std::to_string(taxels), sm = std::to_string(sensors) + ", " + m;
+  const std::string shapes = "float32 [" + m + ", 2] or [" + sm + ", 2] taxel positions (x, y, mm)";
+  const NdArray<float>& layout = ep.tactile_layout_mm;
+  if (layout.empty()) {
+    if (taxels != 1 && taxels != kMagnetometersPerSensor) {
+      problems.push_back({kLayout,
+                          shapes + ": required for " + m +
+                              " taxels per sensor (only 1 or 5 have a default layout)",
+                          "none"});
+    }
+  } else if (layout.shape != std::vector<int64_t>{taxels, 2} &&
+             layout.shape != std::vector<int64_t>{sensors, taxels, 2}) {
+    problems.push_back({kLayout, shapes + " for the tactile data " + shape_string(ep.tactile.shape),
+                        shape_string(layout.shape)});
+  } else {
+    check_finite(layout.data, layout.shape, kLayout, problems);
+  }
+}
+
+/// One distinct, non-empty name per sensor.
+void check_names(const Episode& ep, std::vector<EpisodeProblem>& problems) {
+  const std::vector<std::string>& names = ep.tactile_names;
+  if (names.empty()) return;
+  const std::set<std::string> unique(names.begin(), names.end());
+  if (static_cast<int64_t>(names.size()) != ep.tactile.dim(1)) {
+    problems.push_back({kTactileNames,
+                        std::to_string(ep.tactile.dim(1)) + " sensor names (one per sensor of " +
+                            std::string(kTactile) + " " + shape_string(ep.tactile.shape) + ")",
+                        std::to_string(names.size()) + " names"});
+  } else if (unique.size() != names.size() || unique.count("")) {
+    problems.push_back(
+        {kTactileNames, "distinct, non-empty sensor names", "\"" + join(names, "\", \"") + "\""});
+  }
 }
 
 /// The tactile samples: shape, finite values, rate, and their timing against the steps.
@@ -244,14 +280,18 @@ void check_tactile(const Episode& ep, const std::set<std::string>& broken, int64
     return;
   }
   if (!intact(broken, kTactile)) return;
-  const std::vector<int64_t> tactile_shape = {ep.tactile.dim(0), kTactileSensors,
-                                              kMagnetometersPerSensor};
-  if (ep.tactile.rank() != 3 || ep.tactile.shape != tactile_shape || ep.tactile.dim(0) < 1) {
-    problems.push_back({kTactile, "float32 [N, 2, 5] (or [N, 2, 5, 3] field vectors)",
-                        shape_string(ep.tactile.shape)});
+  const auto& shape = ep.tactile.shape;
+  const bool vectors = shape.size() == 4 && shape[3] == 3;
+  if ((shape.size() != 3 && !vectors) || shape[0] < 1 || shape[1] < 1 || shape[2] < 1) {
+    problems.push_back({kTactile,
+                        "float32 [N, S, M] (N >= 1 samples of S sensors x M taxels) or "
+                        "[N, S, M, 3] field vectors",
+                        shape_string(shape)});
     return;
   }
   check_finite(ep.tactile.data, ep.tactile.shape, kTactile, problems);
+  if (intact(broken, kLayout)) check_layout(ep, problems);
+  if (intact(broken, kTactileNames)) check_names(ep, problems);
   if (!intact(broken, "attribute tactile_rate_hz")) return;
   if (!valid_rate_hz(ep.tactile_rate_hz)) {
     problems.push_back(
@@ -278,7 +318,7 @@ std::vector<EpisodeProblem> validate_episode(const Episode& ep,
   const bool qpos_shape_ok = ep.qpos.rank() == 2 && ep.qpos.dim(0) >= 1 && ep.qpos.dim(1) >= 1;
   const int64_t steps = qpos_shape_ok ? ep.qpos.dim(0) : -1;
   check_step_arrays(ep, broken, qpos_shape_ok, steps, problems);
-  check_labels_times_layout(ep, broken, steps, problems);
+  check_labels_times(ep, broken, steps, problems);
   check_tactile(ep, broken, steps, problems);
   return problems;
 }
@@ -313,6 +353,103 @@ const std::array<std::array<float, 2>, kMagnetometersPerSensor>& default_tactile
   static const std::array<std::array<float, 2>, kMagnetometersPerSensor> layout = {
       {{0.f, 0.f}, {-5.f, 0.f}, {5.f, 0.f}, {0.f, -5.f}, {0.f, 5.f}}};
   return layout;
+}
+
+std::vector<int64_t> TactileGeometry::sample_shape() const {
+  if (axes == 1) return {sensors, taxels};
+  return {sensors, taxels, axes};
+}
+
+std::string TactileGeometry::text() const {
+  std::string out = std::to_string(sensors) + (sensors == 1 ? " sensor" : " sensors");
+  if (!names.empty()) out += " (" + join(names) + ")";
+  out += " x " + std::to_string(taxels) + (taxels == 1 ? " taxel, " : " taxels, ");
+  return out + std::to_string(axes) + (axes == 1 ? " axis" : " axes");
+}
+
+void TactileGeometry::validate(const std::string& source) const {
+  const std::string where = source.empty() ? "tactile_geometry: " : source + ": tactile_geometry.";
+  auto refuse = [&](const char* field, const std::string& expected, const std::string& found) {
+    throw Error(where + field + ": expected " + expected + ", found " + found);
+  };
+  if (sensors < 1) refuse("sensors", "at least 1 sensor", std::to_string(sensors));
+  if (taxels < 1) refuse("taxels", "at least 1 taxel per sensor", std::to_string(taxels));
+  if (axes != 1 && axes != 3) refuse("axes", "1 or 3", std::to_string(axes));
+  if (static_cast<int64_t>(names.size()) != sensors) {
+    refuse("names", std::to_string(sensors) + " names", std::to_string(names.size()));
+  }
+  if (static_cast<int64_t>(layout_mm.size()) != sensors * taxels * 2) {
+    refuse("layout_mm",
+           std::to_string(sensors * taxels * 2) + " numbers ([" + std::to_string(sensors) + ", " +
+               std::to_string(taxels) + ", 2])",
+           std::to_string(layout_mm.size()) + " numbers");
+  }
+}
+
+bool TactileGeometry::same_counts(const TactileGeometry& o) const {
+  return sensors == o.sensors && taxels == o.taxels && axes == o.axes;
+}
+
+bool TactileGeometry::operator==(const TactileGeometry& o) const {
+  return same_counts(o) && names == o.names && layout_mm == o.layout_mm;
+}
+
+namespace {
+
+std::vector<std::string> default_sensor_names(int64_t sensors) {
+  std::vector<std::string> names;
+  for (int64_t s = 0; s < sensors; ++s) names.push_back("sensor_" + std::to_string(s));
+  return names;
+}
+
+/// [S, M, 2]: `layout` ([M, 2] shared, or [S, M, 2]), else the default for M taxels.
+std::vector<float> per_sensor_layout(const NdArray<float>& layout, int64_t sensors,
+                                     int64_t taxels) {
+  const auto per_sensor = static_cast<size_t>(2 * taxels);
+  if (layout.rank() == 3) return layout.data;
+  std::vector<float> one(per_sensor, 0.0f);
+  if (!layout.empty()) {
+    one = layout.data;
+  } else if (taxels == kMagnetometersPerSensor) {
+    for (size_t m = 0; m < static_cast<size_t>(taxels); ++m) {
+      one[2 * m] = default_tactile_layout_mm()[m][0];
+      one[2 * m + 1] = default_tactile_layout_mm()[m][1];
+    }
+  }
+  std::vector<float> all;
+  for (int64_t s = 0; s < sensors; ++s) all.insert(all.end(), one.begin(), one.end());
+  return all;
+}
+
+}  // namespace
+
+TactileGeometry paper_tactile_geometry() {
+  TactileGeometry g;
+  g.names = default_sensor_names(kTactileSensors);
+  g.layout_mm = per_sensor_layout({}, kTactileSensors, kMagnetometersPerSensor);
+  return g;
+}
+
+TactileGeometry tactile_geometry(const Episode& ep) {
+  CRAFT_DEMAND(ep.tactile.rank() >= 3, "tactile_geometry: an episode with tactile data");
+  TactileGeometry g;
+  g.sensors = ep.tactile.dim(1);
+  g.taxels = ep.tactile.dim(2);
+  g.axes = ep.tactile.rank() == 4 ? ep.tactile.dim(3) : 1;
+  g.names = ep.tactile_names.empty() ? default_sensor_names(g.sensors) : ep.tactile_names;
+  g.layout_mm = per_sensor_layout(ep.tactile_layout_mm, g.sensors, g.taxels);
+  return g;
+}
+
+NdArray<float> tactile_magnitudes(const Episode& ep) {
+  if (ep.tactile.rank() != 4) return ep.tactile;
+  NdArray<float> out({ep.tactile.dim(0), ep.tactile.dim(1), ep.tactile.dim(2)});
+  for (size_t i = 0; i < out.data.size(); ++i) {
+    const float x = ep.tactile.data[3 * i], y = ep.tactile.data[3 * i + 1],
+                z = ep.tactile.data[3 * i + 2];
+    out.data[i] = std::sqrt(x * x + y * y + z * z);
+  }
+  return out;
 }
 
 std::string format_problem(const std::string& file, const EpisodeProblem& p) {

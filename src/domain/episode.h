@@ -23,6 +23,7 @@ inline constexpr const char* kQvel = "/observations/qvel";
 inline constexpr const char* kImages = "/observations/images";
 inline constexpr const char* kTactile = "/observations/tactile";
 inline constexpr const char* kLayout = "/observations/tactile_layout_mm";
+inline constexpr const char* kTactileNames = "/observations/tactile_names";
 inline constexpr const char* kTimes = "/observations/t";
 inline constexpr const char* kTactileTimes = "/observations/tactile_t";
 inline constexpr const char* kAction = "/action";
@@ -39,14 +40,66 @@ const std::vector<std::string>& affordance_names();
 std::map<std::string, int64_t> counts_by_affordance(
     const std::array<int64_t, kNumAffordances>& counts);
 
-inline constexpr int kTactileSensors = 2;          ///< left and right finger of the left gripper
-inline constexpr int kMagnetometersPerSensor = 5;  ///< per sensor pad
-inline constexpr int kCraftFormatVersion = 1;
+inline constexpr int kTactileSensors = 2;          ///< the paper's: left and right finger pad
+inline constexpr int kMagnetometersPerSensor = 5;  ///< the paper's, per pad
+/// The newest episode format. Version 2 added tactile geometries other than the paper's
+/// (tactile_names, per-sensor layouts); a file that needs none of it is written as version 1.
+inline constexpr int kCraftFormatVersion = 2;
+inline constexpr int kCraftFormatPaperGeometry = 1;
 inline constexpr double kDefaultControlRateHz = 50.0;  ///< ACT's DT = 0.02 s
 
 /// Default magnetometer positions on a pad, in mm, [5, 2] as (x, y): a centre and four
 /// around it, as on a 5-chip ReSkin/AnySkin-style board. Used when the file has no layout.
 const std::array<std::array<float, 2>, kMagnetometersPerSensor>& default_tactile_layout_mm();
+
+struct Episode;
+
+/// A tactile skin: S sensors (pads) x M taxels, each read as 1 value (a field magnitude, or a
+/// single-channel sensor such as a vibration pickup) or as 3 (the field vector: x and y in the
+/// pad's plane, z normal to it).
+struct TactileGeometry {
+  int64_t sensors = kTactileSensors;
+  int64_t taxels = kMagnetometersPerSensor;
+  int64_t axes = 1;                ///< 1 or 3
+  std::vector<std::string> names;  ///< [S]
+  std::vector<float> layout_mm;    ///< [S, M, 2]: (x, y) of each taxel on its pad, mm
+
+  /// How run folders and bundle manifests record it (core/config.h).
+  template <class V>
+  void fields(V& v) {
+    v("sensors", sensors);
+    v("taxels", taxels);
+    v("axes", axes);
+    v("names", names);
+    v("layout_mm", layout_mm);
+  }
+  /// Error "<source>: <field>: expected ..., found ..." for counts below 1, axes other than 1
+  /// or 3, or names and layout of other lengths than the counts give.
+  void validate(const std::string& source = "") const;
+  /// [S, M] or [S, M, 3]: one sample's shape.
+  std::vector<int64_t> sample_shape() const;
+  int64_t values_per_sample() const { return sensors * taxels * axes; }
+  /// "2 sensors (sensor_0, sensor_1) x 5 taxels, 1 axis".
+  std::string text() const;
+  /// Only the S, M, A counts, as a shape check needs.
+  bool same_counts(const TactileGeometry& other) const;
+  bool operator==(const TactileGeometry& other) const;
+  bool operator!=(const TactileGeometry& other) const { return !(*this == other); }
+};
+
+/// The paper's skin: 2 pads (sensor_0 = left, sensor_1 = right) x 5 magnetometers, magnitudes,
+/// the default layout.
+TactileGeometry paper_tactile_geometry();
+
+/// The geometry of an episode's tactile data (a valid episode with tactile): the counts from
+/// /observations/tactile's shape, the layout from tactile_layout_mm ([M, 2] serves every
+/// sensor; absent, the default layout for 5 taxels and (0, 0) for 1), the names from
+/// tactile_names (absent: "sensor_0", "sensor_1", ...).
+TactileGeometry tactile_geometry(const Episode& episode);
+
+/// The per-taxel field magnitudes [N, S, M] of an episode's tactile data: the data itself
+/// when it has one axis, |(x, y, z)| when it has three.
+NdArray<float> tactile_magnitudes(const Episode& episode);
 
 struct Episode {
   // Root attributes.
@@ -61,9 +114,11 @@ struct Episode {
   NdArray<float> qvel;                             ///< [T, D] rad/s
   NdArray<float> action;                           ///< [T, A] joint targets
   std::map<std::string, NdArray<uint8_t>> images;  ///< camera -> [T, H, W, 3] RGB
-  NdArray<float> tactile;                          ///< [N, 2, 5] field magnitude, µT (empty: none)
-  NdArray<float> tactile_layout_mm;                ///< [5, 2] (empty: default layout)
-  std::vector<double> t;                           ///< [T] control-step times, s (empty: none)
+  /// [N, S, M] values (field magnitudes, µT) or [N, S, M, 3] field vectors (empty: none).
+  NdArray<float> tactile;
+  NdArray<float> tactile_layout_mm;        ///< [M, 2] or [S, M, 2] (empty: default layout)
+  std::vector<std::string> tactile_names;  ///< [S] (empty: sensor_0, sensor_1, ...)
+  std::vector<double> t;                   ///< [T] control-step times, s (empty: none)
   std::vector<double> tactile_t;  ///< [N] tactile sample times, s, same clock (empty: none)
   std::vector<uint8_t> labels;    ///< [T] affordance per step (empty: none)
 

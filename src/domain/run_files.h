@@ -12,6 +12,9 @@ inline constexpr const char* kRunSplitFile = "split.json";
 inline constexpr const char* kRunMetricsFile = "metrics.jsonl";
 inline constexpr const char* kRunLastCheckpoint = "last.pt";
 inline constexpr const char* kRunBestCheckpoint = "best.pt";
+/// run.json's record of the skin a run trained on (TactileGeometry's fields); a run from
+/// before skins were data has none, and trained on the paper's.
+inline constexpr const char* kRunTactileGeometryKey = "tactile_geometry";
 
 /// "<dir>/<name>".
 inline std::string run_file(const std::string& dir, const std::string& name) {

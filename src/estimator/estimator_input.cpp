@@ -25,12 +25,14 @@ int64_t complete_history_samples(const signals::TactileTransformConfig& config,
 }
 
 std::vector<int64_t> estimator_sample_shape(const signals::TactileTransformConfig& config,
-                                            double tactile_rate_hz, EstimatorInput input) {
-  const auto c = config.resolved(tactile_rate_hz);
+                                            double tactile_rate_hz, const TactileGeometry& geometry,
+                                            EstimatorInput input, const std::string& source) {
+  const auto c = config.resolved(tactile_rate_hz, source);
+  c.validate_for(geometry, source);
   if (input == EstimatorInput::kScalograms) {
-    return {c.scalogram_channels(), c.image_height, c.image_width};
+    return {c.scalogram_channels(geometry), c.image_height, c.image_width};
   }
-  return {kTactileSensors * signals::kTactileBands, c.history_samples()};
+  return {c.ra_groups(geometry) * signals::kTactileBands, c.history_samples()};
 }
 
 }  // namespace craft

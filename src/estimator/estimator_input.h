@@ -1,6 +1,7 @@
 #pragma once
 // What the estimator networks read per control step: the RA1/RA2 scalogram stack or the
-// band-passed series of both sensors (signals/tactile.h), and when that input is complete.
+// band-passed series of the skin's channel groups (signals/tactile.h), and when that input is
+// complete.
 // Shared by the datasets that train them and the runtime that streams them.
 
 #include <cstdint>
@@ -15,8 +16,8 @@ enum class EstimatorInput { kScalograms, kBandpassed };
 
 /// A set of samples, row-major: sample i is data[i * sample_size() ...].
 struct EstimatorSamples {
-  /// [C, F, W] scalogram stack (C = 2 sensors x 2 bands x frames) or [C, L] band-passed
-  /// series (C = 2 sensors x 2 bands).
+  /// [C, F, W] scalogram stack (C = G channel groups x 2 bands x frames) or [C, L] band-passed
+  /// series (C = G x 2 bands); G follows the skin and the signals config (signals/tactile.h).
   std::vector<int64_t> sample_shape;
   std::vector<float> data;
   std::vector<uint8_t> labels;
@@ -37,8 +38,10 @@ struct EstimatorSamples {
 int64_t complete_history_samples(const signals::TactileTransformConfig& config,
                                  double tactile_rate_hz);
 
-/// The per-sample shape the transform produces at `tactile_rate_hz`.
+/// The per-sample shape the transform produces for a skin at `tactile_rate_hz`. Error, naming
+/// `source`, when the signals config does not fit the rate or the skin.
 std::vector<int64_t> estimator_sample_shape(const signals::TactileTransformConfig& config,
-                                            double tactile_rate_hz, EstimatorInput input);
+                                            double tactile_rate_hz, const TactileGeometry& geometry,
+                                            EstimatorInput input, const std::string& source = "");
 
 }  // namespace craft

@@ -39,18 +39,23 @@ EstimatorInput estimator_input_for(const EstimatorModelConfig& config);
 std::vector<std::array<float, kNumAffordances>> estimator_probabilities(
     EstimatorNet& net, const EstimatorSamples& samples, int64_t batch_size = 256);
 
+/// The skin a run folder's run.json records (kRunTactileGeometryKey), validated; the paper's
+/// when it records none.
+TactileGeometry recorded_tactile_geometry(const std::string& run_dir);
+
 /// A trained estimator run, ready for a robot: push each control step's new tactile samples,
 /// get the filtered affordance. Not thread-safe; one per robot.
 class OnlineEstimator {
  public:
   /// Loads `run_dir`/config.json and the checkpoint (best.pt unless `checkpoint` names
-  /// another file) for a sensor at `tactile_rate_hz`. Error when that rate gives another
-  /// input shape than the run was trained on.
+  /// another file) for a sensor at `tactile_rate_hz`, of the skin run.json records (the
+  /// paper's when it records none). Error when that rate gives another input shape than the
+  /// run was trained on.
   OnlineEstimator(const std::string& run_dir, double tactile_rate_hz,
                   const std::string& checkpoint = "");
   /// A new episode: clears the tactile history and the filter.
   void reset();
-  /// new_samples: [n, 2, 5] field magnitude (µT); time_s: this control step's time.
+  /// new_samples: [n] + the skin's sample shape; time_s: this control step's time.
   /// Returns the confirmed affordance. Until the tactile history is complete
   /// (complete_history_samples) there is no estimate: the network and the filter do not run,
   /// the state stays no-contact and probabilities() is no-contact.
@@ -62,6 +67,7 @@ class OnlineEstimator {
  private:
   EstimatorConfig config_;
   EstimatorNet net_;
+  TactileGeometry geometry_;
   signals::TactileStream stream_;
   AffordanceFilter filter_;
   signals::TactileStepOutput out_;

@@ -426,6 +426,20 @@ std::vector<OnnxModelExport> export_onnx(const std::string& dir, OnnxMode mode,
   return onnx;
 }
 
+/// The runtime takes the paper's 2 x 5 magnitudes so far; field vectors of that skin, reduced
+/// to magnitudes, give the same inputs. NotImplementedError for any other skin or feature.
+void require_runtime_skin(const std::string& run_dir, const signals::TactileTransformConfig& t) {
+  const TactileGeometry trained = recorded_tactile_geometry(run_dir);
+  if (trained.sensors != kTactileSensors || trained.taxels != kMagnetometersPerSensor ||
+      t.ra_source != signals::RaSource::kMagnitude ||
+      t.sa_source != signals::SaSource::kMagnitude ||
+      t.sensors != signals::SensorPooling::kPerSensor) {
+    throw NotImplementedError(run_dir + ": export of an estimator for a skin of " + trained.text() +
+                              " or of per-axis or pooled features (the runtime takes the paper's "
+                              "2 x 5 magnitudes so far)");
+  }
+}
+
 }  // namespace
 
 Json to_json(const ExportResult& r) {
@@ -462,8 +476,9 @@ ExportResult export_bundle(const ExportOptions& options) {
   const Json run = load_json_file(run_file(run_dir, kRunInfoFile));
   const double rate_hz = options.tactile_rate_hz > 0 ? options.tactile_rate_hz
                                                      : training_tactile_rate(run, config, run_dir);
-  const auto sample_shape =
-      estimator_sample_shape(config.signals, rate_hz, estimator_input_for(config.model));
+  require_runtime_skin(run_dir, config.signals);
+  const auto sample_shape = estimator_sample_shape(
+      config.signals, rate_hz, paper_tactile_geometry(), estimator_input_for(config.model));
   const auto trained_shape = run.at("sample_shape").get<std::vector<int64_t>>();
   if (sample_shape != trained_shape) {
     throw Error(run_dir + ": the estimator was trained on inputs " + shape_string(trained_shape) +

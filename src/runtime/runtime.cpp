@@ -225,8 +225,9 @@ void Runtime::Impl::load(const std::string& dir) {
   estimator_config = estimator_config_from_json(load_json_file(config_path), config_path);
   info.estimator = enum_name(estimator_config.model.type);
   const auto sample_shape = estimator.at("input").at("shape").get<std::vector<int64_t>>();
-  const auto expected_shape = estimator_sample_shape(estimator_config.signals, info.tactile_rate_hz,
-                                                     estimator_input_for(estimator_config.model));
+  const auto expected_shape =
+      estimator_sample_shape(estimator_config.signals, info.tactile_rate_hz,
+                             paper_tactile_geometry(), estimator_input_for(estimator_config.model));
   if (expected_shape != sample_shape) {
     throw Error(manifest_path + ": models.estimator.input.shape: expected " +
                 shape_string(expected_shape) + " (the transform at " +

@@ -16,10 +16,6 @@ namespace {
 
 using detail::num;
 
-constexpr int kSensors = kTactileSensors;
-constexpr int kMags = kMagnetometersPerSensor;
-constexpr int kChannels = kSensors * kMags;
-
 [[noreturn]] void bad(const std::string& source, const std::string& field,
                       const std::string& expected, const std::string& found) {
   config_value_error(source, "tactile." + field, expected, found);
@@ -84,17 +80,9 @@ void TactileTransformConfig::validate(const std::string& source) const {
         num(sa_extent_mm[2]) + " >= " + num(sa_extent_mm[3]));
   }
   if (!(sa_sigma_mm > 0)) bad(source, "sa_sigma_mm", "a width > 0 mm", num(sa_sigma_mm));
-  if (!sa_layout_mm.empty() && sa_layout_mm.size() != 2 * kMags) {
-    bad(source, "sa_layout_mm", "10 numbers (x, y per magnetometer) or []",
-        std::to_string(sa_layout_mm.size()) + " numbers");
-  }
   if (!(sa_window_s > 0)) bad(source, "sa_window_s", "a length > 0 s", num(sa_window_s));
   if (!(baseline_window_s > 0)) {
     bad(source, "baseline_window_s", "a length > 0 s", num(baseline_window_s));
-  }
-  if (!baseline_ut.empty() && baseline_ut.size() != kChannels) {
-    bad(source, "baseline_ut", "10 calibration values (sensor-major [2, 5]) or []",
-        std::to_string(baseline_ut.size()) + " values");
   }
   if (!(cwt_window_s >= frame_length_s)) {
     bad(source, "cwt_window_s", "a window >= frame_length_s=" + num(frame_length_s),
@@ -162,33 +150,75 @@ int64_t TactileTransformConfig::sa_window_samples() const {
   return std::max<int64_t>(1, round_samples(sa_window_s, tactile_rate_hz));
 }
 
-int64_t TactileTransformConfig::scalogram_channels() const {
-  return int64_t{kSensors} * kTactileBands * num_frames;
+void TactileTransformConfig::validate_for(const TactileGeometry& g,
+                                          const std::string& source) const {
+  const std::string skin = " (the skin is " + g.text() + ")";
+  if (g.axes != 3 && ra_source == RaSource::kAxes) {
+    bad(source, "ra_source", "\"magnitude\" for a skin of 1 axis" + skin, "\"axes\"");
+  }
+  if (g.axes != 3 && sa_source == SaSource::kNormal) {
+    bad(source, "sa_source", "\"magnitude\" for a skin of 1 axis" + skin, "\"normal\"");
+  }
+  const auto taxels = static_cast<size_t>(g.taxels);
+  if (!sa_layout_mm.empty() && sa_layout_mm.size() != 2 * taxels) {
+    bad(source, "sa_layout_mm",
+        std::to_string(2 * taxels) + " numbers (x, y per taxel) or []" + skin,
+        std::to_string(sa_layout_mm.size()) + " numbers");
+  }
+  if (!baseline_ut.empty() && baseline_ut.size() != static_cast<size_t>(g.sensors) * taxels) {
+    bad(source, "baseline_ut",
+        std::to_string(g.sensors * g.taxels) + " calibration values (sensor-major [" +
+            std::to_string(g.sensors) + ", " + std::to_string(g.taxels) + "]) or []" + skin,
+        std::to_string(baseline_ut.size()) + " values");
+  }
 }
 
-namespace {
+int64_t TactileTransformConfig::ra_groups(const TactileGeometry& g) const {
+  const int64_t per_set = ra_source == RaSource::kAxes && ra_axes == AxisPooling::kPerAxis ? 3 : 1;
+  return (sensors == SensorPooling::kPooled ? 1 : g.sensors) * per_set;
+}
 
-NdArray<float> layout_from(const TactileTransformConfig& config, const NdArray<float>& given) {
-  NdArray<float> layout({kMags, 2});
-  if (!config.sa_layout_mm.empty()) {
-    for (size_t i = 0; i < layout.data.size(); ++i) {
-      layout.data[i] = static_cast<float>(config.sa_layout_mm[i]);
+int64_t TactileTransformConfig::scalogram_channels(const TactileGeometry& g) const {
+  return ra_groups(g) * kTactileBands * num_frames;
+}
+
+int64_t TactileTransformConfig::sa_images(const TactileGeometry& g) const {
+  return sensors == SensorPooling::kPooled ? 1 : g.sensors;
+}
+
+std::vector<std::string> TactileTransformConfig::sa_image_names(const TactileGeometry& g) const {
+  if (sensors == SensorPooling::kPooled) return {"all sensors"};
+  return g.names;
+}
+
+std::vector<std::string> TactileTransformConfig::ra_group_names(const TactileGeometry& g) const {
+  std::vector<std::string> names;
+  for (const std::string& set : sa_image_names(g)) {
+    if (ra_source == RaSource::kMagnitude) {
+      names.push_back(set);
+    } else if (ra_axes == AxisPooling::kAcrossAxes) {
+      names.push_back(set + " xyz");
+    } else {
+      for (const char* axis : {" x", " y", " z"}) names.push_back(set + axis);
     }
-  } else if (!given.empty()) {
-    if (given.shape != std::vector<int64_t>{kMags, 2}) {
-      throw Error("tactile layout: expected shape [5, 2] (x, y in mm), found " +
-                  shape_string(given.shape));
-    }
-    layout = given;
-  } else {
-    const auto& def = default_tactile_layout_mm();
-    for (int m = 0; m < kMags; ++m) {
-      layout.data[static_cast<size_t>(2 * m)] = def[static_cast<size_t>(m)][0];
-      layout.data[static_cast<size_t>(2 * m + 1)] = def[static_cast<size_t>(m)][1];
-    }
+  }
+  return names;
+}
+
+NdArray<float> sa_layout_mm(const TactileGeometry& g, const TactileTransformConfig& config) {
+  NdArray<float> layout({g.sensors, g.taxels, 2});
+  if (config.sa_layout_mm.empty()) {
+    CRAFT_DEMAND(g.layout_mm.size() == layout.data.size(), "sa_layout_mm: a [S, M, 2] layout");
+    layout.data = g.layout_mm;
+    return layout;
+  }
+  for (size_t i = 0; i < layout.data.size(); ++i) {
+    layout.data[i] = static_cast<float>(config.sa_layout_mm[i % config.sa_layout_mm.size()]);
   }
   return layout;
 }
+
+namespace {
 
 KdeGrid sa_grid(const TactileTransformConfig& c) {
   KdeGrid g;
@@ -202,18 +232,82 @@ KdeGrid sa_grid(const TactileTransformConfig& c) {
   return g;
 }
 
-/// Everything both paths compute the same way: one scalogram frame from 10 windows, the
-/// band-pass filters, and the SA image from magnetometer values. Sharing this object is what
-/// makes the offline and online outputs identical.
+/// Which values of a sample feed what: the RA series (a taxel's magnitude or one of its axes)
+/// and the groups whose series are aggregated together, and the SA value of every taxel with
+/// the image it belongs to. Both paths derive every sample through it.
+struct ChannelPlan {
+  int64_t axes = 1;
+  int64_t taxels = 0;                        ///< S * M
+  std::vector<int64_t> ra_taxel;             ///< [R] the taxel of RA series r
+  std::vector<int> ra_axis;                  ///< [R] -1: the magnitude, else the axis
+  std::vector<std::vector<int64_t>> groups;  ///< [G] RA series per group
+  bool sa_normal = false;                    ///< SA from the z axis instead of the magnitude
+  std::vector<std::vector<int64_t>> images;  ///< [I] taxels per SA image
+
+  ChannelPlan(const TactileTransformConfig& c, const TactileGeometry& g)
+      : axes(g.axes), taxels(g.sensors * g.taxels), sa_normal(c.sa_source == SaSource::kNormal) {
+    const bool by_axis = c.ra_source == RaSource::kAxes;
+    const bool per_axis = by_axis && c.ra_axes == AxisPooling::kPerAxis;
+    const bool pooled = c.sensors == SensorPooling::kPooled;
+    groups.resize(static_cast<size_t>(c.ra_groups(g)));
+    images.resize(static_cast<size_t>(c.sa_images(g)));
+    for (int64_t s = 0; s < g.sensors; ++s) {
+      const int64_t set = pooled ? 0 : s;
+      for (int64_t m = 0; m < g.taxels; ++m) {
+        const int64_t taxel = s * g.taxels + m;
+        images[static_cast<size_t>(set)].push_back(taxel);
+        for (int axis = by_axis ? 0 : -1; axis < (by_axis ? 3 : 0); ++axis) {
+          const int64_t group = per_axis ? set * 3 + axis : set;
+          groups[static_cast<size_t>(group)].push_back(static_cast<int64_t>(ra_taxel.size()));
+          ra_taxel.push_back(taxel);
+          ra_axis.push_back(axis);
+        }
+      }
+    }
+  }
+
+  int64_t ra_series() const { return static_cast<int64_t>(ra_taxel.size()); }
+  int64_t values_per_sample() const { return taxels * axes; }
+
+  /// One sample [S, M(, 3)] -> its RA series values ra[R] and SA values sa[S * M].
+  void derive(const float* sample, float* ra, float* sa) const {
+    for (int64_t t = 0; t < taxels; ++t) {
+      const float* v = sample + t * axes;
+      const float magnitude = axes == 1 ? v[0] : std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
+      sa[t] = sa_normal ? v[2] : magnitude;
+      mag_[static_cast<size_t>(t)] = magnitude;
+    }
+    for (size_t r = 0; r < ra_taxel.size(); ++r) {
+      const int axis = ra_axis[r];
+      ra[r] = axis < 0 ? mag_[static_cast<size_t>(ra_taxel[r])] : sample[ra_taxel[r] * axes + axis];
+    }
+  }
+
+ private:
+  mutable std::vector<float> mag_ = std::vector<float>(static_cast<size_t>(taxels));
+};
+
+/// Everything both paths compute the same way: one scalogram frame from the RA series'
+/// windows, the band-pass filters, and the SA images from taxel values. Sharing this object is
+/// what makes the offline and online outputs identical.
 class TransformCore {
  public:
-  TransformCore(const TactileTransformConfig& config, const NdArray<float>& layout)
+  TransformCore(const TactileTransformConfig& config, const TactileGeometry& geometry)
       : config_(config),
+        plan_(config, geometry),
         ks_(config.frame_samples()),
         lw_(config.cwt_window_samples()),
         f_(config.image_height),
-        w_(config.image_width),
-        imager_(layout.data, sa_grid(config)) {
+        w_(config.image_width) {
+    const NdArray<float> layout = sa_layout_mm(geometry, config);
+    for (const auto& taxels : plan_.images) {
+      std::vector<float> positions;
+      for (const int64_t t : taxels) {
+        positions.push_back(layout.data[static_cast<size_t>(2 * t)]);
+        positions.push_back(layout.data[static_cast<size_t>(2 * t + 1)]);
+      }
+      imagers_.emplace_back(positions, sa_grid(config));
+    }
     const int64_t hop = ks_ / w_;
     CwtColumns columns;
     columns.offset = static_cast<double>(lw_ - ks_) + 0.5 * static_cast<double>(hop - 1);
@@ -238,45 +332,56 @@ class TransformCore {
             : static_cast<float>((std::log1p(zero) - config.scalogram_mean) / config.scalogram_std);
   }
 
-  int64_t frame_floats() const { return int64_t{kSensors} * kTactileBands * f_ * w_; }
+  const ChannelPlan& plan() const { return plan_; }
+  int64_t groups() const { return static_cast<int64_t>(plan_.groups.size()); }
+  int64_t frame_floats() const { return groups() * kTactileBands * f_ * w_; }
   float zero_value() const { return zero_value_; }
   const Sos& sos(int band) const { return sos_[static_cast<size_t>(band)]; }
-  const KdeImager& imager() const { return imager_; }
 
-  /// One frame: windows[c] points at lw_ samples of channel c (sensor-major), the last `valid`
-  /// of which are real (the rest zero). out: [2 sensors][2 bands][F][W].
+  /// The mean of group g's series in one derived sample ra[R]: what its band-pass filters.
+  double group_mean(int64_t g, const float* ra) const {
+    const auto& members = plan_.groups[static_cast<size_t>(g)];
+    double mean = 0;
+    for (const int64_t r : members) mean += ra[r];
+    return mean / static_cast<double>(members.size());
+  }
+
+  /// One frame: windows[r] points at lw_ samples of RA series r, the last `valid` of which are
+  /// real (the rest zero). out: [G groups][2 bands][F][W].
   void frame(const float* const* windows, int64_t valid, float* out) {
     const int64_t s = config_.num_scales;
-    for (int sensor = 0; sensor < kSensors; ++sensor) {
+    for (int64_t g = 0; g < groups(); ++g) {
+      const auto& members = plan_.groups[static_cast<size_t>(g)];
       for (int band = 0; band < kTactileBands; ++band) {
         std::fill(agg_.begin(), agg_.end(), 0.0f);
-        for (int m = 0; m < kMags; ++m) {
-          const float* x = windows[sensor * kMags + m];
+        for (size_t i = 0; i < members.size(); ++i) {
+          const float* x = windows[members[i]];
           // Remove the window's mean (its real samples only), so the jump from the zero
           // extension to the field's DC level does not leak into the scalogram.
           double sum = 0;
-          for (int64_t i = lw_ - valid; i < lw_; ++i) sum += x[i];
+          for (int64_t j = lw_ - valid; j < lw_; ++j) sum += x[j];
           const auto mean = static_cast<float>(valid > 0 ? sum / static_cast<double>(valid) : 0.0);
           std::fill(window_.begin(), window_.end(), 0.0f);
-          for (int64_t i = lw_ - valid; i < lw_; ++i) window_[static_cast<size_t>(i)] = x[i] - mean;
+          for (int64_t j = lw_ - valid; j < lw_; ++j) window_[static_cast<size_t>(j)] = x[j] - mean;
           cwt_[static_cast<size_t>(band)].magnitude(window_.data(), mag_.data());
-          accumulate(m == 0);
+          accumulate(i == 0);
         }
-        finish_aggregate();
-        float* dst = out + (sensor * kTactileBands + band) * f_ * w_;
+        finish_aggregate(static_cast<float>(members.size()));
+        float* dst = out + (g * kTactileBands + band) * f_ * w_;
         resample_rows(agg_.data(), s, dst);
         compress(dst);
       }
     }
   }
 
-  /// SA image from v[10] (sensor-major), into out[2][H][W].
+  /// SA images from the taxels' values v[S * M] (recent mean minus baseline), into out[I][H][W].
   void sa(const double* v, float* out) const {
     const int64_t hw = int64_t{config_.sa_height} * config_.sa_width;
-    for (int sensor = 0; sensor < kSensors; ++sensor) {
-      float values[kMags];
-      for (int m = 0; m < kMags; ++m) values[m] = static_cast<float>(v[sensor * kMags + m]);
-      imager_.image(values, out + sensor * hw);
+    std::vector<float> values;
+    for (size_t i = 0; i < plan_.images.size(); ++i) {
+      values.clear();
+      for (const int64_t t : plan_.images[i]) values.push_back(static_cast<float>(v[t]));
+      imagers_[i].image(values.data(), out + static_cast<int64_t>(i) * hw);
     }
   }
 
@@ -293,15 +398,14 @@ class TransformCore {
     }
   }
 
-  void finish_aggregate() {
+  void finish_aggregate(float members) {
     const Aggregation how = config_.aggregation;
     if (how == Aggregation::kMean) {
-      for (float& a : agg_) a /= static_cast<float>(kMags);
+      for (float& a : agg_) a /= members;
     } else if (how == Aggregation::kRms) {
-      for (float& a : agg_) a = std::sqrt(a / static_cast<float>(kMags));
+      for (float& a : agg_) a = std::sqrt(a / members);
     }
   }
-
   /// [S, W] -> [F, W], linear along frequency with the end rows aligned.
   void resample_rows(const float* src, int64_t s, float* dst) const {
     if (s == f_) {
@@ -343,39 +447,43 @@ class TransformCore {
   }
 
   TactileTransformConfig config_;
+  ChannelPlan plan_;
   int64_t ks_, lw_, f_, w_;
   std::vector<Cwt> cwt_;
   std::vector<Sos> sos_;
-  KdeImager imager_;
+  std::vector<KdeImager> imagers_;  ///< [I]
   std::vector<float> window_, mag_, agg_;
   float zero_value_ = 0.0f;
 };
 
-void allocate(const TactileTransformConfig& c, TactileStepOutput& out) {
-  const std::vector<int64_t> scal = {c.scalogram_channels(), c.image_height, c.image_width};
-  const std::vector<int64_t> band = {kSensors, kTactileBands, c.history_samples()};
-  const std::vector<int64_t> sa = {kSensors, c.sa_height, c.sa_width};
+void allocate(const TransformCore& core, const TactileTransformConfig& c, TactileStepOutput& out) {
+  const int64_t groups = core.groups();
+  const auto images = static_cast<int64_t>(core.plan().images.size());
+  const std::vector<int64_t> scal = {groups * kTactileBands * c.num_frames, c.image_height,
+                                     c.image_width};
+  const std::vector<int64_t> band = {groups, kTactileBands, c.history_samples()};
+  const std::vector<int64_t> sa = {images, c.sa_height, c.sa_width};
   if (out.scalograms.shape != scal) out.scalograms = NdArray<float>(scal);
   if (out.bandpassed.shape != band) out.bandpassed = NdArray<float>(band);
   if (out.sa_images.shape != sa) out.sa_images = NdArray<float>(sa);
 }
 
-/// Copies the k most recent frames (frame(i) gives frame i's [2][2][F][W] block) into the
-/// channel order (sensor * 2 + band) * k + slot, oldest slot first; missing frames are the
+/// Copies the k most recent frames (frame(i) gives frame i's [G][2][F][W] block) into the
+/// channel order (group * 2 + band) * k + slot, oldest slot first; missing frames are the
 /// normalised zero image.
 template <typename FrameAt>
-void stack_frames(const TactileTransformConfig& c, int64_t completed, float zero_value,
-                  const FrameAt& frame, float* out) {
+void stack_frames(const TactileTransformConfig& c, int64_t groups, int64_t completed,
+                  float zero_value, const FrameAt& frame, float* out) {
   const int64_t k = c.num_frames;
   const int64_t fw = int64_t{c.image_height} * c.image_width;
   for (int64_t slot = 0; slot < k; ++slot) {
     const int64_t index = completed - k + slot;
-    for (int sb = 0; sb < kSensors * kTactileBands; ++sb) {
-      float* dst = out + (sb * k + slot) * fw;
+    for (int64_t gb = 0; gb < groups * kTactileBands; ++gb) {
+      float* dst = out + (gb * k + slot) * fw;
       if (index < 0) {
         std::fill(dst, dst + fw, zero_value);
       } else {
-        std::memcpy(dst, frame(index) + sb * fw, static_cast<size_t>(fw) * sizeof(float));
+        std::memcpy(dst, frame(index) + gb * fw, static_cast<size_t>(fw) * sizeof(float));
       }
     }
   }
@@ -398,66 +506,87 @@ struct FrameSizes {
   int64_t sa_n;    ///< the SA window
 };
 
-}  // namespace
-
-NdArray<float> tactile_layout_for(const Episode& episode, const TactileTransformConfig& config) {
-  return layout_from(config, episode.tactile_layout_mm);
+/// The config resolved at the rate and checked against the skin, naming `source`.
+TactileTransformConfig resolved_for(const TactileTransformConfig& config, double rate_hz,
+                                    const TactileGeometry& geometry, const std::string& source) {
+  TactileTransformConfig c = config.resolved(rate_hz, source);
+  c.validate_for(geometry, source);
+  return c;
 }
+
+}  // namespace
 
 // ---------------------------------------------------------------------------------------------
 // Online path.
 
 struct TactileStream::Impl : FrameSizes {
   TactileTransformConfig config;
+  TactileGeometry geometry;
   TransformCore core;
-  int64_t cap;  // raw ring capacity; each channel stores 2 * cap (mirrored) for contiguity
-  std::vector<float> raw;  // [10][2 * cap]
+  int64_t cap;       // ring capacity; each series stores 2 * cap (mirrored) for contiguity
+  int64_t nra, nsa;  // RA series, SA taxels
+  std::vector<float> ra_ring;        // [R][2 * cap]
+  std::vector<float> sa_ring;        // [S * M][2 * cap]
+  std::vector<double> baseline_sum;  // [S * M]
+  std::vector<SosFilter> filters;    // [group * 2 + band]
+  std::vector<float> series;         // [G * 2][2 * hist] mirrored ring
+  std::vector<float> frames;         // [k][frame_floats] ring
+  std::vector<float> ra_now, sa_now;
+  std::vector<const float*> windows;
   int64_t seen = 0;
-  std::array<double, kChannels> baseline_sum{};
-  std::vector<SosFilter> filters;  // [sensor * 2 + band]
-  std::vector<float> series;       // [4][2 * hist] mirrored ring
-  std::vector<float> frames;       // [k][frame_floats] ring
   int64_t completed = 0;
 
-  Impl(const TactileTransformConfig& c, const NdArray<float>& layout)
-      : FrameSizes(c), config(c), core(c, layout_from(c, layout)) {
-    cap = std::max(lw, sa_n) + 1;
-    for (int sensor = 0; sensor < kSensors; ++sensor) {
+  Impl(const TactileTransformConfig& c, const TactileGeometry& g)
+      : FrameSizes(c),
+        config(c),
+        geometry(g),
+        core(c, g),
+        cap(std::max(lw, sa_n) + 1),
+        nra(core.plan().ra_series()),
+        nsa(core.plan().taxels),
+        ra_now(static_cast<size_t>(nra)),
+        sa_now(static_cast<size_t>(nsa)),
+        windows(static_cast<size_t>(nra)) {
+    for (int64_t g = 0; g < core.groups(); ++g) {
       for (int band = 0; band < kTactileBands; ++band) filters.emplace_back(core.sos(band));
     }
     reset();
   }
 
   void reset() {
-    raw.assign(static_cast<size_t>(kChannels * 2 * cap), 0.0f);
-    series.assign(static_cast<size_t>(kSensors * kTactileBands * 2 * hist), 0.0f);
+    ra_ring.assign(static_cast<size_t>(nra * 2 * cap), 0.0f);
+    sa_ring.assign(static_cast<size_t>(nsa * 2 * cap), 0.0f);
+    series.assign(static_cast<size_t>(core.groups() * kTactileBands * 2 * hist), 0.0f);
     frames.assign(static_cast<size_t>(config.num_frames * core.frame_floats()), 0.0f);
+    baseline_sum.assign(static_cast<size_t>(nsa), 0.0);
     seen = 0;
     completed = 0;
-    baseline_sum.fill(0.0);
     for (auto& f : filters) f.reset();
   }
 
-  const float* recent(int c, int64_t count) const {
-    const int64_t pos = seen % cap;
-    return raw.data() + c * 2 * cap + pos + cap - count;
+  /// The last `count` values of series c of a mirrored ring.
+  const float* recent(const std::vector<float>& ring, int64_t c, int64_t count) const {
+    return ring.data() + c * 2 * cap + seen % cap + cap - count;
+  }
+
+  static void put(std::vector<float>& ring, int64_t c, int64_t cap, int64_t pos, float v) {
+    ring[static_cast<size_t>(c * 2 * cap + pos)] = v;
+    ring[static_cast<size_t>(c * 2 * cap + pos + cap)] = v;
   }
 
   void push_one(const float* sample) {
+    core.plan().derive(sample, ra_now.data(), sa_now.data());
     const int64_t pos = seen % cap;
-    for (int c = 0; c < kChannels; ++c) {
-      float* ring = raw.data() + c * 2 * cap;
-      ring[pos] = sample[c];
-      ring[pos + cap] = sample[c];
-      if (seen < base_n) baseline_sum[static_cast<size_t>(c)] += sample[c];
+    for (int64_t r = 0; r < nra; ++r) put(ra_ring, r, cap, pos, ra_now[static_cast<size_t>(r)]);
+    for (int64_t t = 0; t < nsa; ++t) {
+      put(sa_ring, t, cap, pos, sa_now[static_cast<size_t>(t)]);
+      if (seen < base_n) baseline_sum[static_cast<size_t>(t)] += sa_now[static_cast<size_t>(t)];
     }
     const int64_t spos = seen % hist;
-    for (int sensor = 0; sensor < kSensors; ++sensor) {
-      double mean = 0;
-      for (int m = 0; m < kMags; ++m) mean += sample[sensor * kMags + m];
-      mean /= kMags;
+    for (int64_t g = 0; g < core.groups(); ++g) {
+      const double mean = core.group_mean(g, ra_now.data());
       for (int band = 0; band < kTactileBands; ++band) {
-        const int fb = sensor * kTactileBands + band;
+        const int64_t fb = g * kTactileBands + band;
         SosFilter& filter = filters[static_cast<size_t>(fb)];
         if (seen == 0) filter.reset_steady(mean);
         const auto y = static_cast<float>(filter.process_one(mean));
@@ -468,42 +597,68 @@ struct TactileStream::Impl : FrameSizes {
     }
     ++seen;
     if (seen >= ks && (seen - ks) % hop == 0) {
-      const float* windows[kChannels];
-      for (int c = 0; c < kChannels; ++c) windows[c] = recent(c, lw);
+      for (int64_t r = 0; r < nra; ++r) windows[static_cast<size_t>(r)] = recent(ra_ring, r, lw);
       float* slot = frames.data() + (completed % config.num_frames) * core.frame_floats();
-      core.frame(windows, std::min(seen, lw), slot);
+      core.frame(windows.data(), std::min(seen, lw), slot);
       ++completed;
     }
   }
 };
 
 TactileStream::TactileStream(const TactileTransformConfig& config, double tactile_rate_hz,
-                             const NdArray<float>& layout_mm)
-    : impl_(std::make_unique<Impl>(config.resolved(tactile_rate_hz, "tactile stream"), layout_mm)) {
-}
+                             const TactileGeometry& geometry)
+    : impl_(std::make_unique<Impl>(
+          resolved_for(config, tactile_rate_hz, geometry, "tactile stream"), geometry)) {}
 
 TactileStream::~TactileStream() = default;
 TactileStream::TactileStream(TactileStream&&) noexcept = default;
 TactileStream& TactileStream::operator=(TactileStream&&) noexcept = default;
 
 void TactileStream::push(const float* samples, int64_t n) {
-  for (int64_t i = 0; i < n; ++i) impl_->push_one(samples + i * kChannels);
+  const int64_t width = impl_->core.plan().values_per_sample();
+  for (int64_t i = 0; i < n; ++i) impl_->push_one(samples + i * width);
 }
 
 void TactileStream::push(const NdArray<float>& samples) {
   if (samples.empty() && samples.data.empty()) return;
-  if (samples.rank() != 3 || samples.dim(1) != kSensors || samples.dim(2) != kMags) {
-    throw Error("tactile stream: samples: expected shape [n, 2, 5], found " +
-                shape_string(samples.shape));
+  const std::vector<int64_t> expected = impl_->geometry.sample_shape();
+  const bool ok = samples.rank() == static_cast<int64_t>(expected.size()) + 1 &&
+                  std::equal(expected.begin(), expected.end(), samples.shape.begin() + 1);
+  if (!ok) {
+    // "[n, 2, 5]": the sample shape behind a free leading count.
+    const std::string per_sample = shape_string(expected);
+    throw Error("tactile stream: samples: expected [n, " + per_sample.substr(1) + " (" +
+                impl_->geometry.text() + "), found " + shape_string(samples.shape));
   }
   push(samples.data.data(), samples.dim(0));
 }
 
+namespace {
+
+/// v[t] = the mean of taxel t's last `count` SA values (`recent(t)` points at them) minus its
+/// baseline (`baseline(t)`, or the config's calibration).
+template <typename Recent, typename Baseline>
+std::vector<double> sa_values(const TactileTransformConfig& c, int64_t taxels, int64_t count,
+                              const Recent& recent, const Baseline& baseline) {
+  std::vector<double> v(static_cast<size_t>(taxels), 0.0);
+  if (count == 0) return v;
+  for (int64_t t = 0; t < taxels; ++t) {
+    const float* x = recent(t);
+    double sum = 0;
+    for (int64_t i = 0; i < count; ++i) sum += x[i];
+    const double base = c.baseline_ut.empty() ? baseline(t) : c.baseline_ut[static_cast<size_t>(t)];
+    v[static_cast<size_t>(t)] = sum / static_cast<double>(count) - base;
+  }
+  return v;
+}
+
+}  // namespace
+
 void TactileStream::outputs(TactileStepOutput& out) const {
   const Impl& d = *impl_;
-  allocate(d.config, out);
+  allocate(d.core, d.config, out);
   stack_frames(
-      d.config, d.completed, d.core.zero_value(),
+      d.config, d.core.groups(), d.completed, d.core.zero_value(),
       [&](int64_t i) {
         return d.frames.data() + (i % d.config.num_frames) * d.core.frame_floats();
       },
@@ -511,28 +666,19 @@ void TactileStream::outputs(TactileStepOutput& out) const {
   // Band-passed series: the last hist samples, zeros before the first.
   const int64_t have = std::min(d.seen, d.hist);
   const int64_t pos = d.seen % d.hist;
-  for (int fb = 0; fb < kSensors * kTactileBands; ++fb) {
+  for (int64_t fb = 0; fb < d.core.groups() * kTactileBands; ++fb) {
     float* dst = out.bandpassed.data.data() + fb * d.hist;
     std::fill(dst, dst + (d.hist - have), 0.0f);
     const float* ring = d.series.data() + fb * 2 * d.hist + pos + d.hist - have;
     std::memcpy(dst + (d.hist - have), ring, static_cast<size_t>(have) * sizeof(float));
   }
   // SA: recent mean minus baseline.
-  double v[kChannels] = {};
-  if (d.seen > 0) {
-    const int64_t n = std::min(d.seen, d.sa_n);
-    const int64_t nb = std::min(d.seen, d.base_n);
-    for (int c = 0; c < kChannels; ++c) {
-      const float* x = d.recent(c, n);
-      double sum = 0;
-      for (int64_t i = 0; i < n; ++i) sum += x[i];
-      const double baseline = d.config.baseline_ut.empty()
-                                  ? d.baseline_sum[static_cast<size_t>(c)] / static_cast<double>(nb)
-                                  : d.config.baseline_ut[static_cast<size_t>(c)];
-      v[c] = sum / static_cast<double>(n) - baseline;
-    }
-  }
-  d.core.sa(v, out.sa_images.data.data());
+  const int64_t n = std::min(d.seen, d.sa_n);
+  const int64_t nb = std::min(d.seen, d.base_n);
+  const auto v = sa_values(
+      d.config, d.nsa, n, [&](int64_t t) { return d.recent(d.sa_ring, t, n); },
+      [&](int64_t t) { return d.baseline_sum[static_cast<size_t>(t)] / static_cast<double>(nb); });
+  d.core.sa(v.data(), out.sa_images.data.data());
 }
 
 TactileStepOutput TactileStream::step(const NdArray<float>& new_samples) {
@@ -554,75 +700,100 @@ int64_t TactileStream::frames_completed() const {
 const TactileTransformConfig& TactileStream::config() const {
   return impl_->config;
 }
+const TactileGeometry& TactileStream::geometry() const {
+  return impl_->geometry;
+}
 
 // ---------------------------------------------------------------------------------------------
 // Offline path.
 
 struct TactileEpisodeTransform::Impl : FrameSizes {
   TactileTransformConfig config;
+  TactileGeometry geometry;
   TransformCore core;
   std::vector<int64_t> ends;
   int64_t n = 0;
-  std::vector<float> x;          // [N][10]
+  int64_t nra, nsa;
+  std::vector<float> ra;         // [N][R] derived RA series
+  std::vector<float> sa;         // [S * M][N] derived SA values
   std::vector<float> frames;     // [num_frames_total][frame_floats]
-  std::vector<float> series;     // [4][N]
-  std::vector<double> baseline;  // [10][min(N, base_n) + 1] running sums of the leading window
+  std::vector<float> series;     // [G * 2][N]
+  std::vector<double> baseline;  // [S * M][min(N, base_n) + 1] running sums of the leading window
 
-  Impl(const Episode& ep, const TactileTransformConfig& c)
+  Impl(const Episode& ep, const TactileTransformConfig& c, const TactileGeometry& g)
       : FrameSizes(c),
         config(c),
-        core(c, layout_from(c, ep.tactile_layout_mm)),
+        geometry(g),
+        core(c, g),
         ends(tactile_step_ends(ep)),
-        n(ep.num_tactile_samples()) {
-    x = ep.tactile.data;
-    // Band-passed series, exactly as the stream runs its filters.
-    series.assign(static_cast<size_t>(kSensors * kTactileBands * n), 0.0f);
-    for (int sensor = 0; sensor < kSensors; ++sensor) {
+        n(ep.num_tactile_samples()),
+        nra(core.plan().ra_series()),
+        nsa(core.plan().taxels) {
+    derive(ep);
+    filter_series();
+    const int64_t lead = std::min(n, base_n);
+    baseline.assign(static_cast<size_t>(nsa * (lead + 1)), 0.0);
+    for (int64_t t = 0; t < nsa; ++t) {
+      double sum = 0;
+      for (int64_t i = 0; i < lead; ++i) {
+        sum += sa[static_cast<size_t>(t * n + i)];
+        baseline[static_cast<size_t>(t * (lead + 1) + i + 1)] = sum;
+      }
+    }
+    compute_frames();
+  }
+
+  void derive(const Episode& ep) {
+    ra.resize(static_cast<size_t>(n * nra));
+    sa.resize(static_cast<size_t>(n * nsa));
+    std::vector<float> sa_now(static_cast<size_t>(nsa));
+    const int64_t width = core.plan().values_per_sample();
+    for (int64_t i = 0; i < n; ++i) {
+      core.plan().derive(ep.tactile.data.data() + i * width, ra.data() + i * nra, sa_now.data());
+      for (int64_t t = 0; t < nsa; ++t) sa[static_cast<size_t>(t * n + i)] = sa_now[t];
+    }
+  }
+
+  /// Band-passed series, exactly as the stream runs its filters.
+  void filter_series() {
+    series.assign(static_cast<size_t>(core.groups() * kTactileBands * n), 0.0f);
+    for (int64_t g = 0; g < core.groups(); ++g) {
       for (int band = 0; band < kTactileBands; ++band) {
         SosFilter filter(core.sos(band));
-        float* dst = series.data() + (sensor * kTactileBands + band) * n;
+        float* dst = series.data() + (g * kTactileBands + band) * n;
         for (int64_t i = 0; i < n; ++i) {
-          double mean = 0;
-          for (int m = 0; m < kMags; ++m)
-            mean += x[static_cast<size_t>(i * kChannels + sensor * kMags + m)];
-          mean /= kMags;
+          const double mean = core.group_mean(g, ra.data() + i * nra);
           if (i == 0) filter.reset_steady(mean);
           dst[i] = static_cast<float>(filter.process_one(mean));
         }
       }
     }
-    // Baseline running sums over the leading window.
-    baseline.assign(static_cast<size_t>(kChannels * (std::min(n, base_n) + 1)), 0.0);
-    for (int c = 0; c < kChannels; ++c) {
-      double sum = 0;
-      for (int64_t i = 0; i < std::min(n, base_n); ++i) {
-        sum += x[static_cast<size_t>(i * kChannels + c)];
-        baseline[static_cast<size_t>(c * (std::min(n, base_n) + 1) + i + 1)] = sum;
-      }
-    }
-    // Frames: end e_i = ks + i * hop <= n.
+  }
+
+  /// Frames: end e_i = ks + i * hop <= n.
+  void compute_frames() {
     const int64_t total = n >= ks ? (n - ks) / hop + 1 : 0;
     frames.assign(static_cast<size_t>(total * core.frame_floats()), 0.0f);
-    std::vector<float> windows_data(static_cast<size_t>(kChannels * lw));
-    const float* windows[kChannels];
+    std::vector<float> windows_data(static_cast<size_t>(nra * lw));
+    std::vector<const float*> windows(static_cast<size_t>(nra));
     for (int64_t i = 0; i < total; ++i) {
       const int64_t end = ks + i * hop;
       const int64_t valid = std::min(end, lw);
-      for (int c = 0; c < kChannels; ++c) {
-        float* w = windows_data.data() + c * lw;
+      for (int64_t r = 0; r < nra; ++r) {
+        float* w = windows_data.data() + r * lw;
         std::fill(w, w + (lw - valid), 0.0f);
         for (int64_t j = 0; j < valid; ++j) {
-          w[lw - valid + j] = x[static_cast<size_t>((end - valid + j) * kChannels + c)];
+          w[lw - valid + j] = ra[static_cast<size_t>((end - valid + j) * nra + r)];
         }
-        windows[c] = w;
+        windows[static_cast<size_t>(r)] = w;
       }
-      core.frame(windows, valid, frames.data() + i * core.frame_floats());
+      core.frame(windows.data(), valid, frames.data() + i * core.frame_floats());
     }
   }
 
-  double baseline_at(int c, int64_t seen) const {
+  double baseline_at(int64_t t, int64_t seen) const {
     const int64_t nb = std::min(seen, base_n);
-    return baseline[static_cast<size_t>(c * (std::min(n, base_n) + 1) + nb)] /
+    return baseline[static_cast<size_t>(t * (std::min(n, base_n) + 1) + nb)] /
            static_cast<double>(nb);
   }
 };
@@ -630,14 +801,11 @@ struct TactileEpisodeTransform::Impl : FrameSizes {
 TactileEpisodeTransform::TactileEpisodeTransform(const Episode& episode,
                                                  const TactileTransformConfig& config) {
   if (!episode.has_tactile()) {
-    throw Error("tactile transform: episode: expected tactile data [N, 2, 5], found none");
+    throw Error("tactile transform: episode: expected tactile data [N, S, M], found none");
   }
-  if (episode.tactile.rank() != 3 || episode.tactile.dim(1) != kSensors ||
-      episode.tactile.dim(2) != kMags) {
-    throw Error("tactile transform: /observations/tactile: expected shape [N, 2, 5], found " +
-                shape_string(episode.tactile.shape));
-  }
-  impl_ = std::make_unique<Impl>(episode, config.resolved(episode.tactile_rate_hz, "episode"));
+  const TactileGeometry geometry = tactile_geometry(episode);
+  impl_ = std::make_unique<Impl>(
+      episode, resolved_for(config, episode.tactile_rate_hz, geometry, "episode"), geometry);
 }
 
 TactileEpisodeTransform::~TactileEpisodeTransform() = default;
@@ -651,40 +819,36 @@ const TactileTransformConfig& TactileEpisodeTransform::config() const {
   return impl_->config;
 }
 
+const TactileGeometry& TactileEpisodeTransform::geometry() const {
+  return impl_->geometry;
+}
+
 void TactileEpisodeTransform::step(int64_t t, TactileStepOutput& out) const {
   const Impl& d = *impl_;
   if (t < 0 || t >= num_steps()) {
     throw Error("tactile transform: step: expected 0.." + std::to_string(num_steps() - 1) +
                 ", found " + std::to_string(t));
   }
-  allocate(d.config, out);
+  allocate(d.core, d.config, out);
   const int64_t seen = d.ends[static_cast<size_t>(t)];
   const int64_t completed = seen >= d.ks ? (seen - d.ks) / d.hop + 1 : 0;
   stack_frames(
-      d.config, completed, d.core.zero_value(),
+      d.config, d.core.groups(), completed, d.core.zero_value(),
       [&](int64_t i) { return d.frames.data() + i * d.core.frame_floats(); },
       out.scalograms.data.data());
   const int64_t have = std::min(seen, d.hist);
-  for (int fb = 0; fb < kSensors * kTactileBands; ++fb) {
+  for (int64_t fb = 0; fb < d.core.groups() * kTactileBands; ++fb) {
     float* dst = out.bandpassed.data.data() + fb * d.hist;
     std::fill(dst, dst + (d.hist - have), 0.0f);
     std::memcpy(dst + (d.hist - have), d.series.data() + fb * d.n + seen - have,
                 static_cast<size_t>(have) * sizeof(float));
   }
-  double v[kChannels] = {};
-  if (seen > 0) {
-    const int64_t count = std::min(seen, d.sa_n);
-    for (int c = 0; c < kChannels; ++c) {
-      double sum = 0;
-      for (int64_t i = seen - count; i < seen; ++i)
-        sum += d.x[static_cast<size_t>(i * kChannels + c)];
-      const double baseline = d.config.baseline_ut.empty()
-                                  ? d.baseline_at(c, seen)
-                                  : d.config.baseline_ut[static_cast<size_t>(c)];
-      v[c] = sum / static_cast<double>(count) - baseline;
-    }
-  }
-  d.core.sa(v, out.sa_images.data.data());
+  const int64_t count = std::min(seen, d.sa_n);
+  const auto v = sa_values(
+      d.config, d.nsa, count,
+      [&](int64_t taxel) { return d.sa.data() + taxel * d.n + seen - count; },
+      [&](int64_t taxel) { return d.baseline_at(taxel, seen); });
+  d.core.sa(v.data(), out.sa_images.data.data());
 }
 
 int64_t TactileEpisodeTransform::num_frames() const {
@@ -701,7 +865,7 @@ NdArray<float> TactileEpisodeTransform::frame(int64_t i) const {
     throw Error("tactile transform: frame: expected 0.." + std::to_string(num_frames() - 1) +
                 ", found " + std::to_string(i));
   }
-  NdArray<float> out({kSensors, kTactileBands, d.config.image_height, d.config.image_width});
+  NdArray<float> out({d.core.groups(), kTactileBands, d.config.image_height, d.config.image_width});
   std::memcpy(out.data.data(), d.frames.data() + i * d.core.frame_floats(),
               out.data.size() * sizeof(float));
   return out;

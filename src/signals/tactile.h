@@ -1,10 +1,11 @@
 #pragma once
 // The mechanoreceptor transform of the paper's Sec. 2.3, per control step: RA1/RA2 scalogram
 // frames (estimator input), band-passed RA1/RA2 series (seq-MLP input) and SA pressure images
-// (policy input) for both tactile sensors. docs/signals.md is the contract.
+// (policy input), for any skin (domain/episode.h TactileGeometry). docs/signals.md is the
+// contract.
 //
 // Two paths, one result (the train/serve contract, tested to 1e-6):
-//   - TactileStream: online. Each control step, push() the step's new samples [n, 2, 5] and
+//   - TactileStream: online. Each control step, push() the step's new samples [n, S, M(, 3)] and
 //     read the step's outputs. Ring buffers keep the history; a scalogram frame is computed
 //     once, when its last sample arrives, and reused by the next k-1 steps' stacks.
 //   - TactileEpisodeTransform: offline. Computes an episode's frames, series and images once,
@@ -31,10 +32,35 @@ using craft::to_json;
 
 inline constexpr int kTactileBands = 2;  ///< RA1, RA2
 
-/// How the 5 magnetometers' |W| combine per sensor.
+/// How the |W| of a channel group's series (its taxels, and axes) combine.
 enum class Aggregation { kMean, kMax, kRms };
 constexpr std::array<EnumName<Aggregation>, 3> enum_names(Aggregation) {
   return {{{Aggregation::kMean, "mean"}, {Aggregation::kMax, "max"}, {Aggregation::kRms, "rms"}}};
+}
+
+/// What the RA scalograms and band-passed series are made of: each taxel's field magnitude
+/// (the paper), or each axis of its field vector (3-axis skins; shear often shows slip first).
+enum class RaSource { kMagnitude, kAxes };
+constexpr std::array<EnumName<RaSource>, 2> enum_names(RaSource) {
+  return {{{RaSource::kMagnitude, "magnitude"}, {RaSource::kAxes, "axes"}}};
+}
+
+/// With ra_source "axes": a channel group per axis, or the three axes aggregated together.
+enum class AxisPooling { kPerAxis, kAcrossAxes };
+constexpr std::array<EnumName<AxisPooling>, 2> enum_names(AxisPooling) {
+  return {{{AxisPooling::kPerAxis, "per_axis"}, {AxisPooling::kAcrossAxes, "across_axes"}}};
+}
+
+/// What the SA images show: the field magnitude (the paper) or the axis normal to the pad (z).
+enum class SaSource { kMagnitude, kNormal };
+constexpr std::array<EnumName<SaSource>, 2> enum_names(SaSource) {
+  return {{{SaSource::kMagnitude, "magnitude"}, {SaSource::kNormal, "normal"}}};
+}
+
+/// Features per sensor, or one set over every sensor's taxels.
+enum class SensorPooling { kPerSensor, kPooled };
+constexpr std::array<EnumName<SensorPooling>, 2> enum_names(SensorPooling) {
+  return {{{SensorPooling::kPerSensor, "per_sensor"}, {SensorPooling::kPooled, "pooled"}}};
 }
 
 /// How the compressed scalogram is normalised (TactileTransformConfig::normalization).
@@ -74,8 +100,14 @@ struct TactileTransformConfig {
   double cwt_window_s = 1.024;
   int image_height = 64;  ///< F: frequency rows (resampled linearly from num_scales)
   int image_width = 64;   ///< W: columns per frame; column j is |W| at the centre of its span
-  /// How the 5 magnetometers' |W| combine per sensor: "mean" | "max" | "rms".
+  /// How a channel group's |W| combine: "mean" | "max" | "rms".
   Aggregation aggregation = Aggregation::kMean;
+  /// The channel groups (docs/signals.md, "Channel groups"): per sensor (or pooled), each of
+  /// its taxels' magnitudes, or of their axes (per axis or across axes).
+  RaSource ra_source = RaSource::kMagnitude;
+  AxisPooling ra_axes = AxisPooling::kPerAxis;
+  SaSource sa_source = SaSource::kMagnitude;
+  SensorPooling sensors = SensorPooling::kPerSensor;
   /// Compression: c = log1p(|W|_agg / scalogram_log_ref), then normalisation:
   /// "fixed": (c - scalogram_mean) / scalogram_std; "per_frame": z-score over each F x W
   /// image (std floored at 1e-6). Missing frames (stream start) are the normalised zero image.
@@ -84,8 +116,8 @@ struct TactileTransformConfig {
   double scalogram_mean = 0.0;
   double scalogram_std = 1.0;
 
-  // Band-passed series (seq-MLP): causal Butterworth of the magnetometer mean, started in the
-  // steady state of the first sample, over the last num_frames * k_s samples.
+  // Band-passed series (seq-MLP): causal Butterworth of the mean of a channel group's series,
+  // started in the steady state of the first sample, over the last num_frames * k_s samples.
   int bandpass_order = 4;  ///< per band edge; the cascade has this many sections
 
   // SA images.
@@ -93,14 +125,13 @@ struct TactileTransformConfig {
   int sa_width = 32;
   std::vector<double> sa_extent_mm = {-10.0, 10.0, -10.0, 10.0};  ///< xmin, xmax, ymin, ymax
   double sa_sigma_mm = 3.0;
-  /// 10 numbers (x, y per magnetometer) used for both sensors; empty: the episode's layout,
-  /// else datasets/episode.h default_tactile_layout_mm().
+  /// 2 * M numbers (x, y per taxel) used for every sensor; empty: the skin's own layout.
   std::vector<double> sa_layout_mm;
   /// v_m = (mean of the last sa_window_s of samples, >= 1 sample) - baseline_m.
   double sa_window_s = 0.02;
-  /// No-contact baseline: the mean of each magnetometer over the first baseline_window_s of the
-  /// stream (until that many samples exist: the mean of those seen so far), unless
-  /// baseline_ut gives 10 calibration values (sensor-major [2, 5], uT).
+  /// No-contact baseline: the mean of each taxel's SA value over the first baseline_window_s of
+  /// the stream (until that many samples exist: the mean of those seen so far), unless
+  /// baseline_ut gives S * M calibration values (sensor-major [S, M], uT).
   double baseline_window_s = 0.1;
   std::vector<double> baseline_ut;
 
@@ -120,6 +151,10 @@ struct TactileTransformConfig {
     v("image_height", image_height);
     v("image_width", image_width);
     v("aggregation", aggregation);
+    v("ra_source", ra_source);
+    v("ra_axes", ra_axes);
+    v("sa_source", sa_source);
+    v("sensors", sensors);
     v("scalogram_log_ref", scalogram_log_ref);
     v("normalization", normalization);
     v("scalogram_mean", scalogram_mean);
@@ -150,16 +185,29 @@ struct TactileTransformConfig {
   int64_t history_samples() const;  ///< L = num_frames * k_s (band-passed series length)
   int64_t baseline_samples() const;
   int64_t sa_window_samples() const;
-  /// Channels of TactileStepOutput::scalograms: 2 sensors * 2 bands * num_frames.
-  int64_t scalogram_channels() const;
+
+  /// Throws Error "<source>: tactile.<field>: expected ..., found ..." when a setting does not
+  /// fit the skin: an axis source for a 1-axis skin, a layout or baseline of another length.
+  void validate_for(const TactileGeometry& geometry, const std::string& source = "") const;
+  /// G: the RA channel groups for the skin (S or 1 per axis set: docs/signals.md).
+  int64_t ra_groups(const TactileGeometry& geometry) const;
+  /// Channels of TactileStepOutput::scalograms: G * 2 bands * num_frames.
+  int64_t scalogram_channels(const TactileGeometry& geometry) const;
+  /// SA images per step: S per sensor, 1 pooled.
+  int64_t sa_images(const TactileGeometry& geometry) const;
+  /// [G] what each RA channel group holds: "sensor_0", "sensor_0 x", "all sensors z", ...
+  std::vector<std::string> ra_group_names(const TactileGeometry& geometry) const;
+  /// [I] what each SA image shows: the sensor's name, or "all sensors".
+  std::vector<std::string> sa_image_names(const TactileGeometry& geometry) const;
 };
 
-/// One control step's outputs.
-///   scalograms [2 * 2 * k, F, W]: channel = (sensor * 2 + band) * k + frame, band 0 = RA1,
+/// One control step's outputs, for G RA channel groups (group 0 = sensor 0's, or its x axis's,
+/// docs/signals.md) and I SA images.
+///   scalograms [G * 2 * k, F, W]: channel = (group * 2 + band) * k + frame, band 0 = RA1,
 ///              frame 0 = oldest of the k most recent completed frames, row 0 = low frequency.
-///   bandpassed [2, 2, L]: sensor, band (RA1, RA2), the last L samples oldest first (zeros
+///   bandpassed [G, 2, L]: group, band (RA1, RA2), the last L samples oldest first (zeros
 ///              before the stream's first sample).
-///   sa_images  [2, H, W]: per sensor, row 0 = ymin.
+///   sa_images  [I, H, W]: per sensor (or one pooled), row 0 = ymin.
 struct TactileStepOutput {
   NdArray<float> scalograms;
   NdArray<float> bandpassed;
@@ -169,18 +217,18 @@ struct TactileStepOutput {
 /// The online path. Not thread-safe; one per robot.
 class TactileStream {
  public:
-  /// `config` is resolved against `tactile_rate_hz` (> 0). layout_mm: [5, 2] (x, y) or empty
-  /// (config's sa_layout_mm, else the default layout).
+  /// `config` is resolved against `tactile_rate_hz` (> 0) and validated for `geometry`, whose
+  /// layout is used unless the config's sa_layout_mm replaces it.
   TactileStream(const TactileTransformConfig& config, double tactile_rate_hz,
-                const NdArray<float>& layout_mm = {});
+                const TactileGeometry& geometry = paper_tactile_geometry());
   ~TactileStream();
   TactileStream(TactileStream&&) noexcept;
   TactileStream& operator=(TactileStream&&) noexcept;
 
-  /// Appends n >= 0 new samples, [n, 2, 5] row-major (field magnitude, uT). Completes and
-  /// caches any scalogram frame whose last sample arrives.
+  /// Appends n >= 0 new samples, [n, S, M] or [n, S, M, 3] row-major as the geometry says.
+  /// Completes and caches any scalogram frame whose last sample arrives.
   void push(const float* samples, int64_t n);
-  /// samples: [n, 2, 5] (Error for another shape).
+  /// samples: [n] + geometry().sample_shape() (Error naming both shapes otherwise).
   void push(const NdArray<float>& samples);
   /// The outputs after everything pushed so far (allocates `out` on first use only).
   void outputs(TactileStepOutput& out) const;
@@ -193,6 +241,7 @@ class TactileStream {
   /// Scalogram frames completed so far.
   int64_t frames_completed() const;
   const TactileTransformConfig& config() const;
+  const TactileGeometry& geometry() const;
 
  private:
   struct Impl;
@@ -214,8 +263,10 @@ class TactileEpisodeTransform {
   void step(int64_t t, TactileStepOutput& out) const;
   TactileStepOutput step(int64_t t) const;
 
+  const TactileGeometry& geometry() const;
+
   /// Every scalogram frame of the episode, in order: frame i ends at sample
-  /// k_s + i * hop (exclusive) and is [2 sensors, 2 bands, F, W] (normalised, as stacked).
+  /// k_s + i * hop (exclusive) and is [G groups, 2 bands, F, W] (normalised, as stacked).
   int64_t num_frames() const;
   int64_t frame_end_sample(int64_t i) const;
   NdArray<float> frame(int64_t i) const;
@@ -225,8 +276,8 @@ class TactileEpisodeTransform {
   std::unique_ptr<Impl> impl_;
 };
 
-/// The layout used for an episode: config's sa_layout_mm, else the episode's, else the default.
-/// [5, 2] (x, y) in mm.
-NdArray<float> tactile_layout_for(const Episode& episode, const TactileTransformConfig& config);
+/// The taxel positions the SA images use for a skin: [S, M, 2] (x, y) in mm, the config's
+/// sa_layout_mm for every sensor, else the geometry's own.
+NdArray<float> sa_layout_mm(const TactileGeometry& geometry, const TactileTransformConfig& config);
 
 }  // namespace craft::signals

@@ -168,6 +168,7 @@ Json to_json(const EstimatorRunResult& r) {
   Json j = to_json(r.run);
   j["data_seed"] = r.data_seed;
   j["sample_shape"] = r.sample_shape;
+  j[kRunTactileGeometryKey] = write_fields(r.tactile_geometry);
   j["train_label_counts"] = counts_by_affordance(r.train_label_counts);
   j["val_label_counts"] = counts_by_affordance(r.val_label_counts);
   if (r.run.status != RunStatus::kRunning) {
@@ -236,6 +237,7 @@ EstimatorRunResult train_estimator_run(const Json& config, const std::string& so
   record_data_parallel(options.group, c.train.base.batch_size, run);
   result.data_seed = c.data.seed;
   result.sample_shape = train.sample_shape;
+  result.tactile_geometry = infos.front().geometry;
   result.train_label_counts = label_counts(train);
   result.val_label_counts = label_counts(val);
   const std::string run_path = run_file(run_dir, kRunInfoFile);
@@ -381,7 +383,8 @@ EstimatedAffordance estimate_affordance_states(const std::string& run_dir,
     const auto infos = scan_estimator_episodes(p.parent_path().string(), {p.filename().string()});
     CRAFT_DEMAND(infos.size() == 1, "estimate_affordance_states: one episode per path");
     const EstimatorEpisodeInfo& info = infos.front();
-    const auto shape = estimator_sample_shape(c.signals, info.tactile_rate_hz, input);
+    const auto shape =
+        estimator_sample_shape(c.signals, info.tactile_rate_hz, info.geometry, input);
     if (shape != trained_shape) {
       throw Error(path + ": expected estimator samples " + shape_string(trained_shape) + " as " +
                   run_dir + " trained on, found " + shape_string(shape) + " at its " +
@@ -404,8 +407,9 @@ EstimatorParameterReport estimator_parameter_report(const Json& config, const st
   EstimatorParameterReport report;
   report.assumed_tactile_rate_hz =
       c.signals.tactile_rate_hz > 0 ? c.signals.tactile_rate_hz : 1000.0;
-  report.input_shape = estimator_sample_shape(c.signals, report.assumed_tactile_rate_hz,
-                                              estimator_input_for(c.model));
+  report.input_shape =
+      estimator_sample_shape(c.signals, report.assumed_tactile_rate_hz, paper_tactile_geometry(),
+                             estimator_input_for(c.model));
   report.parameters = parameter_report(*make_estimator_net(c.model, report.input_shape).module);
   report.model = enum_name(c.model.type);
   return report;

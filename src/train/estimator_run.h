@@ -22,6 +22,7 @@ struct EstimatorRunResult {
   RunRecord run;
   uint64_t data_seed = 0;             ///< data.seed: the split and the window draw
   std::vector<int64_t> sample_shape;  ///< one input window, [C, H, W] or [C, T]
+  TactileGeometry tactile_geometry;   ///< the skin of the data: C follows it
   std::array<int64_t, kNumAffordances> train_label_counts{};
   std::array<int64_t, kNumAffordances> val_label_counts{};
 };

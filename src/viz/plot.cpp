@@ -120,17 +120,20 @@ void draw_magnitudes(cv::Mat& canvas, const cv::Rect& r, const Episode& episode,
   const int64_t n = episode.num_tactile_samples();
   if (n == 0) return;
   const double rate = episode.tactile_rate_hz;
+  const NdArray<float> magnitudes = tactile_magnitudes(episode);
   double lo, hi;
-  minmax(episode.tactile.data.data(), episode.tactile.data.size(), lo, hi);
-  constexpr int kChannels = kTactileSensors * kMagnetometersPerSensor;
-  for (int ch = 0; ch < kChannels; ++ch) {
-    const cv::Scalar color = ch < 5 ? cv::Scalar(180 - 25 * ch, 90 + 10 * ch, 20)
-                                    : cv::Scalar(20, 90 + 15 * (ch - 5), 230 - 20 * (ch - 5));
+  minmax(magnitudes.data.data(), magnitudes.data.size(), lo, hi);
+  const int64_t taxels = magnitudes.dim(2), channels = magnitudes.dim(1) * taxels;
+  for (int64_t ch = 0; ch < channels; ++ch) {
+    // Blues for the first sensor, reds for the others, a shade per taxel.
+    const double shade = static_cast<double>(ch % taxels) / static_cast<double>(taxels);
+    const cv::Scalar color = ch < taxels ? cv::Scalar(180 - 125 * shade, 90 + 50 * shade, 20)
+                                         : cv::Scalar(20, 90 + 75 * shade, 230 - 100 * shade);
     std::vector<cv::Point> points;
     for (int px = 0; px < r.width; ++px) {
       const double t = duration_s * px / r.width;
       const auto i = std::min<int64_t>(n - 1, static_cast<int64_t>(t * rate));
-      const double v = episode.tactile.data[static_cast<size_t>(i * kChannels + ch)];
+      const double v = magnitudes.data[static_cast<size_t>(i * channels + ch)];
       points.emplace_back(
           r.x + px, r.y + r.height - static_cast<int>((v - lo) / (hi - lo) * (r.height - 4)) - 2);
     }

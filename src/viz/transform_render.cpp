@@ -19,7 +19,6 @@ namespace {
 
 using namespace viz;
 
-const char* kSensorNames[2] = {"left sensor", "right sensor"};
 const char* kBandNames[2] = {"RA1", "RA2"};
 
 int64_t pick_step(const TactileEpisodeTransform& tr) {
@@ -42,23 +41,29 @@ int64_t pick_step(const TactileEpisodeTransform& tr) {
   return best;
 }
 
+/// One panel per SA image, with its taxels marked; layout [S, M, 2].
 void render_sa(const TactileStepOutput& out, const TactileTransformConfig& c,
-               const NdArray<float>& layout, double time_s, const std::string& path) {
+               const TactileGeometry& g, double time_s, const std::string& path) {
   const int panel = 300, top = 50, left = 60, gap = 70;
-  cv::Mat canvas(top + panel + 60, left + 2 * panel + gap + 110, CV_8UC3,
-                 cv::Scalar(255, 255, 255));
+  const auto images = static_cast<int>(out.sa_images.dim(0));
+  const int panels_width = images * panel + (images - 1) * gap;
+  cv::Mat canvas(top + panel + 60, left + panels_width + 110, CV_8UC3, cv::Scalar(255, 255, 255));
   const int h = c.sa_height, w = c.sa_width;
+  const NdArray<float> layout = sa_layout_mm(g, c);
+  const std::vector<std::string> names = c.sa_image_names(g);
   double lo, hi;
   minmax(out.sa_images.data.data(), out.sa_images.data.size(), lo, hi);
   text(canvas, "SA pressure images (KDE), t = " + fmt(time_s, "%.2f") + " s", {left, 22}, 0.55);
   const auto& e = c.sa_extent_mm;
-  for (int sensor = 0; sensor < 2; ++sensor) {
-    const cv::Rect r(left + sensor * (panel + gap), top, panel, panel);
-    blit(canvas, r, colorize(out.sa_images.data.data() + sensor * h * w, h, w, lo, hi, true));
-    text(canvas, kSensorNames[sensor], {r.x, r.y - 8}, 0.45);
-    for (int m = 0; m < 5; ++m) {
-      const double px = layout.data[static_cast<size_t>(2 * m)];
-      const double py = layout.data[static_cast<size_t>(2 * m + 1)];
+  for (int image = 0; image < images; ++image) {
+    const cv::Rect r(left + image * (panel + gap), top, panel, panel);
+    blit(canvas, r, colorize(out.sa_images.data.data() + image * h * w, h, w, lo, hi, true));
+    text(canvas, names[static_cast<size_t>(image)], {r.x, r.y - 8}, 0.45);
+    // A pooled image shows every sensor's taxels.
+    const int64_t first = images == 1 ? 0 : image, last = images == 1 ? g.sensors : image + 1;
+    for (int64_t t = first * g.taxels; t < last * g.taxels; ++t) {
+      const double px = layout.data[static_cast<size_t>(2 * t)];
+      const double py = layout.data[static_cast<size_t>(2 * t + 1)];
       const int x = r.x + static_cast<int>((px - e[0]) / (e[1] - e[0]) * r.width);
       const int y = r.y + r.height - static_cast<int>((py - e[2]) / (e[3] - e[2]) * r.height);
       cv::circle(canvas, {x, y}, 4, cv::Scalar(255, 255, 255), 1, cv::LINE_AA);
@@ -74,15 +79,18 @@ void render_sa(const TactileStepOutput& out, const TactileTransformConfig& c,
     text(canvas, "x (mm)", {r.x + r.width / 2 - 20, r.y + r.height + 34}, 0.4);
     text(canvas, "y (mm)", {r.x - 55, r.y - 8}, 0.36);
   }
-  colorbar(canvas, {left + 2 * panel + gap + 20, top, 18, panel}, lo, hi, "uT/mm^2");
+  colorbar(canvas, {left + panels_width + 20, top, 18, panel}, lo, hi, "uT/mm^2");
   save_png(path, canvas);
 }
 
-void render_ra(const TactileStepOutput& out, const TactileTransformConfig& c, int64_t completed,
-               const std::string& path) {
+/// One row per RA channel group, RA1 left and RA2 right, the k frames side by side.
+void render_ra(const TactileStepOutput& out, const TactileTransformConfig& c,
+               const std::vector<std::string>& groups, int64_t completed, const std::string& path) {
   const int k = c.num_frames, f = c.image_height, w = c.image_width;
   const int pw = 480, ph = 200, left = 70, top = 60, gapx = 90, gapy = 70;
-  cv::Mat canvas(top + 2 * ph + gapy + 50, left + 2 * pw + gapx + 110, CV_8UC3,
+  const auto rows = static_cast<int>(groups.size());
+  const int rows_height = rows * ph + (rows - 1) * gapy;
+  cv::Mat canvas(top + rows_height + 50, left + 2 * pw + gapx + 110, CV_8UC3,
                  cv::Scalar(255, 255, 255));
   double lo, hi;
   minmax(out.scalograms.data.data(), out.scalograms.data.size(), lo, hi);
@@ -96,13 +104,12 @@ void render_ra(const TactileStepOutput& out, const TactileTransformConfig& c, in
       static_cast<double>(c.frame_samples() + (completed - 1) * c.frame_hop_samples()) / rate;
   const double t_start =
       t_end - static_cast<double>(c.frame_samples() + (k - 1) * c.frame_hop_samples()) / rate;
-  for (int sensor = 0; sensor < 2; ++sensor) {
+  for (int group = 0; group < rows; ++group) {
     for (int band = 0; band < 2; ++band) {
-      const cv::Rect r(left + band * (pw + gapx), top + sensor * (ph + gapy), pw, ph);
-      // The k frames side by side, oldest left.
+      const cv::Rect r(left + band * (pw + gapx), top + group * (ph + gapy), pw, ph);
       cv::Mat strip(f, k * w, CV_32F);
       for (int slot = 0; slot < k; ++slot) {
-        const float* src = out.scalograms.data.data() + ((sensor * 2 + band) * k + slot) * f * w;
+        const float* src = out.scalograms.data.data() + ((group * 2 + band) * k + slot) * f * w;
         cv::Mat(f, w, CV_32F, const_cast<float*>(src)).copyTo(strip(cv::Rect(slot * w, 0, w, f)));
       }
       blit(canvas, r, colorize(strip.ptr<float>(), f, k * w, lo, hi, true));
@@ -115,14 +122,14 @@ void render_ra(const TactileStepOutput& out, const TactileTransformConfig& c, in
       frequency_axis(canvas, r, flo, fhi);
       time_axis(canvas, r, t_start, t_end, k);
       text(canvas,
-           std::string(kSensorNames[sensor]) + " " + kBandNames[band] + " (" + fmt(flo, "%g") +
+           groups[static_cast<size_t>(group)] + " " + kBandNames[band] + " (" + fmt(flo, "%g") +
                "-" + fmt(fhi, "%g") + " Hz)",
            {r.x, r.y - 8}, 0.45);
       text(canvas, "f (Hz)", {r.x - 66, r.y - 8}, 0.38);
       text(canvas, "time (s)", {r.x + r.width / 2 - 25, r.y + r.height + 32}, 0.38);
     }
   }
-  colorbar(canvas, {left + 2 * pw + gapx + 20, top, 18, 2 * ph + gapy}, lo, hi, "value");
+  colorbar(canvas, {left + 2 * pw + gapx + 20, top, 18, rows_height}, lo, hi, "value");
   save_png(path, canvas);
 }
 
@@ -181,10 +188,9 @@ TransformRenderReport render_transform(const Episode& episode, const TactileTran
       seen >= c.frame_samples() ? (seen - c.frame_samples()) / c.frame_hop_samples() + 1 : 0;
 
   auto add = [&](const std::string& path) { report.files.push_back(path); };
-  render_sa(out, c, tactile_layout_for(episode, c), static_cast<double>(seen) / c.tactile_rate_hz,
-            base + "_sa.png");
+  render_sa(out, c, tr.geometry(), static_cast<double>(seen) / c.tactile_rate_hz, base + "_sa.png");
   add(base + "_sa.png");
-  render_ra(out, c, completed, base + "_ra.png");
+  render_ra(out, c, c.ra_group_names(tr.geometry()), completed, base + "_ra.png");
   add(base + "_ra.png");
   render_timeline(episode, tr, c, report.step, out_dir + "/timeline.png");
   add(out_dir + "/timeline.png");

@@ -85,6 +85,32 @@ TEST(CliInspect, SummarisesAValidDataset) {
   EXPECT_EQ(report["episodes"][0]["tactile_shape"], Json::parse("[1000, 2, 5]"));
 }
 
+TEST(CliInspect, ReportsTheSkinAndRefusesMixedGeometries) {
+  TempDir dir;
+  write_episode(dir.file("episode_0.hdf5"), test::make_episode(10, 1000.0));
+  auto r = run_craft("inspect " + dir.path());
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_TRUE(contains(r.out, "geometry   2 sensors (sensor_0, sensor_1) x 5 taxels, 1 axis (1)"))
+      << r.out;
+  Episode anyskin = test::make_episode(10, 1000.0);
+  anyskin.tactile = NdArray<float>({200, 1, 5, 3}, 1.0f);
+  anyskin.tactile_names = {"pad"};
+  write_episode(dir.file("episode_1.hdf5"), anyskin);
+  r = run_craft("inspect " + dir.path());
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_TRUE(contains(r.out, "1 sensor (pad) x 5 taxels, 3 axes (1): episode_1.hdf5")) << r.out;
+  EXPECT_TRUE(contains(r.out, "MIXED")) << r.out;
+  EXPECT_TRUE(contains(r.err, "craft inspect: error: " + dir.path() +
+                                  ": expected one tactile geometry in the dataset, found 2"))
+      << r.err;
+  EXPECT_TRUE(contains(r.err, "1 axis, taxels within x [-5, 5], y [-5, 5] mm: episode_0.hdf5"))
+      << r.err;
+  const Json report = Json::parse(run_craft("inspect --json " + dir.path()).out);
+  ASSERT_EQ(report["tactile_geometries"].size(), 2u);
+  EXPECT_EQ(report["tactile_geometries"][1]["axes"], 3);
+  EXPECT_EQ(report["episodes"][1]["tactile_geometry"]["names"], Json::parse("[\"pad\"]"));
+}
+
 TEST(CliInspect, RefusesABadFileNamingTheDataset) {
   TempDir dir;
   write_episode(dir.file("episode_0.hdf5"), test::make_episode(10, 1000.0));

@@ -153,7 +153,7 @@ TEST(Episode, StepEndsWithoutTimestampsUseTheRateRatio) {
   EXPECT_EQ(tactile_step_ends(ep), (std::vector<int64_t>{20, 40, 60}));
 }
 
-TEST(Episode, FieldVectorsAreReducedToMagnitudes) {
+TEST(Episode, FieldVectorsAreKeptAsStoredInAVersion1File) {
   TempDir dir;
   Episode ep = make_episode(2, 100.0, false);
   const std::string path = write_valid(dir, ep);
@@ -165,10 +165,70 @@ TEST(Episode, FieldVectorsAreReducedToMagnitudes) {
   }
   Tamper(path).replace_float32("/observations/tactile", {4, 2, 5, 3}, vectors);
   const Episode back = read_episode(path);
-  EXPECT_EQ(back.tactile.shape, (std::vector<int64_t>{4, 2, 5}));
-  EXPECT_FLOAT_EQ(back.tactile.data[0], 5.0f);
-  EXPECT_FLOAT_EQ(back.tactile.data[12], std::sqrt(25.0f + 144.0f));
-  EXPECT_EQ(inspect_episode(path).tactile_shape, (std::vector<int64_t>{4, 2, 5, 3}));
+  EXPECT_EQ(back.craft_format, 1);
+  EXPECT_EQ(back.tactile.shape, (std::vector<int64_t>{4, 2, 5, 3}));
+  EXPECT_EQ(back.tactile.data, vectors);
+  EXPECT_FLOAT_EQ(tactile_magnitudes(back).data[12], std::sqrt(25.0f + 144.0f));
+  const EpisodeSummary summary = inspect_episode(path);
+  EXPECT_EQ(summary.tactile_shape, (std::vector<int64_t>{4, 2, 5, 3}));
+  ASSERT_TRUE(summary.tactile_geometry);
+  EXPECT_EQ(summary.tactile_geometry->axes, 3);
+}
+
+TEST(Episode, AnotherSkinRoundTripsAsVersion2AndThePaperStaysVersion1) {
+  TempDir dir;
+  Episode ep = make_episode(3, 400.0, false);
+  ep.tactile = NdArray<float>({24, 1, 16, 3});
+  for (size_t i = 0; i < ep.tactile.data.size(); ++i) ep.tactile.data[i] = 0.5f * (i % 11);
+  ep.tactile_layout_mm = NdArray<float>({1, 16, 2});
+  for (size_t i = 0; i < 32; ++i) ep.tactile_layout_mm.data[i] = 4.7f * (i % 4);
+  ep.tactile_names = {"left_pad"};
+  write_episode(dir.path() + "/xela.hdf5", ep);
+  const Episode back = read_episode(dir.path() + "/xela.hdf5");
+  EXPECT_EQ(back.craft_format, 2);
+  EXPECT_EQ(back.tactile.shape, ep.tactile.shape);
+  EXPECT_EQ(back.tactile.data, ep.tactile.data);
+  EXPECT_EQ(back.tactile_layout_mm.shape, ep.tactile_layout_mm.shape);
+  EXPECT_EQ(back.tactile_names, ep.tactile_names);
+  EXPECT_EQ(tactile_geometry(back), tactile_geometry(ep));
+  EXPECT_EQ(inspect_episode(dir.path() + "/xela.hdf5").tactile_geometry->text(),
+            "1 sensor (left_pad) x 16 taxels, 3 axes");
+  write_episode(dir.path() + "/paper.hdf5", make_episode(3, 1000.0, false));
+  EXPECT_EQ(read_episode(dir.path() + "/paper.hdf5").craft_format, 1);
+}
+
+TEST(Episode, NamesReadFromFixedLengthStrings) {
+  TempDir dir;
+  const std::string path = write_valid(dir, make_episode(2, 100.0, false));
+  hdf5::silence_errors();
+  const hid_t file = H5Fopen(path.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
+  const hid_t type = H5Tcopy(H5T_C_S1);
+  H5Tset_size(type, 5);  // numpy's |S5: "right" fills it, "left" is NUL-padded
+  const char names[] = "left\0right";
+  hdf5::write_dataset(file, "/observations/tactile_names", type, type, {2}, names, "t");
+  H5Tclose(type);
+  H5Fclose(file);
+  EXPECT_EQ(read_episode(path).tactile_names, (std::vector<std::string>{"left", "right"}));
+}
+
+TEST(EpisodeFiles, ADatasetOfMixedGeometriesIsRefusedNamingTheFilesOnEachSide) {
+  const TactileGeometry paper = paper_tactile_geometry();
+  TactileGeometry anyskin = paper;
+  anyskin.sensors = 1;
+  anyskin.axes = 3;
+  anyskin.layout_mm.resize(10);
+  TactileGeometry renamed = paper;
+  renamed.names = {"l", "r"};
+  std::vector<std::pair<std::string, TactileGeometry>> files = {
+      {"data/a.hdf5", paper}, {"data/b.hdf5", renamed}, {"data/c.hdf5", anyskin}};
+  test::expect_error([&] { require_one_tactile_geometry("data", files); },
+                     {"data: expected one tactile geometry in the dataset, found 2:",
+                      "2 sensors (sensor_0, sensor_1) x 5 taxels, 1 axis, taxels within x [-5, "
+                      "5], y [-5, 5] mm: a.hdf5, b.hdf5",
+                      "1 sensor (sensor_0, sensor_1) x 5 taxels, 3 axes", ": c.hdf5"});
+  files.pop_back();
+  EXPECT_EQ(require_one_tactile_geometry("data", files), paper);  // names are labels
+  EXPECT_EQ(group_by_tactile_geometry(files).size(), 1u);
 }
 
 TEST(Episode, PlainActFileLoads) {
@@ -349,8 +409,11 @@ TEST(EpisodeValidation, TactileTimesNeedControlTimes) {
 TEST(EpisodeValidation, WrongTactileAndImageShapes) {
   TempDir dir;
   const std::string path = write_valid(dir, make_episode(10));
+  Tamper(path).replace_float32("/observations/tactile", {200, 2, 5, 2}, std::vector<float>(4000));
+  expect_single_problem(path, "/observations/tactile", "[N, S, M, 3] field vectors",
+                        "[200, 2, 5, 2]");
   Tamper(path).replace_float32("/observations/tactile", {200, 2, 4}, std::vector<float>(1600));
-  expect_single_problem(path, "/observations/tactile", "[N, 2, 5]", "[200, 2, 4]");
+  expect_single_problem(path, "/observations/tactile_layout_mm", "required for 4 taxels", "none");
 
   Episode ep = make_episode(10);
   ep.images["global"] = NdArray<uint8_t>({9, 8, 10, 3});
@@ -370,8 +433,8 @@ TEST(EpisodeValidation, BadAttributes) {
   Tamper(path).set_string("torque_condition", "medium");
   expect_single_problem(path, "attribute torque_condition", "sufficient", "\"medium\"");
   Tamper(path).set_string("torque_condition", "insufficient");
-  Tamper(path).set_double("craft_format", 2.0);
-  expect_single_problem(path, "attribute craft_format", "1", "2");
+  Tamper(path).set_double("craft_format", 3.0);
+  expect_single_problem(path, "attribute craft_format", "1 or 2", "3");
   Tamper(path).set_double("craft_format", 1.0);
   Tamper(path).set_string("control_rate_hz", "fast");
   expect_single_problem(path, "attribute control_rate_hz", "number", "string");

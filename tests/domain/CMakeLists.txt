@@ -1,1 +1,1 @@
-craft_add_test(test_domain SOURCES test_episode_checks.cpp LABELS unit)
+craft_add_test(test_domain SOURCES test_episode_checks.cpp test_tactile_geometry.cpp LABELS unit)

@@ -7,10 +7,10 @@ set(craft_pytest_env
 set(craft_pytest ${CRAFT_TEST_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/run.py --rootdir
                  ${CMAKE_CURRENT_SOURCE_DIR})
 # The package's surface, the signals against `craft signal`, the episode files against h5py,
-# the stream against `craft transform`.
+# the stream against `craft transform`, the episode writer example against `craft inspect`.
 add_test(NAME python.signals_episodes
          COMMAND ${craft_pytest} test_package.py test_signals.py test_episode.py
-                 test_tactile_stream.py test_onnx_exporter.py
+                 test_tactile_stream.py test_onnx_exporter.py test_write_episodes.py
          WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
 set_tests_properties(python.signals_episodes PROPERTIES LABELS unit TIMEOUT 300
                      ENVIRONMENT "${craft_pytest_env}")

@@ -26,9 +26,32 @@ def test_write_then_read_round_trips(tmp_path):
     assert back.labels.dtype == np.uint8
     np.testing.assert_array_equal(back.images["global"], episode.images["global"])
     assert back.attrs["torque_condition"] == "sufficient" and back.attrs["sim"] is True
-    assert back.attrs["craft_format"] == craft.FORMAT_VERSION
+    assert back.attrs["craft_format"] == 1  # the paper's skin needs nothing of version 2
     assert craft.validate_episode(path) == []
     assert craft.read_episode(path, images=False).images == {}
+
+
+def test_another_skin_round_trips_with_its_layout_and_names(tmp_path):
+    # An AnySkin-class pad: 1 sensor x 5 three-axis magnetometers, with a layout per sensor.
+    e = synthetic_episode(steps=20, images=False)
+    rng = np.random.default_rng(3)
+    e.tactile = rng.normal(size=(e.tactile.shape[0], 1, 5, 3)).astype(np.float32)
+    e.tactile_layout_mm = np.arange(10, dtype=np.float32).reshape(1, 5, 2)
+    e.tactile_names = ["anyskin"]
+    path = tmp_path / "anyskin.hdf5"
+    craft.write_episode(path, e)
+    with h5py.File(path, "r") as f:
+        assert f.attrs["craft_format"] == 2
+        np.testing.assert_array_equal(f["/observations/tactile"][()], e.tactile)
+        assert [n.decode() for n in f["/observations/tactile_names"][()]] == ["anyskin"]
+    back = craft.read_episode(path)
+    np.testing.assert_array_equal(back.tactile, e.tactile)
+    np.testing.assert_array_equal(back.tactile_layout_mm, e.tactile_layout_mm)
+    assert back.tactile_names == ["anyskin"] and back.attrs["craft_format"] == 2
+    e.tactile_names = ["a", "b"]
+    problems = craft.validate_episode(e)
+    assert [p.object for p in problems] == ["/observations/tactile_names"]
+    assert "expected 1 sensor names" in str(problems[0])
 
 
 def test_keywords_and_float64_inputs_are_accepted(tmp_path):

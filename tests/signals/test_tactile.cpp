@@ -47,14 +47,15 @@ double max_abs_diff(const NdArray<float>& a, const NdArray<float>& b) {
 
 void expect_stream_equals_offline(const Episode& ep, const TactileTransformConfig& config) {
   TactileEpisodeTransform offline(ep, config);
-  TactileStream stream(config, ep.tactile_rate_hz, ep.tactile_layout_mm);
+  TactileStream stream(config, ep.tactile_rate_hz, tactile_geometry(ep));
+  const int64_t width = tactile_geometry(ep).values_per_sample();
   const auto ends = tactile_step_ends(ep);
   ASSERT_EQ(offline.num_steps(), static_cast<int64_t>(ends.size()));
   TactileStepOutput online, batch;
   int64_t start = 0;
   for (int64_t t = 0; t < offline.num_steps(); ++t) {
     const int64_t end = ends[static_cast<size_t>(t)];
-    stream.push(ep.tactile.data.data() + start * 10, end - start);
+    stream.push(ep.tactile.data.data() + start * width, end - start);
     start = end;
     stream.outputs(online);
     offline.step(t, batch);
@@ -142,6 +143,179 @@ TEST(TactileTransform, EveryRateFrom100HzTo10kHzWorksWithJitteredTimestamps) {
   }
 }
 
+/// An episode of a skin of sensors x taxels (x 3 axes when `axes` is 3): per value a DC level,
+/// a press, a 60 Hz burst on the x axis, a 90 Hz burst on z, and noise.
+Episode skin_episode(int64_t steps, double rate, int64_t sensors, int64_t taxels, int64_t axes) {
+  Episode ep = test::make_episode(steps, rate, false);
+  const int64_t n = ep.num_tactile_samples();
+  std::vector<int64_t> shape = {n, sensors, taxels};
+  if (axes == 3) shape.push_back(3);
+  ep.tactile = NdArray<float>(shape);
+  if (taxels != 1 && taxels != 5) {
+    ep.tactile_layout_mm = NdArray<float>({taxels, 2});
+    for (int64_t m = 0; m < taxels; ++m) {
+      ep.tactile_layout_mm.data[static_cast<size_t>(2 * m)] = -7.0f + 4.7f * (m % 4);
+      ep.tactile_layout_mm.data[static_cast<size_t>(2 * m + 1)] = -7.0f + 4.7f * (m / 4 % 4);
+    }
+  }
+  std::mt19937_64 rng(9);
+  std::normal_distribution<double> noise;
+  const int64_t width = sensors * taxels * axes;
+  for (int64_t i = 0; i < n; ++i) {
+    const double t = static_cast<double>(i) / rate;
+    for (int64_t c = 0; c < width; ++c) {
+      const int64_t axis = c % axes;
+      double v = (axes == 3 && axis < 2 ? 3.0 : 40.0) + 0.5 * static_cast<double>(c % 7);
+      v += 0.05 * noise(rng);
+      if (t > 0.5) v += 2.0 * static_cast<double>(1 + c % 3) / 3.0;
+      if (t > 0.7 && t < 1.3 && axis == 0) v += 0.8 * std::sin(2 * M_PI * 60 * t + c);
+      if (t > 1.0 && t < 1.6 && axis == axes - 1) v += 0.5 * std::sin(2 * M_PI * 90 * t + c);
+      ep.tactile.data[static_cast<size_t>(i * width + c)] = static_cast<float>(v);
+    }
+  }
+  return ep;
+}
+
+TEST(TactileSkins, EverySkinAndFeatureSettingStreamsAsItTransformsOffline) {
+  struct Case {
+    const char* name;
+    int64_t sensors, taxels, axes;
+    RaSource ra;
+    AxisPooling axes_pooling;
+    SaSource sa;
+    SensorPooling pooling;
+    int64_t groups, images;
+  };
+  const Case cases[] = {
+      {"1 x 1 vibration", 1, 1, 1, RaSource::kMagnitude, AxisPooling::kPerAxis,
+       SaSource::kMagnitude, SensorPooling::kPerSensor, 1, 1},
+      {"1 x 5 x 3 per axis, normal SA", 1, 5, 3, RaSource::kAxes, AxisPooling::kPerAxis,
+       SaSource::kNormal, SensorPooling::kPerSensor, 3, 1},
+      {"1 x 5 x 3 across axes", 1, 5, 3, RaSource::kAxes, AxisPooling::kAcrossAxes,
+       SaSource::kMagnitude, SensorPooling::kPerSensor, 1, 1},
+      {"2 x 16 x 3 per axis", 2, 16, 3, RaSource::kAxes, AxisPooling::kPerAxis, SaSource::kNormal,
+       SensorPooling::kPerSensor, 6, 2},
+      {"2 x 16 x 3 pooled", 2, 16, 3, RaSource::kAxes, AxisPooling::kPerAxis, SaSource::kMagnitude,
+       SensorPooling::kPooled, 3, 1},
+      {"2 x 5 x 3 magnitudes", 2, 5, 3, RaSource::kMagnitude, AxisPooling::kPerAxis,
+       SaSource::kMagnitude, SensorPooling::kPerSensor, 2, 2},
+  };
+  for (const Case& k : cases) {
+    SCOPED_TRACE(k.name);
+    const Episode ep = skin_episode(70, 1000.0, k.sensors, k.taxels, k.axes);
+    TactileTransformConfig c;
+    c.num_scales = 24;
+    c.image_height = 24;
+    c.image_width = 16;
+    c.ra_source = k.ra;
+    c.ra_axes = k.axes_pooling;
+    c.sa_source = k.sa;
+    c.sensors = k.pooling;
+    const TactileGeometry g = tactile_geometry(ep);
+    EXPECT_EQ(c.ra_groups(g), k.groups);
+    EXPECT_EQ(c.sa_images(g), k.images);
+    EXPECT_EQ(static_cast<int64_t>(c.ra_group_names(g).size()), k.groups);
+    expect_stream_equals_offline(ep, c);
+    const TactileStepOutput out = TactileEpisodeTransform(ep, c).step(69);
+    EXPECT_EQ(out.scalograms.shape, (std::vector<int64_t>{k.groups * 2 * 4, 24, 16}));
+    EXPECT_EQ(out.bandpassed.shape, (std::vector<int64_t>{k.groups, 2, 1024}));
+    EXPECT_EQ(out.sa_images.shape, (std::vector<int64_t>{k.images, 32, 32}));
+  }
+}
+
+/// The episode with one axis of each field vector as its only (1-axis) value.
+Episode axis_only(const Episode& ep, int axis) {
+  Episode out = ep;
+  out.tactile = NdArray<float>({ep.tactile.dim(0), ep.tactile.dim(1), ep.tactile.dim(2)});
+  for (size_t i = 0; i < out.tactile.data.size(); ++i) {
+    out.tactile.data[i] = ep.tactile.data[3 * i + static_cast<size_t>(axis)];
+  }
+  return out;
+}
+
+TEST(TactileSkins, AnAxisGroupIsTheTransformOfThatAxisAlone) {
+  const Episode ep = skin_episode(60, 400.0, 1, 5, 3);
+  TactileTransformConfig per_axis;
+  per_axis.ra2_high_hz = 180;
+  per_axis.ra_source = RaSource::kAxes;
+  per_axis.sa_source = SaSource::kNormal;
+  const TactileStepOutput out = TactileEpisodeTransform(ep, per_axis).step(59);
+  TactileTransformConfig magnitude = per_axis;
+  magnitude.ra_source = RaSource::kMagnitude;
+  magnitude.sa_source = SaSource::kMagnitude;
+  const int64_t group_floats = out.scalograms.size() / 3, band_floats = out.bandpassed.size() / 3;
+  for (int axis = 0; axis < 3; ++axis) {
+    SCOPED_TRACE("axis " + std::to_string(axis));
+    const TactileStepOutput alone =
+        TactileEpisodeTransform(axis_only(ep, axis), magnitude).step(59);
+    for (int64_t i = 0; i < group_floats; ++i) {
+      ASSERT_EQ(out.scalograms.data[static_cast<size_t>(axis * group_floats + i)],
+                alone.scalograms.data[static_cast<size_t>(i)]);
+    }
+    for (int64_t i = 0; i < band_floats; ++i) {
+      ASSERT_EQ(out.bandpassed.data[static_cast<size_t>(axis * band_floats + i)],
+                alone.bandpassed.data[static_cast<size_t>(i)]);
+    }
+    if (axis == 2) {
+      EXPECT_EQ(out.sa_images.data, alone.sa_images.data);  // SA from the normal
+    }
+  }
+}
+
+TEST(TactileSkins, FieldVectorsWithMagnitudeFeaturesAreTheirMagnitudesTransformed) {
+  // A version-1 file of field vectors reads as its magnitudes did before skins were data.
+  const Episode vectors = skin_episode(60, 1000.0, 2, 5, 3);
+  Episode magnitudes = vectors;
+  magnitudes.tactile = tactile_magnitudes(vectors);
+  const TactileStepOutput a = TactileEpisodeTransform(vectors, TactileTransformConfig{}).step(59);
+  const TactileStepOutput b =
+      TactileEpisodeTransform(magnitudes, TactileTransformConfig{}).step(59);
+  EXPECT_EQ(a.scalograms.data, b.scalograms.data);
+  EXPECT_EQ(a.bandpassed.data, b.bandpassed.data);
+  EXPECT_EQ(a.sa_images.data, b.sa_images.data);
+}
+
+TEST(TactileSkins, APooledImageIsTheKdeOfEveryTaxel) {
+  Episode ep = skin_episode(40, 1000.0, 2, 5, 1);
+  ep.tactile_layout_mm = NdArray<float>({2, 5, 2});
+  for (size_t i = 0; i < 20; ++i) ep.tactile_layout_mm.data[i] = -6.0f + 0.6f * i;
+  TactileTransformConfig c;
+  c.sensors = SensorPooling::kPooled;
+  const TactileStepOutput pooled = TactileEpisodeTransform(ep, c).step(39);
+  c.sensors = SensorPooling::kPerSensor;
+  const TactileStepOutput each = TactileEpisodeTransform(ep, c).step(39);
+  ASSERT_EQ(pooled.sa_images.size(), 32 * 32);
+  for (size_t i = 0; i < 32 * 32; ++i) {  // KDE is linear in the taxels
+    ASSERT_NEAR(pooled.sa_images.data[i], each.sa_images.data[i] + each.sa_images.data[1024 + i],
+                1e-4);
+  }
+}
+
+TEST(TactileSkins, SettingsThatDoNotFitTheSkinAreRefused) {
+  using test::expect_error;
+  const Episode single = skin_episode(20, 1000.0, 1, 1, 1);
+  TactileTransformConfig c;
+  c.ra_source = RaSource::kAxes;
+  expect_error([&] { TactileEpisodeTransform(single, c); },
+               {"episode: tactile.ra_source: expected \"magnitude\" for a skin of 1 axis (the skin "
+                "is 1 sensor (sensor_0) x 1 taxel, 1 axis), found \"axes\""});
+  c = TactileTransformConfig{};
+  c.sa_source = SaSource::kNormal;
+  expect_error([&] { TactileEpisodeTransform(single, c); }, {"tactile.sa_source", "\"normal\""});
+  c = TactileTransformConfig{};
+  c.baseline_ut = std::vector<double>(10, 1.0);
+  expect_error([&] { TactileEpisodeTransform(single, c); },
+               {"tactile.baseline_ut: expected 1 calibration values (sensor-major [1, 1])",
+                "found 10 values"});
+  const auto parse = [](const char* key, const char* value) {
+    return [=] {
+      parse_fields<TactileTransformConfig>(JsonFields(Json{{key, value}}, "tactile", "cfg.json"));
+    };
+  };
+  expect_error(parse("ra_source", "shear"), {"tactile.ra_source", "\"magnitude\" or \"axes\""});
+  expect_error(parse("sensors", "both"), {"tactile.sensors", "\"per_sensor\" or \"pooled\""});
+}
+
 TEST(TactileTransform, ShapesAndChannelOrderFollowTheDocs) {
   const Episode ep = vibrating_episode(70, 1000.0);
   TactileTransformConfig c;
@@ -151,7 +325,7 @@ TEST(TactileTransform, ShapesAndChannelOrderFollowTheDocs) {
   EXPECT_EQ(out.bandpassed.shape, (std::vector<int64_t>{2, 2, 1024}));
   EXPECT_EQ(out.sa_images.shape, (std::vector<int64_t>{2, 32, 32}));
   EXPECT_EQ(offline.config().frame_samples(), 256);
-  EXPECT_EQ(offline.config().scalogram_channels(), 16);
+  EXPECT_EQ(offline.config().scalogram_channels(offline.geometry()), 16);
 }
 
 /// The newest frame of (sensor, band) recomputed from the definition: each magnetometer's
@@ -345,10 +519,10 @@ TEST(TactileTransformErrors, NameTheSettingAndValue) {
   check([](auto& c) { c.sa_extent_mm = {2, 1, 0, 1}; }, {"tactile.sa_extent_mm", "xmin < xmax"});
   check([](auto& c) { c.sa_extent_mm = {0, 1, 5, 1}; }, {"tactile.sa_extent_mm", "ymin < ymax"});
   check([](auto& c) { c.sa_sigma_mm = 0; }, {"tactile.sa_sigma_mm", "0"});
-  check([](auto& c) { c.sa_layout_mm = {1, 2}; }, {"tactile.sa_layout_mm", "2 numbers"});
+
   check([](auto& c) { c.sa_window_s = 0; }, {"tactile.sa_window_s", "0"});
   check([](auto& c) { c.baseline_window_s = 0; }, {"tactile.baseline_window_s", "0"});
-  check([](auto& c) { c.baseline_ut = {1, 2, 3}; }, {"tactile.baseline_ut", "3 values"});
+
   check([](auto& c) { c.cwt_window_s = 0.1; }, {"tactile.cwt_window_s", "frame_length_s"});
 
   Episode no_tactile = test::make_episode(10, 0.0, false);
@@ -359,12 +533,16 @@ TEST(TactileTransformErrors, NameTheSettingAndValue) {
   expect_error([&] { offline.step(10); }, {"step", "10"});
   expect_error([&] { offline.step(-1); }, {"step", "-1"});
   TactileStream stream(TactileTransformConfig{}, 1000.0);
-  expect_error([&] { stream.push(NdArray<float>({3, 5, 2})); }, {"[n, 2, 5]", "[3, 5, 2]"});
   expect_error(
       [&] {
-        TactileStream(TactileTransformConfig{}, 1000.0, NdArray<float>({4, 2}));
+        stream.push(NdArray<float>({3, 5, 2}));
       },
-      {"layout", "[4, 2]"});
+      {"expected [n, 2, 5] (2 sensors", "found [3, 5, 2]"});
+  TactileTransformConfig seven_taxels;
+  seven_taxels.sa_layout_mm = std::vector<double>(14, 0.0);
+  expect_error([&] { TactileStream(seven_taxels, 1000.0); },
+               {"tactile stream: tactile.sa_layout_mm: expected 10 numbers (x, y per taxel)",
+                "the skin is 2 sensors (sensor_0, sensor_1) x 5 taxels, 1 axis", "14 numbers"});
 }
 
 }  // namespace

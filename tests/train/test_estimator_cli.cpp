@@ -120,17 +120,15 @@ TEST_F(EstimatorCli, SeqMlpTrainsAboveChance) {
   EXPECT_FALSE(e.contains("online"));
 }
 
-/// Trains `config` with `sets` on timestamped synthetic episodes at `rate_hz` (`per_condition`
-/// of each torque), evaluates the run, and returns its held-out accuracy.
-double accuracy_at_rate(const std::string& root, double rate_hz, int per_condition,
-                        const std::string& config, const std::string& sets,
-                        const std::string& eval_flags = "") {
-  test::SyntheticEpisodeSpec spec;
-  spec.tactile_rate_hz = rate_hz;
+/// Trains `config` with `sets` on timestamped synthetic episodes of `spec` (`per_condition` of
+/// each torque) in `root`/data-`name`, evaluates the run, and returns its held-out accuracy.
+double synthetic_accuracy(const std::string& root, const std::string& name,
+                          test::SyntheticEpisodeSpec spec, int per_condition,
+                          const std::string& config, const std::string& sets,
+                          const std::string& eval_flags = "") {
   spec.timestamps = true;
-  const std::string name = std::to_string(static_cast<int>(rate_hz)) + "hz";
   const std::string data = root + "/data-" + name, run = root + "/run-" + name;
-  test::write_synthetic_dataset(data, per_condition, spec);
+  if (!path_exists(data)) test::write_synthetic_dataset(data, per_condition, spec);
   const CliResult train =
       run_cli("train --config " + config + " --data " + data + " --out " + run + " " + sets);
   EXPECT_EQ(train.code, 0) << train.output;
@@ -140,21 +138,65 @@ double accuracy_at_rate(const std::string& root, double rate_hz, int per_conditi
                                  : load_json_file(run + "/eval.json").at("accuracy").get<double>();
 }
 
+test::SyntheticEpisodeSpec at_rate(double rate_hz) {
+  test::SyntheticEpisodeSpec spec;
+  spec.tactile_rate_hz = rate_hz;
+  return spec;
+}
+
 TEST_F(EstimatorCli, OtherTactileRateWithTimestamps) {
   // A "real robot": 500 Hz tactile with timestamps; every length in the config is in seconds.
-  EXPECT_GT(
-      accuracy_at_rate(root_, 500.0, 4, root_ + "/cwt_cnn.json", "--set data.val_fraction=0.25"),
-      0.7);
+  EXPECT_GT(synthetic_accuracy(root_, "500hz", at_rate(500.0), 4, root_ + "/cwt_cnn.json",
+                               "--set data.val_fraction=0.25"),
+            0.7);
 }
 
 TEST_F(EstimatorCli, ShippedConfigTrainsAt833HzAsItIs) {
   // 833 Hz gives 213 samples per 0.256 s frame, which no width-16 frame of FFT-friendly
   // columns fits; the transform chooses the frame (192 samples), the user changes nothing.
-  EXPECT_GT(accuracy_at_rate(
-                root_, 833.0, 3, std::string(CRAFT_SOURCE_DIR) + "/configs/estimator_cwt_cnn.json",
+  EXPECT_GT(synthetic_accuracy(
+                root_, "833hz", at_rate(833.0), 3,
+                std::string(CRAFT_SOURCE_DIR) + "/configs/estimator_cwt_cnn.json",
                 "--set train.epochs=4 --set train.warmup_steps=0 --set data.windows_per_class=200",
                 "--no-online"),
             0.7);
+}
+
+TEST_F(EstimatorCli, OtherSkinsTrainAndEvaluateWithTheirOwnChannels) {
+  struct Skin {
+    const char* name;
+    double rate_hz;
+    int64_t sensors, taxels, axes;
+    const char* sets;
+    int64_t channels;  ///< G groups x 2 bands x 4 frames
+  };
+  const Skin skins[] = {
+      {"vibration-1x1-2khz", 2000.0, 1, 1, 1, "", 8},
+      {"anyskin-1x5x3-400hz", 400.0, 1, 5, 3,
+       "--set signals.ra2_high_hz=180 --set signals.ra_source=axes", 24},
+      {"xela-2x16x3-1khz", 1000.0, 2, 16, 3, "--set signals.ra_source=axes", 48},
+  };
+  for (const Skin& k : skins) {
+    SCOPED_TRACE(k.name);
+    test::SyntheticEpisodeSpec spec = at_rate(k.rate_hz);
+    spec.sensors = k.sensors;
+    spec.taxels = k.taxels;
+    spec.axes = k.axes;
+    EXPECT_GT(synthetic_accuracy(root_, k.name, spec, 2, root_ + "/cwt_cnn.json", k.sets), 0.8);
+    const Json run = load_json_file(root_ + "/run-" + k.name + "/run.json");
+    EXPECT_EQ(run.at("sample_shape").at(0).get<int64_t>(), k.channels) << run.dump(2);
+    EXPECT_EQ(run.at("tactile_geometry").at("taxels").get<int64_t>(), k.taxels);
+    EXPECT_EQ(run.at("tactile_geometry").at("axes").get<int64_t>(), k.axes);
+  }
+  // The runtime takes the paper's skin so far: export says so, and writes nothing.
+  const std::string bundle = root_ + "/bundle-xela";
+  const CliResult r =
+      run_cli("export --estimator " + root_ + "/run-xela-2x16x3-1khz --out " + bundle);
+  EXPECT_EQ(r.code, 2) << r.output;
+  EXPECT_NE(r.output.find("2 sensors (sensor_0, sensor_1) x 16 taxels, 3 axes"), std::string::npos)
+      << r.output;
+  EXPECT_NE(r.output.find("not implemented yet"), std::string::npos) << r.output;
+  EXPECT_FALSE(path_exists(bundle));
 }
 
 // The error paths a user meets first: each exits with 1 and names the problem.
@@ -191,6 +233,24 @@ TEST_F(EstimatorCli, BadInputsExitWithOneNamingTheProblem) {
       EXPECT_NE(r.output.find(fragment), std::string::npos) << fragment << " in " << r.output;
     }
   }
+}
+
+TEST_F(EstimatorCli, ADatasetOfTwoSkinsIsRefusedNamingTheFiles) {
+  const std::string data = root_ + "/data-mixed";
+  test::write_synthetic_dataset(data, 1);
+  Episode anyskin = test::synthetic_episode({});
+  anyskin.tactile = NdArray<float>({anyskin.tactile.dim(0), 1, 5, 3}, 40.0f);
+  write_episode(data + "/episode_900.hdf5", anyskin);
+  const CliResult r = run_cli("train --config " + root_ + "/cwt_cnn.json --data " + data +
+                              " --out " + root_ + "/run-mixed");
+  EXPECT_EQ(r.code, 1) << r.output;
+  EXPECT_NE(r.output.find(data + ": expected one tactile geometry in the dataset, found 2"),
+            std::string::npos)
+      << r.output;
+  EXPECT_NE(r.output.find("1 sensor (sensor_0) x 5 taxels, 3 axes, taxels within x [-5, 5], y "
+                          "[-5, 5] mm: episode_900.hdf5"),
+            std::string::npos)
+      << r.output;
 }
 
 TEST_F(EstimatorCli, SweepShardsAndMerge) {
