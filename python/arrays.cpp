@@ -40,7 +40,10 @@ py::array_t<uint8_t, py::array::c_style> uint8_array(py::handle value, Name name
   return py::array_t<uint8_t, py::array::c_style | py::array::forcecast>::ensure(array);
 }
 
-bool has_shape(const py::array& array, std::initializer_list<int64_t> dims) {
+namespace {
+
+template <class Dims>
+bool shape_matches(const py::array& array, const Dims& dims) {
   if (array.ndim() != static_cast<py::ssize_t>(dims.size())) return false;
   py::ssize_t axis = 0;
   for (const int64_t d : dims) {
@@ -48,6 +51,16 @@ bool has_shape(const py::array& array, std::initializer_list<int64_t> dims) {
     ++axis;
   }
   return true;
+}
+
+}  // namespace
+
+bool has_shape(const py::array& array, std::initializer_list<int64_t> dims) {
+  return shape_matches(array, dims);
+}
+
+bool has_shape(const py::array& array, const std::vector<int64_t>& dims) {
+  return shape_matches(array, dims);
 }
 
 void shape_error(const py::array& array, Name name, const std::string& expected) {

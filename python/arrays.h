@@ -33,6 +33,7 @@ py::array_t<uint8_t, py::array::c_style> uint8_array(py::handle value, Name name
 
 /// Whether `array` has dims.size() dimensions of the given sizes (-1: any).
 bool has_shape(const py::array& array, std::initializer_list<int64_t> dims);
+bool has_shape(const py::array& array, const std::vector<int64_t>& dims);
 
 /// ValueError "<name>: expected <expected>, found <shape>".
 [[noreturn]] void shape_error(const py::array& array, Name name, const std::string& expected);

@@ -83,8 +83,10 @@ class Runtime {
     result_ = runtime_->make_result();
     const auto& info = runtime_->info();
     joints_shape_ = "[" + std::to_string(info.action_dim) + "] (the bundle's action_dim)";
+    tactile_sample_shape_ = info.tactile_sample_shape;
+    tactile_sample_shape_.insert(tactile_sample_shape_.begin(), -1);
     tactile_shape_ =
-        "[n, 2, " + std::to_string(info.tactile_channels / 2) + "] field magnitude (uT)";
+        "[n, " + shape_string(info.tactile_sample_shape).substr(1) + " (the bundle's skin, uT)";
     for (const auto& camera : info.cameras) {
       camera_keys_.push_back(py::str(camera));
       camera_names_.push_back("images['" + camera + "']");
@@ -128,6 +130,7 @@ class Runtime {
   rt::StepResult result_;
   // What a step's checks need, made once: messages are built only for a refusal.
   std::string joints_shape_, tactile_shape_;
+  std::vector<int64_t> tactile_sample_shape_;  ///< [-1, S, M(, 3)]
   std::vector<py::object> camera_keys_;
   std::vector<std::string> camera_names_;
   std::mutex mutex_;  ///< one step() or reset() at a time per runtime, and result_ with it
@@ -193,7 +196,7 @@ Result Runtime::step(double time_s, const py::object& qpos, const py::object& qv
   }
   if (!tactile.is_none()) {
     samples = float_array(tactile, "tactile");
-    if (!has_shape(samples, {-1, 2, info().tactile_channels / 2})) {
+    if (!has_shape(samples, tactile_sample_shape_)) {
       shape_error(samples, "tactile", tactile_shape_);
     }
     obs.tactile = samples.data();
@@ -261,7 +264,10 @@ void bind_runtime(py::module_& m) {
       .def_readonly("joint_names", &rt::RuntimeInfo::joint_names)
       .def_readonly("class_names", &rt::RuntimeInfo::class_names)
       .def_readonly("tactile_channels", &rt::RuntimeInfo::tactile_channels,
-                    "values per tactile sample (2 sensors x 5 magnetometers)")
+                    "values per tactile sample (S sensors x M taxels x axes)")
+      .def_readonly("tactile_sample_shape", &rt::RuntimeInfo::tactile_sample_shape,
+                    "one tactile sample's shape: [S, M] or [S, M, 3]")
+      .def_readonly("tactile_sensor_names", &rt::RuntimeInfo::tactile_sensor_names)
       .def_readonly("on_sensor_fault", &rt::RuntimeInfo::on_sensor_fault,
                     "'hold', 'continue' or 'stop'")
       .def("__repr__", [](const rt::RuntimeInfo& i) {

@@ -25,6 +25,7 @@ struct SyntheticEpisodeSpec {
   int64_t failure_step = 110;  ///< first failure step (failure episodes)
   bool timestamps = false;     ///< write t and tactile_t
   uint64_t seed = 0;
+  int64_t joints = 14;  ///< qpos/action width (ACT's; the simulator's bundles take 16)
   int64_t sensors = 2;  ///< the skin: S x M taxels of 1 or 3 axes
   int64_t taxels = 5;
   int64_t axes = 1;
@@ -38,9 +39,9 @@ inline Episode synthetic_episode(const SyntheticEpisodeSpec& spec) {
   e.torque_condition = spec.failure ? "insufficient" : "sufficient";
   e.task = "unscrew";
   const int64_t T = spec.steps;
-  e.qpos = NdArray<float>({T, 14});
-  e.qvel = NdArray<float>({T, 14});
-  e.action = NdArray<float>({T, 14});
+  e.qpos = NdArray<float>({T, spec.joints});
+  e.qvel = NdArray<float>({T, spec.joints});
+  e.action = NdArray<float>({T, spec.joints});
   for (int64_t t = 0; t < T; ++t) {
     uint8_t label = 0;
     if (t >= spec.contact_step) label = 1;

@@ -87,11 +87,15 @@ std::string trace_row(int64_t t, double time_s, const runtime::StepResult& r) {
 /// camera the policy needs missing.
 void check_episode(const Episode& ep, const runtime::RuntimeInfo& info, const std::string& path) {
   if (!ep.has_tactile()) throw Error(path + ": /observations/tactile: expected tactile data");
-  if (ep.tactile.dim(1) != kTactileSensors || ep.tactile.dim(2) != kMagnetometersPerSensor) {
-    throw Error(path + ": /observations/tactile: expected [N, " + std::to_string(kTactileSensors) +
-                ", " + std::to_string(kMagnetometersPerSensor) +
-                "] samples (or [N, 2, 5, 3] field vectors) as the bundle's skin, found " +
-                shape_string(ep.tactile.shape));
+  const std::vector<int64_t>& expected = info.tactile_sample_shape;
+  const std::vector<int64_t> found(ep.tactile.shape.begin() + 1, ep.tactile.shape.end());
+  // Field vectors replay into a bundle of the same skin's magnitudes, reduced as version-1
+  // readers reduced them.
+  const bool vectors_for_magnitudes = expected.size() == 2 && found.size() == 3 &&
+                                      found[0] == expected[0] && found[1] == expected[1];
+  if (found != expected && !vectors_for_magnitudes) {
+    throw Error(path + ": /observations/tactile: expected [N, " + shape_string(expected).substr(1) +
+                " samples (the bundle's skin), found " + shape_string(ep.tactile.shape));
   }
   if (ep.action.dim(1) != info.action_dim) {
     throw Error(path + ": /action: expected " + std::to_string(info.action_dim) +
@@ -115,7 +119,8 @@ runtime::Observation observation_at(const Episode& ep, int64_t t, const std::vec
   obs.qpos = ep.qpos.row(t);
   obs.qvel = ep.qvel.empty() ? nullptr : ep.qvel.row(t);
   const int64_t first = t == 0 ? 0 : ends[t - 1];
-  obs.tactile = ep.tactile.data.data() + first * kTactileSensors * kMagnetometersPerSensor;
+  const int64_t width = ep.tactile.size() / std::max<int64_t>(1, ep.tactile.dim(0));
+  obs.tactile = ep.tactile.data.data() + first * width;
   obs.tactile_samples = ends[t] - first;
   obs.nominal_action = ep.action.row(t);
   images.clear();
@@ -182,7 +187,9 @@ int replay(const Args& args) {
   const runtime::RuntimeInfo& info = rt->info();
   Episode ep = read_episode(args.episode);
   check_episode(ep, info, args.episode);
-  ep.tactile = tactile_magnitudes(ep);  // the runtime takes magnitudes
+  if (ep.tactile.rank() - 1 != static_cast<int64_t>(info.tactile_sample_shape.size())) {
+    ep.tactile = tactile_magnitudes(ep);
+  }
   const auto ends = tactile_step_ends(ep);
   std::vector<runtime::CameraImage> images;
   runtime::StepResult result = rt->make_result();

@@ -61,8 +61,9 @@ struct Observation {
   double time_s = 0.0;          ///< this control step's time (monotonic clock)
   const float* qpos = nullptr;  ///< [action_dim] joint angles, rad
   const float* qvel = nullptr;  ///< [action_dim] rad/s (may be null)
-  /// The tactile samples received since the previous step, [n, 2, 5] field magnitude (µT),
-  /// oldest first. n = 0 means none arrived (a late or missing packet).
+  /// The tactile samples received since the previous step, oldest first, each of
+  /// RuntimeInfo::tactile_sample_shape ([S, M] values or [S, M, 3] field vectors; the paper's
+  /// skin: [2, 5] field magnitudes, µT). n = 0 means none arrived (a late or missing packet).
   const float* tactile = nullptr;
   int64_t tactile_samples = 0;
   /// For bundles with a learned policy: one frame per camera, in RuntimeInfo::cameras order.
@@ -145,7 +146,10 @@ struct RuntimeInfo {
   std::vector<std::string> joint_names;
   std::vector<std::string> class_names;
   int64_t tactile_channels = 0;  ///< values per tactile sample (StepResult::channel_health size)
-  std::string on_sensor_fault;   ///< the bundle's sensor_health.on_fault: hold, continue or stop
+  /// One tactile sample's shape, as the bundle's skin has it: [S, M] or [S, M, 3].
+  std::vector<int64_t> tactile_sample_shape;
+  std::vector<std::string> tactile_sensor_names;  ///< [S]
+  std::string on_sensor_fault;  ///< the bundle's sensor_health.on_fault: hold, continue or stop
 };
 
 class Runtime {

@@ -328,7 +328,11 @@ Json bundle_manifest(const ExportOptions& options, const EstimatorConfig& config
                      const std::string& config_path, const Json& run, const Json& policy_entry,
                      const models::NamedTensors& weights, int64_t num_params,
                      const std::string& checkpoint, const std::vector<int64_t>& sample_shape,
-                     double rate_hz, const std::string& recovery_source) {
+                     const TactileGeometry& geometry, double rate_hz,
+                     const std::string& recovery_source) {
+  std::vector<int64_t> tactile_shape = {-1};
+  const std::vector<int64_t> sample = geometry.sample_shape();
+  tactile_shape.insert(tactile_shape.end(), sample.begin(), sample.end());
   const std::string action_names_source = "the simulator's ALOHA order";
   const auto& names = sim::UnscrewSim::action_names();
   const std::vector<std::string> joint_names(names.begin(), names.end());
@@ -358,8 +362,9 @@ Json bundle_manifest(const ExportOptions& options, const EstimatorConfig& config
         {"tactile_rate_hz", rate_hz},
         {"tactile",
          {{"name", "tactile"},
-          {"shape", {-1, kTactileSensors, kMagnetometersPerSensor}},
-          {"units", "uT (field magnitude)"}}},
+          {"shape", tactile_shape},
+          {"units", geometry.axes == 1 ? "uT (field magnitude)" : "uT (field vector x, y, z)"},
+          {"geometry", write_fields(geometry)}}},
         {"classes", affordance_names()}}},
       {"transform", signals::to_json(config.signals.resolved(rate_hz, config_path))},
       {"filter", to_json(config.online)},
@@ -426,20 +431,6 @@ std::vector<OnnxModelExport> export_onnx(const std::string& dir, OnnxMode mode,
   return onnx;
 }
 
-/// The runtime takes the paper's 2 x 5 magnitudes so far; field vectors of that skin, reduced
-/// to magnitudes, give the same inputs. NotImplementedError for any other skin or feature.
-void require_runtime_skin(const std::string& run_dir, const signals::TactileTransformConfig& t) {
-  const TactileGeometry trained = recorded_tactile_geometry(run_dir);
-  if (trained.sensors != kTactileSensors || trained.taxels != kMagnetometersPerSensor ||
-      t.ra_source != signals::RaSource::kMagnitude ||
-      t.sa_source != signals::SaSource::kMagnitude ||
-      t.sensors != signals::SensorPooling::kPerSensor) {
-    throw NotImplementedError(run_dir + ": export of an estimator for a skin of " + trained.text() +
-                              " or of per-axis or pooled features (the runtime takes the paper's "
-                              "2 x 5 magnitudes so far)");
-  }
-}
-
 }  // namespace
 
 Json to_json(const ExportResult& r) {
@@ -476,9 +467,9 @@ ExportResult export_bundle(const ExportOptions& options) {
   const Json run = load_json_file(run_file(run_dir, kRunInfoFile));
   const double rate_hz = options.tactile_rate_hz > 0 ? options.tactile_rate_hz
                                                      : training_tactile_rate(run, config, run_dir);
-  require_runtime_skin(run_dir, config.signals);
-  const auto sample_shape = estimator_sample_shape(
-      config.signals, rate_hz, paper_tactile_geometry(), estimator_input_for(config.model));
+  const TactileGeometry geometry = recorded_tactile_geometry(run_dir);
+  const auto sample_shape = estimator_sample_shape(config.signals, rate_hz, geometry,
+                                                   estimator_input_for(config.model), run_dir);
   const auto trained_shape = run.at("sample_shape").get<std::vector<int64_t>>();
   if (sample_shape != trained_shape) {
     throw Error(run_dir + ": the estimator was trained on inputs " + shape_string(trained_shape) +
@@ -528,8 +519,9 @@ ExportResult export_bundle(const ExportOptions& options) {
   }
 
   const int64_t num_params = count_parameters(*net.module);
-  Json manifest = bundle_manifest(options, config, config_path, run, policy.entry, weights,
-                                  num_params, checkpoint, sample_shape, rate_hz, recovery_source);
+  Json manifest =
+      bundle_manifest(options, config, config_path, run, policy.entry, weights, num_params,
+                      checkpoint, sample_shape, geometry, rate_hz, recovery_source);
   manifest["sensor_health"] = to_json(sensor_health);
   const std::vector<OnnxModelExport> onnx =
       export_onnx(temp.path, options.onnx, config.model, net, policy, manifest, files);

@@ -31,7 +31,14 @@ namespace craft::runtime {
 
 namespace {
 
-constexpr int64_t kTactileValuesPerSample = kTactileSensors * kMagnetometersPerSensor;
+/// The skin the bundle's estimator was trained on: io.tactile.geometry, or the paper's for a
+/// bundle from before skins were data.
+TactileGeometry bundle_tactile_geometry(const Json& io, const std::string& manifest_path) {
+  const Json& tactile = io.value("tactile", Json::object());
+  if (!tactile.contains("geometry")) return paper_tactile_geometry();
+  return parse_fields<TactileGeometry>(
+      JsonFields(tactile.at("geometry"), "io.tactile.geometry", manifest_path));
+}
 
 bool all_finite(const float* values, int64_t n) {
   for (int64_t i = 0; i < n; ++i) {
@@ -55,6 +62,7 @@ TensorShapes shapes_of(const models::NamedTensors& tensors) {
 struct Runtime::Impl {
   RuntimeInfo info;
   RuntimeOptions options;
+  TactileGeometry geometry;
   EstimatorConfig estimator_config;
   EstimatorNet net;
   std::optional<signals::TactileStream> stream;
@@ -106,9 +114,11 @@ void Runtime::Impl::load_policy(const Json& entry, const std::string& dir) {
                 std::to_string(model.action_dim) + "/" + std::to_string(model.qpos_dim) + "/" +
                 std::to_string(model.qvel_dim));
   }
-  if (model.sa_sensors != 0 && model.sa_sensors != kTactileSensors) {
-    throw Error(config_path + ": model.sa_sensors: expected 0 or " +
-                std::to_string(kTactileSensors) + ", found " + std::to_string(model.sa_sensors));
+  const int64_t images = estimator_config.signals.sa_images(geometry);
+  if (model.sa_sensors != 0 && model.sa_sensors != images) {
+    throw Error(config_path + ": model.sa_sensors: expected 0 or " + std::to_string(images) +
+                " (the SA images of the bundle's skin, " + geometry.text() + "), found " +
+                std::to_string(model.sa_sensors));
   }
   if (model.sa_sensors > 0 && (model.sa_height != estimator_config.signals.sa_height ||
                                model.sa_width != estimator_config.signals.sa_width)) {
@@ -208,6 +218,9 @@ void Runtime::Impl::load(const std::string& dir) {
   info.tactile_rate_hz = io.at("tactile_rate_hz").get<double>();
   info.joint_names = io.at("joint_names").get<std::vector<std::string>>();
   info.class_names = io.at("classes").get<std::vector<std::string>>();
+  geometry = bundle_tactile_geometry(io, manifest_path);
+  info.tactile_sample_shape = geometry.sample_shape();
+  info.tactile_sensor_names = geometry.names;
   if (static_cast<int64_t>(info.joint_names.size()) != info.action_dim) {
     throw Error(manifest_path + ": io.joint_names: expected " + std::to_string(info.action_dim) +
                 " names (io.action_dim), found " + std::to_string(info.joint_names.size()));
@@ -226,8 +239,8 @@ void Runtime::Impl::load(const std::string& dir) {
   info.estimator = enum_name(estimator_config.model.type);
   const auto sample_shape = estimator.at("input").at("shape").get<std::vector<int64_t>>();
   const auto expected_shape =
-      estimator_sample_shape(estimator_config.signals, info.tactile_rate_hz,
-                             paper_tactile_geometry(), estimator_input_for(estimator_config.model));
+      estimator_sample_shape(estimator_config.signals, info.tactile_rate_hz, geometry,
+                             estimator_input_for(estimator_config.model), config_path);
   if (expected_shape != sample_shape) {
     throw Error(manifest_path + ": models.estimator.input.shape: expected " +
                 shape_string(expected_shape) + " (the transform at " +
@@ -243,7 +256,7 @@ void Runtime::Impl::load(const std::string& dir) {
   input_shape = {1};
   input_shape.insert(input_shape.end(), sample_shape.begin(), sample_shape.end());
 
-  stream.emplace(estimator_config.signals, info.tactile_rate_hz);
+  stream.emplace(estimator_config.signals, info.tactile_rate_hz, geometry);
   complete_history_samples =
       craft::complete_history_samples(estimator_config.signals, info.tactile_rate_hz);
   filter = AffordanceFilter(
@@ -257,7 +270,7 @@ void Runtime::Impl::load(const std::string& dir) {
   player = RecoveryPlayer(&recovery, info.action_dim);
   last_action.assign(static_cast<size_t>(info.action_dim), 0.0f);
   const SensorHealthConfig health_config = sensor_health_from_manifest(manifest, manifest_path);
-  info.tactile_channels = kTactileValuesPerSample;
+  info.tactile_channels = geometry.values_per_sample();
   info.on_sensor_fault = enum_name(health_config.on_fault);
   health = SensorHealthMonitor(health_config, info.tactile_channels, info.tactile_rate_hz);
   if (info.policy == "act") load_policy(policy, dir);
@@ -296,7 +309,7 @@ bool Runtime::Impl::estimate() {
 
 bool Runtime::Impl::perceive(const Observation& obs, StepResult& result) {
   const int64_t n = obs.tactile_samples;
-  const bool usable = n > 0 && all_finite(obs.tactile, n * kTactileValuesPerSample);
+  const bool usable = n > 0 && all_finite(obs.tactile, n * info.tactile_channels);
   if (n == 0) {
     result.flags |= kTactileMissing;
   } else if (!usable) {

@@ -135,6 +135,8 @@ def test_info_describes_the_bundle(runtime):
     assert info.estimator == "cwt_cnn" and info.policy == "external"
     assert info.class_names == list(craft.AFFORDANCES)
     assert info.tactile_channels == 10 and info.on_sensor_fault == "hold"
+    assert info.tactile_sample_shape == [2, 5]
+    assert info.tactile_sensor_names == ["sensor_0", "sensor_1"]
 
 
 @pytest.mark.parametrize("kwargs,message", [

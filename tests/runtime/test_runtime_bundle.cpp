@@ -295,6 +295,7 @@ TEST_F(RuntimeBundle, FrozenSensorIsReportedPerChannelAndHeldByDefault) {
   ASSERT_TRUE(rt);
   EXPECT_EQ(rt->info().on_sensor_fault, "hold");
   EXPECT_EQ(rt->info().tactile_channels, 10);
+  EXPECT_EQ(rt->info().tactile_sample_shape, (std::vector<int64_t>{2, 5}));
   // Sensor 1 repeats step 29's last reading from step 30 on, 20 times a step: 100 repeats
   // (frozen_after_s at 1 kHz) by step 34.
   const FaultRun run = run_with_frozen_sensor(*rt, 45, 30);

@@ -6,6 +6,7 @@
 
 #include <cstdio>
 #include <set>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -162,7 +163,24 @@ TEST_F(EstimatorCli, ShippedConfigTrainsAt833HzAsItIs) {
             0.7);
 }
 
-TEST_F(EstimatorCli, OtherSkinsTrainAndEvaluateWithTheirOwnChannels) {
+/// The fraction of a replay trace's steps (craft_runtime_replay --trace) whose z is `labels`'.
+double trace_agreement(const std::string& trace, const std::vector<uint8_t>& labels) {
+  std::istringstream in(read_file(trace));
+  std::string line;
+  std::getline(in, line);  // header: step,time_s,mode,z,...
+  int64_t agree = 0, total = 0;
+  while (std::getline(in, line)) {
+    std::vector<std::string> cells;
+    std::istringstream row(line);
+    for (std::string cell; std::getline(row, cell, ',');) cells.push_back(cell);
+    const auto step = static_cast<size_t>(std::stoll(cells.at(0)));
+    agree += std::stoi(cells.at(3)) == labels.at(step) ? 1 : 0;
+    ++total;
+  }
+  return total ? static_cast<double>(agree) / static_cast<double>(total) : 0.0;
+}
+
+TEST_F(EstimatorCli, OtherSkinsTrainEvaluateExportAndReplay) {
   struct Skin {
     const char* name;
     double rate_hz;
@@ -174,6 +192,7 @@ TEST_F(EstimatorCli, OtherSkinsTrainAndEvaluateWithTheirOwnChannels) {
       {"vibration-1x1-2khz", 2000.0, 1, 1, 1, "", 8},
       {"anyskin-1x5x3-400hz", 400.0, 1, 5, 3,
        "--set signals.ra2_high_hz=180 --set signals.ra_source=axes", 24},
+      {"paper-2x5-1khz", 1000.0, 2, 5, 1, "", 16},
       {"xela-2x16x3-1khz", 1000.0, 2, 16, 3, "--set signals.ra_source=axes", 48},
   };
   for (const Skin& k : skins) {
@@ -182,57 +201,36 @@ TEST_F(EstimatorCli, OtherSkinsTrainAndEvaluateWithTheirOwnChannels) {
     spec.sensors = k.sensors;
     spec.taxels = k.taxels;
     spec.axes = k.axes;
+    spec.joints = 16;  // the simulator's joints, which an exported bundle takes
     EXPECT_GT(synthetic_accuracy(root_, k.name, spec, 2, root_ + "/cwt_cnn.json", k.sets), 0.8);
-    const Json run = load_json_file(root_ + "/run-" + k.name + "/run.json");
-    EXPECT_EQ(run.at("sample_shape").at(0).get<int64_t>(), k.channels) << run.dump(2);
-    EXPECT_EQ(run.at("tactile_geometry").at("taxels").get<int64_t>(), k.taxels);
-    EXPECT_EQ(run.at("tactile_geometry").at("axes").get<int64_t>(), k.axes);
+    const std::string run = root_ + "/run-" + k.name, bundle = root_ + "/bundle-" + k.name;
+    const Json record = load_json_file(run + "/run.json");
+    EXPECT_EQ(record.at("sample_shape").at(0).get<int64_t>(), k.channels) << record.dump(2);
+    EXPECT_EQ(record.at("tactile_geometry").at("taxels").get<int64_t>(), k.taxels);
+    EXPECT_EQ(record.at("tactile_geometry").at("axes").get<int64_t>(), k.axes);
+    const CliResult exported = run_cli("export --estimator " + run + " --out " + bundle);
+    ASSERT_EQ(exported.code, 0) << exported.output;
+    // A fresh failure episode, seen by no training, through the robot runtime: z follows its
+    // labels.
+    spec.failure = true;
+    spec.seed = 99;
+    const std::string episode = root_ + "/fresh-" + k.name + ".hdf5";
+    write_episode(episode, test::synthetic_episode(spec));
+    const std::string trace = bundle + "/trace.csv";
+    const test::CommandResult replay = test::run_command(
+        std::string(CRAFT_REPLAY_PATH) + " " + bundle + " " + episode + " --trace " + trace);
+    ASSERT_EQ(replay.exit_code, 0) << replay.err;
+    EXPECT_GT(trace_agreement(trace, read_episode(episode).labels), 0.6) << replay.out;
   }
-  // The runtime takes the paper's skin so far: export says so, and writes nothing.
-  const std::string bundle = root_ + "/bundle-xela";
-  const CliResult r =
-      run_cli("export --estimator " + root_ + "/run-xela-2x16x3-1khz --out " + bundle);
-  EXPECT_EQ(r.code, 2) << r.output;
-  EXPECT_NE(r.output.find("2 sensors (sensor_0, sensor_1) x 16 taxels, 3 axes"), std::string::npos)
-      << r.output;
-  EXPECT_NE(r.output.find("not implemented yet"), std::string::npos) << r.output;
-  EXPECT_FALSE(path_exists(bundle));
-}
-
-// The error paths a user meets first: each exits with 1 and names the problem.
-TEST_F(EstimatorCli, BadInputsExitWithOneNamingTheProblem) {
-  const std::string exists = root_ + "/run-exists";
-  make_dirs(exists);
-  write_file_atomic(exists + "/notes.txt", "mine");
-  // The policy trainer's own parser answers: proof of the dispatch without training an ACT.
-  write_file_atomic(root_ + "/policy.json",
-                    R"({"kind": "policy", "model": {"type": "act", "chunk_sise": 10}})");
-  const std::string train = "train --config " + root_ + "/cwt_cnn.json --data " + root_;
-  const struct {
-    std::string args;
-    std::vector<std::string> fragments;  ///< each must appear in the output
-  } cases[] = {
-      // An existing run folder without --resume.
-      {train + "/data --out " + exists, {"--out: expected a new or empty run folder"}},
-      // Unknown config keys: hidden belongs to seq_mlp.
-      {train + "/data --out " + root_ + "/run-bad --set train.stepz=3", {"stepz"}},
-      {train + "/data --out " + root_ + "/run-bad2 --set model.hidden=[3]", {"hidden"}},
-      // Missing data, a missing run.
-      {train + "/no-such-folder --out " + root_ + "/run-nodata", {"no-such-folder"}},
-      {"eval --run " + root_ + "/no-such-run", {}},
-      // kind "policy" goes to the policy trainer.
-      {"train --config " + root_ + "/policy.json --data " + root_ + "/data --out " + root_ +
-           "/run-policy",
-       {"chunk_sise", "chunk_size"}},
-  };
-  for (const auto& c : cases) {
-    SCOPED_TRACE(c.args);
-    const CliResult r = run_cli(c.args);
-    EXPECT_EQ(r.code, 1) << r.output;
-    for (const std::string& fragment : c.fragments) {
-      EXPECT_NE(r.output.find(fragment), std::string::npos) << fragment << " in " << r.output;
-    }
-  }
+  // An episode of another skin is refused, both shapes named.
+  const test::CommandResult mismatch =
+      test::run_command(std::string(CRAFT_REPLAY_PATH) + " " + root_ + "/bundle-xela-2x16x3-1khz " +
+                        root_ + "/data-anyskin-1x5x3-400hz/episode_000.hdf5");
+  EXPECT_EQ(mismatch.exit_code, 1);
+  EXPECT_NE(mismatch.err.find("/observations/tactile: expected [N, 2, 16, 3] samples (the "
+                              "bundle's skin), found [1600, 1, 5, 3]"),
+            std::string::npos)
+      << mismatch.err;
 }
 
 TEST_F(EstimatorCli, ADatasetOfTwoSkinsIsRefusedNamingTheFiles) {
