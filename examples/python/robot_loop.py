@@ -5,7 +5,8 @@
 
 Replace the FakeRobot with your robot's drivers: read_joints() returns qpos and qvel (rad,
 rad/s, in the bundle's joint order: runtime.info.joint_names), read_tactile() the samples that
-arrived since the last call ([n, 2, 5] field magnitude, uT), read_cameras() one uint8 RGB frame per
+arrived since the last call ([n] + runtime.info.tactile_sample_shape: [n, 2, 5] field magnitudes
+for the paper's skin, uT), read_cameras() one uint8 RGB frame per
 camera in runtime.info.cameras, and command() sends joint targets. Here it makes up signals, so
 that the loop runs anywhere.
 """
@@ -19,7 +20,8 @@ import craft
 
 
 class FakeRobot:
-    """Stands in for the drivers: a still arm, a 1 kHz skin humming at 90 Hz, a grey camera."""
+    """Stands in for the drivers: a still arm, the bundle's skin humming at 90 Hz, a grey
+    camera."""
 
     def __init__(self, info, tactile_rate_hz):
         self.info = info
@@ -36,7 +38,9 @@ class FakeRobot:
         n = np.arange(self.samples_sent, due)
         self.samples_sent = due
         hum = 40.0 + 3.0 * np.sin(2 * np.pi * 90.0 * n / self.rate_hz)
-        return np.repeat(hum[:, None], 10, axis=1).reshape(-1, 2, 5).astype(np.float32)
+        shape = self.info.tactile_sample_shape
+        values = np.repeat(hum[:, None], int(np.prod(shape)), axis=1)
+        return values.reshape(-1, *shape).astype(np.float32)
 
     def read_cameras(self):
         return {name: np.full((48, 64, 3), 128, dtype=np.uint8) for name in self.info.cameras}

@@ -14,8 +14,10 @@ add_test(NAME python.signals_episodes
          WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
 set_tests_properties(python.signals_episodes PROPERTIES LABELS unit TIMEOUT 300
                      ENVIRONMENT "${craft_pytest_env}")
-# The runtime against craft_runtime_replay, and the examples, on bundles trained here.
+# The runtime against craft_runtime_replay, the examples on bundles trained here, and
+# docs/your-robot.md's commands on another skin.
 add_test(NAME python.runtime_examples COMMAND ${craft_pytest} test_runtime.py test_examples.py
+                 test_your_robot.py
          WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
-set_tests_properties(python.runtime_examples PROPERTIES LABELS slow TIMEOUT 900 COST 40
+set_tests_properties(python.runtime_examples PROPERTIES LABELS slow TIMEOUT 900 COST 70
                      ENVIRONMENT "${craft_pytest_env}")
