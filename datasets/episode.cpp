@@ -448,13 +448,14 @@ std::string tactile_layout_text(const TactileGeometry& g) {
 std::vector<TactileGeometryGroup> group_by_tactile_geometry(
     const std::vector<std::pair<std::string, TactileGeometry>>& files) {
   std::vector<TactileGeometryGroup> groups;
-  for (const auto& [file, geometry] : files) {
+  for (const auto& file : files) {
+    const TactileGeometry& geometry = file.second;
     auto same = [&](const TactileGeometryGroup& g) {
       return g.geometry.same_counts(geometry) && g.geometry.layout_mm == geometry.layout_mm;
     };
     auto it = std::find_if(groups.begin(), groups.end(), same);
     if (it == groups.end()) it = groups.insert(groups.end(), {geometry, {}});
-    it->files.push_back(file);
+    it->files.push_back(file.first);
   }
   return groups;
 }
