@@ -291,7 +291,7 @@ void transform_picks(const EpisodeInfos& chosen, const std::vector<Pick>& picks,
         const auto [begin, end] = ranges[r];
         const auto* info = chosen[static_cast<size_t>(picks[begin].episode)];
         const Episode episode = read_tactile_episode(info->path);
-        const signals::TactileEpisodeTransform transform(episode, config);
+        const signals::TactileEpisodeTransform transform(episode, config, info->path);
         for (size_t i = begin; i < end; ++i) {
           transform.step(picks[i].step, out);
           copy_output(out, input, s.sample_shape,
@@ -362,7 +362,7 @@ EstimatorSamples episode_step_samples(const EstimatorEpisodeInfo& info,
                                       const signals::TactileTransformConfig& config,
                                       EstimatorInput input) {
   const Episode episode = read_tactile_episode(info.path);
-  const signals::TactileEpisodeTransform transform(episode, config);
+  const signals::TactileEpisodeTransform transform(episode, config, info.path);
   EstimatorSamples s;
   s.sample_shape =
       estimator_sample_shape(config, info.tactile_rate_hz, info.geometry, input, info.path);

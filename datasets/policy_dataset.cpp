@@ -82,7 +82,7 @@ PolicyEpisode load_policy_episode(const std::string& path, const models::ActOpti
                   ": /observations/tactile: expected tactile data (model.sa_sensors > 0), "
                   "found none");
     }
-    const signals::TactileEpisodeTransform transform(ep, tactile);
+    const signals::TactileEpisodeTransform transform(ep, tactile, path);
     const int64_t images = transform.config().sa_images(transform.geometry());
     if (m.sa_sensors != images || m.sa_channels != 1) {
       throw Error(path + ": model.sa_sensors/sa_channels: expected " + std::to_string(images) +
@@ -116,13 +116,50 @@ PolicyEpisode load_policy_episode(const std::string& path, const models::ActOpti
   return out;
 }
 
+namespace {
+
+signals::TactileTransformConfig tactile_config(const policy::PolicyDataConfig& data) {
+  return parse_fields<signals::TactileTransformConfig>(
+      JsonFields(data.tactile, "data.tactile", "config"));
+}
+
+/// The skin the files share, or none when they have no tactile data; error for mixed skins.
+std::optional<TactileGeometry> dataset_tactile_geometry(const std::vector<std::string>& files) {
+  std::vector<std::pair<std::string, TactileGeometry>> geometries;
+  for (const auto& file : files) {
+    const EpisodeSummary summary = inspect_episode(file);
+    if (summary.tactile_geometry) geometries.emplace_back(file, *summary.tactile_geometry);
+  }
+  if (geometries.empty()) return std::nullopt;
+  return require_one_tactile_geometry(std::filesystem::path(files.front()).parent_path().string(),
+                                      geometries);
+}
+
+}  // namespace
+
+models::ActOptions resolve_model_from_data(models::ActOptions model,
+                                           const std::vector<std::string>& files,
+                                           const policy::PolicyDataConfig& data) {
+  if (!model.needs_data() || files.empty()) return model;
+  const std::optional<TactileGeometry> skin = dataset_tactile_geometry(files);
+  if (!skin) {
+    throw Error(std::filesystem::path(files.front()).parent_path().string() +
+                ": /observations/tactile: expected tactile data (model.sa_sensors -1 counts "
+                "the SA images of the data's skin), found none in " +
+                std::to_string(files.size()) + " episodes");
+  }
+  const signals::TactileTransformConfig tactile = tactile_config(data);
+  tactile.validate_for(*skin, files.front());
+  model.sa_sensors = tactile.sa_images(*skin);
+  return model;
+}
+
 PolicyDataset::PolicyDataset(std::vector<std::string> files, const models::ActOptions& model,
                              const policy::PolicyDataConfig& data, bool relative_actions)
     : files_(std::move(files)), model_(model), data_(data), relative_actions_(relative_actions) {
   CRAFT_DEMAND(!relative_actions || model.action_dim == model.qpos_dim,
                "PolicyDataset: relative actions need action_dim == qpos_dim");
-  tactile_ = parse_fields<signals::TactileTransformConfig>(
-      JsonFields(data_.tactile, "data.tactile", "config"));
+  tactile_ = tactile_config(data_);
   starts_.push_back(0);
   std::vector<std::pair<std::string, TactileGeometry>> geometries;
   for (const auto& file : files_) {

@@ -42,6 +42,13 @@ PolicyEpisode load_policy_episode(const std::string& path, const models::ActOpti
                                   const signals::TactileTransformConfig& tactile,
                                   bool with_images = true);
 
+/// `model` with what its config leaves to the data filled in from the dataset `files`:
+/// sa_sensors kSaSensorsFromData becomes the number of SA images data.tactile makes of their
+/// skin. Error naming the dataset when it has no tactile data or mixes skins.
+models::ActOptions resolve_model_from_data(models::ActOptions model,
+                                           const std::vector<std::string>& files,
+                                           const policy::PolicyDataConfig& data);
+
 class PolicyDataset {
  public:
   /// `files`: episode paths (one side of the split). Lengths are read up front (no images).

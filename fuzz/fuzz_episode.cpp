@@ -1,10 +1,10 @@
 // The episode reader and validator (datasets/episode.h, domain/episode.h) on well-formed HDF5
 // files of fuzzed content. Each input is a list of edits to a valid episode (a small one with
 // tactile data, timestamps, a layout, labels and a camera): delete an object or attribute,
-// replace a dataset by one of any type, rank, shape and values, or set an attribute of any
-// type. The edits go through the HDF5 library, so its own file parser (which crashes on some
-// malformed files, see fuzz_episode_file.cpp) sees only files it wrote; what is fuzzed is what
-// CRAFT makes of their content.
+// replace a dataset by one of any type, rank, shape and values, replace the sensor names by
+// strings of any length, or set an attribute of any type. The edits go through the HDF5 library, so
+// its own file parser (which crashes on some malformed files, see fuzz_episode_file.cpp) sees only
+// files it wrote; what is fuzzed is what CRAFT makes of their content.
 
 #include <hdf5.h>
 
@@ -29,6 +29,7 @@ const char* const kObjects[] = {kQpos,
                                 "/observations/images/global",
                                 kTactile,
                                 kLayout,
+                                kTactileNames,
                                 kTimes,
                                 kTactileTimes,
                                 kAction,
@@ -93,7 +94,13 @@ void replace_dataset(hid_t file, ByteReader& in) {
   const int rank = in.u8() % 5;
   hsize_t dims[4] = {1, 1, 1, 1};
   hsize_t count = 1;
-  for (int d = 0; d < rank; ++d) count *= (dims[d] = in.u8() % 32);
+  // A dimension is any size below 32, or (high bit set) one of the base episode's own sizes,
+  // so that shapes such as a per-sensor layout [2, 5, 2] or field vectors [24, 2, 5, 3] come up.
+  const hsize_t own[] = {1, 2, 3, 5, 24};
+  for (int d = 0; d < rank; ++d) {
+    const uint8_t code = in.u8();
+    count *= (dims[d] = code & 0x80 ? own[code % std::size(own)] : code % 32);
+  }
   if (count > 65536) return;  // large enough for every check; larger only slows the fuzzer
   std::vector<double> values(count);
   const size_t given = std::min<size_t>(in.u8() % 8, count);
@@ -153,12 +160,45 @@ void set_attribute(hid_t file, ByteReader& in) {
   H5Sclose(space);
 }
 
+/// Replaces /observations/tactile_names by 0..3 names of 0..7 bytes each (empty, repeated or
+/// not UTF-8 as the bytes give), as variable- or fixed-length strings.
+void replace_names(hid_t file, ByteReader& in) {
+  const bool variable = in.u8() % 2 == 0;
+  std::vector<std::string> names(in.u8() % 4);
+  size_t longest = 1;
+  for (auto& name : names) {
+    name = in.bytes(in.u8() % 8);
+    longest = std::max(longest, name.size());
+  }
+  if (H5Lexists(file, kTactileNames, H5P_DEFAULT) > 0) H5Ldelete(file, kTactileNames, H5P_DEFAULT);
+  const hsize_t count = names.size();
+  const hid_t space = H5Screate_simple(1, &count, nullptr);
+  const hid_t type = H5Tcopy(H5T_C_S1);
+  H5Tset_size(type, variable ? H5T_VARIABLE : longest);
+  const hid_t set =
+      H5Dcreate2(file, kTactileNames, type, space, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+  if (set >= 0 && count > 0) {
+    if (variable) {
+      std::vector<const char*> pointers;
+      for (const auto& name : names) pointers.push_back(name.c_str());
+      H5Dwrite(set, type, H5S_ALL, H5S_ALL, H5P_DEFAULT, pointers.data());
+    } else {
+      std::string packed;
+      for (const auto& name : names) packed += name + std::string(longest - name.size(), '\0');
+      H5Dwrite(set, type, H5S_ALL, H5S_ALL, H5P_DEFAULT, packed.data());
+    }
+  }
+  if (set >= 0) H5Dclose(set);
+  H5Tclose(type);
+  H5Sclose(space);
+}
+
 void edit(const std::string& path, ByteReader& in) {
   H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);  // an edit HDF5 refuses is just not made
   const hid_t file = H5Fopen(path.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
   if (file < 0) return;
   for (int op = 0; op < 16 && in.left() > 0; ++op) {
-    switch (in.u8() % 4) {
+    switch (in.u8() % 5) {
       case 0: {
         const char* object = kObjects[in.u8() % std::size(kObjects)];
         if (H5Lexists(file, object, H5P_DEFAULT) > 0) H5Ldelete(file, object, H5P_DEFAULT);
@@ -169,6 +209,9 @@ void edit(const std::string& path, ByteReader& in) {
         break;
       case 2:
         set_attribute(file, in);
+        break;
+      case 3:
+        replace_names(file, in);
         break;
       default: {
         const char* name = kAttributes[in.u8() % std::size(kAttributes)];

@@ -4,6 +4,7 @@
 
 #include <cmath>
 
+#include "core/error.h"
 #include "models/state_dict.h"
 
 namespace craft::models {
@@ -174,6 +175,11 @@ ActImpl::ActImpl(const ActOptions& options_) : options(options_) {
 
 void ActImpl::reset() {
   options.validate();
+  if (options.needs_data()) {
+    throw Error(
+        "model.sa_sensors: expected a count to build the network, found -1 (one per SA "
+        "image of the data): resolve it from the data first (craft train does)");
+  }
   const ActOptions& o = options;
   const int64_t d = o.d_model;
   if (o.num_cameras() > 0) {

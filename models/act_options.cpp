@@ -50,10 +50,12 @@ void ActOptions::validate(const std::string& source) const {
   demand_positive(source, "dec_layers", dec_layers);
   demand_positive(source, "latent_dim", latent_dim);
   if (qvel_dim < 0) config_value_error(source, "model.qvel_dim", ">= 0", std::to_string(qvel_dim));
-  if (sa_sensors < 0) {
-    config_value_error(source, "model.sa_sensors", ">= 0", std::to_string(sa_sensors));
+  if (sa_sensors < 0 && sa_sensors != kSaSensorsFromData) {
+    config_value_error(source, "model.sa_sensors",
+                       ">= 0, or -1 for one per SA image of the data's skin",
+                       std::to_string(sa_sensors));
   }
-  if (sa_sensors > 0) {
+  if (sa_sensors != 0) {
     demand_positive(source, "sa_channels", sa_channels);
     demand_positive(source, "sa_height", sa_height);
     demand_positive(source, "sa_width", sa_width);
@@ -90,7 +92,7 @@ void ActOptions::validate(const std::string& source) const {
     }
   }
   if (cameras.empty() && sa_sensors == 0) {
-    config_value_error(source, "model.cameras", "at least one camera or model.sa_sensors > 0",
+    config_value_error(source, "model.cameras", "at least one camera or model.sa_sensors != 0",
                        "no image input");
   }
   for (const auto& [camera, c] : image_crops) {

@@ -36,6 +36,9 @@ constexpr std::array<EnumName<LossReduction>, 2> enum_names(LossReduction) {
   return {{{LossReduction::kActMean, "act_mean"}, {LossReduction::kValidMean, "valid_mean"}}};
 }
 
+/// model.sa_sensors: one SA token per SA image of the data, counted when the run starts.
+inline constexpr int64_t kSaSensorsFromData = -1;
+
 struct ActOptions {
   // Inputs. ACT: one RGB camera and qpos. CACT(SA): + SA images and qvel. CACT(SA+RA): + z.
   std::vector<std::string> cameras{"top"};  ///< camera names, in token order
@@ -48,7 +51,10 @@ struct ActOptions {
   int64_t qpos_dim = 14;    ///< joint angles in the proprio token (and the CVAE encoder)
   int64_t qvel_dim = 0;     ///< joint velocities appended to the proprio token; 0 = none (ACT)
   int64_t action_dim = 14;  ///< joint targets per chunk step
-  int64_t sa_sensors = 0;   ///< SA pressure images (one per tactile sensor); 0 = none (ACT)
+  /// SA pressure images (one per tactile sensor, or one pooled); 0 = none (ACT);
+  /// kSaSensorsFromData = as many as data.tactile makes of the training data's skin (craft
+  /// train resolves it, and the run's config.json records the count).
+  int64_t sa_sensors = 0;
   int64_t sa_channels = 1;  ///< channels of one SA image
   int64_t sa_height = 32;   ///< SA image size, px (signals/tactile.h default)
   int64_t sa_width = 32;
@@ -117,6 +123,8 @@ struct ActOptions {
 
   /// Error naming the field, the constraint and the value.
   void validate(const std::string& source = "") const;
+  /// Whether a dimension is still left to the data (sa_sensors = kSaSensorsFromData).
+  bool needs_data() const { return sa_sensors == kSaSensorsFromData; }
 };
 
 /// Reads the "model" object; "type" must be "act".

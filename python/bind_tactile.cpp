@@ -23,9 +23,37 @@ struct TactileOutputs {
   py::array sa_images;
 };
 
+/// The skin of `sample_shape` ([S, M] or [S, M, 3]; None: the paper's [2, 5]), with
+/// `layout_mm` and `sensor_names` as an episode file gives them.
+TactileGeometry stream_geometry(const py::object& sample_shape, const py::object& layout_mm,
+                                const py::object& sensor_names) {
+  const std::string source = "craft.TactileStream";
+  if (sample_shape.is_none() && layout_mm.is_none() && sensor_names.is_none()) {
+    return paper_tactile_geometry();
+  }
+  std::vector<int64_t> shape{kTactileSensors, kMagnetometersPerSensor};
+  if (!sample_shape.is_none()) {
+    try {
+      shape = py::cast<std::vector<int64_t>>(sample_shape);
+    } catch (const py::cast_error&) {
+      throw py::value_error(source + ": sample_shape: expected a list of ints ([S, M] or " +
+                            "[S, M, 3]), found " + std::string(py::repr(sample_shape)));
+    }
+  }
+  NdArray<float> layout;
+  if (!layout_mm.is_none()) {
+    layout = float_ndarray(layout_mm, "layout_mm");
+    require_finite(layout.data.data(), layout.size(), source + ": layout_mm");
+  }
+  std::vector<std::string> names;
+  if (!sensor_names.is_none()) names = py::cast<std::vector<std::string>>(sensor_names);
+  return make_tactile_geometry(shape, layout, names, source);
+}
+
 class Stream {
  public:
-  Stream(const py::object& config, double tactile_rate_hz, const py::object& layout_mm) {
+  Stream(const py::object& config, double tactile_rate_hz, const py::object& layout_mm,
+         const py::object& sample_shape, const py::object& sensor_names) {
     const std::string source = "craft.TactileStream config";
     signals::TactileTransformConfig parsed;
     try {
@@ -39,19 +67,10 @@ class Stream {
             "tactile_rate_hz= or in the config), found " +
             std::to_string(rate));
       }
-      TactileGeometry geometry = paper_tactile_geometry();
-      if (!layout_mm.is_none()) {
-        const NdArray<float> layout = float_ndarray(layout_mm, "layout_mm");
-        require_finite(layout.data.data(), layout.size(), "craft.TactileStream: layout_mm");
-        if (layout.shape != std::vector<int64_t>{kMagnetometersPerSensor, 2}) {
-          throw py::value_error("craft.TactileStream: layout_mm: expected [" +
-                                std::to_string(kMagnetometersPerSensor) + ", 2] (x, y) mm, found " +
-                                shape_string(layout.shape));
-        }
-        geometry.layout_mm = layout.data;  // both pads alike
-        geometry.layout_mm.insert(geometry.layout_mm.end(), layout.data.begin(), layout.data.end());
-      }
+      const TactileGeometry geometry = stream_geometry(sample_shape, layout_mm, sensor_names);
       stream_ = std::make_unique<signals::TactileStream>(parsed, rate, geometry);
+      sample_shape_ = geometry.sample_shape();
+      sample_shape_.insert(sample_shape_.begin(), -1);
     } catch (const Error& e) {
       throw py::value_error(e.what());
     }
@@ -59,9 +78,13 @@ class Stream {
 
   void push(const py::object& samples) {
     const auto s = float_array(samples, "samples");
-    require_shape(s, {-1, kTactileSensors, kMagnetometersPerSensor}, "samples",
-                  "[n, " + std::to_string(kTactileSensors) + ", " +
-                      std::to_string(kMagnetometersPerSensor) + "] field magnitude (uT)");
+    if (!has_shape(s, sample_shape_)) {
+      const bool vectors = sample_shape_.size() == 4;
+      shape_error(s, "samples",
+                  "[n, " + std::to_string(sample_shape_[1]) + ", " +
+                      std::to_string(sample_shape_[2]) +
+                      (vectors ? ", 3] field vectors (uT)" : "] values (uT)"));
+    }
     require_finite(s.data(), s.size(), "samples");
     py::gil_scoped_release release;
     const std::lock_guard<std::mutex> lock(mutex_);
@@ -103,9 +126,17 @@ class Stream {
   py::object config() const {
     return py::module_::import("json").attr("loads")(to_json(stream_->config()).dump());
   }
+  std::vector<int64_t> sample_shape() const { return stream_->geometry().sample_shape(); }
+  std::vector<std::string> ra_groups() const {
+    return stream_->config().ra_group_names(stream_->geometry());
+  }
+  std::vector<std::string> sa_images() const {
+    return stream_->config().sa_image_names(stream_->geometry());
+  }
 
  private:
   std::unique_ptr<signals::TactileStream> stream_;
+  std::vector<int64_t> sample_shape_;  ///< [-1] + the skin's sample shape
   signals::TactileStepOutput out_;
   /// One call at a time, out_ with it. Held only with the GIL released, never while waiting for it.
   mutable std::mutex mutex_;
@@ -140,13 +171,15 @@ void bind_tactile(py::module_& m) {
   py::class_<TactileOutputs>(m, "TactileOutputs",
                              "One control step of the transform (docs/signals.md).")
       .def_readonly("scalograms", &TactileOutputs::scalograms,
-                    "float32 [2 * 2 * k, F, W]: channel (sensor * 2 + band) * k + frame; band 0 "
-                    "= RA1, frame 0 = the oldest of the k latest frames, row 0 = low frequency")
+                    "float32 [G * 2 * k, F, W]: channel (group * 2 + band) * k + frame for the G "
+                    "RA groups of TactileStream.ra_groups; band 0 = RA1, frame 0 = the oldest of "
+                    "the k latest frames, row 0 = low frequency")
       .def_readonly("bandpassed", &TactileOutputs::bandpassed,
-                    "float32 [2, 2, L]: sensor, band (RA1, RA2), the last L samples, oldest "
+                    "float32 [G, 2, L]: RA group, band (RA1, RA2), the last L samples, oldest "
                     "first")
       .def_readonly("sa_images", &TactileOutputs::sa_images,
-                    "float32 [2, H, W]: the SA pressure image per sensor, row 0 = ymin");
+                    "float32 [I, H, W]: the SA pressure images of TactileStream.sa_images, row 0 "
+                    "= ymin");
   py::class_<Stream>(m, "TactileStream",
                      "The streaming mechanoreceptor transform, the runtime's own: push each\n"
                      "control step's new tactile samples, read the RA scalogram stacks, the\n"
@@ -154,21 +187,34 @@ void bind_tactile(py::module_& m) {
                      "same samples.\n\n"
                      "config: a dict of the transform's settings (the \"tactile\" object of a\n"
                      "config file, docs/signals.md); None for the defaults. tactile_rate_hz:\n"
-                     "the sensor rate, unless the config has it. layout_mm: [5, 2] taxel\n"
-                     "positions (x, y) in mm, or None for the config's or the default layout.\n"
-                     "Raises ValueError for an unknown key or a bad value, with the config\n"
-                     "parser's message.")
-      .def(py::init<const py::object&, double, const py::object&>(), py::arg("config") = py::none(),
-           py::arg("tactile_rate_hz") = 0.0, py::arg("layout_mm") = py::none())
+                     "the sensor rate, unless the config has it. sample_shape: one sample's\n"
+                     "shape, [S, M] values or [S, M, 3] field vectors (a bundle's\n"
+                     "RuntimeInfo.tactile_sample_shape); None for the paper's [2, 5].\n"
+                     "layout_mm: [M, 2] (every sensor) or [S, M, 2] taxel positions (x, y) in\n"
+                     "mm; None for the default of 1 or 5 taxels. sensor_names: [S] names; None\n"
+                     "for sensor_0, sensor_1, ... Raises ValueError for an unknown key, a bad\n"
+                     "value or a skin the settings do not fit, with the parser's message.")
+      .def(py::init<const py::object&, double, const py::object&, const py::object&,
+                    const py::object&>(),
+           py::arg("config") = py::none(), py::arg("tactile_rate_hz") = 0.0,
+           py::arg("layout_mm") = py::none(), py::arg("sample_shape") = py::none(),
+           py::arg("sensor_names") = py::none())
       .def("push", &Stream::push, py::arg("samples"),
-           "Appends samples [n, 2, 5] (field magnitude, uT), oldest first; n may be 0.")
+           "Appends samples [n] + sample_shape (uT), oldest first; n may be 0.")
       .def("outputs", &Stream::outputs, "The outputs after everything pushed so far.")
       .def("step", &Stream::step, py::arg("samples"), "push(samples), then outputs().")
       .def("reset", &Stream::reset, "Forgets all history (a new episode).")
       .def_property_readonly("samples_seen", &Stream::samples_seen)
       .def_property_readonly("frames_completed", &Stream::frames_completed)
       .def_property_readonly("config", &Stream::config,
-                             "The resolved settings, as a dict (with the rate).");
+                             "The resolved settings, as a dict (with the rate).")
+      .def_property_readonly("sample_shape", &Stream::sample_shape,
+                             "One sample's shape: [S, M] or [S, M, 3].")
+      .def_property_readonly("ra_groups", &Stream::ra_groups,
+                             "[G] what each RA channel group holds (\"sensor_0\", \"sensor_0 x\", "
+                             "...).")
+      .def_property_readonly("sa_images", &Stream::sa_images,
+                             "[I] what each SA image shows (a sensor's name, or \"all sensors\").");
 }
 
 }  // namespace craft::python

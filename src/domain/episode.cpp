@@ -430,15 +430,43 @@ TactileGeometry paper_tactile_geometry() {
   return g;
 }
 
+TactileGeometry make_tactile_geometry(const std::vector<int64_t>& sample_shape,
+                                      const NdArray<float>& layout_mm,
+                                      const std::vector<std::string>& names,
+                                      const std::string& source) {
+  const auto refuse = [&](const char* what, const std::string& expected, const std::string& found) {
+    throw Error(source + ": " + what + ": expected " + expected + ", found " + found);
+  };
+  const bool counts =
+      (sample_shape.size() == 2 || sample_shape.size() == 3) &&
+      std::all_of(sample_shape.begin(), sample_shape.end(), [](int64_t d) { return d >= 1; });
+  if (!counts || (sample_shape.size() == 3 && sample_shape[2] != 3)) {
+    refuse("sample shape", "[S, M] values or [S, M, 3] field vectors", shape_string(sample_shape));
+  }
+  TactileGeometry g;
+  g.sensors = sample_shape[0];
+  g.taxels = sample_shape[1];
+  g.axes = sample_shape.size() == 3 ? 3 : 1;
+  const std::string m = std::to_string(g.taxels);
+  const std::string layouts =
+      "[" + m + ", 2] or [" + std::to_string(g.sensors) + ", " + m + ", 2] taxel positions (mm)";
+  if (layout_mm.empty() && g.taxels != 1 && g.taxels != kMagnetometersPerSensor) {
+    refuse("layout_mm", layouts + ": required for " + m + " taxels per sensor", "none");
+  }
+  if (!layout_mm.empty() && layout_mm.shape != std::vector<int64_t>{g.taxels, 2} &&
+      layout_mm.shape != std::vector<int64_t>{g.sensors, g.taxels, 2}) {
+    refuse("layout_mm", layouts, shape_string(layout_mm.shape));
+  }
+  g.names = names.empty() ? default_sensor_names(g.sensors) : names;
+  g.layout_mm = per_sensor_layout(layout_mm, g.sensors, g.taxels);
+  g.validate(source);
+  return g;
+}
+
 TactileGeometry tactile_geometry(const Episode& ep) {
   CRAFT_DEMAND(ep.tactile.rank() >= 3, "tactile_geometry: an episode with tactile data");
-  TactileGeometry g;
-  g.sensors = ep.tactile.dim(1);
-  g.taxels = ep.tactile.dim(2);
-  g.axes = ep.tactile.rank() == 4 ? ep.tactile.dim(3) : 1;
-  g.names = ep.tactile_names.empty() ? default_sensor_names(g.sensors) : ep.tactile_names;
-  g.layout_mm = per_sensor_layout(ep.tactile_layout_mm, g.sensors, g.taxels);
-  return g;
+  const std::vector<int64_t> sample(ep.tactile.shape.begin() + 1, ep.tactile.shape.end());
+  return make_tactile_geometry(sample, ep.tactile_layout_mm, ep.tactile_names, "episode");
 }
 
 NdArray<float> tactile_magnitudes(const Episode& ep) {

@@ -91,6 +91,16 @@ struct TactileGeometry {
 /// the default layout.
 TactileGeometry paper_tactile_geometry();
 
+/// The geometry of samples shaped `sample_shape` ([S, M] or [S, M, 3]) by an episode file's
+/// rules: `layout_mm` [M, 2] serves every sensor, [S, M, 2] gives each its own, empty gives
+/// the default layout for 5 taxels and (0, 0) for 1 (other counts need one); empty `names`
+/// gives "sensor_0", "sensor_1", ... Error "<source>: <what>: expected ..., found ..." when a
+/// shape or a count does not fit.
+TactileGeometry make_tactile_geometry(const std::vector<int64_t>& sample_shape,
+                                      const NdArray<float>& layout_mm,
+                                      const std::vector<std::string>& names,
+                                      const std::string& source);
+
 /// The geometry of an episode's tactile data (a valid episode with tactile): the counts from
 /// /observations/tactile's shape, the layout from tactile_layout_mm ([M, 2] serves every
 /// sensor; absent, the default layout for 5 taxels and (0, 0) for 1), the names from

@@ -91,23 +91,30 @@ std::vector<std::array<float, kNumAffordances>> estimator_probabilities(
   return out;
 }
 
-TactileGeometry recorded_tactile_geometry(const std::string& run_dir) {
-  const std::string path = run_file(run_dir, kRunInfoFile);
-  const Json run = load_json_file(path);
+TactileGeometry recorded_tactile_geometry(const Json& run, const std::string& source) {
   if (!run.contains(kRunTactileGeometryKey)) return paper_tactile_geometry();
   return parse_fields<TactileGeometry>(
-      JsonFields(run.at(kRunTactileGeometryKey), kRunTactileGeometryKey, path));
+      JsonFields(run.at(kRunTactileGeometryKey), kRunTactileGeometryKey, source));
+}
+
+TactileGeometry recorded_tactile_geometry(const std::string& run_dir) {
+  const std::string path = run_file(run_dir, kRunInfoFile);
+  return recorded_tactile_geometry(load_json_file(path), path);
 }
 
 OnlineEstimator::OnlineEstimator(const std::string& run_dir, double tactile_rate_hz,
                                  const std::string& checkpoint)
+    : OnlineEstimator(run_dir, load_json_file(run_file(run_dir, kRunInfoFile)), tactile_rate_hz,
+                      checkpoint) {}
+
+OnlineEstimator::OnlineEstimator(const std::string& run_dir, const Json& run,
+                                 double tactile_rate_hz, const std::string& checkpoint)
     : config_(estimator_config_from_json(load_json_file(run_file(run_dir, kRunConfigFile)),
                                          run_file(run_dir, kRunConfigFile))),
-      geometry_(recorded_tactile_geometry(run_dir)),
+      geometry_(recorded_tactile_geometry(run, run_file(run_dir, kRunInfoFile))),
       stream_(config_.signals, tactile_rate_hz, geometry_),
       filter_(config_.online),
       warmup_samples_(complete_history_samples(config_.signals, tactile_rate_hz)) {
-  const Json run = load_json_file(run_file(run_dir, kRunInfoFile));
   const auto trained_shape = run.at("sample_shape").get<std::vector<int64_t>>();
   const auto shape = estimator_sample_shape(config_.signals, tactile_rate_hz, geometry_,
                                             estimator_input_for(config_.model));

@@ -42,6 +42,8 @@ std::vector<std::array<float, kNumAffordances>> estimator_probabilities(
 /// The skin a run folder's run.json records (kRunTactileGeometryKey), validated; the paper's
 /// when it records none.
 TactileGeometry recorded_tactile_geometry(const std::string& run_dir);
+/// The same from a loaded run.json; `source` names it in errors.
+TactileGeometry recorded_tactile_geometry(const Json& run, const std::string& source);
 
 /// A trained estimator run, ready for a robot: push each control step's new tactile samples,
 /// get the filtered affordance. Not thread-safe; one per robot.
@@ -65,6 +67,10 @@ class OnlineEstimator {
   const AffordanceFilter& filter() const { return filter_; }
 
  private:
+  /// `run`: the run folder's run.json, read once.
+  OnlineEstimator(const std::string& run_dir, const Json& run, double tactile_rate_hz,
+                  const std::string& checkpoint);
+
   EstimatorConfig config_;
   EstimatorNet net_;
   TactileGeometry geometry_;

@@ -214,8 +214,7 @@ runtime::Observation runtime_input(const sim::Observation& obs,
   in.qpos = obs.qpos.data();
   in.qvel = obs.qvel.data();
   in.tactile = obs.tactile.data();
-  in.tactile_samples =
-      static_cast<int64_t>(obs.tactile.size()) / (kTactileSensors * kMagnetometersPerSensor);
+  in.tactile_samples = static_cast<int64_t>(obs.tactile_t.size());
   in.nominal_action = nominal == nullptr ? nullptr : nominal->data();
   in.images = images.data();
   in.num_images = static_cast<int64_t>(images.size());
@@ -282,8 +281,7 @@ void finish_trace(const sim::UnscrewSim& plant, double end_s, RolloutTrace& trac
   const auto recorded = static_cast<int64_t>(trace.episode.t.size());
   trace.episode.qpos.shape = {recorded, sim::kActionDim};
   trace.episode.action.shape = {recorded, sim::kActionDim};
-  trace.episode.tactile.shape = {static_cast<int64_t>(trace.episode.tactile_t.size()),
-                                 kTactileSensors, kMagnetometersPerSensor};
+  trace.episode.tactile.shape[0] = static_cast<int64_t>(trace.episode.tactile_t.size());
 }
 
 /// Scores a step at which the injected fault was active: its first detection, and any recovery
@@ -310,7 +308,8 @@ RolloutTrace run_one(sim::UnscrewSim& plant, runtime::Runtime& rt, const ClosedL
   trace.episode = sim::sim_episode_header(config, options.torque);
   const sim::Observation* obs = &plant.reset(trace.seed, options.torque);
   sim::ScriptedExpert expert(plant, sim::derive_seed(trace.seed, 7), sim::ExpertMode::kClosedLoop);
-  FaultInjector injector(options.fault, kTactileSensors, kMagnetometersPerSensor);
+  const TactileGeometry skin = sim::sim_tactile_geometry(config.tactile);
+  FaultInjector injector(options.fault, skin.sensors, skin.taxels * skin.axes);
   const runtime::Status reset = rt.reset();
   if (!reset.ok()) throw Error(runtime_error("runtime reset", reset));
   runtime::StepResult result = rt.make_result();
@@ -393,7 +392,7 @@ RolloutTrace run_one(sim::UnscrewSim& plant, runtime::Runtime& rt, const ClosedL
 
 }  // namespace
 
-void ClosedLoopOptions::validate() const {
+void ClosedLoopOptions::validate(int64_t plant_sensors) const {
   if (bundle_dir.empty()) throw OptionError("bundle_dir", "a bundle folder is required");
   if (out_dir.empty()) throw OptionError("out_dir", "an output folder is required");
   if (rollouts < 1) {
@@ -408,7 +407,7 @@ void ClosedLoopOptions::validate() const {
     throw OptionError("max_duration_s",
                       "expected seconds > 0, found " + std::to_string(max_duration_s));
   }
-  fault.validate();
+  fault.validate(plant_sensors);
 }
 
 FaultSummary summarize_faults(const std::vector<RolloutRecord>& rollouts) {
@@ -445,6 +444,12 @@ sim::SimConfig loop_sim_config(const sim::SimConfig& base_config, const runtime:
                 std::to_string(config.tactile.rate_hz) + " Hz tactile, found " +
                 std::to_string(info.control_rate_hz) + " Hz and " +
                 std::to_string(info.tactile_rate_hz) + " Hz");
+  }
+  const std::vector<int64_t> plant_shape = sim::sim_tactile_geometry(config.tactile).sample_shape();
+  if (info.tactile_sample_shape != plant_shape) {
+    throw Error(options.bundle_dir + "/manifest.json: io.tactile.shape: expected the simulator's " +
+                shape_string(plant_shape) + " samples (sim.tactile.sensors, taxels, axes), found " +
+                shape_string(info.tactile_sample_shape));
   }
   // A learned policy sees every camera at every step; the external scripted policy needs no
   // images, and the timeline wants a few global-camera frames.
@@ -557,7 +562,7 @@ Json to_json(const ClosedLoopSummary& s) {
 
 ClosedLoopSummary run_closed_loop_rollouts(const sim::SimConfig& base_config,
                                            const ClosedLoopOptions& options) {
-  options.validate();
+  options.validate(sim::sim_tactile_geometry(base_config.tactile).sensors);
   // Load once up front so that a bad bundle fails before any simulation starts.
   std::vector<std::unique_ptr<runtime::Runtime>> runtimes;
   runtimes.push_back(load_runtime(options));

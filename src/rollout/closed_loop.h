@@ -40,7 +40,8 @@ struct ClosedLoopOptions {
   /// true: refuse bundles with a learned policy (the caller asked for the scripted expert).
   bool require_external_policy = false;
   FaultOptions fault;  ///< a sensor fault to inject into what the runtime sees
-  void validate() const;
+  /// OptionError naming the bad option; `plant_sensors`: the simulated skin's sensors.
+  void validate(int64_t plant_sensors) const;
 };
 
 /// Percentiles of per-step times, milliseconds.

@@ -4,11 +4,10 @@
 #include <cmath>
 
 #include "core/error.h"
-#include "domain/episode.h"
 
 namespace craft::rollout {
 
-void FaultOptions::validate() const {
+void FaultOptions::validate(int64_t sensors) const {
   if (kind == FaultKind::kNone) return;
   if (!(at_s >= 0.0) || !std::isfinite(at_s)) {
     throw OptionError("fault_at_s",
@@ -18,9 +17,10 @@ void FaultOptions::validate() const {
     throw OptionError("fault_for_s",
                       "expected seconds >= 0 (0: to the end), found " + std::to_string(for_s));
   }
-  if (sensor < 0 || sensor >= kTactileSensors) {
+  if (sensor < 0 || sensor >= sensors) {
     throw OptionError("fault_sensor", "expected a sensor index in [0, " +
-                                          std::to_string(kTactileSensors - 1) + "], found " +
+                                          std::to_string(sensors - 1) + "] of the plant's " +
+                                          std::to_string(sensors) + " tactile sensors, found " +
                                           std::to_string(sensor));
   }
   if (!(clock_step_back_s > 0.0)) {
@@ -45,12 +45,13 @@ uint32_t detection_flag(FaultKind kind) {
   return 0;
 }
 
-FaultInjector::FaultInjector(const FaultOptions& options, int64_t sensors, int64_t magnetometers)
+FaultInjector::FaultInjector(const FaultOptions& options, int64_t sensors,
+                             int64_t values_per_sensor)
     : options_(options),
       sensors_(sensors),
-      magnetometers_(magnetometers),
-      last_reading_(static_cast<size_t>(sensors * magnetometers), 0.0f) {
-  options_.validate();
+      magnetometers_(values_per_sensor),
+      last_reading_(static_cast<size_t>(sensors * values_per_sensor), 0.0f) {
+  options_.validate(sensors);
 }
 
 bool FaultInjector::apply(double t_s, runtime::Observation& in) {

@@ -39,7 +39,8 @@ struct FaultOptions {
   int64_t sensor = 0;          ///< which tactile sensor (pad) freezes or saturates
   double full_scale_ut = 0.0;  ///< the saturated reading; 0 = the bundle's saturation_high_ut
   double clock_step_back_s = 0.5;
-  void validate() const;
+  /// OptionError naming the bad option; `sensors`: the plant's tactile sensors.
+  void validate(int64_t sensors) const;
 };
 
 /// The StepFlag bit that reports `kind`.
@@ -48,17 +49,19 @@ uint32_t detection_flag(FaultKind kind);
 /// Rewrites a step's runtime::Observation while the fault is active. One per rollout.
 class FaultInjector {
  public:
-  FaultInjector(const FaultOptions& options, int64_t sensors, int64_t magnetometers);
+  /// `values_per_sensor`: M taxels, or M x 3 for field vectors. Throws OptionError for bad
+  /// options (a fault sensor the plant does not have, say).
+  FaultInjector(const FaultOptions& options, int64_t sensors, int64_t values_per_sensor);
   /// Applies the fault at plant time `t_s` to `in`, whose tactile points at the plant's samples
-  /// [n, sensors, magnetometers]; `in` may then point into this injector's buffer. Returns
+  /// [n, sensors, values_per_sensor]; `in` may then point into this injector's buffer. Returns
   /// whether `in` is faulty at this step.
   bool apply(double t_s, runtime::Observation& in);
 
  private:
   FaultOptions options_;
   int64_t sensors_ = 0;
-  int64_t magnetometers_ = 0;
-  std::vector<float> last_reading_;  ///< [sensors * magnetometers], before the onset
+  int64_t magnetometers_ = 0;        ///< values per sensor
+  std::vector<float> last_reading_;  ///< [sensors * values per sensor], before the onset
   bool have_reading_ = false;
   bool clock_shifted_ = false;
   std::vector<float> buffer_;

@@ -99,10 +99,12 @@ void draw_frames_and_sa(cv::Mat& canvas, const RolloutTrace& trace,
     blit(canvas, cv::Rect(x, l.top, cam_w, l.h_cam), rgb_to_bgr(frame.rgb));
     text(canvas, "t = " + fmt(frame.t_s, "%.1f") + " s", {x + 2, l.top + l.h_cam + 6 + l.h_sa + 14},
          0.36);
-    for (int sensor = 0; sensor < kTactileSensors; ++sensor) {
-      if (sa[i].sa_images.data.empty()) continue;
+    if (sa[i].sa_images.data.empty()) continue;
+    for (int64_t sensor = 0; sensor < sa[i].sa_images.dim(0); ++sensor) {
       const float* image = sa[i].sa_images.data.data() + sensor * sa_h * sa_w;
-      blit(canvas, cv::Rect(x + sensor * (l.h_sa + 4), l.top + l.h_cam + 6, l.h_sa, l.h_sa),
+      blit(canvas,
+           cv::Rect(x + static_cast<int>(sensor) * (l.h_sa + 4), l.top + l.h_cam + 6, l.h_sa,
+                    l.h_sa),
            colorize(image, sa_h, sa_w, sa_lo, sa_hi, true));
     }
   }

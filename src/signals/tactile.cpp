@@ -375,13 +375,14 @@ class TransformCore {
   }
 
   /// SA images from the taxels' values v[S * M] (recent mean minus baseline), into out[I][H][W].
-  void sa(const double* v, float* out) const {
+  /// `scratch` holds one image's values; the online path keeps it, so a step allocates nothing
+  /// (the offline path reads from several threads, so the core itself holds no scratch).
+  void sa(const double* v, float* out, std::vector<float>& scratch) const {
     const int64_t hw = int64_t{config_.sa_height} * config_.sa_width;
-    std::vector<float> values;
     for (size_t i = 0; i < plan_.images.size(); ++i) {
-      values.clear();
-      for (const int64_t t : plan_.images[i]) values.push_back(static_cast<float>(v[t]));
-      imagers_[i].image(values.data(), out + static_cast<int64_t>(i) * hw);
+      scratch.clear();
+      for (const int64_t t : plan_.images[i]) scratch.push_back(static_cast<float>(v[t]));
+      imagers_[i].image(scratch.data(), out + static_cast<int64_t>(i) * hw);
     }
   }
 
@@ -532,6 +533,9 @@ struct TactileStream::Impl : FrameSizes {
   std::vector<float> series;         // [G * 2][2 * hist] mirrored ring
   std::vector<float> frames;         // [k][frame_floats] ring
   std::vector<float> ra_now, sa_now;
+  // outputs()'s scratch, kept between steps: [S * M] taxel values, one SA image's values.
+  mutable std::vector<double> sa_taxel_values;
+  mutable std::vector<float> sa_image_values;
   std::vector<const float*> windows;
   int64_t seen = 0;
   int64_t completed = 0;
@@ -637,11 +641,12 @@ namespace {
 
 /// v[t] = the mean of taxel t's last `count` SA values (`recent(t)` points at them) minus its
 /// baseline (`baseline(t)`, or the config's calibration).
+/// Into v[taxels], which keeps its capacity from step to step.
 template <typename Recent, typename Baseline>
-std::vector<double> sa_values(const TactileTransformConfig& c, int64_t taxels, int64_t count,
-                              const Recent& recent, const Baseline& baseline) {
-  std::vector<double> v(static_cast<size_t>(taxels), 0.0);
-  if (count == 0) return v;
+void sa_values(const TactileTransformConfig& c, int64_t taxels, int64_t count, const Recent& recent,
+               const Baseline& baseline, std::vector<double>& v) {
+  v.assign(static_cast<size_t>(taxels), 0.0);
+  if (count == 0) return;
   for (int64_t t = 0; t < taxels; ++t) {
     const float* x = recent(t);
     double sum = 0;
@@ -649,7 +654,6 @@ std::vector<double> sa_values(const TactileTransformConfig& c, int64_t taxels, i
     const double base = c.baseline_ut.empty() ? baseline(t) : c.baseline_ut[static_cast<size_t>(t)];
     v[static_cast<size_t>(t)] = sum / static_cast<double>(count) - base;
   }
-  return v;
 }
 
 }  // namespace
@@ -675,10 +679,11 @@ void TactileStream::outputs(TactileStepOutput& out) const {
   // SA: recent mean minus baseline.
   const int64_t n = std::min(d.seen, d.sa_n);
   const int64_t nb = std::min(d.seen, d.base_n);
-  const auto v = sa_values(
+  sa_values(
       d.config, d.nsa, n, [&](int64_t t) { return d.recent(d.sa_ring, t, n); },
-      [&](int64_t t) { return d.baseline_sum[static_cast<size_t>(t)] / static_cast<double>(nb); });
-  d.core.sa(v.data(), out.sa_images.data.data());
+      [&](int64_t t) { return d.baseline_sum[static_cast<size_t>(t)] / static_cast<double>(nb); },
+      d.sa_taxel_values);
+  d.core.sa(d.sa_taxel_values.data(), out.sa_images.data.data(), d.sa_image_values);
 }
 
 TactileStepOutput TactileStream::step(const NdArray<float>& new_samples) {
@@ -799,13 +804,15 @@ struct TactileEpisodeTransform::Impl : FrameSizes {
 };
 
 TactileEpisodeTransform::TactileEpisodeTransform(const Episode& episode,
-                                                 const TactileTransformConfig& config) {
+                                                 const TactileTransformConfig& config,
+                                                 const std::string& source) {
   if (!episode.has_tactile()) {
-    throw Error("tactile transform: episode: expected tactile data [N, S, M], found none");
+    throw Error("tactile transform: " + source +
+                ": expected tactile data [N, S, M] or [N, S, M, 3], found none");
   }
   const TactileGeometry geometry = tactile_geometry(episode);
   impl_ = std::make_unique<Impl>(
-      episode, resolved_for(config, episode.tactile_rate_hz, geometry, "episode"), geometry);
+      episode, resolved_for(config, episode.tactile_rate_hz, geometry, source), geometry);
 }
 
 TactileEpisodeTransform::~TactileEpisodeTransform() = default;
@@ -844,11 +851,13 @@ void TactileEpisodeTransform::step(int64_t t, TactileStepOutput& out) const {
                 static_cast<size_t>(have) * sizeof(float));
   }
   const int64_t count = std::min(seen, d.sa_n);
-  const auto v = sa_values(
+  std::vector<double> v;
+  sa_values(
       d.config, d.nsa, count,
       [&](int64_t taxel) { return d.sa.data() + taxel * d.n + seen - count; },
-      [&](int64_t taxel) { return d.baseline_at(taxel, seen); });
-  d.core.sa(v.data(), out.sa_images.data.data());
+      [&](int64_t taxel) { return d.baseline_at(taxel, seen); }, v);
+  std::vector<float> scratch;
+  d.core.sa(v.data(), out.sa_images.data.data(), scratch);
 }
 
 int64_t TactileEpisodeTransform::num_frames() const {

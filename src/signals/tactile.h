@@ -251,8 +251,10 @@ class TactileStream {
 /// The offline path for one episode (training). Thread-safe to read after construction.
 class TactileEpisodeTransform {
  public:
-  /// Error when the episode has no tactile data or its rate conflicts with the config.
-  TactileEpisodeTransform(const Episode& episode, const TactileTransformConfig& config);
+  /// Error "<source>: ..." when the episode has no tactile data, its rate conflicts with the
+  /// config or the config does not fit its skin; `source` names it (its file, when known).
+  TactileEpisodeTransform(const Episode& episode, const TactileTransformConfig& config,
+                          const std::string& source = "episode");
   ~TactileEpisodeTransform();
   TactileEpisodeTransform(TactileEpisodeTransform&&) noexcept;
 

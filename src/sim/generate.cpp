@@ -69,11 +69,13 @@ Episode sim_episode_header(const SimConfig& config, TorqueCondition condition) {
   ep.tactile_rate_hz = config.tactile.rate_hz;
   ep.torque_condition = torque_condition_name(condition);
   ep.task = "unscrew";
-  ep.tactile_layout_mm = NdArray<float>({kMagnetometersPerSensor, 2});
-  for (int i = 0; i < kMagnetometersPerSensor; ++i) {
-    ep.tactile_layout_mm.data[2 * i] = default_tactile_layout_mm()[i][0];
-    ep.tactile_layout_mm.data[2 * i + 1] = default_tactile_layout_mm()[i][1];
-  }
+  // Every simulated pad has the same layout: [M, 2].
+  const TactileGeometry skin = sim_tactile_geometry(config.tactile);
+  ep.tactile_layout_mm = NdArray<float>({skin.taxels, 2});
+  std::copy_n(skin.layout_mm.begin(), ep.tactile_layout_mm.data.size(),
+              ep.tactile_layout_mm.data.begin());
+  ep.tactile.shape = skin.sample_shape();
+  ep.tactile.shape.insert(ep.tactile.shape.begin(), 0);
   return ep;
 }
 
@@ -99,8 +101,9 @@ ScriptedEpisodeRecord run_scripted_episode(UnscrewSim& sim, uint64_t seed,
     ep.t.resize(steps);
     ep.labels.resize(steps);
     const double episode_s = static_cast<double>(steps) / cfg.control_rate_hz;
-    ep.tactile.data.reserve(static_cast<size_t>((episode_s * cfg.tactile.rate_hz + 2) *
-                                                kTactileSensors * kMagnetometersPerSensor));
+    ep.tactile.data.reserve(
+        static_cast<size_t>((episode_s * cfg.tactile.rate_hz + 2) *
+                            sim_tactile_geometry(cfg.tactile).values_per_sample()));
   }
   for (int64_t k = 0; k < steps; ++k) {
     // The operator of a retrying demonstration resets the torque once the arm has held the
@@ -131,10 +134,7 @@ ScriptedEpisodeRecord run_scripted_episode(UnscrewSim& sim, uint64_t seed,
     }
     if (k + 1 < steps) obs = &sim.step(expert.executed());
   }
-  if (episode) {
-    episode->tactile.shape = {static_cast<int64_t>(episode->tactile_t.size()), kTactileSensors,
-                              kMagnetometersPerSensor};
-  }
+  if (episode) episode->tactile.shape[0] = static_cast<int64_t>(episode->tactile_t.size());
   rec.duration_s = static_cast<double>(steps) / cfg.control_rate_hz;
   rec.screw_out = sim.screw_out();
   rec.screw_in_place = sim.screw_in_place();

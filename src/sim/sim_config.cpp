@@ -1,9 +1,11 @@
 #include "sim/sim_config.h"
 
+#include <algorithm>
 #include <cmath>
 #include <sstream>
 
 #include "core/fs.h"
+#include "core/text.h"
 
 namespace craft::sim {
 
@@ -46,7 +48,89 @@ void demand_range(const std::string& source, const std::string& path, const Rang
   }
 }
 
+// Half the pad face the taxels sit on (assets/unscrew.xml, class "pad"): layout x runs along
+// the finger, y across it.
+constexpr double kPadHalfLength_mm = 10.0;
+constexpr double kPadHalfWidth_mm = 11.0;
+
+/// Taxels per arm of a plus, or per side of a grid; -1 when `taxels` fits neither.
+int64_t pattern_size(TaxelPattern pattern, int64_t taxels) {
+  if (pattern == TaxelPattern::kPlus)
+    return taxels >= 1 && (taxels - 1) % 4 == 0 ? (taxels - 1) / 4 : -1;
+  const auto side = static_cast<int64_t>(std::lround(std::sqrt(static_cast<double>(taxels))));
+  return side >= 1 && side * side == taxels ? side : -1;
+}
+
+void validate_skin(const std::string& source, const TactileConfig& t) {
+  if (!(t.rate_hz >= 100.0 && t.rate_hz <= 20000.0)) {
+    config_value_error(source, "sim.tactile.rate_hz", "100..20000 Hz",
+                       number_text(t.rate_hz) + " Hz");
+  }
+  if (t.sensors != 1 && t.sensors != 2) {
+    config_value_error(source, "sim.tactile.sensors", "1 or 2 (the left gripper's finger pads)",
+                       std::to_string(t.sensors));
+  }
+  if (t.axes != 1 && t.axes != 3) {
+    config_value_error(source, "sim.tactile.axes", "1 (field magnitude) or 3 (field vector)",
+                       std::to_string(t.axes));
+  }
+  if (pattern_size(t.pattern, t.taxels) < 0) {
+    config_value_error(source, "sim.tactile.taxels",
+                       t.pattern == TaxelPattern::kPlus
+                           ? "1 + 4k taxels for the plus pattern (1, 5, 9, ...)"
+                           : "k x k taxels for the grid pattern (1, 4, 9, 16, ...)",
+                       std::to_string(t.taxels));
+  }
+  demand_positive(source, "sim.tactile.pitch_mm", t.pitch_mm);
+  const TactileGeometry g = sim_tactile_geometry(t);
+  double reach_x = 0.0, reach_y = 0.0;
+  for (size_t i = 0; i + 1 < g.layout_mm.size(); i += 2) {
+    reach_x = std::max(reach_x, std::abs(static_cast<double>(g.layout_mm[i])));
+    reach_y = std::max(reach_y, std::abs(static_cast<double>(g.layout_mm[i + 1])));
+  }
+  if (reach_x > kPadHalfLength_mm || reach_y > kPadHalfWidth_mm) {
+    config_value_error(
+        source, "sim.tactile.pitch_mm", "taxels within the pad face (|x| <= 10 mm, |y| <= 11 mm)",
+        number_text(t.pitch_mm) + " mm, which puts taxels at |x| = " + number_text(reach_x) +
+            " mm, |y| = " + number_text(reach_y) + " mm");
+  }
+}
+
 }  // namespace
+
+TactileGeometry sim_tactile_geometry(const TactileConfig& config) {
+  TactileGeometry g;
+  g.sensors = config.sensors;
+  g.taxels = config.taxels;
+  g.axes = config.axes;
+  for (int64_t s = 0; s < g.sensors; ++s) g.names.push_back("sensor_" + std::to_string(s));
+  std::vector<float> one;
+  const int64_t k = pattern_size(config.pattern, config.taxels);
+  const auto at = [&](double x, double y) {
+    one.push_back(static_cast<float>(x * config.pitch_mm));
+    one.push_back(static_cast<float>(y * config.pitch_mm));
+  };
+  if (config.pattern == TaxelPattern::kPlus) {
+    at(0, 0);
+    for (int64_t r = 1; r <= k; ++r) {
+      const auto d = static_cast<double>(r);
+      at(-d, 0);
+      at(d, 0);
+      at(0, -d);
+      at(0, d);
+    }
+  } else {
+    const double centre = 0.5 * static_cast<double>(k - 1);
+    for (int64_t row = 0; row < k; ++row) {
+      for (int64_t col = 0; col < k; ++col) {
+        at(static_cast<double>(col) - centre, static_cast<double>(row) - centre);
+      }
+    }
+  }
+  for (int64_t s = 0; s < g.sensors; ++s)
+    g.layout_mm.insert(g.layout_mm.end(), one.begin(), one.end());
+  return g;
+}
 
 int SimConfig::substeps() const {
   return static_cast<int>(std::lround(1.0 / (control_rate_hz * physics_timestep_s)));
@@ -127,8 +211,7 @@ void SimConfig::validate(const std::string& source) const {
                 2.0, "0..2 s");
   demand_within(source, "sim.demonstrations.grasp_offset_mm", demonstrations.grasp_offset_mm, -8.0,
                 8.0, "-8..8 mm (the head's radius)");
-  demand_within(source, "sim.tactile.rate_hz", tactile.rate_hz, 400.0, 20000.0,
-                "400..20000 Hz (>= 400 Hz is required)");
+  validate_skin(source, tactile);
   demand_range(source, "sim.tactile.baseline_ut", tactile.baseline_ut, 0.0);
   demand_positive(source, "sim.tactile.sa_kernel_mm", tactile.sa_kernel_mm);
   demand_positive(source, "sim.tactile.sa_saturation_ut", tactile.sa_saturation_ut);

@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "core/config.h"
+#include "domain/episode.h"
 
 namespace craft::sim {
 
@@ -26,9 +27,25 @@ struct Range {
 void read_value(JsonFields& fields, const char* key, Range& out);
 Json write_value(const Range& range);
 
-/// The magnetometer model (docs/simulator.md, "Tactile model").
+/// How a simulated pad's taxels are laid out (docs/simulator.md, "Other skins").
+enum class TaxelPattern : uint8_t { kPlus, kGrid };
+constexpr std::array<EnumName<TaxelPattern>, 2> enum_names(TaxelPattern) {
+  return {{{TaxelPattern::kPlus, "plus"}, {TaxelPattern::kGrid, "grid"}}};
+}
+
+/// The magnetometer model (docs/simulator.md, "Tactile model"). The default skin is the
+/// paper's: 2 pads x 5 magnetometers in a plus, field magnitudes, at 1 kHz.
 struct TactileConfig {
-  double rate_hz = 1000.0;           ///< sample rate; >= 400 Hz
+  double rate_hz = 1000.0;  ///< sample rate, 100..20000 Hz
+  /// Pads read: 1 (the left finger's) or 2 (both fingers of the left gripper).
+  int64_t sensors = 2;
+  /// Taxels per pad: plus 1 + 4k (a centre and k along each of -x, +x, -y, +y), grid k x k.
+  int64_t taxels = 5;
+  TaxelPattern pattern = TaxelPattern::kPlus;
+  double pitch_mm = 5.0;  ///< spacing of neighbouring taxels
+  /// 1: each taxel's field magnitude (the paper's); 3: its field vector (x, y in the pad's
+  /// plane, z normal to it), where shear and torsional vibration show.
+  int64_t axes = 1;
   Range baseline_ut = {30.0, 80.0};  ///< per-magnetometer offset range, µT
   double sa_gain_ut_per_n = 6.0;     ///< pad normal force to field change at the kernel peak
   double sa_kernel_mm = 3.5;         ///< Gaussian spread of a contact over the pad
@@ -44,6 +61,11 @@ struct TactileConfig {
   template <class V>
   void fields(V& v) {
     v("rate_hz", rate_hz);
+    v("sensors", sensors);
+    v("taxels", taxels);
+    v("pattern", pattern);
+    v("pitch_mm", pitch_mm);
+    v("axes", axes);
     v("baseline_ut", baseline_ut);
     v("sa_gain_ut_per_n", sa_gain_ut_per_n);
     v("sa_kernel_mm", sa_kernel_mm);
@@ -58,6 +80,10 @@ struct TactileConfig {
     v("bandwidth_hz", bandwidth_hz);
   }
 };
+
+/// The skin a TactileConfig simulates: its counts, "sensor_<i>" names and the pattern's taxel
+/// positions (the plus of 5 at 5 mm is the paper's default layout).
+TactileGeometry sim_tactile_geometry(const TactileConfig& config);
 
 /// How the scripted expert records demonstrations (craft generate).
 struct DemonstrationConfig {

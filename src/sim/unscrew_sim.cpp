@@ -488,8 +488,7 @@ const Observation& UnscrewSim::reset(uint64_t seed, TorqueCondition condition) {
   dp.pitch_m = config_.thread_pitch_mm * 1e-3;
   dp.thread_length_m = config_.thread_length_mm * 1e-3;
   s.driver = std::make_unique<DriverModel>(dp, derive_seed(seed, 1));
-  s.tactile = std::make_unique<TactileModel>(config_.tactile, default_tactile_layout_mm(),
-                                             derive_seed(seed, 2));
+  s.tactile = std::make_unique<TactileModel>(config_.tactile, derive_seed(seed, 2));
   truth_ = SimTruth{};
   step_index_ = 0;
 

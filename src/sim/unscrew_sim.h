@@ -45,7 +45,9 @@ struct Observation {
   std::array<float, kActionDim> qpos{};
   std::array<float, kActionDim> qvel{};
   std::map<std::string, NdArray<uint8_t>> images;  ///< camera -> [H, W, 3] RGB (when rendering)
-  std::vector<float> tactile;     ///< [n, 2, 5] µT, the samples since the previous step
+  /// [n, S, M] field magnitudes or [n, S, M, 3] field vectors, µT (sim_tactile_geometry of
+  /// sim.tactile): the samples since the previous step.
+  std::vector<float> tactile;
   std::vector<double> tactile_t;  ///< [n] s, same clock as t_s
 };
 

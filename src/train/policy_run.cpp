@@ -280,13 +280,22 @@ Json to_json(const PolicyRunResult& r) {
 
 PolicyRunResult train_policy_run(const Json& config, const std::string& source,
                                  const TrainRunOptions& options) {
-  // A resumed run continues from its own last.pt, whatever its config's init says.
+  // What the config leaves to the data is counted before anything else (a resumed run's
+  // config.json has it counted already). A resumed run continues from its own last.pt,
+  // whatever its config's init says.
+  const auto parse = [&options](const Json& j, const std::string& src) {
+    PolicyRunConfig parsed = policy_run_config_from_json(j, src);
+    const std::string dir = options.data_dir.empty() ? parsed.data.dir : options.data_dir;
+    if (parsed.model.needs_data() && !dir.empty()) {
+      parsed.model = resolve_model_from_data(parsed.model, list_episode_files(dir), parsed.data);
+    }
+    return parsed;
+  };
   const std::string init_checkpoint =
-      options.resume ? "" : checked_init_checkpoint(policy_run_config_from_json(config, source));
+      options.resume ? "" : checked_init_checkpoint(parse(config, source));
   const RunStart start = open_run(options.out_dir, options.resume, options.group);
-  const PolicyRunConfig c = resolve_run_config<PolicyRunConfig>(
-      config, source, options.resume, start,
-      [](const Json& j, const std::string& src) { return policy_run_config_from_json(j, src); });
+  const PolicyRunConfig c =
+      resolve_run_config<PolicyRunConfig>(config, source, options.resume, start, parse);
   const TrainerConfig& trainer_config = c.train;
   if (options.cli_threads == 0 && c.compute.threads > 0) configure_threads(c.compute.threads);
   std::string device = resolve_device(c.compute.device);

@@ -8,6 +8,7 @@
 
 #include "core/error.h"
 #include "core/fs.h"
+#include "core/text.h"
 
 namespace craft::viz {
 
@@ -142,12 +143,18 @@ void draw_magnitudes(cv::Mat& canvas, const cv::Rect& r, const Episode& episode,
   text(canvas, "|B| (uT)", {r.x - 75, r.y - 6}, 0.38);
   text_aligned(canvas, fmt(hi), {r.x - 6, r.y + 4}, 1, 0.36);
   text_aligned(canvas, fmt(lo), {r.x - 6, r.y + r.height - 4}, 1, 0.36);
-  text(canvas, "blue: left sensor, orange: right sensor (5 magnetometers each)",
-       {r.x + 5, r.y + 14}, 0.38);
+  const TactileGeometry skin = tactile_geometry(episode);
+  std::string legend = "blue: " + skin.names.front();
+  if (skin.sensors > 1)
+    legend +=
+        ", orange: " + join(std::vector<std::string>(skin.names.begin() + 1, skin.names.end()));
+  legend += " (" + std::to_string(skin.taxels) + (skin.taxels == 1 ? " taxel" : " taxels") +
+            (skin.sensors > 1 ? " each)" : ")");
+  text(canvas, legend, {r.x + 5, r.y + 14}, 0.38);
 }
 
 void draw_scalogram_strip(cv::Mat& canvas, const cv::Rect& r,
-                          const signals::TactileEpisodeTransform& transform, int sensor, int band,
+                          const signals::TactileEpisodeTransform& transform, int group, int band,
                           double duration_s, int colorbar_x) {
   const signals::TactileTransformConfig& c = transform.config();
   const int f = c.image_height, w = c.image_width;
@@ -155,7 +162,7 @@ void draw_scalogram_strip(cv::Mat& canvas, const cv::Rect& r,
   cv::rectangle(canvas, r, kGrid, cv::FILLED);
   std::vector<NdArray<float>> frames;
   double flo = 1e300, fhi = -1e300;
-  const size_t offset = static_cast<size_t>((sensor * 2 + band) * f * w);
+  const size_t offset = static_cast<size_t>((group * 2 + band) * f * w);
   for (int64_t i = 0; i < transform.num_frames(); ++i) {
     frames.push_back(transform.frame(i));
     double a, b;
@@ -180,9 +187,9 @@ void draw_scalogram_strip(cv::Mat& canvas, const cv::Rect& r,
   const double blo = band == 0 ? c.ra1_low_hz : c.ra2_low_hz;
   const double bhi = band == 0 ? c.ra1_high_hz : c.ra2_high_hz;
   frequency_axis(canvas, r, blo, bhi);
+  const std::vector<std::string> groups = c.ra_group_names(transform.geometry());
   text(canvas,
-       std::string(sensor == 0 ? "left" : "right") + " sensor " + (band == 0 ? "RA1" : "RA2") +
-           ", f (Hz)",
+       groups.at(static_cast<size_t>(group)) + " " + (band == 0 ? "RA1" : "RA2") + ", f (Hz)",
        {r.x, r.y - 6}, 0.42);
   if (!frames.empty()) colorbar(canvas, {colorbar_x, r.y, 14, r.height}, flo, fhi, "");
 }

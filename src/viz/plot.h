@@ -40,12 +40,12 @@ void time_axis(cv::Mat& canvas, const cv::Rect& r, double t0, double t1, int tic
 /// PNG, written atomically.
 void save_png(const std::string& path, const cv::Mat& image);
 
-/// The 10 magnetometer magnitudes of `episode` over [0, duration_s], in r.
+/// Every taxel's field magnitude of `episode` over [0, duration_s], in r.
 void draw_magnitudes(cv::Mat& canvas, const cv::Rect& r, const Episode& episode, double duration_s);
-/// One sensor's RA band (0 = RA1, 1 = RA2) as every frame of the transform at its time span,
+/// One RA channel group's band (0 = RA1, 1 = RA2) as every frame of the transform at its time span,
 /// with frequency ticks and a colour bar at colorbar_x.
 void draw_scalogram_strip(cv::Mat& canvas, const cv::Rect& r,
-                          const signals::TactileEpisodeTransform& transform, int sensor, int band,
+                          const signals::TactileEpisodeTransform& transform, int group, int band,
                           double duration_s, int colorbar_x);
 /// Per-step affordance codes [T] at control_rate_hz as coloured spans, with a legend below when
 /// `legend`.

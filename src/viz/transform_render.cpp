@@ -29,8 +29,8 @@ int64_t pick_step(const TactileEpisodeTransform& tr) {
     tr.step(t, out);
     const int64_t l = out.bandpassed.dim(2);
     double e = 0;
-    for (int sensor = 0; sensor < 2; ++sensor) {
-      const float* ra1 = out.bandpassed.data.data() + (sensor * 2 + 0) * l;
+    for (int64_t group = 0; group < out.bandpassed.dim(0); ++group) {
+      const float* ra1 = out.bandpassed.data.data() + (group * 2 + 0) * l;
       for (int64_t i = 0; i < l; ++i) e += static_cast<double>(ra1[i]) * ra1[i];
     }
     if (e > best_energy) {
@@ -143,7 +143,7 @@ void render_timeline(const Episode& ep, const TactileEpisodeTransform& tr,
   const int64_t n = ep.num_tactile_samples();
   const double duration = std::max(static_cast<double>(n) / rate, ep.duration_s());
   auto x_of = [&](double t) { return left + static_cast<int>(std::lround(t / duration * pw)); };
-  text(canvas, "Episode timeline: tactile magnitudes, left-sensor RA1/RA2 frames, labels",
+  text(canvas, "Episode timeline: tactile magnitudes, the first RA group's RA1/RA2 frames, labels",
        {left, 22}, 0.55);
   draw_magnitudes(canvas, cv::Rect(left, top, pw, h_mag), ep, duration);
   for (int band = 0; band < 2; ++band) {
@@ -210,9 +210,13 @@ TransformRenderReport render_transform(const Episode& episode, const TactileTran
     write_npy(path, f);
     add(path);
   }
-  NdArray<float> frames({tr.num_frames(), 2, 2, c.image_height, c.image_width});
+  // [frames, G, 2, F, W]: every completed frame of every RA group.
+  NdArray<float> frames(
+      {tr.num_frames(), c.ra_groups(tr.geometry()), 2, c.image_height, c.image_width});
   for (int64_t i = 0; i < tr.num_frames(); ++i) {
     const auto one = tr.frame(i);
+    CRAFT_DEMAND(one.data.size() * static_cast<size_t>(tr.num_frames()) == frames.data.size(),
+                 "render_transform: a frame of the transform's RA groups");
     std::copy(one.data.begin(), one.data.end(),
               frames.data.begin() + i * static_cast<int64_t>(one.data.size()));
   }

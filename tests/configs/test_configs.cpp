@@ -9,6 +9,7 @@
 
 #include "core/config.h"
 #include "estimator/estimator_config.h"
+#include "estimator/estimator_input.h"
 #include "export/export.h"
 #include "policy/policy_config.h"
 #include "sim/sim_config.h"
@@ -43,6 +44,38 @@ TEST(PolicyConfigs, ParseAndActReferenceHasActsParameterCount) {
   EXPECT_EQ(report.modules.at("backbone"), 11166912);
   EXPECT_EQ(report.modules.at("transformer"), 22718592);
   EXPECT_EQ(report.modules.at("encoder"), 17332736);
+}
+
+TEST(SkinConfigs, SimulateTheirSkinsAndTheEstimatorsFitThem) {
+  const std::string dir = kConfigs + "skins/";
+  const struct {
+    const char* name;
+    std::vector<int64_t> shape;
+    double rate_hz;
+  } skins[] = {{"anyskin", {1, 5, 3}, 400.0}, {"xela", {2, 16, 3}, 1000.0}};
+  const std::map<std::string, std::string> sims = {{"anyskin", "sim_anyskin_1x5x3_400hz.json"},
+                                                   {"xela", "sim_xela_2x16x3_1khz.json"}};
+  for (const auto& skin : skins) {
+    SCOPED_TRACE(skin.name);
+    const sim::SimConfig sim = sim::load_sim_config(dir + sims.at(skin.name));
+    const TactileGeometry geometry = sim::sim_tactile_geometry(sim.tactile);
+    EXPECT_EQ(geometry.sample_shape(), skin.shape);
+    EXPECT_EQ(sim.tactile.rate_hz, skin.rate_hz);
+    // Everything else is the default plant.
+    sim::SimConfig plant = sim;
+    plant.tactile = sim::SimConfig{}.tactile;
+    EXPECT_EQ(sim::to_json(plant),
+              sim::to_json(sim::load_sim_config(kConfigs + "sim_unscrew.json")));
+    for (const char* features : {"magnitude", "axes"}) {
+      const std::string path = dir + "estimator_" + skin.name + "_" + features + ".json";
+      const EstimatorConfig c = estimator_config_from_json(load_json_file(path), path);
+      EXPECT_EQ(enum_name(c.signals.ra_source), std::string(features));
+      const auto shape = estimator_sample_shape(c.signals, skin.rate_hz, geometry,
+                                                EstimatorInput::kScalograms, path);  // cwt_cnn
+      const int64_t groups = std::string(features) == "axes" ? 3 * skin.shape[0] : skin.shape[0];
+      EXPECT_EQ(shape, (std::vector<int64_t>{groups * 2 * 4, 32, 16}));
+    }
+  }
 }
 
 TEST(EstimatorConfigs, HaveThePaperSizes) {

@@ -33,7 +33,7 @@ def test_help_gives_shapes_units_and_errors():
     for text in ("[n, 2, 5]", "uT", "ValueError", "[action_dim]", "rad"):
         assert text in craft.Runtime.step.__doc__, text
     assert "[B, S, N]" in craft.signals.cwt.__doc__ and "Nyquist" in craft.signals.cwt.__doc__
-    assert "[2, H, W]" in craft.TactileOutputs.sa_images.__doc__
+    assert "[I, H, W]" in craft.TactileOutputs.sa_images.__doc__
     assert "EpisodeError" in craft.read_episode.__doc__
     for name in ("Runtime", "StepResult", "RuntimeInfo", "TactileStream", "EpisodeError",
                  "BundleError", "Error"):

@@ -33,6 +33,63 @@ def test_stream_equals_craft_transform(tmp_path, step):
         np.testing.assert_allclose(got, expected, rtol=0, atol=1e-6, err_msg=name)
 
 
+def test_another_skin_streams_as_craft_transform_draws_it(tmp_path):
+    """A 1 x 4 x 3 grid, per-axis RA: the stream's channels follow the skin and equal the
+    offline path on the same episode."""
+    base = synthetic_episode(steps=60, images=False, seed=5)
+    n = base.tactile.shape[0]
+    rng = np.random.default_rng(1)
+    tactile = base.tactile[:, :1, :4, None] * np.array([0.2, 0.3, 1.0], dtype=np.float32)
+    base.tactile = (tactile + 0.1 * rng.standard_normal((n, 1, 4, 3))).astype(np.float32)
+    base.tactile_layout_mm = np.array([[-2, -2], [2, -2], [-2, 2], [2, 2]], dtype=np.float32)
+    base.tactile_names = ["pad"]
+    path = tmp_path / "grid.hdf5"
+    craft.write_episode(path, base)
+    settings = dict(TACTILE, ra_source="axes")
+    (tmp_path / "config.json").write_text(json.dumps({"tactile": settings}))
+    step = 50
+    run(CLI, "-q", "transform", "--episode", path, "--out", tmp_path / "out", "--step", step,
+        "--config", tmp_path / "config.json")
+
+    assert np.load(tmp_path / "out" / "timeline_frames.npy").shape[1:] == (3, 2, 16, 16)
+    # Without --step it picks the step itself, over the skin's three RA groups.
+    run(CLI, "-q", "transform", "--episode", path, "--out", tmp_path / "picked",
+        "--config", tmp_path / "config.json")
+    assert (tmp_path / "picked" / "timeline.png").stat().st_size > 0
+
+    stream = craft.TactileStream(settings, tactile_rate_hz=1000.0, sample_shape=[1, 4, 3],
+                                 layout_mm=base.tactile_layout_mm, sensor_names=["pad"])
+    assert stream.sample_shape == [1, 4, 3]
+    assert stream.ra_groups == ["pad x", "pad y", "pad z"]
+    assert stream.sa_images == ["pad"]
+    ends = base.tactile_step_ends()
+    for t in range(step + 1):
+        out = stream.step(base.tactile[(ends[t - 1] if t else 0):ends[t]])
+    assert out.scalograms.shape == (3 * 2 * 4, 16, 16)
+    assert out.bandpassed.shape == (3, 2, 4 * 256)
+    for name, got in (("scalograms", out.scalograms), ("bandpassed", out.bandpassed),
+                      ("sa", out.sa_images)):
+        expected = np.load(tmp_path / "out" / f"step{step}_{name}.npy")
+        assert got.shape == expected.shape, name
+        np.testing.assert_allclose(got, expected, rtol=0, atol=1e-6, err_msg=name)
+
+
+def test_a_skin_that_does_not_fit_raises_value_error():
+    with pytest.raises(ValueError, match=r"sample_shape|sample shape: expected \[S, M\].*\[2, 5, 2\]"):
+        craft.TactileStream(None, 1000.0, sample_shape=[2, 5, 2])
+    with pytest.raises(ValueError, match="layout_mm: expected .* required for 16 taxels"):
+        craft.TactileStream(None, 1000.0, sample_shape=[1, 16, 3])
+    with pytest.raises(ValueError, match=r"layout_mm: expected \[4, 2\] or \[1, 4, 2\].*\[5, 2\]"):
+        craft.TactileStream(None, 1000.0, sample_shape=[1, 4], layout_mm=np.zeros((5, 2)))
+    with pytest.raises(ValueError, match="ra_source.*magnitude.*1 axis"):
+        craft.TactileStream({"ra_source": "axes"}, 1000.0, sample_shape=[1, 1])
+    stream = craft.TactileStream(None, 1000.0, sample_shape=[1, 1])
+    with pytest.raises(ValueError, match=r"samples: expected \[n, 1, 1\] values.*found \[3, 2, 5\]"):
+        stream.push(np.zeros((3, 2, 5), dtype=np.float32))
+    stream.push(np.zeros((3, 1, 1), dtype=np.float32))
+    assert stream.samples_seen == 3
+
+
 def test_shapes_follow_the_config():
     stream = craft.TactileStream(TACTILE, tactile_rate_hz=1000.0)
     out = stream.step(np.full((20, 2, 5), 40.0, dtype=np.float32))

@@ -181,6 +181,24 @@ TEST(ClosedLoop, ScriptedPolicyRecoversThroughTheRuntime) {
       test::run_craft("export --estimator " + dir.file("run") + " --out " + dir.file("bundle"));
   ASSERT_EQ(exported.exit_code, 0) << exported.err;
 
+  // A simulator of another skin than the bundle's is refused before any rollout, and so is a
+  // fault on a pad it does not have.
+  auto refused = test::run_craft("rollout --bundle " + dir.file("bundle") + " --out " +
+                                 dir.file("other_skin") + " --set tactile.sensors=1");
+  EXPECT_EQ(refused.exit_code, 1) << refused.err;
+  EXPECT_NE(refused.err.find("io.tactile.shape: expected the simulator's [1, 5] samples"),
+            std::string::npos)
+      << refused.err;
+  EXPECT_NE(refused.err.find("found [2, 5]"), std::string::npos) << refused.err;
+  EXPECT_FALSE(fs::exists(dir.file("other_skin/summary.json")));
+  refused = test::run_craft("rollout --bundle " + dir.file("bundle") + " --out " +
+                            dir.file("other_skin") +
+                            " --set tactile.sensors=1 --fault frozen --fault-sensor 1");
+  EXPECT_EQ(refused.exit_code, 2) << refused.err;
+  EXPECT_NE(refused.err.find("--fault-sensor: expected a sensor index in [0, 0]"),
+            std::string::npos)
+      << refused.err;
+
   // Insufficient torque: the runtime detects the slip, replays the recovery, the operator
   // resets the torque and the expert's second attempt takes the screw out.
   const Json with = rollout(dir.file("bundle"), "insufficient", dir.file("with"));

@@ -7,7 +7,9 @@
 
 #include "core/error.h"
 #include "core/fs.h"
+#include "datasets/episode.h"
 #include "sim/driver_model.h"
+#include "sim/generate.h"
 #include "sim/recovery.h"
 #include "sim/sim_config.h"
 #include "sim/tactile_model.h"
@@ -34,7 +36,7 @@ TEST(SimConfig, JsonRoundTripAndValidation) {
   const SimConfig back = parse_fields<SimConfig>(JsonFields(j, "sim"));
   EXPECT_EQ(to_json(back), j);
   Json low = j;
-  low["tactile"]["rate_hz"] = 300.0;
+  low["tactile"]["rate_hz"] = 50.0;
   EXPECT_THROW(parse_fields<SimConfig>(JsonFields(low, "sim")), Error);
   Json unknown = j;
   unknown["episode_seconds"] = 3;
@@ -151,9 +153,7 @@ TEST(DriverModel, PushToStartNeedsAxialForce) {
 TEST(TactileModel, SampleTimesBaselineAndPressure) {
   TactileConfig c;
   c.rate_hz = 1000.0;
-  std::array<std::array<float, 2>, 5> layout = {
-      {{0.f, 0.f}, {-5.f, 0.f}, {5.f, 0.f}, {0.f, -5.f}, {0.f, 5.f}}};
-  TactileModel m(c, layout, 7);
+  TactileModel m(c, 7);
   TactileDrive drive;
   std::vector<float> samples;
   std::vector<double> times;
@@ -177,6 +177,173 @@ TEST(TactileModel, SampleTimesBaselineAndPressure) {
   for (int i = 1; i < 5; ++i) EXPECT_GT(after[0] - before[0], 2.0 * (after[i] - before[i]));
   // Quantised to the LSB.
   for (float v : after) EXPECT_NEAR(std::remainder(v, c.lsb_ut), 0.0, 1e-3);
+}
+
+/// A drive with the motor running the screw, a press near the pad centre and a bit load.
+TactileDrive running_drive() {
+  TactileDrive drive;
+  drive.pads[0].push_back({1.0, -2.0, 4.0});
+  drive.bit_axial_n = 6.0;
+  drive.driver.motor_on = true;
+  drive.driver.spindle_rad_s = 40.0;
+  drive.driver.load_fraction = 0.3;
+  drive.driver.clutch = ClutchState::kDriving;
+  drive.driver.torque_nm = 0.2;
+  return drive;
+}
+
+TEST(TactileModel, ThePapersSkinKeepsItsDraws) {
+  // Sample 100 of seed 7 as the model of the paper's skin (2 x 5 magnitudes) produced before
+  // the simulator made other skins: Table 1 and Fig. 3 rest on these draws.
+  TactileModel m(TactileConfig{}, 7);
+  const TactileDrive drive = running_drive();
+  std::vector<float> samples;
+  std::vector<double> times;
+  m.advance(-1.0, 0.0, drive, {}, samples, times);
+  const std::vector<DriverEvent> detent = {{0.0505, DriverEventType::kDetent, 0.3}};
+  for (int k = 0; k < 100; ++k) {
+    m.advance(k * 0.001, (k + 1) * 0.001, drive, k == 50 ? detent : std::vector<DriverEvent>{},
+              samples, times);
+  }
+  const std::vector<float> golden = {87.5999985f, 34.0499992f, 55.2000008f, 57.5999985f,
+                                     82.9499969f, 61.2000008f, 36.9000015f, 57.1500015f,
+                                     45.0f,       58.0499992f};
+  ASSERT_EQ(samples.size(), 1010u);
+  for (size_t i = 0; i < golden.size(); ++i) EXPECT_EQ(samples[1000 + i], golden[i]) << i;
+}
+
+TEST(SimConfig, SkinPatternsAndTheirErrors) {
+  EXPECT_EQ(sim_tactile_geometry(TactileConfig{}), paper_tactile_geometry());
+  TactileConfig plus;
+  plus.sensors = 1;
+  plus.taxels = 9;
+  plus.pitch_mm = 2.0;
+  const TactileGeometry p = sim_tactile_geometry(plus);
+  EXPECT_EQ(p.sample_shape(), (std::vector<int64_t>{1, 9}));
+  const std::vector<float> plus_layout = {0, 0, -2, 0, 2, 0, 0, -2, 0, 2, -4, 0, 4, 0, 0, -4, 0, 4};
+  EXPECT_EQ(p.layout_mm, plus_layout);
+  TactileConfig grid;
+  grid.pattern = TaxelPattern::kGrid;
+  grid.taxels = 16;
+  grid.pitch_mm = 4.0;
+  grid.axes = 3;
+  const TactileGeometry g = sim_tactile_geometry(grid);
+  EXPECT_EQ(g.sample_shape(), (std::vector<int64_t>{2, 16, 3}));
+  EXPECT_FLOAT_EQ(g.layout_mm[0], -6.0f);  // row-major from (-x, -y)
+  EXPECT_FLOAT_EQ(g.layout_mm[1], -6.0f);
+  EXPECT_FLOAT_EQ(g.layout_mm[2], -2.0f);
+  EXPECT_FLOAT_EQ(g.layout_mm[31], 6.0f);
+  EXPECT_EQ(std::vector<float>(g.layout_mm.begin(), g.layout_mm.begin() + 32),
+            std::vector<float>(g.layout_mm.begin() + 32, g.layout_mm.end()));
+
+  const auto error_of = [](const std::string& key, const Json& value) -> std::string {
+    Json j = to_json(SimConfig{});
+    j["tactile"][key] = value;
+    try {
+      parse_fields<SimConfig>(JsonFields(j, "sim"));
+    } catch (const Error& e) {
+      return e.what();
+    }
+    return "";
+  };
+  EXPECT_NE(error_of("taxels", 6).find("sim.tactile.taxels: expected 1 + 4k"), std::string::npos)
+      << error_of("taxels", 6);
+  EXPECT_NE(error_of("pattern", "ring").find("\"plus\" or \"grid\""), std::string::npos);
+  EXPECT_NE(error_of("pitch_mm", 12).find("sim.tactile.pitch_mm: expected taxels within the pad"),
+            std::string::npos)
+      << error_of("pitch_mm", 12);
+  EXPECT_NE(error_of("sensors", 3).find("sim.tactile.sensors: expected 1 or 2"), std::string::npos);
+  EXPECT_NE(error_of("axes", 2).find("sim.tactile.axes: expected 1"), std::string::npos);
+  EXPECT_NE(error_of("rate_hz", 50).find("expected 100..20000 Hz, found 50 Hz"), std::string::npos)
+      << error_of("rate_hz", 50);
+  Json grid5 = to_json(SimConfig{});
+  grid5["tactile"]["pattern"] = "grid";
+  try {
+    parse_fields<SimConfig>(JsonFields(grid5, "sim"));
+    ADD_FAILURE() << "a grid of 5 taxels was accepted";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("k x k taxels"), std::string::npos) << e.what();
+  }
+}
+
+TEST(TactileModel, FieldVectorsRestNormalAndShearAndTwistInThePlane) {
+  TactileConfig c;
+  c.sensors = 1;
+  c.pattern = TaxelPattern::kGrid;
+  c.taxels = 16;
+  c.pitch_mm = 4.7;
+  c.axes = 3;
+  c.rate_hz = 400.0;
+  TactileModel m(c, 11);
+  EXPECT_EQ(m.geometry().values_per_sample(), 48);
+  std::vector<float> samples;
+  std::vector<double> times;
+  TactileDrive idle;
+  for (int k = 0; k < 200; ++k) m.advance(k * 0.001, (k + 1) * 0.001, idle, {}, samples, times);
+  ASSERT_EQ(samples.size(), times.size() * 48);
+  EXPECT_EQ(times.size(), 80u);  // 0.2 s at 400 Hz
+  const std::vector<float> rest(samples.end() - 48, samples.end());
+  for (int i = 0; i < 16; ++i) {
+    const float x = rest[3 * i], y = rest[3 * i + 1], z = rest[3 * i + 2];
+    const float norm = std::sqrt(x * x + y * y + z * z);
+    EXPECT_GT(norm, c.baseline_ut.lo - 5.0);
+    EXPECT_LT(norm, c.baseline_ut.hi + 5.0);
+    EXPECT_GT(z / norm, 0.9) << "taxel " << i << ": the rest field is mostly normal";
+  }
+  // 10 N of bit load shears the pad: every taxel's in-plane field moves along shear_dir by
+  // about shear_gain * 5 N (half the load).
+  TactileDrive sheared;
+  sheared.bit_axial_n = 10.0;
+  for (int k = 200; k < 400; ++k)
+    m.advance(k * 0.001, (k + 1) * 0.001, sheared, {}, samples, times);
+  const std::vector<float> shear(samples.end() - 48, samples.end());
+  const auto dir = m.episode_params().shear_dir;
+  for (int i = 0; i < 16; ++i) {
+    const double along =
+        (shear[3 * i] - rest[3 * i]) * dir[0] + (shear[3 * i + 1] - rest[3 * i + 1]) * dir[1];
+    EXPECT_NEAR(along, c.shear_gain_ut_per_n * 5.0, 4.0) << "taxel " << i;
+  }
+  // The running drive's tones twist the handle: sample-to-sample change is mostly in-plane.
+  const TactileDrive running = running_drive();
+  const size_t from = samples.size();
+  for (int k = 400; k < 900; ++k)
+    m.advance(k * 0.001, (k + 1) * 0.001, running, {}, samples, times);
+  std::array<double, 3> diff2{};
+  for (size_t i = from + 48; i < samples.size(); ++i) {
+    diff2[(i - from) % 3] += std::pow(samples[i] - samples[i - 48], 2);
+  }
+  EXPECT_GT(diff2[0] + diff2[1], 4.0 * diff2[2]) << diff2[0] << " " << diff2[1] << " " << diff2[2];
+}
+
+TEST(UnscrewSim, SimulatesAnotherSkin) {
+  SimConfig c = no_render();
+  c.tactile.sensors = 1;
+  c.tactile.taxels = 9;
+  c.tactile.axes = 3;
+  c.tactile.rate_hz = 400.0;
+  UnscrewSim sim(c);
+  EXPECT_EQ(sim.reset(5, TorqueCondition::kSufficient).tactile.size(), 27u);
+  for (int k = 0; k < 25; ++k) sim.step(sim.home_action());
+  EXPECT_EQ(sim.observation().tactile_t.size(), 8u);  // 20 ms at 400 Hz
+  EXPECT_EQ(sim.observation().tactile.size(), 8u * 27u);
+}
+
+TEST(SimEpisodeHeader, AnotherSkinsEpisodeReadsBackWithItsGeometry) {
+  SimConfig c = no_render();
+  c.episode_s = 1.0;
+  c.tactile.pattern = TaxelPattern::kGrid;
+  c.tactile.taxels = 4;
+  c.tactile.axes = 3;
+  c.tactile.rate_hz = 250.0;
+  UnscrewSim sim(c);
+  Episode ep;
+  run_scripted_episode(sim, 3, TorqueCondition::kSufficient, &ep);
+  EXPECT_EQ(ep.tactile.shape, (std::vector<int64_t>{246, 2, 4, 3}));  // 0..0.98 s at 250 Hz
+  const test::TempDir dir("skin");
+  write_episode(dir.file("skin.hdf5"), ep);
+  const Episode back = read_episode(dir.file("skin.hdf5"));
+  EXPECT_EQ(tactile_geometry(back), sim_tactile_geometry(c.tactile));
+  EXPECT_EQ(back.tactile.data, ep.tactile.data);
 }
 
 TEST(UnscrewSim, SceneLoadsAndHoldsStill) {

@@ -99,6 +99,65 @@ TEST(PolicyRun, TrainsSavesStatsAndResumes) {
   EXPECT_NEAR(pol.stats().sa.std[1], saved.sa.std[1], 1e-5);
 }
 
+TEST(PolicyRun, LeavesTheSaTokensToTheDataAndRecordsTheCount) {
+  const test::TempDir data_scratch("policy-data");
+  write_mixed_synthetic_episodes(data_scratch.path(), 12, 5);
+  const test::TempDir out_scratch("policy-run");
+  models::ActOptions model = tiny_model(true);
+  model.sa_sensors = models::kSaSensorsFromData;
+  EXPECT_THROW(policy::ActPolicy(model, {}), Error);  // a network needs the count
+  // Per sensor, the paper's skin makes 2 SA images; pooled, 1.
+  for (const auto& [pooling, images] : {std::pair<std::string, int64_t>{"per_sensor", 2},
+                                        std::pair<std::string, int64_t>{"pooled", 1}}) {
+    Json config = tiny_run_config(model, 1, 1e-3, 3);
+    config["data"]["tactile"]["sensors"] = pooling;
+    const std::string out = out_scratch.file(pooling);
+    policy::train_policy_run(config, "test", quiet_run(data_scratch.path(), out));
+    const Json saved = load_json_file(run_file(out, "config.json"));
+    EXPECT_EQ(saved.at("model").at("sa_sensors"), images) << pooling;
+    // The run's checkpoint loads into the recorded model.
+    policy::ActPolicy pol(
+        models::act_options_from_json(JsonFields(saved.at("model"), "model", "config.json")), {});
+    load_checkpoint_weights(*pol.module(), run_file(out, "last.pt"));
+  }
+  // A one-pad skin of field vectors (the left pad's magnitudes along z) makes one image.
+  const test::TempDir one_pad("policy-one-pad");
+  for (const auto& file : list_episode_files(data_scratch.path())) {
+    Episode ep = read_episode(file);
+    const int64_t n = ep.tactile.dim(0), taxels = ep.tactile.dim(2);
+    NdArray<float> vectors({n, 1, taxels, 3});
+    for (int64_t i = 0; i < n * taxels; ++i) {
+      vectors.data[static_cast<size_t>(3 * i + 2)] =
+          ep.tactile.data[static_cast<size_t>((i / taxels) * 2 * taxels + i % taxels)];
+    }
+    ep.tactile = vectors;
+    ep.tactile_names = {"left"};
+    write_episode(one_pad.file(std::filesystem::path(file).filename().string()), ep);
+  }
+  const std::string one_pad_run = out_scratch.file("one_pad");
+  policy::train_policy_run(tiny_run_config(model, 1, 1e-3, 3), "test",
+                           quiet_run(one_pad.path(), one_pad_run));
+  EXPECT_EQ(load_json_file(run_file(one_pad_run, "config.json")).at("model").at("sa_sensors"), 1);
+
+  // A dataset without tactile data has nothing to count.
+  const test::TempDir bare("policy-bare");
+  Episode ep = read_episode(list_episode_files(data_scratch.path()).front());
+  ep.tactile = {};
+  ep.tactile_t.clear();
+  ep.tactile_layout_mm = {};
+  ep.tactile_rate_hz = 0.0;
+  write_episode(bare.file("episode_000000.hdf5"), ep);
+  try {
+    policy::train_policy_run(tiny_run_config(model, 1, 1e-3, 3), "test",
+                             quiet_run(bare.path(), out_scratch.file("bare")));
+    ADD_FAILURE() << "a dataset without tactile data was accepted";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("expected tactile data (model.sa_sensors -1"),
+              std::string::npos)
+        << e.what();
+  }
+}
+
 TEST(PolicyRun, InitFineTunesFromAnotherRunWithItsOwnStatistics) {
   auto write_data = [](const test::TempDir& dir, float action_offset) {
     for (int i = 0; i < 5; ++i) {
