@@ -2,7 +2,7 @@
 // files of fuzzed content. Each input is a list of edits to a valid episode (a small one with
 // tactile data, timestamps, a layout, labels and a camera): delete an object or attribute,
 // replace a dataset by one of any type, rank, shape and values, replace the sensor names by
-// strings of any length, or set an attribute of any type. The edits go through the HDF5 library, so
+// 0-3 strings of 0-7 bytes, or set an attribute of any type. The edits go through the HDF5 library, so
 // its own file parser (which crashes on some malformed files, see fuzz_episode_file.cpp) sees only
 // files it wrote; what is fuzzed is what CRAFT makes of their content.
 

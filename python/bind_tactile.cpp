@@ -46,7 +46,17 @@ TactileGeometry stream_geometry(const py::object& sample_shape, const py::object
     require_finite(layout.data.data(), layout.size(), source + ": layout_mm");
   }
   std::vector<std::string> names;
-  if (!sensor_names.is_none()) names = py::cast<std::vector<std::string>>(sensor_names);
+  if (!sensor_names.is_none()) {
+    const std::string expected = ": sensor_names: expected a list of str, one per sensor, found ";
+    if (py::isinstance<py::str>(sensor_names)) {
+      throw py::value_error(source + expected + "the str " + std::string(py::repr(sensor_names)));
+    }
+    try {
+      names = py::cast<std::vector<std::string>>(sensor_names);
+    } catch (const py::cast_error&) {
+      throw py::value_error(source + expected + std::string(py::repr(sensor_names)));
+    }
+  }
   return make_tactile_geometry(shape, layout, names, source);
 }
 

@@ -10,7 +10,7 @@
 # Writes OUT/skins.txt: accuracy and failure recall per skin and features, and the closed loop.
 #
 # Usage: scripts/reproduce_skins.sh OUT [--episodes N] [--rollouts N] [--seed S]
-# On 2 CPU cores the whole run takes about 5 minutes. Stages whose output exists in OUT are kept.
+# On 2 CPU cores the whole run takes about 3 minutes. Stages whose output exists in OUT are kept.
 set -euo pipefail
 repo=$(cd "$(dirname "$0")/.." && pwd)
 if [[ $# -lt 1 || $1 == -* ]]; then

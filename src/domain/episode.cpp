@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <set>
 
 #include "core/text.h"
 
@@ -378,6 +379,10 @@ void TactileGeometry::validate(const std::string& source) const {
   if (static_cast<int64_t>(names.size()) != sensors) {
     refuse("names", std::to_string(sensors) + " names", std::to_string(names.size()));
   }
+  const std::set<std::string> unique(names.begin(), names.end());
+  if (unique.size() != names.size() || unique.count("")) {
+    refuse("names", "distinct, non-empty sensor names", "\"" + join(names, "\", \"") + "\"");
+  }
   if (static_cast<int64_t>(layout_mm.size()) != sensors * taxels * 2) {
     refuse("layout_mm",
            std::to_string(sensors * taxels * 2) + " numbers ([" + std::to_string(sensors) + ", " +
@@ -441,7 +446,7 @@ TactileGeometry make_tactile_geometry(const std::vector<int64_t>& sample_shape,
       (sample_shape.size() == 2 || sample_shape.size() == 3) &&
       std::all_of(sample_shape.begin(), sample_shape.end(), [](int64_t d) { return d >= 1; });
   if (!counts || (sample_shape.size() == 3 && sample_shape[2] != 3)) {
-    refuse("sample shape", "[S, M] values or [S, M, 3] field vectors", shape_string(sample_shape));
+    refuse("sample_shape", "[S, M] values or [S, M, 3] field vectors", shape_string(sample_shape));
   }
   TactileGeometry g;
   g.sensors = sample_shape[0];
@@ -463,10 +468,10 @@ TactileGeometry make_tactile_geometry(const std::vector<int64_t>& sample_shape,
   return g;
 }
 
-TactileGeometry tactile_geometry(const Episode& ep) {
+TactileGeometry tactile_geometry(const Episode& ep, const std::string& source) {
   CRAFT_DEMAND(ep.tactile.rank() >= 3, "tactile_geometry: an episode with tactile data");
   const std::vector<int64_t> sample(ep.tactile.shape.begin() + 1, ep.tactile.shape.end());
-  return make_tactile_geometry(sample, ep.tactile_layout_mm, ep.tactile_names, "episode");
+  return make_tactile_geometry(sample, ep.tactile_layout_mm, ep.tactile_names, source);
 }
 
 NdArray<float> tactile_magnitudes(const Episode& ep) {

@@ -105,7 +105,8 @@ TactileGeometry make_tactile_geometry(const std::vector<int64_t>& sample_shape,
 /// /observations/tactile's shape, the layout from tactile_layout_mm ([M, 2] serves every
 /// sensor; absent, the default layout for 5 taxels and (0, 0) for 1), the names from
 /// tactile_names (absent: "sensor_0", "sensor_1", ...).
-TactileGeometry tactile_geometry(const Episode& episode);
+/// `source` names the episode in errors (for one that fails validation).
+TactileGeometry tactile_geometry(const Episode& episode, const std::string& source = "episode");
 
 /// The per-taxel field magnitudes [N, S, M] of an episode's tactile data: the data itself
 /// when it has one axis, |(x, y, z)| when it has three.

@@ -17,6 +17,7 @@
 #include "rollout/rollout_timeline.h"
 #include "rollout/rollout_trace.h"
 #include "rollout/rollout_video.h"
+#include "runtime/bundle.h"
 #include "runtime/sensor_health.h"
 #include "sim/generate.h"
 #include "sim/parallel.h"
@@ -50,6 +51,7 @@ struct BundleSettings {
   signals::TactileTransformConfig transform;  ///< the estimator's, for the timeline pictures
   bool recovery_enabled = true;               ///< the bundle's own mode-switch setting
   runtime::SensorHealthConfig sensor_health;  ///< the sensor's range, for injected saturation
+  TactileGeometry skin;                       ///< what the estimator was trained on
 };
 
 BundleSettings bundle_settings(const std::string& bundle_dir) {
@@ -61,6 +63,8 @@ BundleSettings bundle_settings(const std::string& bundle_dir) {
   settings.recovery_enabled = manifest.at("mode_switch").value("recovery_enabled", true);
   settings.sensor_health =
       runtime::sensor_health_from_manifest(manifest, bundle_dir + "/manifest.json");
+  settings.skin = runtime::bundle_tactile_geometry(manifest.value("io", Json::object()),
+                                                   bundle_dir + "/manifest.json");
   return settings;
 }
 
@@ -434,6 +438,20 @@ namespace {
 
 /// The plant as the loop runs it: the bundle's rates checked against the simulator's, and the
 /// cameras the policy, the timeline and the video need.
+/// Error unless the bundle's estimator was trained on the simulated skin: its counts and its
+/// taxel layout (the SA images come from the layout).
+void require_plant_skin(const TactileGeometry& trained, const sim::TactileConfig& plant,
+                        const std::string& bundle_dir) {
+  const TactileGeometry simulated = sim::sim_tactile_geometry(plant);
+  if (trained.same_counts(simulated) && trained.layout_mm == simulated.layout_mm) return;
+  throw Error(bundle_dir + "/manifest.json: io.tactile.geometry: expected the simulator's skin (" +
+              simulated.text() + ", samples " + shape_string(simulated.sample_shape()) +
+              "; sim.tactile.sensors, pattern, taxels, pitch_mm, axes), found " +
+              (trained.same_counts(simulated)
+                   ? "the same counts with another taxel layout"
+                   : trained.text() + ", samples " + shape_string(trained.sample_shape())));
+}
+
 sim::SimConfig loop_sim_config(const sim::SimConfig& base_config, const runtime::RuntimeInfo& info,
                                const ClosedLoopOptions& options) {
   sim::SimConfig config = base_config;
@@ -444,12 +462,6 @@ sim::SimConfig loop_sim_config(const sim::SimConfig& base_config, const runtime:
                 std::to_string(config.tactile.rate_hz) + " Hz tactile, found " +
                 std::to_string(info.control_rate_hz) + " Hz and " +
                 std::to_string(info.tactile_rate_hz) + " Hz");
-  }
-  const std::vector<int64_t> plant_shape = sim::sim_tactile_geometry(config.tactile).sample_shape();
-  if (info.tactile_sample_shape != plant_shape) {
-    throw Error(options.bundle_dir + "/manifest.json: io.tactile.shape: expected the simulator's " +
-                shape_string(plant_shape) + " samples (sim.tactile.sensors, taxels, axes), found " +
-                shape_string(info.tactile_sample_shape));
   }
   // A learned policy sees every camera at every step; the external scripted policy needs no
   // images, and the timeline wants a few global-camera frames.
@@ -576,6 +588,7 @@ ClosedLoopSummary run_closed_loop_rollouts(const sim::SimConfig& base_config,
   }
   const BundleSettings bundle = bundle_settings(options.bundle_dir);
   const sim::SimConfig config = loop_sim_config(base_config, info, options);
+  require_plant_skin(bundle.skin, config.tactile, options.bundle_dir);
   ClosedLoopOptions loop = options;
   if (loop.fault.full_scale_ut == 0.0) {
     loop.fault.full_scale_ut = bundle.sensor_health.saturation_high_ut;

@@ -49,13 +49,13 @@ FaultInjector::FaultInjector(const FaultOptions& options, int64_t sensors,
                              int64_t values_per_sensor)
     : options_(options),
       sensors_(sensors),
-      magnetometers_(values_per_sensor),
+      values_per_sensor_(values_per_sensor),
       last_reading_(static_cast<size_t>(sensors * values_per_sensor), 0.0f) {
   options_.validate(sensors);
 }
 
 bool FaultInjector::apply(double t_s, runtime::Observation& in) {
-  const int64_t width = sensors_ * magnetometers_;
+  const int64_t width = sensors_ * values_per_sensor_;
   const int64_t n = in.tactile_samples;
   const bool active = options_.kind != FaultKind::kNone && t_s >= options_.at_s &&
                       (options_.for_s == 0.0 || t_s < options_.at_s + options_.for_s);
@@ -78,9 +78,9 @@ bool FaultInjector::apply(double t_s, runtime::Observation& in) {
     return true;
   }
   buffer_.assign(in.tactile, in.tactile + n * width);
-  const int64_t first = options_.sensor * magnetometers_;
+  const int64_t first = options_.sensor * values_per_sensor_;
   for (int64_t i = 0; i < n; ++i) {
-    for (int64_t m = 0; m < magnetometers_; ++m) {
+    for (int64_t m = 0; m < values_per_sensor_; ++m) {
       const auto c = static_cast<size_t>(first + m);
       float& value = buffer_[static_cast<size_t>(i * width) + c];
       if (options_.kind == FaultKind::kSaturated) {

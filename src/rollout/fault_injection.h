@@ -60,7 +60,7 @@ class FaultInjector {
  private:
   FaultOptions options_;
   int64_t sensors_ = 0;
-  int64_t magnetometers_ = 0;        ///< values per sensor
+  int64_t values_per_sensor_ = 0;
   std::vector<float> last_reading_;  ///< [sensors * values per sensor], before the onset
   bool have_reading_ = false;
   bool clock_shifted_ = false;

@@ -91,7 +91,7 @@ void draw_frames_and_sa(cv::Mat& canvas, const RolloutTrace& trace,
     sa_hi = std::max(sa_hi, b);
   }
   text(canvas, "global camera", {l.left - 85, l.top + 12}, 0.36);
-  text(canvas, "SA maps (L | R)", {l.left - 88, l.top + l.h_cam + 30}, 0.34);
+  text(canvas, "SA maps", {l.left - 88, l.top + l.h_cam + 30}, 0.34);
   const int sa_h = transform.sa_height, sa_w = transform.sa_width;
   for (size_t i = 0; i < picked.size(); ++i) {
     const CameraFrame& frame = trace.frames[picked[i]];

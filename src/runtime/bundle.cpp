@@ -167,4 +167,11 @@ void check_tensor_shapes(const TensorShapes& expected, const TensorShapes& found
   throw Error(message);
 }
 
+TactileGeometry bundle_tactile_geometry(const Json& io, const std::string& manifest_path) {
+  const Json& tactile = io.value("tactile", Json::object());
+  if (!tactile.contains("geometry")) return paper_tactile_geometry();
+  return parse_fields<TactileGeometry>(
+      JsonFields(tactile.at("geometry"), "io.tactile.geometry", manifest_path));
+}
+
 }  // namespace craft::runtime

@@ -16,6 +16,7 @@
 #include <vector>
 
 #include "core/config.h"
+#include "domain/episode.h"
 
 namespace craft::runtime {
 
@@ -34,6 +35,10 @@ void write_manifest(const std::string& dir, Json manifest, const std::vector<std
 /// Reads dir/manifest.json and checks the format, the version and every file's checksum.
 /// Error naming the bundle, the file and what differs.
 Json verify_bundle(const std::string& dir);
+
+/// The skin the bundle's estimator was trained on, from the manifest's "io": io.tactile.geometry,
+/// or the paper's for a bundle from before skins were data.
+TactileGeometry bundle_tactile_geometry(const Json& io, const std::string& manifest_path);
 
 using TensorShapes = std::map<std::string, std::vector<int64_t>>;
 

@@ -31,15 +31,6 @@ namespace craft::runtime {
 
 namespace {
 
-/// The skin the bundle's estimator was trained on: io.tactile.geometry, or the paper's for a
-/// bundle from before skins were data.
-TactileGeometry bundle_tactile_geometry(const Json& io, const std::string& manifest_path) {
-  const Json& tactile = io.value("tactile", Json::object());
-  if (!tactile.contains("geometry")) return paper_tactile_geometry();
-  return parse_fields<TactileGeometry>(
-      JsonFields(tactile.at("geometry"), "io.tactile.geometry", manifest_path));
-}
-
 bool all_finite(const float* values, int64_t n) {
   for (int64_t i = 0; i < n; ++i) {
     if (!std::isfinite(values[i])) return false;

@@ -810,7 +810,7 @@ TactileEpisodeTransform::TactileEpisodeTransform(const Episode& episode,
     throw Error("tactile transform: " + source +
                 ": expected tactile data [N, S, M] or [N, S, M, 3], found none");
   }
-  const TactileGeometry geometry = tactile_geometry(episode);
+  const TactileGeometry geometry = tactile_geometry(episode, source);
   impl_ = std::make_unique<Impl>(
       episode, resolved_for(config, episode.tactile_rate_hz, geometry, source), geometry);
 }

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <sstream>
 
+#include "core/error.h"
 #include "core/fs.h"
 #include "core/text.h"
 
@@ -53,12 +54,14 @@ void demand_range(const std::string& source, const std::string& path, const Rang
 constexpr double kPadHalfLength_mm = 10.0;
 constexpr double kPadHalfWidth_mm = 11.0;
 
+constexpr int64_t kMaxTaxels = 1024;  // far above any skin's, far below a memory problem
+
 /// Taxels per arm of a plus, or per side of a grid; -1 when `taxels` fits neither.
 int64_t pattern_size(TaxelPattern pattern, int64_t taxels) {
-  if (pattern == TaxelPattern::kPlus)
-    return taxels >= 1 && (taxels - 1) % 4 == 0 ? (taxels - 1) / 4 : -1;
+  if (taxels < 1 || taxels > kMaxTaxels) return -1;
+  if (pattern == TaxelPattern::kPlus) return (taxels - 1) % 4 == 0 ? (taxels - 1) / 4 : -1;
   const auto side = static_cast<int64_t>(std::lround(std::sqrt(static_cast<double>(taxels))));
-  return side >= 1 && side * side == taxels ? side : -1;
+  return side * side == taxels ? side : -1;
 }
 
 void validate_skin(const std::string& source, const TactileConfig& t) {
@@ -74,41 +77,39 @@ void validate_skin(const std::string& source, const TactileConfig& t) {
     config_value_error(source, "sim.tactile.axes", "1 (field magnitude) or 3 (field vector)",
                        std::to_string(t.axes));
   }
-  if (pattern_size(t.pattern, t.taxels) < 0) {
+  const int64_t k = pattern_size(t.pattern, t.taxels);
+  if (k < 0) {
     config_value_error(source, "sim.tactile.taxels",
                        t.pattern == TaxelPattern::kPlus
-                           ? "1 + 4k taxels for the plus pattern (1, 5, 9, ...)"
-                           : "k x k taxels for the grid pattern (1, 4, 9, 16, ...)",
+                           ? "1 + 4k taxels for the plus pattern (1, 5, 9, ..., at most 1024)"
+                           : "k x k taxels for the grid pattern (1, 4, 9, 16, ..., at most 1024)",
                        std::to_string(t.taxels));
   }
   demand_positive(source, "sim.tactile.pitch_mm", t.pitch_mm);
-  const TactileGeometry g = sim_tactile_geometry(t);
-  double reach_x = 0.0, reach_y = 0.0;
-  for (size_t i = 0; i + 1 < g.layout_mm.size(); i += 2) {
-    reach_x = std::max(reach_x, std::abs(static_cast<double>(g.layout_mm[i])));
-    reach_y = std::max(reach_y, std::abs(static_cast<double>(g.layout_mm[i + 1])));
-  }
-  if (reach_x > kPadHalfLength_mm || reach_y > kPadHalfWidth_mm) {
-    config_value_error(
-        source, "sim.tactile.pitch_mm", "taxels within the pad face (|x| <= 10 mm, |y| <= 11 mm)",
-        number_text(t.pitch_mm) + " mm, which puts taxels at |x| = " + number_text(reach_x) +
-            " mm, |y| = " + number_text(reach_y) + " mm");
+  // The outermost taxel: k pitches out along x and y for a plus, (k - 1) / 2 for a grid.
+  const double reach_mm = (t.pattern == TaxelPattern::kPlus ? static_cast<double>(k)
+                                                            : 0.5 * static_cast<double>(k - 1)) *
+                          t.pitch_mm;
+  if (reach_mm > std::min(kPadHalfLength_mm, kPadHalfWidth_mm)) {
+    config_value_error(source, "sim.tactile.pitch_mm",
+                       "taxels within the pad face (|x| <= 10 mm, |y| <= 11 mm)",
+                       number_text(t.pitch_mm) + " mm, which puts taxels " + number_text(reach_mm) +
+                           " mm from the centre along x and y");
   }
 }
 
 }  // namespace
 
 TactileGeometry sim_tactile_geometry(const TactileConfig& config) {
-  TactileGeometry g;
-  g.sensors = config.sensors;
-  g.taxels = config.taxels;
-  g.axes = config.axes;
-  for (int64_t s = 0; s < g.sensors; ++s) g.names.push_back("sensor_" + std::to_string(s));
-  std::vector<float> one;
   const int64_t k = pattern_size(config.pattern, config.taxels);
+  CRAFT_DEMAND(k >= 0,
+               "sim_tactile_geometry: a validated sim.tactile (its taxels fit its pattern)");
+  // [M, 2], shared by every pad.
+  NdArray<float> layout({config.taxels, 2});
+  size_t next = 0;
   const auto at = [&](double x, double y) {
-    one.push_back(static_cast<float>(x * config.pitch_mm));
-    one.push_back(static_cast<float>(y * config.pitch_mm));
+    layout.data[next++] = static_cast<float>(x * config.pitch_mm);
+    layout.data[next++] = static_cast<float>(y * config.pitch_mm);
   };
   if (config.pattern == TaxelPattern::kPlus) {
     at(0, 0);
@@ -127,9 +128,9 @@ TactileGeometry sim_tactile_geometry(const TactileConfig& config) {
       }
     }
   }
-  for (int64_t s = 0; s < g.sensors; ++s)
-    g.layout_mm.insert(g.layout_mm.end(), one.begin(), one.end());
-  return g;
+  std::vector<int64_t> shape{config.sensors, config.taxels};
+  if (config.axes == 3) shape.push_back(3);
+  return make_tactile_geometry(shape, layout, {}, "sim.tactile");
 }
 
 int SimConfig::substeps() const {

@@ -111,7 +111,8 @@ void TactileModel::sa_targets(const TactileDrive& drive) {
       const double sa =
           config_.sa_saturation_ut * std::tanh(config_.sa_gain_ut_per_n * ep_.sa_gain[ch] *
                                                pressure_n / config_.sa_saturation_ut);
-      // Shear moves the magnet sideways: channels on one side rise, the other side falls.
+      // Shear moves the magnet sideways: channels on one side rise, the other side falls, in
+      // proportion to their offset in units of the paper's 5 mm pitch (its calibration).
       const double side = (ep_.shear_dir[0] * mx + ep_.shear_dir[1] * my) / 5.0;
       const double along_rest =
           sa + config_.shear_gain_ut_per_n * shear_n * (p == 0 ? side : -side);

@@ -84,7 +84,7 @@ class TactileModel {
     double tonal = 0.0;       ///< motor and mesh tones plus thread rumble
     double structural = 0.0;  ///< ringing of the driver's modes
   };
-  /// Per-step constants of the sample loop.
+  /// What one advance() call's samples share: its rates and filter coefficients.
   struct StepConstants {
     double dt, rumble_lp, rumble_hp, lp_alpha, pad_alpha, drift_decay, drift_kick;
   };

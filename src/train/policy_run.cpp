@@ -283,9 +283,11 @@ PolicyRunResult train_policy_run(const Json& config, const std::string& source,
   // What the config leaves to the data is counted before anything else (a resumed run's
   // config.json has it counted already). A resumed run continues from its own last.pt,
   // whatever its config's init says.
-  const auto parse = [&options](const Json& j, const std::string& src) {
+  std::string previous_data_dir;  // a resumed run's, once its folder is open
+  const auto parse = [&](const Json& j, const std::string& src) {
     PolicyRunConfig parsed = policy_run_config_from_json(j, src);
-    const std::string dir = options.data_dir.empty() ? parsed.data.dir : options.data_dir;
+    std::string dir = options.data_dir.empty() ? parsed.data.dir : options.data_dir;
+    if (dir.empty()) dir = previous_data_dir;
     if (parsed.model.needs_data() && !dir.empty()) {
       parsed.model = resolve_model_from_data(parsed.model, list_episode_files(dir), parsed.data);
     }
@@ -294,6 +296,7 @@ PolicyRunResult train_policy_run(const Json& config, const std::string& source,
   const std::string init_checkpoint =
       options.resume ? "" : checked_init_checkpoint(parse(config, source));
   const RunStart start = open_run(options.out_dir, options.resume, options.group);
+  previous_data_dir = start.previous_run.value("data_dir", "");
   const PolicyRunConfig c =
       resolve_run_config<PolicyRunConfig>(config, source, options.resume, start, parse);
   const TrainerConfig& trainer_config = c.train;

@@ -169,8 +169,9 @@ void render_timeline(const Episode& ep, const TactileEpisodeTransform& tr,
 }  // namespace
 
 TransformRenderReport render_transform(const Episode& episode, const TactileTransformConfig& config,
-                                       const std::string& out_dir, int64_t step) {
-  const TactileEpisodeTransform tr(episode, config);
+                                       const std::string& out_dir, int64_t step,
+                                       const std::string& source) {
+  const TactileEpisodeTransform tr(episode, config, source);
   const TactileTransformConfig& c = tr.config();
   if (step >= tr.num_steps()) {
     throw OptionFailure("step", "expected 0.." + std::to_string(tr.num_steps() - 1) +
@@ -213,10 +214,12 @@ TransformRenderReport render_transform(const Episode& episode, const TactileTran
   // [frames, G, 2, F, W]: every completed frame of every RA group.
   NdArray<float> frames(
       {tr.num_frames(), c.ra_groups(tr.geometry()), 2, c.image_height, c.image_width});
+  CRAFT_DEMAND(
+      tr.num_frames() == 0 ||
+          tr.frame(0).data.size() * static_cast<size_t>(tr.num_frames()) == frames.data.size(),
+      "render_transform: frames of the transform's RA groups");
   for (int64_t i = 0; i < tr.num_frames(); ++i) {
     const auto one = tr.frame(i);
-    CRAFT_DEMAND(one.data.size() * static_cast<size_t>(tr.num_frames()) == frames.data.size(),
-                 "render_transform: a frame of the transform's RA groups");
     std::copy(one.data.begin(), one.data.end(),
               frames.data.begin() + i * static_cast<int64_t>(one.data.size()));
   }

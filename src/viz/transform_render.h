@@ -22,13 +22,15 @@ struct TransformRenderReport {
 ///                           colour bar)
 ///   timeline.png            Fig. 4-like: tactile magnitudes, RA1 and RA2 scalogram strips of
 ///                           the left sensor (every frame), the affordance labels
-///   step<T>_scalograms.npy  [2*2*k, F, W], step<T>_bandpassed.npy [2, 2, L],
-///   step<T>_sa.npy [2, H, W]  exactly TactileEpisodeTransform::step(T)
+///   step<T>_scalograms.npy  [G*2*k, F, W], step<T>_bandpassed.npy [G, 2, L],
+///   step<T>_sa.npy [I, H, W]  exactly TactileEpisodeTransform::step(T), for G RA groups
 ///   ra1_freqs_hz.npy, ra2_freqs_hz.npy  [num_scales] row frequencies before resampling to F
-///   timeline_frames.npy     [num_frames, 2, 2, F, W] every frame of the episode
-/// step < 0 picks the step whose RA1 band-passed history (both sensors) has the most energy.
-/// Error when the episode has no tactile data or step is out of range.
+///   timeline_frames.npy     [num_frames, G, 2, F, W] every frame of the episode
+/// step < 0 picks the step whose RA1 band-passed history (every group) has the most energy.
+/// Error, naming `source` (the episode's file), when the episode has no tactile data, the
+/// config does not fit it or step is out of range.
 TransformRenderReport render_transform(const Episode& episode, const TactileTransformConfig& config,
-                                       const std::string& out_dir, int64_t step = -1);
+                                       const std::string& out_dir, int64_t step = -1,
+                                       const std::string& source = "episode");
 
 }  // namespace craft::signals

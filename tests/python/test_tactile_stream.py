@@ -74,8 +74,23 @@ def test_another_skin_streams_as_craft_transform_draws_it(tmp_path):
         np.testing.assert_allclose(got, expected, rtol=0, atol=1e-6, err_msg=name)
 
 
+def test_craft_transform_picks_the_step_of_a_one_group_skin(tmp_path):
+    """A single vibration channel (1 x 1, one RA group): without --step the busiest step is
+    picked over that one group, and the files have one group."""
+    episode = synthetic_episode(steps=60, images=False, seed=2)
+    episode.tactile = np.ascontiguousarray(episode.tactile[:, :1, :1])
+    path = tmp_path / "single.hdf5"
+    craft.write_episode(path, episode)
+    (tmp_path / "config.json").write_text(json.dumps({"tactile": TACTILE}))
+    r = run(CLI, "transform", "--episode", path, "--out", tmp_path / "out",
+            "--config", tmp_path / "config.json")
+    step = int(r.stdout.split("step ")[1].split()[0])
+    assert np.load(tmp_path / "out" / f"step{step}_bandpassed.npy").shape[0] == 1
+    assert np.load(tmp_path / "out" / "timeline_frames.npy").shape[1:3] == (1, 2)
+
+
 def test_a_skin_that_does_not_fit_raises_value_error():
-    with pytest.raises(ValueError, match=r"sample_shape|sample shape: expected \[S, M\].*\[2, 5, 2\]"):
+    with pytest.raises(ValueError, match=r"sample_shape: expected \[S, M\].*\[2, 5, 2\]"):
         craft.TactileStream(None, 1000.0, sample_shape=[2, 5, 2])
     with pytest.raises(ValueError, match="layout_mm: expected .* required for 16 taxels"):
         craft.TactileStream(None, 1000.0, sample_shape=[1, 16, 3])
@@ -83,6 +98,10 @@ def test_a_skin_that_does_not_fit_raises_value_error():
         craft.TactileStream(None, 1000.0, sample_shape=[1, 4], layout_mm=np.zeros((5, 2)))
     with pytest.raises(ValueError, match="ra_source.*magnitude.*1 axis"):
         craft.TactileStream({"ra_source": "axes"}, 1000.0, sample_shape=[1, 1])
+    with pytest.raises(ValueError, match="sensor_names: expected a list of str.*found the str 'pad'"):
+        craft.TactileStream(None, 1000.0, sample_shape=[1, 1], sensor_names="pad")
+    with pytest.raises(ValueError, match="names: expected distinct, non-empty sensor names"):
+        craft.TactileStream(None, 1000.0, sample_shape=[2, 1], sensor_names=["a", "a"])
     stream = craft.TactileStream(None, 1000.0, sample_shape=[1, 1])
     with pytest.raises(ValueError, match=r"samples: expected \[n, 1, 1\] values.*found \[3, 2, 5\]"):
         stream.push(np.zeros((3, 2, 5), dtype=np.float32))

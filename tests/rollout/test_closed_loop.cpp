@@ -167,6 +167,32 @@ void expect_perception_scored(const Json& summary, bool failing) {
   }
 }
 
+/// A simulator of another skin than the bundle's is refused before any rollout, and so is a
+/// fault on a pad it does not have.
+void expect_other_skins_refused(const std::string& bundle, const std::string& out) {
+  auto refused =
+      test::run_craft("rollout --bundle " + bundle + " --out " + out + " --set tactile.sensors=1");
+  EXPECT_EQ(refused.exit_code, 1) << refused.err;
+  EXPECT_NE(refused.err.find("io.tactile.geometry: expected the simulator's skin (1 sensor"),
+            std::string::npos)
+      << refused.err;
+  EXPECT_NE(refused.err.find("samples [1, 5]"), std::string::npos) << refused.err;
+  EXPECT_NE(refused.err.find("found 2 sensors"), std::string::npos) << refused.err;
+  EXPECT_FALSE(fs::exists(out + "/summary.json"));
+  // The same counts in another layout: the SA images would come from the wrong places.
+  refused =
+      test::run_craft("rollout --bundle " + bundle + " --out " + out + " --set tactile.pitch_mm=4");
+  EXPECT_EQ(refused.exit_code, 1) << refused.err;
+  EXPECT_NE(refused.err.find("found the same counts with another taxel layout"), std::string::npos)
+      << refused.err;
+  refused = test::run_craft("rollout --bundle " + bundle + " --out " + out +
+                            " --set tactile.sensors=1 --fault frozen --fault-sensor 1");
+  EXPECT_EQ(refused.exit_code, 2) << refused.err;
+  EXPECT_NE(refused.err.find("--fault-sensor: expected a sensor index in [0, 0]"),
+            std::string::npos)
+      << refused.err;
+}
+
 TEST(ClosedLoop, ScriptedPolicyRecoversThroughTheRuntime) {
   test::TempDir dir;
   const auto generated = test::run_craft("-q generate --out " + dir.file("data") +
@@ -181,23 +207,7 @@ TEST(ClosedLoop, ScriptedPolicyRecoversThroughTheRuntime) {
       test::run_craft("export --estimator " + dir.file("run") + " --out " + dir.file("bundle"));
   ASSERT_EQ(exported.exit_code, 0) << exported.err;
 
-  // A simulator of another skin than the bundle's is refused before any rollout, and so is a
-  // fault on a pad it does not have.
-  auto refused = test::run_craft("rollout --bundle " + dir.file("bundle") + " --out " +
-                                 dir.file("other_skin") + " --set tactile.sensors=1");
-  EXPECT_EQ(refused.exit_code, 1) << refused.err;
-  EXPECT_NE(refused.err.find("io.tactile.shape: expected the simulator's [1, 5] samples"),
-            std::string::npos)
-      << refused.err;
-  EXPECT_NE(refused.err.find("found [2, 5]"), std::string::npos) << refused.err;
-  EXPECT_FALSE(fs::exists(dir.file("other_skin/summary.json")));
-  refused = test::run_craft("rollout --bundle " + dir.file("bundle") + " --out " +
-                            dir.file("other_skin") +
-                            " --set tactile.sensors=1 --fault frozen --fault-sensor 1");
-  EXPECT_EQ(refused.exit_code, 2) << refused.err;
-  EXPECT_NE(refused.err.find("--fault-sensor: expected a sensor index in [0, 0]"),
-            std::string::npos)
-      << refused.err;
+  expect_other_skins_refused(dir.file("bundle"), dir.file("other_skin"));
 
   // Insufficient torque: the runtime detects the slip, replays the recovery, the operator
   // resets the torque and the expert's second attempt takes the screw out.

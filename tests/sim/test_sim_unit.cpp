@@ -214,6 +214,14 @@ TEST(TactileModel, ThePapersSkinKeepsItsDraws) {
 
 TEST(SimConfig, SkinPatternsAndTheirErrors) {
   EXPECT_EQ(sim_tactile_geometry(TactileConfig{}), paper_tactile_geometry());
+  // The paper's episodes keep their [5, 2] layout, the default one.
+  const Episode header = sim_episode_header(SimConfig{}, TorqueCondition::kSufficient);
+  EXPECT_EQ(header.tactile.shape, (std::vector<int64_t>{0, 2, 5}));
+  ASSERT_EQ(header.tactile_layout_mm.shape, (std::vector<int64_t>{5, 2}));
+  for (size_t i = 0; i < 5; ++i) {
+    EXPECT_EQ(header.tactile_layout_mm.data[2 * i], default_tactile_layout_mm()[i][0]);
+    EXPECT_EQ(header.tactile_layout_mm.data[2 * i + 1], default_tactile_layout_mm()[i][1]);
+  }
   TactileConfig plus;
   plus.sensors = 1;
   plus.taxels = 9;
@@ -256,6 +264,7 @@ TEST(SimConfig, SkinPatternsAndTheirErrors) {
   EXPECT_NE(error_of("axes", 2).find("sim.tactile.axes: expected 1"), std::string::npos);
   EXPECT_NE(error_of("rate_hz", 50).find("expected 100..20000 Hz, found 50 Hz"), std::string::npos)
       << error_of("rate_hz", 50);
+  EXPECT_NE(error_of("taxels", 4000001).find("at most 1024"), std::string::npos);
   Json grid5 = to_json(SimConfig{});
   grid5["tactile"]["pattern"] = "grid";
   try {
@@ -313,6 +322,40 @@ TEST(TactileModel, FieldVectorsRestNormalAndShearAndTwistInThePlane) {
     diff2[(i - from) % 3] += std::pow(samples[i] - samples[i - 48], 2);
   }
   EXPECT_GT(diff2[0] + diff2[1], 4.0 * diff2[2]) << diff2[0] << " " << diff2[1] << " " << diff2[2];
+}
+
+TEST(TactileModel, TheDrivesTwistIsAcrossTheFingersInOppositeSensesOnThePads) {
+  TactileConfig c;
+  c.pattern = TaxelPattern::kGrid;
+  c.taxels = 4;
+  c.pitch_mm = 4.0;
+  c.axes = 3;
+  TactileModel m(c, 5);
+  const auto width = static_cast<size_t>(m.geometry().values_per_sample());  // 2 x 4 x 3
+  std::vector<float> samples;
+  std::vector<double> times;
+  const TactileDrive running = running_drive();
+  for (int k = 0; k < 600; ++k) m.advance(k * 0.001, (k + 1) * 0.001, running, {}, samples, times);
+  // Sample-to-sample change per axis, and summed over each pad's taxels along y, once the SA
+  // has settled.
+  std::array<double, 3> energy{};
+  double pad_product = 0.0, pad0_energy = 0.0, pad1_energy = 0.0;
+  for (size_t n = 201; n < times.size(); ++n) {
+    std::array<double, 2> pad_y{};
+    for (size_t v = 0; v < width; ++v) {
+      const double d = samples[n * width + v] - samples[(n - 1) * width + v];
+      energy[v % 3] += d * d;
+      if (v % 3 == 1) pad_y[v / 12] += d;
+    }
+    pad_product += pad_y[0] * pad_y[1];
+    pad0_energy += pad_y[0] * pad_y[0];
+    pad1_energy += pad_y[1] * pad_y[1];
+  }
+  // Across the fingers (y) the most, normal to the pad (z) the least.
+  EXPECT_GT(energy[1], 2.0 * energy[0]) << energy[0] << " " << energy[1] << " " << energy[2];
+  EXPECT_GT(energy[0] + energy[1], 4.0 * energy[2]) << energy[2];
+  // The two pads' y changes are anti-correlated: one face moves up as the other moves down.
+  EXPECT_LT(pad_product / std::sqrt(pad0_energy * pad1_energy), -0.8);
 }
 
 TEST(UnscrewSim, SimulatesAnotherSkin) {
