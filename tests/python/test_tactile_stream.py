@@ -12,6 +12,23 @@ TACTILE = {"num_scales": 16, "image_height": 16, "image_width": 16, "frame_hop_s
            "aggregation": "rms", "sa_height": 12, "sa_width": 12}
 
 
+def stream_through(stream, episode, step):
+    """Pushes each control step's samples up to `step`, as the replay does; its outputs."""
+    ends = episode.tactile_step_ends()
+    for t in range(step + 1):
+        out = stream.step(episode.tactile[(ends[t - 1] if t else 0):ends[t]])
+    return out
+
+
+def assert_equals_transform(out, folder, step):
+    """The stream's outputs equal `craft transform --step step`'s .npy files in `folder`."""
+    for name, got in (("scalograms", out.scalograms), ("bandpassed", out.bandpassed),
+                      ("sa", out.sa_images)):
+        expected = np.load(folder / f"step{step}_{name}.npy")
+        assert got.shape == expected.shape, name
+        np.testing.assert_allclose(got, expected, rtol=0, atol=1e-6, err_msg=name)
+
+
 @pytest.mark.parametrize("step", [3, 40, 79])
 def test_stream_equals_craft_transform(tmp_path, step):
     episode = synthetic_episode(steps=80, images=False, seed=step)
@@ -22,15 +39,9 @@ def test_stream_equals_craft_transform(tmp_path, step):
         "--config", tmp_path / "config.json")
 
     stream = craft.TactileStream(TACTILE, tactile_rate_hz=1000.0)
-    ends = episode.tactile_step_ends()
-    for t in range(step + 1):
-        out = stream.step(episode.tactile[(ends[t - 1] if t else 0):ends[t]])
-    assert stream.samples_seen == ends[step]
-    for name, got in (("scalograms", out.scalograms), ("bandpassed", out.bandpassed),
-                      ("sa", out.sa_images)):
-        expected = np.load(tmp_path / "out" / f"step{step}_{name}.npy")
-        assert got.shape == expected.shape, name
-        np.testing.assert_allclose(got, expected, rtol=0, atol=1e-6, err_msg=name)
+    out = stream_through(stream, episode, step)
+    assert stream.samples_seen == episode.tactile_step_ends()[step]
+    assert_equals_transform(out, tmp_path / "out", step)
 
 
 def test_another_skin_streams_as_craft_transform_draws_it(tmp_path):
@@ -62,16 +73,10 @@ def test_another_skin_streams_as_craft_transform_draws_it(tmp_path):
     assert stream.sample_shape == [1, 4, 3]
     assert stream.ra_groups == ["pad x", "pad y", "pad z"]
     assert stream.sa_images == ["pad"]
-    ends = base.tactile_step_ends()
-    for t in range(step + 1):
-        out = stream.step(base.tactile[(ends[t - 1] if t else 0):ends[t]])
+    out = stream_through(stream, base, step)
     assert out.scalograms.shape == (3 * 2 * 4, 16, 16)
     assert out.bandpassed.shape == (3, 2, 4 * 256)
-    for name, got in (("scalograms", out.scalograms), ("bandpassed", out.bandpassed),
-                      ("sa", out.sa_images)):
-        expected = np.load(tmp_path / "out" / f"step{step}_{name}.npy")
-        assert got.shape == expected.shape, name
-        np.testing.assert_allclose(got, expected, rtol=0, atol=1e-6, err_msg=name)
+    assert_equals_transform(out, tmp_path / "out", step)
 
 
 def test_craft_transform_picks_the_step_of_a_one_group_skin(tmp_path):
