@@ -14,11 +14,13 @@
 # is the whole recipe of a policy. Writes OUT/fig3.png (the chart) and OUT/fig3.txt (the numbers).
 #
 # Usage: scripts/reproduce_fig3.sh OUT [--episodes N] [--rollouts N] [--seed S] [--steps N]
-#          [--max-duration S]
+#          [--max-duration S] [--demonstrations FILE]
 #          [--set key=value]...            (every policy stage)
 #          [--estimator-set key=value]...  (the estimator)
 #          [--export-set key=value]...     (every bundle)
 #          [--sim-set key=value]...        (the demonstrations and the rollouts)
+# --demonstrations replaces demonstrations.json (configs/fig3/demonstrations_seat_losses.json adds
+# the expert's seat losses, docs/simulator.md).
 # --steps trains every policy stage that many steps and --max-duration ends every rollout after
 # S seconds (smoke runs); the configs' own counts and the rollouts' full length are the
 # published ones. On 2 CPU cores the whole chain takes about 3.5 h; full size is for a GPU.
@@ -36,6 +38,7 @@ rollouts=10
 seed=100
 steps=
 max_duration=
+demonstrations=
 sets=()
 estimator_sets=()
 export_sets=()
@@ -48,6 +51,7 @@ while [[ $# -gt 0 ]]; do
     --seed) seed=$2 ;;
     --steps) steps=$2 ;;
     --max-duration) max_duration=$2 ;;
+    --demonstrations) demonstrations=$2 ;;
     --set) sets+=(--set "$2") ;;
     --estimator-set) estimator_sets+=(--set "$2") ;;
     --export-set) export_sets+=(--set "$2") ;;
@@ -60,13 +64,24 @@ craft=${CRAFT_BIN:-$repo/build/bin/craft}
 [[ $craft == /* ]] || craft=$PWD/$craft
 [[ -x $craft ]] || { echo "reproduce_fig3.sh: $craft: expected the craft program (scripts/build.sh)" >&2; exit 1; }
 configs=$repo/configs/fig3
+demonstrations=${demonstrations:-$configs/demonstrations.json}
+[[ $demonstrations == /* ]] || demonstrations=$PWD/$demonstrations
+[[ -f $demonstrations ]] || { echo "reproduce_fig3.sh: --demonstrations $demonstrations: no such file" >&2; exit 2; }
 export EGL_PLATFORM=surfaceless
 mkdir -p "$out"
 cd "$out"
 ln -sfn "$repo/configs" configs  # so that the configs' commands run as written inside OUT
 
+# A kept OUT/data must come from the same demonstrations file.
+if [[ -f data/dataset.json ]]; then
+  made_from=$(/usr/bin/python3 -c "import json; print(json.load(open('data/dataset.json'))['config_source'])")
+  [[ $made_from == "$demonstrations" ]] || {
+    echo "reproduce_fig3.sh: $out/data: made from $made_from, not --demonstrations $demonstrations; use another OUT" >&2
+    exit 1
+  }
+fi
 [[ -f data/dataset.json ]] ||
-  "$craft" generate --config "$configs/demonstrations.json" --out data --episodes "$episodes" \
+  "$craft" generate --config "$demonstrations" --out data --episodes "$episodes" \
     --seed 0 --workers "$(nproc)" "${sim_sets[@]}"
 [[ -f runs/estimator/best.pt ]] ||
   "$craft" train --config "$configs/estimator.json" --data data --out runs/estimator \

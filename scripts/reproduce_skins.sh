@@ -10,30 +10,17 @@
 # Writes OUT/skins.txt: accuracy and failure recall per skin and features, and the closed loop.
 #
 # Usage: scripts/reproduce_skins.sh OUT [--episodes N] [--rollouts N] [--seed S]
+#          [--epochs N]   (every estimator that many epochs: smoke runs)
 # On 2 CPU cores the whole run takes about 3 minutes. Stages whose output exists in OUT are kept.
 set -euo pipefail
 repo=$(cd "$(dirname "$0")/.." && pwd)
-if [[ $# -lt 1 || $1 == -* ]]; then
-  sed -n '2,13p' "$0" >&2
-  exit 2
-fi
-out=$1
-shift
+name=reproduce_skins.sh
+usage() { sed -n '2,14p' "$0"; }
 episodes=100
 rollouts=10
 seed=7
-while [[ $# -gt 0 ]]; do
-  [[ $# -ge 2 ]] || { echo "reproduce_skins.sh: $1: expected a value" >&2; exit 2; }
-  case $1 in
-    --episodes) episodes=$2 ;;
-    --rollouts) rollouts=$2 ;;
-    --seed) seed=$2 ;;
-    *) echo "reproduce_skins.sh: unknown argument '$1'" >&2; exit 2 ;;
-  esac
-  shift 2
-done
-craft=${CRAFT_BIN:-$repo/build/bin/craft}
-[[ $craft == /* ]] || craft=$PWD/$craft
+source "$repo/scripts/reproduce_common.sh"
+parse_reproduce_args "$@"
 configs=$repo/configs/skins
 mkdir -p "$out"
 report=$out/skins.txt
@@ -41,11 +28,8 @@ tmp_report=$(mktemp "$out/.skins.XXXXXX")
 trap 'rm -f "$tmp_report"' EXIT
 printf '%-22s %-10s %9s %15s %16s\n' skin features accuracy failure_recall failure_latency >"$tmp_report"
 
-# One JSON value of a file, by a Python expression on `j` (python3 is a test dependency).
-json_value() { /usr/bin/python3 -c "import json, sys; j = json.load(open(sys.argv[1])); print($2)" "$1"; }
-
 for skin in anyskin_1x5x3_400hz xela_2x16x3_1khz; do
-  name=${skin%%_*}
+  vendor=${skin%%_*}
   dir=$out/$skin
   if [[ ! -f $dir/data/dataset.json ]]; then
     "$craft" generate --config "$configs/sim_$skin.json" --out "$dir/data" --episodes "$episodes" \
@@ -55,8 +39,9 @@ for skin in anyskin_1x5x3_400hz xela_2x16x3_1khz; do
     run=$dir/runs/$features
     if [[ ! -f $run/eval.json ]]; then
       rm -rf "$run"
-      "$craft" train --config "$configs/estimator_${name}_$features.json" --data "$dir/data" \
-        --out "$run"
+      "$craft" train --config "$configs/estimator_${vendor}_$features.json" --data "$dir/data" \
+        --out "$run" \
+        "${epoch_sets[@]}"
       "$craft" eval --run "$run"
     fi
     printf '%-22s %-10s %8.1f%% %14.1f%% %14.0fms\n' "$skin" "$features" \

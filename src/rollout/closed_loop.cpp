@@ -81,6 +81,7 @@ void track_seat(const sim::UnscrewSim& plant, double dt_s, RolloutTrace& trace) 
   constexpr size_t kMaxSeatLosses = 5;
   const sim::SimTruth& truth = plant.truth();
   if (truth.seated) trace.seated_s += dt_s;
+  trace.skating_s = truth.skating_s;
   if (trace.seated_last_step && !truth.seated && !truth.screw_released &&
       trace.seat_losses.size() < kMaxSeatLosses) {
     trace.seat_losses.push_back(
@@ -269,6 +270,24 @@ void add_video_frame(RolloutVideo& video, const sim::Observation& obs,
 }
 
 /// The outcome once the loop ends: the plant's final state, and the episode's shapes.
+/// A recovery is a false alarm when the plant's truth has not been failure for this long up to
+/// its start: the estimator's EMA and duration filter confirm a failure some 0.2-0.5 s after it
+/// starts. Counted once the rollout is over, so that a skate's relabelled start counts.
+constexpr double kFalseAlarmLag_s = 1.0;
+
+int64_t count_false_alarms(const RolloutTrace& trace) {
+  int64_t false_alarms = 0;
+  for (double start_s : trace.recovery_starts_s) {
+    const bool after_failure =
+        std::any_of(trace.steps.begin(), trace.steps.end(), [&](const StepTrace& s) {
+          return s.label == static_cast<uint8_t>(Affordance::kFailure) && s.t_s <= start_s + 1e-9 &&
+                 s.t_s >= start_s - kFalseAlarmLag_s;
+        });
+    false_alarms += after_failure ? 0 : 1;
+  }
+  return false_alarms;
+}
+
 void finish_trace(const sim::UnscrewSim& plant, double end_s, RolloutTrace& trace) {
   trace.randomization = plant.randomization();
   trace.duration_s = end_s;
@@ -282,6 +301,7 @@ void finish_trace(const sim::UnscrewSim& plant, double end_s, RolloutTrace& trac
     trace.sensor_fault_steps += (s.flags & runtime::kSensorFaults) ? 1 : 0;
   }
   trace.perception = score_perception(trace.steps, 1.0 / plant.config().control_rate_hz);
+  trace.false_alarms = count_false_alarms(trace);
   const auto recorded = static_cast<int64_t>(trace.episode.t.size());
   trace.episode.qpos.shape = {recorded, sim::kActionDim};
   trace.episode.action.shape = {recorded, sim::kActionDim};
@@ -296,6 +316,20 @@ void score_fault(FaultKind kind, double t_s, const runtime::StepResult& result,
   FaultRecord& fault = *trace.fault;
   if (!fault.detected_s && (result.flags & detection_flag(kind))) fault.detected_s = t_s;
   if (entered_recovery) ++fault.false_recoveries;
+}
+
+/// Applies SimTruth::relabel_failure_steps to the steps already traced (and recorded).
+void relabel_skate(const sim::SimTruth& truth, RolloutTrace& trace) {
+  constexpr auto kFailure = static_cast<uint8_t>(Affordance::kFailure);
+  // Step 0 stays no-contact, as the simulator's first label always is.
+  const size_t traced = trace.steps.size();
+  const size_t n = std::min<size_t>(static_cast<size_t>(truth.relabel_failure_steps),
+                                    traced > 0 ? traced - 1 : 0);
+  for (size_t i = traced - n; i < traced; ++i) trace.steps[i].label = kFailure;
+  const size_t recorded = trace.episode.labels.size();
+  for (size_t i = recorded - std::min(n, recorded); i < recorded; ++i) {
+    trace.episode.labels[i] = kFailure;
+  }
 }
 
 /// One rollout: the plant, the scripted expert as the external policy, the runtime, and the
@@ -360,17 +394,16 @@ RolloutTrace run_one(sim::UnscrewSim& plant, runtime::Runtime& rt, const ClosedL
     const bool fault_active = injector.apply(t, in);
     const runtime::Status status = rt.step(in, &result);
     if (!status.ok()) throw Error(runtime_error("runtime step " + std::to_string(k), status));
+    const auto label = static_cast<uint8_t>(k == 0 ? Affordance::kNoContact : plant.truth().label);
+    relabel_skate(plant.truth(), trace);
     const bool entered_recovery = result.mode == Mode::kRecovery && previous == Mode::kPolicy;
     if (entered_recovery) {
       ++trace.recoveries;
       trace.recovery_starts_s.push_back(t);
-      // A recovery while the torque can loosen the screw is a false alarm.
-      if (torque == sim::TorqueCondition::kSufficient) ++trace.false_alarms;
     }
     if (fault_active) score_fault(options.fault.kind, t, result, entered_recovery, trace);
     previous = result.mode;
     if (video) add_video_frame(*video, *obs, config.cameras, result, video_frames);
-    const auto label = static_cast<uint8_t>(k == 0 ? Affordance::kNoContact : plant.truth().label);
     trace.steps.push_back(
         step_trace(result, t, label, torque == sim::TorqueCondition::kSufficient));
     if (keep_trace) {

@@ -43,6 +43,7 @@ Json to_json(const RolloutRecord& t) {
               {"success", t.success},
               {"screw_out", t.screw_out},
               {"seated_s", t.seated_s},
+              {"skating_s", t.skating_s},
               {"max_screw_rise_mm", t.max_screw_rise_mm},
               {"closest_bit_offset_mm",
                std::isnan(t.closest_bit_offset_mm) ? Json(nullptr) : Json(t.closest_bit_offset_mm)},

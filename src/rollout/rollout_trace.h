@@ -95,6 +95,7 @@ struct RolloutRecord {
   bool success = false;
   bool screw_out = false;
   double seated_s = 0.0;           ///< time the bit sat in the recess
+  double skating_s = 0.0;          ///< time the bit skated on the head (sim::ClutchState)
   double max_screw_rise_mm = 0.0;  ///< how far the screw came up its thread
   /// Closest the bit tip came to the screw axis while within 5 mm of the head top; NaN when it
   /// never got that low. Says whether a learned policy that never seats is off by a little or

@@ -22,13 +22,14 @@ double speed_at(const DriverParams& p, double torque_nm) {
 }
 }  // namespace
 
-constexpr std::array<EnumName<ClutchState>, 6> enum_names(ClutchState) {
+constexpr std::array<EnumName<ClutchState>, 7> enum_names(ClutchState) {
   return {{{ClutchState::kOff, "off"},
            {ClutchState::kFree, "free"},
            {ClutchState::kWindup, "windup"},
            {ClutchState::kDriving, "driving"},
            {ClutchState::kSlipping, "slipping"},
-           {ClutchState::kCamOut, "cam-out"}}};
+           {ClutchState::kCamOut, "cam-out"},
+           {ClutchState::kSkating, "skating"}}};
 }
 
 const char* clutch_state_name(ClutchState state) {
@@ -60,7 +61,9 @@ void DriverModel::step(double t_s, double dt_s, bool seated, double axial_force_
     s.torque_nm = 0.0;
     windup_elapsed_s_ = 0.0;
     approach_speed(0.0, dt_s, 0.02);
-  } else if (!seated || s.released) {
+  } else if (!seated && !s.released) {
+    step_skating(t_s, dt_s, axial_force_n);
+  } else if (s.released) {
     s.clutch = ClutchState::kFree;
     s.torque_nm = kFreeTorque_nm;
     windup_elapsed_s_ = 0.0;
@@ -78,6 +81,10 @@ void DriverModel::step(double t_s, double dt_s, bool seated, double axial_force_
     step_turning(t_s, dt_s);
   }
 
+  if (s.clutch != ClutchState::kSkating) {
+    s.skating_s = 0.0;
+    skate_rad_ = 0.0;
+  }
   maybe_cam_out(t_s, dt_s, axial_force_n);
   s.load_fraction = s.torque_nm / p.stall_nm;
   engaged_ = seated && s.motor_on;
@@ -110,13 +117,8 @@ void DriverModel::step_seized(double t_s, double dt_s) {
     s.clutch_slip_rad += s.spindle_rad_s * dt_s;
     const double phase = std::fmod(s.clutch_slip_rad, detent) / detent;
     s.torque_nm = torque_cap * (0.3 + 0.7 * phase);
-    const int64_t crossings = static_cast<int64_t>(std::floor(s.clutch_slip_rad / detent)) -
-                              static_cast<int64_t>(std::floor(before / detent));
-    for (int64_t k = 1; k <= crossings; ++k) {
-      const double angle = (std::floor(before / detent) + static_cast<double>(k)) * detent;
-      const double frac = (angle - before) / std::max(1e-12, s.clutch_slip_rad - before);
-      events_.push_back({t_s + frac * dt_s, DriverEventType::kDetent, torque_cap});
-    }
+    add_crossings(before, s.clutch_slip_rad, detent, t_s, dt_s, DriverEventType::kDetent,
+                  torque_cap);
   }
 }
 
@@ -144,6 +146,33 @@ void DriverModel::step_turning(double t_s, double dt_s) {
     s.screw_rise_m = p.thread_length_m;
     s.released = true;
     events_.push_back({t_s + dt_s, DriverEventType::kRelease, s.torque_nm});
+  }
+}
+
+void DriverModel::step_skating(double t_s, double dt_s, double axial_force_n) {
+  const DriverParams& p = params_;
+  DriverState& s = state_;
+  s.clutch = ClutchState::kSkating;
+  s.torque_nm = kFreeTorque_nm;
+  windup_elapsed_s_ = 0.0;
+  s.skating_s += dt_s;
+  approach_speed(speed_at(p, kFreeTorque_nm), dt_s, kMotorTau_s);
+  // One skip per recess lobe the spinning tip passes, harder the harder the bit is pushed (up to
+  // what the clutch passes); no random draw, so a skate leaves the driver's other draws alone.
+  const double before = skate_rad_;
+  skate_rad_ += s.spindle_rad_s * dt_s;
+  add_crossings(before, skate_rad_, kTwoPi / p.recess_lobes, t_s, dt_s, DriverEventType::kSkip,
+                std::min(p.skip_nm_per_n * axial_force_n, torque_cap_nm(p)));
+}
+
+void DriverModel::add_crossings(double before_rad, double after_rad, double period_rad, double t_s,
+                                double dt_s, DriverEventType type, double magnitude_nm) {
+  const double first = std::floor(before_rad / period_rad);
+  const auto crossings = static_cast<int64_t>(std::floor(after_rad / period_rad) - first);
+  for (int64_t k = 1; k <= crossings; ++k) {
+    const double angle = (first + static_cast<double>(k)) * period_rad;
+    const double frac = (angle - before_rad) / std::max(1e-12, after_rad - before_rad);
+    events_.push_back({t_s + frac * dt_s, type, magnitude_nm});
   }
 }
 

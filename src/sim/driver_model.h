@@ -14,15 +14,25 @@ namespace craft::sim {
 
 enum class ClutchState : uint8_t {
   kOff,       ///< motor off (the push-to-start switch is open)
-  kFree,      ///< motor on, bit not seated on the head: no load
+  kFree,      ///< motor on, the screw out of its thread: no load
   kWindup,    ///< seated, torque building up against the seized screw
   kDriving,   ///< the screw turns
   kSlipping,  ///< the clutch ratchets: motor turns, spindle and screw stand still
   kCamOut,    ///< the bit rides out of the recess for a moment
+  /// Motor on, the bit pushed on the head but off the seat, the screw still in its thread: the
+  /// tip skates over the head and skips across the recess lobes; the screw does not turn.
+  kSkating,
 };
 const char* clutch_state_name(ClutchState state);
 
-enum class DriverEventType : uint8_t { kDetent, kBreakaway, kCamOut, kStickSlip, kRelease };
+enum class DriverEventType : uint8_t {
+  kDetent,
+  kBreakaway,
+  kCamOut,
+  kStickSlip,
+  kRelease,
+  kSkip,  ///< the skating tip drops into a recess lobe and is kicked out of it
+};
 
 /// A mechanical impulse at time t_s (simulation clock); `magnitude_nm` is the torque released.
 struct DriverEvent {
@@ -48,6 +58,8 @@ struct DriverParams {
   double cam_out_force_per_nm = 14.0;  ///< axial force per N·m below which the bit cams out
   double cam_out_rate_hz = 3.0;        ///< cam-out rate when far below that force
   double stick_slip_rate_hz = 3.0;     ///< thread stick-slip events while driving
+  int recess_lobes = 4;                ///< lobes a skating tip skips across per turn
+  double skip_nm_per_n = 0.01;         ///< torque a skip releases per N of push, up to the clutch's
 };
 
 struct DriverState {
@@ -61,6 +73,7 @@ struct DriverState {
   double torque_nm = 0.0;        ///< torque through the clutch into the screw
   double load_fraction = 0.0;    ///< torque_nm / stall_nm: how hard the motor works
   double clutch_slip_rad = 0.0;  ///< accumulated slip of the clutch
+  double skating_s = 0.0;        ///< how long the present skate has lasted (0 when not skating)
 };
 
 class DriverModel {
@@ -86,7 +99,12 @@ class DriverModel {
   /// and the loose screw turning out; then the cam-out draw while the bit is under load.
   void step_seized(double t_s, double dt_s);
   void step_turning(double t_s, double dt_s);
+  void step_skating(double t_s, double dt_s, double axial_force_n);
   void maybe_cam_out(double t_s, double dt_s, double axial_force_n);
+  /// One `type` event at each multiple of `period_rad` that an angle passed going from
+  /// `before_rad` to `after_rad` during [t_s, t_s + dt_s], timed by linear interpolation.
+  void add_crossings(double before_rad, double after_rad, double period_rad, double t_s,
+                     double dt_s, DriverEventType type, double magnitude_nm);
 
   DriverParams params_;
   DriverState state_;
@@ -96,6 +114,7 @@ class DriverModel {
   double windup_elapsed_s_ = 0.0;
   double cam_out_left_s_ = 0.0;
   double stick_slip_dip_ = 0.0;
+  double skate_rad_ = 0.0;  ///< spindle turn since the skate began (one skip per lobe)
 };
 
 }  // namespace craft::sim

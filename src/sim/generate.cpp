@@ -3,8 +3,10 @@
 #include <mujoco/mujoco.h>
 #include <sys/stat.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
+#include <utility>
 
 #include "core/fs.h"
 #include "core/progress.h"
@@ -79,6 +81,15 @@ Episode sim_episode_header(const SimConfig& config, TorqueCondition condition) {
   return ep;
 }
 
+namespace {
+/// Applies SimTruth::relabel_failure_steps to the labels before step k (step 0 stays no-contact).
+void relabel_skate(const SimTruth& truth, size_t k, std::vector<uint8_t>& labels) {
+  const auto n = std::min(static_cast<size_t>(truth.relabel_failure_steps), k - 1);
+  std::fill(labels.begin() + static_cast<std::ptrdiff_t>(k - n),
+            labels.begin() + static_cast<std::ptrdiff_t>(k), static_cast<uint8_t>(Affordance::kFailure));
+}
+}  // namespace
+
 ScriptedEpisodeRecord run_scripted_episode(UnscrewSim& sim, uint64_t seed,
                                            TorqueCondition condition, Episode* episode) {
   const SimConfig& cfg = sim.config();
@@ -99,12 +110,12 @@ ScriptedEpisodeRecord run_scripted_episode(UnscrewSim& sim, uint64_t seed,
       ep.images[name] = NdArray<uint8_t>({steps, image.dim(0), image.dim(1), 3});
     }
     ep.t.resize(steps);
-    ep.labels.resize(steps);
     const double episode_s = static_cast<double>(steps) / cfg.control_rate_hz;
     ep.tactile.data.reserve(
         static_cast<size_t>((episode_s * cfg.tactile.rate_hz + 2) *
                             sim_tactile_geometry(cfg.tactile).values_per_sample()));
   }
+  std::vector<uint8_t> labels(static_cast<size_t>(steps));
   for (int64_t k = 0; k < steps; ++k) {
     // The operator of a retrying demonstration resets the torque once the arm has held the
     // safe pose for the reset delay (as the closed loop's operator does after a recovery).
@@ -117,8 +128,10 @@ ScriptedEpisodeRecord run_scripted_episode(UnscrewSim& sim, uint64_t seed,
       }
     }
     const Action action = expert.act(sim);
-    const int label = static_cast<int>(k == 0 ? Affordance::kNoContact : sim.truth().label);
-    ++rec.label_counts[label];
+    const auto label =
+        static_cast<uint8_t>(k == 0 ? Affordance::kNoContact : sim.truth().label);
+    labels[static_cast<size_t>(k)] = label;
+    if (k > 0) relabel_skate(sim.truth(), static_cast<size_t>(k), labels);
     if (episode) {
       Episode& ep = *episode;
       std::copy(obs->qpos.begin(), obs->qpos.end(), ep.qpos.row(k));
@@ -130,16 +143,20 @@ ScriptedEpisodeRecord run_scripted_episode(UnscrewSim& sim, uint64_t seed,
       ep.tactile.data.insert(ep.tactile.data.end(), obs->tactile.begin(), obs->tactile.end());
       ep.tactile_t.insert(ep.tactile_t.end(), obs->tactile_t.begin(), obs->tactile_t.end());
       ep.t[k] = static_cast<double>(k) / cfg.control_rate_hz;
-      ep.labels[k] = static_cast<uint8_t>(label);
     }
     if (k + 1 < steps) obs = &sim.step(expert.executed());
   }
-  if (episode) episode->tactile.shape[0] = static_cast<int64_t>(episode->tactile_t.size());
+  for (uint8_t label : labels) ++rec.label_counts[label];
+  if (episode) {
+    episode->tactile.shape[0] = static_cast<int64_t>(episode->tactile_t.size());
+    episode->labels = std::move(labels);
+  }
   rec.duration_s = static_cast<double>(steps) / cfg.control_rate_hz;
   rec.screw_out = sim.screw_out();
   rec.screw_in_place = sim.screw_in_place();
   rec.success = sim.task_success();
   rec.clutch_slip_s = sim.truth().clutch_slip_s;
+  rec.skating_s = sim.truth().skating_s;
   return rec;
 }
 

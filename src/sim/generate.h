@@ -24,6 +24,7 @@ struct ScriptedEpisodeRecord {
   bool screw_in_place = false;
   double duration_s = 0.0;
   double clutch_slip_s = 0.0;
+  double skating_s = 0.0;        ///< time the bit skated on the head (sim::ClutchState)
   double torque_reset_s = -1.0;  ///< when the operator reset the torque (retry); -1: never
   std::array<int64_t, kNumAffordances> label_counts{};
   /// The members dataset.json writes as they are; to_json adds the rest.
@@ -35,6 +36,7 @@ struct ScriptedEpisodeRecord {
     v("screw_in_place", screw_in_place);
     v("duration_s", duration_s);
     v("clutch_slip_s", clutch_slip_s);
+    v("skating_s", skating_s);
   }
 };
 Json to_json(const ScriptedEpisodeRecord& record);

@@ -69,6 +69,12 @@ ScriptedExpert::ScriptedExpert(const UnscrewSim& sim, uint64_t seed, ExpertMode 
     grasp_offset_m_ = 1e-3 * sim.config().demonstrations.grasp_offset_mm;
   }
   perturbation_rng_.seed(derive_seed(seed, 3));
+  std::mt19937_64 loss_rng(derive_seed(seed, 5));
+  const SeatLossConfig& loss = sim.config().seat_loss;
+  seat_loss_ = uni(loss_rng) < loss.probability;
+  seat_loss_delay_s_ = 0.2 + 0.4 * uni(loss_rng);
+  seat_loss_span_s_ = loss.span_s.lo + (loss.span_s.hi - loss.span_s.lo) * uni(loss_rng);
+  seat_loss_press_m_ = 1e-3 * loss.press_mm;
   q_left_executed_ = q_left_;
   q_right_executed_ = q_right_;
   gripper_left_ = home[7];
@@ -135,6 +141,7 @@ void ScriptedExpert::advance_left_phase(double t_s, const SimTruth& truth,
     if (left_phase_ == "engage" && left_.done(t_s)) {
       left_phase_ = "drive";
       drive_phase_start_s_ = t_s;
+      if (seat_loss_ && seat_loss_from_s_ < 0.0) seat_loss_from_s_ = t_s + seat_loss_delay_s_;
     }
     if (left_phase_ == "drive") left_ = {above(-press_m_), above(-press_m_), t_s, 1e-3};
     if (truth.screw_released && released_at_s_ < 0.0) released_at_s_ = t_s;
@@ -200,7 +207,19 @@ Pose ScriptedExpert::left_target_at(const UnscrewSim& sim, double t_s, double dt
   Pose left_target = tool_down(Arm::kLeft);
   left_target.pos = left_.at(t_s + dt_s);
   for (int i = 0; i < 2; ++i) left_target.pos[i] += lateral_fix_[i];
+  if (mode_ == ExpertMode::kClosedLoop) left_target.pos[2] -= seat_loss_press_m(t_s + dt_s);
   return left_target;
+}
+
+double ScriptedExpert::seat_loss_press_m(double t_s) const {
+  if (seat_loss_from_s_ < 0.0 || left_phase_ != "drive") return 0.0;
+  const double into_s = t_s - seat_loss_from_s_;
+  if (into_s < 0.0 || into_s > seat_loss_span_s_) return 0.0;
+  // Eased in and out over 0.1 s, as an arm that leans in and backs off.
+  constexpr double kEase_s = 0.1;
+  const double ease =
+      std::min(min_jerk(into_s / kEase_s), min_jerk((seat_loss_span_s_ - into_s) / kEase_s));
+  return seat_loss_press_m_ * ease;
 }
 
 Pose ScriptedExpert::right_target_at(double t_s, double dt_s, const std::array<double, 3>& head) {
@@ -251,8 +270,14 @@ Action ScriptedExpert::act(const UnscrewSim& sim) {
   a[7] = static_cast<float>(gripper_left_);
   a[15] = static_cast<float>(gripper_right_);
   executed_ = a;
-  if (perturbation_m_ > 0.0 || drive_perturbation_m_ > 0.0) {
+  const bool pressing = mode_ == ExpertMode::kDemonstration && seat_loss_press_m(t + dt) > 0.0;
+  if (perturbation_m_ > 0.0 || drive_perturbation_m_ > 0.0 || pressing) {
     perturb(sim, t, dt, left_target, right_target);
+  } else {
+    // perturb()'s IK starts from these: keep them where the arms are, so that a press that
+    // begins mid-episode starts from the drive pose.
+    q_left_executed_ = q_left_;
+    q_right_executed_ = q_right_;
   }
   return a;
 }
@@ -272,7 +297,9 @@ void ScriptedExpert::perturb(const UnscrewSim& sim, double t_s, double dt_s, Pos
       : driving
           ? drive_perturbation_m_ * std::min(1.0, (t_s - drive_phase_start_s_) / kDriveFadeIn_s)
           : 0.0;
-  const bool left_on = left_amplitude_m > 0.0;
+  const double press_m = mode_ == ExpertMode::kDemonstration ? seat_loss_press_m(t_s + dt_s) : 0.0;
+  left_target.pos[2] -= press_m;
+  const bool left_on = left_amplitude_m > 0.0 || press_m > 0.0;
   const bool right_on = right_phase_ == "approach" && perturbation_m_ > 0.0;
   const double decay = std::exp(-dt_s / perturbation_tau_s_);
   const double kick = std::sqrt(1.0 - decay * decay);

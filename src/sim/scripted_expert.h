@@ -85,8 +85,12 @@ class ScriptedExpert {
                       const std::array<double, 3>& head);
   Pose right_target_at(double t_s, double dt_s, const std::array<double, 3>& head);
 
-  /// Sets executed_ to act()'s command with the arms' targets offset (DemonstrationConfig).
+  /// Sets executed_ to act()'s command with the arms' targets offset (DemonstrationConfig, and
+  /// the seat loss's press).
   void perturb(const UnscrewSim& sim, double t_s, double dt_s, Pose left_target, Pose right_target);
+  /// How much deeper than the drive depth the seat loss presses at t_s (SeatLossConfig); 0
+  /// outside its span, which is set at the first drive and not repeated after a restart.
+  double seat_loss_press_m(double t_s) const;
 
   ExpertMode mode_ = ExpertMode::kDemonstration;
   Segment left_;
@@ -130,6 +134,11 @@ class ScriptedExpert {
   /// press force, as a real arm's joint servos do).
   std::array<double, 2> lateral_fix_{};
   std::array<double, 2> right_fix_{};
+  bool seat_loss_ = false;  ///< this episode has one (SeatLossConfig::probability)
+  double seat_loss_delay_s_ = 0.0;
+  double seat_loss_span_s_ = 0.0;
+  double seat_loss_press_m_ = 0.0;
+  double seat_loss_from_s_ = -1.0;  ///< the span's start; -1 until the first drive
 };
 
 /// The left arm's safe pose (bit tip position) that both the insufficient demonstrations and the

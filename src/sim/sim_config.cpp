@@ -64,6 +64,12 @@ int64_t pattern_size(TaxelPattern pattern, int64_t taxels) {
   return side * side == taxels ? side : -1;
 }
 
+void validate_seat_loss(const std::string& source, const SeatLossConfig& l) {
+  demand_within(source, "sim.seat_loss.probability", l.probability, 0.0, 1.0, "0..1");
+  demand_range(source, "sim.seat_loss.span_s", l.span_s, 0.05);
+  demand_within(source, "sim.seat_loss.press_mm", l.press_mm, 0.0, 20.0, "0..20 mm");
+}
+
 void validate_skin(const std::string& source, const TactileConfig& t) {
   if (!(t.rate_hz >= 100.0 && t.rate_hz <= 20000.0)) {
     config_value_error(source, "sim.tactile.rate_hz", "100..20000 Hz",
@@ -212,6 +218,7 @@ void SimConfig::validate(const std::string& source) const {
                 2.0, "0..2 s");
   demand_within(source, "sim.demonstrations.grasp_offset_mm", demonstrations.grasp_offset_mm, -8.0,
                 8.0, "-8..8 mm (the head's radius)");
+  validate_seat_loss(source, seat_loss);
   validate_skin(source, tactile);
   demand_range(source, "sim.tactile.baseline_ut", tactile.baseline_ut, 0.0);
   demand_positive(source, "sim.tactile.sa_kernel_mm", tactile.sa_kernel_mm);

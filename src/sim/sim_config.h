@@ -133,6 +133,25 @@ struct DemonstrationConfig {
   }
 };
 
+/// The scripted expert's seat losses: once per episode, with `probability`, it presses the bit
+/// press_mm deeper than its drive depth for a span drawn from span_s, starting 0.2-0.6 s into the
+/// drive; the tip leaves the seat below the recess and skates (docs/simulator.md, "Labels"),
+/// then the expert eases back and it re-seats. In demonstrations only the executed action
+/// carries the press (the record keeps the clean command, as with the perturbations), so a
+/// policy learns the re-seat; the closed-loop scripted policy commands it itself. Its own
+/// generator: the episode's other draws do not move.
+struct SeatLossConfig {
+  double probability = 0.0;
+  Range span_s = {0.6, 1.6};
+  double press_mm = 6.0;
+  template <class V>
+  void fields(V& v) {
+    v("probability", probability);
+    v("span_s", span_s);
+    v("press_mm", press_mm);
+  }
+};
+
 struct SimConfig {
   std::string scene;                  ///< MJCF path; empty = assets/unscrew.xml of the source tree
   double physics_timestep_s = 0.001;  ///< <= 0.001 (1 kHz or finer)
@@ -178,6 +197,7 @@ struct SimConfig {
 
   TactileConfig tactile;
   DemonstrationConfig demonstrations;
+  SeatLossConfig seat_loss;
 
   template <class V>
   void fields(V& v) {
@@ -208,6 +228,7 @@ struct SimConfig {
     v("texture_jitter", texture_jitter);
     v("tactile", tactile);
     v("demonstrations", demonstrations);
+    v("seat_loss", seat_loss);
   }
   /// Error "<source>: sim.<field>: expected ..., found ..." for the first bad field.
   void validate(const std::string& source = "") const;

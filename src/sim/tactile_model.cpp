@@ -22,6 +22,8 @@ double impulse_gain(DriverEventType type) {
       return 6.0;
     case DriverEventType::kRelease:
       return 2.0;
+    case DriverEventType::kSkip:
+      return 4.0;
   }
   return 0.0;
 }
@@ -153,7 +155,7 @@ TactileModel::Vibration TactileModel::vibrate(const DriverState& d, double motor
   band_state_[1] += k.rumble_hp * (band_state_[0] - band_state_[1]);
   const bool driving = d.clutch == ClutchState::kDriving;
   const double rumble = driving ? 14.0 * d.torque_nm * (band_state_[0] - before_hp) : 0.0;
-  // Impulses (detents, breakaway, cam-out, stick-slip) ring the driver's structural modes.
+  // Impulses (detents, breakaway, cam-out, stick-slip, release, skips) ring the driver's modes.
   double kick = 0.0;
   while (next_event < events.size() && events[next_event].t_s <= t + 1e-12) {
     kick += impulse_gain(events[next_event].type) * events[next_event].magnitude_nm;

@@ -27,6 +27,7 @@ constexpr double kLeftGrip_m = 0.0125;  // left fingers squeeze the 16 mm-radius
 constexpr double kRightOpen_m = 0.03;
 constexpr double kScrewSeatZ_m = 0.05;  // head underside on the fixture top
 constexpr double kTrayInner_m = 0.034;
+constexpr double kSkateConfirm_s = 0.2;  // a skate this long is a failure (docs/simulator.md)
 
 std::mutex& load_mutex() {
   static std::mutex m;
@@ -62,10 +63,17 @@ Pose pose_from(const mjtNum* pos, const mjtNum* mat) {
 /// its torque limit is below the breakaway torque, so the clutch ratchets and the screw cannot
 /// turn. The torque ramp and cam-outs are labelled by where they lead rather than by whether the
 /// screw moved during that millisecond, so a sufficient setting never reads as failure while the
-/// motor winds up to breakaway or the bit briefly rides out of the recess.
+/// motor winds up to breakaway or the bit briefly rides out of the recess. A skating bit (the
+/// motor running against the head off the seat, the screw in its thread) is a drive that does
+/// not progress and needs the same recovery: failure once it has lasted kSkateConfirm_s, and
+/// then from its start (SimTruth::relabel_failure_steps), so that the moment a bit takes to
+/// slide into the recess on arrival is not.
 Affordance substep_affordance(const DriverModel& driver) {
-  if (!driver.engaged()) return Affordance::kNoContact;
   const DriverState& ds = driver.state();
+  if (ds.clutch == ClutchState::kSkating) {
+    return ds.skating_s >= kSkateConfirm_s ? Affordance::kFailure : Affordance::kNoContact;
+  }
+  if (!driver.engaged()) return Affordance::kNoContact;
   const DriverParams& p = driver.params();
   const bool can_break_away = std::min(p.clutch_nm, p.stall_nm) >= p.breakaway_nm;
   switch (ds.clutch) {
@@ -491,6 +499,7 @@ const Observation& UnscrewSim::reset(uint64_t seed, TorqueCondition condition) {
   s.tactile = std::make_unique<TactileModel>(config_.tactile, derive_seed(seed, 2));
   truth_ = SimTruth{};
   step_index_ = 0;
+  young_skate_steps_ = 0;
 
   observation_.tactile.clear();
   observation_.tactile_t.clear();
@@ -546,6 +555,7 @@ const Observation& UnscrewSim::step(const Action& action) {
   const int substeps = config_.substeps();
   const double dt = config_.physics_timestep_s;
   std::array<int, kNumAffordances> votes{};
+  bool skate_confirmed = false;  // a skate reached kSkateConfirm_s in this step
   TactileDrive drive;
   drive.gear_ratio = s.driver->params().gear_ratio;
   bool seated = truth_.seated;
@@ -573,7 +583,12 @@ const Observation& UnscrewSim::step(const Action& action) {
 
     const Affordance label = substep_affordance(*s.driver);
     ++votes[static_cast<int>(label)];
+    if (ds.clutch == ClutchState::kSkating && ds.skating_s >= kSkateConfirm_s &&
+        ds.skating_s - dt < kSkateConfirm_s) {
+      skate_confirmed = true;
+    }
     if (ds.clutch == ClutchState::kSlipping) truth_.clutch_slip_s += dt;
+    if (ds.clutch == ClutchState::kSkating) truth_.skating_s += dt;
   }
   ++step_index_;
   const DriverState& ds = s.driver->state();
@@ -586,6 +601,18 @@ const Observation& UnscrewSim::step(const Action& action) {
   truth_.bit_axial_n = axial;
   truth_.label =
       static_cast<Affordance>(std::max_element(votes.begin(), votes.end()) - votes.begin());
+  // A skate is a failure from its first step once it is known to be one: the step it turns one
+  // in, and the steps before that ended in it while it was young.
+  truth_.relabel_failure_steps = 0;
+  if (skate_confirmed) {
+    truth_.label = Affordance::kFailure;
+    truth_.relabel_failure_steps = young_skate_steps_;
+    young_skate_steps_ = 0;
+  } else if (ds.clutch == ClutchState::kSkating && ds.skating_s < kSkateConfirm_s) {
+    ++young_skate_steps_;
+  } else {
+    young_skate_steps_ = 0;
+  }
 
   observation_.t_s = d->time;
   for (int i = 0; i < kActionDim; ++i) {

@@ -89,6 +89,11 @@ struct SimTruth {
   double bit_axial_n = 0.0;
   Affordance label = Affordance::kNoContact;
   double clutch_slip_s = 0.0;  ///< total time spent slipping this episode
+  double skating_s = 0.0;      ///< total time the bit skated on the head this episode
+  /// A skate has just lasted long enough to be a failure (this step's label is failure): the
+  /// labels of this many steps before this one, which ended in it while it was young, are
+  /// failure too (docs/simulator.md, "Labels"). 0 at every other step.
+  int64_t relabel_failure_steps = 0;
 };
 
 class UnscrewSim {
@@ -141,6 +146,7 @@ class UnscrewSim {
   SimTruth truth_;
   EpisodeRandomization randomization_;
   int64_t step_index_ = 0;
+  int64_t young_skate_steps_ = 0;  ///< steps that ended in the present, young skate
 };
 
 /// Per-episode seeds derived from a base seed (splitmix64): independent of worker count.

@@ -130,6 +130,21 @@ TEST(Fig3Configs, ThePlantIsTheDefaultWithTheFixtureAndDemonstrationSettings) {
   expected.demonstrations.drive_perturbation_mm = 0.5;
   expected.demonstrations.grasp_settle_s = 0.3;
   EXPECT_EQ(sim::to_json(demos), sim::to_json(expected));
+  // The same demonstrations with the expert's seat losses (issue 31).
+  const sim::SimConfig losses =
+      sim::load_sim_config(kConfigs + "fig3/demonstrations_seat_losses.json");
+  expected.seat_loss.probability = 0.3;
+  EXPECT_EQ(sim::to_json(losses), sim::to_json(expected));
+}
+
+TEST(SkatingConfigs, TheDefaultPlantWithTheExpertsSeatLosses) {
+  sim::SimConfig expected;
+  expected.seat_loss.probability = 0.3;
+  EXPECT_EQ(sim::to_json(sim::load_sim_config(kConfigs + "skating/sim_demonstrations.json")),
+            sim::to_json(expected));
+  expected.seat_loss.probability = 1.0;
+  EXPECT_EQ(sim::to_json(sim::load_sim_config(kConfigs + "skating/sim_rollouts.json")),
+            sim::to_json(expected));
 }
 
 TEST(Fig3Configs, EachPolicyCarriesItsCropsActionFrameAndZSource) {

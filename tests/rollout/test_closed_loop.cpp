@@ -167,6 +167,30 @@ void expect_perception_scored(const Json& summary, bool failing) {
   }
 }
 
+/// The scripted policy that loses its seat (sim.seat_loss): the bit skates, and the truth is
+/// failure for every step of a skate that lasts 0.2 s, from its first (docs/simulator.md,
+/// "Labels"); with recovery off nothing the estimator says changes what the plant does.
+void expect_skates_are_failures(const std::string& bundle, const std::string& out) {
+  const auto r =
+      test::run_craft("-q rollout --bundle " + bundle +
+                      " --torque sufficient --rollouts 2 --workers 2 --seed 2 --out " + out +
+                      " --no-recovery --no-timeline --set seat_loss.probability=1");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const Json summary = load_json_file(out + "/summary.json");
+  for (const auto& rollout : summary["rollouts"]) {
+    const double skating_s = rollout["skating_s"].get<double>();
+    EXPECT_GT(skating_s, 0.5) << rollout.dump(1);
+    int64_t failure_steps = 0;  // the truth's row of the confusion
+    for (const auto& n : rollout["perception"]["confirmed"]["counts"][2]) {
+      failure_steps += n.get<int64_t>();
+    }
+    EXPECT_GE(0.02 * static_cast<double>(failure_steps), 0.6 * skating_s) << rollout.dump(1);
+    EXPECT_LE(0.02 * static_cast<double>(failure_steps), skating_s + 0.04) << rollout.dump(1);
+    EXPECT_TRUE(rollout["success"].get<bool>());
+  }
+  EXPECT_GE(summary["perception"]["onset_to_confirmation"]["failure"]["onsets"].get<int64_t>(), 2);
+}
+
 /// A simulator of another skin than the bundle's is refused before any rollout, and so is a
 /// fault on a pad it does not have.
 void expect_other_skins_refused(const std::string& bundle, const std::string& out) {
@@ -264,6 +288,7 @@ TEST(ClosedLoop, ScriptedPolicyRecoversThroughTheRuntime) {
     EXPECT_FALSE(s->contains("faults"));
   }
   expect_faults_caught(dir.file("bundle"), dir);
+  expect_skates_are_failures(dir.file("bundle"), dir.file("skates"));
   for (const auto& r : sufficient["rollouts"]) expect_screw_carried_to_the_tray(r);
   // No screw comes out under insufficient torque without recovery: no grasp, no lift.
   for (const auto& r : without["rollouts"]) {

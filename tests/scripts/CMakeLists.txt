@@ -3,3 +3,8 @@ add_test(NAME scripts.reproduce_fig3_smoke
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/reproduce_fig3_smoke.sh $<TARGET_FILE:craft_cli>)
 set_tests_properties(scripts.reproduce_fig3_smoke PROPERTIES LABELS "slow;sim" TIMEOUT 1500 COST 200
                      ENVIRONMENT "EGL_PLATFORM=surfaceless")
+# scripts/reproduce_skating.sh at smoke size, from configs/skating.
+add_test(NAME scripts.reproduce_skating_smoke
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/reproduce_skating_smoke.sh $<TARGET_FILE:craft_cli>)
+set_tests_properties(scripts.reproduce_skating_smoke PROPERTIES LABELS "slow;sim" TIMEOUT 900 COST 60
+                     ENVIRONMENT "EGL_PLATFORM=surfaceless")

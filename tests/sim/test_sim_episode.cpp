@@ -86,12 +86,82 @@ TEST(SimEpisode, FailureLabelsOnlyWhereTheTorqueIsInsufficient) {
     const ScriptedEpisodeRecord good =
         run_scripted_episode(sim, derive_seed(23, 2 * i), TorqueCondition::kSufficient, &ep);
     EXPECT_EQ(good.label_counts[2], 0) << "sufficient episode " << i;
+    EXPECT_EQ(good.skating_s, 0.0) << "sufficient episode " << i;  // so nothing skipped either
     EXPECT_GT(good.label_counts[1], 40) << "sufficient episode " << i;
     const ScriptedEpisodeRecord bad =
         run_scripted_episode(sim, derive_seed(23, 2 * i + 1), TorqueCondition::kInsufficient, &ep);
     EXPECT_EQ(bad.label_counts[1], 0) << "insufficient episode " << i;
     EXPECT_GE(bad.label_counts[2], 50) << "insufficient episode " << i;  // >= 1 s of slipping
   }
+}
+
+// The expert's seat loss (sim.seat_loss) presses the bit below the recess under sufficient
+// torque: the bit skates, the skate is failure, and the bit re-seats and drives the screw out.
+TEST(SimEpisode, ASeatLossSkatesAsAFailureThenReSeatsAndSucceeds) {
+  SimConfig c = fast_config(15.0);
+  c.seat_loss.probability = 1.0;
+  UnscrewSim sim(c);
+  Episode ep;
+  const ScriptedEpisodeRecord rec =
+      run_scripted_episode(sim, derive_seed(0, 0), TorqueCondition::kSufficient, &ep);
+  EXPECT_GT(rec.skating_s, 0.5);
+  EXPECT_TRUE(rec.success);
+  EXPECT_GE(rec.label_counts[2], 10);
+  const std::vector<int> runs = label_runs(ep.labels, 3);
+  const auto failure = std::find(runs.begin(), runs.end(), 2);
+  ASSERT_NE(failure, runs.end());
+  EXPECT_NE(std::find(runs.begin(), failure, 1), failure) << "no drive before the skate";
+  EXPECT_NE(std::find(failure, runs.end(), 1), runs.end()) << "no drive after the skate";
+
+  // The same episode without the seat loss never skates, and is the seat-loss episode up to the
+  // press (the seat loss draws from its own generator); the drive starts at about 2.6 s.
+  UnscrewSim clean_sim(fast_config(15.0));
+  Episode clean;
+  const ScriptedEpisodeRecord plain =
+      run_scripted_episode(clean_sim, derive_seed(0, 0), TorqueCondition::kSufficient, &clean);
+  EXPECT_EQ(plain.skating_s, 0.0);
+  EXPECT_EQ(plain.label_counts[2], 0);
+  EXPECT_EQ(std::vector<float>(clean.action.row(0), clean.action.row(120)),
+            std::vector<float>(ep.action.row(0), ep.action.row(120)));
+  EXPECT_NE(std::vector<float>(clean.action.row(0), clean.action.row(300)),
+            std::vector<float>(ep.action.row(0), ep.action.row(300)));
+}
+
+// A skate that lasts 0.2 s is a failure from its first step: the simulator asks for the young
+// steps to be relabelled (SimTruth::relabel_failure_steps) and run_scripted_episode does so.
+TEST(SimEpisode, ALongSkateIsAFailureFromItsFirstStep) {
+  SimConfig c = fast_config(6.0);
+  c.seat_loss.probability = 1.0;
+  UnscrewSim sim(c);
+  Episode ep;
+  run_scripted_episode(sim, derive_seed(0, 0), TorqueCondition::kSufficient, &ep);
+  // The same episode stepped by hand: where the skates are, and the labels as they come.
+  sim.reset(derive_seed(0, 0), TorqueCondition::kSufficient);
+  ScriptedExpert expert(sim, derive_seed(derive_seed(0, 0), 7));
+  std::vector<bool> skating(ep.labels.size(), false);
+  int64_t relabelled = 0;
+  int64_t pressed_steps = 0;  // the executed action is not the recorded command
+  for (size_t k = 1; k < ep.labels.size(); ++k) {
+    const Action command = expert.act(sim);
+    pressed_steps += command != expert.executed() ? 1 : 0;
+    sim.step(expert.executed());
+    skating[k] = sim.truth().clutch == ClutchState::kSkating;
+    if (sim.truth().relabel_failure_steps > 0) {
+      relabelled = sim.truth().relabel_failure_steps;
+      // The young steps were labelled no-contact as they came, and are failure in the record.
+      for (int64_t i = 1; i <= relabelled; ++i) {
+        EXPECT_TRUE(skating[k - static_cast<size_t>(i)]) << "step " << k - static_cast<size_t>(i);
+        EXPECT_EQ(ep.labels[k - static_cast<size_t>(i)], 2)
+            << "step " << k - static_cast<size_t>(i);
+      }
+      EXPECT_FALSE(skating[k - static_cast<size_t>(relabelled) - 1]);
+    }
+  }
+  EXPECT_GE(relabelled, 9);  // 0.2 s at 50 Hz, less the step it turned in
+  EXPECT_LE(relabelled, 10);
+  // Only the press makes them differ (the perturbations are off): 0.6-1.6 s of it.
+  EXPECT_GE(pressed_steps, 30);
+  EXPECT_LE(pressed_steps, 80);
 }
 
 TEST(SimEpisode, SufficientDemosSucceedInsufficientOnesFail) {

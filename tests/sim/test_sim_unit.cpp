@@ -140,6 +140,65 @@ TEST(DriverModel, InsufficientTorqueSlipsWithDetentImpulses) {
   EXPECT_LT(detents, 120);
 }
 
+TEST(SimConfig, SeatLossesRoundTripAndTheirErrors) {
+  SimConfig c;
+  c.seat_loss.probability = 0.25;
+  c.seat_loss.span_s = {0.5, 1.0};
+  const Json j = to_json(c);
+  EXPECT_EQ(to_json(parse_fields<SimConfig>(JsonFields(j, "sim"))), j);
+  const auto error_of = [&](const char* key, const Json& value) -> std::string {
+    Json bad = j;
+    bad["seat_loss"][key] = value;
+    try {
+      parse_fields<SimConfig>(JsonFields(bad, "sim"));
+    } catch (const Error& e) {
+      return e.what();
+    }
+    return "";
+  };
+  EXPECT_NE(
+      error_of("probability", 1.5).find("sim.seat_loss.probability: expected 0..1, found 1.5"),
+      std::string::npos)
+      << error_of("probability", 1.5);
+  EXPECT_NE(error_of("span_s", Json::array({1.0, 0.5})).find("sim.seat_loss.span_s"),
+            std::string::npos);
+  EXPECT_NE(error_of("press_mm", -1.0).find("sim.seat_loss.press_mm: expected 0..20 mm"),
+            std::string::npos);
+  EXPECT_NE(error_of("depth_mm", 1.0).find("depth_mm"), std::string::npos);
+}
+
+// Off the seat with the motor pushed on (docs/simulator.md, "Labels"): the spindle spins up
+// free, the screw stands still and the tip skips once per recess lobe; a re-seat ends the skate,
+// and once the screw is out of its thread an unseated bit just runs free.
+TEST(DriverModel, ASkatingBitSkipsAcrossTheLobesAndTheScrewStandsStill) {
+  DriverParams p = params(0.9);
+  DriverModel d(p, 4);
+  const double dt = 0.001;
+  for (int k = 0; k < 1000; ++k) d.step(k * dt, dt, false, 10.0);
+  EXPECT_EQ(d.state().clutch, ClutchState::kSkating);
+  EXPECT_FALSE(d.engaged());
+  EXPECT_NEAR(d.state().skating_s, 1.0, 1e-9);
+  EXPECT_EQ(d.state().screw_angle_rad, 0.0);
+  EXPECT_FALSE(d.state().loose);
+  int skips = 0;
+  for (const auto& e : d.take_events()) {
+    if (e.type != DriverEventType::kSkip) continue;
+    ++skips;
+    EXPECT_NEAR(e.magnitude_nm, p.skip_nm_per_n * 10.0, 1e-12);
+  }
+  // The free spindle turns about no_load / 2π = 6.4 times in the second (less the spin-up).
+  const double turns = p.no_load_rad_s / (2 * M_PI);
+  EXPECT_GE(skips, static_cast<int>(p.recess_lobes * (turns - 0.5)));
+  EXPECT_LE(skips, static_cast<int>(p.recess_lobes * turns) + 1);
+  d.step(1.0, dt, true, 10.0);
+  EXPECT_EQ(d.state().skating_s, 0.0);
+  EXPECT_TRUE(d.engaged());
+  for (int k = 1; k < 5000 && !d.state().released; ++k) d.step(1.0 + k * dt, dt, true, 15.0);
+  ASSERT_TRUE(d.state().released);
+  d.step(6.0, dt, false, 10.0);
+  EXPECT_EQ(d.state().clutch, ClutchState::kFree);
+}
+
 TEST(DriverModel, PushToStartNeedsAxialForce) {
   DriverModel d(params(0.9), 3);
   for (int k = 0; k < 500; ++k) d.step(k * 0.001, 0.001, true, 1.0);
@@ -190,6 +249,37 @@ TactileDrive running_drive() {
   drive.driver.clutch = ClutchState::kDriving;
   drive.driver.torque_nm = 0.2;
   return drive;
+}
+
+// A skate's skips ring the driver's modes: the same skin and seed with and without the driver's
+// skip events differ by an impulse train of about 4 per spindle turn (the recess's lobes).
+TEST(TactileModel, ASkatesSkipsRingTheDriver) {
+  DriverModel driver(params(0.9), 4);
+  TactileModel with(TactileConfig{}, 7);
+  TactileModel without(TactileConfig{}, 7);
+  std::vector<float> a, b;
+  std::vector<double> ta, tb;
+  TactileDrive drive;
+  with.advance(-1.0, 0.0, drive, {}, a, ta);
+  without.advance(-1.0, 0.0, drive, {}, b, tb);
+  const double dt = 0.001;
+  int skips = 0;
+  for (int k = 0; k < 1000; ++k) {
+    driver.step(k * dt, dt, false, 10.0);
+    drive.driver = driver.state();
+    const std::vector<DriverEvent> events = driver.take_events();
+    skips += static_cast<int>(events.size());
+    with.advance(k * dt, (k + 1) * dt, drive, events, a, ta);
+    without.advance(k * dt, (k + 1) * dt, drive, {}, b, tb);
+  }
+  ASSERT_EQ(drive.driver.clutch, ClutchState::kSkating);
+  ASSERT_EQ(a.size(), b.size());
+  EXPECT_GT(skips, 15);
+  double energy = 0.0;
+  for (size_t i = 0; i < a.size(); ++i) energy += std::pow(a[i] - b[i], 2);
+  const double rms_ut = std::sqrt(energy / static_cast<double>(a.size()));
+  EXPECT_GT(rms_ut, 0.3) << skips << " skips";
+  EXPECT_LT(rms_ut, 5.0) << skips << " skips";
 }
 
 TEST(TactileModel, ThePapersSkinKeepsItsDraws) {
