@@ -24,11 +24,14 @@
 # --steps trains every policy stage that many steps and --max-duration ends every rollout after
 # S seconds (smoke runs); the configs' own counts and the rollouts' full length are the
 # published ones. On 2 CPU cores the whole chain takes about 3.5 h; full size is for a GPU.
-# Stages whose output exists in OUT are kept, so an interrupted run continues where it stopped.
+# Stages whose output exists in OUT are kept, and an interrupted training continues from its
+# last checkpoint, so a rerun continues where the last one stopped.
 set -euo pipefail
 repo=$(cd "$(dirname "$0")/.." && pwd)
+name=reproduce_fig3.sh
+source "$repo/scripts/reproduce_common.sh"  # train_run, fig3_label, fig3_duration
 if [[ $# -lt 1 || $1 == -* ]]; then
-  sed -n '2,27p' "$0" >&2
+  sed -n '2,28p' "$0" >&2
   exit 2
 fi
 out=$1
@@ -83,19 +86,14 @@ fi
 [[ -f data/dataset.json ]] ||
   "$craft" generate --config "$demonstrations" --out data --episodes "$episodes" \
     --seed 0 --workers "$(nproc)" "${sim_sets[@]}"
-[[ -f runs/estimator/best.pt ]] ||
-  "$craft" train --config "$configs/estimator.json" --data data --out runs/estimator \
-    "${estimator_sets[@]}"
+train_run runs/estimator --config "$configs/estimator.json" --data data "${estimator_sets[@]}"
 
-# One training at a time on every core: side by side, their intra-op threads oversubscribe
-# the cores and each step took several times as long.
+# One training at a time on every core (craft's default): side by side, their intra-op threads
+# oversubscribe the cores and each step took several times as long.
 train() {
-  local stage=$1
-  [[ -f runs/$stage/best.pt ]] && return 0
   local smoke=()
   [[ -n $steps ]] && smoke=(--set train.steps="$steps" --set train.eval_every="$steps")
-  "$craft" --threads "$(nproc)" train --config "$configs/$stage.json" --data data \
-    --out "runs/$stage" "${smoke[@]}" "${sets[@]}"
+  train_run "runs/$1" --config "$configs/$1.json" --data data "${smoke[@]}" "${sets[@]}"
 }
 train act
 train cact_sa_ra_first
@@ -104,24 +102,14 @@ train cact_sa
 
 chart=()
 for variant in act cact_sa cact_sa_ra; do
-  case $variant in
-    act) label=ACT ;;
-    cact_sa) label="CACT(SA)" ;;
-    cact_sa_ra) label="CACT(SA+RA)" ;;
-  esac
-  # Without the switch the torque is never reset, so the screw cannot come out: 15 s (the
-  # expert's whole task takes about 11 s) settles those rollouts at half the cost.
-  limit=()
-  [[ $variant != cact_sa_ra ]] && limit=(--max-duration 15)
-  [[ -n $max_duration ]] && limit=(--max-duration "$max_duration")
+  label=$(fig3_label "$variant")
   bundle=bundles/$variant
   [[ -f $bundle/manifest.json ]] ||
     "$craft" export --config "$configs/export_$variant.json" --estimator runs/estimator \
       --policy "runs/$variant" "${export_sets[@]}" --out "$bundle"
   for torque in sufficient insufficient; do
     dir=rollouts/$variant/$torque
-    duration=()
-    [[ $torque == insufficient || -n $max_duration ]] && duration=("${limit[@]}")
+    fig3_duration "$variant" "$torque" "$max_duration"
     [[ -f $dir/summary.json ]] ||
       "$craft" rollout --config "$configs/rollouts.json" --bundle "$bundle" --torque "$torque" \
         --rollouts "$rollouts" --seed "$seed" --workers "$(nproc)" --realtime --out "$dir" \

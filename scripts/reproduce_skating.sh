@@ -10,8 +10,9 @@
 # rollouts on the same seeds -> OUT/<set>/rollouts/<plant>_<torque>_<recovery>: with seat losses
 # under both torques, and without them under sufficient torque.
 # Writes OUT/skating.txt: per bundle and condition, task success, recoveries (false alarms), the
-# confirmed z's accuracy and failure recall against the plant's truth, the share of time of
-# confirmed failure while the truth is not (false) and of truth failure not confirmed (missed).
+# confirmed z's and the raw argmax's accuracy and z's failure recall against the plant's truth,
+# the shares of time of confirmed failure while the truth is not (false) and of truth failure not
+# confirmed (missed), and the median failure onset to confirmation.
 #
 # Usage: scripts/reproduce_skating.sh OUT [--episodes N] [--rollouts N] [--seed S]
 #          [--epochs N]   (every estimator that many epochs: smoke runs)
@@ -31,12 +32,8 @@ mkdir -p "$out"
 report=$out/skating.txt
 tmp_report=$(mktemp "$out/.skating.XXXXXX")
 trap 'rm -f "$tmp_report"' EXIT
-printf '%-12s %-12s %-13s %-9s %8s %12s %7s %8s %7s %7s %9s\n' demos plant torque recovery success \
-  "recov(false)" z_acc fail_rec false missed onset_p50 >"$tmp_report"
-
-# A share or a time that is null when there was nothing to score (no failure in the truth).
-percent() { echo "'-' if ($1) is None else '%.1f%%' % (100 * ($1))"; }
-seconds() { echo "'-' if ($1) is None else '%.2fs' % ($1)"; }
+printf '%-12s %-12s %-13s %-9s %s\n' demos plant torque recovery "$(perception_header)" \
+  >"$tmp_report"
 
 for demos in plain seat_losses; do
   dir=$out/$demos
@@ -66,15 +63,8 @@ for demos in plain seat_losses; do
         --rollouts "$rollouts" --seed "$seed" --workers 2 --no-timeline --out "$rollout_dir" \
         "${flags[@]}"
     fi
-    summary=$rollout_dir/summary.json
-    printf '%-12s %-12s %-13s %-9s %7.0f%% %12s %6.1f%% %8s %6.1f%% %6.1f%% %9s\n' "$demos" \
-      "$plant" "$torque" "$recovery" "$(json_value "$summary" "100 * j['success_rate']")" \
-      "$(json_value "$summary" "'%d (%d)' % (j['recoveries'], j['false_alarms'])")" \
-      "$(json_value "$summary" "100 * j['perception']['confirmed']['accuracy']")" \
-      "$(json_value "$summary" "$(percent "j['perception']['confirmed']['classes']['failure']['recall']")")" \
-      "$(json_value "$summary" "100 * j['perception']['false_failure_share']")" \
-      "$(json_value "$summary" "100 * j['perception']['missed_failure_share']")" \
-      "$(json_value "$summary" "$(seconds "j['perception']['onset_to_confirmation']['failure']['p50_s']")")" >>"$tmp_report"
+    printf '%-12s %-12s %-13s %-9s %s\n' "$demos" "$plant" "$torque" "$recovery" \
+      "$(perception_columns "$rollout_dir/summary.json")" >>"$tmp_report"
   done
 done
 mv "$tmp_report" "$report"

@@ -2,17 +2,34 @@
 # scripts/reproduce_fig3.sh at smoke size: every stage of the Fig. 3 recipe runs from its file in
 # configs/fig3 (a few demonstrations, two steps per policy stage, one rollout per cell), and the
 # run folders show that each stage trained the config it names; the demonstrations are those of
-# --demonstrations (the seat-loss recipe).
+# --demonstrations (the seat-loss recipe). Then scripts/reproduce_fig3_perception.sh on the same
+# folder scores two of its policies with both estimators, and a rerun after two interrupted
+# stages resumes the one that has a checkpoint and starts the other again.
 # Usage: reproduce_fig3_smoke.sh CRAFT_BIN
 set -euo pipefail
 craft=$1
 repo=$(cd "$(dirname "$0")/../.." && pwd)
 out=$(mktemp -d "${TMPDIR:-/tmp}/craft-fig3-XXXXXX")
 trap 'rm -rf "$out"' EXIT
-CRAFT_BIN=$craft bash "$repo/scripts/reproduce_fig3.sh" "$out" --episodes 6 --rollouts 1 \
-  --steps 2 --max-duration 4 --set data.max_val_samples=16 --estimator-set train.epochs=1 \
-  --estimator-set data.windows_per_class=16 \
-  --demonstrations "$repo/configs/fig3/demonstrations_seat_losses.json"
+fig3() {
+  CRAFT_BIN=$craft bash "$repo/scripts/reproduce_fig3.sh" "$out" --episodes 6 --rollouts 1 \
+    --steps 2 --max-duration 4 --set data.max_val_samples=16 --estimator-set train.epochs=1 \
+    --estimator-set data.windows_per_class=16 \
+    --demonstrations "$repo/configs/fig3/demonstrations_seat_losses.json"
+}
+fig3
+CRAFT_BIN=$craft bash "$repo/scripts/reproduce_fig3_perception.sh" "$out" --episodes 6 \
+  --rollouts 1 --epochs 1 --max-duration 4 --policies scripted,cact_sa_ra
+# Interrupted: cact_sa after its checkpoint (it resumes, its folder kept), act before its first
+# (it starts again in a new folder).
+for stage in act cact_sa; do
+  sed -i 's/"status": "finished"/"status": "running"/' "$out/runs/$stage/run.json"
+  touch "$out/runs/$stage/marker"
+done
+rm "$out/runs/act/last.pt" "$out/runs/act/best.pt"
+fig3
+[[ -f $out/runs/cact_sa/marker && ! -e $out/runs/act/marker ]] ||
+  { echo "the rerun did not resume cact_sa and restart act" >&2; exit 1; }
 /usr/bin/python3 - "$out" <<'PY'
 import json, os, sys
 out = sys.argv[1]
@@ -33,6 +50,8 @@ init = load("runs/cact_sa_ra/run.json")["init_from"]
 assert init["checkpoint"].endswith("runs/cact_sa_ra_first/last.pt"), init
 init = load("runs/cact_sa/run.json")["init_from"]
 assert init["partial"] and init["checkpoint"].endswith("runs/cact_sa_ra/last.pt"), init
+for stage in ("act", "cact_sa"):
+    assert load(f"runs/{stage}/run.json")["status"] == "finished", stage
 manifest = load("bundles/cact_sa_ra/manifest.json")
 assert manifest["mode_switch"]["recovery_enabled"] is True, manifest["mode_switch"]
 assert load("bundles/act/manifest.json")["mode_switch"]["recovery_enabled"] is False
@@ -40,5 +59,17 @@ for variant in ("act", "cact_sa", "cact_sa_ra"):
     for torque in ("sufficient", "insufficient"):
         summary = load(f"rollouts/{variant}/{torque}/summary.json")
         assert "success_rate" in summary, summary.keys()
-print("reproduce_fig3 smoke: every stage ran from configs/fig3")
+assert load("data_plain/dataset.json")["config"]["seat_loss"]["probability"] == 0.0
+assert os.path.getsize(os.path.join(out, "perception.png")) > 1000, "perception.png is missing"
+rows = open(os.path.join(out, "perception.txt")).read().splitlines()
+assert len(rows) == 1 + 2 * 2 * 2, rows
+assert [r.split()[1] for r in rows[1:5]] == ["demonstrations_seat_losses"] * 2 + ["demonstrations"] * 2, rows
+for policy in ("scripted", "cact_sa_ra"):
+    for estimator in ("estimator", "estimator_plain"):
+        bundle = load(f"perception/bundles/{policy}-{estimator}/manifest.json")
+        assert bundle["models"]["estimator"]["checkpoint"] == f"runs/{estimator}/best.pt", bundle
+        for torque in ("sufficient", "insufficient"):
+            summary = load(f"perception/rollouts/{policy}-{estimator}/{torque}/summary.json")
+            assert summary["torque"] == torque and "perception" in summary, summary.keys()
+print("reproduce_fig3 smoke: every stage ran from configs/fig3, and the perception scores")
 PY

@@ -1,0 +1,103 @@
+#!/usr/bin/env bash
+# Reproduces docs/results.md's "Perception in the Fig. 3 rollouts" table: the affordance
+# estimator against the plant's truth, in closed loop, for the Fig. 3 bundles on the same seeds.
+# OUT is the folder of scripts/reproduce_fig3.sh (its data, runs/estimator and policy runs).
+# Two estimators are scored: OUT's own, trained on OUT/data's demonstrations, and the plain one
+# of configs/fig3/demonstrations.json (-> OUT/data_plain -> OUT/runs/estimator_plain; skipped
+# when OUT/data was made from that file). For each policy and estimator:
+#   a bundle (configs/fig3/export_<policy>.json; the scripted expert with the estimator's own
+#   filter and the recovery on)                       -> OUT/perception/bundles/<policy>-<estimator>
+#   rollouts of configs/fig3/rollouts.json under both torques, paced at 50 Hz
+#                                                     -> OUT/perception/rollouts/<policy>-<estimator>/<torque>
+# Writes OUT/perception.txt (per bundle and torque: task success, recoveries (false alarms), the
+# confirmed z's and the raw argmax's accuracy and z's failure recall against the plant's truth,
+# the shares of time of confirmed failure while the truth is not (false) and of truth failure not
+# confirmed (missed), and the median failure onset to confirmation) and OUT/perception.png.
+#
+# Usage: scripts/reproduce_fig3_perception.sh OUT [--episodes N] [--rollouts N] [--seed S]
+#          [--epochs N]          (the plain estimator that many epochs: smoke runs)
+#          [--policies LIST]     (comma-separated; default scripted,act,cact_sa,cact_sa_ra)
+#          [--max-duration S]    (ends every rollout after S seconds: smoke runs)
+# On 2 CPU cores it takes about 40 minutes after reproduce_fig3.sh. Stages whose output exists in
+# OUT are kept.
+set -euo pipefail
+repo=$(cd "$(dirname "$0")/.." && pwd)
+name=reproduce_fig3_perception.sh
+usage() { sed -n '2,22p' "$0"; }
+episodes=100
+rollouts=10
+seed=100
+policies=scripted,act,cact_sa,cact_sa_ra
+max_duration=
+parse_extra_arg() {
+  case $1 in
+    --policies) policies=$2 ;;
+    --max-duration) max_duration=$2 ;;
+    *) return 1 ;;
+  esac
+}
+source "$repo/scripts/reproduce_common.sh"
+parse_reproduce_args "$@"
+configs=$repo/configs/fig3
+export EGL_PLATFORM=surfaceless
+IFS=, read -r -a policy_list <<<"$policies"
+for policy in "${policy_list[@]}"; do
+  fig3_label "$policy" >/dev/null
+done
+for run in estimator "${policy_list[@]}"; do
+  [[ $run == scripted ]] || run_finished "$out/runs/$run" || {
+    echo "$name: $out/runs/$run: expected a finished training run (run.json's status); run scripts/reproduce_fig3.sh OUT first" >&2
+    exit 1
+  }
+done
+[[ -f $out/data/dataset.json ]] || { echo "$name: $out/data/dataset.json: no such file; run scripts/reproduce_fig3.sh OUT first" >&2; exit 1; }
+cd "$out"
+
+estimators=(estimator)
+if [[ $(json_value data/dataset.json "j['config_source']") != "$configs/demonstrations.json" ]]; then
+  estimators+=(estimator_plain)
+  [[ -f data_plain/dataset.json ]] ||
+    "$craft" generate --config "$configs/demonstrations.json" --out data_plain \
+      --episodes "$episodes" --seed 0 --workers "$(nproc)"
+  train_run runs/estimator_plain --config "$configs/estimator.json" --data data_plain \
+    "${epoch_sets[@]}"
+fi
+
+# An estimator by the demonstrations it was trained on (the file name of its data's config).
+declare -A demos_of
+demos_of[estimator]=$(basename "$(json_value data/dataset.json "j['config_source']")" .json)
+demos_of[estimator_plain]=demonstrations
+
+report=perception.txt
+tmp_report=$(mktemp ".perception.XXXXXX")
+trap 'rm -f "$tmp_report"' EXIT
+printf '%-12s %-28s %-13s %s\n' policy "estimator's demonstrations" torque "$(perception_header)" \
+  >"$tmp_report"
+chart=()
+for policy in "${policy_list[@]}"; do
+  for estimator in "${estimators[@]}"; do
+    bundle=perception/bundles/$policy-$estimator
+    if [[ ! -f $bundle/manifest.json ]]; then
+      if [[ $policy == scripted ]]; then
+        "$craft" export --estimator "runs/$estimator" --policy scripted --out "$bundle"
+      else
+        "$craft" export --config "$configs/export_$policy.json" --estimator "runs/$estimator" \
+          --policy "runs/$policy" --out "$bundle"
+      fi
+    fi
+    for torque in sufficient insufficient; do
+      dir=perception/rollouts/$policy-$estimator/$torque
+      fig3_duration "$policy" "$torque" "$max_duration"
+      [[ -f $dir/summary.json ]] ||
+        "$craft" rollout --config "$configs/rollouts.json" --bundle "$bundle" --torque "$torque" \
+          --rollouts "$rollouts" --seed "$seed" --workers "$(nproc)" --realtime --out "$dir" \
+          "${duration[@]}"
+      printf '%-12s %-28s %-13s %s\n' "$policy" "${demos_of[$estimator]}" "$torque" \
+        "$(perception_columns "$dir/summary.json")" >>"$tmp_report"
+      chart+=(--summary "$(fig3_label "$policy")"$'\n'"z of ${demos_of[$estimator]}=$dir/summary.json")
+    done
+  done
+done
+"$craft" chart --perception "${chart[@]}" --out perception.png >/dev/null
+mv "$tmp_report" "$report"
+cat "$report"
