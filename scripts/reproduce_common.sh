@@ -1,7 +1,8 @@
 # Sourced by the scripts/reproduce_*.sh scripts after they set `repo` and `name` (the script's
 # name for messages): their OUT [--episodes N] [--rollouts N] [--seed S] [--epochs N] arguments,
-# the craft program, one JSON value of a file, a training stage that resumes, the Fig. 3
-# policies' labels and rollout lengths, and the closed-loop columns of a rollout summary.
+# the craft program, one JSON value of a file, a training stage that resumes, a file newer than
+# its inputs, the Fig. 3 policies' labels and rollout lengths, and the closed-loop columns of a
+# rollout summary. The functions that run craft use $craft.
 # Sets out, episodes, rollouts, seed (defaults: the caller's values of those variables) and
 # epoch_sets (--set train.epochs=N for the estimators when --epochs is given: smoke runs). A
 # caller with options of its own defines parse_extra_arg OPTION VALUE, which returns 0 when it
@@ -41,17 +42,34 @@ json_value() { /usr/bin/python3 -c "import json, sys; j = json.load(open(sys.arg
 # every better validation, so an interrupted run has one too).
 run_finished() { [[ -f $1/run.json && $(json_value "$1/run.json" "j['status']") == finished ]]; }
 
-# Trains the run folder RUN with craft train's ARGS unless it finished. An interrupted run
-# continues from its last.pt; one that stopped before its first checkpoint starts again.
+# Whether the file OUTPUT exists and was written after every INPUT: OUTPUT INPUT...
+fresh() {
+  local output=$1 input
+  shift
+  [[ -f $output ]] || return 1
+  for input in "$@"; do
+    [[ $output -nt $input ]] || return 1
+  done
+}
+
+# Trains the run folder RUN with craft train's ARGS on every core (the configs' compute.threads
+# is for a shared machine), from the current folder: [--after DEP] RUN ARGS... A finished run is
+# kept unless the run DEP it starts from finished after it. An interrupted run continues from
+# its last.pt; one that stopped before its first checkpoint starts again.
 train_run() {
+  local dep=
+  [[ $1 == --after ]] && { dep=$2; shift 2; }
   local run=$1
   shift
-  run_finished "$run" && return 0
+  if run_finished "$run"; then
+    [[ -z $dep ]] || fresh "$run/run.json" "$dep/run.json" && return 0
+    rm -rf "$run"
+  fi
   if [[ -f $run/last.pt ]]; then
-    "$craft" train --resume --out "$run"
+    "$craft" --threads "$(nproc)" train --resume --out "$run"
   else
     rm -rf "$run"
-    "$craft" train --out "$run" "$@"
+    "$craft" --threads "$(nproc)" train --out "$run" "$@"
   fi
 }
 

@@ -24,12 +24,12 @@
 # --steps trains every policy stage that many steps and --max-duration ends every rollout after
 # S seconds (smoke runs); the configs' own counts and the rollouts' full length are the
 # published ones. On 2 CPU cores the whole chain takes about 3.5 h; full size is for a GPU.
-# Stages whose output exists in OUT are kept, and an interrupted training continues from its
-# last checkpoint, so a rerun continues where the last one stopped.
+# A rerun continues where the last one stopped: a stage whose output is newer than its inputs
+# is kept, and an interrupted training continues from its last checkpoint.
 set -euo pipefail
 repo=$(cd "$(dirname "$0")/.." && pwd)
 name=reproduce_fig3.sh
-source "$repo/scripts/reproduce_common.sh"  # train_run, fig3_label, fig3_duration
+source "$repo/scripts/reproduce_common.sh"  # json_value, train_run, fresh, fig3_label, fig3_duration
 if [[ $# -lt 1 || $1 == -* ]]; then
   sed -n '2,28p' "$0" >&2
   exit 2
@@ -47,7 +47,7 @@ estimator_sets=()
 export_sets=()
 sim_sets=()
 while [[ $# -gt 0 ]]; do
-  [[ $# -ge 2 ]] || { echo "reproduce_fig3.sh: $1: expected a value" >&2; exit 2; }
+  [[ $# -ge 2 ]] || { echo "$name: $1: expected a value" >&2; exit 2; }
   case $1 in
     --episodes) episodes=$2 ;;
     --rollouts) rollouts=$2 ;;
@@ -59,27 +59,28 @@ while [[ $# -gt 0 ]]; do
     --estimator-set) estimator_sets+=(--set "$2") ;;
     --export-set) export_sets+=(--set "$2") ;;
     --sim-set) sim_sets+=(--set "$2") ;;
-    *) echo "reproduce_fig3.sh: unknown argument '$1'" >&2; exit 2 ;;
+    *) echo "$name: unknown argument '$1'" >&2; exit 2 ;;
   esac
   shift 2
 done
 craft=${CRAFT_BIN:-$repo/build/bin/craft}
 [[ $craft == /* ]] || craft=$PWD/$craft
-[[ -x $craft ]] || { echo "reproduce_fig3.sh: $craft: expected the craft program (scripts/build.sh)" >&2; exit 1; }
+[[ -x $craft ]] || { echo "$name: $craft: expected the craft program (scripts/build.sh)" >&2; exit 1; }
 configs=$repo/configs/fig3
 demonstrations=${demonstrations:-$configs/demonstrations.json}
 [[ $demonstrations == /* ]] || demonstrations=$PWD/$demonstrations
-[[ -f $demonstrations ]] || { echo "reproduce_fig3.sh: --demonstrations $demonstrations: no such file" >&2; exit 2; }
+[[ -f $demonstrations ]] || { echo "$name: --demonstrations $demonstrations: no such file" >&2; exit 2; }
 export EGL_PLATFORM=surfaceless
 mkdir -p "$out"
 cd "$out"
 ln -sfn "$repo/configs" configs  # so that the configs' commands run as written inside OUT
 
-# A kept OUT/data must come from the same demonstrations file.
+# A kept OUT/data must come from a demonstrations file with the same contents (a copy in
+# another checkout is the same recipe).
 if [[ -f data/dataset.json ]]; then
-  made_from=$(/usr/bin/python3 -c "import json; print(json.load(open('data/dataset.json'))['config_source'])")
-  [[ $made_from == "$demonstrations" ]] || {
-    echo "reproduce_fig3.sh: $out/data: made from $made_from, not --demonstrations $demonstrations; use another OUT" >&2
+  made_from=$(json_value data/dataset.json "j['config_source']")
+  [[ -f $made_from ]] && cmp -s "$made_from" "$demonstrations" || {
+    echo "$name: $out/data: made from $made_from, expected the contents of --demonstrations $demonstrations; use another OUT" >&2
     exit 1
   }
 fi
@@ -88,32 +89,39 @@ fi
     --seed 0 --workers "$(nproc)" "${sim_sets[@]}"
 train_run runs/estimator --config "$configs/estimator.json" --data data "${estimator_sets[@]}"
 
-# One training at a time on every core (craft's default): side by side, their intra-op threads
-# oversubscribe the cores and each step took several times as long.
+# One training at a time on every core: side by side, their intra-op threads oversubscribe the
+# cores and each step took several times as long. STAGE [DEP]: DEP is the run it starts from
+# (its z or its weights), so a retrained DEP retrains STAGE.
 train() {
-  local smoke=()
+  local smoke=() after=()
   [[ -n $steps ]] && smoke=(--set train.steps="$steps" --set train.eval_every="$steps")
-  train_run "runs/$1" --config "$configs/$1.json" --data data "${smoke[@]}" "${sets[@]}"
+  [[ -n ${2:-} ]] && after=(--after "runs/$2")
+  train_run "${after[@]}" "runs/$1" --config "$configs/$1.json" --data data "${smoke[@]}" \
+    "${sets[@]}"
 }
 train act
-train cact_sa_ra_first
-train cact_sa_ra
-train cact_sa
+train cact_sa_ra_first estimator
+train cact_sa_ra cact_sa_ra_first
+train cact_sa cact_sa_ra
 
 chart=()
 for variant in act cact_sa cact_sa_ra; do
   label=$(fig3_label "$variant")
   bundle=bundles/$variant
-  [[ -f $bundle/manifest.json ]] ||
+  fresh "$bundle/manifest.json" runs/estimator/run.json "runs/$variant/run.json" || {
+    rm -rf "$bundle"
     "$craft" export --config "$configs/export_$variant.json" --estimator runs/estimator \
       --policy "runs/$variant" "${export_sets[@]}" --out "$bundle"
+  }
   for torque in sufficient insufficient; do
     dir=rollouts/$variant/$torque
     fig3_duration "$variant" "$torque" "$max_duration"
-    [[ -f $dir/summary.json ]] ||
+    fresh "$dir/summary.json" "$bundle/manifest.json" || {
+      rm -rf "$dir"
       "$craft" rollout --config "$configs/rollouts.json" --bundle "$bundle" --torque "$torque" \
         --rollouts "$rollouts" --seed "$seed" --workers "$(nproc)" --realtime --out "$dir" \
         "${sim_sets[@]}" "${duration[@]}"
+    }
     chart+=(--summary "$label=$dir/summary.json")
   done
 done

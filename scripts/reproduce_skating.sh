@@ -20,7 +20,7 @@
 set -euo pipefail
 repo=$(cd "$(dirname "$0")/.." && pwd)
 name=reproduce_skating.sh
-usage() { sed -n '2,18p' "$0"; }
+usage() { sed -n '2,19p' "$0"; }
 episodes=100
 rollouts=10
 seed=300
@@ -63,8 +63,9 @@ for demos in plain seat_losses; do
         --rollouts "$rollouts" --seed "$seed" --workers 2 --no-timeline --out "$rollout_dir" \
         "${flags[@]}"
     fi
-    printf '%-12s %-12s %-13s %-9s %s\n' "$demos" "$plant" "$torque" "$recovery" \
-      "$(perception_columns "$rollout_dir/summary.json")" >>"$tmp_report"
+    row=$(perception_columns "$rollout_dir/summary.json")
+    printf '%-12s %-12s %-13s %-9s %s\n' "$demos" "$plant" "$torque" "$recovery" "$row" \
+      >>"$tmp_report"
   done
 done
 mv "$tmp_report" "$report"

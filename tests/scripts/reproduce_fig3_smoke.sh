@@ -4,7 +4,8 @@
 # run folders show that each stage trained the config it names; the demonstrations are those of
 # --demonstrations (the seat-loss recipe). Then scripts/reproduce_fig3_perception.sh on the same
 # folder scores two of its policies with both estimators, and a rerun after two interrupted
-# stages resumes the one that has a checkpoint and starts the other again.
+# stages resumes the one that has a checkpoint, starts the other again, and exports and rolls out
+# both anew.
 # Usage: reproduce_fig3_smoke.sh CRAFT_BIN
 set -euo pipefail
 craft=$1
@@ -18,15 +19,21 @@ fig3() {
     --demonstrations "$repo/configs/fig3/demonstrations_seat_losses.json"
 }
 fig3
-CRAFT_BIN=$craft bash "$repo/scripts/reproduce_fig3_perception.sh" "$out" --episodes 6 \
-  --rollouts 1 --epochs 1 --max-duration 4 --policies scripted,cact_sa_ra
-# Interrupted: cact_sa after its checkpoint (it resumes, its folder kept), act before its first
-# (it starts again in a new folder).
-for stage in act cact_sa; do
-  sed -i 's/"status": "finished"/"status": "running"/' "$out/runs/$stage/run.json"
-  touch "$out/runs/$stage/marker"
-done
+CRAFT_BIN=$craft bash "$repo/scripts/reproduce_fig3_perception.sh" "$out" --rollouts 1 \
+  --max-duration 4 --policies scripted,cact_sa_ra
+# Interrupted: cact_sa after its first checkpoint (it resumes in its folder), act before its
+# first (it starts again in a new folder); each then gets a new bundle and new rollouts.
+(cd "$out" && rm -rf runs/cact_sa &&
+  "$craft" -q train --config configs/fig3/cact_sa.json --data data --out runs/cact_sa \
+    --set train.steps=2 --set train.eval_every=2 --set data.max_val_samples=16 --stop-after 1)
+touch "$out/runs/cact_sa/marker" "$out/runs/act/marker"
 rm "$out/runs/act/last.pt" "$out/runs/act/best.pt"
+/usr/bin/python3 - "$out/runs/act/run.json" <<'PY'
+import json, sys
+run = json.load(open(sys.argv[1]))
+run["status"] = "running"
+json.dump(run, open(sys.argv[1], "w"))
+PY
 fig3
 [[ -f $out/runs/cact_sa/marker && ! -e $out/runs/act/marker ]] ||
   { echo "the rerun did not resume cact_sa and restart act" >&2; exit 1; }
@@ -51,7 +58,12 @@ assert init["checkpoint"].endswith("runs/cact_sa_ra_first/last.pt"), init
 init = load("runs/cact_sa/run.json")["init_from"]
 assert init["partial"] and init["checkpoint"].endswith("runs/cact_sa_ra/last.pt"), init
 for stage in ("act", "cact_sa"):
-    assert load(f"runs/{stage}/run.json")["status"] == "finished", stage
+    run = load(f"runs/{stage}/run.json")
+    assert run["status"] == "finished" and run["steps"] == 2, (stage, run)
+    trained = os.path.getmtime(os.path.join(out, f"runs/{stage}/run.json"))
+    exported = os.path.getmtime(os.path.join(out, f"bundles/{stage}/manifest.json"))
+    rolled = os.path.getmtime(os.path.join(out, f"rollouts/{stage}/sufficient/summary.json"))
+    assert trained < exported < rolled, (stage, trained, exported, rolled)
 manifest = load("bundles/cact_sa_ra/manifest.json")
 assert manifest["mode_switch"]["recovery_enabled"] is True, manifest["mode_switch"]
 assert load("bundles/act/manifest.json")["mode_switch"]["recovery_enabled"] is False
