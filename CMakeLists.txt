@@ -71,10 +71,10 @@ add_subdirectory(src/estimator)
 add_subdirectory(src/policy)
 add_subdirectory(src/runtime)
 add_subdirectory(datasets)
+add_subdirectory(src/export)
 add_subdirectory(src/distributed)
 add_subdirectory(src/train)
 add_subdirectory(src/sim)
-add_subdirectory(src/export)
 add_subdirectory(src/viz)
 add_subdirectory(src/rollout)
 add_subdirectory(src/demo)
@@ -92,14 +92,9 @@ if(CRAFT_FUZZ)
   add_subdirectory(fuzz)
 endif()
 
-# `cmake --install`: the programs, the robot library with its one header, and the data the
-# programs find beside them (<prefix>/share/craft: the simulator's assets, the configs, and the
-# ONNX exporter that `craft export --onnx` runs with the PyTorch mirrors of the networks).
-install(TARGETS craft_cli craft_runtime_replay RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
-install(FILES include/craft/runtime.h DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/craft)
-install(DIRECTORY assets configs DESTINATION ${CMAKE_INSTALL_DATADIR}/craft)
-install(FILES python/craft/onnx_export.py python/craft/torch_nets.py
-        DESTINATION ${CMAKE_INSTALL_DATADIR}/craft/python/craft)
+# `cmake --install`: the programs, the robot library with its header, CMake package and
+# pkg-config file, and the data the programs find beside them (<prefix>/share/craft).
+include(cmake/CraftInstall.cmake)
 
 if(CRAFT_BUILD_TESTS)
   enable_testing()

@@ -216,7 +216,6 @@ void read_images(hid_t f, const EpisodeReadOptions& options, Loaded& out,
     }
     NdArray<uint8_t>& frames = ep.images[camera];
     frames.shape = info.shape;
-    out.summary.cameras.push_back({camera, info.shape[1], info.shape[2]});
     const bool wanted = options.images && (options.cameras.empty() ||
                                            std::find(options.cameras.begin(), options.cameras.end(),
                                                      camera) != options.cameras.end());
@@ -225,11 +224,25 @@ void read_images(hid_t f, const EpisodeReadOptions& options, Loaded& out,
   for (const auto& camera : options.cameras) {
     if (!ep.images.count(camera) && !broken.count(std::string(kImages) + "/" + camera)) {
       std::vector<std::string> names;
-      for (const auto& c : out.summary.cameras) names.push_back(c.name);
+      for (const auto& [name, frames] : ep.images) names.push_back(name);
       out.summary.problems.push_back(
           {std::string(kImages) + "/" + camera, "a camera requested by the reader",
            "nothing (cameras here: " + join(names) + ")" + did_you_mean(camera, names)});
     }
+  }
+}
+
+/// An optional 1-D string dataset of names.
+void read_names(hid_t f, const char* path, const char* expected, std::vector<std::string>& names,
+                Loaded& out, std::set<std::string>& broken) {
+  hdf5::DatasetInfo info;
+  if (!check_dataset(f, path, false, H5T_STRING, 0, false, {1}, expected, info, out, broken)) {
+    return;
+  }
+  const std::string error = hdf5::read_strings(f, path, names);
+  if (!error.empty()) {
+    out.summary.problems.push_back({path, "readable strings", error});
+    broken.insert(path);
   }
 }
 
@@ -250,14 +263,10 @@ void read_optional_arrays(hid_t f, Loaded& out, std::set<std::string>& broken) {
     ep.tactile_layout_mm.shape = info.shape;
     read_array(f, kLayout, H5T_NATIVE_FLOAT, info.shape, ep.tactile_layout_mm.data, out, broken);
   }
-  if (check_dataset(f, kTactileNames, false, H5T_STRING, 0, false, {1},
-                    "strings [S] (one name per sensor)", info, out, broken)) {
-    const std::string error = hdf5::read_strings(f, kTactileNames, ep.tactile_names);
-    if (!error.empty()) {
-      out.summary.problems.push_back({kTactileNames, "readable strings", error});
-      broken.insert(kTactileNames);
-    }
-  }
+  read_names(f, kTactileNames, "strings [S] (one name per sensor)", ep.tactile_names, out, broken);
+  read_names(f, kJointNames, "strings [D] (one name per joint)", ep.joint_names, out, broken);
+  read_names(f, kActionNames, "strings [A] (one name per action entry)", ep.action_names, out,
+             broken);
   if (check_dataset(f, kTimes, false, H5T_FLOAT, 8, true, {1}, "float64 [T] (s)", info, out,
                     broken)) {
     read_array(f, kTimes, H5T_NATIVE_DOUBLE, info.shape, ep.t, out, broken);
@@ -289,6 +298,7 @@ void summarize(Loaded& out) {
   s.num_tactile_samples = ep.num_tactile_samples();
   s.has_timestamps = !ep.t.empty();
   if (s.problems.empty() && ep.has_tactile()) s.tactile_geometry = tactile_geometry(ep);
+  if (s.problems.empty()) s.robot = episode_robot(ep);
   for (uint8_t label : ep.labels) {
     if (label < kNumAffordances) ++s.label_counts[label];
   }
@@ -316,13 +326,15 @@ void load_file(const std::string& path, const EpisodeReadOptions& options, Loade
 }
 
 /// The oldest version that holds the episode, so that older readers still take the paper's
-/// files: 2 only for what version 1 cannot say (another geometry, names, per-sensor layouts).
+/// files: 2 only for what version 1 cannot say (another geometry, names, per-sensor layouts),
+/// 3 for joint or action names.
 int written_format_version(const Episode& ep) {
+  if (!ep.joint_names.empty() || !ep.action_names.empty()) return kCraftFormatVersion;
   if (!ep.has_tactile()) return kCraftFormatPaperGeometry;
   const auto& shape = ep.tactile.shape;
   const bool paper_counts = shape[1] == kTactileSensors && shape[2] == kMagnetometersPerSensor;
   const bool v1 = paper_counts && ep.tactile_names.empty() && ep.tactile_layout_mm.rank() != 3;
-  return v1 ? kCraftFormatPaperGeometry : kCraftFormatVersion;
+  return v1 ? kCraftFormatPaperGeometry : kCraftFormatSkins;
 }
 
 }  // namespace
@@ -386,6 +398,9 @@ void write_episode(const std::string& path, const Episode& ep, const EpisodeWrit
     if (!ep.tactile_names.empty()) {
       hdf5::write_strings(obs.get(), "tactile_names", ep.tactile_names, path);
     }
+    if (!ep.joint_names.empty()) {
+      hdf5::write_strings(obs.get(), "joint_names", ep.joint_names, path);
+    }
     if (!ep.t.empty()) {
       hdf5::write_dataset(obs.get(), "t", H5T_NATIVE_DOUBLE, H5T_IEEE_F64LE,
                           {static_cast<int64_t>(ep.t.size())}, ep.t.data(), path);
@@ -396,6 +411,7 @@ void write_episode(const std::string& path, const Episode& ep, const EpisodeWrit
     }
     hdf5::write_dataset(f, "action", H5T_NATIVE_FLOAT, H5T_IEEE_F32LE, ep.action.shape,
                         ep.action.data.data(), path);
+    if (!ep.action_names.empty()) hdf5::write_strings(f, "action_names", ep.action_names, path);
     if (!ep.labels.empty()) {
       hdf5::Handle labels = hdf5::create_group(f, "labels", path);
       hdf5::write_dataset(labels.get(), "affordance", H5T_NATIVE_UINT8, H5T_STD_U8LE,
@@ -410,10 +426,12 @@ void write_episode(const std::string& path, const Episode& ep, const EpisodeWrit
   out.commit();
 }
 
-Episode read_episode(const std::string& path, const EpisodeReadOptions& options) {
+Episode read_episode(const std::string& path, const EpisodeReadOptions& options,
+                     EpisodeSummary* summary) {
   Loaded loaded;
   load_file(path, options, loaded);
   if (!loaded.summary.problems.empty()) throw EpisodeError(path, loaded.summary.problems);
+  if (summary) *summary = loaded.summary;
   if (!options.images) loaded.episode.images.clear();
   for (auto it = loaded.episode.images.begin(); it != loaded.episode.images.end();) {
     it = it->second.data.empty() ? loaded.episode.images.erase(it) : std::next(it);
@@ -475,6 +493,50 @@ TactileGeometry require_one_tactile_geometry(
         "\n  " + g.geometry.text() + ", " + tactile_layout_text(g.geometry) + ": " + join(names);
   }
   throw Error(message);
+}
+
+std::vector<RobotGroup> group_by_robot(
+    const std::vector<std::pair<std::string, RobotDescription>>& files) {
+  std::vector<RobotGroup> groups;
+  for (const auto& [file, robot] : files) {
+    auto it = std::find_if(groups.begin(), groups.end(),
+                           [&](const RobotGroup& g) { return g.robot == robot; });
+    if (it == groups.end()) it = groups.insert(groups.end(), {robot, {}});
+    it->files.push_back(file);
+  }
+  return groups;
+}
+
+RobotDescription require_one_robot(
+    const std::string& dataset,
+    const std::vector<std::pair<std::string, RobotDescription>>& files) {
+  const auto groups = group_by_robot(files);
+  CRAFT_DEMAND(!groups.empty(), "require_one_robot: at least one file");
+  if (groups.size() == 1) return groups.front().robot;
+  std::string message = dataset + ": expected one robot (joints, actions and cameras) in the " +
+                        "dataset, found " + std::to_string(groups.size()) + ":";
+  for (const auto& g : groups) {
+    std::vector<std::string> names;
+    for (size_t i = 0; i < g.files.size() && i < 3; ++i) names.push_back(base_name(g.files[i]));
+    if (g.files.size() > 3) names.push_back("and " + std::to_string(g.files.size() - 3) + " more");
+    message += "\n  " + g.robot.text() + ": " + join(names);
+  }
+  throw Error(message);
+}
+
+RobotDescription dataset_robot(const std::vector<std::string>& files) {
+  std::vector<std::pair<std::string, RobotDescription>> robots;
+  for (const auto& file : files) {
+    const EpisodeSummary summary = inspect_episode(file);
+    if (summary.valid()) robots.emplace_back(file, summary.robot);
+  }
+  const std::string dataset =
+      files.empty() ? std::string("dataset") : fs::path(files.front()).parent_path().string();
+  if (robots.empty()) {
+    throw Error(dataset + ": expected valid episodes to read the robot from, found none of " +
+                std::to_string(files.size()) + " (craft inspect lists their problems)");
+  }
+  return require_one_robot(dataset, robots);
 }
 
 std::vector<std::string> list_episode_files(const std::string& path) {

@@ -25,19 +25,18 @@ struct EpisodeWriteOptions {
 void write_episode(const std::string& path, const Episode& episode,
                    const EpisodeWriteOptions& options = {});
 
+struct EpisodeSummary;
+
 struct EpisodeReadOptions {
   bool images = true;                ///< false: leave Episode::images empty (fast)
   std::vector<std::string> cameras;  ///< which cameras to read; empty = all
 };
 
-/// Reads and validates; Error lists every problem found in the file.
-Episode read_episode(const std::string& path, const EpisodeReadOptions& options = {});
-
-struct CameraInfo {
-  std::string name;
-  int64_t height = 0;
-  int64_t width = 0;
-};
+/// Reads and validates; Error lists every problem found in the file. `summary`, when given,
+/// receives what inspect_episode() reports of the file (its robot with every camera's size even
+/// when the frames are not read).
+Episode read_episode(const std::string& path, const EpisodeReadOptions& options = {},
+                     EpisodeSummary* summary = nullptr);
 
 /// What `craft inspect` shows of one file. Never throws for bad content: problems are listed.
 struct EpisodeSummary {
@@ -52,7 +51,9 @@ struct EpisodeSummary {
   int64_t num_steps = 0;
   int64_t qpos_dim = 0;
   int64_t action_dim = 0;
-  std::vector<CameraInfo> cameras;
+  /// Its joints and actions (named as the file names them, joint_0, ... where it does not) and
+  /// its cameras with their frame sizes; of a valid file.
+  RobotDescription robot;
   std::vector<int64_t> tactile_shape;               ///< as stored: [N, S, M] or [N, S, M, 3]
   std::optional<TactileGeometry> tactile_geometry;  ///< a valid file's, when it has tactile
   int64_t num_tactile_samples = 0;
@@ -99,6 +100,25 @@ std::vector<TactileGeometryGroup> group_by_tactile_geometry(
 /// the files share one; the shared geometry otherwise.
 TactileGeometry require_one_tactile_geometry(
     const std::string& dataset, const std::vector<std::pair<std::string, TactileGeometry>>& files);
+
+/// Episodes of one robot: the same joints, actions and cameras.
+struct RobotGroup {
+  RobotDescription robot;
+  std::vector<std::string> files;
+};
+
+/// The files grouped by robot, in the order each robot first appears.
+std::vector<RobotGroup> group_by_robot(
+    const std::vector<std::pair<std::string, RobotDescription>>& files);
+
+/// Error "<dataset>: expected one robot in the dataset, found N: ..." naming each robot and its
+/// files, unless the files share one; the shared robot otherwise.
+RobotDescription require_one_robot(
+    const std::string& dataset, const std::vector<std::pair<std::string, RobotDescription>>& files);
+
+/// The robot of the valid episodes among `files` (read without their frames): Error for mixed
+/// robots (require_one_robot) or when none is valid.
+RobotDescription dataset_robot(const std::vector<std::string>& files);
 
 /// The episode files of a dataset folder (*.hdf5 and *.h5), sorted by name; a single file
 /// path gives itself. Error when the path does not exist or the folder has none.

@@ -44,11 +44,11 @@ std::mutex& hdf5_mutex() {
   return m;
 }
 
-Episode read_tactile_episode(const std::string& path) {
+Episode read_tactile_episode(const std::string& path, EpisodeSummary* summary = nullptr) {
   EpisodeReadOptions options;
   options.images = false;
   std::lock_guard<std::mutex> lock(hdf5_mutex());
-  return read_episode(path, options);
+  return read_episode(path, options, summary);
 }
 
 struct Pick {
@@ -131,11 +131,13 @@ std::vector<EstimatorEpisodeInfo> scan_estimator_episodes(const std::string& dat
                                                           const std::vector<std::string>& only) {
   std::vector<EstimatorEpisodeInfo> infos;
   std::vector<std::pair<std::string, TactileGeometry>> geometries;
+  std::vector<std::pair<std::string, RobotDescription>> robots;
   for (const auto& path : list_episode_files(data_dir)) {
     if (!only.empty() && std::find(only.begin(), only.end(), base_name(path)) == only.end()) {
       continue;
     }
-    const Episode e = read_tactile_episode(path);
+    EpisodeSummary summary;
+    const Episode e = read_tactile_episode(path, &summary);
     if (!e.has_tactile())
       throw Error(path + ": /observations/tactile: expected tactile data, found none");
     if (e.labels.empty())
@@ -144,6 +146,7 @@ std::vector<EstimatorEpisodeInfo> scan_estimator_episodes(const std::string& dat
     info.name = base_name(path);
     info.path = path;
     info.torque_condition = e.torque_condition;
+    info.control_rate_hz = e.control_rate_hz;
     info.tactile_rate_hz = e.tactile_rate_hz;
     info.geometry = tactile_geometry(e);
     info.labels = e.labels;
@@ -154,10 +157,13 @@ std::vector<EstimatorEpisodeInfo> scan_estimator_episodes(const std::string& dat
       }
     }
     info.step_ends = tactile_step_ends(e);
+    info.robot = summary.robot;
     geometries.emplace_back(path, info.geometry);
+    robots.emplace_back(path, info.robot);
     infos.push_back(std::move(info));
   }
   if (!geometries.empty()) require_one_tactile_geometry(data_dir, geometries);
+  if (!robots.empty()) require_one_robot(data_dir, robots);
   return infos;
 }
 

@@ -33,16 +33,18 @@ struct EstimatorEpisodeInfo {
   std::string name;  ///< file name inside the data folder
   std::string path;
   std::string torque_condition;
+  double control_rate_hz = kDefaultControlRateHz;
   double tactile_rate_hz = 0.0;
   TactileGeometry geometry;
+  RobotDescription robot;
   std::vector<uint8_t> labels;
   std::vector<double> times_s;     ///< per control step
   std::vector<int64_t> step_ends;  ///< tactile_step_ends
 };
 
 /// Reads the episodes of `data_dir` (list_episode_files; only those named in `only` when it is
-/// not empty) and checks each has tactile data and labels, and that they share one skin
-/// (Error naming the files otherwise).
+/// not empty) and checks each has tactile data and labels, and that they share one skin and
+/// one robot (Error naming the files otherwise).
 std::vector<EstimatorEpisodeInfo> scan_estimator_episodes(
     const std::string& data_dir, const std::vector<std::string>& only = {});
 

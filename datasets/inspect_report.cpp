@@ -51,6 +51,29 @@ std::string geometry_lines(const std::vector<TactileGeometryGroup>& groups) {
   return out;
 }
 
+/// "  robot      7 joints (...), 7 actions (the joints); cameras wrist 480x640 (40)", one line
+/// per robot.
+std::string robot_lines(const std::vector<RobotGroup>& groups) {
+  std::string out;
+  for (size_t i = 0; i < groups.size(); ++i) {
+    const auto& g = groups[i];
+    out += std::string(i ? "             " : "  robot      ") + g.robot.text() + " (" +
+           std::to_string(g.files.size()) + ")";
+    if (groups.size() > 1) {
+      out += ": " + base_name(g.files.front()) + (g.files.size() > 1 ? ", ..." : "");
+    }
+    out += "\n";
+  }
+  if (groups.size() > 1) out += "             MIXED: training needs one robot per dataset\n";
+  return out;
+}
+
+Json robot_json(const RobotDescription& robot) {
+  Json j = write_fields(robot);
+  j["text"] = robot.text();
+  return j;
+}
+
 }  // namespace
 
 DatasetReport summarize_dataset(const std::string& path, std::vector<EpisodeSummary> episodes) {
@@ -59,6 +82,7 @@ DatasetReport summarize_dataset(const std::string& path, std::vector<EpisodeSumm
   r.episodes = std::move(episodes);
   bool first = true;
   std::vector<std::pair<std::string, TactileGeometry>> geometries;
+  std::vector<std::pair<std::string, RobotDescription>> robots;
   for (const auto& s : r.episodes) {
     if (!s.valid()) {
       ++r.num_invalid;
@@ -74,11 +98,7 @@ DatasetReport summarize_dataset(const std::string& path, std::vector<EpisodeSumm
     ++r.formats[format_of(s)];
     ++r.control_rates_hz[s.control_rate_hz];
     if (s.num_tactile_samples > 0) ++r.tactile_rates_hz[s.tactile_rate_hz];
-    for (const auto& c : s.cameras) {
-      const std::string size = std::to_string(c.height) + "x" + std::to_string(c.width);
-      auto [it, inserted] = r.cameras.emplace(c.name, size);
-      if (!inserted && it->second != size) it->second = "mixed";
-    }
+    robots.emplace_back(s.path, s.robot);
     ++r.tactile_shapes[tactile_form(s)];
     if (s.tactile_geometry) geometries.emplace_back(s.path, *s.tactile_geometry);
     if (s.has_labels) {
@@ -88,6 +108,7 @@ DatasetReport summarize_dataset(const std::string& path, std::vector<EpisodeSumm
     ++r.torque_conditions[s.torque_condition.empty() ? "unspecified" : s.torque_condition];
   }
   r.tactile_geometries = group_by_tactile_geometry(geometries);
+  r.robots = group_by_robot(robots);
   return r;
 }
 
@@ -120,9 +141,7 @@ std::string dataset_report_text(const DatasetReport& r) {
     }
     out << (items.empty() ? "" : "; " + join(items)) << "\n";
     out << geometry_lines(r.tactile_geometries);
-    items.clear();
-    for (const auto& [name, size] : r.cameras) items.push_back(name + " " + size);
-    out << "  cameras    " << (items.empty() ? "none" : join(items)) << "\n";
+    out << robot_lines(r.robots);
     if (r.episodes_with_labels > 0) {
       const int64_t total = r.label_counts[0] + r.label_counts[1] + r.label_counts[2];
       out << "  labels     ";
@@ -171,14 +190,12 @@ Json to_json(const EpisodeSummary& s) {
   for (const auto& p : s.problems) {
     problems.push_back({{"object", p.object}, {"expected", p.expected}, {"found", p.found}});
   }
-  Json cameras = Json::object();
-  for (const auto& c : s.cameras) cameras[c.name] = {{"height", c.height}, {"width", c.width}};
   Json j = write_fields(s);
   j["valid"] = s.valid();
   j["problems"] = problems;
   j["format"] = format_of(s);
   j["duration_s"] = s.duration_s();
-  j["cameras"] = cameras;
+  j["robot"] = s.valid() ? robot_json(s.robot) : Json();
   j["labels"] = s.has_labels ? Json(counts_by_affordance(s.label_counts)) : Json();
   j["tactile_geometry"] = s.tactile_geometry ? geometry_json(*s.tactile_geometry) : Json();
   return j;
@@ -203,6 +220,13 @@ Json to_json(const DatasetReport& r) {
     geometries.push_back(entry);
   }
   j["tactile_geometries"] = geometries;
+  Json robots = Json::array();
+  for (const auto& g : r.robots) {
+    Json entry = robot_json(g.robot);
+    entry["files"] = g.files;
+    robots.push_back(entry);
+  }
+  j["robots"] = robots;
   return j;
 }
 

@@ -1,6 +1,6 @@
 #pragma once
 // The dataset summary `craft inspect` prints: per-episode facts rolled up into counts,
-// durations, rates, cameras, tactile shapes, label counts and torque conditions.
+// durations, rates, the robot, tactile shapes, label counts and torque conditions.
 
 #include <map>
 #include <string>
@@ -23,10 +23,11 @@ struct DatasetReport {
   std::map<std::string, int64_t> formats;         ///< "craft v1" / "ACT/ALOHA" -> episodes
   std::map<double, int64_t> control_rates_hz;     ///< rate -> episodes
   std::map<double, int64_t> tactile_rates_hz;     ///< rate -> episodes with tactile
-  std::map<std::string, std::string> cameras;     ///< name -> "HxW" (or "mixed")
   std::map<std::string, int64_t> tactile_shapes;  ///< "[N, 2, 5]" form -> episodes
   /// One group per tactile geometry; more than one is a dataset training refuses.
   std::vector<TactileGeometryGroup> tactile_geometries;
+  /// One group per robot (joints, actions, cameras); more than one is a dataset training refuses.
+  std::vector<RobotGroup> robots;
   std::array<int64_t, kNumAffordances> label_counts{};
   int64_t episodes_with_labels = 0;
   std::map<std::string, int64_t> torque_conditions;  ///< condition ("unspecified") -> episodes
@@ -41,7 +42,6 @@ struct DatasetReport {
     v("min_duration_s", min_duration_s);
     v("max_duration_s", max_duration_s);
     v("formats", formats);
-    v("cameras", cameras);
     v("tactile_shapes", tactile_shapes);
     v("episodes_with_labels", episodes_with_labels);
     v("torque_conditions", torque_conditions);

@@ -8,6 +8,7 @@
 #include <filesystem>
 
 #include "core/error.h"
+#include "core/text.h"
 #include "datasets/episode.h"
 #include "policy/act_policy.h"
 
@@ -137,10 +138,11 @@ std::optional<TactileGeometry> dataset_tactile_geometry(const std::vector<std::s
 
 }  // namespace
 
-models::ActOptions resolve_model_from_data(models::ActOptions model,
-                                           const std::vector<std::string>& files,
-                                           const policy::PolicyDataConfig& data) {
-  if (!model.needs_data() || files.empty()) return model;
+namespace {
+
+/// sa_sensors kFromData: the SA images data.tactile makes of the files' skin.
+int64_t data_sa_images(const std::vector<std::string>& files,
+                       const policy::PolicyDataConfig& data) {
   const std::optional<TactileGeometry> skin = dataset_tactile_geometry(files);
   if (!skin) {
     throw Error(std::filesystem::path(files.front()).parent_path().string() +
@@ -150,13 +152,64 @@ models::ActOptions resolve_model_from_data(models::ActOptions model,
   }
   const signals::TactileTransformConfig tactile = tactile_config(data);
   tactile.validate_for(*skin, files.front());
-  model.sa_sensors = tactile.sa_images(*skin);
+  return tactile.sa_images(*skin);
+}
+
+}  // namespace
+
+models::ActOptions resolve_model_from_data(models::ActOptions model,
+                                           const std::vector<std::string>& files,
+                                           const policy::PolicyDataConfig& data,
+                                           const RobotDescription& robot) {
+  if (!model.needs_data() || files.empty()) return model;
+  if (model.qpos_dim == models::kFromData) model.qpos_dim = robot.joints();
+  if (model.qvel_dim == models::kFromData) model.qvel_dim = robot.joints();
+  if (model.action_dim == models::kFromData) model.action_dim = robot.action_dim();
+  if (model.every_camera()) model.cameras = robot.camera_names();
+  if (model.sa_sensors == models::kSaSensorsFromData) {
+    model.sa_sensors = data_sa_images(files, data);
+  }
+  model.validate("the model resolved from " +
+                 std::filesystem::path(files.front()).parent_path().string());
   return model;
+}
+
+void check_model_fits_robot(const models::ActOptions& model, const RobotDescription& robot,
+                            const std::string& dataset) {
+  const auto refuse = [&](const std::string& field, const std::string& expected,
+                          const std::string& found) {
+    throw Error(dataset + ": " + field + ": expected " + expected +
+                " (the data's robot: " + robot.text() + "), found " + found);
+  };
+  if (model.qpos_dim != robot.joints()) {
+    refuse("model.qpos_dim", std::to_string(robot.joints()) + " joints, or -1 for the data's",
+           std::to_string(model.qpos_dim));
+  }
+  if (model.qvel_dim != 0 && model.qvel_dim != robot.joints()) {
+    refuse("model.qvel_dim", "0 or " + std::to_string(robot.joints()) + " (-1: the data's)",
+           std::to_string(model.qvel_dim));
+  }
+  if (model.action_dim != robot.action_dim()) {
+    refuse("model.action_dim",
+           std::to_string(robot.action_dim()) + " action entries, or -1 for the data's",
+           std::to_string(model.action_dim));
+  }
+  for (const std::string& camera : model.cameras) {
+    if (!robot.camera(camera)) {
+      refuse("model.cameras", "cameras of the data, or [\"*\"] for all of them",
+             "'" + camera + "'" + did_you_mean(camera, robot.camera_names()));
+    }
+  }
 }
 
 PolicyDataset::PolicyDataset(std::vector<std::string> files, const models::ActOptions& model,
                              const policy::PolicyDataConfig& data, bool relative_actions)
     : files_(std::move(files)), model_(model), data_(data), relative_actions_(relative_actions) {
+  if (model.needs_data()) {
+    throw Error("PolicyDataset: " + join(model.fields_from_data()) +
+                ": expected the model resolved from the data (resolve_model_from_data), found "
+                "them left to it");
+  }
   CRAFT_DEMAND(!relative_actions || model.action_dim == model.qpos_dim,
                "PolicyDataset: relative actions need action_dim == qpos_dim");
   tactile_ = tactile_config(data_);

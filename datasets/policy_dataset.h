@@ -42,12 +42,20 @@ PolicyEpisode load_policy_episode(const std::string& path, const models::ActOpti
                                   const signals::TactileTransformConfig& tactile,
                                   bool with_images = true);
 
-/// `model` with what its config leaves to the data filled in from the dataset `files`:
-/// sa_sensors kSaSensorsFromData becomes the number of SA images data.tactile makes of their
-/// skin. Error naming the dataset when it has no tactile data or mixes skins.
+/// `model` with what its config leaves to the data filled in from the dataset `files` of
+/// `robot` (dataset_robot): qpos_dim, qvel_dim and action_dim kFromData become the robot's
+/// joint and action counts, cameras ["*"] its camera names, and sa_sensors kSaSensorsFromData
+/// the number of SA images data.tactile makes of their skin. Error naming the dataset when it
+/// has no tactile data or mixes skins.
 models::ActOptions resolve_model_from_data(models::ActOptions model,
                                            const std::vector<std::string>& files,
-                                           const policy::PolicyDataConfig& data);
+                                           const policy::PolicyDataConfig& data,
+                                           const RobotDescription& robot);
+
+/// Error "<dataset>: model.<field>: expected ... (the data's robot: ...), found ..." unless the
+/// resolved model's counts and cameras are the robot's.
+void check_model_fits_robot(const models::ActOptions& model, const RobotDescription& robot,
+                            const std::string& dataset);
 
 class PolicyDataset {
  public:

@@ -17,13 +17,15 @@ namespace {
 
 /// Steps a loaded bundle with plausible input: what a bundle declares must not break step().
 void step_loaded(runtime::Runtime& rt) {
-  const int64_t dim = rt.info().action_dim;
-  std::vector<float> qpos(static_cast<size_t>(dim), 0.1f);
-  std::vector<float> tactile(20 * 10, 50.0f);
+  const runtime::RuntimeInfo& info = rt.info();
+  std::vector<float> qpos(info.joint_names.size(), 0.1f);
+  std::vector<float> nominal(static_cast<size_t>(info.action_dim), 0.1f);
+  std::vector<float> tactile(static_cast<size_t>(20 * info.tactile_channels), 50.0f);
   runtime::StepResult result = rt.make_result();
   runtime::Observation obs;
-  obs.qpos = qpos.data();
-  obs.nominal_action = qpos.data();
+  obs.qpos = qpos.empty() ? nullptr : qpos.data();
+  obs.num_joints = static_cast<int64_t>(qpos.size());
+  obs.nominal_action = nominal.data();
   obs.tactile = tactile.data();
   obs.tactile_samples = 20;
   for (int t = 0; t < 4; ++t) {

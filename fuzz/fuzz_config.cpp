@@ -36,10 +36,10 @@ struct Kind {
 };
 
 Json recovery_round_trip(const std::string& path) {
-  const auto trajectory = runtime::load_recovery_trajectory(path, 16);
+  const auto trajectory = runtime::load_recovery_trajectory(path);
   const std::string copy = scratch_dir() + "/recovery_written.json";
   runtime::save_recovery_trajectory(copy, trajectory);
-  runtime::load_recovery_trajectory(copy, 16);
+  runtime::load_recovery_trajectory(copy);
   return Json();  // checked here: the writer's file is not a JSON config to re-read as one
 }
 
@@ -78,8 +78,8 @@ const Kind kKinds[] = {
     {"recovery", recovery_round_trip},
     {"sensor_health",
      [](const std::string& p) {
-       return to_json(
-           runtime::sensor_health_from_manifest(Json{{"sensor_health", load_json_file(p)}}, p));
+       return to_json(parse_fields<runtime::SensorHealthConfig>(
+           JsonFields(load_json_file(p), "sensor_health", p)));
      }},
 };
 

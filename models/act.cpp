@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include "core/error.h"
+#include "core/text.h"
 #include "models/state_dict.h"
 
 namespace craft::models {
@@ -176,9 +177,10 @@ ActImpl::ActImpl(const ActOptions& options_) : options(options_) {
 void ActImpl::reset() {
   options.validate();
   if (options.needs_data()) {
-    throw Error(
-        "model.sa_sensors: expected a count to build the network, found -1 (one per SA "
-        "image of the data): resolve it from the data first (craft train does)");
+    throw Error(join(options.fields_from_data()) +
+                ": expected counts and camera names to build the network, found them left to "
+                "the data (-1, [\"*\"]): resolve them from the data first (craft train does, "
+                "and `craft info --config FILE --data DIR`)");
   }
   const ActOptions& o = options;
   const int64_t d = o.d_model;

@@ -37,11 +37,27 @@ ImageCrop ActOptions::crop_of(int64_t camera) const {
   return it == image_crops.end() ? ImageCrop{} : it->second;
 }
 
+std::vector<std::string> ActOptions::fields_from_data() const {
+  std::vector<std::string> fields;
+  for (const auto& [name, value] : {std::pair<const char*, int64_t>{"qpos_dim", qpos_dim},
+                                    {"qvel_dim", qvel_dim},
+                                    {"action_dim", action_dim},
+                                    {"sa_sensors", sa_sensors}}) {
+    if (value == kFromData) fields.push_back(std::string("model.") + name);
+  }
+  if (every_camera()) fields.push_back("model.cameras");
+  return fields;
+}
+
+bool ActOptions::needs_data() const {
+  return !fields_from_data().empty();
+}
+
 void ActOptions::validate(const std::string& source) const {
   demand_positive(source, "image_height", image_height);
   demand_positive(source, "image_width", image_width);
-  demand_positive(source, "qpos_dim", qpos_dim);
-  demand_positive(source, "action_dim", action_dim);
+  if (qpos_dim != kFromData) demand_positive(source, "qpos_dim", qpos_dim);
+  if (action_dim != kFromData) demand_positive(source, "action_dim", action_dim);
   demand_positive(source, "chunk_size", chunk_size);
   demand_positive(source, "d_model", d_model);
   demand_positive(source, "dim_feedforward", dim_feedforward);
@@ -49,7 +65,10 @@ void ActOptions::validate(const std::string& source) const {
   demand_positive(source, "enc_layers", enc_layers);
   demand_positive(source, "dec_layers", dec_layers);
   demand_positive(source, "latent_dim", latent_dim);
-  if (qvel_dim < 0) config_value_error(source, "model.qvel_dim", ">= 0", std::to_string(qvel_dim));
+  if (qvel_dim < 0 && qvel_dim != kFromData) {
+    config_value_error(source, "model.qvel_dim", ">= 0, or -1 for the data's joints",
+                       std::to_string(qvel_dim));
+  }
   if (sa_sensors < 0 && sa_sensors != kSaSensorsFromData) {
     config_value_error(source, "model.sa_sensors",
                        ">= 0, or -1 for one per SA image of the data's skin",
@@ -80,6 +99,11 @@ void ActOptions::validate(const std::string& source) const {
     config_value_error(source, "model.lr_backbone", ">= 0", std::to_string(lr_backbone));
   }
   for (size_t i = 0; i < cameras.size(); ++i) {
+    if (cameras[i] == kEveryCamera && cameras.size() > 1) {
+      config_value_error(source, "model.cameras",
+                         "camera names, or [\"*\"] alone for every camera of the data",
+                         "\"*\" among " + std::to_string(cameras.size()) + " entries");
+    }
     if (cameras[i].empty()) {
       config_value_error(source, "model.cameras[" + std::to_string(i) + "]", "a camera name",
                          "\"\"");
@@ -97,7 +121,8 @@ void ActOptions::validate(const std::string& source) const {
   }
   for (const auto& [camera, c] : image_crops) {
     const std::string path = "model.image_crops." + camera;
-    if (std::find(cameras.begin(), cameras.end(), camera) == cameras.end()) {
+    // With every camera of the data, a crop's camera is checked once they are known.
+    if (!every_camera() && std::find(cameras.begin(), cameras.end(), camera) == cameras.end()) {
       config_value_error(source, path, "a camera of model.cameras", "\"" + camera + "\"");
     }
     if (!(0.0 <= c.top && c.top < c.bottom && c.bottom <= 1.0 && 0.0 <= c.left &&

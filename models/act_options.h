@@ -36,21 +36,30 @@ constexpr std::array<EnumName<LossReduction>, 2> enum_names(LossReduction) {
   return {{{LossReduction::kActMean, "act_mean"}, {LossReduction::kValidMean, "valid_mean"}}};
 }
 
-/// model.sa_sensors: one SA token per SA image of the data, counted when the run starts.
-inline constexpr int64_t kSaSensorsFromData = -1;
+/// model.qpos_dim, qvel_dim, action_dim and sa_sensors: the data's, counted when the run starts
+/// (craft train resolves them from the episodes; the run's config.json records the counts).
+inline constexpr int64_t kFromData = -1;
+inline constexpr int64_t kSaSensorsFromData = kFromData;
+/// model.cameras ["*"]: every camera of the data, in name order.
+inline constexpr const char* kEveryCamera = "*";
 
 struct ActOptions {
-  // Inputs. ACT: one RGB camera and qpos. CACT(SA): + SA images and qvel. CACT(SA+RA): + z.
-  std::vector<std::string> cameras{"top"};  ///< camera names, in token order
-  int64_t image_height = 480;               ///< network input size, px (images are resized)
+  // Inputs. ACT: RGB cameras and qpos. CACT(SA): + SA images and qvel. CACT(SA+RA): + z.
+  // The robot's sizes and names default to the data's (kFromData, kEveryCamera): a config
+  // fits any robot until it names cameras (crops) or fixes a count.
+  /// Camera names, in token order; ["*"]: every camera of the data, in name order.
+  std::vector<std::string> cameras{kEveryCamera};
+  int64_t image_height = 480;  ///< network input size, px (images are resized)
   int64_t image_width = 640;
   /// Per camera name: the region resized to the network input; cameras not named use the whole
   /// frame. A wrist camera cropped around the tool tip sees it at a higher resolution for the
   /// same cost (docs/policy.md, "Image crops").
   std::map<std::string, ImageCrop> image_crops;
-  int64_t qpos_dim = 14;    ///< joint angles in the proprio token (and the CVAE encoder)
-  int64_t qvel_dim = 0;     ///< joint velocities appended to the proprio token; 0 = none (ACT)
-  int64_t action_dim = 14;  ///< joint targets per chunk step
+  /// Joint angles in the proprio token (and the CVAE encoder); kFromData: the data's joints.
+  int64_t qpos_dim = kFromData;
+  /// Joint velocities appended to the proprio token; 0 = none (ACT); kFromData: the data's.
+  int64_t qvel_dim = 0;
+  int64_t action_dim = kFromData;  ///< joint targets per chunk step; kFromData: the data's
   /// SA pressure images (one per tactile sensor, or one pooled); 0 = none (ACT);
   /// kSaSensorsFromData = as many as data.tactile makes of the training data's skin (craft
   /// train resolves it, and the run's config.json records the count).
@@ -123,8 +132,12 @@ struct ActOptions {
 
   /// Error naming the field, the constraint and the value.
   void validate(const std::string& source = "") const;
-  /// Whether a dimension is still left to the data (sa_sensors = kSaSensorsFromData).
-  bool needs_data() const { return sa_sensors == kSaSensorsFromData; }
+  /// Whether a count or the cameras are still left to the data (kFromData, kEveryCamera).
+  bool needs_data() const;
+  /// The fields still left to the data ("model.qpos_dim", "model.cameras", ...).
+  std::vector<std::string> fields_from_data() const;
+  /// cameras is ["*"].
+  bool every_camera() const { return cameras.size() == 1 && cameras[0] == kEveryCamera; }
 };
 
 /// Reads the "model" object; "type" must be "act".

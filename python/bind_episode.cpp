@@ -45,8 +45,12 @@ py::dict episode_dict(Episode&& ep) {
   d["action"] = array_or_none(std::move(ep.action));
   d["tactile"] = array_or_none(std::move(ep.tactile));
   d["tactile_layout_mm"] = array_or_none(std::move(ep.tactile_layout_mm));
-  d["tactile_names"] =
-      ep.tactile_names.empty() ? py::object(py::none()) : py::object(py::cast(ep.tactile_names));
+  for (const auto& [key, list] :
+       {std::pair<const char*, std::vector<std::string>*>{"tactile_names", &ep.tactile_names},
+        {"joint_names", &ep.joint_names},
+        {"action_names", &ep.action_names}}) {
+    d[key] = list->empty() ? py::object(py::none()) : py::object(py::cast(*list));
+  }
   d["t"] = vector_or_none(std::move(ep.t));
   d["tactile_t"] = vector_or_none(std::move(ep.tactile_t));
   d["labels"] = vector_or_none(std::move(ep.labels));
@@ -86,18 +90,19 @@ NdArray<float> floats(const py::dict& fields, const char* key) {
   return value.is_none() ? NdArray<float>{} : float_ndarray(value, key);
 }
 
-/// fields["tactile_names"]: None or a list of str.
-std::vector<std::string> names(const py::dict& fields) {
-  const py::object value = field(fields, "tactile_names");
+/// fields[key] ("tactile_names", "joint_names", "action_names"): None or a list of str, one
+/// per `what` ("sensor", "joint", ...).
+std::vector<std::string> names(const py::dict& fields, const char* key, const char* what) {
+  const py::object value = field(fields, key);
   if (value.is_none()) return {};
   std::vector<std::string> out;
   if (!py::isinstance<py::list>(value) && !py::isinstance<py::tuple>(value)) {
-    throw py::value_error("tactile_names: expected a list of str (one per sensor), found " +
-                          std::string(py::str(value.get_type().attr("__name__"))));
+    throw py::value_error(std::string(key) + ": expected a list of str (one per " + what +
+                          "), found " + std::string(py::str(value.get_type().attr("__name__"))));
   }
   for (const py::handle item : value) {
     if (!py::isinstance<py::str>(item)) {
-      throw py::value_error("tactile_names: expected a list of str, found an item of type " +
+      throw py::value_error(std::string(key) + ": expected a list of str, found an item of type " +
                             std::string(py::str(item.get_type().attr("__name__"))));
     }
     out.push_back(item.cast<std::string>());
@@ -196,7 +201,9 @@ Episode episode_from(const py::dict& fields) {
   ep.action = floats(fields, "action");
   ep.tactile = floats(fields, "tactile");
   ep.tactile_layout_mm = floats(fields, "tactile_layout_mm");
-  ep.tactile_names = names(fields);
+  ep.tactile_names = names(fields, "tactile_names", "sensor");
+  ep.joint_names = names(fields, "joint_names", "joint of qpos");
+  ep.action_names = names(fields, "action_names", "action entry");
   ep.t = times(fields, "t");
   ep.tactile_t = times(fields, "tactile_t");
   ep.labels = labels(fields);

@@ -82,7 +82,8 @@ class Runtime {
     if (!status.ok()) raise_status(status);
     result_ = runtime_->make_result();
     const auto& info = runtime_->info();
-    joints_shape_ = "[" + std::to_string(info.action_dim) + "] (the bundle's action_dim)";
+    joints_shape_ = names_shape(info.joint_names, "joints");
+    actions_shape_ = names_shape(info.action_names, "actions");
     tactile_sample_shape_ = info.tactile_sample_shape;
     tactile_sample_shape_.insert(tactile_sample_shape_.begin(), -1);
     tactile_shape_ =
@@ -105,7 +106,7 @@ class Runtime {
 
   Result step(double time_s, const py::object& qpos, const py::object& qvel,
               const py::object& tactile, const py::object& images, const py::object& nominal_action,
-              bool torque_reset);
+              bool torque_reset, bool recovery_done);
 
   const rt::RuntimeInfo& info() const { return runtime_->info(); }
   int64_t deadline_misses() {
@@ -115,10 +116,26 @@ class Runtime {
   }
 
  private:
-  /// [action_dim] float32 of `value`; ValueError naming `name` for another shape or dtype.
-  py::array_t<float, py::array::c_style> joints(py::handle value, const char* name) const {
+  /// "[7] (the bundle's joints: j1, ..., gripper)": what a joint or action vector must be.
+  static std::string names_shape(const std::vector<std::string>& names, const char* what) {
+    std::string text = "[" + std::to_string(names.size()) + "] (the bundle's " + what;
+    if (names.empty()) return text + ": none)";
+    text += ": ";
+    for (size_t i = 0; i < names.size(); ++i) {
+      if (names.size() > 8 && i == 3) {
+        text += "..., ";
+        i = names.size() - 3;
+      }
+      text += names[i] + (i + 1 < names.size() ? ", " : ")");
+    }
+    return text;
+  }
+  /// float32 of `value` shaped [names.size()]; ValueError naming `name`, the expected size and
+  /// the bundle's names for another shape or dtype.
+  py::array_t<float, py::array::c_style> vector_of(py::handle value, const char* name, size_t size,
+                                                   const std::string& shape) const {
     auto a = float_array(value, name);
-    if (!has_shape(a, {info().action_dim})) shape_error(a, name, joints_shape_);
+    if (!has_shape(a, {static_cast<int64_t>(size)})) shape_error(a, name, shape);
     return a;
   }
   /// The frames of `images` in info.cameras order, into `out`; `keep` holds their arrays.
@@ -129,7 +146,7 @@ class Runtime {
   std::unique_ptr<rt::Runtime> runtime_;
   rt::StepResult result_;
   // What a step's checks need, made once: messages are built only for a refusal.
-  std::string joints_shape_, tactile_shape_;
+  std::string joints_shape_, actions_shape_, tactile_shape_;
   std::vector<int64_t> tactile_sample_shape_;  ///< [-1, S, M(, 3)]
   std::vector<py::object> camera_keys_;
   std::vector<std::string> camera_names_;
@@ -184,15 +201,21 @@ void Runtime::check_frame_sequence(py::handle images, size_t count) const {
 
 Result Runtime::step(double time_s, const py::object& qpos, const py::object& qvel,
                      const py::object& tactile, const py::object& images,
-                     const py::object& nominal_action, bool torque_reset) {
+                     const py::object& nominal_action, bool torque_reset, bool recovery_done) {
   rt::Observation obs;
   obs.time_s = time_s;
-  const auto q = joints(qpos, "qpos");
-  obs.qpos = q.data();
-  py::array_t<float, py::array::c_style> qv, samples, nominal;
-  if (!qvel.is_none()) obs.qvel = (qv = joints(qvel, "qvel")).data();
+  const size_t joints = info().joint_names.size();
+  py::array_t<float, py::array::c_style> q, qv, samples, nominal;
+  if (!qpos.is_none()) {
+    obs.qpos = (q = vector_of(qpos, "qpos", joints, joints_shape_)).data();
+  } else if (joints > 0) {
+    throw py::value_error("qpos: expected " + joints_shape_ + ", found None");
+  }
+  if (!qvel.is_none()) obs.qvel = (qv = vector_of(qvel, "qvel", joints, joints_shape_)).data();
   if (!nominal_action.is_none()) {
-    obs.nominal_action = (nominal = joints(nominal_action, "nominal_action")).data();
+    nominal =
+        vector_of(nominal_action, "nominal_action", info().action_names.size(), actions_shape_);
+    obs.nominal_action = nominal.data();
   }
   if (!tactile.is_none()) {
     samples = float_array(tactile, "tactile");
@@ -208,6 +231,7 @@ Result Runtime::step(double time_s, const py::object& qpos, const py::object& qv
   obs.images = camera_images.data();
   obs.num_images = static_cast<int64_t>(camera_images.size());
   obs.torque_reset = torque_reset;
+  obs.recovery_done = recovery_done;
   rt::Status status;
   Result r;
   {
@@ -237,14 +261,18 @@ threads.)";
 constexpr const char* kStepDoc = R"(One control step; returns a StepResult.
 
 time_s: this step's time on a monotonic clock, s.
-qpos: [action_dim] joint angles, rad, float32 or float64 (joint order: info.joint_names).
-qvel: [action_dim] rad/s, or None.
-tactile: [n, 2, 5] field magnitude (uT), the samples received since the last step, oldest
-    first; None or n = 0 when none arrived (flags 'tactile_missing').
+qpos: [joints] joint angles, rad, float32 or float64, in info.joint_names order (None for a
+    bundle without joints).
+qvel: [joints] rad/s, or None.
+tactile: [n] + info.tactile_sample_shape (uT), the samples received since the last step,
+    oldest first; None or n = 0 when none arrived (flags 'tactile_missing').
 images: for a learned policy, one uint8 [H, W, 3] RGB frame per camera, as a dict by
     name or a sequence in info.cameras order (a missing frame holds the command).
-nominal_action: for an 'external' policy, that controller's command [action_dim].
+nominal_action: for an 'external' policy, that controller's command [action_dim], in
+    info.action_names order.
 torque_reset: the operator's signal that the torque was reset (read in 'await_reset').
+recovery_done: for an 'external' recovery (info.recovery), your controller finished its own
+    recovery (read in 'recovery').
 
 Raises ValueError for a wrong dtype or shape. Non-finite values do not raise: the runtime
 holds the command and reports 'non_finite_input' in StepResult.flags, as on the robot.)";
@@ -252,6 +280,14 @@ holds the command and reports 'non_finite_input' in StepResult.flags, as on the 
 }  // namespace
 
 void bind_runtime(py::module_& m) {
+  py::class_<rt::CameraSpec>(m, "CameraSpec", "A camera of the bundle's robot.")
+      .def_readonly("name", &rt::CameraSpec::name)
+      .def_readonly("height", &rt::CameraSpec::height, "px, as recorded (0: not recorded)")
+      .def_readonly("width", &rt::CameraSpec::width)
+      .def("__repr__", [](const rt::CameraSpec& c) {
+        return "<CameraSpec " + c.name + " " + std::to_string(c.height) + "x" +
+               std::to_string(c.width) + ">";
+      });
   py::class_<rt::RuntimeInfo>(m, "RuntimeInfo", "What a loaded bundle is (Runtime.info).")
       .def_readonly("bundle_dir", &rt::RuntimeInfo::bundle_dir)
       .def_readonly("action_dim", &rt::RuntimeInfo::action_dim)
@@ -261,7 +297,16 @@ void bind_runtime(py::module_& m) {
       .def_readonly("policy", &rt::RuntimeInfo::policy, "'external' or 'act'")
       .def_readonly("cameras", &rt::RuntimeInfo::cameras,
                     "the images a learned policy needs, in order")
-      .def_readonly("joint_names", &rt::RuntimeInfo::joint_names)
+      .def_readonly("joint_names", &rt::RuntimeInfo::joint_names,
+                    "the entries of qpos and qvel, in order")
+      .def_readonly("action_names", &rt::RuntimeInfo::action_names,
+                    "the entries of a command (StepResult.action, nominal_action), in order")
+      .def_readonly("robot_cameras", &rt::RuntimeInfo::robot_cameras,
+                    "every camera of the robot with its recorded frame size")
+      .def_readonly("recovery", &rt::RuntimeInfo::recovery,
+                    "'trajectory' (the runtime replays it) or 'external' (yours)")
+      .def_readonly("safety", &rt::RuntimeInfo::safety,
+                    "a command outside the safety limits is 'clamp'ed or 'hold'; 'off': none")
       .def_readonly("class_names", &rt::RuntimeInfo::class_names)
       .def_readonly("tactile_channels", &rt::RuntimeInfo::tactile_channels,
                     "values per tactile sample (S sensors x M taxels x axes)")
@@ -272,12 +317,13 @@ void bind_runtime(py::module_& m) {
                     "'hold', 'continue' or 'stop'")
       .def("__repr__", [](const rt::RuntimeInfo& i) {
         return "<RuntimeInfo " + i.bundle_dir + ": estimator " + i.estimator + ", policy " +
-               i.policy + ", " + std::to_string(i.action_dim) + " joints at " +
-               std::to_string(i.control_rate_hz) + " Hz>";
+               i.policy + ", " + std::to_string(i.joint_names.size()) + " joints, " +
+               std::to_string(i.action_dim) + " actions at " + std::to_string(i.control_rate_hz) +
+               " Hz>";
       });
   py::class_<Result>(m, "StepResult", "What one Runtime.step() returned.")
       .def_property_readonly("action", &Result::action,
-                             "float32 [action_dim] joint targets to command")
+                             "float32 [action_dim] commands, in info.action_names order")
       .def_property_readonly(
           "mode", [](const Result& r) { return rt::mode_name(r.values.mode); },
           "'policy', 'recovery' or 'await_reset'")
@@ -291,7 +337,7 @@ void bind_runtime(py::module_& m) {
                              "names of the step's flags: held, tactile_missing, "
                              "non_finite_input, non_finite_output, deadline_miss, image_missing, "
                              "warming_up, sensor_frozen, sensor_saturated, sensor_missing, "
-                             "clock_fault, safe_stop")
+                             "clock_fault, safe_stop, safety_limited, unsafe_plan")
       .def_property_readonly(
           "latency_ms", [](const Result& r) { return r.values.latency_ms; },
           "wall time of the C++ step()")
@@ -313,9 +359,10 @@ void bind_runtime(py::module_& m) {
       .def("reset", &Runtime::reset,
            "A new episode: clears the tactile history, the filter, the mode and the policy "
            "queue.")
-      .def("step", &Runtime::step, py::arg("time_s"), py::arg("qpos"), py::arg("qvel") = py::none(),
-           py::arg("tactile") = py::none(), py::arg("images") = py::none(),
-           py::arg("nominal_action") = py::none(), py::arg("torque_reset") = false, kStepDoc)
+      .def("step", &Runtime::step, py::arg("time_s"), py::arg("qpos") = py::none(),
+           py::arg("qvel") = py::none(), py::arg("tactile") = py::none(),
+           py::arg("images") = py::none(), py::arg("nominal_action") = py::none(),
+           py::arg("torque_reset") = false, py::arg("recovery_done") = false, kStepDoc)
       .def_property_readonly("info", &Runtime::info, py::return_value_policy::reference_internal)
       .def_property_readonly("deadline_misses", &Runtime::deadline_misses);
 }

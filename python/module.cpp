@@ -69,7 +69,7 @@ PYBIND11_MODULE(_craft, m) {
   bind_runtime(m);
   // The types print as craft.X, where users import them from.
   for (const char* name : {"EpisodeProblem", "TactileStream", "TactileOutputs", "Runtime",
-                           "RuntimeInfo", "StepResult"}) {
+                           "RuntimeInfo", "CameraSpec", "StepResult"}) {
     m.attr(name).attr("__module__") = "craft";
   }
 }

@@ -8,10 +8,13 @@
 namespace craft::test {
 
 /// ACT options with a small transformer: d_model 32, `layers` layers in each of the encoder, the
-/// CVAE encoder and the decoder. Inputs and outputs are left at their defaults.
+/// CVAE encoder and the decoder, for a 14-joint robot with one camera "top" (ACT's ALOHA).
 inline models::ActOptions small_transformer_options(int64_t dim_feedforward, int64_t nheads,
                                                     int64_t layers, int64_t latent_dim) {
   models::ActOptions o;
+  o.cameras = {"top"};
+  o.qpos_dim = 14;
+  o.action_dim = 14;
   o.d_model = 32;
   o.dim_feedforward = dim_feedforward;
   o.nheads = nheads;

@@ -101,6 +101,8 @@ inline models::ActOptions tiny_model(bool tactile) {
   o.cameras = {"global", "left_wrist", "right_wrist"};
   o.image_height = 32;
   o.image_width = 32;
+  o.qpos_dim = 14;
+  o.action_dim = 14;
   o.chunk_size = 8;
   if (tactile) {
     o.qvel_dim = 14;

@@ -12,6 +12,7 @@
 
 #include "core/fs.h"
 #include "core/text.h"
+#include "runtime/bundle.h"
 
 namespace craft::test {
 
@@ -92,6 +93,16 @@ Episode make_episode(int64_t steps, double tactile_rate_hz, bool with_images) {
   return ep;
 }
 
+void name_simulator_joints(Episode& ep) {
+  ep.joint_names.clear();
+  for (const char* side : {"left", "right"}) {
+    for (int j = 1; j <= 7; ++j) {
+      ep.joint_names.push_back(std::string(side) + "_j" + std::to_string(j));
+    }
+    ep.joint_names.push_back(std::string(side) + "_gripper");
+  }
+}
+
 std::string write_episodes(const std::string& dir, int count, int64_t steps, bool with_images,
                            const std::function<void(Episode&)>& edit) {
   make_dirs(dir);
@@ -102,6 +113,13 @@ std::string write_episodes(const std::string& dir, int count, int64_t steps, boo
     write_episode(dir + "/episode_" + std::to_string(i) + ".hdf5", ep);
   }
   return dir;
+}
+
+void rewrite_manifest(const std::string& bundle_dir, Json manifest) {
+  for (auto& [file, sum] : manifest["files"].items()) {
+    sum = runtime::sha256_file(bundle_dir + "/" + file);
+  }
+  write_json_atomic(bundle_dir + "/manifest.json", manifest);
 }
 
 bool python_has(const std::string& modules) {

@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "core/config.h"
 #include "core/error.h"
 #include "datasets/episode.h"
 
@@ -56,15 +57,23 @@ CommandResult run_command(const std::string& command);
 /// Runs the built craft binary with `args` (already shell-quoted where needed).
 CommandResult run_craft(const std::string& args);
 
-/// A valid craft-format episode: T steps at 50 Hz, 16-dim qpos/action, tactile at
+/// A valid craft-format episode: T steps at 50 Hz, 16-dim qpos/action (unnamed), tactile at
 /// `tactile_rate_hz` (0 = none), one 8x10 camera "global" (when `with_images`), labels.
 Episode make_episode(int64_t steps = 20, double tactile_rate_hz = 1000.0, bool with_images = true);
+
+/// Names the episode's 16 joints as `craft generate` does (ALOHA order, left_j1 ...
+/// right_gripper), so that its bundles drive the simulator.
+void name_simulator_joints(Episode& episode);
 
 /// Makes `dir` and writes `count` make_episode(steps, 1000.0, with_images) episodes into it as
 /// episode_<i>.hdf5, sufficient and insufficient torque in turn (sufficient first), each passed
 /// to `edit` (when given) before it is written. Returns `dir`.
 std::string write_episodes(const std::string& dir, int count, int64_t steps, bool with_images,
                            const std::function<void(Episode&)>& edit = {});
+
+/// Writes an edited bundle manifest (or one whose files were edited) with every listed file's
+/// checksum recomputed, as a consistent edit would.
+void rewrite_manifest(const std::string& bundle_dir, Json manifest);
 
 /// Whether /usr/bin/python3 can import every module in `modules` ("numpy scipy").
 bool python_has(const std::string& modules);

@@ -114,6 +114,7 @@ int run(int argc, char** argv) {
   register_sweep(root, table);
   register_info(root, table);
   register_export(root, table);
+  register_recovery(root, table);
   register_rollout(root, table);
   register_chart(root, table);
   register_demo(root, table);

@@ -61,6 +61,7 @@ void register_sweep(CLI::App& root, CommandTable& table);
 void register_info(CLI::App& root, CommandTable& table);
 // Deployment: bundle for the robot runtime, run it in closed loop, chart the outcome.
 void register_export(CLI::App& root, CommandTable& table);
+void register_recovery(CLI::App& root, CommandTable& table);
 void register_rollout(CLI::App& root, CommandTable& table);
 void register_chart(CLI::App& root, CommandTable& table);
 // The whole pipeline, small.

@@ -19,10 +19,18 @@ void register_export(CLI::App& root, CommandTable& table) {
   app->add_option("--estimator", options->estimator_run, "estimator run folder (craft train)")
       ->required();
   app->add_option("--policy", options->policy,
-                  "'scripted' (an external controller: the simulator's scripted expert) or a "
-                  "policy run folder");
+                  "'scripted' (an external controller: yours, or the simulator's scripted "
+                  "expert in craft rollout) or a policy run folder");
   app->add_option("--recovery", options->recovery_file,
-                  "recovery trajectory JSON (default: assets/recovery_left_arm.json)");
+                  "a recovery trajectory JSON (craft recovery), or 'external' for your "
+                  "controller's own (default: recovery.json of the training data folder, else "
+                  "external)");
+  app->add_option("--robot", options->robot_file,
+                  "a robot file with each action entry's safety limits (default: the training "
+                  "data's range with a margin, --set safety.*)");
+  app->add_flag("--perception-only", options->perception_only,
+                "a bundle without joints: step() takes no qpos and returns no command "
+                "(perception and the mode switch for your own controller)");
   app->add_option("--checkpoint", options->checkpoint, "estimator checkpoint (default: best.pt)");
   app->add_option("--policy-checkpoint", options->policy_checkpoint,
                   "policy checkpoint (default: best.pt of the policy run)");
@@ -54,9 +62,17 @@ void register_export(CLI::App& root, CommandTable& table) {
             ? *options
             : runtime::with_export_config(*options, runtime::load_export_config(*config));
     const runtime::ExportResult bundle = runtime::export_bundle(o);
+    if (!bundle.recovery_note.empty()) {
+      std::cerr << "craft export: " << bundle.recovery_note << "\n";
+    }
     std::cout << "bundle " << bundle.bundle_dir << ": estimator " << bundle.estimator_type << " ("
               << bundle.estimator_params << " params), policy " << bundle.policy_type << ", "
               << bundle.files.size() << " files checksummed in manifest.json\n";
+    std::cout << "  robot " << bundle.robot.text() << "\n  recovery " << bundle.recovery
+              << ", safety limits "
+              << (bundle.safety_source.empty() ? std::string("off")
+                                               : "from " + bundle.safety_source)
+              << "\n";
     for (const runtime::OnnxModelExport& m : bundle.onnx) {
       std::cout << "  " << m.file << ": opset " << m.opset << ", traced from the PyTorch mirror ("
                 << "max |mirror - C++| " << number_text(m.mirror_max_abs_err) << " on the probe)\n";

@@ -8,6 +8,8 @@
 #include "core/config.h"
 #include "core/fs.h"
 #include "core/torch_info.h"
+#include "datasets/episode.h"
+#include "datasets/policy_dataset.h"
 #include "estimator/estimator_config.h"
 #include "policy/policy_config.h"
 #include "train/estimator_run.h"
@@ -29,11 +31,25 @@ Json environment_report() {
           {"data_dir", data_dir()}};
 }
 
-Json model_report(const std::string& path, const std::vector<std::string>& overrides) {
+/// A policy config with what it leaves to the data (counts, cameras) taken from `data_dir`'s
+/// episodes; as it is without one.
+Json resolved_policy_config(Json config, const std::string& path, const std::string& data_dir) {
+  if (data_dir.empty()) return config;
+  const policy::PolicyRunConfig c = policy::policy_run_config_from_json(config, path);
+  const std::vector<std::string> files = list_episode_files(data_dir);
+  config["model"] =
+      models::to_json(resolve_model_from_data(c.model, files, c.data, dataset_robot(files)));
+  return config;
+}
+
+Json model_report(const std::string& path, const std::vector<std::string>& overrides,
+                  const std::string& data_dir) {
   const Json config = load_config(path, overrides);
   const std::string kind = config_kind(config, path);
   if (kind == "estimator") return to_json(estimator_parameter_report(config, path));
-  if (kind == "policy") return to_json(policy::policy_parameter_report(config));
+  if (kind == "policy") {
+    return to_json(policy::policy_parameter_report(resolved_policy_config(config, path, data_dir)));
+  }
   throw Error(path + ": kind: expected \"estimator\" or \"policy\" (a model config), found \"" +
               kind + "\"");
 }
@@ -44,6 +60,7 @@ void register_info(CLI::App& root, CommandTable& table) {
   struct Args {
     std::string config;
     std::vector<std::string> overrides;
+    std::string data;
   };
   auto args = std::make_shared<Args>();
   CLI::App* app = root.add_subcommand(
@@ -51,9 +68,13 @@ void register_info(CLI::App& root, CommandTable& table) {
   app->add_option("--config", args->config,
                   "a model config: print its trainable parameters per module as JSON");
   app->add_option("--set", args->overrides, "override a config key: a.b=value (repeatable)");
+  app->add_option("--data", args->data,
+                  "a dataset folder: the robot and skin a policy config leaves to the data "
+                  "(qpos_dim -1, cameras [\"*\"], ...) come from its episodes");
   table.add(app, [args]() {
-    const Json report =
-        args->config.empty() ? environment_report() : model_report(args->config, args->overrides);
+    const Json report = args->config.empty()
+                            ? environment_report()
+                            : model_report(args->config, args->overrides, args->data);
     std::cout << report.dump(2) << "\n";
     return 0;
   });

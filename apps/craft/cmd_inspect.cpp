@@ -36,6 +36,18 @@ void register_inspect(CLI::App& root, CommandTable& table) {
         std::fprintf(stderr, "craft inspect: error: %s\n", format_problem(s.path, problem).c_str());
       }
     }
+    if (report.robots.size() > 1) {
+      std::vector<std::pair<std::string, RobotDescription>> robots;
+      for (const auto& s : summaries) {
+        if (s.valid()) robots.emplace_back(s.path, s.robot);
+      }
+      try {
+        require_one_robot(args->path, robots);
+      } catch (const Error& e) {
+        std::fprintf(stderr, "craft inspect: error: %s\n", e.what());
+        return 1;
+      }
+    }
     if (report.tactile_geometries.size() > 1) {
       std::vector<std::pair<std::string, TactileGeometry>> geometries;
       for (const auto& s : summaries) {

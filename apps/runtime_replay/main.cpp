@@ -29,6 +29,7 @@
 #include "core/fs.h"
 #include "core/loop_pacer.h"
 #include "core/stats.h"
+#include "core/text.h"
 #include "craft/runtime.h"
 #include "datasets/episode.h"
 
@@ -97,9 +98,22 @@ void check_episode(const Episode& ep, const runtime::RuntimeInfo& info, const st
     throw Error(path + ": /observations/tactile: expected [N, " + shape_string(expected).substr(1) +
                 " samples (the bundle's skin), found " + shape_string(ep.tactile.shape));
   }
-  if (ep.action.dim(1) != info.action_dim) {
+  const auto joints = static_cast<int64_t>(info.joint_names.size());
+  if (joints == 0) return;  // a bundle without joints takes none of them
+  if (ep.qpos.dim(1) != joints) {
+    throw Error(path + ": /observations/qpos: expected " + std::to_string(joints) +
+                " joints (the bundle's: " + names_text(info.joint_names) + "), found " +
+                std::to_string(ep.qpos.dim(1)));
+  }
+  if (ep.action.dim(1) != info.action_dim && info.action_dim > 0) {
     throw Error(path + ": /action: expected " + std::to_string(info.action_dim) +
-                " joints (the bundle's), found " + std::to_string(ep.action.dim(1)));
+                " action entries (the bundle's: " + names_text(info.action_names) + "), found " +
+                std::to_string(ep.action.dim(1)));
+  }
+  // Unnamed joints are taken in the bundle's order; named ones must be the bundle's.
+  if (!ep.joint_names.empty() && ep.joint_names != info.joint_names) {
+    throw Error(path + ": /observations/joint_names: expected the bundle's joints (" +
+                names_text(info.joint_names) + "), found " + names_text(ep.joint_names));
   }
   for (const auto& camera : info.cameras) {
     if (ep.images.find(camera) == ep.images.end()) {
@@ -110,21 +124,26 @@ void check_episode(const Episode& ep, const runtime::RuntimeInfo& info, const st
 }
 
 /// The recorded step `t` as a robot hands it to the runtime: its readings, the tactile
-/// samples since the previous step, the recorded command as the nominal action.
+/// samples since the previous step, the recorded command as the nominal action (none of them
+/// for a bundle without joints: `robot` is the bundle's).
 runtime::Observation observation_at(const Episode& ep, int64_t t, const std::vector<int64_t>& ends,
-                                    const std::vector<std::string>& cameras,
+                                    const runtime::RuntimeInfo& robot,
                                     std::vector<runtime::CameraImage>& images) {
   runtime::Observation obs;
   obs.time_s = ep.t.empty() ? static_cast<double>(t) / ep.control_rate_hz : ep.t[t];
-  obs.qpos = ep.qpos.row(t);
-  obs.qvel = ep.qvel.empty() ? nullptr : ep.qvel.row(t);
+  if (robot.action_dim > 0) {
+    obs.qpos = ep.qpos.row(t);
+    obs.qvel = ep.qvel.empty() ? nullptr : ep.qvel.row(t);
+    obs.num_joints = ep.qpos.dim(1);
+    obs.nominal_action = ep.action.row(t);
+    obs.nominal_action_dim = ep.action.dim(1);
+  }
   const int64_t first = t == 0 ? 0 : ends[t - 1];
   const int64_t width = ep.tactile.size() / std::max<int64_t>(1, ep.tactile.dim(0));
   obs.tactile = ep.tactile.data.data() + first * width;
   obs.tactile_samples = ends[t] - first;
-  obs.nominal_action = ep.action.row(t);
   images.clear();
-  for (const auto& camera : cameras) {
+  for (const auto& camera : robot.cameras) {
     const NdArray<uint8_t>& frames = ep.images.at(camera);
     images.push_back({frames.row(t), frames.dim(1), frames.dim(2)});
   }
@@ -138,6 +157,8 @@ struct ReplayStats {
   std::vector<double> step_ms, perception_ms, policy_ms;
   std::vector<int64_t> steps_in_z = std::vector<int64_t>(kNumAffordances, 0);
   int64_t flagged = 0;
+  int64_t safety_limited = 0;        ///< commands the safety limits clamped or held
+  int64_t unsafe_plans = 0;          ///< steps whose planned chunk left the limits
   std::vector<double> action_error;  ///< per joint, |policy - recorded| summed
   int64_t compared = 0;              ///< policy steps in action_error
 
@@ -154,6 +175,8 @@ struct ReplayStats {
     if (result.policy_ms > 0.0) policy_ms.push_back(result.policy_ms);
     ++steps_in_z[static_cast<size_t>(result.z)];
     flagged += result.flags & ~runtime::kWarmingUp ? 1 : 0;
+    safety_limited += result.flags & runtime::kSafetyLimited ? 1 : 0;
+    unsafe_plans += result.flags & runtime::kUnsafePlan ? 1 : 0;
   }
 };
 
@@ -171,7 +194,7 @@ void print_action_error(const ReplayStats& stats, const runtime::RuntimeInfo& in
   std::printf(
       "  policy vs recorded action: mean |error| %.4f (worst joint %s: %.4f) over %lld "
       "policy steps\n",
-      sum / static_cast<double>(info.action_dim), info.joint_names[worst_joint].c_str(), worst,
+      sum / static_cast<double>(info.action_dim), info.action_names[worst_joint].c_str(), worst,
       static_cast<long long>(stats.compared));
 }
 
@@ -195,23 +218,29 @@ int replay(const Args& args) {
   runtime::StepResult result = rt->make_result();
   ReplayStats stats;
   double await_since_s = -1.0;
+  runtime::Mode previous_mode = runtime::Mode::kPolicy;
   const bool learned = info.policy != "external";
   std::string trace = trace_header(info.action_dim);
   LoopPacer pacer(ep.control_rate_hz);
   for (int64_t t = 0; t < ep.num_steps(); ++t) {
     if (args.realtime) pacer.wait();
-    runtime::Observation obs = observation_at(ep, t, ends, info.cameras, images);
-    if (result.mode == runtime::Mode::kAwaitReset) {
-      if (await_since_s < 0.0) await_since_s = obs.time_s;
-      obs.torque_reset = obs.time_s - await_since_s >= args.reset_after_s;
+    runtime::Observation obs = observation_at(ep, t, ends, info, images);
+    // The operator resets the torque, and for an external recovery the robot's controller
+    // reports its recovery done, --reset-after seconds into each.
+    if (result.mode != runtime::Mode::kPolicy && t > 0) {
+      if (await_since_s < 0.0 || result.mode != previous_mode) await_since_s = obs.time_s;
+      const bool waited = obs.time_s - await_since_s >= args.reset_after_s;
+      obs.torque_reset = waited && result.mode == runtime::Mode::kAwaitReset;
+      obs.recovery_done = waited && result.mode == runtime::Mode::kRecovery;
     } else {
       await_since_s = -1.0;
     }
+    previous_mode = result.mode;
     const runtime::Status status = rt->step(obs, &result);
     if (!status.ok()) {
       throw Error(args.episode + ": step " + std::to_string(t) + ": " + status.message);
     }
-    stats.add(result, ep.action.row(t), learned);
+    stats.add(result, info.action_dim > 0 ? ep.action.row(t) : nullptr, learned);
     if (!args.trace.empty()) trace += trace_row(t, obs.time_s, result);
   }
   if (!args.trace.empty()) write_file_atomic(args.trace, trace);
@@ -234,6 +263,9 @@ int replay(const Args& args) {
   std::printf("  recoveries %lld, flagged steps %lld, deadline misses %lld\n",
               static_cast<long long>(result.recoveries), static_cast<long long>(stats.flagged),
               static_cast<long long>(rt->deadline_misses()));
+  std::printf("  safety limits %s: %lld commands limited, %lld unsafe plans\n", info.safety.c_str(),
+              static_cast<long long>(stats.safety_limited),
+              static_cast<long long>(stats.unsafe_plans));
   if (stats.compared > 0) print_action_error(stats, info);
   report("step()", stats.step_ms);
   report("perception", stats.perception_ms);

@@ -81,7 +81,7 @@ def main():
     args = ap.parse_args()
     with open(os.path.join(args.bundle, "manifest.json")) as f:
         policy = json.load(f)["models"]["policy"]
-    if "onnx" not in policy:
+    if not policy.get("onnx"):
         sys.exit(f"{args.bundle}: expected a bundle exported with --onnx and a learned policy")
     if policy["n_action_steps"] != 1 or policy["temporal_ensemble"] or policy["prefetch_steps"]:
         sys.exit(f"{args.bundle}: expected one fresh chunk per step (export with --set "

@@ -6,9 +6,11 @@
 Replace the FakeRobot with your robot's drivers: read_joints() returns qpos and qvel (rad,
 rad/s, in the bundle's joint order: runtime.info.joint_names), read_tactile() the samples that
 arrived since the last call ([n] + runtime.info.tactile_sample_shape: [n, 2, 5] field magnitudes
-for the paper's skin, uT), read_cameras() one uint8 RGB frame per
-camera in runtime.info.cameras, and command() sends joint targets. Here it makes up signals, so
-that the loop runs anywhere.
+for the paper's skin, uT), read_cameras() one uint8 RGB frame per camera in
+runtime.info.cameras, and command() sends the commands (runtime.info.action_names). For a
+bundle whose recovery is external (runtime.info.recovery), your controller runs its own in the
+'recovery' mode and reports it done; the operator's torque reset ends 'await_reset'. Here it
+makes up signals, so that the loop runs anywhere.
 """
 import argparse
 import sys
@@ -26,11 +28,13 @@ class FakeRobot:
     def __init__(self, info, tactile_rate_hz):
         self.info = info
         self.rate_hz = tactile_rate_hz
-        self.qpos = np.zeros(info.action_dim, dtype=np.float32)
+        self.qpos = np.zeros(len(info.joint_names), dtype=np.float32)
         self.samples_sent = 0
         self.start = time.monotonic()
 
     def read_joints(self):
+        if not self.info.joint_names:  # a bundle without joints takes none
+            return None, None
         return self.qpos, np.zeros_like(self.qpos)
 
     def read_tactile(self):
@@ -43,10 +47,15 @@ class FakeRobot:
         return values.reshape(-1, *shape).astype(np.float32)
 
     def read_cameras(self):
-        return {name: np.full((48, 64, 3), 128, dtype=np.uint8) for name in self.info.cameras}
+        sizes = {c.name: (c.height or 48, c.width or 64) for c in self.info.robot_cameras}
+        return {name: np.full((*sizes.get(name, (48, 64)), 3), 128, dtype=np.uint8)
+                for name in self.info.cameras}
 
     def command(self, action):
-        self.qpos = action.astype(np.float32)
+        """The joints follow the commands of their name at once (a perfect position servo)."""
+        for i, name in enumerate(self.info.action_names):
+            if name in self.info.joint_names:
+                self.qpos[self.info.joint_names.index(name)] = action[i]
 
 
 def main():
@@ -62,13 +71,23 @@ def main():
     robot = FakeRobot(info, info.tactile_rate_hz)
     period_s = 1.0 / info.control_rate_hz
     runtime.reset()
+    # The stand-in controller's command: hold where the joints are.
+    holds = info.action_names == info.joint_names and info.joint_names
     steps, late, modes = 0, 0, {}
+    mode, mode_since = "policy", time.monotonic()
     next_tick = time.monotonic()
     while steps * period_s < args.seconds:
         now = time.monotonic()
         qpos, qvel = robot.read_joints()
+        # Your recovery (external bundles) and the operator's torque reset, 1 s into each.
+        waited = mode != "policy" and now - mode_since >= 1.0
         result = runtime.step(now, qpos, qvel=qvel, tactile=robot.read_tactile(),
-                              images=robot.read_cameras(), nominal_action=qpos)
+                              images=robot.read_cameras(),
+                              nominal_action=qpos if holds else None,
+                              recovery_done=waited and mode == "recovery",
+                              torque_reset=waited and mode == "await_reset")
+        if result.mode != mode:
+            mode, mode_since = result.mode, now
         robot.command(result.action)  # also on a held step: the runtime repeats the last one
         if "safe_stop" in result.flags:
             print("safe stop: a tactile sensor failed; stopping the loop")

@@ -14,6 +14,9 @@ Each recording is a .npz of the arrays your robot logged, each stream with its o
     labels     [T]      0, 1, 2           optional affordance per step (needed to train z)
     layout_mm  [M, 2] or [S, M, 2]        optional taxel (x, y) on the pad; needed unless M is 1 or 5
     names      [S]      str               optional sensor names
+    joint_names  [D]    str               optional names of qpos's joints (default joint_0, ...)
+    action_names [A]    str               optional names of the commands (default: the joints')
+    image_<cam>  [T, H, W, 3] uint8       optional RGB frames of camera <cam>, one per step
 
 The rates are the timestamps' mean rates unless --tactile-rate-hz or --control-rate-hz gives
 the nominal ones. Each episode is written to a temporary file and renamed, so a
@@ -26,7 +29,8 @@ import sys
 import h5py
 import numpy as np
 
-FORMAT_VERSION = 2  # skins other than 2 x 5, per-sensor layouts and names
+FORMAT_VERSION = 3  # version 2: skins other than 2 x 5; version 3: joint and action names
+IMAGE_PREFIX = "image_"
 
 
 def mean_rate_hz(times, what):
@@ -53,10 +57,21 @@ def load_recording(path):
         raise ValueError(f"{path}: tactile: expected [N, S, M] or [N, S, M, 3], "
                          f"found {list(tactile.shape)}")
     steps = arrays["qpos"].shape[0]
-    for key in ("t", "action", "qvel", "labels"):
+    images = [key for key in arrays if key.startswith(IMAGE_PREFIX)]
+    for key in ("t", "action", "qvel", "labels", *images):
         if key in arrays and arrays[key].shape[0] != steps:
             raise ValueError(f"{path}: {key}: expected {steps} steps (as qpos), "
                              f"found {arrays[key].shape[0]}")
+    for key in images:
+        frames = arrays[key]
+        if frames.dtype != np.uint8 or frames.ndim != 4 or frames.shape[3] != 3:
+            raise ValueError(f"{path}: {key}: expected uint8 [T, H, W, 3] RGB frames, "
+                             f"found {frames.dtype} {list(frames.shape)}")
+    for key, width in (("joint_names", arrays["qpos"].shape[1]),
+                       ("action_names", arrays["action"].shape[1])):
+        if key in arrays and arrays[key].shape != (width,):
+            raise ValueError(f"{path}: {key}: expected {width} names (one per column), "
+                             f"found shape {list(arrays[key].shape)}")
     if arrays["tactile_t"].shape != (tactile.shape[0],):
         raise ValueError(f"{path}: tactile_t: expected [{tactile.shape[0]}] (one per sample), "
                          f"found {list(arrays['tactile_t'].shape)}")
@@ -77,7 +92,12 @@ def write_episode(path, arrays, tactile_rate_hz, control_rate_hz, source):
             qpos = arrays["qpos"].astype(np.float32)
             obs["qpos"] = qpos
             obs["qvel"] = arrays.get("qvel", np.zeros_like(qpos)).astype(np.float32)
-            obs.create_group("images")
+            images = obs.create_group("images")
+            for key in sorted(k for k in arrays if k.startswith(IMAGE_PREFIX)):
+                # One frame per chunk, as CRAFT writes them: a reader fetches single frames.
+                frames = arrays[key]
+                images.create_dataset(key[len(IMAGE_PREFIX):], data=frames, compression="gzip",
+                                      compression_opts=1, chunks=(1, *frames.shape[1:]))
             obs["tactile"] = arrays["tactile"].astype(np.float32)
             obs["tactile_t"] = arrays["tactile_t"].astype(np.float64)
             obs["t"] = arrays["t"].astype(np.float64)
@@ -85,6 +105,10 @@ def write_episode(path, arrays, tactile_rate_hz, control_rate_hz, source):
                 obs["tactile_layout_mm"] = arrays["layout_mm"].astype(np.float32)
             if "names" in arrays:
                 obs["tactile_names"] = [str(n) for n in arrays["names"]]
+            if "joint_names" in arrays:
+                obs["joint_names"] = [str(n) for n in arrays["joint_names"]]
+            if "action_names" in arrays:
+                f["action_names"] = [str(n) for n in arrays["action_names"]]
             f["action"] = arrays["action"].astype(np.float32)
             if "labels" in arrays:
                 f.create_group("labels")["affordance"] = arrays["labels"].astype(np.uint8)

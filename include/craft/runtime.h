@@ -22,8 +22,13 @@
 //   query also allocates its job record and its own copy of the network inputs. With
 //   policy.hold_first_query, the first query after reset() or a resume runs there too, and
 //   step() commands the qpos it was given until the chunk is due (StepResult::flags unset).
+// - Every command is checked against the bundle's safety limits (position bounds and the largest
+//   change per step) before it is returned, and so is the rest of the policy's planned chunk;
+//   a command outside them is clamped or held as the bundle says (kSafetyLimited, kUnsafePlan).
 //
-// Joint order is the bundle's (manifest "io.joint_names"; ALOHA order for the simulator).
+// The robot is the bundle's: RuntimeInfo::joint_names orders qpos and qvel, action_names the
+// commands, cameras the frames a learned policy needs. A bundle without joints runs perception
+// and the mode switch alone: step() then takes no qpos and returns no command.
 
 #include <array>
 #include <cstdint>
@@ -59,8 +64,11 @@ struct CameraImage {
 /// duration of step(); nothing is retained.
 struct Observation {
   double time_s = 0.0;          ///< this control step's time (monotonic clock)
-  const float* qpos = nullptr;  ///< [action_dim] joint angles, rad
-  const float* qvel = nullptr;  ///< [action_dim] rad/s (may be null)
+  const float* qpos = nullptr;  ///< [joints] joint angles, rad (null for a bundle without joints)
+  const float* qvel = nullptr;  ///< [joints] rad/s (may be null)
+  /// The length of qpos and qvel, when the caller has it: step() then refuses any other than the
+  /// bundle's joint count, naming its joints. -1: not given.
+  int64_t num_joints = -1;
   /// The tactile samples received since the previous step, oldest first, each of
   /// RuntimeInfo::tactile_sample_shape ([S, M] values or [S, M, 3] field vectors; the paper's
   /// skin: [2, 5] field magnitudes, µT). n = 0 means none arrived (a late or missing packet).
@@ -73,9 +81,14 @@ struct Observation {
   /// For bundles whose policy is "external" (a scripted or other controller outside the
   /// bundle): that controller's command for this step [action_dim]. Ignored otherwise.
   const float* nominal_action = nullptr;
+  /// The length of nominal_action, when the caller has it (checked as num_joints). -1: not given.
+  int64_t nominal_action_dim = -1;
   /// The operator's or plant's signal that the driver's torque has been reset; read only
   /// while the runtime awaits it.
   bool torque_reset = false;
+  /// For bundles whose recovery is "external": the user's controller has finished its own
+  /// recovery (the runtime then awaits the torque reset); read only in Mode::kRecovery.
+  bool recovery_done = false;
 };
 
 enum class Mode : uint8_t { kPolicy = 0, kRecovery = 1, kAwaitReset = 2 };
@@ -99,6 +112,12 @@ enum StepFlag : uint32_t {
   kSensorMissing = 1u << 9,    ///< no tactile sample for missing_after_s
   kClockFault = 1u << 10,      ///< time_s went back, or jumped by more than clock_jump_s
   kSafeStop = 1u << 11,        ///< on_fault "stop": the command holds until reset()
+  /// The command left the bundle's safety limits (a bound, or the largest change per step) and
+  /// was clamped into them or held, as the bundle's safety.on_violation says.
+  kSafetyLimited = 1u << 12,
+  /// An action later in the policy's planned chunk leaves the safety limits: with "hold" the
+  /// chunk is dropped and the policy asked anew; with "clamp" each is clamped when its step comes.
+  kUnsafePlan = 1u << 13,
 };
 /// Any of the sensor-fault bits.
 constexpr uint32_t kSensorFaults = kSensorFrozen | kSensorSaturated | kSensorMissing | kClockFault;
@@ -112,7 +131,7 @@ enum ChannelHealth : uint8_t {
 };
 
 struct StepResult {
-  std::vector<float> action;  ///< [action_dim] joint targets (sized by load, reused)
+  std::vector<float> action;  ///< [action_dim] commands (sized by load, reused; empty: none)
   Mode mode = Mode::kPolicy;
   std::array<float, 3> z_probabilities{};  ///< estimator softmax: no-contact, success, failure
   std::array<float, 3> z_smoothed{};       ///< after the EMA
@@ -135,15 +154,27 @@ struct RuntimeOptions {
   bool tune_allocator = true;
 };
 
+/// A camera of the robot the bundle was trained on, with the frame size it was recorded at.
+struct CameraSpec {
+  std::string name;
+  int64_t height = 0;  ///< px; 0 when the bundle does not record it (bundles before version 2)
+  int64_t width = 0;
+};
+
 struct RuntimeInfo {
   std::string bundle_dir;
-  int64_t action_dim = 0;
+  int64_t action_dim = 0;  ///< entries of a command; 0 for a bundle without joints
   double control_rate_hz = 0.0;
   double tactile_rate_hz = 0.0;
-  std::string estimator;             ///< "cwt_cnn" or "seq_mlp"
-  std::string policy;                ///< "external" or "act"
-  std::vector<std::string> cameras;  ///< the images a learned policy needs, in order
-  std::vector<std::string> joint_names;
+  std::string estimator;  ///< "cwt_cnn" or "seq_mlp"
+  std::string policy;     ///< "external" or "act"
+  std::string recovery;   ///< "trajectory" (replayed by the runtime) or "external" (the user's)
+  /// What a command outside the safety limits becomes: "clamp", "hold", or "off" (no limits).
+  std::string safety;
+  std::vector<std::string> cameras;       ///< the images a learned policy needs, in order
+  std::vector<std::string> joint_names;   ///< [joints] the entries of qpos and qvel, in order
+  std::vector<std::string> action_names;  ///< [action_dim] the entries of a command, in order
+  std::vector<CameraSpec> robot_cameras;  ///< every camera of the robot, in name order
   std::vector<std::string> class_names;
   int64_t tactile_channels = 0;  ///< values per tactile sample (StepResult::channel_health size)
   /// One tactile sample's shape, as the bundle's skin has it: [S, M] or [S, M, 3].

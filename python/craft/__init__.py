@@ -15,14 +15,15 @@ import os
 import numpy as np
 
 from . import signals
-from ._craft import (BundleError, EpisodeError, EpisodeProblem, Error, FORMAT_VERSION, Runtime,
-                     RuntimeInfo, StepResult, TactileOutputs, TactileStream, __version__)
+from ._craft import (BundleError, CameraSpec, EpisodeError, EpisodeProblem, Error, FORMAT_VERSION,
+                     Runtime, RuntimeInfo, StepResult, TactileOutputs, TactileStream,
+                     __version__)
 from ._craft import (_read_episode, _tactile_step_ends, _validate_episode_fields,
                      _validate_episode_file, _write_episode)
 
 __all__ = [
     "signals", "Episode", "read_episode", "write_episode", "validate_episode", "TactileStream",
-    "TactileOutputs", "Runtime", "RuntimeInfo", "StepResult", "Error", "EpisodeError",
+    "TactileOutputs", "Runtime", "RuntimeInfo", "CameraSpec", "StepResult", "Error", "EpisodeError",
     "EpisodeProblem", "BundleError", "FORMAT_VERSION", "AFFORDANCES", "__version__",
 ]
 
@@ -50,6 +51,9 @@ class Episode:
     tactile_layout_mm: float32 [M, 2] (every sensor) or [S, M, 2] taxel positions (x, y, mm),
         or None for the default (5 taxels: the paper's plus; 1 taxel: the origin).
     tactile_names: one str per sensor, or None (sensor_0, sensor_1, ...).
+    joint_names: one str per column of qpos, or None (joint_0, joint_1, ...).
+    action_names: one str per column of action, or None (the joint names when A == D, else
+        action_0, action_1, ...).
     attrs: sim, craft_format, control_rate_hz, tactile_rate_hz, torque_condition, task.
     """
     qpos: Optional[np.ndarray] = None
@@ -62,6 +66,8 @@ class Episode:
     images: Dict[str, np.ndarray] = field(default_factory=dict)
     tactile_layout_mm: Optional[np.ndarray] = None
     tactile_names: Optional[List[str]] = None
+    joint_names: Optional[List[str]] = None
+    action_names: Optional[List[str]] = None
     attrs: dict = field(default_factory=_default_attrs)
 
     @property

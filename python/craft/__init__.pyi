@@ -87,6 +87,11 @@ class TactileStream:
     @property
     def config(self) -> dict: ...
 
+class CameraSpec:
+    name: str
+    height: int  # px as recorded; 0: not recorded
+    width: int
+
 class RuntimeInfo:
     bundle_dir: str
     action_dim: int
@@ -94,14 +99,20 @@ class RuntimeInfo:
     tactile_rate_hz: float
     estimator: str  # "cwt_cnn" or "seq_mlp"
     policy: str  # "external" or "act"
-    cameras: List[str]
-    joint_names: List[str]
+    recovery: str  # "trajectory" or "external"
+    safety: str  # "clamp", "hold" or "off"
+    cameras: List[str]  # the frames a learned policy needs, in order
+    joint_names: List[str]  # qpos and qvel entries, in order
+    action_names: List[str]  # command entries, in order
+    robot_cameras: List[CameraSpec]
     class_names: List[str]
     tactile_channels: int
+    tactile_sample_shape: List[int]
+    tactile_sensor_names: List[str]
     on_sensor_fault: str  # "hold", "continue" or "stop"
 
 class StepResult:
-    action: npt.NDArray[np.float32]  # [action_dim] joint targets
+    action: npt.NDArray[np.float32]  # [action_dim] commands, in info.action_names order
     mode: str  # "policy", "recovery" or "await_reset"
     z: int  # confirmed affordance: 0 no-contact, 1 success, 2 failure
     z_probabilities: npt.NDArray[np.float32]  # [3] estimator softmax
@@ -122,13 +133,15 @@ class Runtime:
     def __init__(self, bundle_dir: Union[str, os.PathLike], threads: int = 1,
                  deadline_ms: float = 20.0, recovery: bool = True) -> None: ...
     def reset(self) -> None: ...
-    def step(self, time_s: float, qpos: npt.ArrayLike, qvel: Optional[npt.ArrayLike] = None,
+    def step(self, time_s: float, qpos: Optional[npt.ArrayLike] = None,
+             qvel: Optional[npt.ArrayLike] = None,
              tactile: Optional[npt.ArrayLike] = None,
              images: Union[None, Mapping[str, npt.ArrayLike], Sequence[npt.ArrayLike]] = None,
              nominal_action: Optional[npt.ArrayLike] = None,
-             torque_reset: bool = False) -> StepResult:
-        """One control step. qpos/qvel/nominal_action: [action_dim]; tactile: [n, 2, 5] uT;
-        images: uint8 [H, W, 3] per camera. ValueError for a wrong dtype or shape."""
+             torque_reset: bool = False, recovery_done: bool = False) -> StepResult:
+        """One control step. qpos/qvel: [joints]; nominal_action: [action_dim]; tactile:
+        [n] + info.tactile_sample_shape, uT; images: uint8 [H, W, 3] per camera. ValueError
+        for a wrong dtype or shape, naming the bundle's joints."""
     @property
     def info(self) -> RuntimeInfo: ...
     @property

@@ -129,6 +129,28 @@ void JsonFields::get(const char* key, std::map<std::string, double>& out) {
   }
 }
 
+void JsonFields::get(const char* key, std::map<std::string, std::string>& out) {
+  if (const Json* v = find(key)) {
+    const bool strings = v->is_object() && std::all_of(v->begin(), v->end(),
+                                                       [](const Json& x) { return x.is_string(); });
+    if (!strings) type_error(key, "an object of strings");
+    out = v->get<std::map<std::string, std::string>>();
+  }
+}
+
+void JsonFields::get(const char* key, std::map<std::string, std::vector<int64_t>>& out) {
+  if (const Json* v = find(key)) {
+    const auto is_shape = [](const Json& x) {
+      return x.is_array() &&
+             std::all_of(x.begin(), x.end(), [](const Json& d) { return d.is_number_integer(); });
+    };
+    if (!v->is_object() || !std::all_of(v->begin(), v->end(), is_shape)) {
+      type_error(key, "an object of integer arrays (name -> shape)");
+    }
+    out = v->get<std::map<std::string, std::vector<int64_t>>>();
+  }
+}
+
 JsonFields JsonFields::object(const char* key) {
   const Json* v = find(key);
   return JsonFields(v ? *v : Json::object(), path_of(key), source_);

@@ -42,6 +42,8 @@ class JsonFields {
   void get(const char* key, std::vector<int64_t>& out);
   void get(const char* key, std::vector<std::string>& out);
   void get(const char* key, std::map<std::string, double>& out);
+  void get(const char* key, std::map<std::string, std::string>& out);
+  void get(const char* key, std::map<std::string, std::vector<int64_t>>& out);
 
   /// A nested object (marks `key` as known). Returns an empty object when absent.
   JsonFields object(const char* key);

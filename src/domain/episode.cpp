@@ -83,10 +83,10 @@ bool intact(const std::set<std::string>& broken, const std::string& object) {
 
 void check_attributes(const Episode& ep, std::vector<EpisodeProblem>& problems) {
   if (ep.craft_format < 0 || ep.craft_format > kCraftFormatVersion) {
-    problems.push_back({"attribute craft_format",
-                        "1 or 2 (or absent for a plain ACT file; CRAFT reads up to version " +
-                            std::to_string(kCraftFormatVersion) + ")",
-                        std::to_string(ep.craft_format)});
+    problems.push_back(
+        {"attribute craft_format",
+         "1 to " + std::to_string(kCraftFormatVersion) + " (or absent for a plain ACT file)",
+         std::to_string(ep.craft_format)});
   }
   if (!valid_rate_hz(ep.control_rate_hz)) {
     problems.push_back(
@@ -257,19 +257,34 @@ void check_layout(const Episode& ep, std::vector<EpisodeProblem>& problems) {
   }
 }
 
-/// One distinct, non-empty name per sensor.
-void check_names(const Episode& ep, std::vector<EpisodeProblem>& problems) {
-  const std::vector<std::string>& names = ep.tactile_names;
+/// Optional names (empty: none given): `count` of them, distinct and non-empty. `noun` says
+/// what they name ("sensor"), `per` what each belongs to ("one per sensor of ...").
+void check_names(const std::vector<std::string>& names, int64_t count, const char* object,
+                 const std::string& noun, const std::string& per,
+                 std::vector<EpisodeProblem>& problems) {
   if (names.empty()) return;
   const std::set<std::string> unique(names.begin(), names.end());
-  if (static_cast<int64_t>(names.size()) != ep.tactile.dim(1)) {
-    problems.push_back({kTactileNames,
-                        std::to_string(ep.tactile.dim(1)) + " sensor names (one per sensor of " +
-                            std::string(kTactile) + " " + shape_string(ep.tactile.shape) + ")",
+  if (static_cast<int64_t>(names.size()) != count) {
+    problems.push_back({object, std::to_string(count) + " " + noun + " names (" + per + ")",
                         std::to_string(names.size()) + " names"});
   } else if (unique.size() != names.size() || unique.count("")) {
     problems.push_back(
-        {kTactileNames, "distinct, non-empty sensor names", "\"" + join(names, "\", \"") + "\""});
+        {object, "distinct, non-empty " + noun + " names", "\"" + join(names, "\", \"") + "\""});
+  }
+}
+
+/// The joint and action names against qpos's and action's widths.
+void check_robot_names(const Episode& ep, const std::set<std::string>& broken,
+                       std::vector<EpisodeProblem>& problems) {
+  if (intact(broken, kJointNames) && intact(broken, kQpos) && ep.qpos.rank() == 2) {
+    check_names(ep.joint_names, ep.qpos.dim(1), kJointNames, "joint",
+                "one per column of " + std::string(kQpos) + " " + shape_string(ep.qpos.shape),
+                problems);
+  }
+  if (intact(broken, kActionNames) && intact(broken, kAction) && ep.action.rank() == 2) {
+    check_names(ep.action_names, ep.action.dim(1), kActionNames, "action",
+                "one per column of " + std::string(kAction) + " " + shape_string(ep.action.shape),
+                problems);
   }
 }
 
@@ -292,7 +307,11 @@ void check_tactile(const Episode& ep, const std::set<std::string>& broken, int64
   }
   check_finite(ep.tactile.data, ep.tactile.shape, kTactile, problems);
   if (intact(broken, kLayout)) check_layout(ep, problems);
-  if (intact(broken, kTactileNames)) check_names(ep, problems);
+  if (intact(broken, kTactileNames)) {
+    check_names(ep.tactile_names, ep.tactile.dim(1), kTactileNames, "sensor",
+                "one per sensor of " + std::string(kTactile) + " " + shape_string(ep.tactile.shape),
+                problems);
+  }
   if (!intact(broken, "attribute tactile_rate_hz")) return;
   if (!valid_rate_hz(ep.tactile_rate_hz)) {
     problems.push_back(
@@ -319,6 +338,7 @@ std::vector<EpisodeProblem> validate_episode(const Episode& ep,
   const bool qpos_shape_ok = ep.qpos.rank() == 2 && ep.qpos.dim(0) >= 1 && ep.qpos.dim(1) >= 1;
   const int64_t steps = qpos_shape_ok ? ep.qpos.dim(0) : -1;
   check_step_arrays(ep, broken, qpos_shape_ok, steps, problems);
+  check_robot_names(ep, broken, problems);
   check_labels_times(ep, broken, steps, problems);
   check_tactile(ep, broken, steps, problems);
   return problems;
@@ -472,6 +492,19 @@ TactileGeometry tactile_geometry(const Episode& ep, const std::string& source) {
   CRAFT_DEMAND(ep.tactile.rank() >= 3, "tactile_geometry: an episode with tactile data");
   const std::vector<int64_t> sample(ep.tactile.shape.begin() + 1, ep.tactile.shape.end());
   return make_tactile_geometry(sample, ep.tactile_layout_mm, ep.tactile_names, source);
+}
+
+RobotDescription episode_robot(const Episode& ep) {
+  RobotDescription robot;
+  const int64_t joints = ep.qpos.rank() == 2 ? ep.qpos.dim(1) : 0;
+  const int64_t actions = ep.action.rank() == 2 ? ep.action.dim(1) : 0;
+  robot.joint_names = ep.joint_names.empty() ? default_names(joints, "joint") : ep.joint_names;
+  robot.action_names = resolved_action_names(ep.action_names, actions, robot.joint_names);
+  for (const auto& [camera, frames] : ep.images) {
+    robot.cameras.push_back(
+        {camera, frames.rank() == 4 ? frames.dim(1) : 0, frames.rank() == 4 ? frames.dim(2) : 0});
+  }
+  return robot;
 }
 
 NdArray<float> tactile_magnitudes(const Episode& ep) {

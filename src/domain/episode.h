@@ -13,6 +13,7 @@
 
 #include "core/error.h"
 #include "core/ndarray.h"
+#include "domain/robot.h"
 
 namespace craft {
 
@@ -26,7 +27,9 @@ inline constexpr const char* kLayout = "/observations/tactile_layout_mm";
 inline constexpr const char* kTactileNames = "/observations/tactile_names";
 inline constexpr const char* kTimes = "/observations/t";
 inline constexpr const char* kTactileTimes = "/observations/tactile_t";
+inline constexpr const char* kJointNames = "/observations/joint_names";
 inline constexpr const char* kAction = "/action";
+inline constexpr const char* kActionNames = "/action_names";
 inline constexpr const char* kLabels = "/labels/affordance";
 }  // namespace episode_paths
 
@@ -43,8 +46,10 @@ std::map<std::string, int64_t> counts_by_affordance(
 inline constexpr int kTactileSensors = 2;          ///< the paper's: left and right finger pad
 inline constexpr int kMagnetometersPerSensor = 5;  ///< the paper's, per pad
 /// The newest episode format. Version 2 added tactile geometries other than the paper's
-/// (tactile_names, per-sensor layouts); a file that needs none of it is written as version 1.
-inline constexpr int kCraftFormatVersion = 2;
+/// (tactile_names, per-sensor layouts), version 3 the robot's joint and action names; a file is
+/// written as the oldest version that holds it (version 1 for the paper's skin, unnamed joints).
+inline constexpr int kCraftFormatVersion = 3;
+inline constexpr int kCraftFormatSkins = 2;
 inline constexpr int kCraftFormatPaperGeometry = 1;
 inline constexpr double kDefaultControlRateHz = 50.0;  ///< ACT's DT = 0.02 s
 
@@ -108,6 +113,10 @@ TactileGeometry make_tactile_geometry(const std::vector<int64_t>& sample_shape,
 /// `source` names the episode in errors (for one that fails validation).
 TactileGeometry tactile_geometry(const Episode& episode, const std::string& source = "episode");
 
+/// The robot a valid episode records: its joint names (joint_0, ... where it names none), its
+/// action names (resolved_action_names) and its cameras with their frame sizes.
+RobotDescription episode_robot(const Episode& episode);
+
 /// The per-taxel field magnitudes [N, S, M] of an episode's tactile data: the data itself
 /// when it has one axis, |(x, y, z)| when it has three.
 NdArray<float> tactile_magnitudes(const Episode& episode);
@@ -121,9 +130,11 @@ struct Episode {
   std::string torque_condition;  ///< "", "sufficient" or "insufficient"
   std::string task;
 
-  NdArray<float> qpos;                             ///< [T, D] joint angles, rad, ALOHA order
+  NdArray<float> qpos;                             ///< [T, D] joint angles, rad
   NdArray<float> qvel;                             ///< [T, D] rad/s
   NdArray<float> action;                           ///< [T, A] joint targets
+  std::vector<std::string> joint_names;            ///< [D] (empty: joint_0, joint_1, ...)
+  std::vector<std::string> action_names;           ///< [A] (empty: resolved_action_names)
   std::map<std::string, NdArray<uint8_t>> images;  ///< camera -> [T, H, W, 3] RGB
   /// [N, S, M] values (field magnitudes, µT) or [N, S, M, 3] field vectors (empty: none).
   NdArray<float> tactile;

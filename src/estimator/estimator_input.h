@@ -34,7 +34,7 @@ struct EstimatorSamples {
 /// Tactile samples a sensor at `tactile_rate_hz` must have delivered before both estimators'
 /// inputs (scalogram stack and band-passed history) are complete. Before that the streaming
 /// input is partly zero-filled, unlike anything the networks were trained on, so the online
-/// path gives no estimate (OnlineEstimator, online evaluation).
+/// path gives no estimate (the runtime, online evaluation).
 int64_t complete_history_samples(const signals::TactileTransformConfig& config,
                                  double tactile_rate_hz);
 

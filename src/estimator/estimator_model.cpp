@@ -2,9 +2,6 @@
 
 #include <torch/torch.h>
 
-#include "core/fs.h"
-#include "domain/run_files.h"
-#include "models/checkpoint.h"
 #include "models/cwt_cnn.h"
 #include "models/seq_mlp.h"
 
@@ -89,70 +86,6 @@ std::vector<std::array<float, kNumAffordances>> estimator_probabilities(
     }
   }
   return out;
-}
-
-TactileGeometry recorded_tactile_geometry(const Json& run, const std::string& source) {
-  if (!run.contains(kRunTactileGeometryKey)) return paper_tactile_geometry();
-  return parse_fields<TactileGeometry>(
-      JsonFields(run.at(kRunTactileGeometryKey), kRunTactileGeometryKey, source));
-}
-
-TactileGeometry recorded_tactile_geometry(const std::string& run_dir) {
-  const std::string path = run_file(run_dir, kRunInfoFile);
-  return recorded_tactile_geometry(load_json_file(path), path);
-}
-
-OnlineEstimator::OnlineEstimator(const std::string& run_dir, double tactile_rate_hz,
-                                 const std::string& checkpoint)
-    : OnlineEstimator(run_dir, load_json_file(run_file(run_dir, kRunInfoFile)), tactile_rate_hz,
-                      checkpoint) {}
-
-OnlineEstimator::OnlineEstimator(const std::string& run_dir, const Json& run,
-                                 double tactile_rate_hz, const std::string& checkpoint)
-    : config_(estimator_config_from_json(load_json_file(run_file(run_dir, kRunConfigFile)),
-                                         run_file(run_dir, kRunConfigFile))),
-      geometry_(recorded_tactile_geometry(run, run_file(run_dir, kRunInfoFile))),
-      stream_(config_.signals, tactile_rate_hz, geometry_),
-      filter_(config_.online),
-      warmup_samples_(complete_history_samples(config_.signals, tactile_rate_hz)) {
-  const auto trained_shape = run.at("sample_shape").get<std::vector<int64_t>>();
-  const auto shape = estimator_sample_shape(config_.signals, tactile_rate_hz, geometry_,
-                                            estimator_input_for(config_.model));
-  if (shape != trained_shape) {
-    throw Error(run_dir + ": the estimator was trained on inputs " + shape_string(trained_shape) +
-                ", a sensor at " + std::to_string(tactile_rate_hz) + " Hz gives " +
-                shape_string(shape));
-  }
-  net_ = make_estimator_net(config_.model, shape);
-  load_checkpoint_weights(*net_.module,
-                          checkpoint.empty() ? run_file(run_dir, kRunBestCheckpoint) : checkpoint);
-  net_.module->eval();
-}
-
-void OnlineEstimator::reset() {
-  stream_.reset();
-  filter_.reset();
-  probabilities_.fill(0.0f);
-}
-
-int OnlineEstimator::step(const NdArray<float>& new_samples, double time_s) {
-  stream_.push(new_samples);
-  if (stream_.samples_seen() < warmup_samples_) {
-    probabilities_.fill(0.0f);
-    probabilities_[static_cast<size_t>(Affordance::kNoContact)] = 1.0f;
-    return filter_.state();
-  }
-  stream_.outputs(out_);
-  const NdArray<float>& x =
-      net_.input == EstimatorInput::kScalograms ? out_.scalograms : out_.bandpassed;
-  std::vector<int64_t> shape = {1};
-  shape.insert(shape.end(), net_.sample_shape.begin(), net_.sample_shape.end());
-  torch::NoGradGuard no_grad;
-  const torch::Tensor probs = torch::softmax(
-      net_.forward(torch::from_blob(const_cast<float*>(x.data.data()), shape, torch::kFloat)), 1);
-  const float* p = probs.data_ptr<float>();
-  for (int k = 0; k < kNumAffordances; ++k) probabilities_[static_cast<size_t>(k)] = p[k];
-  return filter_.update(probabilities_, time_s);
 }
 
 }  // namespace craft

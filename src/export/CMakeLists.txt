@@ -1,2 +1,3 @@
-# `craft export`: a checksummed runtime bundle from trained run folders.
-craft_module(export DEPENDS core domain models estimator policy runtime datasets train sim)
+# `craft export`: a checksummed runtime bundle from trained run folders, for the robot the runs'
+# data describes (never sim's: the layer check holds it below sim).
+craft_module(export DEPENDS core domain signals models estimator policy runtime datasets)

@@ -3,116 +3,70 @@
 #include <unistd.h>
 
 #include <algorithm>
-#include <array>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <optional>
-#include <set>
 
 #include "core/fs.h"
 #include "core/text.h"
 #include "datasets/episode.h"
+#include "domain/run_record.h"
 #include "estimator/estimator_config.h"
 #include "estimator/estimator_model.h"
+#include "export/export_overrides.h"
 #include "export/onnx_export.h"
+#include "export/robot_limits.h"
+#include "models/checkpoint.h"
 #include "models/state_dict.h"
 #include "policy/act_policy.h"
 #include "policy/policy_config.h"
 #include "runtime/bundle.h"
-#include "runtime/mode_switch.h"
+#include "runtime/manifest.h"
 #include "runtime/recovery.h"
 #include "runtime/sensor_health.h"
-#include "sim/recovery.h"
-#include "sim/unscrew_sim.h"
-#include "train/run_folder.h"
-#include "train/trainer.h"
 
 namespace craft::runtime {
-
-const std::vector<std::string> kExportOverridableKeys = [] {
-  std::vector<std::string> keys = {"online.ema_alpha",
-                                   "online.duration_ms",
-                                   "policy.n_action_steps",
-                                   "policy.temporal_ensemble",
-                                   "policy.temporal_ensemble_coeff",
-                                   "policy.prefetch_steps",
-                                   "policy.hold_first_query"};
-  const Json health = to_json(SensorHealthConfig{});  // items() does not keep a temporary alive
-  for (const auto& item : health.items()) {
-    keys.push_back("sensor_health." + item.key());
-  }
-  return keys;
-}();
 
 namespace {
 
 namespace fs = std::filesystem;
 
-struct ExportOverrides {
-  std::vector<std::string> estimator;
-  std::vector<std::string> policy;
-  std::vector<std::string> sensor_health;
-};
-
-ExportOverrides split_export_overrides(const std::vector<std::string>& overrides, bool learned) {
-  ExportOverrides out;
-  std::set<std::string> seen;
-  for (const std::string& assignment : overrides) {
-    const size_t eq = assignment.find('=');
-    const std::string key = assignment.substr(0, eq);
-    const auto& allowed = kExportOverridableKeys;
-    if (eq == std::string::npos ||
-        std::find(allowed.begin(), allowed.end(), key) == allowed.end()) {
-      throw OptionError("overrides",
-                        "expected key=value with key one of " + join(allowed) +
-                            " (inference settings; the rest is fixed by training), found " +
-                            (eq == std::string::npos ? "no '='" : "'" + key + "'"),
-                        assignment);
-    }
-    if (!seen.insert(key).second) {
-      throw OptionError("overrides", "expected each key once, found '" + key + "' twice",
-                        assignment);
-    }
-    if (key.rfind("policy.", 0) == 0) {
-      if (!learned) {
-        throw OptionError("overrides",
-                          "expected a learned policy for a policy setting, found policy "
-                          "\"scripted\"",
-                          assignment);
-      }
-      out.policy.push_back(assignment);
-    } else if (key.rfind("sensor_health.", 0) == 0) {
-      out.sensor_health.push_back(assignment);
-    } else {
-      out.estimator.push_back(assignment);
-    }
+/// The episodes of the folder a run trained on; Error naming the run when it is gone.
+std::vector<std::string> run_data_files(const RecordedRun& run, const std::string& needed_for) {
+  const std::string& dir = run.data.data_dir;
+  if (dir.empty() || !fs::exists(dir)) {
+    throw OptionFailure("data_dir", "expected the training data, which gives " + needed_for +
+                                        ", in " + run.path + "'s data_dir '" + dir +
+                                        "', found no such folder");
   }
-  return out;
+  return list_episode_files(dir);
 }
 
-/// Where a config's values came from, for validation errors: the file alone, or the file
-/// changed by the overrides (so a bad override is not blamed on a file that does not hold it).
-std::string config_source(const std::string& path, const std::vector<std::string>& overrides) {
-  return overrides.empty() ? path : path + " with overrides " + join(overrides, ", ");
+/// The robot a run trained on: run.json's record, or for a run from before robots were data,
+/// its data's episodes.
+RobotDescription recorded_robot(const RecordedRun& run) {
+  if (run.data.has_robot()) return run.data.robot;
+  return dataset_robot(run_data_files(run, "the robot's joints and cameras"));
 }
 
-double training_tactile_rate(const Json& run, const EstimatorConfig& config,
-                             const std::string& run_dir) {
+/// The tactile rate the bundle serves: the option, the estimator config's, run.json's record,
+/// or the training data's first episode.
+double bundle_tactile_rate(const ExportOptions& options, const EstimatorConfig& config,
+                           const RecordedRun& run) {
+  if (options.tactile_rate_hz > 0) return options.tactile_rate_hz;
   if (config.signals.tactile_rate_hz > 0) return config.signals.tactile_rate_hz;
-  const std::string data_dir = run.value("data_dir", std::string());
-  if (data_dir.empty() || !fs::exists(data_dir)) {
-    throw OptionFailure("tactile_rate_hz",
-                        "expected the robot's rate, since " + run_dir +
-                            "/run.json's data_dir, which gives the training rate, is '" + data_dir +
-                            "', not a folder");
-  }
-  const EpisodeSummary first = inspect_episode(list_episode_files(data_dir).front());
+  if (run.data.tactile_rate_hz > 0) return run.data.tactile_rate_hz;
+  const EpisodeSummary first = inspect_episode(run_data_files(run, "the tactile rate").front());
   if (!(first.tactile_rate_hz > 0)) {
     throw OptionFailure("tactile_rate_hz", "expected the robot's rate, since the training data (" +
                                                first.path + ") has no tactile rate");
   }
   return first.tactile_rate_hz;
+}
+
+double bundle_control_rate(const RecordedRun& run) {
+  return run.data.control_rate_hz > 0 ? run.data.control_rate_hz : kDefaultControlRateHz;
 }
 
 /// The SA images the runtime computes come from the estimator's transform; a policy trained on
@@ -132,24 +86,13 @@ void check_sa_settings(const signals::TactileTransformConfig& policy,
   }
 }
 
-struct PolicyExport {
-  Json entry;
-  Json config;
-  models::NamedTensors weights;
-  std::optional<OnnxModelRequest> onnx;  ///< the weights path is the bundle's, set later
-  Json onnx_io;                          ///< policy_onnx_io
-};
-
 /// A policy trained on an estimator's filtered z learned that estimator's lag and errors; a
 /// bundle with another estimator or filter feeds it a z it was not trained on. Not an error
 /// (a user may mean it), but said.
-void warn_on_affordance_mismatch(const policy::PolicyDataConfig& data, const std::string& run_dir,
+void warn_on_affordance_mismatch(const policy::PolicyDataConfig& data, const RecordedRun& run,
                                  const std::string& estimator_run, const Json& bundle_filter) {
-  const std::string run_path = run_file(run_dir, kRunInfoFile);
-  if (!data.affordance_from_estimator() || !fs::exists(run_path)) return;
-  const Json run = load_json_file(run_path);
-  if (!run.contains("affordance")) return;
-  const Json& trained = run.at("affordance");
+  if (!data.affordance_from_estimator() || !run.json.contains("affordance")) return;
+  const Json& trained = run.json.at("affordance");
   std::error_code ec;
   const bool same_run =
       fs::equivalent(trained.value("estimator", std::string()), estimator_run, ec) && !ec;
@@ -167,48 +110,27 @@ void warn_on_affordance_mismatch(const policy::PolicyDataConfig& data, const std
         stderr,
         "craft: warning: %s trained on z from %s with filter %s; this bundle feeds it "
         "z from %s with filter %s (match them with the estimator run and the online.* overrides)\n",
-        run_dir.c_str(), trained.value("estimator", std::string()).c_str(),
+        run.dir.c_str(), trained.value("estimator", std::string()).c_str(),
         trained_filter.dump().c_str(), estimator_run.c_str(), bundle_filter.dump().c_str());
   }
 }
 
-PolicyExport export_policy(const std::string& run_dir, const std::string& checkpoint_override,
-                           const std::vector<std::string>& overrides,
-                           const std::string& estimator_run, const EstimatorConfig& estimator,
-                           double rate_hz, int64_t action_dim, bool onnx) {
-  const std::string config_path = run_file(run_dir, kRunConfigFile);
-  if (!fs::exists(config_path)) {
-    throw Error(run_dir + ": expected a policy run folder (config.json) or \"scripted\", found " +
-                (fs::exists(run_dir) ? "a folder without config.json" : "nothing"));
-  }
-  PolicyExport out;
-  out.config = load_json_file(config_path);
-  apply_overrides(out.config, overrides);
-  const policy::PolicyRunConfig config =
-      policy::policy_run_config_from_json(out.config, config_source(config_path, overrides));
-  const models::ActOptions& model = config.model;
-  if (model.action_dim != action_dim || model.qpos_dim != action_dim) {
-    throw Error(config_path + ": model.action_dim/qpos_dim: expected " +
-                std::to_string(action_dim) + " (the joints of the bundle), found " +
-                std::to_string(model.action_dim) + "/" + std::to_string(model.qpos_dim));
-  }
-  if (model.sa_sensors > 0) {
-    const auto policy_tactile = parse_fields<signals::TactileTransformConfig>(
-        JsonFields(config.data.tactile, "data.tactile", config_path));
-    check_sa_settings(policy_tactile.resolved(rate_hz, config_path),
-                      estimator.signals.resolved(rate_hz), config_path);
-  }
-  policy::ActPolicyModule module(model);
-  const std::string checkpoint =
-      checkpoint_override.empty() ? run_file(run_dir, kRunBestCheckpoint) : checkpoint_override;
-  load_checkpoint_weights(*module, checkpoint);
-  out.weights = models::module_state(*module);
-  if (onnx) {
-    out.onnx = policy_onnx_request(module);
-    out.onnx_io = policy_onnx_io(module, config);
-  }
+TensorShapes shapes_of(const models::NamedTensors& tensors) {
   TensorShapes shapes;
-  for (const auto& [name, tensor] : out.weights) shapes[name] = tensor.sizes().vec();
+  for (const auto& [name, tensor] : tensors) shapes[name] = tensor.sizes().vec();
+  return shapes;
+}
+
+struct PolicyExport {
+  PolicyEntry entry;
+  Json config;
+  models::NamedTensors weights;
+  std::optional<OnnxModelRequest> onnx;  ///< the weights path is the bundle's, set later
+  Json onnx_io;                          ///< policy_onnx_io
+};
+
+/// The policy entry's "inputs": each camera with its crop and resize, qpos, qvel, SA, z.
+Json policy_inputs(const models::ActOptions& model, const policy::PolicyRunConfig& config) {
   Json inputs = Json::array();
   for (int64_t c = 0; c < model.num_cameras(); ++c) {
     inputs.push_back({{"name", "images/" + model.cameras[static_cast<size_t>(c)]},
@@ -227,25 +149,138 @@ PolicyExport export_policy(const std::string& run_dir, const std::string& checkp
                       {"shape", {kNumAffordances}},
                       {"from", enum_name(config.policy.affordance_input)},
                       {"trained_on", enum_name(config.data.affordance_from)}});
-    warn_on_affordance_mismatch(config.data, run_dir, estimator_run, to_json(estimator.online));
   }
-  out.entry = {{"type", "act"},
-               {"config", "policy/config.json"},
-               {"weights", "policy/weights.pt"},
-               {"checkpoint", checkpoint},
-               {"num_params", count_parameters(*module)},
-               {"cameras", model.cameras},
-               {"inputs", inputs},
-               {"output", {{"name", "action"}, {"shape", {model.action_dim}}}},
-               {"chunk_size", model.chunk_size},
-               {"temporal_ensemble", config.policy.temporal_ensemble},
-               {"n_action_steps", config.policy.action_steps(model.chunk_size)},
-               {"prefetch_steps", config.policy.prefetch_steps},
-               {"hold_first_query", config.policy.hold_first_query},
-               {"action_frame", enum_name(config.policy.action_frame)},
-               {"tensors", to_json(shapes)},
-               {"run", run_dir}};
+  return inputs;
+}
+
+PolicyExport export_policy(const RecordedRun& run, const std::string& checkpoint_override,
+                           const std::vector<std::string>& overrides,
+                           const std::string& estimator_run, const EstimatorConfig& estimator,
+                           double rate_hz, bool onnx) {
+  const std::string config_path = run_file(run.dir, kRunConfigFile);
+  if (!fs::exists(config_path)) {
+    throw Error(run.dir + ": expected a policy run folder (config.json) or \"scripted\", found " +
+                "a folder without config.json");
+  }
+  PolicyExport out;
+  out.config = load_json_file(config_path);
+  apply_overrides(out.config, overrides);
+  const policy::PolicyRunConfig config =
+      policy::policy_run_config_from_json(out.config, config_source(config_path, overrides));
+  const models::ActOptions& model = config.model;
+  if (model.sa_sensors > 0) {
+    const auto policy_tactile = parse_fields<signals::TactileTransformConfig>(
+        JsonFields(config.data.tactile, "data.tactile", config_path));
+    check_sa_settings(policy_tactile.resolved(rate_hz, config_path),
+                      estimator.signals.resolved(rate_hz), config_path);
+  }
+  policy::ActPolicyModule module(model);
+  const std::string checkpoint =
+      checkpoint_override.empty() ? run_file(run.dir, kRunBestCheckpoint) : checkpoint_override;
+  load_checkpoint_weights(*module, checkpoint);
+  out.weights = models::module_state(*module);
+  if (onnx) {
+    out.onnx = policy_onnx_request(module);
+    out.onnx_io = policy_onnx_io(module, config);
+  }
+  if (model.affordance_token) {
+    warn_on_affordance_mismatch(config.data, run, estimator_run, to_json(estimator.online));
+  }
+  PolicyEntry& e = out.entry;
+  e.type = "act";
+  e.config = "policy/config.json";
+  e.weights = "policy/weights.pt";
+  e.checkpoint = checkpoint;
+  e.num_params = count_parameters(*module);
+  e.cameras = model.cameras;
+  e.inputs = policy_inputs(model, config);
+  e.output = {"action", {model.action_dim}};
+  e.chunk_size = model.chunk_size;
+  e.temporal_ensemble = config.policy.temporal_ensemble;
+  e.n_action_steps = config.policy.action_steps(model.chunk_size);
+  e.prefetch_steps = config.policy.prefetch_steps;
+  e.hold_first_query = config.policy.hold_first_query;
+  e.action_frame = enum_name(config.policy.action_frame);
+  e.tensors = shapes_of(out.weights);
+  e.run = run.dir;
   return out;
+}
+
+/// The bundle's recovery, and the trajectory to copy into it (none for an external one).
+struct RecoveryChoice {
+  RecoveryEntry entry;
+  std::optional<RecoveryTrajectory> trajectory;
+  std::string note;  ///< why the recovery is external when nobody asked for it
+};
+
+RecoveryChoice load_recovery(const std::string& path, const RobotDescription& robot,
+                             double control_rate_hz) {
+  RecoveryChoice choice;
+  choice.trajectory = load_recovery_trajectory(path);
+  recovery_action_indices(*choice.trajectory, robot.action_names, path);
+  if (std::abs(choice.trajectory->control_rate_hz - control_rate_hz) > 1e-9 * control_rate_hz) {
+    throw Error(path + ": control_rate_hz: expected the bundle's control rate " +
+                number_text(control_rate_hz) + " Hz (one waypoint per control step), found " +
+                number_text(choice.trajectory->control_rate_hz) + " Hz");
+  }
+  choice.entry = {RecoveryKind::kTrajectory, "recovery.json", path};
+  return choice;
+}
+
+RecoveryChoice choose_recovery(const ExportOptions& options, const RobotDescription& robot,
+                               const std::string& data_dir, double control_rate_hz) {
+  const std::string& file = options.recovery_file;
+  if (file == kExternalRecovery) return {{RecoveryKind::kExternal, "", "requested"}, {}, ""};
+  if (options.perception_only) {
+    if (!file.empty()) {
+      throw OptionError(
+          "recovery_file",
+          "expected none or \"external\" for a bundle without joints, found '" + file + "'");
+    }
+    return {{RecoveryKind::kExternal, "", "a bundle without joints"}, {}, ""};
+  }
+  if (!file.empty()) return load_recovery(file, robot, control_rate_hz);
+  const std::string in_data = data_dir.empty() ? "" : data_dir + "/" + kDatasetRecoveryFile;
+  if (!in_data.empty() && fs::exists(in_data)) {
+    return load_recovery(in_data, robot, control_rate_hz);
+  }
+  RecoveryChoice choice{{RecoveryKind::kExternal, "", "none given"}, {}, ""};
+  choice.note = "no recovery trajectory given (--recovery FILE, or " +
+                std::string(kDatasetRecoveryFile) + " in the data folder " + data_dir +
+                "): the recovery is external (your controller runs its own when the mode says "
+                "recovery; `craft recovery` cuts a trajectory from an episode)";
+  return choice;
+}
+
+/// The limits of the robot file, of the data, or none (disabled, or no action entries).
+SafetyConfig bundle_safety(const ExportOptions& options, const SafetySettings& settings,
+                           const RobotDescription& robot, const RecordedRun& run,
+                           const RecoveryChoice& recovery) {
+  SafetyConfig safety;
+  safety.enabled = settings.enabled && robot.action_dim() > 0;
+  safety.on_violation = settings.on_violation;
+  if (!safety.enabled) return safety;
+  if (!options.robot_file.empty()) {
+    safety.source = options.robot_file;
+    safety.joints =
+        limits_from_file(load_robot_limits_file(options.robot_file), options.robot_file, robot);
+  } else {
+    safety.source = "data";
+    const RecoveryTrajectory* trajectory = recovery.trajectory ? &*recovery.trajectory : nullptr;
+    safety.joints = limits_from_data(run_data_files(run,
+                                                    "the default safety limits (or give "
+                                                    "--robot FILE)"),
+                                     robot, trajectory, settings);
+  }
+  return safety;
+}
+
+/// A validated struct from the defaults and `--set` overrides of one section.
+template <class C>
+C section_config(const char* section, const std::vector<std::string>& overrides) {
+  Json json = {{section, to_json(C{})}};
+  apply_overrides(json, overrides);
+  return parse_fields<C>(JsonFields(json.at(section), section, config_source("export", overrides)));
 }
 
 /// Removes a half-written bundle folder unless committed.
@@ -258,167 +293,52 @@ struct TempFolder {
   }
 };
 
-}  // namespace
-
-namespace {
-
-/// The config's two override sections, by name.
-std::array<std::pair<const char*, const Json*>, 3> override_sections(const ExportConfig& c) {
-  return {{{"online", &c.online}, {"policy", &c.policy}, {"sensor_health", &c.sensor_health}}};
-}
-
-/// The defaults with the sensor_health.* overrides, validated.
-SensorHealthConfig sensor_health_config(const std::vector<std::string>& overrides) {
-  Json json = {{"sensor_health", to_json(SensorHealthConfig{})}};
-  apply_overrides(json, overrides);
-  return parse_fields<SensorHealthConfig>(
-      JsonFields(json.at("sensor_health"), "sensor_health", config_source("export", overrides)));
-}
-
-}  // namespace
-
-void ExportConfig::validate(const std::string& source) const {
-  if (kind != "export") config_value_error(source, "kind", "\"export\"", "\"" + kind + "\"");
-  for (const auto& [section, values] : override_sections(*this)) {
-    if (!values->is_object()) config_value_error(source, section, "an object", values->dump());
-    for (const auto& item : values->items()) {
-      const std::string name = std::string(section) + "." + item.key();
-      const auto& allowed = kExportOverridableKeys;
-      if (std::find(allowed.begin(), allowed.end(), name) == allowed.end()) {
-        config_value_error(source, name, "one of " + join(allowed) + " (inference settings)",
-                           "an unknown key" + did_you_mean(name, allowed));
-      }
-    }
-  }
-}
-
-std::vector<std::string> ExportConfig::overrides() const {
-  std::vector<std::string> out;
-  for (const auto& [section, values] : override_sections(*this)) {
-    for (const auto& item : values->items()) {
-      out.push_back(std::string(section) + "." + item.key() + "=" + item.value().dump());
-    }
-  }
-  return out;
-}
-
-ExportConfig load_export_config(const std::string& path) {
-  return parse_fields<ExportConfig>(JsonFields(load_json_file(path), "", path));
-}
-
-ExportOptions with_export_config(ExportOptions options, const ExportConfig& config) {
-  const auto key_of = [](const std::string& a) { return a.substr(0, a.find('=')); };
-  std::vector<std::string> merged;
-  for (const std::string& assignment : config.overrides()) {
-    const bool replaced =
-        std::any_of(options.overrides.begin(), options.overrides.end(),
-                    [&](const std::string& o) { return key_of(o) == key_of(assignment); });
-    if (!replaced) merged.push_back(assignment);
-  }
-  merged.insert(merged.end(), options.overrides.begin(), options.overrides.end());
-  options.overrides = std::move(merged);
-  options.recovery_enabled = options.recovery_enabled && config.recovery_enabled;
-  return options;
-}
-
-namespace {
-
-/// manifest.json before write_manifest adds the checksums.
-Json bundle_manifest(const ExportOptions& options, const EstimatorConfig& config,
-                     const std::string& config_path, const Json& run, const Json& policy_entry,
-                     const models::NamedTensors& weights, int64_t num_params,
-                     const std::string& checkpoint, const std::vector<int64_t>& sample_shape,
-                     const TactileGeometry& geometry, double rate_hz,
-                     const std::string& recovery_source) {
-  std::vector<int64_t> tactile_shape = {-1};
-  const std::vector<int64_t> sample = geometry.sample_shape();
-  tactile_shape.insert(tactile_shape.end(), sample.begin(), sample.end());
-  const std::string action_names_source = "the simulator's ALOHA order";
-  const auto& names = sim::UnscrewSim::action_names();
-  const std::vector<std::string> joint_names(names.begin(), names.end());
-  TensorShapes shapes;
-  for (const auto& [name, tensor] : weights) shapes[name] = tensor.sizes().vec();
-  ModeSwitchConfig mode_switch;
-  mode_switch.recovery_enabled = options.recovery_enabled;
-  return {
-      {"models",
-       {{"estimator",
-         {{"type", enum_name(config.model.type)},
-          {"config", "estimator/config.json"},
-          {"weights", "estimator/weights.pt"},
-          {"checkpoint", checkpoint},
-          {"num_params", num_params},
-          {"input",
-           {{"name", config.model.uses_scalograms() ? "scalograms" : "bandpassed"},
-            {"shape", sample_shape}}},
-          {"output", {{"name", "logits"}, {"shape", {kNumAffordances}}}},
-          {"tensors", to_json(shapes)}}},
-        {"policy", policy_entry}}},
-      {"io",
-       {{"action_dim", joint_names.size()},
-        {"joint_names", joint_names},
-        {"joint_order", action_names_source},
-        {"control_rate_hz", kDefaultControlRateHz},
-        {"tactile_rate_hz", rate_hz},
-        {"tactile",
-         {{"name", "tactile"},
-          {"shape", tactile_shape},
-          {"units", geometry.axes == 1 ? "uT (field magnitude)" : "uT (field vector x, y, z)"},
-          {"geometry", write_fields(geometry)}}},
-        {"classes", affordance_names()}}},
-      {"transform", signals::to_json(config.signals.resolved(rate_hz, config_path))},
-      {"filter", to_json(config.online)},
-      {"mode_switch", to_json(mode_switch)},
-      {"recovery", {{"file", "recovery.json"}, {"source", recovery_source}}},
-      {"source",
-       {{"estimator_run", options.estimator_run}, {"run", run}, {"overrides", options.overrides}}}};
-}
-
 /// The ONNX files into the manifest and the checksummed files; for an ONNX-only bundle, the
 /// libtorch weights out of both (and off the disk), and the export's scratch folder removed.
-void add_onnx_models(Json& manifest, std::vector<std::string>& files, const std::string& dir,
-                     const std::vector<OnnxModelExport>& onnx, OnnxMode mode,
-                     const Json& policy_io) {
-  Json& models = manifest.at("models");
+void add_onnx_models(BundleManifest& manifest, std::vector<std::string>& files,
+                     const std::string& dir, const std::vector<OnnxModelExport>& onnx,
+                     OnnxMode mode, const Json& policy_io) {
   for (const OnnxModelExport& m : onnx) {
     Json entry = to_json(m);
     if (m.name == "estimator") {
       entry["preprocessing"] = estimator_onnx_preprocessing();
-    } else {
-      // Beside each input's and output's name and shape, so a caller reads one entry per tensor.
-      for (const char* side : {"inputs", "outputs"}) {
-        for (Json& value : entry.at(side)) {
-          const Json& io = policy_io.at(side);
-          const std::string name = value.at("name").get<std::string>();
-          if (io.contains(name)) value.update(io.at(name));
-        }
+      manifest.models.estimator.onnx = entry;
+      files.push_back(m.file);
+      continue;
+    }
+    // Beside each input's and output's name and shape, so a caller reads one entry per tensor.
+    for (const char* side : {"inputs", "outputs"}) {
+      for (Json& value : entry.at(side)) {
+        const Json& io = policy_io.at(side);
+        const std::string name = value.at("name").get<std::string>();
+        if (io.contains(name)) value.update(io.at(name));
       }
     }
-    models.at(m.name)["onnx"] = entry;
+    manifest.models.policy.onnx = entry;
     files.push_back(m.file);
   }
   fs::remove_all(dir + "/.onnx");
   if (mode != OnnxMode::kOnly) return;
-  for (const char* name : {"estimator", "policy"}) {
-    Json& entry = models.at(name);
-    if (!entry.contains("weights")) continue;
-    const std::string weights = entry.at("weights").get<std::string>();
-    fs::remove(dir + "/" + weights);
-    files.erase(std::remove(files.begin(), files.end(), weights), files.end());
-    entry.erase("weights");
-    entry.erase("tensors");
+  for (std::string* weights :
+       {&manifest.models.estimator.weights, &manifest.models.policy.weights}) {
+    if (weights->empty()) continue;
+    fs::remove(dir + "/" + *weights);
+    files.erase(std::remove(files.begin(), files.end(), *weights), files.end());
+    weights->clear();
   }
+  manifest.models.estimator.tensors.clear();
+  manifest.models.policy.tensors.clear();
 }
 
 /// The --onnx part of an export into the staged bundle `dir`: the ONNX files, their manifest
 /// entries and checksummed names, and the manifest's "backends".
 std::vector<OnnxModelExport> export_onnx(const std::string& dir, OnnxMode mode,
                                          const EstimatorModelConfig& model, EstimatorNet& net,
-                                         const PolicyExport& policy, Json& manifest,
+                                         const PolicyExport& policy, BundleManifest& manifest,
                                          std::vector<std::string>& files) {
-  manifest["backends"] = mode == OnnxMode::kNone   ? Json{"libtorch"}
-                         : mode == OnnxMode::kAlso ? Json{"libtorch", "onnx"}
-                                                   : Json{"onnx"};
+  manifest.backends = mode == OnnxMode::kNone   ? std::vector<std::string>{"libtorch"}
+                      : mode == OnnxMode::kAlso ? std::vector<std::string>{"libtorch", "onnx"}
+                                                : std::vector<std::string>{"onnx"};
   if (mode == OnnxMode::kNone) return {};
   std::vector<OnnxModelRequest> requests = {
       estimator_onnx_request(model, net, dir + "/estimator/weights.pt")};
@@ -431,6 +351,104 @@ std::vector<OnnxModelExport> export_onnx(const std::string& dir, OnnxMode mode,
   return onnx;
 }
 
+/// What the export reads from the estimator run, once.
+struct EstimatorExport {
+  RecordedRun run;
+  Json config_json;  ///< the run's config with the online.* overrides
+  EstimatorConfig config;
+  double rate_hz = 0.0;
+  std::vector<int64_t> sample_shape;
+  std::string checkpoint;
+};
+
+EstimatorExport read_estimator(const ExportOptions& options, const ExportOverrides& overrides) {
+  const std::string& run_dir = options.estimator_run;
+  const std::string config_path = run_file(run_dir, kRunConfigFile);
+  if (!fs::exists(config_path)) {
+    throw Error(run_dir + ": expected an estimator run folder (config.json), found none");
+  }
+  EstimatorExport e;
+  e.run = read_recorded_run(run_dir);
+  e.config_json = load_json_file(config_path);
+  apply_overrides(e.config_json, overrides.estimator);
+  e.config =
+      estimator_config_from_json(e.config_json, config_source(config_path, overrides.estimator));
+  e.rate_hz = bundle_tactile_rate(options, e.config, e.run);
+  const TactileGeometry& geometry = e.run.data.tactile_geometry;
+  e.sample_shape = estimator_sample_shape(e.config.signals, e.rate_hz, geometry,
+                                          estimator_input_for(e.config.model), run_dir);
+  if (e.sample_shape != e.run.data.sample_shape) {
+    throw Error(run_dir + ": the estimator was trained on inputs " +
+                shape_string(e.run.data.sample_shape) + "; a sensor at " + number_text(e.rate_hz) +
+                " Hz gives " + shape_string(e.sample_shape));
+  }
+  e.checkpoint =
+      options.checkpoint.empty() ? run_file(run_dir, kRunBestCheckpoint) : options.checkpoint;
+  return e;
+}
+
+EstimatorEntry estimator_entry(const EstimatorExport& e, const models::NamedTensors& weights,
+                               int64_t num_params) {
+  EstimatorEntry entry;
+  entry.type = enum_name(e.config.model.type);
+  entry.config = "estimator/config.json";
+  entry.weights = "estimator/weights.pt";
+  entry.checkpoint = e.checkpoint;
+  entry.num_params = num_params;
+  entry.input = {e.config.model.uses_scalograms() ? "scalograms" : "bandpassed", e.sample_shape};
+  entry.output = {"logits", {kNumAffordances}};
+  entry.tensors = shapes_of(weights);
+  return entry;
+}
+
+BundleIo bundle_io(const EstimatorExport& e, const RobotDescription& robot,
+                   double control_rate_hz) {
+  BundleIo io;
+  io.robot = robot;
+  io.control_rate_hz = control_rate_hz;
+  io.tactile_rate_hz = e.rate_hz;
+  const TactileGeometry& geometry = e.run.data.tactile_geometry;
+  io.tactile.shape = {-1};
+  const std::vector<int64_t> sample = geometry.sample_shape();
+  io.tactile.shape.insert(io.tactile.shape.end(), sample.begin(), sample.end());
+  io.tactile.units = geometry.axes == 1 ? "uT (field magnitude)" : "uT (field vector x, y, z)";
+  io.tactile.geometry = geometry;
+  return io;
+}
+
+/// The robot the bundle serves: the policy run's, else the estimator run's data's; none for a
+/// perception-only bundle.
+RobotDescription bundle_robot(const ExportOptions& options, const EstimatorExport& estimator,
+                              const std::optional<RecordedRun>& policy_run) {
+  if (options.perception_only) return {};
+  return recorded_robot(policy_run ? *policy_run : estimator.run);
+}
+
+/// A fresh staging folder beside the output: ".<name>.tmp.<pid>".
+std::string staging_path(const std::string& out_dir) {
+  const fs::path out(out_dir);
+  const fs::path parent = out.has_parent_path() ? out.parent_path() : fs::path(".");
+  make_dirs(parent.string());
+  const fs::path path =
+      parent / ("." + out.filename().string() + ".tmp." + std::to_string(::getpid()));
+  fs::remove_all(path);
+  return path.string();
+}
+
+void check_out_dir(const ExportOptions& options) {
+  if (options.out_dir.empty()) throw OptionError("out_dir", "expected a bundle folder");
+  if (fs::exists(options.out_dir) && !fs::is_empty(options.out_dir)) {
+    throw Error(options.out_dir +
+                ": expected a new or empty folder for the bundle, found one with files");
+  }
+  if (options.perception_only && options.policy != "scripted") {
+    throw OptionError("perception_only",
+                      "expected policy \"scripted\" (an external controller) for a bundle "
+                      "without joints, found '" +
+                          options.policy + "'");
+  }
+}
+
 }  // namespace
 
 Json to_json(const ExportResult& r) {
@@ -438,6 +456,9 @@ Json to_json(const ExportResult& r) {
           {"estimator", {{"type", r.estimator_type}, {"num_params", r.estimator_params}}},
           {"policy", r.policy_type},
           {"tactile_rate_hz", r.tactile_rate_hz},
+          {"robot", write_fields(r.robot)},
+          {"recovery", r.recovery},
+          {"safety_source", r.safety_source},
           {"files", r.files},
           {"onnx", [&] {
              Json out = Json::array();
@@ -447,69 +468,58 @@ Json to_json(const ExportResult& r) {
 }
 
 ExportResult export_bundle(const ExportOptions& options) {
-  if (options.out_dir.empty()) throw OptionError("out_dir", "expected a bundle folder");
-  if (fs::exists(options.out_dir) && !fs::is_empty(options.out_dir)) {
-    throw Error(options.out_dir +
-                ": expected a new or empty folder for the bundle, found one with files");
-  }
-  const std::string& run_dir = options.estimator_run;
-  const std::string config_path = run_file(run_dir, kRunConfigFile);
-  if (!fs::exists(config_path)) {
-    throw Error(run_dir + ": expected an estimator run folder (config.json), found none");
-  }
+  check_out_dir(options);
   const bool learned = options.policy != "scripted";
   const ExportOverrides overrides = split_export_overrides(options.overrides, learned);
-  const SensorHealthConfig sensor_health = sensor_health_config(overrides.sensor_health);
-  Json run_config = load_json_file(config_path);
-  apply_overrides(run_config, overrides.estimator);
-  const EstimatorConfig config =
-      estimator_config_from_json(run_config, config_source(config_path, overrides.estimator));
-  const Json run = load_json_file(run_file(run_dir, kRunInfoFile));
-  const double rate_hz = options.tactile_rate_hz > 0 ? options.tactile_rate_hz
-                                                     : training_tactile_rate(run, config, run_dir);
-  const TactileGeometry geometry = recorded_tactile_geometry(run_dir);
-  const auto sample_shape = estimator_sample_shape(config.signals, rate_hz, geometry,
-                                                   estimator_input_for(config.model), run_dir);
-  const auto trained_shape = run.at("sample_shape").get<std::vector<int64_t>>();
-  if (sample_shape != trained_shape) {
-    throw Error(run_dir + ": the estimator was trained on inputs " + shape_string(trained_shape) +
-                "; a sensor at " + std::to_string(rate_hz) + " Hz gives " +
-                shape_string(sample_shape));
-  }
-  EstimatorNet net = make_estimator_net(config.model, sample_shape);
-  const std::string checkpoint =
-      options.checkpoint.empty() ? run_file(run_dir, kRunBestCheckpoint) : options.checkpoint;
-  load_checkpoint_weights(*net.module, checkpoint);
+  const auto sensor_health =
+      section_config<SensorHealthConfig>("sensor_health", overrides.sensor_health);
+  const auto safety_settings = section_config<SafetySettings>("safety", overrides.safety);
+  const EstimatorExport estimator = read_estimator(options, overrides);
+  EstimatorNet net = make_estimator_net(estimator.config.model, estimator.sample_shape);
+  load_checkpoint_weights(*net.module, estimator.checkpoint);
   const models::NamedTensors weights = models::module_state(*net.module);
 
-  const int64_t action_dim = static_cast<int64_t>(sim::UnscrewSim::action_names().size());
-  const std::string recovery_source =
-      options.recovery_file.empty() ? sim::default_recovery_path() : options.recovery_file;
-  load_recovery_trajectory(recovery_source, action_dim);
+  std::optional<RecordedRun> policy_run;
+  if (learned) policy_run = read_recorded_run(options.policy);
+  const RecordedRun& robot_run = policy_run ? *policy_run : estimator.run;
+  const RobotDescription robot = bundle_robot(options, estimator, policy_run);
+  const double control_rate_hz = bundle_control_rate(robot_run);
+  const RecoveryChoice recovery =
+      choose_recovery(options, robot, robot_run.data.data_dir, control_rate_hz);
   PolicyExport policy;
   if (learned) {
-    policy = export_policy(options.policy, options.policy_checkpoint, overrides.policy, run_dir,
-                           config, rate_hz, action_dim, options.onnx != OnnxMode::kNone);
+    policy = export_policy(*policy_run, options.policy_checkpoint, overrides.policy,
+                           options.estimator_run, estimator.config, estimator.rate_hz,
+                           options.onnx != OnnxMode::kNone);
   } else {
-    policy.entry = {{"type", "external"},
-                    {"description",
-                     "commands come from a controller outside the bundle (the simulator's "
-                     "scripted expert in `craft rollout`); the runtime adds perception, "
-                     "the mode switch and recovery"}};
+    policy.entry.description =
+        "commands come from a controller outside the bundle; the runtime adds perception, the "
+        "mode switch, recovery and the safety limits";
   }
 
-  const fs::path out(options.out_dir);
-  const fs::path parent = out.has_parent_path() ? out.parent_path() : fs::path(".");
-  make_dirs(parent.string());
-  TempFolder temp{
-      (parent / ("." + out.filename().string() + ".tmp." + std::to_string(::getpid()))).string()};
-  fs::remove_all(temp.path);
+  BundleManifest manifest;
+  manifest.models.estimator = estimator_entry(estimator, weights, count_parameters(*net.module));
+  manifest.models.policy = policy.entry;
+  manifest.io = bundle_io(estimator, robot, control_rate_hz);
+  manifest.transform = estimator.config.signals.resolved(estimator.rate_hz, options.estimator_run);
+  manifest.filter = estimator.config.online;
+  manifest.mode_switch.recovery_enabled = options.recovery_enabled;
+  manifest.recovery = recovery.entry;
+  manifest.sensor_health = sensor_health;
+  manifest.safety = bundle_safety(options, safety_settings, robot, robot_run, recovery);
+  manifest.source = {options.estimator_run, learned ? options.policy : "", estimator.run.json,
+                     options.overrides};
+  manifest.validate("the bundle for " + options.out_dir);
+
+  TempFolder temp{staging_path(options.out_dir)};
   make_dirs(temp.path + "/estimator");
-  write_json_atomic(temp.path + "/estimator/config.json", run_config);
+  write_json_atomic(temp.path + "/estimator/config.json", estimator.config_json);
   models::save_named_tensors(temp.path + "/estimator/weights.pt", weights);
-  fs::copy_file(recovery_source, temp.path + "/recovery.json");
-  std::vector<std::string> files = {"estimator/config.json", "estimator/weights.pt",
-                                    "recovery.json"};
+  std::vector<std::string> files = {"estimator/config.json", "estimator/weights.pt"};
+  if (recovery.trajectory) {
+    save_recovery_trajectory(temp.path + "/" + recovery.entry.file, *recovery.trajectory);
+    files.push_back(recovery.entry.file);
+  }
   if (learned) {
     make_dirs(temp.path + "/policy");
     write_json_atomic(temp.path + "/policy/config.json", policy.config);
@@ -517,28 +527,26 @@ ExportResult export_bundle(const ExportOptions& options) {
     files.push_back("policy/config.json");
     files.push_back("policy/weights.pt");
   }
-
-  const int64_t num_params = count_parameters(*net.module);
-  Json manifest =
-      bundle_manifest(options, config, config_path, run, policy.entry, weights, num_params,
-                      checkpoint, sample_shape, geometry, rate_hz, recovery_source);
-  manifest["sensor_health"] = to_json(sensor_health);
   const std::vector<OnnxModelExport> onnx =
-      export_onnx(temp.path, options.onnx, config.model, net, policy, manifest, files);
+      export_onnx(temp.path, options.onnx, estimator.config.model, net, policy, manifest, files);
   write_manifest(temp.path, manifest, files);
 
   std::error_code ec;
-  if (fs::exists(out)) fs::remove(out, ec);  // an empty folder, checked above
-  fs::rename(temp.path, out, ec);
+  if (fs::exists(options.out_dir)) fs::remove(options.out_dir, ec);  // an empty folder
+  fs::rename(temp.path, options.out_dir, ec);
   if (ec) throw Error(options.out_dir + ": cannot move the bundle into place: " + ec.message());
   temp.keep = true;
-  verify_bundle(options.out_dir);
+  read_manifest(options.out_dir);
   ExportResult result;
   result.bundle_dir = options.out_dir;
-  result.estimator_type = enum_name(config.model.type);
-  result.estimator_params = num_params;
+  result.estimator_type = manifest.models.estimator.type;
+  result.estimator_params = manifest.models.estimator.num_params;
   result.policy_type = learned ? "act" : "external";
-  result.tactile_rate_hz = rate_hz;
+  result.tactile_rate_hz = estimator.rate_hz;
+  result.robot = robot;
+  result.recovery = enum_name(recovery.entry.type);
+  result.recovery_note = recovery.note;
+  result.safety_source = manifest.safety.enabled ? manifest.safety.source : "";
   result.files = files;
   result.onnx = onnx;
   return result;

@@ -1,13 +1,15 @@
 #pragma once
 // `craft export`: turns a trained estimator run (and a policy) into a runtime bundle
-// (runtime/bundle.h): manifest.json, the estimator's resolved config and weights as a named-
+// (runtime/manifest.h): manifest.json, the estimator's resolved config and weights as a named-
 // tensor file (Python's torch.load reads it as a dict), the policy's (for learned policies),
-// and the recovery trajectory.
+// and the recovery trajectory. The robot (joints, actions, cameras) comes from the runs' data,
+// the recovery and the safety limits from the user's files or that data.
 
 #include <string>
 #include <vector>
 
 #include "core/config.h"
+#include "domain/robot.h"
 
 namespace craft::runtime {
 
@@ -35,15 +37,23 @@ Json to_json(const OnnxModelExport& model);
 struct ExportOptions {
   std::string estimator_run;  ///< a `craft train` estimator run folder
   std::string checkpoint;     ///< "" = best.pt of the run
-  /// "scripted": the bundle's policy is external (the simulator's scripted expert, or any
+  /// "scripted": the bundle's policy is external (a scripted expert, or any
   /// controller of the user's) and the runtime adds perception and recovery to it. Otherwise a
   /// `craft train` policy run folder (ACT / CACT), whose SA settings must match the estimator's.
   std::string policy = "scripted";
   std::string policy_checkpoint;  ///< "" = best.pt of the policy run
-  std::string recovery_file;      ///< "" = the simulator's assets/recovery_left_arm.json
-  std::string out_dir;            ///< refused when it exists and is not empty
-  double tactile_rate_hz = 0.0;   ///< 0 = the rate of the run's training data
-  bool recovery_enabled = true;   ///< written as the bundle's mode_switch.recovery_enabled
+  /// A recovery trajectory file (runtime/recovery.h), or kExternalRecovery: the user's
+  /// controller recovers. "" = the training data folder's recovery.json when it has one,
+  /// else the external recovery (said on stderr).
+  std::string recovery_file;
+  /// A robot file with the safety limits (export/robot_limits.h); "" = from the training data.
+  std::string robot_file;
+  /// A bundle without joints: perception and the mode switch only, for an external policy and
+  /// recovery (a step then takes no qpos and returns no command).
+  bool perception_only = false;
+  std::string out_dir;           ///< refused when it exists and is not empty
+  double tactile_rate_hz = 0.0;  ///< 0 = the rate of the run's training data
+  bool recovery_enabled = true;  ///< written as the bundle's mode_switch.recovery_enabled
   /// `key=value` changes to inference-only settings (kExportOverridableKeys), written into the
   /// bundled configs: the filter can be retuned, or a policy switched between chunk queue and
   /// temporal ensembling, without retraining. Training settings are refused (UsageError).
@@ -51,8 +61,12 @@ struct ExportOptions {
   OnnxMode onnx = OnnxMode::kNone;
 };
 
+/// ExportOptions::recovery_file for the user's own recovery.
+inline constexpr const char* kExternalRecovery = "external";
+
 /// The settings `craft export --set` may change: online.* go to the estimator's config,
-/// policy.* to the policy's, sensor_health.* to the manifest's sensor_health.
+/// policy.* to the policy's, sensor_health.* to the manifest's sensor_health, safety.* to the
+/// safety limits (export/robot_limits.h SafetySettings).
 extern const std::vector<std::string> kExportOverridableKeys;
 
 /// An export config file ({"kind": "export"}, configs/fig3/export_*.json): the recovery switch
@@ -65,6 +79,7 @@ struct ExportConfig {
   Json online = Json::object();
   Json policy = Json::object();
   Json sensor_health = Json::object();  ///< the bundle's sensor_health (runtime/sensor_health.h)
+  Json safety = Json::object();         ///< export/robot_limits.h SafetySettings
   template <class V>
   void fields(V& v) {
     v("kind", kind);
@@ -73,10 +88,11 @@ struct ExportConfig {
     v("online", online);
     v("policy", policy);
     v("sensor_health", sensor_health);
+    v("safety", safety);
   }
   /// Error naming the key for a key outside kExportOverridableKeys.
   void validate(const std::string& source = "") const;
-  /// "online" and "policy" as overrides ("online.duration_ms=400"), in key order.
+  /// Every section as overrides ("online.duration_ms=400"), in key order.
   std::vector<std::string> overrides() const;
 };
 ExportConfig load_export_config(const std::string& path);
@@ -92,6 +108,10 @@ struct ExportResult {
   int64_t estimator_params = 0;
   std::string policy_type;  ///< "external" (the caller's controller) or "act"
   double tactile_rate_hz = 0.0;
+  RobotDescription robot;     ///< the bundle's joints, actions and cameras
+  std::string recovery;       ///< "trajectory" or "external"
+  std::string recovery_note;  ///< why the recovery is external when nobody asked ("" otherwise)
+  std::string safety_source;  ///< "data", the robot file, or "" (no limits)
   std::vector<std::string> files;  ///< checksummed in manifest.json
   std::vector<OnnxModelExport> onnx;
 };

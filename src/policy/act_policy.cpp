@@ -69,6 +69,14 @@ torch::Tensor TemporalEnsembler::update(const torch::Tensor& chunk) {
   return action;
 }
 
+int64_t TemporalEnsembler::ahead(float* out, int64_t max_steps) const {
+  if (!ensembled_.defined()) return 0;
+  const int64_t n = std::min(max_steps, ensembled_.size(1));
+  const torch::Tensor steps = ensembled_[0].slice(0, 0, n).to(torch::kFloat32).contiguous();
+  std::copy_n(steps.data_ptr<float>(), steps.numel(), out);
+  return n;
+}
+
 PolicyNormalizerImpl::PolicyNormalizerImpl(const models::ActOptions& o) {
   qpos_mean = register_buffer("qpos_mean", torch::zeros({o.qpos_dim}));
   qpos_std = register_buffer("qpos_std", torch::ones({o.qpos_dim}));
@@ -279,6 +287,16 @@ torch::Tensor ActPolicy::select_action(const PolicyObservation& obs) {
   const torch::Tensor action = queue_.front();
   queue_.pop_front();
   return action;
+}
+
+int64_t ActPolicy::planned_actions(float* out, int64_t max_steps) const {
+  if (config_.temporal_ensemble) return ensembler_.ahead(out, max_steps);
+  const int64_t width = module_->model->options.action_dim;
+  const int64_t n = std::min<int64_t>(max_steps, static_cast<int64_t>(queue_.size()));
+  for (int64_t i = 0; i < n; ++i) {
+    std::copy_n(queue_[static_cast<size_t>(i)].data_ptr<float>(), width, out + i * width);
+  }
+  return n;
 }
 
 void ActPolicy::save(const std::string& path) const {

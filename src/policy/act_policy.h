@@ -32,6 +32,9 @@ class TemporalEnsembler {
   void reset();
   /// chunk [B, k, A], predicted at this step -> this step's action [B, A].
   torch::Tensor update(const torch::Tensor& chunk);
+  /// The running averages of the steps after the last update()'s, batch element 0, into `out`
+  /// [max_steps, A] float; returns how many (at most max_steps).
+  int64_t ahead(float* out, int64_t max_steps) const;
 
  private:
   int64_t chunk_size_;
@@ -99,6 +102,10 @@ class ActPolicy {
   /// prefetch_steps steps after reset() return the first step's qpos while the first query
   /// runs. The observation's tensors are not retained.
   torch::Tensor select_action(const PolicyObservation& observation);
+  /// The actions planned after the last select_action()'s, raw units, into `out`
+  /// [max_steps, action_dim]: the rest of the action queue, or with temporal ensembling the
+  /// ensemble's averages of the steps ahead so far. Returns their count (at most max_steps).
+  int64_t planned_actions(float* out, int64_t max_steps) const;
   /// One query: the chunk for the steps from now, [k, action_dim] raw units (CPU float).
   torch::Tensor predict_chunk(const PolicyObservation& observation);
   /// The network's normalised inputs for one observation (batch of one, on the device).

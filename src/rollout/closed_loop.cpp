@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <vector>
 
 #include "core/error.h"
@@ -18,9 +19,12 @@
 #include "rollout/rollout_trace.h"
 #include "rollout/rollout_video.h"
 #include "runtime/bundle.h"
+#include "runtime/manifest.h"
+#include "runtime/recovery.h"
 #include "runtime/sensor_health.h"
 #include "sim/generate.h"
 #include "sim/parallel.h"
+#include "sim/recovery.h"
 #include "sim/scripted_expert.h"
 
 namespace craft::rollout {
@@ -55,16 +59,13 @@ struct BundleSettings {
 };
 
 BundleSettings bundle_settings(const std::string& bundle_dir) {
-  const Json manifest = load_json_file(bundle_dir + "/manifest.json");
-  const std::string config_path =
-      bundle_dir + "/" + manifest.at("models").at("estimator").at("config").get<std::string>();
+  const runtime::BundleManifest manifest = runtime::read_manifest(bundle_dir);
+  const std::string config_path = bundle_dir + "/" + manifest.models.estimator.config;
   BundleSettings settings;
   settings.transform = estimator_config_from_json(load_json_file(config_path), config_path).signals;
-  settings.recovery_enabled = manifest.at("mode_switch").value("recovery_enabled", true);
-  settings.sensor_health =
-      runtime::sensor_health_from_manifest(manifest, bundle_dir + "/manifest.json");
-  settings.skin = runtime::bundle_tactile_geometry(manifest.value("io", Json::object()),
-                                                   bundle_dir + "/manifest.json");
+  settings.recovery_enabled = manifest.mode_switch.recovery_enabled;
+  settings.sensor_health = manifest.sensor_health;
+  settings.skin = manifest.io.tactile.geometry;
   return settings;
 }
 
@@ -296,9 +297,13 @@ void finish_trace(const sim::UnscrewSim& plant, double end_s, RolloutTrace& trac
   trace.screw_end_from_tray_mm = head_from_tray_mm(plant);
   trace.deadline_misses = 0;
   trace.sensor_fault_steps = 0;
+  trace.safety_limited_steps = 0;
+  trace.unsafe_plan_steps = 0;
   for (const auto& s : trace.steps) {
     trace.deadline_misses += (s.flags & runtime::kDeadlineMiss) ? 1 : 0;
     trace.sensor_fault_steps += (s.flags & runtime::kSensorFaults) ? 1 : 0;
+    trace.safety_limited_steps += (s.flags & runtime::kSafetyLimited) ? 1 : 0;
+    trace.unsafe_plan_steps += (s.flags & runtime::kUnsafePlan) ? 1 : 0;
   }
   trace.perception = score_perception(trace.steps, 1.0 / plant.config().control_rate_hz);
   trace.false_alarms = count_false_alarms(trace);
@@ -332,6 +337,27 @@ void relabel_skate(const sim::SimTruth& truth, RolloutTrace& trace) {
   }
 }
 
+/// The simulator's controller running the recovery of a bundle whose recovery is external: its
+/// recorded lift, from the command the runtime holds, in place of that command.
+struct ExternalRecovery {
+  runtime::RecoveryTrajectory trajectory;
+  runtime::RecoveryPlayer player;
+  /// The bundle's actions are the plant's (require_plant_joints), in its order.
+  ExternalRecovery()
+      : trajectory(runtime::load_recovery_trajectory(sim::default_recovery_path())),
+        player(&trajectory,
+               runtime::recovery_action_indices(trajectory, sim::UnscrewSim::action_names(),
+                                                sim::default_recovery_path()),
+               sim::kActionDim) {}
+  ExternalRecovery(const ExternalRecovery&) = delete;
+  ExternalRecovery& operator=(const ExternalRecovery&) = delete;
+  void drive(runtime::StepResult& result, Mode previous) {
+    if (result.mode != Mode::kRecovery) return;
+    if (previous != Mode::kRecovery) player.start(result.action.data());
+    player.next(result.action.data());
+  }
+};
+
 /// One rollout: the plant, the scripted expert as the external policy, the runtime, and the
 /// simulated operator.
 RolloutTrace run_one(sim::UnscrewSim& plant, runtime::Runtime& rt, const ClosedLoopOptions& options,
@@ -360,6 +386,10 @@ RolloutTrace run_one(sim::UnscrewSim& plant, runtime::Runtime& rt, const ClosedL
         config.image_height, config.image_width, config.control_rate_hz);
   }
 
+  // A bundle whose recovery is external leaves it to the robot's controller: here the
+  // simulator's, which replays its own recorded lift and says when it is done.
+  std::optional<ExternalRecovery> own_recovery;
+  if (rt.info().recovery == "external") own_recovery.emplace();
   sim::TorqueCondition torque = options.torque;
   const double dt = 1.0 / config.control_rate_hz;
   // Two timeline frames a second are plenty, whatever the render rate.
@@ -391,9 +421,11 @@ RolloutTrace run_one(sim::UnscrewSim& plant, runtime::Runtime& rt, const ClosedL
     if (!learned) nominal = expert.act(plant);
     runtime::Observation in =
         runtime_input(*obs, cameras, images, learned ? nullptr : &nominal, torque_reset);
+    in.recovery_done = own_recovery && own_recovery->player.done();
     const bool fault_active = injector.apply(t, in);
     const runtime::Status status = rt.step(in, &result);
     if (!status.ok()) throw Error(runtime_error("runtime step " + std::to_string(k), status));
+    if (own_recovery) own_recovery->drive(result, previous);
     const auto label = static_cast<uint8_t>(k == 0 ? Affordance::kNoContact : plant.truth().label);
     relabel_skate(plant.truth(), trace);
     const bool entered_recovery = result.mode == Mode::kRecovery && previous == Mode::kPolicy;
@@ -485,8 +517,23 @@ void require_plant_skin(const TactileGeometry& trained, const sim::TactileConfig
                    : trained.text() + ", samples " + shape_string(trained.sample_shape())));
 }
 
+/// Error unless the bundle drives the simulator's joints, by name and in order. Unnamed ones
+/// (joint_0 ... joint_15: data generated before craft named them) are its joints in its order.
+void require_plant_joints(const runtime::RuntimeInfo& info, const std::string& bundle_dir) {
+  const std::vector<std::string>& names = sim::UnscrewSim::action_names();
+  const auto unnamed = default_names(static_cast<int64_t>(names.size()), "joint");
+  const bool plant = info.joint_names == names || info.joint_names == unnamed;
+  if (plant && info.action_names == info.joint_names) return;
+  throw Error(bundle_dir + "/manifest.json: io.robot: expected the simulator's " +
+              std::to_string(names.size()) + " joints and actions (" + names_text(names) +
+              "), found " + std::to_string(info.joint_names.size()) + " joints (" +
+              names_text(info.joint_names) + ") and " + std::to_string(info.action_dim) +
+              " actions (" + names_text(info.action_names) + ")");
+}
+
 sim::SimConfig loop_sim_config(const sim::SimConfig& base_config, const runtime::RuntimeInfo& info,
                                const ClosedLoopOptions& options) {
+  require_plant_joints(info, options.bundle_dir);
   sim::SimConfig config = base_config;
   if (info.control_rate_hz != config.control_rate_hz ||
       info.tactile_rate_hz != config.tactile.rate_hz) {
@@ -595,6 +642,8 @@ Json to_json(const ClosedLoopSummary& s) {
                {"realtime", s.realtime},
                {"deadline_misses", s.deadline_misses},
                {"sensor_fault_steps", s.sensor_fault_steps},
+               {"safety_limited_steps", s.safety_limited_steps},
+               {"unsafe_plan_steps", s.unsafe_plan_steps},
                {"perception", to_json(s.perception)},
                {"operator_reset_delay_s", s.reset_delay_s},
                {"max_duration_s", s.max_duration_s},
@@ -654,6 +703,8 @@ ClosedLoopSummary run_closed_loop_rollouts(const sim::SimConfig& base_config,
     summary.false_alarms += r.false_alarms;
     summary.deadline_misses += r.deadline_misses;
     summary.sensor_fault_steps += r.sensor_fault_steps;
+    summary.safety_limited_steps += r.safety_limited_steps;
+    summary.unsafe_plan_steps += r.unsafe_plan_steps;
     summary.perception.add(r.perception);
     all.append(times[i]);
   }

@@ -64,11 +64,13 @@ struct ClosedLoopSummary {
   int64_t recoveries = 0;
   int64_t false_alarms = 0;
   int64_t deadline_misses = 0;
-  int64_t sensor_fault_steps = 0;   ///< steps the runtime flagged a sensor fault at
-  PerceptionScores perception;      ///< pooled over the rollouts
-  LatencyStats step_latency;        ///< the whole runtime step()
-  LatencyStats perception_latency;  ///< tactile transform, estimator and filter
-  LatencyStats policy_latency;      ///< the learned policy's queries alone
+  int64_t sensor_fault_steps = 0;    ///< steps the runtime flagged a sensor fault at
+  int64_t safety_limited_steps = 0;  ///< commands the safety limits clamped or held
+  int64_t unsafe_plan_steps = 0;     ///< steps whose planned chunk left the limits
+  PerceptionScores perception;       ///< pooled over the rollouts
+  LatencyStats step_latency;         ///< the whole runtime step()
+  LatencyStats perception_latency;   ///< tactile transform, estimator and filter
+  LatencyStats policy_latency;       ///< the learned policy's queries alone
   double deadline_ms = 0.0;
   bool realtime = false;
   double reset_delay_s = 0.0;

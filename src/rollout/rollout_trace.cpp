@@ -59,6 +59,8 @@ Json to_json(const RolloutRecord& t) {
               {"duration_s", t.duration_s},
               {"deadline_misses", t.deadline_misses},
               {"sensor_fault_steps", t.sensor_fault_steps},
+              {"safety_limited_steps", t.safety_limited_steps},
+              {"unsafe_plan_steps", t.unsafe_plan_steps},
               {"breakaway_nm", t.randomization.breakaway_nm},
               {"clutch_nm", t.randomization.clutch_nm}};
   record["perception"] = to_json(t.perception);

@@ -114,7 +114,9 @@ struct RolloutRecord {
   int64_t false_alarms = 0;
   int64_t torque_resets = 0;
   int64_t deadline_misses = 0;
-  int64_t sensor_fault_steps = 0;  ///< steps the runtime flagged a sensor fault at
+  int64_t sensor_fault_steps = 0;    ///< steps the runtime flagged a sensor fault at
+  int64_t safety_limited_steps = 0;  ///< commands the safety limits clamped or held
+  int64_t unsafe_plan_steps = 0;     ///< steps whose planned chunk left the limits
   double duration_s = 0.0;
   std::optional<FaultRecord> fault;  ///< with --fault, once the rollout reached its onset
   PerceptionScores perception;       ///< the estimator against the plant's truth, every step

@@ -42,6 +42,8 @@ class Sha256 {
   std::unique_ptr<EVP_MD_CTX, void (*)(EVP_MD_CTX*)> ctx_;
 };
 
+}  // namespace
+
 std::string utc_now() {
   const std::time_t now = std::time(nullptr);
   std::tm tm{};
@@ -50,8 +52,6 @@ std::string utc_now() {
   std::strftime(buffer, sizeof buffer, "%Y-%m-%dT%H:%M:%SZ", &tm);
   return buffer;
 }
-
-}  // namespace
 
 std::string sha256_bytes(const std::string& bytes) {
   Sha256 sha;
@@ -72,17 +72,6 @@ std::string sha256_file(const std::string& path) {
   return sha.hex();
 }
 
-void write_manifest(const std::string& dir, Json manifest, const std::vector<std::string>& files) {
-  manifest["format"] = kBundleFormat;
-  manifest["format_version"] = kBundleFormatVersion;
-  manifest["library_version"] = CRAFT_VERSION;
-  if (!manifest.contains("created_utc")) manifest["created_utc"] = utc_now();
-  Json sums = Json::object();
-  for (const auto& file : files) sums[file] = sha256_file(dir + "/" + file);
-  manifest["files"] = sums;
-  write_json_atomic(dir + "/" + kManifestName, manifest);
-}
-
 Json verify_bundle(const std::string& dir) {
   const std::string path = dir + "/" + kManifestName;
   if (!is_directory(dir)) throw Error(dir + ": expected a bundle folder, found no such folder");
@@ -97,8 +86,9 @@ Json verify_bundle(const std::string& dir) {
                 format.dump());
   }
   const auto version = manifest.value("format_version", Json());
-  if (!version.is_number_integer() || version.get<int>() != kBundleFormatVersion) {
-    throw Error(path + ": format_version: expected " + std::to_string(kBundleFormatVersion) +
+  if (!version.is_number_integer() || version.get<int>() < 1 ||
+      version.get<int>() > kBundleFormatVersion) {
+    throw Error(path + ": format_version: expected 1 to " + std::to_string(kBundleFormatVersion) +
                 " (this build of craft " + CRAFT_VERSION + "), found " + version.dump());
   }
   const auto files = manifest.value("files", Json());
@@ -165,13 +155,6 @@ void check_tensor_shapes(const TensorShapes& expected, const TensorShapes& found
       file + ": " + std::to_string(problems.size()) + " tensor(s) differ from the manifest";
   for (const auto& p : problems) message += "\n  " + file + ": " + p;
   throw Error(message);
-}
-
-TactileGeometry bundle_tactile_geometry(const Json& io, const std::string& manifest_path) {
-  const Json& tactile = io.value("tactile", Json::object());
-  if (!tactile.contains("geometry")) return paper_tactile_geometry();
-  return parse_fields<TactileGeometry>(
-      JsonFields(tactile.at("geometry"), "io.tactile.geometry", manifest_path));
 }
 
 }  // namespace craft::runtime

@@ -1,9 +1,9 @@
 #pragma once
-// The export bundle: a folder a robot's control process loads, described by manifest.json.
+// The export bundle: a folder a robot's control process loads, described by manifest.json
+// (runtime/manifest.h holds its fields).
 //
-//   manifest.json  {"format": "craft-bundle", "format_version": 1, "library_version",
-//                   "created_utc", "models": {...}, "io": {...}, "files": {rel_path: sha256}}
-//   <weights>.pt   named-tensor files (torch.load reads them as plain dicts)
+//   manifest.json  {"format": "craft-bundle", "format_version": 2, ..., "files": {rel_path:
+//   sha256}} <weights>.pt   named-tensor files (torch.load reads them as plain dicts)
 //   ...            recovery trajectory, configs
 //
 // Loading verifies before trusting anything: the format and version, every listed file's
@@ -16,11 +16,11 @@
 #include <vector>
 
 #include "core/config.h"
-#include "domain/episode.h"
 
 namespace craft::runtime {
 
-inline constexpr int kBundleFormatVersion = 1;
+/// Version 2 made the robot data (io.robot, recovery.type, safety); version 1 bundles still load.
+inline constexpr int kBundleFormatVersion = 2;
 inline constexpr const char* kBundleFormat = "craft-bundle";
 inline constexpr const char* kManifestName = "manifest.json";
 
@@ -28,17 +28,13 @@ inline constexpr const char* kManifestName = "manifest.json";
 std::string sha256_file(const std::string& path);
 std::string sha256_bytes(const std::string& bytes);
 
-/// Writes `manifest` (without "files") to dir/manifest.json with "format", "format_version",
-/// "library_version" and the sha256 of each of `files` (paths relative to dir), atomically.
-void write_manifest(const std::string& dir, Json manifest, const std::vector<std::string>& files);
+/// "2026-12-25T10:00:00Z".
+std::string utc_now();
 
 /// Reads dir/manifest.json and checks the format, the version and every file's checksum.
-/// Error naming the bundle, the file and what differs.
+/// Error naming the bundle, the file and what differs. The manifest as JSON, unparsed
+/// (runtime/manifest.h read_manifest parses it).
 Json verify_bundle(const std::string& dir);
-
-/// The skin the bundle's estimator was trained on, from the manifest's "io": io.tactile.geometry,
-/// or the paper's for a bundle from before skins were data.
-TactileGeometry bundle_tactile_geometry(const Json& io, const std::string& manifest_path);
 
 using TensorShapes = std::map<std::string, std::vector<int64_t>>;
 

@@ -19,7 +19,7 @@ const char* mode_name(Mode mode) {
 
 namespace {
 
-constexpr std::array<std::pair<uint32_t, const char*>, 12> kStepFlagNames = {{
+constexpr std::array<std::pair<uint32_t, const char*>, 14> kStepFlagNames = {{
     {kHeld, "held"},
     {kTactileMissing, "tactile_missing"},
     {kNonFiniteInput, "non_finite_input"},
@@ -32,6 +32,8 @@ constexpr std::array<std::pair<uint32_t, const char*>, 12> kStepFlagNames = {{
     {kSensorMissing, "sensor_missing"},
     {kClockFault, "clock_fault"},
     {kSafeStop, "safe_stop"},
+    {kSafetyLimited, "safety_limited"},
+    {kUnsafePlan, "unsafe_plan"},
 }};
 
 }  // namespace

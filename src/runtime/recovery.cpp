@@ -6,6 +6,7 @@
 #include "core/config.h"
 #include "core/error.h"
 #include "core/fs.h"
+#include "domain/robot.h"
 
 namespace craft::runtime {
 
@@ -18,7 +19,7 @@ double min_jerk(double s) {
 
 }  // namespace
 
-RecoveryTrajectory load_recovery_trajectory(const std::string& path, int64_t action_dim) {
+RecoveryTrajectory load_recovery_trajectory(const std::string& path) {
   const Json j = load_json_file(path);
   auto fail = [&](const std::string& field, const std::string& expected, const Json& found) {
     throw Error(path + ": " + field + ": expected " + expected + ", found " +
@@ -28,27 +29,25 @@ RecoveryTrajectory load_recovery_trajectory(const std::string& path, int64_t act
   if (j.value("format", Json()) != kRecoveryFormat) {
     fail("format", std::string("\"") + kRecoveryFormat + "\"", j.value("format", Json()));
   }
-  if (j.value("version", Json()) != 1) fail("version", "1", j.value("version", Json()));
+  const Json version = j.value("version", Json());
+  if (version != 1 && version != kRecoveryFormatVersion) fail("version", "1 or 2", version);
   RecoveryTrajectory t;
   const Json rate = j.value("control_rate_hz", Json());
   if (!rate.is_number() || !(rate.get<double>() > 0))
     fail("control_rate_hz", "a positive rate", rate);
   t.control_rate_hz = rate.get<double>();
-  t.arm = j.value("arm", std::string("left"));
-  if (t.arm != "left" && t.arm != "right") fail("arm", "\"left\" or \"right\"", j["arm"]);
   const Json joints = j.value("joints", Json());
   if (!joints.is_array() || joints.empty()) fail("joints", "a non-empty array of names", joints);
   for (const auto& name : joints) {
-    if (!name.is_string()) fail("joints", "names", name);
+    if (!name.is_string() || name.get<std::string>().empty()) fail("joints", "names", name);
+    if (std::find(t.joints.begin(), t.joints.end(), name.get<std::string>()) != t.joints.end()) {
+      fail("joints", "distinct names", name);
+    }
     t.joints.push_back(name.get<std::string>());
   }
-  t.first_action_index = t.arm == "left" ? 0 : action_dim / 2;
-  if (t.first_action_index + t.width() > action_dim) {
-    fail("joints",
-         std::to_string(action_dim - t.first_action_index) + " names at most (action dim " +
-             std::to_string(action_dim) + ")",
-         joints);
-  }
+  const Json description = j.value("description", Json(""));
+  if (!description.is_string()) fail("description", "a string", description);
+  t.description = description.get<std::string>();
   const Json points = j.value("waypoints", Json());
   if (!points.is_array() || points.empty()) fail("waypoints", "a non-empty array of rows", points);
   for (size_t k = 0; k < points.size(); ++k) {
@@ -75,25 +74,38 @@ void save_recovery_trajectory(const std::string& path, const RecoveryTrajectory&
     points.push_back(row);
   }
   write_json_atomic(path, Json{{"format", kRecoveryFormat},
-                               {"version", 1},
+                               {"version", kRecoveryFormatVersion},
                                {"control_rate_hz", trajectory.control_rate_hz},
-                               {"arm", trajectory.arm},
                                {"joints", trajectory.joints},
+                               {"description", trajectory.description},
                                {"waypoints", points}});
 }
 
-RecoveryPlayer::RecoveryPlayer(const RecoveryTrajectory* trajectory, int64_t action_dim)
+std::vector<int64_t> recovery_action_indices(const RecoveryTrajectory& trajectory,
+                                             const std::vector<std::string>& action_names,
+                                             const std::string& source) {
+  return indices_of_names(trajectory.joints, action_names, source, "joints",
+                          "the bundle's actions");
+}
+
+RecoveryPlayer::RecoveryPlayer(const RecoveryTrajectory* trajectory, std::vector<int64_t> indices,
+                               int64_t action_dim)
     : trajectory_(trajectory),
+      indices_(std::move(indices)),
       hold_(static_cast<size_t>(action_dim), 0.0f),
       offset_(static_cast<size_t>(trajectory->width()), 0.0f) {
   CRAFT_DEMAND(!trajectory->waypoints.empty(), "RecoveryPlayer: empty trajectory");
+  CRAFT_DEMAND(static_cast<int64_t>(indices_.size()) == trajectory->width(),
+               "RecoveryPlayer: one action index per joint");
+  for (const int64_t i : indices_) {
+    CRAFT_DEMAND(i >= 0 && i < action_dim, "RecoveryPlayer: action index out of range");
+  }
 }
 
 void RecoveryPlayer::start(const float* current_action) {
   std::copy(current_action, current_action + hold_.size(), hold_.begin());
-  const auto first = static_cast<size_t>(trajectory_->first_action_index);
   for (size_t i = 0; i < offset_.size(); ++i) {
-    offset_[i] = current_action[first + i] - trajectory_->waypoints[0][i];
+    offset_[i] = current_action[indices_[i]] - trajectory_->waypoints[0][i];
   }
   index_ = 0;
   active_ = true;
@@ -105,9 +117,8 @@ void RecoveryPlayer::next(float* action) {
   const double fade_steps = std::max(1.0, 0.5 * static_cast<double>(n));
   const double keep = 1.0 - min_jerk(static_cast<double>(k) / fade_steps);
   std::copy(hold_.begin(), hold_.end(), action);
-  const auto first = static_cast<size_t>(trajectory_->first_action_index);
   for (size_t i = 0; i < offset_.size(); ++i) {
-    action[first + i] = static_cast<float>(trajectory_->waypoints[k][i] + keep * offset_[i]);
+    action[indices_[i]] = static_cast<float>(trajectory_->waypoints[k][i] + keep * offset_[i]);
   }
   if (index_ < n) ++index_;
 }

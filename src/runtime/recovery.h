@@ -1,10 +1,11 @@
 #pragma once
-// The recovery trajectory the closed loop replays on a confirmed failure (paper Sec. 2.5,
-// step 6): joint targets per control step for one arm, stored as JSON
-// {"format": "craft-recovery-trajectory", "version": 1, "control_rate_hz", "arm",
-//  "joints": [names], "waypoints": [[values] per control step]}
-// (the simulator records it: `craft generate --record-recovery FILE`). The one recovery type:
-// the simulator records it, export checks it, and the runtime and the simulator's tests replay it.
+// The recovery the closed loop runs on a confirmed failure (paper Sec. 2.5, step 6): a
+// trajectory of joint targets per control step over named joints of the robot, stored as JSON
+// {"format": "craft-recovery-trajectory", "version": 2, "control_rate_hz",
+//  "joints": [names], "waypoints": [[values] per control step], "description"}
+// (`craft recovery` cuts one from a recorded episode; a hand-written file of the same form
+// works too). The joints are matched to the bundle's action entries by name. Version 1 files
+// also held "arm" (which half of the action vector they drove); it is read and not used.
 
 #include <cstdint>
 #include <string>
@@ -13,22 +14,27 @@
 namespace craft::runtime {
 
 inline constexpr const char* kRecoveryFormat = "craft-recovery-trajectory";
+inline constexpr int kRecoveryFormatVersion = 2;
 
 struct RecoveryTrajectory {
   double control_rate_hz = 50.0;
-  std::string arm = "left";
-  std::vector<std::string> joints;            ///< names of the replayed action dims
-  int64_t first_action_index = 0;             ///< where those dims start in the action vector
+  std::vector<std::string> joints;            ///< names of the replayed action entries
   std::vector<std::vector<float>> waypoints;  ///< [K][joints.size()]
+  std::string description;                    ///< where it came from (free text)
   int64_t width() const { return static_cast<int64_t>(joints.size()); }
 };
 
-/// Error naming the file and field when it is not a recovery trajectory. "arm": "left"
-/// replays action dims [0, J), "right" dims [action_dim / 2, action_dim / 2 + J).
-RecoveryTrajectory load_recovery_trajectory(const std::string& path, int64_t action_dim);
+/// Error naming the file and field when it is not a recovery trajectory.
+RecoveryTrajectory load_recovery_trajectory(const std::string& path);
 
 /// Writes `trajectory` atomically in the format above, values rounded to 1e-6.
 void save_recovery_trajectory(const std::string& path, const RecoveryTrajectory& trajectory);
+
+/// Where each of the trajectory's joints is in `action_names` (the bundle's action entries).
+/// Error "<source>: joints: expected names of the bundle's actions (...), found '<name>'".
+std::vector<int64_t> recovery_action_indices(const RecoveryTrajectory& trajectory,
+                                             const std::vector<std::string>& action_names,
+                                             const std::string& source);
 
 /// Replays a trajectory from wherever the arm is commanded now: the offset between the current
 /// command and the first waypoint fades out (minimum jerk) over the first half, so the replay
@@ -37,7 +43,9 @@ void save_recovery_trajectory(const std::string& path, const RecoveryTrajectory&
 class RecoveryPlayer {
  public:
   RecoveryPlayer() = default;
-  RecoveryPlayer(const RecoveryTrajectory* trajectory, int64_t action_dim);
+  /// `indices`: the action entry of each of the trajectory's joints (recovery_action_indices).
+  RecoveryPlayer(const RecoveryTrajectory* trajectory, std::vector<int64_t> indices,
+                 int64_t action_dim);
   /// Begins a replay from `current_action` [action_dim].
   void start(const float* current_action);
   bool active() const { return active_; }
@@ -48,6 +56,7 @@ class RecoveryPlayer {
  private:
   size_t waypoint_count() const { return trajectory_ ? trajectory_->waypoints.size() : 0; }
   const RecoveryTrajectory* trajectory_ = nullptr;
+  std::vector<int64_t> indices_;
   std::vector<float> hold_;
   std::vector<float> offset_;
   size_t index_ = 0;

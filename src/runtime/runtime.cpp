@@ -1,7 +1,8 @@
 // The robot runtime behind include/craft/runtime.h: the streaming tactile transform (the same
 // code as training), the affordance estimator, the EMA + duration filter, the hierarchical
-// mode switch, the recovery replay and, for learned-policy bundles, the ACT/CACT policy with its
-// chunk queue or temporal ensemble. The one torch translation unit of the runtime.
+// mode switch, the recovery (replayed, or the user's), the safety limits and, for
+// learned-policy bundles, the ACT/CACT policy with its chunk queue or temporal ensemble. The one
+// torch translation unit of the runtime.
 
 #include "craft/runtime.h"
 
@@ -14,6 +15,7 @@
 
 #include "core/compute.h"
 #include "core/error.h"
+#include "core/text.h"
 #include "estimator/estimator_config.h"
 #include "estimator/estimator_input.h"
 #include "estimator/estimator_model.h"
@@ -22,8 +24,10 @@
 #include "policy/act_policy.h"
 #include "policy/policy_config.h"
 #include "runtime/bundle.h"
+#include "runtime/manifest.h"
 #include "runtime/mode_switch.h"
 #include "runtime/recovery.h"
+#include "runtime/safety.h"
 #include "runtime/sensor_health.h"
 #include "signals/tactile.h"
 
@@ -48,85 +52,272 @@ TensorShapes shapes_of(const models::NamedTensors& tensors) {
   return shapes;
 }
 
+/// Loads a named-tensor file into `module` after checking its tensors against the manifest.
+void load_checked_weights(torch::nn::Module& module, const std::string& path,
+                          const TensorShapes& expected) {
+  const models::NamedTensors weights = models::load_named_tensors(path);
+  check_tensor_shapes(expected, shapes_of(weights), path);
+  models::load_module_state(module, weights, path);
+  module.eval();
+}
+
+RuntimeInfo info_of(const BundleManifest& m, const std::string& dir) {
+  RuntimeInfo info;
+  info.bundle_dir = dir;
+  info.action_dim = m.io.robot.action_dim();
+  info.control_rate_hz = m.io.control_rate_hz;
+  info.tactile_rate_hz = m.io.tactile_rate_hz;
+  info.estimator = m.models.estimator.type;
+  info.policy = m.models.policy.type;
+  info.recovery = enum_name(m.recovery.type);
+  info.safety =
+      m.safety.enabled && !m.safety.joints.empty() ? enum_name(m.safety.on_violation) : "off";
+  info.joint_names = m.io.robot.joint_names;
+  info.action_names = m.io.robot.action_names;
+  for (const RobotCamera& c : m.io.robot.cameras) {
+    info.robot_cameras.push_back({c.name, c.height, c.width});
+  }
+  info.class_names = m.io.classes;
+  info.tactile_sample_shape = m.io.tactile.geometry.sample_shape();
+  info.tactile_sensor_names = m.io.tactile.geometry.names;
+  info.tactile_channels = m.io.tactile.geometry.values_per_sample();
+  info.on_sensor_fault = enum_name(m.sensor_health.on_fault);
+  return info;
+}
+
 }  // namespace
 
-struct Runtime::Impl {
-  RuntimeInfo info;
-  RuntimeOptions options;
+/// The tactile half of a step: sensor health, the streaming transform, the estimator and the
+/// filter. Holds no command logic.
+struct Perception {
   TactileGeometry geometry;
-  EstimatorConfig estimator_config;
+  EstimatorConfig config;
   EstimatorNet net;
   std::optional<signals::TactileStream> stream;
   signals::TactileStepOutput features;
   std::vector<int64_t> input_shape;  ///< [1, sample...]
   AffordanceFilter filter;
+  SensorHealthMonitor health;
+  int64_t complete_history_samples = 0;  ///< samples before the estimator's input is whole
+  std::array<float, kNumAffordances> probabilities{};
+  bool have_probabilities = false;
+  bool stale = false;  ///< a sensor fault fed the history: restart it when healthy
+
+  void load(const BundleManifest& m, const std::string& dir);
+  /// Clears the tactile history, the estimate and the filter (z back to no-contact).
+  void restart();
+  /// Returns false while a sensor is unhealthy (the filter then holds its state).
+  bool perceive(const Observation& obs, StepResult& result);
+  /// Runs the estimator on `features`; false when its output is not finite.
+  bool estimate();
+};
+
+void Perception::load(const BundleManifest& m, const std::string& dir) {
+  const std::string manifest_path = dir + "/" + kManifestName;
+  geometry = m.io.tactile.geometry;
+  const EstimatorEntry& entry = m.models.estimator;
+  const std::string config_path = dir + "/" + entry.config;
+  config = estimator_config_from_json(load_json_file(config_path), config_path);
+  const double rate_hz = m.io.tactile_rate_hz;
+  const auto expected_shape = estimator_sample_shape(
+      config.signals, rate_hz, geometry, estimator_input_for(config.model), config_path);
+  if (expected_shape != entry.input.shape) {
+    throw Error(manifest_path + ": models.estimator.input.shape: expected " +
+                shape_string(expected_shape) + " (the transform at " + number_text(rate_hz) +
+                " Hz), found " + shape_string(entry.input.shape));
+  }
+  net = make_estimator_net(config.model, entry.input.shape);
+  load_checked_weights(*net.module, dir + "/" + entry.weights, entry.tensors);
+  input_shape = {1};
+  input_shape.insert(input_shape.end(), entry.input.shape.begin(), entry.input.shape.end());
+  stream.emplace(config.signals, rate_hz, geometry);
+  complete_history_samples = craft::complete_history_samples(config.signals, rate_hz);
+  filter = AffordanceFilter(m.filter);
+  health = SensorHealthMonitor(m.sensor_health, geometry.values_per_sample(), rate_hz);
+}
+
+void Perception::restart() {
+  stream->reset();
+  filter.reset();
+  have_probabilities = false;
+  probabilities = {};
+}
+
+bool Perception::estimate() {
+  const NdArray<float>& x =
+      net.input == EstimatorInput::kScalograms ? features.scalograms : features.bandpassed;
+  c10::InferenceMode inference;
+  const torch::Tensor probs = torch::softmax(
+      net.forward(torch::from_blob(const_cast<float*>(x.data.data()), input_shape, torch::kFloat)),
+      1);
+  const float* p = probs.data_ptr<float>();
+  if (!all_finite(p, kNumAffordances)) return false;
+  for (int k = 0; k < kNumAffordances; ++k) probabilities[static_cast<size_t>(k)] = p[k];
+  have_probabilities = true;
+  return true;
+}
+
+bool Perception::perceive(const Observation& obs, StepResult& result) {
+  const int64_t n = obs.tactile_samples;
+  const bool usable = n > 0 && all_finite(obs.tactile, n * geometry.values_per_sample());
+  if (n == 0) {
+    result.flags |= kTactileMissing;
+  } else if (!usable) {
+    // A corrupt packet is dropped whole: the history must stay finite for later frames.
+    result.flags |= kNonFiniteInput | kTactileMissing;
+  }
+  const uint32_t faults = health.update(obs.time_s, usable ? obs.tactile : nullptr, usable ? n : 0,
+                                        result.channel_health.data());
+  result.flags |= faults;
+  if (faults != 0) {
+    stale = true;
+    return false;
+  }
+  if (stale) {
+    restart();
+    stale = false;
+  }
+  if (usable) {
+    stream->push(obs.tactile, n);
+    stream->outputs(features);
+    // The estimator was trained on full histories only; a partial one (after reset or a
+    // resume) is out of its distribution and reads as spurious failures.
+    if (stream->samples_seen() < complete_history_samples) {
+      result.flags |= kWarmingUp;
+    } else if (!estimate()) {
+      result.flags |= kNonFiniteOutput;
+    }
+  }
+  if (have_probabilities && !(result.flags & (kTactileMissing | kNonFiniteOutput))) {
+    filter.update(probabilities, obs.time_s);
+  }
+  return true;
+}
+
+struct Runtime::Impl {
+  RuntimeInfo info;
+  RuntimeOptions options;
+  Perception perception;
   ModeSwitch modes;
+  RecoveryKind recovery_kind = RecoveryKind::kExternal;
   RecoveryTrajectory recovery;
   RecoveryPlayer player;
+  SafetyLimiter safety;
+  std::optional<policy::ActPolicy> policy;  ///< learned-policy bundles only
+  std::vector<float> planned;               ///< [chunk, A] the policy's actions ahead
+  /// Per action entry, the qpos entry of the same name (-1: none): what "hold where the robot
+  /// is" means before any command exists.
+  std::vector<int64_t> action_joint;
   std::vector<float> last_action;
   bool has_last_action = false;
   int64_t deadline_misses = 0;
-  std::array<float, kNumAffordances> probabilities{};
-  bool have_probabilities = false;
-  std::optional<policy::ActPolicy> policy;  ///< learned-policy bundles only
-  int64_t complete_history_samples = 0;     ///< samples before the estimator's input is whole
-  SensorHealthMonitor health;
-  bool perception_stale = false;  ///< a sensor fault fed the history: restart it when healthy
-  bool stopped = false;           ///< on_fault "stop" met a fault: hold until reset()
+  bool stopped = false;  ///< on_fault "stop" met a fault: hold until reset()
 
+  int64_t joints() const { return static_cast<int64_t>(info.joint_names.size()); }
   void load(const std::string& dir);
+  void load_recovery(const BundleManifest& m, const std::string& dir);
+  void load_policy(const PolicyEntry& entry, const std::string& dir);
   void reset();
   void step(const Observation& obs, StepResult& result);
-  /// The tactile part of a step: sensor health, the transform, the estimator and the filter.
-  /// Returns false while a sensor is unhealthy (the filter then holds its state).
-  bool perceive(const Observation& obs, StepResult& result);
-  /// Clears the tactile history, the estimate and the filter (z back to no-contact).
-  void restart_perception();
-  /// This step's command into result.action, by mode, faults and the policy.
+  /// Before any command exists, holding means holding where the robot is.
+  void start_from(const Observation& obs);
+  /// This step's command into result.action, by mode, faults and the policy, within the limits.
   void command(const Observation& obs, const ModeTransition& transition, bool healthy, bool hold,
                StepResult& result);
-  /// Runs the estimator on `features`; false when its output is not finite.
-  bool estimate();
-  void load_policy(const Json& entry, const std::string& dir);
   /// The learned policy's action for this step into `action`; false (and flags set) when it
   /// must hold instead.
   bool run_policy(const Observation& obs, float* action, uint32_t& flags);
+  /// The safety limits on the command in `action`; `from_policy`: the rest of the policy's
+  /// chunk is checked too, and dropped when the bundle holds on a violation.
+  void limit(float* action, Mode mode, bool from_policy, uint32_t& flags);
 };
 
-void Runtime::Impl::load_policy(const Json& entry, const std::string& dir) {
-  const std::string config_path = dir + "/" + entry.at("config").get<std::string>();
+void Runtime::Impl::load_policy(const PolicyEntry& entry, const std::string& dir) {
+  const std::string config_path = dir + "/" + entry.config;
   const policy::PolicyRunConfig config =
       policy::policy_run_config_from_json(load_json_file(config_path), config_path);
   const models::ActOptions& model = config.model;
-  if (model.action_dim != info.action_dim || model.qpos_dim != info.action_dim ||
-      (model.qvel_dim != 0 && model.qvel_dim != info.action_dim)) {
+  if (model.action_dim != info.action_dim || model.qpos_dim != joints() ||
+      (model.qvel_dim != 0 && model.qvel_dim != joints())) {
     throw Error(config_path + ": model.action_dim/qpos_dim/qvel_dim: expected " +
-                std::to_string(info.action_dim) + " (io.action_dim), found " +
-                std::to_string(model.action_dim) + "/" + std::to_string(model.qpos_dim) + "/" +
-                std::to_string(model.qvel_dim));
+                std::to_string(info.action_dim) + "/" + std::to_string(joints()) + "/0 or " +
+                std::to_string(joints()) + " (the bundle's actions and joints: " +
+                names_text(info.joint_names) + "), found " + std::to_string(model.action_dim) +
+                "/" + std::to_string(model.qpos_dim) + "/" + std::to_string(model.qvel_dim));
   }
-  const int64_t images = estimator_config.signals.sa_images(geometry);
+  const signals::TactileTransformConfig& signals = perception.config.signals;
+  const int64_t images = signals.sa_images(perception.geometry);
   if (model.sa_sensors != 0 && model.sa_sensors != images) {
     throw Error(config_path + ": model.sa_sensors: expected 0 or " + std::to_string(images) +
-                " (the SA images of the bundle's skin, " + geometry.text() + "), found " +
-                std::to_string(model.sa_sensors));
+                " (the SA images of the bundle's skin, " + perception.geometry.text() +
+                "), found " + std::to_string(model.sa_sensors));
   }
-  if (model.sa_sensors > 0 && (model.sa_height != estimator_config.signals.sa_height ||
-                               model.sa_width != estimator_config.signals.sa_width)) {
+  if (model.sa_sensors > 0 &&
+      (model.sa_height != signals.sa_height || model.sa_width != signals.sa_width)) {
     throw Error(config_path + ": model.sa_height/sa_width: expected the transform's " +
-                std::to_string(estimator_config.signals.sa_height) + "x" +
-                std::to_string(estimator_config.signals.sa_width) + ", found " +
-                std::to_string(model.sa_height) + "x" + std::to_string(model.sa_width));
+                std::to_string(signals.sa_height) + "x" + std::to_string(signals.sa_width) +
+                ", found " + std::to_string(model.sa_height) + "x" +
+                std::to_string(model.sa_width));
   }
   policy.emplace(model, config.policy, "cpu");
-  const std::string weights_path = dir + "/" + entry.at("weights").get<std::string>();
-  const models::NamedTensors weights = models::load_named_tensors(weights_path);
-  check_tensor_shapes(tensor_shapes_from_json(entry.at("tensors"), "models.policy.tensors"),
-                      shapes_of(weights), weights_path);
-  models::load_module_state(*policy->module(), weights, weights_path);
-  policy->module()->eval();
+  load_checked_weights(*policy->module(), dir + "/" + entry.weights, entry.tensors);
   policy->reset();
   info.cameras = model.cameras;
+  planned.assign(static_cast<size_t>(model.chunk_size * model.action_dim), 0.0f);
+}
+
+void Runtime::Impl::load_recovery(const BundleManifest& m, const std::string& dir) {
+  recovery_kind = m.recovery.type;
+  if (recovery_kind == RecoveryKind::kExternal) return;
+  const std::string path = dir + "/" + m.recovery.file;
+  recovery = load_recovery_trajectory(path);
+  player = RecoveryPlayer(&recovery, recovery_action_indices(recovery, info.action_names, path),
+                          info.action_dim);
+}
+
+void Runtime::Impl::load(const std::string& dir) {
+  const BundleManifest m = read_manifest(dir);
+  const std::string manifest_path = dir + "/" + kManifestName;
+  if (!m.has_backend("libtorch")) {
+    throw NotImplementedError(manifest_path + ": backends [\"" + join(m.backends, "\", \"") +
+                              "\"]: this runtime runs the libtorch weights, which an ONNX-only "
+                              "bundle lacks (export without --onnx-only); running its ONNX "
+                              "models in the C++ runtime");
+  }
+  if (m.models.policy.type != "external" && m.models.policy.type != "act") {
+    throw NotImplementedError(manifest_path + ": models.policy.type \"" + m.models.policy.type +
+                              "\" in the runtime (known: external, act)");
+  }
+  if (m.io.robot.action_dim() == 0 &&
+      (m.models.policy.learned() || m.recovery.type != RecoveryKind::kExternal)) {
+    throw Error(manifest_path +
+                ": io.robot.action_names: expected the action entries a learned policy or a "
+                "recovery trajectory commands, found none");
+  }
+  info = info_of(m, dir);
+  perception.load(m, dir);
+  ModeSwitchConfig mode_config = m.mode_switch;
+  mode_config.recovery_enabled = mode_config.recovery_enabled && options.recovery_enabled;
+  modes = ModeSwitch(mode_config);
+  load_recovery(m, dir);
+  safety = SafetyLimiter(m.safety, info.action_names, manifest_path);
+  action_joint.clear();
+  for (const std::string& name : info.action_names) {
+    const auto it = std::find(info.joint_names.begin(), info.joint_names.end(), name);
+    action_joint.push_back(it == info.joint_names.end() ? -1 : it - info.joint_names.begin());
+  }
+  last_action.assign(static_cast<size_t>(info.action_dim), 0.0f);
+  if (m.models.policy.learned()) load_policy(m.models.policy, dir);
+}
+
+void Runtime::Impl::reset() {
+  perception.restart();
+  perception.health.reset();
+  perception.stale = false;
+  modes.reset();
+  stopped = false;
+  has_last_action = false;
+  if (policy) policy->reset();
 }
 
 bool Runtime::Impl::run_policy(const Observation& obs, float* action, uint32_t& flags) {
@@ -146,26 +337,27 @@ bool Runtime::Impl::run_policy(const Observation& obs, float* action, uint32_t& 
     in.images.push_back(torch::from_blob(const_cast<uint8_t*>(image.rgb),
                                          {image.height, image.width, 3}, torch::kUInt8));
   }
-  const int64_t dim = info.action_dim;
-  in.qpos = torch::from_blob(const_cast<float*>(obs.qpos), {dim}, torch::kFloat);
+  in.qpos = torch::from_blob(const_cast<float*>(obs.qpos), {joints()}, torch::kFloat);
   if (model.qvel_dim > 0) {
     if (!obs.qvel) {
       flags |= kNonFiniteInput;
       return false;
     }
-    in.qvel = torch::from_blob(const_cast<float*>(obs.qvel), {dim}, torch::kFloat);
+    in.qvel = torch::from_blob(const_cast<float*>(obs.qvel), {joints()}, torch::kFloat);
   }
+  const signals::TactileStepOutput& features = perception.features;
   if (model.sa_sensors > 0) {
     if (features.sa_images.data.empty()) {
       flags |= kTactileMissing;
       return false;
     }
-    in.sa =
-        torch::from_blob(features.sa_images.data.data(), features.sa_images.shape, torch::kFloat);
+    in.sa = torch::from_blob(const_cast<float*>(features.sa_images.data.data()),
+                             features.sa_images.shape, torch::kFloat);
   }
   if (model.affordance_token) {
     // The confirmed z (after the EMA and duration filter) as one-hot, or the smoothed
     // probabilities; the policy config says which its training matched.
+    const AffordanceFilter& filter = perception.filter;
     torch::Tensor z = torch::zeros({kNumAffordances});
     if (policy->config().affordance_input == policy::AffordanceInput::kOneHot) {
       z[filter.state()] = 1.0f;
@@ -179,160 +371,27 @@ bool Runtime::Impl::run_policy(const Observation& obs, float* action, uint32_t& 
   c10::InferenceMode inference;
   const torch::Tensor out = policy->select_action(in).contiguous();
   const float* a = out.data_ptr<float>();
-  if (!all_finite(a, dim)) {
+  if (!all_finite(a, info.action_dim)) {
     flags |= kNonFiniteOutput;
     return false;
   }
-  std::copy(a, a + dim, action);
+  std::copy(a, a + info.action_dim, action);
   return true;
 }
 
-void Runtime::Impl::load(const std::string& dir) {
-  const Json manifest = verify_bundle(dir);
-  const std::string manifest_path = dir + "/" + kManifestName;
-  const Json backends = manifest.value("backends", Json{"libtorch"});  // older bundles: libtorch
-  if (!backends.is_array()) {
-    throw Error(manifest_path +
-                ": backends: expected a list such as [\"libtorch\", \"onnx\"], found " +
-                backends.dump());
+void Runtime::Impl::limit(float* action, Mode mode, bool from_policy, uint32_t& flags) {
+  if (!safety.enabled()) return;
+  int64_t ahead = 0;
+  if (from_policy) {
+    ahead = policy->planned_actions(planned.data(), policy->model_options().chunk_size);
   }
-  if (std::find(backends.begin(), backends.end(), Json("libtorch")) == backends.end()) {
-    throw NotImplementedError(manifest_path + ": backends " + backends.dump() +
-                              ": this runtime runs the libtorch weights, which an ONNX-only "
-                              "bundle lacks (export without --onnx-only); running its ONNX "
-                              "models in the C++ runtime");
+  // The recovery is the safe behaviour: it is clamped, never held.
+  const uint32_t found = safety.apply(action, last_action.data(), planned.data(), ahead,
+                                      /*clamp_only=*/mode != Mode::kPolicy);
+  flags |= found;
+  if ((found & kUnsafePlan) && from_policy && safety.config().on_violation == SafetyAction::kHold) {
+    policy->reset();
   }
-  const Json& io = manifest.at("io");
-  info.bundle_dir = dir;
-  info.action_dim = io.at("action_dim").get<int64_t>();
-  info.control_rate_hz = io.at("control_rate_hz").get<double>();
-  info.tactile_rate_hz = io.at("tactile_rate_hz").get<double>();
-  info.joint_names = io.at("joint_names").get<std::vector<std::string>>();
-  info.class_names = io.at("classes").get<std::vector<std::string>>();
-  geometry = bundle_tactile_geometry(io, manifest_path);
-  info.tactile_sample_shape = geometry.sample_shape();
-  info.tactile_sensor_names = geometry.names;
-  if (static_cast<int64_t>(info.joint_names.size()) != info.action_dim) {
-    throw Error(manifest_path + ": io.joint_names: expected " + std::to_string(info.action_dim) +
-                " names (io.action_dim), found " + std::to_string(info.joint_names.size()));
-  }
-
-  const Json& policy = manifest.at("models").at("policy");
-  info.policy = policy.at("type").get<std::string>();
-  if (info.policy != "external" && info.policy != "act") {
-    throw NotImplementedError(manifest_path + ": models.policy.type \"" + info.policy +
-                              "\" in the runtime (known: external, act)");
-  }
-
-  const Json& estimator = manifest.at("models").at("estimator");
-  const std::string config_path = dir + "/" + estimator.at("config").get<std::string>();
-  estimator_config = estimator_config_from_json(load_json_file(config_path), config_path);
-  info.estimator = enum_name(estimator_config.model.type);
-  const auto sample_shape = estimator.at("input").at("shape").get<std::vector<int64_t>>();
-  const auto expected_shape =
-      estimator_sample_shape(estimator_config.signals, info.tactile_rate_hz, geometry,
-                             estimator_input_for(estimator_config.model), config_path);
-  if (expected_shape != sample_shape) {
-    throw Error(manifest_path + ": models.estimator.input.shape: expected " +
-                shape_string(expected_shape) + " (the transform at " +
-                std::to_string(info.tactile_rate_hz) + " Hz), found " + shape_string(sample_shape));
-  }
-  net = make_estimator_net(estimator_config.model, sample_shape);
-  const std::string weights_path = dir + "/" + estimator.at("weights").get<std::string>();
-  const models::NamedTensors weights = models::load_named_tensors(weights_path);
-  check_tensor_shapes(tensor_shapes_from_json(estimator.at("tensors"), "models.estimator.tensors"),
-                      shapes_of(weights), weights_path);
-  models::load_module_state(*net.module, weights, weights_path);
-  net.module->eval();
-  input_shape = {1};
-  input_shape.insert(input_shape.end(), sample_shape.begin(), sample_shape.end());
-
-  stream.emplace(estimator_config.signals, info.tactile_rate_hz, geometry);
-  complete_history_samples =
-      craft::complete_history_samples(estimator_config.signals, info.tactile_rate_hz);
-  filter = AffordanceFilter(
-      online_filter_config_from_json(JsonFields(manifest.at("filter"), "filter", manifest_path)));
-  ModeSwitchConfig mode_config = parse_fields<ModeSwitchConfig>(
-      JsonFields(manifest.at("mode_switch"), "mode_switch", manifest_path));
-  mode_config.recovery_enabled = mode_config.recovery_enabled && options.recovery_enabled;
-  modes = ModeSwitch(mode_config);
-  recovery = load_recovery_trajectory(
-      dir + "/" + manifest.at("recovery").at("file").get<std::string>(), info.action_dim);
-  player = RecoveryPlayer(&recovery, info.action_dim);
-  last_action.assign(static_cast<size_t>(info.action_dim), 0.0f);
-  const SensorHealthConfig health_config = sensor_health_from_manifest(manifest, manifest_path);
-  info.tactile_channels = geometry.values_per_sample();
-  info.on_sensor_fault = enum_name(health_config.on_fault);
-  health = SensorHealthMonitor(health_config, info.tactile_channels, info.tactile_rate_hz);
-  if (info.policy == "act") load_policy(policy, dir);
-}
-
-void Runtime::Impl::restart_perception() {
-  stream->reset();
-  filter.reset();
-  have_probabilities = false;
-  probabilities = {};
-}
-
-void Runtime::Impl::reset() {
-  restart_perception();
-  modes.reset();
-  health.reset();
-  perception_stale = false;
-  stopped = false;
-  has_last_action = false;
-  if (policy) policy->reset();
-}
-
-bool Runtime::Impl::estimate() {
-  const NdArray<float>& x =
-      net.input == EstimatorInput::kScalograms ? features.scalograms : features.bandpassed;
-  c10::InferenceMode inference;
-  const torch::Tensor probs = torch::softmax(
-      net.forward(torch::from_blob(const_cast<float*>(x.data.data()), input_shape, torch::kFloat)),
-      1);
-  const float* p = probs.data_ptr<float>();
-  if (!all_finite(p, kNumAffordances)) return false;
-  for (int k = 0; k < kNumAffordances; ++k) probabilities[static_cast<size_t>(k)] = p[k];
-  have_probabilities = true;
-  return true;
-}
-
-bool Runtime::Impl::perceive(const Observation& obs, StepResult& result) {
-  const int64_t n = obs.tactile_samples;
-  const bool usable = n > 0 && all_finite(obs.tactile, n * info.tactile_channels);
-  if (n == 0) {
-    result.flags |= kTactileMissing;
-  } else if (!usable) {
-    // A corrupt packet is dropped whole: the history must stay finite for later frames.
-    result.flags |= kNonFiniteInput | kTactileMissing;
-  }
-  const uint32_t faults = health.update(obs.time_s, usable ? obs.tactile : nullptr, usable ? n : 0,
-                                        result.channel_health.data());
-  result.flags |= faults;
-  if (faults != 0) {
-    perception_stale = true;
-    return false;
-  }
-  if (perception_stale) {
-    restart_perception();
-    perception_stale = false;
-  }
-  if (usable) {
-    stream->push(obs.tactile, n);
-    stream->outputs(features);
-    // The estimator was trained on full histories only; a partial one (after reset or a
-    // resume) is out of its distribution and reads as spurious failures.
-    if (stream->samples_seen() < complete_history_samples) {
-      result.flags |= kWarmingUp;
-    } else if (!estimate()) {
-      result.flags |= kNonFiniteOutput;
-    }
-  }
-  if (have_probabilities && !(result.flags & (kTactileMissing | kNonFiniteOutput))) {
-    filter.update(probabilities, obs.time_s);
-  }
-  return true;
 }
 
 void Runtime::Impl::command(const Observation& obs, const ModeTransition& transition, bool healthy,
@@ -345,11 +404,17 @@ void Runtime::Impl::command(const Observation& obs, const ModeTransition& transi
     return;
   }
   if (transition.mode != Mode::kPolicy) {
-    // The replay runs on even through bad inputs: it is the safe behaviour.
-    player.next(action);
+    // The replay runs on even through bad inputs: it is the safe behaviour. An external
+    // recovery is the user's controller's: the command holds while it runs.
+    if (recovery_kind == RecoveryKind::kTrajectory) {
+      player.next(action);
+    } else {
+      std::copy(last_action.begin(), last_action.end(), action);
+    }
+    limit(action, transition.mode, false, result.flags);
     return;
   }
-  hold = hold || (!healthy && health.config().on_fault == FaultAction::kHold);
+  hold = hold || (!healthy && perception.health.config().on_fault == FaultAction::kHold);
   bool commanded = false;
   if (!hold && policy) {
     const auto policy_start = std::chrono::steady_clock::now();
@@ -364,50 +429,66 @@ void Runtime::Impl::command(const Observation& obs, const ModeTransition& transi
   if (!commanded) {
     std::copy(last_action.begin(), last_action.end(), action);
     result.flags |= kHeld;
+    return;
   }
+  limit(action, transition.mode, policy.has_value(), result.flags);
+}
+
+void Runtime::Impl::start_from(const Observation& obs) {
+  for (size_t i = 0; i < action_joint.size(); ++i) {
+    const int64_t j = action_joint[i];
+    const float* source = j >= 0               ? obs.qpos + j
+                          : obs.nominal_action ? obs.nominal_action + i
+                                               : nullptr;
+    if (!source || !std::isfinite(*source)) {
+      throw Error("no command to hold yet for " + info.action_names[i] +
+                  (j >= 0 ? ": its joint's qpos is not finite; check the joint encoders"
+                          : ": it is no joint of qpos, and no finite nominal_action was given"));
+    }
+    last_action[i] = *source;
+  }
+  has_last_action = true;
 }
 
 void Runtime::Impl::step(const Observation& obs, StepResult& result) {
   const auto start = std::chrono::steady_clock::now();
-  const int64_t dim = info.action_dim;
   result.flags = 0;
   bool hold = false;
-  if (!all_finite(obs.qpos, dim) || (obs.qvel && !all_finite(obs.qvel, dim)) ||
-      (obs.nominal_action && !all_finite(obs.nominal_action, dim))) {
+  if ((obs.qpos && !all_finite(obs.qpos, joints())) ||
+      (obs.qvel && !all_finite(obs.qvel, joints())) ||
+      (obs.nominal_action && !all_finite(obs.nominal_action, info.action_dim))) {
     result.flags |= kNonFiniteInput;
     hold = true;
   }
-  const bool healthy = perceive(obs, result);
-  if (!healthy && health.config().on_fault == FaultAction::kStop) stopped = true;
+  const bool healthy = perception.perceive(obs, result);
+  if (!healthy && perception.health.config().on_fault == FaultAction::kStop) stopped = true;
   const auto perceived = std::chrono::steady_clock::now();
   result.perception_ms = std::chrono::duration<double, std::milli>(perceived - start).count();
   result.policy_ms = 0.0;
 
-  if (!has_last_action) {
-    // Before any command exists, holding means holding where the robot is.
-    if (!all_finite(obs.qpos, dim)) {
-      throw Error("no finite qpos yet: there is no command to hold; check the joint encoders");
-    }
-    std::copy(obs.qpos, obs.qpos + dim, last_action.begin());
-    has_last_action = true;
+  if (!has_last_action) start_from(obs);
+  const bool recovery_done =
+      recovery_kind == RecoveryKind::kTrajectory ? player.done() : obs.recovery_done;
+  const ModeTransition transition =
+      modes.update(perception.filter.state(), recovery_done, obs.torque_reset,
+                   healthy && !perception.health.suspect() && !stopped);
+  if (transition.entered_recovery && recovery_kind == RecoveryKind::kTrajectory) {
+    player.start(last_action.data());
   }
-  const ModeTransition transition = modes.update(filter.state(), player.done(), obs.torque_reset,
-                                                 healthy && !health.suspect() && !stopped);
-  if (transition.entered_recovery) player.start(last_action.data());
   if (transition.resumed) {
-    restart_perception();
+    perception.restart();
     if (policy) policy->reset();
   }
   command(obs, transition, healthy, hold, result);
   std::copy(result.action.begin(), result.action.end(), last_action.begin());
 
   result.mode = transition.mode;
-  result.z_probabilities = probabilities;
+  result.z_probabilities = perception.probabilities;
   for (int k = 0; k < kNumAffordances; ++k) {
     result.z_smoothed[static_cast<size_t>(k)] =
-        static_cast<float>(filter.smoothed()[static_cast<size_t>(k)]);
+        static_cast<float>(perception.filter.smoothed()[static_cast<size_t>(k)]);
   }
-  result.z = filter.state();
+  result.z = perception.filter.state();
   result.recoveries = modes.recoveries();
   result.latency_ms =
       std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
@@ -469,15 +550,39 @@ StepResult Runtime::make_result() const {
   return r;
 }
 
+namespace {
+
+/// "" when a size the caller gave is the bundle's, else the message saying what differs.
+std::string size_mismatch(const char* field, int64_t given, int64_t expected,
+                          const std::vector<std::string>& names, const char* what) {
+  if (given < 0 || given == expected) return "";
+  return std::string("Runtime::step: ") + field + ": expected " + std::to_string(expected) +
+         " values (the bundle's " + what + (names.empty() ? "" : ": " + names_text(names)) +
+         "), found " + std::to_string(given);
+}
+
+}  // namespace
+
 Status Runtime::step(const Observation& observation, StepResult* result) {
-  if (!result || static_cast<int64_t>(result->action.size()) != impl_->info.action_dim ||
-      static_cast<int64_t>(result->channel_health.size()) != impl_->info.tactile_channels) {
+  const RuntimeInfo& info = impl_->info;
+  if (!result || static_cast<int64_t>(result->action.size()) != info.action_dim ||
+      static_cast<int64_t>(result->channel_health.size()) != info.tactile_channels) {
     return {StatusCode::kInvalidArgument,
             "Runtime::step: result must come from make_result() (action of " +
-                std::to_string(impl_->info.action_dim) + " values, channel_health of " +
-                std::to_string(impl_->info.tactile_channels) + ")"};
+                std::to_string(info.action_dim) + " values, channel_health of " +
+                std::to_string(info.tactile_channels) + ")"};
   }
-  if (!observation.qpos) return {StatusCode::kInvalidArgument, "Runtime::step: qpos is null"};
+  for (const std::string& mismatch :
+       {size_mismatch("qpos", observation.num_joints, impl_->joints(), info.joint_names, "joints"),
+        size_mismatch("nominal_action", observation.nominal_action_dim, info.action_dim,
+                      info.action_names, "actions")}) {
+    if (!mismatch.empty()) return {StatusCode::kInvalidArgument, mismatch};
+  }
+  if (!observation.qpos && impl_->joints() > 0) {
+    return {StatusCode::kInvalidArgument, "Runtime::step: qpos is null; the bundle steps " +
+                                              std::to_string(impl_->joints()) + " joints (" +
+                                              names_text(info.joint_names) + ")"};
+  }
   if (observation.tactile_samples < 0 ||
       (observation.tactile_samples > 0 && !observation.tactile)) {
     return {StatusCode::kInvalidArgument, "Runtime::step: tactile is null with " +

@@ -36,13 +36,6 @@ void SensorHealthConfig::validate(const std::string& source) const {
   }
 }
 
-SensorHealthConfig sensor_health_from_manifest(const Json& manifest,
-                                               const std::string& manifest_path) {
-  if (!manifest.contains("sensor_health")) return SensorHealthConfig{};
-  return parse_fields<SensorHealthConfig>(
-      JsonFields(manifest.at("sensor_health"), "sensor_health", manifest_path));
-}
-
 SensorHealthMonitor::SensorHealthMonitor(const SensorHealthConfig& config, int64_t channels,
                                          double tactile_rate_hz)
     : config_(config), channels_(static_cast<size_t>(channels)) {

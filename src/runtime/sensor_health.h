@@ -45,7 +45,7 @@ struct SensorHealthConfig {
   /// This many readings in a row within the tolerance make a channel suspect before it counts
   /// as frozen: a recovery then waits for it to change, so that the first samples of a freeze
   /// cannot start one. Healthy noise repeats a reading a few times at most (5 in 150 s of the
-  /// simulator's 10 channels).
+  /// paper skin's 10 channels of 0.5-1 uT noise).
   int64_t suspect_repeats = 10;
   /// A reading at or beyond these limits, sample after sample for saturated_after_s, is
   /// saturated: ±32768 LSB × 0.15 µT.
@@ -73,10 +73,6 @@ struct SensorHealthConfig {
   }
   void validate(const std::string& source = "") const;
 };
-
-/// A bundle manifest's "sensor_health"; the defaults for bundles exported before it existed.
-SensorHealthConfig sensor_health_from_manifest(const Json& manifest,
-                                               const std::string& manifest_path);
 
 /// Per-channel frozen, saturated and missing detection, and the clock check, over the samples
 /// one step at a time. Buffers are sized once; update() does not allocate.

@@ -11,6 +11,7 @@
 #include "core/fs.h"
 #include "core/progress.h"
 #include "sim/parallel.h"
+#include "sim/recovery.h"
 #include "sim/scripted_expert.h"
 
 namespace craft::sim {
@@ -71,6 +72,7 @@ Episode sim_episode_header(const SimConfig& config, TorqueCondition condition) {
   ep.tactile_rate_hz = config.tactile.rate_hz;
   ep.torque_condition = torque_condition_name(condition);
   ep.task = "unscrew";
+  ep.joint_names = UnscrewSim::action_names();
   // Every simulated pad has the same layout: [M, 2].
   const TactileGeometry skin = sim_tactile_geometry(config.tactile);
   ep.tactile_layout_mm = NdArray<float>({skin.taxels, 2});
@@ -86,7 +88,8 @@ namespace {
 void relabel_skate(const SimTruth& truth, size_t k, std::vector<uint8_t>& labels) {
   const auto n = std::min(static_cast<size_t>(truth.relabel_failure_steps), k - 1);
   std::fill(labels.begin() + static_cast<std::ptrdiff_t>(k - n),
-            labels.begin() + static_cast<std::ptrdiff_t>(k), static_cast<uint8_t>(Affordance::kFailure));
+            labels.begin() + static_cast<std::ptrdiff_t>(k),
+            static_cast<uint8_t>(Affordance::kFailure));
 }
 }  // namespace
 
@@ -128,8 +131,7 @@ ScriptedEpisodeRecord run_scripted_episode(UnscrewSim& sim, uint64_t seed,
       }
     }
     const Action action = expert.act(sim);
-    const auto label =
-        static_cast<uint8_t>(k == 0 ? Affordance::kNoContact : sim.truth().label);
+    const auto label = static_cast<uint8_t>(k == 0 ? Affordance::kNoContact : sim.truth().label);
     labels[static_cast<size_t>(k)] = label;
     if (k > 0) relabel_skate(sim.truth(), static_cast<size_t>(k), labels);
     if (episode) {
@@ -219,6 +221,9 @@ GenerateSummary generate_dataset(const SimConfig& config, const GenerateOptions&
                {"bytes_on_disk", summary.bytes_on_disk},
                {"episodes_detail", files}};
   write_json_atomic(options.out_dir + "/dataset.json", dataset);
+  // The robot's recovery travels with its data, so that export finds it as it would a user's.
+  write_file_atomic(options.out_dir + "/" + kDatasetRecoveryFile,
+                    read_file(default_recovery_path()));
   return summary;
 }
 

@@ -40,7 +40,8 @@ runtime::RecoveryTrajectory record_recovery_trajectory(const SimConfig& config) 
   const std::array<double, 3> safe = left_safe_position();
   runtime::RecoveryTrajectory traj;
   traj.control_rate_hz = c.control_rate_hz;
-  traj.arm = "left";
+  traj.description =
+      "the unscrew simulator's lift of the driver arm from the seated screw to its safe pose";
   for (int i = 0; i <= kArmJoints; ++i) traj.joints.push_back(UnscrewSim::action_names()[i]);
   const int lift_steps = static_cast<int>(std::lround(kLiftS * c.control_rate_hz));
   const int safe_steps = static_cast<int>(std::lround(kSafeS * c.control_rate_hz));

@@ -65,7 +65,7 @@ struct OnlineTrace {
 };
 
 /// One episode as the streaming estimator sees it. No estimate before the input history is
-/// complete (as OnlineEstimator): the state is no-contact there and the filter starts at the
+/// complete: the state is no-contact there and the filter starts at the
 /// first complete step.
 OnlineTrace online_trace(EstimatorNet& net, const EstimatorEpisodeInfo& info,
                          const signals::TactileTransformConfig& signals, EstimatorInput input,
@@ -167,8 +167,6 @@ std::array<int64_t, kNumAffordances> label_counts(const EstimatorSamples& s) {
 Json to_json(const EstimatorRunResult& r) {
   Json j = to_json(r.run);
   j["data_seed"] = r.data_seed;
-  j["sample_shape"] = r.sample_shape;
-  j[kRunTactileGeometryKey] = write_fields(r.tactile_geometry);
   j["train_label_counts"] = counts_by_affordance(r.train_label_counts);
   j["val_label_counts"] = counts_by_affordance(r.val_label_counts);
   if (r.run.status != RunStatus::kRunning) {
@@ -226,7 +224,12 @@ EstimatorRunResult train_estimator_run(const Json& config, const std::string& so
   run.seed = c.train.base.seed;
   run.threads = torch_num_threads();
   run.device = device;
-  run.data_dir = data_dir;
+  run.data.data_dir = data_dir;
+  run.data.control_rate_hz = infos.front().control_rate_hz;
+  run.data.tactile_rate_hz = infos.front().tactile_rate_hz;
+  run.data.robot = infos.front().robot;
+  run.data.sample_shape = train.sample_shape;
+  run.data.tactile_geometry = infos.front().geometry;
   run.torch_version = torch_version();
   run.num_params = count_parameters(*net.module);
   run.num_train = train.size();
@@ -236,8 +239,6 @@ EstimatorRunResult train_estimator_run(const Json& config, const std::string& so
   run.dataset_time_s = data_time_s;
   record_data_parallel(options.group, c.train.base.batch_size, run);
   result.data_seed = c.data.seed;
-  result.sample_shape = train.sample_shape;
-  result.tactile_geometry = infos.front().geometry;
   result.train_label_counts = label_counts(train);
   result.val_label_counts = label_counts(val);
   const std::string run_path = run_file(run_dir, kRunInfoFile);

@@ -20,9 +20,7 @@ namespace craft {
 /// An estimator training run: run.json.
 struct EstimatorRunResult {
   RunRecord run;
-  uint64_t data_seed = 0;             ///< data.seed: the split and the window draw
-  std::vector<int64_t> sample_shape;  ///< one input window, [C, H, W] or [C, T]
-  TactileGeometry tactile_geometry;   ///< the skin of the data: C follows it
+  uint64_t data_seed = 0;  ///< data.seed: the split and the window draw
   std::array<int64_t, kNumAffordances> train_label_counts{};
   std::array<int64_t, kNumAffordances> val_label_counts{};
 };

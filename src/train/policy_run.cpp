@@ -138,6 +138,7 @@ namespace {
 
 /// A run's episodes, split and datasets, with the statistics and the z source.
 struct PolicyData {
+  RunDataRecord record;  ///< the data as run.json records it
   EpisodeSplit split;
   std::unique_ptr<PolicyDataset> train, val;
   std::optional<PolicyAffordanceRecord> affordance;
@@ -152,12 +153,24 @@ PolicyData load_policy_data(const PolicyRunConfig& c, const std::string& run_dir
   const std::vector<std::string> files = list_episode_files(data_dir);
   std::map<std::string, std::string> by_name;
   std::vector<std::string> names, strata;
+  std::vector<std::pair<std::string, RobotDescription>> robots;
+  PolicyData data;
   for (const auto& file : files) {
     by_name[file_name(file)] = file;
     names.push_back(file_name(file));
-    strata.push_back(inspect_episode(file).torque_condition);
+    const EpisodeSummary summary = inspect_episode(file);
+    if (!summary.valid()) throw EpisodeError(file, summary.problems);
+    strata.push_back(summary.torque_condition);
+    robots.emplace_back(file, summary.robot);
+    if (file == files.front()) {
+      data.record.control_rate_hz = summary.control_rate_hz;
+      data.record.tactile_rate_hz = summary.tactile_rate_hz;
+      if (summary.tactile_geometry) data.record.tactile_geometry = *summary.tactile_geometry;
+    }
   }
-  PolicyData data;
+  data.record.data_dir = data_dir;
+  data.record.robot = require_one_robot(data_dir, robots);
+  check_model_fits_robot(c.model, data.record.robot, data_dir);
   data.split = run_episode_split(run_dir, options.resume, names, strata, c.data.val_fraction, seed,
                                  data_dir, options.group);
   require_same_run(options.group, to_json(c), data_dir, names);
@@ -289,7 +302,9 @@ PolicyRunResult train_policy_run(const Json& config, const std::string& source,
     std::string dir = options.data_dir.empty() ? parsed.data.dir : options.data_dir;
     if (dir.empty()) dir = previous_data_dir;
     if (parsed.model.needs_data() && !dir.empty()) {
-      parsed.model = resolve_model_from_data(parsed.model, list_episode_files(dir), parsed.data);
+      const std::vector<std::string> files = list_episode_files(dir);
+      parsed.model =
+          resolve_model_from_data(parsed.model, files, parsed.data, dataset_robot(files));
     }
     return parsed;
   };
@@ -331,7 +346,7 @@ PolicyRunResult train_policy_run(const Json& config, const std::string& source,
   run.seed = trainer_config.base.seed;
   run.threads = torch_num_threads();
   run.device = device;
-  run.data_dir = data_dir;
+  run.data = data.record;
   run.torch_version = torch_version();
   run.num_params = count_parameters(*module->model);
   run.num_train = data.train->num_samples();

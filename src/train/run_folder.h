@@ -8,7 +8,7 @@
 #include <vector>
 
 #include "core/config.h"
-#include "domain/run_files.h"
+#include "domain/run_record.h"
 
 namespace craft {
 
@@ -100,7 +100,7 @@ struct RunRecord {
   uint64_t seed = 0;  ///< train.seed
   int threads = 0;
   std::string device;
-  std::string data_dir;
+  RunDataRecord data;  ///< the data: its folder, tactile rate, robot (and an estimator's input)
   std::string torch_version;
   int64_t num_params = 0;
   int64_t num_train = 0;  ///< samples
@@ -123,7 +123,7 @@ struct RunRecord {
     v("seed", seed);
     v("threads", threads);
     v("device", device);
-    v("data_dir", data_dir);
+    data.fields(v);
     v("torch_version", torch_version);
     v("num_params", num_params);
     v("num_train", num_train);

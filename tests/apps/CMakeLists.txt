@@ -4,6 +4,10 @@ craft_add_test(test_install SOURCES test_install.cpp LABELS slow sim TIMEOUT 900
 target_compile_definitions(test_install PRIVATE CRAFT_CMAKE_COMMAND="${CMAKE_COMMAND}"
                                                 CRAFT_BUILD_DIR="${CMAKE_BINARY_DIR}")
 add_dependencies(test_install craft_runtime_replay)
+if(TARGET craft_runtime_shared)  # the robot library is installed (cmake/CraftInstall.cmake)
+  target_compile_definitions(test_install PRIVATE CRAFT_INSTALLS_RUNTIME_LIBRARY=1)
+  add_dependencies(test_install craft_runtime_shared)
+endif()
 if(CRAFT_BUILD_PYTHON)
   target_compile_definitions(test_install PRIVATE CRAFT_PYTHON_INSTALL_DIR="${CRAFT_PYTHON_INSTALL_DIR}")
   add_dependencies(test_install craft_python)

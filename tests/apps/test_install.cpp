@@ -1,11 +1,13 @@
 // `cmake --install` into a fresh prefix: the installed craft finds its assets and configs in
-// <prefix>/share/craft, not in the source tree, and runs the demo from there.
+// <prefix>/share/craft, not in the source tree, and runs the demo from there; a robot's own
+// program links the installed runtime with CMake or pkg-config and steps the demo's bundle.
 
 #include <gtest/gtest.h>
 
 #include <filesystem>
 
 #include "core/config.h"
+#include "core/fs.h"
 #include "test_util.h"
 
 namespace craft {
@@ -16,6 +18,43 @@ void install(const std::string& prefix) {
                                            CRAFT_BUILD_DIR + " --prefix " + prefix);
   ASSERT_EQ(installed.exit_code, 0) << installed.out << installed.err;
 }
+
+#ifdef CRAFT_INSTALLS_RUNTIME_LIBRARY
+/// A robot's own program (examples/cpp) configured with find_package(craft) against `prefix`,
+/// and compiled with pkg-config's flags alone, each stepping `bundle` for 1.5 s.
+void robot_program_links_the_installed_runtime(const std::string& prefix, const test::TempDir& dir,
+                                               const std::string& bundle) {
+  for (const char* file : {"lib/libcraft_runtime.so", "lib/cmake/craft/craftConfig.cmake",
+                           "lib/pkgconfig/craft-runtime.pc"}) {
+    EXPECT_TRUE(std::filesystem::exists(prefix + "/" + file)) << file;
+  }
+  const std::string example = std::string(CRAFT_SOURCE_DIR) + "/examples/cpp";
+  const std::string cmake = CRAFT_CMAKE_COMMAND;
+  const auto built = test::run_command(
+      cmake + " -S " + example + " -B " + dir.file("robot") + " -DCMAKE_PREFIX_PATH=" + prefix +
+      " > " + dir.file("robot.log") + " && " + cmake + " --build " + dir.file("robot"));
+  ASSERT_EQ(built.exit_code, 0) << built.out << built.err << read_file(dir.file("robot.log"));
+  const auto stepped =
+      test::run_command(dir.file("robot") + "/robot_loop " + bundle + " --seconds 1.5");
+  ASSERT_EQ(stepped.exit_code, 0) << stepped.out << stepped.err;
+  EXPECT_NE(stepped.out.find("16 joints, 16 actions, 0 cameras, policy external, recovery "
+                             "trajectory, safety clamp"),
+            std::string::npos)
+      << stepped.out;
+  EXPECT_NE(stepped.out.find("75 steps at 50 Hz"), std::string::npos) << stepped.out;
+  const std::string pc = "PKG_CONFIG_PATH=" + prefix + "/lib/pkgconfig pkg-config";
+  const auto compiled =
+      test::run_command("c++ " + example + "/robot_loop.cpp $(" + pc +
+                        " --cflags --libs craft-runtime) -o " + dir.file("robot_pc"));
+  ASSERT_EQ(compiled.exit_code, 0) << compiled.err;
+  const auto ran = test::run_command(dir.file("robot_pc") + " " + bundle + " --seconds 0.2");
+  EXPECT_EQ(ran.exit_code, 0) << ran.err;
+  // The library's exports are the header's API alone.
+  const auto symbols = test::run_command("nm -D --defined-only -C " + prefix +
+                                         "/lib/libcraft_runtime.so | grep -c ' T '");
+  EXPECT_EQ(symbols.out, "10\n") << symbols.out;
+}
+#endif
 
 TEST(Install, TheInstalledCraftRunsTheDemoFromItsPrefix) {
   test::TempDir dir;
@@ -39,6 +78,9 @@ TEST(Install, TheInstalledCraftRunsTheDemoFromItsPrefix) {
   ASSERT_EQ(demo.exit_code, 0) << demo.out << demo.err;
   EXPECT_NE(demo.out.find("Table 1"), std::string::npos) << demo.out;
   EXPECT_TRUE(std::filesystem::exists(dir.file("demo") + "/bundle/manifest.json"));
+#ifdef CRAFT_INSTALLS_RUNTIME_LIBRARY
+  robot_program_links_the_installed_runtime(prefix, dir, dir.file("demo") + "/bundle");
+#endif
 }
 
 #ifdef CRAFT_PYTHON_INSTALL_DIR

@@ -11,7 +11,11 @@ import sys
 
 # Bottom first. A module may include the modules before it, never one after it.
 LAYERS = ["core", "domain", "signals", "models", "estimator", "policy", "runtime", "datasets",
-          "distributed", "train", "sim", "export", "viz", "rollout", "demo"]
+          "export", "distributed", "train", "sim", "viz", "rollout", "demo"]
+# What serves any robot names no simulator: the runtime, the export and the public header take
+# the robot from the runs and the bundle (sim sits above them, and these words stay out too).
+ROBOT_AGNOSTIC = ["src/runtime", "src/export", "include/craft"]
+SIMULATOR_WORDS = re.compile(r"\bsim::|\bsimulat(or|ed|ion)\b|unscrew_sim|UnscrewSim")
 # Folders of each module, relative to the repo root.
 FOLDERS = {name: "src/" + name for name in LAYERS}
 FOLDERS.update({"models": "models", "datasets": "datasets"})
@@ -113,6 +117,23 @@ def check(root):
                             problems.append(f"{where}: module '{source}' includes '{target}', "
                                             f"which {FOLDERS[source]}/CMakeLists.txt does not "
                                             "list in DEPENDS")
+    problems.extend(simulator_mentions(root))
+    return problems
+
+
+def simulator_mentions(root):
+    """Each line of the robot-agnostic folders that names the simulator."""
+    problems = []
+    for folder in ROBOT_AGNOSTIC:
+        for dirpath, _, files in os.walk(os.path.join(root, folder)):
+            for file in sorted(files):
+                path = os.path.relpath(os.path.join(dirpath, file), root)
+                with open(os.path.join(root, path), encoding="utf-8") as handle:
+                    for number, line in enumerate(handle, 1):
+                        if SIMULATOR_WORDS.search(line):
+                            problems.append(f"{path}:{number}: names the simulator in {folder}/, "
+                                            "which serves any robot: take the robot from the "
+                                            "runs and the bundle")
     return problems
 
 

@@ -87,6 +87,27 @@ class LayerCheck(unittest.TestCase):
             ["src/signals/cwt.h:2"],
         )
 
+    def test_export_cannot_include_the_simulator(self):
+        self.assert_refused(
+            {
+                "src/sim/CMakeLists.txt": "craft_module(sim DEPENDS core)\n",
+                "src/sim/unscrew_sim.h": "#pragma once\n",
+                "src/export/CMakeLists.txt": "craft_module(export DEPENDS core sim)\n",
+                "src/export/export.cpp": '#include "sim/unscrew_sim.h"\n',
+            },
+            ["src/export/CMakeLists.txt: DEPENDS names 'sim', a layer at or above 'export'",
+             "src/export/export.cpp:1", "a layer above it"],
+        )
+
+    def test_the_robot_agnostic_folders_never_name_the_simulator(self):
+        self.assert_refused(
+            {"src/runtime/runtime.cpp": "// holds the ALOHA order\nauto n = sim::names();\n",
+             "include/craft/runtime.h": "// joints in the simulator's order\n"},
+            ["src/runtime/runtime.cpp:2: names the simulator",
+             "include/craft/runtime.h:1: names the simulator"],
+            absent=["src/runtime/runtime.cpp:1"],
+        )
+
 
 if __name__ == "__main__":
     unittest.main()

@@ -46,6 +46,42 @@ TEST(PolicyConfigs, ParseAndActReferenceHasActsParameterCount) {
   EXPECT_EQ(report.modules.at("encoder"), 17332736);
 }
 
+// The configs a user starts from fit any robot: its joints, commands and cameras come from the
+// data. The Fig. 3 recipe names the simulator's (its crops name cameras).
+TEST(PolicyConfigs, TheShippedConfigsLeaveTheRobotToTheData) {
+  for (const char* name : {"act.json", "act_cpu.json", "cact_sa.json", "cact_sa_cpu.json",
+                           "cact_sa_ra.json", "cact_sa_ra_cpu.json"}) {
+    SCOPED_TRACE(name);
+    const policy::PolicyRunConfig run =
+        policy::policy_run_config_from_json(load_config(kConfigs + name, {}), name);
+    EXPECT_TRUE(run.model.every_camera());
+    EXPECT_EQ(run.model.qpos_dim, models::kFromData);
+    EXPECT_EQ(run.model.action_dim, models::kFromData);
+    EXPECT_NE(run.model.qvel_dim, 16);
+  }
+}
+
+TEST(CliInfo, CountsAConfigLeftToTheDataOnTheData) {
+  test::TempDir dir;
+  const std::string data = test::write_episodes(dir.file("data"), 2, 20, true);
+  const std::string config = kConfigs + "cact_sa_cpu.json";
+  const auto without = test::run_craft("info --config " + config);
+  EXPECT_EQ(without.exit_code, 1);
+  EXPECT_NE(without.err.find("model.qpos_dim, model.qvel_dim, model.action_dim, model.sa_sensors, "
+                             "model.cameras: expected counts and camera names"),
+            std::string::npos)
+      << without.err;
+  EXPECT_NE(without.err.find("--data DIR"), std::string::npos) << without.err;
+  const auto on_data = test::run_craft("info --config " + config + " --data " + data);
+  ASSERT_EQ(on_data.exit_code, 0) << on_data.err;
+  const auto named =
+      test::run_craft("info --config " + config +
+                      " --set model.qpos_dim=16 --set model.qvel_dim=16 --set model.action_dim=16"
+                      " --set model.sa_sensors=2 --set 'model.cameras=[\"global\"]'");
+  ASSERT_EQ(named.exit_code, 0) << named.err;
+  EXPECT_EQ(Json::parse(on_data.out)["num_params"], Json::parse(named.out)["num_params"]);
+}
+
 TEST(SkinConfigs, SimulateTheirSkinsAndTheEstimatorsFitThem) {
   const std::string dir = kConfigs + "skins/";
   const struct {

@@ -231,6 +231,71 @@ TEST(EpisodeFiles, ADatasetOfMixedGeometriesIsRefusedNamingTheFilesOnEachSide) {
   EXPECT_EQ(group_by_tactile_geometry(files).size(), 1u);
 }
 
+/// A 7-joint arm: qpos of its 6 joints and gripper, the same 7 commands, one wrist camera.
+Episode seven_joint_episode() {
+  Episode ep = make_episode(4, 100.0, false);
+  ep.qpos = NdArray<float>({4, 7}, 0.1f);
+  ep.qvel = NdArray<float>({4, 7}, 0.0f);
+  ep.action = NdArray<float>({4, 7}, 0.2f);
+  ep.joint_names = {"j1", "j2", "j3", "j4", "j5", "j6", "gripper"};
+  ep.images["wrist"] = NdArray<uint8_t>({4, 6, 8, 3}, 9);
+  return ep;
+}
+
+TEST(Episode, JointNamesRoundTripAsVersion3AndNameTheRobot) {
+  TempDir dir;
+  const std::string path = write_valid(dir, seven_joint_episode());
+  const Episode back = read_episode(path);
+  EXPECT_EQ(back.craft_format, 3);
+  EXPECT_EQ(back.joint_names, seven_joint_episode().joint_names);
+  EXPECT_TRUE(back.action_names.empty()) << "the joints' names serve the commands";
+  const EpisodeSummary summary = inspect_episode(path);
+  EXPECT_EQ(summary.robot.action_names, back.joint_names);
+  ASSERT_EQ(summary.robot.cameras.size(), 1u);
+  EXPECT_EQ(summary.robot.cameras[0], (RobotCamera{"wrist", 6, 8}));
+  EXPECT_EQ(
+      summary.robot.text(),
+      "7 joints (j1, j2, j3, j4, j5, j6, gripper), 7 actions (the joints); cameras wrist 6x8");
+  // Unnamed: joint_0 ...; another action width: action_0 ...
+  Episode plain = make_episode(4, 100.0, false);
+  plain.action = NdArray<float>({4, 3}, 0.0f);
+  const EpisodeSummary unnamed = inspect_episode(write_valid(dir, plain, "plain.hdf5"));
+  EXPECT_EQ(unnamed.craft_format, 1);
+  EXPECT_EQ(unnamed.robot.joint_names.front(), "joint_0");
+  EXPECT_EQ(unnamed.robot.action_names,
+            (std::vector<std::string>{"action_0", "action_1", "action_2"}));
+}
+
+TEST(EpisodeValidation, JointNamesMustFitQposAndBeDistinct) {
+  TempDir dir;
+  Episode ep = seven_joint_episode();
+  ep.joint_names.pop_back();
+  test::expect_error([&] { write_valid(dir, ep); },
+                     {"/observations/joint_names: expected 7 joint names (one per column of "
+                      "/observations/qpos [4, 7]), found 6 names"});
+  ep = seven_joint_episode();
+  ep.action_names = {"a", "b", "c", "d", "e", "f", "a"};
+  test::expect_error([&] { write_valid(dir, ep); },
+                     {"/action_names: expected distinct, non-empty action names, found \"a\", "
+                      "\"b\""});
+}
+
+TEST(EpisodeFiles, ADatasetOfMixedRobotsIsRefusedNamingTheFilesOnEachSide) {
+  TempDir dir;
+  write_valid(dir, seven_joint_episode(), "a.hdf5");
+  write_valid(dir, seven_joint_episode(), "b.hdf5");
+  write_valid(dir, make_episode(4, 100.0, false), "c.hdf5");
+  test::expect_error([&] { dataset_robot(list_episode_files(dir.path())); },
+                     {dir.path() + ": expected one robot (joints, actions and cameras) in the "
+                                   "dataset, found 2:",
+                      "7 joints (j1, j2, j3, j4, j5, j6, gripper), 7 actions (the joints); "
+                      "cameras wrist 6x8: a.hdf5, b.hdf5",
+                      "16 joints (joint_0, joint_1, joint_2, ..., joint_13, joint_14, joint_15), "
+                      "16 actions (the joints); cameras none: c.hdf5"});
+  std::remove(dir.file("c.hdf5").c_str());
+  EXPECT_EQ(dataset_robot(list_episode_files(dir.path())).joints(), 7);
+}
+
 TEST(Episode, PlainActFileLoads) {
   TempDir dir;
   Episode ep = make_episode(6, 0.0);
@@ -433,8 +498,8 @@ TEST(EpisodeValidation, BadAttributes) {
   Tamper(path).set_string("torque_condition", "medium");
   expect_single_problem(path, "attribute torque_condition", "sufficient", "\"medium\"");
   Tamper(path).set_string("torque_condition", "insufficient");
-  Tamper(path).set_double("craft_format", 3.0);
-  expect_single_problem(path, "attribute craft_format", "1 or 2", "3");
+  Tamper(path).set_double("craft_format", 4.0);
+  expect_single_problem(path, "attribute craft_format", "1 to 3", "4");
   Tamper(path).set_double("craft_format", 1.0);
   Tamper(path).set_string("control_rate_hz", "fast");
   expect_single_problem(path, "attribute control_rate_hz", "number", "string");

@@ -264,7 +264,8 @@ TEST_F(OnnxExport, AnOnnxOnlyBundleHasNoLibtorchWeightsAndTheRuntimeSaysSo) {
     EXPECT_FALSE(fs::exists(bundle + "/" + file)) << file;
   }
   EXPECT_FALSE(fs::exists(bundle + "/.onnx")) << "the export's scratch folder is removed";
-  EXPECT_FALSE(manifest["models"]["policy"].contains("weights"));
+  EXPECT_EQ(manifest["models"]["policy"]["weights"], "");
+  EXPECT_EQ(manifest["models"]["estimator"]["tensors"], Json::object());
   std::unique_ptr<Runtime> rt;
   const Status s = Runtime::load(bundle, {}, &rt);
   EXPECT_EQ(s.code, StatusCode::kNotImplemented) << s.message;
@@ -277,7 +278,8 @@ TEST_F(OnnxExport, AnOnnxOnlyBundleHasNoLibtorchWeightsAndTheRuntimeSaysSo) {
   write_json_atomic(bundle + "/manifest.json", edited);
   const Status corrupt = Runtime::load(bundle, {}, &rt);
   EXPECT_EQ(corrupt.code, StatusCode::kCorrupt) << corrupt.message;
-  EXPECT_NE(corrupt.message.find("backends: expected a list"), std::string::npos)
+  EXPECT_NE(corrupt.message.find("backends: expected an array of strings, found \"libtorch\""),
+            std::string::npos)
       << corrupt.message;
   const auto both = test::run_craft("export --estimator " + root_->file("cwt_cnn") +
                                     " --onnx --onnx-only --out " + root_->file("both"));

@@ -21,3 +21,9 @@ add_test(NAME python.runtime_examples COMMAND ${craft_pytest} test_runtime.py te
          WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
 set_tests_properties(python.runtime_examples PROPERTIES LABELS slow TIMEOUT 900 COST 70
                      ENVIRONMENT "${craft_pytest_env}")
+# Three robots other than the simulator's (ALOHA, a 7-joint arm, a 6-joint arm), each from
+# recordings through training, export and replay to craft.Runtime.
+add_test(NAME python.robots COMMAND ${craft_pytest} test_robots.py
+         WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
+set_tests_properties(python.robots PROPERTIES LABELS slow TIMEOUT 900 COST 60
+                     ENVIRONMENT "${craft_pytest_env}")

@@ -44,8 +44,8 @@ POLICY_CONFIG = {
     "compute": {"threads": 1, "device": "cpu"},
 }
 
-RECOVERY = {"format": "craft-recovery-trajectory", "version": 1, "control_rate_hz": 50,
-            "arm": "left", "joints": ["j1", "j2", "j3", "j4", "j5", "j6", "j7", "gripper"],
+RECOVERY = {"format": "craft-recovery-trajectory", "version": 2, "control_rate_hz": 50,
+            "joints": [f"joint_{j}" for j in range(8)],
             "waypoints": [[0.1 * i, 0, 0, 0, 0, 0, 0, 0.01] for i in range(4)]}
 
 
@@ -110,6 +110,6 @@ def bundles(tmp_path_factory, dataset):
         root / "policy")
     run(CLI, "export", "--estimator", root / "estimator", "--recovery", root / "recovery.json",
         "--out", root / "external")
-    run(CLI, "export", "--estimator", root / "estimator", "--policy", root / "policy", "--out",
-        root / "act")
+    run(CLI, "export", "--estimator", root / "estimator", "--policy", root / "policy",
+        "--recovery", root / "recovery.json", "--out", root / "act")
     return {"external": root / "external", "act": root / "act"}

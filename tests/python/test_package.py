@@ -30,7 +30,8 @@ def test_the_stubs_cover_every_public_name():
 
 def test_help_gives_shapes_units_and_errors():
     assert "BundleError" in craft.Runtime.__doc__
-    for text in ("[n, 2, 5]", "uT", "ValueError", "[action_dim]", "rad"):
+    for text in ("[n] + info.tactile_sample_shape", "uT", "ValueError", "[joints]",
+                 "[action_dim]", "rad", "recovery_done"):
         assert text in craft.Runtime.step.__doc__, text
     assert "[B, S, N]" in craft.signals.cwt.__doc__ and "Nyquist" in craft.signals.cwt.__doc__
     assert "[I, H, W]" in craft.TactileOutputs.sa_images.__doc__

@@ -48,10 +48,37 @@ def test_recordings_of_another_skin_become_valid_episodes(tmp_path):
     np.testing.assert_array_equal(back.tactile, recorded[1]["tactile"])
     np.testing.assert_array_equal(back.tactile_t, recorded[1]["tactile_t"])
     np.testing.assert_array_equal(back.labels, recorded[1]["labels"])
-    assert back.tactile_names == ["left_pad"] and back.attrs["craft_format"] == 2
+    assert back.tactile_names == ["left_pad"] and back.attrs["craft_format"] == 3
     assert back.tactile_step_ends()[-1] <= back.tactile.shape[0]
     with h5py.File(data / "episode_000000.hdf5", "r") as f:
         assert f["/observations/tactile_layout_mm"].shape == (16, 2)
+
+
+def test_joint_names_and_camera_frames_are_written_as_the_robot_names_them(tmp_path):
+    source = tmp_path / "rec.npz"
+    arrays = recording(source, steps=20)
+    arrays["joint_names"] = np.array(["j1", "j2", "j3", "j4", "j5", "j6", "gripper"])
+    frames = (np.arange(20 * 6 * 8 * 3) % 251).astype(np.uint8).reshape(20, 6, 8, 3)
+    arrays["image_wrist"] = frames
+    np.savez(source, **arrays)
+    data = tmp_path / "data"
+    r = subprocess.run([sys.executable, WRITER, "--out", data, source], capture_output=True,
+                       text=True)
+    assert r.returncode == 0, r.stderr
+    inspect = subprocess.run([CLI, "inspect", data], capture_output=True, text=True)
+    assert inspect.returncode == 0, inspect.stderr
+    assert ("robot      7 joints (j1, j2, j3, j4, j5, j6, gripper), 7 actions (the joints); "
+            "cameras wrist 6x8 (1)") in inspect.stdout, inspect.stdout
+    back = craft.read_episode(data / "episode_000000.hdf5")
+    assert back.joint_names == list(arrays["joint_names"]) and back.action_names is None
+    np.testing.assert_array_equal(back.images["wrist"], frames)
+    arrays["image_wrist"] = frames[:, :, :, :2]
+    np.savez(source, **arrays)
+    r = subprocess.run([sys.executable, WRITER, "--out", tmp_path / "bad", source],
+                       capture_output=True, text=True)
+    assert r.returncode == 1
+    assert f"{source}: image_wrist: expected uint8 [T, H, W, 3] RGB frames, found uint8 " \
+           "[20, 6, 8, 2]" in r.stderr
 
 
 def test_a_recording_without_timestamps_is_refused_naming_it(tmp_path):

@@ -1,5 +1,5 @@
 craft_add_test(test_runtime SOURCES test_bundle.cpp test_mode_switch.cpp test_recovery.cpp
-               test_runtime_options.cpp LABELS unit)
+               test_runtime_options.cpp test_safety.cpp LABELS unit)
 craft_add_test(test_runtime_bundle SOURCES test_runtime_bundle.cpp LABELS slow COST 11)
 craft_add_test(test_policy_bundle SOURCES test_policy_bundle.cpp LABELS slow sim COST 74)
 # The robot-side example app, run on this test's bundle.

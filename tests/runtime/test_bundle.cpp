@@ -4,6 +4,7 @@
 
 #include "core/fs.h"
 #include "runtime/bundle.h"
+#include "runtime/manifest.h"
 #include "test_util.h"
 
 namespace craft::runtime {
@@ -38,8 +39,9 @@ class Bundle : public ::testing::Test {
   void SetUp() override {
     write_file_atomic(dir_.file("weights.pt"), "pretend weights");
     write_file_atomic(dir_.file("recovery.json"), "{}");
-    write_manifest(dir_.path(), Json{{"models", {{"estimator", {{"type", "cwt_cnn"}}}}}},
-                   {"weights.pt", "recovery.json"});
+    BundleManifest manifest;
+    manifest.models.estimator.type = "cwt_cnn";
+    write_manifest(dir_.path(), manifest, {"weights.pt", "recovery.json"});
   }
   TempDir dir_;
 };
@@ -68,7 +70,7 @@ TEST_F(Bundle, WrongVersionOrFormatIsRefused) {
   m["format_version"] = 99;
   write_json_atomic(dir_.file("manifest.json"), m);
   std::string e = error_of([&] { verify_bundle(dir_.path()); });
-  EXPECT_NE(e.find("format_version: expected 1"), std::string::npos) << e;
+  EXPECT_NE(e.find("format_version: expected 1 to 2"), std::string::npos) << e;
   EXPECT_NE(e.find("found 99"), std::string::npos) << e;
   m["format_version"] = 1;
   m["format"] = "zip";

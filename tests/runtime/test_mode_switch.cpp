@@ -82,8 +82,9 @@ TEST(StepFlags, EveryBitHasOneName) {
       named |= bit;
     }
   }
-  EXPECT_EQ(names.size(), 12u);
-  EXPECT_EQ(named, (kSafeStop << 1) - 1);  // bits 0..11, kHeld to kSafeStop
+  EXPECT_EQ(names.size(), 14u);
+  EXPECT_EQ(named, (kUnsafePlan << 1) - 1);  // bits 0..13, kHeld to kUnsafePlan
+  EXPECT_STREQ(step_flag_name(kSafetyLimited), "safety_limited");
   EXPECT_STREQ(step_flag_name(kNonFiniteInput), "non_finite_input");
   EXPECT_EQ(step_flag_name(kHeld | kDeadlineMiss), nullptr);
 }

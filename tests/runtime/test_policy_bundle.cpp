@@ -66,7 +66,12 @@ class PolicyBundle : public ::testing::Test {
   static void SetUpTestSuite() {
     root_ = new test::TempDir();
     // 5 per torque setting: the stratified 8:2 split holds out one of each.
-    const std::string data = test::write_episodes(root_->file("data"), 10, 60, true);
+    // Named as the simulator's joints: the last test drives the simulator with the bundle.
+    const std::string data =
+        test::write_episodes(root_->file("data"), 10, 60, true, test::name_simulator_joints);
+    write_file_atomic(root_->file("recovery.json"), R"({"format": "craft-recovery-trajectory",
+      "version": 2, "control_rate_hz": 50, "joints": ["left_j1", "left_j2"],
+      "waypoints": [[0.5, 0.5], [0.4, 0.5], [0.3, 0.5]]})");
     const std::string estimator = test::write_paper_estimator_config(root_->file("estimator.json"));
     auto r = test::run_craft("-q --threads 1 train --config " + estimator + " --data " + data +
                              " --out " + root_->file("estimator") +
@@ -76,8 +81,10 @@ class PolicyBundle : public ::testing::Test {
     r = test::run_craft("-q train --config " + root_->file("policy.json") + " --data " + data +
                         " --out " + root_->file("policy"));
     ASSERT_EQ(r.exit_code, 0) << r.err;
+    // The runtime's actions are compared with the offline policy's: no safety limits between.
     r = test::run_craft("export --estimator " + root_->file("estimator") + " --policy " +
-                        root_->file("policy") + " --out " + root_->file("bundle"));
+                        root_->file("policy") + " --set safety.enabled=false --out " +
+                        root_->file("bundle"));
     ASSERT_EQ(r.exit_code, 0) << r.err;
   }
   static void TearDownTestSuite() { delete root_; }
@@ -186,11 +193,12 @@ TEST_F(PolicyBundle, StepMatchesTheOfflinePolicy) {
 // (b = t / n) at index t - (b n - p): the offline policy's synchronous chunks give the truth.
 TEST_F(PolicyBundle, PrefetchedStepsExecuteTheChunkOfTheirQueryStep) {
   const int64_t n = 3, p = 2;
-  auto r = test::run_craft(
-      "export --estimator " + root_->file("estimator") + " --policy " + root_->file("policy") +
-      " --set policy.temporal_ensemble=false --set policy.n_action_steps=" + std::to_string(n) +
-      " --set policy.prefetch_steps=" + std::to_string(p) + " --out " +
-      root_->file("prefetch_bundle"));
+  auto r = test::run_craft("export --estimator " + root_->file("estimator") + " --policy " +
+                           root_->file("policy") +
+                           " --set safety.enabled=false --set policy.temporal_ensemble=false --set "
+                           "policy.n_action_steps=" +
+                           std::to_string(n) + " --set policy.prefetch_steps=" + std::to_string(p) +
+                           " --out " + root_->file("prefetch_bundle"));
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const Json manifest = load_json_file(root_->file("prefetch_bundle/manifest.json"));
   EXPECT_EQ(manifest["models"]["policy"]["prefetch_steps"], p);
@@ -213,8 +221,9 @@ TEST_F(PolicyBundle, HeldFirstQueryCommandsTheStartPoseThenItsChunk) {
   const int64_t n = 3, p = 2;
   auto r = test::run_craft(
       "export --estimator " + root_->file("estimator") + " --policy " + root_->file("policy") +
-      " --set policy.temporal_ensemble=false --set policy.n_action_steps=" + std::to_string(n) +
-      " --set policy.prefetch_steps=" + std::to_string(p) +
+      " --set safety.enabled=false --set policy.temporal_ensemble=false --set "
+      "policy.n_action_steps=" +
+      std::to_string(n) + " --set policy.prefetch_steps=" + std::to_string(p) +
       " --set policy.hold_first_query=true --out " + root_->file("hold_bundle"));
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const Json manifest = load_json_file(root_->file("hold_bundle/manifest.json"));
@@ -401,6 +410,129 @@ TEST_F(PolicyBundle, ExportWarnsWhenTheFilterDiffersFromTraining) {
             std::string::npos)
       << r.err;
   EXPECT_NE(r.err.find("\"duration_ms\":120.0"), std::string::npos) << r.err;
+}
+
+/// The policy bundle exported with the default safety limits (and `set`), its network edited:
+/// the actions' statistics shifted by `mean_shift` and scaled by `std_scale`, as a policy that
+/// drifts (every chunk a little further) or jumps (far from step to step).
+std::string edited_policy_bundle(const test::TempDir& root, const std::string& name,
+                                 float mean_shift, float std_scale, const std::string& set = "") {
+  const std::string bundle = root.file(name);
+  const auto r = test::run_craft("export --estimator " + root.file("estimator") + " --policy " +
+                                 root.file("policy") + " --recovery " + root.file("recovery.json") +
+                                 set + " --out " + bundle);
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  const std::string weights = bundle + "/policy/weights.pt";
+  models::NamedTensors tensors = models::load_named_tensors(weights);
+  tensors.at("normalizer.action_mean") += mean_shift;
+  tensors.at("normalizer.action_std") *= std_scale;
+  models::save_named_tensors(weights, tensors);
+  test::rewrite_manifest(bundle, load_json_file(bundle + "/manifest.json"));
+  return bundle;
+}
+
+/// Steps `bundle` over episode_1's camera and tactile streams; with `servo` the joints follow
+/// each command at once (qpos = the last command), else they are the recorded ones.
+std::vector<StepResult> step_over_episode(const std::string& bundle, const std::string& episode,
+                                          bool servo) {
+  std::unique_ptr<Runtime> rt;
+  const Status loaded = Runtime::load(bundle, {}, &rt);
+  EXPECT_TRUE(loaded.ok()) << loaded.message;
+  if (!loaded.ok()) return {};
+  const Episode ep = read_episode(episode);
+  const auto ends = tactile_step_ends(ep);
+  const NdArray<uint8_t>& frames = ep.images.at("global");
+  std::vector<float> qpos(ep.qpos.row(0), ep.qpos.row(0) + 16);
+  std::vector<StepResult> results;
+  StepResult result = rt->make_result();
+  for (int64_t t = 0; t < ep.num_steps(); ++t) {
+    if (!servo) qpos.assign(ep.qpos.row(t), ep.qpos.row(t) + 16);
+    const int64_t first = t == 0 ? 0 : ends[t - 1];
+    CameraImage image{frames.row(t), frames.dim(1), frames.dim(2)};
+    Observation obs;
+    obs.time_s = (t + 1) / 50.0;
+    obs.qpos = qpos.data();
+    obs.qvel = ep.qvel.row(t);
+    obs.tactile = ep.tactile.data.data() + first * 10;
+    obs.tactile_samples = ends[t] - first;
+    obs.images = &image;
+    obs.num_images = 1;
+    const Status stepped = rt->step(obs, &result);
+    EXPECT_TRUE(stepped.ok()) << stepped.message;
+    results.push_back(result);
+    if (servo) qpos = result.action;
+  }
+  return results;
+}
+
+/// Every command within the manifest's bounds and its largest step from the one before (from
+/// the first qpos for the first); the steps at which `flag` was set.
+std::vector<size_t> check_within_limits(const std::string& bundle,
+                                        const std::vector<StepResult>& results,
+                                        const std::vector<float>& start, uint32_t flag) {
+  const Json joints = load_json_file(bundle + "/manifest.json")["safety"]["joints"];
+  EXPECT_EQ(joints.size(), 16u);
+  std::vector<float> previous = start;
+  std::vector<size_t> flagged;
+  for (size_t k = 0; k < results.size(); ++k) {
+    for (size_t j = 0; j < joints.size(); ++j) {
+      const double a = results[k].action[j];
+      EXPECT_GE(a, joints[j]["lower"].get<double>() - 1e-5) << "step " << k << " joint " << j;
+      EXPECT_LE(a, joints[j]["upper"].get<double>() + 1e-5) << "step " << k << " joint " << j;
+      EXPECT_LE(std::abs(a - previous[j]), joints[j]["max_step"].get<double>() + 1e-5)
+          << "step " << k << " joint " << j;
+    }
+    if (results[k].flags & flag) flagged.push_back(k);
+    previous = results[k].action;
+  }
+  return flagged;
+}
+
+// A policy whose chunks drift a little further each query leaves the bounds in closed loop; the
+// runtime sees it in the planned chunk first, then clamps each command at the bound.
+TEST_F(PolicyBundle, ADriftingPolicyIsClampedAtTheBoundsAndSeenAhead) {
+  const std::string episode = root_->file("data") + "/episode_1.hdf5";
+  const Episode ep = read_episode(episode);
+  const std::vector<float> start(ep.qpos.row(0), ep.qpos.row(0) + 16);
+  const std::string drifting = edited_policy_bundle(*root_, "drifting", 0.05f, 1.0f);
+  const auto results = step_over_episode(drifting, episode, /*servo=*/true);
+  ASSERT_EQ(results.size(), 60u);
+  const auto limited = check_within_limits(drifting, results, start, kSafetyLimited);
+  const auto unsafe = check_within_limits(drifting, results, start, kUnsafePlan);
+  ASSERT_FALSE(limited.empty()) << "the drift never reached a bound";
+  ASSERT_FALSE(unsafe.empty());
+  EXPECT_LT(unsafe.front(), limited.front()) << "the plan shows the drift before a command does";
+  // Without the limits the same network leaves the bounds: the limits did the clamping.
+  const std::string unlimited = edited_policy_bundle(*root_, "drifting_unlimited", 0.05f, 1.0f,
+                                                     " --set safety.enabled=false");
+  const auto free = step_over_episode(unlimited, episode, /*servo=*/true);
+  const Json joints = load_json_file(drifting + "/manifest.json")["safety"]["joints"];
+  double furthest = 0.0;
+  for (size_t j = 0; j < 16; ++j) {
+    furthest = std::max(furthest, free.back().action[j] - joints[j]["upper"].get<double>());
+  }
+  EXPECT_GT(furthest, 0.1);
+}
+
+// A policy whose commands swing far from step to step is rate-limited, or held with "hold".
+TEST_F(PolicyBundle, AJumpingPolicyIsRateLimitedOrHeld) {
+  const std::string episode = root_->file("data") + "/episode_1.hdf5";
+  const Episode ep = read_episode(episode);
+  const std::vector<float> start(ep.qpos.row(0), ep.qpos.row(0) + 16);
+  const std::string jumping = edited_policy_bundle(*root_, "jumping", 0.0f, 50.0f);
+  const auto clamped = step_over_episode(jumping, episode, /*servo=*/false);
+  EXPECT_GT(check_within_limits(jumping, clamped, start, kSafetyLimited).size(), 10u);
+  const std::string holding =
+      edited_policy_bundle(*root_, "jumping_held", 0.0f, 50.0f, " --set safety.on_violation=hold");
+  std::unique_ptr<Runtime> rt;
+  ASSERT_TRUE(Runtime::load(holding, {}, &rt).ok());
+  EXPECT_EQ(rt->info().safety, "hold");
+  const auto held = step_over_episode(holding, episode, /*servo=*/false);
+  const auto limited = check_within_limits(holding, held, start, kSafetyLimited);
+  ASSERT_FALSE(limited.empty());
+  for (const size_t k : limited) {
+    EXPECT_EQ(held[k].action, k == 0 ? start : held[k - 1].action) << "step " << k;
+  }
 }
 
 TEST_F(PolicyBundle, DrivesTheSimulatorThroughTheRuntime) {

@@ -48,8 +48,8 @@ class RuntimeBundle : public ::testing::Test {
     };
     const std::string data = test::write_episodes(root_->file("data"), 5, 200, false, add_tones);
     std::ofstream(root_->file("recovery.json")) << R"({"format": "craft-recovery-trajectory",
-      "version": 1, "control_rate_hz": 50, "arm": "left",
-      "joints": ["j1","j2","j3","j4","j5","j6","j7","gripper"],
+      "version": 2, "control_rate_hz": 50,
+      "joints": ["joint_0","joint_1","joint_2","joint_3","joint_4","joint_5","joint_6","joint_7"],
       "waypoints": [[0,0,0,0,0,0,0,0.01],[0.1,0,0,0,0,0,0,0.01],[0.2,0,0,0,0,0,0,0.01],
                     [0.3,0,0,0,0,0,0,0.01]]})";
     const std::string config = test::write_paper_estimator_config(root_->file("estimator.json"));
@@ -57,9 +57,11 @@ class RuntimeBundle : public ::testing::Test {
                                        data + " --out " + root_->file("run") +
                                        " --set train.epochs=1 --set data.windows_per_class=8");
     ASSERT_EQ(train.exit_code, 0) << train.err;
-    const auto exported =
-        test::run_craft("export --estimator " + root_->file("run") + " --recovery " +
-                        root_->file("recovery.json") + " --out " + root_->file("bundle"));
+    // The tests step it with commands of their own, far from the data's: no safety limits
+    // (tests/runtime/test_safety.cpp has them).
+    const auto exported = test::run_craft(
+        "export --estimator " + root_->file("run") + " --recovery " + root_->file("recovery.json") +
+        " --set safety.enabled=false --out " + root_->file("bundle"));
     ASSERT_EQ(exported.exit_code, 0) << exported.err;
   }
   static void TearDownTestSuite() { delete root_; }
@@ -81,8 +83,13 @@ test::TempDir* RuntimeBundle::root_ = nullptr;
 TEST_F(RuntimeBundle, ManifestDescribesEverything) {
   const Json m = verify_bundle(root_->file("bundle"));
   EXPECT_EQ(m["models"]["estimator"]["type"], "cwt_cnn");
-  EXPECT_EQ(m["io"]["action_dim"], 16);
-  EXPECT_EQ(m["io"]["joint_names"].size(), 16u);
+  EXPECT_EQ(m["format_version"], 2);
+  EXPECT_EQ(m["io"]["robot"]["joint_names"].size(), 16u);
+  EXPECT_EQ(m["io"]["robot"]["joint_names"][0], "joint_0") << "unnamed in the data";
+  EXPECT_EQ(m["io"]["robot"]["action_names"], m["io"]["robot"]["joint_names"]);
+  EXPECT_EQ(m["io"]["robot"]["cameras"], Json::array());
+  EXPECT_EQ(m["recovery"]["type"], "trajectory");
+  EXPECT_EQ(m["safety"]["enabled"], false);
   EXPECT_EQ(m["io"]["tactile_rate_hz"], 1000.0);
   EXPECT_EQ(m["io"]["classes"], Json::parse(R"(["no-contact","success","failure"])"));
   EXPECT_TRUE(m["filter"].contains("ema_alpha"));
@@ -140,8 +147,7 @@ TEST_F(RuntimeBundle, TamperedMissingOrMismatchedBundlesAreRefused) {
     auto& tensors = m["models"]["estimator"]["tensors"];
     const std::string first = tensors.begin().key();
     tensors[first] = Json::array({7, 7});
-    m.erase("files");
-    write_manifest(b, m, {"estimator/config.json", "estimator/weights.pt", "recovery.json"});
+    test::rewrite_manifest(b, m);
     const Status s = Runtime::load(b, {}, &rt);
     EXPECT_EQ(s.code, StatusCode::kCorrupt) << s.message;
     EXPECT_NE(s.message.find(first + ": expected [7, 7]"), std::string::npos) << s.message;
@@ -312,8 +318,8 @@ TEST_F(RuntimeBundle, FrozenSensorIsReportedPerChannelAndHeldByDefault) {
 TEST_F(RuntimeBundle, OnFaultIsABundleSetting) {
   const auto export_with = [&](const std::string& name, const std::string& set) {
     const auto r = test::run_craft("export --estimator " + root_->file("run") + " --recovery " +
-                                   root_->file("recovery.json") + " --set " + set + " --out " +
-                                   scratch_.file(name));
+                                   root_->file("recovery.json") + " --set safety.enabled=false" +
+                                   " --set " + set + " --out " + scratch_.file(name));
     EXPECT_EQ(r.exit_code, 0) << r.err;
     return scratch_.file(name);
   };
@@ -352,8 +358,7 @@ TEST_F(RuntimeBundle, BundleWithoutSensorHealthGetsTheDefaults) {
   Json m = load_json_file(b + "/manifest.json");
   ASSERT_TRUE(m.contains("sensor_health"));
   m.erase("sensor_health");
-  m.erase("files");
-  write_manifest(b, m, {"estimator/config.json", "estimator/weights.pt", "recovery.json"});
+  test::rewrite_manifest(b, m);
   std::unique_ptr<Runtime> rt = load_bundle(b);
   ASSERT_TRUE(rt);
   EXPECT_EQ(rt->info().on_sensor_fault, "hold");

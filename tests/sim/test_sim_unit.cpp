@@ -563,10 +563,10 @@ TEST(UnscrewSim, RecessGuidesAnOffAxisBitIntoTheSeat) {
 // runtime's player replays it on the simulator's 16 action dims.
 TEST(Recovery, ShippedFileMatchesTheRecorderAndReplays) {
   const runtime::RecoveryTrajectory file =
-      runtime::load_recovery_trajectory(default_recovery_path(), kActionDim);
+      runtime::load_recovery_trajectory(default_recovery_path());
   const runtime::RecoveryTrajectory fresh = record_recovery_trajectory(no_render());
   EXPECT_EQ(file.joints, fresh.joints);
-  EXPECT_EQ(fresh.arm, "left");
+  EXPECT_EQ(file.description, fresh.description);
   ASSERT_EQ(file.waypoints.size(), fresh.waypoints.size());
   for (size_t k = 0; k < file.waypoints.size(); ++k) {
     for (int i = 0; i < 8; ++i) EXPECT_NEAR(file.waypoints[k][i], fresh.waypoints[k][i], 1e-3);
@@ -575,12 +575,14 @@ TEST(Recovery, ShippedFileMatchesTheRecorderAndReplays) {
   const test::TempDir scratch("recovery");
   runtime::save_recovery_trajectory(scratch.file("r.json"), fresh);
   const runtime::RecoveryTrajectory back =
-      runtime::load_recovery_trajectory(scratch.file("r.json"), kActionDim);
+      runtime::load_recovery_trajectory(scratch.file("r.json"));
   ASSERT_EQ(back.waypoints.size(), fresh.waypoints.size());
   EXPECT_NEAR(back.waypoints.back()[3], fresh.waypoints.back()[3], 1e-6);
   Action current{};
   for (int i = 0; i < 16; ++i) current[i] = 0.1f * static_cast<float>(i);
-  runtime::RecoveryPlayer player(&file, kActionDim);
+  runtime::RecoveryPlayer player(
+      &file, runtime::recovery_action_indices(file, UnscrewSim::action_names(), "test"),
+      kActionDim);
   player.start(current.data());
   Action first{};
   player.next(first.data());
@@ -590,7 +592,7 @@ TEST(Recovery, ShippedFileMatchesTheRecorderAndReplays) {
   while (!player.done()) player.next(last.data());
   for (int i = 0; i < 8; ++i) EXPECT_NEAR(last[i], file.waypoints.back()[i], 1e-5);
   write_file_atomic(scratch.file("sim.json"), R"({"episode_s": 15.0, "render": false})");
-  EXPECT_THROW(runtime::load_recovery_trajectory(scratch.file("sim.json"), kActionDim), Error);
+  EXPECT_THROW(runtime::load_recovery_trajectory(scratch.file("sim.json")), Error);
 }
 
 }  // namespace

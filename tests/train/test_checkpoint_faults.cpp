@@ -119,7 +119,7 @@ TEST_F(CheckpointFaults, DamagedInitCheckpointIsRefused) {
   const std::string run = copy_run("run-init");
   flip_middle_bytes(run + "/last.pt");
   const std::string policy = root_ + "/policy.json";
-  write_file_atomic(policy, R"({"kind": "policy", "model": {"type": "act"}})");
+  write_file_atomic(policy, R"({"kind": "policy", "model": {"type": "act", "cameras": ["top"]}})");
   const auto r = test::run_craft("-q train --config " + policy + " --data " + root_ +
                                  "/data --out " + root_ + "/policy-run --init " + run);
   EXPECT_EQ(r.exit_code, 1) << r.err;
