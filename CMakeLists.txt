@@ -1,4 +1,4 @@
-cmake_minimum_required(VERSION 3.18)
+cmake_minimum_required(VERSION 3.24)  # $<LINK_LIBRARY:WHOLE_ARCHIVE> (Debian bookworm: 3.25)
 project(craft VERSION 0.1.0 LANGUAGES C CXX)
 
 option(CRAFT_BUILD_TESTS "Build the GoogleTest suite" ON)

@@ -500,7 +500,7 @@ std::vector<RobotGroup> group_by_robot(
   std::vector<RobotGroup> groups;
   for (const auto& [file, robot] : files) {
     auto it = std::find_if(groups.begin(), groups.end(),
-                           [&](const RobotGroup& g) { return g.robot == robot; });
+                           [&](const RobotGroup& g) { return g.robot.same_robot(robot); });
     if (it == groups.end()) it = groups.insert(groups.end(), {robot, {}});
     it->files.push_back(file);
   }
@@ -522,6 +522,16 @@ RobotDescription require_one_robot(
     message += "\n  " + g.robot.text() + ": " + join(names);
   }
   throw Error(message);
+}
+
+std::vector<CommandRange> dataset_command_ranges(const std::vector<std::string>& files) {
+  std::vector<CommandRange> ranges;
+  EpisodeReadOptions read;
+  read.images = false;
+  for (const auto& file : files) {
+    widen_command_ranges(ranges, episode_command_ranges(read_episode(file, read)));
+  }
+  return ranges;
 }
 
 RobotDescription dataset_robot(const std::vector<std::string>& files) {

@@ -116,6 +116,10 @@ std::vector<RobotGroup> group_by_robot(
 RobotDescription require_one_robot(
     const std::string& dataset, const std::vector<std::pair<std::string, RobotDescription>>& files);
 
+/// What each command entry did over the episodes `files` (read without their frames), widened
+/// episode by episode (episode_command_ranges).
+std::vector<CommandRange> dataset_command_ranges(const std::vector<std::string>& files);
+
 /// The robot of the valid episodes among `files` (read without their frames): Error for mixed
 /// robots (require_one_robot) or when none is valid.
 RobotDescription dataset_robot(const std::vector<std::string>& files);

@@ -158,6 +158,7 @@ std::vector<EstimatorEpisodeInfo> scan_estimator_episodes(const std::string& dat
     }
     info.step_ends = tactile_step_ends(e);
     info.robot = summary.robot;
+    info.command_ranges = episode_command_ranges(e);
     geometries.emplace_back(path, info.geometry);
     robots.emplace_back(path, info.robot);
     infos.push_back(std::move(info));

@@ -37,6 +37,7 @@ struct EstimatorEpisodeInfo {
   double tactile_rate_hz = 0.0;
   TactileGeometry geometry;
   RobotDescription robot;
+  std::vector<CommandRange> command_ranges;  ///< what its commands did (run.json records it)
   std::vector<uint8_t> labels;
   std::vector<double> times_s;     ///< per control step
   std::vector<int64_t> step_ends;  ///< tactile_step_ends

@@ -227,6 +227,15 @@ Json to_json(const DatasetReport& r) {
     robots.push_back(entry);
   }
   j["robots"] = robots;
+  Json cameras = Json::object();  // name -> "HxW", or "mixed" when the files differ
+  for (const auto& s : r.episodes) {
+    for (const RobotCamera& c : s.robot.cameras) {
+      const std::string size = std::to_string(c.height) + "x" + std::to_string(c.width);
+      if (!cameras.contains(c.name)) cameras[c.name] = size;
+      if (cameras[c.name] != size) cameras[c.name] = "mixed";
+    }
+  }
+  j["cameras"] = cameras;
   return j;
 }
 

@@ -174,8 +174,9 @@ models::ActOptions resolve_model_from_data(models::ActOptions model,
   return model;
 }
 
-void check_model_fits_robot(const models::ActOptions& model, const RobotDescription& robot,
-                            const std::string& dataset) {
+void check_policy_fits_robot(const policy::PolicyRunConfig& config, const RobotDescription& robot,
+                             const std::string& dataset) {
+  const models::ActOptions& model = config.model;
   const auto refuse = [&](const std::string& field, const std::string& expected,
                           const std::string& found) {
     throw Error(dataset + ": " + field + ": expected " + expected +
@@ -199,6 +200,12 @@ void check_model_fits_robot(const models::ActOptions& model, const RobotDescript
       refuse("model.cameras", "cameras of the data, or [\"*\"] for all of them",
              "'" + camera + "'" + did_you_mean(camera, robot.camera_names()));
     }
+  }
+  const policy::PolicyConfig& p = config.policy;
+  if ((p.relative_actions() || p.hold_first_query) && robot.action_names != robot.joint_names) {
+    refuse(p.relative_actions() ? "policy.action_frame" : "policy.hold_first_query",
+           "commands that are the joints in their order (it takes qpos as a command)",
+           "commands " + names_text(robot.action_names));
   }
 }
 

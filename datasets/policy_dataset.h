@@ -53,9 +53,10 @@ models::ActOptions resolve_model_from_data(models::ActOptions model,
                                            const RobotDescription& robot);
 
 /// Error "<dataset>: model.<field>: expected ... (the data's robot: ...), found ..." unless the
-/// resolved model's counts and cameras are the robot's.
-void check_model_fits_robot(const models::ActOptions& model, const RobotDescription& robot,
-                            const std::string& dataset);
+/// resolved model's counts and cameras are the robot's, and, for relative actions or a held
+/// first query (which take qpos as a command), its commands are its joints in their order.
+void check_policy_fits_robot(const policy::PolicyRunConfig& config, const RobotDescription& robot,
+                             const std::string& dataset);
 
 class PolicyDataset {
  public:

@@ -259,4 +259,10 @@ NamedTensors load_named_tensors(const std::string& path) {
   return out;
 }
 
+std::map<std::string, std::vector<int64_t>> tensor_shapes(const NamedTensors& tensors) {
+  std::map<std::string, std::vector<int64_t>> shapes;
+  for (const auto& [name, tensor] : tensors) shapes[name] = tensor.sizes().vec();
+  return shapes;
+}
+
 }  // namespace craft::models

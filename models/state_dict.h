@@ -23,6 +23,9 @@ void load_module_state(torch::nn::Module& module, const NamedTensors& tensors,
                        const std::string& source,
                        const std::vector<std::string>& ignore_prefixes = {});
 
+/// Each tensor's shape by name, as a bundle's manifest lists them.
+std::map<std::string, std::vector<int64_t>> tensor_shapes(const NamedTensors& tensors);
+
 /// Writes atomically, tensors moved to the CPU.
 void save_named_tensors(const std::string& path, const NamedTensors& tensors);
 

@@ -116,19 +116,12 @@ class Runtime {
   }
 
  private:
-  /// "[7] (the bundle's joints: j1, ..., gripper)": what a joint or action vector must be.
+  /// "[7] (the bundle's joints: j1, j2, j3, j4, j5, j6, gripper)": what a joint or command
+  /// vector must be.
   static std::string names_shape(const std::vector<std::string>& names, const char* what) {
-    std::string text = "[" + std::to_string(names.size()) + "] (the bundle's " + what;
-    if (names.empty()) return text + ": none)";
-    text += ": ";
-    for (size_t i = 0; i < names.size(); ++i) {
-      if (names.size() > 8 && i == 3) {
-        text += "..., ";
-        i = names.size() - 3;
-      }
-      text += names[i] + (i + 1 < names.size() ? ", " : ")");
-    }
-    return text;
+    std::string text = "[" + std::to_string(names.size()) + "] (the bundle's " + what + ":";
+    for (const std::string& name : names) text += " " + name + (&name == &names.back() ? "" : ",");
+    return text + (names.empty() ? " none)" : ")");
   }
   /// float32 of `value` shaped [names.size()]; ValueError naming `name`, the expected size and
   /// the bundle's names for another shape or dtype.
@@ -282,7 +275,7 @@ holds the command and reports 'non_finite_input' in StepResult.flags, as on the 
 void bind_runtime(py::module_& m) {
   py::class_<rt::CameraSpec>(m, "CameraSpec", "A camera of the bundle's robot.")
       .def_readonly("name", &rt::CameraSpec::name)
-      .def_readonly("height", &rt::CameraSpec::height, "px, as recorded (0: not recorded)")
+      .def_readonly("height", &rt::CameraSpec::height, "px, as recorded")
       .def_readonly("width", &rt::CameraSpec::width)
       .def("__repr__", [](const rt::CameraSpec& c) {
         return "<CameraSpec " + c.name + " " + std::to_string(c.height) + "x" +

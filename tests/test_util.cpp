@@ -93,16 +93,6 @@ Episode make_episode(int64_t steps, double tactile_rate_hz, bool with_images) {
   return ep;
 }
 
-void name_simulator_joints(Episode& ep) {
-  ep.joint_names.clear();
-  for (const char* side : {"left", "right"}) {
-    for (int j = 1; j <= 7; ++j) {
-      ep.joint_names.push_back(std::string(side) + "_j" + std::to_string(j));
-    }
-    ep.joint_names.push_back(std::string(side) + "_gripper");
-  }
-}
-
 std::string write_episodes(const std::string& dir, int count, int64_t steps, bool with_images,
                            const std::function<void(Episode&)>& edit) {
   make_dirs(dir);

@@ -57,13 +57,10 @@ CommandResult run_command(const std::string& command);
 /// Runs the built craft binary with `args` (already shell-quoted where needed).
 CommandResult run_craft(const std::string& args);
 
-/// A valid craft-format episode: T steps at 50 Hz, 16-dim qpos/action (unnamed), tactile at
+/// A valid craft-format episode of the simulator: T steps at 50 Hz, 16-dim qpos/action (the
+/// paper's robot, unnamed in the file), tactile at
 /// `tactile_rate_hz` (0 = none), one 8x10 camera "global" (when `with_images`), labels.
 Episode make_episode(int64_t steps = 20, double tactile_rate_hz = 1000.0, bool with_images = true);
-
-/// Names the episode's 16 joints as `craft generate` does (ALOHA order, left_j1 ...
-/// right_gripper), so that its bundles drive the simulator.
-void name_simulator_joints(Episode& episode);
 
 /// Makes `dir` and writes `count` make_episode(steps, 1000.0, with_images) episodes into it as
 /// episode_<i>.hdf5, sufficient and insufficient torque in turn (sufficient first), each passed

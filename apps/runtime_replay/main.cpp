@@ -131,10 +131,12 @@ runtime::Observation observation_at(const Episode& ep, int64_t t, const std::vec
                                     std::vector<runtime::CameraImage>& images) {
   runtime::Observation obs;
   obs.time_s = ep.t.empty() ? static_cast<double>(t) / ep.control_rate_hz : ep.t[t];
-  if (robot.action_dim > 0) {
+  if (!robot.joint_names.empty()) {
     obs.qpos = ep.qpos.row(t);
     obs.qvel = ep.qvel.empty() ? nullptr : ep.qvel.row(t);
     obs.num_joints = ep.qpos.dim(1);
+  }
+  if (robot.action_dim > 0) {
     obs.nominal_action = ep.action.row(t);
     obs.nominal_action_dim = ep.action.dim(1);
   }
@@ -159,7 +161,7 @@ struct ReplayStats {
   int64_t flagged = 0;
   int64_t safety_limited = 0;        ///< commands the safety limits clamped or held
   int64_t unsafe_plans = 0;          ///< steps whose planned chunk left the limits
-  std::vector<double> action_error;  ///< per joint, |policy - recorded| summed
+  std::vector<double> action_error;  ///< per command entry, |policy - recorded| summed
   int64_t compared = 0;              ///< policy steps in action_error
 
   void add(const runtime::StepResult& result, const float* recorded, bool learned) {

@@ -47,7 +47,7 @@ class FakeRobot:
         return values.reshape(-1, *shape).astype(np.float32)
 
     def read_cameras(self):
-        sizes = {c.name: (c.height or 48, c.width or 64) for c in self.info.robot_cameras}
+        sizes = {c.name: (c.height, c.width) for c in self.info.robot_cameras}
         return {name: np.full((*sizes.get(name, (48, 64)), 3), 128, dtype=np.uint8)
                 for name in self.info.cameras}
 

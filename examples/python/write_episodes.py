@@ -29,7 +29,9 @@ import sys
 import h5py
 import numpy as np
 
-FORMAT_VERSION = 3  # version 2: skins other than 2 x 5; version 3: joint and action names
+# The oldest version that holds a recording, so that older readers still take it: version 2
+# for skins other than 2 x 5, per-sensor layouts and names; version 3 for joint or action names.
+SKIN_VERSION, NAMES_VERSION = 2, 3
 IMAGE_PREFIX = "image_"
 
 
@@ -84,7 +86,8 @@ def write_episode(path, arrays, tactile_rate_hz, control_rate_hz, source):
     try:
         with h5py.File(temporary, "w") as f:
             f.attrs["sim"] = False
-            f.attrs["craft_format"] = FORMAT_VERSION
+            named = "joint_names" in arrays or "action_names" in arrays
+            f.attrs["craft_format"] = NAMES_VERSION if named else SKIN_VERSION
             f.attrs["control_rate_hz"] = control_rate_hz
             f.attrs["tactile_rate_hz"] = tactile_rate_hz
             f.attrs["task"] = os.path.basename(source)

@@ -157,7 +157,7 @@ struct RuntimeOptions {
 /// A camera of the robot the bundle was trained on, with the frame size it was recorded at.
 struct CameraSpec {
   std::string name;
-  int64_t height = 0;  ///< px; 0 when the bundle does not record it (bundles before version 2)
+  int64_t height = 0;  ///< px
   int64_t width = 0;
 };
 
@@ -174,7 +174,8 @@ struct RuntimeInfo {
   std::vector<std::string> cameras;       ///< the images a learned policy needs, in order
   std::vector<std::string> joint_names;   ///< [joints] the entries of qpos and qvel, in order
   std::vector<std::string> action_names;  ///< [action_dim] the entries of a command, in order
-  std::vector<CameraSpec> robot_cameras;  ///< every camera of the robot, in name order
+  /// Every camera of the robot, in name order (none for a bundle before manifest version 2).
+  std::vector<CameraSpec> robot_cameras;
   std::vector<std::string> class_names;
   int64_t tactile_channels = 0;  ///< values per tactile sample (StepResult::channel_health size)
   /// One tactile sample's shape, as the bundle's skin has it: [S, M] or [S, M, 3].
@@ -210,7 +211,7 @@ class Runtime {
 
 /// "policy", "recovery", "await_reset".
 const char* mode_name(Mode mode);
-/// The name of one StepFlag bit ("held", "tactile_missing", ..., "safe_stop"); nullptr for a
+/// The name of one StepFlag bit ("held", "tactile_missing", ..., "unsafe_plan"); nullptr for a
 /// bit that is not a flag.
 const char* step_flag_name(uint32_t flag);
 

@@ -89,7 +89,7 @@ class TactileStream:
 
 class CameraSpec:
     name: str
-    height: int  # px as recorded; 0: not recorded
+    height: int  # px, as recorded
     width: int
 
 class RuntimeInfo:

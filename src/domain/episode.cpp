@@ -498,13 +498,44 @@ RobotDescription episode_robot(const Episode& ep) {
   RobotDescription robot;
   const int64_t joints = ep.qpos.rank() == 2 ? ep.qpos.dim(1) : 0;
   const int64_t actions = ep.action.rank() == 2 ? ep.action.dim(1) : 0;
-  robot.joint_names = ep.joint_names.empty() ? default_names(joints, "joint") : ep.joint_names;
+  // The simulator's recordings from before it named its joints are the paper's robot.
+  const bool paper = ep.sim && ep.task == "unscrew" &&
+                     joints == static_cast<int64_t>(paper_robot_joint_names().size());
+  robot.joint_names = !ep.joint_names.empty() ? ep.joint_names
+                      : paper                 ? paper_robot_joint_names()
+                                              : default_names(joints, "joint");
   robot.action_names = resolved_action_names(ep.action_names, actions, robot.joint_names);
   for (const auto& [camera, frames] : ep.images) {
     robot.cameras.push_back(
         {camera, frames.rank() == 4 ? frames.dim(1) : 0, frames.rank() == 4 ? frames.dim(2) : 0});
   }
   return robot;
+}
+
+std::vector<CommandRange> episode_command_ranges(const Episode& ep) {
+  const RobotDescription robot = episode_robot(ep);
+  const int64_t steps = ep.num_steps();
+  std::vector<CommandRange> ranges;
+  for (int64_t a = 0; a < robot.action_dim(); ++a) {
+    const std::string& name = robot.action_names[static_cast<size_t>(a)];
+    const auto joint = std::find(robot.joint_names.begin(), robot.joint_names.end(), name);
+    const int64_t j = joint == robot.joint_names.end() ? -1 : joint - robot.joint_names.begin();
+    CommandRange r{name, ep.action.row(0)[a], ep.action.row(0)[a], 0.0};
+    const auto see = [&r](double v) {
+      r.lower = std::min(r.lower, v);
+      r.upper = std::max(r.upper, v);
+    };
+    for (int64_t t = 0; t < steps; ++t) {
+      see(ep.action.row(t)[a]);
+      if (j >= 0) see(ep.qpos.row(t)[j]);
+      const double from = t > 0 ? ep.action.row(t - 1)[a] : j >= 0 ? ep.qpos.row(0)[j] : NAN;
+      if (std::isfinite(from)) {
+        r.max_step = std::max(r.max_step, std::abs(ep.action.row(t)[a] - from));
+      }
+    }
+    ranges.push_back(r);
+  }
+  return ranges;
 }
 
 NdArray<float> tactile_magnitudes(const Episode& ep) {

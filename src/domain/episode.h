@@ -117,6 +117,9 @@ TactileGeometry tactile_geometry(const Episode& episode, const std::string& sour
 /// action names (resolved_action_names) and its cameras with their frame sizes.
 RobotDescription episode_robot(const Episode& episode);
 
+/// What each command entry of a valid episode did (CommandRange), in episode_robot's order.
+std::vector<CommandRange> episode_command_ranges(const Episode& episode);
+
 /// The per-taxel field magnitudes [N, S, M] of an episode's tactile data: the data itself
 /// when it has one axis, |(x, y, z)| when it has three.
 NdArray<float> tactile_magnitudes(const Episode& episode);

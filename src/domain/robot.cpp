@@ -75,6 +75,32 @@ std::string RobotDescription::text() const {
   return out + "; cameras " + (items.empty() ? "none" : join(items));
 }
 
+void widen_command_ranges(std::vector<CommandRange>& into, const std::vector<CommandRange>& more) {
+  if (into.empty()) {
+    into = more;
+    return;
+  }
+  CRAFT_DEMAND(into.size() == more.size(), "widen_command_ranges: the same command entries");
+  for (size_t i = 0; i < into.size(); ++i) {
+    CRAFT_DEMAND(into[i].name == more[i].name, "widen_command_ranges: the same command entries");
+    into[i].lower = std::min(into[i].lower, more[i].lower);
+    into[i].upper = std::max(into[i].upper, more[i].upper);
+    into[i].max_step = std::max(into[i].max_step, more[i].max_step);
+  }
+}
+
+const std::vector<std::string>& paper_robot_joint_names() {
+  static const std::vector<std::string> names = [] {
+    std::vector<std::string> n;
+    for (const char* side : {"left", "right"}) {
+      for (int j = 1; j <= 7; ++j) n.push_back(std::string(side) + "_j" + std::to_string(j));
+      n.push_back(std::string(side) + "_gripper");
+    }
+    return n;
+  }();
+  return names;
+}
+
 std::vector<std::string> default_names(int64_t count, const std::string& prefix) {
   std::vector<std::string> names;
   for (int64_t i = 0; i < count; ++i) names.push_back(prefix + "_" + std::to_string(i));

@@ -56,11 +56,44 @@ struct RobotDescription {
   const RobotCamera* camera(const std::string& name) const;
   /// "7 joints (j1, j2, ..., gripper), 7 actions (the joints); cameras wrist 480x640".
   std::string text() const;
+  /// The same joints, commands and camera names (a camera's frame size may differ between
+  /// recordings: the policy resizes every frame): what makes a dataset one robot's.
+  bool same_robot(const RobotDescription& o) const {
+    return joint_names == o.joint_names && action_names == o.action_names &&
+           camera_names() == o.camera_names();
+  }
   bool operator==(const RobotDescription& o) const {
     return joint_names == o.joint_names && action_names == o.action_names && cameras == o.cameras;
   }
   bool operator!=(const RobotDescription& o) const { return !(*this == o); }
 };
+
+/// What one command entry did in recorded episodes: the range of its commands and of its
+/// joint's qpos (when it has one), and its largest change between consecutive commands (the
+/// first command of an episode counts from the recorded pose). Run folders record these, and
+/// export derives default safety limits from them.
+struct CommandRange {
+  std::string name;
+  double lower = 0.0;
+  double upper = 0.0;
+  double max_step = 0.0;
+  template <class V>
+  void fields(V& v) {
+    v("name", name);
+    v("lower", lower);
+    v("upper", upper);
+    v("max_step", max_step);
+  }
+};
+
+/// `into` widened to cover `more` as well, entry by entry (an empty `into` takes `more`).
+/// Error when the two name other entries.
+void widen_command_ranges(std::vector<CommandRange>& into, const std::vector<CommandRange>& more);
+
+/// The paper's robot: two 7-DoF arms with grippers, in ALOHA order (left_j1 ... left_j7,
+/// left_gripper, right_j1 ... right_gripper), as the unscrew simulator names them. Its
+/// episodes from before joints were named read with these names.
+const std::vector<std::string>& paper_robot_joint_names();
 
 /// "<prefix>_0", "<prefix>_1", ...: the names of entries a file does not name.
 std::vector<std::string> default_names(int64_t count, const std::string& prefix);

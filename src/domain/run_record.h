@@ -23,6 +23,9 @@ struct RunDataRecord {
   double tactile_rate_hz = 0.0;
   /// The robot of the training data; no joint names for a run from before robots were data.
   RobotDescription robot;
+  /// What each command entry did in the data (the default safety limits come from it); none for
+  /// a run from before run.json recorded it.
+  std::vector<CommandRange> command_ranges;
   /// Estimator runs: one input window, [C, H, W] or [C, L]; empty for policy runs.
   std::vector<int64_t> sample_shape;
   /// Estimator runs: the skin of the data (the channels follow it); a run from before skins were
@@ -34,6 +37,7 @@ struct RunDataRecord {
     v("control_rate_hz", control_rate_hz);
     v("tactile_rate_hz", tactile_rate_hz);
     v("robot", robot);
+    v("command_ranges", command_ranges);
     v("sample_shape", sample_shape);
     v(kRunTactileGeometryKey, tactile_geometry);
   }

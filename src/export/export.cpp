@@ -11,6 +11,7 @@
 #include "core/fs.h"
 #include "core/text.h"
 #include "datasets/episode.h"
+#include "datasets/policy_dataset.h"
 #include "domain/run_record.h"
 #include "estimator/estimator_config.h"
 #include "estimator/estimator_model.h"
@@ -65,8 +66,10 @@ double bundle_tactile_rate(const ExportOptions& options, const EstimatorConfig& 
   return first.tactile_rate_hz;
 }
 
+/// The control rate: run.json's record, or the training data's first episode.
 double bundle_control_rate(const RecordedRun& run) {
-  return run.data.control_rate_hz > 0 ? run.data.control_rate_hz : kDefaultControlRateHz;
+  if (run.data.control_rate_hz > 0) return run.data.control_rate_hz;
+  return inspect_episode(run_data_files(run, "the control rate").front()).control_rate_hz;
 }
 
 /// The SA images the runtime computes come from the estimator's transform; a policy trained on
@@ -115,12 +118,6 @@ void warn_on_affordance_mismatch(const policy::PolicyDataConfig& data, const Rec
   }
 }
 
-TensorShapes shapes_of(const models::NamedTensors& tensors) {
-  TensorShapes shapes;
-  for (const auto& [name, tensor] : tensors) shapes[name] = tensor.sizes().vec();
-  return shapes;
-}
-
 struct PolicyExport {
   PolicyEntry entry;
   Json config;
@@ -153,21 +150,19 @@ Json policy_inputs(const models::ActOptions& model, const policy::PolicyRunConfi
   return inputs;
 }
 
-PolicyExport export_policy(const RecordedRun& run, const std::string& checkpoint_override,
+PolicyExport export_policy(const RecordedRun& run, const RobotDescription& robot,
+                           const std::string& checkpoint_override,
                            const std::vector<std::string>& overrides,
                            const std::string& estimator_run, const EstimatorConfig& estimator,
                            double rate_hz, bool onnx) {
   const std::string config_path = run_file(run.dir, kRunConfigFile);
-  if (!fs::exists(config_path)) {
-    throw Error(run.dir + ": expected a policy run folder (config.json) or \"scripted\", found " +
-                "a folder without config.json");
-  }
   PolicyExport out;
   out.config = load_json_file(config_path);
   apply_overrides(out.config, overrides);
   const policy::PolicyRunConfig config =
       policy::policy_run_config_from_json(out.config, config_source(config_path, overrides));
   const models::ActOptions& model = config.model;
+  check_policy_fits_robot(config, robot, run.dir);
   if (model.sa_sensors > 0) {
     const auto policy_tactile = parse_fields<signals::TactileTransformConfig>(
         JsonFields(config.data.tactile, "data.tactile", config_path));
@@ -201,7 +196,7 @@ PolicyExport export_policy(const RecordedRun& run, const std::string& checkpoint
   e.prefetch_steps = config.policy.prefetch_steps;
   e.hold_first_query = config.policy.hold_first_query;
   e.action_frame = enum_name(config.policy.action_frame);
-  e.tensors = shapes_of(out.weights);
+  e.tensors = models::tensor_shapes(out.weights);
   e.run = run.dir;
   return out;
 }
@@ -265,12 +260,15 @@ SafetyConfig bundle_safety(const ExportOptions& options, const SafetySettings& s
     safety.joints =
         limits_from_file(load_robot_limits_file(options.robot_file), options.robot_file, robot);
   } else {
+    // What the commands did, as run.json records it (a run from before: read from the data).
     safety.source = "data";
+    const std::vector<CommandRange> ranges =
+        !run.data.command_ranges.empty()
+            ? run.data.command_ranges
+            : dataset_command_ranges(
+                  run_data_files(run, "the default safety limits (or give --robot FILE)"));
     const RecoveryTrajectory* trajectory = recovery.trajectory ? &*recovery.trajectory : nullptr;
-    safety.joints = limits_from_data(run_data_files(run,
-                                                    "the default safety limits (or give "
-                                                    "--robot FILE)"),
-                                     robot, trajectory, settings);
+    safety.joints = limits_from_ranges(ranges, robot, trajectory, settings, run.data.data_dir);
   }
   return safety;
 }
@@ -397,7 +395,7 @@ EstimatorEntry estimator_entry(const EstimatorExport& e, const models::NamedTens
   entry.num_params = num_params;
   entry.input = {e.config.model.uses_scalograms() ? "scalograms" : "bandpassed", e.sample_shape};
   entry.output = {"logits", {kNumAffordances}};
-  entry.tensors = shapes_of(weights);
+  entry.tensors = models::tensor_shapes(weights);
   return entry;
 }
 
@@ -480,7 +478,17 @@ ExportResult export_bundle(const ExportOptions& options) {
   const models::NamedTensors weights = models::module_state(*net.module);
 
   std::optional<RecordedRun> policy_run;
-  if (learned) policy_run = read_recorded_run(options.policy);
+  if (learned) {
+    if (!fs::exists(run_file(options.policy, kRunConfigFile))) {
+      throw OptionFailure(
+          "policy",
+          "expected a policy run folder (config.json, run.json) or "
+          "\"scripted\", found " +
+              (fs::exists(options.policy) ? "'" + options.policy + "' without config.json"
+                                          : "no '" + options.policy + "'"));
+    }
+    policy_run = read_recorded_run(options.policy);
+  }
   const RecordedRun& robot_run = policy_run ? *policy_run : estimator.run;
   const RobotDescription robot = bundle_robot(options, estimator, policy_run);
   const double control_rate_hz = bundle_control_rate(robot_run);
@@ -488,7 +496,7 @@ ExportResult export_bundle(const ExportOptions& options) {
       choose_recovery(options, robot, robot_run.data.data_dir, control_rate_hz);
   PolicyExport policy;
   if (learned) {
-    policy = export_policy(*policy_run, options.policy_checkpoint, overrides.policy,
+    policy = export_policy(*policy_run, robot, options.policy_checkpoint, overrides.policy,
                            options.estimator_run, estimator.config, estimator.rate_hz,
                            options.onnx != OnnxMode::kNone);
   } else {

@@ -1,5 +1,6 @@
 #include "export/recovery_cut.h"
 
+#include <algorithm>
 #include <cstdio>
 
 #include "core/fs.h"
@@ -13,6 +14,13 @@ RecoveryTrajectory cut_recovery(const RecoveryCut& cut) {
   const Episode ep = read_episode(cut.episode, read);
   const RobotDescription robot = episode_robot(ep);
   const std::vector<std::string> joints = cut.joints.empty() ? robot.action_names : cut.joints;
+  for (size_t i = 0; i < joints.size(); ++i) {
+    if (std::find(joints.begin(), joints.begin() + static_cast<long>(i), joints[i]) !=
+        joints.begin() + static_cast<long>(i)) {
+      throw OptionError("joints",
+                        "expected distinct command names, found '" + joints[i] + "' twice");
+    }
+  }
   const std::vector<int64_t> indices = indices_of_names(joints, robot.action_names, cut.episode,
                                                         "joints", "the episode's action entries");
   const auto time_of = [&](int64_t t) {

@@ -59,11 +59,13 @@ RobotLimitsFile load_robot_limits_file(const std::string& path);
 std::vector<JointLimits> limits_from_file(const RobotLimitsFile& file, const std::string& path,
                                           const RobotDescription& robot);
 
-/// The limits `settings` derives from the episodes `files` of `robot` (their qpos and action)
-/// and the recovery trajectory the bundle replays (nullptr: none), which must fit them too.
-std::vector<JointLimits> limits_from_data(const std::vector<std::string>& files,
-                                          const RobotDescription& robot,
-                                          const RecoveryTrajectory* recovery,
-                                          const SafetySettings& settings);
+/// The limits `settings` derives from what the commands did in the training data (`ranges`, in
+/// `robot`'s command order; domain/robot.h CommandRange) and from the recovery trajectory the
+/// bundle replays (nullptr: none), which must fit them too. `data` names the data in errors.
+std::vector<JointLimits> limits_from_ranges(std::vector<CommandRange> ranges,
+                                            const RobotDescription& robot,
+                                            const RecoveryTrajectory* recovery,
+                                            const SafetySettings& settings,
+                                            const std::string& data);
 
 }  // namespace craft::runtime

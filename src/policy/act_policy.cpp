@@ -72,8 +72,11 @@ torch::Tensor TemporalEnsembler::update(const torch::Tensor& chunk) {
 int64_t TemporalEnsembler::ahead(float* out, int64_t max_steps) const {
   if (!ensembled_.defined()) return 0;
   const int64_t n = std::min(max_steps, ensembled_.size(1));
-  const torch::Tensor steps = ensembled_[0].slice(0, 0, n).to(torch::kFloat32).contiguous();
-  std::copy_n(steps.data_ptr<float>(), steps.numel(), out);
+  const int64_t width = ensembled_.size(2);
+  const auto steps = ensembled_.accessor<double, 3>();  // a view: nothing is allocated
+  for (int64_t i = 0; i < n; ++i) {
+    for (int64_t a = 0; a < width; ++a) out[i * width + a] = static_cast<float>(steps[0][i][a]);
+  }
   return n;
 }
 

@@ -517,13 +517,10 @@ void require_plant_skin(const TactileGeometry& trained, const sim::TactileConfig
                    : trained.text() + ", samples " + shape_string(trained.sample_shape())));
 }
 
-/// Error unless the bundle drives the simulator's joints, by name and in order. Unnamed ones
-/// (joint_0 ... joint_15: data generated before craft named them) are its joints in its order.
+/// Error unless the bundle drives the simulator's joints, by name and in order.
 void require_plant_joints(const runtime::RuntimeInfo& info, const std::string& bundle_dir) {
   const std::vector<std::string>& names = sim::UnscrewSim::action_names();
-  const auto unnamed = default_names(static_cast<int64_t>(names.size()), "joint");
-  const bool plant = info.joint_names == names || info.joint_names == unnamed;
-  if (plant && info.action_names == info.joint_names) return;
+  if (info.joint_names == names && info.action_names == names) return;
   throw Error(bundle_dir + "/manifest.json: io.robot: expected the simulator's " +
               std::to_string(names.size()) + " joints and actions (" + names_text(names) +
               "), found " + std::to_string(info.joint_names.size()) + " joints (" +

@@ -2,8 +2,8 @@
 // The export bundle: a folder a robot's control process loads, described by manifest.json
 // (runtime/manifest.h holds its fields).
 //
-//   manifest.json  {"format": "craft-bundle", "format_version": 2, ..., "files": {rel_path:
-//   sha256}} <weights>.pt   named-tensor files (torch.load reads them as plain dicts)
+//   manifest.json  {"format": "craft-bundle", "format_version": 2, ..., "files": {...}}
+//   <weights>.pt   named-tensor files (torch.load reads them as plain dicts)
 //   ...            recovery trajectory, configs
 //
 // Loading verifies before trusting anything: the format and version, every listed file's

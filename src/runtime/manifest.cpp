@@ -11,9 +11,19 @@ namespace {
 /// A version-1 manifest as version 2 says it: the joints of io.joint_names drive every action
 /// entry (there were no others), the cameras' sizes were not recorded, the recovery was always
 /// a trajectory, and there were no safety limits.
-Json upgraded_from_version_1(Json manifest) {
+Json upgraded_from_version_1(Json manifest, const std::string& path) {
+  const auto refuse = [&](const char* field, const char* expected, const Json& found) {
+    throw Error(path + ": " + field + " (a version-1 manifest): expected " + expected + ", found " +
+                (found.is_null() ? std::string("nothing") : found.dump().substr(0, 80)));
+  };
+  if (!manifest["io"].is_object()) refuse("io", "an object", manifest["io"]);
+  if (!manifest["recovery"].is_object()) refuse("recovery", "an object", manifest["recovery"]);
   Json& io = manifest["io"];
-  const Json names = io.value("joint_names", Json::array());
+  const Json names = io.value("joint_names", Json());
+  if (!names.is_array() ||
+      !std::all_of(names.begin(), names.end(), [](const Json& n) { return n.is_string(); })) {
+    refuse("io.joint_names", "the joints' names", names);
+  }
   io["robot"] = {{"joint_names", names}, {"action_names", names}, {"cameras", Json::array()}};
   for (const char* gone : {"joint_names", "action_dim", "joint_order"}) io.erase(gone);
   manifest["recovery"]["type"] = "trajectory";
@@ -48,8 +58,9 @@ bool BundleManifest::has_backend(const std::string& name) const {
 
 BundleManifest read_manifest(const std::string& dir) {
   Json json = verify_bundle(dir);
-  if (json.value("format_version", 0) == 1) json = upgraded_from_version_1(std::move(json));
-  return parse_fields<BundleManifest>(JsonFields(json, "", dir + "/" + kManifestName));
+  const std::string path = dir + "/" + kManifestName;
+  if (json.value("format_version", 0) == 1) json = upgraded_from_version_1(std::move(json), path);
+  return parse_fields<BundleManifest>(JsonFields(json, "", path));
 }
 
 void write_manifest(const std::string& dir, BundleManifest manifest,

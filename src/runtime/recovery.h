@@ -5,7 +5,7 @@
 //  "joints": [names], "waypoints": [[values] per control step], "description"}
 // (`craft recovery` cuts one from a recorded episode; a hand-written file of the same form
 // works too). The joints are matched to the bundle's action entries by name. Version 1 files
-// also held "arm" (which half of the action vector they drove); it is read and not used.
+// also held "arm" (which half of the action vector they drove); it is ignored: names decide.
 
 #include <cstdint>
 #include <string>

@@ -11,6 +11,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <optional>
 
 #include "core/compute.h"
@@ -35,6 +36,9 @@ namespace craft::runtime {
 
 namespace {
 
+/// An entry of the last command that nothing has commanded yet.
+constexpr float kNoCommand = std::numeric_limits<float>::quiet_NaN();
+
 bool all_finite(const float* values, int64_t n) {
   for (int64_t i = 0; i < n; ++i) {
     if (!std::isfinite(values[i])) return false;
@@ -46,17 +50,11 @@ Status status_from_exception(const std::exception& e, StatusCode code) {
   return Status{code, e.what()};
 }
 
-TensorShapes shapes_of(const models::NamedTensors& tensors) {
-  TensorShapes shapes;
-  for (const auto& [name, tensor] : tensors) shapes[name] = tensor.sizes().vec();
-  return shapes;
-}
-
 /// Loads a named-tensor file into `module` after checking its tensors against the manifest.
 void load_checked_weights(torch::nn::Module& module, const std::string& path,
                           const TensorShapes& expected) {
   const models::NamedTensors weights = models::load_named_tensors(path);
-  check_tensor_shapes(expected, shapes_of(weights), path);
+  check_tensor_shapes(expected, models::tensor_shapes(weights), path);
   models::load_module_state(module, weights, path);
   module.eval();
 }
@@ -70,8 +68,6 @@ RuntimeInfo info_of(const BundleManifest& m, const std::string& dir) {
   info.estimator = m.models.estimator.type;
   info.policy = m.models.policy.type;
   info.recovery = enum_name(m.recovery.type);
-  info.safety =
-      m.safety.enabled && !m.safety.joints.empty() ? enum_name(m.safety.on_violation) : "off";
   info.joint_names = m.io.robot.joint_names;
   info.action_names = m.io.robot.action_names;
   for (const RobotCamera& c : m.io.robot.cameras) {
@@ -208,8 +204,8 @@ struct Runtime::Impl {
   /// Per action entry, the qpos entry of the same name (-1: none): what "hold where the robot
   /// is" means before any command exists.
   std::vector<int64_t> action_joint;
+  /// The last command; NaN for an entry not commanded since reset() (kNoCommand).
   std::vector<float> last_action;
-  bool has_last_action = false;
   int64_t deadline_misses = 0;
   bool stopped = false;  ///< on_fault "stop" met a fault: hold until reset()
 
@@ -219,8 +215,14 @@ struct Runtime::Impl {
   void load_policy(const PolicyEntry& entry, const std::string& dir);
   void reset();
   void step(const Observation& obs, StepResult& result);
-  /// Before any command exists, holding means holding where the robot is.
-  void start_from(const Observation& obs);
+  /// During an external recovery the last command is where the robot is: each entry's joint
+  /// in qpos (the others keep theirs).
+  void follow_the_robot(const Observation& obs);
+  /// Before an entry has been commanded, holding it means holding where the robot is: its
+  /// joint's finite qpos, else a finite external command.
+  void seed_unknown_commands(const Observation& obs);
+  /// Error naming the entry when the command to hold is not known (NaN): nothing to hold yet.
+  void require_known_command() const;
   /// This step's command into result.action, by mode, faults and the policy, within the limits.
   void command(const Observation& obs, const ModeTransition& transition, bool healthy, bool hold,
                StepResult& result);
@@ -258,6 +260,14 @@ void Runtime::Impl::load_policy(const PolicyEntry& entry, const std::string& dir
                 std::to_string(signals.sa_height) + "x" + std::to_string(signals.sa_width) +
                 ", found " + std::to_string(model.sa_height) + "x" +
                 std::to_string(model.sa_width));
+  }
+  if ((config.policy.relative_actions() || config.policy.hold_first_query) &&
+      info.action_names != info.joint_names) {
+    throw Error(config_path +
+                ": policy.action_frame/hold_first_query: expected the bundle's "
+                "commands to be its joints in their order (qpos is taken as a "
+                "command), found commands " +
+                names_text(info.action_names) + " of joints " + names_text(info.joint_names));
   }
   policy.emplace(model, config.policy, "cpu");
   load_checked_weights(*policy->module(), dir + "/" + entry.weights, entry.tensors);
@@ -301,12 +311,13 @@ void Runtime::Impl::load(const std::string& dir) {
   modes = ModeSwitch(mode_config);
   load_recovery(m, dir);
   safety = SafetyLimiter(m.safety, info.action_names, manifest_path);
+  info.safety = safety.enabled() ? enum_name(m.safety.on_violation) : "off";
   action_joint.clear();
   for (const std::string& name : info.action_names) {
     const auto it = std::find(info.joint_names.begin(), info.joint_names.end(), name);
     action_joint.push_back(it == info.joint_names.end() ? -1 : it - info.joint_names.begin());
   }
-  last_action.assign(static_cast<size_t>(info.action_dim), 0.0f);
+  last_action.assign(static_cast<size_t>(info.action_dim), kNoCommand);
   if (m.models.policy.learned()) load_policy(m.models.policy, dir);
 }
 
@@ -316,7 +327,7 @@ void Runtime::Impl::reset() {
   perception.stale = false;
   modes.reset();
   stopped = false;
-  has_last_action = false;
+  std::fill(last_action.begin(), last_action.end(), kNoCommand);
   if (policy) policy->reset();
 }
 
@@ -399,19 +410,28 @@ void Runtime::Impl::command(const Observation& obs, const ModeTransition& transi
   const int64_t dim = info.action_dim;
   float* action = result.action.data();
   if (stopped) {
+    require_known_command();
     std::copy(last_action.begin(), last_action.end(), action);
     result.flags |= kSafeStop | kHeld;
     return;
   }
+  if (transition.mode == Mode::kRecovery && recovery_kind == RecoveryKind::kExternal) {
+    // The user's controller drives: the command follows the robot, so that the awaited reset
+    // holds where that recovery ended, not where it began.
+    if (obs.qpos && all_finite(obs.qpos, joints())) follow_the_robot(obs);
+    require_known_command();
+    std::copy(last_action.begin(), last_action.end(), action);
+    return;
+  }
   if (transition.mode != Mode::kPolicy) {
-    // The replay runs on even through bad inputs: it is the safe behaviour. An external
-    // recovery is the user's controller's: the command holds while it runs.
+    // The replay runs on even through bad inputs: it is the safe behaviour.
     if (recovery_kind == RecoveryKind::kTrajectory) {
       player.next(action);
+      limit(action, transition.mode, false, result.flags);
     } else {
+      require_known_command();
       std::copy(last_action.begin(), last_action.end(), action);
     }
-    limit(action, transition.mode, false, result.flags);
     return;
   }
   hold = hold || (!healthy && perception.health.config().on_fault == FaultAction::kHold);
@@ -427,6 +447,7 @@ void Runtime::Impl::command(const Observation& obs, const ModeTransition& transi
     commanded = true;
   }
   if (!commanded) {
+    require_known_command();
     std::copy(last_action.begin(), last_action.end(), action);
     result.flags |= kHeld;
     return;
@@ -434,20 +455,34 @@ void Runtime::Impl::command(const Observation& obs, const ModeTransition& transi
   limit(action, transition.mode, policy.has_value(), result.flags);
 }
 
-void Runtime::Impl::start_from(const Observation& obs) {
+void Runtime::Impl::follow_the_robot(const Observation& obs) {
   for (size_t i = 0; i < action_joint.size(); ++i) {
-    const int64_t j = action_joint[i];
-    const float* source = j >= 0               ? obs.qpos + j
-                          : obs.nominal_action ? obs.nominal_action + i
-                                               : nullptr;
-    if (!source || !std::isfinite(*source)) {
-      throw Error("no command to hold yet for " + info.action_names[i] +
-                  (j >= 0 ? ": its joint's qpos is not finite; check the joint encoders"
-                          : ": it is no joint of qpos, and no finite nominal_action was given"));
-    }
-    last_action[i] = *source;
+    if (action_joint[i] >= 0) last_action[i] = obs.qpos[action_joint[i]];
   }
-  has_last_action = true;
+}
+
+void Runtime::Impl::seed_unknown_commands(const Observation& obs) {
+  for (size_t i = 0; i < action_joint.size(); ++i) {
+    if (std::isfinite(last_action[i])) continue;
+    const int64_t j = action_joint[i];
+    if (j >= 0 && obs.qpos && std::isfinite(obs.qpos[j])) {
+      last_action[i] = obs.qpos[j];
+    } else if (obs.nominal_action && std::isfinite(obs.nominal_action[i])) {
+      last_action[i] = obs.nominal_action[i];
+    }
+  }
+}
+
+void Runtime::Impl::require_known_command() const {
+  for (size_t i = 0; i < last_action.size(); ++i) {
+    if (std::isfinite(last_action[i])) continue;
+    throw Error("Runtime::step: " + info.bundle_dir + ": no command to hold yet for " +
+                info.action_names[i] +
+                (action_joint[i] >= 0
+                     ? ": its joint's qpos is not finite (check the joint encoders)"
+                     : ": it is no joint of qpos, and no command has been given for it yet (pass "
+                       "a finite nominal_action, or let the policy's first step command it)"));
+  }
 }
 
 void Runtime::Impl::step(const Observation& obs, StepResult& result) {
@@ -466,7 +501,7 @@ void Runtime::Impl::step(const Observation& obs, StepResult& result) {
   result.perception_ms = std::chrono::duration<double, std::milli>(perceived - start).count();
   result.policy_ms = 0.0;
 
-  if (!has_last_action) start_from(obs);
+  seed_unknown_commands(obs);
   const bool recovery_done =
       recovery_kind == RecoveryKind::kTrajectory ? player.done() : obs.recovery_done;
   const ModeTransition transition =

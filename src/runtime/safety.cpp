@@ -11,10 +11,15 @@
 namespace craft::runtime {
 
 void SafetyConfig::validate(const std::string& source_name) const {
+  validate_joint_limits(joints, source_name, "safety.joints");
+}
+
+void validate_joint_limits(const std::vector<JointLimits>& joints, const std::string& source_name,
+                           const std::string& list) {
   std::set<std::string> names;
   for (size_t i = 0; i < joints.size(); ++i) {
     const JointLimits& j = joints[i];
-    const std::string field = "safety.joints[" + std::to_string(i) + "]";
+    const std::string field = list + "[" + std::to_string(i) + "]";
     if (j.name.empty() || !names.insert(j.name).second) {
       config_value_error(source_name, field + ".name", "distinct, non-empty names",
                          "\"" + j.name + "\"");
@@ -51,7 +56,8 @@ bool SafetyLimiter::within(const float* action, const float* previous) const {
     const JointLimits& j = config_.joints[i];
     const double a = action[i];
     if (!(a >= j.lower && a <= j.upper)) return false;
-    if (previous && !(std::abs(a - previous[i]) <= j.max_step)) return false;
+    // An entry never commanded before (NaN) has no step to limit.
+    if (std::isfinite(previous[i]) && !(std::abs(a - previous[i]) <= j.max_step)) return false;
   }
   return true;
 }
@@ -75,15 +81,18 @@ uint32_t SafetyLimiter::apply(float* action, const float* previous, const float*
   const bool hold = config_.on_violation == SafetyAction::kHold && !clamp_only;
   if (within(action, previous) && !(hold && (flags & kUnsafePlan))) return flags;
   flags |= kSafetyLimited;
-  if (hold) {
-    std::copy(previous, previous + width, action);
-    return flags;
-  }
   for (int64_t i = 0; i < width; ++i) {
+    if (hold && std::isfinite(previous[i])) {
+      action[i] = previous[i];
+      continue;
+    }
+    // Into the bounds, then within a step of the last command: a last command outside the
+    // bounds (the pose the robot started in) is left a step at a time, never in a jump.
     const JointLimits& j = config_.joints[static_cast<size_t>(i)];
-    double a = std::clamp(static_cast<double>(action[i]), previous[i] - j.max_step,
-                          previous[i] + j.max_step);
-    a = std::clamp(a, j.lower, j.upper);
+    double a = std::clamp(static_cast<double>(action[i]), j.lower, j.upper);
+    if (std::isfinite(previous[i])) {
+      a = std::clamp(a, previous[i] - j.max_step, previous[i] + j.max_step);
+    }
     action[i] = static_cast<float>(a);
   }
   return flags;

@@ -64,6 +64,10 @@ struct SafetyConfig {
   void validate(const std::string& source_name = "") const;
 };
 
+/// The checks of SafetyConfig::validate on `joints`, named "<field>[i]" in messages.
+void validate_joint_limits(const std::vector<JointLimits>& joints, const std::string& source,
+                           const std::string& field);
+
 /// Applies a SafetyConfig to one command at a time. Allocates nothing after construction.
 class SafetyLimiter {
  public:
@@ -75,12 +79,13 @@ class SafetyLimiter {
   bool enabled() const { return config_.enabled && !config_.joints.empty(); }
   const SafetyConfig& config() const { return config_; }
 
-  /// The command about to be sent, `action` [A], after the last one, `previous` [A], and the
-  /// actions planned after it, `planned` [n, A] (n = 0: none). A command outside the limits is
-  /// clamped into them; with on_violation "hold" (unless `clamp_only`) it, or any command of an
-  /// unsafe plan, is replaced by `previous`, and the caller drops the plan. Returns the
-  /// StepFlag bits: kSafetyLimited when the command was changed, kUnsafePlan when a planned
-  /// action would leave the limits.
+  /// The command about to be sent, `action` [A], after the last one, `previous` [A] (NaN for an
+  /// entry never commanded), and the actions planned after it, `planned` [n, A] (n = 0: none).
+  /// A command outside the limits is clamped into the bounds, then to within max_step of
+  /// `previous` (so a last command outside the bounds is left gradually); with on_violation "hold"
+  /// (unless `clamp_only`) it, or any command of an unsafe plan, is replaced by `previous`, and the
+  /// caller drops the plan. Returns the StepFlag bits: kSafetyLimited when the command was changed,
+  /// kUnsafePlan when a planned action would leave the limits.
   uint32_t apply(float* action, const float* previous, const float* planned, int64_t n,
                  bool clamp_only) const;
 

@@ -107,16 +107,7 @@ uint64_t derive_seed(uint64_t base_seed, uint64_t index) {
 }
 
 const std::vector<std::string>& UnscrewSim::action_names() {
-  static const std::vector<std::string> names = [] {
-    std::vector<std::string> n;
-    for (const char* side : {"left", "right"}) {
-      for (int j = 1; j <= kArmJoints; ++j)
-        n.push_back(std::string(side) + "_j" + std::to_string(j));
-      n.push_back(std::string(side) + "_gripper");
-    }
-    return n;
-  }();
-  return names;
+  return paper_robot_joint_names();
 }
 
 struct UnscrewSim::Impl {

@@ -228,6 +228,7 @@ EstimatorRunResult train_estimator_run(const Json& config, const std::string& so
   run.data.control_rate_hz = infos.front().control_rate_hz;
   run.data.tactile_rate_hz = infos.front().tactile_rate_hz;
   run.data.robot = infos.front().robot;
+  for (const auto& info : infos) widen_command_ranges(run.data.command_ranges, info.command_ranges);
   run.data.sample_shape = train.sample_shape;
   run.data.tactile_geometry = infos.front().geometry;
   run.torch_version = torch_version();

@@ -170,7 +170,8 @@ PolicyData load_policy_data(const PolicyRunConfig& c, const std::string& run_dir
   }
   data.record.data_dir = data_dir;
   data.record.robot = require_one_robot(data_dir, robots);
-  check_model_fits_robot(c.model, data.record.robot, data_dir);
+  data.record.command_ranges = dataset_command_ranges(files);
+  check_policy_fits_robot(c, data.record.robot, data_dir);
   data.split = run_episode_split(run_dir, options.resume, names, strata, c.data.val_fraction, seed,
                                  data_dir, options.group);
   require_same_run(options.group, to_json(c), data_dir, names);
@@ -305,6 +306,7 @@ PolicyRunResult train_policy_run(const Json& config, const std::string& source,
       const std::vector<std::string> files = list_episode_files(dir);
       parsed.model =
           resolve_model_from_data(parsed.model, files, parsed.data, dataset_robot(files));
+      parsed.validate(src);  // what the policy settings demand of the counts now known
     }
     return parsed;
   };

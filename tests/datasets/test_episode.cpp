@@ -258,12 +258,17 @@ TEST(Episode, JointNamesRoundTripAsVersion3AndNameTheRobot) {
       "7 joints (j1, j2, j3, j4, j5, j6, gripper), 7 actions (the joints); cameras wrist 6x8");
   // Unnamed: joint_0 ...; another action width: action_0 ...
   Episode plain = make_episode(4, 100.0, false);
+  plain.sim = false;  // the simulator's own are the paper's robot's (below)
   plain.action = NdArray<float>({4, 3}, 0.0f);
   const EpisodeSummary unnamed = inspect_episode(write_valid(dir, plain, "plain.hdf5"));
   EXPECT_EQ(unnamed.craft_format, 1);
   EXPECT_EQ(unnamed.robot.joint_names.front(), "joint_0");
   EXPECT_EQ(unnamed.robot.action_names,
             (std::vector<std::string>{"action_0", "action_1", "action_2"}));
+  // The simulator's recordings from before it named its joints: the paper's robot.
+  const EpisodeSummary sim = inspect_episode(write_valid(dir, make_episode(4, 100.0), "sim.hdf5"));
+  EXPECT_EQ(sim.robot.joint_names, paper_robot_joint_names());
+  EXPECT_EQ(sim.robot.joint_names.front(), "left_j1");
 }
 
 TEST(EpisodeValidation, JointNamesMustFitQposAndBeDistinct) {
@@ -290,8 +295,8 @@ TEST(EpisodeFiles, ADatasetOfMixedRobotsIsRefusedNamingTheFilesOnEachSide) {
                                    "dataset, found 2:",
                       "7 joints (j1, j2, j3, j4, j5, j6, gripper), 7 actions (the joints); "
                       "cameras wrist 6x8: a.hdf5, b.hdf5",
-                      "16 joints (joint_0, joint_1, joint_2, ..., joint_13, joint_14, joint_15), "
-                      "16 actions (the joints); cameras none: c.hdf5"});
+                      "16 joints (left_j1, left_j2, left_j3, ..., right_j6, right_j7, "
+                      "right_gripper), 16 actions (the joints); cameras none: c.hdf5"});
   std::remove(dir.file("c.hdf5").c_str());
   EXPECT_EQ(dataset_robot(list_episode_files(dir.path())).joints(), 7);
 }

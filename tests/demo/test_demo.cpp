@@ -32,7 +32,15 @@ TEST(CliDemo, RunsThePipelineEndToEnd) {
   for (const char* cell : {"sufficient_recovery", "insufficient_recovery", "sufficient_no_recovery",
                            "insufficient_no_recovery"}) {
     EXPECT_TRUE(summary["rollouts"][cell].contains("success_rate")) << cell;
+    // The safety limits come from the demonstrations, and the scripted loop stays inside them:
+    // the simulator's numbers do not move with the limits on.
+    const Json rollouts = load_json_file(out + "/rollouts/" + cell + "/summary.json");
+    EXPECT_EQ(rollouts["safety_limited_steps"], 0) << cell;
+    EXPECT_EQ(rollouts["unsafe_plan_steps"], 0) << cell;
   }
+  const Json manifest = load_json_file(out + "/bundle/manifest.json");
+  EXPECT_EQ(manifest["safety"]["source"], "data");
+  EXPECT_EQ(manifest["recovery"]["type"], "trajectory") << "the data folder's recovery.json";
   // Without recovery the insufficient torque cannot loosen the screw, whatever the estimator.
   EXPECT_EQ(summary["rollouts"]["insufficient_no_recovery"]["success_rate"].get<double>(), 0.0);
   EXPECT_TRUE(std::filesystem::exists(out + "/bundle/manifest.json"));

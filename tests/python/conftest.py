@@ -44,8 +44,10 @@ POLICY_CONFIG = {
     "compute": {"threads": 1, "device": "cpu"},
 }
 
+# The synthetic episodes are the simulator's (attrs sim, task "unscrew"): their 16 joints are
+# the paper's robot's, left_j1 ... right_gripper.
 RECOVERY = {"format": "craft-recovery-trajectory", "version": 2, "control_rate_hz": 50,
-            "joints": [f"joint_{j}" for j in range(8)],
+            "joints": [f"left_j{j}" for j in range(1, 8)] + ["left_gripper"],
             "waypoints": [[0.1 * i, 0, 0, 0, 0, 0, 0, 0.01] for i in range(4)]}
 
 

@@ -32,7 +32,9 @@ ROBOTS = {
                   skin=(1, 16, 3), rate_hz=400.0, episodes=4,
                   # The policy's SA images come from a transform whose bands must fit 400 Hz too.
                   policy_sets=["data.tactile.ra2_high_hz=190"]),
+    # Its commands are its joints and the screwdriver's motor, which no joint reports.
     "arm7": dict(joints=["j1", "j2", "j3", "j4", "j5", "j6", "gripper"],
+                 actions=["j1", "j2", "j3", "j4", "j5", "j6", "gripper", "screwdriver"],
                  cameras={"wrist": (96, 128)}, skin=(2, 5), rate_hz=1000.0, episodes=6),
     "arm6": dict(joints=["shoulder_pan", "shoulder_lift", "elbow", "wrist_1", "wrist_2",
                          "wrist_3"],
@@ -84,9 +86,13 @@ def record(path, robot, seed, failure):
     qpos = 0.3 * np.sin(phase + seed)
     action = np.vstack([qpos[1:], qpos[-1:]])
     arrays = dict(tactile=tactile.astype(np.float32), tactile_t=tactile_t, qpos=qpos,
-                  t=np.arange(STEPS) / 50.0 + 0.001, action=action, labels=labels,
+                  t=np.arange(STEPS) / 50.0 + 0.001, labels=labels,
                   joint_names=np.array(spec["joints"]), names=np.array(["pad"] * spec["skin"][0])
                   if spec["skin"][0] == 1 else np.array(["left", "right"]))
+    if "actions" in spec:  # the motor runs while the tool is engaged
+        action = np.hstack([action, (labels != 0).astype(np.float64)[:, None]])
+        arrays["action_names"] = np.array(spec["actions"])
+    arrays["action"] = action
     if spec["skin"][1] not in (1, 5):
         grid = np.stack(np.meshgrid(np.arange(4), np.arange(4)), -1).reshape(16, 2) * 4.7 - 7.0
         arrays["layout_mm"] = grid.astype(np.float32)
@@ -131,7 +137,10 @@ def test_inspect_reports_each_robot(robots):
         line = next(l for l in r.stdout.splitlines() if l.startswith("  robot"))
         joints = len(spec["joints"])
         assert f"{joints} joints ({spec['joints'][0]}, " in line, line
-        assert f"{joints} actions (the joints)" in line, line
+        if "actions" in spec:
+            assert f"{len(spec['actions'])} actions ({spec['actions'][0]}, " in line, line
+        else:
+            assert f"{joints} actions (the joints)" in line, line
         for camera, (h, w) in spec["cameras"].items():
             assert f"{camera} {h}x{w}" in line, line
         if not spec["cameras"]:
@@ -145,8 +154,8 @@ def test_runs_record_the_robot_and_policies_take_it_from_the_data(robots):
         if not spec["cameras"]:
             continue
         policy = json.loads((robots[robot] / "policy" / "config.json").read_text())["model"]
-        assert policy["qpos_dim"] == policy["action_dim"] == policy["qvel_dim"] == \
-            len(spec["joints"])
+        assert policy["qpos_dim"] == policy["qvel_dim"] == len(spec["joints"])
+        assert policy["action_dim"] == len(spec.get("actions", spec["joints"]))
         assert policy["cameras"] == sorted(spec["cameras"])
         assert policy["sa_sensors"] == (spec["skin"][0] if len(spec["skin"]) == 2 else 1)
         run_ = json.loads((robots[robot] / "policy" / "run.json").read_text())
@@ -164,8 +173,9 @@ def export_replay_step(root, bundle, *export_args):
     rt.reset()
     for t in range(episode.num_steps):
         images = {name: frames[t] for name, frames in episode.images.items()}
-        joints = dict(qpos=episode.qpos[t], qvel=episode.qvel[t],
-                      nominal_action=episode.action[t]) if rt.info.joint_names else {}
+        joints = dict(qpos=episode.qpos[t], qvel=episode.qvel[t]) if rt.info.joint_names else {}
+        if rt.info.policy == "external" and rt.info.action_dim:  # a learned policy needs none
+            joints["nominal_action"] = episode.action[t]
         result = rt.step(episode.t[t], tactile=episode.tactile[(ends[t - 1] if t else 0):ends[t]],
                          images=images, **joints)
         assert result.action.shape == (rt.info.action_dim,)
@@ -182,8 +192,7 @@ def test_aloha_with_four_cameras(robots, tmp_path):
         [(name, 480, 640) for name in sorted(spec["cameras"])]
     assert rt.info.policy == "act" and rt.info.recovery == "external" and rt.info.safety == "clamp"
     with pytest.raises(ValueError, match=r"qpos: expected \[14\] \(the bundle's joints: left_waist, "
-                                         r"left_shoulder, left_elbow, \.\.\., right_wrist_angle, "
-                                         r"right_wrist_rotate, right_gripper\), found \[16\]"):
+                                         r"left_shoulder, .*, right_gripper\), found \[16\]"):
         rt.step(0.0, qpos=np.zeros(16, np.float32))
     print(f"aloha replay step p50 {latency[0]} ms, p99 {latency[1]} ms")
 
@@ -198,14 +207,15 @@ def test_seven_joint_arm_with_its_own_recovery(robots, tmp_path):
                                                root / "policy", "--recovery",
                                                tmp_path / "recovery.json")
     assert rt.info.recovery == "trajectory" and rt.info.joint_names == spec["joints"]
+    assert rt.info.action_names == spec["actions"]
     manifest = json.loads((tmp_path / "bundle" / "manifest.json").read_text())
-    assert [j["name"] for j in manifest["safety"]["joints"]] == spec["joints"]
+    assert [j["name"] for j in manifest["safety"]["joints"]] == spec["actions"]
     assert manifest["safety"]["source"] == "data"
     bad = subprocess.run([CLI, "recovery", "--episode", root / "data" / "episode_000000.hdf5",
                           "--from", "1.5", "--to", "1.9", "--joints", "j1,elbow", "--out",
                           tmp_path / "bad.json"], capture_output=True, text=True)
     assert bad.returncode == 1 and "joints: expected names of the episode's action entries (j1, " \
-        "j2, j3, j4, j5, j6, gripper), found 'elbow'" in bad.stderr, bad.stderr
+        "j2, j3, j4, j5, j6, gripper, screwdriver), found 'elbow'" in bad.stderr, bad.stderr
     print(f"arm7 replay step p50 {latency[0]} ms, p99 {latency[1]} ms")
 
 

@@ -48,7 +48,7 @@ def test_recordings_of_another_skin_become_valid_episodes(tmp_path):
     np.testing.assert_array_equal(back.tactile, recorded[1]["tactile"])
     np.testing.assert_array_equal(back.tactile_t, recorded[1]["tactile_t"])
     np.testing.assert_array_equal(back.labels, recorded[1]["labels"])
-    assert back.tactile_names == ["left_pad"] and back.attrs["craft_format"] == 3
+    assert back.tactile_names == ["left_pad"] and back.attrs["craft_format"] == 2
     assert back.tactile_step_ends()[-1] <= back.tactile.shape[0]
     with h5py.File(data / "episode_000000.hdf5", "r") as f:
         assert f["/observations/tactile_layout_mm"].shape == (16, 2)

@@ -66,9 +66,7 @@ class PolicyBundle : public ::testing::Test {
   static void SetUpTestSuite() {
     root_ = new test::TempDir();
     // 5 per torque setting: the stratified 8:2 split holds out one of each.
-    // Named as the simulator's joints: the last test drives the simulator with the bundle.
-    const std::string data =
-        test::write_episodes(root_->file("data"), 10, 60, true, test::name_simulator_joints);
+    const std::string data = test::write_episodes(root_->file("data"), 10, 60, true);
     write_file_atomic(root_->file("recovery.json"), R"({"format": "craft-recovery-trajectory",
       "version": 2, "control_rate_hz": 50, "joints": ["left_j1", "left_j2"],
       "waypoints": [[0.5, 0.5], [0.4, 0.5], [0.3, 0.5]]})");

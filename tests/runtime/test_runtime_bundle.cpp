@@ -49,7 +49,8 @@ class RuntimeBundle : public ::testing::Test {
     const std::string data = test::write_episodes(root_->file("data"), 5, 200, false, add_tones);
     std::ofstream(root_->file("recovery.json")) << R"({"format": "craft-recovery-trajectory",
       "version": 2, "control_rate_hz": 50,
-      "joints": ["joint_0","joint_1","joint_2","joint_3","joint_4","joint_5","joint_6","joint_7"],
+      "joints": ["left_j1","left_j2","left_j3","left_j4","left_j5","left_j6","left_j7",
+                 "left_gripper"],
       "waypoints": [[0,0,0,0,0,0,0,0.01],[0.1,0,0,0,0,0,0,0.01],[0.2,0,0,0,0,0,0,0.01],
                     [0.3,0,0,0,0,0,0,0.01]]})";
     const std::string config = test::write_paper_estimator_config(root_->file("estimator.json"));
@@ -85,7 +86,7 @@ TEST_F(RuntimeBundle, ManifestDescribesEverything) {
   EXPECT_EQ(m["models"]["estimator"]["type"], "cwt_cnn");
   EXPECT_EQ(m["format_version"], 2);
   EXPECT_EQ(m["io"]["robot"]["joint_names"].size(), 16u);
-  EXPECT_EQ(m["io"]["robot"]["joint_names"][0], "joint_0") << "unnamed in the data";
+  EXPECT_EQ(m["io"]["robot"]["joint_names"][0], "left_j1") << "the simulator's, unnamed";
   EXPECT_EQ(m["io"]["robot"]["action_names"], m["io"]["robot"]["joint_names"]);
   EXPECT_EQ(m["io"]["robot"]["cameras"], Json::array());
   EXPECT_EQ(m["recovery"]["type"], "trajectory");
@@ -350,6 +351,54 @@ TEST_F(RuntimeBundle, OnFaultIsABundleSetting) {
   EXPECT_EQ(bad.exit_code, 1) << bad.err;
   EXPECT_NE(bad.err.find("sensor_health.frozen_after_s"), std::string::npos) << bad.err;
   EXPECT_FALSE(fs::exists(scratch_.file("bad")));
+}
+
+/// The files of a packed bundle of the fuzz corpus (fuzz/fuzz_util.h: a flag byte, then per
+/// file a 1-byte name length, the name, a 4-byte little-endian size and the bytes) into `dir`.
+void unpack_corpus_bundle(const std::string& packed, const std::string& dir) {
+  const std::string bytes = read_file(packed);
+  for (size_t i = 1; i < bytes.size();) {
+    const size_t name_length = static_cast<uint8_t>(bytes[i++]);
+    const std::string name = bytes.substr(i, name_length);
+    i += name_length;
+    size_t size = 0;
+    for (int b = 0; b < 4; ++b)
+      size |= static_cast<size_t>(static_cast<uint8_t>(bytes[i++])) << (8 * b);
+    fs::create_directories(fs::path(dir + "/" + name).parent_path());
+    write_file_atomic(dir + "/" + name, bytes.substr(i, size));
+    i += size;
+  }
+}
+
+// A bundle exported before the robot was data (manifest version 1, as the fuzz corpus keeps
+// one): its 16 named joints drive every command, its recovery is the trajectory it holds (named
+// joints, with "arm"), and it has no safety limits.
+TEST_F(RuntimeBundle, AVersionOneBundleStillLoadsAndSteps) {
+  const std::string b = scratch_.file("v1");
+  unpack_corpus_bundle(
+      std::string(CRAFT_SOURCE_DIR) + "/fuzz/corpus/fuzz_bundle/bundle_as_exported", b);
+  ASSERT_EQ(load_json_file(b + "/manifest.json")["format_version"], 1);
+  std::unique_ptr<Runtime> rt = load_bundle(b);
+  ASSERT_TRUE(rt);
+  const RuntimeInfo& info = rt->info();
+  EXPECT_EQ(info.joint_names.size(), 16u);
+  EXPECT_EQ(info.joint_names.front(), "left_j1");
+  EXPECT_EQ(info.action_names, info.joint_names);
+  EXPECT_EQ(info.recovery, "trajectory");
+  EXPECT_EQ(info.safety, "off");
+  EXPECT_TRUE(info.robot_cameras.empty());
+  EXPECT_FALSE(run_with_frozen_sensor(*rt, 40, 30).flags.empty());
+  // A version-1 manifest whose io is not what version 1 wrote names the field.
+  Json m = load_json_file(b + "/manifest.json");
+  m["io"]["joint_names"] = 16;
+  test::rewrite_manifest(b, m);
+  std::unique_ptr<Runtime> bad;
+  const Status s = Runtime::load(b, {}, &bad);
+  EXPECT_EQ(s.code, StatusCode::kCorrupt);
+  EXPECT_NE(s.message.find("io.joint_names (a version-1 manifest): expected the joints' names, "
+                           "found 16"),
+            std::string::npos)
+      << s.message;
 }
 
 // A bundle exported before sensor health existed has no "sensor_health": the defaults apply.

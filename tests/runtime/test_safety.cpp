@@ -131,7 +131,8 @@ TEST(RobotLimits, FromDataTheRangeAndTheLargestStepWidenedByTheMargins) {
   RobotDescription robot;
   robot.joint_names = robot.action_names = {"a", "b"};
   SafetySettings settings;  // position margin 0.1 x max(range, 1); steps (1 + 1) x the largest
-  const std::vector<JointLimits> limits = limits_from_data({path}, robot, nullptr, settings);
+  const std::vector<CommandRange> ranges = dataset_command_ranges({path});
+  const std::vector<JointLimits> limits = limits_from_ranges(ranges, robot, nullptr, settings, "d");
   ASSERT_EQ(limits.size(), 2u);
   // a: commands 0 .. 0.75 and qpos -0.2 .. 0.4: range -0.2 .. 0.75 (0.95, scale 1).
   EXPECT_NEAR(limits[0].lower, -0.3, 1e-6);
@@ -145,7 +146,11 @@ TEST(RobotLimits, FromDataTheRangeAndTheLargestStepWidenedByTheMargins) {
   RecoveryTrajectory recovery;
   recovery.joints = {"b"};
   recovery.waypoints = {{1.0f}, {1.5f}};
-  const std::vector<JointLimits> with = limits_from_data({path}, robot, &recovery, settings);
+  const std::vector<JointLimits> with = limits_from_ranges(ranges, robot, &recovery, settings, "d");
+  robot.action_names = {"a", "c"};
+  test::expect_error([&] { limits_from_ranges(ranges, robot, nullptr, settings, "data"); },
+                     {"data: expected what the robot's commands (a, c) did in the data, to derive "
+                      "safety limits from, found ranges of a, b (give --robot FILE"});
   EXPECT_NEAR(with[1].upper, 1.6, 1e-6);
   EXPECT_NEAR(with[1].max_step, 2 * 0.5, 1e-6);
 }
@@ -168,7 +173,7 @@ TEST(RobotLimits, ARobotFileGivesEveryEntryInTheBundlesOrder) {
   write_file_atomic(dir.file("bad.json"), R"({"kind": "robot", "joints": [{"name": "a",
     "lower": 1, "upper": -1, "max_step": 0.1}]})");
   test::expect_error([&] { load_robot_limits_file(dir.file("bad.json")); },
-                     {"bad.json: safety.joints[0] (a): expected finite bounds"});
+                     {"bad.json: joints[0] (a): expected finite bounds"});
 }
 
 }  // namespace
