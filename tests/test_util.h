@@ -57,6 +57,10 @@ CommandResult run_command(const std::string& command);
 /// Runs the built craft binary with `args` (already shell-quoted where needed).
 CommandResult run_craft(const std::string& args);
 
+/// --set for an estimator trained on make_episode()'s short episodes, whose first two thirds
+/// (no-contact, success) end inside a paper-sized input history: only failure is left to learn.
+inline constexpr const char* kOnlyFailureAfterTheHistory = " --set 'data.classes=[\"failure\"]'";
+
 /// A valid craft-format episode of the simulator: T steps at 50 Hz, 16-dim qpos/action (the
 /// paper's robot, unnamed in the file), tactile at
 /// `tactile_rate_hz` (0 = none), one 8x10 camera "global" (when `with_images`), labels.

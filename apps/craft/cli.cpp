@@ -83,6 +83,16 @@ std::string command_word(int argc, char** argv, const CommandTable& table) {
   return "";
 }
 
+/// A required option has no default to show ("--fs FLOAT REQUIRED", not "FLOAT=1000").
+void hide_required_defaults(CLI::App& app) {
+  for (CLI::Option* option : app.get_options()) {
+    if (option->get_required()) option->default_str("");
+  }
+  for (CLI::App* sub : app.get_subcommands([](CLI::App*) { return true; })) {
+    hide_required_defaults(*sub);
+  }
+}
+
 std::string prefix_for(const std::string& command) {
   return command.empty() ? "craft" : "craft " + command;
 }
@@ -97,6 +107,8 @@ int run(int argc, char** argv) {
       "craft");
   root.option_defaults()->always_capture_default();
   root.require_subcommand(1);
+  // The global flags work after the command too: a subcommand passes what it does not know up.
+  root.fallthrough();
   root.set_version_flag("--version", CRAFT_VERSION);
   CommandTable table;
   table.globals().argv.assign(argv, argv + argc);
@@ -119,6 +131,7 @@ int run(int argc, char** argv) {
   register_chart(root, table);
   register_demo(root, table);
 
+  hide_required_defaults(root);
   const std::string command = command_word(argc, argv, table);
   try {
     root.parse(argc, argv);
@@ -141,7 +154,7 @@ int run(int argc, char** argv) {
     configure_allocator();
     return table.run_parsed();
   } catch (const NotImplementedError& e) {
-    std::fprintf(stderr, "%s\n", e.what());
+    std::fprintf(stderr, "%s: error: %s\n", prefix_for(command).c_str(), e.what());
     return 2;
   } catch (const UsageError& e) {
     std::fprintf(stderr, "%s: error: %s\n", prefix_for(command).c_str(), e.what());

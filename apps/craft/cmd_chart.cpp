@@ -4,6 +4,7 @@
 #include <cstdio>
 
 #include "cli.h"
+#include "core/text.h"
 #include "rollout/success_chart.h"
 
 namespace craft::cli {
@@ -35,8 +36,8 @@ void register_chart(CLI::App& root, CommandTable& table) {
                                   : args->title;
     rollout::render_bar_chart(bars, title, args->perception ? "share" : "task success", args->out);
     for (const auto& b : bars) {
-      std::printf("%-16s %-34s %5.1f%% of %lld\n", b.group.c_str(), b.series.c_str(),
-                  100.0 * b.fraction, static_cast<long long>(b.rollouts));
+      std::printf("%-16s %-34s %6s of %lld\n", b.group.c_str(), b.series.c_str(),
+                  percent_text(b.fraction).c_str(), static_cast<long long>(b.rollouts));
     }
     std::printf("%s\n", args->out.c_str());
     return 0;

@@ -52,7 +52,8 @@ void register_eval(CLI::App& root, CommandTable& table) {
                 << " (" << value(o.false_failure_alarms_per_min) << " /min, "
                 << o.false_failure_alarms_success_episodes
                 << " in success episodes); failure detection rate "
-                << value(o.failure_detection_rate) << "\n";
+                << (o.failure_detection_rate ? percent_text(*o.failure_detection_rate) : "n/a")
+                << "\n";
     }
     std::cout << "wrote " << run_file(args->run, "eval.json") << " and "
               << run_file(args->run, "confusion.png") << "\n";

@@ -47,11 +47,7 @@ Json model_report(const std::string& path, const std::vector<std::string>& overr
   const Json config = load_config(path, overrides);
   const std::string kind = config_kind(config, path);
   if (kind == "estimator") return to_json(estimator_parameter_report(config, path));
-  if (kind == "policy") {
-    return to_json(policy::policy_parameter_report(resolved_policy_config(config, path, data_dir)));
-  }
-  throw Error(path + ": kind: expected \"estimator\" or \"policy\" (a model config), found \"" +
-              kind + "\"");
+  return to_json(policy::policy_parameter_report(resolved_policy_config(config, path, data_dir)));
 }
 
 }  // namespace

@@ -9,6 +9,7 @@
 
 #include "cli.h"
 #include "core/error.h"
+#include "core/text.h"
 #include "rollout/closed_loop.h"
 #include "sim/generate.h"
 
@@ -53,20 +54,22 @@ int run_through_runtime(RolloutArgs& args, bool quiet) {
   const rollout::ClosedLoopSummary summary =
       rollout::run_closed_loop_rollouts(sim::load_sim_config(args.config, args.overrides), options);
   std::printf(
-      "%s torque, %lld rollouts, recovery %s: success rate %.3f, %lld recoveries, %lld false "
+      "%s torque, %lld rollouts, recovery %s: success rate %s, %lld recoveries, %lld false "
       "alarms; runtime step p50 %.2f ms, p99 %.2f ms, %lld deadline misses; %s/summary.json\n",
       args.torque.c_str(), static_cast<long long>(options.rollouts),
       // The bundle's own switch can turn recovery off too (export --no-recovery).
-      summary.recovery ? "on" : "off", summary.success_rate,
+      summary.recovery ? "on" : "off", percent_text(summary.success_rate).c_str(),
       static_cast<long long>(summary.recoveries), static_cast<long long>(summary.false_alarms),
       summary.step_latency.p50_ms, summary.step_latency.p99_ms,
       static_cast<long long>(summary.deadline_misses), options.out_dir.c_str());
   const rollout::PerceptionScores& p = summary.perception;
   std::printf(
-      "perception against the plant's truth: z %.1f %% (raw argmax %.1f %%) of %.1f s; "
-      "confirmed failure while not failing %.2f s (%.2f %%), failure not confirmed %.2f s\n",
-      100.0 * p.confirmed_accuracy(), 100.0 * p.raw_accuracy(), p.scored_s, p.false_failure_s,
-      p.scored_s > 0 ? 100.0 * p.false_failure_s / p.scored_s : 0.0, p.missed_failure_s);
+      "perception against the plant's truth: z %s (raw argmax %s) of %.1f s; "
+      "confirmed failure while not failing %.2f s (%s), failure not confirmed %.2f s\n",
+      percent_text(p.confirmed_accuracy()).c_str(), percent_text(p.raw_accuracy()).c_str(),
+      p.scored_s, p.false_failure_s,
+      percent_text(p.scored_s > 0 ? p.false_failure_s / p.scored_s : 0.0).c_str(),
+      p.missed_failure_s);
   if (options.fault.kind != rollout::FaultKind::kNone) print_faults(summary);
   return 0;
 }
@@ -93,9 +96,10 @@ int run_scripted(const RolloutArgs& args, bool quiet) {
   options.workers = args.loop.workers;
   options.progress = !quiet;
   const sim::ScriptedRolloutSummary summary = sim::run_scripted_rollouts(config, options);
-  std::printf("%s torque, %lld rollouts: success rate %.3f (screw out %.3f); %s/summary.json\n",
-              args.torque.c_str(), static_cast<long long>(options.rollouts), summary.success_rate,
-              summary.screw_out_rate, options.out_dir.c_str());
+  std::printf("%s torque, %lld rollouts: success rate %s (screw out %s); %s/summary.json\n",
+              args.torque.c_str(), static_cast<long long>(options.rollouts),
+              percent_text(summary.success_rate).c_str(),
+              percent_text(summary.screw_out_rate).c_str(), options.out_dir.c_str());
   return 0;
 }
 

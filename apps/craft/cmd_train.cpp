@@ -3,6 +3,8 @@
 // policy ("policy"). --nproc N, or a launcher's RANK/WORLD_SIZE (torchrun, Slurm, mpirun),
 // trains data-parallel (docs/training.md).
 
+#include <csignal>
+#include <cstdio>
 #include <iostream>
 #include <memory>
 #include <optional>
@@ -12,6 +14,8 @@
 #include "core/config.h"
 #include "core/error.h"
 #include "core/fs.h"
+#include "core/interrupt.h"
+#include "core/text.h"
 #include "distributed/group.h"
 #include "distributed/launcher.h"
 #include "distributed/world.h"
@@ -36,6 +40,41 @@ struct Args {
   int nproc = 1;
   double dist_timeout_s = 120.0;
 };
+
+/// 0 for a run that ended as asked; for one a stop signal interrupted, the signal's exit status
+/// (128 + signal: 130 for SIGINT) and, from rank 0, the line saying how to resume it.
+int interrupted_status(const Json& run, const std::string& dir, bool first) {
+  if (run.value("status", "") != "interrupted") return 0;
+  const int signal = run.value("interrupted_by", "") == "SIGTERM" ? SIGTERM : SIGINT;
+  if (!first) return 128 + signal;
+  std::fprintf(stderr,
+               "craft train: interrupted by %s at step %lld of %lld; last.pt is saved: craft train "
+               "--out %s --resume continues the run\n",
+               run.value("interrupted_by", "").c_str(),
+               static_cast<long long>(run.value("steps", int64_t{0})),
+               static_cast<long long>(run.value("total_steps", int64_t{0})), dir.c_str());
+  return 128 + signal;
+}
+
+/// The run in one line: where it is, how far it got, its best validation, and where the rest is.
+std::string run_summary(const Json& run, const std::string& dir) {
+  char line[512];
+  const bool policy = run.value("kind", "") == "policy";
+  const std::string best =
+      policy ? "best validation loss " + number_text(run.value("best_val_loss", 0.0))
+             : "best score " + percent_text(run.value("best_score", 0.0));
+  std::snprintf(line, sizeof line,
+                "trained %s %s into %s: %lld/%lld steps (%s) in %s, %s at step %lld, world size "
+                "%d; %s/run.json has the rest",
+                run.value("kind", "").c_str(), run.value("model", "").c_str(), dir.c_str(),
+                static_cast<long long>(run.value("steps", int64_t{0})),
+                static_cast<long long>(run.value("total_steps", int64_t{0})),
+                run.value("status", "").c_str(),
+                format_duration(run.value("train_time_s", 0.0)).c_str(), best.c_str(),
+                static_cast<long long>(run.value("best_step", int64_t{0})),
+                run.value("world_size", 1), dir.c_str());
+  return line;
+}
 
 // One training session of this process, alone or as one rank (`first`: rank 0 or alone).
 int train(Args& args, const CommandTable& table, DistributedGroup* group, bool first) {
@@ -73,18 +112,15 @@ int train(Args& args, const CommandTable& table, DistributedGroup* group, bool f
     if (!args.init.empty()) config["init"]["from"] = args.init;
     if (args.init_partial) config["init"]["partial"] = true;
     const Json result = policy::to_json(policy::train_policy_run(config, source, options));
-    if (first) std::cout << result.dump(2) << "\n";
-    return 0;
-  }
-  if (kind != "estimator") {
-    throw Error(source + ": kind: expected \"estimator\" or \"policy\", found \"" + kind + "\"");
+    if (first) std::cout << run_summary(result, args.out) << "\n";
+    return interrupted_status(result, args.out, first);
   }
   if (!args.init.empty() || args.init_partial) {
     throw NotImplementedError("--init: fine-tuning an estimator");
   }
   const Json result = to_json(train_estimator_run(config, source, options));
-  if (first) std::cout << result.dump(2) << "\n";
-  return 0;
+  if (first) std::cout << run_summary(result, args.out) << "\n";
+  return interrupted_status(result, args.out, first);
 }
 
 // --nproc N: the same command line without --nproc, N times, as the ranks of one world.
@@ -162,8 +198,13 @@ void register_train(CLI::App& root, CommandTable& table) {
       group = std::make_unique<DistributedGroup>(*world, args->dist_timeout_s);
     }
     const bool first = group == nullptr || group->rank() == 0;
+    // Ctrl-C and SIGTERM end the run after its current step, with last.pt saved.
+    install_stop_handlers(first);
     try {
       return train(*args, table, group.get(), first);
+    } catch (const InterruptedError& e) {
+      if (first) std::fprintf(stderr, "craft train: %s\n", e.what());
+      return 128 + e.signal();
     } catch (const UsageError&) {
       throw;
     } catch (const NotImplementedError&) {

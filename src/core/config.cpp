@@ -6,6 +6,7 @@
 #include <thread>
 
 #include "core/compute.h"
+#include "core/fs.h"
 #include "core/text.h"
 
 namespace craft {
@@ -241,7 +242,7 @@ void apply_overrides(Json& config, const std::vector<std::string>& assignments) 
 }
 
 Json load_config(const std::string& path, const std::vector<std::string>& overrides) {
-  Json config = path.empty() ? Json::object() : load_json_file(path);
+  Json config = path.empty() ? Json::object() : load_json_file(config_file_path(path));
   if (!config.is_object()) throw Error(path + ": expected a JSON object at the top level");
   apply_overrides(config, overrides);
   return config;

@@ -64,7 +64,16 @@ class OptionFailure : public Error, public OptionProblem {
 /// A feature that is not built yet. It says so instead of printing fake output.
 class NotImplementedError : public Error {
  public:
-  explicit NotImplementedError(const std::string& what) : Error(what + ": not implemented yet") {}
+  /// "<what>: not implemented yet" (once, when `what` says it already).
+  explicit NotImplementedError(const std::string& what) : Error(with_suffix(what)) {}
+
+ private:
+  static std::string with_suffix(const std::string& what) {
+    const std::string suffix = ": not implemented yet";
+    const bool has = what.size() >= suffix.size() &&
+                     what.compare(what.size() - suffix.size(), suffix.size(), suffix) == 0;
+    return has ? what : what + suffix;
+  }
 };
 
 [[noreturn]] void demand_failed(const char* condition, const char* file, int line,

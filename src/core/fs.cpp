@@ -152,6 +152,15 @@ std::string data_path(const std::string& relative) {
               " (set CRAFT_DATA_DIR to the folder that holds assets/ and configs/)");
 }
 
+std::string config_file_path(const std::string& path) {
+  if (path.empty() || path_exists(path) || fs::path(path).is_absolute()) return path;
+  try {
+    return data_path(path);
+  } catch (const Error&) {
+    return path;
+  }
+}
+
 std::string data_dir() {
   return fs::path(data_path("assets/unscrew.xml")).parent_path().parent_path().string();
 }

@@ -52,4 +52,9 @@ std::string data_path(const std::string& relative);
 /// The folder data_path finds the simulator's scene in: where CRAFT's data comes from.
 std::string data_dir();
 
+/// A config file given on a command line: `path` as given when it exists (or is absolute),
+/// else the shipped file of that relative name (data_path: "configs/act_cpu.json" from any
+/// folder), else `path` as given (so that the error names what the user typed).
+std::string config_file_path(const std::string& path);
+
 }  // namespace craft

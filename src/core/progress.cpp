@@ -8,6 +8,10 @@
 
 namespace craft {
 
+namespace {
+constexpr double kLogInterval_s = 5.0;
+}  // namespace
+
 std::string format_rate(double units_per_s, const std::string& unit) {
   char text[96];
   if (units_per_s >= 1.0 || units_per_s <= 0.0) {
@@ -53,8 +57,10 @@ void Progress::update(int64_t done, const std::string& note) {
   if (!enabled_) return;
   const auto now = std::chrono::steady_clock::now();
   const double since = std::chrono::duration<double>(now - last_draw_).count();
-  // A terminal redraws at 10 Hz; a log file gets a line every 10 s so it stays readable.
-  if (since < (tty_ ? 0.1 : 10.0) && done_ < total_) return;
+  // A terminal redraws at 10 Hz; a log file gets a line every few seconds, so it shows the work
+  // going on without filling up.
+  // The end is drawn at once on a terminal; a log gets it from finish(), as its "done" line.
+  if (since < (tty_ ? 0.1 : kLogInterval_s) && (done_ < total_ || !tty_)) return;
   last_draw_ = now;
   draw(false);
 }
@@ -74,7 +80,7 @@ void Progress::draw(bool final_line) {
   char stats[200];
   std::snprintf(stats, sizeof stats, "%lld/%lld %s  %s  %s %s", static_cast<long long>(done_),
                 static_cast<long long>(total_), unit_.c_str(), format_rate(rate, unit_).c_str(),
-                final_line ? "elapsed" : "ETA",
+                final_line ? "done in" : "ETA",
                 format_duration(final_line ? elapsed : eta).c_str());
   if (tty_) {
     constexpr int kWidth = 28;
@@ -85,8 +91,8 @@ void Progress::draw(bool final_line) {
                  fraction * 100.0, stats, note_.c_str());
     if (final_line) std::fputc('\n', stderr);
   } else {
-    std::fprintf(stderr, "%s: %3.0f%% %s  %s\n", label_.c_str(), fraction * 100.0, stats,
-                 note_.c_str());
+    std::fprintf(stderr, "%s: %3.0f%% %s%s%s\n", label_.c_str(), fraction * 100.0, stats,
+                 note_.empty() ? "" : "  ", note_.c_str());
   }
   std::fflush(stderr);
 }

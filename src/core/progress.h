@@ -1,6 +1,7 @@
 #pragma once
-// Progress for long work: a redrawn bar with rate and ETA on a terminal, plain periodic lines
-// otherwise (CI logs, Slurm), written to stderr so stdout stays machine-readable.
+// Progress for long work: a redrawn bar with rate and ETA on a terminal, plain lines every 5 s
+// otherwise (CI logs, Slurm) and a last one "done in <time>" with the count reached, written to
+// stderr so stdout stays machine-readable.
 
 #include <chrono>
 #include <cstdint>
@@ -23,7 +24,7 @@ class Progress {
   void start_at(int64_t done);
   /// Marks `done` units complete; `note` is shown after the bar ("loss 0.231").
   void update(int64_t done, const std::string& note = "");
-  /// Final line with the elapsed time.
+  /// The final line, "... N/M unit ... done in <elapsed>", with the count reached so far.
   void finish(const std::string& note = "");
 
   double elapsed_s() const;

@@ -88,6 +88,13 @@ std::string format_duration(double seconds) {
   return buffer;
 }
 
+std::string percent_text(double fraction) {
+  if (std::isnan(fraction)) return "n/a";
+  char text[32];
+  std::snprintf(text, sizeof text, "%.1f%%", 100.0 * fraction);
+  return text;
+}
+
 std::string number_text(double value) {
   std::ostringstream out;
   out << value;

@@ -27,4 +27,7 @@ std::string format_duration(double seconds);
 /// A number as a message shows it: the shortest of "%g" style, "0.02", "1e+06", "nan".
 std::string number_text(double value);
 
+/// A fraction as every summary line shows it: 0.9512 -> "95.1%", NaN -> "n/a".
+std::string percent_text(double fraction);
+
 }  // namespace craft

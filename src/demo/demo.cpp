@@ -40,12 +40,6 @@ class Stage {
   std::chrono::steady_clock::time_point start_;
 };
 
-std::string percent(double fraction) {
-  char buffer[16];
-  std::snprintf(buffer, sizeof buffer, "%.1f%%", 100.0 * fraction);
-  return buffer;
-}
-
 DemoEstimator train_and_evaluate(const std::string& model, const DemoOptions& options,
                                  const std::string& data_dir, const std::string& run_dir) {
   const auto start = std::chrono::steady_clock::now();
@@ -67,8 +61,8 @@ DemoEstimator train_and_evaluate(const std::string& model, const DemoOptions& op
   result.evaluation = evaluate_estimator_run(eval);
   const ConfusionMatrix& m = result.evaluation.matrix;
   std::printf("%s (%lld params): accuracy %s, failure recall %s\n%s", model.c_str(),
-              static_cast<long long>(result.run.run.num_params), percent(m.accuracy()).c_str(),
-              percent(m.recall(kFailureLabel)).c_str(),
+              static_cast<long long>(result.run.run.num_params), percent_text(m.accuracy()).c_str(),
+              percent_text(m.recall(kFailureLabel)).c_str(),
               confusion_table_text(m, evaluation_title(result.evaluation)).c_str());
   result.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return result;
@@ -81,9 +75,9 @@ void print_table1(const DemoEstimator& cnn, const DemoEstimator& mlp) {
   for (const auto* r : {&mlp, &cnn}) {
     const ConfusionMatrix& m = r->evaluation.matrix;
     std::printf("  %-10s %10lld %10s %16s %17s\n", r->run.run.model.c_str(),
-                static_cast<long long>(r->run.run.num_params), percent(m.accuracy()).c_str(),
-                percent(m.recall(kFailureLabel)).c_str(),
-                percent(m.precision(kFailureLabel)).c_str());
+                static_cast<long long>(r->run.run.num_params), percent_text(m.accuracy()).c_str(),
+                percent_text(m.recall(kFailureLabel)).c_str(),
+                percent_text(m.precision(kFailureLabel)).c_str());
   }
   std::printf("  (paper: seq-MLP 74.4%%, CWT+CNN 94.9%% accuracy, 96.2%% failure recall)\n");
 }
@@ -158,13 +152,13 @@ void rollout_stage(const DemoOptions& options, int workers, DemoSummary& summary
       const rollout::ClosedLoopSummary result = rollout::run_closed_loop_rollouts(config, closed);
       const rollout::PerceptionScores& p = result.perception;
       char row[256];
-      std::snprintf(row, sizeof row, "  %-14s %-10s %8s of %-4lld %10lld %12lld %9.2f ms %10s %12s",
-                    torque_name.c_str(), recovery ? "on" : "off",
-                    percent(result.success_rate).c_str(), static_cast<long long>(options.rollouts),
-                    static_cast<long long>(result.recoveries),
-                    static_cast<long long>(result.false_alarms), result.step_latency.p99_ms,
-                    percent(p.confirmed_accuracy()).c_str(),
-                    percent(p.scored_s > 0 ? p.false_failure_s / p.scored_s : 0.0).c_str());
+      std::snprintf(
+          row, sizeof row, "  %-14s %-10s %8s of %-4lld %10lld %12lld %9.2f ms %10s %12s",
+          torque_name.c_str(), recovery ? "on" : "off", percent_text(result.success_rate).c_str(),
+          static_cast<long long>(options.rollouts), static_cast<long long>(result.recoveries),
+          static_cast<long long>(result.false_alarms), result.step_latency.p99_ms,
+          percent_text(p.confirmed_accuracy()).c_str(),
+          percent_text(p.scored_s > 0 ? p.false_failure_s / p.scored_s : 0.0).c_str());
       rows.push_back(row);
       if (!result.rollouts.empty() && !result.rollouts.front().timeline.empty()) {
         summary.pictures.push_back(result.rollouts.front().timeline);

@@ -63,11 +63,12 @@ class DistributedGroup {
   /// Error on every rank, naming each rank whose hash differs from rank 0's, when they are
   /// not all equal. `what`: "configs", "data", ...
   void require_same(const std::string& what, const std::string& value);
+  /// Every rank's `value`, by rank, on every rank, through the store (no backend needed).
+  std::vector<std::string> all_gather_bytes(const std::string& value, const std::string& what);
 
   struct Impl;
 
  private:
-  std::vector<std::string> all_gather_bytes(const std::string& value, const std::string& what);
   std::string next_key(const std::string& what);
   void read_by_every_rank(const std::string& key);
 

@@ -42,8 +42,15 @@ pid_t spawn_worker(const LocalLaunch& launch, const WorldSpec& world) {
   std::vector<std::string> args = launch.argv;
   for (auto& s : args) argv.push_back(s.data());
   argv.push_back(nullptr);
+  // Each worker in its own process group: a Ctrl-C at the terminal reaches the launcher only,
+  // which passes it on once (a worker's second stop signal would end it without last.pt).
+  posix_spawnattr_t attributes;
+  posix_spawnattr_init(&attributes);
+  posix_spawnattr_setflags(&attributes, POSIX_SPAWN_SETPGROUP);
+  posix_spawnattr_setpgroup(&attributes, 0);
   pid_t pid = 0;
-  const int rc = posix_spawn(&pid, args[0].c_str(), nullptr, nullptr, argv.data(), envp.data());
+  const int rc = posix_spawn(&pid, args[0].c_str(), nullptr, &attributes, argv.data(), envp.data());
+  posix_spawnattr_destroy(&attributes);
   if (rc != 0) {
     throw Error("craft train --nproc: cannot start rank " + std::to_string(world.rank) + " (" +
                 args[0] + "): " + std::strerror(rc));
@@ -126,6 +133,8 @@ class Workers {
     const int rank = it->second;
     rank_of_.erase(it);
     if (WIFEXITED(status) && WEXITSTATUS(status) == 0) return;
+    // A rank that stopped cleanly on the signal passed on: the launch ends with its status.
+    if (passed_on_ != 0 && WIFEXITED(status) && WEXITSTATUS(status) == 128 + passed_on_) return;
     std::fprintf(stderr, "craft train: rank %d of %d %s\n", rank, launch_.nproc,
                  describe_end(status).c_str());
     if (!failed_) start_grace(WIFEXITED(status) ? WEXITSTATUS(status) : 1);
@@ -135,7 +144,10 @@ class Workers {
     g_signal = 0;
     std::fprintf(stderr, "craft train: %s %d; passing it to the workers\n", why, sig);
     stop_all(sig);
-    if (!failed_) start_grace(1);
+    if (!failed_) {
+      start_grace(128 + sig);
+      if (sig == SIGINT || sig == SIGTERM) passed_on_ = sig;  // the workers stop cleanly on it
+    }
   }
 
   void start_grace(int status) {
@@ -162,6 +174,7 @@ class Workers {
   std::map<pid_t, int> rank_of_;
   bool failed_ = false;
   bool killed_ = false;
+  int passed_on_ = 0;  ///< the stop signal passed to the workers, 0 = none
   int result_ = 0;
   std::chrono::steady_clock::time_point deadline_;
 };

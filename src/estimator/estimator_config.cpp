@@ -1,5 +1,9 @@
 #include "estimator/estimator_config.h"
 
+#include <algorithm>
+
+#include "core/text.h"
+
 namespace craft {
 
 void EstimatorModelConfig::validate(const std::string& source) const {
@@ -30,16 +34,52 @@ void EstimatorDataConfig::validate(const std::string& source) const {
     config_value_error(source, "data.val_stride_s", ">= 0", std::to_string(val_stride_s));
   }
   if (workers < 0) config_value_error(source, "data.workers", ">= 0", std::to_string(workers));
+  if (classes.empty()) {
+    config_value_error(source, "data.classes", "one class or more of " + join(affordance_names()),
+                       "[]");
+  }
+  for (size_t i = 0; i < classes.size(); ++i) {
+    const auto& names = affordance_names();
+    if (std::find(names.begin(), names.end(), classes[i]) == names.end() ||
+        std::find(classes.begin(), classes.begin() + static_cast<std::ptrdiff_t>(i), classes[i]) !=
+            classes.begin() + static_cast<std::ptrdiff_t>(i)) {
+      config_value_error(source, "data.classes", "distinct names of " + join(names),
+                         "\"" + classes[i] + "\"" + did_you_mean(classes[i], names));
+    }
+  }
 }
 
-std::string config_kind(const Json& config, const std::string& source) {
-  if (!config.is_object() || !config.contains("kind") || !config.at("kind").is_string()) {
-    throw Error((source.empty() ? std::string("config") : source) +
-                ": kind: expected \"estimator\" or \"policy\", found " +
-                (config.is_object() && config.contains("kind") ? config.at("kind").dump()
-                                                               : std::string("nothing")));
+namespace {
+
+/// " (an export config: craft export --config)": which command a config that is no model's is
+/// for, "" when it does not look like any of the toolkit's.
+std::string command_for(const Json& config) {
+  if (!config.is_object()) return "";
+  const std::string kind =
+      config.value("kind", Json("")).is_string() ? config.value("kind", "") : "";
+  if (kind == "export") return " (an export config: craft export --config)";
+  if (config.contains("variants") && config.contains("seeds")) {
+    return " (a sweep config: craft sweep --config)";
   }
-  return config.at("kind").get<std::string>();
+  if (config.contains("episode_s") || config.contains("physics_timestep_s")) {
+    return " (a simulator config: craft generate --config, craft rollout --config)";
+  }
+  return "";
+}
+
+}  // namespace
+
+std::string config_kind(const Json& config, const std::string& source) {
+  const bool model = config.is_object() && config.contains("kind") && config.at("kind").is_string();
+  const std::string kind = model ? config.at("kind").get<std::string>() : "";
+  if (kind != "estimator" && kind != "policy") {
+    const std::string found =
+        config.is_object() && config.contains("kind") ? config.at("kind").dump() : "no kind";
+    throw Error((source.empty() ? std::string("config") : source) +
+                ": kind: expected \"estimator\" or \"policy\" (a model config), found " + found +
+                command_for(config));
+  }
+  return kind;
 }
 
 void EstimatorConfig::validate(const std::string& source) const {

@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "core/config.h"
+#include "domain/episode.h"
 #include "estimator/online_filter.h"
 #include "signals/tactile.h"
 
@@ -54,6 +55,10 @@ struct EstimatorDataConfig {
   /// keyed by the episodes' names, sizes and times and by the transform and data settings.
   std::string cache_dir;
   int workers = 0;  ///< transform threads; 0 = the compute thread count
+  /// The classes (affordance names) that training and validation must both have windows of:
+  /// a run stops before its first step when one has none. Leave out a class the data lacks by
+  /// design (records that start at contact have no no-contact windows).
+  std::vector<std::string> classes = affordance_names();
   template <class V>
   void fields(V& v) {
     v("val_fraction", val_fraction);
@@ -62,6 +67,7 @@ struct EstimatorDataConfig {
     v("val_stride_s", val_stride_s);
     v("cache_dir", cache_dir);
     v("workers", workers);
+    v("classes", classes);
   }
   void validate(const std::string& source = "") const;
 };

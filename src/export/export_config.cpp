@@ -5,6 +5,7 @@
 #include <array>
 #include <set>
 
+#include "core/fs.h"
 #include "core/text.h"
 #include "export/export.h"
 #include "export/export_overrides.h"
@@ -108,7 +109,7 @@ std::vector<std::string> ExportConfig::overrides() const {
 }
 
 ExportConfig load_export_config(const std::string& path) {
-  return parse_fields<ExportConfig>(JsonFields(load_json_file(path), "", path));
+  return parse_fields<ExportConfig>(JsonFields(load_json_file(config_file_path(path)), "", path));
 }
 
 ExportOptions with_export_config(ExportOptions options, const ExportConfig& config) {

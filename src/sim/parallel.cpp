@@ -45,6 +45,7 @@ void run_parallel(const SimConfig& config, int64_t count, int workers, Progress&
   }
   for (auto& t : pool) t.join();
   if (error) std::rethrow_exception(error);
+  progress.update(done.load());
   progress.finish();
 }
 

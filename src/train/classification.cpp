@@ -7,6 +7,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "core/fs.h"
+#include "core/text.h"
 
 namespace craft {
 
@@ -79,13 +80,13 @@ std::string confusion_table_text(const ConfusionMatrix& matrix, const std::strin
     out += "\n";
   }
   char line[160];
-  std::snprintf(line, sizeof line, "accuracy %.1f%% (%lld samples)\n", 100.0 * matrix.accuracy(),
-                static_cast<long long>(matrix.total()));
+  std::snprintf(line, sizeof line, "accuracy %s (%lld samples)\n",
+                percent_text(matrix.accuracy()).c_str(), static_cast<long long>(matrix.total()));
   out += line;
   for (size_t i = 0; i < matrix.labels.size(); ++i) {
-    std::snprintf(line, sizeof line, "  %-12s recall %.1f%%  precision %.1f%%\n",
-                  matrix.labels[i].c_str(), 100.0 * matrix.recall(static_cast<int>(i)),
-                  100.0 * matrix.precision(static_cast<int>(i)));
+    std::snprintf(line, sizeof line, "  %-12s recall %s  precision %s\n", matrix.labels[i].c_str(),
+                  percent_text(matrix.recall(static_cast<int>(i))).c_str(),
+                  percent_text(matrix.precision(static_cast<int>(i))).c_str());
     out += line;
   }
   return out;

@@ -17,6 +17,7 @@
 #include "estimator/estimator_model.h"
 #include "estimator/online_filter.h"
 #include "train/classification.h"
+#include "train/data_checks.h"
 #include "train/run_folder.h"
 #include "train/split.h"
 #include "train/trainer.h"
@@ -82,6 +83,15 @@ OnlineTrace online_trace(EstimatorNet& net, const EstimatorEpisodeInfo& info,
                       {info.times_s.begin() + first, info.times_s.end()});
   trace.states.insert(trace.states.end(), filtered.begin(), filtered.end());
   return trace;
+}
+
+/// What the split balances: the torque condition, or for data that names none (a robot's own
+/// recordings) the outcome, so that validation holds failures whenever training does.
+std::string split_stratum(const EstimatorEpisodeInfo& info) {
+  if (!info.torque_condition.empty()) return info.torque_condition;
+  const bool failed =
+      std::find(info.labels.begin(), info.labels.end(), kFailure) != info.labels.end();
+  return failed ? "failure" : "no failure";
 }
 
 class EstimatorTask : public TrainTask {
@@ -178,8 +188,8 @@ Json to_json(const EstimatorRunResult& r) {
 
 EstimatorRunResult train_estimator_run(const Json& config, const std::string& source,
                                        const TrainRunOptions& options) {
-  const RunStart start = open_run(options.out_dir, options.resume, options.group);
-  const std::string& run_dir = start.dir;
+  RunStart start = open_run(options.out_dir, options.resume, options.group);
+  const std::string& run_dir = start.dir;  // the staging folder until commit_run
   const EstimatorConfig c = resolve_run_config<EstimatorConfig>(
       config, source, options.resume, start,
       [](const Json& j, const std::string& src) { return estimator_config_from_json(j, src); });
@@ -196,11 +206,19 @@ EstimatorRunResult train_estimator_run(const Json& config, const std::string& so
   std::vector<std::string> names, strata;
   for (const auto& info : infos) {
     names.push_back(info.name);
-    strata.push_back(info.torque_condition);
+    strata.push_back(split_stratum(info));
   }
-  const EpisodeSplit split =
-      run_episode_split(run_dir, options.resume, names, strata, c.data.val_fraction, c.data.seed,
-                        data_dir, options.group);
+  // Every problem of the data under this config at once, before the transforms.
+  std::vector<std::string> problems;
+  EpisodeSplit split;
+  add_problem_of(
+      [&] {
+        split = run_episode_split(run_dir, options.resume, names, strata, c.data.val_fraction,
+                                  c.data.seed, data_dir, options.group);
+      },
+      problems);
+  add_estimator_data_problems(infos, split, c, problems);
+  throw_data_problems(data_dir, problems);
   require_same_run(options.group, to_json(c), data_dir, names);
   const EstimatorInput input = estimator_input_for(c.model);
   const EstimatorSampling sampling = sampling_for(c, options.progress);
@@ -219,7 +237,7 @@ EstimatorRunResult train_estimator_run(const Json& config, const std::string& so
   EstimatorRunResult result;
   RunRecord& run = result.run;
   run.kind = "estimator";
-  run.run_dir = run_dir;
+  run.run_dir = start.run_dir;
   run.model = enum_name(c.model.type);
   run.seed = c.train.base.seed;
   run.threads = torch_num_threads();
@@ -242,12 +260,13 @@ EstimatorRunResult train_estimator_run(const Json& config, const std::string& so
   result.data_seed = c.data.seed;
   result.train_label_counts = label_counts(train);
   result.val_label_counts = label_counts(val);
-  const std::string run_path = run_file(run_dir, kRunInfoFile);
-  if (start.writer) write_json_atomic(run_path, to_json(result));
+  if (start.writer) write_json_atomic(run_file(run_dir, kRunInfoFile), to_json(result));
+  commit_run(start, options.group);
+  const std::string run_path = run_file(start.dir, kRunInfoFile);
 
   EstimatorTask task(net, train, val);
   TrainerOptions trainer;
-  trainer.run_dir = run_dir;
+  trainer.run_dir = start.dir;
   trainer.resume = options.resume;
   trainer.device = device;
   trainer.progress = options.progress;

@@ -12,12 +12,14 @@
 
 #include "core/compute.h"
 #include "core/fs.h"
+#include "core/text.h"
 #include "core/torch_info.h"
 #include "datasets/episode.h"
 #include "datasets/policy_dataset.h"
 #include "distributed/group.h"
 #include "policy/act_policy.h"
 #include "policy/policy_config.h"
+#include "train/data_checks.h"
 #include "train/estimator_run.h"
 #include "train/run_folder.h"
 #include "train/split.h"
@@ -171,9 +173,15 @@ PolicyData load_policy_data(const PolicyRunConfig& c, const std::string& run_dir
   data.record.data_dir = data_dir;
   data.record.robot = require_one_robot(data_dir, robots);
   data.record.command_ranges = dataset_command_ranges(files);
-  check_policy_fits_robot(c, data.record.robot, data_dir);
-  data.split = run_episode_split(run_dir, options.resume, names, strata, c.data.val_fraction, seed,
-                                 data_dir, options.group);
+  std::vector<std::string> problems;  // all at once, before the episodes are read
+  add_problem_of([&] { check_policy_fits_robot(c, data.record.robot, data_dir); }, problems);
+  add_problem_of(
+      [&] {
+        data.split = run_episode_split(run_dir, options.resume, names, strata, c.data.val_fraction,
+                                       seed, data_dir, options.group);
+      },
+      problems);
+  throw_data_problems(data_dir, problems);
   require_same_run(options.group, to_json(c), data_dir, names);
   auto paths = [&](const std::vector<std::string>& list) {
     std::vector<std::string> out;
@@ -208,9 +216,9 @@ PolicyData load_policy_data(const PolicyRunConfig& c, const std::string& run_dir
     data.train->set_affordance_states(std::move(z_train.states));
     data.val->set_affordance_states(std::move(z_val.states));
     if (options.progress) {
-      std::fprintf(stderr, "affordance: z from %s (filter %s), %.1f %% of steps as labelled\n",
+      std::fprintf(stderr, "affordance: z from %s (filter %s), %s of steps as labelled\n",
                    c.data.estimator.c_str(), z_train.filter.dump().c_str(),
-                   100.0 * z_train.label_agreement);
+                   percent_text(z_train.label_agreement).c_str());
     }
   }
   // ACT computes the statistics over every episode, validation included.
@@ -312,7 +320,7 @@ PolicyRunResult train_policy_run(const Json& config, const std::string& source,
   };
   const std::string init_checkpoint =
       options.resume ? "" : checked_init_checkpoint(parse(config, source));
-  const RunStart start = open_run(options.out_dir, options.resume, options.group);
+  RunStart start = open_run(options.out_dir, options.resume, options.group);
   previous_data_dir = start.previous_run.value("data_dir", "");
   const PolicyRunConfig c =
       resolve_run_config<PolicyRunConfig>(config, source, options.resume, start, parse);
@@ -343,7 +351,7 @@ PolicyRunResult train_policy_run(const Json& config, const std::string& source,
   module->normalizer->set_stats(data.stats);
   RunRecord& run = result.run;
   run.kind = "policy";
-  run.run_dir = start.dir;
+  run.run_dir = start.run_dir;
   run.model = "act";
   run.seed = trainer_config.base.seed;
   run.threads = torch_num_threads();
@@ -358,8 +366,9 @@ PolicyRunResult train_policy_run(const Json& config, const std::string& source,
   run.dataset_time_s = data.load_time_s;
   record_data_parallel(options.group, trainer_config.base.batch_size, run);
   result.affordance = data.affordance;
+  if (start.writer) write_json_atomic(run_file(start.dir, kRunInfoFile), to_json(result));
+  commit_run(start, options.group);
   const std::string run_path = run_file(start.dir, kRunInfoFile);
-  if (start.writer) write_json_atomic(run_path, to_json(result));
 
   PolicyTask task(module, *data.train, *data.val, data.stats, c.data.max_val_samples);
   TrainerOptions trainer;

@@ -1,12 +1,18 @@
 #include "train/run_folder.h"
 
 #include <dirent.h>
+#include <signal.h>
+#include <unistd.h>
 
 #include <algorithm>
+#include <cerrno>
+#include <csignal>
+#include <cstdio>
 #include <filesystem>
 #include <sstream>
 
 #include "core/fs.h"
+#include "core/interrupt.h"
 #include "distributed/group.h"
 
 namespace craft {
@@ -49,10 +55,79 @@ void collect_differences(const Json& a, const Json& b, const std::string& prefix
 
 }  // namespace
 
+RunStaging::~RunStaging() {
+  std::error_code ec;
+  if (committed) return;
+  std::filesystem::remove_all(created_parent.empty() ? path : created_parent, ec);
+}
+
+namespace {
+
+/// Removes the staging folders ".<name>.tmp.<pid>" in `parent` of processes that no longer run
+/// (a second Ctrl-C, a kill -9): their runs never started.
+void remove_dead_stagings(const std::filesystem::path& parent, const std::string& name) {
+  const std::string prefix = "." + name + ".tmp.";
+  std::error_code ec;
+  for (const auto& entry : std::filesystem::directory_iterator(parent, ec)) {
+    const std::string file = entry.path().filename().string();
+    if (file.rfind(prefix, 0) != 0) continue;
+    const std::string pid = file.substr(prefix.size());
+    if (pid.empty() || pid.find_first_not_of("0123456789") != std::string::npos) continue;
+    if (::kill(static_cast<pid_t>(std::stol(pid)), 0) != 0 && errno == ESRCH) {
+      std::filesystem::remove_all(entry.path(), ec);
+    }
+  }
+}
+
+/// "runs/R" of "runs/R/": the folder's own name is the last part.
+std::filesystem::path folder_path(const std::string& dir) {
+  std::string trimmed = dir;
+  while (trimmed.size() > 1 && trimmed.back() == '/') trimmed.pop_back();
+  return trimmed;
+}
+
+/// The folder that holds `dir`.
+std::filesystem::path parent_of(const std::string& dir) {
+  const std::filesystem::path parent = folder_path(dir).parent_path();
+  return parent.empty() ? "." : parent;
+}
+
+/// The outermost folder of `folder` that does not exist yet ("" when it does): what a failed
+/// start removes again.
+std::string first_missing_folder(std::filesystem::path folder) {
+  std::string missing;
+  while (!folder.empty() && folder != "." && !path_exists(folder.string())) {
+    missing = folder.string();
+    folder = folder.parent_path();
+  }
+  return missing;
+}
+
+/// ".<name>.tmp.<pid>" beside `dir`, fresh.
+std::string staging_path_for(const std::string& dir) {
+  const std::filesystem::path parent = parent_of(dir);
+  const std::string name = folder_path(dir).filename().string();
+  remove_dead_stagings(parent, name);
+  const std::filesystem::path staging =
+      parent / ("." + name + ".tmp." + std::to_string(::getpid()));
+  std::error_code ec;
+  std::filesystem::remove_all(staging, ec);
+  return staging.string();
+}
+
+}  // namespace
+
 RunStart open_run(const std::string& out_dir, bool resume, DistributedGroup* group) {
   RunStart run;
   run.writer = group == nullptr || group->rank() == 0;
-  run.dir = run.writer ? prepare_run_folder(out_dir, resume) : out_dir;
+  run.run_dir = run.writer ? prepare_run_folder(out_dir, resume) : out_dir;
+  run.dir = run.run_dir;
+  if (run.writer && !resume) {
+    run.staging = std::make_shared<RunStaging>(staging_path_for(run.run_dir));
+    run.staging->created_parent = first_missing_folder(parent_of(run.run_dir));
+    make_dirs(run.staging->path);
+    run.dir = run.staging->path;
+  }
   run.config_path = run_file(run.dir, kRunConfigFile);
   const std::string info = run_file(run.dir, kRunInfoFile);
   if (run.writer && resume) {
@@ -66,6 +141,30 @@ RunStart open_run(const std::string& out_dir, bool resume, DistributedGroup* gro
     run.saved_config = sent.at("config");
   }
   return run;
+}
+
+void commit_run(RunStart& start, DistributedGroup* group) {
+  int signal = stop_signal();
+  if (group != nullptr && group->world_size() > 1) {  // every rank stops, or none
+    for (const std::string& other : group->all_gather_bytes(std::to_string(signal), "stop")) {
+      if (signal == 0) signal = std::stoi(other);
+    }
+  }
+  if (signal != 0) {
+    throw InterruptedError(
+        signal, "before the first step: nothing was kept (" + start.run_dir + " was not created)");
+  }
+  if (!start.staging || start.staging->committed) return;
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  if (fs::exists(start.run_dir)) fs::remove_all(start.run_dir, ec);  // empty, or never stepped
+  if (ec) throw Error(start.run_dir + ": cannot replace the folder: " + ec.message());
+  make_dirs(parent_of(start.run_dir).string());
+  fs::rename(start.staging->path, folder_path(start.run_dir), ec);
+  if (ec) throw Error(start.run_dir + ": cannot move the run into place: " + ec.message());
+  start.staging->committed = true;
+  start.dir = start.run_dir;
+  start.config_path = run_file(start.dir, kRunConfigFile);
 }
 
 void require_same_run(DistributedGroup* group, const Json& config, const std::string& data_dir,
@@ -96,11 +195,14 @@ Json to_json(const RunRecord& r) {
         1e3 * t.allreduce_wait_s / static_cast<double>(t.session_steps);
   }
   j["last_validation"] = {{"loss", t.last_validation.loss}, {"metrics", t.last_validation.metrics}};
+  if (r.status == RunStatus::kInterrupted) j["interrupted_by"] = signal_name(t.interrupted_by);
   return j;
 }
 
 void record_training(const TrainSummary& summary, RunRecord& record) {
-  record.status = summary.finished ? RunStatus::kFinished : RunStatus::kStopped;
+  record.status = summary.finished         ? RunStatus::kFinished
+                  : summary.interrupted_by ? RunStatus::kInterrupted
+                                           : RunStatus::kStopped;
   record.training = summary;
 }
 
@@ -118,15 +220,38 @@ std::string prepare_run_folder(const std::string& dir, bool resume) {
     remove_stale_temporaries(dir);
     return dir;
   }
-  if (path_exists(dir)) {
-    if (!is_directory(dir)) throw Error(dir + ": expected a run folder, found a file");
-    if (!folder_is_empty(dir)) {
-      throw OptionFailure("out_dir", "expected a new or empty run folder, found files in " + dir +
-                                         " (resume continues the run there)");
+  switch (run_folder_state(dir)) {
+    case RunFolderState::kAbsent:
+      return dir;
+    case RunFolderState::kNeverStepped:
+      std::fprintf(stderr,
+                   "craft: %s holds a run with nothing to resume (no last.pt): starting it "
+                   "again\n",
+                   dir.c_str());
+      return dir;
+    case RunFolderState::kHasRun: {
+      const std::string info = run_file(dir, kRunInfoFile);
+      const Json run = path_exists(info) ? load_json_file(info) : Json::object();
+      throw OptionFailure(
+          "out_dir", "expected a new or empty run folder, found a run in " + dir + " at step " +
+                         std::to_string(run.value("steps", int64_t{0})) + " (" +
+                         run.value("status", std::string("status unknown")) +
+                         "): --resume continues it; give another folder to start anew");
     }
+    case RunFolderState::kOtherFiles:
+      break;
   }
-  make_dirs(dir);
-  return dir;
+  throw OptionFailure("out_dir", "expected a new or empty run folder, found files in " + dir +
+                                     " that are not a run's (no config.json)");
+}
+
+RunFolderState run_folder_state(const std::string& dir) {
+  if (!path_exists(dir)) return RunFolderState::kAbsent;
+  if (!is_directory(dir)) throw Error(dir + ": expected a run folder, found a file");
+  if (folder_is_empty(dir)) return RunFolderState::kAbsent;
+  if (path_exists(run_file(dir, kRunLastCheckpoint))) return RunFolderState::kHasRun;
+  if (path_exists(run_file(dir, kRunConfigFile))) return RunFolderState::kNeverStepped;
+  return RunFolderState::kOtherFiles;
 }
 
 std::vector<std::string> config_differences(const Json& a, const Json& b) {

@@ -4,6 +4,7 @@
 
 #include <array>
 #include <cstdint>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -14,9 +15,18 @@ namespace craft {
 
 class DistributedGroup;
 
-/// Creates `dir` for a new run, or checks it for a resumed one. A new run refuses an
-/// existing non-empty folder (Error suggesting --resume); a resumed one needs config.json
-/// and last.pt there. Returns the folder path.
+/// What a run folder holds, for the error that refuses it and for a restart.
+enum class RunFolderState {
+  kAbsent,        ///< no such folder, or an empty one
+  kNeverStepped,  ///< a run that never took a step (no last.pt): it may be started again
+  kHasRun,        ///< a run with a checkpoint: resume it, or choose another folder
+  kOtherFiles,    ///< files that are not a run's
+};
+RunFolderState run_folder_state(const std::string& dir);
+
+/// Checks `dir` for a new run (absent, empty, or a run that never took a step: Error naming the
+/// case otherwise, for a run saying how to resume it) or, with `resume`, for a resumed one
+/// (config.json and last.pt there). Creates nothing. Returns the folder path.
 std::string prepare_run_folder(const std::string& dir, bool resume);
 
 /// The keys (dotted paths) whose values differ between two configs, sorted.
@@ -28,20 +38,42 @@ std::vector<std::string> config_differences(const Json& a, const Json& b);
 void check_resume_changes(const Json& saved, const Json& requested, const std::string& source,
                           const std::string& config_path);
 
+/// A new run's files until it commits: a hidden folder beside the run folder, removed unless
+/// commit_run() renames it into place. So a run that fails before its first step leaves nothing.
+struct RunStaging {
+  std::string path;
+  std::string created_parent;  ///< the folders made to hold it ("" = none), removed with it
+  bool committed = false;
+  explicit RunStaging(std::string staging_path) : path(std::move(staging_path)) {}
+  RunStaging(const RunStaging&) = delete;
+  RunStaging& operator=(const RunStaging&) = delete;
+  ~RunStaging();
+};
+
 /// A run folder opened for a training session.
 struct RunStart {
-  std::string dir;
+  std::string dir;                     ///< where the run's files are written now
+  std::string run_dir;                 ///< the run folder (what run.json records, --out)
   std::string config_path;             ///< dir/config.json
   Json previous_run = Json::object();  ///< run.json of the session a resume continues
   Json saved_config;                   ///< a resume's config.json; null for a new run
   /// This process writes the folder: alone, or rank 0 of a data-parallel world.
   bool writer = true;
+  /// A new run's staging folder (dir until commit_run); none for a resume or another rank.
+  std::shared_ptr<RunStaging> staging;
 };
 
 /// prepare_run_folder(out_dir, resume), and for a resume the earlier session's run.json and
-/// config.json. In a data-parallel world rank 0 does that and sends what it read to the
-/// other ranks, which never touch the folder (they may not see it).
+/// config.json. A new run writes into a staging folder (RunStart::staging) until commit_run.
+/// In a data-parallel world rank 0 does that and sends what it read to the other ranks, which
+/// never touch the folder (they may not see it).
 RunStart open_run(const std::string& out_dir, bool resume, DistributedGroup* group = nullptr);
+
+/// Once every check before the first step has passed: a new run's staging folder becomes the
+/// run folder (replacing a run there that never took a step), and `start` points at it.
+/// InterruptedError when a stop signal came before (core/interrupt.h), to any rank of `group`:
+/// nothing is kept.
+void commit_run(RunStart& start, DistributedGroup* group = nullptr);
 
 /// Data-parallel: refuses, on every rank, ranks started with another config or other data
 /// (the episode names and file sizes of `episodes` in `data_dir`). Alone: nothing.
@@ -62,11 +94,13 @@ struct TrainRunOptions {
   DistributedGroup* group = nullptr;
 };
 
-enum class RunStatus { kRunning, kFinished, kStopped };
-constexpr std::array<EnumName<RunStatus>, 3> enum_names(RunStatus) {
+/// kStopped: at --stop-after; kInterrupted: by a stop signal (SIGINT, SIGTERM).
+enum class RunStatus { kRunning, kFinished, kStopped, kInterrupted };
+constexpr std::array<EnumName<RunStatus>, 4> enum_names(RunStatus) {
   return {{{RunStatus::kRunning, "running"},
            {RunStatus::kFinished, "finished"},
-           {RunStatus::kStopped, "stopped"}}};
+           {RunStatus::kStopped, "stopped"},
+           {RunStatus::kInterrupted, "interrupted"}}};
 }
 
 /// One validation pass. `score` picks best.pt (higher is better).
@@ -88,6 +122,7 @@ struct TrainSummary {
   double allreduce_wait_s = 0.0;
   int64_t session_steps = 0;  ///< the steps this session made
   bool finished = false;      ///< reached total_steps
+  int interrupted_by = 0;     ///< the stop signal that ended the session early; 0 = none
   Validation last_validation;
 };
 

@@ -2,11 +2,13 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <map>
 #include <random>
 #include <set>
 
 #include "core/fs.h"
+#include "core/text.h"
 #include "distributed/group.h"
 #include "train/run_folder.h"
 
@@ -20,6 +22,16 @@ void seeded_shuffle(std::vector<std::string>& items, std::mt19937_64& rng) {
     const size_t j = static_cast<size_t>(rng() % i);
     std::swap(items[i - 1], items[j]);
   }
+}
+
+/// Episodes that are all alone in their strata, none held out: the first goes to validation, so
+/// that training can validate.
+void hold_out_one_when_none(EpisodeSplit& split) {
+  if (!split.val.empty() || split.train.size() < 2 || !(split.val_fraction > 0.0)) return;
+  split.val.push_back(split.train.front());
+  split.train.erase(split.train.begin());
+  split.note =
+      "split: every episode is alone in its torque condition; holding out " + split.val.front();
 }
 
 }  // namespace
@@ -38,17 +50,28 @@ EpisodeSplit split_episodes(const std::vector<std::string>& names,
   split.seed = seed;
   split.val_fraction = val_fraction;
   std::mt19937_64 rng(seed);
+  std::vector<std::string> raised;  // strata whose share rounded to no validation episode
   for (auto& [stratum, members] : groups) {
     std::sort(members.begin(), members.end());
     seeded_shuffle(members, rng);
     const int64_t n = static_cast<int64_t>(members.size());
     int64_t n_val = static_cast<int64_t>(std::llround(static_cast<double>(n) * val_fraction));
+    if (n_val == 0 && n >= 2 && val_fraction > 0.0) {  // validate on every condition there is
+      n_val = 1;
+      raised.push_back(stratum.empty() ? "the one condition" : stratum);
+    }
     if (n >= 2) n_val = std::min(n_val, n - 1);
     if (n == 1) n_val = 0;
     for (int64_t i = 0; i < n; ++i) {
       (i < n_val ? split.val : split.train).push_back(members[static_cast<size_t>(i)]);
     }
   }
+  if (!raised.empty()) {
+    split.note = "split: data.val_fraction " + number_text(val_fraction) +
+                 " rounds to no validation episode of " + join(raised) +
+                 "; holding out one episode of each";
+  }
+  hold_out_one_when_none(split);
   std::sort(split.train.begin(), split.train.end());
   std::sort(split.val.begin(), split.val.end());
   split.validate();
@@ -97,9 +120,12 @@ EpisodeSplit run_episode_split(const std::string& run_dir, bool resume,
   if (split.train.empty() || split.val.empty()) {
     throw Error(data_dir + ": expected episodes on both sides of the split (" +
                 std::to_string(names.size()) + " episodes, data.val_fraction " +
-                std::to_string(val_fraction) + "), found " + std::to_string(split.train.size()) +
-                " train and " + std::to_string(split.val.size()) + " validation");
+                number_text(val_fraction) + "), found " + std::to_string(split.train.size()) +
+                " train and " + std::to_string(split.val.size()) + " validation: " +
+                (names.size() < 2 ? "training needs 2 episodes or more (one to validate on)"
+                                  : "set data.val_fraction above 0"));
   }
+  if (!split.note.empty() && first) std::fprintf(stderr, "craft: %s\n", split.note.c_str());
   return split;
 }
 

@@ -17,6 +17,9 @@ struct EpisodeSplit {
   double val_fraction = 0.2;
   std::vector<std::string> train;  ///< episode names (file names relative to the data folder)
   std::vector<std::string> val;
+  /// What the split did beyond val_fraction (not saved): "" or the episode it held out because
+  /// the fraction rounded to none.
+  std::string note;
   template <class V>
   void fields(V& v) {
     v("seed", seed);
@@ -30,7 +33,10 @@ struct EpisodeSplit {
 
 /// Splits `names` so that each stratum (same `strata[i]`) sends round(n * val_fraction) of
 /// its episodes to validation, keeping at least one in training when the stratum has two or
-/// more. Deterministic for a seed: the result does not depend on the order of `names`.
+/// more, and at least one of it in validation when val_fraction > 0 (so that validation has
+/// every condition; `note` says where the fraction alone gave none). Episodes that are each
+/// alone in their strata hold out the first. Deterministic for a seed: the result does not
+/// depend on the order of `names`.
 EpisodeSplit split_episodes(const std::vector<std::string>& names,
                             const std::vector<std::string>& strata, double val_fraction,
                             uint64_t seed);

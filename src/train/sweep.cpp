@@ -70,7 +70,8 @@ void SweepConfig::validate(const std::string& source) const {
   if (seeds.empty()) config_value_error(source, "seeds", "at least one seed", "[]");
 }
 
-SweepConfig load_sweep_config(const std::string& path) {
+SweepConfig load_sweep_config(const std::string& given) {
+  const std::string path = config_file_path(given);
   SweepConfig c = parse_fields<SweepConfig>(JsonFields(load_json_file(path), "", path));
   for (SweepVariant& variant : c.variants) {
     if (variant.config.front() != '/') variant.config = dir_of(path) + "/" + variant.config;

@@ -5,6 +5,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <csignal>
 #include <cstdio>
 #include <functional>
 #include <limits>
@@ -14,6 +15,7 @@
 #include <sstream>
 
 #include "core/fs.h"
+#include "core/interrupt.h"
 #include "core/ndarray.h"
 #include "core/progress.h"
 #include "distributed/grad_sync.h"
@@ -364,6 +366,25 @@ void end_summary(const LoopState& state, int64_t first_step, TrainSummary& summa
   summary.train_time_s = state.elapsed_s;
 }
 
+/// The stop signal any rank received (core/interrupt.h), so that every rank stops after the
+/// same step; 0 while none has.
+int stop_signal_everywhere(DistributedGroup* group) {
+  const int local = stop_signal();
+  if (group == nullptr || group->world_size() == 1) return local;
+  // The sum of the ranks' signals and how many got one: their common signal, where this one
+  // has none yet.
+  const std::vector<double> sums =
+      group->allreduce_sum({static_cast<double>(local), local != 0 ? 1.0 : 0.0}, "the stop signal");
+  if (sums[1] == 0.0) return 0;
+  return local != 0 ? local : static_cast<int>(std::lround(sums[0] / sums[1]));
+}
+
+/// Whether the session ends after `step`: a stop signal (on any rank) or --stop-after.
+bool session_ends(const TrainerOptions& options, int64_t step, TrainSummary& summary) {
+  summary.interrupted_by = stop_signal_everywhere(options.group);
+  return summary.interrupted_by != 0 || (options.stop_at_step > 0 && step >= options.stop_at_step);
+}
+
 /// The progress bar's note.
 std::string loss_note(double loss) {
   char note[64];
@@ -485,7 +506,7 @@ TrainSummary run_training(TrainTask& task, const TrainerConfig& config,
         saved_last = true;
       }
     }
-    const bool stop = options.stop_at_step > 0 && state.step >= options.stop_at_step;
+    const bool stop = session_ends(options, state.step, summary);
     if (!saved_last && (state.step == total || stop ||
                         (config.save_every > 0 && state.step % config.save_every == 0))) {
       state.elapsed_s = elapsed_now();

@@ -1,4 +1,6 @@
 craft_add_test(test_cli SOURCES test_cli.cpp LABELS unit COST 12)
+# The CLI when things go wrong (issue 48): failed starts, stop signals, tiny data, logs, flags.
+craft_add_test(test_cli_failures SOURCES test_cli_failures.cpp LABELS sim COST 60)
 
 craft_add_test(test_install SOURCES test_install.cpp LABELS slow sim TIMEOUT 900 COST 30)
 target_compile_definitions(test_install PRIVATE CRAFT_CMAKE_COMMAND="${CMAKE_COMMAND}"

@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 #include <torch/torch.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <map>
@@ -106,8 +107,9 @@ TEST_F(DataParallel, TwoRanksMatchOneRankOfTwiceTheBatch) {
   EXPECT_EQ(run.at("effective_batch"), 16);
   EXPECT_TRUE(run.contains("allreduce_wait_ms_per_step"));
   EXPECT_EQ(load_json_file(root_ + "/one/run.json").at("world_size"), 1);
-  // Rank 0 alone wrote the folder: one JSON document on stdout, one metrics line per step.
-  EXPECT_EQ(Json::parse(two.out).at("world_size"), 2);
+  // Rank 0 alone wrote the folder: one summary line on stdout, one metrics line per step.
+  EXPECT_EQ(std::count(two.out.begin(), two.out.end(), '\n'), 1) << two.out;
+  EXPECT_NE(two.out.find("world size 2"), std::string::npos) << two.out;
   EXPECT_EQ(read_metrics(root_ + "/two/metrics.jsonl").size(),
             read_metrics(root_ + "/one/metrics.jsonl").size());
 }

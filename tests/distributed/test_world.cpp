@@ -145,7 +145,7 @@ TEST(Launcher, PassesASignalToTheWorkers) {
     ::kill(::getpid(), SIGTERM);
   });
   const auto start = std::chrono::steady_clock::now();
-  EXPECT_NE(launch_local_workers(launch), 0);
+  EXPECT_EQ(launch_local_workers(launch), 128 + SIGTERM);
   cancel.join();
   EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(), 15.0);
 }

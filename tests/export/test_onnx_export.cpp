@@ -92,7 +92,8 @@ class OnnxExport : public ::testing::Test {
          {std::pair{"cwt_cnn", cwt}, {"seq_mlp", root_->file("seq.json")}}) {
       const auto r = test::run_craft("-q --threads 1 train --config " + config + " --data " + data +
                                      " --out " + root_->file(name) +
-                                     " --set train.epochs=1 --set data.windows_per_class=8");
+                                     " --set train.epochs=1 --set data.windows_per_class=8" +
+                                     test::kOnlyFailureAfterTheHistory);
       ASSERT_EQ(r.exit_code, 0) << r.err;
     }
     for (const bool tactile : {false, true}) {

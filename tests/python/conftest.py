@@ -24,7 +24,9 @@ ESTIMATOR_CONFIG = {
                 "ra2_high_hz": 200.0, "num_scales": 32, "image_height": 32, "image_width": 16,
                 "frame_length_s": 0.256, "frame_hop_s": 0.064, "num_frames": 4,
                 "cwt_window_s": 1.024, "aggregation": "mean"},
-    "data": {"val_fraction": 0.2, "seed": 0, "windows_per_class": 64, "val_stride_s": 0.2},
+    # The episodes' no-contact third ends inside the 1.3 s input history.
+    "data": {"val_fraction": 0.2, "seed": 0, "windows_per_class": 64, "val_stride_s": 0.2,
+             "classes": ["success", "failure"]},
     "train": {"epochs": 3, "batch_size": 64, "lr": 0.001, "weight_decay": 0.0001,
               "schedule": "cosine", "warmup_steps": 0, "log_every": 20, "seed": 0},
     "compute": {"threads": 1, "device": "cpu"},

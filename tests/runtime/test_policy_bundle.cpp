@@ -73,7 +73,8 @@ class PolicyBundle : public ::testing::Test {
     const std::string estimator = test::write_paper_estimator_config(root_->file("estimator.json"));
     auto r = test::run_craft("-q --threads 1 train --config " + estimator + " --data " + data +
                              " --out " + root_->file("estimator") +
-                             " --set train.epochs=1 --set data.windows_per_class=8");
+                             " --set train.epochs=1 --set data.windows_per_class=8" +
+                             test::kOnlyFailureAfterTheHistory);
     ASSERT_EQ(r.exit_code, 0) << r.err;
     write_json_atomic(root_->file("policy.json"), tiny_policy_config(Json::object()));
     r = test::run_craft("-q train --config " + root_->file("policy.json") + " --data " + data +
@@ -109,6 +110,21 @@ TEST_F(PolicyBundle, ManifestDescribesThePolicy) {
   EXPECT_TRUE(manifest["files"].contains("policy/config.json")) << manifest["files"].dump();
 }
 
+/// Step t of a recorded episode as the runtime gets it, with the joints at `qpos` and one frame.
+Observation observation_at(const Episode& ep, const std::vector<int64_t>& ends, int64_t t,
+                           const float* qpos, const CameraImage& image) {
+  const int64_t first = t == 0 ? 0 : ends[t - 1];
+  Observation obs;
+  obs.time_s = (t + 1) / 50.0;
+  obs.qpos = qpos;
+  obs.qvel = ep.qvel.row(t);
+  obs.tactile = ep.tactile.data.data() + first * 10;
+  obs.tactile_samples = ends[t] - first;
+  obs.images = &image;
+  obs.num_images = 1;
+  return obs;
+}
+
 /// The action the offline policy gives at step t for the runtime's inputs `in`.
 using OfflineAction =
     std::function<torch::Tensor(policy::ActPolicy&, const policy::PolicyObservation&, int64_t)>;
@@ -142,16 +158,8 @@ double max_error_against_offline(const std::string& bundle, const std::string& c
   StepResult result = rt->make_result();
   double max_error = 0.0;
   for (int64_t t = 0; t < ep.num_steps(); ++t) {
-    const int64_t first = t == 0 ? 0 : ends[t - 1];
     CameraImage image{frames.row(t), frames.dim(1), frames.dim(2)};
-    Observation obs;
-    obs.time_s = (t + 1) / 50.0;
-    obs.qpos = ep.qpos.row(t);
-    obs.qvel = ep.qvel.row(t);
-    obs.tactile = ep.tactile.data.data() + first * 10;
-    obs.tactile_samples = ends[t] - first;
-    obs.images = &image;
-    obs.num_images = 1;
+    const Observation obs = observation_at(ep, ends, t, ep.qpos.row(t), image);
     const Status stepped = rt->step(obs, &result);
     EXPECT_TRUE(stepped.ok()) << stepped.message;
     EXPECT_EQ(result.flags & kHeld, 0u) << "t=" << t;
@@ -445,17 +453,8 @@ std::vector<StepResult> step_over_episode(const std::string& bundle, const std::
   StepResult result = rt->make_result();
   for (int64_t t = 0; t < ep.num_steps(); ++t) {
     if (!servo) qpos.assign(ep.qpos.row(t), ep.qpos.row(t) + 16);
-    const int64_t first = t == 0 ? 0 : ends[t - 1];
     CameraImage image{frames.row(t), frames.dim(1), frames.dim(2)};
-    Observation obs;
-    obs.time_s = (t + 1) / 50.0;
-    obs.qpos = qpos.data();
-    obs.qvel = ep.qvel.row(t);
-    obs.tactile = ep.tactile.data.data() + first * 10;
-    obs.tactile_samples = ends[t] - first;
-    obs.images = &image;
-    obs.num_images = 1;
-    const Status stepped = rt->step(obs, &result);
+    const Status stepped = rt->step(observation_at(ep, ends, t, qpos.data(), image), &result);
     EXPECT_TRUE(stepped.ok()) << stepped.message;
     results.push_back(result);
     if (servo) qpos = result.action;

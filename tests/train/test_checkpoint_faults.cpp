@@ -14,6 +14,7 @@
 #include <filesystem>
 #include <fstream>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "core/fs.h"
@@ -134,18 +135,21 @@ TEST_F(CheckpointFaults, DamagedInitCheckpointIsRefused) {
 bool kill_during_save(const std::string& run, const std::string& args) {
   const int watch_fd = inotify_init1(IN_CLOEXEC);
   EXPECT_GE(watch_fd, 0);
-  make_dirs(run);
-  inotify_add_watch(watch_fd, run.c_str(), IN_CREATE);
   const pid_t pid = fork();
   if (pid == 0) {
     const std::string command = std::string(CRAFT_CLI_PATH) + " -q " + args + " >/dev/null 2>&1";
     execl("/bin/sh", "sh", "-c", ("exec " + command).c_str(), static_cast<char*>(nullptr));
     _exit(127);
   }
-  // Kill at the third save's temporary; give up after a minute (the child failed early).
+  // Kill at the third save's temporary; give up after a minute (the child failed early). The
+  // run folder appears (moved into place) just before the first step: watch it from then on.
   int seen = 0;
   alignas(inotify_event) char buffer[4096];
   const auto give_up = std::chrono::steady_clock::now() + std::chrono::minutes(1);
+  while (!path_exists(run) && std::chrono::steady_clock::now() < give_up) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  }
+  inotify_add_watch(watch_fd, run.c_str(), IN_CREATE);
   while (seen < 3 && std::chrono::steady_clock::now() < give_up) {
     pollfd ready{watch_fd, POLLIN, 0};
     if (poll(&ready, 1, 1000) <= 0) continue;

@@ -259,6 +259,8 @@ TEST(PolicyRun, TrainsOnTheEstimatorsFilteredAffordance) {
   const std::string& root = root_scratch.path();
   Json estimator_config = Json::parse(test::tiny_estimator_config("cwt_cnn"));
   estimator_config["train"]["epochs"] = 2;
+  // make_episode's thirds: its no-contact third ends inside the input history.
+  estimator_config["data"]["classes"] = {"success", "failure"};
   TrainRunOptions e = quiet_run(data, root + "/estimator");
   train_estimator_run(estimator_config, "test", e);
 

@@ -2,9 +2,12 @@
 
 #include <gtest/gtest.h>
 
+#include <csignal>
+#include <filesystem>
 #include <set>
 
 #include "core/fs.h"
+#include "core/interrupt.h"
 #include "estimator_fixtures.h"
 #include "test_util.h"
 #include "train/classification.h"
@@ -65,23 +68,104 @@ TEST(Split, RoundTripAndOverlapRefused) {
   EXPECT_THROW(read_split(dir + "/bad.json"), Error);
 }
 
+TEST(Split, FewEpisodesHoldOutOneAndSayIt) {
+  // 4 episodes x 0.2 rounds to none; one of each condition is held out, and the note says so.
+  const EpisodeSplit split = split_episodes(names_of(4), {"s", "s", "i", "i"}, 0.2, 3);
+  ASSERT_EQ(split.val.size(), 2u);
+  EXPECT_EQ(split.train.size(), 2u);
+  const int first = std::stoi(split.val[0].substr(8, 4)),
+            second = std::stoi(split.val[1].substr(8, 4));
+  EXPECT_LT(first, 1002);  // one "s" (episodes 1000, 1001) and one "i" (1002, 1003)
+  EXPECT_GE(second, 1002);
+  EXPECT_NE(split.note.find("no validation episode of i, s; holding out one episode of each"),
+            std::string::npos)
+      << split.note;
+  // 3 + 2 episodes at 0.2: the 2 would send none, and send one.
+  const EpisodeSplit five = split_episodes(names_of(5), {"s", "s", "s", "i", "i"}, 0.2, 3);
+  EXPECT_EQ(five.val.size(), 2u);
+  EXPECT_NE(five.note.find("of i;"), std::string::npos) << five.note;
+  // Strata of one episode each: the first is held out.
+  const EpisodeSplit alone = split_episodes(names_of(3), {"a", "b", "c"}, 0.2, 3);
+  EXPECT_EQ(alone.val.size(), 1u);
+  EXPECT_NE(alone.note.find("alone in its torque condition"), std::string::npos) << alone.note;
+  EXPECT_TRUE(split_episodes(names_of(10), std::vector<std::string>(10, ""), 0.2, 3)
+                  .note.empty());  // the fraction held out two: nothing to say
+  // val_fraction 0 asks for no validation: none is held out.
+  EXPECT_TRUE(split_episodes(names_of(4), std::vector<std::string>(4, ""), 0.0, 3).val.empty());
+}
+
 TEST(RunFolder, RefusesExistingFilesUnlessResume) {
   const test::TempDir scratch("run");
-  const std::string& dir = scratch.path();
-  EXPECT_EQ(prepare_run_folder(dir + "/new", false), dir + "/new");
-  EXPECT_NO_THROW(prepare_run_folder(dir + "/new", false));  // empty is fine
-  write_file_atomic(dir + "/new/config.json", "{}");
+  const std::string dir = scratch.path() + "/new";
+  EXPECT_EQ(prepare_run_folder(dir, false), dir);
+  EXPECT_FALSE(path_exists(dir));  // nothing is made before the run commits
+  make_dirs(dir);
+  EXPECT_NO_THROW(prepare_run_folder(dir, false));  // empty is fine
+  write_file_atomic(dir + "/config.json", "{}");
+  EXPECT_EQ(run_folder_state(dir), RunFolderState::kNeverStepped);
+  EXPECT_NO_THROW(prepare_run_folder(dir, false));     // a run that never stepped starts again
+  EXPECT_THROW(prepare_run_folder(dir, true), Error);  // ... and has nothing to resume
+  write_file_atomic(dir + "/last.pt", "x");
+  EXPECT_EQ(run_folder_state(dir), RunFolderState::kHasRun);
   try {
-    prepare_run_folder(dir + "/new", false);
-    FAIL() << "a non-empty run folder was accepted";
+    prepare_run_folder(dir, false);
+    FAIL() << "a run with a checkpoint was started again";
   } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("out_dir: expected a new or empty run folder"),
-              std::string::npos)
+    EXPECT_NE(std::string(e.what()).find("found a run in " + dir + " at step 0"), std::string::npos)
         << e.what();
+    EXPECT_NE(std::string(e.what()).find("--resume continues it"), std::string::npos);
   }
-  EXPECT_THROW(prepare_run_folder(dir + "/new", true), Error);  // no last.pt
-  write_file_atomic(dir + "/new/last.pt", "x");
-  EXPECT_NO_THROW(prepare_run_folder(dir + "/new", true));
+  EXPECT_NO_THROW(prepare_run_folder(dir, true));
+  const std::string other = scratch.path() + "/other";
+  make_dirs(other);
+  write_file_atomic(other + "/notes.txt", "mine");
+  try {
+    prepare_run_folder(other, false);
+    FAIL() << "a folder of other files was taken";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("that are not a run's"), std::string::npos) << e.what();
+  }
+}
+
+TEST(RunFolder, ANewRunAppearsOnlyWhenCommitted) {
+  const test::TempDir scratch("run");
+  const std::string dir = scratch.path() + "/runs/R";  // runs/ does not exist yet
+  {
+    RunStart start = open_run(dir, false);
+    EXPECT_NE(start.dir, dir);
+    write_file_atomic(start.config_path, "{}");
+    EXPECT_FALSE(path_exists(dir));
+  }  // a start that fails before committing
+  EXPECT_FALSE(path_exists(scratch.path() + "/runs")) << "a failed start left folders";
+  // A run that never stepped is replaced by the new one.
+  make_dirs(dir);
+  write_file_atomic(dir + "/config.json", "{\"old\": true}");
+  RunStart start = open_run(dir + "/", false);
+  write_file_atomic(start.config_path, "{}");
+  commit_run(start);
+  EXPECT_EQ(start.dir, dir + "/");
+  EXPECT_EQ(load_json_file(dir + "/config.json"), Json::object());
+  for (const auto& entry : std::filesystem::directory_iterator(scratch.path() + "/runs")) {
+    EXPECT_EQ(entry.path().filename(), "R") << "a staging folder was left";
+  }
+}
+
+TEST(RunFolder, AStopSignalBeforeTheFirstStepKeepsNothing) {
+  const test::TempDir scratch("run");
+  const std::string dir = scratch.path() + "/R";
+  install_stop_handlers();
+  std::raise(SIGINT);
+  try {
+    RunStart start = open_run(dir, false);
+    commit_run(start);
+    FAIL() << "a run interrupted before its first step was committed";
+  } catch (const InterruptedError& e) {
+    EXPECT_EQ(e.signal(), SIGINT);
+    EXPECT_NE(std::string(e.what()).find("was not created"), std::string::npos) << e.what();
+  }
+  clear_stop_signal();
+  EXPECT_FALSE(path_exists(dir));
+  EXPECT_TRUE(std::filesystem::is_empty(scratch.path()));
 }
 
 TEST(RunFolder, MetricsLogKeepsLinesUpToTheCheckpoint) {
