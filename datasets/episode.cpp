@@ -153,6 +153,7 @@ void read_root_attributes(hid_t file, Loaded& out, std::set<std::string>& broken
   }
   text("torque_condition", ep.torque_condition);
   text("task", ep.task);
+  text("labels_source", ep.labels_source);
 }
 
 /// Checks that path is a non-empty regular file with an HDF5 signature; adds a problem if not.
@@ -292,6 +293,7 @@ void summarize(Loaded& out) {
   s.tactile_rate_hz = ep.tactile_rate_hz;
   s.torque_condition = ep.torque_condition;
   s.task = ep.task;
+  s.labels_source = ep.labels_source;
   s.num_steps = ep.num_steps();
   s.qpos_dim = ep.qpos.rank() == 2 ? ep.qpos.dim(1) : 0;
   s.action_dim = ep.action.rank() == 2 ? ep.action.dim(1) : 0;
@@ -376,6 +378,9 @@ void write_episode(const std::string& path, const Episode& ep, const EpisodeWrit
       hdf5::write_attribute_string(f, "torque_condition", ep.torque_condition, path);
     }
     if (!ep.task.empty()) hdf5::write_attribute_string(f, "task", ep.task, path);
+    if (!ep.labels_source.empty()) {
+      hdf5::write_attribute_string(f, "labels_source", ep.labels_source, path);
+    }
 
     hdf5::Handle obs = hdf5::create_group(f, "observations", path);
     hdf5::write_dataset(obs.get(), "qpos", H5T_NATIVE_FLOAT, H5T_IEEE_F32LE, ep.qpos.shape,
@@ -498,11 +503,12 @@ TactileGeometry require_one_tactile_geometry(
 std::vector<RobotGroup> group_by_robot(
     const std::vector<std::pair<std::string, RobotDescription>>& files) {
   std::vector<RobotGroup> groups;
-  for (const auto& [file, robot] : files) {
+  for (const auto& entry : files) {
+    const RobotDescription& robot = entry.second;
     auto it = std::find_if(groups.begin(), groups.end(),
                            [&](const RobotGroup& g) { return g.robot.same_robot(robot); });
     if (it == groups.end()) it = groups.insert(groups.end(), {robot, {}});
-    it->files.push_back(file);
+    it->files.push_back(entry.first);
   }
   return groups;
 }

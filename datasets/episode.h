@@ -48,6 +48,7 @@ struct EpisodeSummary {
   double tactile_rate_hz = 0.0;
   std::string torque_condition;
   std::string task;
+  std::string labels_source;  ///< Episode::labels_source
   int64_t num_steps = 0;
   int64_t qpos_dim = 0;
   int64_t action_dim = 0;
@@ -78,6 +79,7 @@ struct EpisodeSummary {
     v("action_dim", action_dim);
     v("torque_condition", torque_condition);
     v("task", task);
+    v("labels_source", labels_source);
   }
 };
 

@@ -24,10 +24,47 @@ std::string tactile_form(const EpisodeSummary& s) {
   return text + "]" + (form.size() == 4 ? " field vectors" : " magnitudes");
 }
 
-std::string rate_text(double hz) {
+/// Rates within this share of their neighbour read as one: files that each carry their own mean
+/// rate (timestamps with jitter) would otherwise list one rate per file.
+constexpr double kRateTolerance = 0.05;
+
+/// "10000", "833", "53.5", "50", "7.25": three significant digits or more, never an exponent.
+std::string rate_number(double rate_hz) {
   char buffer[32];
-  std::snprintf(buffer, sizeof buffer, "%g Hz", hz);
-  return buffer;
+  std::snprintf(buffer, sizeof buffer, "%.*f",
+                rate_hz >= 100.0  ? 0
+                : rate_hz >= 10.0 ? 1
+                                  : 2,
+                rate_hz);
+  std::string text = buffer;
+  if (text.find('.') != std::string::npos) {
+    text.erase(text.find_last_not_of('0') + 1);
+    if (text.back() == '.') text.pop_back();
+  }
+  return text;
+}
+
+std::string rate_text(double rate_hz) {
+  return rate_number(rate_hz) + " Hz";
+}
+
+/// "53.5-57.2 Hz (751), 94.5-109 Hz (205)": the rates grouped with their neighbours.
+std::string rate_groups_text(const std::map<double, int64_t>& rates) {
+  std::vector<std::string> items;
+  auto it = rates.begin();
+  while (it != rates.end()) {
+    const double low = it->first;
+    double high = low;
+    int64_t count = 0;
+    for (; it != rates.end() && it->first <= high * (1.0 + kRateTolerance); ++it) {
+      high = it->first;
+      count += it->second;
+    }
+    const std::string range =
+        high > low * (1.0 + 1e-9) ? rate_number(low) + "-" + rate_text(high) : rate_text(low);
+    items.push_back(range + " (" + std::to_string(count) + ")");
+  }
+  return join(items);
 }
 
 Json geometry_json(const TactileGeometry& g) {
@@ -104,6 +141,7 @@ DatasetReport summarize_dataset(const std::string& path, std::vector<EpisodeSumm
     if (s.has_labels) {
       ++r.episodes_with_labels;
       for (int k = 0; k < kNumAffordances; ++k) r.label_counts[k] += s.label_counts[k];
+      ++r.labels_sources[s.labels_source];
     }
     ++r.torque_conditions[s.torque_condition.empty() ? "unspecified" : s.torque_condition];
   }
@@ -127,14 +165,9 @@ std::string dataset_report_text(const DatasetReport& r) {
     for (const auto& [name, n] : r.formats) items.push_back(name + " (" + std::to_string(n) + ")");
     out << "  format     " << join(items) << "\n";
     items.clear();
-    for (const auto& [hz, n] : r.control_rates_hz)
-      items.push_back(rate_text(hz) + " (" + std::to_string(n) + ")");
-    out << "  control    " << join(items) << "\n";
-    items.clear();
-    for (const auto& [hz, n] : r.tactile_rates_hz)
-      items.push_back(rate_text(hz) + " (" + std::to_string(n) + ")");
-    out << "  tactile    " << (items.empty() ? "none" : join(items));
-    items.clear();
+    out << "  control    " << rate_groups_text(r.control_rates_hz) << "\n";
+    out << "  tactile    "
+        << (r.tactile_rates_hz.empty() ? "none" : rate_groups_text(r.tactile_rates_hz));
     for (const auto& [form, n] : r.tactile_shapes) {
       if (form != "none" || r.tactile_shapes.size() > 1)
         items.push_back(form + " (" + std::to_string(n) + ")");
@@ -154,6 +187,11 @@ std::string dataset_report_text(const DatasetReport& r) {
         out << line;
       }
       out << " in " << r.episodes_with_labels << " episodes\n";
+      const bool said = r.labels_sources.size() > 1 || !r.labels_sources.count("");
+      for (const auto& [source, n] : r.labels_sources) {
+        if (said)
+          out << "             made by " << (source.empty() ? "-" : source) << " (" << n << ")\n";
+      }
     } else {
       out << "  labels     none\n";
     }

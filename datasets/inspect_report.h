@@ -30,6 +30,8 @@ struct DatasetReport {
   std::vector<RobotGroup> robots;
   std::array<int64_t, kNumAffordances> label_counts{};
   int64_t episodes_with_labels = 0;
+  /// How labels were made (EpisodeSummary::labels_source, "" = not said) -> episodes.
+  std::map<std::string, int64_t> labels_sources;
   std::map<std::string, int64_t> torque_conditions;  ///< condition ("unspecified") -> episodes
   /// The members `craft inspect --json` writes as they are; to_json adds the rest.
   template <class V>
@@ -44,6 +46,7 @@ struct DatasetReport {
     v("formats", formats);
     v("tactile_shapes", tactile_shapes);
     v("episodes_with_labels", episodes_with_labels);
+    v("labels_sources", labels_sources);
     v("torque_conditions", torque_conditions);
   }
 };

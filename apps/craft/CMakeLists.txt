@@ -8,6 +8,7 @@ add_executable(craft_cli
   cmd_generate.cpp
   cmd_info.cpp
   cmd_inspect.cpp
+  cmd_label.cpp
   cmd_recovery.cpp
   cmd_rollout.cpp
   cmd_signal.cpp

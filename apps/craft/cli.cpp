@@ -119,6 +119,7 @@ int run(int argc, char** argv) {
 
   register_generate(root, table);
   register_inspect(root, table);
+  register_label(root, table);
   register_transform(root, table);
   register_signal(root, table);
   register_train(root, table);

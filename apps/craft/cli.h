@@ -52,6 +52,7 @@ void add_not_implemented(CLI::App& root, CommandTable& table, const std::string&
 // Data: record demonstrations, check episode files, compute the transforms.
 void register_generate(CLI::App& root, CommandTable& table);
 void register_inspect(CLI::App& root, CommandTable& table);
+void register_label(CLI::App& root, CommandTable& table);
 void register_transform(CLI::App& root, CommandTable& table);
 void register_signal(CLI::App& root, CommandTable& table);
 // Models: train, evaluate, compare over seeds, count parameters.

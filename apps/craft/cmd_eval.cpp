@@ -18,6 +18,7 @@ void register_eval(CLI::App& root, CommandTable& table) {
   struct Args {
     std::string run;
     std::string data;
+    std::string test;
     bool no_online = false;
   };
   auto args = std::make_shared<Args>();
@@ -26,6 +27,10 @@ void register_eval(CLI::App& root, CommandTable& table) {
   app->add_option("--run", args->run, "a run folder written by craft train")->required();
   app->add_option("--data", args->data,
                   "dataset folder (default: the one the run trained on, from run.json)");
+  app->add_option("--test", args->test,
+                  "score every episode of this folder instead (a test set of the same skin and "
+                  "robot); eval.json records the folder")
+      ->excludes(app->get_option("--data"));
   app->add_flag("--no-online", args->no_online,
                 "skip the online (EMA + duration filter) evaluation over every step");
   table.add(app, [args, &table]() {
@@ -38,6 +43,7 @@ void register_eval(CLI::App& root, CommandTable& table) {
     EstimatorEvalOptions options;
     options.run_dir = args->run;
     options.data_dir = args->data;
+    options.test_dir = args->test;
     options.online = !args->no_online;
     options.progress = !table.globals().quiet;
     const EstimatorEvaluation eval = evaluate_estimator_run(options);

@@ -146,6 +146,9 @@ struct Episode {
   std::vector<double> t;                   ///< [T] control-step times, s (empty: none)
   std::vector<double> tactile_t;  ///< [N] tactile sample times, s, same clock (empty: none)
   std::vector<uint8_t> labels;    ///< [T] affordance per step (empty: none)
+  /// How the labels were made ("" = not said: the simulator's, or the user's own), e.g. by
+  /// craft label from the episode's outcome (datasets/labels.h).
+  std::string labels_source;
 
   int64_t num_steps() const { return qpos.empty() ? 0 : qpos.dim(0); }
   int64_t num_tactile_samples() const { return tactile.empty() ? 0 : tactile.dim(0); }

@@ -32,7 +32,7 @@ std::vector<int64_t> estimator_sample_shape(const signals::TactileTransformConfi
   if (input == EstimatorInput::kScalograms) {
     return {c.scalogram_channels(geometry), c.image_height, c.image_width};
   }
-  return {c.ra_groups(geometry) * signals::kTactileBands, c.history_samples()};
+  return {c.ra_groups(geometry) * signals::kTactileBands, c.series_points()};
 }
 
 }  // namespace craft

@@ -65,6 +65,10 @@ void TactileTransformConfig::validate(const std::string& source) const {
     bad(source, "scalogram_mean", "a finite value", num(scalogram_mean));
   if (!(scalogram_std > 0)) bad(source, "scalogram_std", "a value > 0", num(scalogram_std));
   if (bandpass_order < 1) bad(source, "bandpass_order", "an integer >= 1", num(bandpass_order));
+  if (series_length < 0) {
+    bad(source, "series_length", "an integer >= 0 (0: every sample of the history)",
+        num(series_length));
+  }
   if (sa_height < 1) bad(source, "sa_height", "an integer >= 1", num(sa_height));
   if (sa_width < 1) bad(source, "sa_width", "an integer >= 1", num(sa_width));
   if (sa_extent_mm.size() != 4) {
@@ -104,6 +108,23 @@ void TactileTransformConfig::validate(const std::string& source) const {
   }
 }
 
+RaBands bands_for_rate(double rate_hz, const TactileTransformConfig& config) {
+  RaBands b;
+  b.ra2_high_hz = std::floor(0.45 * rate_hz);
+  b.ra2_low_hz = std::round(0.4 * b.ra2_high_hz);
+  b.ra1_high_hz = std::round(0.5 * b.ra2_high_hz);
+  const double resolvable_hz = std::ceil(config.omega0 / (M_PI * config.cwt_window_s));
+  b.ra1_low_hz = std::max(config.ra1_low_hz, resolvable_hz);
+  if (b.ra1_low_hz >= b.ra1_high_hz) b.ra1_low_hz = std::max(1.0, std::floor(b.ra1_high_hz / 3));
+  return b;
+}
+
+std::string RaBands::settings(const std::string& prefix) const {
+  return prefix + "ra1_low_hz=" + num(ra1_low_hz) + " " + prefix +
+         "ra1_high_hz=" + num(ra1_high_hz) + " " + prefix + "ra2_low_hz=" + num(ra2_low_hz) + " " +
+         prefix + "ra2_high_hz=" + num(ra2_high_hz);
+}
+
 TactileTransformConfig TactileTransformConfig::resolved(double source_rate_hz,
                                                         const std::string& source) const {
   if (!(tactile_rate_hz >= 0) || !std::isfinite(tactile_rate_hz)) {
@@ -140,6 +161,10 @@ int64_t TactileTransformConfig::cwt_window_samples() const {
 
 int64_t TactileTransformConfig::history_samples() const {
   return num_frames * frame_samples();
+}
+
+int64_t TactileTransformConfig::series_points() const {
+  return series_length > 0 ? series_length : history_samples();
 }
 
 int64_t TactileTransformConfig::baseline_samples() const {
@@ -462,7 +487,7 @@ void allocate(const TransformCore& core, const TactileTransformConfig& c, Tactil
   const auto images = static_cast<int64_t>(core.plan().images.size());
   const std::vector<int64_t> scal = {groups * kTactileBands * c.num_frames, c.image_height,
                                      c.image_width};
-  const std::vector<int64_t> band = {groups, kTactileBands, c.history_samples()};
+  const std::vector<int64_t> band = {groups, kTactileBands, c.series_points()};
   const std::vector<int64_t> sa = {images, c.sa_height, c.sa_width};
   if (out.scalograms.shape != scal) out.scalograms = NdArray<float>(scal);
   if (out.bandpassed.shape != band) out.bandpassed = NdArray<float>(band);
@@ -490,6 +515,26 @@ void stack_frames(const TactileTransformConfig& c, int64_t groups, int64_t compl
   }
 }
 
+/// One group and band's series into `dst`: the `have` latest samples at `src`, zeros before
+/// them, as `hist` values, or resampled linearly to `points` (series_length) through `scratch`.
+void write_series(const float* src, int64_t have, int64_t hist, int64_t points,
+                  std::vector<float>& scratch, float* dst) {
+  float* whole = points == hist ? dst : scratch.data();
+  std::fill(whole, whole + (hist - have), 0.0f);
+  std::memcpy(whole + (hist - have), src, static_cast<size_t>(have) * sizeof(float));
+  if (points == hist) return;
+  const double step =
+      points > 1 ? static_cast<double>(hist - 1) / static_cast<double>(points - 1) : 0.0;
+  for (int64_t j = 0; j < points; ++j) {
+    // The last point is the newest sample itself; one point is that sample alone.
+    const double x = points > 1 ? static_cast<double>(j) * step : static_cast<double>(hist - 1);
+    const auto i = std::min(static_cast<int64_t>(x), hist - 1);
+    const double frac = x - static_cast<double>(i);
+    const float next = i + 1 < hist ? whole[i + 1] : whole[i];
+    dst[j] = static_cast<float>(whole[i] * (1.0 - frac) + next * frac);
+  }
+}
+
 /// The sample counts that both paths size their rings, windows and frames by.
 struct FrameSizes {
   explicit FrameSizes(const TactileTransformConfig& c)
@@ -497,12 +542,14 @@ struct FrameSizes {
         hop(c.frame_hop_samples()),
         lw(c.cwt_window_samples()),
         hist(c.history_samples()),
+        points(c.series_points()),
         base_n(c.baseline_samples()),
         sa_n(c.sa_window_samples()) {}
   int64_t ks;      ///< one frame
   int64_t hop;     ///< between frame ends
   int64_t lw;      ///< the CWT window
   int64_t hist;    ///< the band-passed history
+  int64_t points;  ///< the series a step gives (hist, or series_length)
   int64_t base_n;  ///< the baseline window
   int64_t sa_n;    ///< the SA window
 };
@@ -531,7 +578,8 @@ struct TactileStream::Impl : FrameSizes {
   std::vector<double> baseline_sum;  // [S * M]
   std::vector<SosFilter> filters;    // [group * 2 + band]
   std::vector<float> series;         // [G * 2][2 * hist] mirrored ring
-  std::vector<float> frames;         // [k][frame_floats] ring
+  mutable std::vector<float> series_scratch = std::vector<float>(static_cast<size_t>(hist));
+  std::vector<float> frames;  // [k][frame_floats] ring
   std::vector<float> ra_now, sa_now;
   // outputs()'s scratch, kept between steps: [S * M] taxel values, one SA image's values.
   mutable std::vector<double> sa_taxel_values;
@@ -667,14 +715,13 @@ void TactileStream::outputs(TactileStepOutput& out) const {
         return d.frames.data() + (i % d.config.num_frames) * d.core.frame_floats();
       },
       out.scalograms.data.data());
-  // Band-passed series: the last hist samples, zeros before the first.
+  // Band-passed series: the last hist samples, zeros before the first (or series_length points).
   const int64_t have = std::min(d.seen, d.hist);
   const int64_t pos = d.seen % d.hist;
   for (int64_t fb = 0; fb < d.core.groups() * kTactileBands; ++fb) {
-    float* dst = out.bandpassed.data.data() + fb * d.hist;
-    std::fill(dst, dst + (d.hist - have), 0.0f);
     const float* ring = d.series.data() + fb * 2 * d.hist + pos + d.hist - have;
-    std::memcpy(dst + (d.hist - have), ring, static_cast<size_t>(have) * sizeof(float));
+    write_series(ring, have, d.hist, d.points, d.series_scratch,
+                 out.bandpassed.data.data() + fb * d.points);
   }
   // SA: recent mean minus baseline.
   const int64_t n = std::min(d.seen, d.sa_n);
@@ -719,10 +766,11 @@ struct TactileEpisodeTransform::Impl : FrameSizes {
   std::vector<int64_t> ends;
   int64_t n = 0;
   int64_t nra, nsa;
-  std::vector<float> ra;         // [N][R] derived RA series
-  std::vector<float> sa;         // [S * M][N] derived SA values
-  std::vector<float> frames;     // [num_frames_total][frame_floats]
-  std::vector<float> series;     // [G * 2][N]
+  std::vector<float> ra;      // [N][R] derived RA series
+  std::vector<float> sa;      // [S * M][N] derived SA values
+  std::vector<float> frames;  // [num_frames_total][frame_floats]
+  std::vector<float> series;  // [G * 2][N]
+  mutable std::vector<float> series_scratch = std::vector<float>(static_cast<size_t>(hist));
   std::vector<double> baseline;  // [S * M][min(N, base_n) + 1] running sums of the leading window
 
   Impl(const Episode& ep, const TactileTransformConfig& c, const TactileGeometry& g)
@@ -845,10 +893,8 @@ void TactileEpisodeTransform::step(int64_t t, TactileStepOutput& out) const {
       out.scalograms.data.data());
   const int64_t have = std::min(seen, d.hist);
   for (int64_t fb = 0; fb < d.core.groups() * kTactileBands; ++fb) {
-    float* dst = out.bandpassed.data.data() + fb * d.hist;
-    std::fill(dst, dst + (d.hist - have), 0.0f);
-    std::memcpy(dst + (d.hist - have), d.series.data() + fb * d.n + seen - have,
-                static_cast<size_t>(have) * sizeof(float));
+    write_series(d.series.data() + fb * d.n + seen - have, have, d.hist, d.points, d.series_scratch,
+                 out.bandpassed.data.data() + fb * d.points);
   }
   const int64_t count = std::min(seen, d.sa_n);
   std::vector<double> v;

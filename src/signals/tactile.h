@@ -119,6 +119,10 @@ struct TactileTransformConfig {
   // Band-passed series (seq-MLP): causal Butterworth of the mean of a channel group's series,
   // started in the steady state of the first sample, over the last num_frames * k_s samples.
   int bandpass_order = 4;  ///< per band edge; the cascade has this many sections
+  /// Points of the series a step gives: 0 = its num_frames * k_s samples, which depend on the
+  /// rate; > 0 = those samples resampled linearly to this many, so that episodes at different
+  /// rates (a tool sampling by angle) give one input shape.
+  int series_length = 0;
 
   // SA images.
   int sa_height = 32;
@@ -160,6 +164,7 @@ struct TactileTransformConfig {
     v("scalogram_mean", scalogram_mean);
     v("scalogram_std", scalogram_std);
     v("bandpass_order", bandpass_order);
+    v("series_length", series_length);
     v("sa_height", sa_height);
     v("sa_width", sa_width);
     v("sa_extent_mm", sa_extent_mm);
@@ -182,7 +187,8 @@ struct TactileTransformConfig {
   int64_t frame_samples() const;      ///< k_s
   int64_t frame_hop_samples() const;  ///< hop between frame ends
   int64_t cwt_window_samples() const;
-  int64_t history_samples() const;  ///< L = num_frames * k_s (band-passed series length)
+  int64_t history_samples() const;  ///< num_frames * k_s: the band-passed samples kept
+  int64_t series_points() const;    ///< L: series_length, or history_samples() when 0
   int64_t baseline_samples() const;
   int64_t sa_window_samples() const;
 
@@ -200,6 +206,20 @@ struct TactileTransformConfig {
   /// [I] what each SA image shows: the sensor's name, or "all sensors".
   std::vector<std::string> sa_image_names(const TactileGeometry& geometry) const;
 };
+
+/// RA band edges for a tactile rate, as docs/signals.md recommends them ("Bands for low
+/// rates"): RA2 ends at 90 % of Nyquist and starts at 40 % of its end; RA1 ends at half RA2's
+/// end and starts at config.ra1_low_hz, or higher where the CWT window cannot resolve it
+/// (omega0 / (pi * cwt_window_s)). Whole hertz.
+struct RaBands {
+  double ra1_low_hz = 0.0;
+  double ra1_high_hz = 0.0;
+  double ra2_low_hz = 0.0;
+  double ra2_high_hz = 0.0;
+  /// "<prefix>ra1_low_hz=5 <prefix>ra1_high_hz=12 ..." as --set takes them.
+  std::string settings(const std::string& prefix) const;
+};
+RaBands bands_for_rate(double rate_hz, const TactileTransformConfig& config);
 
 /// One control step's outputs, for G RA channel groups (group 0 = sensor 0's, or its x axis's,
 /// docs/signals.md) and I SA images.

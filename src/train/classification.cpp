@@ -62,6 +62,22 @@ Json classification_json(const ConfusionMatrix& matrix) {
           {"precision", precision},  {"recall", recall},           {"num_samples", matrix.total()}};
 }
 
+namespace {
+
+// "; no samples of success, failure": an accuracy over fewer classes than the table shows
+// must say so on its own line, or a one-class test set reads as a perfect estimator.
+std::string empty_classes_text(const ConfusionMatrix& matrix) {
+  std::vector<std::string> empty;
+  for (size_t i = 0; i < matrix.labels.size(); ++i) {
+    int64_t row_total = 0;
+    for (const int64_t c : matrix.counts[i]) row_total += c;
+    if (row_total == 0) empty.push_back(matrix.labels[i]);
+  }
+  return empty.empty() ? "" : "; no samples of " + join(empty);
+}
+
+}  // namespace
+
 std::string confusion_table_text(const ConfusionMatrix& matrix, const std::string& title) {
   size_t width = 9;
   for (const auto& label : matrix.labels) width = std::max(width, label.size() + 2);
@@ -80,9 +96,9 @@ std::string confusion_table_text(const ConfusionMatrix& matrix, const std::strin
     out += "\n";
   }
   char line[160];
-  std::snprintf(line, sizeof line, "accuracy %s (%lld samples)\n",
+  std::snprintf(line, sizeof line, "accuracy %s (%lld samples",
                 percent_text(matrix.accuracy()).c_str(), static_cast<long long>(matrix.total()));
-  out += line;
+  out += line + empty_classes_text(matrix) + ")\n";
   for (size_t i = 0; i < matrix.labels.size(); ++i) {
     std::snprintf(line, sizeof line, "  %-12s recall %s  precision %s\n", matrix.labels[i].c_str(),
                   percent_text(matrix.recall(static_cast<int>(i))).c_str(),

@@ -13,33 +13,53 @@ namespace craft {
 
 namespace {
 
-/// "tactile.ra1_high_hz: expected ..." of an error "<file>: tactile.ra1_high_hz: expected ...":
-/// the part that episodes of other rates share, to count them together.
+/// The estimator config names the transform's settings "signals.*" (the transform's own
+/// errors say "tactile.*").
+std::string in_estimator_config(std::string message) {
+  for (size_t at = message.find("tactile."); at != std::string::npos;
+       at = message.find("tactile.", at + 1)) {
+    if (at == 0 || message[at - 1] == ' ') message.replace(at, 8, "signals.");
+  }
+  return message;
+}
+
+/// "signals.ra1_high_hz" of an error "<file>: tactile.ra1_high_hz: expected ...": the part that
+/// episodes of other rates share, to count them together.
 std::string setting_of(const std::string& message, const std::string& file) {
   const std::string rest =
       message.rfind(file + ": ", 0) == 0 ? message.substr(file.size() + 2) : message;
-  return rest.substr(0, rest.find(": expected"));
+  return in_estimator_config(rest.substr(0, rest.find(": expected")));
 }
 
 /// The episodes whose rate the bands do not fit, one line per setting with a count and the
-/// first episode's message; those that fit, in `usable`.
+/// first episode's message, and the bands that would fit them all; those that fit, in `usable`.
 void add_rate_problems(const std::vector<EstimatorEpisodeInfo>& infos,
                        const signals::TactileTransformConfig& signals,
                        std::vector<const EstimatorEpisodeInfo*>& usable,
                        std::vector<std::string>& problems) {
   std::map<std::string, std::pair<int64_t, std::string>> refused;  // setting -> count, first
+  double lowest_hz = 0.0;
   for (const auto& info : infos) {
+    if (lowest_hz == 0.0 || info.tactile_rate_hz < lowest_hz) lowest_hz = info.tactile_rate_hz;
     try {
       signals.resolved(info.tactile_rate_hz, info.path);
       usable.push_back(&info);
     } catch (const Error& e) {
       auto& [count, first] = refused[setting_of(e.what(), info.path)];
-      if (count++ == 0) first = e.what();
+      if (count++ == 0) first = in_estimator_config(e.what());
     }
   }
+  bool bands = false;
   for (const auto& [setting, entry] : refused) {
     problems.push_back(std::to_string(entry.first) + " of " + std::to_string(infos.size()) +
                        " episodes refuse " + setting + ", e.g. " + entry.second);
+    bands = bands || setting.find("_hz") != std::string::npos;
+  }
+  if (bands) {
+    problems.back() += "; bands that fit every episode (the lowest rate is " +
+                       number_text(lowest_hz) + " Hz): --set " +
+                       signals::bands_for_rate(lowest_hz, signals).settings("signals.") +
+                       " (docs/signals.md, \"Bands for low rates\")";
   }
 }
 
@@ -128,6 +148,9 @@ void add_estimator_data_problems(const std::vector<EstimatorEpisodeInfo>& infos,
                                  std::vector<std::string>& problems) {
   std::vector<const EstimatorEpisodeInfo*> usable;
   add_rate_problems(infos, config.signals, usable, problems);
+  // Windows are counted only when every episode takes part: the class counts of some would
+  // mislead.
+  if (usable.size() != infos.size()) return;
   const size_t before = problems.size();
   add_length_problems(usable, config, problems);
   if (problems.size() == before) add_class_problems(usable, split, config, problems);

@@ -321,6 +321,8 @@ Json to_json(const EstimatorEvaluation& e) {
   j["num_params"] = e.num_params;
   j["checkpoint"] = {{"file", kRunBestCheckpoint}, {"step", e.checkpoint_step}};
   j["data_dir"] = e.data_dir;
+  j["episodes"] = e.test_set ? "every episode of data_dir (a test set)"
+                             : "the run's held-out episodes (split.json)";
   j["num_episodes"] = e.num_episodes;
   j["val_stride_s"] = e.val_stride_s;
   if (e.online) j["online"] = to_json(*e.online);
@@ -328,7 +330,8 @@ Json to_json(const EstimatorEvaluation& e) {
 }
 
 std::string evaluation_title(const EstimatorEvaluation& e) {
-  return e.model + " (" + std::to_string(e.num_params) + " params), held-out episodes";
+  return e.model + " (" + std::to_string(e.num_params) + " params), " +
+         (e.test_set ? "test episodes" : "held-out episodes");
 }
 
 EstimatorEvaluation evaluate_estimator_run(const EstimatorEvalOptions& options) {
@@ -337,13 +340,21 @@ EstimatorEvaluation evaluate_estimator_run(const EstimatorEvalOptions& options) 
   demand_trained_run(run_dir);
   const EstimatorConfig c = estimator_config_from_json(load_json_file(config_path), config_path);
   const Json run = load_json_file(run_file(run_dir, kRunInfoFile));
-  const EpisodeSplit split = read_split(run_file(run_dir, kRunSplitFile));
-  const std::string data_dir =
-      options.data_dir.empty() ? run.value("data_dir", std::string()) : options.data_dir;
-  const auto infos = scan_estimator_episodes(data_dir, split.val);
+  const bool test = !options.test_dir.empty();
+  const std::string data_dir = test                       ? options.test_dir
+                               : options.data_dir.empty() ? run.value("data_dir", std::string())
+                                                          : options.data_dir;
+  std::vector<std::string> names;
+  if (test) {
+    for (const std::string& file : list_episode_files(data_dir)) names.push_back(base_name(file));
+  } else {
+    names = read_split(run_file(run_dir, kRunSplitFile)).val;
+  }
+  const auto infos = scan_estimator_episodes(data_dir, names);
   const EstimatorInput input = estimator_input_for(c.model);
-  const EstimatorSamples val = build_estimator_samples(infos, split.val, c.signals, input, false,
-                                                       sampling_for(c, options.progress), "val");
+  const EstimatorSamples val =
+      build_estimator_samples(infos, names, c.signals, input, false,
+                              sampling_for(c, options.progress), test ? "test" : "val");
   const auto trained_shape = run.at("sample_shape").get<std::vector<int64_t>>();
   if (val.sample_shape != trained_shape) {
     throw Error(data_dir + ": expected samples " + shape_string(trained_shape) +
@@ -359,7 +370,8 @@ EstimatorEvaluation evaluate_estimator_run(const EstimatorEvalOptions& options) 
   eval.num_params = count_parameters(*net.module);
   eval.checkpoint_step = checkpoint_step;
   eval.data_dir = data_dir;
-  eval.num_episodes = static_cast<int64_t>(split.val.size());
+  eval.test_set = test;
+  eval.num_episodes = static_cast<int64_t>(names.size());
   eval.val_stride_s = c.data.val_stride_s;
   eval.matrix = confusion_of(val.labels, probs);
   if (options.online) {

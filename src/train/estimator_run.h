@@ -37,7 +37,10 @@ EstimatorRunResult train_estimator_run(const Json& config, const std::string& so
 struct EstimatorEvalOptions {
   std::string run_dir;
   std::string data_dir;  ///< "" = the data folder the run trained on (run.json)
-  bool online = true;    ///< also run the EMA + duration filter over every held-out step
+  /// Score every episode of this folder (a test set of the same skin and robot) instead of the
+  /// run's held-out episodes; "" = those.
+  std::string test_dir;
+  bool online = true;  ///< also run the EMA + duration filter over every held-out step
   bool progress = true;
 };
 
@@ -47,6 +50,7 @@ struct EstimatorEvaluation {
   int64_t num_params = 0;
   int64_t checkpoint_step = 0;  ///< of best.pt
   std::string data_dir;
+  bool test_set = false;  ///< every episode of data_dir (EstimatorEvalOptions::test_dir)
   int64_t num_episodes = 0;
   double val_stride_s = 0.0;            ///< between the held-out windows
   ConfusionMatrix matrix;               ///< over every held-out window
@@ -56,8 +60,9 @@ Json to_json(const EstimatorEvaluation& evaluation);
 /// "cwt_cnn (41299 params), held-out episodes": the confusion matrix's title.
 std::string evaluation_title(const EstimatorEvaluation& evaluation);
 
-/// Evaluates best.pt on the run's held-out episodes (split.json): writes eval.json,
-/// online_steps.jsonl (with options.online) and confusion.png into the run folder.
+/// Evaluates best.pt on the run's held-out episodes (split.json), or on every episode of
+/// options.test_dir: writes eval.json, online_steps.jsonl (with options.online) and
+/// confusion.png into the run folder.
 EstimatorEvaluation evaluate_estimator_run(const EstimatorEvalOptions& options);
 
 /// What a trained estimator confirms at every control step of some episodes, the z a policy

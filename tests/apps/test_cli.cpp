@@ -85,6 +85,20 @@ TEST(CliInspect, SummarisesAValidDataset) {
   EXPECT_EQ(report["episodes"][0]["tactile_shape"], Json::parse("[1000, 2, 5]"));
 }
 
+TEST(CliInspect, GroupsRatesWithinFivePercent) {
+  // Files that each carry their own mean rate read as one group, not one rate per file.
+  TempDir dir;
+  int i = 0;
+  for (const double rate : {2000.0, 2050.0, 2000.0, 400.0, 10000.0}) {
+    write_episode(dir.file("episode_" + std::to_string(i++) + ".hdf5"),
+                  test::make_episode(10, rate, false));
+  }
+  const auto r = run_craft("inspect " + dir.path());
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_TRUE(contains(r.out, "tactile    400 Hz (1), 2000-2050 Hz (3), 10000 Hz (1);")) << r.out;
+  EXPECT_TRUE(contains(r.out, "control    50 Hz (5)")) << r.out;
+}
+
 TEST(CliInspect, ReportsTheSkinAndRefusesMixedGeometries) {
   TempDir dir;
   write_episode(dir.file("episode_0.hdf5"), test::make_episode(10, 1000.0));

@@ -207,7 +207,11 @@ TEST_F(CliFailures, StopSignalsAtAnyMomentLeaveNothingOrAResumableRun) {
   };
   std::string resumable;
   std::vector<std::unique_ptr<TempDir>> dirs;
-  for (const auto& [moment, signal, ready] : moments) {
+  for (const auto& entry : moments) {
+    // Named, not bound: a lambda may not capture a structured binding in C++17.
+    const std::string& moment = std::get<0>(entry);
+    const int signal = std::get<1>(entry);
+    const Ready& ready = std::get<2>(entry);
     dirs.push_back(std::make_unique<TempDir>("stop"));
     const std::string parent = dirs.back()->path(), out = dirs.back()->file("R");
     const auto r = train_signalled_when(

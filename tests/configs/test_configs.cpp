@@ -10,6 +10,7 @@
 #include "core/config.h"
 #include "estimator/estimator_config.h"
 #include "estimator/estimator_input.h"
+#include "estimator/estimator_model.h"
 #include "export/export.h"
 #include "policy/policy_config.h"
 #include "sim/sim_config.h"
@@ -111,6 +112,25 @@ TEST(SkinConfigs, SimulateTheirSkinsAndTheEstimatorsFitThem) {
       const int64_t groups = std::string(features) == "axes" ? 3 * skin.shape[0] : skin.shape[0];
       EXPECT_EQ(shape, (std::vector<int64_t>{groups * 2 * 4, 32, 16}));
     }
+  }
+}
+
+// configs/unfastening: a nutrunner's torque (1 x 1) sampled by angle, whose cycles run at 53 to
+// 376 Hz in one data set. Both estimators take every one of those rates with one input shape.
+TEST(EstimatorConfigs, TheUnfasteningConfigsFitEveryRateOfTheToolWithOneShape) {
+  TactileGeometry torque;
+  torque.sensors = 1;
+  torque.taxels = 1;
+  for (const char* name : {"estimator_cwt_cnn.json", "estimator_seq_mlp.json"}) {
+    SCOPED_TRACE(name);
+    const std::string path = kConfigs + "unfastening/" + name;
+    const EstimatorConfig c = estimator_config_from_json(load_json_file(path), path);
+    const EstimatorInput input = estimator_input_for(c.model);
+    const auto shape = estimator_sample_shape(c.signals, 53.5, torque, input, path);
+    for (const double rate_hz : {54.0, 96.0, 109.0, 376.5}) {
+      EXPECT_EQ(estimator_sample_shape(c.signals, rate_hz, torque, input, path), shape) << rate_hz;
+    }
+    EXPECT_EQ(c.data.classes.size(), 2u);  // cycles engage within the history: no no-contact
   }
 }
 

@@ -27,3 +27,10 @@ add_test(NAME python.robots COMMAND ${craft_pytest} test_robots.py
          WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
 set_tests_properties(python.robots PROPERTIES LABELS slow TIMEOUT 900 COST 60
                      ENVIRONMENT "${craft_pytest_env}")
+# The real-data example and scripts (issue 45): the unfastening converter on cycles in the data
+# set's own format, the baseline and the report on fixtures whose answers are known.
+add_test(NAME python.unfastening
+         COMMAND ${craft_pytest} test_unfastening_convert.py test_unfastening_report.py
+         WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
+set_tests_properties(python.unfastening PROPERTIES LABELS unit TIMEOUT 300 COST 30
+                     ENVIRONMENT "${craft_pytest_env}")

@@ -424,6 +424,39 @@ TEST(TactileTransform, BandpassedSeriesIsTheCausalFilterOfTheMagnetometerMean) {
   EXPECT_EQ(early.bandpassed.data[1024 - 61], 0.0f);
 }
 
+TEST(TactileTransform, SeriesLengthResamplesTheHistoryLinearly) {
+  // One input shape at every rate: the 1024 samples of the history become 64 points, each the
+  // linear interpolation of the samples at j * 1023 / 63 (the newest last), streamed or not.
+  const Episode ep = vibrating_episode(70, 1000.0);
+  TactileTransformConfig config;
+  const auto whole = TactileEpisodeTransform(ep, config).step(69);
+  config.series_length = 64;
+  const auto points = TactileEpisodeTransform(ep, config).step(69);
+  ASSERT_EQ(points.bandpassed.shape, (std::vector<int64_t>{2, 2, 64}));
+  for (int64_t fb = 0; fb < 4; ++fb) {
+    for (int64_t j = 0; j < 64; ++j) {
+      const double x = static_cast<double>(j) * 1023.0 / 63.0;
+      const auto i = static_cast<size_t>(x);
+      const float* w = whole.bandpassed.data.data() + fb * 1024;
+      const double expected =
+          i + 1 < 1024 ? w[i] + (x - static_cast<double>(i)) * (w[i + 1] - w[i]) : w[i];
+      ASSERT_NEAR(points.bandpassed.data[static_cast<size_t>(fb * 64 + j)], expected, 1e-4)
+          << fb << " " << j;
+    }
+  }
+  expect_stream_equals_offline(ep, config);
+  for (const double rate : {400.0, 2000.0}) {
+    const Episode other = vibrating_episode(70, rate);
+    TactileTransformConfig at_rate = config;
+    at_rate.ra2_high_hz = 0.45 * rate;
+    EXPECT_EQ(TactileEpisodeTransform(other, at_rate).step(69).bandpassed.shape,
+              points.bandpassed.shape)
+        << rate;
+  }
+  config.series_length = -1;
+  test::expect_error([&] { config.validate("cfg.json"); }, {"tactile.series_length", ">= 0", "-1"});
+}
+
 TEST(TactileTransform, SaImageIsTheKdeOfRecentMeanMinusBaseline) {
   const Episode ep = vibrating_episode(50, 1000.0);
   TactileTransformConfig c;

@@ -107,6 +107,41 @@ TEST_F(EstimatorCli, CwtCnnTrainsAndEvaluates) {
   EXPECT_TRUE(online.contains("false_failure_alarms_per_min"));
 }
 
+TEST_F(EstimatorCli, EvalScoresEveryEpisodeOfATestFolder) {
+  // A published test split: episodes the run never saw, scored as they are (issue 45).
+  const std::string run = root_ + "/run-test-folder", test_dir = root_ + "/test-folder";
+  const CliResult train = run_cli("train --config " + root_ + "/cwt_cnn.json --data " + root_ +
+                                  "/data --out " + run + " --set train.epochs=3");
+  ASSERT_EQ(train.code, 0) << train.output;
+  make_dirs(test_dir);
+  test::SyntheticEpisodeSpec spec;
+  for (int i = 0; i < 3; ++i) {
+    spec.failure = i != 0;
+    spec.seed = static_cast<uint64_t>(100 + i);
+    write_episode(test_dir + "/cycle_" + std::to_string(i) + ".hdf5",
+                  test::synthetic_episode(spec));
+  }
+  const CliResult eval = run_cli("eval --run " + run + " --test " + test_dir);
+  ASSERT_EQ(eval.code, 0) << eval.output;
+  EXPECT_NE(eval.output.find("test episodes"), std::string::npos) << eval.output;
+  Json e = load_json_file(run + "/eval.json");
+  EXPECT_EQ(e.at("data_dir").get<std::string>(), test_dir);
+  EXPECT_EQ(e.at("num_episodes").get<int64_t>(), 3);
+  EXPECT_NE(e.at("episodes").get<std::string>().find("test set"), std::string::npos);
+  EXPECT_EQ(e.at("online").at("num_failure_onsets").get<int64_t>(), 2) << e.dump(2);
+
+  // A test folder without a class says so on the accuracy line.
+  const std::string one_class = root_ + "/test-one-class";
+  make_dirs(one_class);
+  spec.failure = false;
+  write_episode(one_class + "/cycle_0.hdf5", test::synthetic_episode(spec));
+  const CliResult partial = run_cli("eval --run " + run + " --test " + one_class);
+  ASSERT_EQ(partial.code, 0) << partial.output;
+  EXPECT_NE(partial.output.find("samples; no samples of failure)"), std::string::npos)
+      << partial.output;
+  EXPECT_EQ(run_cli("eval --run " + run + " --test " + one_class + " --data " + root_).code, 2);
+}
+
 TEST_F(EstimatorCli, SeqMlpTrainsAboveChance) {
   const std::string run = root_ + "/run-mlp";
   const CliResult train = run_cli("train --config " + root_ + "/seq_mlp.json --data " + root_ +
@@ -150,6 +185,31 @@ TEST_F(EstimatorCli, OtherTactileRateWithTimestamps) {
   EXPECT_GT(synthetic_accuracy(root_, "500hz", at_rate(500.0), 4, root_ + "/cwt_cnn.json",
                                "--set data.val_fraction=0.25"),
             0.7);
+}
+
+TEST_F(EstimatorCli, LowRatesTrainWithTheBandsThatCraftTrainSuggests) {
+  // 50 and 100 Hz (a tool's torque): the default bands stop at Nyquist, and the error's
+  // suggestion, pasted as it is, trains (issue 45).
+  for (const double rate : {50.0, 100.0}) {
+    const std::string tag = std::to_string(static_cast<int>(rate));
+    const std::string data = root_ + "/data-low-" + tag, run = root_ + "/run-low-" + tag;
+    test::SyntheticEpisodeSpec spec = at_rate(rate);
+    spec.timestamps = true;
+    test::write_synthetic_dataset(data, 2, spec);
+    const std::string common = "train --config " + root_ + "/cwt_cnn.json --data " + data +
+                               " --set signals.image_width=5 signals.frame_length_s=0.1"
+                               " signals.cwt_window_s=0.8 train.epochs=1";
+    const CliResult refused = run_cli(common + " --out " + run);
+    ASSERT_EQ(refused.code, 1) << refused.output;
+    const size_t at = refused.output.find("--set signals.ra1_low_hz=");
+    ASSERT_NE(at, std::string::npos) << refused.output;
+    EXPECT_NE(refused.output.find("the lowest rate is " + tag + " Hz"), std::string::npos)
+        << refused.output;
+    const std::string suggested =
+        refused.output.substr(at + 6, refused.output.find(" (docs/", at) - at - 6);
+    const CliResult trained = run_cli(common + " --out " + run + " --set " + suggested);
+    EXPECT_EQ(trained.code, 0) << suggested << "\n" << trained.output;
+  }
 }
 
 TEST_F(EstimatorCli, ShippedConfigTrainsAt833HzAsItIs) {
