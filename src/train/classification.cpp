@@ -44,10 +44,15 @@ double ConfusionMatrix::precision(int label) const {
   return predicted == 0 ? 0.0 : static_cast<double>(counts[l][l]) / static_cast<double>(predicted);
 }
 
+int64_t ConfusionMatrix::samples_of(int label) const {
+  int64_t present = 0;
+  for (const int64_t c : counts[static_cast<size_t>(label)]) present += c;
+  return present;
+}
+
 double ConfusionMatrix::recall(int label) const {
   const size_t l = static_cast<size_t>(label);
-  int64_t present = 0;
-  for (const int64_t c : counts[l]) present += c;
+  const int64_t present = samples_of(label);
   return present == 0 ? 0.0 : static_cast<double>(counts[l][l]) / static_cast<double>(present);
 }
 
@@ -69,9 +74,7 @@ namespace {
 std::string empty_classes_text(const ConfusionMatrix& matrix) {
   std::vector<std::string> empty;
   for (size_t i = 0; i < matrix.labels.size(); ++i) {
-    int64_t row_total = 0;
-    for (const int64_t c : matrix.counts[i]) row_total += c;
-    if (row_total == 0) empty.push_back(matrix.labels[i]);
+    if (matrix.samples_of(static_cast<int>(i)) == 0) empty.push_back(matrix.labels[i]);
   }
   return empty.empty() ? "" : "; no samples of " + join(empty);
 }
@@ -100,9 +103,12 @@ std::string confusion_table_text(const ConfusionMatrix& matrix, const std::strin
                 percent_text(matrix.accuracy()).c_str(), static_cast<long long>(matrix.total()));
   out += line + empty_classes_text(matrix) + ")\n";
   for (size_t i = 0; i < matrix.labels.size(); ++i) {
+    const int label = static_cast<int>(i);
+    // A class without samples has no recall: "0.0%" would read as one missed every time.
+    const std::string recall =
+        matrix.samples_of(label) == 0 ? "- (no samples)" : percent_text(matrix.recall(label));
     std::snprintf(line, sizeof line, "  %-12s recall %s  precision %s\n", matrix.labels[i].c_str(),
-                  percent_text(matrix.recall(static_cast<int>(i))).c_str(),
-                  percent_text(matrix.precision(static_cast<int>(i))).c_str());
+                  recall.c_str(), percent_text(matrix.precision(label)).c_str());
     out += line;
   }
   return out;

@@ -23,6 +23,8 @@ struct ConfusionMatrix {
   double precision(int label) const;
   /// Of the samples that were `label`, the share predicted `label`; 0 when none present.
   double recall(int label) const;
+  /// The samples that were `label` (its row).
+  int64_t samples_of(int label) const;
 };
 
 /// {"labels", "confusion", "accuracy", "precision": {label: ..}, "recall": {label: ..},

@@ -139,6 +139,8 @@ TEST_F(EstimatorCli, EvalScoresEveryEpisodeOfATestFolder) {
   ASSERT_EQ(partial.code, 0) << partial.output;
   EXPECT_NE(partial.output.find("samples; no samples of failure)"), std::string::npos)
       << partial.output;
+  EXPECT_NE(partial.output.find("failure      recall - (no samples)"), std::string::npos)
+      << partial.output;
   EXPECT_EQ(run_cli("eval --run " + run + " --test " + one_class + " --data " + root_).code, 2);
 }
 
