@@ -11,7 +11,8 @@
 
 #include "core/fs.h"
 #include "core/text.h"
-#include "datasets/hdf5_util.h"
+#include "hdf5/hdf5_util.h"
+#include "recorder/episode_layout.h"
 
 namespace craft {
 
@@ -27,7 +28,52 @@ namespace fs = std::filesystem;
 struct Loaded {
   EpisodeSummary summary;
   Episode episode;
+  RecoveryReport recovery;
 };
+
+template <class T>
+void keep_rows(NdArray<T>& array, int64_t rows) {
+  if (array.empty() || array.dim(0) <= rows) return;
+  array.data.resize(static_cast<size_t>(rows * array.row_size()));
+  array.shape[0] = rows;
+}
+
+/// Cuts an unfinished recording's streams to its complete control steps: those with qpos, qvel,
+/// action, a time and every camera's frame; the tactile samples up to the last one's time.
+RecoveryReport keep_complete_steps(Episode& ep) {
+  RecoveryReport r;
+  auto rows = [](const auto& array) { return array.empty() ? int64_t{0} : array.dim(0); };
+  std::vector<int64_t> lengths{rows(ep.qpos), rows(ep.qvel), rows(ep.action),
+                               static_cast<int64_t>(ep.t.size())};
+  for (const auto& [camera, frames] : ep.images) lengths.push_back(rows(frames));
+  r.steps_kept = *std::min_element(lengths.begin(), lengths.end());
+  r.steps_found = *std::max_element(lengths.begin(), lengths.end());
+  keep_rows(ep.qpos, r.steps_kept);
+  keep_rows(ep.qvel, r.steps_kept);
+  keep_rows(ep.action, r.steps_kept);
+  for (auto& [camera, frames] : ep.images) keep_rows(frames, r.steps_kept);
+  ep.t.resize(static_cast<size_t>(r.steps_kept));
+  r.tactile_found = rows(ep.tactile);
+  if (ep.has_tactile()) {
+    const auto timed = std::min(r.tactile_found, static_cast<int64_t>(ep.tactile_t.size()));
+    const auto end = ep.t.empty() ? ep.tactile_t.begin()
+                                  : std::upper_bound(ep.tactile_t.begin(),
+                                                     ep.tactile_t.begin() + timed, ep.t.back());
+    r.tactile_kept = end - ep.tactile_t.begin();
+    keep_rows(ep.tactile, r.tactile_kept);
+    ep.tactile_t.resize(static_cast<size_t>(r.tactile_kept));
+  }
+  if (ep.has_tactile() && r.tactile_kept == 0) {  // no sample by the last kept step: no stream
+    ep.tactile = {};
+    ep.tactile_t.clear();
+    ep.tactile_rate_hz = 0.0;
+    ep.tactile_layout_mm = {};
+    ep.tactile_names.clear();
+  }
+  r.kept_s = ep.t.empty() ? 0.0 : ep.t.back() - ep.t.front() + 1.0 / ep.control_rate_hz;
+  ep.labels.clear();
+  return r;
+}
 
 /// Structural checks of one dataset (`size` 0: any element size, as for strings). Returns whether
 /// it exists with the right type and rank; adds a problem (and marks it broken) when it exists but
@@ -154,6 +200,7 @@ void read_root_attributes(hid_t file, Loaded& out, std::set<std::string>& broken
   text("torque_condition", ep.torque_condition);
   text("task", ep.task);
   text("labels_source", ep.labels_source);
+  text("outcome", ep.outcome);
 }
 
 /// Checks that path is a non-empty regular file with an HDF5 signature; adds a problem if not.
@@ -294,6 +341,7 @@ void summarize(Loaded& out) {
   s.torque_condition = ep.torque_condition;
   s.task = ep.task;
   s.labels_source = ep.labels_source;
+  s.outcome = ep.outcome;
   s.num_steps = ep.num_steps();
   s.qpos_dim = ep.qpos.rank() == 2 ? ep.qpos.dim(1) : 0;
   s.action_dim = ep.action.rank() == 2 ? ep.action.dim(1) : 0;
@@ -306,37 +354,52 @@ void summarize(Loaded& out) {
   }
 }
 
-void load_file(const std::string& path, const EpisodeReadOptions& options, Loaded& out) {
+/// Opens `path` to read. A recording whose recorder has not closed it (stopped, or still
+/// recording) opens only as a live file's reader: it is reported unfinished, and read on only
+/// when `recovering`.
+hdf5::Handle open_file(const std::string& path, bool recovering, Loaded& out) {
+  auto& problems = out.summary.problems;
+  hdf5::Handle file(H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), H5Fclose);
+  if (file.valid()) return file;
+  const std::string why = hdf5::error_stack_message();
+  hdf5::Handle live(H5Fopen(path.c_str(), H5F_ACC_RDONLY | H5F_ACC_SWMR_READ, H5P_DEFAULT),
+                    H5Fclose);
+  if (!live.valid()) {
+    problems.push_back(
+        {"file", "a readable HDF5 file", "an unreadable one (truncated or corrupt): " + why});
+    return live;
+  }
+  out.summary.unfinished = true;
+  if (recovering) return live;
+  problems.push_back({"file", "a closed recording",
+                      "an unfinished one (its recorder stopped before closing it, or is still "
+                      "recording): `craft inspect --recover " +
+                          path + "` keeps its complete control steps"});
+  return hdf5::Handle();
+}
+
+void load_file(const std::string& path, const EpisodeReadOptions& options, Loaded& out,
+               bool recovering = false) {
   out.summary.path = path;
   auto& problems = out.summary.problems;
   if (!is_hdf5_file(path, problems)) return;
-  hdf5::Handle file(H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), H5Fclose);
-  if (!file.valid()) {
-    problems.push_back(
-        {"file", "a readable HDF5 file",
-         "an unreadable one (truncated or corrupt): " + hdf5::error_stack_message()});
-    return;
-  }
+  hdf5::Handle file = open_file(path, recovering, out);
+  if (!file.valid()) return;
   const hid_t f = file.get();
   std::set<std::string> broken;
   read_root_attributes(f, out, broken);
   read_step_arrays(f, out, broken);
   read_images(f, options, out, broken);
   read_optional_arrays(f, out, broken);
+  if (recovering) out.recovery = keep_complete_steps(out.episode);
   for (auto& p : validate_episode(out.episode, broken)) problems.push_back(std::move(p));
   summarize(out);
 }
 
-/// The oldest version that holds the episode, so that older readers still take the paper's
-/// files: 2 only for what version 1 cannot say (another geometry, names, per-sensor layouts),
-/// 3 for joint or action names.
-int written_format_version(const Episode& ep) {
-  if (!ep.joint_names.empty() || !ep.action_names.empty()) return kCraftFormatVersion;
-  if (!ep.has_tactile()) return kCraftFormatPaperGeometry;
-  const auto& shape = ep.tactile.shape;
-  const bool paper_counts = shape[1] == kTactileSensors && shape[2] == kMagnetometersPerSensor;
-  const bool v1 = paper_counts && ep.tactile_names.empty() && ep.tactile_layout_mm.rank() != 3;
-  return v1 ? kCraftFormatPaperGeometry : kCraftFormatSkins;
+/// [S, M] or [S, M, 3]; empty without tactile data.
+std::vector<int64_t> tactile_sample_shape(const Episode& ep) {
+  if (!ep.has_tactile()) return {};
+  return {ep.tactile.shape.begin() + 1, ep.tactile.shape.end()};
 }
 
 }  // namespace
@@ -365,22 +428,7 @@ void write_episode(const std::string& path, const Episode& ep, const EpisodeWrit
       throw Error(path + ": cannot create HDF5 file: " + hdf5::error_stack_message());
     }
     const hid_t f = file.get();
-    hdf5::write_attribute_bool(f, "sim", ep.sim, path);
-    if (ep.craft_format > 0) {
-      hdf5::write_attribute_int(f, "craft_format", written_format_version(ep), path);
-    }
-    if (ep.craft_format > 0 || ep.control_rate_hz != kDefaultControlRateHz) {
-      hdf5::write_attribute_double(f, "control_rate_hz", ep.control_rate_hz, path);
-    }
-    if (ep.has_tactile())
-      hdf5::write_attribute_double(f, "tactile_rate_hz", ep.tactile_rate_hz, path);
-    if (!ep.torque_condition.empty()) {
-      hdf5::write_attribute_string(f, "torque_condition", ep.torque_condition, path);
-    }
-    if (!ep.task.empty()) hdf5::write_attribute_string(f, "task", ep.task, path);
-    if (!ep.labels_source.empty()) {
-      hdf5::write_attribute_string(f, "labels_source", ep.labels_source, path);
-    }
+    recorder::write_root_attributes(f, ep, tactile_sample_shape(ep), path);
 
     hdf5::Handle obs = hdf5::create_group(f, "observations", path);
     hdf5::write_dataset(obs.get(), "qpos", H5T_NATIVE_FLOAT, H5T_IEEE_F32LE, ep.qpos.shape,
@@ -396,16 +444,7 @@ void write_episode(const std::string& path, const Episode& ep, const EpisodeWrit
       hdf5::write_dataset(obs.get(), "tactile", H5T_NATIVE_FLOAT, H5T_IEEE_F32LE, ep.tactile.shape,
                           ep.tactile.data.data(), path);
     }
-    if (!ep.tactile_layout_mm.empty()) {
-      hdf5::write_dataset(obs.get(), "tactile_layout_mm", H5T_NATIVE_FLOAT, H5T_IEEE_F32LE,
-                          ep.tactile_layout_mm.shape, ep.tactile_layout_mm.data.data(), path);
-    }
-    if (!ep.tactile_names.empty()) {
-      hdf5::write_strings(obs.get(), "tactile_names", ep.tactile_names, path);
-    }
-    if (!ep.joint_names.empty()) {
-      hdf5::write_strings(obs.get(), "joint_names", ep.joint_names, path);
-    }
+    recorder::write_names(f, obs.get(), ep, path);
     if (!ep.t.empty()) {
       hdf5::write_dataset(obs.get(), "t", H5T_NATIVE_DOUBLE, H5T_IEEE_F64LE,
                           {static_cast<int64_t>(ep.t.size())}, ep.t.data(), path);
@@ -416,7 +455,6 @@ void write_episode(const std::string& path, const Episode& ep, const EpisodeWrit
     }
     hdf5::write_dataset(f, "action", H5T_NATIVE_FLOAT, H5T_IEEE_F32LE, ep.action.shape,
                         ep.action.data.data(), path);
-    if (!ep.action_names.empty()) hdf5::write_strings(f, "action_names", ep.action_names, path);
     if (!ep.labels.empty()) {
       hdf5::Handle labels = hdf5::create_group(f, "labels", path);
       hdf5::write_dataset(labels.get(), "affordance", H5T_NATIVE_UINT8, H5T_STD_U8LE,
@@ -442,6 +480,25 @@ Episode read_episode(const std::string& path, const EpisodeReadOptions& options,
     it = it->second.data.empty() ? loaded.episode.images.erase(it) : std::next(it);
   }
   return std::move(loaded.episode);
+}
+
+RecoveryReport recover_episode(const std::string& path) {
+  Loaded loaded;
+  load_file(path, {}, loaded, true);
+  if (!loaded.summary.unfinished && loaded.summary.problems.empty()) {
+    throw Error(path +
+                ": expected an unfinished recording, found a closed episode file: "
+                "there is nothing to recover");
+  }
+  if (!loaded.summary.problems.empty()) throw EpisodeError(path, loaded.summary.problems);
+  if (loaded.recovery.steps_kept == 0) {
+    throw Error(path +
+                ": an unfinished recording without one complete control step: there is "
+                "nothing to keep");
+  }
+  write_episode(path, loaded.episode);
+  loaded.recovery.path = path;
+  return loaded.recovery;
 }
 
 EpisodeSummary inspect_episode(const std::string& path) {

@@ -49,6 +49,7 @@ struct EpisodeSummary {
   std::string torque_condition;
   std::string task;
   std::string labels_source;  ///< Episode::labels_source
+  std::string outcome;        ///< Episode::outcome
   int64_t num_steps = 0;
   int64_t qpos_dim = 0;
   int64_t action_dim = 0;
@@ -60,6 +61,8 @@ struct EpisodeSummary {
   int64_t num_tactile_samples = 0;
   bool has_timestamps = false;
   bool has_labels = false;
+  /// A recording whose recorder has not closed it (stopped, or still recording).
+  bool unfinished = false;
   std::array<int64_t, kNumAffordances> label_counts{};
   double duration_s() const { return static_cast<double>(num_steps) / control_rate_hz; }
   bool valid() const { return problems.empty(); }
@@ -80,8 +83,25 @@ struct EpisodeSummary {
     v("torque_condition", torque_condition);
     v("task", task);
     v("labels_source", labels_source);
+    v("outcome", outcome);
+    v("unfinished", unfinished);
   }
 };
+
+/// What `craft inspect --recover` kept of an unfinished recording.
+struct RecoveryReport {
+  std::string path;
+  int64_t steps_kept = 0;     ///< complete control steps (every stream of the step written)
+  int64_t steps_found = 0;    ///< rows of the longest per-step stream
+  int64_t tactile_kept = 0;   ///< tactile samples up to the last kept step's time
+  int64_t tactile_found = 0;  ///< tactile samples in the file
+  double kept_s = 0.0;        ///< the kept steps' span
+};
+
+/// Closes an unfinished recording (its recorder stopped before closing it) at its last complete
+/// control step, rewriting `path` atomically as a valid episode without labels. Error when the
+/// file is a closed one or keeps no complete step; EpisodeError when what it keeps is invalid.
+RecoveryReport recover_episode(const std::string& path);
 
 /// One episode of `craft inspect --json` (datasets/inspect_report.cpp).
 Json to_json(const EpisodeSummary& summary);

@@ -144,6 +144,7 @@ DatasetReport summarize_dataset(const std::string& path, std::vector<EpisodeSumm
       ++r.labels_sources[s.labels_source];
     }
     ++r.torque_conditions[s.torque_condition.empty() ? "unspecified" : s.torque_condition];
+    if (!s.outcome.empty()) ++r.outcomes[s.outcome];
   }
   r.tactile_geometries = group_by_tactile_geometry(geometries);
   r.robots = group_by_robot(robots);
@@ -200,10 +201,21 @@ std::string dataset_report_text(const DatasetReport& r) {
       items.push_back(name + " (" + std::to_string(n) + ")");
     out << "  torque     " << join(items) << "\n";
   }
+  if (!r.outcomes.empty()) {
+    std::vector<std::string> outcomes;
+    for (const auto& [name, n] : r.outcomes) {
+      outcomes.push_back(name + " (" + std::to_string(n) + ")");
+    }
+    out << "  outcome    " << join(outcomes) << "\n";
+  }
   if (r.episodes.size() > 1 || r.num_invalid > 0) {
     out << "  episodes:\n";
     for (const auto& s : r.episodes) {
       const std::string name = std::filesystem::path(s.path).filename().string();
+      if (s.unfinished) {
+        out << "    " << name << "  UNFINISHED recording (craft inspect --recover)\n";
+        continue;
+      }
       if (!s.valid()) {
         out << "    " << name << "  INVALID (" << s.problems.size() << " problem"
             << (s.problems.size() == 1 ? "" : "s") << ")\n";

@@ -33,6 +33,7 @@ struct DatasetReport {
   /// How labels were made (EpisodeSummary::labels_source, "" = not said) -> episodes.
   std::map<std::string, int64_t> labels_sources;
   std::map<std::string, int64_t> torque_conditions;  ///< condition ("unspecified") -> episodes
+  std::map<std::string, int64_t> outcomes;  ///< recorded outcome (success, failure) -> episodes
   /// The members `craft inspect --json` writes as they are; to_json adds the rest.
   template <class V>
   void fields(V& v) {
@@ -48,6 +49,7 @@ struct DatasetReport {
     v("episodes_with_labels", episodes_with_labels);
     v("labels_sources", labels_sources);
     v("torque_conditions", torque_conditions);
+    v("outcomes", outcomes);
   }
 };
 

@@ -109,6 +109,28 @@ std::map<std::string, Outcome> read_outcomes_csv(const std::string& path) {
   return outcomes;
 }
 
+std::map<std::string, Outcome> recorded_outcomes(const std::string& data_dir) {
+  std::map<std::string, Outcome> outcomes;
+  std::vector<std::string> without;
+  EpisodeReadOptions no_frames;
+  no_frames.images = false;
+  for (const std::string& file : list_episode_files(data_dir)) {
+    const std::string name = std::filesystem::path(file).filename().string();
+    const Episode episode = read_episode(file, no_frames);
+    if (episode.outcome.empty()) {
+      without.push_back(name);
+    } else {
+      outcomes[name] = parse_enum<Outcome>(episode.outcome, file, "attribute outcome");
+    }
+  }
+  if (!without.empty()) {
+    throw Error(data_dir + ": " + std::to_string(without.size()) +
+                " episodes recorded no outcome (attribute outcome): " + some_of(without) +
+                "; give every episode's outcome with --outcomes FILE.csv");
+  }
+  return outcomes;
+}
+
 std::vector<uint8_t> labels_from_onset(int64_t steps, int64_t onset_step, Outcome outcome) {
   const uint8_t after = static_cast<uint8_t>(outcome == Outcome::kFailure ? Affordance::kFailure
                                                                           : Affordance::kSuccess);
@@ -140,7 +162,7 @@ LabelReport label_from_outcomes(const std::string& data_dir,
   const std::vector<std::string> files = list_episode_files(data_dir);
   const std::string outcomes_name =
       options.outcomes_file.empty()
-          ? std::string("the outcomes")
+          ? std::string("the recorded outcomes")
           : std::filesystem::path(options.outcomes_file).filename().string();
   check_labelling(files, outcomes, data_dir, outcomes_name, options.overwrite);
   LabelReport report;

@@ -25,6 +25,10 @@ constexpr std::array<EnumName<Outcome>, 2> enum_names(Outcome) {
 /// outcome or an episode given twice.
 std::map<std::string, Outcome> read_outcomes_csv(const std::string& path);
 
+/// Each episode's recorded outcome (its `outcome` attribute, Recorder::close), by file name.
+/// Error listing the files that recorded none, with the way to give them (--outcomes).
+std::map<std::string, Outcome> recorded_outcomes(const std::string& data_dir);
+
 struct LabelOptions {
   std::string outcomes_file;  ///< where the outcomes came from, for messages and labels_source
   signals::OnsetConfig onset;

@@ -8,7 +8,7 @@ file(GLOB craft_python_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.c
 pybind11_add_module(craft_python MODULE NO_EXTRAS ${craft_python_sources})
 set_target_properties(craft_python PROPERTIES OUTPUT_NAME _craft
                                               LIBRARY_OUTPUT_DIRECTORY ${CRAFT_PYTHON_PACKAGE_DIR})
-target_link_libraries(craft_python PRIVATE craft_runtime craft_datasets craft_signals)
+target_link_libraries(craft_python PRIVATE craft_runtime craft_recorder craft_datasets craft_signals)
 target_compile_definitions(craft_python PRIVATE CRAFT_VERSION="${PROJECT_VERSION}")
 craft_set_warnings(craft_python)
 

@@ -64,6 +64,7 @@ py::dict episode_dict(Episode&& ep) {
   attrs["tactile_rate_hz"] = ep.tactile_rate_hz;
   attrs["torque_condition"] = ep.torque_condition;
   attrs["task"] = ep.task;
+  attrs["outcome"] = ep.outcome;
   d["attrs"] = attrs;
   return d;
 }
@@ -186,10 +187,12 @@ void read_attrs(const py::dict& attrs, Episode& ep) {
       ep.torque_condition = attr_as<std::string>(value, key, "a string");
     } else if (key == "task") {
       ep.task = attr_as<std::string>(value, key, "a string");
+    } else if (key == "outcome") {
+      ep.outcome = attr_as<std::string>(value, key, "\"success\", \"failure\" or \"\"");
     } else {
       throw py::value_error("attrs: unknown key '" + key +
                             "'; expected sim, craft_format, control_rate_hz, tactile_rate_hz, "
-                            "torque_condition or task");
+                            "torque_condition, task or outcome");
     }
   }
 }

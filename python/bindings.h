@@ -28,5 +28,6 @@ void bind_signals(py::module_& m);
 void bind_episode(py::module_& m);
 void bind_tactile(py::module_& m);
 void bind_runtime(py::module_& m);
+void bind_recorder(py::module_& m);
 
 }  // namespace craft::python

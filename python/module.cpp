@@ -67,6 +67,7 @@ PYBIND11_MODULE(_craft, m) {
   bind_episode(m);
   bind_tactile(m);
   bind_runtime(m);
+  bind_recorder(m);
   // The types print as craft.X, where users import them from.
   for (const char* name : {"EpisodeProblem", "TactileStream", "TactileOutputs", "Runtime",
                            "RuntimeInfo", "CameraSpec", "StepResult"}) {

@@ -1,4 +1,5 @@
-// craft inspect PATH [--json]: validates episode files and summarises a dataset.
+// craft inspect PATH [--json] [--recover]: validates episode files and summarises a dataset;
+// --recover closes unfinished recordings at their last complete control step.
 
 #include <cstdio>
 #include <iostream>
@@ -9,10 +10,43 @@
 
 namespace craft::cli {
 
+namespace {
+
+std::string recovery_text(const RecoveryReport& r) {
+  char kept[32];
+  std::snprintf(kept, sizeof kept, "%.2f", r.kept_s);
+  std::string text = r.path + ": recovered " + std::to_string(r.steps_kept) +
+                     " complete control steps (" + kept + " s) of " +
+                     std::to_string(r.steps_found) + " begun";
+  if (r.tactile_found > 0) {
+    text += ", " + std::to_string(r.tactile_kept) + " of " + std::to_string(r.tactile_found) +
+            " tactile samples (those up to the last kept step)";
+  }
+  return text + "; written without labels";
+}
+
+/// Recovers the unfinished recordings among `files` (a single file must be one).
+int recover(const std::string& path, const std::vector<std::string>& files) {
+  int recovered = 0;
+  for (const auto& file : files) {
+    if (files.size() > 1 && !inspect_episode(file).unfinished) continue;
+    std::cout << recovery_text(recover_episode(file)) << "\n";
+    ++recovered;
+  }
+  if (files.size() > 1) {
+    std::cout << path << ": " << recovered << " unfinished recordings recovered, "
+              << files.size() - static_cast<size_t>(recovered) << " files closed already\n";
+  }
+  return 0;
+}
+
+}  // namespace
+
 void register_inspect(CLI::App& root, CommandTable& table) {
   struct Args {
     std::string path;
     bool json = false;
+    bool recover = false;
   };
   auto args = std::make_shared<Args>();
   CLI::App* app = root.add_subcommand(
@@ -20,8 +54,12 @@ void register_inspect(CLI::App& root, CommandTable& table) {
   app->add_option("path", args->path, "an episode file (.hdf5/.h5) or a dataset folder")
       ->required();
   app->add_flag("--json", args->json, "print a machine-readable JSON summary on stdout");
+  app->add_flag("--recover", args->recover,
+                "close unfinished recordings (a recorder stopped before close) at their last "
+                "complete control step, in place");
   table.add(app, [args]() {
     const auto files = list_episode_files(args->path);
+    if (args->recover) return recover(args->path, files);
     std::vector<EpisodeSummary> summaries;
     summaries.reserve(files.size());
     for (const auto& file : files) summaries.push_back(inspect_episode(file));

@@ -63,8 +63,7 @@ void register_label(CLI::App& root, CommandTable& table) {
       ->required();
   app->add_option("--outcomes", args->outcomes,
                   "CSV of episode file name and outcome (success | failure) per row, header "
-                  "\"episode,outcome\" optional")
-      ->required();
+                  "\"episode,outcome\" optional (default: each file's recorded outcome)");
   app->add_option("--channels", args->channels,
                   "what is compared with its start: magnitude (per taxel; a 1-axis skin's "
                   "value) or axes (each axis of each taxel)")
@@ -90,8 +89,10 @@ void register_label(CLI::App& root, CommandTable& table) {
         parse_enum<signals::OnsetChannels>(args->channels, "craft label", "--channels");
     args->options.outcomes_file = args->outcomes;
     args->options.progress = !table.globals().quiet;
-    const LabelReport report =
-        label_from_outcomes(args->data, read_outcomes_csv(args->outcomes), args->options);
+    const LabelReport report = label_from_outcomes(
+        args->data,
+        args->outcomes.empty() ? recorded_outcomes(args->data) : read_outcomes_csv(args->outcomes),
+        args->options);
     std::cout << label_summary(report);
     return 0;
   });

@@ -81,6 +81,7 @@ int run_scripted(const RolloutArgs& args, bool quiet) {
   }
   if (args.no_recovery) throw UsageError("--no-recovery needs --bundle (the closed loop)");
   if (args.loop.realtime) throw UsageError("--realtime needs --bundle (the closed loop)");
+  if (args.loop.record) throw UsageError("--record needs --bundle (the closed loop)");
   if (args.fault != "none")
     throw UsageError("--fault needs --bundle (the runtime's sensor health)");
   if (!args.policy.empty() && args.policy != "scripted") {
@@ -129,6 +130,8 @@ void register_rollout(CLI::App& root, CommandTable& table) {
                 "as a robot's loop (the simulator alone runs faster)");
   app->add_flag("--no-timeline", args->no_timeline,
                 "with --bundle: skip the per-rollout timeline PNGs");
+  app->add_flag("--record", loop.record,
+                "write each rollout as an episode file, rollout_<i>.hdf5, recorded while it runs");
   app->add_flag("--video", loop.video,
                 "with --bundle: also write rollout_<i>.mp4 (every camera at the control rate)");
   app->add_option("--fault", args->fault,

@@ -16,14 +16,14 @@ import numpy as np
 
 from . import signals
 from ._craft import (BundleError, CameraSpec, EpisodeError, EpisodeProblem, Error, FORMAT_VERSION,
-                     Runtime, RuntimeInfo, StepResult, TactileOutputs, TactileStream,
+                     Recorder, Runtime, RuntimeInfo, StepResult, TactileOutputs, TactileStream,
                      __version__)
 from ._craft import (_read_episode, _tactile_step_ends, _validate_episode_fields,
                      _validate_episode_file, _write_episode)
 
 __all__ = [
     "signals", "Episode", "read_episode", "write_episode", "validate_episode", "TactileStream",
-    "TactileOutputs", "Runtime", "RuntimeInfo", "CameraSpec", "StepResult", "Error", "EpisodeError",
+    "TactileOutputs", "Recorder", "Runtime", "RuntimeInfo", "CameraSpec", "StepResult", "Error", "EpisodeError",
     "EpisodeProblem", "BundleError", "FORMAT_VERSION", "AFFORDANCES", "__version__",
 ]
 
@@ -33,7 +33,7 @@ AFFORDANCES = ("no-contact", "success", "failure")
 
 def _default_attrs():
     return {"sim": False, "craft_format": FORMAT_VERSION, "control_rate_hz": 50.0,
-            "tactile_rate_hz": 0.0, "torque_condition": "", "task": ""}
+            "tactile_rate_hz": 0.0, "torque_condition": "", "task": "", "outcome": ""}
 
 
 @dataclass
@@ -54,7 +54,8 @@ class Episode:
     joint_names: one str per column of qpos, or None (joint_0, joint_1, ...).
     action_names: one str per column of action, or None (the joint names when A == D, else
         action_0, action_1, ...).
-    attrs: sim, craft_format, control_rate_hz, tactile_rate_hz, torque_condition, task.
+    attrs: sim, craft_format, control_rate_hz, tactile_rate_hz, torque_condition, task, outcome
+        ("success", "failure" or "" as the recording closed).
     """
     qpos: Optional[np.ndarray] = None
     qvel: Optional[np.ndarray] = None

@@ -97,6 +97,10 @@ void check_attributes(const Episode& ep, std::vector<EpisodeProblem>& problems) 
     problems.push_back({"attribute torque_condition", "\"sufficient\" or \"insufficient\"",
                         "\"" + ep.torque_condition + "\""});
   }
+  if (!ep.outcome.empty() && ep.outcome != "success" && ep.outcome != "failure") {
+    problems.push_back(
+        {"attribute outcome", "\"success\" or \"failure\"", "\"" + ep.outcome + "\""});
+  }
 }
 
 /// qpos, qvel, action and the camera frames: shapes, lengths (steps, or -1 where qpos's shape

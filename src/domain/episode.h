@@ -149,6 +149,8 @@ struct Episode {
   /// How the labels were made ("" = not said: the simulator's, or the user's own), e.g. by
   /// craft label from the episode's outcome (datasets/labels.h).
   std::string labels_source;
+  /// How the episode ended, as its recording says: "", "success" or "failure".
+  std::string outcome;
 
   int64_t num_steps() const { return qpos.empty() ? 0 : qpos.dim(0); }
   int64_t num_tactile_samples() const { return tactile.empty() ? 0 : tactile.dim(0); }

@@ -15,6 +15,7 @@
 #include "core/stats.h"
 #include "craft/runtime.h"
 #include "estimator/estimator_config.h"
+#include "rollout/rollout_recording.h"
 #include "rollout/rollout_timeline.h"
 #include "rollout/rollout_trace.h"
 #include "rollout/rollout_video.h"
@@ -360,6 +361,15 @@ struct ExternalRecovery {
 
 /// One rollout: the plant, the scripted expert as the external policy, the runtime, and the
 /// simulated operator.
+/// rollout_<index>.mp4 of every camera at the control rate, with --video; null without.
+std::unique_ptr<RolloutVideo> open_video(const ClosedLoopOptions& options,
+                                         const sim::SimConfig& config, int64_t index) {
+  if (!options.video) return nullptr;
+  return std::make_unique<RolloutVideo>(
+      rollout_file(options.out_dir, index, ".mp4"), static_cast<int>(config.cameras.size()),
+      config.image_height, config.image_width, config.control_rate_hz);
+}
+
 RolloutTrace run_one(sim::UnscrewSim& plant, runtime::Runtime& rt, const ClosedLoopOptions& options,
                      int64_t index, bool keep_trace) {
   const std::vector<std::string>& cameras = rt.info().cameras;
@@ -378,13 +388,12 @@ RolloutTrace run_one(sim::UnscrewSim& plant, runtime::Runtime& rt, const ClosedL
   if (!reset.ok()) throw Error(runtime_error("runtime reset", reset));
   runtime::StepResult result = rt.make_result();
 
-  std::unique_ptr<RolloutVideo> video;
+  std::unique_ptr<RolloutRecording> recording =
+      options.record ? std::make_unique<RolloutRecording>(
+                           rollout_file(options.out_dir, index, ".hdf5"), trace.episode, skin, *obs)
+                     : nullptr;
+  std::unique_ptr<RolloutVideo> video = open_video(options, config, index);
   std::vector<const NdArray<uint8_t>*> video_frames(config.cameras.size());
-  if (options.video) {
-    video = std::make_unique<RolloutVideo>(
-        rollout_file(options.out_dir, index, ".mp4"), static_cast<int>(config.cameras.size()),
-        config.image_height, config.image_width, config.control_rate_hz);
-  }
 
   // A bundle whose recovery is external leaves it to the robot's controller: here the
   // simulator's, which replays its own recorded lift and says when it is done.
@@ -436,6 +445,7 @@ RolloutTrace run_one(sim::UnscrewSim& plant, runtime::Runtime& rt, const ClosedL
     if (fault_active) score_fault(options.fault.kind, t, result, entered_recovery, trace);
     previous = result.mode;
     if (video) add_video_frame(*video, *obs, config.cameras, result, video_frames);
+    if (recording) recording->step(*obs, result.action);
     trace.steps.push_back(
         step_trace(result, t, label, torque == sim::TorqueCondition::kSufficient));
     if (keep_trace) {
@@ -456,6 +466,7 @@ RolloutTrace run_one(sim::UnscrewSim& plant, runtime::Runtime& rt, const ClosedL
   }
   if (video) video->finish();
   finish_trace(plant, obs->t_s, trace);
+  if (recording) recording->close(trace);
   return trace;
 }
 

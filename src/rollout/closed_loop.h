@@ -24,9 +24,12 @@ struct ClosedLoopOptions {
   sim::TorqueCondition torque = sim::TorqueCondition::kSufficient;
   uint64_t seed = 0;
   int workers = 1;
-  bool recovery = true;        ///< false: failures are reported, the policy keeps driving
-  bool timeline = true;        ///< write rollout_<i>_timeline.png
-  bool video = false;          ///< write rollout_<i>.mp4: every camera at the control rate
+  bool recovery = true;  ///< false: failures are reported, the policy keeps driving
+  bool timeline = true;  ///< write rollout_<i>_timeline.png
+  bool video = false;    ///< write rollout_<i>.mp4: every camera at the control rate
+  /// Write rollout_<i>.hdf5, the rollout as an episode (its commands as the actions, its labels
+  /// and outcome), through the recorder while it runs.
+  bool record = false;
   double reset_delay_s = 1.0;  ///< operator: time at the safe pose before the torque reset
   double max_duration_s = 30.0;
   /// A rollout ends early once the task has stayed successful this long.

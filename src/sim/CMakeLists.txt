@@ -7,5 +7,5 @@ get_target_property(_mujoco_includes mujoco::mujoco INTERFACE_INCLUDE_DIRECTORIE
 list(FILTER _mujoco_includes EXCLUDE REGEX "qhull")
 set_target_properties(mujoco::mujoco PROPERTIES INTERFACE_INCLUDE_DIRECTORIES "${_mujoco_includes}")
 find_package(OpenGL REQUIRED COMPONENTS EGL OpenGL)
-craft_module(sim DEPENDS core domain runtime datasets
+craft_module(sim DEPENDS core domain recorder runtime datasets
   PUBLIC_LIBS Eigen3::Eigen PRIVATE_LIBS mujoco::mujoco OpenGL::EGL OpenGL::OpenGL)

@@ -10,6 +10,7 @@
 
 #include "core/fs.h"
 #include "core/progress.h"
+#include "recorder/record_episode.h"
 #include "sim/parallel.h"
 #include "sim/recovery.h"
 #include "sim/scripted_expert.h"
@@ -176,8 +177,6 @@ GenerateSummary generate_dataset(const SimConfig& config, const GenerateOptions&
   summary.records.resize(static_cast<size_t>(options.episodes));
   Progress progress("generate", options.episodes, "episode", options.progress);
   const auto start = std::chrono::steady_clock::now();
-  EpisodeWriteOptions write_options;
-  write_options.image_gzip_level = options.image_gzip_level;
   run_parallel(config, options.episodes, options.workers, progress,
                [&](UnscrewSim& sim, int, int64_t i) {
                  Episode episode;
@@ -186,7 +185,8 @@ GenerateSummary generate_dataset(const SimConfig& config, const GenerateOptions&
                      sim, derive_seed(options.seed, static_cast<uint64_t>(i)), condition, &episode);
                  rec.index = i;
                  rec.file = episode_name(i);
-                 write_episode(options.out_dir + "/" + rec.file, episode, write_options);
+                 recorder::record_episode(options.out_dir + "/" + rec.file, episode,
+                                          options.image_gzip_level);
                  summary.records[static_cast<size_t>(i)] = rec;
                });
   summary.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();

@@ -20,12 +20,38 @@ void install(const std::string& prefix) {
 }
 
 #ifdef CRAFT_INSTALLS_RUNTIME_LIBRARY
+/// examples/cpp/record_loop (built with robot_loop) records 1 s from its threads into an episode
+/// that the installed craft reads; built with pkg-config's flags alone, it records too.
+void recorder_program_links_the_installed_recorder(const std::string& prefix,
+                                                   const test::TempDir& dir) {
+  const auto recorded = test::run_command(dir.file("robot") + "/record_loop " +
+                                          dir.file("rec.hdf5") + " --seconds 1");
+  ASSERT_EQ(recorded.exit_code, 0) << recorded.out << recorded.err;
+  EXPECT_NE(recorded.out.find("steps (1.0 s), tactile"), std::string::npos) << recorded.out;
+  const auto inspected = test::run_command(prefix + "/bin/craft inspect " + dir.file("rec.hdf5"));
+  ASSERT_EQ(inspected.exit_code, 0) << inspected.out << inspected.err;
+  EXPECT_NE(inspected.out.find("outcome    success (1)"), std::string::npos) << inspected.out;
+  const std::string pc = "PKG_CONFIG_PATH=" + prefix + "/lib/pkgconfig pkg-config";
+  const auto compiled = test::run_command(
+      "c++ " + std::string(CRAFT_SOURCE_DIR) + "/examples/cpp/record_loop.cpp $(" + pc +
+      " --cflags --libs craft-recorder) -o " + dir.file("record_pc"));
+  ASSERT_EQ(compiled.exit_code, 0) << compiled.err;
+  const auto ran =
+      test::run_command(dir.file("record_pc") + " " + dir.file("rec2.hdf5") + " --seconds 0.2");
+  EXPECT_EQ(ran.exit_code, 0) << ran.err;
+  // The library's exports are the header's API alone.
+  const auto symbols = test::run_command("nm -D --defined-only -C " + prefix +
+                                         "/lib/libcraft_recorder.so | grep -c ' T '");
+  EXPECT_EQ(symbols.out, "9\n") << symbols.out;
+}
+
 /// A robot's own program (examples/cpp) configured with find_package(craft) against `prefix`,
 /// and compiled with pkg-config's flags alone, each stepping `bundle` for 1.5 s.
 void robot_program_links_the_installed_runtime(const std::string& prefix, const test::TempDir& dir,
                                                const std::string& bundle) {
-  for (const char* file : {"lib/libcraft_runtime.so", "lib/cmake/craft/craftConfig.cmake",
-                           "lib/pkgconfig/craft-runtime.pc"}) {
+  for (const char* file : {"lib/libcraft_runtime.so", "lib/libcraft_recorder.so",
+                           "lib/cmake/craft/craftConfig.cmake", "lib/pkgconfig/craft-runtime.pc",
+                           "lib/pkgconfig/craft-recorder.pc", "include/craft/recorder.h"}) {
     EXPECT_TRUE(std::filesystem::exists(prefix + "/" + file)) << file;
   }
   const std::string example = std::string(CRAFT_SOURCE_DIR) + "/examples/cpp";
@@ -53,6 +79,7 @@ void robot_program_links_the_installed_runtime(const std::string& prefix, const 
   const auto symbols = test::run_command("nm -D --defined-only -C " + prefix +
                                          "/lib/libcraft_runtime.so | grep -c ' T '");
   EXPECT_EQ(symbols.out, "10\n") << symbols.out;
+  recorder_program_links_the_installed_recorder(prefix, dir);
 }
 #endif
 

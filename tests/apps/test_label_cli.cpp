@@ -95,9 +95,23 @@ TEST(LabelCli, OnsetsMatchTheSimulatorsLabelsOnEverySkin) {
 
 TEST(LabelCli, UsageAndDataErrors) {
   test::TempDir dir("label-cli");
-  auto r = test::run_craft("label " + dir.path());
-  EXPECT_EQ(r.exit_code, 2);
-  EXPECT_NE(r.err.find("--outcomes is required"), std::string::npos) << r.err;
+  // Without --outcomes, each file's recorded outcome (Recorder::close) is the outcome.
+  test::write_episodes(dir.file("data"), 2, 60, false);
+  auto r = test::run_craft("label " + dir.file("data"));
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("2 episodes recorded no outcome (attribute outcome): episode_0.hdf5, "
+                       "episode_1.hdf5; give every episode's outcome with --outcomes FILE.csv"),
+            std::string::npos)
+      << r.err;
+  test::write_episodes(dir.file("data"), 2, 60, false, [](Episode& ep) { ep.outcome = "failure"; });
+  r = test::run_craft("-q label " + dir.file("data") + " --overwrite");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const Episode labelled = read_episode(dir.file("data/episode_1.hdf5"));
+  EXPECT_EQ(labelled.outcome, "failure");
+  EXPECT_EQ(labelled.labels.size(), 60u);
+  EXPECT_NE(labelled.labels_source.find("craft label from the recorded outcomes"),
+            std::string::npos)
+      << labelled.labels_source;
   write_file_atomic(dir.file("o.csv"), "episode_000000.hdf5,success\n");
   r = test::run_craft("label " + dir.path() + " --outcomes " + dir.file("o.csv") + " --hold-s 0");
   EXPECT_EQ(r.exit_code, 1);

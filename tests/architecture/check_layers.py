@@ -10,16 +10,17 @@ import re
 import sys
 
 # Bottom first. A module may include the modules before it, never one after it.
-LAYERS = ["core", "domain", "signals", "models", "estimator", "policy", "runtime", "datasets",
+LAYERS = ["core", "domain", "hdf5", "recorder", "signals", "models", "estimator", "policy", "runtime", "datasets",
           "export", "distributed", "train", "sim", "viz", "rollout", "demo"]
 # What serves any robot names no simulator: the runtime, the export and the public header take
 # the robot from the runs and the bundle (sim sits above them, and these words stay out too).
-ROBOT_AGNOSTIC = ["src/runtime", "src/export", "include/craft"]
+ROBOT_AGNOSTIC = ["src/runtime", "src/export", "src/recorder", "include/craft"]
 SIMULATOR_WORDS = re.compile(r"\bsim::|\bsimulat(or|ed|ion)\b|unscrew_sim|UnscrewSim")
 # Folders of each module, relative to the repo root.
 FOLDERS = {name: "src/" + name for name in LAYERS}
 FOLDERS.update({"models": "models", "datasets": "datasets"})
-PUBLIC_HEADERS = {"include/craft": "runtime"}  # the robot library's one public header
+# The robot libraries' public headers, one per library.
+PUBLIC_HEADERS = {"include/craft/runtime.h": "runtime", "include/craft/recorder.h": "recorder"}
 # Top-level consumers: they may include any module and no module may include them.
 CONSUMERS = {"apps": "apps", "tests": "tests", "bench": "bench", "fuzz": "fuzz",
              "python": "python"}
@@ -30,9 +31,8 @@ CMAKE_MODULE = re.compile(r"craft_module\(\s*(\w+)(.*?)\)", re.S)
 
 def module_of(path):
     """The module a repo-relative path belongs to, or None."""
-    for folder, name in PUBLIC_HEADERS.items():
-        if path.startswith(folder + "/"):
-            return name
+    if path in PUBLIC_HEADERS:
+        return PUBLIC_HEADERS[path]
     for name, folder in FOLDERS.items():
         if path.startswith(folder + "/"):
             return name
@@ -86,7 +86,7 @@ def check(root):
             elif rank[dep] >= rank[name]:
                 problems.append(f"{FOLDERS[name]}/CMakeLists.txt: DEPENDS names '{dep}', "
                                 f"a layer at or above '{name}'")
-    scanned = set(FOLDERS.values()) | set(PUBLIC_HEADERS) | set(CONSUMERS)
+    scanned = set(FOLDERS.values()) | {"include/craft"} | set(CONSUMERS)
     for top in sorted(scanned):
         for dirpath, _, files in os.walk(os.path.join(root, top)):
             for file in sorted(files):

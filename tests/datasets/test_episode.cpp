@@ -8,7 +8,7 @@
 
 #include "core/fs.h"
 #include "datasets/episode.h"
-#include "datasets/hdf5_util.h"
+#include "hdf5/hdf5_util.h"
 #include "test_util.h"
 
 namespace craft {

@@ -14,6 +14,12 @@ add_test(NAME python.signals_episodes
          WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
 set_tests_properties(python.signals_episodes PROPERTIES LABELS unit TIMEOUT 300
                      ENVIRONMENT "${craft_pytest_env}")
+# The recorder from Python threads, examples/python/record_robot.py, and a recording killed at a
+# random moment, then recovered by `craft inspect --recover`.
+add_test(NAME python.recorder COMMAND ${craft_pytest} test_recorder.py
+         WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR})
+set_tests_properties(python.recorder PROPERTIES LABELS unit TIMEOUT 300 COST 20
+                     ENVIRONMENT "${craft_pytest_env}")
 # The runtime against craft_runtime_replay, the examples on bundles trained here, and
 # docs/your-robot.md's commands on another skin.
 add_test(NAME python.runtime_examples COMMAND ${craft_pytest} test_runtime.py test_examples.py

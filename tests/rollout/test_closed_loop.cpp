@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <filesystem>
@@ -235,10 +236,17 @@ TEST(ClosedLoop, ScriptedPolicyRecoversThroughTheRuntime) {
 
   // Insufficient torque: the runtime detects the slip, replays the recovery, the operator
   // resets the torque and the expert's second attempt takes the screw out.
-  const Json with = rollout(dir.file("bundle"), "insufficient", dir.file("with"));
+  // --record writes each rollout as an episode through the recorder, while it runs.
+  const Json with = rollout(dir.file("bundle"), "insufficient", dir.file("with"), "--record");
   EXPECT_EQ(with["success_rate"].get<double>(), 1.0) << with.dump(1);
   ASSERT_EQ(with["rollouts"].size(), 2u);
   for (const auto& r : with["rollouts"]) expect_recovered(r);
+  const Episode recorded = read_episode(dir.file("with/rollout_000.hdf5"));
+  EXPECT_EQ(recorded.outcome, "success");
+  EXPECT_EQ(recorded.torque_condition, "insufficient");
+  EXPECT_NEAR(recorded.duration_s(), with["rollouts"][0]["duration_s"].get<double>(), 0.03);
+  EXPECT_NE(std::find(recorded.labels.begin(), recorded.labels.end(), 2), recorded.labels.end());
+  EXPECT_EQ(static_cast<int64_t>(recorded.tactile_t.size()), recorded.num_tactile_samples());
   expect_perception_scored(with, true);
   for (const char* key : {"p50", "p99", "max"}) {
     EXPECT_GT(with["latency_ms"][key].get<double>(), 0.0) << key;
@@ -307,6 +315,9 @@ TEST(ClosedLoop, BadArgumentsAreRefused) {
   r = test::run_craft("rollout --realtime --out " + dir.file("x"));
   EXPECT_EQ(r.exit_code, 2) << r.err;
   EXPECT_NE(r.err.find("--realtime needs --bundle"), std::string::npos) << r.err;
+  r = test::run_craft("rollout --record --out " + dir.file("x"));
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  EXPECT_NE(r.err.find("--record needs --bundle"), std::string::npos) << r.err;
   r = test::run_craft("rollout --bundle " + dir.file("missing") + " --out " + dir.file("x"));
   EXPECT_EQ(r.exit_code, 1) << r.err;
   EXPECT_NE(r.err.find(dir.file("missing")), std::string::npos) << r.err;

@@ -1,7 +1,7 @@
-#include "datasets/hdf5_util.h"
+#include "hdf5/hdf5_util.h"
 
+#include <algorithm>
 #include <cstring>
-#include <mutex>
 
 #include "core/error.h"
 #include "core/text.h"
@@ -24,8 +24,10 @@ void Handle::reset() {
 }
 
 void silence_errors() {
-  static std::once_flag once;
-  std::call_once(once, [] { H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr); });
+  // A thread-safe HDF5 keeps one error stack per thread, each printing until it is silenced.
+  thread_local bool silenced = false;
+  if (!silenced) H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+  silenced = true;
 }
 
 namespace {
@@ -326,6 +328,60 @@ void write_attribute_string(hid_t object, const char* name, const std::string& v
   H5Tset_cset(type.get(), H5T_CSET_UTF8);
   const char* text = value.c_str();
   write_scalar_attribute(object, name, type.get(), type.get(), &text, where);
+}
+
+Handle create_swmr_file(const std::string& path, const std::string& where) {
+  Handle fapl(H5Pcreate(H5P_FILE_ACCESS), H5Pclose);
+  H5Pset_libver_bounds(fapl.get(), H5F_LIBVER_V110, H5F_LIBVER_V110);  // any 1.10 reader
+  Handle file(H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, fapl.get()), H5Fclose);
+  if (!file.valid()) throw Error(where + ": cannot create HDF5 file: " + error_stack_message());
+  return file;
+}
+
+Handle create_appendable(hid_t parent, const std::string& name, hid_t file_type,
+                         const std::vector<int64_t>& row_shape, int64_t chunk_rows, int gzip_level,
+                         const std::string& where) {
+  std::vector<hsize_t> dims{0};
+  std::vector<hsize_t> max_dims{H5S_UNLIMITED};
+  std::vector<hsize_t> chunk{static_cast<hsize_t>(std::max<int64_t>(chunk_rows, 1))};
+  for (int64_t d : row_shape) {
+    dims.push_back(static_cast<hsize_t>(d));
+    max_dims.push_back(static_cast<hsize_t>(d));
+    chunk.push_back(static_cast<hsize_t>(d));
+  }
+  const int rank = static_cast<int>(dims.size());
+  Handle space(H5Screate_simple(rank, dims.data(), max_dims.data()), H5Sclose);
+  Handle plist(H5Pcreate(H5P_DATASET_CREATE), H5Pclose);
+  H5Pset_chunk(plist.get(), rank, chunk.data());
+  if (gzip_level > 0) H5Pset_deflate(plist.get(), static_cast<unsigned>(gzip_level));
+  Handle dset(H5Dcreate2(parent, name.c_str(), file_type, space.get(), H5P_DEFAULT, plist.get(),
+                         H5P_DEFAULT),
+              H5Dclose);
+  if (!dset.valid()) write_failed(where, "dataset " + name);
+  return dset;
+}
+
+void append_rows(hid_t dataset, hid_t mem_type, int64_t first, int64_t rows,
+                 const std::vector<int64_t>& row_shape, const void* data,
+                 const std::string& where) {
+  if (rows <= 0) return;
+  std::vector<hsize_t> end{static_cast<hsize_t>(first + rows)};
+  std::vector<hsize_t> start{static_cast<hsize_t>(first)};
+  std::vector<hsize_t> count{static_cast<hsize_t>(rows)};
+  for (int64_t d : row_shape) {
+    end.push_back(static_cast<hsize_t>(d));
+    start.push_back(0);
+    count.push_back(static_cast<hsize_t>(d));
+  }
+  if (H5Dset_extent(dataset, end.data()) < 0) write_failed(where, "rows (growing the dataset)");
+  Handle space(H5Dget_space(dataset), H5Sclose);
+  const int rank = static_cast<int>(count.size());
+  Handle mem(H5Screate_simple(rank, count.data(), nullptr), H5Sclose);
+  if (H5Sselect_hyperslab(space.get(), H5S_SELECT_SET, start.data(), nullptr, count.data(),
+                          nullptr) < 0 ||
+      H5Dwrite(dataset, mem_type, mem.get(), space.get(), H5P_DEFAULT, data) < 0) {
+    write_failed(where, "rows");
+  }
 }
 
 }  // namespace craft::hdf5

@@ -1,7 +1,7 @@
 #pragma once
-// Thin RAII and checked helpers over the HDF5 C API, private to datasets/. HDF5's own error
-// printing is silenced once per process; every return code is checked and turned into a
-// message that names the object.
+// Thin RAII and checked helpers over the HDF5 C API, for the episode files that datasets/ reads
+// and writes and recorder/ appends to while a robot runs. HDF5's own error printing is silenced
+// once per process; every return code is checked and turned into a message that names the object.
 
 #include <hdf5.h>
 
@@ -31,7 +31,7 @@ class Handle {
   Closer closer_ = nullptr;
 };
 
-/// Turns off HDF5's automatic error-stack printing (idempotent, thread-safe).
+/// Turns off HDF5's automatic error-stack printing for the calling thread (idempotent).
 void silence_errors();
 
 /// The innermost messages of the current HDF5 error stack, joined; "" when empty.
@@ -97,5 +97,20 @@ void write_strings(hid_t parent, const std::string& name, const std::vector<std:
 /// Variable-length UTF-8, as h5py writes a Python str.
 void write_attribute_string(hid_t object, const char* name, const std::string& value,
                             const std::string& where);
+
+// Appending, for a file written while it is recorded: single-writer / multiple-reader (SWMR)
+// mode keeps the file readable at every moment, so a killed writer leaves every row it flushed.
+
+/// A new file in the latest format (SWMR needs it). Error naming `where` when it cannot be made.
+Handle create_swmr_file(const std::string& path, const std::string& where);
+/// A chunked dataset of shape [0, row_shape...] that grows along its first dimension, `chunk_rows`
+/// rows per chunk, deflated at `gzip_level` (0: raw).
+Handle create_appendable(hid_t parent, const std::string& name, hid_t file_type,
+                         const std::vector<int64_t>& row_shape, int64_t chunk_rows, int gzip_level,
+                         const std::string& where);
+/// Writes `rows` rows of `data` (each of row_shape) at row `first`, growing the dataset to
+/// first + rows.
+void append_rows(hid_t dataset, hid_t mem_type, int64_t first, int64_t rows,
+                 const std::vector<int64_t>& row_shape, const void* data, const std::string& where);
 
 }  // namespace craft::hdf5
