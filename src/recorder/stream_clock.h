@@ -29,7 +29,6 @@ class StreamClock {
   /// The rate of the intervals' (upper) median so far, within 1 %; 0 with fewer than 2
   /// samples.
   double median_rate_hz() const;
-  void count_refused(int64_t n) { refused_ += n; }
 
  private:
   static constexpr int kBins = 2400;  ///< 1 % bins from 1 µs up
