@@ -8,7 +8,7 @@
 #include "core/fs.h"
 #include "core/ndarray.h"
 
-namespace craft {
+namespace craft::models {
 
 namespace {
 
@@ -210,4 +210,4 @@ ParameterReport parameter_report(const torch::nn::Module& module) {
   return report;
 }
 
-}  // namespace craft
+}  // namespace craft::models

@@ -13,7 +13,7 @@
 #include "core/config.h"
 #include "models/parameter_report.h"
 
-namespace craft {
+namespace craft::models {
 
 /// Opens a checkpoint onto `device`, after checking every entry against its CRC-32. Error
 /// naming `path` when it is missing, unreadable, truncated or corrupted.
@@ -54,4 +54,4 @@ int64_t count_parameters(const torch::nn::Module& module);
 /// The trainable counts, in total and per child module.
 ParameterReport parameter_report(const torch::nn::Module& module);
 
-}  // namespace craft
+}  // namespace craft::models

@@ -2,7 +2,7 @@
 
 #include <torch/torch.h>
 
-namespace craft {
+namespace craft::models {
 
 CwtCnnImpl::CwtCnnImpl(CwtCnnOptions options) : options_(std::move(options)) {
   reset();
@@ -45,4 +45,4 @@ torch::Tensor CwtCnnImpl::forward(const torch::Tensor& x) {
   return head_->forward(features_->forward(normalize_input(x)));
 }
 
-}  // namespace craft
+}  // namespace craft::models

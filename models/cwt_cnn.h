@@ -12,7 +12,7 @@
 
 #include "models/input_normalization.h"
 
-namespace craft {
+namespace craft::models {
 
 struct CwtCnnOptions {
   /// Input channels: sensors x bands x frames (2 x 2 x 4 by default, as the paper stacks four
@@ -47,4 +47,4 @@ class CwtCnnImpl : public InputNormalizedModule {
 };
 TORCH_MODULE(CwtCnn);
 
-}  // namespace craft
+}  // namespace craft::models

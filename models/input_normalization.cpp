@@ -2,7 +2,7 @@
 
 #include <torch/torch.h>
 
-namespace craft {
+namespace craft::models {
 
 void InputNormalizedModule::register_input_normalization(torch::IntArrayRef shape,
                                                          std::string who) {
@@ -25,4 +25,4 @@ torch::Tensor InputNormalizedModule::normalize_input(const torch::Tensor& x) con
   return (x - input_mean_) / input_std_;
 }
 
-}  // namespace craft
+}  // namespace craft::models

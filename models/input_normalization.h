@@ -6,7 +6,7 @@
 
 #include <string>
 
-namespace craft {
+namespace craft::models {
 
 class InputNormalizedModule : public torch::nn::Module {
  public:
@@ -26,4 +26,4 @@ class InputNormalizedModule : public torch::nn::Module {
   std::string who_;
 };
 
-}  // namespace craft
+}  // namespace craft::models

@@ -8,7 +8,7 @@
 
 #include "core/config.h"
 
-namespace craft {
+namespace craft::models {
 
 struct ParameterReport {
   int64_t num_params = 0;                  ///< trainable, in total
@@ -20,4 +20,4 @@ inline Json to_json(const ParameterReport& report) {
   return {{"num_params", report.num_params}, {"modules", report.modules}};
 }
 
-}  // namespace craft
+}  // namespace craft::models

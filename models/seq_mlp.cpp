@@ -2,7 +2,7 @@
 
 #include <torch/torch.h>
 
-namespace craft {
+namespace craft::models {
 
 SeqMlpImpl::SeqMlpImpl(SeqMlpOptions options) : options_(std::move(options)) {
   reset();
@@ -34,4 +34,4 @@ torch::Tensor SeqMlpImpl::forward(const torch::Tensor& x) {
   return layers_->forward(normalize_input(x));
 }
 
-}  // namespace craft
+}  // namespace craft::models

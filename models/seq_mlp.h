@@ -11,7 +11,7 @@
 
 #include "models/input_normalization.h"
 
-namespace craft {
+namespace craft::models {
 
 struct SeqMlpOptions {
   int64_t in_channels = 4;    ///< sensors x bands (2 x 2)
@@ -36,4 +36,4 @@ class SeqMlpImpl : public InputNormalizedModule {
 };
 TORCH_MODULE(SeqMlp);
 
-}  // namespace craft
+}  // namespace craft::models

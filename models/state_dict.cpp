@@ -24,6 +24,12 @@ std::string shape_of(const torch::Tensor& t) {
   return s.str();
 }
 
+std::string shape_of_strides(const torch::Tensor& t) {
+  std::ostringstream s;
+  s << t.strides();
+  return s.str();
+}
+
 bool has_prefix(const std::string& name, const std::vector<std::string>& prefixes) {
   for (const auto& p : prefixes) {
     if (name.compare(0, p.size(), p) == 0) return true;
@@ -185,6 +191,32 @@ torch::IValue pickle_load_bounded(const std::vector<char>& bytes) {
                                            c10::nullopt, c10::nullopt, c10::nullopt, reader);
 }
 
+/// Why `t` reads outside its storage, or "" when it does not: a corrupt pickle can declare
+/// sizes, strides or an offset past the storage record it names (or a storage of no bytes),
+/// and libtorch 1.13's unpickler builds that tensor unchecked; a copy from it then reads
+/// outside the buffer or through a null pointer (found by fuzz_bundle).
+std::string outside_storage(const torch::Tensor& t) {
+  if (t.layout() != torch::kStrided || t.is_quantized()) return "a tensor that is not dense";
+  if (t.numel() == 0) return "";
+  if (t.storage_offset() < 0) return "a negative storage offset";
+  int64_t last = t.storage_offset();  // the furthest element the tensor reaches
+  for (int64_t d = 0; d < t.dim(); ++d) {
+    int64_t reach = 0;
+    if (t.stride(d) < 0 || __builtin_mul_overflow(t.size(d) - 1, t.stride(d), &reach) ||
+        __builtin_add_overflow(last, reach, &last)) {
+      return "strides " + shape_of_strides(t) + " that reach past any storage";
+    }
+  }
+  const auto item = static_cast<int64_t>(t.element_size());
+  int64_t bytes = 0;
+  if (__builtin_mul_overflow(last + 1, item, &bytes) ||
+      bytes > static_cast<int64_t>(t.storage().nbytes()) || t.storage().data() == nullptr) {
+    return "shape " + shape_of(t) + " at offset " + std::to_string(t.storage_offset()) +
+           " past its storage of " + std::to_string(t.storage().nbytes()) + " bytes";
+  }
+  return "";
+}
+
 }  // namespace
 
 NamedTensors module_state(const torch::nn::Module& module) {
@@ -254,7 +286,12 @@ NamedTensors load_named_tensors(const std::string& path) {
       throw Error(path + ": expected str -> tensor entries, found " + entry.key().tagKind() +
                   " -> " + entry.value().tagKind());
     }
-    out[entry.key().toStringRef()] = entry.value().toTensor();
+    const std::string& name = entry.key().toStringRef();
+    const std::string outside = outside_storage(entry.value().toTensor());
+    if (!outside.empty()) {
+      throw Error(path + ": " + name + ": expected a tensor within its storage, found " + outside);
+    }
+    out[name] = entry.value().toTensor();
   }
   return out;
 }

@@ -38,7 +38,7 @@ void register_transform(CLI::App& root, CommandTable& table) {
     EpisodeReadOptions read;
     read.images = false;
     const Episode episode = read_episode(a->episode, read);
-    const auto report = signals::render_transform(episode, tactile, a->out, a->step, a->episode);
+    const auto report = viz::render_transform(episode, tactile, a->out, a->step, a->episode);
     if (!table.globals().quiet) {
       std::printf("craft transform: step %lld of %s\n", static_cast<long long>(report.step),
                   a->episode.c_str());

@@ -91,6 +91,18 @@ void write_file_atomic(const std::string& path, const std::string& bytes) {
   out.commit();
 }
 
+void link_file_atomic(const std::string& from, const std::string& to) {
+  AtomicOutput out(to);
+  std::error_code error;
+  fs::create_hard_link(from, out.temp_path(), error);
+  if (error) {
+    error.clear();
+    fs::copy_file(from, out.temp_path(), error);
+    if (error) throw Error(to + ": cannot copy " + from + ": " + error.message());
+  }
+  out.commit();
+}
+
 void write_json_atomic(const std::string& path, const Json& value) {
   write_file_atomic(path, value.dump(2) + "\n");
 }

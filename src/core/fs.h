@@ -34,6 +34,10 @@ class AtomicOutput {
 int remove_stale_temporaries(const std::string& dir);
 
 void write_file_atomic(const std::string& path, const std::string& bytes);
+/// Makes `to` the file `from` is (a hard link, or a copy where the file system has none),
+/// replacing `to` atomically. Safe because every writer here replaces a file by renaming a new
+/// one over it, so a later write of either name leaves the other as it was.
+void link_file_atomic(const std::string& from, const std::string& to);
 void write_json_atomic(const std::string& path, const Json& value);
 std::string read_file(const std::string& path);
 

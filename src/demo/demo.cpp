@@ -123,7 +123,7 @@ void transform_stage(DemoSummary& summary) {
   const Json estimator = load_json_file(data_path("configs/estimator_cwt_cnn.json"));
   const signals::TactileTransformConfig transform = parse_fields<signals::TactileTransformConfig>(
       JsonFields(estimator["signals"], "signals", "configs/estimator_cwt_cnn.json"));
-  const auto report = signals::render_transform(episode, transform, summary.out_dir + "/pictures");
+  const auto report = viz::render_transform(episode, transform, summary.out_dir + "/pictures");
   for (const auto& file : report.files) {
     if (fs::path(file).extension() == ".png") summary.pictures.push_back(file);
   }

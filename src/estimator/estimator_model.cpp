@@ -40,7 +40,7 @@ EstimatorNet make_estimator_net(const EstimatorModelConfig& config,
   net.input = estimator_input_for(config);
   if (config.uses_scalograms()) {
     CRAFT_DEMAND(sample_shape.size() == 3, "scalogram samples are [C, F, W]");
-    CwtCnnOptions o;
+    models::CwtCnnOptions o;
     o.in_channels = sample_shape[0];
     o.in_height = sample_shape[1];
     o.channels = config.channels;
@@ -48,15 +48,15 @@ EstimatorNet make_estimator_net(const EstimatorModelConfig& config,
     o.dropout = config.dropout;
     // Per (channel, frequency row) over samples and time columns: spectra fall with
     // frequency, so a single per-channel scale would drown the high rows.
-    bind_model(net, CwtCnn(o), {0, 3});
+    bind_model(net, models::CwtCnn(o), {0, 3});
   } else {
     CRAFT_DEMAND(sample_shape.size() == 2, "band-passed samples are [C, L]");
-    SeqMlpOptions o;
+    models::SeqMlpOptions o;
     o.in_channels = sample_shape[0];
     o.in_samples = sample_shape[1];
     o.hidden = config.hidden;
     o.dropout = config.dropout;
-    bind_model(net, SeqMlp(o), {0, 2});
+    bind_model(net, models::SeqMlp(o), {0, 2});
   }
   return net;
 }

@@ -172,7 +172,7 @@ PolicyExport export_policy(const RecordedRun& run, const RobotDescription& robot
   policy::ActPolicyModule module(model);
   const std::string checkpoint =
       checkpoint_override.empty() ? run_file(run.dir, kRunBestCheckpoint) : checkpoint_override;
-  load_checkpoint_weights(*module, checkpoint);
+  models::load_checkpoint_weights(*module, checkpoint);
   out.weights = models::module_state(*module);
   if (onnx) {
     out.onnx = policy_onnx_request(module);
@@ -186,7 +186,7 @@ PolicyExport export_policy(const RecordedRun& run, const RobotDescription& robot
   e.config = "policy/config.json";
   e.weights = "policy/weights.pt";
   e.checkpoint = checkpoint;
-  e.num_params = count_parameters(*module);
+  e.num_params = models::count_parameters(*module);
   e.cameras = model.cameras;
   e.inputs = policy_inputs(model, config);
   e.output = {"action", {model.action_dim}};
@@ -474,7 +474,7 @@ ExportResult export_bundle(const ExportOptions& options) {
   const auto safety_settings = section_config<SafetySettings>("safety", overrides.safety);
   const EstimatorExport estimator = read_estimator(options, overrides);
   EstimatorNet net = make_estimator_net(estimator.config.model, estimator.sample_shape);
-  load_checkpoint_weights(*net.module, estimator.checkpoint);
+  models::load_checkpoint_weights(*net.module, estimator.checkpoint);
   const models::NamedTensors weights = models::module_state(*net.module);
 
   std::optional<RecordedRun> policy_run;
@@ -506,7 +506,8 @@ ExportResult export_bundle(const ExportOptions& options) {
   }
 
   BundleManifest manifest;
-  manifest.models.estimator = estimator_entry(estimator, weights, count_parameters(*net.module));
+  manifest.models.estimator =
+      estimator_entry(estimator, weights, models::count_parameters(*net.module));
   manifest.models.policy = policy.entry;
   manifest.io = bundle_io(estimator, robot, control_rate_hz);
   manifest.transform = estimator.config.signals.resolved(estimator.rate_hz, options.estimator_run);

@@ -120,11 +120,11 @@ Json to_json(const PolicyRunConfig& c) {
   return j;
 }
 
-ParameterReport policy_parameter_report(const Json& config) {
+models::ParameterReport policy_parameter_report(const Json& config) {
   PolicyRunConfig run = policy_run_config_from_json(config, "config");
   run.model.backbone_weights.clear();  // the counts do not depend on the values
   const models::Act net(run.model);
-  return parameter_report(*net);
+  return models::parameter_report(*net);
 }
 
 }  // namespace craft::policy

@@ -172,6 +172,6 @@ Json to_json(const PolicyRunConfig& config);
 
 /// {"num_params": trainable count, "modules": {name: count}} of the config's network (built
 /// on the CPU with random weights). act_reference.json gives 51,614,095.
-ParameterReport policy_parameter_report(const Json& config);
+models::ParameterReport policy_parameter_report(const Json& config);
 
 }  // namespace craft::policy

@@ -250,7 +250,7 @@ EstimatorRunResult train_estimator_run(const Json& config, const std::string& so
   run.data.sample_shape = train.sample_shape;
   run.data.tactile_geometry = infos.front().geometry;
   run.torch_version = torch_version();
-  run.num_params = count_parameters(*net.module);
+  run.num_params = models::count_parameters(*net.module);
   run.num_train = train.size();
   run.num_val = val.size();
   run.train_episodes = static_cast<int64_t>(split.train.size());
@@ -363,11 +363,11 @@ EstimatorEvaluation evaluate_estimator_run(const EstimatorEvalOptions& options) 
   }
   EstimatorNet net = make_estimator_net(c.model, val.sample_shape);
   const int64_t checkpoint_step =
-      load_checkpoint_weights(*net.module, run_file(run_dir, kRunBestCheckpoint));
+      models::load_checkpoint_weights(*net.module, run_file(run_dir, kRunBestCheckpoint));
   const auto probs = estimator_probabilities(net, val, kEvalBatch);
   EstimatorEvaluation eval;
   eval.model = enum_name(c.model.type);
-  eval.num_params = count_parameters(*net.module);
+  eval.num_params = models::count_parameters(*net.module);
   eval.checkpoint_step = checkpoint_step;
   eval.data_dir = data_dir;
   eval.test_set = test;
@@ -406,7 +406,8 @@ EstimatedAffordance estimate_affordance_states(const std::string& run_dir,
   const EstimatorInput input = estimator_input_for(c.model);
   EstimatorNet net = make_estimator_net(c.model, trained_shape);
   EstimatedAffordance out;
-  out.checkpoint_step = load_checkpoint_weights(*net.module, run_file(run_dir, kRunBestCheckpoint));
+  out.checkpoint_step =
+      models::load_checkpoint_weights(*net.module, run_file(run_dir, kRunBestCheckpoint));
   out.filter = to_json(filter);
 
   int64_t agree = 0, total = 0;
@@ -443,7 +444,8 @@ EstimatorParameterReport estimator_parameter_report(const Json& config, const st
   report.input_shape =
       estimator_sample_shape(c.signals, report.assumed_tactile_rate_hz, paper_tactile_geometry(),
                              estimator_input_for(c.model));
-  report.parameters = parameter_report(*make_estimator_net(c.model, report.input_shape).module);
+  report.parameters =
+      models::parameter_report(*make_estimator_net(c.model, report.input_shape).module);
   report.model = enum_name(c.model.type);
   return report;
 }

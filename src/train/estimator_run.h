@@ -86,7 +86,7 @@ EstimatedAffordance estimate_affordance_states(const std::string& run_dir,
 
 /// An estimator config's network: its parameter counts and the input they were counted for.
 struct EstimatorParameterReport {
-  ParameterReport parameters;
+  models::ParameterReport parameters;
   std::string model;                 ///< "cwt_cnn" or "seq_mlp"
   std::vector<int64_t> input_shape;  ///< one window, [C, H, W] or [C, T]
   /// signals.tactile_rate_hz, else 1000 Hz: the rate that sizes the seq_mlp input.

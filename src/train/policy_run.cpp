@@ -124,8 +124,9 @@ std::string checked_init_checkpoint(const PolicyRunConfig& c) {
   }
   ActPolicyModule probe(c.model);
   if (!c.init.partial) {
-    load_checkpoint_weights(*probe, checkpoint);
-  } else if (const PartialLoadReport loaded = load_matching_checkpoint_weights(*probe, checkpoint);
+    models::load_checkpoint_weights(*probe, checkpoint);
+  } else if (const models::PartialLoadReport loaded =
+                 models::load_matching_checkpoint_weights(*probe, checkpoint);
              loaded.loaded.empty()) {
     throw Error("init.partial: " + checkpoint +
                 ": expected tensors matching the config's model, found none of " +
@@ -235,10 +236,11 @@ PolicyInitRecord load_init_weights(ActPolicyModule& module, const std::string& c
   init.checkpoint = checkpoint;
   init.partial = partial;
   if (!partial) {
-    init.step = load_checkpoint_weights(*module, checkpoint);
+    init.step = models::load_checkpoint_weights(*module, checkpoint);
     return init;
   }
-  const PartialLoadReport loaded = load_matching_checkpoint_weights(*module, checkpoint);
+  const models::PartialLoadReport loaded =
+      models::load_matching_checkpoint_weights(*module, checkpoint);
   init.step = loaded.step;
   init.loaded = static_cast<int64_t>(loaded.loaded.size());
   init.grown = loaded.grown;
@@ -358,7 +360,7 @@ PolicyRunResult train_policy_run(const Json& config, const std::string& source,
   run.device = device;
   run.data = data.record;
   run.torch_version = torch_version();
-  run.num_params = count_parameters(*module->model);
+  run.num_params = models::count_parameters(*module->model);
   run.num_train = data.train->num_samples();
   run.num_val = data.val->num_samples();
   run.train_episodes = static_cast<int64_t>(data.split.train.size());

@@ -132,6 +132,18 @@ void save_checkpoint(const std::string& path, torch::nn::Module& module,
   write_file_atomic(path, bytes.str());
 }
 
+/// The saves after a validation: last.pt when save_every leaves it to the validations, and
+/// best.pt when this one is the best so far, as a link to last.pt when both hold this state (a
+/// CPU size policy's pair of checkpoints is over 600 MB). Returns whether last.pt was saved.
+bool save_after_validation(bool best, bool save_last, const std::string& last_path,
+                           const std::string& best_path,
+                           const std::function<void(const std::string&)>& save, bool writer) {
+  if (save_last) save(last_path);
+  if (best && save_last && writer) link_file_atomic(last_path, best_path);
+  if (best && !save_last) save(best_path);
+  return save_last;
+}
+
 // AdamW groups from the task's, checking that they cover every trainable parameter once:
 // a parameter left out would silently never train.
 std::vector<torch::optim::OptimizerParamGroup> optimizer_groups(TrainTask& task,
@@ -175,12 +187,12 @@ void resume_from(const std::string& last_path, const torch::Device& device, uint
                  torch::optim::Optimizer& optimizer, LoopState& state) {
   const bool first = group == nullptr || group->rank() == 0;
   torch::serialize::InputArchive archive;
-  if (first) archive = open_checkpoint(last_path, device);
+  if (first) archive = models::open_checkpoint(last_path, device);
   if (group != nullptr) {
     const std::string bytes = group->broadcast_bytes(first ? read_file(last_path) : "", "last.pt");
     if (!first) archive.load_from(bytes.data(), bytes.size(), device);
   }
-  load_model_part(archive, module, last_path);
+  models::load_model_part(archive, module, last_path);
   torch::serialize::InputArchive optimizer_archive;
   archive.read("optimizer", optimizer_archive);
   optimizer.load(optimizer_archive);
@@ -496,15 +508,13 @@ TrainSummary run_training(TrainTask& task, const TrainerConfig& config,
       summary.last_validation =
           validate_and_log(task, device, epoch_number, elapsed_now, group, state, parts.log.get());
       state.elapsed_s = elapsed_now();
-      if (summary.last_validation.score > state.best_score) {
+      const bool best = summary.last_validation.score > state.best_score;
+      if (best) {
         state.best_score = summary.last_validation.score;
         state.best_step = state.step;
-        save(best_path);
       }
-      if (config.save_every == 0) {
-        save(last_path);
-        saved_last = true;
-      }
+      saved_last = save_after_validation(best, config.save_every == 0, last_path, best_path, save,
+                                         rank == 0);
     }
     const bool stop = session_ends(options, state.step, summary);
     if (!saved_last && (state.step == total || stop ||

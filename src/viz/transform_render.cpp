@@ -13,11 +13,14 @@
 #include "signals/cwt.h"
 #include "viz/plot.h"
 
-namespace craft::signals {
+namespace craft::viz {
 
 namespace {
 
-using namespace viz;
+using signals::CwtSpec;
+using signals::TactileEpisodeTransform;
+using signals::TactileStepOutput;
+using signals::TactileTransformConfig;
 
 const char* kBandNames[2] = {"RA1", "RA2"};
 
@@ -49,7 +52,7 @@ void render_sa(const TactileStepOutput& out, const TactileTransformConfig& c,
   const int panels_width = images * panel + (images - 1) * gap;
   cv::Mat canvas(top + panel + 60, left + panels_width + 110, CV_8UC3, cv::Scalar(255, 255, 255));
   const int h = c.sa_height, w = c.sa_width;
-  const NdArray<float> layout = sa_layout_mm(g, c);
+  const NdArray<float> layout = signals::sa_layout_mm(g, c);
   const std::vector<std::string> names = c.sa_image_names(g);
   double lo, hi;
   minmax(out.sa_images.data.data(), out.sa_images.data.size(), lo, hi);
@@ -168,7 +171,8 @@ void render_timeline(const Episode& ep, const TactileEpisodeTransform& tr,
 
 }  // namespace
 
-TransformRenderReport render_transform(const Episode& episode, const TactileTransformConfig& config,
+TransformRenderReport render_transform(const Episode& episode,
+                                       const signals::TactileTransformConfig& config,
                                        const std::string& out_dir, int64_t step,
                                        const std::string& source) {
   const TactileEpisodeTransform tr(episode, config, source);
@@ -206,7 +210,7 @@ TransformRenderReport render_transform(const Episode& episode, const TactileTran
     CwtSpec spec{c.tactile_rate_hz, band == 0 ? c.ra1_low_hz : c.ra2_low_hz,
                  band == 0 ? c.ra1_high_hz : c.ra2_high_hz, c.num_scales, c.omega0};
     NdArray<double> f({c.num_scales});
-    f.data = cwt_frequencies_hz(spec);
+    f.data = signals::cwt_frequencies_hz(spec);
     const std::string path = out_dir + (band == 0 ? "/ra1_freqs_hz.npy" : "/ra2_freqs_hz.npy");
     write_npy(path, f);
     add(path);
@@ -228,4 +232,4 @@ TransformRenderReport render_transform(const Episode& episode, const TactileTran
   return report;
 }
 
-}  // namespace craft::signals
+}  // namespace craft::viz

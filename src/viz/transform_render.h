@@ -9,7 +9,7 @@
 #include "domain/episode.h"
 #include "signals/tactile.h"
 
-namespace craft::signals {
+namespace craft::viz {
 
 struct TransformRenderReport {
   int64_t step = 0;                ///< the control step rendered
@@ -29,8 +29,9 @@ struct TransformRenderReport {
 /// step < 0 picks the step whose RA1 band-passed history (every group) has the most energy.
 /// Error, naming `source` (the episode's file), when the episode has no tactile data, the
 /// config does not fit it or step is out of range.
-TransformRenderReport render_transform(const Episode& episode, const TactileTransformConfig& config,
+TransformRenderReport render_transform(const Episode& episode,
+                                       const signals::TactileTransformConfig& config,
                                        const std::string& out_dir, int64_t step = -1,
                                        const std::string& source = "episode");
 
-}  // namespace craft::signals
+}  // namespace craft::viz

@@ -1,6 +1,7 @@
 #!/usr/bin/env python3
 """CRAFT's layer check (docs/architecture.md): every #include "..." between modules goes down the
-layer order, and names a module the including one declares in its CMakeLists.txt DEPENDS.
+layer order, and names a module the including one declares in its CMakeLists.txt DEPENDS; every
+module's code is in its folder's namespace.
 
 Usage: check_layers.py [REPO_ROOT]. Prints one line per violation, "file:line: ...", and exits 1
 when there is any; 0 otherwise. Standard library only.
@@ -24,6 +25,18 @@ PUBLIC_HEADERS = {"include/craft/runtime.h": "runtime", "include/craft/recorder.
 # Top-level consumers: they may include any module and no module may include them.
 CONSUMERS = {"apps": "apps", "tests": "tests", "bench": "bench", "fuzz": "fuzz",
              "python": "python"}
+
+# The namespace of each module's code: craft::<its folder>; core and domain, the vocabulary
+# every layer shares, are plain craft.
+NAMESPACES = {name: "craft::" + name for name in LAYERS}
+NAMESPACES.update({"core": "craft", "domain": "craft"})
+# Modules whose code has not moved to its namespace yet (issue 49): the namespaces it has
+# today. An entry that no file uses any more is reported, so the list only shrinks.
+NOT_MOVED_YET = {"datasets": ["craft"], "estimator": ["craft"], "distributed": ["craft"],
+                 "train": ["craft", "craft::policy"], "demo": ["craft"],
+                 "export": ["craft::runtime"]}
+NAMESPACE = re.compile(r"^namespace\s+(craft(?:::\w+)*)\s*\{")
+FORWARD_DECLARATION = re.compile(r"^\s*(class|struct)\s+\w+\s*;\s*$")
 
 INCLUDE = re.compile(r'^\s*#\s*include\s+"([^"]+)"')
 CMAKE_MODULE = re.compile(r"craft_module\(\s*(\w+)(.*?)\)", re.S)
@@ -118,6 +131,58 @@ def check(root):
                                             f"which {FOLDERS[source]}/CMakeLists.txt does not "
                                             "list in DEPENDS")
     problems.extend(simulator_mentions(root))
+    problems.extend(namespace_mismatches(root))
+    return problems
+
+
+def in_namespace(namespace, expected):
+    return namespace == expected or namespace.startswith(expected + "::")
+
+
+def only_forward_declarations(lines, opening):
+    """Whether the namespace block opened at lines[opening] declares nothing but class names
+    (a forward declaration of a lower module's type)."""
+    for line in lines[opening + 1:]:
+        if line.startswith("}"):
+            return True
+        if line.strip() and not FORWARD_DECLARATION.match(line):
+            return False
+    return False
+
+
+def namespace_mismatches(root):
+    """Each top-level namespace of a module's file that is not its module's."""
+    problems = []
+    pending_used = set()
+    for top in sorted(set(FOLDERS.values()) | {"include/craft"}):
+        for dirpath, _, files in os.walk(os.path.join(root, top)):
+            for file in sorted(files):
+                path = os.path.relpath(os.path.join(dirpath, file), root)
+                module = module_of(path)
+                if not file.endswith((".h", ".cpp")) or module not in NAMESPACES:
+                    continue
+                expected = NAMESPACES[module]
+                with open(os.path.join(root, path), encoding="utf-8") as handle:
+                    lines = handle.read().split("\n")
+                for number, line in enumerate(lines, 1):
+                    match = NAMESPACE.match(line)
+                    if not match or in_namespace(match.group(1), expected):
+                        continue
+                    if only_forward_declarations(lines, number - 1):
+                        continue
+                    pending = [n for n in NOT_MOVED_YET.get(module, []) if match.group(1) == n]
+                    if pending:
+                        pending_used.add((module, pending[0]))
+                        continue
+                    problems.append(f"{path}:{number}: namespace {match.group(1)} in module "
+                                    f"'{module}', expected {expected} (its folder's name)")
+    for module, namespaces in sorted(NOT_MOVED_YET.items()):
+        for namespace in namespaces:
+            if (module, namespace) not in pending_used and module in FOLDERS and \
+                    os.path.isdir(os.path.join(root, FOLDERS[module])):
+                problems.append(f"tests/architecture/check_layers.py: NOT_MOVED_YET lists "
+                                f"{namespace} for '{module}', which no file of it uses any "
+                                "more: remove the entry")
     return problems
 
 

@@ -1,6 +1,7 @@
 #!/usr/bin/env python3
 """The layer check against tiny trees made here: it must pass a clean tree and name the file and
-line of an upward include, a cycle, an undeclared module and a DEPENDS that points up."""
+line of an upward include, a cycle, an undeclared module, a DEPENDS that points up and a
+namespace that is not its folder's."""
 import os
 import subprocess
 import sys
@@ -106,6 +107,29 @@ class LayerCheck(unittest.TestCase):
             ["src/runtime/runtime.cpp:2: names the simulator",
              "include/craft/runtime.h:1: names the simulator"],
             absent=["src/runtime/runtime.cpp:1"],
+        )
+
+    def test_a_namespace_that_is_not_its_folders_is_named(self):
+        self.assert_refused(
+            {"src/signals/cwt.h": "#pragma once\nnamespace craft::viz {\nint f();\n}\n",
+             "src/domain/episode.h": "namespace craft {\nstruct Episode;\n}\n"},
+            ["src/signals/cwt.h:2: namespace craft::viz in module 'signals', expected "
+             "craft::signals"],
+            absent=["src/domain/episode.h"],
+        )
+
+    def test_forward_declarations_of_a_lower_modules_types_pass(self):
+        code, out = self.run_check({
+            **CLEAN,
+            "src/signals/cwt.h": "namespace craft {\nclass WorkerThread;\n}\n\n"
+                                 "namespace craft::signals {\nint f();\n}\n"})
+        self.assertEqual(code, 0, out)
+
+    def test_a_module_that_moved_leaves_the_pending_list(self):
+        self.assert_refused(
+            {"src/estimator/CMakeLists.txt": "craft_module(estimator DEPENDS core)\n",
+             "src/estimator/e.h": "namespace craft::estimator {\nint f();\n}\n"},
+            ["NOT_MOVED_YET lists craft for 'estimator', which no file of it uses any more"],
         )
 
 

@@ -39,7 +39,7 @@ TEST(PolicyConfigs, ParseAndActReferenceHasActsParameterCount) {
     const Json again = policy::to_json(run);
     EXPECT_EQ(policy::to_json(policy::policy_run_config_from_json(again, name)), again);
   }
-  const ParameterReport report =
+  const models::ParameterReport report =
       policy::policy_parameter_report(load_config(dir + "act_reference.json", {}));
   EXPECT_EQ(report.num_params, 51614095);
   EXPECT_EQ(report.modules.at("backbone"), 11166912);

@@ -40,6 +40,20 @@ TEST(AtomicOutput, MissingFolderIsAnError) {
   EXPECT_THROW(write_file_atomic(dir.file("no/such/dir/x"), "x"), Error);
 }
 
+TEST(LinkFileAtomic, LaterWritesOfEitherNameLeaveTheOtherAsItWas) {
+  test::TempDir dir;
+  write_file_atomic(dir.file("last"), "step 6");
+  write_file_atomic(dir.file("best"), "step 2");
+  link_file_atomic(dir.file("last"), dir.file("best"));
+  EXPECT_EQ(read_file(dir.file("best")), "step 6");
+  EXPECT_TRUE(std::filesystem::equivalent(dir.file("best"), dir.file("last")));
+  write_file_atomic(dir.file("last"), "step 12");
+  EXPECT_EQ(read_file(dir.file("best")), "step 6");
+  EXPECT_EQ(count_files(dir.path()), 2);
+  EXPECT_THROW(link_file_atomic(dir.file("none"), dir.file("best")), Error);
+  EXPECT_EQ(read_file(dir.file("best")), "step 6");
+}
+
 TEST(MakeDirs, CreatesParents) {
   test::TempDir dir;
   make_dirs(dir.file("a/b/c"));

@@ -35,7 +35,7 @@ TensorMap run_weights(const std::string& run) {
   const auto shape =
       load_json_file(run + "/run.json").at("sample_shape").get<std::vector<int64_t>>();
   EstimatorNet net = make_estimator_net(c.model, shape);
-  load_checkpoint_weights(*net.module, run + "/last.pt");
+  models::load_checkpoint_weights(*net.module, run + "/last.pt");
   TensorMap out;
   for (const auto& p : net.module->named_parameters()) out[p.key()] = p.value().clone();
   for (const auto& b : net.module->named_buffers()) out[b.key()] = b.value().clone();

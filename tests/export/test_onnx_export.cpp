@@ -221,22 +221,27 @@ TEST_F(OnnxExport, ActAndCactPoliciesMatchOnnxRuntime) {
   }
 }
 
-TEST_F(OnnxExport, ActAtItsPublishedSizeMatchesOnnxRuntime) {
+TEST_F(OnnxExport, ActInTheReferenceLayoutMatchesOnnxRuntime) {
   CRAFT_REQUIRE_PYTHON("torch onnx");
-  // configs/act_reference.json (51.6 M parameters, 480 x 640), on this data's camera and
-  // joints, trained for one step: the weights only need to be the checkpoint's.
+  // configs/act_reference.json's layout (4 encoder and 4 VAE-encoder layers, 8 heads, a 32-dim
+  // latent, 100 queries, one decoder layer) on this data's camera and joints, narrower (d_model
+  // 64 of 512) and on a 60 x 80 image of 480 x 640, whose 2 x 3 feature map is not square
+  // either: the export path of the 51.6 M network with its ResNet18 whole and its transformer
+  // narrower, trained for one step (the weights only need to be the checkpoint's).
   const auto r = test::run_craft(
       "-q train --config " + std::string(CRAFT_SOURCE_DIR) + "/configs/act_reference.json" +
       " --data " + root_->file("data") + " --out " + root_->file("act_reference") +
       " --set 'model.cameras=[\"global\"]' --set model.qpos_dim=16 --set model.action_dim=16"
-      " --set train.steps=1 --set train.batch_size=1 --set train.eval_every=1"
-      " --set train.log_every=1 --set compute.threads=2");
+      " --set model.d_model=64 --set model.dim_feedforward=128 --set model.image_height=60"
+      " --set model.image_width=80 --set train.steps=1 --set train.batch_size=1"
+      " --set train.eval_every=1 --set train.log_every=1 --set compute.threads=2");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const std::string bundle = export_bundle("cwt_cnn", "act_reference", "--onnx", "reference_b");
   const Json onnx = load_json_file(bundle + "/manifest.json")["models"]["policy"]["onnx"];
   EXPECT_EQ(onnx["outputs"][0]["shape"], Json({-1, 100, 16}));
+  EXPECT_EQ(onnx["inputs"].back()["resize_to"], Json({60, 80}));
   const double err = policy_onnx_error(bundle);
-  std::cout << "act_reference policy: ONNX Runtime vs C++ max abs error " << err << "\n";
+  std::cout << "act_reference layout: ONNX Runtime vs C++ max abs error " << err << "\n";
   EXPECT_LE(err, kParityTolerance);
   expect_onnx_checker_passes(bundle);
 }

@@ -144,7 +144,7 @@ double max_error_against_offline(const std::string& bundle, const std::string& c
   const policy::PolicyRunConfig config = policy::policy_run_config_from_json(
       load_json_file(bundle + "/policy/config.json"), "policy config");
   policy::ActPolicy offline(config.model, config.policy);
-  load_checkpoint_weights(*offline.module(), checkpoint);
+  models::load_checkpoint_weights(*offline.module(), checkpoint);
   offline.module()->eval();
   offline.reset();
   const EstimatorConfig estimator =

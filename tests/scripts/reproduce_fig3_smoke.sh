@@ -14,13 +14,13 @@ out=$(mktemp -d "${TMPDIR:-/tmp}/craft-fig3-XXXXXX")
 trap 'rm -rf "$out"' EXIT
 fig3() {
   CRAFT_BIN=$craft bash "$repo/scripts/reproduce_fig3.sh" "$out" --episodes 6 --rollouts 1 \
-    --steps 2 --max-duration 4 --set data.max_val_samples=16 --estimator-set train.epochs=1 \
+    --steps 2 --max-duration 2 --set data.max_val_samples=16 --estimator-set train.epochs=1 \
     --estimator-set data.windows_per_class=16 \
     --demonstrations "$repo/configs/fig3/demonstrations_seat_losses.json"
 }
 fig3
 CRAFT_BIN=$craft bash "$repo/scripts/reproduce_fig3_perception.sh" "$out" --rollouts 1 \
-  --max-duration 4 --policies scripted,cact_sa_ra
+  --max-duration 2 --policies scripted,cact_sa_ra
 # Interrupted: cact_sa after its first checkpoint (it resumes in its folder), act before its
 # first (it starts again in a new folder); each then gets a new bundle and new rollouts.
 (cd "$out" && rm -rf runs/cact_sa &&

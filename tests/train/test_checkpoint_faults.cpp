@@ -42,7 +42,7 @@ void flip_middle_bytes(const std::string& path) {
 
 /// The step recorded in a checkpoint that opens (every entry checked against its CRC-32).
 int64_t saved_step(const std::string& path) {
-  auto archive = open_checkpoint(path, torch::kCPU);
+  auto archive = models::open_checkpoint(path, torch::kCPU);
   c10::IValue meta;
   archive.read("meta", meta);
   return Json::parse(meta.toStringRef()).at("step").get<int64_t>();
@@ -110,7 +110,7 @@ TEST_F(CheckpointFaults, DamagedFilesAreRefusedByEvalExportAndResume) {
   }
   // The same check in the library, for a file that is no zip at all.
   write_file_atomic(root_ + "/text.pt", "not a checkpoint\n");
-  test::expect_error([&] { open_checkpoint(root_ + "/text.pt", torch::kCPU); },
+  test::expect_error([&] { models::open_checkpoint(root_ + "/text.pt", torch::kCPU); },
                      {root_ + "/text.pt: expected a CRAFT checkpoint, found a corrupted file",
                       "Not a zip archive"});
 }

@@ -66,6 +66,8 @@ TEST(PolicyRun, TrainsSavesStatsAndResumes) {
                         "last.pt", "best.pt"}) {
     EXPECT_TRUE(path_exists(run_file(out, f))) << f;
   }
+  // The first validation is the best so far: best.pt is last.pt's file, not a second write.
+  EXPECT_TRUE(std::filesystem::equivalent(run_file(out, "best.pt"), run_file(out, "last.pt")));
   options.resume = true;
   options.stop_at_step = 0;
   run = policy::train_policy_run(Json(), "test", options);
@@ -94,7 +96,7 @@ TEST(PolicyRun, TrainsSavesStatsAndResumes) {
   const policy::NormStats saved =
       policy::norm_stats_from_json(load_json_file(run_file(out, "stats.json")), "stats.json");
   policy::ActPolicy pol(tiny_model(true), {});
-  load_checkpoint_weights(*pol.module(), run_file(out, "best.pt"));
+  models::load_checkpoint_weights(*pol.module(), run_file(out, "best.pt"));
   EXPECT_NEAR(pol.stats().action.mean[4], saved.action.mean[4], 1e-6);
   EXPECT_NEAR(pol.stats().sa.std[1], saved.sa.std[1], 1e-5);
 }
@@ -118,7 +120,7 @@ TEST(PolicyRun, LeavesTheSaTokensToTheDataAndRecordsTheCount) {
     // The run's checkpoint loads into the recorded model.
     policy::ActPolicy pol(
         models::act_options_from_json(JsonFields(saved.at("model"), "model", "config.json")), {});
-    load_checkpoint_weights(*pol.module(), run_file(out, "last.pt"));
+    models::load_checkpoint_weights(*pol.module(), run_file(out, "last.pt"));
   }
   // A one-pad skin of field vectors (the left pad's magnitudes along z) makes one image.
   const test::TempDir one_pad("policy-one-pad");
@@ -195,8 +197,8 @@ TEST(PolicyRun, InitFineTunesFromAnotherRunWithItsOwnStatistics) {
   policy::ActPolicy pol_a(tiny_model(true), {});
   policy::ActPolicy pol_b(tiny_model(true), {});
   policy::ActPolicy fresh(tiny_model(true), {});
-  load_checkpoint_weights(*pol_a.module(), run_file(a.out_dir, "last.pt"));
-  load_checkpoint_weights(*pol_b.module(), run_file(b.out_dir, "last.pt"));
+  models::load_checkpoint_weights(*pol_a.module(), run_file(a.out_dir, "last.pt"));
+  models::load_checkpoint_weights(*pol_b.module(), run_file(b.out_dir, "last.pt"));
   const auto named_a = pol_a.module()->model->named_parameters();
   const auto named_b = pol_b.module()->model->named_parameters();
   const auto named_fresh = fresh.module()->model->named_parameters();
@@ -338,8 +340,8 @@ TEST(PolicyRun, PartialInitCopiesTheMatchingTensorsAndListsTheRest) {
   EXPECT_EQ(policy::to_json(policy::policy_init_record_from_json(saved, "run.json")), saved);
   policy::ActPolicy pol_a(sa_only, {});
   policy::ActPolicy pol_b(sa_ra, {});
-  load_checkpoint_weights(*pol_a.module(), run_file(a.out_dir, "last.pt"));
-  load_checkpoint_weights(*pol_b.module(), run_file(b.out_dir, "last.pt"));
+  models::load_checkpoint_weights(*pol_a.module(), run_file(a.out_dir, "last.pt"));
+  models::load_checkpoint_weights(*pol_b.module(), run_file(b.out_dir, "last.pt"));
   auto named_b = pol_b.module()->named_parameters();
   int64_t compared = 0;
   for (const auto& item : pol_a.module()->named_parameters()) {

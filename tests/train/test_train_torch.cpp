@@ -25,21 +25,21 @@ template <typename Net>
 Net default_net(double params) {
   torch::manual_seed(0);
   Net model;
-  const int64_t count = count_parameters(*model);
+  const int64_t count = models::count_parameters(*model);
   EXPECT_NEAR(static_cast<double>(count), params, 0.1 * params) << count;
   model->eval();
   return model;
 }
 
 TEST(CwtCnn, DefaultSizeAndShapes) {
-  CwtCnn model = default_net<CwtCnn>(245e3);
+  models::CwtCnn model = default_net<models::CwtCnn>(245e3);
   EXPECT_EQ(model->forward(torch::randn({2, 16, 32, 32})).sizes(), (std::vector<int64_t>{2, 3}));
   EXPECT_EQ(model->forward(torch::randn({1, 16, 32, 64})).sizes(), (std::vector<int64_t>{1, 3}));
   EXPECT_THROW(model->forward(torch::randn({1, 8, 32, 32})), c10::Error);
 }
 
 TEST(SeqMlp, DefaultSizeAndShapes) {
-  SeqMlp model = default_net<SeqMlp>(2.1e6);
+  models::SeqMlp model = default_net<models::SeqMlp>(2.1e6);
   EXPECT_EQ(model->forward(torch::randn({3, 4, 1024})).sizes(), (std::vector<int64_t>{3, 3}));
   EXPECT_THROW(model->forward(torch::randn({3, 4, 512})), c10::Error);
 }
@@ -62,7 +62,7 @@ std::map<std::string, torch::Tensor> checkpoint_state(const std::string& config_
                                         config.at("model").at("type") == "cwt_cnn"
                                             ? std::vector<int64_t>{16, 16, 16}
                                             : std::vector<int64_t>{4, 512});
-  load_checkpoint_weights(*net.module, path);
+  models::load_checkpoint_weights(*net.module, path);
   std::map<std::string, torch::Tensor> state;
   for (const auto& p : net.module->named_parameters()) state[p.key()] = p.value().clone();
   for (const auto& b : net.module->named_buffers()) state[b.key()] = b.value().clone();
@@ -176,7 +176,7 @@ TEST(Trainer, CheckpointOfAnotherShapeIsRefused) {
   const TrainerOptions options = quiet_options(dir);
   run_training(task, config, options);
   torch::nn::Linear other(3, 1);
-  EXPECT_THROW(load_checkpoint_weights(*other, dir + "/last.pt"), Error);
+  EXPECT_THROW(models::load_checkpoint_weights(*other, dir + "/last.pt"), Error);
 }
 
 // Weight and bias in their own groups; the weight's lr is 0, so only the bias may move.
