@@ -16,18 +16,18 @@
 
 namespace {
 
-craft::EstimatorConfig shipped_config(const std::string& name) {
+craft::estimator::EstimatorConfig shipped_config(const std::string& name) {
   const std::string path = std::string(CRAFT_SOURCE_DIR) + "/configs/" + name;
-  return craft::estimator_config_from_json(craft::load_json_file(path), path);
+  return craft::estimator::estimator_config_from_json(craft::load_json_file(path), path);
 }
 
 void estimator_forward(benchmark::State& state, const std::string& config_name) {
-  const craft::EstimatorConfig config = shipped_config(config_name);
-  const auto shape =
-      craft::estimator_sample_shape(config.signals, 1000.0, craft::paper_tactile_geometry(),
-                                    craft::estimator_input_for(config.model));
+  const craft::estimator::EstimatorConfig config = shipped_config(config_name);
+  const auto shape = craft::estimator::estimator_sample_shape(
+      config.signals, 1000.0, craft::paper_tactile_geometry(),
+      craft::estimator::estimator_input_for(config.model));
   torch::manual_seed(0);
-  craft::EstimatorNet net = craft::make_estimator_net(config.model, shape);
+  craft::estimator::EstimatorNet net = craft::estimator::make_estimator_net(config.model, shape);
   net.module->eval();
   std::vector<int64_t> batch = {1};
   batch.insert(batch.end(), shape.begin(), shape.end());
@@ -48,15 +48,16 @@ void BM_EstimatorStepSeqMlp(benchmark::State& state) {
 BENCHMARK(BM_EstimatorStepSeqMlp)->Unit(benchmark::kMicrosecond);
 
 void BM_EstimatorStreamStep(benchmark::State& state) {
-  const craft::EstimatorConfig config = shipped_config("estimator_cwt_cnn.json");
+  const craft::estimator::EstimatorConfig config = shipped_config("estimator_cwt_cnn.json");
   const double rate_hz = 1000.0;
-  const auto shape = craft::estimator_sample_shape(
-      config.signals, rate_hz, craft::paper_tactile_geometry(), craft::EstimatorInput::kScalograms);
+  const auto shape = craft::estimator::estimator_sample_shape(
+      config.signals, rate_hz, craft::paper_tactile_geometry(),
+      craft::estimator::EstimatorInput::kScalograms);
   torch::manual_seed(0);
-  craft::EstimatorNet net = craft::make_estimator_net(config.model, shape);
+  craft::estimator::EstimatorNet net = craft::estimator::make_estimator_net(config.model, shape);
   net.module->eval();
   craft::signals::TactileStream stream(config.signals, rate_hz);
-  craft::AffordanceFilter filter(config.online);
+  craft::estimator::AffordanceFilter filter(config.online);
   craft::NdArray<float> samples({20, 2, 5});
   std::mt19937_64 rng(0);
   std::normal_distribution<float> noise(50.0f, 1.0f);

@@ -68,7 +68,7 @@ void read_raw(std::ifstream& in, std::vector<T>& v, size_t n) {
   in.read(reinterpret_cast<char*>(v.data()), static_cast<std::streamsize>(n * sizeof(T)));
 }
 
-void save_cache(const std::string& path, const EstimatorSamples& s, const Json& key) {
+void save_cache(const std::string& path, const estimator::EstimatorSamples& s, const Json& key) {
   AtomicOutput output(path);
   {
     std::ofstream out(output.temp_path(), std::ios::binary);
@@ -86,7 +86,7 @@ void save_cache(const std::string& path, const EstimatorSamples& s, const Json& 
   output.commit();
 }
 
-bool load_cache(const std::string& path, const Json& key, EstimatorSamples& s) {
+bool load_cache(const std::string& path, const Json& key, estimator::EstimatorSamples& s) {
   std::ifstream in(path, std::ios::binary);
   if (!in) return false;
   std::string magic;
@@ -112,10 +112,10 @@ bool load_cache(const std::string& path, const Json& key, EstimatorSamples& s) {
   return static_cast<bool>(in) && in.peek() == std::char_traits<char>::eof();
 }
 
-void copy_output(const signals::TactileStepOutput& out, EstimatorInput input,
+void copy_output(const signals::TactileStepOutput& out, estimator::EstimatorInput input,
                  const std::vector<int64_t>& shape, float* dst, const std::string& file) {
   const NdArray<float>& src =
-      input == EstimatorInput::kScalograms ? out.scalograms : out.bandpassed;
+      input == estimator::EstimatorInput::kScalograms ? out.scalograms : out.bandpassed;
   const int64_t expected = NdArray<float>::count(shape);
   if (src.size() != expected) {
     throw Error(file + ": the tactile transform gives " + shape_string(src.shape) +
@@ -172,7 +172,7 @@ int64_t first_complete_step(const EstimatorEpisodeInfo& info,
                             const signals::TactileTransformConfig& config) {
   // Resolving with the path first names the episode when its rate conflicts with the config.
   config.resolved(info.tactile_rate_hz, info.path);
-  const int64_t need = complete_history_samples(config, info.tactile_rate_hz);
+  const int64_t need = estimator::complete_history_samples(config, info.tactile_rate_hz);
   const auto it = std::lower_bound(info.step_ends.begin(), info.step_ends.end(), need);
   return static_cast<int64_t>(it - info.step_ends.begin());
 }
@@ -252,10 +252,10 @@ std::vector<Pick> pick_steps(const EpisodeInfos& chosen,
 
 /// What the cached samples depend on: the input, the transform, the files and the sampling.
 Json cache_key(const EpisodeInfos& chosen, const signals::TactileTransformConfig& config,
-               EstimatorInput input, bool per_class, const EstimatorSampling& sampling) {
+               estimator::EstimatorInput input, bool per_class, const EstimatorSampling& sampling) {
   Json files = Json::array();
   for (const auto* info : chosen) files.push_back(file_identity(info->path));
-  return {{"input", input == EstimatorInput::kScalograms ? "scalograms" : "bandpassed"},
+  return {{"input", input == estimator::EstimatorInput::kScalograms ? "scalograms" : "bandpassed"},
           {"signals", to_json(config)},
           {"files", files},
           {"per_class", per_class},
@@ -267,9 +267,9 @@ Json cache_key(const EpisodeInfos& chosen, const signals::TactileTransformConfig
 /// Fills s.data with the transform's output at every pick, one episode at a time on
 /// sampling.workers threads; rethrows the first error any of them met.
 void transform_picks(const EpisodeInfos& chosen, const std::vector<Pick>& picks,
-                     const signals::TactileTransformConfig& config, EstimatorInput input,
+                     const signals::TactileTransformConfig& config, estimator::EstimatorInput input,
                      const EstimatorSampling& sampling, const std::string& what,
-                     EstimatorSamples& s) {
+                     estimator::EstimatorSamples& s) {
   const int64_t sample_size = s.sample_size();
   s.data.assign(static_cast<size_t>(s.size() * sample_size), 0.0f);
   // Picks are sorted by episode: [begin, end) ranges per episode.
@@ -324,18 +324,19 @@ void transform_picks(const EpisodeInfos& chosen, const std::vector<Pick>& picks,
 
 }  // namespace
 
-EstimatorSamples build_estimator_samples(const std::vector<EstimatorEpisodeInfo>& infos,
-                                         const std::vector<std::string>& episodes,
-                                         const signals::TactileTransformConfig& config,
-                                         EstimatorInput input, bool per_class,
-                                         const EstimatorSampling& sampling,
-                                         const std::string& what) {
+estimator::EstimatorSamples build_estimator_samples(const std::vector<EstimatorEpisodeInfo>& infos,
+                                                    const std::vector<std::string>& episodes,
+                                                    const signals::TactileTransformConfig& config,
+                                                    estimator::EstimatorInput input, bool per_class,
+                                                    const EstimatorSampling& sampling,
+                                                    const std::string& what) {
   const EpisodeInfos chosen = choose_episodes(infos, episodes, what);
   const std::vector<Pick> picks = pick_steps(chosen, config, per_class, sampling, what);
 
-  EstimatorSamples s;
-  s.sample_shape = estimator_sample_shape(config, chosen.front()->tactile_rate_hz,
-                                          chosen.front()->geometry, input, chosen.front()->path);
+  estimator::EstimatorSamples s;
+  s.sample_shape =
+      estimator::estimator_sample_shape(config, chosen.front()->tactile_rate_hz,
+                                        chosen.front()->geometry, input, chosen.front()->path);
   for (const auto* info : chosen) s.episode_names.push_back(info->name);
   for (const auto& p : picks) {
     s.labels.push_back(chosen[static_cast<size_t>(p.episode)]->labels[static_cast<size_t>(p.step)]);
@@ -351,7 +352,7 @@ EstimatorSamples build_estimator_samples(const std::vector<EstimatorEpisodeInfo>
     std::snprintf(name, sizeof name, "/estimator-%016llx.bin",
                   static_cast<unsigned long long>(fnv1a(key.dump())));
     cache_path = sampling.cache_dir + name;
-    EstimatorSamples cached;
+    estimator::EstimatorSamples cached;
     if (load_cache(cache_path, key, cached) && cached.labels == s.labels && cached.step == s.step) {
       return cached;
     }
@@ -365,14 +366,14 @@ EstimatorSamples build_estimator_samples(const std::vector<EstimatorEpisodeInfo>
   return s;
 }
 
-EstimatorSamples episode_step_samples(const EstimatorEpisodeInfo& info,
-                                      const signals::TactileTransformConfig& config,
-                                      EstimatorInput input) {
+estimator::EstimatorSamples episode_step_samples(const EstimatorEpisodeInfo& info,
+                                                 const signals::TactileTransformConfig& config,
+                                                 estimator::EstimatorInput input) {
   const Episode episode = read_tactile_episode(info.path);
   const signals::TactileEpisodeTransform transform(episode, config, info.path);
-  EstimatorSamples s;
-  s.sample_shape =
-      estimator_sample_shape(config, info.tactile_rate_hz, info.geometry, input, info.path);
+  estimator::EstimatorSamples s;
+  s.sample_shape = estimator::estimator_sample_shape(config, info.tactile_rate_hz, info.geometry,
+                                                     input, info.path);
   s.episode_names = {info.name};
   const int64_t steps = transform.num_steps();
   const size_t sample_size = static_cast<size_t>(s.sample_size());

@@ -56,17 +56,17 @@ int64_t first_complete_step(const EstimatorEpisodeInfo& info,
 
 /// Samples of `episodes` (names into `infos`): for training, windows drawn per class; for
 /// validation (`per_class` false), every val_stride_s from the first complete step.
-EstimatorSamples build_estimator_samples(const std::vector<EstimatorEpisodeInfo>& infos,
-                                         const std::vector<std::string>& episodes,
-                                         const signals::TactileTransformConfig& config,
-                                         EstimatorInput input, bool per_class,
-                                         const EstimatorSampling& sampling,
-                                         const std::string& what);
+estimator::EstimatorSamples build_estimator_samples(const std::vector<EstimatorEpisodeInfo>& infos,
+                                                    const std::vector<std::string>& episodes,
+                                                    const signals::TactileTransformConfig& config,
+                                                    estimator::EstimatorInput input, bool per_class,
+                                                    const EstimatorSampling& sampling,
+                                                    const std::string& what);
 
 /// Every control step's sample of one episode (online evaluation), [T, sample...]. Steps
 /// before the first complete one are included (the stream's zero-filled start).
-EstimatorSamples episode_step_samples(const EstimatorEpisodeInfo& info,
-                                      const signals::TactileTransformConfig& config,
-                                      EstimatorInput input);
+estimator::EstimatorSamples episode_step_samples(const EstimatorEpisodeInfo& info,
+                                                 const signals::TactileTransformConfig& config,
+                                                 estimator::EstimatorInput input);
 
 }  // namespace craft

@@ -46,7 +46,7 @@ Json recovery_round_trip(const std::string& path) {
 const Kind kKinds[] = {
     {"estimator",
      [](const std::string& p) {
-       return to_json(estimator_config_from_json(load_json_file(p), p));
+       return to_json(estimator::estimator_config_from_json(load_json_file(p), p));
      }},
     {"policy",
      [](const std::string& p) {
@@ -54,7 +54,7 @@ const Kind kKinds[] = {
      }},
     {"sim", [](const std::string& p) { return to_json(sim::load_sim_config(p)); }},
     {"sweep", [](const std::string& p) { return to_json(load_sweep_config(p)); }},
-    {"export", [](const std::string& p) { return to_json(runtime::load_export_config(p)); }},
+    {"export", [](const std::string& p) { return to_json(exporting::load_export_config(p)); }},
     {"split", [](const std::string& p) { return to_json(read_split(p)); }},
     {"trainer",
      [](const std::string& p) { return to_json(trainer_config_from_json(load_json_file(p), p)); }},

@@ -38,7 +38,7 @@ void register_eval(CLI::App& root, CommandTable& table) {
     if (!path_exists(config_path)) {
       throw Error(args->run + ": expected a run folder with config.json, found none");
     }
-    const std::string kind = config_kind(load_json_file(config_path), config_path);
+    const std::string kind = estimator::config_kind(load_json_file(config_path), config_path);
     if (kind == "policy") throw NotImplementedError("craft eval (run kind \"policy\")");
     EstimatorEvalOptions options;
     options.run_dir = args->run;
@@ -49,7 +49,7 @@ void register_eval(CLI::App& root, CommandTable& table) {
     const EstimatorEvaluation eval = evaluate_estimator_run(options);
     std::cout << confusion_table_text(eval.matrix, evaluation_title(eval));
     if (eval.online) {
-      const OnlineMetrics& o = *eval.online;
+      const estimator::OnlineMetrics& o = *eval.online;
       const auto value = [](const std::optional<double>& v) {
         return v ? number_text(*v) : std::string("n/a");
       };

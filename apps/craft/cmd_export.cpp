@@ -9,7 +9,7 @@
 namespace craft::cli {
 
 void register_export(CLI::App& root, CommandTable& table) {
-  auto options = std::make_shared<runtime::ExportOptions>();
+  auto options = std::make_shared<exporting::ExportOptions>();
   auto no_recovery = std::make_shared<bool>(false);
   auto config = std::make_shared<std::string>();
   auto onnx = std::make_shared<bool>(false);
@@ -41,7 +41,7 @@ void register_export(CLI::App& root, CommandTable& table) {
                 "bundle with the recovery switch off (failures are only reported)");
   app->add_option("--set", options->overrides,
                   "change an inference setting in the bundled configs: key=value, key one of " +
-                      join(runtime::kExportOverridableKeys) + " (repeatable)");
+                      join(exporting::kExportOverridableKeys) + " (repeatable)");
   app->add_option("--config", *config,
                   "an export config (configs/fig3/export_*.json): the recovery switch and the "
                   "inference settings; --no-recovery and --set override it");
@@ -55,13 +55,13 @@ void register_export(CLI::App& root, CommandTable& table) {
   app->add_option("--out", options->out_dir, "bundle folder to create")->required();
   table.add(app, [options, no_recovery, config, onnx, onnx_only]() {
     if (*no_recovery) options->recovery_enabled = false;
-    if (*onnx) options->onnx = runtime::OnnxMode::kAlso;
-    if (*onnx_only) options->onnx = runtime::OnnxMode::kOnly;
-    const runtime::ExportOptions o =
+    if (*onnx) options->onnx = exporting::OnnxMode::kAlso;
+    if (*onnx_only) options->onnx = exporting::OnnxMode::kOnly;
+    const exporting::ExportOptions o =
         config->empty()
             ? *options
-            : runtime::with_export_config(*options, runtime::load_export_config(*config));
-    const runtime::ExportResult bundle = runtime::export_bundle(o);
+            : exporting::with_export_config(*options, exporting::load_export_config(*config));
+    const exporting::ExportResult bundle = exporting::export_bundle(o);
     if (!bundle.recovery_note.empty()) {
       std::cerr << "craft export: " << bundle.recovery_note << "\n";
     }
@@ -73,7 +73,7 @@ void register_export(CLI::App& root, CommandTable& table) {
               << (bundle.safety_source.empty() ? std::string("off")
                                                : "from " + bundle.safety_source)
               << "\n";
-    for (const runtime::OnnxModelExport& m : bundle.onnx) {
+    for (const exporting::OnnxModelExport& m : bundle.onnx) {
       std::cout << "  " << m.file << ": opset " << m.opset << ", traced from the PyTorch mirror ("
                 << "max |mirror - C++| " << number_text(m.mirror_max_abs_err) << " on the probe)\n";
     }

@@ -45,7 +45,7 @@ Json resolved_policy_config(Json config, const std::string& path, const std::str
 Json model_report(const std::string& path, const std::vector<std::string>& overrides,
                   const std::string& data_dir) {
   const Json config = load_config(path, overrides);
-  const std::string kind = config_kind(config, path);
+  const std::string kind = estimator::config_kind(config, path);
   if (kind == "estimator") return to_json(estimator_parameter_report(config, path));
   return to_json(policy::policy_parameter_report(resolved_policy_config(config, path, data_dir)));
 }

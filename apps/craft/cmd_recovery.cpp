@@ -10,7 +10,7 @@ namespace craft::cli {
 
 void register_recovery(CLI::App& root, CommandTable& table) {
   struct Args {
-    runtime::RecoveryCut cut;
+    exporting::RecoveryCut cut;
     std::string joints;
     std::string out;
   };
@@ -30,7 +30,7 @@ void register_recovery(CLI::App& root, CommandTable& table) {
   table.alias(app, "to_s", "--to");
   table.add(app, [args]() {
     if (!args->joints.empty()) args->cut.joints = split(args->joints, ',');
-    const runtime::RecoveryTrajectory trajectory = runtime::cut_recovery(args->cut);
+    const runtime::RecoveryTrajectory trajectory = exporting::cut_recovery(args->cut);
     runtime::save_recovery_trajectory(args->out, trajectory);
     std::cout << "wrote " << args->out << ": " << trajectory.waypoints.size() << " waypoints at "
               << number_text(trajectory.control_rate_hz) << " Hz over " << join(trajectory.joints)

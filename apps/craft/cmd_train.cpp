@@ -89,10 +89,10 @@ int train(Args& args, const CommandTable& table, DistributedGroup* group, bool f
     source = run_file(args.out, kRunConfigFile);
     config = load_config(source, args.set);
   }
-  const std::string kind = config.is_null()
-                               ? config_kind(load_json_file(run_file(args.out, kRunConfigFile)),
-                                             run_file(args.out, kRunConfigFile))
-                               : config_kind(config, source);
+  const std::string kind =
+      config.is_null() ? estimator::config_kind(load_json_file(run_file(args.out, kRunConfigFile)),
+                                                run_file(args.out, kRunConfigFile))
+                       : estimator::config_kind(config, source);
   if (args.resume && (!args.init.empty() || args.init_partial)) {
     throw UsageError("--init: cannot be combined with --resume (the run's last.pt is used)");
   }

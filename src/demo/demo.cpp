@@ -232,11 +232,11 @@ DemoSummary run_demo(const DemoOptions& options) {
   print_table1(summary.estimators.at("cwt_cnn"), summary.estimators.at("seq_mlp"));
   {
     Stage stage(5, kStages, "Export a runtime bundle: the CWT+CNN estimator + scripted policy");
-    runtime::ExportOptions exporting;
+    exporting::ExportOptions exporting;
     exporting.estimator_run = options.out_dir + "/runs/cwt_cnn";
     exporting.policy = "scripted";
     exporting.out_dir = options.out_dir + "/bundle";
-    summary.bundle = runtime::export_bundle(exporting);
+    summary.bundle = exporting::export_bundle(exporting);
     std::printf("  %s: estimator %s, policy %s (the scripted expert drives through the runtime)\n",
                 summary.bundle.bundle_dir.c_str(), summary.bundle.estimator_type.c_str(),
                 summary.bundle.policy_type.c_str());

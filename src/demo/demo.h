@@ -45,7 +45,7 @@ struct DemoSummary {
   double simulated_s = 0.0;  ///< the demonstrations' simulated time
   double generate_wall_s = 0.0;
   std::map<std::string, DemoEstimator> estimators;  ///< by model: "cwt_cnn", "seq_mlp"
-  runtime::ExportResult bundle;
+  exporting::ExportResult bundle;
   /// By cell: "<torque>_recovery" or "<torque>_no_recovery".
   std::map<std::string, rollout::ClosedLoopSummary> rollouts;
   std::vector<std::string> pictures;

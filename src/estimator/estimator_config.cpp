@@ -4,7 +4,7 @@
 
 #include "core/text.h"
 
-namespace craft {
+namespace craft::estimator {
 
 void EstimatorModelConfig::validate(const std::string& source) const {
   const auto& widths = uses_scalograms() ? channels : hidden;
@@ -109,4 +109,4 @@ Json to_json(const EstimatorConfig& c) {
   return j;
 }
 
-}  // namespace craft
+}  // namespace craft::estimator

@@ -12,7 +12,9 @@
 #include "estimator/online_filter.h"
 #include "signals/tactile.h"
 
-namespace craft {
+namespace craft::estimator {
+
+using craft::to_json;  // the config structs' generic mapping beside this module's own
 
 /// "cwt_cnn" (scalogram stacks) or "seq_mlp" (band-passed series).
 enum class EstimatorModelType { kCwtCnn, kSeqMlp };
@@ -101,4 +103,4 @@ Json to_json(const EstimatorConfig& config);
 /// The "kind" of a run config ("estimator", "policy"); Error naming `source` when absent.
 std::string config_kind(const Json& config, const std::string& source);
 
-}  // namespace craft
+}  // namespace craft::estimator

@@ -5,7 +5,7 @@
 #include "core/ndarray.h"
 #include "domain/episode.h"
 
-namespace craft {
+namespace craft::estimator {
 
 int64_t EstimatorSamples::sample_size() const {
   return NdArray<float>::count(sample_shape);
@@ -35,4 +35,4 @@ std::vector<int64_t> estimator_sample_shape(const signals::TactileTransformConfi
   return {c.ra_groups(geometry) * signals::kTactileBands, c.series_points()};
 }
 
-}  // namespace craft
+}  // namespace craft::estimator

@@ -10,7 +10,7 @@
 
 #include "signals/tactile.h"
 
-namespace craft {
+namespace craft::estimator {
 
 enum class EstimatorInput { kScalograms, kBandpassed };
 
@@ -44,4 +44,4 @@ std::vector<int64_t> estimator_sample_shape(const signals::TactileTransformConfi
                                             double tactile_rate_hz, const TactileGeometry& geometry,
                                             EstimatorInput input, const std::string& source = "");
 
-}  // namespace craft
+}  // namespace craft::estimator

@@ -5,7 +5,7 @@
 #include "models/cwt_cnn.h"
 #include "models/seq_mlp.h"
 
-namespace craft {
+namespace craft::estimator {
 
 namespace {
 
@@ -88,4 +88,4 @@ std::vector<std::array<float, kNumAffordances>> estimator_probabilities(
   return out;
 }
 
-}  // namespace craft
+}  // namespace craft::estimator

@@ -14,7 +14,7 @@
 #include "estimator/estimator_input.h"
 #include "signals/tactile.h"
 
-namespace craft {
+namespace craft::estimator {
 
 struct EstimatorNet {
   std::shared_ptr<torch::nn::Module> module;
@@ -37,4 +37,4 @@ EstimatorInput estimator_input_for(const EstimatorModelConfig& config);
 std::vector<std::array<float, kNumAffordances>> estimator_probabilities(
     EstimatorNet& net, const EstimatorSamples& samples, int64_t batch_size = 256);
 
-}  // namespace craft
+}  // namespace craft::estimator

@@ -5,7 +5,7 @@
 
 #include "core/stats.h"
 
-namespace craft {
+namespace craft::estimator {
 
 namespace {
 
@@ -177,4 +177,4 @@ Json to_json(const OnlineMetrics& m) {
           {"false_failure_alarms_success_episodes", m.false_failure_alarms_success_episodes}};
 }
 
-}  // namespace craft
+}  // namespace craft::estimator

@@ -13,7 +13,9 @@
 #include "core/config.h"
 #include "domain/episode.h"
 
-namespace craft {
+namespace craft::estimator {
+
+using craft::to_json;  // the config structs' generic mapping beside this module's own
 
 struct OnlineFilterConfig {
   /// Weight of the newest probabilities: s <- alpha * p + (1 - alpha) * s. 1 = no smoothing.
@@ -100,4 +102,4 @@ Json to_json(const OnlineMetrics& metrics);
 OnlineMetrics online_metrics(const std::vector<OnlineEpisode>& episodes,
                              const OnlineFilterConfig& config);
 
-}  // namespace craft
+}  // namespace craft::estimator

@@ -27,7 +27,7 @@
 #include "runtime/recovery.h"
 #include "runtime/sensor_health.h"
 
-namespace craft::runtime {
+namespace craft::exporting {
 
 namespace {
 
@@ -53,7 +53,7 @@ RobotDescription recorded_robot(const RecordedRun& run) {
 
 /// The tactile rate the bundle serves: the option, the estimator config's, run.json's record,
 /// or the training data's first episode.
-double bundle_tactile_rate(const ExportOptions& options, const EstimatorConfig& config,
+double bundle_tactile_rate(const ExportOptions& options, const estimator::EstimatorConfig& config,
                            const RecordedRun& run) {
   if (options.tactile_rate_hz > 0) return options.tactile_rate_hz;
   if (config.signals.tactile_rate_hz > 0) return config.signals.tactile_rate_hz;
@@ -119,7 +119,7 @@ void warn_on_affordance_mismatch(const policy::PolicyDataConfig& data, const Rec
 }
 
 struct PolicyExport {
-  PolicyEntry entry;
+  runtime::PolicyEntry entry;
   Json config;
   models::NamedTensors weights;
   std::optional<OnnxModelRequest> onnx;  ///< the weights path is the bundle's, set later
@@ -153,8 +153,8 @@ Json policy_inputs(const models::ActOptions& model, const policy::PolicyRunConfi
 PolicyExport export_policy(const RecordedRun& run, const RobotDescription& robot,
                            const std::string& checkpoint_override,
                            const std::vector<std::string>& overrides,
-                           const std::string& estimator_run, const EstimatorConfig& estimator,
-                           double rate_hz, bool onnx) {
+                           const std::string& estimator_run,
+                           const estimator::EstimatorConfig& estimator, double rate_hz, bool onnx) {
   const std::string config_path = run_file(run.dir, kRunConfigFile);
   PolicyExport out;
   out.config = load_json_file(config_path);
@@ -181,7 +181,7 @@ PolicyExport export_policy(const RecordedRun& run, const RobotDescription& robot
   if (model.affordance_token) {
     warn_on_affordance_mismatch(config.data, run, estimator_run, to_json(estimator.online));
   }
-  PolicyEntry& e = out.entry;
+  runtime::PolicyEntry& e = out.entry;
   e.type = "act";
   e.config = "policy/config.json";
   e.weights = "policy/weights.pt";
@@ -203,43 +203,44 @@ PolicyExport export_policy(const RecordedRun& run, const RobotDescription& robot
 
 /// The bundle's recovery, and the trajectory to copy into it (none for an external one).
 struct RecoveryChoice {
-  RecoveryEntry entry;
-  std::optional<RecoveryTrajectory> trajectory;
+  runtime::RecoveryEntry entry;
+  std::optional<runtime::RecoveryTrajectory> trajectory;
   std::string note;  ///< why the recovery is external when nobody asked for it
 };
 
 RecoveryChoice load_recovery(const std::string& path, const RobotDescription& robot,
                              double control_rate_hz) {
   RecoveryChoice choice;
-  choice.trajectory = load_recovery_trajectory(path);
-  recovery_action_indices(*choice.trajectory, robot.action_names, path);
+  choice.trajectory = runtime::load_recovery_trajectory(path);
+  runtime::recovery_action_indices(*choice.trajectory, robot.action_names, path);
   if (std::abs(choice.trajectory->control_rate_hz - control_rate_hz) > 1e-9 * control_rate_hz) {
     throw Error(path + ": control_rate_hz: expected the bundle's control rate " +
                 number_text(control_rate_hz) + " Hz (one waypoint per control step), found " +
                 number_text(choice.trajectory->control_rate_hz) + " Hz");
   }
-  choice.entry = {RecoveryKind::kTrajectory, "recovery.json", path};
+  choice.entry = {runtime::RecoveryKind::kTrajectory, "recovery.json", path};
   return choice;
 }
 
 RecoveryChoice choose_recovery(const ExportOptions& options, const RobotDescription& robot,
                                const std::string& data_dir, double control_rate_hz) {
   const std::string& file = options.recovery_file;
-  if (file == kExternalRecovery) return {{RecoveryKind::kExternal, "", "requested"}, {}, ""};
+  if (file == kExternalRecovery)
+    return {{runtime::RecoveryKind::kExternal, "", "requested"}, {}, ""};
   if (options.perception_only) {
     if (!file.empty()) {
       throw OptionError(
           "recovery_file",
           "expected none or \"external\" for a bundle without joints, found '" + file + "'");
     }
-    return {{RecoveryKind::kExternal, "", "a bundle without joints"}, {}, ""};
+    return {{runtime::RecoveryKind::kExternal, "", "a bundle without joints"}, {}, ""};
   }
   if (!file.empty()) return load_recovery(file, robot, control_rate_hz);
   const std::string in_data = data_dir.empty() ? "" : data_dir + "/" + kDatasetRecoveryFile;
   if (!in_data.empty() && fs::exists(in_data)) {
     return load_recovery(in_data, robot, control_rate_hz);
   }
-  RecoveryChoice choice{{RecoveryKind::kExternal, "", "none given"}, {}, ""};
+  RecoveryChoice choice{{runtime::RecoveryKind::kExternal, "", "none given"}, {}, ""};
   choice.note = "no recovery trajectory given (--recovery FILE, or " +
                 std::string(kDatasetRecoveryFile) + " in the data folder " + data_dir +
                 "): the recovery is external (your controller runs its own when the mode says "
@@ -248,10 +249,10 @@ RecoveryChoice choose_recovery(const ExportOptions& options, const RobotDescript
 }
 
 /// The limits of the robot file, of the data, or none (disabled, or no action entries).
-SafetyConfig bundle_safety(const ExportOptions& options, const SafetySettings& settings,
-                           const RobotDescription& robot, const RecordedRun& run,
-                           const RecoveryChoice& recovery) {
-  SafetyConfig safety;
+runtime::SafetyConfig bundle_safety(const ExportOptions& options, const SafetySettings& settings,
+                                    const RobotDescription& robot, const RecordedRun& run,
+                                    const RecoveryChoice& recovery) {
+  runtime::SafetyConfig safety;
   safety.enabled = settings.enabled && robot.action_dim() > 0;
   safety.on_violation = settings.on_violation;
   if (!safety.enabled) return safety;
@@ -267,7 +268,8 @@ SafetyConfig bundle_safety(const ExportOptions& options, const SafetySettings& s
             ? run.data.command_ranges
             : dataset_command_ranges(
                   run_data_files(run, "the default safety limits (or give --robot FILE)"));
-    const RecoveryTrajectory* trajectory = recovery.trajectory ? &*recovery.trajectory : nullptr;
+    const runtime::RecoveryTrajectory* trajectory =
+        recovery.trajectory ? &*recovery.trajectory : nullptr;
     safety.joints = limits_from_ranges(ranges, robot, trajectory, settings, run.data.data_dir);
   }
   return safety;
@@ -293,7 +295,7 @@ struct TempFolder {
 
 /// The ONNX files into the manifest and the checksummed files; for an ONNX-only bundle, the
 /// libtorch weights out of both (and off the disk), and the export's scratch folder removed.
-void add_onnx_models(BundleManifest& manifest, std::vector<std::string>& files,
+void add_onnx_models(runtime::BundleManifest& manifest, std::vector<std::string>& files,
                      const std::string& dir, const std::vector<OnnxModelExport>& onnx,
                      OnnxMode mode, const Json& policy_io) {
   for (const OnnxModelExport& m : onnx) {
@@ -331,8 +333,9 @@ void add_onnx_models(BundleManifest& manifest, std::vector<std::string>& files,
 /// The --onnx part of an export into the staged bundle `dir`: the ONNX files, their manifest
 /// entries and checksummed names, and the manifest's "backends".
 std::vector<OnnxModelExport> export_onnx(const std::string& dir, OnnxMode mode,
-                                         const EstimatorModelConfig& model, EstimatorNet& net,
-                                         const PolicyExport& policy, BundleManifest& manifest,
+                                         const estimator::EstimatorModelConfig& model,
+                                         estimator::EstimatorNet& net, const PolicyExport& policy,
+                                         runtime::BundleManifest& manifest,
                                          std::vector<std::string>& files) {
   manifest.backends = mode == OnnxMode::kNone   ? std::vector<std::string>{"libtorch"}
                       : mode == OnnxMode::kAlso ? std::vector<std::string>{"libtorch", "onnx"}
@@ -353,7 +356,7 @@ std::vector<OnnxModelExport> export_onnx(const std::string& dir, OnnxMode mode,
 struct EstimatorExport {
   RecordedRun run;
   Json config_json;  ///< the run's config with the online.* overrides
-  EstimatorConfig config;
+  estimator::EstimatorConfig config;
   double rate_hz = 0.0;
   std::vector<int64_t> sample_shape;
   std::string checkpoint;
@@ -369,12 +372,13 @@ EstimatorExport read_estimator(const ExportOptions& options, const ExportOverrid
   e.run = read_recorded_run(run_dir);
   e.config_json = load_json_file(config_path);
   apply_overrides(e.config_json, overrides.estimator);
-  e.config =
-      estimator_config_from_json(e.config_json, config_source(config_path, overrides.estimator));
+  e.config = estimator::estimator_config_from_json(e.config_json,
+                                                   config_source(config_path, overrides.estimator));
   e.rate_hz = bundle_tactile_rate(options, e.config, e.run);
   const TactileGeometry& geometry = e.run.data.tactile_geometry;
-  e.sample_shape = estimator_sample_shape(e.config.signals, e.rate_hz, geometry,
-                                          estimator_input_for(e.config.model), run_dir);
+  e.sample_shape =
+      estimator::estimator_sample_shape(e.config.signals, e.rate_hz, geometry,
+                                        estimator::estimator_input_for(e.config.model), run_dir);
   if (e.sample_shape != e.run.data.sample_shape) {
     throw Error(run_dir + ": the estimator was trained on inputs " +
                 shape_string(e.run.data.sample_shape) + "; a sensor at " + number_text(e.rate_hz) +
@@ -385,9 +389,9 @@ EstimatorExport read_estimator(const ExportOptions& options, const ExportOverrid
   return e;
 }
 
-EstimatorEntry estimator_entry(const EstimatorExport& e, const models::NamedTensors& weights,
-                               int64_t num_params) {
-  EstimatorEntry entry;
+runtime::EstimatorEntry estimator_entry(const EstimatorExport& e,
+                                        const models::NamedTensors& weights, int64_t num_params) {
+  runtime::EstimatorEntry entry;
   entry.type = enum_name(e.config.model.type);
   entry.config = "estimator/config.json";
   entry.weights = "estimator/weights.pt";
@@ -399,9 +403,9 @@ EstimatorEntry estimator_entry(const EstimatorExport& e, const models::NamedTens
   return entry;
 }
 
-BundleIo bundle_io(const EstimatorExport& e, const RobotDescription& robot,
-                   double control_rate_hz) {
-  BundleIo io;
+runtime::BundleIo bundle_io(const EstimatorExport& e, const RobotDescription& robot,
+                            double control_rate_hz) {
+  runtime::BundleIo io;
   io.robot = robot;
   io.control_rate_hz = control_rate_hz;
   io.tactile_rate_hz = e.rate_hz;
@@ -470,10 +474,11 @@ ExportResult export_bundle(const ExportOptions& options) {
   const bool learned = options.policy != "scripted";
   const ExportOverrides overrides = split_export_overrides(options.overrides, learned);
   const auto sensor_health =
-      section_config<SensorHealthConfig>("sensor_health", overrides.sensor_health);
+      section_config<runtime::SensorHealthConfig>("sensor_health", overrides.sensor_health);
   const auto safety_settings = section_config<SafetySettings>("safety", overrides.safety);
   const EstimatorExport estimator = read_estimator(options, overrides);
-  EstimatorNet net = make_estimator_net(estimator.config.model, estimator.sample_shape);
+  estimator::EstimatorNet net =
+      estimator::make_estimator_net(estimator.config.model, estimator.sample_shape);
   models::load_checkpoint_weights(*net.module, estimator.checkpoint);
   const models::NamedTensors weights = models::module_state(*net.module);
 
@@ -505,7 +510,7 @@ ExportResult export_bundle(const ExportOptions& options) {
         "mode switch, recovery and the safety limits";
   }
 
-  BundleManifest manifest;
+  runtime::BundleManifest manifest;
   manifest.models.estimator =
       estimator_entry(estimator, weights, models::count_parameters(*net.module));
   manifest.models.policy = policy.entry;
@@ -526,7 +531,7 @@ ExportResult export_bundle(const ExportOptions& options) {
   models::save_named_tensors(temp.path + "/estimator/weights.pt", weights);
   std::vector<std::string> files = {"estimator/config.json", "estimator/weights.pt"};
   if (recovery.trajectory) {
-    save_recovery_trajectory(temp.path + "/" + recovery.entry.file, *recovery.trajectory);
+    runtime::save_recovery_trajectory(temp.path + "/" + recovery.entry.file, *recovery.trajectory);
     files.push_back(recovery.entry.file);
   }
   if (learned) {
@@ -538,14 +543,14 @@ ExportResult export_bundle(const ExportOptions& options) {
   }
   const std::vector<OnnxModelExport> onnx =
       export_onnx(temp.path, options.onnx, estimator.config.model, net, policy, manifest, files);
-  write_manifest(temp.path, manifest, files);
+  runtime::write_manifest(temp.path, manifest, files);
 
   std::error_code ec;
   if (fs::exists(options.out_dir)) fs::remove(options.out_dir, ec);  // an empty folder
   fs::rename(temp.path, options.out_dir, ec);
   if (ec) throw Error(options.out_dir + ": cannot move the bundle into place: " + ec.message());
   temp.keep = true;
-  read_manifest(options.out_dir);
+  runtime::read_manifest(options.out_dir);
   ExportResult result;
   result.bundle_dir = options.out_dir;
   result.estimator_type = manifest.models.estimator.type;
@@ -561,4 +566,4 @@ ExportResult export_bundle(const ExportOptions& options) {
   return result;
 }
 
-}  // namespace craft::runtime
+}  // namespace craft::exporting

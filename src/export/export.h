@@ -11,7 +11,7 @@
 #include "core/config.h"
 #include "domain/robot.h"
 
-namespace craft::runtime {
+namespace craft::exporting {
 
 // The field-table to_json (core/config.h), found by argument-dependent lookup for this
 // namespace's structs.
@@ -120,4 +120,4 @@ Json to_json(const ExportResult& result);
 /// Writes the bundle into a temporary sibling folder, renames it into place and verifies it.
 ExportResult export_bundle(const ExportOptions& options);
 
-}  // namespace craft::runtime
+}  // namespace craft::exporting

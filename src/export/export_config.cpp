@@ -12,7 +12,7 @@
 #include "export/robot_limits.h"
 #include "runtime/sensor_health.h"
 
-namespace craft::runtime {
+namespace craft::exporting {
 
 const std::vector<std::string> kExportOverridableKeys = [] {
   std::vector<std::string> keys = {"online.ema_alpha",
@@ -24,7 +24,7 @@ const std::vector<std::string> kExportOverridableKeys = [] {
                                    "policy.hold_first_query"};
   // items() does not keep a temporary alive.
   for (const auto& [section, defaults] :
-       {std::pair<const char*, Json>{"sensor_health", to_json(SensorHealthConfig{})},
+       {std::pair<const char*, Json>{"sensor_health", to_json(runtime::SensorHealthConfig{})},
         {"safety", to_json(SafetySettings{})}}) {
     for (const auto& item : defaults.items())
       keys.push_back(std::string(section) + "." + item.key());
@@ -127,4 +127,4 @@ ExportOptions with_export_config(ExportOptions options, const ExportConfig& conf
   return options;
 }
 
-}  // namespace craft::runtime
+}  // namespace craft::exporting

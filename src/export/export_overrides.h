@@ -4,7 +4,7 @@
 #include <string>
 #include <vector>
 
-namespace craft::runtime {
+namespace craft::exporting {
 
 struct ExportOverrides {
   std::vector<std::string> estimator;  ///< online.*: the estimator's config
@@ -21,4 +21,4 @@ ExportOverrides split_export_overrides(const std::vector<std::string>& overrides
 /// changed by the overrides (so a bad override is not blamed on a file that does not hold it).
 std::string config_source(const std::string& path, const std::vector<std::string>& overrides);
 
-}  // namespace craft::runtime
+}  // namespace craft::exporting

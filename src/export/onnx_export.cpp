@@ -10,7 +10,7 @@
 #include "core/text.h"
 #include "policy/normalization.h"
 
-namespace craft::runtime {
+namespace craft::exporting {
 namespace {
 
 /// Debian's interpreter, which has python3-torch and python3-onnx (the `python3` on a user's
@@ -77,8 +77,8 @@ std::vector<OnnxModelExport> read_export_results(const std::string& path) {
 
 }  // namespace
 
-OnnxModelRequest estimator_onnx_request(const EstimatorModelConfig& model, EstimatorNet& net,
-                                        const std::string& weights) {
+OnnxModelRequest estimator_onnx_request(const estimator::EstimatorModelConfig& model,
+                                        estimator::EstimatorNet& net, const std::string& weights) {
   torch::NoGradGuard no_grad;
   net.module->eval();
   auto generator = at::detail::createCPUGenerator(kProbeSeed);
@@ -255,4 +255,4 @@ std::vector<OnnxModelExport> export_onnx_models(const std::vector<OnnxModelReque
   return read_export_results(result_path);
 }
 
-}  // namespace craft::runtime
+}  // namespace craft::exporting

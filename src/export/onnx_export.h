@@ -15,7 +15,7 @@
 #include "policy/act_policy.h"
 #include "policy/policy_config.h"
 
-namespace craft::runtime {
+namespace craft::exporting {
 
 /// ONNX opset of the exported graphs (torch 1.13's newest; 13 is the least the issue allows).
 inline constexpr int kOnnxOpset = 17;
@@ -37,8 +37,8 @@ struct OnnxModelRequest {
 
 /// The estimator's request: its mirror's sizes and a probe of `net`'s forward (eval mode) on
 /// seeded random inputs [2, sample_shape...]. `weights` is the file that holds net's state.
-OnnxModelRequest estimator_onnx_request(const EstimatorModelConfig& model, EstimatorNet& net,
-                                        const std::string& weights);
+OnnxModelRequest estimator_onnx_request(const estimator::EstimatorModelConfig& model,
+                                        estimator::EstimatorNet& net, const std::string& weights);
 /// The policy's request: ACT's sizes and a probe of module->model's forward with latent 0; the
 /// caller sets `weights` once the bundle's policy/weights.pt is written.
 OnnxModelRequest policy_onnx_request(policy::ActPolicyModule& module);
@@ -59,4 +59,4 @@ std::vector<OnnxModelExport> export_onnx_models(const std::vector<OnnxModelReque
                                                 const std::string& bundle_dir,
                                                 const std::string& work_dir);
 
-}  // namespace craft::runtime
+}  // namespace craft::exporting

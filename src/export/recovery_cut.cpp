@@ -6,9 +6,9 @@
 #include "core/fs.h"
 #include "core/text.h"
 
-namespace craft::runtime {
+namespace craft::exporting {
 
-RecoveryTrajectory cut_recovery(const RecoveryCut& cut) {
+runtime::RecoveryTrajectory cut_recovery(const RecoveryCut& cut) {
   EpisodeReadOptions read;
   read.images = false;
   const Episode ep = read_episode(cut.episode, read);
@@ -33,7 +33,7 @@ RecoveryTrajectory cut_recovery(const RecoveryCut& cut) {
                           number_text(end_s) + " s, " + cut.episode + ") with from < to, found " +
                           number_text(cut.from_s) + " to " + number_text(cut.to_s) + " s");
   }
-  RecoveryTrajectory trajectory;
+  runtime::RecoveryTrajectory trajectory;
   trajectory.control_rate_hz = ep.control_rate_hz;
   trajectory.joints = joints;
   for (int64_t t = 0; t < ep.num_steps(); ++t) {
@@ -56,4 +56,4 @@ RecoveryTrajectory cut_recovery(const RecoveryCut& cut) {
   return trajectory;
 }
 
-}  // namespace craft::runtime
+}  // namespace craft::exporting

@@ -8,7 +8,7 @@
 #include "datasets/episode.h"
 #include "runtime/recovery.h"
 
-namespace craft::runtime {
+namespace craft::exporting {
 
 struct RecoveryCut {
   std::string episode;              ///< the episode file
@@ -20,6 +20,6 @@ struct RecoveryCut {
 /// The recorded commands (/action) of the steps in [from_s, to_s] for the named entries, one
 /// waypoint per control step. Error naming the file and the option for a time range outside
 /// the episode or holding fewer than 2 steps, and for a name that is no action entry of it.
-RecoveryTrajectory cut_recovery(const RecoveryCut& cut);
+runtime::RecoveryTrajectory cut_recovery(const RecoveryCut& cut);
 
-}  // namespace craft::runtime
+}  // namespace craft::exporting

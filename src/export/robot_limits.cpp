@@ -6,7 +6,7 @@
 
 #include "core/text.h"
 
-namespace craft::runtime {
+namespace craft::exporting {
 
 void SafetySettings::validate(const std::string& source) const {
   if (!(position_margin >= 0.0) || !std::isfinite(position_margin)) {
@@ -19,21 +19,22 @@ void SafetySettings::validate(const std::string& source) const {
 
 void RobotLimitsFile::validate(const std::string& source) const {
   if (kind != "robot") config_value_error(source, "kind", "\"robot\"", "\"" + kind + "\"");
-  validate_joint_limits(joints, source, "joints");
+  runtime::validate_joint_limits(joints, source, "joints");
 }
 
 RobotLimitsFile load_robot_limits_file(const std::string& path) {
   return parse_fields<RobotLimitsFile>(JsonFields(load_json_file(path), "", path));
 }
 
-std::vector<JointLimits> limits_from_file(const RobotLimitsFile& file, const std::string& path,
-                                          const RobotDescription& robot) {
-  std::vector<JointLimits> out;
+std::vector<runtime::JointLimits> limits_from_file(const RobotLimitsFile& file,
+                                                   const std::string& path,
+                                                   const RobotDescription& robot) {
+  std::vector<runtime::JointLimits> out;
   std::vector<std::string> missing, names;
-  for (const JointLimits& j : file.joints) names.push_back(j.name);
+  for (const runtime::JointLimits& j : file.joints) names.push_back(j.name);
   for (const std::string& name : robot.action_names) {
     const auto it = std::find_if(file.joints.begin(), file.joints.end(),
-                                 [&](const JointLimits& j) { return j.name == name; });
+                                 [&](const runtime::JointLimits& j) { return j.name == name; });
     if (it == file.joints.end()) {
       missing.push_back(name);
     } else {
@@ -51,11 +52,11 @@ std::vector<JointLimits> limits_from_file(const RobotLimitsFile& file, const std
 namespace {
 
 /// The recovery's waypoints as ranges of the commands it drives (the others: as in `ranges`).
-std::vector<CommandRange> recovery_ranges(const RecoveryTrajectory& recovery,
+std::vector<CommandRange> recovery_ranges(const runtime::RecoveryTrajectory& recovery,
                                           const RobotDescription& robot,
                                           std::vector<CommandRange> ranges) {
   const std::vector<int64_t> indices =
-      recovery_action_indices(recovery, robot.action_names, "the bundle's recovery");
+      runtime::recovery_action_indices(recovery, robot.action_names, "the bundle's recovery");
   for (size_t i = 0; i < indices.size(); ++i) {
     CommandRange& r = ranges[static_cast<size_t>(indices[i])];
     for (size_t k = 0; k < recovery.waypoints.size(); ++k) {
@@ -70,11 +71,11 @@ std::vector<CommandRange> recovery_ranges(const RecoveryTrajectory& recovery,
 
 }  // namespace
 
-std::vector<JointLimits> limits_from_ranges(std::vector<CommandRange> ranges,
-                                            const RobotDescription& robot,
-                                            const RecoveryTrajectory* recovery,
-                                            const SafetySettings& settings,
-                                            const std::string& data) {
+std::vector<runtime::JointLimits> limits_from_ranges(std::vector<CommandRange> ranges,
+                                                     const RobotDescription& robot,
+                                                     const runtime::RecoveryTrajectory* recovery,
+                                                     const SafetySettings& settings,
+                                                     const std::string& data) {
   std::vector<std::string> names;
   for (const CommandRange& r : ranges) names.push_back(r.name);
   if (names != robot.action_names) {
@@ -84,7 +85,7 @@ std::vector<JointLimits> limits_from_ranges(std::vector<CommandRange> ranges,
                 " (give --robot FILE, or --set safety.enabled=false)");
   }
   if (recovery) ranges = recovery_ranges(*recovery, robot, std::move(ranges));
-  std::vector<JointLimits> limits;
+  std::vector<runtime::JointLimits> limits;
   for (const CommandRange& r : ranges) {
     const double scale = std::max(r.upper - r.lower, 1.0);
     const double margin = settings.position_margin * scale;
@@ -94,4 +95,4 @@ std::vector<JointLimits> limits_from_ranges(std::vector<CommandRange> ranges,
   return limits;
 }
 
-}  // namespace craft::runtime
+}  // namespace craft::exporting

@@ -11,7 +11,7 @@
 #include "runtime/recovery.h"
 #include "runtime/safety.h"
 
-namespace craft::runtime {
+namespace craft::exporting {
 
 using craft::to_json;
 
@@ -19,7 +19,7 @@ using craft::to_json;
 /// derived from the data.
 struct SafetySettings {
   bool enabled = true;
-  SafetyAction on_violation = SafetyAction::kClamp;
+  runtime::SafetyAction on_violation = runtime::SafetyAction::kClamp;
   /// Position bounds: the range seen, widened on each side by position_margin x max(range, 1)
   /// in the entry's units (a joint the data never moved still gets room).
   double position_margin = 0.1;
@@ -42,7 +42,7 @@ struct RobotLimitsFile {
   std::string kind;
   std::string name;
   std::string description;
-  std::vector<JointLimits> joints;
+  std::vector<runtime::JointLimits> joints;
   template <class V>
   void fields(V& v) {
     v("kind", kind);
@@ -56,16 +56,17 @@ RobotLimitsFile load_robot_limits_file(const std::string& path);
 
 /// The limits of `file` in the order of `robot`'s action entries. Error naming the file and the
 /// entries it lacks.
-std::vector<JointLimits> limits_from_file(const RobotLimitsFile& file, const std::string& path,
-                                          const RobotDescription& robot);
+std::vector<runtime::JointLimits> limits_from_file(const RobotLimitsFile& file,
+                                                   const std::string& path,
+                                                   const RobotDescription& robot);
 
 /// The limits `settings` derives from what the commands did in the training data (`ranges`, in
 /// `robot`'s command order; domain/robot.h CommandRange) and from the recovery trajectory the
 /// bundle replays (nullptr: none), which must fit them too. `data` names the data in errors.
-std::vector<JointLimits> limits_from_ranges(std::vector<CommandRange> ranges,
-                                            const RobotDescription& robot,
-                                            const RecoveryTrajectory* recovery,
-                                            const SafetySettings& settings,
-                                            const std::string& data);
+std::vector<runtime::JointLimits> limits_from_ranges(std::vector<CommandRange> ranges,
+                                                     const RobotDescription& robot,
+                                                     const runtime::RecoveryTrajectory* recovery,
+                                                     const SafetySettings& settings,
+                                                     const std::string& data);
 
-}  // namespace craft::runtime
+}  // namespace craft::exporting

@@ -79,7 +79,8 @@ void PolicyDataConfig::validate(const std::string& source) const {
   if (!estimator_online.is_object()) {
     config_value_error(source, "data.estimator_online", "an object", estimator_online.dump());
   }
-  online_filter_config_from_json(JsonFields(estimator_online, "data.estimator_online", source));
+  estimator::online_filter_config_from_json(
+      JsonFields(estimator_online, "data.estimator_online", source));
 }
 
 void PolicyInitConfig::validate(const std::string& source) const {

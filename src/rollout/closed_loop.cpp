@@ -63,7 +63,8 @@ BundleSettings bundle_settings(const std::string& bundle_dir) {
   const runtime::BundleManifest manifest = runtime::read_manifest(bundle_dir);
   const std::string config_path = bundle_dir + "/" + manifest.models.estimator.config;
   BundleSettings settings;
-  settings.transform = estimator_config_from_json(load_json_file(config_path), config_path).signals;
+  settings.transform =
+      estimator::estimator_config_from_json(load_json_file(config_path), config_path).signals;
   settings.recovery_enabled = manifest.mode_switch.recovery_enabled;
   settings.sensor_health = manifest.sensor_health;
   settings.skin = manifest.io.tactile.geometry;

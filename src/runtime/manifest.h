@@ -201,7 +201,7 @@ struct BundleManifest {
   BundleModels models;
   BundleIo io;
   signals::TactileTransformConfig transform;  ///< the estimator's, resolved at the rate
-  OnlineFilterConfig filter;
+  estimator::OnlineFilterConfig filter;
   ModeSwitchConfig mode_switch;
   RecoveryEntry recovery;
   SensorHealthConfig sensor_health;

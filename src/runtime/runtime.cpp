@@ -87,12 +87,12 @@ RuntimeInfo info_of(const BundleManifest& m, const std::string& dir) {
 /// filter. Holds no command logic.
 struct Perception {
   TactileGeometry geometry;
-  EstimatorConfig config;
-  EstimatorNet net;
+  estimator::EstimatorConfig config;
+  estimator::EstimatorNet net;
   std::optional<signals::TactileStream> stream;
   signals::TactileStepOutput features;
   std::vector<int64_t> input_shape;  ///< [1, sample...]
-  AffordanceFilter filter;
+  estimator::AffordanceFilter filter;
   SensorHealthMonitor health;
   int64_t complete_history_samples = 0;  ///< samples before the estimator's input is whole
   std::array<float, kNumAffordances> probabilities{};
@@ -113,22 +113,22 @@ void Perception::load(const BundleManifest& m, const std::string& dir) {
   geometry = m.io.tactile.geometry;
   const EstimatorEntry& entry = m.models.estimator;
   const std::string config_path = dir + "/" + entry.config;
-  config = estimator_config_from_json(load_json_file(config_path), config_path);
+  config = estimator::estimator_config_from_json(load_json_file(config_path), config_path);
   const double rate_hz = m.io.tactile_rate_hz;
-  const auto expected_shape = estimator_sample_shape(
-      config.signals, rate_hz, geometry, estimator_input_for(config.model), config_path);
+  const auto expected_shape = estimator::estimator_sample_shape(
+      config.signals, rate_hz, geometry, estimator::estimator_input_for(config.model), config_path);
   if (expected_shape != entry.input.shape) {
     throw Error(manifest_path + ": models.estimator.input.shape: expected " +
                 shape_string(expected_shape) + " (the transform at " + number_text(rate_hz) +
                 " Hz), found " + shape_string(entry.input.shape));
   }
-  net = make_estimator_net(config.model, entry.input.shape);
+  net = estimator::make_estimator_net(config.model, entry.input.shape);
   load_checked_weights(*net.module, dir + "/" + entry.weights, entry.tensors);
   input_shape = {1};
   input_shape.insert(input_shape.end(), entry.input.shape.begin(), entry.input.shape.end());
   stream.emplace(config.signals, rate_hz, geometry);
-  complete_history_samples = craft::complete_history_samples(config.signals, rate_hz);
-  filter = AffordanceFilter(m.filter);
+  complete_history_samples = estimator::complete_history_samples(config.signals, rate_hz);
+  filter = estimator::AffordanceFilter(m.filter);
   health = SensorHealthMonitor(m.sensor_health, geometry.values_per_sample(), rate_hz);
 }
 
@@ -140,8 +140,9 @@ void Perception::restart() {
 }
 
 bool Perception::estimate() {
-  const NdArray<float>& x =
-      net.input == EstimatorInput::kScalograms ? features.scalograms : features.bandpassed;
+  const NdArray<float>& x = net.input == estimator::EstimatorInput::kScalograms
+                                ? features.scalograms
+                                : features.bandpassed;
   c10::InferenceMode inference;
   const torch::Tensor probs = torch::softmax(
       net.forward(torch::from_blob(const_cast<float*>(x.data.data()), input_shape, torch::kFloat)),
@@ -368,7 +369,7 @@ bool Runtime::Impl::run_policy(const Observation& obs, float* action, uint32_t& 
   if (model.affordance_token) {
     // The confirmed z (after the EMA and duration filter) as one-hot, or the smoothed
     // probabilities; the policy config says which its training matched.
-    const AffordanceFilter& filter = perception.filter;
+    const estimator::AffordanceFilter& filter = perception.filter;
     torch::Tensor z = torch::zeros({kNumAffordances});
     if (policy->config().affordance_input == policy::AffordanceInput::kOneHot) {
       z[filter.state()] = 1.0f;

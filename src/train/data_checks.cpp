@@ -79,7 +79,8 @@ std::string durations_text(const std::vector<const EstimatorEpisodeInfo*>& infos
 
 /// Episodes no longer than the input history: a problem when they are most of them.
 void add_length_problems(const std::vector<const EstimatorEpisodeInfo*>& usable,
-                         const EstimatorConfig& config, std::vector<std::string>& problems) {
+                         const estimator::EstimatorConfig& config,
+                         std::vector<std::string>& problems) {
   int64_t shorter = 0;
   for (const auto* info : usable) {
     if (first_complete_step(*info, config.signals) >= static_cast<int64_t>(info->labels.size())) {
@@ -89,7 +90,7 @@ void add_length_problems(const std::vector<const EstimatorEpisodeInfo*>& usable,
   if (usable.empty() || 2 * shorter <= static_cast<int64_t>(usable.size())) return;
   const double rate = usable.front()->tactile_rate_hz;
   const double history_s =
-      static_cast<double>(complete_history_samples(config.signals, rate)) / rate;
+      static_cast<double>(estimator::complete_history_samples(config.signals, rate)) / rate;
   char text[512];
   std::snprintf(text, sizeof text,
                 "%lld of %zu episodes are no longer than the estimator's input history of %.2f s "
@@ -117,7 +118,7 @@ std::array<int64_t, kNumAffordances> class_steps(
 }
 
 void add_class_problems(const std::vector<const EstimatorEpisodeInfo*>& usable,
-                        const EpisodeSplit& split, const EstimatorConfig& config,
+                        const EpisodeSplit& split, const estimator::EstimatorConfig& config,
                         std::vector<std::string>& problems) {
   for (const auto& [side, names] :
        {std::pair<const char*, const std::vector<std::string>*>{"training", &split.train},
@@ -144,7 +145,8 @@ void add_class_problems(const std::vector<const EstimatorEpisodeInfo*>& usable,
 }  // namespace
 
 void add_estimator_data_problems(const std::vector<EstimatorEpisodeInfo>& infos,
-                                 const EpisodeSplit& split, const EstimatorConfig& config,
+                                 const EpisodeSplit& split,
+                                 const estimator::EstimatorConfig& config,
                                  std::vector<std::string>& problems) {
   std::vector<const EstimatorEpisodeInfo*> usable;
   add_rate_problems(infos, config.signals, usable, problems);

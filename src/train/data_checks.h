@@ -17,7 +17,8 @@ namespace craft {
 /// episode's rate against the bands (grouped by setting), episodes shorter than the input
 /// history, and a class with no training or no validation window.
 void add_estimator_data_problems(const std::vector<EstimatorEpisodeInfo>& infos,
-                                 const EpisodeSplit& split, const EstimatorConfig& config,
+                                 const EpisodeSplit& split,
+                                 const estimator::EstimatorConfig& config,
                                  std::vector<std::string>& problems);
 
 /// Runs `check`; its Error's message, if any, goes to `problems` (so the checks after it run too).

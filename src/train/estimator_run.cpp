@@ -29,14 +29,14 @@ namespace {
 constexpr int kFailure = static_cast<int>(Affordance::kFailure);
 constexpr int64_t kEvalBatch = 256;
 
-torch::Tensor samples_tensor(const EstimatorSamples& s) {
+torch::Tensor samples_tensor(const estimator::EstimatorSamples& s) {
   std::vector<int64_t> shape = {s.size()};
   shape.insert(shape.end(), s.sample_shape.begin(), s.sample_shape.end());
   // No copy: the samples outlive every tensor made from them.
   return torch::from_blob(const_cast<float*>(s.data.data()), shape, torch::kFloat);
 }
 
-torch::Tensor labels_tensor(const EstimatorSamples& s) {
+torch::Tensor labels_tensor(const estimator::EstimatorSamples& s) {
   return torch::tensor(std::vector<int64_t>(s.labels.begin(), s.labels.end()), torch::kLong);
 }
 
@@ -68,19 +68,20 @@ struct OnlineTrace {
 /// One episode as the streaming estimator sees it. No estimate before the input history is
 /// complete: the state is no-contact there and the filter starts at the
 /// first complete step.
-OnlineTrace online_trace(EstimatorNet& net, const EstimatorEpisodeInfo& info,
-                         const signals::TactileTransformConfig& signals, EstimatorInput input,
-                         const OnlineFilterConfig& filter) {
+OnlineTrace online_trace(estimator::EstimatorNet& net, const EstimatorEpisodeInfo& info,
+                         const signals::TactileTransformConfig& signals,
+                         estimator::EstimatorInput input,
+                         const estimator::OnlineFilterConfig& filter) {
   OnlineTrace trace;
-  trace.probabilities =
-      estimator_probabilities(net, episode_step_samples(info, signals, input), kEvalBatch);
+  trace.probabilities = estimator::estimator_probabilities(
+      net, episode_step_samples(info, signals, input), kEvalBatch);
   const size_t first =
       std::min(trace.probabilities.size(), static_cast<size_t>(first_complete_step(info, signals)));
   trace.first_complete_step = static_cast<int64_t>(first);
   trace.states.assign(first, static_cast<int>(Affordance::kNoContact));
-  const std::vector<int> filtered =
-      filter_sequence(filter, {trace.probabilities.begin() + first, trace.probabilities.end()},
-                      {info.times_s.begin() + first, info.times_s.end()});
+  const std::vector<int> filtered = estimator::filter_sequence(
+      filter, {trace.probabilities.begin() + first, trace.probabilities.end()},
+      {info.times_s.begin() + first, info.times_s.end()});
   trace.states.insert(trace.states.end(), filtered.begin(), filtered.end());
   return trace;
 }
@@ -96,7 +97,8 @@ std::string split_stratum(const EstimatorEpisodeInfo& info) {
 
 class EstimatorTask : public TrainTask {
  public:
-  EstimatorTask(EstimatorNet& net, const EstimatorSamples& train, const EstimatorSamples& val)
+  EstimatorTask(estimator::EstimatorNet& net, const estimator::EstimatorSamples& train,
+                const estimator::EstimatorSamples& val)
       : net_(net),
         val_(val),
         x_train_(samples_tensor(train)),
@@ -145,15 +147,15 @@ class EstimatorTask : public TrainTask {
   }
 
  private:
-  EstimatorNet& net_;
-  const EstimatorSamples& val_;
+  estimator::EstimatorNet& net_;
+  const estimator::EstimatorSamples& val_;
   torch::Tensor x_train_;
   torch::Tensor y_train_;
   torch::Tensor x_val_;
   torch::Tensor y_val_;
 };
 
-EstimatorSampling sampling_for(const EstimatorConfig& c, bool progress) {
+EstimatorSampling sampling_for(const estimator::EstimatorConfig& c, bool progress) {
   EstimatorSampling s;
   s.windows_per_class = c.data.windows_per_class;
   s.val_stride_s = c.data.val_stride_s;
@@ -164,7 +166,7 @@ EstimatorSampling sampling_for(const EstimatorConfig& c, bool progress) {
   return s;
 }
 
-std::array<int64_t, kNumAffordances> label_counts(const EstimatorSamples& s) {
+std::array<int64_t, kNumAffordances> label_counts(const estimator::EstimatorSamples& s) {
   const auto counts = s.label_counts();
   std::array<int64_t, kNumAffordances> out{};
   for (int k = 0; k < kNumAffordances; ++k)
@@ -190,9 +192,10 @@ EstimatorRunResult train_estimator_run(const Json& config, const std::string& so
                                        const TrainRunOptions& options) {
   RunStart start = open_run(options.out_dir, options.resume, options.group);
   const std::string& run_dir = start.dir;  // the staging folder until commit_run
-  const EstimatorConfig c = resolve_run_config<EstimatorConfig>(
-      config, source, options.resume, start,
-      [](const Json& j, const std::string& src) { return estimator_config_from_json(j, src); });
+  const estimator::EstimatorConfig c = resolve_run_config<estimator::EstimatorConfig>(
+      config, source, options.resume, start, [](const Json& j, const std::string& src) {
+        return estimator::estimator_config_from_json(j, src);
+      });
   if (options.cli_threads == 0 && c.compute.threads > 0) configure_threads(c.compute.threads);
   std::string device = resolve_device(c.compute.device);
   if (options.group != nullptr) device = options.group->rank_device(device);
@@ -220,18 +223,18 @@ EstimatorRunResult train_estimator_run(const Json& config, const std::string& so
   add_estimator_data_problems(infos, split, c, problems);
   throw_data_problems(data_dir, problems);
   require_same_run(options.group, to_json(c), data_dir, names);
-  const EstimatorInput input = estimator_input_for(c.model);
+  const estimator::EstimatorInput input = estimator::estimator_input_for(c.model);
   const EstimatorSampling sampling = sampling_for(c, options.progress);
-  const EstimatorSamples train =
+  const estimator::EstimatorSamples train =
       build_estimator_samples(infos, split.train, c.signals, input, true, sampling, "train");
-  const EstimatorSamples val =
+  const estimator::EstimatorSamples val =
       build_estimator_samples(infos, split.val, c.signals, input, false, sampling, "val");
   const double data_time_s =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - data_start).count();
 
   // The model's initial weights come from the global generator: seed it first.
   torch::manual_seed(c.train.base.seed);
-  EstimatorNet net = make_estimator_net(c.model, train.sample_shape);
+  estimator::EstimatorNet net = estimator::make_estimator_net(c.model, train.sample_shape);
   if (!options.resume) net.fit_normalization(samples_tensor(train));
 
   EstimatorRunResult result;
@@ -282,15 +285,17 @@ namespace {
 /// The filtered z at every step of the held-out episodes, scored; the unfiltered per-step
 /// probabilities go to online_steps.jsonl (one held-out episode per line), so filter settings
 /// can be studied without running the network again.
-OnlineMetrics online_evaluation(EstimatorNet& net, const std::vector<EstimatorEpisodeInfo>& infos,
-                                const EstimatorConfig& c, const EstimatorInput& input,
-                                const std::string& run_dir, bool show_progress) {
-  std::vector<OnlineEpisode> episodes;
+estimator::OnlineMetrics online_evaluation(estimator::EstimatorNet& net,
+                                           const std::vector<EstimatorEpisodeInfo>& infos,
+                                           const estimator::EstimatorConfig& c,
+                                           const estimator::EstimatorInput& input,
+                                           const std::string& run_dir, bool show_progress) {
+  std::vector<estimator::OnlineEpisode> episodes;
   std::string steps_jsonl;
   Progress progress("online eval", static_cast<int64_t>(infos.size()), "episode", show_progress);
   for (const auto& info : infos) {
     const OnlineTrace trace = online_trace(net, info, c.signals, input, c.online);
-    OnlineEpisode e;
+    estimator::OnlineEpisode e;
     e.name = info.name;
     e.torque_condition = info.torque_condition;
     e.times_s = info.times_s;
@@ -310,7 +315,7 @@ OnlineMetrics online_evaluation(EstimatorNet& net, const std::vector<EstimatorEp
   }
   progress.finish();
   write_file_atomic(run_file(run_dir, "online_steps.jsonl"), steps_jsonl);
-  return online_metrics(episodes, c.online);
+  return estimator::online_metrics(episodes, c.online);
 }
 
 }  // namespace
@@ -338,7 +343,8 @@ EstimatorEvaluation evaluate_estimator_run(const EstimatorEvalOptions& options) 
   const std::string& run_dir = options.run_dir;
   const std::string config_path = run_file(run_dir, kRunConfigFile);
   demand_trained_run(run_dir);
-  const EstimatorConfig c = estimator_config_from_json(load_json_file(config_path), config_path);
+  const estimator::EstimatorConfig c =
+      estimator::estimator_config_from_json(load_json_file(config_path), config_path);
   const Json run = load_json_file(run_file(run_dir, kRunInfoFile));
   const bool test = !options.test_dir.empty();
   const std::string data_dir = test                       ? options.test_dir
@@ -351,8 +357,8 @@ EstimatorEvaluation evaluate_estimator_run(const EstimatorEvalOptions& options) 
     names = read_split(run_file(run_dir, kRunSplitFile)).val;
   }
   const auto infos = scan_estimator_episodes(data_dir, names);
-  const EstimatorInput input = estimator_input_for(c.model);
-  const EstimatorSamples val =
+  const estimator::EstimatorInput input = estimator::estimator_input_for(c.model);
+  const estimator::EstimatorSamples val =
       build_estimator_samples(infos, names, c.signals, input, false,
                               sampling_for(c, options.progress), test ? "test" : "val");
   const auto trained_shape = run.at("sample_shape").get<std::vector<int64_t>>();
@@ -361,10 +367,10 @@ EstimatorEvaluation evaluate_estimator_run(const EstimatorEvalOptions& options) 
                 " as in training, found " + shape_string(val.sample_shape) +
                 " (another tactile rate?)");
   }
-  EstimatorNet net = make_estimator_net(c.model, val.sample_shape);
+  estimator::EstimatorNet net = estimator::make_estimator_net(c.model, val.sample_shape);
   const int64_t checkpoint_step =
       models::load_checkpoint_weights(*net.module, run_file(run_dir, kRunBestCheckpoint));
-  const auto probs = estimator_probabilities(net, val, kEvalBatch);
+  const auto probs = estimator::estimator_probabilities(net, val, kEvalBatch);
   EstimatorEvaluation eval;
   eval.model = enum_name(c.model.type);
   eval.num_params = models::count_parameters(*net.module);
@@ -387,7 +393,8 @@ EstimatedAffordance estimate_affordance_states(const std::string& run_dir,
                                                const Json& filter_overrides, bool progress) {
   demand_trained_run(run_dir);
   const std::string config_path = run_file(run_dir, kRunConfigFile);
-  const EstimatorConfig c = estimator_config_from_json(load_json_file(config_path), config_path);
+  const estimator::EstimatorConfig c =
+      estimator::estimator_config_from_json(load_json_file(config_path), config_path);
   Json filter_json = to_json(c.online);
   if (!filter_overrides.is_object()) {
     throw Error(run_dir + ": filter overrides: expected a JSON object, found " +
@@ -395,7 +402,7 @@ EstimatedAffordance estimate_affordance_states(const std::string& run_dir,
   }
   for (const auto& [key, value] : filter_overrides.items()) filter_json[key] = value;
   // A bad override is blamed on the overrides, not on the run's config.
-  const OnlineFilterConfig filter = online_filter_config_from_json(JsonFields(
+  const estimator::OnlineFilterConfig filter = estimator::online_filter_config_from_json(JsonFields(
       filter_json, "online",
       filter_overrides.empty() ? config_path
                                : config_path + " with the filter " + filter_overrides.dump()));
@@ -403,8 +410,8 @@ EstimatedAffordance estimate_affordance_states(const std::string& run_dir,
   const auto trained_shape = load_json_file(run_file(run_dir, kRunInfoFile))
                                  .at("sample_shape")
                                  .get<std::vector<int64_t>>();
-  const EstimatorInput input = estimator_input_for(c.model);
-  EstimatorNet net = make_estimator_net(c.model, trained_shape);
+  const estimator::EstimatorInput input = estimator::estimator_input_for(c.model);
+  estimator::EstimatorNet net = estimator::make_estimator_net(c.model, trained_shape);
   EstimatedAffordance out;
   out.checkpoint_step =
       models::load_checkpoint_weights(*net.module, run_file(run_dir, kRunBestCheckpoint));
@@ -418,7 +425,7 @@ EstimatedAffordance estimate_affordance_states(const std::string& run_dir,
     CRAFT_DEMAND(infos.size() == 1, "estimate_affordance_states: one episode per path");
     const EstimatorEpisodeInfo& info = infos.front();
     const auto shape =
-        estimator_sample_shape(c.signals, info.tactile_rate_hz, info.geometry, input);
+        estimator::estimator_sample_shape(c.signals, info.tactile_rate_hz, info.geometry, input);
     if (shape != trained_shape) {
       throw Error(path + ": expected estimator samples " + shape_string(trained_shape) + " as " +
                   run_dir + " trained on, found " + shape_string(shape) + " at its " +
@@ -437,15 +444,15 @@ EstimatedAffordance estimate_affordance_states(const std::string& run_dir,
 }
 
 EstimatorParameterReport estimator_parameter_report(const Json& config, const std::string& source) {
-  const EstimatorConfig c = estimator_config_from_json(config, source);
+  const estimator::EstimatorConfig c = estimator::estimator_config_from_json(config, source);
   EstimatorParameterReport report;
   report.assumed_tactile_rate_hz =
       c.signals.tactile_rate_hz > 0 ? c.signals.tactile_rate_hz : 1000.0;
-  report.input_shape =
-      estimator_sample_shape(c.signals, report.assumed_tactile_rate_hz, paper_tactile_geometry(),
-                             estimator_input_for(c.model));
+  report.input_shape = estimator::estimator_sample_shape(c.signals, report.assumed_tactile_rate_hz,
+                                                         paper_tactile_geometry(),
+                                                         estimator::estimator_input_for(c.model));
   report.parameters =
-      models::parameter_report(*make_estimator_net(c.model, report.input_shape).module);
+      models::parameter_report(*estimator::make_estimator_net(c.model, report.input_shape).module);
   report.model = enum_name(c.model.type);
   return report;
 }

@@ -52,9 +52,10 @@ struct EstimatorEvaluation {
   std::string data_dir;
   bool test_set = false;  ///< every episode of data_dir (EstimatorEvalOptions::test_dir)
   int64_t num_episodes = 0;
-  double val_stride_s = 0.0;            ///< between the held-out windows
-  ConfusionMatrix matrix;               ///< over every held-out window
-  std::optional<OnlineMetrics> online;  ///< the filtered z over every step, when asked for
+  double val_stride_s = 0.0;  ///< between the held-out windows
+  ConfusionMatrix matrix;     ///< over every held-out window
+  std::optional<estimator::OnlineMetrics>
+      online;  ///< the filtered z over every step, when asked for
 };
 Json to_json(const EstimatorEvaluation& evaluation);
 /// "cwt_cnn (41299 params), held-out episodes": the confusion matrix's title.

@@ -29,12 +29,11 @@ CONSUMERS = {"apps": "apps", "tests": "tests", "bench": "bench", "fuzz": "fuzz",
 # The namespace of each module's code: craft::<its folder>; core and domain, the vocabulary
 # every layer shares, are plain craft.
 NAMESPACES = {name: "craft::" + name for name in LAYERS}
-NAMESPACES.update({"core": "craft", "domain": "craft"})
+NAMESPACES.update({"core": "craft", "domain": "craft", "export": "craft::exporting"})  # a keyword
 # Modules whose code has not moved to its namespace yet (issue 49): the namespaces it has
 # today. An entry that no file uses any more is reported, so the list only shrinks.
-NOT_MOVED_YET = {"datasets": ["craft"], "estimator": ["craft"], "distributed": ["craft"],
-                 "train": ["craft", "craft::policy"], "demo": ["craft"],
-                 "export": ["craft::runtime"]}
+NOT_MOVED_YET = {"datasets": ["craft"], "distributed": ["craft"],
+                 "train": ["craft", "craft::policy"], "demo": ["craft"]}
 NAMESPACE = re.compile(r"^namespace\s+(craft(?:::\w+)*)\s*\{")
 FORWARD_DECLARATION = re.compile(r"^\s*(class|struct)\s+\w+\s*;\s*$")
 

@@ -127,9 +127,9 @@ class LayerCheck(unittest.TestCase):
 
     def test_a_module_that_moved_leaves_the_pending_list(self):
         self.assert_refused(
-            {"src/estimator/CMakeLists.txt": "craft_module(estimator DEPENDS core)\n",
-             "src/estimator/e.h": "namespace craft::estimator {\nint f();\n}\n"},
-            ["NOT_MOVED_YET lists craft for 'estimator', which no file of it uses any more"],
+            {"src/demo/CMakeLists.txt": "craft_module(demo DEPENDS core)\n",
+             "src/demo/demo.h": "namespace craft::demo {\nint f();\n}\n"},
+            ["NOT_MOVED_YET lists craft for 'demo', which no file of it uses any more"],
         )
 
 

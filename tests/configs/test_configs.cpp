@@ -105,10 +105,12 @@ TEST(SkinConfigs, SimulateTheirSkinsAndTheEstimatorsFitThem) {
               sim::to_json(sim::load_sim_config(kConfigs + "sim_unscrew.json")));
     for (const char* features : {"magnitude", "axes"}) {
       const std::string path = dir + "estimator_" + skin.name + "_" + features + ".json";
-      const EstimatorConfig c = estimator_config_from_json(load_json_file(path), path);
+      const estimator::EstimatorConfig c =
+          estimator::estimator_config_from_json(load_json_file(path), path);
       EXPECT_EQ(enum_name(c.signals.ra_source), std::string(features));
-      const auto shape = estimator_sample_shape(c.signals, skin.rate_hz, geometry,
-                                                EstimatorInput::kScalograms, path);  // cwt_cnn
+      const auto shape = estimator::estimator_sample_shape(c.signals, skin.rate_hz, geometry,
+                                                           estimator::EstimatorInput::kScalograms,
+                                                           path);  // cwt_cnn
       const int64_t groups = std::string(features) == "axes" ? 3 * skin.shape[0] : skin.shape[0];
       EXPECT_EQ(shape, (std::vector<int64_t>{groups * 2 * 4, 32, 16}));
     }
@@ -124,11 +126,13 @@ TEST(EstimatorConfigs, TheUnfasteningConfigsFitEveryRateOfTheToolWithOneShape) {
   for (const char* name : {"estimator_cwt_cnn.json", "estimator_seq_mlp.json"}) {
     SCOPED_TRACE(name);
     const std::string path = kConfigs + "unfastening/" + name;
-    const EstimatorConfig c = estimator_config_from_json(load_json_file(path), path);
-    const EstimatorInput input = estimator_input_for(c.model);
-    const auto shape = estimator_sample_shape(c.signals, 53.5, torque, input, path);
+    const estimator::EstimatorConfig c =
+        estimator::estimator_config_from_json(load_json_file(path), path);
+    const estimator::EstimatorInput input = estimator::estimator_input_for(c.model);
+    const auto shape = estimator::estimator_sample_shape(c.signals, 53.5, torque, input, path);
     for (const double rate_hz : {54.0, 96.0, 109.0, 376.5}) {
-      EXPECT_EQ(estimator_sample_shape(c.signals, rate_hz, torque, input, path), shape) << rate_hz;
+      EXPECT_EQ(estimator::estimator_sample_shape(c.signals, rate_hz, torque, input, path), shape)
+          << rate_hz;
     }
     EXPECT_EQ(c.data.classes.size(), 2u);  // cycles engage within the history: no no-contact
   }
@@ -244,11 +248,12 @@ TEST(Fig3Configs, BundlesFilterAsTheirPolicyLearnedAndQueueWithAPrefetch) {
                                           "policy.temporal_ensemble=false"};
   for (const char* variant : {"act", "cact_sa"}) {
     SCOPED_TRACE(variant);
-    const auto config = runtime::load_export_config(kConfigs + "fig3/export_" + variant + ".json");
+    const auto config =
+        exporting::load_export_config(kConfigs + "fig3/export_" + variant + ".json");
     EXPECT_FALSE(config.recovery_enabled);
     EXPECT_EQ(config.overrides(), queue);
   }
-  const auto config = runtime::load_export_config(kConfigs + "fig3/export_cact_sa_ra.json");
+  const auto config = exporting::load_export_config(kConfigs + "fig3/export_cact_sa_ra.json");
   EXPECT_TRUE(config.recovery_enabled);
   std::vector<std::string> expected = {"online.duration_ms=400"};
   expected.insert(expected.end(), queue.begin(), queue.end());
@@ -261,9 +266,11 @@ TEST(Fig3Configs, BundlesFilterAsTheirPolicyLearnedAndQueueWithAPrefetch) {
 
 TEST(Fig3Configs, TheEstimatorIsTheShippedCwtCnn) {
   const std::string path = kConfigs + "fig3/estimator.json";
-  const EstimatorConfig fig3 = estimator_config_from_json(load_json_file(path), path);
+  const estimator::EstimatorConfig fig3 =
+      estimator::estimator_config_from_json(load_json_file(path), path);
   const std::string shipped_path = kConfigs + "estimator_cwt_cnn.json";
-  EstimatorConfig shipped = estimator_config_from_json(load_json_file(shipped_path), shipped_path);
+  estimator::EstimatorConfig shipped =
+      estimator::estimator_config_from_json(load_json_file(shipped_path), shipped_path);
   shipped.description = fig3.description;
   EXPECT_EQ(to_json(fig3), to_json(shipped));
 }

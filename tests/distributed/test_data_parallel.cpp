@@ -30,11 +30,11 @@ using TensorMap = std::map<std::string, torch::Tensor>;
 
 // An estimator run's parameters and buffers from its last.pt.
 TensorMap run_weights(const std::string& run) {
-  const EstimatorConfig c =
-      estimator_config_from_json(load_json_file(run + "/config.json"), run + "/config.json");
+  const estimator::EstimatorConfig c = estimator::estimator_config_from_json(
+      load_json_file(run + "/config.json"), run + "/config.json");
   const auto shape =
       load_json_file(run + "/run.json").at("sample_shape").get<std::vector<int64_t>>();
-  EstimatorNet net = make_estimator_net(c.model, shape);
+  estimator::EstimatorNet net = estimator::make_estimator_net(c.model, shape);
   models::load_checkpoint_weights(*net.module, run + "/last.pt");
   TensorMap out;
   for (const auto& p : net.module->named_parameters()) out[p.key()] = p.value().clone();

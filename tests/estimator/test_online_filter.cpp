@@ -18,7 +18,7 @@ const Probs kSuccess = {0.0f, 1.0f, 0.0f};
 const Probs kFail = {0.0f, 0.0f, 1.0f};
 
 TEST(AffordanceFilter, EmaAveragesProbabilities) {
-  AffordanceFilter filter({/*ema_alpha=*/0.5, /*duration_ms=*/0.0});
+  estimator::AffordanceFilter filter({/*ema_alpha=*/0.5, /*duration_ms=*/0.0});
   filter.update(kNone, 0.0);
   EXPECT_DOUBLE_EQ(filter.smoothed()[0], 1.0);
   filter.update(kSuccess, 0.02);
@@ -31,7 +31,7 @@ TEST(AffordanceFilter, EmaAveragesProbabilities) {
 }
 
 TEST(AffordanceFilter, DurationFilterWaitsForTheHoldTime) {
-  AffordanceFilter filter({/*ema_alpha=*/1.0, /*duration_ms=*/100.0});
+  estimator::AffordanceFilter filter({/*ema_alpha=*/1.0, /*duration_ms=*/100.0});
   std::vector<int> states;
   for (int t = 0; t < 30; ++t) states.push_back(filter.update(t < 10 ? kNone : kFail, 0.02 * t));
   // Failure leads from t = 0.20 s; it must hold 100 ms: confirmed at 0.30 s (step 15).
@@ -40,7 +40,7 @@ TEST(AffordanceFilter, DurationFilterWaitsForTheHoldTime) {
 }
 
 TEST(AffordanceFilter, ShortBlipDoesNotSwitch) {
-  AffordanceFilter filter({/*ema_alpha=*/1.0, /*duration_ms=*/100.0});
+  estimator::AffordanceFilter filter({/*ema_alpha=*/1.0, /*duration_ms=*/100.0});
   for (int t = 0; t < 40; ++t) {
     const bool blip = t >= 10 && t < 14;  // 80 ms of failure, then success
     const Probs& p = blip ? kFail : (t < 10 ? kNone : kSuccess);
@@ -53,7 +53,7 @@ TEST(AffordanceFilter, ShortBlipDoesNotSwitch) {
 TEST(AffordanceFilter, EmaDelaysAJump) {
   // With alpha 0.3 one failure frame among no-contact cannot lead; a sustained one leads once
   // 1 - 0.7^n > 0.5, i.e. at the second frame.
-  AffordanceFilter filter({/*ema_alpha=*/0.3, /*duration_ms=*/0.0});
+  estimator::AffordanceFilter filter({/*ema_alpha=*/0.3, /*duration_ms=*/0.0});
   filter.update(kNone, 0.0);
   filter.update(kFail, 0.02);
   EXPECT_EQ(filter.state(), 0);
@@ -62,7 +62,7 @@ TEST(AffordanceFilter, EmaDelaysAJump) {
 }
 
 TEST(AffordanceFilter, ResetForgets) {
-  AffordanceFilter filter({0.5, 0.0});
+  estimator::AffordanceFilter filter({0.5, 0.0});
   filter.update(kFail, 0.0);
   EXPECT_EQ(filter.state(), 2);
   filter.reset();
@@ -76,7 +76,7 @@ TEST(AffordanceFilter, ConfigRefusesBadValues) {
   EXPECT_THROW(
       {
         try {
-          online_filter_config_from_json(JsonFields(bad, "online", "cfg.json"));
+          estimator::online_filter_config_from_json(JsonFields(bad, "online", "cfg.json"));
         } catch (const Error& e) {
           EXPECT_NE(std::string(e.what()).find("online.ema_alpha"), std::string::npos) << e.what();
           throw;
@@ -84,12 +84,13 @@ TEST(AffordanceFilter, ConfigRefusesBadValues) {
       },
       Error);
   Json unknown = {{"duration", 10}};
-  EXPECT_THROW(online_filter_config_from_json(JsonFields(unknown, "online", "cfg.json")), Error);
+  EXPECT_THROW(estimator::online_filter_config_from_json(JsonFields(unknown, "online", "cfg.json")),
+               Error);
 }
 
-OnlineEpisode make_episode(const std::string& torque, const std::vector<uint8_t>& truth,
-                           const std::vector<int>& states, double dt) {
-  OnlineEpisode e;
+estimator::OnlineEpisode make_episode(const std::string& torque, const std::vector<uint8_t>& truth,
+                                      const std::vector<int>& states, double dt) {
+  estimator::OnlineEpisode e;
   e.name = torque;
   e.torque_condition = torque;
   e.truth = truth;
@@ -119,12 +120,12 @@ TEST(OnlineMetrics, LatencyAlarmsAndDetection) {
   std::vector<int> states_m(30, 0);
   for (int t = 20; t < 30; ++t) truth_m[static_cast<size_t>(t)] = 2;
 
-  const OnlineMetrics metrics =
-      online_metrics({make_episode("insufficient", truth_f, states_f, dt),
-                      make_episode("insufficient", truth_g, states_g, dt),
-                      make_episode("sufficient", truth_s, states_s, dt),
-                      make_episode("insufficient", truth_m, states_m, dt)},
-                     {0.3, 100.0});
+  const estimator::OnlineMetrics metrics =
+      estimator::online_metrics({make_episode("insufficient", truth_f, states_f, dt),
+                                 make_episode("insufficient", truth_g, states_g, dt),
+                                 make_episode("sufficient", truth_s, states_s, dt),
+                                 make_episode("insufficient", truth_m, states_m, dt)},
+                                {0.3, 100.0});
   EXPECT_EQ(metrics.num_failure_onsets, 3);
   ASSERT_TRUE(metrics.latency_median_ms.has_value());
   EXPECT_NEAR(*metrics.latency_median_ms, 140.0, 1e-6);
@@ -146,14 +147,15 @@ TEST(OnlineMetrics, LatencyAlarmsAndDetection) {
 TEST(OnlineMetrics, AlreadyFailedAtOnsetIsZeroLatency) {
   std::vector<uint8_t> truth(10, 2);
   std::vector<int> states(10, 2);
-  const Json m = to_json(online_metrics({make_episode("insufficient", truth, states, 0.02)}, {}));
+  const Json m =
+      to_json(estimator::online_metrics({make_episode("insufficient", truth, states, 0.02)}, {}));
   EXPECT_DOUBLE_EQ(m.at("failure_latency_ms").at("median").get<double>(), 0.0);
   EXPECT_EQ(m.at("false_failure_alarms").get<int64_t>(), 0);
 }
 
 TEST(OnlineMetrics, WhatWasNotMeasuredIsNull) {
   // No failure anywhere: no latency and no detection rate; all of it non-failure time.
-  const OnlineMetrics metrics = online_metrics(
+  const estimator::OnlineMetrics metrics = estimator::online_metrics(
       {make_episode("sufficient", std::vector<uint8_t>(50, 1), std::vector<int>(50, 1), 0.02)}, {});
   EXPECT_FALSE(metrics.latency_median_ms.has_value());
   EXPECT_FALSE(metrics.failure_detection_rate.has_value());
@@ -170,9 +172,9 @@ TEST(OnlineMetrics, FilterSequenceMatchesStepwiseUpdates) {
     probs.push_back(t < 20 ? kNone : (t < 35 ? kSuccess : kFail));
     times.push_back(0.02 * t);
   }
-  const OnlineFilterConfig config{0.4, 60.0};
-  const auto states = filter_sequence(config, probs, times);
-  AffordanceFilter filter(config);
+  const estimator::OnlineFilterConfig config{0.4, 60.0};
+  const auto states = estimator::filter_sequence(config, probs, times);
+  estimator::AffordanceFilter filter(config);
   for (size_t t = 0; t < probs.size(); ++t) EXPECT_EQ(states[t], filter.update(probs[t], times[t]));
   EXPECT_EQ(states.back(), 2);
 }
@@ -183,9 +185,10 @@ TEST(OnlineMetrics, FilterSequenceMatchesStepwiseUpdates) {
 TEST(OnlineWarmup, HistoryIsCompleteAfterTheLongestWindowAtAnyRate) {
   const test::TempDir scratch("warmup");
   const std::string path = test::write_paper_estimator_config(scratch.file("estimator.json"));
-  const EstimatorConfig config = estimator_config_from_json(load_json_file(path), path);
-  EXPECT_EQ(complete_history_samples(config.signals, 1000.0), 1024);
-  EXPECT_EQ(complete_history_samples(config.signals, 500.0), 512);
+  const estimator::EstimatorConfig config =
+      estimator::estimator_config_from_json(load_json_file(path), path);
+  EXPECT_EQ(estimator::complete_history_samples(config.signals, 1000.0), 1024);
+  EXPECT_EQ(estimator::complete_history_samples(config.signals, 500.0), 512);
   EstimatorEpisodeInfo info;
   info.tactile_rate_hz = 1000.0;
   for (int64_t k = 0; k < 100; ++k) info.step_ends.push_back(20 * k + 1);  // 50 Hz steps

@@ -17,33 +17,33 @@ TEST(ExportConfig, SettingsBecomeTheOverridesTheFlagsWouldGive) {
   write_file_atomic(dir.file("e.json"), R"({"kind": "export", "description": "x",
     "recovery_enabled": false, "online": {"duration_ms": 400, "ema_alpha": 0.5},
     "policy": {"n_action_steps": 25, "temporal_ensemble": false}})");
-  const ExportConfig config = load_export_config(dir.file("e.json"));
+  const exporting::ExportConfig config = exporting::load_export_config(dir.file("e.json"));
   EXPECT_EQ(config.description, "x");
   EXPECT_EQ(config.overrides(), (std::vector<std::string>{
                                     "online.duration_ms=400", "online.ema_alpha=0.5",
                                     "policy.n_action_steps=25", "policy.temporal_ensemble=false"}));
   // An option's own override of a key replaces the file's; the file's switch turns recovery off.
-  ExportOptions options;
+  exporting::ExportOptions options;
   options.overrides = {"online.ema_alpha=0.2"};
-  const ExportOptions merged = with_export_config(options, config);
+  const exporting::ExportOptions merged = exporting::with_export_config(options, config);
   EXPECT_FALSE(merged.recovery_enabled);
   EXPECT_EQ(merged.overrides,
             (std::vector<std::string>{"online.duration_ms=400", "policy.n_action_steps=25",
                                       "policy.temporal_ensemble=false", "online.ema_alpha=0.2"}));
   // Recovery stays off when the options turned it off, whatever the file says.
-  ExportConfig on = config;
+  exporting::ExportConfig on = config;
   on.recovery_enabled = true;
   options.recovery_enabled = false;
-  EXPECT_FALSE(with_export_config(options, on).recovery_enabled);
+  EXPECT_FALSE(exporting::with_export_config(options, on).recovery_enabled);
   options.recovery_enabled = true;
-  EXPECT_TRUE(with_export_config(options, on).recovery_enabled);
+  EXPECT_TRUE(exporting::with_export_config(options, on).recovery_enabled);
 }
 
 TEST(ExportConfig, RefusesTrainingSettingsUnknownFieldsAndOtherKinds) {
   const test::TempDir dir("export-config");
   auto refused = [&](const std::string& text, const std::vector<std::string>& fragments) {
     write_file_atomic(dir.file("e.json"), text);
-    test::expect_error([&] { load_export_config(dir.file("e.json")); }, fragments);
+    test::expect_error([&] { exporting::load_export_config(dir.file("e.json")); }, fragments);
   };
   refused(R"({"kind": "export", "policy": {"chunk_size": 10}})",
           {dir.file("e.json") + ": policy.chunk_size: expected one of online.ema_alpha",

@@ -133,11 +133,11 @@ TEST_F(OnnxExport, EstimatorsOfBothKindsMatchOnnxRuntime) {
     EXPECT_LE(onnx["mirror_max_abs_err"].get<double>(), kParityTolerance);
     EXPECT_EQ(onnx["inputs"][0]["shape"][0], -1) << "the batch dimension is dynamic";
 
-    const EstimatorConfig config = estimator_config_from_json(
+    const estimator::EstimatorConfig config = estimator::estimator_config_from_json(
         load_json_file(bundle + "/estimator/config.json"), "estimator config");
     const auto shape =
         manifest["models"]["estimator"]["input"]["shape"].get<std::vector<int64_t>>();
-    EstimatorNet net = make_estimator_net(config.model, shape);
+    estimator::EstimatorNet net = estimator::make_estimator_net(config.model, shape);
     models::load_module_state(
         *net.module, models::load_named_tensors(bundle + "/estimator/weights.pt"), "weights");
     net.module->eval();

@@ -147,8 +147,8 @@ double max_error_against_offline(const std::string& bundle, const std::string& c
   models::load_checkpoint_weights(*offline.module(), checkpoint);
   offline.module()->eval();
   offline.reset();
-  const EstimatorConfig estimator =
-      estimator_config_from_json(load_json_file(bundle + "/estimator/config.json"), "estimator");
+  const estimator::EstimatorConfig estimator = estimator::estimator_config_from_json(
+      load_json_file(bundle + "/estimator/config.json"), "estimator");
   signals::TactileStream stream(estimator.signals, 1000.0);
   signals::TactileStepOutput features;
 

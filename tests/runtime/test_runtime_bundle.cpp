@@ -169,12 +169,12 @@ TEST_F(RuntimeBundle, StepMatchesTheOfflineModel) {
 
   // Offline: the dataset path's transform and the exported weights.
   const std::string b = root_->file("bundle");
-  const EstimatorConfig config =
-      estimator_config_from_json(load_json_file(b + "/estimator/config.json"), "config");
+  const estimator::EstimatorConfig config =
+      estimator::estimator_config_from_json(load_json_file(b + "/estimator/config.json"), "config");
   const signals::TactileEpisodeTransform offline(ep, config.signals);
   const Json manifest = load_json_file(b + "/manifest.json");
   const auto shape = manifest["models"]["estimator"]["input"]["shape"].get<std::vector<int64_t>>();
-  EstimatorNet net = make_estimator_net(config.model, shape);
+  estimator::EstimatorNet net = estimator::make_estimator_net(config.model, shape);
   models::load_module_state(*net.module, models::load_named_tensors(b + "/estimator/weights.pt"),
                             "w");
   net.module->eval();

@@ -130,9 +130,11 @@ TEST(RobotLimits, FromDataTheRangeAndTheLargestStepWidenedByTheMargins) {
   const std::string path = limits_episode(dir);
   RobotDescription robot;
   robot.joint_names = robot.action_names = {"a", "b"};
-  SafetySettings settings;  // position margin 0.1 x max(range, 1); steps (1 + 1) x the largest
+  exporting::SafetySettings
+      settings;  // position margin 0.1 x max(range, 1); steps (1 + 1) x the largest
   const std::vector<CommandRange> ranges = dataset_command_ranges({path});
-  const std::vector<JointLimits> limits = limits_from_ranges(ranges, robot, nullptr, settings, "d");
+  const std::vector<JointLimits> limits =
+      exporting::limits_from_ranges(ranges, robot, nullptr, settings, "d");
   ASSERT_EQ(limits.size(), 2u);
   // a: commands 0 .. 0.75 and qpos -0.2 .. 0.4: range -0.2 .. 0.75 (0.95, scale 1).
   EXPECT_NEAR(limits[0].lower, -0.3, 1e-6);
@@ -146,11 +148,13 @@ TEST(RobotLimits, FromDataTheRangeAndTheLargestStepWidenedByTheMargins) {
   RecoveryTrajectory recovery;
   recovery.joints = {"b"};
   recovery.waypoints = {{1.0f}, {1.5f}};
-  const std::vector<JointLimits> with = limits_from_ranges(ranges, robot, &recovery, settings, "d");
+  const std::vector<JointLimits> with =
+      exporting::limits_from_ranges(ranges, robot, &recovery, settings, "d");
   robot.action_names = {"a", "c"};
-  test::expect_error([&] { limits_from_ranges(ranges, robot, nullptr, settings, "data"); },
-                     {"data: expected what the robot's commands (a, c) did in the data, to derive "
-                      "safety limits from, found ranges of a, b (give --robot FILE"});
+  test::expect_error(
+      [&] { exporting::limits_from_ranges(ranges, robot, nullptr, settings, "data"); },
+      {"data: expected what the robot's commands (a, c) did in the data, to derive "
+       "safety limits from, found ranges of a, b (give --robot FILE"});
   EXPECT_NEAR(with[1].upper, 1.6, 1e-6);
   EXPECT_NEAR(with[1].max_step, 2 * 0.5, 1e-6);
 }
@@ -160,19 +164,20 @@ TEST(RobotLimits, ARobotFileGivesEveryEntryInTheBundlesOrder) {
   write_file_atomic(dir.file("robot.json"), R"({"kind": "robot", "name": "two",
     "joints": [{"name": "b", "lower": 0, "upper": 2, "max_step": 0.5},
                {"name": "a", "lower": -1, "upper": 1, "max_step": 0.1}]})");
-  const RobotLimitsFile file = load_robot_limits_file(dir.file("robot.json"));
+  const exporting::RobotLimitsFile file = exporting::load_robot_limits_file(dir.file("robot.json"));
   RobotDescription robot;
   robot.joint_names = robot.action_names = {"a", "b"};
-  const std::vector<JointLimits> limits = limits_from_file(file, dir.file("robot.json"), robot);
+  const std::vector<JointLimits> limits =
+      exporting::limits_from_file(file, dir.file("robot.json"), robot);
   EXPECT_EQ(limits[0].name, "a");
   EXPECT_EQ(limits[1].name, "b");
   robot.action_names = {"a", "b", "c"};
-  test::expect_error([&] { limits_from_file(file, dir.file("robot.json"), robot); },
+  test::expect_error([&] { exporting::limits_from_file(file, dir.file("robot.json"), robot); },
                      {dir.file("robot.json") + ": joints: expected limits for every action entry "
                                                "of the robot (a, b, c), found none for c"});
   write_file_atomic(dir.file("bad.json"), R"({"kind": "robot", "joints": [{"name": "a",
     "lower": 1, "upper": -1, "max_step": 0.1}]})");
-  test::expect_error([&] { load_robot_limits_file(dir.file("bad.json")); },
+  test::expect_error([&] { exporting::load_robot_limits_file(dir.file("bad.json")); },
                      {"bad.json: joints[0] (a): expected finite bounds"});
 }
 

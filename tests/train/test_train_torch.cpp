@@ -45,8 +45,8 @@ TEST(SeqMlp, DefaultSizeAndShapes) {
 }
 
 TEST(EstimatorNet, NormalizationIsPerChannelAndRow) {
-  EstimatorModelConfig config;
-  EstimatorNet net = make_estimator_net(config, {16, 8, 4});
+  estimator::EstimatorModelConfig config;
+  estimator::EstimatorNet net = estimator::make_estimator_net(config, {16, 8, 4});
   const torch::Tensor x = torch::randn({10, 16, 8, 4}) * 3 + 7;
   net.fit_normalization(x);
   const auto buffers = net.module->named_buffers();
@@ -58,10 +58,10 @@ TEST(EstimatorNet, NormalizationIsPerChannelAndRow) {
 std::map<std::string, torch::Tensor> checkpoint_state(const std::string& config_json,
                                                       const std::string& path) {
   const Json config = Json::parse(config_json);
-  EstimatorNet net = make_estimator_net(estimator_config_from_json(config).model,
-                                        config.at("model").at("type") == "cwt_cnn"
-                                            ? std::vector<int64_t>{16, 16, 16}
-                                            : std::vector<int64_t>{4, 512});
+  estimator::EstimatorNet net = estimator::make_estimator_net(
+      estimator::estimator_config_from_json(config).model,
+      config.at("model").at("type") == "cwt_cnn" ? std::vector<int64_t>{16, 16, 16}
+                                                 : std::vector<int64_t>{4, 512});
   models::load_checkpoint_weights(*net.module, path);
   std::map<std::string, torch::Tensor> state;
   for (const auto& p : net.module->named_parameters()) state[p.key()] = p.value().clone();
