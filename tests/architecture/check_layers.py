@@ -135,7 +135,8 @@ def check(root):
 
 
 def in_namespace(namespace, expected):
-    return namespace == expected or namespace.startswith(expected + "::")
+    """Plain craft (core, domain) admits no other module's namespace under it."""
+    return namespace == expected or (expected != "craft" and namespace.startswith(expected + "::"))
 
 
 def only_forward_declarations(lines, opening):

@@ -112,9 +112,11 @@ class LayerCheck(unittest.TestCase):
     def test_a_namespace_that_is_not_its_folders_is_named(self):
         self.assert_refused(
             {"src/signals/cwt.h": "#pragma once\nnamespace craft::viz {\nint f();\n}\n",
-             "src/domain/episode.h": "namespace craft {\nstruct Episode;\n}\n"},
+             "src/domain/episode.h": "namespace craft {\nstruct Episode;\n}\n",
+             "src/core/error.h": "namespace craft::signals {\nint g();\n}\n"},
             ["src/signals/cwt.h:2: namespace craft::viz in module 'signals', expected "
-             "craft::signals"],
+             "craft::signals",
+             "src/core/error.h:1: namespace craft::signals in module 'core', expected craft "],
             absent=["src/domain/episode.h"],
         )
 
