@@ -15,8 +15,8 @@
 
 namespace {
 
-craft::WorldSpec rank_of_two(int rank, int port) {
-  craft::WorldSpec world;
+craft::distributed::WorldSpec rank_of_two(int rank, int port) {
+  craft::distributed::WorldSpec world;
   world.rank = rank;
   world.world_size = 2;
   world.master_port = port;
@@ -25,17 +25,17 @@ craft::WorldSpec rank_of_two(int rank, int port) {
 
 void BM_GradientAllReduce(benchmark::State& state) {
   const int64_t numel = state.range(0) * 1024 * 1024 / 4;
-  const int port = craft::free_local_port();
+  const int port = craft::distributed::free_local_port();
   const int64_t iterations = state.max_iterations;
   std::thread other([&] {
-    craft::DistributedGroup group(rank_of_two(1, port), 60.0);
+    craft::distributed::DistributedGroup group(rank_of_two(1, port), 60.0);
     group.start_backend("cpu");
     torch::Tensor buffer = torch::ones({numel});
     for (int64_t i = 0; i < iterations + 1; ++i) {
       group.allreduce_sum_async(buffer, "bench").wait();
     }
   });
-  craft::DistributedGroup group(rank_of_two(0, port), 60.0);
+  craft::distributed::DistributedGroup group(rank_of_two(0, port), 60.0);
   group.start_backend("cpu");
   torch::Tensor buffer = torch::ones({numel});
   group.allreduce_sum_async(buffer, "bench").wait();  // warm-up: the connections

@@ -14,7 +14,7 @@
 #include "hdf5/hdf5_util.h"
 #include "recorder/episode_layout.h"
 
-namespace craft {
+namespace craft::datasets {
 
 namespace {
 
@@ -631,4 +631,4 @@ std::vector<std::string> list_episode_files(const std::string& path) {
   return files;
 }
 
-}  // namespace craft
+}  // namespace craft::datasets

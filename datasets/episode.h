@@ -15,7 +15,9 @@
 #include "core/config.h"
 #include "domain/episode.h"
 
-namespace craft {
+namespace craft::datasets {
+
+using craft::to_json;  // the field-table to_json beside this namespace's own
 
 struct EpisodeWriteOptions {
   int image_gzip_level = 1;  ///< 0 = no compression; images are chunked one frame per chunk
@@ -150,4 +152,4 @@ RobotDescription dataset_robot(const std::vector<std::string>& files);
 /// path gives itself. Error when the path does not exist or the folder has none.
 std::vector<std::string> list_episode_files(const std::string& path);
 
-}  // namespace craft
+}  // namespace craft::datasets

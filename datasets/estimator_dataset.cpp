@@ -15,7 +15,7 @@
 #include "core/fs.h"
 #include "core/progress.h"
 
-namespace craft {
+namespace craft::datasets {
 
 namespace {
 
@@ -390,4 +390,4 @@ estimator::EstimatorSamples episode_step_samples(const EstimatorEpisodeInfo& inf
   return s;
 }
 
-}  // namespace craft
+}  // namespace craft::datasets

@@ -17,7 +17,7 @@
 #include "estimator/estimator_input.h"
 #include "signals/tactile.h"
 
-namespace craft {
+namespace craft::datasets {
 
 struct EstimatorSampling {
   int64_t windows_per_class = 1000;
@@ -69,4 +69,4 @@ estimator::EstimatorSamples episode_step_samples(const EstimatorEpisodeInfo& inf
                                                  const signals::TactileTransformConfig& config,
                                                  estimator::EstimatorInput input);
 
-}  // namespace craft
+}  // namespace craft::datasets

@@ -8,7 +8,7 @@
 #include "core/fs.h"
 #include "core/text.h"
 
-namespace craft {
+namespace craft::datasets {
 
 namespace {
 
@@ -289,4 +289,4 @@ Json to_json(const DatasetReport& r) {
   return j;
 }
 
-}  // namespace craft
+}  // namespace craft::datasets

@@ -9,7 +9,9 @@
 #include "core/config.h"
 #include "datasets/episode.h"
 
-namespace craft {
+namespace craft::datasets {
+
+using craft::to_json;  // the field-table to_json beside this namespace's own
 
 struct DatasetReport {
   std::string path;
@@ -58,4 +60,4 @@ std::string dataset_report_text(const DatasetReport& report);
 /// `craft inspect --json`.
 Json to_json(const DatasetReport& report);
 
-}  // namespace craft
+}  // namespace craft::datasets

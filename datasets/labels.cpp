@@ -9,7 +9,7 @@
 #include "core/text.h"
 #include "datasets/episode.h"
 
-namespace craft {
+namespace craft::datasets {
 
 namespace {
 
@@ -193,4 +193,4 @@ LabelReport label_from_outcomes(const std::string& data_dir,
   return report;
 }
 
-}  // namespace craft
+}  // namespace craft::datasets

@@ -12,7 +12,7 @@
 #include "domain/episode.h"
 #include "signals/onset.h"
 
-namespace craft {
+namespace craft::datasets {
 
 /// An episode's outcome, as an outcomes file gives it.
 enum class Outcome { kSuccess, kFailure };
@@ -71,4 +71,4 @@ int64_t step_of_sample(const std::vector<int64_t>& step_ends, int64_t sample);
 /// The onset of `episode`'s tactile stream, as the first step of contact (-1: none).
 int64_t onset_step(const Episode& episode, const signals::OnsetConfig& config);
 
-}  // namespace craft
+}  // namespace craft::datasets

@@ -12,7 +12,7 @@
 #include "datasets/episode.h"
 #include "policy/act_policy.h"
 
-namespace craft {
+namespace craft::datasets {
 namespace {
 
 void demand_width(const std::string& path, const char* object, const NdArray<float>& a,
@@ -403,4 +403,4 @@ models::ActInputs PolicyDataset::batch(const std::vector<int64_t>& indices,
   return in;
 }
 
-}  // namespace craft
+}  // namespace craft::datasets

@@ -21,7 +21,7 @@
 #include "policy/policy_config.h"
 #include "signals/tactile.h"
 
-namespace craft {
+namespace craft::datasets {
 
 /// One decoded episode, laid out for sampling.
 struct PolicyEpisode {
@@ -107,4 +107,4 @@ class PolicyDataset {
   bool warned_cache_full_ = false;
 };
 
-}  // namespace craft
+}  // namespace craft::datasets

@@ -23,6 +23,7 @@
 #include "train/policy_run.h"
 #include "train/split.h"
 #include "train/sweep.h"
+#include "train/train_config.h"
 
 namespace craft::fuzz {
 namespace {
@@ -46,18 +47,20 @@ Json recovery_round_trip(const std::string& path) {
 const Kind kKinds[] = {
     {"estimator",
      [](const std::string& p) {
-       return to_json(estimator::estimator_config_from_json(load_json_file(p), p));
+       return train::to_json(train::estimator_training_config_from_json(load_json_file(p), p));
      }},
     {"policy",
      [](const std::string& p) {
-       return to_json(policy::policy_run_config_from_json(load_json_file(p), p));
+       return train::to_json(train::policy_training_config_from_json(load_json_file(p), p));
      }},
     {"sim", [](const std::string& p) { return to_json(sim::load_sim_config(p)); }},
-    {"sweep", [](const std::string& p) { return to_json(load_sweep_config(p)); }},
+    {"sweep", [](const std::string& p) { return to_json(train::load_sweep_config(p)); }},
     {"export", [](const std::string& p) { return to_json(exporting::load_export_config(p)); }},
-    {"split", [](const std::string& p) { return to_json(read_split(p)); }},
+    {"split", [](const std::string& p) { return to_json(train::read_split(p)); }},
     {"trainer",
-     [](const std::string& p) { return to_json(trainer_config_from_json(load_json_file(p), p)); }},
+     [](const std::string& p) {
+       return to_json(train::trainer_config_from_json(load_json_file(p), p));
+     }},
     {"norm_stats",
      [](const std::string& p) {
        return to_json(policy::norm_stats_from_json(load_json_file(p), p));
@@ -69,7 +72,7 @@ const Kind kKinds[] = {
      }},
     {"policy_init",
      [](const std::string& p) {
-       return to_json(policy::policy_init_record_from_json(load_json_file(p), p));
+       return to_json(train::policy_init_record_from_json(load_json_file(p), p));
      }},
     {"tensor_shapes",
      [](const std::string& p) {

@@ -2,9 +2,9 @@
 // files of fuzzed content. Each input is a list of edits to a valid episode (a small one with
 // tactile data, timestamps, a layout, labels and a camera): delete an object or attribute,
 // replace a dataset by one of any type, rank, shape and values, replace the sensor names by
-// 0-3 strings of 0-7 bytes, or set an attribute of any type. The edits go through the HDF5 library, so
-// its own file parser (which crashes on some malformed files, see fuzz_episode_file.cpp) sees only
-// files it wrote; what is fuzzed is what CRAFT makes of their content.
+// 0-3 strings of 0-7 bytes, or set an attribute of any type. The edits go through the HDF5 library,
+// so its own file parser (which crashes on some malformed files, see fuzz_episode_file.cpp) sees
+// only files it wrote; what is fuzzed is what CRAFT makes of their content.
 
 #include <hdf5.h>
 
@@ -62,7 +62,7 @@ const std::string& base_file() {
     for (int64_t n = 0; n < samples; ++n) ep.tactile_t.push_back(0.005 * static_cast<double>(n));
     ep.labels = {0, 0, 1, 1, 2, 2};
     const std::string file = scratch_dir() + "/base.hdf5";
-    write_episode(file, ep);
+    datasets::write_episode(file, ep);
     return file;
   }();
   return path;

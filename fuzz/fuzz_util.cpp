@@ -54,14 +54,14 @@ std::string write_scratch_file(const std::string& name, const std::string& bytes
 
 void read_episode_every_way(const std::string& path) {
   try {
-    to_json(inspect_episode(path));
+    to_json(datasets::inspect_episode(path));
   } catch (const Error&) {
   }
   for (const bool images : {false, true}) {
     try {
-      EpisodeReadOptions options;
+      datasets::EpisodeReadOptions options;
       options.images = images;
-      const Episode episode = read_episode(path, options);
+      const Episode episode = datasets::read_episode(path, options);
       if (validate_episode(episode).empty()) tactile_step_ends(episode);
     } catch (const Error&) {
     }

@@ -70,13 +70,13 @@ py::dict episode_dict(Episode&& ep) {
 }
 
 py::dict read(const std::string& path, bool images, const std::vector<std::string>& cameras) {
-  EpisodeReadOptions options;
+  datasets::EpisodeReadOptions options;
   options.images = images;
   options.cameras = cameras;
   Episode ep;
   {
     py::gil_scoped_release release;
-    ep = read_episode(path, options);
+    ep = datasets::read_episode(path, options);
   }
   return episode_dict(std::move(ep));
 }
@@ -231,17 +231,17 @@ void write(const std::string& path, const py::dict& fields, int image_gzip_level
                           std::to_string(image_gzip_level));
   }
   const Episode ep = episode_from(fields);
-  EpisodeWriteOptions options;
+  datasets::EpisodeWriteOptions options;
   options.image_gzip_level = image_gzip_level;
   py::gil_scoped_release release;
-  write_episode(path, ep, options);
+  datasets::write_episode(path, ep, options);
 }
 
 py::list validate_file(const std::string& path) {
-  EpisodeSummary summary;
+  datasets::EpisodeSummary summary;
   {
     py::gil_scoped_release release;
-    summary = inspect_episode(path);
+    summary = datasets::inspect_episode(path);
   }
   return problem_list(path, summary.problems);
 }

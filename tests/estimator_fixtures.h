@@ -108,7 +108,7 @@ inline void write_synthetic_dataset(const std::string& dir, int per_condition,
     spec.seed = static_cast<uint64_t>(i);
     char name[64];
     std::snprintf(name, sizeof name, "/episode_%03d.hdf5", i);
-    write_episode(dir + name, synthetic_episode(spec));
+    datasets::write_episode(dir + name, synthetic_episode(spec));
   }
 }
 

@@ -74,7 +74,7 @@ inline std::vector<std::string> write_synthetic_episodes(const std::string& dir,
   std::vector<std::string> paths;
   for (size_t i = 0; i < steps.size(); ++i) {
     paths.push_back(dir + "/ep" + std::to_string(i) + ".hdf5");
-    write_episode(paths.back(), synthetic_episode(steps[i], seed + i, torques.at(i)));
+    datasets::write_episode(paths.back(), synthetic_episode(steps[i], seed + i, torques.at(i)));
   }
   return paths;
 }

@@ -100,7 +100,7 @@ std::string write_episodes(const std::string& dir, int count, int64_t steps, boo
     Episode ep = make_episode(steps, 1000.0, with_images);
     ep.torque_condition = i % 2 ? "insufficient" : "sufficient";
     if (edit) edit(ep);
-    write_episode(dir + "/episode_" + std::to_string(i) + ".hdf5", ep);
+    datasets::write_episode(dir + "/episode_" + std::to_string(i) + ".hdf5", ep);
   }
   return dir;
 }

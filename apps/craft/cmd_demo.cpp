@@ -6,7 +6,7 @@
 namespace craft::cli {
 
 void register_demo(CLI::App& root, CommandTable& table) {
-  auto options = std::make_shared<DemoOptions>();
+  auto options = std::make_shared<demo::DemoOptions>();
   CLI::App* app = root.add_subcommand(
       "demo",
       "Run the pipeline end to end on the simulator: generate, transform, train and "
@@ -29,7 +29,7 @@ void register_demo(CLI::App& root, CommandTable& table) {
   table.alias(app, "estimator_epochs", "--epochs");
   table.add(app, [options, &table]() {
     options->progress = !table.globals().quiet;
-    run_demo(*options);
+    demo::run_demo(*options);
     return 0;
   });
 }

@@ -40,14 +40,14 @@ void register_eval(CLI::App& root, CommandTable& table) {
     }
     const std::string kind = estimator::config_kind(load_json_file(config_path), config_path);
     if (kind == "policy") throw NotImplementedError("craft eval (run kind \"policy\")");
-    EstimatorEvalOptions options;
+    train::EstimatorEvalOptions options;
     options.run_dir = args->run;
     options.data_dir = args->data;
     options.test_dir = args->test;
     options.online = !args->no_online;
     options.progress = !table.globals().quiet;
-    const EstimatorEvaluation eval = evaluate_estimator_run(options);
-    std::cout << confusion_table_text(eval.matrix, evaluation_title(eval));
+    const train::EstimatorEvaluation eval = train::evaluate_estimator_run(options);
+    std::cout << train::confusion_table_text(eval.matrix, train::evaluation_title(eval));
     if (eval.online) {
       const estimator::OnlineMetrics& o = *eval.online;
       const auto value = [](const std::optional<double>& v) {

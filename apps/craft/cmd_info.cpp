@@ -36,9 +36,9 @@ Json environment_report() {
 Json resolved_policy_config(Json config, const std::string& path, const std::string& data_dir) {
   if (data_dir.empty()) return config;
   const policy::PolicyRunConfig c = policy::policy_run_config_from_json(config, path);
-  const std::vector<std::string> files = list_episode_files(data_dir);
-  config["model"] =
-      models::to_json(resolve_model_from_data(c.model, files, c.data, dataset_robot(files)));
+  const std::vector<std::string> files = datasets::list_episode_files(data_dir);
+  config["model"] = models::to_json(
+      datasets::resolve_model_from_data(c.model, files, c.data, datasets::dataset_robot(files)));
   return config;
 }
 
@@ -46,7 +46,7 @@ Json model_report(const std::string& path, const std::vector<std::string>& overr
                   const std::string& data_dir) {
   const Json config = load_config(path, overrides);
   const std::string kind = estimator::config_kind(config, path);
-  if (kind == "estimator") return to_json(estimator_parameter_report(config, path));
+  if (kind == "estimator") return to_json(train::estimator_parameter_report(config, path));
   return to_json(policy::policy_parameter_report(resolved_policy_config(config, path, data_dir)));
 }
 

@@ -12,7 +12,7 @@ namespace craft::cli {
 
 namespace {
 
-std::string recovery_text(const RecoveryReport& r) {
+std::string recovery_text(const datasets::RecoveryReport& r) {
   char kept[32];
   std::snprintf(kept, sizeof kept, "%.2f", r.kept_s);
   std::string text = r.path + ": recovered " + std::to_string(r.steps_kept) +
@@ -29,8 +29,8 @@ std::string recovery_text(const RecoveryReport& r) {
 int recover(const std::string& path, const std::vector<std::string>& files) {
   int recovered = 0;
   for (const auto& file : files) {
-    if (files.size() > 1 && !inspect_episode(file).unfinished) continue;
-    std::cout << recovery_text(recover_episode(file)) << "\n";
+    if (files.size() > 1 && !datasets::inspect_episode(file).unfinished) continue;
+    std::cout << recovery_text(datasets::recover_episode(file)) << "\n";
     ++recovered;
   }
   if (files.size() > 1) {
@@ -58,16 +58,16 @@ void register_inspect(CLI::App& root, CommandTable& table) {
                 "close unfinished recordings (a recorder stopped before close) at their last "
                 "complete control step, in place");
   table.add(app, [args]() {
-    const auto files = list_episode_files(args->path);
+    const auto files = datasets::list_episode_files(args->path);
     if (args->recover) return recover(args->path, files);
-    std::vector<EpisodeSummary> summaries;
+    std::vector<datasets::EpisodeSummary> summaries;
     summaries.reserve(files.size());
-    for (const auto& file : files) summaries.push_back(inspect_episode(file));
-    const DatasetReport report = summarize_dataset(args->path, summaries);
+    for (const auto& file : files) summaries.push_back(datasets::inspect_episode(file));
+    const datasets::DatasetReport report = datasets::summarize_dataset(args->path, summaries);
     if (args->json) {
       std::cout << to_json(report).dump(2) << "\n";
     } else {
-      std::cout << dataset_report_text(report);
+      std::cout << datasets::dataset_report_text(report);
     }
     for (const auto& s : summaries) {
       for (const auto& problem : s.problems) {
@@ -80,7 +80,7 @@ void register_inspect(CLI::App& root, CommandTable& table) {
         if (s.valid()) robots.emplace_back(s.path, s.robot);
       }
       try {
-        require_one_robot(args->path, robots);
+        datasets::require_one_robot(args->path, robots);
       } catch (const Error& e) {
         std::fprintf(stderr, "craft inspect: error: %s\n", e.what());
         return 1;
@@ -92,7 +92,7 @@ void register_inspect(CLI::App& root, CommandTable& table) {
         if (s.tactile_geometry) geometries.emplace_back(s.path, *s.tactile_geometry);
       }
       try {
-        require_one_tactile_geometry(args->path, geometries);
+        datasets::require_one_tactile_geometry(args->path, geometries);
       } catch (const Error& e) {
         std::fprintf(stderr, "craft inspect: error: %s\n", e.what());
         return 1;

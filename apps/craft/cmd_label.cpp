@@ -15,12 +15,12 @@ namespace {
 
 /// "967 episodes labelled (784 success, 183 failure); contact onset at 0.06-0.11 s (median
 /// 0.07 s), none found in 0".
-std::string label_summary(const LabelReport& report) {
+std::string label_summary(const datasets::LabelReport& report) {
   int64_t failures = 0;
   std::vector<double> onsets_s;
   std::vector<std::string> none;
-  for (const LabelledEpisode& e : report.episodes) {
-    failures += e.outcome == Outcome::kFailure ? 1 : 0;
+  for (const datasets::LabelledEpisode& e : report.episodes) {
+    failures += e.outcome == datasets::Outcome::kFailure ? 1 : 0;
     if (e.onset_step >= 0) {
       onsets_s.push_back(e.onset_s);
     } else {
@@ -51,7 +51,7 @@ void register_label(CLI::App& root, CommandTable& table) {
     std::string data;
     std::string outcomes;
     std::string channels = enum_name(signals::OnsetConfig{}.channels);
-    LabelOptions options;
+    datasets::LabelOptions options;
   };
   auto args = std::make_shared<Args>();
   signals::OnsetConfig& onset = args->options.onset;
@@ -89,9 +89,10 @@ void register_label(CLI::App& root, CommandTable& table) {
         parse_enum<signals::OnsetChannels>(args->channels, "craft label", "--channels");
     args->options.outcomes_file = args->outcomes;
     args->options.progress = !table.globals().quiet;
-    const LabelReport report = label_from_outcomes(
+    const datasets::LabelReport report = datasets::label_from_outcomes(
         args->data,
-        args->outcomes.empty() ? recorded_outcomes(args->data) : read_outcomes_csv(args->outcomes),
+        args->outcomes.empty() ? datasets::recorded_outcomes(args->data)
+                               : datasets::read_outcomes_csv(args->outcomes),
         args->options);
     std::cout << label_summary(report);
     return 0;

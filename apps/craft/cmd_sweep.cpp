@@ -33,16 +33,16 @@ void register_sweep(CLI::App& root, CommandTable& table) {
   app->add_option("--set", args->set, "override a value of every run's config (after the sweep's)")
       ->take_all();
   table.add(app, [args, &table]() {
-    const SweepConfig config = load_sweep_config(args->config);
-    SweepOptions options;
-    std::tie(options.shard_index, options.shard_count) = parse_shard(args->shard);
+    const train::SweepConfig config = train::load_sweep_config(args->config);
+    train::SweepOptions options;
+    std::tie(options.shard_index, options.shard_count) = train::parse_shard(args->shard);
     options.run.data_dir = args->data;
     options.run.out_dir = args->out;
     options.run.progress = !table.globals().quiet;
     options.run.cli_threads = table.globals().threads;
     options.merge_only = args->merge;
     options.overrides = args->set;
-    std::cout << to_json(run_sweep(config, options)).dump(2) << "\n";
+    std::cout << to_json(train::run_sweep(config, options)).dump(2) << "\n";
     return 0;
   });
 }

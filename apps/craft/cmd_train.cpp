@@ -77,7 +77,7 @@ std::string run_summary(const Json& run, const std::string& dir) {
 }
 
 // One training session of this process, alone or as one rank (`first`: rank 0 or alone).
-int train(Args& args, const CommandTable& table, DistributedGroup* group, bool first) {
+int train(Args& args, const CommandTable& table, distributed::DistributedGroup* group, bool first) {
   if (args.config.empty() && !args.resume) {
     throw UsageError("--config: expected a config file (required without --resume)");
   }
@@ -96,7 +96,7 @@ int train(Args& args, const CommandTable& table, DistributedGroup* group, bool f
   if (args.resume && (!args.init.empty() || args.init_partial)) {
     throw UsageError("--init: cannot be combined with --resume (the run's last.pt is used)");
   }
-  TrainRunOptions options;
+  train::TrainRunOptions options;
   options.data_dir = args.data;
   options.out_dir = args.out;
   options.resume = args.resume;
@@ -111,21 +111,21 @@ int train(Args& args, const CommandTable& table, DistributedGroup* group, bool f
     }
     if (!args.init.empty()) config["init"]["from"] = args.init;
     if (args.init_partial) config["init"]["partial"] = true;
-    const Json result = policy::to_json(policy::train_policy_run(config, source, options));
+    const Json result = train::to_json(train::train_policy_run(config, source, options));
     if (first) std::cout << run_summary(result, args.out) << "\n";
     return interrupted_status(result, args.out, first);
   }
   if (!args.init.empty() || args.init_partial) {
     throw NotImplementedError("--init: fine-tuning an estimator");
   }
-  const Json result = to_json(train_estimator_run(config, source, options));
+  const Json result = to_json(train::train_estimator_run(config, source, options));
   if (first) std::cout << run_summary(result, args.out) << "\n";
   return interrupted_status(result, args.out, first);
 }
 
 // --nproc N: the same command line without --nproc, N times, as the ranks of one world.
 int launch_workers(const GlobalOptions& globals, int nproc, double timeout_s) {
-  LocalLaunch launch;
+  distributed::LocalLaunch launch;
   launch.nproc = nproc;
   launch.grace_s = timeout_s;
   launch.argv.push_back("/proc/self/exe");
@@ -142,7 +142,7 @@ int launch_workers(const GlobalOptions& globals, int nproc, double timeout_s) {
     const int cores = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
     launch.threads_per_worker = std::max(1, cores / nproc);
   }
-  return launch_local_workers(launch);
+  return distributed::launch_local_workers(launch);
 }
 
 }  // namespace
@@ -185,7 +185,7 @@ void register_train(CLI::App& root, CommandTable& table) {
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
   table.add(app, [args, &table]() {
-    const std::optional<WorldSpec> world = world_from_environment();
+    const std::optional<distributed::WorldSpec> world = distributed::world_from_environment();
     if (args->nproc > 1) {
       if (world) {
         throw UsageError("--nproc: expected no launcher around it, found RANK/WORLD_SIZE set by " +
@@ -193,9 +193,9 @@ void register_train(CLI::App& root, CommandTable& table) {
       }
       return launch_workers(table.globals(), args->nproc, args->dist_timeout_s);
     }
-    std::unique_ptr<DistributedGroup> group;
+    std::unique_ptr<distributed::DistributedGroup> group;
     if (world && world->world_size > 1) {
-      group = std::make_unique<DistributedGroup>(*world, args->dist_timeout_s);
+      group = std::make_unique<distributed::DistributedGroup>(*world, args->dist_timeout_s);
     }
     const bool first = group == nullptr || group->rank() == 0;
     // Ctrl-C and SIGTERM end the run after its current step, with last.pt saved.

@@ -35,9 +35,9 @@ void register_transform(CLI::App& root, CommandTable& table) {
     JsonFields root(config, "", a->config);
     const signals::TactileTransformConfig tactile =
         parse_fields<signals::TactileTransformConfig>(root.object("tactile"));
-    EpisodeReadOptions read;
+    datasets::EpisodeReadOptions read;
     read.images = false;
-    const Episode episode = read_episode(a->episode, read);
+    const Episode episode = datasets::read_episode(a->episode, read);
     const auto report = viz::render_transform(episode, tactile, a->out, a->step, a->episode);
     if (!table.globals().quiet) {
       std::printf("craft transform: step %lld of %s\n", static_cast<long long>(report.step),

@@ -210,7 +210,7 @@ int replay(const Args& args) {
     return loaded.code == runtime::StatusCode::kNotImplemented ? 2 : 1;
   }
   const runtime::RuntimeInfo& info = rt->info();
-  Episode ep = read_episode(args.episode);
+  Episode ep = datasets::read_episode(args.episode);
   check_episode(ep, info, args.episode);
   if (ep.tactile.rank() - 1 != static_cast<int64_t>(info.tactile_sample_shape.size())) {
     ep.tactile = tactile_magnitudes(ep);

@@ -18,7 +18,7 @@
 #include "train/estimator_run.h"
 #include "viz/transform_render.h"
 
-namespace craft {
+namespace craft::demo {
 
 namespace {
 
@@ -49,21 +49,21 @@ DemoEstimator train_and_evaluate(const std::string& model, const DemoOptions& op
       {"train.epochs=" + std::to_string(options.estimator_epochs),
        "data.windows_per_class=" + std::to_string(options.windows_per_class),
        "data.seed=" + std::to_string(options.seed), "train.seed=" + std::to_string(options.seed)});
-  TrainRunOptions train;
+  train::TrainRunOptions train;
   train.data_dir = data_dir;
   train.out_dir = run_dir;
   train.progress = options.progress;
   DemoEstimator result;
-  result.run = train_estimator_run(config, config_path, train);
-  EstimatorEvalOptions eval;
+  result.run = train::train_estimator_run(config, config_path, train);
+  train::EstimatorEvalOptions eval;
   eval.run_dir = run_dir;
   eval.progress = options.progress;
-  result.evaluation = evaluate_estimator_run(eval);
-  const ConfusionMatrix& m = result.evaluation.matrix;
+  result.evaluation = train::evaluate_estimator_run(eval);
+  const train::ConfusionMatrix& m = result.evaluation.matrix;
   std::printf("%s (%lld params): accuracy %s, failure recall %s\n%s", model.c_str(),
               static_cast<long long>(result.run.run.num_params), percent_text(m.accuracy()).c_str(),
               percent_text(m.recall(kFailureLabel)).c_str(),
-              confusion_table_text(m, evaluation_title(result.evaluation)).c_str());
+              train::confusion_table_text(m, train::evaluation_title(result.evaluation)).c_str());
   result.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return result;
 }
@@ -73,7 +73,7 @@ void print_table1(const DemoEstimator& cnn, const DemoEstimator& mlp) {
   std::printf("  %-10s %10s %10s %16s %17s\n", "model", "params", "accuracy", "failure recall",
               "failure precision");
   for (const auto* r : {&mlp, &cnn}) {
-    const ConfusionMatrix& m = r->evaluation.matrix;
+    const train::ConfusionMatrix& m = r->evaluation.matrix;
     std::printf("  %-10s %10lld %10s %16s %17s\n", r->run.run.model.c_str(),
                 static_cast<long long>(r->run.run.num_params), percent_text(m.accuracy()).c_str(),
                 percent_text(m.recall(kFailureLabel)).c_str(),
@@ -96,11 +96,12 @@ void generate_stage(const DemoOptions& options, int workers, DemoSummary& summar
   generate.progress = options.progress;
   generate.config_source = "configs/sim_unscrew.json (render off)";
   const sim::GenerateSummary g = sim::generate_dataset(config, generate);
-  std::vector<EpisodeSummary> episodes;
-  for (const auto& file : list_episode_files(summary.data_dir)) {
-    episodes.push_back(inspect_episode(file));
+  std::vector<datasets::EpisodeSummary> episodes;
+  for (const auto& file : datasets::list_episode_files(summary.data_dir)) {
+    episodes.push_back(datasets::inspect_episode(file));
   }
-  std::cout << dataset_report_text(summarize_dataset(summary.data_dir, episodes));
+  std::cout << datasets::dataset_report_text(
+      datasets::summarize_dataset(summary.data_dir, episodes));
   std::printf("  %lld episodes, %.0f s simulated in %s (%.1fx real time)\n",
               static_cast<long long>(g.records.size()), g.simulated_s,
               format_duration(g.wall_s).c_str(), g.wall_s > 0 ? g.simulated_s / g.wall_s : 0.0);
@@ -111,15 +112,15 @@ void generate_stage(const DemoOptions& options, int workers, DemoSummary& summar
 
 void transform_stage(DemoSummary& summary) {
   Stage stage(2, kStages, "Mechanoreceptor transform of a failure episode (SA, RA1, RA2)");
-  const auto files = list_episode_files(summary.data_dir);
+  const auto files = datasets::list_episode_files(summary.data_dir);
   std::string failure_file = files.back();
   for (const auto& file : files) {
-    if (inspect_episode(file).torque_condition == "insufficient") {
+    if (datasets::inspect_episode(file).torque_condition == "insufficient") {
       failure_file = file;
       break;
     }
   }
-  const Episode episode = read_episode(failure_file);
+  const Episode episode = datasets::read_episode(failure_file);
   const Json estimator = load_json_file(data_path("configs/estimator_cwt_cnn.json"));
   const signals::TactileTransformConfig transform = parse_fields<signals::TactileTransformConfig>(
       JsonFields(estimator["signals"], "signals", "configs/estimator_cwt_cnn.json"));
@@ -252,4 +253,4 @@ DemoSummary run_demo(const DemoOptions& options) {
   return summary;
 }
 
-}  // namespace craft
+}  // namespace craft::demo

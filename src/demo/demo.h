@@ -16,7 +16,9 @@
 #include "sim/generate.h"
 #include "train/estimator_run.h"
 
-namespace craft {
+namespace craft::demo {
+
+using craft::to_json;  // the field-table to_json beside this namespace's own
 
 struct DemoOptions {
   std::string out_dir = "craft_demo";  ///< refused when it exists and is not empty
@@ -31,8 +33,8 @@ struct DemoOptions {
 
 /// One estimator of Table 1: its training run and its held-out evaluation (eval.json).
 struct DemoEstimator {
-  EstimatorRunResult run;
-  EstimatorEvaluation evaluation;
+  train::EstimatorRunResult run;
+  train::EstimatorEvaluation evaluation;
   double wall_s = 0.0;  ///< training and evaluation
 };
 
@@ -57,4 +59,4 @@ Json to_json(const DemoSummary& summary);
 /// what it holds.
 DemoSummary run_demo(const DemoOptions& options);
 
-}  // namespace craft
+}  // namespace craft::demo

@@ -8,7 +8,7 @@
 #include "core/error.h"
 #include "distributed/group.h"
 
-namespace craft {
+namespace craft::distributed {
 
 struct GradientSync::State {
   struct Slot {
@@ -155,4 +155,4 @@ double GradientSync::finish() {
   return waited_s;
 }
 
-}  // namespace craft
+}  // namespace craft::distributed

@@ -15,7 +15,7 @@
 #include <memory>
 #include <vector>
 
-namespace craft {
+namespace craft::distributed {
 
 class DistributedGroup;
 
@@ -44,4 +44,4 @@ class GradientSync {
   std::unique_ptr<State> state_;
 };
 
-}  // namespace craft
+}  // namespace craft::distributed

@@ -16,7 +16,7 @@
 
 #include "core/error.h"
 
-namespace craft {
+namespace craft::distributed {
 
 namespace {
 
@@ -323,4 +323,4 @@ void DistributedGroup::require_same(const std::string& what, const std::string& 
   }
 }
 
-}  // namespace craft
+}  // namespace craft::distributed

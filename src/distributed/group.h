@@ -13,7 +13,7 @@
 
 #include "distributed/world.h"
 
-namespace craft {
+namespace craft::distributed {
 
 /// A collective in flight (DistributedGroup::allreduce_sum_async).
 class PendingReduce {
@@ -80,4 +80,4 @@ class DistributedGroup {
   std::unique_ptr<Impl> impl_;
 };
 
-}  // namespace craft
+}  // namespace craft::distributed

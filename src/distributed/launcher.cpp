@@ -19,7 +19,7 @@
 
 extern char** environ;
 
-namespace craft {
+namespace craft::distributed {
 
 namespace {
 
@@ -203,4 +203,4 @@ int launch_local_workers(const LocalLaunch& launch) {
   return result;
 }
 
-}  // namespace craft
+}  // namespace craft::distributed

@@ -8,7 +8,7 @@
 #include <string>
 #include <vector>
 
-namespace craft {
+namespace craft::distributed {
 
 struct LocalLaunch {
   std::vector<std::string> argv;  ///< the worker's command line, argv[0] the program
@@ -22,4 +22,4 @@ struct LocalLaunch {
 /// status (1 when it was killed). Prints one line to stderr per failed rank, naming it.
 int launch_local_workers(const LocalLaunch& launch);
 
-}  // namespace craft
+}  // namespace craft::distributed

@@ -4,7 +4,7 @@
 
 #include "core/error.h"
 
-namespace craft {
+namespace craft::distributed {
 
 int64_t samples_per_rank(int64_t n, int world_size) {
   return (n + world_size - 1) / world_size;
@@ -24,4 +24,4 @@ torch::Tensor rank_shard(const torch::Tensor& permutation, int rank, int world_s
   return padded.slice(0, rank, total, world_size);
 }
 
-}  // namespace craft
+}  // namespace craft::distributed

@@ -7,7 +7,7 @@
 
 #include <cstdint>
 
-namespace craft {
+namespace craft::distributed {
 
 /// ceil(n / world_size): each rank's samples per epoch.
 int64_t samples_per_rank(int64_t n, int world_size);
@@ -16,4 +16,4 @@ int64_t samples_per_rank(int64_t n, int world_size);
 /// [samples_per_rank(n, world_size)].
 torch::Tensor rank_shard(const torch::Tensor& permutation, int rank, int world_size);
 
-}  // namespace craft
+}  // namespace craft::distributed

@@ -12,7 +12,7 @@
 
 #include "core/error.h"
 
-namespace craft {
+namespace craft::distributed {
 
 namespace {
 
@@ -112,4 +112,4 @@ int free_local_port() {
   return ntohs(addr.sin_port);
 }
 
-}  // namespace craft
+}  // namespace craft::distributed

@@ -9,7 +9,7 @@
 #include <utility>
 #include <vector>
 
-namespace craft {
+namespace craft::distributed {
 
 inline constexpr int kDefaultMasterPort = 29500;  ///< torchrun's
 
@@ -41,4 +41,4 @@ std::vector<std::pair<std::string, std::string>> world_environment(const WorldSp
 /// A TCP port free on this machine's loopback now (the kernel's pick).
 int free_local_port();
 
-}  // namespace craft
+}  // namespace craft::distributed

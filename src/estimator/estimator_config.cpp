@@ -86,7 +86,6 @@ void EstimatorConfig::validate(const std::string& source) const {
   model.validate(source);
   signals.validate(source);
   data.validate(source);
-  train.validate(source);
   compute.validate(source);
   online.validate(source);
 }
@@ -97,7 +96,8 @@ EstimatorConfig estimator_config_from_json(const Json& config, const std::string
     config_value_error(source, "kind", "\"estimator\"", "\"" + kind + "\"");
   }
   JsonFields f(config, "", source);
-  f.has("kind");  // checked above; marks it as known
+  f.has("kind");   // checked above; marks it as known
+  f.has("train");  // the trainer's
   return parse_fields<EstimatorConfig>(std::move(f));
 }
 

@@ -1,6 +1,7 @@
 #pragma once
-// The estimator's run config: {"kind": "estimator", "model", "signals", "data", "train",
-// "compute", "online"}. Every object refuses unknown keys; --set a.b=v overrides apply first.
+// The estimator's run config: {"kind": "estimator", "model", "signals", "data", "train" (the
+// trainer's, train/train_config.h), "compute", "online"}. Every object refuses unknown keys;
+// --set a.b=v overrides apply first.
 
 #include <array>
 #include <cstdint>
@@ -79,7 +80,6 @@ struct EstimatorConfig {
   EstimatorModelConfig model;
   signals::TactileTransformConfig signals;
   EstimatorDataConfig data;
-  TrainerConfig train;
   ComputeConfig compute;
   OnlineFilterConfig online;
   /// "kind" is not a field: estimator_config_from_json checks it and to_json writes it.
@@ -89,13 +89,13 @@ struct EstimatorConfig {
     v("model", model);
     v("signals", signals);
     v("data", data);
-    v("train", train);
     v("compute", compute);
     v("online", online);
   }
   void validate(const std::string& source = "") const;
 };
-/// Error when "kind" is not "estimator" or any object has a bad or unknown key.
+/// Error when "kind" is not "estimator" or any object has a bad or unknown key. A run config's
+/// "train" object is the trainer's (train/train_config.h), and is not read here.
 EstimatorConfig estimator_config_from_json(const Json& config, const std::string& source = "");
 /// The fields with "kind"; "description" only when set.
 Json to_json(const EstimatorConfig& config);

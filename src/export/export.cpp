@@ -41,14 +41,14 @@ std::vector<std::string> run_data_files(const RecordedRun& run, const std::strin
                                         ", in " + run.path + "'s data_dir '" + dir +
                                         "', found no such folder");
   }
-  return list_episode_files(dir);
+  return datasets::list_episode_files(dir);
 }
 
 /// The robot a run trained on: run.json's record, or for a run from before robots were data,
 /// its data's episodes.
 RobotDescription recorded_robot(const RecordedRun& run) {
   if (run.data.has_robot()) return run.data.robot;
-  return dataset_robot(run_data_files(run, "the robot's joints and cameras"));
+  return datasets::dataset_robot(run_data_files(run, "the robot's joints and cameras"));
 }
 
 /// The tactile rate the bundle serves: the option, the estimator config's, run.json's record,
@@ -58,7 +58,8 @@ double bundle_tactile_rate(const ExportOptions& options, const estimator::Estima
   if (options.tactile_rate_hz > 0) return options.tactile_rate_hz;
   if (config.signals.tactile_rate_hz > 0) return config.signals.tactile_rate_hz;
   if (run.data.tactile_rate_hz > 0) return run.data.tactile_rate_hz;
-  const EpisodeSummary first = inspect_episode(run_data_files(run, "the tactile rate").front());
+  const datasets::EpisodeSummary first =
+      datasets::inspect_episode(run_data_files(run, "the tactile rate").front());
   if (!(first.tactile_rate_hz > 0)) {
     throw OptionFailure("tactile_rate_hz", "expected the robot's rate, since the training data (" +
                                                first.path + ") has no tactile rate");
@@ -69,7 +70,7 @@ double bundle_tactile_rate(const ExportOptions& options, const estimator::Estima
 /// The control rate: run.json's record, or the training data's first episode.
 double bundle_control_rate(const RecordedRun& run) {
   if (run.data.control_rate_hz > 0) return run.data.control_rate_hz;
-  return inspect_episode(run_data_files(run, "the control rate").front()).control_rate_hz;
+  return datasets::inspect_episode(run_data_files(run, "the control rate").front()).control_rate_hz;
 }
 
 /// The SA images the runtime computes come from the estimator's transform; a policy trained on
@@ -162,7 +163,7 @@ PolicyExport export_policy(const RecordedRun& run, const RobotDescription& robot
   const policy::PolicyRunConfig config =
       policy::policy_run_config_from_json(out.config, config_source(config_path, overrides));
   const models::ActOptions& model = config.model;
-  check_policy_fits_robot(config, robot, run.dir);
+  datasets::check_policy_fits_robot(config, robot, run.dir);
   if (model.sa_sensors > 0) {
     const auto policy_tactile = parse_fields<signals::TactileTransformConfig>(
         JsonFields(config.data.tactile, "data.tactile", config_path));
@@ -266,7 +267,7 @@ runtime::SafetyConfig bundle_safety(const ExportOptions& options, const SafetySe
     const std::vector<CommandRange> ranges =
         !run.data.command_ranges.empty()
             ? run.data.command_ranges
-            : dataset_command_ranges(
+            : datasets::dataset_command_ranges(
                   run_data_files(run, "the default safety limits (or give --robot FILE)"));
     const runtime::RecoveryTrajectory* trajectory =
         recovery.trajectory ? &*recovery.trajectory : nullptr;

@@ -9,9 +9,9 @@
 namespace craft::exporting {
 
 runtime::RecoveryTrajectory cut_recovery(const RecoveryCut& cut) {
-  EpisodeReadOptions read;
+  datasets::EpisodeReadOptions read;
   read.images = false;
-  const Episode ep = read_episode(cut.episode, read);
+  const Episode ep = datasets::read_episode(cut.episode, read);
   const RobotDescription robot = episode_robot(ep);
   const std::vector<std::string> joints = cut.joints.empty() ? robot.action_names : cut.joints;
   for (size_t i = 0; i < joints.size(); ++i) {

@@ -100,7 +100,6 @@ void PolicyRunConfig::validate(const std::string& source) const {
                        "affordance_token false)",
                        "\"estimator\"");
   }
-  train.validate(source);
   init.validate(source);
   compute.validate(source);
 }
@@ -110,6 +109,7 @@ PolicyRunConfig policy_run_config_from_json(const Json& config, const std::strin
   std::string kind;
   f.get("kind", kind);
   if (kind != "policy") config_value_error(source, "kind", "\"policy\"", "\"" + kind + "\"");
+  f.has("train");  // the trainer's
   return parse_fields<PolicyRunConfig>(std::move(f));
 }
 

@@ -1,7 +1,8 @@
 #pragma once
 // A policy config file: {"kind": "policy", "model": ActOptions, "policy": PolicyConfig,
-// "data": PolicyDataConfig, "train": TrainerConfig, "compute": ComputeConfig}. The same
-// top-level layout as the estimator's, so `craft train` and `craft info` read both.
+// "data": PolicyDataConfig, "train": the trainer's (train/train_config.h), "compute":
+// ComputeConfig}. The same top-level layout as the estimator's, so `craft train` and
+// `craft info` read both.
 
 #include <array>
 #include <cstdint>
@@ -147,7 +148,6 @@ struct PolicyRunConfig {
   PolicyConfig policy;
   PolicyDataConfig data;
   PolicyInitConfig init;
-  TrainerConfig train;
   ComputeConfig compute;
   /// "kind" is not a field: policy_run_config_from_json checks it and to_json writes it.
   template <class V>
@@ -157,15 +157,14 @@ struct PolicyRunConfig {
     v("policy", policy);
     v("data", data);
     v("init", init);
-    v("train", train);
     v("compute", compute);
   }
   /// Each part, then what one part demands of another.
   void validate(const std::string& source = "") const;
 };
 
-/// Parses and validates a whole policy config; "kind" must be "policy". `source` names the
-/// file in messages.
+/// Parses and validates a whole policy config but its "train" object (the trainer's); "kind"
+/// must be "policy". `source` names the file in messages.
 PolicyRunConfig policy_run_config_from_json(const Json& config, const std::string& source = "");
 /// The fields with "kind"; "init" only when set.
 Json to_json(const PolicyRunConfig& config);

@@ -41,7 +41,7 @@ class ModeSwitch {
  public:
   explicit ModeSwitch(ModeSwitchConfig config = {});
   void reset();
-  /// confirmed_affordance: the filtered z (datasets/episode.h Affordance values);
+  /// confirmed_affordance: the filtered z (domain/episode.h Affordance values);
   /// recovery_done: the replay has reached its last waypoint; torque_reset: the operator's or
   /// plant's signal, read only while awaiting it; sensors_healthy: false while a tactile fault
   /// lasts, when a failure does not start a recovery (the estimate is not to be trusted).

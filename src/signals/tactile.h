@@ -9,7 +9,7 @@
 //     read the step's outputs. Ring buffers keep the history; a scalogram frame is computed
 //     once, when its last sample arrives, and reused by the next k-1 steps' stacks.
 //   - TactileEpisodeTransform: offline. Computes an episode's frames, series and images once,
-//     then gives any step's outputs (aligned with datasets/episode.h tactile_step_ends).
+//     then gives any step's outputs (aligned with domain/episode.h tactile_step_ends).
 //
 // Samples are taken as uniform at tactile_rate_hz (the sensor's nominal rate; timestamps
 // only align samples to control steps).

@@ -9,7 +9,7 @@
 #include "core/fs.h"
 #include "core/text.h"
 
-namespace craft {
+namespace craft::train {
 
 ConfusionMatrix::ConfusionMatrix(std::vector<std::string> label_names)
     : labels(std::move(label_names)),
@@ -149,4 +149,4 @@ void write_confusion_png(const std::string& path, const ConfusionMatrix& matrix,
   write_file_atomic(path, std::string(png.begin(), png.end()));
 }
 
-}  // namespace craft
+}  // namespace craft::train

@@ -9,7 +9,7 @@
 
 #include "core/config.h"
 
-namespace craft {
+namespace craft::train {
 
 struct ConfusionMatrix {
   std::vector<std::string> labels;
@@ -39,4 +39,4 @@ std::string confusion_table_text(const ConfusionMatrix& matrix, const std::strin
 void write_confusion_png(const std::string& path, const ConfusionMatrix& matrix,
                          const std::string& title);
 
-}  // namespace craft
+}  // namespace craft::train

@@ -9,7 +9,7 @@
 #include "core/text.h"
 #include "estimator/estimator_input.h"
 
-namespace craft {
+namespace craft::train {
 
 namespace {
 
@@ -33,9 +33,9 @@ std::string setting_of(const std::string& message, const std::string& file) {
 
 /// The episodes whose rate the bands do not fit, one line per setting with a count and the
 /// first episode's message, and the bands that would fit them all; those that fit, in `usable`.
-void add_rate_problems(const std::vector<EstimatorEpisodeInfo>& infos,
+void add_rate_problems(const std::vector<datasets::EstimatorEpisodeInfo>& infos,
                        const signals::TactileTransformConfig& signals,
-                       std::vector<const EstimatorEpisodeInfo*>& usable,
+                       std::vector<const datasets::EstimatorEpisodeInfo*>& usable,
                        std::vector<std::string>& problems) {
   std::map<std::string, std::pair<int64_t, std::string>> refused;  // setting -> count, first
   double lowest_hz = 0.0;
@@ -64,7 +64,7 @@ void add_rate_problems(const std::vector<EstimatorEpisodeInfo>& infos,
 }
 
 /// Seconds of the episodes, "0.4-1.4 s (median 0.8 s)".
-std::string durations_text(const std::vector<const EstimatorEpisodeInfo*>& infos) {
+std::string durations_text(const std::vector<const datasets::EstimatorEpisodeInfo*>& infos) {
   std::vector<double> seconds;
   for (const auto* info : infos) {
     seconds.push_back(info->times_s.size() > 1 ? info->times_s.back() - info->times_s.front()
@@ -78,12 +78,13 @@ std::string durations_text(const std::vector<const EstimatorEpisodeInfo*>& infos
 }
 
 /// Episodes no longer than the input history: a problem when they are most of them.
-void add_length_problems(const std::vector<const EstimatorEpisodeInfo*>& usable,
+void add_length_problems(const std::vector<const datasets::EstimatorEpisodeInfo*>& usable,
                          const estimator::EstimatorConfig& config,
                          std::vector<std::string>& problems) {
   int64_t shorter = 0;
   for (const auto* info : usable) {
-    if (first_complete_step(*info, config.signals) >= static_cast<int64_t>(info->labels.size())) {
+    if (datasets::first_complete_step(*info, config.signals) >=
+        static_cast<int64_t>(info->labels.size())) {
       ++shorter;
     }
   }
@@ -104,12 +105,12 @@ void add_length_problems(const std::vector<const EstimatorEpisodeInfo*>& usable,
 
 /// Steps per class after the input history, over the episodes named `names`.
 std::array<int64_t, kNumAffordances> class_steps(
-    const std::vector<const EstimatorEpisodeInfo*>& usable, const std::vector<std::string>& names,
-    const signals::TactileTransformConfig& signals) {
+    const std::vector<const datasets::EstimatorEpisodeInfo*>& usable,
+    const std::vector<std::string>& names, const signals::TactileTransformConfig& signals) {
   std::array<int64_t, kNumAffordances> counts{};
   for (const auto* info : usable) {
     if (std::find(names.begin(), names.end(), info->name) == names.end()) continue;
-    for (size_t t = static_cast<size_t>(first_complete_step(*info, signals));
+    for (size_t t = static_cast<size_t>(datasets::first_complete_step(*info, signals));
          t < info->labels.size(); ++t) {
       ++counts[info->labels[t]];
     }
@@ -117,7 +118,7 @@ std::array<int64_t, kNumAffordances> class_steps(
   return counts;
 }
 
-void add_class_problems(const std::vector<const EstimatorEpisodeInfo*>& usable,
+void add_class_problems(const std::vector<const datasets::EstimatorEpisodeInfo*>& usable,
                         const EpisodeSplit& split, const estimator::EstimatorConfig& config,
                         std::vector<std::string>& problems) {
   for (const auto& [side, names] :
@@ -144,11 +145,11 @@ void add_class_problems(const std::vector<const EstimatorEpisodeInfo*>& usable,
 
 }  // namespace
 
-void add_estimator_data_problems(const std::vector<EstimatorEpisodeInfo>& infos,
+void add_estimator_data_problems(const std::vector<datasets::EstimatorEpisodeInfo>& infos,
                                  const EpisodeSplit& split,
                                  const estimator::EstimatorConfig& config,
                                  std::vector<std::string>& problems) {
-  std::vector<const EstimatorEpisodeInfo*> usable;
+  std::vector<const datasets::EstimatorEpisodeInfo*> usable;
   add_rate_problems(infos, config.signals, usable, problems);
   // Windows are counted only when every episode takes part: the class counts of some would
   // mislead.
@@ -177,4 +178,4 @@ void throw_data_problems(const std::string& data_dir, const std::vector<std::str
   throw Error(message);
 }
 
-}  // namespace craft
+}  // namespace craft::train

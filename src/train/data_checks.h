@@ -11,12 +11,12 @@
 #include "estimator/estimator_config.h"
 #include "train/split.h"
 
-namespace craft {
+namespace craft::train {
 
 /// The problems of an estimator run's episodes under `config`, appended to `problems`: an
 /// episode's rate against the bands (grouped by setting), episodes shorter than the input
 /// history, and a class with no training or no validation window.
-void add_estimator_data_problems(const std::vector<EstimatorEpisodeInfo>& infos,
+void add_estimator_data_problems(const std::vector<datasets::EstimatorEpisodeInfo>& infos,
                                  const EpisodeSplit& split,
                                  const estimator::EstimatorConfig& config,
                                  std::vector<std::string>& problems);
@@ -27,4 +27,4 @@ void add_problem_of(const std::function<void()>& check, std::vector<std::string>
 /// Error "<data_dir>: N problems with the data and the config:" and one line each, unless none.
 void throw_data_problems(const std::string& data_dir, const std::vector<std::string>& problems);
 
-}  // namespace craft
+}  // namespace craft::train

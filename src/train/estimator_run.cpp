@@ -20,9 +20,10 @@
 #include "train/data_checks.h"
 #include "train/run_folder.h"
 #include "train/split.h"
+#include "train/train_config.h"
 #include "train/trainer.h"
 
-namespace craft {
+namespace craft::train {
 
 namespace {
 
@@ -68,15 +69,15 @@ struct OnlineTrace {
 /// One episode as the streaming estimator sees it. No estimate before the input history is
 /// complete: the state is no-contact there and the filter starts at the
 /// first complete step.
-OnlineTrace online_trace(estimator::EstimatorNet& net, const EstimatorEpisodeInfo& info,
+OnlineTrace online_trace(estimator::EstimatorNet& net, const datasets::EstimatorEpisodeInfo& info,
                          const signals::TactileTransformConfig& signals,
                          estimator::EstimatorInput input,
                          const estimator::OnlineFilterConfig& filter) {
   OnlineTrace trace;
   trace.probabilities = estimator::estimator_probabilities(
-      net, episode_step_samples(info, signals, input), kEvalBatch);
-  const size_t first =
-      std::min(trace.probabilities.size(), static_cast<size_t>(first_complete_step(info, signals)));
+      net, datasets::episode_step_samples(info, signals, input), kEvalBatch);
+  const size_t first = std::min(trace.probabilities.size(),
+                                static_cast<size_t>(datasets::first_complete_step(info, signals)));
   trace.first_complete_step = static_cast<int64_t>(first);
   trace.states.assign(first, static_cast<int>(Affordance::kNoContact));
   const std::vector<int> filtered = estimator::filter_sequence(
@@ -88,7 +89,7 @@ OnlineTrace online_trace(estimator::EstimatorNet& net, const EstimatorEpisodeInf
 
 /// What the split balances: the torque condition, or for data that names none (a robot's own
 /// recordings) the outcome, so that validation holds failures whenever training does.
-std::string split_stratum(const EstimatorEpisodeInfo& info) {
+std::string split_stratum(const datasets::EstimatorEpisodeInfo& info) {
   if (!info.torque_condition.empty()) return info.torque_condition;
   const bool failed =
       std::find(info.labels.begin(), info.labels.end(), kFailure) != info.labels.end();
@@ -155,8 +156,8 @@ class EstimatorTask : public TrainTask {
   torch::Tensor y_val_;
 };
 
-EstimatorSampling sampling_for(const estimator::EstimatorConfig& c, bool progress) {
-  EstimatorSampling s;
+datasets::EstimatorSampling sampling_for(const estimator::EstimatorConfig& c, bool progress) {
+  datasets::EstimatorSampling s;
   s.windows_per_class = c.data.windows_per_class;
   s.val_stride_s = c.data.val_stride_s;
   s.seed = c.data.seed;
@@ -192,9 +193,9 @@ EstimatorRunResult train_estimator_run(const Json& config, const std::string& so
                                        const TrainRunOptions& options) {
   RunStart start = open_run(options.out_dir, options.resume, options.group);
   const std::string& run_dir = start.dir;  // the staging folder until commit_run
-  const estimator::EstimatorConfig c = resolve_run_config<estimator::EstimatorConfig>(
+  const EstimatorTrainingConfig c = resolve_run_config<EstimatorTrainingConfig>(
       config, source, options.resume, start, [](const Json& j, const std::string& src) {
-        return estimator::estimator_config_from_json(j, src);
+        return estimator_training_config_from_json(j, src);
       });
   if (options.cli_threads == 0 && c.compute.threads > 0) configure_threads(c.compute.threads);
   std::string device = resolve_device(c.compute.device);
@@ -205,7 +206,7 @@ EstimatorRunResult train_estimator_run(const Json& config, const std::string& so
   if (start.writer) write_json_atomic(start.config_path, to_json(c));
 
   const auto data_start = std::chrono::steady_clock::now();
-  const auto infos = scan_estimator_episodes(data_dir);
+  const auto infos = datasets::scan_estimator_episodes(data_dir);
   std::vector<std::string> names, strata;
   for (const auto& info : infos) {
     names.push_back(info.name);
@@ -224,11 +225,11 @@ EstimatorRunResult train_estimator_run(const Json& config, const std::string& so
   throw_data_problems(data_dir, problems);
   require_same_run(options.group, to_json(c), data_dir, names);
   const estimator::EstimatorInput input = estimator::estimator_input_for(c.model);
-  const EstimatorSampling sampling = sampling_for(c, options.progress);
-  const estimator::EstimatorSamples train =
-      build_estimator_samples(infos, split.train, c.signals, input, true, sampling, "train");
+  const datasets::EstimatorSampling sampling = sampling_for(c, options.progress);
+  const estimator::EstimatorSamples train = datasets::build_estimator_samples(
+      infos, split.train, c.signals, input, true, sampling, "train");
   const estimator::EstimatorSamples val =
-      build_estimator_samples(infos, split.val, c.signals, input, false, sampling, "val");
+      datasets::build_estimator_samples(infos, split.val, c.signals, input, false, sampling, "val");
   const double data_time_s =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - data_start).count();
 
@@ -286,7 +287,7 @@ namespace {
 /// probabilities go to online_steps.jsonl (one held-out episode per line), so filter settings
 /// can be studied without running the network again.
 estimator::OnlineMetrics online_evaluation(estimator::EstimatorNet& net,
-                                           const std::vector<EstimatorEpisodeInfo>& infos,
+                                           const std::vector<datasets::EstimatorEpisodeInfo>& infos,
                                            const estimator::EstimatorConfig& c,
                                            const estimator::EstimatorInput& input,
                                            const std::string& run_dir, bool show_progress) {
@@ -352,15 +353,16 @@ EstimatorEvaluation evaluate_estimator_run(const EstimatorEvalOptions& options) 
                                                           : options.data_dir;
   std::vector<std::string> names;
   if (test) {
-    for (const std::string& file : list_episode_files(data_dir)) names.push_back(base_name(file));
+    for (const std::string& file : datasets::list_episode_files(data_dir))
+      names.push_back(base_name(file));
   } else {
     names = read_split(run_file(run_dir, kRunSplitFile)).val;
   }
-  const auto infos = scan_estimator_episodes(data_dir, names);
+  const auto infos = datasets::scan_estimator_episodes(data_dir, names);
   const estimator::EstimatorInput input = estimator::estimator_input_for(c.model);
   const estimator::EstimatorSamples val =
-      build_estimator_samples(infos, names, c.signals, input, false,
-                              sampling_for(c, options.progress), test ? "test" : "val");
+      datasets::build_estimator_samples(infos, names, c.signals, input, false,
+                                        sampling_for(c, options.progress), test ? "test" : "val");
   const auto trained_shape = run.at("sample_shape").get<std::vector<int64_t>>();
   if (val.sample_shape != trained_shape) {
     throw Error(data_dir + ": expected samples " + shape_string(trained_shape) +
@@ -421,9 +423,10 @@ EstimatedAffordance estimate_affordance_states(const std::string& run_dir,
   Progress bar("estimated z", static_cast<int64_t>(episode_paths.size()), "episode", progress);
   for (const std::string& path : episode_paths) {
     const std::filesystem::path p(path);
-    const auto infos = scan_estimator_episodes(p.parent_path().string(), {p.filename().string()});
+    const auto infos =
+        datasets::scan_estimator_episodes(p.parent_path().string(), {p.filename().string()});
     CRAFT_DEMAND(infos.size() == 1, "estimate_affordance_states: one episode per path");
-    const EstimatorEpisodeInfo& info = infos.front();
+    const datasets::EstimatorEpisodeInfo& info = infos.front();
     const auto shape =
         estimator::estimator_sample_shape(c.signals, info.tactile_rate_hz, info.geometry, input);
     if (shape != trained_shape) {
@@ -465,4 +468,4 @@ Json to_json(const EstimatorParameterReport& report) {
   return j;
 }
 
-}  // namespace craft
+}  // namespace craft::train

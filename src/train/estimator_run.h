@@ -15,7 +15,9 @@
 #include "train/classification.h"
 #include "train/run_folder.h"
 
-namespace craft {
+namespace craft::train {
+
+using craft::to_json;  // the field-table to_json beside this namespace's own
 
 /// An estimator training run: run.json.
 struct EstimatorRunResult {
@@ -100,4 +102,4 @@ Json to_json(const EstimatorParameterReport& report);
 EstimatorParameterReport estimator_parameter_report(const Json& config,
                                                     const std::string& source = "");
 
-}  // namespace craft
+}  // namespace craft::train

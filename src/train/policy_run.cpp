@@ -23,9 +23,10 @@
 #include "train/estimator_run.h"
 #include "train/run_folder.h"
 #include "train/split.h"
+#include "train/train_config.h"
 #include "train/trainer.h"
 
-namespace craft::policy {
+namespace craft::train {
 namespace {
 
 constexpr int64_t kValBatch = 16;
@@ -38,8 +39,8 @@ std::vector<int64_t> to_indices(const torch::Tensor& t) {
 
 class PolicyTask : public TrainTask {
  public:
-  PolicyTask(ActPolicyModule module, PolicyDataset& train, PolicyDataset& val, NormStats stats,
-             int64_t max_val_samples)
+  PolicyTask(policy::ActPolicyModule module, datasets::PolicyDataset& train,
+             datasets::PolicyDataset& val, policy::NormStats stats, int64_t max_val_samples)
       : module_(std::move(module)), train_(train), val_(val), stats_(std::move(stats)) {
     const int64_t n = val_.num_samples();
     const int64_t count = std::min(n, std::max<int64_t>(1, max_val_samples));
@@ -94,10 +95,10 @@ class PolicyTask : public TrainTask {
   }
 
  private:
-  ActPolicyModule module_;
-  PolicyDataset& train_;
-  PolicyDataset& val_;
-  NormStats stats_;
+  policy::ActPolicyModule module_;
+  datasets::PolicyDataset& train_;
+  datasets::PolicyDataset& val_;
+  policy::NormStats stats_;
   std::vector<int64_t> val_indices_;
   std::map<std::string, double> last_parts_;
 };
@@ -115,14 +116,14 @@ namespace {
 /// run's module will, so one that does not fit the model is refused before any run file
 /// exists. The probe's own random init is thrown away: the run's module is seeded and built
 /// later, as without init.
-std::string checked_init_checkpoint(const PolicyRunConfig& c) {
+std::string checked_init_checkpoint(const policy::PolicyRunConfig& c) {
   if (c.init.from.empty()) return "";
   const std::string checkpoint =
       is_directory(c.init.from) ? run_file(c.init.from, kRunLastCheckpoint) : c.init.from;
   if (!path_exists(checkpoint)) {
     throw Error("init.from: " + checkpoint + ": expected a checkpoint, found no such file");
   }
-  ActPolicyModule probe(c.model);
+  policy::ActPolicyModule probe(c.model);
   if (!c.init.partial) {
     models::load_checkpoint_weights(*probe, checkpoint);
   } else if (const models::PartialLoadReport loaded =
@@ -143,17 +144,17 @@ namespace {
 struct PolicyData {
   RunDataRecord record;  ///< the data as run.json records it
   EpisodeSplit split;
-  std::unique_ptr<PolicyDataset> train, val;
+  std::unique_ptr<datasets::PolicyDataset> train, val;
   std::optional<PolicyAffordanceRecord> affordance;
-  NormStats stats;
+  policy::NormStats stats;
   double load_time_s = 0.0;
 };
 
-PolicyData load_policy_data(const PolicyRunConfig& c, const std::string& run_dir,
+PolicyData load_policy_data(const policy::PolicyRunConfig& c, const std::string& run_dir,
                             const std::string& data_dir, uint64_t seed,
                             const TrainRunOptions& options) {
   const auto start = std::chrono::steady_clock::now();
-  const std::vector<std::string> files = list_episode_files(data_dir);
+  const std::vector<std::string> files = datasets::list_episode_files(data_dir);
   std::map<std::string, std::string> by_name;
   std::vector<std::string> names, strata;
   std::vector<std::pair<std::string, RobotDescription>> robots;
@@ -161,7 +162,7 @@ PolicyData load_policy_data(const PolicyRunConfig& c, const std::string& run_dir
   for (const auto& file : files) {
     by_name[file_name(file)] = file;
     names.push_back(file_name(file));
-    const EpisodeSummary summary = inspect_episode(file);
+    const datasets::EpisodeSummary summary = datasets::inspect_episode(file);
     if (!summary.valid()) throw EpisodeError(file, summary.problems);
     strata.push_back(summary.torque_condition);
     robots.emplace_back(file, summary.robot);
@@ -172,10 +173,11 @@ PolicyData load_policy_data(const PolicyRunConfig& c, const std::string& run_dir
     }
   }
   data.record.data_dir = data_dir;
-  data.record.robot = require_one_robot(data_dir, robots);
-  data.record.command_ranges = dataset_command_ranges(files);
+  data.record.robot = datasets::require_one_robot(data_dir, robots);
+  data.record.command_ranges = datasets::dataset_command_ranges(files);
   std::vector<std::string> problems;  // all at once, before the episodes are read
-  add_problem_of([&] { check_policy_fits_robot(c, data.record.robot, data_dir); }, problems);
+  add_problem_of([&] { datasets::check_policy_fits_robot(c, data.record.robot, data_dir); },
+                 problems);
   add_problem_of(
       [&] {
         data.split = run_episode_split(run_dir, options.resume, names, strata, c.data.val_fraction,
@@ -198,14 +200,15 @@ PolicyData load_policy_data(const PolicyRunConfig& c, const std::string& run_dir
   };
   // The cache budget is shared: training episodes first, validation gets what a fraction
   // of it needs.
-  PolicyDataConfig val_data = c.data;
+  policy::PolicyDataConfig val_data = c.data;
   val_data.cache_mb = static_cast<int64_t>(c.data.cache_mb * c.data.val_fraction);
-  PolicyDataConfig train_data = c.data;
+  policy::PolicyDataConfig train_data = c.data;
   train_data.cache_mb = c.data.cache_mb - val_data.cache_mb;
   const bool relative = c.policy.relative_actions();
-  data.train =
-      std::make_unique<PolicyDataset>(paths(data.split.train), c.model, train_data, relative);
-  data.val = std::make_unique<PolicyDataset>(paths(data.split.val), c.model, val_data, relative);
+  data.train = std::make_unique<datasets::PolicyDataset>(paths(data.split.train), c.model,
+                                                         train_data, relative);
+  data.val =
+      std::make_unique<datasets::PolicyDataset>(paths(data.split.val), c.model, val_data, relative);
   if (c.data.affordance_from_estimator()) {
     EstimatedAffordance z_train = estimate_affordance_states(
         c.data.estimator, paths(data.split.train), c.data.estimator_online, options.progress);
@@ -223,14 +226,14 @@ PolicyData load_policy_data(const PolicyRunConfig& c, const std::string& run_dir
     }
   }
   // ACT computes the statistics over every episode, validation included.
-  data.stats = PolicyDataset(files, c.model, c.data, relative).compute_stats();
+  data.stats = datasets::PolicyDataset(files, c.model, c.data, relative).compute_stats();
   data.load_time_s =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return data;
 }
 
 /// Loads the init checkpoint (checked_init_checkpoint) into the run's module.
-PolicyInitRecord load_init_weights(ActPolicyModule& module, const std::string& checkpoint,
+PolicyInitRecord load_init_weights(policy::ActPolicyModule& module, const std::string& checkpoint,
                                    bool partial, bool progress) {
   PolicyInitRecord init;
   init.checkpoint = checkpoint;
@@ -309,13 +312,13 @@ PolicyRunResult train_policy_run(const Json& config, const std::string& source,
   // whatever its config's init says.
   std::string previous_data_dir;  // a resumed run's, once its folder is open
   const auto parse = [&](const Json& j, const std::string& src) {
-    PolicyRunConfig parsed = policy_run_config_from_json(j, src);
+    PolicyTrainingConfig parsed = policy_training_config_from_json(j, src);
     std::string dir = options.data_dir.empty() ? parsed.data.dir : options.data_dir;
     if (dir.empty()) dir = previous_data_dir;
     if (parsed.model.needs_data() && !dir.empty()) {
-      const std::vector<std::string> files = list_episode_files(dir);
-      parsed.model =
-          resolve_model_from_data(parsed.model, files, parsed.data, dataset_robot(files));
+      const std::vector<std::string> files = datasets::list_episode_files(dir);
+      parsed.model = datasets::resolve_model_from_data(parsed.model, files, parsed.data,
+                                                       datasets::dataset_robot(files));
       parsed.validate(src);  // what the policy settings demand of the counts now known
     }
     return parsed;
@@ -324,8 +327,8 @@ PolicyRunResult train_policy_run(const Json& config, const std::string& source,
       options.resume ? "" : checked_init_checkpoint(parse(config, source));
   RunStart start = open_run(options.out_dir, options.resume, options.group);
   previous_data_dir = start.previous_run.value("data_dir", "");
-  const PolicyRunConfig c =
-      resolve_run_config<PolicyRunConfig>(config, source, options.resume, start, parse);
+  const PolicyTrainingConfig c =
+      resolve_run_config<PolicyTrainingConfig>(config, source, options.resume, start, parse);
   const TrainerConfig& trainer_config = c.train;
   if (options.cli_threads == 0 && c.compute.threads > 0) configure_threads(c.compute.threads);
   std::string device = resolve_device(c.compute.device);
@@ -341,7 +344,7 @@ PolicyRunResult train_policy_run(const Json& config, const std::string& source,
   if (start.writer) write_json_atomic(run_file(start.dir, kStatsFile), to_json(data.stats));
 
   torch::manual_seed(trainer_config.base.seed);
-  ActPolicyModule module(c.model);
+  policy::ActPolicyModule module(c.model);
   PolicyRunResult result;
   if (!init_checkpoint.empty()) {
     result.init = load_init_weights(module, init_checkpoint, c.init.partial, options.progress);
@@ -386,4 +389,4 @@ PolicyRunResult train_policy_run(const Json& config, const std::string& source,
   return result;
 }
 
-}  // namespace craft::policy
+}  // namespace craft::train

@@ -11,7 +11,9 @@
 #include "core/config.h"
 #include "train/run_folder.h"
 
-namespace craft::policy {
+namespace craft::train {
+
+using craft::to_json;  // the field-table to_json beside this namespace's own
 
 /// The weights a run started from (the config's init), as run.json records them.
 struct PolicyInitRecord {
@@ -51,4 +53,4 @@ Json to_json(const PolicyRunResult& result);
 PolicyRunResult train_policy_run(const Json& config, const std::string& source,
                                  const TrainRunOptions& options);
 
-}  // namespace craft::policy
+}  // namespace craft::train

@@ -15,7 +15,7 @@
 #include "core/interrupt.h"
 #include "distributed/group.h"
 
-namespace craft {
+namespace craft::train {
 
 namespace {
 
@@ -117,7 +117,7 @@ std::string staging_path_for(const std::string& dir) {
 
 }  // namespace
 
-RunStart open_run(const std::string& out_dir, bool resume, DistributedGroup* group) {
+RunStart open_run(const std::string& out_dir, bool resume, distributed::DistributedGroup* group) {
   RunStart run;
   run.writer = group == nullptr || group->rank() == 0;
   run.run_dir = run.writer ? prepare_run_folder(out_dir, resume) : out_dir;
@@ -143,7 +143,7 @@ RunStart open_run(const std::string& out_dir, bool resume, DistributedGroup* gro
   return run;
 }
 
-void commit_run(RunStart& start, DistributedGroup* group) {
+void commit_run(RunStart& start, distributed::DistributedGroup* group) {
   int signal = stop_signal();
   if (group != nullptr && group->world_size() > 1) {  // every rank stops, or none
     for (const std::string& other : group->all_gather_bytes(std::to_string(signal), "stop")) {
@@ -167,8 +167,8 @@ void commit_run(RunStart& start, DistributedGroup* group) {
   start.config_path = run_file(start.dir, kRunConfigFile);
 }
 
-void require_same_run(DistributedGroup* group, const Json& config, const std::string& data_dir,
-                      const std::vector<std::string>& episodes) {
+void require_same_run(distributed::DistributedGroup* group, const Json& config,
+                      const std::string& data_dir, const std::vector<std::string>& episodes) {
   if (group == nullptr) return;
   group->require_same("configs", config.dump());
   std::string listing;
@@ -320,4 +320,4 @@ void check_resume_changes(const Json& saved, const Json& requested, const std::s
   }
 }
 
-}  // namespace craft
+}  // namespace craft::train

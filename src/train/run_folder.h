@@ -11,9 +11,13 @@
 #include "core/config.h"
 #include "domain/run_record.h"
 
-namespace craft {
-
+namespace craft::distributed {
 class DistributedGroup;
+}  // namespace craft::distributed
+
+namespace craft::train {
+
+using craft::to_json;  // the field-table to_json beside this namespace's own
 
 /// What a run folder holds, for the error that refuses it and for a restart.
 enum class RunFolderState {
@@ -67,18 +71,19 @@ struct RunStart {
 /// config.json. A new run writes into a staging folder (RunStart::staging) until commit_run.
 /// In a data-parallel world rank 0 does that and sends what it read to the other ranks, which
 /// never touch the folder (they may not see it).
-RunStart open_run(const std::string& out_dir, bool resume, DistributedGroup* group = nullptr);
+RunStart open_run(const std::string& out_dir, bool resume,
+                  distributed::DistributedGroup* group = nullptr);
 
 /// Once every check before the first step has passed: a new run's staging folder becomes the
 /// run folder (replacing a run there that never took a step), and `start` points at it.
 /// InterruptedError when a stop signal came before (core/interrupt.h), to any rank of `group`:
 /// nothing is kept.
-void commit_run(RunStart& start, DistributedGroup* group = nullptr);
+void commit_run(RunStart& start, distributed::DistributedGroup* group = nullptr);
 
 /// Data-parallel: refuses, on every rank, ranks started with another config or other data
 /// (the episode names and file sizes of `episodes` in `data_dir`). Alone: nothing.
-void require_same_run(DistributedGroup* group, const Json& config, const std::string& data_dir,
-                      const std::vector<std::string>& episodes);
+void require_same_run(distributed::DistributedGroup* group, const Json& config,
+                      const std::string& data_dir, const std::vector<std::string>& episodes);
 
 /// How a training session runs, for every kind of run.
 struct TrainRunOptions {
@@ -91,7 +96,7 @@ struct TrainRunOptions {
   /// Stop after this step (last.pt saved); 0 = train to the end (train/trainer.h).
   int64_t stop_at_step = 0;
   /// The data-parallel world this process is a rank of; nullptr = alone.
-  DistributedGroup* group = nullptr;
+  distributed::DistributedGroup* group = nullptr;
 };
 
 /// kStopped: at --stop-after; kInterrupted: by a stop signal (SIGINT, SIGTERM).
@@ -214,4 +219,4 @@ class MetricsLog {
 /// Reads every line of a metrics.jsonl file.
 std::vector<Json> read_metrics(const std::string& path);
 
-}  // namespace craft
+}  // namespace craft::train

@@ -12,7 +12,7 @@
 #include "distributed/group.h"
 #include "train/run_folder.h"
 
-namespace craft {
+namespace craft::train {
 
 namespace {
 
@@ -102,7 +102,7 @@ EpisodeSplit run_episode_split(const std::string& run_dir, bool resume,
                                const std::vector<std::string>& names,
                                const std::vector<std::string>& strata, double val_fraction,
                                uint64_t seed, const std::string& data_dir,
-                               DistributedGroup* group) {
+                               distributed::DistributedGroup* group) {
   const std::string path = run_file(run_dir, kRunSplitFile);
   EpisodeSplit split;
   const bool first = group == nullptr || group->rank() == 0;
@@ -129,4 +129,4 @@ EpisodeSplit run_episode_split(const std::string& run_dir, bool resume,
   return split;
 }
 
-}  // namespace craft
+}  // namespace craft::train

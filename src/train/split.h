@@ -8,9 +8,11 @@
 
 #include "core/config.h"
 
-namespace craft {
-
+namespace craft::distributed {
 class DistributedGroup;
+}  // namespace craft::distributed
+
+namespace craft::train {
 
 struct EpisodeSplit {
   uint64_t seed = 0;
@@ -53,6 +55,6 @@ EpisodeSplit run_episode_split(const std::string& run_dir, bool resume,
                                const std::vector<std::string>& names,
                                const std::vector<std::string>& strata, double val_fraction,
                                uint64_t seed, const std::string& data_dir,
-                               DistributedGroup* group = nullptr);
+                               distributed::DistributedGroup* group = nullptr);
 
-}  // namespace craft
+}  // namespace craft::train

@@ -10,7 +10,7 @@
 #include "train/estimator_run.h"
 #include "train/run_folder.h"
 
-namespace craft {
+namespace craft::train {
 
 namespace {
 
@@ -261,4 +261,4 @@ SweepSummary merge_sweep(const SweepConfig& config, const std::string& out_dir) 
   return summary;
 }
 
-}  // namespace craft
+}  // namespace craft::train

@@ -14,7 +14,9 @@
 #include "core/config.h"
 #include "train/run_folder.h"
 
-namespace craft {
+namespace craft::train {
+
+using craft::to_json;  // the field-table to_json beside this namespace's own
 
 struct SweepVariant {
   std::string name;
@@ -99,4 +101,4 @@ SweepSummary run_sweep(const SweepConfig& config, const SweepOptions& options);
 /// Reads every finished run of the sweep and writes summary.json / summary.md.
 SweepSummary merge_sweep(const SweepConfig& config, const std::string& out_dir);
 
-}  // namespace craft
+}  // namespace craft::train

@@ -23,7 +23,7 @@
 #include "distributed/sampler.h"
 #include "train/run_folder.h"
 
-namespace craft {
+namespace craft::train {
 
 namespace {
 
@@ -183,7 +183,7 @@ namespace {
 /// not see the run folder. Only rank 0 restores its generator; the others reseed theirs from
 /// `seed`, their rank and the step.
 void resume_from(const std::string& last_path, const torch::Device& device, uint64_t seed,
-                 DistributedGroup* group, torch::nn::Module& module,
+                 distributed::DistributedGroup* group, torch::nn::Module& module,
                  torch::optim::Optimizer& optimizer, LoopState& state) {
   const bool first = group == nullptr || group->rank() == 0;
   torch::serialize::InputArchive archive;
@@ -222,8 +222,8 @@ struct StepResult {
 /// save) when the loss or the gradient norm is not finite.
 StepResult optimizer_step(TrainTask& task, torch::optim::Optimizer& optimizer,
                           const TrainConfig& tc, const torch::Tensor& indices,
-                          const torch::Device& device, GradientSync* sync, const LoopState& state,
-                          int64_t epoch, const std::string& last_path) {
+                          const torch::Device& device, distributed::GradientSync* sync,
+                          const LoopState& state, int64_t epoch, const std::string& last_path) {
   torch::nn::Module& module = task.module();
   module.train();
   if (sync != nullptr) {
@@ -256,7 +256,7 @@ StepResult optimizer_step(TrainTask& task, torch::optim::Optimizer& optimizer,
 }
 
 /// The mean over the ranks of each value, in place (alone: unchanged).
-void average_over_ranks(DistributedGroup* group, const std::vector<double*>& values,
+void average_over_ranks(distributed::DistributedGroup* group, const std::vector<double*>& values,
                         const std::string& what) {
   if (group == nullptr || values.empty()) return;
   std::vector<double> local;
@@ -280,8 +280,9 @@ void set_learning_rates(torch::optim::Optimizer& optimizer, const std::vector<do
 /// loss of the line restarts. Every rank validates rank 0's model: its buffers (BatchNorm
 /// statistics) are sent first.
 Validation validate_and_log(TrainTask& task, const torch::Device& device, int64_t epoch_number,
-                            const std::function<double()>& elapsed_s, DistributedGroup* group,
-                            LoopState& state, MetricsLog* log) {
+                            const std::function<double()>& elapsed_s,
+                            distributed::DistributedGroup* group, LoopState& state,
+                            MetricsLog* log) {
   if (group != nullptr) group->broadcast(task.module().buffers(), "the buffers");
   average_over_ranks(group, {&state.val_loss_sum}, "the training loss");
   task.module().eval();
@@ -326,12 +327,14 @@ Json training_line(LoopState& state, int64_t epoch_number, double lr, double gra
 }  // namespace
 
 int64_t batch_per_rank(int64_t batch_size, int64_t num_samples, int world_size) {
-  return std::min(batch_size, samples_per_rank(num_samples, world_size));
+  return std::min(batch_size, distributed::samples_per_rank(num_samples, world_size));
 }
 
-void record_data_parallel(const DistributedGroup* group, int64_t batch_size, RunRecord& record) {
+void record_data_parallel(const distributed::DistributedGroup* group, int64_t batch_size,
+                          RunRecord& record) {
   record.world_size = group != nullptr ? group->world_size() : 1;
-  record.backend = group != nullptr ? DistributedGroup::backend_for(record.device) : "none";
+  record.backend =
+      group != nullptr ? distributed::DistributedGroup::backend_for(record.device) : "none";
   record.batch_per_rank = batch_per_rank(batch_size, record.num_train, record.world_size);
   record.effective_batch = record.batch_per_rank * record.world_size;
 }
@@ -340,9 +343,9 @@ namespace {
 
 /// Logs the training line at a logging step (every rank takes part: the losses are averaged
 /// over the ranks); rank 0 writes it.
-void log_training(DistributedGroup* group, LoopState& state, int64_t epoch_number, double lr,
-                  double grad_norm, int64_t samples_per_step, double interval_s, double elapsed_s,
-                  MetricsLog* log) {
+void log_training(distributed::DistributedGroup* group, LoopState& state, int64_t epoch_number,
+                  double lr, double grad_norm, int64_t samples_per_step, double interval_s,
+                  double elapsed_s, MetricsLog* log) {
   std::vector<double*> sums{&state.log_loss_sum};
   for (auto& entry : state.log_part_sums) sums.push_back(&entry.second);
   average_over_ranks(group, sums, "the training losses");
@@ -380,7 +383,7 @@ void end_summary(const LoopState& state, int64_t first_step, TrainSummary& summa
 
 /// The stop signal any rank received (core/interrupt.h), so that every rank stops after the
 /// same step; 0 while none has.
-int stop_signal_everywhere(DistributedGroup* group) {
+int stop_signal_everywhere(distributed::DistributedGroup* group) {
   const int local = stop_signal();
   if (group == nullptr || group->world_size() == 1) return local;
   // The sum of the ranks' signals and how many got one: their common signal, where this one
@@ -407,20 +410,20 @@ std::string loss_note(double loss) {
 /// What a session needs beside the optimizer: in a data-parallel world the gradient sync
 /// (after the parameters and buffers are sent from rank 0), and on rank 0 the metrics log.
 struct SessionParts {
-  std::unique_ptr<GradientSync> sync;
+  std::unique_ptr<distributed::GradientSync> sync;
   std::unique_ptr<MetricsLog> log;
 };
 
 SessionParts start_session(const TrainerOptions& options, torch::nn::Module& module,
                            int64_t resumed_step) {
   SessionParts parts;
-  DistributedGroup* group = options.group;
+  distributed::DistributedGroup* group = options.group;
   if (group != nullptr) {
     group->start_backend(options.device);
     group->broadcast(module.parameters(), "the parameters");
     group->broadcast(module.buffers(), "the buffers");
     if (group->world_size() > 1) {
-      parts.sync = std::make_unique<GradientSync>(*group, module.parameters());
+      parts.sync = std::make_unique<distributed::GradientSync>(*group, module.parameters());
     }
   }
   if (group == nullptr || group->rank() == 0) {
@@ -438,14 +441,14 @@ TrainSummary run_training(TrainTask& task, const TrainerConfig& config,
   const torch::Device device(options.device);
   torch::nn::Module& module = task.module();
   module.to(device);
-  DistributedGroup* group = options.group;
+  distributed::DistributedGroup* group = options.group;
   const int world = group != nullptr ? group->world_size() : 1;
   const int rank = group != nullptr ? group->rank() : 0;
   const int64_t n = task.num_train_samples();
   if (n <= 0) throw Error("train: the training set is empty (no samples to train on)");
   const int64_t batch = batch_per_rank(tc.batch_size, n, world);
   TrainSummary summary;
-  summary.steps_per_epoch = std::max<int64_t>(1, samples_per_rank(n, world) / batch);
+  summary.steps_per_epoch = std::max<int64_t>(1, distributed::samples_per_rank(n, world) / batch);
   summary.total_steps = tc.epochs > 0 ? tc.epochs * summary.steps_per_epoch : tc.steps;
   const int64_t spe = summary.steps_per_epoch;
   const int64_t total = summary.total_steps;
@@ -482,7 +485,7 @@ TrainSummary run_training(TrainTask& task, const TrainerConfig& config,
     const int64_t epoch = state.step / spe;
     const int64_t position = state.step % spe;
     if (shard_epoch != epoch) {
-      shard = rank_shard(epoch_permutation(tc.seed, epoch, n), rank, world);
+      shard = distributed::rank_shard(epoch_permutation(tc.seed, epoch, n), rank, world);
       shard_epoch = epoch;
     }
     const torch::Tensor indices = shard.slice(0, position * batch, (position + 1) * batch);
@@ -530,4 +533,4 @@ TrainSummary run_training(TrainTask& task, const TrainerConfig& config,
   return summary;
 }
 
-}  // namespace craft
+}  // namespace craft::train

@@ -24,10 +24,13 @@
 #include "core/config.h"
 #include "models/checkpoint.h"
 #include "train/run_folder.h"
+#include "train/train_config.h"
 
-namespace craft {
-
+namespace craft::distributed {
 class DistributedGroup;
+}  // namespace craft::distributed
+
+namespace craft::train {
 
 /// Parameters that share one base learning rate; the schedule scales every group alike.
 struct ParameterGroup {
@@ -63,7 +66,7 @@ struct TrainerOptions {
   /// interruption in tests and lets a job array cut a run into time slices.
   int64_t stop_at_step = 0;
   /// The data-parallel world this process is a rank of; nullptr = this process alone.
-  DistributedGroup* group = nullptr;
+  distributed::DistributedGroup* group = nullptr;
 };
 
 /// Each rank's batch: train.batch_size, or its whole epoch share when that is smaller.
@@ -71,7 +74,8 @@ int64_t batch_per_rank(int64_t batch_size, int64_t num_samples, int world_size);
 
 /// run.json's data-parallel setup: the world size, the backend (for record.device), the
 /// per-rank and the effective batch (of record.num_train samples).
-void record_data_parallel(const DistributedGroup* group, int64_t batch_size, RunRecord& record);
+void record_data_parallel(const distributed::DistributedGroup* group, int64_t batch_size,
+                          RunRecord& record);
 
 /// Trains `task` under `config`. Error when the loss or gradient turns non-finite (naming
 /// the step; last.pt from the previous save is kept) or when a resume checkpoint does not
@@ -79,4 +83,4 @@ void record_data_parallel(const DistributedGroup* group, int64_t batch_size, Run
 TrainSummary run_training(TrainTask& task, const TrainerConfig& config,
                           const TrainerOptions& options);
 
-}  // namespace craft
+}  // namespace craft::train

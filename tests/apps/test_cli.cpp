@@ -61,10 +61,10 @@ TEST(Cli, InfoReportsBlasAndThreads) {
 
 TEST(CliInspect, SummarisesAValidDataset) {
   TempDir dir;
-  write_episode(dir.file("episode_0.hdf5"), test::make_episode(50, 1000.0));
+  datasets::write_episode(dir.file("episode_0.hdf5"), test::make_episode(50, 1000.0));
   Episode failure = test::make_episode(100, 1000.0);
   failure.torque_condition = "insufficient";
-  write_episode(dir.file("episode_1.hdf5"), failure);
+  datasets::write_episode(dir.file("episode_1.hdf5"), failure);
   const auto r = run_craft("inspect " + dir.path());
   EXPECT_EQ(r.exit_code, 0) << r.err;
   EXPECT_TRUE(contains(r.out, "2 episode files, 2 valid, 0 invalid")) << r.out;
@@ -90,8 +90,8 @@ TEST(CliInspect, GroupsRatesWithinFivePercent) {
   TempDir dir;
   int i = 0;
   for (const double rate : {2000.0, 2050.0, 2000.0, 400.0, 10000.0}) {
-    write_episode(dir.file("episode_" + std::to_string(i++) + ".hdf5"),
-                  test::make_episode(10, rate, false));
+    datasets::write_episode(dir.file("episode_" + std::to_string(i++) + ".hdf5"),
+                            test::make_episode(10, rate, false));
   }
   const auto r = run_craft("inspect " + dir.path());
   EXPECT_EQ(r.exit_code, 0) << r.err;
@@ -101,7 +101,7 @@ TEST(CliInspect, GroupsRatesWithinFivePercent) {
 
 TEST(CliInspect, ReportsTheSkinAndRefusesMixedGeometries) {
   TempDir dir;
-  write_episode(dir.file("episode_0.hdf5"), test::make_episode(10, 1000.0));
+  datasets::write_episode(dir.file("episode_0.hdf5"), test::make_episode(10, 1000.0));
   auto r = run_craft("inspect " + dir.path());
   EXPECT_EQ(r.exit_code, 0) << r.err;
   EXPECT_TRUE(contains(r.out, "geometry   2 sensors (sensor_0, sensor_1) x 5 taxels, 1 axis (1)"))
@@ -109,7 +109,7 @@ TEST(CliInspect, ReportsTheSkinAndRefusesMixedGeometries) {
   Episode anyskin = test::make_episode(10, 1000.0);
   anyskin.tactile = NdArray<float>({200, 1, 5, 3}, 1.0f);
   anyskin.tactile_names = {"pad"};
-  write_episode(dir.file("episode_1.hdf5"), anyskin);
+  datasets::write_episode(dir.file("episode_1.hdf5"), anyskin);
   r = run_craft("inspect " + dir.path());
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_TRUE(contains(r.out, "1 sensor (pad) x 5 taxels, 3 axes (1): episode_1.hdf5")) << r.out;
@@ -127,7 +127,7 @@ TEST(CliInspect, ReportsTheSkinAndRefusesMixedGeometries) {
 
 TEST(CliInspect, RefusesABadFileNamingTheDataset) {
   TempDir dir;
-  write_episode(dir.file("episode_0.hdf5"), test::make_episode(10, 1000.0));
+  datasets::write_episode(dir.file("episode_0.hdf5"), test::make_episode(10, 1000.0));
   std::ofstream(dir.file("episode_1.hdf5")) << "not hdf5";
   const auto r = run_craft("inspect " + dir.path());
   EXPECT_EQ(r.exit_code, 1);

@@ -37,10 +37,10 @@ std::vector<double> onset_errors_ms(const test::TempDir& dir, const std::string&
   EXPECT_EQ(generated.exit_code, 0) << generated.err;
   make_dirs(labelled);
   std::string csv = "episode,outcome\n";
-  for (const std::string& file : list_episode_files(sim)) {
-    const Episode e = read_episode(file);
+  for (const std::string& file : datasets::list_episode_files(sim)) {
+    const Episode e = datasets::read_episode(file);
     const std::string base = std::filesystem::path(file).filename().string();
-    write_episode(labelled + "/" + base, e);
+    datasets::write_episode(labelled + "/" + base, e);
     csv += base + "," + (e.torque_condition == "sufficient" ? "success" : "failure") + "\n";
   }
   write_file_atomic(dir.file(name + ".csv"), csv);
@@ -56,10 +56,10 @@ std::vector<double> onset_errors_ms(const test::TempDir& dir, const std::string&
   EXPECT_NE(label.out.find("4 episodes labelled (2 success, 2 failure)"), std::string::npos)
       << label.out;
   std::vector<double> errors;
-  for (const std::string& file : list_episode_files(sim)) {
-    const Episode truth = read_episode(file);
+  for (const std::string& file : datasets::list_episode_files(sim)) {
+    const Episode truth = datasets::read_episode(file);
     const Episode made =
-        read_episode(labelled + "/" + std::filesystem::path(file).filename().string());
+        datasets::read_episode(labelled + "/" + std::filesystem::path(file).filename().string());
     const int64_t t = first_contact_step(truth.labels), m = first_contact_step(made.labels);
     EXPECT_GE(m, 0) << name << " " << file << ": no onset found";
     errors.push_back(1000.0 * static_cast<double>(m - t) / truth.control_rate_hz);
@@ -106,7 +106,7 @@ TEST(LabelCli, UsageAndDataErrors) {
   test::write_episodes(dir.file("data"), 2, 60, false, [](Episode& ep) { ep.outcome = "failure"; });
   r = test::run_craft("-q label " + dir.file("data") + " --overwrite");
   ASSERT_EQ(r.exit_code, 0) << r.err;
-  const Episode labelled = read_episode(dir.file("data/episode_1.hdf5"));
+  const Episode labelled = datasets::read_episode(dir.file("data/episode_1.hdf5"));
   EXPECT_EQ(labelled.outcome, "failure");
   EXPECT_EQ(labelled.labels.size(), 60u);
   EXPECT_NE(labelled.labels_source.find("craft label from the recorded outcomes"),

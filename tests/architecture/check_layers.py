@@ -1,10 +1,14 @@
 #!/usr/bin/env python3
 """CRAFT's layer check (docs/architecture.md): every #include "..." between modules goes down the
 layer order, and names a module the including one declares in its CMakeLists.txt DEPENDS; every
-module's code is in its folder's namespace.
+module's code is in its folder's namespace; no module file is over MAX_FILE_LINES lines; and
+docs/architecture.md's layer table and drawing are the ones this check derives from the code.
 
-Usage: check_layers.py [REPO_ROOT]. Prints one line per violation, "file:line: ...", and exits 1
-when there is any; 0 otherwise. Standard library only.
+Usage: check_layers.py [REPO_ROOT]        prints one line per violation, "file:line: ...", and
+                                          exits 1 when there is any; 0 otherwise.
+       check_layers.py --draw [REPO_ROOT] prints the drawing and the table that
+                                          docs/architecture.md holds, drawn from the DEPENDS.
+Standard library only.
 """
 import os
 import re
@@ -30,12 +34,12 @@ CONSUMERS = {"apps": "apps", "tests": "tests", "bench": "bench", "fuzz": "fuzz",
 # every layer shares, are plain craft.
 NAMESPACES = {name: "craft::" + name for name in LAYERS}
 NAMESPACES.update({"core": "craft", "domain": "craft", "export": "craft::exporting"})  # a keyword
-# Modules whose code has not moved to its namespace yet (issue 49): the namespaces it has
-# today. An entry that no file uses any more is reported, so the list only shrinks.
-NOT_MOVED_YET = {"datasets": ["craft"], "distributed": ["craft"],
-                 "train": ["craft", "craft::policy"], "demo": ["craft"]}
 NAMESPACE = re.compile(r"^namespace\s+(craft(?:::\w+)*)\s*\{")
 FORWARD_DECLARATION = re.compile(r"^\s*(class|struct)\s+\w+\s*;\s*$")
+
+# A module file longer than this holds more than one job: split it by job.
+MAX_FILE_LINES = 800
+ARCHITECTURE_DOC = "docs/architecture.md"
 
 INCLUDE = re.compile(r'^\s*#\s*include\s+"([^"]+)"')
 CMAKE_MODULE = re.compile(r"craft_module\(\s*(\w+)(.*?)\)", re.S)
@@ -131,6 +135,100 @@ def check(root):
                                             "list in DEPENDS")
     problems.extend(simulator_mentions(root))
     problems.extend(namespace_mismatches(root))
+    problems.extend(long_files(root))
+    problems.extend(undocumented_layers(root, declared))
+    return problems
+
+
+def module_files(root):
+    """(repo-relative path, module) of every .h and .cpp of the modules, sorted."""
+    for top in sorted(set(FOLDERS.values()) | {"include/craft"}):
+        for dirpath, _, files in sorted(os.walk(os.path.join(root, top))):
+            for file in sorted(files):
+                path = os.path.relpath(os.path.join(dirpath, file), root)
+                if file.endswith((".h", ".cpp")) and module_of(path) is not None:
+                    yield path, module_of(path)
+
+
+def long_files(root):
+    """Each module file over MAX_FILE_LINES lines."""
+    problems = []
+    for path, _ in module_files(root):
+        with open(os.path.join(root, path), encoding="utf-8") as handle:
+            count = sum(1 for _ in handle)
+        if count > MAX_FILE_LINES:
+            problems.append(f"{path}:1: {count} lines, expected at most {MAX_FILE_LINES}: split "
+                            "it by job")
+    return problems
+
+
+def direct_depends(declared):
+    """{module: its DEPENDS less those that another of them already brings}, the edges the
+    drawing shows."""
+    def below(module, seen):
+        for dep in declared.get(module, ()):
+            if dep not in seen:
+                seen.add(dep)
+                below(dep, seen)
+        return seen
+    direct = {}
+    for module in LAYERS:
+        deps = declared.get(module, set())
+        implied = set()
+        for dep in deps:
+            implied |= below(dep, set())
+        direct[module] = sorted(deps - implied, key=LAYERS.index)
+    return direct
+
+
+def drawing(declared):
+    """The mermaid drawing of the layers (each module above the ones it builds on) and the
+    order table, two blocks of lines as docs/architecture.md holds them."""
+    lines = ["```mermaid", "flowchart BT"]
+    for module, deps in direct_depends(declared).items():
+        lines += [f"  {dep} --> {module}" for dep in deps]
+    robot = {"runtime"}
+    pending = ["runtime"]
+    while pending:
+        for dep in declared.get(pending.pop(), ()):
+            if dep not in robot:
+                robot.add(dep)
+                pending.append(dep)
+    lines.append('  subgraph craft_runtime ["craft_runtime: what a robot links"]')
+    lines += [f"    {m}" for m in LAYERS if m in robot]
+    lines += ["  end", "```"]
+    table = ["| # | module | folder | builds on (DEPENDS) |", "|---|---|---|---|"]
+    for i, module in enumerate(LAYERS, 1):
+        folder = f"`{FOLDERS[module]}`"
+        header = [h for h, m in PUBLIC_HEADERS.items() if m == module]
+        folder += "".join(f", `{h}`" for h in header)
+        deps = ", ".join(sorted(declared.get(module, ()), key=LAYERS.index)) or "-"
+        table.append(f"| {i} | {module} | {folder} | {deps} |")
+    return [lines, table]
+
+
+def undocumented_layers(root, declared):
+    """Where docs/architecture.md's drawing and table differ from drawing(declared)."""
+    path = os.path.join(root, ARCHITECTURE_DOC)
+    if not os.path.isfile(path):
+        return []
+    doc = open(path, encoding="utf-8").read().split("\n")
+    problems = []
+    for expected in drawing(declared):
+        if any(doc[i:i + len(expected)] == expected for i in range(len(doc))):
+            continue
+        first = next((i for i, line in enumerate(doc) if line == expected[0]), None)
+        if first is None:
+            problems.append(f"{ARCHITECTURE_DOC}:1: expected the layers drawn from the code, "
+                            f"found no line \"{expected[0]}\" (check_layers.py --draw prints them)")
+            continue
+        for offset, line in enumerate(expected):
+            found = doc[first + offset] if first + offset < len(doc) else "(end of file)"
+            if found != line:
+                problems.append(f"{ARCHITECTURE_DOC}:{first + offset + 1}: expected the layers "
+                                f"drawn from the code, \"{line}\", found \"{found}\" "
+                                "(check_layers.py --draw prints them)")
+                break
     return problems
 
 
@@ -153,36 +251,18 @@ def only_forward_declarations(lines, opening):
 def namespace_mismatches(root):
     """Each top-level namespace of a module's file that is not its module's."""
     problems = []
-    pending_used = set()
-    for top in sorted(set(FOLDERS.values()) | {"include/craft"}):
-        for dirpath, _, files in os.walk(os.path.join(root, top)):
-            for file in sorted(files):
-                path = os.path.relpath(os.path.join(dirpath, file), root)
-                module = module_of(path)
-                if not file.endswith((".h", ".cpp")) or module not in NAMESPACES:
-                    continue
-                expected = NAMESPACES[module]
-                with open(os.path.join(root, path), encoding="utf-8") as handle:
-                    lines = handle.read().split("\n")
-                for number, line in enumerate(lines, 1):
-                    match = NAMESPACE.match(line)
-                    if not match or in_namespace(match.group(1), expected):
-                        continue
-                    if only_forward_declarations(lines, number - 1):
-                        continue
-                    pending = [n for n in NOT_MOVED_YET.get(module, []) if match.group(1) == n]
-                    if pending:
-                        pending_used.add((module, pending[0]))
-                        continue
-                    problems.append(f"{path}:{number}: namespace {match.group(1)} in module "
-                                    f"'{module}', expected {expected} (its folder's name)")
-    for module, namespaces in sorted(NOT_MOVED_YET.items()):
-        for namespace in namespaces:
-            if (module, namespace) not in pending_used and module in FOLDERS and \
-                    os.path.isdir(os.path.join(root, FOLDERS[module])):
-                problems.append(f"tests/architecture/check_layers.py: NOT_MOVED_YET lists "
-                                f"{namespace} for '{module}', which no file of it uses any "
-                                "more: remove the entry")
+    for path, module in module_files(root):
+        expected = NAMESPACES[module]
+        with open(os.path.join(root, path), encoding="utf-8") as handle:
+            lines = handle.read().split("\n")
+        for number, line in enumerate(lines, 1):
+            match = NAMESPACE.match(line)
+            if not match or in_namespace(match.group(1), expected):
+                continue
+            if only_forward_declarations(lines, number - 1):
+                continue
+            problems.append(f"{path}:{number}: namespace {match.group(1)} in module "
+                            f"'{module}', expected {expected} (its folder's name)")
     return problems
 
 
@@ -203,8 +283,14 @@ def simulator_mentions(root):
 
 
 def main():
-    root = os.path.abspath(sys.argv[1] if len(sys.argv) > 1 else
-                           os.path.join(os.path.dirname(__file__), "..", ".."))
+    args = sys.argv[1:]
+    draw = bool(args) and args[0] == "--draw"
+    if draw:
+        args = args[1:]
+    root = os.path.abspath(args[0] if args else os.path.join(os.path.dirname(__file__), "..", ".."))
+    if draw:
+        print("\n\n".join("\n".join(block) for block in drawing(declared_depends(root))))
+        return 0
     problems = check(root)
     for problem in problems:
         print(problem)

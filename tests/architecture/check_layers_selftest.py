@@ -1,7 +1,8 @@
 #!/usr/bin/env python3
 """The layer check against tiny trees made here: it must pass a clean tree and name the file and
-line of an upward include, a cycle, an undeclared module, a DEPENDS that points up and a
-namespace that is not its folder's."""
+line of an upward include, a cycle, an undeclared module, a DEPENDS that points up, a
+namespace that is not its folder's, a file too long, and an architecture doc whose layers are
+not the ones drawn from the code."""
 import os
 import subprocess
 import sys
@@ -127,11 +128,28 @@ class LayerCheck(unittest.TestCase):
                                  "namespace craft::signals {\nint f();\n}\n"})
         self.assertEqual(code, 0, out)
 
-    def test_a_module_that_moved_leaves_the_pending_list(self):
+    def test_a_file_over_800_lines_is_named(self):
         self.assert_refused(
-            {"src/demo/CMakeLists.txt": "craft_module(demo DEPENDS core)\n",
-             "src/demo/demo.h": "namespace craft::demo {\nint f();\n}\n"},
-            ["NOT_MOVED_YET lists craft for 'demo', which no file of it uses any more"],
+            {"src/signals/cwt.h": "#pragma once\n" + "int x;\n" * 800},
+            ["src/signals/cwt.h:1: 801 lines, expected at most 800"],
+            absent=["src/core/error.h"],
+        )
+
+    def test_the_documented_layers_are_the_ones_drawn_from_the_code(self):
+        with tempfile.TemporaryDirectory() as root:
+            make_tree(root, CLEAN)
+            drawn = subprocess.run([sys.executable, CHECK, "--draw", root], capture_output=True,
+                                   text=True, check=True).stdout
+        self.assertIn("  core --> domain\n  domain --> signals\n", drawn)
+        self.assertNotIn("core --> signals", drawn)  # domain already brings it
+        self.assertIn("| 5 | signals | `src/signals` | core, domain |", drawn)
+        doc = "# Architecture\n\n" + drawn
+        code, out = self.run_check({**CLEAN, "docs/architecture.md": doc})
+        self.assertEqual(code, 0, out)
+        self.assert_refused(
+            {"docs/architecture.md": doc.replace("| core, domain |", "| core |")},
+            ["docs/architecture.md:", "expected the layers drawn from the code, "
+             "\"| 5 | signals | `src/signals` | core, domain |\""],
         )
 
 

@@ -16,15 +16,16 @@
 #include "sim/sim_config.h"
 #include "test_util.h"
 #include "train/estimator_run.h"
+#include "train/train_config.h"
 
 namespace craft {
 namespace {
 
 const std::string kConfigs = std::string(CRAFT_SOURCE_DIR) + "/configs/";
 
-policy::PolicyRunConfig fig3_policy(const std::string& name) {
+train::PolicyTrainingConfig fig3_policy(const std::string& name) {
   const std::string path = kConfigs + "fig3/" + name;
-  return policy::policy_run_config_from_json(load_json_file(path), path);
+  return train::policy_training_config_from_json(load_json_file(path), path);
 }
 
 TEST(PolicyConfigs, ParseAndActReferenceHasActsParameterCount) {
@@ -35,9 +36,9 @@ TEST(PolicyConfigs, ParseAndActReferenceHasActsParameterCount) {
         "fig3/cact_sa_ra_first.json", "fig3/cact_sa_ra.json"}) {
     SCOPED_TRACE(name);
     const Json config = load_config(dir + name, {});
-    const policy::PolicyRunConfig run = policy::policy_run_config_from_json(config, name);
-    const Json again = policy::to_json(run);
-    EXPECT_EQ(policy::to_json(policy::policy_run_config_from_json(again, name)), again);
+    const train::PolicyTrainingConfig run = train::policy_training_config_from_json(config, name);
+    const Json again = train::to_json(run);
+    EXPECT_EQ(train::to_json(train::policy_training_config_from_json(again, name)), again);
   }
   const models::ParameterReport report =
       policy::policy_parameter_report(load_config(dir + "act_reference.json", {}));
@@ -53,8 +54,8 @@ TEST(PolicyConfigs, TheShippedConfigsLeaveTheRobotToTheData) {
   for (const char* name : {"act.json", "act_cpu.json", "cact_sa.json", "cact_sa_cpu.json",
                            "cact_sa_ra.json", "cact_sa_ra_cpu.json"}) {
     SCOPED_TRACE(name);
-    const policy::PolicyRunConfig run =
-        policy::policy_run_config_from_json(load_config(kConfigs + name, {}), name);
+    const train::PolicyTrainingConfig run =
+        train::policy_training_config_from_json(load_config(kConfigs + name, {}), name);
     EXPECT_TRUE(run.model.every_camera());
     EXPECT_EQ(run.model.qpos_dim, models::kFromData);
     EXPECT_EQ(run.model.action_dim, models::kFromData);
@@ -105,8 +106,8 @@ TEST(SkinConfigs, SimulateTheirSkinsAndTheEstimatorsFitThem) {
               sim::to_json(sim::load_sim_config(kConfigs + "sim_unscrew.json")));
     for (const char* features : {"magnitude", "axes"}) {
       const std::string path = dir + "estimator_" + skin.name + "_" + features + ".json";
-      const estimator::EstimatorConfig c =
-          estimator::estimator_config_from_json(load_json_file(path), path);
+      const train::EstimatorTrainingConfig c =
+          train::estimator_training_config_from_json(load_json_file(path), path);
       EXPECT_EQ(enum_name(c.signals.ra_source), std::string(features));
       const auto shape = estimator::estimator_sample_shape(c.signals, skin.rate_hz, geometry,
                                                            estimator::EstimatorInput::kScalograms,
@@ -126,8 +127,8 @@ TEST(EstimatorConfigs, TheUnfasteningConfigsFitEveryRateOfTheToolWithOneShape) {
   for (const char* name : {"estimator_cwt_cnn.json", "estimator_seq_mlp.json"}) {
     SCOPED_TRACE(name);
     const std::string path = kConfigs + "unfastening/" + name;
-    const estimator::EstimatorConfig c =
-        estimator::estimator_config_from_json(load_json_file(path), path);
+    const train::EstimatorTrainingConfig c =
+        train::estimator_training_config_from_json(load_json_file(path), path);
     const estimator::EstimatorInput input = estimator::estimator_input_for(c.model);
     const auto shape = estimator::estimator_sample_shape(c.signals, 53.5, torque, input, path);
     for (const double rate_hz : {54.0, 96.0, 109.0, 376.5}) {
@@ -140,15 +141,15 @@ TEST(EstimatorConfigs, TheUnfasteningConfigsFitEveryRateOfTheToolWithOneShape) {
 
 TEST(EstimatorConfigs, HaveThePaperSizes) {
   const std::string dir = kConfigs;
-  const EstimatorParameterReport cnn =
-      estimator_parameter_report(load_json_file(dir + "estimator_cwt_cnn.json"));
+  const train::EstimatorParameterReport cnn =
+      train::estimator_parameter_report(load_json_file(dir + "estimator_cwt_cnn.json"));
   EXPECT_NEAR(static_cast<double>(cnn.parameters.num_params), 245e3, 24.5e3) << to_json(cnn).dump();
   EXPECT_EQ(cnn.input_shape, (std::vector<int64_t>{16, 32, 16}));
   int64_t sum = 0;
   for (const auto& [name, count] : cnn.parameters.modules) sum += count;
   EXPECT_EQ(sum, cnn.parameters.num_params);
-  const EstimatorParameterReport mlp =
-      estimator_parameter_report(load_json_file(dir + "estimator_seq_mlp.json"));
+  const train::EstimatorParameterReport mlp =
+      train::estimator_parameter_report(load_json_file(dir + "estimator_seq_mlp.json"));
   EXPECT_NEAR(static_cast<double>(mlp.parameters.num_params), 2.1e6, 0.21e6) << to_json(mlp).dump();
   EXPECT_EQ(mlp.input_shape, (std::vector<int64_t>{4, 1024}));
   EXPECT_EQ(to_json(mlp).at("model"), "seq_mlp");
@@ -208,7 +209,7 @@ TEST(SkatingConfigs, TheDefaultPlantWithTheExpertsSeatLosses) {
 }
 
 TEST(Fig3Configs, EachPolicyCarriesItsCropsActionFrameAndZSource) {
-  const policy::PolicyRunConfig act = fig3_policy("act.json");
+  const train::PolicyTrainingConfig act = fig3_policy("act.json");
   EXPECT_TRUE(act.policy.relative_actions());
   EXPECT_EQ(act.model.image_crops.size(), 2u);
   EXPECT_EQ(act.model.image_crops.count("global"), 1u);
@@ -216,8 +217,8 @@ TEST(Fig3Configs, EachPolicyCarriesItsCropsActionFrameAndZSource) {
   EXPECT_EQ(act.train.base.steps, 12000);
   EXPECT_TRUE(act.init.from.empty());
 
-  const policy::PolicyRunConfig first = fig3_policy("cact_sa_ra_first.json");
-  const policy::PolicyRunConfig sa_ra = fig3_policy("cact_sa_ra.json");
+  const train::PolicyTrainingConfig first = fig3_policy("cact_sa_ra_first.json");
+  const train::PolicyTrainingConfig sa_ra = fig3_policy("cact_sa_ra.json");
   for (const auto* c : {&first, &sa_ra}) {
     EXPECT_TRUE(c->policy.relative_actions());
     EXPECT_TRUE(c->model.affordance_token);
@@ -234,7 +235,7 @@ TEST(Fig3Configs, EachPolicyCarriesItsCropsActionFrameAndZSource) {
   EXPECT_EQ(sa_ra.init.from, "runs/cact_sa_ra_first");
   EXPECT_FALSE(sa_ra.init.partial);
 
-  const policy::PolicyRunConfig sa = fig3_policy("cact_sa.json");
+  const train::PolicyTrainingConfig sa = fig3_policy("cact_sa.json");
   EXPECT_FALSE(sa.model.affordance_token);
   EXPECT_EQ(sa.model.sa_sensors, 2);
   EXPECT_EQ(sa.init.from, "runs/cact_sa_ra");
@@ -266,11 +267,11 @@ TEST(Fig3Configs, BundlesFilterAsTheirPolicyLearnedAndQueueWithAPrefetch) {
 
 TEST(Fig3Configs, TheEstimatorIsTheShippedCwtCnn) {
   const std::string path = kConfigs + "fig3/estimator.json";
-  const estimator::EstimatorConfig fig3 =
-      estimator::estimator_config_from_json(load_json_file(path), path);
+  const train::EstimatorTrainingConfig fig3 =
+      train::estimator_training_config_from_json(load_json_file(path), path);
   const std::string shipped_path = kConfigs + "estimator_cwt_cnn.json";
-  estimator::EstimatorConfig shipped =
-      estimator::estimator_config_from_json(load_json_file(shipped_path), shipped_path);
+  train::EstimatorTrainingConfig shipped =
+      train::estimator_training_config_from_json(load_json_file(shipped_path), shipped_path);
   shipped.description = fig3.description;
   EXPECT_EQ(to_json(fig3), to_json(shipped));
 }

@@ -1,5 +1,6 @@
 #include <gtest/gtest.h>
 
+#include <array>
 #include <fstream>
 
 #include "core/config.h"
@@ -8,10 +9,40 @@
 namespace craft {
 namespace {
 
-/// The message of the Error that parsing `train` (from cfg.json) throws; "" when none.
-std::string train_error(const Json& train) {
+/// A config of the shape every config has: defaults, one field table, validate(), a mode.
+enum class Shape { kFlat, kRamp };
+constexpr std::array<EnumName<Shape>, 2> enum_names(Shape) {
+  return {{{Shape::kFlat, "flat"}, {Shape::kRamp, "ramp"}}};
+}
+struct LoopConfig {
+  int64_t steps = 1000;
+  int64_t batch_size = 32;
+  double lr = 1e-3;
+  uint64_t seed = 0;
+  Shape shape = Shape::kRamp;
+  template <class V>
+  void fields(V& v) {
+    v("steps", steps);
+    v("batch_size", batch_size);
+    v("lr", lr);
+    v("seed", seed);
+    v("shape", shape);
+  }
+  void validate(const std::string& source = "") const {
+    if (batch_size <= 0) {
+      config_value_error(source, "loop.batch_size", "> 0", std::to_string(batch_size));
+    }
+  }
+};
+
+LoopConfig parse_loop(const Json& loop, const std::string& source = "cfg.json") {
+  return parse_fields<LoopConfig>(JsonFields(loop, "loop", source));
+}
+
+/// The message of the Error that parsing `loop` (from cfg.json) throws; "" when none.
+std::string loop_error(const Json& loop) {
   try {
-    trainer_config_from_json(train, "cfg.json");
+    parse_loop(loop);
   } catch (const Error& e) {
     return e.what();
   }
@@ -19,50 +50,54 @@ std::string train_error(const Json& train) {
 }
 
 TEST(JsonFields, ReadsTypedFieldsAndKeepsDefaults) {
-  const Json j = Json::parse(R"({"steps": 12, "lr": 0.5, "seed": 7})");
-  TrainConfig c = parse_fields<TrainConfig>(JsonFields(j, "train", "cfg.json"));
+  const LoopConfig c = parse_loop(Json::parse(R"({"steps": 12, "lr": 0.5, "seed": 7})"));
   EXPECT_EQ(c.steps, 12);
   EXPECT_DOUBLE_EQ(c.lr, 0.5);
   EXPECT_EQ(c.seed, 7u);
-  EXPECT_EQ(c.batch_size, TrainConfig{}.batch_size);
+  EXPECT_EQ(c.batch_size, LoopConfig{}.batch_size);
 }
 
 TEST(JsonFields, UnknownKeyIsNamedWithSuggestion) {
-  const std::string what = train_error(Json::parse(R"({"stpes": 12})"));
+  const std::string what = loop_error(Json::parse(R"({"stpes": 12})"));
   EXPECT_NE(what.find("cfg.json"), std::string::npos) << what;
-  EXPECT_NE(what.find("unknown key 'train.stpes'"), std::string::npos) << what;
+  EXPECT_NE(what.find("unknown key 'loop.stpes'"), std::string::npos) << what;
   EXPECT_NE(what.find("did you mean 'steps'"), std::string::npos) << what;
 }
 
 TEST(JsonFields, WrongTypeNamesPathExpectedAndFound) {
-  EXPECT_EQ(train_error(Json::parse(R"({"steps": "many"})")),
-            "cfg.json: train.steps: expected an integer, found \"many\"");
+  EXPECT_EQ(loop_error(Json::parse(R"({"steps": "many"})")),
+            "cfg.json: loop.steps: expected an integer, found \"many\"");
 }
 
 TEST(JsonFields, UnsignedAcceptsNonNegativeIntegersBuiltInCode) {
-  TrainConfig c = parse_fields<TrainConfig>(JsonFields(Json{{"seed", 3}}, "train"));
-  EXPECT_EQ(c.seed, 3u);
-  EXPECT_THROW(parse_fields<TrainConfig>(JsonFields(Json{{"seed", -3}}, "train")), Error);
+  EXPECT_EQ(parse_loop(Json{{"seed", 3}}).seed, 3u);
+  EXPECT_THROW(parse_loop(Json{{"seed", -3}}), Error);
 }
 
 TEST(JsonFields, NonObjectIsRefused) {
   EXPECT_THROW(JsonFields(Json::parse("[1, 2]"), "train", "x.json"), Error);
 }
 
-TEST(TrainConfig, ValidateNamesFieldAndValue) {
-  EXPECT_EQ(train_error(Json::parse(R"({"batch_size": 0})")),
-            "cfg.json: train.batch_size: expected > 0, found 0");
+TEST(FieldTable, ValidateNamesFieldAndValue) {
+  EXPECT_EQ(loop_error(Json::parse(R"({"batch_size": 0})")),
+            "cfg.json: loop.batch_size: expected > 0, found 0");
 }
 
-TEST(TrainConfig, RoundTripsThroughJson) {
-  TrainConfig c;
+// One field table drives both directions: what to_json writes parses back to the same config.
+TEST(FieldTable, RoundTripsThroughJson) {
+  LoopConfig c;
   c.steps = 99;
   c.lr = 3e-4;
   c.seed = 42;
-  const TrainConfig back = parse_fields<TrainConfig>(JsonFields(to_json(c), "train"));
+  c.shape = Shape::kFlat;
+  const Json written = to_json(c);
+  EXPECT_EQ(written.at("shape"), "flat");
+  EXPECT_EQ(written.size(), 5u);
+  const LoopConfig back = parse_loop(written);
   EXPECT_EQ(back.steps, 99);
   EXPECT_DOUBLE_EQ(back.lr, 3e-4);
   EXPECT_EQ(back.seed, 42u);
+  EXPECT_EQ(to_json(back), written);
 }
 
 TEST(ComputeConfig, RefusesUnknownDevice) {
@@ -106,35 +141,20 @@ TEST(Overrides, MalformedAssignmentsAreUsageErrors) {
 
 TEST(Overrides, UnknownKeyFromSetIsCaughtByTheParser) {
   Json j = Json::object();
-  apply_override(j, "train.log_evry=5");
+  apply_override(j, "loop.bach_size=5");
   try {
-    parse_fields<TrainConfig>(JsonFields(j["train"], "train", "overrides"));
+    parse_loop(j["loop"], "overrides");
     FAIL();
   } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("did you mean 'log_every'"), std::string::npos);
+    EXPECT_NE(std::string(e.what()).find("did you mean 'batch_size'"), std::string::npos);
   }
 }
 
-// One field table drives both directions: what to_json writes parses back to the same config,
-// and the trainer's own keys share the "train" object with TrainConfig's.
-TEST(FieldTable, TrainerConfigRoundTripsAndRefusesUnknownKeys) {
-  const Json j = Json::parse(R"({"steps": 5, "schedule": "constant", "warmup_steps": 2})");
-  const TrainerConfig c = trainer_config_from_json(j, "cfg.json");
-  EXPECT_EQ(c.base.steps, 5);
-  EXPECT_EQ(c.schedule, LrSchedule::kConstant);
-  const Json written = to_json(c);
-  EXPECT_EQ(written.at("schedule"), "constant");
-  EXPECT_EQ(written.size(), 12u);
-  EXPECT_EQ(to_json(trainer_config_from_json(written, "cfg.json")), written);
-  const std::string what = train_error(Json{{"schedul", "cosine"}});
-  EXPECT_NE(what.find("did you mean 'schedule'"), std::string::npos) << what;
-}
-
 TEST(FieldTable, EnumErrorListsTheValidNames) {
-  EXPECT_EQ(train_error(Json{{"schedule", "linear"}}),
-            "cfg.json: train.schedule: expected \"constant\" or \"cosine\", found \"linear\"");
+  EXPECT_EQ(loop_error(Json{{"shape", "linear"}}),
+            "cfg.json: loop.shape: expected \"flat\" or \"ramp\", found \"linear\"");
   EXPECT_EQ(expected_names({"a", "b", "c"}), "one of \"a\", \"b\", \"c\"");
-  EXPECT_STREQ(enum_name(LrSchedule::kCosine), "cosine");
+  EXPECT_STREQ(enum_name(Shape::kRamp), "ramp");
 }
 
 TEST(LoadConfig, ReportsSyntaxErrorsWithTheFile) {

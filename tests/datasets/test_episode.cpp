@@ -48,7 +48,7 @@ class Tamper {
 };
 
 std::vector<EpisodeProblem> problems_of(const std::string& path) {
-  return inspect_episode(path).problems;
+  return datasets::inspect_episode(path).problems;
 }
 
 /// Asserts exactly one problem naming `object` whose text mentions `expected_fragment` and
@@ -64,7 +64,7 @@ void expect_single_problem(const std::string& path, const std::string& object,
       << problems[0].expected;
   EXPECT_NE(problems[0].found.find(found_fragment), std::string::npos) << problems[0].found;
   try {
-    read_episode(path);
+    datasets::read_episode(path);
     FAIL() << "read_episode accepted a bad file";
   } catch (const EpisodeError& e) {
     EXPECT_NE(std::string(e.what()).find(path + ": " + object + ": expected"), std::string::npos)
@@ -75,7 +75,7 @@ void expect_single_problem(const std::string& path, const std::string& object,
 std::string write_valid(const TempDir& dir, const Episode& ep,
                         const std::string& name = "ep.hdf5") {
   const std::string path = dir.file(name);
-  write_episode(path, ep);
+  datasets::write_episode(path, ep);
   return path;
 }
 
@@ -85,7 +85,7 @@ TEST(Episode, RoundTripKeepsEveryField) {
   ep.tactile_layout_mm = NdArray<float>({5, 2}, 1.5f);
   ep.images["left_wrist"] = ep.images["global"];
   const std::string path = write_valid(dir, ep);
-  const Episode back = read_episode(path);
+  const Episode back = datasets::read_episode(path);
   EXPECT_EQ(back.sim, ep.sim);
   EXPECT_EQ(back.craft_format, 1);
   EXPECT_DOUBLE_EQ(back.control_rate_hz, 50.0);
@@ -110,16 +110,16 @@ TEST(Episode, ReadOptionsSelectCameras) {
   Episode ep = make_episode(5, 0.0);
   ep.images["right_wrist"] = ep.images["global"];
   const std::string path = write_valid(dir, ep);
-  EpisodeReadOptions only;
+  datasets::EpisodeReadOptions only;
   only.cameras = {"right_wrist"};
-  EXPECT_EQ(read_episode(path, only).images.size(), 1u);
-  EpisodeReadOptions none;
+  EXPECT_EQ(datasets::read_episode(path, only).images.size(), 1u);
+  datasets::EpisodeReadOptions none;
   none.images = false;
-  EXPECT_TRUE(read_episode(path, none).images.empty());
-  EpisodeReadOptions typo;
+  EXPECT_TRUE(datasets::read_episode(path, none).images.empty());
+  datasets::EpisodeReadOptions typo;
   typo.cameras = {"right_wirst"};
   try {
-    read_episode(path, typo);
+    datasets::read_episode(path, typo);
     FAIL();
   } catch (const EpisodeError& e) {
     EXPECT_NE(std::string(e.what()).find("did you mean 'right_wrist'"), std::string::npos);
@@ -136,7 +136,7 @@ TEST(Episode, TimestampsRoundTripAndAlignJitteredSamples) {
   for (int i = 0; i < 34; ++i) ep.tactile_t.push_back(0.001 + i / 430.0 + (i % 3) * 1e-4);
   ep.tactile = NdArray<float>({34, 2, 5}, 45.0f);
   const std::string path = write_valid(dir, ep);
-  const Episode back = read_episode(path);
+  const Episode back = datasets::read_episode(path);
   ASSERT_EQ(back.tactile_t.size(), 34u);
   const auto ends = tactile_step_ends(back);
   ASSERT_EQ(ends.size(), 4u);
@@ -164,12 +164,12 @@ TEST(Episode, FieldVectorsAreKeptAsStoredInAVersion1File) {
     vectors[3 * i + 2] = static_cast<float>(i);
   }
   Tamper(path).replace_float32("/observations/tactile", {4, 2, 5, 3}, vectors);
-  const Episode back = read_episode(path);
+  const Episode back = datasets::read_episode(path);
   EXPECT_EQ(back.craft_format, 1);
   EXPECT_EQ(back.tactile.shape, (std::vector<int64_t>{4, 2, 5, 3}));
   EXPECT_EQ(back.tactile.data, vectors);
   EXPECT_FLOAT_EQ(tactile_magnitudes(back).data[12], std::sqrt(25.0f + 144.0f));
-  const EpisodeSummary summary = inspect_episode(path);
+  const datasets::EpisodeSummary summary = datasets::inspect_episode(path);
   EXPECT_EQ(summary.tactile_shape, (std::vector<int64_t>{4, 2, 5, 3}));
   ASSERT_TRUE(summary.tactile_geometry);
   EXPECT_EQ(summary.tactile_geometry->axes, 3);
@@ -183,18 +183,18 @@ TEST(Episode, AnotherSkinRoundTripsAsVersion2AndThePaperStaysVersion1) {
   ep.tactile_layout_mm = NdArray<float>({1, 16, 2});
   for (size_t i = 0; i < 32; ++i) ep.tactile_layout_mm.data[i] = 4.7f * (i % 4);
   ep.tactile_names = {"left_pad"};
-  write_episode(dir.path() + "/xela.hdf5", ep);
-  const Episode back = read_episode(dir.path() + "/xela.hdf5");
+  datasets::write_episode(dir.path() + "/xela.hdf5", ep);
+  const Episode back = datasets::read_episode(dir.path() + "/xela.hdf5");
   EXPECT_EQ(back.craft_format, 2);
   EXPECT_EQ(back.tactile.shape, ep.tactile.shape);
   EXPECT_EQ(back.tactile.data, ep.tactile.data);
   EXPECT_EQ(back.tactile_layout_mm.shape, ep.tactile_layout_mm.shape);
   EXPECT_EQ(back.tactile_names, ep.tactile_names);
   EXPECT_EQ(tactile_geometry(back), tactile_geometry(ep));
-  EXPECT_EQ(inspect_episode(dir.path() + "/xela.hdf5").tactile_geometry->text(),
+  EXPECT_EQ(datasets::inspect_episode(dir.path() + "/xela.hdf5").tactile_geometry->text(),
             "1 sensor (left_pad) x 16 taxels, 3 axes");
-  write_episode(dir.path() + "/paper.hdf5", make_episode(3, 1000.0, false));
-  EXPECT_EQ(read_episode(dir.path() + "/paper.hdf5").craft_format, 1);
+  datasets::write_episode(dir.path() + "/paper.hdf5", make_episode(3, 1000.0, false));
+  EXPECT_EQ(datasets::read_episode(dir.path() + "/paper.hdf5").craft_format, 1);
 }
 
 TEST(Episode, NamesReadFromFixedLengthStrings) {
@@ -208,7 +208,8 @@ TEST(Episode, NamesReadFromFixedLengthStrings) {
   hdf5::write_dataset(file, "/observations/tactile_names", type, type, {2}, names, "t");
   H5Tclose(type);
   H5Fclose(file);
-  EXPECT_EQ(read_episode(path).tactile_names, (std::vector<std::string>{"left", "right"}));
+  EXPECT_EQ(datasets::read_episode(path).tactile_names,
+            (std::vector<std::string>{"left", "right"}));
 }
 
 TEST(EpisodeFiles, ADatasetOfMixedGeometriesIsRefusedNamingTheFilesOnEachSide) {
@@ -221,14 +222,14 @@ TEST(EpisodeFiles, ADatasetOfMixedGeometriesIsRefusedNamingTheFilesOnEachSide) {
   renamed.names = {"l", "r"};
   std::vector<std::pair<std::string, TactileGeometry>> files = {
       {"data/a.hdf5", paper}, {"data/b.hdf5", renamed}, {"data/c.hdf5", anyskin}};
-  test::expect_error([&] { require_one_tactile_geometry("data", files); },
+  test::expect_error([&] { datasets::require_one_tactile_geometry("data", files); },
                      {"data: expected one tactile geometry in the dataset, found 2:",
                       "2 sensors (sensor_0, sensor_1) x 5 taxels, 1 axis, taxels within x [-5, "
                       "5], y [-5, 5] mm: a.hdf5, b.hdf5",
                       "1 sensor (sensor_0, sensor_1) x 5 taxels, 3 axes", ": c.hdf5"});
   files.pop_back();
-  EXPECT_EQ(require_one_tactile_geometry("data", files), paper);  // names are labels
-  EXPECT_EQ(group_by_tactile_geometry(files).size(), 1u);
+  EXPECT_EQ(datasets::require_one_tactile_geometry("data", files), paper);  // names are labels
+  EXPECT_EQ(datasets::group_by_tactile_geometry(files).size(), 1u);
 }
 
 /// A 7-joint arm: qpos of its 6 joints and gripper, the same 7 commands, one wrist camera.
@@ -245,11 +246,11 @@ Episode seven_joint_episode() {
 TEST(Episode, JointNamesRoundTripAsVersion3AndNameTheRobot) {
   TempDir dir;
   const std::string path = write_valid(dir, seven_joint_episode());
-  const Episode back = read_episode(path);
+  const Episode back = datasets::read_episode(path);
   EXPECT_EQ(back.craft_format, 3);
   EXPECT_EQ(back.joint_names, seven_joint_episode().joint_names);
   EXPECT_TRUE(back.action_names.empty()) << "the joints' names serve the commands";
-  const EpisodeSummary summary = inspect_episode(path);
+  const datasets::EpisodeSummary summary = datasets::inspect_episode(path);
   EXPECT_EQ(summary.robot.action_names, back.joint_names);
   ASSERT_EQ(summary.robot.cameras.size(), 1u);
   EXPECT_EQ(summary.robot.cameras[0], (RobotCamera{"wrist", 6, 8}));
@@ -260,13 +261,15 @@ TEST(Episode, JointNamesRoundTripAsVersion3AndNameTheRobot) {
   Episode plain = make_episode(4, 100.0, false);
   plain.sim = false;  // the simulator's own are the paper's robot's (below)
   plain.action = NdArray<float>({4, 3}, 0.0f);
-  const EpisodeSummary unnamed = inspect_episode(write_valid(dir, plain, "plain.hdf5"));
+  const datasets::EpisodeSummary unnamed =
+      datasets::inspect_episode(write_valid(dir, plain, "plain.hdf5"));
   EXPECT_EQ(unnamed.craft_format, 1);
   EXPECT_EQ(unnamed.robot.joint_names.front(), "joint_0");
   EXPECT_EQ(unnamed.robot.action_names,
             (std::vector<std::string>{"action_0", "action_1", "action_2"}));
   // The simulator's recordings from before it named its joints: the paper's robot.
-  const EpisodeSummary sim = inspect_episode(write_valid(dir, make_episode(4, 100.0), "sim.hdf5"));
+  const datasets::EpisodeSummary sim =
+      datasets::inspect_episode(write_valid(dir, make_episode(4, 100.0), "sim.hdf5"));
   EXPECT_EQ(sim.robot.joint_names, paper_robot_joint_names());
   EXPECT_EQ(sim.robot.joint_names.front(), "left_j1");
 }
@@ -290,7 +293,7 @@ TEST(EpisodeFiles, ADatasetOfMixedRobotsIsRefusedNamingTheFilesOnEachSide) {
   write_valid(dir, seven_joint_episode(), "a.hdf5");
   write_valid(dir, seven_joint_episode(), "b.hdf5");
   write_valid(dir, make_episode(4, 100.0, false), "c.hdf5");
-  test::expect_error([&] { dataset_robot(list_episode_files(dir.path())); },
+  test::expect_error([&] { datasets::dataset_robot(datasets::list_episode_files(dir.path())); },
                      {dir.path() + ": expected one robot (joints, actions and cameras) in the "
                                    "dataset, found 2:",
                       "7 joints (j1, j2, j3, j4, j5, j6, gripper), 7 actions (the joints); "
@@ -298,7 +301,7 @@ TEST(EpisodeFiles, ADatasetOfMixedRobotsIsRefusedNamingTheFilesOnEachSide) {
                       "16 joints (left_j1, left_j2, left_j3, ..., right_j6, right_j7, "
                       "right_gripper), 16 actions (the joints); cameras none: c.hdf5"});
   std::remove(dir.file("c.hdf5").c_str());
-  EXPECT_EQ(dataset_robot(list_episode_files(dir.path())).joints(), 7);
+  EXPECT_EQ(datasets::dataset_robot(datasets::list_episode_files(dir.path())).joints(), 7);
 }
 
 TEST(Episode, PlainActFileLoads) {
@@ -308,7 +311,7 @@ TEST(Episode, PlainActFileLoads) {
   ep.labels.clear();
   ep.torque_condition.clear();
   const std::string path = write_valid(dir, ep);
-  const EpisodeSummary s = inspect_episode(path);
+  const datasets::EpisodeSummary s = datasets::inspect_episode(path);
   EXPECT_TRUE(s.valid());
   EXPECT_EQ(s.craft_format, 0);
   EXPECT_DOUBLE_EQ(s.control_rate_hz, 50.0);
@@ -344,7 +347,7 @@ TEST(EpisodeValidation, LengthsThatDisagree) {
   expect_single_problem(path, "/observations/qvel", "[20, 16]", "[19, 16]");
 
   ep.action = NdArray<float>({18, 16});
-  EXPECT_THROW(write_episode(dir.file("bad.hdf5"), ep), EpisodeError);
+  EXPECT_THROW(datasets::write_episode(dir.file("bad.hdf5"), ep), EpisodeError);
   EXPECT_FALSE(path_exists(dir.file("bad.hdf5"))) << "a refused write must leave no file";
 }
 
@@ -461,7 +464,7 @@ TEST(EpisodeValidation, TactileDescriptionsWithoutTactileData) {
   Episode ep = make_episode(10, 0.0, false);
   ep.tactile_rate_hz = 500.0;
   test::expect_error(
-      [&] { write_episode(dir.file("declared.hdf5"), ep); },
+      [&] { datasets::write_episode(dir.file("declared.hdf5"), ep); },
       {"attribute tactile_rate_hz: expected only together with /observations/tactile"});
   EXPECT_FALSE(path_exists(dir.file("declared.hdf5")));
 }
@@ -535,7 +538,7 @@ TEST(EpisodeValidation, TruncatedFile) {
   EXPECT_TRUE(all.find("truncated") != std::string::npos ||
               all.find("readable data") != std::string::npos)
       << all;
-  EXPECT_THROW(read_episode(path), EpisodeError);
+  EXPECT_THROW(datasets::read_episode(path), EpisodeError);
 }
 
 TEST(EpisodeValidation, MissingFile) {
@@ -546,16 +549,16 @@ TEST(EpisodeValidation, MissingFile) {
 TEST(EpisodeFiles, ListsSortedEpisodesOfAFolder) {
   TempDir dir;
   const Episode ep = make_episode(3, 0.0, false);
-  write_episode(dir.file("episode_2.hdf5"), ep);
-  write_episode(dir.file("episode_1.h5"), ep);
+  datasets::write_episode(dir.file("episode_2.hdf5"), ep);
+  datasets::write_episode(dir.file("episode_1.h5"), ep);
   std::ofstream(dir.file("notes.txt")) << "x";
-  const auto files = list_episode_files(dir.path());
+  const auto files = datasets::list_episode_files(dir.path());
   ASSERT_EQ(files.size(), 2u);
   EXPECT_EQ(std::filesystem::path(files[0]).filename(), "episode_1.h5");
-  EXPECT_EQ(list_episode_files(files[1]), std::vector<std::string>{files[1]});
+  EXPECT_EQ(datasets::list_episode_files(files[1]), std::vector<std::string>{files[1]});
   TempDir empty;
-  EXPECT_THROW(list_episode_files(empty.path()), Error);
-  EXPECT_THROW(list_episode_files(empty.file("missing")), Error);
+  EXPECT_THROW(datasets::list_episode_files(empty.path()), Error);
+  EXPECT_THROW(datasets::list_episode_files(empty.file("missing")), Error);
 }
 
 }  // namespace

@@ -43,7 +43,7 @@ with h5py.File(')" + dir.file("episode_0.hdf5") +
     root['/observations/images/top'][...] = 200
 )");
   ASSERT_EQ(r.exit_code, 0) << r.err;
-  const Episode ep = read_episode(dir.file("episode_0.hdf5"));
+  const Episode ep = datasets::read_episode(dir.file("episode_0.hdf5"));
   EXPECT_TRUE(ep.sim);
   EXPECT_EQ(ep.craft_format, 0);
   EXPECT_DOUBLE_EQ(ep.control_rate_hz, 50.0);
@@ -58,7 +58,7 @@ TEST_F(EpisodePython, FilesWrittenHereReadInH5py) {
   TempDir dir;
   const std::string path = dir.file("episode_0.hdf5");
   Episode ep = test::make_episode(10, 1000.0);
-  write_episode(path, ep);
+  datasets::write_episode(path, ep);
   const auto r = python(dir, R"(
 import h5py, numpy as np
 with h5py.File(')" + path + R"(', 'r') as f:

@@ -30,7 +30,7 @@ TEST(PolicyDataset, ChunksArePaddedAsAct) {
   const std::vector<std::string> files =
       write_synthetic_episodes(scratch.path(), {20, 12}, 1, "sufficient");
   const models::ActOptions o = tiny_model(true);
-  PolicyDataset data(files, o, tiny_data());
+  datasets::PolicyDataset data(files, o, tiny_data());
   ASSERT_EQ(data.num_samples(), 32);
   EXPECT_EQ(data.locate(19), (std::pair<int64_t, int64_t>{0, 19}));
   EXPECT_EQ(data.locate(25), (std::pair<int64_t, int64_t>{1, 5}));
@@ -41,7 +41,7 @@ TEST(PolicyDataset, ChunksArePaddedAsAct) {
   EXPECT_EQ(in.is_pad[0].sum().item<int64_t>(), 1);
   EXPECT_TRUE(in.is_pad[0][7].item<bool>());
   EXPECT_EQ(in.is_pad[1].sum().item<int64_t>(), 0);
-  const Episode ep1 = read_episode(files[1], {false, {}});
+  const Episode ep1 = datasets::read_episode(files[1], {false, {}});
   for (int64_t j = 0; j < 8; ++j) {
     // Valid steps are a_{t+j}; the padded one is raw zero, i.e. -mean/std after normalising.
     const float raw = j < 7 ? ep1.action.row(5 + j)[3] : 0.0f;
@@ -60,12 +60,12 @@ TEST(PolicyDataset, RelativeChunksAreTargetsMinusTheQueryQpos) {
   const std::vector<std::string> files =
       write_synthetic_episodes(scratch.path(), {20, 12}, 1, "sufficient");
   const models::ActOptions o = tiny_model(false);
-  PolicyDataset data(files, o, tiny_data(), /*relative_actions=*/true);
+  datasets::PolicyDataset data(files, o, tiny_data(), /*relative_actions=*/true);
   const policy::NormStats stats = data.compute_stats();
   // The statistics run over every valid (t, j) target of every chunk.
   std::vector<double> deltas;
   for (const std::string& file : files) {
-    const Episode ep = read_episode(file, {false, {}});
+    const Episode ep = datasets::read_episode(file, {false, {}});
     const int64_t T = ep.num_steps();
     for (int64_t t = 0; t < T; ++t) {
       for (int64_t j = 0; j < std::min<int64_t>(o.chunk_size, T - t); ++j) {
@@ -80,7 +80,7 @@ TEST(PolicyDataset, RelativeChunksAreTargetsMinusTheQueryQpos) {
   EXPECT_NEAR(stats.action.std[3], std::sqrt(m2 / static_cast<double>(deltas.size() - 1)), 1e-6);
 
   const models::ActInputs in = data.batch({25}, stats, torch::kCPU);
-  const Episode ep1 = read_episode(files[1], {false, {}});
+  const Episode ep1 = datasets::read_episode(files[1], {false, {}});
   for (int64_t j = 0; j < 8; ++j) {
     // Episode 1 step 5 of 12: 7 valid steps; the padded one is a raw zero, as in absolute mode.
     const float raw = j < 7 ? ep1.action.row(5 + j)[3] - ep1.qpos.row(5)[3] : 0.0f;
@@ -93,12 +93,12 @@ TEST(PolicyDataset, RelativeChunksAreTargetsMinusTheQueryQpos) {
 TEST(PolicyDataset, ImageCropsMatchThePolicysPreprocessing) {
   const test::TempDir scratch("policy-data");
   const std::string& dir = scratch.path();
-  write_episode(dir + "/ep0.hdf5", synthetic_episode(6, 3, "sufficient"));
+  datasets::write_episode(dir + "/ep0.hdf5", synthetic_episode(6, 3, "sufficient"));
   models::ActOptions o = tiny_model(false);
   o.image_crops["left_wrist"] = {0.25, 0.25, 0.75, 0.75};
-  PolicyDataset data({dir + "/ep0.hdf5"}, o, tiny_data());
+  datasets::PolicyDataset data({dir + "/ep0.hdf5"}, o, tiny_data());
   const models::ActInputs in = data.batch({4}, data.compute_stats(), torch::kCPU);
-  const Episode ep = read_episode(dir + "/ep0.hdf5");
+  const Episode ep = datasets::read_episode(dir + "/ep0.hdf5");
   // What the policy makes of step 4's frame at a query.
   const auto query_image = [&](int64_t c, const models::ImageCrop& crop) {
     const NdArray<uint8_t>& frames = ep.images.at(o.cameras[static_cast<size_t>(c)]);
@@ -116,7 +116,7 @@ TEST(PolicyDataset, AffordanceStatesReplaceTheLabels) {
   const test::TempDir scratch("policy-data");
   const std::vector<std::string> files =
       write_synthetic_episodes(scratch.path(), {9, 10}, 60, "sufficient");
-  PolicyDataset data(files, tiny_model(true), tiny_data());
+  datasets::PolicyDataset data(files, tiny_model(true), tiny_data());
   const policy::NormStats stats = data.compute_stats();
   std::vector<std::vector<uint8_t>> states = {std::vector<uint8_t>(9), std::vector<uint8_t>(10)};
   for (size_t e = 0; e < states.size(); ++e) {
@@ -152,8 +152,8 @@ TEST(PolicyDataset, StatisticsAreActsClippedUnbiasedStd) {
   const std::string& dir = scratch.path();
   Episode ep = synthetic_episode(10, 3, "sufficient");
   for (int64_t t = 0; t < 10; ++t) ep.qpos.row(t)[0] = 2.0f;  // constant: std clips to 0.01
-  write_episode(dir + "/ep.hdf5", ep);
-  PolicyDataset data({dir + "/ep.hdf5"}, tiny_model(false), tiny_data());
+  datasets::write_episode(dir + "/ep.hdf5", ep);
+  datasets::PolicyDataset data({dir + "/ep.hdf5"}, tiny_model(false), tiny_data());
   const policy::NormStats s = data.compute_stats();
   EXPECT_NEAR(s.qpos.mean[0], 2.0, 1e-6);
   EXPECT_DOUBLE_EQ(s.qpos.std[0], 0.01);
@@ -170,7 +170,7 @@ TEST(PolicyDataset, CacheKeepsEpisodesWithinBudget) {
   const models::ActOptions o = tiny_model(false);
   policy::PolicyDataConfig d = tiny_data();
   d.cache_mb = 1;  // one episode is ~0.1 MiB: all three fit
-  PolicyDataset data(files, o, d);
+  datasets::PolicyDataset data(files, o, d);
   testing::internal::CaptureStderr();
   const int64_t one = data.episode(0).bytes();
   data.episode(1);
@@ -178,7 +178,7 @@ TEST(PolicyDataset, CacheKeepsEpisodesWithinBudget) {
   EXPECT_EQ(testing::internal::GetCapturedStderr(), "");
   EXPECT_EQ(data.cached_bytes(), 3 * one);
   d.cache_mb = 0;  // nothing fits: only the episode in use is held
-  PolicyDataset uncached({files[0], files[1]}, o, d);
+  datasets::PolicyDataset uncached({files[0], files[1]}, o, d);
   testing::internal::CaptureStderr();
   EXPECT_EQ(uncached.episode(1).num_steps, 10);
   EXPECT_EQ(testing::internal::GetCapturedStderr(), "");  // caching was switched off
@@ -192,7 +192,7 @@ TEST(PolicyDataset, WarnsOnceWhenTheSplitOutgrowsTheCache) {
       write_synthetic_episodes(scratch.path(), {40, 40, 40}, 10, "");
   policy::PolicyDataConfig d = tiny_data();
   d.cache_mb = 1;
-  PolicyDataset data(files, tiny_model(false), d);
+  datasets::PolicyDataset data(files, tiny_model(false), d);
   testing::internal::CaptureStderr();
   for (int round = 0; round < 2; ++round) {
     for (int64_t i = 0; i < 3; ++i) EXPECT_EQ(data.episode(i).num_steps, 40);

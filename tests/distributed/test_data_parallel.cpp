@@ -110,8 +110,8 @@ TEST_F(DataParallel, TwoRanksMatchOneRankOfTwiceTheBatch) {
   // Rank 0 alone wrote the folder: one summary line on stdout, one metrics line per step.
   EXPECT_EQ(std::count(two.out.begin(), two.out.end(), '\n'), 1) << two.out;
   EXPECT_NE(two.out.find("world size 2"), std::string::npos) << two.out;
-  EXPECT_EQ(read_metrics(root_ + "/two/metrics.jsonl").size(),
-            read_metrics(root_ + "/one/metrics.jsonl").size());
+  EXPECT_EQ(train::read_metrics(root_ + "/two/metrics.jsonl").size(),
+            train::read_metrics(root_ + "/one/metrics.jsonl").size());
 }
 
 TEST_F(DataParallel, OneProcessIsThePlainRun) {
@@ -136,7 +136,7 @@ TEST_F(DataParallel, ResumesAcrossWorldSizes) {
     EXPECT_EQ(info.at("status"), "finished") << run;
     EXPECT_EQ(info.at("steps"), 8) << run;
     int64_t last = 0;
-    for (const Json& line : read_metrics(root_ + "/" + run + "/metrics.jsonl")) {
+    for (const Json& line : train::read_metrics(root_ + "/" + run + "/metrics.jsonl")) {
       EXPECT_GE(line.at("step").get<int64_t>(), last) << run;
       last = line.at("step").get<int64_t>();
     }
@@ -219,7 +219,7 @@ TEST_F(DataParallel, AKilledRankEndsTheRun) {
   EXPECT_NE(log.find("rank 1 of 2 was killed by signal 9"), std::string::npos) << log;
   EXPECT_LT(took_s, 120.0);
 
-  const int port = free_local_port();
+  const int port = distributed::free_local_port();
   const std::string env_out = root_ + "/killed-env";
   const std::string args = std::string(CRAFT_CLI_PATH) + " -q train --config " + root_ +
                            "/seq_mlp.json --data " + root_ + "/data --out " + env_out + " " +
@@ -240,14 +240,14 @@ TEST_F(DataParallel, AKilledRankEndsTheRun) {
 
 TEST_F(DataParallel, ARankThatNeverJoinsEndsTheRun) {
   const auto start = std::chrono::steady_clock::now();
-  const auto r = train(rank_env(0, free_local_port()), "alone", "--dist-timeout 2");
+  const auto r = train(rank_env(0, distributed::free_local_port()), "alone", "--dist-timeout 2");
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.err.find("rank(s) 1 never joined"), std::string::npos) << r.err;
   EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(), 60.0);
 }
 
 TEST_F(DataParallel, RanksWithDifferentConfigsAreRefused) {
-  const int port = free_local_port();
+  const int port = distributed::free_local_port();
   const std::string args = std::string(CRAFT_CLI_PATH) + " -q train --config " + root_ +
                            "/seq_mlp.json --data " + root_ + "/data --out " + root_ +
                            "/mismatch --dist-timeout 30 --set train.lr=";
@@ -265,7 +265,7 @@ TEST_F(DataParallel, RanksWithDifferentConfigsAreRefused) {
 
 TEST_F(DataParallel, RanksWithDifferentDataAreRefused) {
   test::write_synthetic_dataset(root_ + "/data-short", 5);  // 10 episodes against 12
-  const int port = free_local_port();
+  const int port = distributed::free_local_port();
   const std::string args = std::string(CRAFT_CLI_PATH) + " -q train --config " + root_ +
                            "/seq_mlp.json --out " + root_ +
                            "/data-mismatch --dist-timeout 30 --data ";

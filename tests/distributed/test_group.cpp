@@ -18,8 +18,8 @@
 namespace craft {
 namespace {
 
-WorldSpec rank_of_two(int rank, int port) {
-  WorldSpec world;
+distributed::WorldSpec rank_of_two(int rank, int port) {
+  distributed::WorldSpec world;
   world.rank = rank;
   world.world_size = 2;
   world.local_rank = rank;
@@ -30,9 +30,9 @@ WorldSpec rank_of_two(int rank, int port) {
 
 // Runs `body(group)` as ranks 0 and 1 at once; rethrows the first rank's error. With
 // `agent_store` a TCPStore server stands in for torchrun's agent, and both ranks are clients.
-void as_two_ranks(const std::function<void(DistributedGroup&)>& body, double timeout_s = 30.0,
-                  bool agent_store = false) {
-  const int port = free_local_port();
+void as_two_ranks(const std::function<void(distributed::DistributedGroup&)>& body,
+                  double timeout_s = 30.0, bool agent_store = false) {
+  const int port = distributed::free_local_port();
   c10::intrusive_ptr<c10d::TCPStore> agent;
   if (agent_store) {
     c10d::TCPStoreOptions options;
@@ -44,12 +44,12 @@ void as_two_ranks(const std::function<void(DistributedGroup&)>& body, double tim
   std::exception_ptr errors[2];
   auto run = [&](int rank) {
     try {
-      WorldSpec world = rank_of_two(rank, port);
+      distributed::WorldSpec world = rank_of_two(rank, port);
       if (agent_store) {
         world.serve_store = false;
         world.store_prefix = "/worker/attempt_0";
       }
-      DistributedGroup group(world, timeout_s);
+      distributed::DistributedGroup group(world, timeout_s);
       group.start_backend("cpu");
       body(group);
     } catch (...) {
@@ -65,7 +65,7 @@ void as_two_ranks(const std::function<void(DistributedGroup&)>& body, double tim
 }
 
 TEST(Group, CollectivesAgree) {
-  as_two_ranks([](DistributedGroup& group) {
+  as_two_ranks([](distributed::DistributedGroup& group) {
     EXPECT_EQ(group.backend(), "gloo");
     const double r = group.rank();
     const std::vector<double> sums = group.allreduce_sum({r, 10.0 * (r + 1)}, "test values");
@@ -80,7 +80,7 @@ TEST(Group, CollectivesAgree) {
 
 TEST(Group, JoinsAStoreTorchrunsAgentServes) {
   as_two_ranks(
-      [](DistributedGroup& group) {
+      [](distributed::DistributedGroup& group) {
         EXPECT_EQ(group.allreduce_sum({1.0}, "test values"), (std::vector<double>{2.0}));
         EXPECT_EQ(group.broadcast_bytes(group.rank() == 0 ? "agent" : "", "text"), "agent");
       },
@@ -90,7 +90,7 @@ TEST(Group, JoinsAStoreTorchrunsAgentServes) {
 TEST(Group, DifferentConfigsAreRefusedOnEveryRank) {
   int refused = 0;
   try {
-    as_two_ranks([&](DistributedGroup& group) {
+    as_two_ranks([&](distributed::DistributedGroup& group) {
       try {
         group.require_same("configs", group.rank() == 0 ? "lr 1e-3" : "lr 1e-2");
       } catch (const Error& e) {
@@ -106,12 +106,15 @@ TEST(Group, DifferentConfigsAreRefusedOnEveryRank) {
 }
 
 TEST(Group, ARankThatNeverJoinsIsNamed) {
-  const int port = free_local_port();
+  const int port = distributed::free_local_port();
   const auto start = std::chrono::steady_clock::now();
-  test::expect_error([&] { DistributedGroup group(rank_of_two(0, port), 1.0); },
+  test::expect_error([&] { distributed::DistributedGroup group(rank_of_two(0, port), 1.0); },
                      {"rank 0 of 2", "did not complete within", "rank(s) 1 never joined"});
-  test::expect_error([&] { DistributedGroup group(rank_of_two(1, free_local_port()), 1.0); },
-                     {"rank 1 of 2", "did not answer", "MASTER_ADDR"});
+  test::expect_error(
+      [&] {
+        distributed::DistributedGroup group(rank_of_two(1, distributed::free_local_port()), 1.0);
+      },
+      {"rank 1 of 2", "did not answer", "MASTER_ADDR"});
   EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(), 30.0);
 }
 
@@ -135,9 +138,10 @@ TEST(GradientSync, AveragesAcrossRanksInBuckets) {
   int64_t buckets = 0;
   // Made here: the ranks' threads share the global generator.
   torch::nn::Sequential nets[2] = {make_net(), make_net()};
-  as_two_ranks([&](DistributedGroup& group) {
+  as_two_ranks([&](distributed::DistributedGroup& group) {
     auto& net = nets[group.rank()];
-    GradientSync sync(group, net->parameters(), 50.0 / (1024 * 1024));  // ~50 B buckets
+    distributed::GradientSync sync(group, net->parameters(),
+                                   50.0 / (1024 * 1024));  // ~50 B buckets
     const int r = group.rank();
     for (int step = 0; step < 2; ++step) {  // the second step reuses the buckets
       sync.begin();
@@ -162,12 +166,12 @@ TEST(GradientSync, AParameterOneRankDoesNotReachStaysInStep) {
   bool defined[2] = {false, false};
   torch::nn::Linear shareds[2] = {torch::nn::Linear(3, 2), torch::nn::Linear(3, 2)};
   torch::nn::Linear branches[2] = {torch::nn::Linear(3, 2), torch::nn::Linear(3, 2)};
-  as_two_ranks([&](DistributedGroup& group) {
+  as_two_ranks([&](distributed::DistributedGroup& group) {
     torch::nn::Linear& shared = shareds[group.rank()];
     torch::nn::Linear& branch = branches[group.rank()];
     std::vector<torch::Tensor> parameters = shared->parameters();
     for (const auto& p : branch->parameters()) parameters.push_back(p);
-    GradientSync sync(group, parameters);
+    distributed::GradientSync sync(group, parameters);
     sync.begin();
     const torch::Tensor x = torch::ones({4, 3});
     torch::Tensor loss = shared(x).sum();

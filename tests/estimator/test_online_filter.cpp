@@ -189,10 +189,10 @@ TEST(OnlineWarmup, HistoryIsCompleteAfterTheLongestWindowAtAnyRate) {
       estimator::estimator_config_from_json(load_json_file(path), path);
   EXPECT_EQ(estimator::complete_history_samples(config.signals, 1000.0), 1024);
   EXPECT_EQ(estimator::complete_history_samples(config.signals, 500.0), 512);
-  EstimatorEpisodeInfo info;
+  datasets::EstimatorEpisodeInfo info;
   info.tactile_rate_hz = 1000.0;
   for (int64_t k = 0; k < 100; ++k) info.step_ends.push_back(20 * k + 1);  // 50 Hz steps
-  EXPECT_EQ(first_complete_step(info, config.signals), 52);  // 20 * 52 + 1 = 1041 >= 1024
+  EXPECT_EQ(datasets::first_complete_step(info, config.signals), 52);  // 20 * 52 + 1 = 1041 >= 1024
 }
 
 }  // namespace

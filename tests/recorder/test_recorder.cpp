@@ -80,7 +80,7 @@ TEST(Recorder, RecordsThreeStreamsFromTheirOwnThreadsAtTheirOwnRates) {
   const rec::Status status = recorder->close(closing, &report);
   ASSERT_TRUE(status.ok()) << status.message;
 
-  const Episode ep = read_episode(path);
+  const Episode ep = datasets::read_episode(path);
   EXPECT_EQ(ep.num_steps(), steps);
   EXPECT_EQ(ep.num_tactile_samples(), 800);
   EXPECT_EQ(ep.outcome, "failure");
@@ -120,7 +120,7 @@ TEST(Recorder, RefusesATimeThatGoesBackAndKeepsTheRest) {
   EXPECT_EQ(recorder->append_step(0.3, nan, q, q).code, rec::StatusCode::kInvalidArgument);
   rec::RecordingReport report;
   ASSERT_TRUE(recorder->close({}, &report).ok());
-  EXPECT_EQ(read_episode(dir.file("e.hdf5")).num_steps(), 10);
+  EXPECT_EQ(datasets::read_episode(dir.file("e.hdf5")).num_steps(), 10);
   EXPECT_EQ(report.streams[0].refused, 1);
   ASSERT_EQ(report.warnings.size(), 1u);
   EXPECT_NE(report.warnings[0].find("control: 1 samples refused"), std::string::npos);
@@ -171,7 +171,7 @@ TEST(Recorder, WritesTheRateItsSamplesCameAtWhenTheNominalOneIsWrong) {
   }
   rec::RecordingReport report;
   ASSERT_TRUE(recorder->close({}, &report).ok());
-  const Episode ep = read_episode(dir.file("e.hdf5"));
+  const Episode ep = datasets::read_episode(dir.file("e.hdf5"));
   EXPECT_NEAR(ep.tactile_rate_hz, 250.0, 2.5);
   ASSERT_FALSE(report.warnings.empty());
   EXPECT_NE(report.warnings[0].find("not the nominal 1000 Hz"), std::string::npos);
@@ -220,7 +220,7 @@ TEST(Recorder, ClosesEveryRecordingAsAValidFileOrNone) {
                                 "found 3 at [2]; the file is closed without labels"),
             std::string::npos)
       << status.message;
-  const Episode quiet = read_episode(dir.file("quiet.hdf5"));
+  const Episode quiet = datasets::read_episode(dir.file("quiet.hdf5"));
   EXPECT_FALSE(quiet.has_tactile());
   EXPECT_TRUE(quiet.labels.empty());
   ASSERT_EQ(report.warnings.size(), 1u);
@@ -283,10 +283,10 @@ TEST(RecordEpisode, RecordsTheSameContentAsWriteEpisode) {
   for (int64_t k = 0; k < ep.num_steps(); ++k) ep.t.push_back(k / 50.0);
   for (int64_t i = 0; i < ep.num_tactile_samples(); ++i) ep.tactile_t.push_back(i / 500.0);
   ep.outcome = "success";
-  write_episode(dir.file("written.hdf5"), ep);
+  datasets::write_episode(dir.file("written.hdf5"), ep);
   recorder::record_episode(dir.file("recorded.hdf5"), ep);
-  expect_same_content(read_episode(dir.file("written.hdf5")),
-                      read_episode(dir.file("recorded.hdf5")));
+  expect_same_content(datasets::read_episode(dir.file("written.hdf5")),
+                      datasets::read_episode(dir.file("recorded.hdf5")));
   ep.t.clear();
   EXPECT_THROW(recorder::record_episode(dir.file("no_times.hdf5"), ep), EpisodeError);
 }
@@ -323,22 +323,22 @@ TEST(RecoverEpisode, AnUnfinishedRecordingIsNamedAndClosedAtItsLastCompleteStep)
   ASSERT_EQ(waitpid(child, &status, 0), child);
   ASSERT_TRUE(WIFSIGNALED(status) && WTERMSIG(status) == SIGKILL) << status;
 
-  const EpisodeSummary summary = inspect_episode(path);
+  const datasets::EpisodeSummary summary = datasets::inspect_episode(path);
   EXPECT_TRUE(summary.unfinished);
   ASSERT_EQ(summary.problems.size(), 1u);
   EXPECT_NE(format_problem(path, summary.problems[0])
                 .find("expected a closed recording, found an unfinished one"),
             std::string::npos);
-  const RecoveryReport report = recover_episode(path);
+  const datasets::RecoveryReport report = datasets::recover_episode(path);
   // Every step was flushed before the kill; a frame waits for a later one, or the wait limit.
   EXPECT_GE(report.steps_kept, 74);
   EXPECT_EQ(report.steps_found, 75);
-  const Episode ep = read_episode(path);
+  const Episode ep = datasets::read_episode(path);
   EXPECT_EQ(ep.num_steps(), report.steps_kept);
   EXPECT_EQ(ep.tactile_t.back(), ep.t.back());  // samples up to the last kept step
   EXPECT_EQ(ep.images.at("wrist").row(ep.num_steps() - 1)[0], ep.num_steps() - 1);
-  EXPECT_FALSE(inspect_episode(path).unfinished);
-  EXPECT_THROW(recover_episode(path), Error);  // closed now: nothing to recover
+  EXPECT_FALSE(datasets::inspect_episode(path).unfinished);
+  EXPECT_THROW(datasets::recover_episode(path), Error);  // closed now: nothing to recover
 }
 
 }  // namespace

@@ -241,7 +241,7 @@ TEST(ClosedLoop, ScriptedPolicyRecoversThroughTheRuntime) {
   EXPECT_EQ(with["success_rate"].get<double>(), 1.0) << with.dump(1);
   ASSERT_EQ(with["rollouts"].size(), 2u);
   for (const auto& r : with["rollouts"]) expect_recovered(r);
-  const Episode recorded = read_episode(dir.file("with/rollout_000.hdf5"));
+  const Episode recorded = datasets::read_episode(dir.file("with/rollout_000.hdf5"));
   EXPECT_EQ(recorded.outcome, "success");
   EXPECT_EQ(recorded.torque_condition, "insufficient");
   EXPECT_NEAR(recorded.duration_s(), with["rollouts"][0]["duration_s"].get<double>(), 0.03);

@@ -152,7 +152,7 @@ double max_error_against_offline(const std::string& bundle, const std::string& c
   signals::TactileStream stream(estimator.signals, 1000.0);
   signals::TactileStepOutput features;
 
-  const Episode ep = read_episode(episode);
+  const Episode ep = datasets::read_episode(episode);
   const auto ends = tactile_step_ends(ep);
   const NdArray<uint8_t>& frames = ep.images.at("global");
   StepResult result = rt->make_result();
@@ -254,7 +254,7 @@ TEST_F(PolicyBundle, HeldFirstQueryCommandsTheStartPoseThenItsChunk) {
 // robot's loop is: the replay takes at least one control period a step, and reports the policy.
 TEST_F(PolicyBundle, ReplayPacesTheStepsAtTheControlRate) {
   const std::string episode = root_->file("data") + "/episode_1.hdf5";
-  const int64_t steps = read_episode(episode).num_steps();
+  const int64_t steps = datasets::read_episode(episode).num_steps();
   const auto start = std::chrono::steady_clock::now();
   auto r = test::run_command(std::string(CRAFT_REPLAY_PATH) + " " + root_->file("bundle") + " " +
                              episode + " --realtime");
@@ -445,7 +445,7 @@ std::vector<StepResult> step_over_episode(const std::string& bundle, const std::
   const Status loaded = Runtime::load(bundle, {}, &rt);
   EXPECT_TRUE(loaded.ok()) << loaded.message;
   if (!loaded.ok()) return {};
-  const Episode ep = read_episode(episode);
+  const Episode ep = datasets::read_episode(episode);
   const auto ends = tactile_step_ends(ep);
   const NdArray<uint8_t>& frames = ep.images.at("global");
   std::vector<float> qpos(ep.qpos.row(0), ep.qpos.row(0) + 16);
@@ -489,7 +489,7 @@ std::vector<size_t> check_within_limits(const std::string& bundle,
 // runtime sees it in the planned chunk first, then clamps each command at the bound.
 TEST_F(PolicyBundle, ADriftingPolicyIsClampedAtTheBoundsAndSeenAhead) {
   const std::string episode = root_->file("data") + "/episode_1.hdf5";
-  const Episode ep = read_episode(episode);
+  const Episode ep = datasets::read_episode(episode);
   const std::vector<float> start(ep.qpos.row(0), ep.qpos.row(0) + 16);
   const std::string drifting = edited_policy_bundle(*root_, "drifting", 0.05f, 1.0f);
   const auto results = step_over_episode(drifting, episode, /*servo=*/true);
@@ -514,7 +514,7 @@ TEST_F(PolicyBundle, ADriftingPolicyIsClampedAtTheBoundsAndSeenAhead) {
 // A policy whose commands swing far from step to step is rate-limited, or held with "hold".
 TEST_F(PolicyBundle, AJumpingPolicyIsRateLimitedOrHeld) {
   const std::string episode = root_->file("data") + "/episode_1.hdf5";
-  const Episode ep = read_episode(episode);
+  const Episode ep = datasets::read_episode(episode);
   const std::vector<float> start(ep.qpos.row(0), ep.qpos.row(0) + 16);
   const std::string jumping = edited_policy_bundle(*root_, "jumping", 0.0f, 50.0f);
   const auto clamped = step_over_episode(jumping, episode, /*servo=*/false);

@@ -164,7 +164,7 @@ TEST_F(RuntimeBundle, StepMatchesTheOfflineModel) {
   std::unique_ptr<Runtime> rt;
   const Status s = Runtime::load(root_->file("bundle"), {}, &rt);
   ASSERT_TRUE(s.ok()) << s.message;
-  const Episode ep = read_episode(root_->file("data") + "/episode_1.hdf5");
+  const Episode ep = datasets::read_episode(root_->file("data") + "/episode_1.hdf5");
   const auto ends = tactile_step_ends(ep);
 
   // Offline: the dataset path's transform and the exported weights.

@@ -121,7 +121,7 @@ std::string limits_episode(const test::TempDir& dir) {
     ep.action.row(t)[1] = 1.0f;
   }
   const std::string path = dir.file("episode.hdf5");
-  write_episode(path, ep);
+  datasets::write_episode(path, ep);
   return path;
 }
 
@@ -132,7 +132,7 @@ TEST(RobotLimits, FromDataTheRangeAndTheLargestStepWidenedByTheMargins) {
   robot.joint_names = robot.action_names = {"a", "b"};
   exporting::SafetySettings
       settings;  // position margin 0.1 x max(range, 1); steps (1 + 1) x the largest
-  const std::vector<CommandRange> ranges = dataset_command_ranges({path});
+  const std::vector<CommandRange> ranges = datasets::dataset_command_ranges({path});
   const std::vector<JointLimits> limits =
       exporting::limits_from_ranges(ranges, robot, nullptr, settings, "d");
   ASSERT_EQ(limits.size(), 2u);

@@ -143,7 +143,7 @@ TEST_F(SignalCli, RefusalsNameTheSettingAndValue) {
 TEST(TransformCli, WritesPicturesAndTheExactTensors) {
   TempDir dir;
   Episode ep = test::make_episode(60, 1000.0, false);
-  write_episode(dir.file("ep.hdf5"), ep);
+  datasets::write_episode(dir.file("ep.hdf5"), ep);
   const auto r = run_craft("transform --episode " + dir.file("ep.hdf5") + " --out " +
                            dir.file("out") + " --step 55");
   ASSERT_EQ(r.exit_code, 0) << r.err;
@@ -169,7 +169,7 @@ TEST(TransformCli, Refusals) {
   expect_failure("transform --episode " + dir.file("none.hdf5") + " --out " + dir.file("o"), 1,
                  {"none.hdf5"});
   Episode ep = test::make_episode(20, 1000.0, false);
-  write_episode(dir.file("ep.hdf5"), ep);
+  datasets::write_episode(dir.file("ep.hdf5"), ep);
   expect_failure(
       "transform --episode " + dir.file("ep.hdf5") + " --out " + dir.file("o") + " --step 20", 1,
       {"--step", "0..19", "20"});
@@ -180,7 +180,7 @@ TEST(TransformCli, Refusals) {
                      " --set tactile.num_scale=3",
                  1, {"num_scale"});
   Episode plain = test::make_episode(20, 0.0, false);
-  write_episode(dir.file("plain.hdf5"), plain);
+  datasets::write_episode(dir.file("plain.hdf5"), plain);
   expect_failure("transform --episode " + dir.file("plain.hdf5") + " --out " + dir.file("o"), 1,
                  {"tactile", "none"});
 }

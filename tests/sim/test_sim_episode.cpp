@@ -460,8 +460,8 @@ TEST(SimEpisode, GenerationIsDeterministicAcrossWorkerCounts) {
   const auto two = test::run_craft("-q generate --out " + dir.file("b") + " --workers 2" + common);
   ASSERT_EQ(two.exit_code, 0) << two.err;
   for (const char* name : {"episode_000000.hdf5", "episode_000001.hdf5"}) {
-    const Episode a = read_episode(dir.file("a") + "/" + name);
-    const Episode b = read_episode(dir.file("b") + "/" + name);
+    const Episode a = datasets::read_episode(dir.file("a") + "/" + name);
+    const Episode b = datasets::read_episode(dir.file("b") + "/" + name);
     EXPECT_EQ(a.qpos.data, b.qpos.data) << name;
     EXPECT_EQ(a.action.data, b.action.data) << name;
     EXPECT_EQ(a.tactile.data, b.tactile.data) << name;
@@ -469,8 +469,8 @@ TEST(SimEpisode, GenerationIsDeterministicAcrossWorkerCounts) {
     ASSERT_EQ(a.images.size(), 3u);
     for (const auto& [cam, img] : a.images) EXPECT_EQ(img.data, b.images.at(cam).data) << cam;
   }
-  const Episode first = read_episode(dir.file("a") + "/episode_000000.hdf5");
-  const Episode second = read_episode(dir.file("a") + "/episode_000001.hdf5");
+  const Episode first = datasets::read_episode(dir.file("a") + "/episode_000000.hdf5");
+  const Episode second = datasets::read_episode(dir.file("a") + "/episode_000001.hdf5");
   EXPECT_EQ(first.torque_condition, "sufficient");
   EXPECT_EQ(second.torque_condition, "insufficient");
   EXPECT_NE(first.tactile.data, second.tactile.data);

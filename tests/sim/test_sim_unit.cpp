@@ -473,8 +473,8 @@ TEST(SimEpisodeHeader, AnotherSkinsEpisodeReadsBackWithItsGeometry) {
   run_scripted_episode(sim, 3, TorqueCondition::kSufficient, &ep);
   EXPECT_EQ(ep.tactile.shape, (std::vector<int64_t>{246, 2, 4, 3}));  // 0..0.98 s at 250 Hz
   const test::TempDir dir("skin");
-  write_episode(dir.file("skin.hdf5"), ep);
-  const Episode back = read_episode(dir.file("skin.hdf5"));
+  datasets::write_episode(dir.file("skin.hdf5"), ep);
+  const Episode back = datasets::read_episode(dir.file("skin.hdf5"));
   EXPECT_EQ(tactile_geometry(back), sim_tactile_geometry(c.tactile));
   EXPECT_EQ(back.tactile.data, ep.tactile.data);
 }

@@ -1,5 +1,6 @@
 # craft_add_test(<name> SOURCES ... LABELS unit|slow|sim|python [TIMEOUT s] [COST s])
-craft_add_test(test_train_basics SOURCES test_split_metrics.cpp test_sweep_config.cpp LABELS unit)
+craft_add_test(test_train_basics SOURCES test_split_metrics.cpp test_sweep_config.cpp
+               test_train_config.cpp LABELS unit)
 craft_add_test(test_policy_run SOURCES test_policy_run.cpp LABELS unit COST 41)
 craft_add_test(test_train_torch SOURCES test_train_torch.cpp LABELS unit)
 craft_add_test(test_estimator_cli SOURCES test_estimator_cli.cpp LABELS slow COST 40)

@@ -80,7 +80,7 @@ TEST_F(EstimatorCli, CwtCnnTrainsAndEvaluates) {
     odd += std::stoi(name.get<std::string>().substr(8, 3)) % 2;
   }
   EXPECT_EQ(odd, 2);
-  const auto metrics = read_metrics(run + "/metrics.jsonl");
+  const auto metrics = train::read_metrics(run + "/metrics.jsonl");
   ASSERT_FALSE(metrics.empty());
   bool saw_validation = false;
   for (const auto& m : metrics) {
@@ -118,8 +118,8 @@ TEST_F(EstimatorCli, EvalScoresEveryEpisodeOfATestFolder) {
   for (int i = 0; i < 3; ++i) {
     spec.failure = i != 0;
     spec.seed = static_cast<uint64_t>(100 + i);
-    write_episode(test_dir + "/cycle_" + std::to_string(i) + ".hdf5",
-                  test::synthetic_episode(spec));
+    datasets::write_episode(test_dir + "/cycle_" + std::to_string(i) + ".hdf5",
+                            test::synthetic_episode(spec));
   }
   const CliResult eval = run_cli("eval --run " + run + " --test " + test_dir);
   ASSERT_EQ(eval.code, 0) << eval.output;
@@ -134,7 +134,7 @@ TEST_F(EstimatorCli, EvalScoresEveryEpisodeOfATestFolder) {
   const std::string one_class = root_ + "/test-one-class";
   make_dirs(one_class);
   spec.failure = false;
-  write_episode(one_class + "/cycle_0.hdf5", test::synthetic_episode(spec));
+  datasets::write_episode(one_class + "/cycle_0.hdf5", test::synthetic_episode(spec));
   const CliResult partial = run_cli("eval --run " + run + " --test " + one_class);
   ASSERT_EQ(partial.code, 0) << partial.output;
   EXPECT_NE(partial.output.find("samples; no samples of failure)"), std::string::npos)
@@ -277,12 +277,12 @@ TEST_F(EstimatorCli, OtherSkinsTrainEvaluateExportAndReplay) {
     spec.failure = true;
     spec.seed = 99;
     const std::string episode = root_ + "/fresh-" + k.name + ".hdf5";
-    write_episode(episode, test::synthetic_episode(spec));
+    datasets::write_episode(episode, test::synthetic_episode(spec));
     const std::string trace = bundle + "/trace.csv";
     const test::CommandResult replay = test::run_command(
         std::string(CRAFT_REPLAY_PATH) + " " + bundle + " " + episode + " --trace " + trace);
     ASSERT_EQ(replay.exit_code, 0) << replay.err;
-    EXPECT_GT(trace_agreement(trace, read_episode(episode).labels), 0.6) << replay.out;
+    EXPECT_GT(trace_agreement(trace, datasets::read_episode(episode).labels), 0.6) << replay.out;
   }
   // An episode of another skin is refused, both shapes named.
   const test::CommandResult mismatch =
@@ -300,7 +300,7 @@ TEST_F(EstimatorCli, ADatasetOfTwoSkinsIsRefusedNamingTheFiles) {
   test::write_synthetic_dataset(data, 1);
   Episode anyskin = test::synthetic_episode({});
   anyskin.tactile = NdArray<float>({anyskin.tactile.dim(0), 1, 5, 3}, 40.0f);
-  write_episode(data + "/episode_900.hdf5", anyskin);
+  datasets::write_episode(data + "/episode_900.hdf5", anyskin);
   const CliResult r = run_cli("train --config " + root_ + "/cwt_cnn.json --data " + data +
                               " --out " + root_ + "/run-mixed");
   EXPECT_EQ(r.code, 1) << r.output;

@@ -32,8 +32,8 @@ namespace {
 using namespace policy_fixtures;
 
 /// The options of a run from `data` into `out`, without a progress bar.
-TrainRunOptions quiet_run(const std::string& data, const std::string& out) {
-  TrainRunOptions options;
+train::TrainRunOptions quiet_run(const std::string& data, const std::string& out) {
+  train::TrainRunOptions options;
   options.data_dir = data;
   options.out_dir = out;
   options.progress = false;
@@ -58,10 +58,10 @@ TEST(PolicyRun, TrainsSavesStatsAndResumes) {
                  {"compute", {{"threads", 1}, {"device", "cpu"}}}};
   const test::TempDir out_scratch("policy-data");
   const std::string out = out_scratch.file("run");
-  TrainRunOptions options = quiet_run(data, out);
+  train::TrainRunOptions options = quiet_run(data, out);
   options.stop_at_step = 6;
-  policy::PolicyRunResult run = policy::train_policy_run(config, "test", options);
-  EXPECT_EQ(run.run.status, RunStatus::kStopped);
+  train::PolicyRunResult run = train::train_policy_run(config, "test", options);
+  EXPECT_EQ(run.run.status, train::RunStatus::kStopped);
   for (const char* f : {"config.json", "run.json", "split.json", "stats.json", "metrics.jsonl",
                         "last.pt", "best.pt"}) {
     EXPECT_TRUE(path_exists(run_file(out, f))) << f;
@@ -70,13 +70,13 @@ TEST(PolicyRun, TrainsSavesStatsAndResumes) {
   EXPECT_TRUE(std::filesystem::equivalent(run_file(out, "best.pt"), run_file(out, "last.pt")));
   options.resume = true;
   options.stop_at_step = 0;
-  run = policy::train_policy_run(Json(), "test", options);
-  EXPECT_EQ(run.run.status, RunStatus::kFinished);
+  run = train::train_policy_run(Json(), "test", options);
+  EXPECT_EQ(run.run.status, train::RunStatus::kFinished);
   EXPECT_EQ(run.run.training.steps, 12);
   // run.json is the result's one mapping.
-  EXPECT_EQ(load_json_file(run_file(out, "run.json")), policy::to_json(run));
-  EXPECT_EQ(policy::to_json(run).at("status"), "finished");
-  const auto metrics = read_metrics(run_file(out, "metrics.jsonl"));
+  EXPECT_EQ(load_json_file(run_file(out, "run.json")), train::to_json(run));
+  EXPECT_EQ(train::to_json(run).at("status"), "finished");
+  const auto metrics = train::read_metrics(run_file(out, "metrics.jsonl"));
   bool saw_val = false;
   int train_lines = 0;
   const double kl_weight = tiny_model(true).kl_weight;
@@ -114,7 +114,7 @@ TEST(PolicyRun, LeavesTheSaTokensToTheDataAndRecordsTheCount) {
     Json config = tiny_run_config(model, 1, 1e-3, 3);
     config["data"]["tactile"]["sensors"] = pooling;
     const std::string out = out_scratch.file(pooling);
-    policy::train_policy_run(config, "test", quiet_run(data_scratch.path(), out));
+    train::train_policy_run(config, "test", quiet_run(data_scratch.path(), out));
     const Json saved = load_json_file(run_file(out, "config.json"));
     EXPECT_EQ(saved.at("model").at("sa_sensors"), images) << pooling;
     // The run's checkpoint loads into the recorded model.
@@ -124,8 +124,8 @@ TEST(PolicyRun, LeavesTheSaTokensToTheDataAndRecordsTheCount) {
   }
   // A one-pad skin of field vectors (the left pad's magnitudes along z) makes one image.
   const test::TempDir one_pad("policy-one-pad");
-  for (const auto& file : list_episode_files(data_scratch.path())) {
-    Episode ep = read_episode(file);
+  for (const auto& file : datasets::list_episode_files(data_scratch.path())) {
+    Episode ep = datasets::read_episode(file);
     const int64_t n = ep.tactile.dim(0), taxels = ep.tactile.dim(2);
     NdArray<float> vectors({n, 1, taxels, 3});
     for (int64_t i = 0; i < n * taxels; ++i) {
@@ -134,24 +134,24 @@ TEST(PolicyRun, LeavesTheSaTokensToTheDataAndRecordsTheCount) {
     }
     ep.tactile = vectors;
     ep.tactile_names = {"left"};
-    write_episode(one_pad.file(std::filesystem::path(file).filename().string()), ep);
+    datasets::write_episode(one_pad.file(std::filesystem::path(file).filename().string()), ep);
   }
   const std::string one_pad_run = out_scratch.file("one_pad");
-  policy::train_policy_run(tiny_run_config(model, 1, 1e-3, 3), "test",
-                           quiet_run(one_pad.path(), one_pad_run));
+  train::train_policy_run(tiny_run_config(model, 1, 1e-3, 3), "test",
+                          quiet_run(one_pad.path(), one_pad_run));
   EXPECT_EQ(load_json_file(run_file(one_pad_run, "config.json")).at("model").at("sa_sensors"), 1);
 
   // A dataset without tactile data has nothing to count.
   const test::TempDir bare("policy-bare");
-  Episode ep = read_episode(list_episode_files(data_scratch.path()).front());
+  Episode ep = datasets::read_episode(datasets::list_episode_files(data_scratch.path()).front());
   ep.tactile = {};
   ep.tactile_t.clear();
   ep.tactile_layout_mm = {};
   ep.tactile_rate_hz = 0.0;
-  write_episode(bare.file("episode_000000.hdf5"), ep);
+  datasets::write_episode(bare.file("episode_000000.hdf5"), ep);
   try {
-    policy::train_policy_run(tiny_run_config(model, 1, 1e-3, 3), "test",
-                             quiet_run(bare.path(), out_scratch.file("bare")));
+    train::train_policy_run(tiny_run_config(model, 1, 1e-3, 3), "test",
+                            quiet_run(bare.path(), out_scratch.file("bare")));
     ADD_FAILURE() << "a dataset without tactile data was accepted";
   } catch (const Error& e) {
     EXPECT_NE(std::string(e.what()).find("expected tactile data (model.sa_sensors -1"),
@@ -165,7 +165,7 @@ TEST(PolicyRun, InitFineTunesFromAnotherRunWithItsOwnStatistics) {
     for (int i = 0; i < 5; ++i) {
       Episode ep = synthetic_episode(16, 40 + i, i % 2 ? "sufficient" : "insufficient");
       for (auto& v : ep.action.data) v += action_offset;
-      write_episode(dir.file("ep" + std::to_string(i) + ".hdf5"), ep);
+      datasets::write_episode(dir.file("ep" + std::to_string(i) + ".hdf5"), ep);
     }
     return dir.path();
   };
@@ -179,17 +179,17 @@ TEST(PolicyRun, InitFineTunesFromAnotherRunWithItsOwnStatistics) {
   };
   const test::TempDir root_scratch("policy-data");
   const std::string& root = root_scratch.path();
-  TrainRunOptions a = quiet_run(data_a, root + "/a");
-  policy::train_policy_run(config(6, 1e-3), "test", a);
+  train::TrainRunOptions a = quiet_run(data_a, root + "/a");
+  train::train_policy_run(config(6, 1e-3), "test", a);
 
   // One step at a vanishing learning rate: B's weights are A's, its statistics its own data's.
-  TrainRunOptions b = a;
+  train::TrainRunOptions b = a;
   b.data_dir = data_b;
   b.out_dir = root + "/b";
   Json frozen = config(1, 1e-12);
   frozen["model"]["lr_backbone"] = 1e-12;
   frozen["init"]["from"] = a.out_dir;
-  const policy::PolicyRunResult run = policy::train_policy_run(frozen, "test", b);
+  const train::PolicyRunResult run = train::train_policy_run(frozen, "test", b);
   ASSERT_TRUE(run.init.has_value());
   EXPECT_EQ(run.init->checkpoint, run_file(a.out_dir, "last.pt"));
   EXPECT_EQ(run.init->step, 6);
@@ -219,23 +219,23 @@ TEST(PolicyRun, InitFineTunesFromAnotherRunWithItsOwnStatistics) {
   EXPECT_NEAR(stats_b.action.mean[0], pol_a.stats().action.mean[0] + 5.0, 0.05);
   EXPECT_NEAR(pol_b.stats().action.mean[0], stats_b.action.mean[0], 1e-6);
 
-  TrainRunOptions missing = b;
+  train::TrainRunOptions missing = b;
   missing.out_dir = root + "/missing";
   Json from_empty = config(1, 1e-3);
   from_empty["init"]["from"] = root + "/empty_run";
   std::filesystem::create_directory(root + "/empty_run");
   // A missing init checkpoint.
-  test::expect_error([&] { policy::train_policy_run(from_empty, "test", missing); },
+  test::expect_error([&] { train::train_policy_run(from_empty, "test", missing); },
                      {root + "/empty_run/last.pt: expected a checkpoint"});
   EXPECT_FALSE(path_exists(missing.out_dir));
   Json wider = config(1, 1e-3);
   wider["model"]["d_model"] = 64;
   wider["model"]["dim_feedforward"] = 128;
   wider["init"]["from"] = a.out_dir;
-  TrainRunOptions mismatch = b;
+  train::TrainRunOptions mismatch = b;
   mismatch.out_dir = root + "/mismatch";
   // A checkpoint of another model size.
-  test::expect_error([&] { policy::train_policy_run(wider, "test", mismatch); },
+  test::expect_error([&] { train::train_policy_run(wider, "test", mismatch); },
                      {"a/last.pt: tensor 'model.action_head.weight': expected shape [14, 64] "
                       "(from the config), found [14, 32]"});
   // A resume continues from the run's own last.pt: the CLI refuses --init beside --resume.
@@ -263,27 +263,27 @@ TEST(PolicyRun, TrainsOnTheEstimatorsFilteredAffordance) {
   estimator_config["train"]["epochs"] = 2;
   // make_episode's thirds: its no-contact third ends inside the input history.
   estimator_config["data"]["classes"] = {"success", "failure"};
-  TrainRunOptions e = quiet_run(data, root + "/estimator");
-  train_estimator_run(estimator_config, "test", e);
+  train::TrainRunOptions e = quiet_run(data, root + "/estimator");
+  train::train_estimator_run(estimator_config, "test", e);
 
   Json config = tiny_run_config(tiny_model(true), 2, 1e-3, 7u);
   config["data"]["affordance_from"] = "estimator";
   config["data"]["estimator"] = e.out_dir;
   config["data"]["estimator_online"] = {{"duration_ms", 200.0}};
-  TrainRunOptions options = quiet_run(data, root + "/policy");
-  const policy::PolicyRunResult run = policy::train_policy_run(config, "test", options);
+  train::TrainRunOptions options = quiet_run(data, root + "/policy");
+  const train::PolicyRunResult run = train::train_policy_run(config, "test", options);
   ASSERT_TRUE(run.affordance.has_value());
-  const policy::PolicyAffordanceRecord& z = *run.affordance;
-  EXPECT_EQ(policy::to_json(run).at("affordance").at("from"), "estimator");
+  const train::PolicyAffordanceRecord& z = *run.affordance;
+  EXPECT_EQ(train::to_json(run).at("affordance").at("from"), "estimator");
   EXPECT_EQ(z.estimator, e.out_dir);
   EXPECT_EQ(z.filter.at("duration_ms"), 200.0);
   EXPECT_EQ(z.filter.at("ema_alpha"), 0.5);  // the estimator run's own
 
-  const EpisodeSplit split = read_split(run_file(options.out_dir, "split.json"));
+  const train::EpisodeSplit split = train::read_split(run_file(options.out_dir, "split.json"));
   std::vector<std::string> train_paths;
   for (const auto& name : split.train) train_paths.push_back(data + "/" + name);
-  const EstimatedAffordance expected =
-      estimate_affordance_states(e.out_dir, train_paths, {{"duration_ms", 200.0}}, false);
+  const train::EstimatedAffordance expected =
+      train::estimate_affordance_states(e.out_dir, train_paths, {{"duration_ms", 200.0}}, false);
   EXPECT_DOUBLE_EQ(z.label_agreement_train, expected.label_agreement);
   const Json saved = load_json_file(run_file(options.out_dir, "config.json"));
   EXPECT_EQ(saved.at("data").at("estimator_online").at("duration_ms"), 200.0);
@@ -291,16 +291,16 @@ TEST(PolicyRun, TrainsOnTheEstimatorsFilteredAffordance) {
   // A missing estimator run fails before any training, naming the folder.
   config["data"]["estimator"] = root + "/no_such_run";
   options.out_dir = root + "/policy2";
-  test::expect_error([&] { policy::train_policy_run(config, "test", options); },
+  test::expect_error([&] { train::train_policy_run(config, "test", options); },
                      {root + "/no_such_run"});
 
   // An estimator checkpoint shares no tensor with a policy: --init-partial refuses it rather
   // than train from a fresh start that the run would report as a warm one.
   Json plain = tiny_run_config(tiny_model(true), 1, 1e-3, 7u);
   plain["init"] = {{"from", e.out_dir}, {"partial", true}};
-  TrainRunOptions from_estimator = options;
+  train::TrainRunOptions from_estimator = options;
   from_estimator.out_dir = root + "/policy3";
-  test::expect_error([&] { policy::train_policy_run(plain, "test", from_estimator); },
+  test::expect_error([&] { train::train_policy_run(plain, "test", from_estimator); },
                      {run_file(e.out_dir, "last.pt"), "found none of"});
   // Refused before the run folder is made and the data loads.
   EXPECT_FALSE(path_exists(from_estimator.out_dir));
@@ -318,26 +318,26 @@ TEST(PolicyRun, PartialInitCopiesTheMatchingTensorsAndListsTheRest) {
   const models::ActOptions sa_ra = tiny_model(true);
   const test::TempDir root_scratch("policy-data");
   const std::string& root = root_scratch.path();
-  TrainRunOptions a = quiet_run(data, root + "/sa");
-  policy::train_policy_run(config(sa_only, 4, 1e-3), "test", a);
+  train::TrainRunOptions a = quiet_run(data, root + "/sa");
+  train::train_policy_run(config(sa_only, 4, 1e-3), "test", a);
 
   // CACT(SA) -> CACT(SA+RA): one step at a vanishing learning rate keeps the copied weights.
-  TrainRunOptions b = a;
+  train::TrainRunOptions b = a;
   b.out_dir = root + "/sa_ra";
   Json warm = config(sa_ra, 1, 1e-12);
   warm["init"] = {{"from", a.out_dir}, {"partial", true}};
-  const policy::PolicyRunResult run = policy::train_policy_run(warm, "test", b);
+  const train::PolicyRunResult run = train::train_policy_run(warm, "test", b);
   ASSERT_TRUE(run.init.has_value());
-  const policy::PolicyInitRecord& init = *run.init;
+  const train::PolicyInitRecord& init = *run.init;
   EXPECT_TRUE(init.partial);
   EXPECT_EQ(init.step, 4);
   EXPECT_EQ(init.fresh, (std::vector<std::string>{"model.affordance_proj.bias",
                                                   "model.affordance_proj.weight"}));
-  EXPECT_TRUE(init.unused.empty()) << policy::to_json(init).dump();
+  EXPECT_TRUE(init.unused.empty()) << train::to_json(init).dump();
   EXPECT_EQ(init.grown, (std::vector<std::string>{"model.additional_pos_embed.weight"}));
   // The record reads back from run.json as it was written (a resume carries it over).
   const Json saved = load_json_file(run_file(b.out_dir, "run.json")).at("init_from");
-  EXPECT_EQ(policy::to_json(policy::policy_init_record_from_json(saved, "run.json")), saved);
+  EXPECT_EQ(train::to_json(train::policy_init_record_from_json(saved, "run.json")), saved);
   policy::ActPolicy pol_a(sa_only, {});
   policy::ActPolicy pol_b(sa_ra, {});
   models::load_checkpoint_weights(*pol_a.module(), run_file(a.out_dir, "last.pt"));
@@ -363,11 +363,11 @@ TEST(PolicyRun, PartialInitCopiesTheMatchingTensorsAndListsTheRest) {
   EXPECT_LT((pos_b.narrow(0, 0, pos_a.size(0)) - pos_a).abs().max().item<double>(), 1e-6);
 
   // CACT(SA+RA) -> ACT: the tactile encoder is left over, the proprio projection changes shape.
-  TrainRunOptions c = b;
+  train::TrainRunOptions c = b;
   c.out_dir = root + "/act";
   Json act_config = config(tiny_model(false), 1, 1e-12);
   act_config["init"] = {{"from", b.out_dir}, {"partial", true}};
-  const policy::PolicyRunResult act_run = policy::train_policy_run(act_config, "test", c);
+  const train::PolicyRunResult act_run = train::train_policy_run(act_config, "test", c);
   ASSERT_TRUE(act_run.init.has_value());
   const auto& unused = act_run.init->unused;
   EXPECT_NE(std::find(unused.begin(), unused.end(), "model.affordance_proj.weight"), unused.end());
@@ -378,11 +378,11 @@ TEST(PolicyRun, PartialInitCopiesTheMatchingTensorsAndListsTheRest) {
   EXPECT_NE(std::find(act_fresh.begin(), act_fresh.end(), "model.input_proj_robot_state.weight"),
             act_fresh.end());
 
-  TrainRunOptions without_init = a;
+  train::TrainRunOptions without_init = a;
   without_init.out_dir = root + "/no_init";
   Json partial_alone = config(sa_ra, 1, 1e-3);
   partial_alone["init"]["partial"] = true;
-  test::expect_error([&] { policy::train_policy_run(partial_alone, "test", without_init); },
+  test::expect_error([&] { train::train_policy_run(partial_alone, "test", without_init); },
                      {"test: init.partial: expected init.from"});
   EXPECT_FALSE(path_exists(without_init.out_dir));
 }

@@ -27,7 +27,7 @@ TEST(Split, StratifiedDisjointAndSeeded) {
   const auto names = names_of(200);
   std::vector<std::string> strata;
   for (int i = 0; i < 200; ++i) strata.push_back(i % 2 ? "insufficient" : "sufficient");
-  const EpisodeSplit split = split_episodes(names, strata, 0.2, 7);
+  const train::EpisodeSplit split = train::split_episodes(names, strata, 0.2, 7);
   EXPECT_EQ(split.train.size(), 160u);
   EXPECT_EQ(split.val.size(), 40u);
   std::set<std::string> train(split.train.begin(), split.train.end());
@@ -38,18 +38,18 @@ TEST(Split, StratifiedDisjointAndSeeded) {
     val_insufficient += index % 2;
   }
   EXPECT_EQ(val_insufficient, 20);  // 20 % of each torque condition
-  EXPECT_EQ(split_episodes(names, strata, 0.2, 7).val, split.val);
-  EXPECT_NE(split_episodes(names, strata, 0.2, 8).val, split.val);
+  EXPECT_EQ(train::split_episodes(names, strata, 0.2, 7).val, split.val);
+  EXPECT_NE(train::split_episodes(names, strata, 0.2, 8).val, split.val);
   // The input order does not matter.
   auto reversed_names = names;
   auto reversed_strata = strata;
   std::reverse(reversed_names.begin(), reversed_names.end());
   std::reverse(reversed_strata.begin(), reversed_strata.end());
-  EXPECT_EQ(split_episodes(reversed_names, reversed_strata, 0.2, 7).val, split.val);
+  EXPECT_EQ(train::split_episodes(reversed_names, reversed_strata, 0.2, 7).val, split.val);
 }
 
 TEST(Split, SmallStrataKeepTraining) {
-  const EpisodeSplit split = split_episodes({"a", "b", "c"}, {"x", "x", "y"}, 0.9, 0);
+  const train::EpisodeSplit split = train::split_episodes({"a", "b", "c"}, {"x", "x", "y"}, 0.9, 0);
   EXPECT_EQ(split.val.size(), 1u);  // x sends one of two; y's only episode stays in training
   EXPECT_EQ(split.train.size(), 2u);
 }
@@ -57,20 +57,22 @@ TEST(Split, SmallStrataKeepTraining) {
 TEST(Split, RoundTripAndOverlapRefused) {
   const test::TempDir scratch("split");
   const std::string& dir = scratch.path();
-  EpisodeSplit split = split_episodes(names_of(10), std::vector<std::string>(10, ""), 0.2, 1);
-  write_split(dir + "/split.json", split);
-  const EpisodeSplit read = read_split(dir + "/split.json");
+  train::EpisodeSplit split =
+      train::split_episodes(names_of(10), std::vector<std::string>(10, ""), 0.2, 1);
+  train::write_split(dir + "/split.json", split);
+  const train::EpisodeSplit read = train::read_split(dir + "/split.json");
   EXPECT_EQ(read.train, split.train);
   EXPECT_EQ(read.val, split.val);
   split.val.push_back(split.train.front());
   EXPECT_THROW(split.validate(), Error);
   write_json_atomic(dir + "/bad.json", to_json(split));
-  EXPECT_THROW(read_split(dir + "/bad.json"), Error);
+  EXPECT_THROW(train::read_split(dir + "/bad.json"), Error);
 }
 
 TEST(Split, FewEpisodesHoldOutOneAndSayIt) {
   // 4 episodes x 0.2 rounds to none; one of each condition is held out, and the note says so.
-  const EpisodeSplit split = split_episodes(names_of(4), {"s", "s", "i", "i"}, 0.2, 3);
+  const train::EpisodeSplit split =
+      train::split_episodes(names_of(4), {"s", "s", "i", "i"}, 0.2, 3);
   ASSERT_EQ(split.val.size(), 2u);
   EXPECT_EQ(split.train.size(), 2u);
   const int first = std::stoi(split.val[0].substr(8, 4)),
@@ -81,46 +83,48 @@ TEST(Split, FewEpisodesHoldOutOneAndSayIt) {
             std::string::npos)
       << split.note;
   // 3 + 2 episodes at 0.2: the 2 would send none, and send one.
-  const EpisodeSplit five = split_episodes(names_of(5), {"s", "s", "s", "i", "i"}, 0.2, 3);
+  const train::EpisodeSplit five =
+      train::split_episodes(names_of(5), {"s", "s", "s", "i", "i"}, 0.2, 3);
   EXPECT_EQ(five.val.size(), 2u);
   EXPECT_NE(five.note.find("of i;"), std::string::npos) << five.note;
   // Strata of one episode each: the first is held out.
-  const EpisodeSplit alone = split_episodes(names_of(3), {"a", "b", "c"}, 0.2, 3);
+  const train::EpisodeSplit alone = train::split_episodes(names_of(3), {"a", "b", "c"}, 0.2, 3);
   EXPECT_EQ(alone.val.size(), 1u);
   EXPECT_NE(alone.note.find("alone in its torque condition"), std::string::npos) << alone.note;
-  EXPECT_TRUE(split_episodes(names_of(10), std::vector<std::string>(10, ""), 0.2, 3)
+  EXPECT_TRUE(train::split_episodes(names_of(10), std::vector<std::string>(10, ""), 0.2, 3)
                   .note.empty());  // the fraction held out two: nothing to say
   // val_fraction 0 asks for no validation: none is held out.
-  EXPECT_TRUE(split_episodes(names_of(4), std::vector<std::string>(4, ""), 0.0, 3).val.empty());
+  EXPECT_TRUE(
+      train::split_episodes(names_of(4), std::vector<std::string>(4, ""), 0.0, 3).val.empty());
 }
 
 TEST(RunFolder, RefusesExistingFilesUnlessResume) {
   const test::TempDir scratch("run");
   const std::string dir = scratch.path() + "/new";
-  EXPECT_EQ(prepare_run_folder(dir, false), dir);
+  EXPECT_EQ(train::prepare_run_folder(dir, false), dir);
   EXPECT_FALSE(path_exists(dir));  // nothing is made before the run commits
   make_dirs(dir);
-  EXPECT_NO_THROW(prepare_run_folder(dir, false));  // empty is fine
+  EXPECT_NO_THROW(train::prepare_run_folder(dir, false));  // empty is fine
   write_file_atomic(dir + "/config.json", "{}");
-  EXPECT_EQ(run_folder_state(dir), RunFolderState::kNeverStepped);
-  EXPECT_NO_THROW(prepare_run_folder(dir, false));     // a run that never stepped starts again
-  EXPECT_THROW(prepare_run_folder(dir, true), Error);  // ... and has nothing to resume
+  EXPECT_EQ(train::run_folder_state(dir), train::RunFolderState::kNeverStepped);
+  EXPECT_NO_THROW(train::prepare_run_folder(dir, false));  // a run that never stepped starts again
+  EXPECT_THROW(train::prepare_run_folder(dir, true), Error);  // ... and has nothing to resume
   write_file_atomic(dir + "/last.pt", "x");
-  EXPECT_EQ(run_folder_state(dir), RunFolderState::kHasRun);
+  EXPECT_EQ(train::run_folder_state(dir), train::RunFolderState::kHasRun);
   try {
-    prepare_run_folder(dir, false);
+    train::prepare_run_folder(dir, false);
     FAIL() << "a run with a checkpoint was started again";
   } catch (const Error& e) {
     EXPECT_NE(std::string(e.what()).find("found a run in " + dir + " at step 0"), std::string::npos)
         << e.what();
     EXPECT_NE(std::string(e.what()).find("--resume continues it"), std::string::npos);
   }
-  EXPECT_NO_THROW(prepare_run_folder(dir, true));
+  EXPECT_NO_THROW(train::prepare_run_folder(dir, true));
   const std::string other = scratch.path() + "/other";
   make_dirs(other);
   write_file_atomic(other + "/notes.txt", "mine");
   try {
-    prepare_run_folder(other, false);
+    train::prepare_run_folder(other, false);
     FAIL() << "a folder of other files was taken";
   } catch (const Error& e) {
     EXPECT_NE(std::string(e.what()).find("that are not a run's"), std::string::npos) << e.what();
@@ -131,7 +135,7 @@ TEST(RunFolder, ANewRunAppearsOnlyWhenCommitted) {
   const test::TempDir scratch("run");
   const std::string dir = scratch.path() + "/runs/R";  // runs/ does not exist yet
   {
-    RunStart start = open_run(dir, false);
+    train::RunStart start = train::open_run(dir, false);
     EXPECT_NE(start.dir, dir);
     write_file_atomic(start.config_path, "{}");
     EXPECT_FALSE(path_exists(dir));
@@ -140,9 +144,9 @@ TEST(RunFolder, ANewRunAppearsOnlyWhenCommitted) {
   // A run that never stepped is replaced by the new one.
   make_dirs(dir);
   write_file_atomic(dir + "/config.json", "{\"old\": true}");
-  RunStart start = open_run(dir + "/", false);
+  train::RunStart start = train::open_run(dir + "/", false);
   write_file_atomic(start.config_path, "{}");
-  commit_run(start);
+  train::commit_run(start);
   EXPECT_EQ(start.dir, dir + "/");
   EXPECT_EQ(load_json_file(dir + "/config.json"), Json::object());
   for (const auto& entry : std::filesystem::directory_iterator(scratch.path() + "/runs")) {
@@ -156,8 +160,8 @@ TEST(RunFolder, AStopSignalBeforeTheFirstStepKeepsNothing) {
   install_stop_handlers();
   std::raise(SIGINT);
   try {
-    RunStart start = open_run(dir, false);
-    commit_run(start);
+    train::RunStart start = train::open_run(dir, false);
+    train::commit_run(start);
     FAIL() << "a run interrupted before its first step was committed";
   } catch (const InterruptedError& e) {
     EXPECT_EQ(e.signal(), SIGINT);
@@ -172,13 +176,13 @@ TEST(RunFolder, MetricsLogKeepsLinesUpToTheCheckpoint) {
   const test::TempDir scratch("metrics");
   const std::string& dir = scratch.path();
   {
-    MetricsLog log(dir + "/metrics.jsonl");
+    train::MetricsLog log(dir + "/metrics.jsonl");
     for (int s = 1; s <= 5; ++s) log.append({{"step", s}, {"epoch", 1}, {"loss", 1.0 / s}});
   }
-  MetricsLog resumed(dir + "/metrics.jsonl", 3);
+  train::MetricsLog resumed(dir + "/metrics.jsonl", 3);
   EXPECT_EQ(resumed.records().size(), 3u);
   resumed.append({{"step", 4}, {"epoch", 1}, {"loss", 0.2}});
-  EXPECT_EQ(read_metrics(dir + "/metrics.jsonl").size(), 4u);
+  EXPECT_EQ(train::read_metrics(dir + "/metrics.jsonl").size(), 4u);
 }
 
 TEST(RunFolder, ConfigDifferencesNamesDottedKeys) {
@@ -186,12 +190,12 @@ TEST(RunFolder, ConfigDifferencesNamesDottedKeys) {
   Json b = a;
   b["train"]["steps"] = 20;
   b["data"] = {{"seed", 1}};
-  EXPECT_EQ(config_differences(a, b), (std::vector<std::string>{"data", "train.steps"}));
+  EXPECT_EQ(train::config_differences(a, b), (std::vector<std::string>{"data", "train.steps"}));
 }
 
 TEST(Classification, PaperTable1CwtCnn) {
   // Table 1(b) of the paper: accuracy 94.9 %, failure recall 96.2 %, precision 97.6 %.
-  ConfusionMatrix m(affordance_names());
+  train::ConfusionMatrix m(affordance_names());
   const int64_t counts[3][3] = {{134, 5, 4}, {7, 129, 1}, {8, 0, 200}};
   for (int i = 0; i < 3; ++i) {
     for (int j = 0; j < 3; ++j) {
@@ -202,19 +206,19 @@ TEST(Classification, PaperTable1CwtCnn) {
   EXPECT_NEAR(m.accuracy(), 0.949, 5e-4);
   EXPECT_NEAR(m.recall(2), 0.962, 5e-4);
   EXPECT_NEAR(m.precision(2), 0.976, 5e-4);
-  const Json j = classification_json(m);
+  const Json j = train::classification_json(m);
   EXPECT_EQ(j.at("confusion")[2][0].get<int64_t>(), 8);
   EXPECT_EQ(j.at("labels")[0].get<std::string>(), "no-contact");
-  const std::string table = confusion_table_text(m, "CWT+CNN");
+  const std::string table = train::confusion_table_text(m, "CWT+CNN");
   EXPECT_NE(table.find("*200*"), std::string::npos) << table;
   const test::TempDir scratch("png");
   const std::string& dir = scratch.path();
-  write_confusion_png(dir + "/confusion.png", m, "CWT+CNN");
+  train::write_confusion_png(dir + "/confusion.png", m, "CWT+CNN");
   EXPECT_GT(read_file(dir + "/confusion.png").size(), 1000u);
 }
 
 TEST(Classification, EmptyClassesScoreZero) {
-  ConfusionMatrix m(affordance_names());
+  train::ConfusionMatrix m(affordance_names());
   m.add(0, 0);
   EXPECT_DOUBLE_EQ(m.precision(2), 0.0);
   EXPECT_DOUBLE_EQ(m.recall(2), 0.0);
@@ -233,11 +237,11 @@ TEST(ResumeChanges, OnlyLoopLengthsAndComputeMayChange) {
   Json more = saved;
   more["train"]["steps"] = 20;
   more["compute"]["threads"] = 2;
-  EXPECT_NO_THROW(check_resume_changes(saved, more, "c.json", "run/config.json"));
+  EXPECT_NO_THROW(train::check_resume_changes(saved, more, "c.json", "run/config.json"));
   Json other = saved;
   other["train"]["lr"] = 0.2;
   try {
-    check_resume_changes(saved, other, "c.json", "run/config.json");
+    train::check_resume_changes(saved, other, "c.json", "run/config.json");
     FAIL() << "a changed learning rate was accepted on resume";
   } catch (const Error& e) {
     const std::string what = e.what();

@@ -17,7 +17,7 @@ TEST(SweepConfig, VariantsParseItemByItemAndResolveTheirConfigs) {
   write_file_atomic(dir.file("s.json"), R"({"seeds": [4],
     "variants": [{"name": "a", "config": "a.json", "set": ["train.steps=2"]},
                  {"name": "b", "config": "/abs/b.json"}]})");
-  const SweepConfig c = load_sweep_config(dir.file("s.json"));
+  const train::SweepConfig c = train::load_sweep_config(dir.file("s.json"));
   ASSERT_EQ(c.variants.size(), 2u);
   EXPECT_EQ(c.variants[0].config, dir.file("a.json"));
   EXPECT_EQ(c.variants[0].set, std::vector<std::string>{"train.steps=2"});
@@ -32,7 +32,7 @@ TEST(SweepConfig, RefusesBadVariantsNamingTheItem) {
   const test::TempDir dir("sweep-config");
   const auto refused = [&](const std::string& text, const std::vector<std::string>& fragments) {
     write_file_atomic(dir.file("s.json"), text);
-    test::expect_error([&] { load_sweep_config(dir.file("s.json")); }, fragments);
+    test::expect_error([&] { train::load_sweep_config(dir.file("s.json")); }, fragments);
   };
   refused(R"({"variants": [{"name": "a", "config": "a.json"}, {"name": "b"}]})",
           {dir.file("s.json") + ": variants[1].config: expected a config file path"});

@@ -78,27 +78,27 @@ TEST(Trainer, ResumedRunEqualsUninterruptedRun) {
   config["model"]["dropout"] = 0.3;
   config["train"]["epochs"] = 3;
   config["train"]["log_every"] = 2;
-  TrainRunOptions options;
+  train::TrainRunOptions options;
   options.data_dir = root + "/data";
   options.progress = false;
 
   options.out_dir = root + "/full";
-  const EstimatorRunResult full = train_estimator_run(config, "test", options);
-  ASSERT_EQ(full.run.status, RunStatus::kFinished);
+  const train::EstimatorRunResult full = train::train_estimator_run(config, "test", options);
+  ASSERT_EQ(full.run.status, train::RunStatus::kFinished);
   EXPECT_EQ(load_json_file(options.out_dir + "/run.json"), to_json(full));
   const int64_t total = full.run.training.total_steps;
   ASSERT_GT(total, 6);
 
   options.out_dir = root + "/split";
   options.stop_at_step = total / 2 + 1;  // mid-epoch
-  const EstimatorRunResult first = train_estimator_run(config, "test", options);
-  EXPECT_EQ(first.run.status, RunStatus::kStopped);
+  const train::EstimatorRunResult first = train::train_estimator_run(config, "test", options);
+  EXPECT_EQ(first.run.status, train::RunStatus::kStopped);
   EXPECT_EQ(to_json(first).at("status"), "stopped");
   EXPECT_EQ(first.run.training.steps, total / 2 + 1);
   options.stop_at_step = 0;
   options.resume = true;
-  const EstimatorRunResult second = train_estimator_run(Json(), "test", options);
-  EXPECT_EQ(second.run.status, RunStatus::kFinished);
+  const train::EstimatorRunResult second = train::train_estimator_run(Json(), "test", options);
+  EXPECT_EQ(second.run.status, train::RunStatus::kFinished);
   EXPECT_EQ(second.run.training.steps, total);
 
   const auto a = checkpoint_state(config.dump(), root + "/full/last.pt");
@@ -108,8 +108,8 @@ TEST(Trainer, ResumedRunEqualsUninterruptedRun) {
     EXPECT_TRUE(torch::equal(tensor, b.at(name))) << name << " differs after resume";
   }
   EXPECT_EQ(full.run.training.best_step, second.run.training.best_step);
-  const auto ma = read_metrics(root + "/full/metrics.jsonl");
-  const auto mb = read_metrics(root + "/split/metrics.jsonl");
+  const auto ma = train::read_metrics(root + "/full/metrics.jsonl");
+  const auto mb = train::read_metrics(root + "/split/metrics.jsonl");
   ASSERT_EQ(ma.size(), mb.size());
   for (size_t i = 0; i < ma.size(); ++i) {
     EXPECT_EQ(ma[i].at("step"), mb[i].at("step"));
@@ -119,24 +119,24 @@ TEST(Trainer, ResumedRunEqualsUninterruptedRun) {
   // A resume may extend the run but not change what it trains.
   Json changed = config;
   changed["model"]["channels"] = {8, 32};
-  EXPECT_THROW(train_estimator_run(changed, "test", options), Error);
+  EXPECT_THROW(train::train_estimator_run(changed, "test", options), Error);
 }
 
-TrainerConfig tiny_trainer_config(int64_t steps) {
-  TrainerConfig config;
+train::TrainerConfig tiny_trainer_config(int64_t steps) {
+  train::TrainerConfig config;
   config.base.steps = steps;
   config.base.batch_size = 4;
   return config;
 }
 
-TrainerOptions quiet_options(const std::string& run_dir) {
-  TrainerOptions options;
+train::TrainerOptions quiet_options(const std::string& run_dir) {
+  train::TrainerOptions options;
   options.run_dir = run_dir;
   options.progress = false;
   return options;
 }
 
-class NanTask : public TrainTask {
+class NanTask : public train::TrainTask {
  public:
   NanTask() : linear_(torch::nn::Linear(2, 1)) {}
   torch::nn::Module& module() override { return *linear_; }
@@ -145,7 +145,7 @@ class NanTask : public TrainTask {
     const torch::Tensor loss = linear_->forward(torch::ones({indices.size(0), 2})).mean();
     return ++calls_ >= 3 ? loss * std::numeric_limits<float>::quiet_NaN() : loss;
   }
-  Validation validate(const torch::Device&) override { return {}; }
+  train::Validation validate(const torch::Device&) override { return {}; }
 
  private:
   torch::nn::Linear linear_;
@@ -156,10 +156,10 @@ TEST(Trainer, NonFiniteLossStopsWithAClearError) {
   const test::TempDir scratch("nan");
   const std::string& dir = scratch.path();
   NanTask task;
-  TrainerConfig config = tiny_trainer_config(10);
-  const TrainerOptions options = quiet_options(dir);
+  train::TrainerConfig config = tiny_trainer_config(10);
+  const train::TrainerOptions options = quiet_options(dir);
   try {
-    run_training(task, config, options);
+    train::run_training(task, config, options);
     FAIL() << "a NaN loss did not stop training";
   } catch (const Error& e) {
     const std::string message = e.what();
@@ -172,21 +172,21 @@ TEST(Trainer, CheckpointOfAnotherShapeIsRefused) {
   const test::TempDir scratch("shape");
   const std::string& dir = scratch.path();
   NanTask task;  // only to write a checkpoint through the trainer
-  TrainerConfig config = tiny_trainer_config(2);
-  const TrainerOptions options = quiet_options(dir);
-  run_training(task, config, options);
+  train::TrainerConfig config = tiny_trainer_config(2);
+  const train::TrainerOptions options = quiet_options(dir);
+  train::run_training(task, config, options);
   torch::nn::Linear other(3, 1);
   EXPECT_THROW(models::load_checkpoint_weights(*other, dir + "/last.pt"), Error);
 }
 
 // Weight and bias in their own groups; the weight's lr is 0, so only the bias may move.
-class GroupTask : public TrainTask {
+class GroupTask : public train::TrainTask {
  public:
   explicit GroupTask(bool cover_bias = true)
       : linear_(torch::nn::Linear(2, 1)), cover_bias_(cover_bias) {}
   torch::nn::Module& module() override { return *linear_; }
-  std::vector<ParameterGroup> parameter_groups() override {
-    std::vector<ParameterGroup> groups = {{{linear_->weight}, 0.0}};
+  std::vector<train::ParameterGroup> parameter_groups() override {
+    std::vector<train::ParameterGroup> groups = {{{linear_->weight}, 0.0}};
     if (cover_bias_) groups.push_back({{linear_->bias}, -1.0});
     return groups;
   }
@@ -197,7 +197,7 @@ class GroupTask : public TrainTask {
     return loss;
   }
   std::map<std::string, double> last_loss_parts() const override { return parts_; }
-  Validation validate(const torch::Device&) override { return {}; }
+  train::Validation validate(const torch::Device&) override { return {}; }
 
   torch::nn::Linear linear_;
 
@@ -213,15 +213,15 @@ TEST(Trainer, GroupsKeepTheirLearningRatesAndLossPartsAreLogged) {
   GroupTask task;
   const torch::Tensor weight = task.linear_->weight.detach().clone();
   const torch::Tensor bias = task.linear_->bias.detach().clone();
-  TrainerConfig config = tiny_trainer_config(6);
+  train::TrainerConfig config = tiny_trainer_config(6);
   config.base.lr = 0.05;
   config.base.log_every = 3;
-  const TrainerOptions options = quiet_options(dir);
-  run_training(task, config, options);
+  const train::TrainerOptions options = quiet_options(dir);
+  train::run_training(task, config, options);
   EXPECT_TRUE(torch::equal(task.linear_->weight.detach(), weight));
   EXPECT_FALSE(torch::allclose(task.linear_->bias.detach(), bias));
   int lines = 0;
-  for (const auto& m : read_metrics(dir + "/metrics.jsonl")) {
+  for (const auto& m : train::read_metrics(dir + "/metrics.jsonl")) {
     if (m.contains("val_loss")) continue;
     ASSERT_TRUE(m.contains("half")) << m.dump();
     EXPECT_NEAR(m.at("half").get<double>(), 0.5 * m.at("loss").get<double>(), 1e-9);
@@ -234,11 +234,11 @@ TEST(Trainer, GroupsKeepTheirLearningRatesAndLossPartsAreLogged) {
 TEST(TrainerDeathTest, ParameterOutsideEveryGroupIsRefused) {
   ::testing::FLAGS_gtest_death_test_style = "threadsafe";
   GroupTask task(/*cover_bias=*/false);
-  TrainerConfig config = tiny_trainer_config(2);
+  train::TrainerConfig config = tiny_trainer_config(2);
   // No scratch folder: the check fires before the run folder is touched, and the death test's
   // child, which re-runs this body and then aborts, would leave one of its own behind.
-  const TrainerOptions options = quiet_options("/nonexistent/craft-ungrouped-run");
-  EXPECT_DEATH(run_training(task, config, options), "'bias' is in 0 optimizer groups");
+  const train::TrainerOptions options = quiet_options("/nonexistent/craft-ungrouped-run");
+  EXPECT_DEATH(train::run_training(task, config, options), "'bias' is in 0 optimizer groups");
 }
 
 // The z a policy trains on (data.affordance_from "estimator") is what the online evaluation
@@ -247,24 +247,24 @@ TEST(EstimatedAffordance, MatchesTheOnlineEvaluationAndTakesTheFilterOverride) {
   const test::TempDir root_scratch("estimated-z");
   const std::string& root = root_scratch.path();
   test::write_synthetic_dataset(root + "/data", 3);
-  TrainRunOptions options;
+  train::TrainRunOptions options;
   options.data_dir = root + "/data";
   options.out_dir = root + "/run";
   options.progress = false;
-  train_estimator_run(Json::parse(test::tiny_estimator_config("cwt_cnn")), "test", options);
-  EstimatorEvalOptions eval;
+  train::train_estimator_run(Json::parse(test::tiny_estimator_config("cwt_cnn")), "test", options);
+  train::EstimatorEvalOptions eval;
   eval.run_dir = options.out_dir;
   eval.progress = false;
-  evaluate_estimator_run(eval);
-  const auto online = read_metrics(options.out_dir + "/online_steps.jsonl");
+  train::evaluate_estimator_run(eval);
+  const auto online = train::read_metrics(options.out_dir + "/online_steps.jsonl");
   ASSERT_FALSE(online.empty());
   std::vector<std::string> paths;
   for (const Json& episode : online) {
     paths.push_back(root + "/data/" + episode.at("name").get<std::string>());
   }
 
-  const EstimatedAffordance same =
-      estimate_affordance_states(options.out_dir, paths, Json::object(), false);
+  const train::EstimatedAffordance same =
+      train::estimate_affordance_states(options.out_dir, paths, Json::object(), false);
   ASSERT_EQ(same.states.size(), online.size());
   int64_t agree = 0, total = 0;
   for (size_t e = 0; e < online.size(); ++e) {
@@ -283,8 +283,8 @@ TEST(EstimatedAffordance, MatchesTheOnlineEvaluationAndTakesTheFilterOverride) {
 
   // The duration filter confirms the first contact only after the class has led for
   // duration_ms: 400 ms holds it back at least (400 - 40) ms = 18 steps longer than 40 ms.
-  const EstimatedAffordance slow =
-      estimate_affordance_states(options.out_dir, paths, {{"duration_ms", 400.0}}, false);
+  const train::EstimatedAffordance slow =
+      train::estimate_affordance_states(options.out_dir, paths, {{"duration_ms", 400.0}}, false);
   EXPECT_EQ(slow.filter.at("duration_ms"), 400.0);
   EXPECT_EQ(slow.filter.at("ema_alpha"), 0.5);
   auto first_contact = [](const std::vector<uint8_t>& states) {
@@ -299,7 +299,7 @@ TEST(EstimatedAffordance, MatchesTheOnlineEvaluationAndTakesTheFilterOverride) {
   }
 
   try {
-    estimate_affordance_states(options.out_dir, paths, {{"duration", 400.0}}, false);
+    train::estimate_affordance_states(options.out_dir, paths, {{"duration", 400.0}}, false);
     FAIL() << "an unknown filter key was accepted";
   } catch (const Error& e) {
     const std::string message = e.what();
@@ -309,7 +309,7 @@ TEST(EstimatedAffordance, MatchesTheOnlineEvaluationAndTakesTheFilterOverride) {
         << message;
   }
   try {
-    estimate_affordance_states(root + "/data", paths, Json::object(), false);
+    train::estimate_affordance_states(root + "/data", paths, Json::object(), false);
     FAIL() << "a data folder was taken for an estimator run";
   } catch (const Error& e) {
     EXPECT_NE(std::string(e.what()).find("expected a trained run folder"), std::string::npos)
