@@ -7,6 +7,10 @@
 # COST, the seconds the executable takes, lets CTest start the long ones first on a fresh build
 # that has no timing record yet.
 option(CRAFT_TEST_PER_CASE "Register each GoogleTest case as its own CTest test" OFF)
+# Every test's environment: idle OpenMP threads sleep instead of spinning. `ctest -j` runs
+# several programs that each start craft on every core (--threads), and threads spinning in one
+# take the cores from the others (about 6 % of the suite's time on 2 cores).
+set(CRAFT_TEST_ENVIRONMENT OMP_WAIT_POLICY=PASSIVE)
 
 function(craft_add_test name)
   cmake_parse_arguments(ARG "" "TIMEOUT;COST" "SOURCES;LABELS" ${ARGN})
@@ -25,7 +29,7 @@ function(craft_add_test name)
   add_dependencies(${name} craft_cli)
   craft_set_warnings(${name})
   craft_compile_sources(${name})
-  set(environment OMP_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1)
+  set(environment ${CRAFT_TEST_ENVIRONMENT} OMP_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1)
   if(CRAFT_TEST_PER_CASE)
     # gtest_discover_tests forwards PROPERTIES as key/value pairs: a list travels escaped.
     string(REPLACE ";" "\\;" labels "${ARG_LABELS}")

@@ -14,7 +14,7 @@
 # is the whole recipe of a policy. Writes OUT/fig3.png (the chart) and OUT/fig3.txt (the numbers).
 #
 # Usage: scripts/reproduce_fig3.sh OUT [--episodes N] [--rollouts N] [--seed S] [--steps N]
-#          [--max-duration S] [--demonstrations FILE]
+#          [--max-duration S] [--pace realtime|unpaced] [--demonstrations FILE]
 #          [--set key=value]...            (every policy stage)
 #          [--estimator-set key=value]...  (the estimator)
 #          [--export-set key=value]...     (every bundle)
@@ -22,7 +22,8 @@
 # --demonstrations replaces demonstrations.json (configs/fig3/demonstrations_seat_losses.json adds
 # the expert's seat losses, docs/simulator.md).
 # --steps trains every policy stage that many steps and --max-duration ends every rollout after
-# S seconds (smoke runs); the configs' own counts and the rollouts' full length are the
+# S seconds, and --pace unpaced runs the rollouts as fast as they go instead of at the control
+# rate (smoke runs); the configs' own counts, the rollouts' full length and their pace are the
 # published ones. On 2 CPU cores the whole chain takes about 3.5 h; full size is for a GPU.
 # A rerun continues where the last one stopped: a stage whose output is newer than its inputs
 # is kept, and an interrupted training continues from its last checkpoint.
@@ -31,7 +32,7 @@ repo=$(cd "$(dirname "$0")/.." && pwd)
 name=reproduce_fig3.sh
 source "$repo/scripts/reproduce_common.sh"  # json_value, train_run, fresh, fig3_label, fig3_duration
 if [[ $# -lt 1 || $1 == -* ]]; then
-  sed -n '2,28p' "$0" >&2
+  sed -n '2,29p' "$0" >&2
   exit 2
 fi
 out=$1
@@ -41,6 +42,7 @@ rollouts=10
 seed=100
 steps=
 max_duration=
+pace=--realtime
 demonstrations=
 sets=()
 estimator_sets=()
@@ -54,6 +56,12 @@ while [[ $# -gt 0 ]]; do
     --seed) seed=$2 ;;
     --steps) steps=$2 ;;
     --max-duration) max_duration=$2 ;;
+    --pace)
+      case $2 in
+        realtime) pace=--realtime ;;
+        unpaced) pace= ;;
+        *) echo "$name: --pace: expected realtime or unpaced, found '$2'" >&2; exit 2 ;;
+      esac ;;
     --demonstrations) demonstrations=$2 ;;
     --set) sets+=(--set "$2") ;;
     --estimator-set) estimator_sets+=(--set "$2") ;;
@@ -119,7 +127,7 @@ for variant in act cact_sa cact_sa_ra; do
     fresh "$dir/summary.json" "$bundle/manifest.json" || {
       rm -rf "$dir"
       "$craft" rollout --config "$configs/rollouts.json" --bundle "$bundle" --torque "$torque" \
-        --rollouts "$rollouts" --seed "$seed" --workers "$(nproc)" --realtime --out "$dir" \
+        --rollouts "$rollouts" --seed "$seed" --workers "$(nproc)" ${pace:+"$pace"} --out "$dir" \
         "${sim_sets[@]}" "${duration[@]}"
     }
     chart+=(--summary "$label=$dir/summary.json")

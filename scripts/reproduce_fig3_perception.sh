@@ -19,21 +19,29 @@
 #          [--epochs N]          (the plain estimator that many epochs: smoke runs)
 #          [--policies LIST]     (comma-separated; default scripted,act,cact_sa,cact_sa_ra)
 #          [--max-duration S]    (ends every rollout after S seconds: smoke runs)
+#          [--pace realtime|unpaced] (unpaced: the rollouts run as fast as they go: smoke runs)
 # On 2 CPU cores it takes about 40 minutes after reproduce_fig3.sh. A stage whose output is newer
 # than its inputs is kept.
 set -euo pipefail
 repo=$(cd "$(dirname "$0")/.." && pwd)
 name=reproduce_fig3_perception.sh
-usage() { sed -n '2,23p' "$0"; }
+usage() { sed -n '2,24p' "$0"; }
 episodes=
 rollouts=10
 seed=100
 policies=scripted,act,cact_sa,cact_sa_ra
 max_duration=
+pace=--realtime
 parse_extra_arg() {
   case $1 in
     --policies) policies=$2 ;;
     --max-duration) max_duration=$2 ;;
+    --pace)
+      case $2 in
+        realtime) pace=--realtime ;;
+        unpaced) pace= ;;
+        *) echo "$name: --pace: expected realtime or unpaced, found '$2'" >&2; exit 2 ;;
+      esac ;;
     *) return 1 ;;
   esac
 }
@@ -103,7 +111,7 @@ for policy in "${policy_list[@]}"; do
       fresh "$dir/summary.json" "$bundle/manifest.json" || {
         rm -rf "$dir"
         "$craft" rollout --config "$configs/rollouts.json" --bundle "$bundle" --torque "$torque" \
-          --rollouts "$rollouts" --seed "$seed" --workers "$(nproc)" --realtime --out "$dir" \
+          --rollouts "$rollouts" --seed "$seed" --workers "$(nproc)" ${pace:+"$pace"} --out "$dir" \
           "${duration[@]}"
       }
       row=$(perception_columns "$dir/summary.json")

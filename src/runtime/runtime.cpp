@@ -21,6 +21,7 @@
 #include "estimator/estimator_input.h"
 #include "estimator/estimator_model.h"
 #include "estimator/online_filter.h"
+#include "estimator/perception.h"
 #include "models/state_dict.h"
 #include "policy/act_policy.h"
 #include "policy/policy_config.h"
@@ -83,37 +84,26 @@ RuntimeInfo info_of(const BundleManifest& m, const std::string& dir) {
 
 }  // namespace
 
-/// The tactile half of a step: sensor health, the streaming transform, the estimator and the
-/// filter. Holds no command logic.
-struct Perception {
-  TactileGeometry geometry;
-  estimator::EstimatorConfig config;
-  estimator::EstimatorNet net;
-  std::optional<signals::TactileStream> stream;
-  signals::TactileStepOutput features;
-  std::vector<int64_t> input_shape;  ///< [1, sample...]
-  estimator::AffordanceFilter filter;
+/// The tactile half of a step: the sensors' health around the estimator's perception unit.
+/// Holds no command logic.
+struct Sensing {
+  std::optional<estimator::Perception> perception;
   SensorHealthMonitor health;
-  int64_t complete_history_samples = 0;  ///< samples before the estimator's input is whole
-  std::array<float, kNumAffordances> probabilities{};
-  bool have_probabilities = false;
   bool stale = false;  ///< a sensor fault fed the history: restart it when healthy
 
   void load(const BundleManifest& m, const std::string& dir);
-  /// Clears the tactile history, the estimate and the filter (z back to no-contact).
-  void restart();
+  void reset();
   /// Returns false while a sensor is unhealthy (the filter then holds its state).
   bool perceive(const Observation& obs, StepResult& result);
-  /// Runs the estimator on `features`; false when its output is not finite.
-  bool estimate();
 };
 
-void Perception::load(const BundleManifest& m, const std::string& dir) {
+void Sensing::load(const BundleManifest& m, const std::string& dir) {
   const std::string manifest_path = dir + "/" + kManifestName;
-  geometry = m.io.tactile.geometry;
+  const TactileGeometry& geometry = m.io.tactile.geometry;
   const EstimatorEntry& entry = m.models.estimator;
   const std::string config_path = dir + "/" + entry.config;
-  config = estimator::estimator_config_from_json(load_json_file(config_path), config_path);
+  const estimator::EstimatorConfig config =
+      estimator::estimator_config_from_json(load_json_file(config_path), config_path);
   const double rate_hz = m.io.tactile_rate_hz;
   const auto expected_shape = estimator::estimator_sample_shape(
       config.signals, rate_hz, geometry, estimator::estimator_input_for(config.model), config_path);
@@ -122,41 +112,22 @@ void Perception::load(const BundleManifest& m, const std::string& dir) {
                 shape_string(expected_shape) + " (the transform at " + number_text(rate_hz) +
                 " Hz), found " + shape_string(entry.input.shape));
   }
-  net = estimator::make_estimator_net(config.model, entry.input.shape);
+  estimator::EstimatorNet net = estimator::make_estimator_net(config.model, entry.input.shape);
   load_checked_weights(*net.module, dir + "/" + entry.weights, entry.tensors);
-  input_shape = {1};
-  input_shape.insert(input_shape.end(), entry.input.shape.begin(), entry.input.shape.end());
-  stream.emplace(config.signals, rate_hz, geometry);
-  complete_history_samples = estimator::complete_history_samples(config.signals, rate_hz);
-  filter = estimator::AffordanceFilter(m.filter);
+  perception.emplace(config, std::move(net), rate_hz, geometry, m.filter);
   health = SensorHealthMonitor(m.sensor_health, geometry.values_per_sample(), rate_hz);
 }
 
-void Perception::restart() {
-  stream->reset();
-  filter.reset();
-  have_probabilities = false;
-  probabilities = {};
+void Sensing::reset() {
+  perception->restart();
+  health.reset();
+  stale = false;
 }
 
-bool Perception::estimate() {
-  const NdArray<float>& x = net.input == estimator::EstimatorInput::kScalograms
-                                ? features.scalograms
-                                : features.bandpassed;
-  c10::InferenceMode inference;
-  const torch::Tensor probs = torch::softmax(
-      net.forward(torch::from_blob(const_cast<float*>(x.data.data()), input_shape, torch::kFloat)),
-      1);
-  const float* p = probs.data_ptr<float>();
-  if (!all_finite(p, kNumAffordances)) return false;
-  for (int k = 0; k < kNumAffordances; ++k) probabilities[static_cast<size_t>(k)] = p[k];
-  have_probabilities = true;
-  return true;
-}
-
-bool Perception::perceive(const Observation& obs, StepResult& result) {
+bool Sensing::perceive(const Observation& obs, StepResult& result) {
   const int64_t n = obs.tactile_samples;
-  const bool usable = n > 0 && all_finite(obs.tactile, n * geometry.values_per_sample());
+  const bool usable =
+      n > 0 && all_finite(obs.tactile, n * perception->geometry().values_per_sample());
   if (n == 0) {
     result.flags |= kTactileMissing;
   } else if (!usable) {
@@ -171,30 +142,20 @@ bool Perception::perceive(const Observation& obs, StepResult& result) {
     return false;
   }
   if (stale) {
-    restart();
+    perception->restart();
     stale = false;
   }
-  if (usable) {
-    stream->push(obs.tactile, n);
-    stream->outputs(features);
-    // The estimator was trained on full histories only; a partial one (after reset or a
-    // resume) is out of its distribution and reads as spurious failures.
-    if (stream->samples_seen() < complete_history_samples) {
-      result.flags |= kWarmingUp;
-    } else if (!estimate()) {
-      result.flags |= kNonFiniteOutput;
-    }
-  }
-  if (have_probabilities && !(result.flags & (kTactileMissing | kNonFiniteOutput))) {
-    filter.update(probabilities, obs.time_s);
-  }
+  const estimator::PerceptionStep step =
+      perception->step(usable ? obs.tactile : nullptr, usable ? n : 0, obs.time_s);
+  if (step == estimator::PerceptionStep::kWarmingUp) result.flags |= kWarmingUp;
+  if (step == estimator::PerceptionStep::kNonFiniteOutput) result.flags |= kNonFiniteOutput;
   return true;
 }
 
 struct Runtime::Impl {
   RuntimeInfo info;
   RuntimeOptions options;
-  Perception perception;
+  Sensing sensing;
   ModeSwitch modes;
   RecoveryKind recovery_kind = RecoveryKind::kExternal;
   RecoveryTrajectory recovery;
@@ -248,11 +209,12 @@ void Runtime::Impl::load_policy(const PolicyEntry& entry, const std::string& dir
                 names_text(info.joint_names) + "), found " + std::to_string(model.action_dim) +
                 "/" + std::to_string(model.qpos_dim) + "/" + std::to_string(model.qvel_dim));
   }
-  const signals::TactileTransformConfig& signals = perception.config.signals;
-  const int64_t images = signals.sa_images(perception.geometry);
+  const estimator::Perception& perception = *sensing.perception;
+  const signals::TactileTransformConfig& signals = perception.config().signals;
+  const int64_t images = signals.sa_images(perception.geometry());
   if (model.sa_sensors != 0 && model.sa_sensors != images) {
     throw Error(config_path + ": model.sa_sensors: expected 0 or " + std::to_string(images) +
-                " (the SA images of the bundle's skin, " + perception.geometry.text() +
+                " (the SA images of the bundle's skin, " + perception.geometry().text() +
                 "), found " + std::to_string(model.sa_sensors));
   }
   if (model.sa_sensors > 0 &&
@@ -306,7 +268,7 @@ void Runtime::Impl::load(const std::string& dir) {
                 "recovery trajectory commands, found none");
   }
   info = info_of(m, dir);
-  perception.load(m, dir);
+  sensing.load(m, dir);
   ModeSwitchConfig mode_config = m.mode_switch;
   mode_config.recovery_enabled = mode_config.recovery_enabled && options.recovery_enabled;
   modes = ModeSwitch(mode_config);
@@ -323,9 +285,7 @@ void Runtime::Impl::load(const std::string& dir) {
 }
 
 void Runtime::Impl::reset() {
-  perception.restart();
-  perception.health.reset();
-  perception.stale = false;
+  sensing.reset();
   modes.reset();
   stopped = false;
   std::fill(last_action.begin(), last_action.end(), kNoCommand);
@@ -357,7 +317,7 @@ bool Runtime::Impl::run_policy(const Observation& obs, float* action, uint32_t& 
     }
     in.qvel = torch::from_blob(const_cast<float*>(obs.qvel), {joints()}, torch::kFloat);
   }
-  const signals::TactileStepOutput& features = perception.features;
+  const signals::TactileStepOutput& features = sensing.perception->features();
   if (model.sa_sensors > 0) {
     if (features.sa_images.data.empty()) {
       flags |= kTactileMissing;
@@ -369,7 +329,7 @@ bool Runtime::Impl::run_policy(const Observation& obs, float* action, uint32_t& 
   if (model.affordance_token) {
     // The confirmed z (after the EMA and duration filter) as one-hot, or the smoothed
     // probabilities; the policy config says which its training matched.
-    const estimator::AffordanceFilter& filter = perception.filter;
+    const estimator::AffordanceFilter& filter = sensing.perception->filter();
     torch::Tensor z = torch::zeros({kNumAffordances});
     if (policy->config().affordance_input == policy::AffordanceInput::kOneHot) {
       z[filter.state()] = 1.0f;
@@ -435,7 +395,7 @@ void Runtime::Impl::command(const Observation& obs, const ModeTransition& transi
     }
     return;
   }
-  hold = hold || (!healthy && perception.health.config().on_fault == FaultAction::kHold);
+  hold = hold || (!healthy && sensing.health.config().on_fault == FaultAction::kHold);
   bool commanded = false;
   if (!hold && policy) {
     const auto policy_start = std::chrono::steady_clock::now();
@@ -496,8 +456,8 @@ void Runtime::Impl::step(const Observation& obs, StepResult& result) {
     result.flags |= kNonFiniteInput;
     hold = true;
   }
-  const bool healthy = perception.perceive(obs, result);
-  if (!healthy && perception.health.config().on_fault == FaultAction::kStop) stopped = true;
+  const bool healthy = sensing.perceive(obs, result);
+  if (!healthy && sensing.health.config().on_fault == FaultAction::kStop) stopped = true;
   const auto perceived = std::chrono::steady_clock::now();
   result.perception_ms = std::chrono::duration<double, std::milli>(perceived - start).count();
   result.policy_ms = 0.0;
@@ -506,25 +466,25 @@ void Runtime::Impl::step(const Observation& obs, StepResult& result) {
   const bool recovery_done =
       recovery_kind == RecoveryKind::kTrajectory ? player.done() : obs.recovery_done;
   const ModeTransition transition =
-      modes.update(perception.filter.state(), recovery_done, obs.torque_reset,
-                   healthy && !perception.health.suspect() && !stopped);
+      modes.update(sensing.perception->filter().state(), recovery_done, obs.torque_reset,
+                   healthy && !sensing.health.suspect() && !stopped);
   if (transition.entered_recovery && recovery_kind == RecoveryKind::kTrajectory) {
     player.start(last_action.data());
   }
   if (transition.resumed) {
-    perception.restart();
+    sensing.perception->restart();
     if (policy) policy->reset();
   }
   command(obs, transition, healthy, hold, result);
   std::copy(result.action.begin(), result.action.end(), last_action.begin());
 
   result.mode = transition.mode;
-  result.z_probabilities = perception.probabilities;
+  result.z_probabilities = sensing.perception->probabilities();
   for (int k = 0; k < kNumAffordances; ++k) {
     result.z_smoothed[static_cast<size_t>(k)] =
-        static_cast<float>(perception.filter.smoothed()[static_cast<size_t>(k)]);
+        static_cast<float>(sensing.perception->filter().smoothed()[static_cast<size_t>(k)]);
   }
-  result.z = perception.filter.state();
+  result.z = sensing.perception->filter().state();
   result.recoveries = modes.recoveries();
   result.latency_ms =
       std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();

@@ -269,14 +269,7 @@ EstimatorRunResult train_estimator_run(const Json& config, const std::string& so
   const std::string run_path = run_file(start.dir, kRunInfoFile);
 
   EstimatorTask task(net, train, val);
-  TrainerOptions trainer;
-  trainer.run_dir = start.dir;
-  trainer.resume = options.resume;
-  trainer.device = device;
-  trainer.progress = options.progress;
-  trainer.stop_at_step = options.stop_at_step;
-  trainer.group = options.group;
-  record_training(run_training(task, c.train, trainer), run);
+  record_training(run_training(task, c.train, trainer_options(start, options, device)), run);
   if (start.writer) write_json_atomic(run_path, to_json(result));
   return result;
 }

@@ -376,14 +376,7 @@ PolicyRunResult train_policy_run(const Json& config, const std::string& source,
   const std::string run_path = run_file(start.dir, kRunInfoFile);
 
   PolicyTask task(module, *data.train, *data.val, data.stats, c.data.max_val_samples);
-  TrainerOptions trainer;
-  trainer.run_dir = start.dir;
-  trainer.resume = options.resume;
-  trainer.device = device;
-  trainer.progress = options.progress;
-  trainer.stop_at_step = options.stop_at_step;
-  trainer.group = options.group;
-  record_training(run_training(task, trainer_config, trainer), run);
+  record_training(run_training(task, trainer_config, trainer_options(start, options, device)), run);
   result.train_cache_mb = static_cast<double>(data.train->cached_bytes()) / (1024.0 * 1024.0);
   if (start.writer) write_json_atomic(run_path, to_json(result));
   return result;

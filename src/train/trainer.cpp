@@ -126,10 +126,19 @@ void save_checkpoint(const std::string& path, torch::nn::Module& module,
   }
   archive.write("meta", c10::IValue(to_json(state).dump()));
   // Into memory first: libtorch's file writer throws from its destructor when the disk fills
-  // up, which ends the process. write_file_atomic reports it and keeps the previous file.
-  std::ostringstream bytes;
-  archive.save_to(bytes);
-  write_file_atomic(path, bytes.str());
+  // up, which ends the process. write_file_atomic reports it and keeps the previous file. The
+  // buffer is sized for the weights and AdamW's two moments up front: grown as it fills, a
+  // policy's 300 MB would be copied over and over.
+  std::string bytes;
+  size_t weight_bytes = 0;
+  for (const torch::Tensor& t : module.parameters()) weight_bytes += t.nbytes();
+  for (const torch::Tensor& t : module.buffers()) weight_bytes += t.nbytes();
+  bytes.reserve(3 * weight_bytes + (size_t{1} << 20));
+  archive.save_to([&bytes](const void* data, size_t size) {
+    bytes.append(static_cast<const char*>(data), size);
+    return size;
+  });
+  write_file_atomic(path, bytes);
 }
 
 /// The saves after a validation: last.pt when save_every leaves it to the validations, and
@@ -434,6 +443,18 @@ SessionParts start_session(const TrainerOptions& options, torch::nn::Module& mod
 }
 
 }  // namespace
+
+TrainerOptions trainer_options(const RunStart& start, const TrainRunOptions& options,
+                               const std::string& device) {
+  TrainerOptions trainer;
+  trainer.run_dir = start.dir;
+  trainer.resume = options.resume;
+  trainer.device = device;
+  trainer.progress = options.progress;
+  trainer.stop_at_step = options.stop_at_step;
+  trainer.group = options.group;
+  return trainer;
+}
 
 TrainSummary run_training(TrainTask& task, const TrainerConfig& config,
                           const TrainerOptions& options) {

@@ -69,6 +69,11 @@ struct TrainerOptions {
   distributed::DistributedGroup* group = nullptr;
 };
 
+/// The trainer's options for the run that open_run opened as `start` with `options`, on the
+/// resolved `device`.
+TrainerOptions trainer_options(const RunStart& start, const TrainRunOptions& options,
+                               const std::string& device);
+
 /// Each rank's batch: train.batch_size, or its whole epoch share when that is smaller.
 int64_t batch_per_rank(int64_t batch_size, int64_t num_samples, int world_size);
 

@@ -1,6 +1,6 @@
 # The craft package's tests: pytest (Debian's python3-pytest) on build/python, against the CLI
 # and craft_runtime_replay of this build.
-set(craft_pytest_env
+set(craft_pytest_env ${CRAFT_TEST_ENVIRONMENT}
     "PYTHONPATH=${CMAKE_BINARY_DIR}/python" "PYTHONDONTWRITEBYTECODE=1"
     "CRAFT_CLI=$<TARGET_FILE:craft_cli>"
     "CRAFT_REPLAY=$<TARGET_FILE:craft_runtime_replay>" "CRAFT_SOURCE_DIR=${PROJECT_SOURCE_DIR}")

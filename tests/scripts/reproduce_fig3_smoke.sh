@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
 # scripts/reproduce_fig3.sh at smoke size: every stage of the Fig. 3 recipe runs from its file in
-# configs/fig3 (a few demonstrations, two steps per policy stage, one rollout per cell), and the
-# run folders show that each stage trained the config it names; the demonstrations are those of
-# --demonstrations (the seat-loss recipe). Then scripts/reproduce_fig3_perception.sh on the same
+# configs/fig3 (a few demonstrations, two steps of two samples per policy stage, one unpaced
+# rollout per cell), and the run folders show that each stage trained the config it names; the
+# demonstrations are those of --demonstrations (the seat-loss recipe). Then scripts/reproduce_fig3_perception.sh on the same
 # folder scores two of its policies with both estimators, and a rerun after two interrupted
 # stages resumes the one that has a checkpoint, starts the other again, and exports and rolls out
 # both anew.
@@ -14,18 +14,20 @@ out=$(mktemp -d "${TMPDIR:-/tmp}/craft-fig3-XXXXXX")
 trap 'rm -rf "$out"' EXIT
 fig3() {
   CRAFT_BIN=$craft bash "$repo/scripts/reproduce_fig3.sh" "$out" --episodes 6 --rollouts 1 \
-    --steps 2 --max-duration 2 --set data.max_val_samples=16 --estimator-set train.epochs=1 \
+    --steps 2 --max-duration 2 --pace unpaced --set train.batch_size=2 \
+    --set data.max_val_samples=4 --estimator-set train.epochs=1 \
     --estimator-set data.windows_per_class=16 \
     --demonstrations "$repo/configs/fig3/demonstrations_seat_losses.json"
 }
 fig3
 CRAFT_BIN=$craft bash "$repo/scripts/reproduce_fig3_perception.sh" "$out" --rollouts 1 \
-  --max-duration 2 --policies scripted,cact_sa_ra
+  --max-duration 2 --pace unpaced --policies scripted,cact_sa_ra
 # Interrupted: cact_sa after its first checkpoint (it resumes in its folder), act before its
 # first (it starts again in a new folder); each then gets a new bundle and new rollouts.
 (cd "$out" && rm -rf runs/cact_sa &&
   "$craft" -q train --config configs/fig3/cact_sa.json --data data --out runs/cact_sa \
-    --set train.steps=2 --set train.eval_every=2 --set data.max_val_samples=16 --stop-after 1)
+    --set train.steps=2 --set train.eval_every=2 --set train.batch_size=2 \
+    --set data.max_val_samples=4 --stop-after 1)
 touch "$out/runs/cact_sa/marker" "$out/runs/act/marker"
 rm "$out/runs/act/last.pt" "$out/runs/act/best.pt"
 /usr/bin/python3 - "$out/runs/act/run.json" <<'PY'
