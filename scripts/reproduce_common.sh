@@ -1,8 +1,8 @@
 # Sourced by the scripts/reproduce_*.sh scripts after they set `repo` and `name` (the script's
 # name for messages): their OUT [--episodes N] [--rollouts N] [--seed S] [--epochs N] arguments,
 # the craft program, one JSON value of a file, a training stage that resumes, a file newer than
-# its inputs, the Fig. 3 policies' labels and rollout lengths, and the closed-loop columns of a
-# rollout summary. The functions that run craft use $craft.
+# its inputs, the Fig. 3 policies' labels and rollout lengths, the closed-loop columns of a
+# rollout summary and the rollouts' pacing. The functions that run craft use $craft.
 # Sets out, episodes, rollouts, seed (defaults: the caller's values of those variables) and
 # epoch_sets (--set train.epochs=N for the estimators when --epochs is given: smoke runs). A
 # caller with options of its own defines parse_extra_arg OPTION VALUE, which returns 0 when it
@@ -33,6 +33,16 @@ parse_reproduce_args() {
   craft=${CRAFT_BIN:-$repo/build/bin/craft}
   [[ $craft == /* ]] || craft=$PWD/$craft
   [[ -x $craft ]] || { echo "$name: $craft: expected the craft program (scripts/build.sh)" >&2; exit 1; }
+}
+
+# The rollouts' pacing flag for --pace VALUE into `pace`: realtime, at the control rate (the
+# published pace), or unpaced, as fast as they go (smoke runs).
+set_pace() {
+  case $1 in
+    realtime) pace=--realtime ;;
+    unpaced) pace= ;;
+    *) echo "$name: --pace: expected realtime or unpaced, found '$1'" >&2; exit 2 ;;
+  esac
 }
 
 # One JSON value of a file, by a Python expression on `j` (python3 is a test dependency).

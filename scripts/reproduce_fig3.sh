@@ -30,7 +30,7 @@
 set -euo pipefail
 repo=$(cd "$(dirname "$0")/.." && pwd)
 name=reproduce_fig3.sh
-source "$repo/scripts/reproduce_common.sh"  # json_value, train_run, fresh, fig3_label, fig3_duration
+source "$repo/scripts/reproduce_common.sh"  # json_value, train_run, fresh, fig3_label, fig3_duration, set_pace
 if [[ $# -lt 1 || $1 == -* ]]; then
   sed -n '2,29p' "$0" >&2
   exit 2
@@ -56,12 +56,7 @@ while [[ $# -gt 0 ]]; do
     --seed) seed=$2 ;;
     --steps) steps=$2 ;;
     --max-duration) max_duration=$2 ;;
-    --pace)
-      case $2 in
-        realtime) pace=--realtime ;;
-        unpaced) pace= ;;
-        *) echo "$name: --pace: expected realtime or unpaced, found '$2'" >&2; exit 2 ;;
-      esac ;;
+    --pace) set_pace "$2" ;;
     --demonstrations) demonstrations=$2 ;;
     --set) sets+=(--set "$2") ;;
     --estimator-set) estimator_sets+=(--set "$2") ;;

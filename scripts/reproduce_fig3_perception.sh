@@ -36,12 +36,7 @@ parse_extra_arg() {
   case $1 in
     --policies) policies=$2 ;;
     --max-duration) max_duration=$2 ;;
-    --pace)
-      case $2 in
-        realtime) pace=--realtime ;;
-        unpaced) pace= ;;
-        *) echo "$name: --pace: expected realtime or unpaced, found '$2'" >&2; exit 2 ;;
-      esac ;;
+    --pace) set_pace "$2" ;;
     *) return 1 ;;
   esac
 }
