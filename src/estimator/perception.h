@@ -5,7 +5,7 @@
 
 #include <array>
 #include <cstdint>
-#include <optional>
+#include <vector>
 
 #include "domain/episode.h"
 #include "estimator/estimator_config.h"

@@ -45,12 +45,13 @@ struct Fixture {
   }
 };
 
-/// Step k's samples [kStepSamples, S, M]: a vibration that grows with time.
+/// Step k's samples [kStepSamples, S, M]: a vibration whose frequency changes every step.
 std::vector<float> step_samples(const TactileGeometry& g, int64_t k) {
   std::vector<float> x(static_cast<size_t>(kStepSamples * g.values_per_sample()));
   for (size_t i = 0; i < x.size(); ++i) {
     const double t = static_cast<double>(k * kStepSamples) + static_cast<double>(i) / 10.0;
-    x[i] = static_cast<float>(40.0 + 0.01 * static_cast<double>(k) * std::sin(0.7 * t + i % 7));
+    x[i] = static_cast<float>(40.0 +
+                              3.0 * std::sin((0.2 + 0.3 * static_cast<double>(k % 4)) * t + i % 7));
   }
   return x;
 }
@@ -89,19 +90,27 @@ TEST(Perception, WarmsUpThenEstimatesAsTheStreamAndNetworkDoByHand) {
   EXPECT_EQ(estimated, 5);
 }
 
+// A smoothing filter after a few estimates: a step without samples must leave even its
+// smoothed probabilities where they were.
 TEST(Perception, AStepWithoutSamplesHoldsAndARestartWarmsUpAgain) {
   const Fixture f;
-  Perception unit(f.config, f.net(), kRateHz, f.geometry, f.filter);
+  Perception unit(f.config, f.net(), kRateHz, f.geometry, OnlineFilterConfig{0.5, 0.0});
   const int64_t whole = complete_history_samples(f.config.signals, kRateHz);
   int64_t k = 0;
-  for (; k * kStepSamples < whole; ++k) {
+  int64_t estimated = 0;
+  for (; estimated < 8; ++k) {  // the newest frames differ from the first estimate's
     const std::vector<float> x = step_samples(f.geometry, k);
-    unit.step(x.data(), kStepSamples, 0.02 * static_cast<double>(k));
+    estimated += unit.step(x.data(), kStepSamples, 0.02 * static_cast<double>(k)) ==
+                 PerceptionStep::kEstimated;
   }
+  EXPECT_GE(k * kStepSamples, whole);
   const auto before = unit.probabilities();
+  const auto smoothed = unit.filter().smoothed();
   const int state = unit.filter().state();
+  EXPECT_NE(smoothed[0], static_cast<double>(before[0]));  // a later update would move it
   EXPECT_EQ(unit.step(nullptr, 0, 0.02 * static_cast<double>(k)), PerceptionStep::kNoSamples);
   EXPECT_EQ(unit.probabilities(), before);
+  EXPECT_EQ(unit.filter().smoothed(), smoothed);
   EXPECT_EQ(unit.filter().state(), state);
 
   unit.restart();

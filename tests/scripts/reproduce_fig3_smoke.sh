@@ -2,10 +2,10 @@
 # scripts/reproduce_fig3.sh at smoke size: every stage of the Fig. 3 recipe runs from its file in
 # configs/fig3 (a few demonstrations, two steps of two samples per policy stage, one unpaced
 # rollout per cell), and the run folders show that each stage trained the config it names; the
-# demonstrations are those of --demonstrations (the seat-loss recipe). Then scripts/reproduce_fig3_perception.sh on the same
-# folder scores two of its policies with both estimators, and a rerun after two interrupted
-# stages resumes the one that has a checkpoint, starts the other again, and exports and rolls out
-# both anew.
+# demonstrations are those of --demonstrations (the seat-loss recipe). Then
+# scripts/reproduce_fig3_perception.sh on the same folder scores two of its policies with both
+# estimators, and a rerun after two interrupted stages resumes the one that has a checkpoint,
+# starts the other again, and exports and rolls out both anew.
 # Usage: reproduce_fig3_smoke.sh CRAFT_BIN
 set -euo pipefail
 craft=$1
